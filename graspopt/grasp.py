@@ -1,0 +1,345 @@
+"""Grasps: contact points, normals, contact model, friction cones and wrenches.
+
+A :class:`Grasp` holds ``n`` contacts in 2D or 3D, optionally with a leading batch shape, so
+that ``m`` grasps of ``n`` clamps are one object with ``points`` of shape ``(m, n, 3)`` and
+every measure evaluates them together.
+
+Contact models
+--------------
+``"clamp"``
+    Coupled contact (Definition 1 of the paper): two jaws at the same point pushing along
+    ``+normal`` and ``-normal``, each with a Coulomb cone. The sign of ``normal`` is
+    irrelevant.
+``"point"``
+    A single frictional point contact pushing along ``normal`` (the inward surface normal),
+    for planar and finger grasps.
+
+Conventions (see ``DESIGN.md``): primitive forces are unit vectors on the boundary of the
+discretised cone, ``cone_edges`` per jaw; the cone's orientation is fixed by the coordinate
+axis least aligned with the normal. The wrench of a force ``f`` at ``p`` is
+``(f, (p - center) x f / L)`` with ``L`` the torque scale.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = ["Grasp", "CONTACT_MODELS", "cone_forces", "skew"]
+
+CONTACT_MODELS = ("clamp", "point")
+
+
+def _finite_array(name, value, last_dims=None):
+    try:
+        array = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name}: expected an array of numbers") from None
+    if not np.all(np.isfinite(array)):
+        raise ValueError(f"{name}: contains NaN or infinite values")
+    return array
+
+
+def skew(vectors: np.ndarray) -> np.ndarray:
+    """Skew-symmetric cross-product matrices.
+
+    Parameters
+    ----------
+    vectors : (..., 3) float
+
+    Returns
+    -------
+    matrices : (..., 3, 3) float
+        ``skew(a) @ b == cross(a, b)``.
+
+    Examples
+    --------
+    >>> skew([0.0, 0.0, 1.0]) @ [1.0, 0.0, 0.0]
+    array([0., 1., 0.])
+    """
+    v = np.asarray(vectors, dtype=float)
+    zero = np.zeros(v.shape[:-1])
+    x, y, z = v[..., 0], v[..., 1], v[..., 2]
+    return np.stack(
+        [np.stack([zero, -z, y], -1), np.stack([z, zero, -x], -1), np.stack([-y, x, zero], -1)], -2
+    )
+
+
+def cone_forces(normals, mu, cone_edges=8) -> np.ndarray:
+    """Unit primitive forces on the boundary of discretised Coulomb cones.
+
+    Parameters
+    ----------
+    normals : (..., d) float
+        Unit normals (directions of the normal force), d in {2, 3}.
+    mu : float
+        Friction coefficient.
+    cone_edges : int
+        Edges per cone in 3D; 2D cones always have the two edges ``unit(n +- mu t)``.
+
+    Returns
+    -------
+    forces : (..., s, d) float
+        ``s = cone_edges`` in 3D, 2 in 2D.
+
+    Examples
+    --------
+    >>> cone_forces([0.0, 1.0], mu=1.0).round(4)
+    array([[-0.7071,  0.7071],
+           [ 0.7071,  0.7071]])
+    """
+    n = np.asarray(normals, dtype=float)
+    d = n.shape[-1]
+    if d == 2:
+        tangent = np.stack([-n[..., 1], n[..., 0]], axis=-1)
+        edges = np.stack([n + mu * tangent, n - mu * tangent], axis=-2)
+    else:
+        axis = np.argmin(np.abs(n), axis=-1)
+        basis = np.eye(3)[axis]
+        t1 = np.cross(n, basis)
+        t1 /= np.linalg.norm(t1, axis=-1, keepdims=True)
+        t2 = np.cross(n, t1)
+        theta = 2.0 * np.pi * np.arange(cone_edges) / cone_edges
+        ring = np.cos(theta)[:, None] * t1[..., None, :] + np.sin(theta)[:, None] * t2[..., None, :]
+        edges = n[..., None, :] + mu * ring
+    return edges / np.linalg.norm(edges, axis=-1, keepdims=True)
+
+
+class Grasp:
+    """Contacts of a grasp (or of a batch of grasps) with their contact model.
+
+    Parameters
+    ----------
+    points : (..., n, d) float
+        Contact points, d in {2, 3}; a leading shape makes a batch of grasps.
+    normals : (..., n, d) float
+        Surface normals at the contacts (normalised here). For ``contact="point"`` the
+        direction the finger pushes (inward).
+    contact : {"clamp", "point"}
+        Contact model.
+    mu : float
+        Coulomb friction coefficient, >= 0.
+    cone_edges : int
+        Primitive forces per friction cone (3D), >= 3.
+    center : (d,) float, optional
+        Torque reference point; default the centroid of each grasp's contacts. Grasps made
+        by :meth:`graspopt.Part.grasp` use the part's centre of mass.
+    reference_points : (r, d) float, optional
+        Points of the object's surface (its hull vertices) used for the ``"radius"`` torque
+        scale; default the contacts themselves.
+    faces : (..., n) int, optional
+        Faces of the contacts when the grasp came from a part.
+    barycentric : (..., n, 3) float, optional
+        Barycentric coordinates of the contacts in ``faces``.
+
+    Examples
+    --------
+    >>> import graspopt as go
+    >>> g = go.Grasp([[0, 0, 0], [1, 0, 0], [0, 1, 0]], [[0, 0, 1]] * 3)
+    >>> g.n_contacts, g.dim, g.primitive_wrenches().shape
+    (3, 3, (48, 6))
+    """
+
+    def __init__(
+        self,
+        points,
+        normals,
+        contact="clamp",
+        mu=0.5,
+        cone_edges=8,
+        center=None,
+        reference_points=None,
+        faces=None,
+        barycentric=None,
+    ):
+        points = _finite_array("points", points)
+        normals = _finite_array("normals", normals)
+        if points.ndim < 2 or points.shape[-1] not in (2, 3):
+            raise ValueError(f"points: expected shape (..., n, d) with d in (2, 3), got {points.shape}")
+        if normals.shape != points.shape:
+            raise ValueError(f"normals: expected shape {points.shape} to match points, got {normals.shape}")
+        if points.shape[-2] < 2:
+            raise ValueError(f"points: a grasp needs at least 2 contacts, got {points.shape[-2]}")
+        norm = np.linalg.norm(normals, axis=-1, keepdims=True)
+        if np.any(norm < 1e-12):
+            raise ValueError("normals: contains a zero-length normal")
+        if contact not in CONTACT_MODELS:
+            raise ValueError(f"contact: expected one of {CONTACT_MODELS}, got {contact!r}")
+        mu = float(mu)
+        if not np.isfinite(mu) or mu < 0:
+            raise ValueError(f"mu: the friction coefficient must be finite and >= 0, got {mu!r}")
+        if int(cone_edges) != cone_edges or cone_edges < 3:
+            raise ValueError(f"cone_edges: expected an integer >= 3, got {cone_edges!r}")
+        d = points.shape[-1]
+        if center is not None:
+            center = _finite_array("center", center)
+            if center.shape != (d,):
+                raise ValueError(f"center: expected shape ({d},), got {center.shape}")
+        if reference_points is not None:
+            reference_points = _finite_array("reference_points", reference_points)
+            if reference_points.ndim != 2 or reference_points.shape[1] != d:
+                raise ValueError(f"reference_points: expected shape (r, {d}), got {reference_points.shape}")
+        self.points = points
+        self.normals = normals / norm
+        self.contact = contact
+        self.mu = mu
+        self.cone_edges = int(cone_edges)
+        self.center = center
+        self.reference_points = reference_points
+        self.faces = None if faces is None else np.asarray(faces, dtype=np.int64)
+        self.barycentric = None if barycentric is None else np.asarray(barycentric, dtype=float)
+
+    # -- shape --------------------------------------------------------------------------
+    @property
+    def dim(self) -> int:
+        """Spatial dimension d (2 or 3)."""
+        return self.points.shape[-1]
+
+    @property
+    def n_contacts(self) -> int:
+        """Number of contacts n per grasp."""
+        return self.points.shape[-2]
+
+    @property
+    def batch_shape(self) -> tuple:
+        """Leading batch shape (``()`` for a single grasp)."""
+        return self.points.shape[:-2]
+
+    @property
+    def wrench_dim(self) -> int:
+        """Dimension of the wrench space: 3 in 2D, 6 in 3D."""
+        return 3 if self.dim == 2 else 6
+
+    @property
+    def jaws(self) -> int:
+        """Forces per contact: 2 for a clamp, 1 for a point contact."""
+        return 2 if self.contact == "clamp" else 1
+
+    def __len__(self):
+        if not self.batch_shape:
+            raise TypeError("a single grasp has no len(); check .batch_shape")
+        return self.batch_shape[0]
+
+    def __getitem__(self, index):
+        if not self.batch_shape:
+            raise TypeError("a single grasp cannot be indexed; index a batch of grasps")
+        return self._with(
+            self.points[index],
+            self.normals[index],
+            None if self.faces is None else self.faces[index],
+            None if self.barycentric is None else self.barycentric[index],
+        )
+
+    def _with(self, points, normals, faces=None, barycentric=None):
+        return Grasp(
+            points,
+            normals,
+            contact=self.contact,
+            mu=self.mu,
+            cone_edges=self.cone_edges,
+            center=self.center,
+            reference_points=self.reference_points,
+            faces=faces,
+            barycentric=barycentric,
+        )
+
+    # -- reference frame ----------------------------------------------------------------
+    def wrench_center(self, center=None) -> np.ndarray:
+        """(..., d) float: the torque reference point of each grasp."""
+        if center is not None:
+            center = _finite_array("center", center)
+            if center.shape[-1:] != (self.dim,):
+                raise ValueError(f"center: expected shape ({self.dim},), got {center.shape}")
+            return np.broadcast_to(center, self.batch_shape + (self.dim,))
+        if self.center is not None:
+            return np.broadcast_to(self.center, self.batch_shape + (self.dim,))
+        return self.points.mean(axis=-2)
+
+    def torque_length(self, center=None, torque_scale="radius") -> np.ndarray:
+        """(...) float: the length L dividing torques.
+
+        ``"radius"`` is the largest distance from the centre to the object's surface
+        (``reference_points``) or, without them, to the contacts: unit invariant. A number
+        is used as given (``1.0`` is the paper's raw wrench).
+        """
+        if isinstance(torque_scale, str):
+            if torque_scale != "radius":
+                raise ValueError(f"torque_scale: expected 'radius' or a positive number, got {torque_scale!r}")
+            c = self.wrench_center(center)
+            if self.reference_points is not None:
+                rel = self.reference_points - c[..., None, :]
+            else:
+                rel = self.points - c[..., None, :]
+            length = np.linalg.norm(rel, axis=-1).max(axis=-1)
+            return np.where(length > 0, length, 1.0)
+        value = float(torque_scale)
+        if not np.isfinite(value) or value <= 0:
+            raise ValueError(f"torque_scale: expected 'radius' or a positive number, got {torque_scale!r}")
+        return np.full(self.batch_shape, value)
+
+    # -- forces and wrenches ------------------------------------------------------------
+    def jaw_normals(self) -> np.ndarray:
+        """(..., n, jaws, d) float: the normal direction of every jaw (``+n``, ``-n`` for clamps)."""
+        if self.contact == "clamp":
+            return np.stack([self.normals, -self.normals], axis=-2)
+        return self.normals[..., None, :]
+
+    def primitive_forces(self) -> np.ndarray:
+        """(..., n, jaws, s, d) float: unit primitive forces of every jaw's friction cone."""
+        return cone_forces(self.jaw_normals(), self.mu, self.cone_edges)
+
+    def primitive_wrenches(self, center=None, torque_scale="radius") -> np.ndarray:
+        """Wrenches of all primitive forces.
+
+        Parameters
+        ----------
+        center : (d,) float, optional
+            Torque reference; see :meth:`wrench_center`.
+        torque_scale : "radius" or float
+            See :meth:`torque_length`.
+
+        Returns
+        -------
+        wrenches : (..., n * jaws * s, w) float
+            ``w = 6`` in 3D (force, torque), 3 in 2D (fx, fy, tz).
+        """
+        forces = self.primitive_forces()
+        c = self.wrench_center(center)
+        length = self.torque_length(center, torque_scale)
+        arm = (self.points - c[..., None, :]) / length[..., None, None]
+        arm = arm[..., :, None, None, :]
+        if self.dim == 3:
+            torque = np.cross(np.broadcast_to(arm, forces.shape), forces)
+        else:
+            torque = (arm[..., 0] * forces[..., 1] - arm[..., 1] * forces[..., 0])[..., None]
+        wrenches = np.concatenate([forces, torque], axis=-1)
+        return wrenches.reshape(self.batch_shape + (-1, self.wrench_dim))
+
+    def grasp_matrix(self, center=None, torque_scale="radius") -> np.ndarray:
+        """The grasp matrix, one ``[I; skew(p - center) / L]`` block per contact.
+
+        Returns
+        -------
+        G : (..., w, d * n) float
+            ``w = 6`` in 3D, 3 in 2D.
+
+        Examples
+        --------
+        >>> import graspopt as go
+        >>> go.Grasp([[0, 0, 0], [1, 0, 0]], [[0, 0, 1]] * 2).grasp_matrix(torque_scale=1.0).shape
+        (6, 6)
+        """
+        c = self.wrench_center(center)
+        length = self.torque_length(center, torque_scale)
+        arm = (self.points - c[..., None, :]) / length[..., None, None]
+        n, d = self.n_contacts, self.dim
+        eye = np.broadcast_to(np.eye(d), self.batch_shape + (n, d, d))
+        if d == 3:
+            moment = skew(arm)
+        else:
+            moment = np.stack([-arm[..., 1], arm[..., 0]], axis=-1)[..., None, :]
+        blocks = np.concatenate([eye, moment], axis=-2)  # (..., n, w, d)
+        return np.moveaxis(blocks, -3, -2).reshape(self.batch_shape + (self.wrench_dim, n * d))
+
+    def __repr__(self):
+        batch = f" x {self.batch_shape}" if self.batch_shape else ""
+        return f"<Grasp {self.n_contacts} {self.contact} contacts in {self.dim}D{batch}, mu={self.mu}>"

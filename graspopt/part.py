@@ -1,0 +1,449 @@
+"""The grasped part: a sheet-metal surface with thickness and material.
+
+A :class:`Part` wraps a :class:`trimesh.Trimesh` *mid-surface* (or the one skin kept from a
+closed thin solid, see :mod:`graspopt.meshio`) in metres, with the sheet thickness and the
+material. It derives what every later stage needs: mass, centre of mass, the PCA frame and
+characteristic lengths of the SDQM (eq. 20 of the paper), and surface helpers that map
+(face, barycentric) coordinates to points and normals.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import cached_property
+
+import numpy as np
+import trimesh
+
+__all__ = [
+    "Material",
+    "MATERIALS",
+    "Part",
+    "DEFAULT_THICKNESS",
+    "UNITS",
+    "unit_scale",
+]
+
+#: Thickness in metres given to an open surface when none is stated (a 2 mm sheet).
+DEFAULT_THICKNESS = 2.0e-3
+
+#: Length units accepted by ``units=`` arguments, as metres per unit.
+UNITS = {"m": 1.0, "cm": 1.0e-2, "mm": 1.0e-3, "in": 0.0254, "inch": 0.0254, "ft": 0.3048}
+
+
+def unit_scale(units: str) -> float:
+    """Metres per unit of a length unit name.
+
+    Parameters
+    ----------
+    units : str
+        One of ``"m"``, ``"cm"``, ``"mm"``, ``"in"``, ``"ft"``.
+
+    Returns
+    -------
+    scale : float
+        Metres per unit.
+
+    Examples
+    --------
+    >>> unit_scale("mm")
+    0.001
+    """
+    try:
+        return UNITS[str(units).lower()]
+    except KeyError:
+        raise ValueError(f"units: unknown unit {units!r}; expected one of {sorted(UNITS)}") from None
+
+
+@dataclass(frozen=True)
+class Material:
+    """Isotropic linear-elastic material of the sheet.
+
+    Parameters
+    ----------
+    name : str
+        Name used in reports.
+    density : float
+        kg/m^3.
+    youngs_modulus : float
+        Pa.
+    poisson_ratio : float
+        Dimensionless, in (-1, 0.5).
+    yield_strength : float
+        Pa, for reporting safety against yield.
+    """
+
+    name: str
+    density: float
+    youngs_modulus: float
+    poisson_ratio: float
+    yield_strength: float = float("nan")
+
+    def __post_init__(self):
+        for field in ("density", "youngs_modulus"):
+            value = getattr(self, field)
+            if not np.isfinite(value) or value <= 0:
+                raise ValueError(f"material.{field} must be a positive finite number, got {value!r}")
+        if not -1.0 < self.poisson_ratio < 0.5:
+            raise ValueError(f"material.poisson_ratio must lie in (-1, 0.5), got {self.poisson_ratio!r}")
+
+
+#: Material presets by name.
+MATERIALS = {
+    "steel": Material("steel", 7850.0, 200.0e9, 0.30, 250.0e6),
+    "stainless": Material("stainless", 8000.0, 193.0e9, 0.29, 215.0e6),
+    "aluminium": Material("aluminium", 2700.0, 69.0e9, 0.33, 95.0e6),
+}
+MATERIALS["aluminum"] = MATERIALS["aluminium"]
+
+
+def _as_material(material) -> Material:
+    if isinstance(material, Material):
+        return material
+    if isinstance(material, str):
+        try:
+            return MATERIALS[material.lower()]
+        except KeyError:
+            raise ValueError(
+                f"material: unknown preset {material!r}; expected one of {sorted(MATERIALS)} "
+                "or a graspopt.Material"
+            ) from None
+    if isinstance(material, dict):
+        return Material(**material)
+    raise ValueError(f"material: expected a preset name or a graspopt.Material, got {type(material).__name__}")
+
+
+def _triangle_second_moments(triangles: np.ndarray, areas: np.ndarray) -> np.ndarray:
+    """Exact integral of x x^T over each triangle, shape (f, 3, 3)."""
+    vertex_sum = triangles.sum(axis=1)
+    outer = np.einsum("fvi,fvj->fij", triangles, triangles) + np.einsum("fi,fj->fij", vertex_sum, vertex_sum)
+    return outer * (areas / 12.0)[:, None, None]
+
+
+class Part:
+    """A sheet-metal part: surface mesh in metres, thickness and material.
+
+    Parameters
+    ----------
+    mesh : trimesh.Trimesh
+        The surface the clamps act on (an open mid-surface or one skin), in ``units``.
+    thickness : float, optional
+        Sheet thickness in ``units``. Default :data:`DEFAULT_THICKNESS` (in metres).
+    units : str
+        Length unit of ``mesh`` and ``thickness``; the part is stored in metres.
+    material : str or Material
+        ``"steel"``, ``"aluminium"``, ``"stainless"`` or a :class:`Material`.
+    name : str, optional
+        Name used in reports.
+    info : dict, optional
+        What the loader detected (skins, estimated thickness, repairs).
+
+    Examples
+    --------
+    >>> import trimesh, graspopt as go
+    >>> plate = trimesh.Trimesh([[0, 0, 0], [2, 0, 0], [2, 1, 0], [0, 1, 0]], [[0, 1, 2], [0, 2, 3]])
+    >>> part = go.Part(plate, thickness=0.002)
+    >>> part.lengths
+    array([2.   , 1.   , 0.002])
+    >>> round(part.mass, 2)   # 2 m^2 of 2 mm steel
+    31.4
+    """
+
+    def __init__(self, mesh, thickness=None, units="m", material="steel", name=None, info=None):
+        if not isinstance(mesh, trimesh.Trimesh):
+            raise ValueError(f"mesh: expected a trimesh.Trimesh, got {type(mesh).__name__}")
+        scale = unit_scale(units)
+        vertices = np.asarray(mesh.vertices, dtype=float)
+        faces = np.asarray(mesh.faces, dtype=np.int64)
+        if len(faces) == 0 or len(vertices) < 3:
+            raise ValueError("mesh: the mesh is empty (no faces)")
+        if not np.all(np.isfinite(vertices)):
+            raise ValueError("mesh: vertices contain NaN or infinite coordinates")
+        if thickness is None:
+            thickness_m = DEFAULT_THICKNESS
+        else:
+            thickness = float(thickness)
+            if not np.isfinite(thickness) or thickness <= 0:
+                raise ValueError(f"thickness must be a positive finite number, got {thickness!r}")
+            thickness_m = thickness * scale
+        self.mesh = trimesh.Trimesh(vertices * scale, faces, process=False)
+        if np.any(self.mesh.area_faces <= 0):
+            raise ValueError("mesh: contains zero-area (degenerate) faces; load it with Part.from_file to repair")
+        self.thickness = thickness_m
+        self.material = _as_material(material)
+        self.name = name or "part"
+        self.info = dict(info or {})
+
+    # -- construction -------------------------------------------------------------------
+    @classmethod
+    def from_file(cls, path, thickness=None, units="m", material="steel", body="single", max_faces=None, name=None):
+        """Load a part from a mesh file (STL, OBJ, PLY, OFF, GLB).
+
+        Closed thin solids (two skins and a rim, as CAD exports of sheet metal are) are
+        detected: the thickness is estimated and one skin is kept. See
+        :func:`graspopt.meshio.load_mesh` for the validation and repairs done.
+
+        Parameters
+        ----------
+        path : str or os.PathLike
+            The mesh file.
+        thickness : float, optional
+            Sheet thickness in ``units``; overrides the estimate of a thin solid.
+        units : str
+            Length unit of the file (``"m"``, ``"mm"``, ``"cm"``, ``"in"``).
+        material : str or Material
+            Material preset or object.
+        body : {"single", "largest"}
+            ``"single"`` refuses files with several disconnected bodies; ``"largest"`` keeps
+            the largest one.
+        max_faces : int, optional
+            Refuse meshes with more faces (default :data:`graspopt.meshio.MAX_FACES`).
+        name : str, optional
+            Defaults to the file's stem.
+
+        Returns
+        -------
+        part : Part
+        """
+        from . import meshio
+
+        loaded = meshio.load_mesh(path, units=units, thickness=thickness, body=body, max_faces=max_faces)
+        return cls(
+            loaded.mesh,
+            thickness=loaded.thickness,
+            units="m",
+            material=material,
+            name=name or loaded.name,
+            info=loaded.info,
+        )
+
+    # -- mass properties ----------------------------------------------------------------
+    @property
+    def area(self) -> float:
+        """Surface area in m^2."""
+        return float(self.mesh.area)
+
+    @property
+    def mass(self) -> float:
+        """Mass in kg (area x thickness x density)."""
+        return self.area * self.thickness * self.material.density
+
+    @cached_property
+    def center_mass(self) -> np.ndarray:
+        """(3,) float: area-weighted centroid of the surface, m."""
+        areas = self.mesh.area_faces
+        return (self.mesh.triangles_center * areas[:, None]).sum(axis=0) / areas.sum()
+
+    @cached_property
+    def frame(self) -> np.ndarray:
+        """(3, 3) float: principal axes of the area-weighted surface, as rows, by decreasing spread."""
+        areas = self.mesh.area_faces
+        moments = _triangle_second_moments(self.mesh.triangles - self.center_mass, areas).sum(axis=0)
+        eigenvalues, eigenvectors = np.linalg.eigh(moments / areas.sum())
+        axes = eigenvectors[:, ::-1].T
+        if np.linalg.det(axes) < 0:
+            axes[2] *= -1.0
+        return axes
+
+    @cached_property
+    def lengths(self) -> np.ndarray:
+        """(3,) float: characteristic lengths b, descending: PCA-box extents floored at thickness, m."""
+        local = (self.mesh.vertices - self.center_mass) @ self.frame.T
+        extents = local.max(axis=0) - local.min(axis=0)
+        return np.sort(np.maximum(extents, self.thickness))[::-1]
+
+    @cached_property
+    def radius(self) -> float:
+        """Largest distance from ``center_mass`` to the surface, m (the torque scale)."""
+        return float(np.linalg.norm(self.mesh.vertices - self.center_mass, axis=1).max())
+
+    @cached_property
+    def hull_vertices(self) -> np.ndarray:
+        """(h, 3) float: vertices of the part's convex hull (enough to find radii about any centre)."""
+        try:
+            return np.asarray(self.mesh.convex_hull.vertices)
+        except Exception:  # flat or degenerate hull: every vertex is still a valid support point
+            return np.asarray(self.mesh.vertices)
+
+    # -- surface helpers ----------------------------------------------------------------
+    @property
+    def face_centroids(self) -> np.ndarray:
+        """(f, 3) float: centroids of the faces, m."""
+        return self.mesh.triangles_center
+
+    @property
+    def face_normals(self) -> np.ndarray:
+        """(f, 3) float: unit normals of the faces."""
+        return self.mesh.face_normals
+
+    def point_at(self, faces, barycentric) -> np.ndarray:
+        """Points on the surface from (face, barycentric) coordinates.
+
+        Parameters
+        ----------
+        faces : (...,) int
+            Face indices.
+        barycentric : (..., 3) float
+            Barycentric coordinates in each face (non-negative, summing to one).
+
+        Returns
+        -------
+        points : (..., 3) float
+
+        Examples
+        --------
+        >>> import trimesh, graspopt as go
+        >>> part = go.Part(trimesh.Trimesh([[0, 0, 0], [1, 0, 0], [0, 1, 0]], [[0, 1, 2]]))
+        >>> part.point_at(0, [1/3, 1/3, 1/3]).round(3)
+        array([0.333, 0.333, 0.   ])
+        """
+        faces = np.asarray(faces, dtype=np.int64)
+        barycentric = np.asarray(barycentric, dtype=float)
+        if barycentric.shape[-1:] != (3,) or barycentric.shape[:-1] != faces.shape:
+            raise ValueError(
+                f"barycentric: expected shape {faces.shape + (3,)} to match faces, got {barycentric.shape}"
+            )
+        if np.any(faces < 0) or np.any(faces >= len(self.mesh.faces)):
+            raise ValueError(f"faces: indices must lie in [0, {len(self.mesh.faces)})")
+        return np.einsum("...v,...vi->...i", barycentric, self.mesh.triangles[faces])
+
+    def normal_at(self, faces) -> np.ndarray:
+        """(..., 3) float: unit surface normals of the given faces."""
+        return self.mesh.face_normals[np.asarray(faces, dtype=np.int64)]
+
+    def sample_surface(self, count, seed=None):
+        """Area-uniform random points on the surface.
+
+        Parameters
+        ----------
+        count : int or tuple of int
+            Shape of the sample.
+        seed : int or numpy.random.Generator, optional
+
+        Returns
+        -------
+        faces : (count...) int
+        barycentric : (count..., 3) float
+        """
+        rng = np.random.default_rng(seed)
+        shape = (count,) if np.isscalar(count) else tuple(count)
+        cumulative = np.cumsum(self.mesh.area_faces)
+        faces = np.searchsorted(cumulative, rng.random(shape) * cumulative[-1], side="right")
+        faces = np.minimum(faces, len(cumulative) - 1)
+        u, v = rng.random(shape), rng.random(shape)
+        flip = u + v > 1.0
+        u, v = np.where(flip, 1.0 - u, u), np.where(flip, 1.0 - v, v)
+        return faces, np.stack([1.0 - u - v, u, v], axis=-1)
+
+    @cached_property
+    def free_edges(self) -> np.ndarray:
+        """(e, 2) int: vertex pairs of the boundary edges (edges used by exactly one face)."""
+        edges = self.mesh.edges_sorted
+        unique, counts = np.unique(edges, axis=0, return_counts=True)
+        return unique[counts == 1]
+
+    @cached_property
+    def free_edge_segments(self) -> np.ndarray:
+        """(e, 2, 3) float: end points of the boundary edges, m."""
+        return self.mesh.vertices[self.free_edges]
+
+    def edge_distance(self, points, return_direction=False):
+        """Distance from points to the nearest free (boundary) edge.
+
+        Parameters
+        ----------
+        points : (..., 3) float
+            Points, normally on the surface, m.
+        return_direction : bool
+            Also return the unit vector from the nearest edge point to each point (the
+            inward approach direction of a clamp sliding in from that edge).
+
+        Returns
+        -------
+        distance : (...) float
+            ``inf`` for a closed surface with no free edge.
+        direction : (..., 3) float, optional
+
+        Examples
+        --------
+        >>> import trimesh, graspopt as go
+        >>> plate = trimesh.Trimesh([[0, 0, 0], [2, 0, 0], [2, 1, 0], [0, 1, 0]], [[0, 1, 2], [0, 2, 3]])
+        >>> go.Part(plate).edge_distance([[1.0, 0.3, 0.0]])
+        array([0.3])
+        """
+        points = np.asarray(points, dtype=float)
+        if points.shape[-1:] != (3,):
+            raise ValueError(f"points: expected shape (..., 3), got {points.shape}")
+        flat = points.reshape(-1, 3)
+        segments = self.free_edge_segments
+        if len(segments) == 0:
+            distance = np.full(len(flat), np.inf)
+            direction = np.zeros_like(flat)
+        else:
+            distance = np.empty(len(flat))
+            direction = np.empty_like(flat)
+            start, delta = segments[:, 0], segments[:, 1] - segments[:, 0]
+            length_sq = np.maximum((delta**2).sum(axis=1), 1e-300)
+            chunk = max(1, 2_000_000 // len(segments))
+            for lo in range(0, len(flat), chunk):
+                block = flat[lo : lo + chunk]
+                rel = block[:, None, :] - start[None]
+                t = np.clip((rel * delta[None]).sum(axis=2) / length_sq, 0.0, 1.0)
+                offset = rel - t[..., None] * delta[None]
+                dist_sq = (offset**2).sum(axis=2)
+                nearest = dist_sq.argmin(axis=1)
+                rows = np.arange(len(block))
+                distance[lo : lo + chunk] = np.sqrt(dist_sq[rows, nearest])
+                best = offset[rows, nearest]
+                norm = np.linalg.norm(best, axis=1, keepdims=True)
+                direction[lo : lo + chunk] = np.where(norm > 0, best / np.where(norm > 0, norm, 1.0), 0.0)
+        distance = distance.reshape(points.shape[:-1])
+        if return_direction:
+            return distance, direction.reshape(points.shape)
+        return distance
+
+    # -- grasps -------------------------------------------------------------------------
+    def grasp(self, faces, barycentric=None, contact="clamp", mu=0.5, cone_edges=8):
+        """A :class:`graspopt.Grasp` at (face, barycentric) coordinates of this part.
+
+        Parameters
+        ----------
+        faces : (..., n) int
+            Face of each contact (a leading batch shape gives a batch of grasps).
+        barycentric : (..., n, 3) float, optional
+            Defaults to the face centroids.
+        contact, mu, cone_edges
+            As for :class:`graspopt.Grasp`.
+
+        Returns
+        -------
+        grasp : Grasp
+            With ``center`` at the centre of mass and the part's hull as torque reference.
+        """
+        from .grasp import Grasp
+
+        faces = np.asarray(faces, dtype=np.int64)
+        if barycentric is None:
+            barycentric = np.full(faces.shape + (3,), 1.0 / 3.0)
+        points = self.point_at(faces, barycentric)
+        normals = self.normal_at(faces)
+        if contact == "point":
+            normals = -normals
+        return Grasp(
+            points,
+            normals,
+            contact=contact,
+            mu=mu,
+            cone_edges=cone_edges,
+            center=self.center_mass,
+            reference_points=self.hull_vertices,
+            faces=faces,
+            barycentric=np.asarray(barycentric, dtype=float),
+        )
+
+    def __repr__(self):
+        b = ", ".join(f"{x:.4g}" for x in self.lengths)
+        return (
+            f"<Part {self.name!r}: {len(self.mesh.faces)} faces, lengths=({b}) m, "
+            f"t={self.thickness * 1e3:.3g} mm, {self.material.name}, {self.mass:.4g} kg>"
+        )
