@@ -1,0 +1,769 @@
+"""Clamp forces: the minimal closing forces that hold a part, and the load margin of a setting.
+
+The paper proves clamp grasps force closure (Theorem 3) and leaves "the minimal forces required
+by the clamps to counter-balance external forces" to future work (Section 6). This module
+answers it with exact second-order cone programs.
+
+The model
+---------
+Clamp ``i`` at ``p_i`` with unit normal ``n_i`` has two jaws, pushing along ``+n_i`` and
+``-n_i`` (a point contact has one jaw, along its normal). For every load case ``k``, each jaw
+applies a force ``f`` with normal part ``f_n = f . n_jaw`` and tangential part ``f_t`` in the
+exact Coulomb cone ``||f_t|| <= mu f_n`` (no linearisation), the normal part bounded by the
+clamp's closing force, ``f_n <= c_i`` (the same ``c`` for all load cases), and
+
+    sum over jaws of (f, (p - center) x f)  +  load_k  =  0,
+
+i.e. the jaw forces *balance* the load: a load is the external wrench acting on the part
+(its weight is ``(0, 0, -m g, 0, 0, 0)`` about the centre of mass), in N and N m about
+``center``. Torques are physical (no torque scale). Over ``c >= 0`` (and ``c <= max_force``)
+the program minimises ``sum c_i^2`` (``"l2"``, default), ``sum c_i`` (``"sum"``) or one
+common setting ``c_i = c`` for all clamps (``"max"``, as pneumatic clamps sharing a line
+pressure).
+
+Solving
+-------
+The fast path assembles the conic program with numpy and :mod:`scipy.sparse` and calls
+``clarabel.DefaultSolver`` directly; the sparsity structure depends only on the number of
+contacts, jaws and load cases, so it is built once per call and a batch of grasps only
+refills the values. Loads and lengths are scaled internally so that the solver sees numbers
+of order one whatever the units and size of the part. ``backend="cvxpy"`` solves the same
+program written independently in cvxpy (world-frame jaw forces, the grasp matrix of
+:meth:`graspopt.Grasp.grasp_matrix`, the Clarabel solver): the reference formulation.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import lru_cache
+
+import numpy as np
+import scipy.sparse as sp
+
+__all__ = [
+    "GRAVITY",
+    "FORCE_OBJECTIVES",
+    "ForceResult",
+    "gravity_loads",
+    "point_load",
+    "clamp_forces",
+    "load_margin",
+]
+
+#: Standard gravity, m/s^2.
+GRAVITY = 9.80665
+
+#: Objectives of :func:`clamp_forces`.
+FORCE_OBJECTIVES = ("l2", "sum", "max")
+
+_BACKENDS = ("clarabel", "cvxpy")
+
+
+@dataclass(frozen=True)
+class ForceResult:
+    """Closing forces of a grasp (or of a batch of grasps) and the jaw forces that hold it.
+
+    For a batch of grasps every field gains the grasp's batch shape in front.
+
+    Attributes
+    ----------
+    status : str or (...) str
+        ``"optimal"``, ``"optimal_inaccurate"``, ``"infeasible"``,
+        ``"infeasible_inaccurate"`` or ``"solver_error"``.
+    closing : (n,) float
+        Closing force ``c_i`` of every clamp, N; NaN unless a solution was found.
+    jaw_forces : (k, n, jaws, d) float
+        Force of every jaw for every load case, N, in world coordinates
+        (jaw 0 pushes along ``+normal``, jaw 1 along ``-normal``).
+    objective : float
+        ``sum c^2`` (N^2) for ``"l2"``, ``sum c`` (N) for ``"sum"``, ``c`` (N) for ``"max"``;
+        ``inf`` when infeasible.
+    residual : float
+        Worst equilibrium error of the returned forces over the load cases, relative to the
+        largest load: ``max_k ||e_k|| / max_k ||load_k||`` where wrenches are measured as
+        ``(force, torque / L)`` with ``L`` the largest distance from the centre to a contact.
+    message : str
+        What happened, naming the load cases that cannot be held when infeasible.
+    """
+
+    status: object
+    closing: np.ndarray
+    jaw_forces: np.ndarray
+    objective: object
+    residual: object
+    message: object
+
+    @property
+    def ok(self):
+        """bool or (...) bool: whether a solution (accurate or not) was found."""
+        return np.char.startswith(np.asarray(self.status, dtype=str), "optimal")[()]
+
+
+# -- loads -------------------------------------------------------------------------------------
+
+
+def _finite(name, value):
+    try:
+        array = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name}: expected an array of numbers") from None
+    if not np.all(np.isfinite(array)):
+        raise ValueError(f"{name}: contains NaN or infinite values")
+    return array
+
+
+def _moment(arm, force):
+    """Torque of ``force`` at ``arm``: (..., 3) in 3D, (..., 1) in 2D."""
+    if arm.shape[-1] == 3:
+        return np.cross(arm, force)
+    return (arm[..., 0] * force[..., 1] - arm[..., 1] * force[..., 0])[..., None]
+
+
+def gravity_loads(part, factor=1.0, center=None) -> np.ndarray:
+    """The part's weight along each coordinate direction, as six load cases.
+
+    Parameters
+    ----------
+    part : Part
+        The part; its ``mass`` and ``center_mass`` are used.
+    factor : float
+        Multiplies the weight (e.g. ``2.0`` for a 2 g acceleration of the fixture).
+    center : (3,) float, optional
+        Torque reference of the wrenches; default ``part.center_mass`` (torques are then zero).
+
+    Returns
+    -------
+    loads : (6, 6) float
+        Rows: weight ``m g factor`` along +x, -x, +y, -y, +z, -z, as wrenches
+        ``(force, torque)`` in N and N m about ``center``.
+
+    Examples
+    --------
+    >>> import trimesh, graspopt as go
+    >>> plate = trimesh.Trimesh([[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0]], [[0, 1, 2], [0, 2, 3]])
+    >>> go.gravity_loads(go.Part(plate, thickness=0.001))[5].round(2)   # 7.85 kg of steel, down
+    array([  0.  ,   0.  , -76.98,   0.  ,   0.  ,   0.  ])
+    """
+    factor = float(_finite("factor", factor))
+    weight = part.mass * GRAVITY * factor
+    forces = np.repeat(np.eye(3), 2, axis=0) * np.tile([1.0, -1.0], 3)[:, None] * weight
+    cm = np.asarray(part.center_mass, dtype=float)
+    reference = cm if center is None else _finite("center", center)
+    if reference.shape != (3,):
+        raise ValueError(f"center: expected shape (3,), got {reference.shape}")
+    return np.concatenate([forces, _moment(np.broadcast_to(cm - reference, forces.shape), forces)], axis=1)
+
+
+def point_load(force, point, center, torque=None) -> np.ndarray:
+    """The wrench of a force applied at a point (a process load: a drill, a weld gun, a hose).
+
+    Parameters
+    ----------
+    force : (..., d) float
+        Force acting on the part, N, d in {2, 3}.
+    point : (..., d) float
+        Where it acts, m (broadcast against ``force``).
+    center : (d,) float
+        Torque reference: use the grasp's centre (``grasp.wrench_center()``, the part's
+        centre of mass for grasps made by :meth:`graspopt.Part.grasp`).
+    torque : (..., 3) float or (...,) float in 2D, optional
+        A pure couple added to the load, N m.
+
+    Returns
+    -------
+    load : (..., 6) float or (..., 3) in 2D
+        ``(force, (point - center) x force + torque)``. Add it to :func:`gravity_loads` to
+        combine a process load with every weight case, or stack several as load cases.
+
+    Examples
+    --------
+    >>> point_load([0.0, 0.0, -10.0], [0.5, 0.0, 0.0], center=[0.0, 0.0, 0.0])
+    array([  0.,   0., -10.,   0.,   5.,   0.])
+    """
+    force = _finite("force", force)
+    point = _finite("point", point)
+    center = _finite("center", center)
+    d = force.shape[-1] if force.ndim else 0
+    if d not in (2, 3):
+        raise ValueError(f"force: expected shape (..., d) with d in (2, 3), got {force.shape}")
+    if point.shape[-1:] != (d,):
+        raise ValueError(f"point: expected shape (..., {d}) to match force, got {point.shape}")
+    if center.shape != (d,):
+        raise ValueError(f"center: expected shape ({d},), got {center.shape}")
+    try:
+        force, arm = np.broadcast_arrays(force, point - center)
+    except ValueError:
+        raise ValueError(f"point: shape {point.shape} does not broadcast against force {force.shape}") from None
+    moment = _moment(arm, force)
+    if torque is not None:
+        torque = _finite("torque", torque)
+        if d == 2:
+            torque = torque[..., None]
+        try:
+            moment = moment + torque
+        except ValueError:
+            raise ValueError(f"torque: shape does not broadcast against the moment {moment.shape}") from None
+        force = np.broadcast_to(force, moment.shape[:-1] + (d,))
+    return np.concatenate([force, moment], axis=-1)
+
+
+# -- geometry of the jaws ----------------------------------------------------------------------
+
+
+def _tangents(normals):
+    """(..., d - 1, d) orthonormal tangent basis of each normal (the cone rule of DESIGN.md)."""
+    if normals.shape[-1] == 2:
+        return np.stack([-normals[..., 1], normals[..., 0]], axis=-1)[..., None, :]
+    axis = np.argmin(np.abs(normals), axis=-1)
+    t1 = np.cross(normals, np.eye(3)[axis])
+    t1 /= np.linalg.norm(t1, axis=-1, keepdims=True)
+    return np.stack([t1, np.cross(normals, t1)], axis=-2)
+
+
+def _jaw_frames(grasp, frictional):
+    """(..., n, jaws, D, d): per jaw its normal then (if frictional) its tangent directions."""
+    normal = grasp.jaw_normals()[..., None, :]  # (..., n, J, 1, d)
+    if not frictional:
+        return normal
+    tangents = np.broadcast_to(_tangents(grasp.normals)[..., None, :, :], normal.shape[:-2] + (grasp.dim - 1, grasp.dim))
+    return np.concatenate([normal, tangents], axis=-2)
+
+
+def _jaw_wrenches(frames, arm):
+    """(..., n, J, D, w): wrench of every unit jaw direction, arms (..., n, d)."""
+    arm = np.broadcast_to(arm[..., :, None, None, :], frames.shape)
+    return np.concatenate([frames, _moment(arm, frames)], axis=-1)
+
+
+def _wrench_norm(wrenches, length):
+    """Norm of (force, torque / length) of wrenches (..., k, w), lengths (...,)."""
+    d = 3 if wrenches.shape[-1] == 6 else 2
+    scaled = np.concatenate([wrenches[..., :d], wrenches[..., d:] / length[..., None, None]], axis=-1)
+    return np.linalg.norm(scaled, axis=-1)
+
+
+# -- the conic program: structure built once, values per grasp ---------------------------------
+
+
+class _Program:
+    """Sparsity structure of the clamp-force (or load-margin) program for fixed sizes.
+
+    Variables: ``nc`` closing variables (``n`` clamps, one common setting for ``"max"``, the
+    margin ``t`` in margin mode), then ``D`` local coordinates ``(f_n, f_t...)`` for every
+    (load case, contact, jaw). Rows, in Clarabel's cone order: ``w k`` equilibrium rows
+    (zero cone), ``f_n <= c`` rows, then ``c <= max_force`` or ``t >= 0`` rows (nonnegative
+    cone), then one friction cone per jaw (second-order cones of size ``D``; a frictionless
+    jaw has ``D = 1`` and its cone is ``f_n >= 0``).
+    """
+
+    def __init__(self, n, jaws, k, d, frictional, mode, bounded):
+        import clarabel
+
+        w = 6 if d == 3 else 3
+        D = d if frictional else 1
+        J = jaws
+        nj = k * n * J
+        if mode == "margin":
+            nc = 1
+        else:
+            nc = 1 if mode == "max" else n
+        self.sizes = (n, J, k, d, D, w, nc)
+        self.n_var = nc + nj * D
+        jaw_col = nc + D * np.arange(nj).reshape(k, n, J)  # column of f_n of each jaw
+
+        # equilibrium: row k*w + r, column jaw_col[k,i,j] + a; values from the geometry
+        kk, rr, ii, jj, aa = np.meshgrid(*map(np.arange, (k, w, n, J, D)), indexing="ij")
+        rows = [(kk * w + rr).ravel()]
+        cols = [(jaw_col[kk, ii, jj] + aa).ravel()]
+        n_eq = k * w
+        if mode == "margin":
+            rows.append(np.arange(n_eq))
+            cols.append(np.zeros(n_eq, dtype=int))
+        self.n_geometry = sum(len(r) for r in rows)
+        # f_n - c <= 0 (closing) or f_n <= c (margin: c is data)
+        bound_row = n_eq + np.arange(nj)
+        fn_col = jaw_col.ravel()
+        rows.append(bound_row)
+        cols.append(fn_col)
+        constants = [np.ones(nj)]
+        if mode != "margin":
+            clamp = np.broadcast_to(np.arange(n)[None, :, None], (k, n, J)).ravel()
+            rows.append(bound_row)
+            cols.append(np.zeros(nj, dtype=int) if mode == "max" else clamp)
+            constants.append(-np.ones(nj))
+        row = n_eq + nj
+        extra = 0
+        if mode == "margin":  # t >= 0
+            rows.append(np.array([row]))
+            cols.append(np.array([0]))
+            constants.append(-np.ones(1))
+            extra = 1
+        elif bounded:  # c <= max_force
+            rows.append(row + np.arange(nc))
+            cols.append(np.arange(nc))
+            constants.append(np.ones(nc))
+            extra = nc
+        row += extra
+        # friction cones: s = (mu f_n, f_t) = -A x  (mu is filled per call)
+        cone_rows = row + np.arange(nj * D)
+        rows.append(cone_rows)
+        cols.append((fn_col[:, None] + np.arange(D)).ravel())
+        self.n_rows = row + nj * D
+
+        rows = np.concatenate(rows)
+        cols = np.concatenate(cols)
+        order = np.lexsort((rows, cols))  # CSC order: by column, then row
+        self.perm = order
+        self.indices = rows[order].astype(np.int64)
+        self.indptr = np.searchsorted(cols[order], np.arange(self.n_var + 1)).astype(np.int64)
+        self.constants = np.concatenate(constants)
+        self.nnz = len(rows)
+        self.frictional = frictional
+        self.jaw_col = jaw_col
+        if frictional:
+            self.cones = [clarabel.ZeroConeT(n_eq), clarabel.NonnegativeConeT(nj + extra)] + [
+                clarabel.SecondOrderConeT(D)
+            ] * nj
+        else:
+            self.cones = [clarabel.ZeroConeT(n_eq), clarabel.NonnegativeConeT(self.n_rows - n_eq)]
+        self.bound_rows = slice(n_eq, n_eq + nj)
+        self.extra_rows = slice(n_eq + nj, n_eq + nj + extra)
+
+    def values(self, geometry, mu):
+        """CSC data (m, nnz) from the geometry entries (m, n_geometry)."""
+        m = len(geometry)
+        data = np.empty((m, self.nnz))
+        data[:, : self.n_geometry] = geometry
+        n_const = len(self.constants)
+        data[:, self.n_geometry : self.n_geometry + n_const] = self.constants
+        n, J, k, d, D, w, nc = self.sizes
+        cone = np.full(D, -1.0)
+        cone[0] = -mu if self.frictional else -1.0
+        data[:, self.n_geometry + n_const :] = np.tile(cone, k * n * J)
+        return data[:, self.perm]
+
+    def matrix(self, data):
+        return sp.csc_matrix((data, self.indices, self.indptr), shape=(self.n_rows, self.n_var))
+
+
+@lru_cache(maxsize=64)
+def _program(n, jaws, k, d, frictional, mode, bounded):
+    return _Program(n, jaws, k, d, frictional, mode, bounded)
+
+
+def _settings():
+    import clarabel
+
+    settings = clarabel.DefaultSettings()
+    settings.verbose = False
+    settings.presolve_enable = False
+    return settings
+
+
+_CLARABEL_STATUS = {
+    "Solved": "optimal",
+    "AlmostSolved": "optimal_inaccurate",
+    "PrimalInfeasible": "infeasible",
+    "AlmostPrimalInfeasible": "infeasible_inaccurate",
+}
+
+
+def _status_name(status):
+    return str(status).split(".")[-1]
+
+
+# -- validation --------------------------------------------------------------------------------
+
+
+def _check_grasp(grasp):
+    from .grasp import Grasp
+
+    if not isinstance(grasp, Grasp):
+        raise ValueError(f"grasp: expected a graspopt.Grasp, got {type(grasp).__name__}")
+
+
+def _check_loads(loads, grasp):
+    loads = _finite("loads", loads)
+    w = grasp.wrench_dim
+    if loads.ndim == 1:
+        loads = loads[None]
+    if loads.ndim != 2 or loads.shape[1] != w or loads.shape[0] == 0:
+        raise ValueError(f"loads: expected shape ({w},) or (k, {w}) wrenches for a {grasp.dim}D grasp, got {loads.shape}")
+    return loads
+
+
+def _scales(grasp, loads, center):
+    """Flattened geometry and the internal length and force scales of every grasp."""
+    m = int(np.prod(grasp.batch_shape, dtype=int))
+    n, d = grasp.n_contacts, grasp.dim
+    c = grasp.wrench_center(center).reshape(m, d)
+    arm = grasp.points.reshape(m, n, d) - c[:, None, :]
+    length = np.linalg.norm(arm, axis=-1).max(axis=-1)
+    length = np.where(length > 0, length, 1.0)
+    load_norm = _wrench_norm(np.broadcast_to(loads, (m,) + loads.shape), length)  # (m, k)
+    force = load_norm.max(axis=-1)
+    return m, arm, length, force, load_norm
+
+
+def _flat_grasp(grasp, m):
+    from .grasp import Grasp
+
+    if grasp.batch_shape == (m,):
+        return grasp
+    n, d = grasp.n_contacts, grasp.dim
+    return Grasp(
+        grasp.points.reshape(m, n, d),
+        grasp.normals.reshape(m, n, d),
+        contact=grasp.contact,
+        mu=grasp.mu,
+        cone_edges=grasp.cone_edges,
+        center=grasp.center,
+        reference_points=grasp.reference_points,
+    )
+
+
+def _unflatten(value, batch_shape):
+    value = np.asarray(value)
+    if batch_shape:
+        return value.reshape(batch_shape + value.shape[1:])
+    first = value[0]
+    return first.item() if first.ndim == 0 else first
+
+
+# -- clamp forces ------------------------------------------------------------------------------
+
+
+def clamp_forces(grasp, loads, objective="l2", max_force=None, center=None, backend="clarabel") -> ForceResult:
+    """Minimal closing forces of the clamps that hold every load case.
+
+    Parameters
+    ----------
+    grasp : Grasp
+        Clamp (or point-contact) grasp, in 2D or 3D; a batch of grasps (``points`` of shape
+        ``(m, n, d)``) is solved together and gives a batched result.
+    loads : (k, 6) float or (6,) float
+        External wrenches acting on the part, ``(force, torque)`` in N and N m about
+        ``center`` (``(fx, fy, tz)`` in 2D); see :func:`gravity_loads` and :func:`point_load`.
+        The jaw forces balance them: ``sum of jaw wrenches + load = 0``.
+    objective : {"l2", "sum", "max"}
+        Minimise ``sum c_i^2`` (a QP; the closing forces are unique), ``sum c_i``, or one
+        common setting for all clamps.
+    max_force : float, optional
+        Rating of the clamps, N: every ``c_i <= max_force``.
+    center : (d,) float, optional
+        Torque reference of ``loads``; default ``grasp.wrench_center()`` (the part's centre of
+        mass for grasps made by :meth:`graspopt.Part.grasp`, else the contacts' centroid).
+    backend : {"clarabel", "cvxpy"}
+        ``"clarabel"``: the direct fast path. ``"cvxpy"``: the reference formulation in cvxpy
+        (one model per grasp, slow).
+
+    Returns
+    -------
+    result : ForceResult
+        ``status`` is ``"infeasible"`` (with NaN forces and a message naming the load cases)
+        when no closing forces can hold the loads: two clamps against a torque about the
+        line through them, ``max_force`` too low, point contacts pushing the wrong way.
+
+    Examples
+    --------
+    Three clamps on an equilateral triangle around the centre of a 1 m plate, weight 100 N
+    in the plate's plane: each clamp has two jaws of friction ``mu c``, so ``c = W / (2 mu n)``.
+
+    >>> import numpy as np, graspopt as go
+    >>> angle = 2 * np.pi * np.arange(3) / 3
+    >>> points = np.stack([np.cos(angle), np.sin(angle), 0 * angle], axis=1)
+    >>> grasp = go.Grasp(points, [[0, 0, 1]] * 3, mu=0.5, center=[0, 0, 0])
+    >>> result = go.clamp_forces(grasp, [100.0, 0, 0, 0, 0, 0])
+    >>> result.status, result.closing.round(3)
+    ('optimal', array([33.333, 33.333, 33.333]))
+    >>> result.jaw_forces.shape   # (load cases, clamps, jaws, xyz)
+    (1, 3, 2, 3)
+    """
+    _check_grasp(grasp)
+    loads = _check_loads(loads, grasp)
+    if objective not in FORCE_OBJECTIVES:
+        raise ValueError(f"objective: expected one of {FORCE_OBJECTIVES}, got {objective!r}")
+    if max_force is not None:
+        max_force = float(_finite("max_force", max_force))
+        if max_force < 0:
+            raise ValueError(f"max_force: expected a force >= 0 in N, got {max_force!r}")
+    if backend not in _BACKENDS:
+        raise ValueError(f"backend: expected one of {_BACKENDS}, got {backend!r}")
+    m, arm, length, force, load_norm = _scales(grasp, loads, center)
+    flat = _flat_grasp(grasp, m)
+    if backend == "cvxpy":
+        solved = [_cvxpy_closing(flat[i], loads, objective, max_force, center) for i in range(m)]
+        status, closing, jaw_forces, message = (np.array(v) for v in zip(*solved))
+    else:
+        status, closing, jaw_forces, message = _clarabel_closing(flat, loads, objective, max_force, arm, length, force)
+    ok = np.char.startswith(status, "optimal")
+    if objective == "l2":
+        value = (closing**2).sum(axis=-1)
+    elif objective == "sum":
+        value = closing.sum(axis=-1)
+    else:
+        value = closing.max(axis=-1)
+    value = np.where(ok, value, np.inf)
+    residual = _residual(flat, jaw_forces, loads, arm, length, load_norm)
+    batch = grasp.batch_shape
+    return ForceResult(
+        status=_unflatten(status, batch),
+        closing=_unflatten(closing, batch),
+        jaw_forces=_unflatten(jaw_forces, batch),
+        objective=_unflatten(value, batch),
+        residual=_unflatten(residual, batch),
+        message=_unflatten(message, batch),
+    )
+
+
+def _residual(grasp, jaw_forces, loads, arm, length, load_norm):
+    """Relative equilibrium error of world-frame jaw forces (m, k, n, J, d)."""
+    forces = jaw_forces.sum(axis=-2)  # per contact (m, k, n, d)
+    moments = _moment(arm[:, None], forces)
+    error = np.concatenate([forces.sum(axis=-2), moments.sum(axis=-2)], axis=-1) + loads
+    worst = _wrench_norm(error, length).max(axis=-1)
+    scale = load_norm.max(axis=-1)
+    return worst / np.where(scale > 0, scale, 1.0)
+
+
+def _solve_all(program, data, b, q, P):
+    """Solve one Clarabel program per grasp; same structure, new values."""
+    import clarabel
+
+    settings = _settings()
+    m = len(data)
+    x = np.full((m, program.n_var), np.nan)
+    z = np.zeros((m, program.n_rows))
+    names = []
+    for g in range(m):
+        solver = clarabel.DefaultSolver(P, q, program.matrix(data[g]), b[g], program.cones, settings)
+        solution = solver.solve()
+        names.append(_status_name(solution.status))
+        x[g] = solution.x
+        z[g] = solution.z
+    return names, x, z
+
+
+def _clarabel_closing(grasp, loads, objective, max_force, arm, length, force):
+    m, n, d, J = len(arm), grasp.n_contacts, grasp.dim, grasp.jaws
+    k = len(loads)
+    frictional = grasp.mu > 0
+    mode = "max" if objective == "max" else "closing"
+    program = _program(n, J, k, d, frictional, mode, max_force is not None)
+    _, _, _, _, D, w, nc = program.sizes
+    force = np.where(force > 0, force, 1.0)
+
+    frames = _jaw_frames(grasp, frictional)  # (m, n, J, D, d)
+    unit = _jaw_wrenches(frames, arm / length[:, None, None])  # (m, n, J, D, w)
+    geometry = np.broadcast_to(np.moveaxis(unit, -1, 1)[:, None], (m, k, w, n, J, D)).reshape(m, -1)
+    data = program.values(geometry, grasp.mu)
+
+    scaled = np.concatenate(
+        [loads[None, :, :d] / force[:, None, None], loads[None, :, d:] / (force * length)[:, None, None]], axis=-1
+    )
+    b = np.zeros((m, program.n_rows))
+    b[:, : k * w] = -scaled.reshape(m, -1)
+    if max_force is not None:
+        b[:, program.extra_rows] = (max_force / force)[:, None]
+    q = np.zeros(program.n_var)
+    if objective != "l2":
+        q[:nc] = 1.0
+    P = sp.csc_matrix((program.n_var, program.n_var))
+    if objective == "l2":
+        P = sp.csc_matrix((np.full(nc, 2.0), np.arange(nc), np.r_[np.arange(nc + 1), np.full(program.n_var - nc, nc)]),
+                          shape=(program.n_var, program.n_var))
+
+    names, x, z = _solve_all(program, data, b, q, P)
+    status = np.array([_CLARABEL_STATUS.get(name, "solver_error") for name in names])
+    ok = np.char.startswith(status, "optimal")
+    closing = np.broadcast_to(x[:, :nc], (m, n)) * force[:, None]
+    local = x[:, nc:].reshape(m, k, n, J, D) * force[:, None, None, None, None]
+    jaw_forces = np.einsum("mknja,mnjad->mknjd", local, frames)
+    closing = np.where(ok[:, None], closing, np.nan)
+    jaw_forces = np.where(ok[:, None, None, None, None], jaw_forces, np.nan)
+    # a Farkas certificate of infeasibility weighs the equilibrium rows of the cases it needs
+    certificate = np.abs(z[:, : k * w]).reshape(m, k, w).max(axis=-1)
+    involved = certificate > 1e-6 * np.maximum(np.abs(z).max(axis=-1, keepdims=True), 1e-300)
+    message = [
+        _message(status[g], names[g], np.flatnonzero(involved[g]), max_force, "Clarabel") for g in range(m)
+    ]
+    return status, closing, jaw_forces, np.array(message)
+
+
+def _message(status, raw, cases, max_force, solver):
+    if status.startswith("optimal"):
+        return f"solved ({solver}: {raw})"
+    if status.startswith("infeasible"):
+        bound = "" if max_force is None else f" within max_force={max_force:g} N"
+        which = f"load case(s) {cases.tolist()}" if len(cases) else "the loads"
+        return (
+            f"infeasible ({solver}: {raw}): no jaw forces inside the friction cones{bound} "
+            f"balance {which}"
+        )
+    return f"no solution ({solver}: {raw})"
+
+
+# -- load margin -------------------------------------------------------------------------------
+
+
+def load_margin(grasp, closing, loads, center=None, backend="clarabel"):
+    """Safety factor of a clamp setting: the largest ``t`` such that ``t x loads`` are held.
+
+    Parameters
+    ----------
+    grasp : Grasp
+        The grasp (or a batch of grasps).
+    closing : (n,) float or (..., n) float
+        Closing force of every clamp, N (broadcast over a batch of grasps).
+    loads : (k, 6) float or (6,) float
+        Load cases as in :func:`clamp_forces`; every case must be held at the same ``t``.
+    center : (d,) float, optional
+        Torque reference of ``loads``; default ``grasp.wrench_center()``.
+    backend : {"clarabel", "cvxpy"}
+        Direct Clarabel program or the cvxpy reference.
+
+    Returns
+    -------
+    margin : float or (...) float
+        ``t >= 0``; 1 for the closing forces of :func:`clamp_forces`, ``inf`` when every load
+        is zero, NaN if the solver failed. The problem is linear in ``(c, forces)``, so
+        doubling ``closing`` doubles the margin.
+
+    Examples
+    --------
+    >>> import numpy as np, graspopt as go
+    >>> angle = 2 * np.pi * np.arange(3) / 3
+    >>> points = np.stack([np.cos(angle), np.sin(angle), 0 * angle], axis=1)
+    >>> grasp = go.Grasp(points, [[0, 0, 1]] * 3, mu=0.5, center=[0, 0, 0])
+    >>> round(go.load_margin(grasp, [50.0, 50.0, 50.0], [100.0, 0, 0, 0, 0, 0]), 6)
+    1.5
+    """
+    _check_grasp(grasp)
+    loads = _check_loads(loads, grasp)
+    closing = _finite("closing", closing)
+    n = grasp.n_contacts
+    if closing.shape[-1:] != (n,):
+        raise ValueError(f"closing: expected shape (..., {n}) for {n} contacts, got {closing.shape}")
+    if np.any(closing < 0):
+        raise ValueError("closing: closing forces must be >= 0")
+    if backend not in _BACKENDS:
+        raise ValueError(f"backend: expected one of {_BACKENDS}, got {backend!r}")
+    try:
+        closing = np.broadcast_to(closing, grasp.batch_shape + (n,))
+    except ValueError:
+        raise ValueError(f"closing: shape {closing.shape} does not match the grasp batch {grasp.batch_shape}") from None
+    m, arm, length, force, load_norm = _scales(grasp, loads, center)
+    closing = closing.reshape(m, n)
+    flat = _flat_grasp(grasp, m)
+    if backend == "cvxpy":
+        margin = np.array([_cvxpy_margin(flat[i], closing[i], loads, center) for i in range(m)])
+    else:
+        margin = _clarabel_margin(flat, closing, loads, arm, length, force)
+    margin = np.where(force > 0, margin, np.inf)
+    return _unflatten(margin, grasp.batch_shape)
+
+
+def _clarabel_margin(grasp, closing, loads, arm, length, force):
+    m, n, d, J = len(arm), grasp.n_contacts, grasp.dim, grasp.jaws
+    k = len(loads)
+    frictional = grasp.mu > 0
+    program = _program(n, J, k, d, frictional, "margin", False)
+    _, _, _, _, D, w, nc = program.sizes
+    force = np.where(force > 0, force, 1.0)
+    frames = _jaw_frames(grasp, frictional)
+    unit = _jaw_wrenches(frames, arm / length[:, None, None])
+    geometry = np.broadcast_to(np.moveaxis(unit, -1, 1)[:, None], (m, k, w, n, J, D)).reshape(m, -1)
+    scaled = np.concatenate(
+        [loads[None, :, :d] / force[:, None, None], loads[None, :, d:] / (force * length)[:, None, None]], axis=-1
+    )
+    data = program.values(np.concatenate([geometry, scaled.reshape(m, -1)], axis=1), grasp.mu)
+    b = np.zeros((m, program.n_rows))
+    b[:, program.bound_rows] = np.broadcast_to(
+        (closing / force[:, None])[:, None, :, None], (m, k, n, J)
+    ).reshape(m, -1)
+    q = np.zeros(program.n_var)
+    q[0] = -1.0
+    P = sp.csc_matrix((program.n_var, program.n_var))
+    names, x, _ = _solve_all(program, data, b, q, P)
+    solved = np.array([name in ("Solved", "AlmostSolved") for name in names])
+    return np.where(solved, x[:, 0], np.nan)
+
+
+# -- the cvxpy reference formulation ----------------------------------------------------------
+
+
+def _cvxpy_model(grasp, loads, center):
+    """World-frame jaw forces F (d, k n J) with cones and equilibrium via the grasp matrix."""
+    import cvxpy as cp
+
+    n, d, J, k = grasp.n_contacts, grasp.dim, grasp.jaws, len(loads)
+    G = grasp.grasp_matrix(center=center, torque_scale=1.0)  # (w, n d), physical torques
+    per_jaw = G.reshape(-1, n, 1, d).repeat(J, axis=2).reshape(-1, n * J * d)
+    forces = cp.Variable((d, k * n * J))
+    normals = np.tile(grasp.jaw_normals().reshape(n * J, d), (k, 1)).T  # (d, k n J)
+    normal_part = cp.sum(cp.multiply(normals, forces), axis=0)
+    tangential = forces - cp.multiply(normals, np.ones((d, 1)) @ cp.reshape(normal_part, (1, k * n * J), order="F"))
+    if grasp.mu > 0:
+        cones = [cp.SOC(grasp.mu * normal_part, tangential, axis=0)]
+    else:
+        cones = [tangential == 0, normal_part >= 0]
+    blocks = [per_jaw @ cp.vec(forces[:, c * n * J : (c + 1) * n * J], order="F") for c in range(k)]
+    return forces, normal_part, cones, blocks
+
+
+def _cvxpy_status(problem):
+    import cvxpy as cp
+
+    status = problem.status
+    if status == cp.OPTIMAL:
+        return "optimal"
+    if status == cp.OPTIMAL_INACCURATE:
+        return "optimal_inaccurate"
+    if status in (cp.INFEASIBLE, cp.INFEASIBLE_INACCURATE):
+        return status
+    return "solver_error"
+
+
+def _cvxpy_closing(grasp, loads, objective, max_force, center):
+    import cvxpy as cp
+
+    n, d, J, k = grasp.n_contacts, grasp.dim, grasp.jaws, len(loads)
+    forces, normal_part, constraints, blocks = _cvxpy_model(grasp, loads, center)
+    closing = cp.Variable(n, nonneg=True)
+    clamp_of_jaw = np.tile(np.repeat(np.eye(n), J, axis=0), (k, 1))  # (k n J, n)
+    constraints += [blocks[c] + loads[c] == 0 for c in range(k)]
+    constraints.append(normal_part <= clamp_of_jaw @ closing)
+    if max_force is not None:
+        constraints.append(closing <= max_force)
+    goal = {"l2": cp.sum_squares, "sum": cp.sum, "max": cp.max}[objective](closing)
+    problem = cp.Problem(cp.Minimize(goal), constraints)
+    try:
+        problem.solve(solver=cp.CLARABEL)
+        status, raw = _cvxpy_status(problem), problem.status
+    except cp.SolverError as error:
+        status, raw = "solver_error", str(error)
+    if status.startswith("optimal"):
+        value = closing.value
+        if objective == "max":
+            value = np.full(n, value.max())
+        jaws = forces.value.T.reshape(k, n, J, d)
+    else:
+        value = np.full(n, np.nan)
+        jaws = np.full((k, n, J, d), np.nan)
+    return status, value, jaws, _message(status, raw, np.array([], dtype=int), max_force, "cvxpy")
+
+
+def _cvxpy_margin(grasp, closing, loads, center):
+    import cvxpy as cp
+
+    n, J, k = grasp.n_contacts, grasp.jaws, len(loads)
+    forces, normal_part, constraints, blocks = _cvxpy_model(grasp, loads, center)
+    t = cp.Variable(nonneg=True)
+    constraints += [blocks[c] + t * loads[c] == 0 for c in range(k)]
+    constraints.append(normal_part <= np.tile(np.repeat(closing, J), k))
+    problem = cp.Problem(cp.Maximize(t), constraints)
+    try:
+        problem.solve(solver=cp.CLARABEL)
+    except cp.SolverError:
+        return np.nan
+    return float(t.value) if _cvxpy_status(problem).startswith("optimal") else np.nan
