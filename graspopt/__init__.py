@@ -3,13 +3,19 @@
 Plans where n clamps go on a sheet-metal part, scores the grasp with the measures of Sintov &
 Shapiro (SDQM, AGP, MSV, LBW, VGW), proves force closure, computes the minimal clamp closing
 forces and the stress of the grasped sheet.
+
+>>> import graspopt as go
+>>> go.sdqm([[0, 0], [1, 0], [0, 1], [1, 1]], lengths=[1, 1])
+0.5
 """
 
-from . import grasp as _grasp
-from . import part as _part
+from . import closure, grasp, part, quality
+from .closure import *  # noqa: F401,F403
 from .grasp import *  # noqa: F401,F403
 from .part import *  # noqa: F401,F403
+from .quality import *  # noqa: F401,F403
 
 __version__ = "0.1.0"
 
-__all__ = sorted(set(_grasp.__all__) | set(_part.__all__))
+_public_modules = (closure, grasp, part, quality)
+__all__ = sorted({name for module in _public_modules for name in module.__all__})

@@ -232,13 +232,13 @@ class Part:
     def center_mass(self) -> np.ndarray:
         """(3,) float: area-weighted centroid of the surface, m."""
         areas = self.mesh.area_faces
-        return (self.mesh.triangles_center * areas[:, None]).sum(axis=0) / areas.sum()
+        return np.asarray((self.mesh.triangles_center * areas[:, None]).sum(axis=0) / areas.sum())
 
     @cached_property
     def frame(self) -> np.ndarray:
         """(3, 3) float: principal axes of the area-weighted surface, as rows, by decreasing spread."""
         areas = self.mesh.area_faces
-        moments = _triangle_second_moments(self.mesh.triangles - self.center_mass, areas).sum(axis=0)
+        moments = _triangle_second_moments(np.asarray(self.mesh.triangles) - self.center_mass, areas).sum(axis=0)
         eigenvalues, eigenvectors = np.linalg.eigh(moments / areas.sum())
         axes = eigenvectors[:, ::-1].T
         if np.linalg.det(axes) < 0:
@@ -248,7 +248,7 @@ class Part:
     @cached_property
     def lengths(self) -> np.ndarray:
         """(3,) float: characteristic lengths b, descending: PCA-box extents floored at thickness, m."""
-        local = (self.mesh.vertices - self.center_mass) @ self.frame.T
+        local = (np.asarray(self.mesh.vertices) - self.center_mass) @ self.frame.T
         extents = local.max(axis=0) - local.min(axis=0)
         return np.sort(np.maximum(extents, self.thickness))[::-1]
 

@@ -1,0 +1,513 @@
+"""Grasp quality measures of Sintov & Shapiro: SDQM, AGP, MSV, LBW and VGW.
+
+Every measure takes a leading batch axis: ``m`` grasps of ``n`` contacts are evaluated
+together. :func:`sdqm`, :func:`agp` and :func:`msv` are fully vectorised; :func:`lbw` and
+:func:`vgw` build all wrench sets at once and then need one Qhull call per grasp.
+
+``MEASURES`` names them for the search functions, e.g. ``evaluate("lbw", grasp, lengths)``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Callable
+
+import numpy as np
+from scipy.spatial import ConvexHull, QhullError
+
+from .grasp import Grasp
+
+__all__ = [
+    "sdqm",
+    "agp",
+    "msv",
+    "lbw",
+    "vgw",
+    "principal_deviations",
+    "symmetric_eigenvalues",
+    "hull_area_2d",
+    "wrench_rank_full",
+    "Measure",
+    "MEASURES",
+    "evaluate",
+    "measure_names",
+]
+
+#: Relative tolerance under which a singular value counts as zero (rank tests).
+RANK_TOLERANCE = 1e-9
+
+
+def _points_array(points, name="points") -> np.ndarray:
+    if isinstance(points, Grasp):
+        return points.points
+    try:
+        array = np.asarray(points, dtype=float)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name}: expected an array of numbers") from None
+    if array.ndim < 2 or array.shape[-1] not in (2, 3):
+        raise ValueError(f"{name}: expected shape (..., n, d) with d in (2, 3), got {array.shape}")
+    if array.shape[-2] < 2:
+        raise ValueError(f"{name}: a grasp needs at least 2 contacts, got {array.shape[-2]}")
+    if not np.all(np.isfinite(array)):
+        raise ValueError(f"{name}: contains NaN or infinite values")
+    return array
+
+
+def _as_grasp(grasp) -> Grasp:
+    if not isinstance(grasp, Grasp):
+        raise ValueError(f"grasp: expected a graspopt.Grasp, got {type(grasp).__name__}")
+    return grasp
+
+
+def symmetric_eigenvalues(matrices) -> np.ndarray:
+    """Eigenvalues of symmetric 2x2 or 3x3 matrices, in closed form, descending.
+
+    Vectorised replacement for ``numpy.linalg.eigvalsh`` on many small matrices, by
+    Smith's trigonometric solution. Near a repeated eigenvalue that formula loses half the
+    digits (``arccos`` is ill-conditioned at +-1), so those matrices, rare among random
+    grasps but common among degenerate ones (collinear contacts), are handed to LAPACK.
+    Every eigenvalue is then accurate to machine epsilon times the matrix norm.
+
+    Parameters
+    ----------
+    matrices : (..., d, d) float
+        Symmetric, d in {2, 3}.
+
+    Returns
+    -------
+    eigenvalues : (..., d) float
+        Sorted in descending order.
+
+    Examples
+    --------
+    >>> symmetric_eigenvalues([[2.0, 1.0], [1.0, 2.0]])
+    array([3., 1.])
+    """
+    a = np.asarray(matrices, dtype=float)
+    d = a.shape[-1]
+    if d == 2:
+        mean = 0.5 * (a[..., 0, 0] + a[..., 1, 1])
+        half_gap = np.hypot(0.5 * (a[..., 0, 0] - a[..., 1, 1]), a[..., 0, 1])
+        return np.stack([mean + half_gap, mean - half_gap], axis=-1)
+    if d != 3:
+        raise ValueError(f"matrices: expected 2x2 or 3x3 matrices, got {a.shape}")
+    a00, a11, a22 = a[..., 0, 0], a[..., 1, 1], a[..., 2, 2]
+    a01, a02, a12 = a[..., 0, 1], a[..., 0, 2], a[..., 1, 2]
+    q = (a00 + a11 + a22) / 3.0
+    b00, b11, b22 = a00 - q, a11 - q, a22 - q
+    p = np.sqrt((b00 * b00 + b11 * b11 + b22 * b22 + 2.0 * (a01 * a01 + a02 * a02 + a12 * a12)) / 6.0)
+    safe_p = np.where(p > 0, p, 1.0)
+    det = b00 * (b11 * b22 - a12 * a12) - a01 * (a01 * b22 - a12 * a02) + a02 * (a01 * a12 - b11 * a02)
+    r = np.clip(det / (2.0 * safe_p**3), -1.0, 1.0)
+    phi = np.arccos(r) / 3.0
+    largest = q + 2.0 * p * np.cos(phi)
+    smallest = q + 2.0 * p * np.cos(phi + 2.0 * np.pi / 3.0)
+    eigenvalues = np.stack([largest, 3.0 * q - largest - smallest, smallest], axis=-1)
+    near_repeated = (np.abs(r) > 1.0 - 1e-6) & (p > 0)
+    if np.any(near_repeated):
+        eigenvalues[near_repeated] = np.linalg.eigvalsh(a[near_repeated])[..., ::-1]
+    return eigenvalues
+
+
+def _covariance(points: np.ndarray) -> np.ndarray:
+    centered = points - points.mean(axis=-2, keepdims=True)
+    return np.einsum("...ni,...nj->...ij", centered, centered) / points.shape[-2]
+
+
+def principal_deviations(points) -> np.ndarray:
+    """PCA standard deviations of contact sets (eq. 18), descending.
+
+    Parameters
+    ----------
+    points : (..., n, d) float
+        Contacts, d in {2, 3}.
+
+    Returns
+    -------
+    deviations : (..., d) float
+        Square roots of the eigenvalues of the 1/n covariance, descending.
+
+    Examples
+    --------
+    >>> principal_deviations([[-1.0, 0.0], [1.0, 0.0]])
+    array([1., 0.])
+    """
+    p = _points_array(points)
+    eigenvalues = symmetric_eigenvalues(_covariance(p))
+    return np.sqrt(np.clip(eigenvalues, 0.0, None))
+
+
+def sdqm(points, lengths) -> np.ndarray | float:
+    """Standard deviation based quality measure (eq. 20).
+
+    The principal standard deviations of the contacts (1/n normalisation), sorted
+    descending, each divided by the matching characteristic length sorted descending, and
+    averaged. Invariant to rotations, translations and the order of the contacts.
+
+    Parameters
+    ----------
+    points : (..., n, d) float or Grasp
+        Contact points, d in {2, 3}; a leading batch shape gives one value per grasp.
+    lengths : (d,) or (..., d) float
+        Characteristic lengths of the object (``Part.lengths``), any order, positive.
+
+    Returns
+    -------
+    quality : float or (...) float
+
+    Examples
+    --------
+    >>> sdqm([[0, 0, 0], [2, 0, 0], [2, 1, 0], [0, 1, 0]], lengths=[2, 1, 0.002])
+    0.3333333333333333
+    """
+    p = _points_array(points)
+    d = p.shape[-1]
+    b = np.asarray(lengths, dtype=float)
+    if b.shape[-1:] != (d,):
+        raise ValueError(f"lengths: expected shape ({d},) to match {d}D points, got {b.shape}")
+    if not np.all(np.isfinite(b)) or np.any(b <= 0):
+        raise ValueError("lengths: characteristic lengths must be positive and finite")
+    b = -np.sort(-b, axis=-1)
+    quality = (principal_deviations(p) / b).mean(axis=-1)
+    return float(quality) if quality.ndim == 0 else quality
+
+
+def hull_area_2d(points) -> np.ndarray | float:
+    """Area of the convex hull of small planar point sets, vectorised over sets.
+
+    An edge (i, j) is a counter-clockwise hull edge when no point lies to its right and
+    no collinear point lies beyond its ends; the shoelace sum over those edges is the area.
+    Costs O(n^3) per set, which for the contact counts of a grasp beats a Qhull call.
+
+    Parameters
+    ----------
+    points : (..., n, 2) float
+
+    Returns
+    -------
+    area : float or (...) float
+        0 for collinear or coincident points.
+
+    Examples
+    --------
+    >>> hull_area_2d([[0, 0], [2, 0], [1, 0.5], [2, 1], [0, 1]])
+    2.0
+    """
+    p = np.asarray(points, dtype=float)
+    batch = p.shape[:-2]
+    n = p.shape[-2]
+    flat = p.reshape(-1, n, 2)
+    flat = flat - flat.mean(axis=1, keepdims=True)
+    area = np.empty(len(flat))
+    chunk = max(1, 4_000_000 // max(n**3, 1))
+    for lo in range(0, len(flat), chunk):
+        area[lo : lo + chunk] = _hull_area_block(flat[lo : lo + chunk])
+    area = area.reshape(batch)
+    return float(area) if area.ndim == 0 else area
+
+
+def _hull_area_block(p: np.ndarray) -> np.ndarray:
+    n = p.shape[1]
+    scale_sq = np.maximum((p**2).sum(axis=2).max(axis=1), 1e-300)
+    tol = 1e-12 * scale_sq[:, None, None, None]
+    edge = p[:, None, :, :] - p[:, :, None, :]  # (m, i, j, 2): p_j - p_i
+    rel = p[:, None, :, :] - p[:, :, None, :]  # (m, i, k, 2): p_k - p_i
+    cross = edge[:, :, :, None, 0] * rel[:, :, None, :, 1] - edge[:, :, :, None, 1] * rel[:, :, None, :, 0]
+    length_sq = (edge**2).sum(axis=3)  # (m, i, j)
+    along = (edge[:, :, :, None, :] * rel[:, :, None, :, :]).sum(axis=4)  # (m, i, j, k)
+    collinear = np.abs(cross) <= tol
+    beyond = (along < -tol) | (along > length_sq[..., None] + tol)
+    valid = np.all((cross >= -tol) & ~(collinear & beyond), axis=3)
+    # an endpoint coinciding with an earlier point would count its edges twice
+    coincident = (rel**2).sum(axis=3) <= tol[:, :, :, 0]
+    shadowed = np.any(np.tril(coincident.transpose(0, 2, 1), k=-1), axis=2)  # (m, n)
+    valid &= length_sq > tol[..., 0]
+    valid &= ~shadowed[:, :, None] & ~shadowed[:, None, :]
+    shoelace = p[:, :, None, 0] * p[:, None, :, 1] - p[:, :, None, 1] * p[:, None, :, 0]
+    return 0.5 * np.where(valid, shoelace, 0.0).sum(axis=(1, 2))
+
+
+def _plane_frame_pca(p: np.ndarray) -> np.ndarray:
+    """(..., 2, 3) orthonormal in-plane axes of each contact set's best-fit plane."""
+    _, vectors = np.linalg.eigh(_covariance(p))
+    return np.stack([vectors[..., :, 2], vectors[..., :, 1]], axis=-2)
+
+
+def agp(points, plane="pca", seed=None) -> np.ndarray | float:
+    """Area of the grasp polygon (eqs. 10-12).
+
+    Three contacts give the triangle's area. More contacts give the area of the convex hull
+    of the contacts in the plane (2D) or projected onto a plane (3D):
+
+    * ``plane="pca"``: the contacts' best-fit plane (frame invariant; ours);
+    * ``plane="random"``: the plane of three randomly chosen contacts (the paper's choice
+      after Supuk et al.), seeded by ``seed``. A collinear triple defines no plane; such a
+      grasp falls back to the best-fit plane.
+
+    Parameters
+    ----------
+    points : (..., n, d) float or Grasp
+    plane : {"pca", "random"}
+    seed : int or numpy.random.Generator, optional
+        For ``plane="random"``.
+
+    Returns
+    -------
+    area : float or (...) float
+        In squared units of ``points``; 0 for two contacts or collinear contacts.
+
+    Examples
+    --------
+    >>> agp([[0, 0, 0], [2, 0, 0], [0, 1, 0]])
+    1.0
+    >>> agp([[0, 0, 0], [2, 0, 0], [2, 1, 0], [0, 1, 0]])
+    2.0
+    """
+    p = _points_array(points)
+    if plane not in ("pca", "random"):
+        raise ValueError(f"plane: expected 'pca' or 'random', got {plane!r}")
+    n, d = p.shape[-2], p.shape[-1]
+    if n == 2:
+        area = np.zeros(p.shape[:-2])
+    elif n == 3:
+        e1, e2 = p[..., 1, :] - p[..., 0, :], p[..., 2, :] - p[..., 0, :]
+        if d == 2:
+            area = 0.5 * np.abs(e1[..., 0] * e2[..., 1] - e1[..., 1] * e2[..., 0])
+        else:
+            area = 0.5 * np.linalg.norm(np.cross(e1, e2), axis=-1)
+    elif d == 2:
+        area = np.asarray(hull_area_2d(p))
+    else:
+        frame = _plane_frame_pca(p)
+        if plane == "random":
+            frame = _random_plane_frames(p, frame, np.random.default_rng(seed))
+        local = np.einsum("...ni,...ki->...nk", p - p.mean(axis=-2, keepdims=True), frame)
+        area = np.asarray(hull_area_2d(local))
+    return float(area) if np.ndim(area) == 0 else area
+
+
+def _random_plane_frames(p, fallback, rng):
+    batch, n = p.shape[:-2], p.shape[-2]
+    keys = rng.random(batch + (n,))
+    triple = np.argsort(keys, axis=-1)[..., :3]
+    chosen = np.take_along_axis(p, triple[..., None], axis=-2)
+    e1 = chosen[..., 1, :] - chosen[..., 0, :]
+    normal = np.cross(e1, chosen[..., 2, :] - chosen[..., 0, :])
+    normal_len = np.linalg.norm(normal, axis=-1)
+    scale_sq = (np.linalg.norm(p - p.mean(axis=-2, keepdims=True), axis=-1).max(axis=-1)) ** 2
+    ok = normal_len > 1e-12 * np.maximum(scale_sq, 1e-300)
+    e1 = e1 / np.where(np.linalg.norm(e1, axis=-1, keepdims=True) > 0, np.linalg.norm(e1, axis=-1, keepdims=True), 1.0)
+    unit_normal = normal / np.where(ok, normal_len, 1.0)[..., None]
+    e2 = np.cross(unit_normal, e1)
+    frame = np.stack([e1, e2], axis=-2)
+    return np.where(ok[..., None, None], frame, fallback)
+
+
+def msv(grasp, center=None, torque_scale="radius") -> np.ndarray | float:
+    """Minimum singular value of the grasp matrix (eq. 13).
+
+    Parameters
+    ----------
+    grasp : Grasp
+        Single or batched; one ``[I; skew(p - center) / L]`` block per contact.
+    center : (d,) float, optional
+        Torque reference (default: the grasp's centre, see :meth:`Grasp.wrench_center`).
+    torque_scale : "radius" or float
+        Torque length L; ``"radius"`` makes the value unit invariant.
+
+    Returns
+    -------
+    value : float or (...) float
+        0 when the grasp matrix is rank deficient (e.g. two or collinear contacts).
+
+    Examples
+    --------
+    >>> import graspopt as go
+    >>> g = go.Grasp([[1, 0, 0], [-0.5, 0.866, 0], [-0.5, -0.866, 0]], [[0, 0, 1]] * 3)
+    >>> round(go.msv(g), 4)
+    1.2247
+    """
+    g = _as_grasp(grasp)
+    matrix = g.grasp_matrix(center, torque_scale)
+    eigenvalues = np.linalg.eigvalsh(matrix @ np.swapaxes(matrix, -1, -2))
+    smallest, largest = eigenvalues[..., 0], eigenvalues[..., -1]
+    value = np.sqrt(np.where(smallest > RANK_TOLERANCE**2 * 1e2 * largest, smallest, 0.0))
+    return float(value) if value.ndim == 0 else value
+
+
+def wrench_rank_full(wrenches) -> np.ndarray:
+    """Whether wrench sets span the whole wrench space.
+
+    Parameters
+    ----------
+    wrenches : (..., h, w) float
+
+    Returns
+    -------
+    full : (...) bool
+        True where the smallest singular value exceeds :data:`RANK_TOLERANCE` times the
+        largest.
+    """
+    w = np.asarray(wrenches, dtype=float)
+    singular = np.linalg.svd(w, compute_uv=False)
+    return singular[..., -1] > RANK_TOLERANCE * singular[..., 0]
+
+
+def _hull_quantities(wrenches: np.ndarray, what: str) -> np.ndarray:
+    batch = wrenches.shape[:-2]
+    flat = wrenches.reshape((-1,) + wrenches.shape[-2:])
+    full = wrench_rank_full(flat)
+    out = np.zeros(len(flat))
+    for index in np.flatnonzero(full):
+        try:
+            hull = ConvexHull(flat[index])
+        except QhullError:
+            continue
+        if what == "volume":
+            out[index] = hull.volume
+        else:
+            offsets = hull.equations[:, -1]
+            scale = np.abs(flat[index]).max()
+            if np.all(offsets < -RANK_TOLERANCE * scale):
+                out[index] = -offsets.max()
+    return out.reshape(batch)
+
+
+def lbw(grasp, center=None, torque_scale="radius") -> np.ndarray | float:
+    """Largest ball in wrench space: the Ferrari-Canny epsilon quality (eq. 14).
+
+    Radius of the largest origin-centred ball inside the convex hull of the primitive
+    wrenches (the L1 grasp wrench space), from one Qhull call per grasp: the smallest
+    distance from the origin to a facet.
+
+    Parameters
+    ----------
+    grasp : Grasp
+        Single or batched.
+    center : (d,) float, optional
+    torque_scale : "radius" or float
+
+    Returns
+    -------
+    value : float or (...) float
+        0 when the grasp is not force closure (rank-deficient wrench set or origin outside).
+
+    Examples
+    --------
+    >>> import graspopt as go
+    >>> g = go.Grasp([[1, 0, 0], [-0.5, 0.866, 0], [-0.5, -0.866, 0]], [[0, 0, 1]] * 3)
+    >>> round(go.lbw(g), 4)
+    0.4132
+    >>> go.lbw(go.Grasp([[0, 0, 0], [1, 0, 0]], [[0, 0, 1]] * 2))
+    0.0
+    """
+    g = _as_grasp(grasp)
+    value = _hull_quantities(g.primitive_wrenches(center, torque_scale), "distance")
+    return float(value) if value.ndim == 0 else value
+
+
+def vgw(grasp, center=None, torque_scale="radius") -> np.ndarray | float:
+    """Volume of the grasp wrench space: the hull of the primitive wrenches (eq. 15).
+
+    Parameters
+    ----------
+    grasp : Grasp
+        Single or batched.
+    center : (d,) float, optional
+    torque_scale : "radius" or float
+
+    Returns
+    -------
+    value : float or (...) float
+        0 for a flat (rank-deficient) wrench set.
+
+    Examples
+    --------
+    >>> import graspopt as go
+    >>> g = go.Grasp([[1, 0, 0], [-0.5, 0.866, 0], [-0.5, -0.866, 0]], [[0, 0, 1]] * 3)
+    >>> go.vgw(g) > 0
+    True
+    """
+    g = _as_grasp(grasp)
+    value = _hull_quantities(g.primitive_wrenches(center, torque_scale), "volume")
+    return float(value) if value.ndim == 0 else value
+
+
+@dataclass(frozen=True)
+class Measure:
+    """A named quality measure for the search functions.
+
+    Attributes
+    ----------
+    name : str
+    function : callable
+        ``function(grasp, lengths, **options) -> (...) float``; larger is better.
+    vectorised : bool
+        False when the measure needs one Qhull call per grasp.
+    description : str
+    """
+
+    name: str
+    function: Callable
+    vectorised: bool
+    description: str
+
+
+MEASURES = {
+    "sdqm": Measure("sdqm", lambda g, lengths, **kw: sdqm(g.points, lengths), True,
+                    "standard deviation based quality (distribution of the contacts)"),
+    "agp": Measure("agp", lambda g, lengths, **kw: agp(g.points, **kw), True,
+                   "area of the grasp polygon"),
+    "msv": Measure("msv", lambda g, lengths, **kw: msv(g, **kw), True,
+                   "minimum singular value of the grasp matrix"),
+    "lbw": Measure("lbw", lambda g, lengths, **kw: lbw(g, **kw), False,
+                   "largest ball in wrench space (Ferrari-Canny epsilon)"),
+    "vgw": Measure("vgw", lambda g, lengths, **kw: vgw(g, **kw), False,
+                   "volume of the grasp wrench space"),
+}
+
+
+def measure_names() -> list[str]:
+    """Names of the registered measures.
+
+    Examples
+    --------
+    >>> measure_names()
+    ['agp', 'lbw', 'msv', 'sdqm', 'vgw']
+    """
+    return sorted(MEASURES)
+
+
+def evaluate(measure, grasp, lengths=None, **options) -> np.ndarray:
+    """Evaluate a measure named by string on a (batched) grasp.
+
+    Parameters
+    ----------
+    measure : str
+        One of :func:`measure_names`.
+    grasp : Grasp
+    lengths : (d,) float, optional
+        Characteristic lengths, needed by ``"sdqm"``.
+    **options
+        Passed to the measure (e.g. ``plane=`` for AGP, ``torque_scale=`` for MSV).
+
+    Returns
+    -------
+    values : (...) float
+        Batch shape of ``grasp``; larger is better.
+
+    Examples
+    --------
+    >>> import graspopt as go
+    >>> g = go.Grasp([[0, 0, 0], [1, 0, 0], [0, 1, 0]], [[0, 0, 1]] * 3)
+    >>> float(go.evaluate("agp", g))
+    0.5
+    """
+    try:
+        entry = MEASURES[str(measure).lower()]
+    except KeyError:
+        raise ValueError(f"measure: unknown measure {measure!r}; expected one of {measure_names()}") from None
+    grasp = _as_grasp(grasp)
+    if entry.name == "sdqm" and lengths is None:
+        raise ValueError("lengths: the sdqm measure needs the characteristic lengths (Part.lengths)")
+    return np.asarray(entry.function(grasp, lengths, **options), dtype=float)

@@ -1,0 +1,287 @@
+import itertools
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings, strategies as st
+from hypothesis.extra.numpy import arrays
+from scipy.spatial import ConvexHull
+from scipy.spatial.transform import Rotation
+
+import graspopt as go
+from graspopt.quality import symmetric_eigenvalues
+
+
+finite = st.floats(-10, 10, allow_nan=False, allow_infinity=False)
+point_sets = st.integers(3, 9).flatmap(lambda n: arrays(float, (n, 3), elements=finite))
+
+
+def spread(points):
+    centered = points - points.mean(axis=0)
+    return np.linalg.svd(centered, compute_uv=False)
+
+
+# ---------------------------------------------------------------------------------- SDQM
+def test_sdqm_rectangle_corners_by_hand():
+    # corners of a 2 x 1 rectangle: deviations (1, 0.5, 0), lengths (2, 1, t)
+    corners = [[0, 0, 0], [2, 0, 0], [2, 1, 0], [0, 1, 0]]
+    assert go.sdqm(corners, [2, 1, 0.001]) == pytest.approx((1 / 2 + 0.5 / 1 + 0) / 3)
+
+
+def test_sdqm_equilateral_triangle_by_hand():
+    # three points on a circle of radius r: covariance r^2/2 in the plane
+    r = 0.7
+    angles = 2 * np.pi * np.arange(3) / 3
+    pts = np.stack([r * np.cos(angles), r * np.sin(angles), np.zeros(3)], axis=1)
+    expected = (r / math.sqrt(2) / 2.0 + r / math.sqrt(2) / 1.0 + 0) / 3
+    assert go.sdqm(pts, [1.0, 2.0, 0.5]) == pytest.approx(expected)  # lengths get sorted
+
+
+def test_sdqm_2d_square_and_segment():
+    assert go.sdqm([[0, 0], [1, 0], [0, 1], [1, 1]], [1, 1]) == pytest.approx(0.5)
+    # two points at distance 2 along x: deviations (1, 0)
+    assert go.sdqm([[-1, 5], [1, 5]], [4, 1]) == pytest.approx((1 / 4) / 2)
+
+
+def test_sdqm_maximum_is_one_for_corner_grasp_of_box_diagonal_pairs():
+    # 8 corners of a box with extents b: deviation b/2 along each axis, so SDQM = 1/2
+    b = np.array([3.0, 2.0, 1.0])
+    corners = np.array(list(itertools.product(*[(-x / 2, x / 2) for x in b])))
+    assert go.sdqm(corners, b) == pytest.approx(0.5)
+
+
+@settings(max_examples=60, deadline=None)
+@given(point_sets, st.integers(0, 2**31 - 1))
+def test_sdqm_rotation_translation_permutation_invariance(points, seed):
+    rng = np.random.default_rng(seed)
+    rotation = Rotation.random(random_state=seed).as_matrix()
+    moved = points @ rotation.T + rng.normal(size=3) * 5
+    moved = moved[rng.permutation(len(points))]
+    lengths = np.array([20.0, 10.0, 5.0])
+    scale = max(spread(points)[0], 1e-3)
+    # absolute accuracy of a principal deviation is ~sqrt(eps) * scale (eigenvalue error eps * scale^2)
+    assert go.sdqm(moved, lengths) == pytest.approx(go.sdqm(points, lengths), abs=1e-7 * scale + 1e-12)
+
+
+def test_sdqm_batch_equals_loop(rng):
+    pts = rng.normal(size=(200, 5, 3))
+    lengths = np.array([3.0, 2.0, 1.0])
+    batch = go.sdqm(pts, lengths)
+    loop = np.array([go.sdqm(p, lengths) for p in pts])
+    np.testing.assert_allclose(batch, loop, rtol=1e-12)
+    assert batch.shape == (200,)
+    assert go.sdqm(pts.reshape(20, 10, 5, 3), lengths).shape == (20, 10)
+
+
+def test_sdqm_matches_lapack_svd(rng):
+    pts = rng.normal(size=(500, 4, 3)) * rng.uniform(0.1, 10, size=(500, 1, 3))
+    lengths = np.array([4.0, 2.0, 1.0])
+    centered = pts - pts.mean(axis=1, keepdims=True)
+    deviations = np.linalg.svd(centered, compute_uv=False) / np.sqrt(4)
+    expected = (deviations / lengths).mean(axis=1)
+    np.testing.assert_allclose(go.sdqm(pts, lengths), expected, rtol=1e-9)
+
+
+def test_symmetric_eigenvalues_match_lapack(rng):
+    a = rng.normal(size=(1000, 3, 3))
+    sym = a + np.swapaxes(a, 1, 2)
+    np.testing.assert_allclose(symmetric_eigenvalues(sym), np.linalg.eigvalsh(sym)[:, ::-1], atol=1e-12)
+    # repeated and zero eigenvalues
+    np.testing.assert_allclose(symmetric_eigenvalues(np.diag([2.0, 2.0, 0.0])), [2, 2, 0], atol=1e-14)
+    np.testing.assert_allclose(symmetric_eigenvalues(np.zeros((3, 3))), [0, 0, 0])
+    sym2 = sym[:, :2, :2]
+    np.testing.assert_allclose(symmetric_eigenvalues(sym2), np.linalg.eigvalsh(sym2)[:, ::-1], atol=1e-12)
+
+
+def test_sdqm_errors():
+    with pytest.raises(ValueError, match="points"):
+        go.sdqm([[0, 0, np.nan], [1, 0, 0]], [1, 1, 1])
+    with pytest.raises(ValueError, match="points"):
+        go.sdqm([[0, 0, 0]], [1, 1, 1])
+    with pytest.raises(ValueError, match="points"):
+        go.sdqm([[0, 0, 0, 0], [1, 0, 0, 0]], [1, 1, 1])
+    with pytest.raises(ValueError, match="lengths"):
+        go.sdqm([[0, 0, 0], [1, 0, 0]], [1, 1])
+    with pytest.raises(ValueError, match="lengths"):
+        go.sdqm([[0, 0, 0], [1, 0, 0]], [1, 0, 1])
+
+
+# ----------------------------------------------------------------------------------- AGP
+def test_agp_triangle_and_planar_hull():
+    assert go.agp([[0, 0, 0], [3, 0, 0], [0, 4, 0]]) == pytest.approx(6.0)
+    assert go.agp([[0, 0], [3, 0], [0, 4]]) == pytest.approx(6.0)
+    # interior point does not change the hull area; collinear points on edges neither
+    square = [[0, 0], [2, 0], [2, 2], [0, 2], [1, 1], [1, 0], [2, 1]]
+    assert go.agp(square) == pytest.approx(4.0)
+
+
+def test_agp_degenerate_cases_are_zero():
+    assert go.agp([[0, 0, 0], [1, 1, 1]]) == 0.0
+    assert go.agp([[0, 0, 0], [1, 0, 0], [2, 0, 0]]) == 0.0
+    assert go.agp([[0, 0], [1, 1], [2, 2], [3, 3]]) == pytest.approx(0.0, abs=1e-12)
+    assert go.agp([[0, 0], [0, 0], [0, 0], [0, 0]]) == 0.0
+    # coincident points do not double count
+    assert go.agp([[0, 0], [1, 0], [1, 0], [0, 1], [0, 1]]) == pytest.approx(0.5)
+
+
+def test_hull_area_matches_qhull(rng):
+    for n in (4, 5, 7, 12):
+        pts = rng.normal(size=(100, n, 2))
+        expected = np.array([ConvexHull(p).volume for p in pts])
+        np.testing.assert_allclose(go.hull_area_2d(pts), expected, rtol=1e-10)
+
+
+def test_agp_pca_plane_is_frame_invariant_and_exact_for_planar_sets(rng):
+    pts2 = rng.normal(size=(50, 6, 2))
+    pts3 = np.concatenate([pts2, np.zeros((50, 6, 1))], axis=2)
+    rotation = Rotation.random(random_state=3).as_matrix()
+    moved = pts3 @ rotation.T + [1.0, -2.0, 3.0]
+    np.testing.assert_allclose(go.agp(moved), go.hull_area_2d(pts2), rtol=1e-9)
+
+
+def test_agp_random_plane_is_seeded_and_uses_a_contact_triple(rng):
+    pts = rng.normal(size=(30, 5, 3))
+    a = go.agp(pts, plane="random", seed=7)
+    np.testing.assert_array_equal(a, go.agp(pts, plane="random", seed=7))
+    # for coplanar contacts every triple spans the same plane
+    flat = pts.copy()
+    flat[..., 2] = 0.0
+    np.testing.assert_allclose(go.agp(flat, plane="random", seed=1), go.agp(flat), rtol=1e-9)
+    with pytest.raises(ValueError, match="plane"):
+        go.agp(pts, plane="best")
+
+
+def test_agp_batch_equals_loop(rng):
+    pts = rng.normal(size=(40, 6, 3))
+    np.testing.assert_allclose(go.agp(pts), [go.agp(p) for p in pts], rtol=1e-12)
+
+
+# ----------------------------------------------------------------------------------- MSV
+def explicit_grasp_matrix(points, center, length):
+    blocks = []
+    for p in points:
+        r = (p - center) / length
+        s = np.array([[0, -r[2], r[1]], [r[2], 0, -r[0]], [-r[1], r[0], 0]])
+        blocks.append(np.vstack([np.eye(3), s]))
+    return np.hstack(blocks)
+
+
+def test_msv_equals_explicit_smallest_singular_value(rng):
+    for n in (3, 4, 7):
+        pts = rng.normal(size=(n, 3))
+        g = go.Grasp(pts, rng.normal(size=(n, 3)))
+        center = pts.mean(axis=0)
+        length = np.linalg.norm(pts - center, axis=1).max()
+        expected = np.linalg.svd(explicit_grasp_matrix(pts, center, length), compute_uv=False)[-1]
+        assert go.msv(g) == pytest.approx(expected, rel=1e-9)
+        raw = np.linalg.svd(explicit_grasp_matrix(pts, center, 1.0), compute_uv=False)[-1]
+        assert go.msv(g, torque_scale=1.0) == pytest.approx(raw, rel=1e-9)
+
+
+def test_msv_of_two_or_collinear_clamps_is_zero():
+    assert go.msv(go.Grasp([[0, 0, 0], [1, 0, 0]], [[0, 0, 1]] * 2)) == 0.0
+    assert go.msv(go.Grasp([[0, 0, 0], [1, 0, 0], [3, 0, 0]], [[0, 0, 1]] * 3)) == 0.0
+
+
+def test_msv_batch_equals_loop(rng):
+    g = go.Grasp(rng.normal(size=(30, 4, 3)), rng.normal(size=(30, 4, 3)))
+    np.testing.assert_allclose(go.msv(g), [go.msv(g[i]) for i in range(30)], rtol=1e-12)
+
+
+# ----------------------------------------------------------------------------- LBW / VGW
+def independent_hull_metrics(wrenches):
+    """Facet distances and volume from a triangulated hull, without Qhull's equations."""
+    hull = ConvexHull(wrenches, qhull_options="Qt")
+    inside = wrenches.mean(axis=0)
+    distances, volume = [], 0.0
+    for simplex in hull.simplices:
+        vertices = wrenches[simplex]
+        system = np.hstack([vertices, np.ones((len(vertices), 1))])
+        _, singular, basis = np.linalg.svd(system)
+        if singular[-1] < 1e-9 * singular[0]:  # degenerate piece of a triangulated facet
+            continue
+        plane = basis[-1]  # a.x + b = 0 through the facet
+        a, b = plane[:-1], plane[-1]
+        if a @ inside + b > 0:
+            a, b = -a, -b
+        distances.append(-b / np.linalg.norm(a))
+        volume += abs(np.linalg.det(vertices - inside)) / math.factorial(wrenches.shape[1])
+    return min(distances), volume
+
+
+def clamp_grasp(rng, n, batch=()):
+    return go.Grasp(rng.normal(size=batch + (n, 3)), rng.normal(size=batch + (n, 3)), mu=0.4, cone_edges=6)
+
+
+def test_lbw_and_vgw_equal_independent_hull_computation(rng):
+    for n in (3, 4):
+        g = clamp_grasp(rng, n)
+        distance, volume = independent_hull_metrics(g.primitive_wrenches())
+        assert go.lbw(g) == pytest.approx(distance, rel=1e-7)
+        assert go.vgw(g) == pytest.approx(volume, rel=1e-7)
+
+
+def test_point_contact_lbw_matches_independent_2d(rng):
+    # three fingers on a triangle, inward normals
+    pts = np.array([[0.0, -1.0], [1.0, 0.8], [-1.0, 0.8]])
+    normals = -pts / np.linalg.norm(pts, axis=1, keepdims=True)
+    g = go.Grasp(pts, normals, contact="point", mu=0.5)
+    distance, volume = independent_hull_metrics(g.primitive_wrenches())
+    assert go.lbw(g) == pytest.approx(distance, rel=1e-9)
+    assert go.vgw(g) == pytest.approx(volume, rel=1e-9)
+
+
+def test_lbw_below_support_function_bound(rng):
+    g = clamp_grasp(rng, 4)
+    w = g.primitive_wrenches()
+    u = rng.normal(size=(20000, 6))
+    u /= np.linalg.norm(u, axis=1, keepdims=True)
+    support = (u @ w.T).max(axis=1)
+    value = go.lbw(g)
+    assert 0 < value <= support.min() + 1e-12
+    # the ball of that radius is inside the hull: every direction's support reaches it
+    assert np.all(support >= value - 1e-12)
+
+
+def test_lbw_zero_for_non_closure():
+    assert go.lbw(go.Grasp([[0, 0, 0], [1, 0, 0]], [[0, 0, 1]] * 2)) == 0.0
+    assert go.lbw(go.Grasp([[0, 0, 0], [1, 0, 0], [2, 0, 0]], [[0, 0, 1]] * 3)) == 0.0
+    assert go.vgw(go.Grasp([[0, 0, 0], [1, 0, 0], [2, 0, 0]], [[0, 0, 1]] * 3)) == 0.0
+    # frictionless clamps on a flat sheet: forces along z only
+    flat = go.Grasp([[0, 0, 0], [1, 0, 0], [0, 1, 0]], [[0, 0, 1]] * 3, mu=0.0)
+    assert go.lbw(flat) == 0.0 and go.vgw(flat) == 0.0
+    # two point contacts not antipodal: origin outside the hull
+    g = go.Grasp([[-1, 0], [1, 0.5]], [[1, 0], [0, -1]], contact="point", mu=0.1)
+    assert go.lbw(g) == 0.0
+
+
+def test_units_invariance_of_wrench_measures(rng):
+    pts = rng.normal(size=(4, 3))
+    normals = rng.normal(size=(4, 3))
+    metres = go.Grasp(pts, normals)
+    millimetres = go.Grasp(pts * 1000.0, normals)
+    for measure in (go.msv, go.lbw, go.vgw):
+        assert measure(millimetres) == pytest.approx(measure(metres), rel=1e-9)
+
+
+def test_lbw_vgw_batch_equals_loop(rng):
+    g = clamp_grasp(rng, 3, batch=(8,))
+    np.testing.assert_allclose(go.lbw(g), [go.lbw(g[i]) for i in range(8)], rtol=1e-12)
+    np.testing.assert_allclose(go.vgw(g), [go.vgw(g[i]) for i in range(8)], rtol=1e-12)
+
+
+# ------------------------------------------------------------------------------ registry
+def test_registry_evaluates_every_measure(rng):
+    g = clamp_grasp(rng, 3, batch=(5,))
+    lengths = np.array([3.0, 2.0, 1.0])
+    for name in go.measure_names():
+        values = go.evaluate(name, g, lengths)
+        assert values.shape == (5,)
+        assert np.all(values >= 0)
+    np.testing.assert_allclose(go.evaluate("SDQM", g, lengths), go.sdqm(g.points, lengths))
+    with pytest.raises(ValueError, match="unknown measure 'foo'"):
+        go.evaluate("foo", g, lengths)
+    with pytest.raises(ValueError, match="lengths"):
+        go.evaluate("sdqm", g)
+    with pytest.raises(ValueError, match="grasp"):
+        go.lbw(np.zeros((3, 3)))
