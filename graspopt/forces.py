@@ -357,6 +357,7 @@ def _settings():
     settings = clarabel.DefaultSettings()
     settings.verbose = False
     settings.presolve_enable = False
+    settings.tol_gap_abs = settings.tol_gap_rel = settings.tol_feas = 1e-9
     return settings
 
 
@@ -527,7 +528,12 @@ def _residual(grasp, jaw_forces, loads, arm, length, load_norm):
 
 
 def _solve_all(program, data, b, q, P):
-    """Solve one Clarabel program per grasp; same structure, new values."""
+    """Solve one Clarabel program per grasp: one solver, its data refilled for each grasp.
+
+    Updating the values keeps the symbolic factorisation and the equilibration of the first
+    grasp; the problems are scaled to order one, and a grasp that does not solve that way is
+    solved again by a fresh solver of its own.
+    """
     import clarabel
 
     settings = _settings()
@@ -535,9 +541,14 @@ def _solve_all(program, data, b, q, P):
     x = np.full((m, program.n_var), np.nan)
     z = np.zeros((m, program.n_rows))
     names = []
+    solver = None
     for g in range(m):
-        solver = clarabel.DefaultSolver(P, q, program.matrix(data[g]), b[g], program.cones, settings)
-        solution = solver.solve()
+        if solver is not None:
+            solver.update(A=data[g], b=b[g])
+            solution = solver.solve()
+        if solver is None or _status_name(solution.status) != "Solved":
+            solver = clarabel.DefaultSolver(P, q, program.matrix(data[g]), b[g], program.cones, settings)
+            solution = solver.solve()
         names.append(_status_name(solution.status))
         x[g] = solution.x
         z[g] = solution.z
