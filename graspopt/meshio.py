@@ -47,17 +47,17 @@ from scipy.sparse.csgraph import connected_components
 from .part import DEFAULT_THICKNESS, Part, unit_scale
 
 __all__ = [
-    "FORMATS",
+    "MESH_FORMATS",
     "MAX_FACES",
     "LoadedMesh",
     "MeshFileNotFoundError",
     "MeshWarning",
-    "describe",
+    "describe_mesh",
     "load_mesh",
 ]
 
 #: File formats read by :func:`load_mesh` (file name suffixes).
-FORMATS = ("stl", "obj", "ply", "off", "glb")
+MESH_FORMATS = ("stl", "obj", "ply", "off", "glb")
 
 #: Default face limit of :func:`load_mesh`. Candidate search and the thin-solid analysis
 #: scale with the face count; decimate larger meshes (or pass ``max_faces``).
@@ -72,6 +72,8 @@ _MIN_SKIN_FRACTION = 0.6
 _MAX_THICKNESS_RATIO = 0.2
 #: Faces count as facing each other when their normals are within ~40 degrees of opposite (coarse bends).
 _OPPOSED_COS = -0.75
+#: An unpaired face continues a skin when its normal is within 30 degrees of the skin's.
+_CONTINUE_COS = np.cos(np.radians(30.0))
 #: A user thickness this far (relative) from the estimate gets a warning.
 _THICKNESS_DISAGREEMENT = 0.25
 
@@ -276,7 +278,7 @@ def load_mesh(path, units="m", thickness=None, body="single", max_faces=None) ->
     return LoadedMesh(out, thickness_m, path.stem, info)
 
 
-def describe(loaded) -> str:
+def describe_mesh(loaded) -> str:
     """Human-readable summary of what was loaded, as ``graspopt info`` prints it.
 
     Parameters
@@ -293,7 +295,7 @@ def describe(loaded) -> str:
     >>> import tempfile, os, trimesh
     >>> path = os.path.join(tempfile.mkdtemp(), "box.stl")
     >>> _ = trimesh.creation.box([200, 100, 2]).export(path)
-    >>> print(describe(load_mesh(path, units="mm")))  # doctest: +ELLIPSIS
+    >>> print(describe_mesh(load_mesh(path, units="mm")))  # doctest: +ELLIPSIS
     box  (box.stl, units mm)
     kind        thin solid: two skins and a rim; one skin kept
     thickness   2 mm (estimated, 10-90 % range 2-2 mm)
@@ -358,8 +360,8 @@ def _read(path: Path):
     if not path.is_file():
         raise MeshFileNotFoundError(f"path: no such mesh file: {str(path)!r}")
     suffix = path.suffix.lower().lstrip(".")
-    if suffix not in FORMATS:
-        raise ValueError(f"{path.name}: unsupported format {suffix!r}; expected one of {', '.join(FORMATS)}")
+    if suffix not in MESH_FORMATS:
+        raise ValueError(f"{path.name}: unsupported format {suffix!r}; expected one of {', '.join(MESH_FORMATS)}")
     try:
         loaded = trimesh.load(str(path), file_type=suffix, process=False)
     except Exception as error:  # trimesh raises many kinds for garbage input
@@ -370,6 +372,8 @@ def _read(path: Path):
         meshes = [loaded]
     else:
         meshes = []
+    if isinstance(loaded, trimesh.Scene) and not loaded.geometry:
+        raise ValueError(f"{path.name}: the mesh is empty (no faces), or the file is not a {suffix.upper()} mesh")
     if not meshes:
         raise ValueError(f"{path.name}: contains no triangle mesh (read a {type(loaded).__name__})")
     offsets = np.cumsum([0] + [len(m.vertices) for m in meshes[:-1]])
@@ -509,6 +513,7 @@ def _thin_solid(mesh):
     side = _skin_sides(mesh, skin, hit)
     if side is None:
         return None
+    side = _extend_skins(mesh, side)
     side_area = [areas[side == k].sum() for k in (0, 1)]
     if abs(side_area[0] - side_area[1]) > 1e-3 * max(side_area):
         keep_side = int(np.argmax(side_area))
@@ -527,9 +532,32 @@ def _thin_solid(mesh):
             _weighted_quantile(distance[skin], areas[skin], 0.9),
         ),
         "skin": kept,
-        "rim_area": float(areas[~skin].sum()),
+        "rim_area": float(areas[side < 0].sum()),
         "skin_components": len(np.unique(pieces)),
     }
+
+
+def _extend_skins(mesh, side):
+    """Add to each skin the unpaired faces that continue it without a kink.
+
+    The outer corner of a sharp fold is a strip one thickness wide whose inward rays run
+    along the other flange; it belongs to the outer skin, unlike the rim, which meets the
+    skins at a right angle. A face joins a skin when its normal is within
+    :data:`_CONTINUE_COS` of the paired skin face it grows from.
+    """
+    side = side.copy()
+    normals = mesh.face_normals
+    reference = normals.copy()
+    pairs = np.vstack([mesh.face_adjacency, mesh.face_adjacency[:, ::-1]])
+    while True:
+        grow = (reference[pairs[:, 0]] * normals[pairs[:, 1]]).sum(axis=1) > _CONTINUE_COS
+        grow &= (side[pairs[:, 0]] >= 0) & (side[pairs[:, 1]] < 0)
+        if not grow.any():
+            return side
+        target, first = np.unique(pairs[grow, 1], return_index=True)
+        source = pairs[grow, 0][first]
+        side[target] = side[source]
+        reference[target] = reference[source]
 
 
 def _components(pairs, count, nodes):
