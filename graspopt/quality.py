@@ -59,14 +59,33 @@ def _as_grasp(grasp) -> Grasp:
     return grasp
 
 
+def _trig_eigenvalues(a00, a11, a22, a01, a02, a12):
+    """Smith's closed-form eigenvalues of symmetric 3x3 matrices given by their entries.
+
+    Returns the eigenvalues (descending, stacked on the last axis) and a mask of the
+    matrices near a repeated eigenvalue, where ``arccos`` is ill-conditioned and the
+    formula keeps only half the digits.
+    """
+    q = (a00 + a11 + a22) / 3.0
+    b00, b11, b22 = a00 - q, a11 - q, a22 - q
+    p = np.sqrt((b00 * b00 + b11 * b11 + b22 * b22 + 2.0 * (a01 * a01 + a02 * a02 + a12 * a12)) / 6.0)
+    safe_p = np.where(p > 0, p, 1.0)
+    det = b00 * (b11 * b22 - a12 * a12) - a01 * (a01 * b22 - a12 * a02) + a02 * (a01 * a12 - b11 * a02)
+    r = np.clip(det / (2.0 * safe_p**3), -1.0, 1.0)
+    phi = np.arccos(r) / 3.0
+    largest = q + 2.0 * p * np.cos(phi)
+    smallest = q + 2.0 * p * np.cos(phi + 2.0 * np.pi / 3.0)
+    eigenvalues = np.stack([largest, 3.0 * q - largest - smallest, smallest], axis=-1)
+    return eigenvalues, (np.abs(r) > 1.0 - 1e-6) & (p > 0)
+
+
 def symmetric_eigenvalues(matrices) -> np.ndarray:
     """Eigenvalues of symmetric 2x2 or 3x3 matrices, in closed form, descending.
 
     Vectorised replacement for ``numpy.linalg.eigvalsh`` on many small matrices, by
     Smith's trigonometric solution. Near a repeated eigenvalue that formula loses half the
-    digits (``arccos`` is ill-conditioned at +-1), so those matrices, rare among random
-    grasps but common among degenerate ones (collinear contacts), are handed to LAPACK.
-    Every eigenvalue is then accurate to machine epsilon times the matrix norm.
+    digits, so those matrices are handed to LAPACK; every eigenvalue is then accurate to
+    machine epsilon times the matrix norm.
 
     Parameters
     ----------
@@ -91,19 +110,9 @@ def symmetric_eigenvalues(matrices) -> np.ndarray:
         return np.stack([mean + half_gap, mean - half_gap], axis=-1)
     if d != 3:
         raise ValueError(f"matrices: expected 2x2 or 3x3 matrices, got {a.shape}")
-    a00, a11, a22 = a[..., 0, 0], a[..., 1, 1], a[..., 2, 2]
-    a01, a02, a12 = a[..., 0, 1], a[..., 0, 2], a[..., 1, 2]
-    q = (a00 + a11 + a22) / 3.0
-    b00, b11, b22 = a00 - q, a11 - q, a22 - q
-    p = np.sqrt((b00 * b00 + b11 * b11 + b22 * b22 + 2.0 * (a01 * a01 + a02 * a02 + a12 * a12)) / 6.0)
-    safe_p = np.where(p > 0, p, 1.0)
-    det = b00 * (b11 * b22 - a12 * a12) - a01 * (a01 * b22 - a12 * a02) + a02 * (a01 * a12 - b11 * a02)
-    r = np.clip(det / (2.0 * safe_p**3), -1.0, 1.0)
-    phi = np.arccos(r) / 3.0
-    largest = q + 2.0 * p * np.cos(phi)
-    smallest = q + 2.0 * p * np.cos(phi + 2.0 * np.pi / 3.0)
-    eigenvalues = np.stack([largest, 3.0 * q - largest - smallest, smallest], axis=-1)
-    near_repeated = (np.abs(r) > 1.0 - 1e-6) & (p > 0)
+    eigenvalues, near_repeated = _trig_eigenvalues(
+        a[..., 0, 0], a[..., 1, 1], a[..., 2, 2], a[..., 0, 1], a[..., 0, 2], a[..., 1, 2]
+    )
     if np.any(near_repeated):
         eigenvalues[near_repeated] = np.linalg.eigvalsh(a[near_repeated])[..., ::-1]
     return eigenvalues
@@ -114,8 +123,64 @@ def _covariance(points: np.ndarray) -> np.ndarray:
     return np.einsum("...ni,...nj->...ij", centered, centered) / points.shape[-2]
 
 
+def _unit(vectors):
+    return vectors / np.maximum(np.linalg.norm(vectors, axis=-1, keepdims=True), 1e-300)
+
+
+def _variance_along(centered, direction):
+    return np.einsum("...ni,...i->...n", centered, direction) ** 2
+
+
+def _planar_deviations(centered, e1, e2):
+    """Principal variances of centred data within the plane spanned by e1, e2, from the data."""
+    u1 = np.einsum("...ni,...i->...n", centered, e1)
+    u2 = np.einsum("...ni,...i->...n", centered, e2)
+    a, d, b = (u1 * u1).mean(axis=-1), (u2 * u2).mean(axis=-1), (u1 * u2).mean(axis=-1)
+    theta = 0.5 * np.arctan2(2.0 * b, a - d)
+    cos, sin = np.cos(theta)[..., None], np.sin(theta)[..., None]
+    first = (cos * u1 + sin * u2) ** 2
+    second = (cos * u2 - sin * u1) ** 2
+    return first.mean(axis=-1), second.mean(axis=-1)
+
+
+def _eigenvector(entries, eigenvalue):
+    a00, a11, a22, a01, a02, a12 = entries
+    rows = (
+        np.stack([a00 - eigenvalue, a01, a02], axis=-1),
+        np.stack([a01, a11 - eigenvalue, a12], axis=-1),
+        np.stack([a02, a12, a22 - eigenvalue], axis=-1),
+    )
+    candidates = np.stack([np.cross(rows[0], rows[1]), np.cross(rows[0], rows[2]), np.cross(rows[1], rows[2])], -2)
+    best = (candidates**2).sum(axis=-1).argmax(axis=-1)
+    return _unit(np.take_along_axis(candidates, best[..., None, None], axis=-2)[..., 0, :])
+
+
+def _accurate_variances_3d(centered, entries, eigenvalues):
+    """Principal variances measured on the data along closed-form principal axes.
+
+    The eigenvector of the best separated extreme eigenvalue comes from cross products of
+    the rows of ``C - lambda I``; the other two axes from a 2D rotation in the orthogonal
+    plane. Variances are then computed from the projected data, so that small ones (flat
+    or collinear contacts) are accurate to machine precision relative to the data rather
+    than to the largest eigenvalue.
+    """
+    use_smallest = (eigenvalues[..., 1] - eigenvalues[..., 2]) >= (eigenvalues[..., 0] - eigenvalues[..., 1])
+    axis = _eigenvector(entries, np.where(use_smallest, eigenvalues[..., 2], eigenvalues[..., 0]))
+    least = np.argmin(np.abs(axis), axis=-1)
+    e1 = _unit(np.cross(axis, np.eye(3)[least]))
+    e2 = np.cross(axis, e1)
+    first, second = _planar_deviations(centered, e1, e2)
+    along = _variance_along(centered, axis).mean(axis=-1)
+    return -np.sort(-np.stack([along, first, second], axis=-1), axis=-1)
+
+
 def principal_deviations(points) -> np.ndarray:
     """PCA standard deviations of contact sets (eq. 18), descending.
+
+    Closed forms throughout, vectorised over grasps, with the accuracy of an SVD of the
+    centred contacts: three contacts are coplanar, so their third deviation is exactly 0
+    and the other two come from the triangle; larger sets use Smith's eigenvalues and, for
+    nearly flat, collinear or symmetric sets, variances measured along closed-form axes.
 
     Parameters
     ----------
@@ -133,8 +198,31 @@ def principal_deviations(points) -> np.ndarray:
     array([1., 0.])
     """
     p = _points_array(points)
-    eigenvalues = symmetric_eigenvalues(_covariance(p))
-    return np.sqrt(np.clip(eigenvalues, 0.0, None))
+    n, d = p.shape[-2], p.shape[-1]
+    centered = p - p.mean(axis=-2, keepdims=True)
+    if d == 2:
+        first, second = _planar_deviations(centered, np.array([1.0, 0.0]), np.array([0.0, 1.0]))
+        variances = -np.sort(-np.stack([first, second], axis=-1), axis=-1)
+    elif n == 2:
+        zero = np.zeros(p.shape[:-2])
+        variances = np.stack([(centered[..., 0, :] ** 2).sum(axis=-1), zero, zero], axis=-1)
+    elif n == 3:
+        total = (centered**2).sum(axis=(-1, -2)) / 3.0
+        product = (np.cross(centered[..., 0, :], centered[..., 1, :]) ** 2).sum(axis=-1) / 3.0
+        largest = 0.5 * total + np.sqrt(np.maximum(0.25 * total**2 - product, 0.0))
+        middle = np.where(largest > 0, product / np.where(largest > 0, largest, 1.0), 0.0)
+        variances = np.stack([largest, middle, np.zeros_like(largest)], axis=-1)
+    else:
+        x, y, z = centered[..., 0], centered[..., 1], centered[..., 2]
+        entries = ((x * x).mean(-1), (y * y).mean(-1), (z * z).mean(-1),
+                   (x * y).mean(-1), (x * z).mean(-1), (y * z).mean(-1))
+        variances, near_repeated = _trig_eigenvalues(*entries)
+        refine = near_repeated | (variances[..., 2] < 1e-4 * variances[..., 0])
+        if np.any(refine):
+            variances[refine] = _accurate_variances_3d(
+                centered[refine], tuple(e[refine] for e in entries), variances[refine]
+            )
+    return np.sqrt(np.clip(variances, 0.0, None))
 
 
 def sdqm(points, lengths) -> np.ndarray | float:
