@@ -372,18 +372,18 @@ def flat_pattern(outline, holes=(), bends=(), faces=500, min_angle=MIN_ANGLE):
         if not np.all(_inside(hole, outline)):
             raise ValueError(f"holes[{i}]: the hole is not inside the outline")
     area = _signed_area(outline) + sum(_signed_area(h) for h in holes)
-    mean_area = area / faces
-    spacing = np.sqrt(mean_area / _EQUILATERAL_AREA)
-    lines = _bend_lines(bends, spacing)
-    # Triangle's count scales like 1 / max_area; a few fixed-point steps hit the target.
-    max_area, best = 1.6 * mean_area, None
+    # Boundary spacing h and maximum area (that of an equilateral triangle of side h) are
+    # scaled together, which keeps the triangles near one size; Triangle's count goes like
+    # 1 / h^2, so a few fixed-point steps on h reach the requested count.
+    spacing, best = np.sqrt(area / faces / _EQUILATERAL_AREA), None
     for _ in range(8):
-        vertices, triangles = _triangulate(outline, holes, lines, spacing, max_area, min_angle)
+        lines = _bend_lines(bends, spacing)
+        vertices, triangles = _triangulate(outline, holes, lines, spacing, _EQUILATERAL_AREA * spacing**2, min_angle)
         if best is None or abs(len(triangles) - faces) < abs(len(best[1]) - faces):
             best = (vertices, triangles)
         if abs(len(triangles) - faces) <= 0.01 * faces:
             break
-        max_area *= len(triangles) / faces
+        spacing *= np.sqrt(len(triangles) / faces)
     vertices, triangles = best
     return trimesh.Trimesh(_bend(vertices, bends), triangles, process=False)
 
@@ -676,7 +676,8 @@ def _fold_lines_ok(x, angle, radius, outline, spacing):
     a, b = outline, np.roll(outline, -1, axis=0)
     d = b - a
     steep = np.abs(d[:, 0]) >= np.sin(np.radians(35.0)) * np.linalg.norm(d, axis=1)
-    for line in _fold_lines(x, angle, radius, spacing):
+    half = radius * abs(np.radians(angle)) / 2.0
+    for line in (x - half, x, x + half):  # every line the mesh may use, whatever its final size
         crossing = (a[:, 0] < line) != (b[:, 0] < line)
         if not np.all(steep[crossing]) or np.abs(outline[:, 0] - line).min() < 0.5 * spacing:
             return False
