@@ -245,8 +245,8 @@ def sdqm(points, lengths) -> np.ndarray | float:
 
     Examples
     --------
-    >>> sdqm([[0, 0, 0], [2, 0, 0], [2, 1, 0], [0, 1, 0]], lengths=[2, 1, 0.002])
-    0.3333333333333333
+    >>> round(sdqm([[0, 0, 0], [2, 0, 0], [2, 1, 0], [0, 1, 0]], lengths=[2, 1, 0.002]), 12)
+    0.333333333333
     """
     p = _points_array(points)
     d = p.shape[-1]
