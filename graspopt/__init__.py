@@ -9,8 +9,10 @@ forces and the stress of the grasped sheet.
 0.5
 """
 
-from . import closure, grasp, meshio, part, quality
+from . import closure, constraints, forces, grasp, meshio, part, quality
 from .closure import *  # noqa: F401,F403
+from .constraints import *  # noqa: F401,F403
+from .forces import *  # noqa: F401,F403
 from .grasp import *  # noqa: F401,F403
 from .meshio import *  # noqa: F401,F403
 from .part import *  # noqa: F401,F403
@@ -18,5 +20,5 @@ from .quality import *  # noqa: F401,F403
 
 __version__ = "0.1.0"
 
-_public_modules = (closure, grasp, meshio, part, quality)
+_public_modules = (closure, constraints, forces, grasp, meshio, part, quality)
 __all__ = sorted({name for module in _public_modules for name in module.__all__})

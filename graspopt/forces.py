@@ -492,12 +492,21 @@ def clamp_forces(grasp, loads, objective="l2", max_force=None, center=None, back
         raise ValueError(f"backend: expected one of {_BACKENDS}, got {backend!r}")
     m, arm, length, force, load_norm = _scales(grasp, loads, center)
     flat = _flat_grasp(grasp, m)
-    if backend == "cvxpy":
+    if not np.any(loads):  # nothing to hold: exactly zero forces (a solver would stop near zero)
+        n, k = grasp.n_contacts, len(loads)
+        status, raw = np.full(m, "optimal"), np.full(m, "all loads are zero")
+        closing, jaw_forces = np.zeros((m, n)), np.zeros((m, k, n, grasp.jaws, grasp.dim))
+    elif backend == "cvxpy":
         solved = [_cvxpy_closing(flat[i], loads, objective, max_force, center) for i in range(m)]
-        status, closing, jaw_forces, message = (np.array(v) for v in zip(*solved))
+        status, closing, jaw_forces, raw = (np.array(v) for v in zip(*solved))
     else:
-        status, closing, jaw_forces, message = _clarabel_closing(flat, loads, objective, max_force, arm, length, force)
+        status, closing, jaw_forces, raw = _clarabel_closing(flat, loads, objective, max_force, arm, length, force)
     ok = np.char.startswith(status, "optimal")
+    failed = np.flatnonzero(np.char.startswith(status, "infeasible"))
+    held = np.ones((m, len(loads)), dtype=bool)
+    if len(failed):
+        held[failed] = _held_cases(flat[failed], loads, objective, max_force, arm[failed], length[failed], force[failed])
+    message = np.array([_message(status[g], raw[g], np.flatnonzero(~held[g]), max_force) for g in range(m)])
     if objective == "l2":
         value = (closing**2).sum(axis=-1)
     elif objective == "sum":
@@ -539,7 +548,6 @@ def _solve_all(program, data, b, q, P):
     settings = _settings()
     m = len(data)
     x = np.full((m, program.n_var), np.nan)
-    z = np.zeros((m, program.n_rows))
     names = []
     solver = None
     for g in range(m):
@@ -551,8 +559,7 @@ def _solve_all(program, data, b, q, P):
             solution = solver.solve()
         names.append(_status_name(solution.status))
         x[g] = solution.x
-        z[g] = solution.z
-    return names, x, z
+    return names, x
 
 
 def _clarabel_closing(grasp, loads, objective, max_force, arm, length, force):
@@ -584,7 +591,7 @@ def _clarabel_closing(grasp, loads, objective, max_force, arm, length, force):
         P = sp.csc_matrix((np.full(nc, 2.0), np.arange(nc), np.r_[np.arange(nc + 1), np.full(program.n_var - nc, nc)]),
                           shape=(program.n_var, program.n_var))
 
-    names, x, z = _solve_all(program, data, b, q, P)
+    names, x = _solve_all(program, data, b, q, P)
     status = np.array([_CLARABEL_STATUS.get(name, "solver_error") for name in names])
     ok = np.char.startswith(status, "optimal")
     closing = np.broadcast_to(x[:, :nc], (m, n)) * force[:, None]
@@ -592,26 +599,30 @@ def _clarabel_closing(grasp, loads, objective, max_force, arm, length, force):
     jaw_forces = np.einsum("mknja,mnjad->mknjd", local, frames)
     closing = np.where(ok[:, None], closing, np.nan)
     jaw_forces = np.where(ok[:, None, None, None, None], jaw_forces, np.nan)
-    # a Farkas certificate of infeasibility weighs the equilibrium rows of the cases it needs
-    certificate = np.abs(z[:, : k * w]).reshape(m, k, w).max(axis=-1)
-    involved = certificate > 1e-6 * np.maximum(np.abs(z).max(axis=-1, keepdims=True), 1e-300)
-    message = [
-        _message(status[g], names[g], np.flatnonzero(involved[g]), max_force, "Clarabel") for g in range(m)
-    ]
-    return status, closing, jaw_forces, np.array(message)
+    return status, closing, jaw_forces, np.array([f"Clarabel: {name}" for name in names])
 
 
-def _message(status, raw, cases, max_force, solver):
+def _held_cases(grasp, loads, objective, max_force, arm, length, force):
+    """(m, k) bool: which load cases each grasp can hold on its own.
+
+    Load cases share only the closing forces, and ``c = max_force`` (or ``c`` large) is the
+    loosest setting, so a grasp holds all cases together exactly when it holds each alone.
+    """
+    held = np.empty((len(arm), len(loads)), dtype=bool)
+    for case in range(len(loads)):
+        status = _clarabel_closing(grasp, loads[case : case + 1], objective, max_force, arm, length, force)[0]
+        held[:, case] = np.char.startswith(status, "optimal")
+    return held
+
+
+def _message(status, raw, cases, max_force):
     if status.startswith("optimal"):
-        return f"solved ({solver}: {raw})"
+        return f"solved ({raw})"
     if status.startswith("infeasible"):
         bound = "" if max_force is None else f" within max_force={max_force:g} N"
-        which = f"load case(s) {cases.tolist()}" if len(cases) else "the loads"
-        return (
-            f"infeasible ({solver}: {raw}): no jaw forces inside the friction cones{bound} "
-            f"balance {which}"
-        )
-    return f"no solution ({solver}: {raw})"
+        which = f"load case(s) {cases.tolist()}" if len(cases) else "the load cases together"
+        return f"infeasible ({raw}): no jaw forces inside the friction cones{bound} balance {which}"
+    return f"no solution ({raw})"
 
 
 # -- load margin -------------------------------------------------------------------------------
@@ -695,7 +706,7 @@ def _clarabel_margin(grasp, closing, loads, arm, length, force):
     q = np.zeros(program.n_var)
     q[0] = -1.0
     P = sp.csc_matrix((program.n_var, program.n_var))
-    names, x, _ = _solve_all(program, data, b, q, P)
+    names, x = _solve_all(program, data, b, q, P)
     solved = np.array([name in ("Solved", "AlmostSolved") for name in names])
     return np.where(solved, x[:, 0], np.nan)
 
@@ -761,7 +772,7 @@ def _cvxpy_closing(grasp, loads, objective, max_force, center):
     else:
         value = np.full(n, np.nan)
         jaws = np.full((k, n, J, d), np.nan)
-    return status, value, jaws, _message(status, raw, np.array([], dtype=int), max_force, "cvxpy")
+    return status, value, jaws, f"cvxpy: {raw}"
 
 
 def _cvxpy_margin(grasp, closing, loads, center):

@@ -1,0 +1,434 @@
+import numpy as np
+import pytest
+import trimesh
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from scipy.spatial.transform import Rotation
+
+import graspopt as go
+from graspopt import forces
+
+try:
+    from graspopt.shapes import random_part as _random_mesh
+except ImportError:  # the bundled generators are optional here: curved sheets suffice
+
+    def _random_mesh(seed, faces=400):
+        rng = np.random.default_rng(seed)
+        size = np.exp(rng.uniform(np.log(0.1), np.log(4.0)))
+        a, b = size, size * rng.uniform(0.3, 1.0)
+        x, y = np.meshgrid(np.linspace(-a / 2, a / 2, 15), np.linspace(-b / 2, b / 2, 15))
+        curvature = rng.uniform(-0.6, 0.6, 3) / size
+        z = curvature[0] * x**2 + curvature[1] * y**2 + curvature[2] * x * y
+        vertices = np.c_[x.ravel(), y.ravel(), z.ravel()]
+        i = np.arange(14)[:, None] * 15 + np.arange(14)[None, :]
+        quads = np.c_[i.ravel(), i.ravel() + 1, i.ravel() + 16, i.ravel() + 15]
+        faces = np.r_[quads[:, [0, 1, 2]], quads[:, [0, 2, 3]]]
+        return trimesh.Trimesh(vertices @ Rotation.random(random_state=rng).as_matrix().T, faces)
+
+
+MU = 0.5
+
+
+def polygon_grasp(n, radius=1.0, mu=MU, contact="clamp", rotation=None, offset=None, phase=0.0):
+    """n clamps on a regular polygon around the centre of a flat plate (normal +z)."""
+    angle = phase + 2 * np.pi * np.arange(n) / n
+    points = radius * np.stack([np.cos(angle), np.sin(angle), np.zeros(n)], axis=1)
+    normals = np.tile([0.0, 0.0, 1.0], (n, 1))
+    rotation = np.eye(3) if rotation is None else rotation
+    offset = np.zeros(3) if offset is None else offset
+    return go.Grasp(points @ rotation.T + offset, normals @ rotation.T, contact=contact, mu=mu, center=offset)
+
+
+def wrench(force=(0, 0, 0), torque=(0, 0, 0), rotation=None):
+    rotation = np.eye(3) if rotation is None else rotation
+    return np.r_[rotation @ np.asarray(force, float), rotation @ np.asarray(torque, float)]
+
+
+def random_grasps(seed, count, n):
+    part = go.Part(_random_mesh(seed), thickness=0.002)
+    faces, barycentric = part.sample_surface((count, n), seed=seed)
+    return part, part.grasp(faces, barycentric, mu=float(np.random.default_rng(seed).uniform(0.2, 1.0)))
+
+
+def check_solution(grasp, result, loads, max_force=None, center=None):
+    """Equilibrium, cones and bounds of a solution, checked from the raw jaw forces."""
+    loads = np.atleast_2d(loads)
+    f = result.jaw_forces  # (k, n, J, 3)
+    c = grasp.wrench_center(center)
+    force_sum = f.sum(axis=(1, 2))
+    torque_sum = np.cross(grasp.points - c, f.sum(axis=2)).sum(axis=1)
+    length = np.linalg.norm(grasp.points - c, axis=1).max()
+    scale = np.abs(np.c_[loads[:, :3], loads[:, 3:] / length]).max()
+    assert np.abs(force_sum + loads[:, :3]).max() <= 1e-6 * scale
+    assert np.abs(torque_sum + loads[:, 3:]).max() <= 1e-6 * scale * length
+    normal = np.einsum("knjd,njd->knj", f, grasp.jaw_normals())
+    tangential = np.linalg.norm(f - normal[..., None] * grasp.jaw_normals(), axis=-1)
+    tol = 1e-7 * max(scale, result.closing.max())
+    assert np.all(tangential <= grasp.mu * normal + tol)
+    assert np.all(normal <= result.closing[None, :, None] + tol)
+    assert np.all(result.closing >= -tol)
+    if max_force is not None:
+        assert np.all(result.closing <= max_force + tol)
+
+
+# -- closed forms ------------------------------------------------------------------------------
+
+geometry = dict(
+    n=st.integers(3, 7),
+    radius=st.floats(0.05, 4.0),
+    mu=st.floats(0.1, 1.5),
+    load=st.floats(1e-2, 1e4),
+    seed=st.integers(0, 2**32 - 1),
+)
+
+
+def _frame(seed):
+    rng = np.random.default_rng(seed)
+    return Rotation.random(random_state=rng).as_matrix(), rng.uniform(-3, 3, 3), rng.uniform(0, 2 * np.pi)
+
+
+@settings(max_examples=25, deadline=None)
+@given(**geometry)
+def test_in_plane_weight_needs_weight_over_two_mu_n(n, radius, mu, load, seed):
+    rotation, offset, phase = _frame(seed)
+    grasp = polygon_grasp(n, radius, mu, rotation=rotation, offset=offset, phase=phase)
+    direction = np.array([np.cos(seed), np.sin(seed), 0.0])
+    loads = wrench(load * direction, rotation=rotation)
+    expected = load / (2 * mu * n)
+    result = go.clamp_forces(grasp, loads)
+    assert result.status == "optimal"
+    np.testing.assert_allclose(result.closing, expected, rtol=1e-6)
+    np.testing.assert_allclose(result.objective, n * expected**2, rtol=1e-6)
+    check_solution(grasp, result, loads)
+    # the total friction bound gives the "sum" optimum, the symmetric point the "max" one
+    np.testing.assert_allclose(go.clamp_forces(grasp, loads, objective="sum").objective, load / (2 * mu), rtol=1e-6)
+    np.testing.assert_allclose(go.clamp_forces(grasp, loads, objective="max").closing, expected, rtol=1e-6)
+
+
+@settings(max_examples=25, deadline=None)
+@given(**geometry)
+def test_normal_weight_needs_weight_over_n(n, radius, mu, load, seed):
+    rotation, offset, phase = _frame(seed)
+    grasp = polygon_grasp(n, radius, mu, rotation=rotation, offset=offset, phase=phase)
+    loads = wrench([0, 0, -load], rotation=rotation)
+    result = go.clamp_forces(grasp, loads)
+    np.testing.assert_allclose(result.closing, load / n, rtol=1e-6)
+    check_solution(grasp, result, loads)
+
+
+@settings(max_examples=25, deadline=None)
+@given(**geometry)
+def test_torque_about_the_normal_needs_torque_over_two_mu_n_r(n, radius, mu, load, seed):
+    rotation, offset, phase = _frame(seed)
+    grasp = polygon_grasp(n, radius, mu, rotation=rotation, offset=offset, phase=phase)
+    loads = wrench(torque=[0, 0, load], rotation=rotation)
+    result = go.clamp_forces(grasp, loads)
+    np.testing.assert_allclose(result.closing, load / (2 * mu * n * radius), rtol=1e-6)
+    check_solution(grasp, result, loads)
+
+
+@settings(max_examples=25, deadline=None)
+@given(**geometry)
+def test_in_plane_torque_is_held_by_least_norm_normal_forces(n, radius, mu, load, seed):
+    # tau = T u in the plane: normal forces F_i with sum F_i = 0, sum F_i (r_i . v) = -T,
+    # v = z x u; least squares over a regular polygon: F_i = -T (r_i . v) / (n r^2 / 2)
+    rotation, offset, phase = _frame(seed)
+    grasp = polygon_grasp(n, radius, mu, rotation=rotation, offset=offset, phase=phase)
+    u = np.array([np.cos(seed), np.sin(seed), 0.0])
+    v = np.cross([0.0, 0.0, 1.0], u)
+    local = (grasp.points - offset) @ rotation  # back in the plate frame
+    expected = 2 * load * np.abs(local @ v) / (n * radius**2)
+    result = go.clamp_forces(grasp, wrench(torque=load * u, rotation=rotation))
+    np.testing.assert_allclose(result.objective, (expected**2).sum(), rtol=1e-6)
+    # a closing force near zero is the square root of a small objective error: absolute tol
+    np.testing.assert_allclose(result.closing, expected, atol=1e-3 * expected.max())
+
+
+def test_gravity_on_a_hexagonal_plate():
+    radius, thickness, n = 0.6, 0.003, 3
+    angle = 2 * np.pi * np.arange(6) / 6
+    vertices = np.r_[[[0.0, 0.0, 0.0]], np.c_[radius * np.cos(angle), radius * np.sin(angle), np.zeros(6)]]
+    fan = trimesh.Trimesh(vertices, [[0, 1 + i, 1 + (i + 1) % 6] for i in range(6)])
+    part = go.Part(fan, thickness=thickness, material="aluminium")
+    weight = 1.5 * np.sqrt(3) * radius**2 * thickness * 2700.0 * forces.GRAVITY
+    loads = go.gravity_loads(part)
+    np.testing.assert_allclose(np.abs(loads[:, :3]).max(axis=0), weight)
+    np.testing.assert_allclose(loads[5], [0, 0, -weight, 0, 0, 0], atol=1e-9 * weight)
+    for mu in (0.2, 0.5, 0.9):
+        grasp = polygon_grasp(n, 0.4, mu=mu, phase=0.3)
+        result = go.clamp_forces(grasp, loads)
+        # normal cases need W / n each, in-plane ones W / (2 mu n) in total: the larger wins
+        np.testing.assert_allclose(result.closing, max(weight / n, weight / (2 * mu * n)), rtol=1e-6)
+        check_solution(grasp, result, loads)
+
+
+def test_two_clamps_hold_a_torque_across_their_line():
+    grasp = go.Grasp([[-0.5, 0, 0], [0.5, 0, 0]], [[0, 0, 1]] * 2, mu=MU, center=[0, 0, 0])
+    loads = [wrench([0, 0, -10.0]), wrench(torque=[0, 3.0, 0]), wrench(torque=[0, 0, 1.0])]
+    result = go.clamp_forces(grasp, loads)
+    # weight: 5 N each; torque about y over an arm of 1 m: 3 N; about z: 2 mu c r each, 1 N
+    np.testing.assert_allclose(result.closing, 5.0, rtol=1e-6)
+    np.testing.assert_allclose(go.clamp_forces(grasp, loads[1]).closing, 3.0, rtol=1e-6)
+    np.testing.assert_allclose(go.clamp_forces(grasp, loads[2]).closing, 1.0, rtol=1e-6)
+    check_solution(grasp, result, loads)
+
+
+def test_point_contacts_support_but_do_not_hold_down():
+    for mu in (0.0, 0.4):
+        grasp = polygon_grasp(3, contact="point", mu=mu)  # fingers below pushing up (+z)
+        result = go.clamp_forces(grasp, wrench([0, 0, -30.0]))
+        np.testing.assert_allclose(result.closing, 10.0, rtol=1e-6)
+        assert result.jaw_forces.shape == (1, 3, 1, 3)
+        check_solution(grasp, result, wrench([0, 0, -30.0]))
+        lifted = go.clamp_forces(grasp, wrench([0, 0, 30.0]))
+        assert lifted.status == "infeasible"
+        assert np.all(np.isnan(lifted.closing)) and lifted.objective == np.inf
+    sideways = go.clamp_forces(polygon_grasp(3, contact="point", mu=0.0), wrench([1.0, 0, -30.0]))
+    assert sideways.status == "infeasible"
+
+
+def test_planar_antipodal_fingers():
+    grasp = go.Grasp([[-1.0, 0.0], [1.0, 0.0]], [[1.0, 0.0], [-1.0, 0.0]], contact="point", mu=0.25)
+    result = go.clamp_forces(grasp, [0.0, -10.0, 0.0])
+    np.testing.assert_allclose(result.closing, 10.0 / (2 * 0.25), rtol=1e-6)
+    np.testing.assert_allclose(result.jaw_forces[0, :, 0, 1], 5.0, rtol=1e-6)
+    reference = go.clamp_forces(grasp, [0.0, -10.0, 0.0], backend="cvxpy")
+    np.testing.assert_allclose(reference.closing, result.closing, rtol=1e-6)
+    np.testing.assert_allclose(go.load_margin(grasp, result.closing, [0.0, -10.0, 0.0]), 1.0, rtol=1e-6)
+
+
+def test_frictionless_clamps_hold_only_normal_loads():
+    grasp = polygon_grasp(3, mu=0.0)
+    np.testing.assert_allclose(go.clamp_forces(grasp, wrench([0, 0, 9.0])).closing, 3.0, rtol=1e-6)
+    assert go.clamp_forces(grasp, wrench([0.1, 0, 9.0])).status == "infeasible"
+
+
+# -- infeasible demands ------------------------------------------------------------------------
+
+
+def test_two_clamps_cannot_resist_a_torque_about_their_axis():
+    rotation = Rotation.from_euler("xyz", [0.3, -0.7, 1.1]).as_matrix()
+    points = np.array([[-0.5, 0, 0], [0.5, 0, 0]]) @ rotation.T
+    grasp = go.Grasp(points, np.tile(rotation[:, 2], (2, 1)), mu=MU, center=[0, 0, 0])
+    loads = [wrench([0, 0, -10.0], rotation=rotation), wrench(torque=[2.0, 0, 0], rotation=rotation)]
+    for backend in ("clarabel", "cvxpy"):
+        result = go.clamp_forces(grasp, loads, backend=backend)
+        assert result.status == "infeasible"
+        assert np.all(np.isnan(result.closing)) and np.all(np.isnan(result.jaw_forces))
+        assert result.objective == np.inf
+        assert "infeasible" in result.message
+    assert "load case(s) [1]" in go.clamp_forces(grasp, loads).message
+
+
+def test_max_force_too_low_is_infeasible_and_enough_is_the_same_optimum():
+    grasp = polygon_grasp(3, mu=MU)
+    loads = wrench([100.0, 0, 0])
+    needed = 100.0 / (2 * MU * 3)
+    for objective in forces.FORCE_OBJECTIVES:
+        low = go.clamp_forces(grasp, loads, objective=objective, max_force=0.95 * needed)
+        assert low.status.startswith("infeasible")
+        assert "max_force" in low.message
+        enough = go.clamp_forces(grasp, loads, objective=objective, max_force=1.05 * needed)
+        assert enough.status == "optimal"
+        np.testing.assert_allclose(enough.closing.max(), needed, rtol=1e-6)
+        check_solution(grasp, enough, loads, max_force=1.05 * needed)
+
+
+def test_a_batch_reports_each_grasp():
+    holding = polygon_grasp(3)
+    axis = go.Grasp([[-1.0, 0, 0], [1.0, 0, 0]], [[0, 0, 1]] * 2, mu=MU, center=[0, 0, 0])
+    two = go.Grasp(np.stack([holding.points[:2], axis.points]), np.stack([holding.normals[:2], axis.normals]),
+                   mu=MU, center=[0, 0, 0])
+    # across the line of the first pair (held by normal forces), along the second pair's line
+    across = np.cross([0, 0, 1.0], holding.points[1] - holding.points[0])
+    result = go.clamp_forces(two, wrench(torque=across))
+    assert result.status[1] == "infeasible" and result.status[0] == "optimal"
+    assert result.ok.tolist() == [True, False]
+    assert np.all(np.isfinite(result.closing[0])) and np.all(np.isnan(result.closing[1]))
+
+
+# -- the direct program against the cvxpy model -------------------------------------------------
+
+
+@pytest.mark.parametrize("seed", range(8))
+def test_direct_clarabel_matches_the_cvxpy_model(seed):
+    rng = np.random.default_rng(seed)
+    n = 3 + seed % 5
+    part, grasps = random_grasps(seed, 25, n)
+    point = part.mesh.vertices[rng.integers(len(part.mesh.vertices))]
+    process = go.point_load(rng.normal(size=3) * part.mass * 5.0, point, part.center_mass)
+    loads = np.r_[go.gravity_loads(part, factor=1.5), process[None]]
+    objective = forces.FORCE_OBJECTIVES[seed % 3]
+    direct = go.clamp_forces(grasps, loads, objective=objective)
+    assert direct.status.shape == (25,)
+    assert direct.closing.shape == (25, n) and direct.jaw_forces.shape == (25, 7, n, 2, 3)
+    reference = go.clamp_forces(grasps, loads, objective=objective, backend="cvxpy")
+    both = direct.ok & reference.ok
+    assert np.all(direct.status == reference.status)
+    assert both.sum() >= 20
+    np.testing.assert_allclose(direct.objective[both], reference.objective[both], rtol=1e-6)
+    assert np.all(direct.residual[both] <= 1e-6)
+    for g in np.flatnonzero(both):
+        check_solution(grasps[g], _single(direct, g), loads)
+
+
+def _single(result, g):
+    return forces.ForceResult(*(np.asarray(getattr(result, f))[g] for f in
+                                ("status", "closing", "jaw_forces", "objective", "residual", "message")))
+
+
+def test_direct_matches_cvxpy_with_a_clamp_rating():
+    part, grasps = random_grasps(11, 20, 4)
+    loads = go.gravity_loads(part)
+    # a rating is enough exactly when the least common setting ("max") fits under it
+    common = go.clamp_forces(grasps, loads, objective="max").closing[:, 0]
+    rating = np.median(common)
+    direct = go.clamp_forces(grasps, loads, max_force=rating)
+    reference = go.clamp_forces(grasps, loads, max_force=rating, backend="cvxpy")
+    assert np.all(direct.ok == reference.ok)
+    assert 0 < direct.ok.sum() < 20
+    clear = np.abs(common / rating - 1) > 1e-6
+    np.testing.assert_array_equal(direct.ok[clear], common[clear] <= rating)
+    np.testing.assert_allclose(direct.objective[direct.ok], reference.objective[direct.ok], rtol=1e-6)
+    for g in np.flatnonzero(direct.ok):
+        check_solution(grasps[g], _single(direct, g), loads, max_force=rating)
+
+
+def test_batch_equals_one_grasp_at_a_time():
+    part, grasps = random_grasps(3, 6, 5)
+    loads = go.gravity_loads(part)
+    batch = go.clamp_forces(grasps, loads)
+    for g in range(6):
+        alone = go.clamp_forces(grasps[g], loads)
+        np.testing.assert_allclose(alone.closing, batch.closing[g], rtol=1e-6, atol=1e-6 * alone.closing.max())
+    square = go.Grasp(grasps.points.reshape(2, 3, 5, 3), grasps.normals.reshape(2, 3, 5, 3),
+                      mu=grasps.mu, center=part.center_mass)
+    shaped = go.clamp_forces(square, loads)
+    assert shaped.closing.shape == (2, 3, 5) and shaped.status.shape == (2, 3)
+    np.testing.assert_allclose(shaped.objective.ravel(), batch.objective, rtol=1e-6)
+
+
+# -- load margin -------------------------------------------------------------------------------
+
+
+def test_margin_of_the_optimal_closing_forces_is_one_and_scales():
+    part, grasps = random_grasps(5, 10, 4)
+    loads = go.gravity_loads(part)
+    for objective in forces.FORCE_OBJECTIVES:
+        closing = go.clamp_forces(grasps, loads, objective=objective).closing
+        np.testing.assert_allclose(go.load_margin(grasps, closing, loads), 1.0, rtol=1e-6)
+        np.testing.assert_allclose(go.load_margin(grasps, 2 * closing, loads), 2.0, rtol=1e-6)
+        np.testing.assert_allclose(go.load_margin(grasps, 0.5 * closing, loads), 0.5, rtol=1e-6)
+    reference = [go.load_margin(grasps[g], closing[g] * 3, loads, backend="cvxpy") for g in range(3)]
+    np.testing.assert_allclose(reference, 3.0, rtol=1e-6)
+
+
+def test_margin_closed_form_and_edge_cases():
+    grasp = polygon_grasp(4, radius=0.3, mu=0.4)
+    # in-plane load W along x: every jaw at full friction along -x, which has no moment when
+    # sum c_i y_i = 0 (as here): t W = 2 mu sum(c)
+    np.testing.assert_allclose(go.load_margin(grasp, [10.0, 30.0, 10.0, 30.0], wrench([50.0, 0, 0])),
+                               2 * 0.4 * 80.0 / 50.0, rtol=1e-6)
+    assert go.load_margin(grasp, [5.0] * 4, np.zeros(6)) == np.inf
+    assert go.load_margin(grasp, [0.0] * 4, wrench([1.0, 0, 0])) == pytest.approx(0.0, abs=1e-8)
+    axis = go.Grasp([[-1.0, 0, 0], [1.0, 0, 0]], [[0, 0, 1]] * 2, mu=MU, center=[0, 0, 0])
+    assert go.load_margin(axis, [100.0, 100.0], wrench(torque=[1.0, 0, 0])) == pytest.approx(0.0, abs=1e-8)
+
+
+# -- scaling and invariance --------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("length, force", [(1e-3, 1e-3), (0.1, 1.0), (4.0, 1e3), (1e3, 1e6)])
+def test_tiny_and_huge_problems_solve_accurately(length, force):
+    grasp = polygon_grasp(5, radius=length, mu=0.3)
+    loads = [wrench([force, 0, 0]), wrench([0, 0, force]), wrench(torque=[0, 0, force * length])]
+    result = go.clamp_forces(grasp, loads)
+    expected = max(force / (2 * 0.3 * 5), force / 5, force / (2 * 0.3 * 5))
+    np.testing.assert_allclose(result.closing, expected, rtol=1e-6)
+    check_solution(grasp, result, loads)
+
+
+def test_millimetres_give_the_same_closing_forces():
+    part, grasps = random_grasps(7, 10, 4)
+    loads = np.r_[go.gravity_loads(part), go.point_load([3.0, -2.0, 40.0], part.mesh.vertices[0], part.center_mass)[None]]
+    metres = go.clamp_forces(grasps, loads)
+    in_mm = go.Grasp(grasps.points * 1e3, grasps.normals, mu=grasps.mu, center=part.center_mass * 1e3)
+    loads_mm = np.c_[loads[:, :3], loads[:, 3:] * 1e3]  # N mm
+    millimetres = go.clamp_forces(in_mm, loads_mm)
+    scale = metres.closing.max(axis=1, keepdims=True)
+    np.testing.assert_allclose(millimetres.closing / scale, metres.closing / scale, atol=1e-6)
+    np.testing.assert_allclose(millimetres.objective, metres.objective, rtol=1e-6)
+
+
+@settings(max_examples=10, deadline=None)
+@given(seed=st.integers(0, 2**32 - 1))
+def test_rotating_and_moving_everything_changes_nothing(seed):
+    rng = np.random.default_rng(seed)
+    n = int(rng.integers(3, 6))
+    points, normals = rng.normal(size=(n, 3)), rng.normal(size=(n, 3))
+    loads = rng.normal(size=(3, 6)) * 10.0
+    rotation, shift = Rotation.random(random_state=rng).as_matrix(), rng.normal(size=3)
+    base = go.clamp_forces(go.Grasp(points, normals, mu=0.6, center=np.zeros(3)), loads)
+    moved = go.Grasp(points @ rotation.T + shift, normals @ rotation.T, mu=0.6, center=shift)
+    turned = np.c_[loads[:, :3] @ rotation.T, loads[:, 3:] @ rotation.T]
+    result = go.clamp_forces(moved, turned)
+    np.testing.assert_allclose(result.objective, base.objective, rtol=1e-6)
+
+
+def test_center_argument_moves_the_torque_reference():
+    grasp = polygon_grasp(3)
+    at_center = go.clamp_forces(grasp, wrench([0, 0, -9.0]))
+    # the same weight, described about a point 0.2 m along x: torque (p_cm - c) x F
+    shifted = go.clamp_forces(grasp, np.r_[0, 0, -9.0, np.cross([-0.2, 0, 0], [0, 0, -9.0])], center=[0.2, 0, 0])
+    np.testing.assert_allclose(shifted.closing, at_center.closing, rtol=1e-6)
+
+
+# -- loads ---------------------------------------------------------------------------------------
+
+
+def test_point_load_and_gravity_about_another_center():
+    np.testing.assert_allclose(go.point_load([0, 0, -10.0], [0.5, 0.2, 0], [0, 0, 0]), [0, 0, -10, -2, 5, 0])
+    stacked = go.point_load([[1.0, 0, 0], [0, 1.0, 0]], [0, 0, 1.0], [0, 0, 0], torque=[0, 0, 3.0])
+    np.testing.assert_allclose(stacked, [[1, 0, 0, 0, 1, 3], [0, 1, 0, -1, 0, 3]])
+    np.testing.assert_allclose(go.point_load([0.0, -2.0], [3.0, 0.0], [0.0, 0.0], torque=1.0), [0, -2, -5])
+    plate = trimesh.Trimesh([[0, 0, 0], [2, 0, 0], [2, 1, 0], [0, 1, 0]], [[0, 1, 2], [0, 2, 3]])
+    part = go.Part(plate, thickness=0.001)
+    about_origin = go.gravity_loads(part, factor=2.0, center=[0, 0, 0])
+    weight = 2.0 * 2.0 * 0.001 * 7850.0 * forces.GRAVITY
+    np.testing.assert_allclose(about_origin[5], [0, 0, -weight, -0.5 * weight, weight, 0], rtol=1e-12)
+
+
+def test_bad_input_names_the_argument():
+    grasp = polygon_grasp(3)
+    with pytest.raises(ValueError, match="loads"):
+        go.clamp_forces(grasp, [np.nan, 0, 0, 0, 0, 0])
+    with pytest.raises(ValueError, match="loads"):
+        go.clamp_forces(grasp, np.zeros((2, 5)))
+    with pytest.raises(ValueError, match="loads"):
+        go.clamp_forces(grasp, np.zeros((0, 6)))
+    with pytest.raises(ValueError, match="objective"):
+        go.clamp_forces(grasp, np.zeros(6), objective="l1")
+    with pytest.raises(ValueError, match="max_force"):
+        go.clamp_forces(grasp, np.zeros(6), max_force=-1.0)
+    with pytest.raises(ValueError, match="max_force"):
+        go.clamp_forces(grasp, np.zeros(6), max_force=np.nan)
+    with pytest.raises(ValueError, match="backend"):
+        go.clamp_forces(grasp, np.zeros(6), backend="mosek")
+    with pytest.raises(ValueError, match="grasp"):
+        go.clamp_forces(grasp.points, np.zeros(6))
+    with pytest.raises(ValueError, match="center"):
+        go.clamp_forces(grasp, np.zeros(6), center=[0, 0])
+    with pytest.raises(ValueError, match="closing"):
+        go.load_margin(grasp, [1.0, 2.0], np.zeros(6))
+    with pytest.raises(ValueError, match="closing"):
+        go.load_margin(grasp, [1.0, -2.0, 1.0], np.zeros(6))
+    with pytest.raises(ValueError, match="force"):
+        go.point_load([1.0, np.inf, 0], [0, 0, 0], [0, 0, 0])
+    with pytest.raises(ValueError, match="point"):
+        go.point_load([1.0, 0, 0], [0, 0], [0, 0, 0])
+
+
+def test_zero_load_needs_no_force():
+    result = go.clamp_forces(polygon_grasp(3), np.zeros(6))
+    assert result.status == "optimal"
+    np.testing.assert_allclose(result.closing, 0.0, atol=1e-9)
