@@ -1,0 +1,114 @@
+import numpy as np
+import pytest
+
+import graspopt as go
+
+
+def test_cone_orientation_rule_of_the_design():
+    # n = z: least aligned axis is x, t1 = unit(z x x) = y, t2 = z x y = -x
+    forces = go.cone_forces([0.0, 0.0, 1.0], mu=0.5, cone_edges=4)
+    expected = np.array([[0, 0.5, 1], [0.5, 0, 1], [0, -0.5, 1], [-0.5, 0, 1]])
+    expected /= np.linalg.norm(expected, axis=1, keepdims=True)
+    t1, t2 = np.array([0, 1.0, 0]), np.array([-1.0, 0, 0])
+    ring = [np.cos(t) * t1 + np.sin(t) * t2 for t in 2 * np.pi * np.arange(4) / 4]
+    manual = np.array([r * 0.5 + [0, 0, 1] for r in ring])
+    np.testing.assert_allclose(forces, manual / np.linalg.norm(manual, axis=1, keepdims=True), atol=1e-12)
+    # ties go to the lower index: n = (1, 1, 0)/sqrt(2) has least aligned axis z
+    n = np.array([1.0, 1.0, 0.0]) / np.sqrt(2)
+    first = go.cone_forces(n, mu=1.0, cone_edges=3)[0]
+    t1 = np.cross(n, [0, 0, 1.0])
+    t1 /= np.linalg.norm(t1)
+    np.testing.assert_allclose(first, (n + t1) / np.linalg.norm(n + t1))
+
+
+def test_primitive_forces_are_unit_vectors_on_the_cone_boundary(rng):
+    normals = rng.normal(size=(50, 3))
+    normals /= np.linalg.norm(normals, axis=1, keepdims=True)
+    forces = go.cone_forces(normals, mu=0.3, cone_edges=7)
+    np.testing.assert_allclose(np.linalg.norm(forces, axis=-1), 1.0)
+    cosine = np.einsum("nsi,ni->ns", forces, normals)
+    np.testing.assert_allclose(cosine, 1 / np.sqrt(1 + 0.3**2))
+
+
+def test_2d_cone_edges():
+    forces = go.cone_forces([1.0, 0.0], mu=0.5)
+    t = np.array([0.0, 1.0])
+    expected = np.array([[1, 0] + 0.5 * t, [1, 0] - 0.5 * t])
+    np.testing.assert_allclose(forces, expected / np.linalg.norm(expected, axis=1, keepdims=True))
+
+
+def test_clamp_has_two_opposite_jaws(rng):
+    g = go.Grasp(rng.normal(size=(3, 3)), rng.normal(size=(3, 3)), cone_edges=5)
+    forces = g.primitive_forces()
+    assert forces.shape == (3, 2, 5, 3)
+    np.testing.assert_allclose(forces[:, 0].mean(axis=1) @ np.eye(3), -forces[:, 1].mean(axis=1), atol=1e-12)
+
+
+def test_primitive_wrench_torques(rng):
+    pts, normals = rng.normal(size=(4, 3)), rng.normal(size=(4, 3))
+    center = np.array([0.1, 0.2, 0.3])
+    g = go.Grasp(pts, normals, cone_edges=6, center=center)
+    w = g.primitive_wrenches(torque_scale=2.0).reshape(4, 12, 6)
+    forces = g.primitive_forces().reshape(4, 12, 3)
+    np.testing.assert_allclose(w[..., :3], forces)
+    np.testing.assert_allclose(w[..., 3:], np.cross((pts - center)[:, None] / 2.0, forces))
+    # 2D: tz = x fy - y fx
+    g2 = go.Grasp([[1.0, 2.0], [-1.0, 0.5]], [[0.0, -1.0], [1.0, 0.0]], contact="point", mu=0.2)
+    w2 = g2.primitive_wrenches(torque_scale=1.0)
+    f2 = g2.primitive_forces().reshape(-1, 2)
+    arm = np.repeat(g2.points - g2.points.mean(axis=0), 2, axis=0)
+    np.testing.assert_allclose(w2[:, 2], arm[:, 0] * f2[:, 1] - arm[:, 1] * f2[:, 0])
+
+
+def test_grasp_matrix_blocks(rng):
+    pts = rng.normal(size=(3, 3))
+    g = go.Grasp(pts, rng.normal(size=(3, 3)), center=np.zeros(3))
+    matrix = g.grasp_matrix(torque_scale=1.0)
+    f = rng.normal(size=9)
+    forces = f.reshape(3, 3)
+    expected = np.r_[forces.sum(axis=0), np.cross(pts, forces).sum(axis=0)]
+    np.testing.assert_allclose(matrix @ f, expected)
+    g2 = go.Grasp([[1.0, 0.0], [0.0, 2.0]], [[1.0, 0.0], [0.0, 1.0]], center=np.zeros(2))
+    np.testing.assert_allclose(g2.grasp_matrix(torque_scale=1.0) @ [1, 2, 3, 4], [4, 6, 1 * 2 - 0 - 2 * 3])
+
+
+def test_batched_grasp_indexing(rng):
+    g = go.Grasp(rng.normal(size=(5, 3, 3)), rng.normal(size=(5, 3, 3)), mu=0.7)
+    assert len(g) == 5 and g.batch_shape == (5,)
+    single = g[2]
+    assert single.batch_shape == () and single.mu == 0.7
+    np.testing.assert_allclose(g.primitive_wrenches()[2], single.primitive_wrenches())
+    with pytest.raises(TypeError):
+        len(single)
+
+
+@pytest.mark.parametrize(
+    "kwargs, match",
+    [
+        (dict(points=[[0, 0, np.nan], [1, 0, 0]]), "points"),
+        (dict(points=[[0, 0, 0]], normals=[[0, 0, 1]]), "at least 2"),
+        (dict(points=[[0, 0, 0, 0], [1, 0, 0, 0]], normals=[[0, 0, 1, 0]] * 2), "points"),
+        (dict(normals=[[0, 0, 1]]), "normals"),
+        (dict(normals=[[0, 0, 0], [0, 0, 1]]), "zero-length"),
+        (dict(normals=[[0, 0, np.inf], [0, 0, 1]]), "normals"),
+        (dict(mu=-0.1), "mu"),
+        (dict(mu=np.nan), "mu"),
+        (dict(cone_edges=2), "cone_edges"),
+        (dict(cone_edges=4.5), "cone_edges"),
+        (dict(contact="finger"), "contact"),
+        (dict(center=[0, 0]), "center"),
+    ],
+)
+def test_grasp_errors(kwargs, match):
+    arguments = dict(points=[[0, 0, 0], [1, 0, 0]], normals=[[0, 0, 1], [0, 0, 1]])
+    arguments.update(kwargs)
+    with pytest.raises(ValueError, match=match):
+        go.Grasp(**arguments)
+
+
+def test_torque_scale_errors():
+    g = go.Grasp([[0, 0, 0], [1, 0, 0]], [[0, 0, 1]] * 2)
+    with pytest.raises(ValueError, match="torque_scale"):
+        g.primitive_wrenches(torque_scale="diameter")
+    with pytest.raises(ValueError, match="torque_scale"):
+        g.grasp_matrix(torque_scale=0.0)
