@@ -605,7 +605,7 @@ def bracket(base=0.12, height=0.15, width=0.2, lip=0.03, hole_diameter=0.02, ben
 
     The flat pattern: a base flange (``base`` deep, ``width`` wide, chamfered outer corners,
     two holes), a 90 degree bend, an upright tapering to 60 % of the width with a slot, and a
-    narrow lip bent back by 90 degrees at the top. Narrow flanges, holes and a lip make clamp
+    narrow lip turned outward by 90 degrees at the top (a Z profile). Narrow flanges, holes and a lip make clamp
     placement harder than on the paper's shapes.
 
     Parameters

@@ -1,0 +1,440 @@
+"""Benchmark problems: a part, its contact model, clamp, loads and search settings, from TOML.
+
+A problem file names everything a planning run needs. The bundled ones live in the
+repository's top-level ``problems/`` directory (:data:`PROBLEMS_DIR`, found from the package
+as ``Path(graspopt.__file__).parent.parent / "problems"``, so they are there in a source
+checkout or an editable install); :func:`list` shows them and :func:`load_problem` loads one by
+name or any file by path.
+
+File format (every table but ``[part]`` is optional; lengths in ``units``)::
+
+    description = "Folded elliptical part, 4 m x 2 m (Fig. 7c)"   # required, one line
+    name = "ellipse"            # default: the file's stem
+    units = "m"                 # unit of every length in this file: m, cm, mm, in, ft
+
+    [part]                      # exactly one of generator / file
+    generator = "ellipse"       # a name of graspopt.shapes.GENERATORS
+    file = "bracket.stl"        # or a mesh file, relative to this TOML
+    thickness = 0.002           # default: a thin solid's estimate, else 2 mm
+    material = "steel"          # a preset name, or a table like [part.material]
+    body = "single"             # files only: "single" or "largest"
+
+    [part.params]               # keyword arguments of the generator (lengths in units)
+    length = 4.0
+
+    [contact]
+    model = "clamp"             # "clamp" or "point"
+    mu = 0.5                    # Coulomb friction coefficient
+    cone_edges = 8              # primitive forces per friction cone
+
+    [clamp]                     # keyword arguments of graspopt.ClampModel (SI units)
+    throat_depth = 0.1
+
+    [loads]
+    gravity = 1.0               # weight as a multiple of g
+
+    [[loads.point]]             # extra point loads, any number
+    force = [0.0, 0.0, -50.0]   # N
+    point = [1.0, 0.0, 0.0]     # in units
+
+    [search]
+    n_clamps = 3
+    method = "sample"           # "sample", "exhaustive" or "optimize"
+    measure = "sdqm"            # a name of graspopt.MEASURES
+    m = 300                     # random grasps per sample search
+    seed = 0
+
+A problem whose generator is ``planar_polygon`` is planar: its part is a
+:class:`graspopt.shapes.PlanarPart` (boundary points, inward normals, corner mask), it has no
+thickness or material, and its contacts are ``"point"``.
+"""
+
+from __future__ import annotations
+
+import builtins
+import inspect
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from .part import MATERIALS, UNITS, Material, Part, unit_scale
+from .shapes import GENERATORS, PlanarPart
+
+__all__ = ["Problem", "load_problem", "PROBLEMS_DIR"]
+
+#: Directory of the bundled problem files (the repository's ``problems/``).
+PROBLEMS_DIR = Path(__file__).resolve().parent.parent / "problems"
+
+SEARCH_METHODS = ("sample", "exhaustive", "optimize")
+
+_DEFAULT_CONTACT = {"model": "clamp", "mu": 0.5, "cone_edges": 8}
+_DEFAULT_SEARCH = {"n_clamps": 3, "method": "sample", "measure": "sdqm", "m": 300, "seed": None}
+
+
+@dataclass(frozen=True, eq=False)
+class Problem:
+    """A planning problem: the part and everything else a run needs.
+
+    Parameters
+    ----------
+    name : str
+    description : str
+        One line.
+    part : Part or PlanarPart
+        In metres.
+    thickness : float or None
+        Sheet thickness, m (None for a planar problem).
+    units : str
+        The unit the problem file was written in (the part is stored in metres).
+    material : Material or None
+    contact : dict
+        ``model`` ("clamp" | "point"), ``mu``, ``cone_edges``.
+    clamp : dict
+        Keyword arguments of :class:`graspopt.ClampModel`; see :meth:`clamp_model`.
+    loads : dict
+        ``gravity`` (multiple of g) and ``point``: a tuple of ``{"force": (3,) N,
+        "point": (3,) m}`` dicts.
+    search : dict
+        ``n_clamps``, ``method``, ``measure``, ``m``, ``seed``.
+    path : Path or None
+        The file it was loaded from.
+
+    Examples
+    --------
+    >>> import graspopt as go
+    >>> problem = go.load_problem("ellipse")
+    >>> problem.part.lengths.round(1)
+    array([4. , 2. , 0.5])
+    >>> problem.grasp_kwargs
+    {'contact': 'clamp', 'mu': 0.5, 'cone_edges': 8}
+    """
+
+    name: str
+    description: str
+    part: Part | PlanarPart
+    thickness: float | None
+    units: str
+    material: Material | None
+    contact: dict = field(default_factory=lambda: dict(_DEFAULT_CONTACT))
+    clamp: dict = field(default_factory=dict)
+    loads: dict = field(default_factory=lambda: {"gravity": 1.0, "point": ()})
+    search: dict = field(default_factory=lambda: dict(_DEFAULT_SEARCH))
+    path: Path | None = None
+
+    @property
+    def planar(self) -> bool:
+        """True for a planar problem (its part is a :class:`PlanarPart`)."""
+        return isinstance(self.part, PlanarPart)
+
+    @property
+    def grasp_kwargs(self) -> dict:
+        """Contact keyword arguments for :class:`graspopt.Grasp` and :meth:`graspopt.Part.grasp`."""
+        return {"contact": self.contact["model"], "mu": self.contact["mu"], "cone_edges": self.contact["cone_edges"]}
+
+    def clamp_model(self):
+        """The problem's clamp, ``graspopt.ClampModel(**self.clamp)``.
+
+        Returns
+        -------
+        clamp : graspopt.ClampModel
+        """
+        return _clamp_model(self.clamp, f"{self._where}: [clamp]")
+
+    @property
+    def _where(self):
+        return str(self.path) if self.path is not None else self.name
+
+    def __repr__(self):
+        return f"<Problem {self.name!r}: {self.description}; part={self.part!r}>"
+
+
+def _clamp_model(params, where):
+    from .constraints import ClampModel
+
+    allowed = [p for p in inspect.signature(ClampModel).parameters]
+    for key in params:
+        if key not in allowed:
+            raise ValueError(f"{where} {key}: unknown key; expected one of {allowed}")
+    try:
+        return ClampModel(**params)
+    except (TypeError, ValueError) as error:
+        raise ValueError(f"{where}: {error}") from None
+
+
+# -- validation helpers --------------------------------------------------------------------
+def _describe(value):
+    return repr(value) if isinstance(value, str) else f"{value!r} ({type(value).__name__})"
+
+
+def _is_number(value):
+    return isinstance(value, (int, float)) and not isinstance(value, bool)
+
+
+class _Table:
+    """One TOML table being validated; every error names the file, the table and the key."""
+
+    def __init__(self, data, source, name):
+        self.source, self.name = source, name
+        if not isinstance(data, dict):
+            raise ValueError(f"{self.where}: expected a table, got {_describe(data)}")
+        self.data = data
+
+    @property
+    def where(self):
+        return f"{self.source}: [{self.name}]" if self.name else f"{self.source}:"
+
+    def error(self, key, message):
+        return ValueError(f"{self.where} {key}: {message}")
+
+    def check_keys(self, allowed):
+        for key in self.data:
+            if key not in allowed:
+                raise self.error(key, f"unknown key; expected one of {sorted(allowed)}")
+
+    def get(self, key, kind, default=None, required=False):
+        if key not in self.data:
+            if required:
+                raise ValueError(f"{self.where} missing field {key!r}")
+            return default
+        value = self.data[key]
+        if kind == "number":
+            if not _is_number(value) or not np.isfinite(value):
+                raise self.error(key, f"expected a number, got {_describe(value)}")
+            return float(value)
+        if kind == "integer":
+            if not isinstance(value, int) or isinstance(value, bool):
+                raise self.error(key, f"expected an integer, got {_describe(value)}")
+            return value
+        if kind == "string":
+            if not isinstance(value, str):
+                raise self.error(key, f"expected a string, got {_describe(value)}")
+            return value
+        if kind == "vector3":
+            if not (isinstance(value, builtins.list) and len(value) == 3 and all(_is_number(v) for v in value)):
+                raise self.error(key, f"expected a list of 3 numbers, got {_describe(value)}")
+            return np.array(value, dtype=float)
+        if kind == "table":
+            return _Table(value, self.source, f"{self.name}.{key}" if self.name else key)
+        raise AssertionError(kind)  # pragma: no cover
+
+
+def _choice(table, key, value, options):
+    if value not in options:
+        raise table.error(key, f"expected one of {[*options]}, got {value!r}")
+    return value
+
+
+# -- loading -------------------------------------------------------------------------------
+def _bundled():
+    return sorted(PROBLEMS_DIR.glob("*.toml")) if PROBLEMS_DIR.is_dir() else []
+
+
+def list_problems() -> dict:
+    """The bundled problems.
+
+    Returns
+    -------
+    problems : dict
+        ``{name: one-line description}``, sorted by name.
+
+    Examples
+    --------
+    >>> import graspopt as go
+    >>> problems = go.problems.list()
+    >>> "ellipse" in problems and "planar" in problems
+    True
+    """
+    out = {}
+    for path in _bundled():
+        with open(path, "rb") as handle:
+            data = tomllib.load(handle)
+        out[str(data.get("name", path.stem))] = str(data.get("description", ""))
+    return dict(sorted(out.items()))
+
+
+def load_problem(path_or_name) -> Problem:
+    """Load a problem from a TOML file, or a bundled problem by name.
+
+    Parameters
+    ----------
+    path_or_name : str or os.PathLike
+        A path to a ``.toml`` file, or the name of a bundled problem (see :func:`list`).
+
+    Returns
+    -------
+    problem : Problem
+
+    Raises
+    ------
+    ValueError
+        For an unknown name or missing file, invalid TOML, and any unknown key, missing
+        field, wrong type or bad value, naming the file, table and key.
+
+    Examples
+    --------
+    >>> import graspopt as go
+    >>> sheet = go.load_problem("sheet")
+    >>> 450 <= len(sheet.part.mesh.faces) <= 600, sheet.search["n_clamps"]
+    (True, 3)
+    """
+    path = Path(path_or_name)
+    if path.suffix != ".toml" and not path.exists():
+        candidate = PROBLEMS_DIR / f"{path_or_name}.toml"
+        if not candidate.is_file():
+            names = [p.stem for p in _bundled()]
+            raise ValueError(f"problem {str(path_or_name)!r}: no such file or bundled problem; bundled: {names}")
+        path = candidate
+    if not path.is_file():
+        raise ValueError(f"{path}: no such problem file")
+    source = str(path)
+    try:
+        with open(path, "rb") as handle:
+            data = tomllib.load(handle)
+    except tomllib.TOMLDecodeError as error:
+        raise ValueError(f"{source}: invalid TOML: {error}") from None
+    return _problem(data, path, source)
+
+
+def _problem(data, path, source):
+    top = _Table(data, source, "")
+    top.check_keys({"name", "description", "units", "part", "contact", "clamp", "loads", "search"})
+    name = top.get("name", "string", default=path.stem)
+    description = top.get("description", "string", required=True)
+    units = top.get("units", "string", default="m")
+    if units.lower() not in UNITS:
+        raise top.error("units", f"unknown unit {units!r}; expected one of {sorted(UNITS)}")
+    scale = unit_scale(units)
+    part, thickness, material = _load_part(top.get("part", "table", required=True), path, units, name)
+    contact = _load_contact(top.get("contact", "table", default=_Table({}, source, "contact")), part)
+    clamp = dict(top.get("clamp", "table", default=_Table({}, source, "clamp")).data)
+    if not isinstance(part, PlanarPart):
+        _clamp_model(clamp, f"{source}: [clamp]")
+    loads = _load_loads(top.get("loads", "table", default=_Table({}, source, "loads")), scale, part)
+    search = _load_search(top.get("search", "table", default=_Table({}, source, "search")))
+    return Problem(name, description, part, thickness, units, material, contact, clamp, loads, search, path)
+
+
+def _load_part(table, path, units, name):
+    table.check_keys({"generator", "file", "params", "thickness", "material", "body"})
+    generator = table.get("generator", "string")
+    file = table.get("file", "string")
+    if (generator is None) == (file is None):
+        raise ValueError(f"{table.where} missing field: give exactly one of 'generator' or 'file'")
+    thickness = table.get("thickness", "number")
+    if thickness is not None and thickness <= 0:
+        raise table.error("thickness", f"must be positive, got {thickness!r}")
+    material = _load_material(table)
+    if file is not None:
+        if "params" in table.data:
+            raise table.error("params", "only for a generator, not a file")
+        body = _choice(table, "body", table.get("body", "string", default="single"), ("single", "largest"))
+        mesh_path = path.parent / file
+        if not mesh_path.is_file():
+            raise table.error("file", f"no such mesh file {str(mesh_path)!r}")
+        try:
+            part = Part.from_file(mesh_path, thickness=thickness, units=units, material=material, body=body, name=name)
+        except ValueError as error:
+            raise table.error("file", str(error)) from None
+        return part, part.thickness, part.material
+    if "body" in table.data:
+        raise table.error("body", "only for a mesh file, not a generator")
+    if generator not in GENERATORS:
+        raise table.error("generator", f"unknown generator {generator!r}; known: {sorted(GENERATORS)}")
+    function = GENERATORS[generator]
+    params = table.get("params", "table", default=_Table({}, table.source, f"{table.name}.params"))
+    signature = inspect.signature(function)
+    for key, value in params.data.items():
+        if key not in signature.parameters:
+            raise params.error(key, f"unknown parameter of generator {generator!r}; expected one of {[*signature.parameters]}")
+        default = signature.parameters[key].default
+        if _is_number(default) and not _is_number(value):
+            raise params.error(key, f"expected a number, got {_describe(value)}")
+    missing = [key for key, p in signature.parameters.items() if p.default is p.empty and key not in params.data]
+    if missing:
+        raise ValueError(f"{params.where} missing field {missing[0]!r} (required by generator {generator!r})")
+    try:
+        shape = function(**params.data)
+    except ValueError as error:
+        raise ValueError(f"{params.where} {error}") from None
+    scale = unit_scale(units)
+    if isinstance(shape, PlanarPart):
+        for key in ("thickness", "material"):
+            if key in table.data:
+                raise table.error(key, "a planar part has no thickness or material")
+        return PlanarPart(shape.outline * scale, shape.points * scale, shape.normals, shape.corner, name), None, None
+    part = Part(shape, thickness=thickness, units=units, material=material, name=name)
+    return part, part.thickness, part.material
+
+
+def _load_material(table):
+    value = table.data.get("material", "steel")
+    if isinstance(value, str):
+        if value.lower() not in MATERIALS:
+            raise table.error("material", f"unknown preset {value!r}; expected one of {sorted(MATERIALS)} or a table")
+        return MATERIALS[value.lower()]
+    material = table.get("material", "table")
+    material.check_keys({"name", "density", "youngs_modulus", "poisson_ratio", "yield_strength"})
+    values = {"name": material.get("name", "string", default="custom")}
+    for key in ("density", "youngs_modulus", "poisson_ratio"):
+        values[key] = material.get(key, "number", required=True)
+    values["yield_strength"] = material.get("yield_strength", "number", default=float("nan"))
+    try:
+        return Material(**values)
+    except ValueError as error:
+        raise ValueError(f"{material.where} {error}") from None
+
+
+def _load_contact(table, part):
+    table.check_keys(set(_DEFAULT_CONTACT))
+    planar = isinstance(part, PlanarPart)
+    model = table.get("model", "string", default="point" if planar else "clamp")
+    _choice(table, "model", model, ("point",) if planar else ("clamp", "point"))
+    mu = table.get("mu", "number", default=_DEFAULT_CONTACT["mu"])
+    if mu < 0:
+        raise table.error("mu", f"must be >= 0, got {mu!r}")
+    cone_edges = table.get("cone_edges", "integer", default=_DEFAULT_CONTACT["cone_edges"])
+    if cone_edges < 3:
+        raise table.error("cone_edges", f"must be >= 3, got {cone_edges!r}")
+    return {"model": model, "mu": mu, "cone_edges": cone_edges}
+
+
+def _load_loads(table, scale, part):
+    table.check_keys({"gravity", "point"})
+    gravity = table.get("gravity", "number", default=0.0 if isinstance(part, PlanarPart) else 1.0)
+    if gravity < 0:
+        raise table.error("gravity", f"must be >= 0, got {gravity!r}")
+    entries = table.data.get("point", [])
+    if not isinstance(entries, builtins.list):
+        raise table.error("point", f"expected an array of tables [[loads.point]], got {_describe(entries)}")
+    points = []
+    for i, entry in enumerate(entries):
+        load = _Table(entry, table.source, f"loads.point[{i}]")
+        load.check_keys({"force", "point"})
+        force = load.get("force", "vector3", required=True)
+        point = load.get("point", "vector3", required=True)
+        points.append({"force": force, "point": point * scale})
+    return {"gravity": gravity, "point": tuple(points)}
+
+
+def _load_search(table):
+    from .quality import MEASURES
+
+    table.check_keys(set(_DEFAULT_SEARCH))
+    n_clamps = table.get("n_clamps", "integer", default=_DEFAULT_SEARCH["n_clamps"])
+    if n_clamps < 2:
+        raise table.error("n_clamps", f"must be >= 2, got {n_clamps!r}")
+    method = _choice(table, "method", table.get("method", "string", default="sample"), SEARCH_METHODS)
+    measure = _choice(table, "measure", table.get("measure", "string", default="sdqm"), sorted(MEASURES))
+    m = table.get("m", "integer", default=_DEFAULT_SEARCH["m"])
+    if m < 1:
+        raise table.error("m", f"must be >= 1, got {m!r}")
+    seed = table.get("seed", "integer")
+    if seed is not None and seed < 0:
+        raise table.error("seed", f"must be >= 0, got {seed!r}")
+    return {"n_clamps": n_clamps, "method": method, "measure": measure, "m": m, "seed": seed}
+
+
+# ``go.problems.list()`` reads naturally; inside this module the builtin is ``builtins.list``.
+list = list_problems  # noqa: A001
