@@ -60,7 +60,9 @@ __all__ = [
 MESH_FORMATS = ("stl", "obj", "ply", "off", "glb")
 
 #: Default face limit of :func:`load_mesh`. Candidate search and the thin-solid analysis
-#: scale with the face count; decimate larger meshes (or pass ``max_faces``).
+#: scale with the face count (a closed 150 000-face solid takes about 10 s to load on two
+#: cores, a 5 000-face one a fraction of a second); decimate larger meshes (or pass
+#: ``max_faces``).
 MAX_FACES = 200_000
 
 #: Plausible range of a part's largest extent, metres; outside it the units are suspect.
@@ -295,7 +297,7 @@ def describe_mesh(loaded) -> str:
     >>> import tempfile, os, trimesh
     >>> path = os.path.join(tempfile.mkdtemp(), "box.stl")
     >>> _ = trimesh.creation.box([200, 100, 2]).export(path)
-    >>> print(describe_mesh(load_mesh(path, units="mm")))  # doctest: +ELLIPSIS
+    >>> print(describe_mesh(load_mesh(path, units="mm")))
     box  (box.stl, units mm)
     kind        thin solid: two skins and a rim; one skin kept
     thickness   2 mm (estimated, 10-90 % range 2-2 mm)
@@ -447,43 +449,52 @@ def _check_size(size_m, size_raw, units, notes):
     notes.warn(message)
 
 
-def _first_hits(mesh, max_distance):
+def _first_hits(mesh, max_distance, block=20_000):
     """Nearest face hit by a segment from each face centroid along -normal, and its distance.
 
     Returns ``(hit, distance)``: (f,) int (-1 for none) and (f,) float (inf for none).
-    Segments stop at ``max_distance`` so rays along the sheet (the rim's) stay cheap.
+    Segments stop at ``max_distance`` so rays along the sheet (the rim's) stay cheap; rays
+    are processed in blocks to bound the memory of the candidate pairs.
     """
     origins = mesh.triangles_center
     directions = -mesh.face_normals
-    ends = origins + directions * max_distance
-    ids, counts = mesh.triangles_tree.intersection_v(np.minimum(origins, ends), np.maximum(origins, ends))
-    rays = np.repeat(np.arange(len(origins)), counts.astype(np.int64))
-    tris = ids.astype(np.int64)
-    other = tris != rays
-    rays, tris = rays[other], tris[other]
-    # Moller-Trumbore on every (segment, candidate triangle) pair
-    v0, v1, v2 = (mesh.triangles[tris, k] for k in range(3))
-    e1, e2, d = v1 - v0, v2 - v0, directions[rays]
-    p = np.cross(d, e2)
+    tree = mesh.triangles_tree
+    hit = np.full(len(origins), -1, dtype=np.int64)
+    distance = np.full(len(origins), np.inf)
+    for lo in range(0, len(origins), block):
+        rays = np.arange(lo, min(lo + block, len(origins)))
+        ends = origins[rays] + directions[rays] * max_distance
+        ids, counts = tree.intersection_v(np.minimum(origins[rays], ends), np.maximum(origins[rays], ends))
+        rays = np.repeat(rays, counts.astype(np.int64))
+        tris = ids.astype(np.int64)
+        other = tris != rays
+        rays, tris = rays[other], tris[other]
+        t = _segment_hits(origins[rays], directions[rays], mesh.triangles[tris], max_distance)
+        rays, tris, t = rays[t < np.inf], tris[t < np.inf], t[t < np.inf]
+        order = np.lexsort((t, rays))
+        rays, tris, t = rays[order], tris[order], t[order]
+        first = np.r_[True, rays[1:] != rays[:-1]] if len(rays) else np.zeros(0, dtype=bool)
+        hit[rays[first]] = tris[first]
+        distance[rays[first]] = t[first]
+    return hit, distance
+
+
+def _segment_hits(origins, directions, triangles, max_distance):
+    """Distance along each unit direction to its triangle (Moller-Trumbore), inf if missed."""
+    v0 = triangles[:, 0]
+    e1, e2 = triangles[:, 1] - v0, triangles[:, 2] - v0
+    p = np.cross(directions, e2)
     det = (e1 * p).sum(axis=1)
     parallel = np.abs(det) < 1e-12 * (np.linalg.norm(e1, axis=1) * np.linalg.norm(e2, axis=1))
     inv = 1.0 / np.where(parallel, 1.0, det)
-    s = origins[rays] - v0
+    s = origins - v0
     u = (s * p).sum(axis=1) * inv
     q = np.cross(s, e1)
-    v = (d * q).sum(axis=1) * inv
+    v = (directions * q).sum(axis=1) * inv
     t = (e2 * q).sum(axis=1) * inv
     tol = 1e-9
     ok = ~parallel & (u >= -tol) & (v >= -tol) & (u + v <= 1 + tol) & (t > 1e-9 * max_distance) & (t <= max_distance)
-    rays, tris, t = rays[ok], tris[ok], t[ok]
-    order = np.lexsort((t, rays))
-    rays, tris, t = rays[order], tris[order], t[order]
-    first = np.r_[True, rays[1:] != rays[:-1]] if len(rays) else np.zeros(0, dtype=bool)
-    hit = np.full(len(origins), -1, dtype=np.int64)
-    distance = np.full(len(origins), np.inf)
-    hit[rays[first]] = tris[first]
-    distance[rays[first]] = t[first]
-    return hit, distance
+    return np.where(ok, t, np.inf)
 
 
 def _weighted_quantile(values, weights, q):
