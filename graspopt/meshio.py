@@ -258,7 +258,9 @@ def load_mesh(path, units="m", thickness=None, body="single", max_faces=None) ->
                 f"{estimate / scale:.4g} {units}; using the given one"
             )
         if thickness_m >= size:
-            raise ValueError(f"thickness: {thickness:g} {units} is not smaller than the part ({size / scale:.4g} {units})")
+            raise ValueError(
+                f"thickness: {thickness:g} {units} is not smaller than the part ({size / scale:.4g} {units})"
+            )
     elif info["thickness_estimate"] is not None:
         thickness_m, source = info["thickness_estimate"], "estimated"
     else:
@@ -367,7 +369,8 @@ def _read(path: Path):
     try:
         loaded = trimesh.load(str(path), file_type=suffix, process=False)
     except Exception as error:  # trimesh raises many kinds for garbage input
-        raise ValueError(f"{path.name}: not a readable {suffix.upper()} mesh ({type(error).__name__}: {error})") from None
+        reason = f"{type(error).__name__}: {error}"
+        raise ValueError(f"{path.name}: not a readable {suffix.upper()} mesh ({reason})") from None
     if isinstance(loaded, trimesh.Scene):
         meshes = [g for g in loaded.dump() if isinstance(g, trimesh.Trimesh)]
     elif isinstance(loaded, trimesh.Trimesh):
@@ -391,7 +394,8 @@ def _drop_bad_faces(mesh, name, notes):
     longest = np.linalg.norm(edges, axis=2).max(axis=1)
     twice_area = np.linalg.norm(np.cross(edges[:, 0], edges[:, 1]), axis=1)
     diagonal = float(np.linalg.norm(mesh.extents))
-    repeated = (mesh.faces[:, 0] == mesh.faces[:, 1]) | (mesh.faces[:, 1] == mesh.faces[:, 2]) | (mesh.faces[:, 0] == mesh.faces[:, 2])
+    a, b, c = mesh.faces.T
+    repeated = (a == b) | (b == c) | (a == c)
     degenerate = repeated | (twice_area <= 1e-10 * diagonal * np.maximum(longest, 1e-300))
     duplicate = np.ones(len(mesh.faces), dtype=bool)
     duplicate[np.unique(np.sort(mesh.faces, axis=1), axis=0, return_index=True)[1]] = False

@@ -333,11 +333,12 @@ def test_every_format_reads_the_same_part(tmp_path, suffix):
 
 def test_scene_transforms_are_applied(tmp_path):
     scene = trimesh.Scene()
-    scene.add_geometry(trimesh.creation.box([300, 200, 2]), transform=trimesh.transformations.translation_matrix([1000, 0, 0]))
+    shift = trimesh.transformations.translation_matrix
+    scene.add_geometry(trimesh.creation.box([300, 200, 2]), transform=shift([1000, 0, 0]))
     scene.export(tmp_path / "scene.glb")
     loaded = load_quietly(tmp_path / "scene.glb", units="mm")
     assert loaded.mesh.vertices[:, 0].mean() == pytest.approx(1.0)
-    scene.add_geometry(trimesh.creation.box([300, 200, 2]), transform=trimesh.transformations.translation_matrix([0, 0, 500]))
+    scene.add_geometry(trimesh.creation.box([300, 200, 2]), transform=shift([0, 0, 500]))
     scene.export(tmp_path / "two.glb")
     with pytest.raises(ValueError, match="2 disconnected bodies"):
         load_mesh(tmp_path / "two.glb", units="mm")
@@ -345,7 +346,8 @@ def test_scene_transforms_are_applied(tmp_path):
 
 @pytest.mark.parametrize("units", ["m", "cm", "in"])
 def test_units_round_trip(tmp_path, units):
-    outline = shapely.Polygon([(0, 0), (400, 0), (400, 150), (250, 260), (0, 260)]).difference(shapely.box(50, 50, 120, 90))
+    outline = shapely.Polygon([(0, 0), (400, 0), (400, 150), (250, 260), (0, 260)])
+    outline = outline.difference(shapely.box(50, 50, 120, 90))
     solid = trimesh.creation.extrude_polygon(outline, height=2.0)
     solid.export(tmp_path / "part_mm.stl")
     solid.apply_scale(1e-3 / go.unit_scale(units))
