@@ -9,7 +9,7 @@ forces and the stress of the grasped sheet.
 0.5
 """
 
-from . import closure, constraints, forces, grasp, meshio, part, problems, quality, shapes
+from . import closure, constraints, forces, grasp, meshio, part, problems, quality, search, shapes
 from .closure import *  # noqa: F401,F403
 from .constraints import *  # noqa: F401,F403
 from .forces import *  # noqa: F401,F403
@@ -18,8 +18,9 @@ from .meshio import *  # noqa: F401,F403
 from .part import *  # noqa: F401,F403
 from .problems import *  # noqa: F401,F403
 from .quality import *  # noqa: F401,F403
+from .search import *  # noqa: F401,F403
 
 __version__ = "0.1.0"
 
-_public_modules = (closure, constraints, forces, grasp, meshio, part, problems, quality)
+_public_modules = (closure, constraints, forces, grasp, meshio, part, problems, quality, search)
 __all__ = sorted({name for module in _public_modules for name in module.__all__})

@@ -266,15 +266,20 @@ class Part:
             return np.asarray(self.mesh.vertices)
 
     # -- surface helpers ----------------------------------------------------------------
-    @property
+    @cached_property
     def face_centroids(self) -> np.ndarray:
         """(f, 3) float: centroids of the faces, m."""
-        return self.mesh.triangles_center
+        return np.array(self.mesh.triangles_center)
 
-    @property
+    @cached_property
     def face_normals(self) -> np.ndarray:
         """(f, 3) float: unit normals of the faces."""
-        return self.mesh.face_normals
+        return np.array(self.mesh.face_normals)
+
+    @cached_property
+    def triangles(self) -> np.ndarray:
+        """(f, 3, 3) float: vertex coordinates of every face, m."""
+        return np.array(self.mesh.triangles)
 
     def point_at(self, faces, barycentric) -> np.ndarray:
         """Points on the surface from (face, barycentric) coordinates.
@@ -305,11 +310,11 @@ class Part:
             )
         if np.any(faces < 0) or np.any(faces >= len(self.mesh.faces)):
             raise ValueError(f"faces: indices must lie in [0, {len(self.mesh.faces)})")
-        return np.einsum("...v,...vi->...i", barycentric, self.mesh.triangles[faces])
+        return np.einsum("...v,...vi->...i", barycentric, self.triangles[faces])
 
     def normal_at(self, faces) -> np.ndarray:
         """(..., 3) float: unit surface normals of the given faces."""
-        return self.mesh.face_normals[np.asarray(faces, dtype=np.int64)]
+        return self.face_normals[np.asarray(faces, dtype=np.int64)]
 
     def sample_surface(self, count, seed=None):
         """Area-uniform random points on the surface.
@@ -411,7 +416,7 @@ class Part:
         faces : (..., n) int
             Face of each contact (a leading batch shape gives a batch of grasps).
         barycentric : (..., n, 3) float, optional
-            Defaults to the face centroids.
+            Defaults to the face centroids (and ``grasp.barycentric`` stays None).
         contact, mu, cone_edges
             As for :class:`graspopt.Grasp`.
 
@@ -424,8 +429,12 @@ class Part:
 
         faces = np.asarray(faces, dtype=np.int64)
         if barycentric is None:
-            barycentric = np.full(faces.shape + (3,), 1.0 / 3.0)
-        points = self.point_at(faces, barycentric)
+            if np.any(faces < 0) or np.any(faces >= len(self.mesh.faces)):
+                raise ValueError(f"faces: indices must lie in [0, {len(self.mesh.faces)})")
+            points = self.face_centroids[faces]
+        else:
+            barycentric = np.asarray(barycentric, dtype=float)
+            points = self.point_at(faces, barycentric)
         normals = self.normal_at(faces)
         if contact == "point":
             normals = -normals
@@ -438,7 +447,7 @@ class Part:
             center=self.center_mass,
             reference_points=self.hull_vertices,
             faces=faces,
-            barycentric=np.asarray(barycentric, dtype=float),
+            barycentric=barycentric,
         )
 
     def __repr__(self):

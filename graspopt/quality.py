@@ -532,25 +532,29 @@ class Measure:
         ``function(grasp, lengths, **options) -> (...) float``; larger is better.
     vectorised : bool
         False when the measure needs one Qhull call per grasp.
+    points_only : bool
+        True when the measure depends on the contact points alone, so that ``function``
+        also takes a ``(..., n, d)`` array in place of a grasp.
     description : str
     """
 
     name: str
     function: Callable
     vectorised: bool
+    points_only: bool
     description: str
 
 
 MEASURES = {
-    "sdqm": Measure("sdqm", lambda g, lengths, **kw: sdqm(g.points, lengths), True,
+    "sdqm": Measure("sdqm", lambda g, lengths, **kw: sdqm(g, lengths), True, True,
                     "standard deviation based quality (distribution of the contacts)"),
-    "agp": Measure("agp", lambda g, lengths, **kw: agp(g.points, **kw), True,
+    "agp": Measure("agp", lambda g, lengths, **kw: agp(g, **kw), True, True,
                    "area of the grasp polygon"),
-    "msv": Measure("msv", lambda g, lengths, **kw: msv(g, **kw), True,
+    "msv": Measure("msv", lambda g, lengths, **kw: msv(g, **kw), True, False,
                    "minimum singular value of the grasp matrix"),
-    "lbw": Measure("lbw", lambda g, lengths, **kw: lbw(g, **kw), False,
+    "lbw": Measure("lbw", lambda g, lengths, **kw: lbw(g, **kw), False, False,
                    "largest ball in wrench space (Ferrari-Canny epsilon)"),
-    "vgw": Measure("vgw", lambda g, lengths, **kw: vgw(g, **kw), False,
+    "vgw": Measure("vgw", lambda g, lengths, **kw: vgw(g, **kw), False, False,
                    "volume of the grasp wrench space"),
 }
 
@@ -573,7 +577,8 @@ def evaluate(measure, grasp, lengths=None, **options) -> np.ndarray:
     ----------
     measure : str
         One of :func:`measure_names`.
-    grasp : Grasp
+    grasp : Grasp or (..., n, d) float
+        Contact points suffice for the measures with ``points_only``.
     lengths : (d,) float, optional
         Characteristic lengths, needed by ``"sdqm"``.
     **options
@@ -595,7 +600,8 @@ def evaluate(measure, grasp, lengths=None, **options) -> np.ndarray:
         entry = MEASURES[str(measure).lower()]
     except KeyError:
         raise ValueError(f"measure: unknown measure {measure!r}; expected one of {measure_names()}") from None
-    grasp = _as_grasp(grasp)
+    if not entry.points_only:
+        grasp = _as_grasp(grasp)
     if entry.name == "sdqm" and lengths is None:
         raise ValueError("lengths: the sdqm measure needs the characteristic lengths (Part.lengths)")
     return np.asarray(entry.function(grasp, lengths, **options), dtype=float)

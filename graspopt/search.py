@@ -1,0 +1,455 @@
+"""Grasp synthesis by sampling: best-of-m random grasps and the exhaustive optimum.
+
+Section 5.4 of the paper: draw m random grasps of n distinct contacts, keep the best by a
+quality measure. :func:`sample` does it in batch from a seeded stream, so that a larger m
+extends the draws of a smaller one; :func:`exhaustive` streams every combination of the
+candidates in chunks and returns the certified best, the ground truth the random and
+continuous searches are measured against.
+
+Candidates are the face centroids of a :class:`graspopt.Part` (the paper's setting),
+area-uniform surface points (``candidates="surface"``), or the boundary points of a
+:class:`graspopt.shapes.PlanarPart`.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .grasp import Grasp
+from .part import Part
+from .quality import MEASURES, evaluate, measure_names
+
+__all__ = ["SearchResult", "sample", "exhaustive", "count_combinations", "combination_chunks"]
+
+#: Grasps drawn per batch of the random stream; fixed so that results do not depend on m.
+STREAM_CHUNK = 1024
+
+#: exhaustive() refuses candidate sets with more combinations unless max_combinations is raised.
+MAX_COMBINATIONS = 200_000_000
+
+
+@dataclass
+class SearchResult:
+    """Outcome of a grasp search.
+
+    Attributes
+    ----------
+    grasp : Grasp or None
+        The best grasp found (None when no feasible grasp was found).
+    quality : float
+        Its quality (``nan`` when none was found).
+    qualities : (k,) float
+        Qualities of every evaluated grasp, in draw order (:func:`sample`), or the ``top_k``
+        best in descending order (:func:`exhaustive`, whose full list would not fit memory).
+    feasible : bool
+        Whether the best grasp satisfies the constraints (True without constraints).
+    measure : str
+    method : str
+        ``"sample"``, ``"exhaustive"`` or ``"optimize"``.
+    grasps : Grasp or None
+        The evaluated grasps matching ``qualities`` (a batch).
+    drawn : int
+        Grasps drawn (before rejection) or combinations enumerated.
+    evaluated : int
+        Grasps whose quality was computed.
+    message : str
+        Why nothing was found, or notes.
+    history : list
+        Per-iteration records of an optimizer run.
+    """
+
+    grasp: Grasp | None
+    quality: float
+    qualities: np.ndarray
+    feasible: bool
+    measure: str
+    method: str
+    grasps: Grasp | None = None
+    drawn: int = 0
+    evaluated: int = 0
+    message: str = ""
+    history: list = field(default_factory=list)
+
+    @property
+    def acceptance(self) -> float:
+        """Share of drawn grasps that passed the constraints."""
+        return self.evaluated / self.drawn if self.drawn else float("nan")
+
+    def top(self, k):
+        """The ``k`` best evaluated grasps, best first.
+
+        Returns
+        -------
+        grasps : Grasp
+            A batch of at most ``k`` grasps.
+        qualities : (k,) float
+        """
+        if self.grasps is None:
+            raise ValueError("this result kept no grasps")
+        order = np.argsort(-self.qualities, kind="stable")[: int(k)]
+        return self.grasps[order], self.qualities[order]
+
+    def __repr__(self):
+        return (
+            f"<SearchResult {self.method} {self.measure}: quality={self.quality:.6g}, "
+            f"evaluated={self.evaluated}, drawn={self.drawn}, feasible={self.feasible}>"
+        )
+
+
+def _check_measure(measure):
+    name = str(measure).lower()
+    if name not in MEASURES:
+        raise ValueError(f"measure: unknown measure {measure!r}; expected one of {measure_names()}")
+    return name
+
+
+def _check_count(name, value, minimum):
+    if isinstance(value, bool) or int(value) != value or value < minimum:
+        raise ValueError(f"{name}: expected an integer >= {minimum}, got {value!r}")
+    return int(value)
+
+
+class _Pool:
+    """Candidate contacts of a part and how to turn index combinations into grasps."""
+
+    def __init__(self, part, candidates, contact, mu, cone_edges):
+        from .shapes import PlanarPart
+
+        self.part = part
+        self.planar = isinstance(part, PlanarPart)
+        if self.planar:
+            if candidates not in ("faces", "points"):
+                raise ValueError("candidates: a planar part samples its boundary points ('points')")
+            self.indices = part.candidates
+        elif isinstance(part, Part):
+            if candidates not in ("faces", "surface"):
+                raise ValueError(f"candidates: expected 'faces' or 'surface', got {candidates!r}")
+            self.indices = np.arange(len(part.mesh.faces))
+        else:
+            raise ValueError(f"part: expected a graspopt.Part or PlanarPart, got {type(part).__name__}")
+        self.surface = candidates == "surface"
+        self.kwargs = {"mu": mu} if self.planar else {"contact": contact, "mu": mu, "cone_edges": cone_edges}
+        self.lengths = part.lengths
+
+    def evaluate(self, measure, combos, barycentric, options) -> np.ndarray:
+        """Qualities of the grasps at ``combos``; point-only measures skip building grasps."""
+        if MEASURES[measure].points_only and not self.planar:
+            faces = self.indices[combos]
+            if barycentric is None:
+                points = self.part.face_centroids[faces]
+            else:
+                points = self.part.point_at(faces, barycentric)
+            return evaluate(measure, points, self.lengths, **options)
+        return evaluate(measure, self.grasps(combos, barycentric), self.lengths, **options)
+
+    def grasps(self, combos, barycentric=None) -> Grasp:
+        chosen = self.indices[combos]
+        if self.planar:
+            return self.part.grasp(chosen, **self.kwargs)
+        return self.part.grasp(chosen, barycentric, **self.kwargs)
+
+    def draw(self, rng, n):
+        """One fixed-size chunk of the random stream.
+
+        Faces: rows of n distinct candidates (rows with a repeat are dropped, not redrawn,
+        so the stream does not depend on how much of it is used). Surface: n area-weighted
+        faces with uniform barycentric coordinates.
+        """
+        if self.surface:
+            cumulative = np.cumsum(self.part.mesh.area_faces)
+            faces = np.searchsorted(cumulative, rng.random((STREAM_CHUNK, n)) * cumulative[-1], side="right")
+            u, v = rng.random((2, STREAM_CHUNK, n))
+            flip = u + v > 1.0
+            u, v = np.where(flip, 1.0 - u, u), np.where(flip, 1.0 - v, v)
+            return np.minimum(faces, len(cumulative) - 1), np.stack([1.0 - u - v, u, v], axis=-1)
+        combos = rng.integers(0, len(self.indices), size=(STREAM_CHUNK, n))
+        ordered = np.sort(combos, axis=1)
+        return combos[np.all(ordered[:, 1:] != ordered[:, :-1], axis=1)], None
+
+
+def _resolve(part, contact, mu, cone_edges):
+    """A Problem supplies its part and contact settings; explicit arguments win."""
+    from .problems import Problem
+
+    if isinstance(part, Problem):
+        settings = part.grasp_kwargs
+        contact = settings["contact"] if contact is None else contact
+        mu = settings["mu"] if mu is None else mu
+        cone_edges = settings["cone_edges"] if cone_edges is None else cone_edges
+        part = part.part
+    return part, contact or "clamp", 0.5 if mu is None else mu, 8 if cone_edges is None else cone_edges
+
+
+def sample(part, n_clamps, m=300, measure="sdqm", seed=None, candidates="faces", constraints=None,
+           contact=None, mu=None, cone_edges=None, max_draws=None, measure_options=None) -> SearchResult:
+    """Best of m random grasps by a quality measure.
+
+    Grasps of ``n_clamps`` distinct candidates are drawn from a seeded stream in fixed-size
+    chunks, so the first m grasps of a run with a larger m are exactly those of a run with
+    a smaller m. With ``constraints``, infeasible grasps are rejected until m feasible ones
+    are found or ``max_draws`` were drawn.
+
+    Parameters
+    ----------
+    part : Part, PlanarPart or Problem
+    n_clamps : int
+        Contacts per grasp, >= 2.
+    m : int
+        Number of (feasible) grasps to evaluate.
+    measure : str
+        One of :func:`graspopt.measure_names`.
+    seed : int or numpy.random.Generator, optional
+    candidates : {"faces", "surface"}
+        Face centroids (the paper) or area-uniform surface points.
+    constraints : Constraints, optional
+        Reject grasps for which ``constraints.feasible(part, grasps)`` is False.
+    contact, mu, cone_edges : optional
+        Contact model; defaults from a Problem, else ``"clamp"``, 0.5, 8.
+    max_draws : int, optional
+        Stop drawing after this many grasps (default ``1000 * m``).
+    measure_options : dict, optional
+        Keyword arguments of the measure (e.g. ``{"plane": "random"}`` for AGP).
+
+    Returns
+    -------
+    result : SearchResult
+        ``qualities`` and ``grasps`` hold the m evaluated grasps in draw order.
+
+    Examples
+    --------
+    >>> import graspopt as go
+    >>> part = go.load_problem("sheet").part
+    >>> result = go.sample(part, 3, m=300, seed=1)
+    >>> result.qualities.shape, bool(result.quality == result.qualities.max())
+    ((300,), True)
+    """
+    part, contact, mu, cone_edges = _resolve(part, contact, mu, cone_edges)
+    name = _check_measure(measure)
+    n = _check_count("n_clamps", n_clamps, 2)
+    m = _check_count("m", m, 1)
+    max_draws = 1000 * m if max_draws is None else _check_count("max_draws", max_draws, 1)
+    pool = _Pool(part, candidates, contact, mu, cone_edges)
+    if n > len(pool.indices):
+        raise ValueError(f"n_clamps: {n} contacts requested but only {len(pool.indices)} candidates exist")
+    rng = np.random.default_rng(seed)
+    kept_combos, kept_bary, kept = [], [], 0
+    drawn = 0
+    while kept < m and drawn < max_draws:
+        combos, barycentric = pool.draw(rng, n)
+        take = min(len(combos), max_draws - drawn)
+        combos = combos[:take]
+        barycentric = None if barycentric is None else barycentric[:take]
+        drawn += take
+        if constraints is not None:
+            ok = np.asarray(constraints.feasible(part, pool.grasps(combos, barycentric)), dtype=bool)
+            if kept + ok.sum() >= m:  # count draws only up to the m-th accepted grasp
+                last = np.flatnonzero(ok)[m - kept - 1]
+                drawn -= take - (last + 1)
+                ok[last + 1 :] = False
+            combos = combos[ok]
+            barycentric = None if barycentric is None else barycentric[ok]
+        kept_combos.append(combos)
+        kept_bary.append(barycentric)
+        kept += len(combos)
+    if constraints is None:
+        drawn = min(drawn, m)
+    combos = np.concatenate(kept_combos)[:m]
+    barycentric = None if not pool.surface else np.concatenate(kept_bary)[:m]
+    if len(combos) == 0:
+        return SearchResult(None, float("nan"), np.empty(0), False, name, "sample", drawn=drawn,
+                            message=f"no feasible grasp among {drawn} drawn")
+    grasps = pool.grasps(combos, barycentric)
+    qualities = pool.evaluate(name, combos, barycentric, measure_options or {})
+    best = int(np.argmax(qualities))
+    message = "" if len(combos) == m else f"only {len(combos)} feasible grasps among {drawn} drawn"
+    return SearchResult(grasps[best], float(qualities[best]), qualities, True, name, "sample",
+                        grasps=grasps, drawn=drawn, evaluated=len(combos), message=message)
+
+
+def count_combinations(n_candidates, n_clamps) -> int:
+    """Number of grasps of ``n_clamps`` distinct candidates, C(n_candidates, n_clamps).
+
+    Examples
+    --------
+    >>> count_combinations(509, 3)
+    21849334
+    """
+    return math.comb(int(n_candidates), int(n_clamps))
+
+
+def combination_chunks(n_candidates, n_clamps, chunk=1_000_000):
+    """All combinations of ``n_clamps`` of ``range(n_candidates)`` in lexicographic order, in chunks.
+
+    The last two indices of every combination come from a suffix of one precomputed
+    upper-triangle index table, so each chunk is built with a few array operations; only
+    the first ``n_clamps - 2`` indices are enumerated in Python.
+
+    Parameters
+    ----------
+    n_candidates : int
+    n_clamps : int
+        >= 2.
+    chunk : int
+        Approximate rows per chunk.
+
+    Yields
+    ------
+    combos : (k, n_clamps) int
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> np.vstack(list(combination_chunks(4, 3, chunk=2)))
+    array([[0, 1, 2],
+           [0, 1, 3],
+           [0, 2, 3],
+           [1, 2, 3]])
+    """
+    import itertools
+
+    f, n = int(n_candidates), int(n_clamps)
+    if n < 2 or n > f:
+        return
+    first, second = np.triu_indices(f, k=1)
+    # start[j]: first row of the table whose first index is >= j
+    start = np.searchsorted(first, np.arange(f + 1))
+    pending, size = [], 0
+    for prefix in itertools.combinations(range(f - 2), n - 2) if n > 2 else [()]:
+        lo = start[prefix[-1] + 1] if prefix else 0
+        rows = len(first) - lo
+        if rows == 0:
+            continue
+        block = np.empty((rows, n), dtype=np.int64)
+        block[:, : n - 2] = prefix
+        block[:, n - 2] = first[lo:]
+        block[:, n - 1] = second[lo:]
+        pending.append(block)
+        size += rows
+        if size >= chunk:
+            yield np.concatenate(pending)
+            pending, size = [], 0
+    if pending:
+        yield np.concatenate(pending)
+
+
+def _progress(total, progress):
+    if progress is None:
+        progress = sys.stderr.isatty() and total > 5_000_000
+    if not progress:
+        return None
+    try:
+        from tqdm import tqdm
+    except ImportError:
+        return None
+    return tqdm(total=total, unit="grasp", unit_scale=True, desc="exhaustive", leave=False)
+
+
+def exhaustive(part, n_clamps, measure="sdqm", candidates="faces", constraints=None, contact=None, mu=None,
+               cone_edges=None, top_k=100, chunk=1_000_000, progress=None, max_combinations=MAX_COMBINATIONS,
+               measure_options=None) -> SearchResult:
+    """The certified best grasp over every combination of the candidates.
+
+    Combinations are streamed in chunks (memory bounded by ``chunk``) and evaluated in
+    batch; ties go to the first combination in lexicographic order.
+
+    Parameters
+    ----------
+    part : Part, PlanarPart or Problem
+    n_clamps : int
+    measure : str
+    candidates : {"faces"} or (c,) int
+        Face centroids, or a subset of face (or planar point) indices.
+    constraints : Constraints, optional
+        Only feasible combinations compete.
+    contact, mu, cone_edges : optional
+        As for :func:`sample`.
+    top_k : int
+        How many of the best grasps to keep in the result.
+    chunk : int
+        Combinations per batch.
+    progress : bool, optional
+        Show a tqdm bar (default: on a terminal for long runs).
+    max_combinations : int
+        Refuse larger enumerations (the count grows as C(c, n)).
+    measure_options : dict, optional
+
+    Returns
+    -------
+    result : SearchResult
+        ``qualities``/``grasps`` hold the ``top_k`` best, best first; ``evaluated`` counts
+        the combinations scored.
+
+    Examples
+    --------
+    >>> import graspopt as go
+    >>> part = go.load_problem("sheet").part
+    >>> best = go.exhaustive(part, 3, candidates=range(40))
+    >>> best.evaluated == go.count_combinations(40, 3)
+    True
+    """
+    part, contact, mu, cone_edges = _resolve(part, contact, mu, cone_edges)
+    name = _check_measure(measure)
+    n = _check_count("n_clamps", n_clamps, 2)
+    top_k = _check_count("top_k", top_k, 1)
+    subset = None
+    if not isinstance(candidates, str):
+        subset = np.unique(np.asarray(list(candidates), dtype=np.int64))
+        candidates = "faces"
+    if candidates != "faces":
+        raise ValueError("candidates: exhaustive search enumerates face centroids ('faces') or an index subset")
+    pool = _Pool(part, "points" if _is_planar(part) else "faces", contact, mu, cone_edges)
+    if subset is not None:
+        if np.any(subset < 0) or np.any(subset >= len(pool.indices)):
+            raise ValueError(f"candidates: indices must lie in [0, {len(pool.indices)})")
+        pool.indices = pool.indices[subset]
+    total = count_combinations(len(pool.indices), n)
+    if n > len(pool.indices):
+        raise ValueError(f"n_clamps: {n} contacts requested but only {len(pool.indices)} candidates exist")
+    if total > max_combinations:
+        raise ValueError(
+            f"exhaustive: C({len(pool.indices)}, {n}) = {total:,} combinations exceeds max_combinations="
+            f"{max_combinations:,}; pass a candidate subset or raise the limit"
+        )
+    bar = _progress(total, progress)
+    best_combos = np.empty((0, n), dtype=np.int64)
+    best_values = np.empty(0)
+    evaluated = 0
+    options = measure_options or {}
+    for combos in combination_chunks(len(pool.indices), n, chunk):
+        if constraints is not None:
+            ok = np.asarray(constraints.feasible(part, pool.grasps(combos)), dtype=bool)
+            combos = combos[ok]
+        if len(combos):
+            values = pool.evaluate(name, combos, None, options)
+            evaluated += len(combos)
+            keep = min(top_k, len(values))
+            top = np.argpartition(-values, keep - 1)[:keep]
+            merged_values = np.concatenate([best_values, values[top]])
+            merged_combos = np.concatenate([best_combos, combos[top]])
+            # stable order: earlier combinations first among equal values
+            order = np.lexsort((np.arange(len(merged_values)), -merged_values))[:top_k]
+            best_values, best_combos = merged_values[order], merged_combos[order]
+        if bar is not None:
+            bar.update(len(combos) if constraints is None else int(ok.size))
+    if bar is not None:
+        bar.close()
+    if evaluated == 0:
+        return SearchResult(None, float("nan"), np.empty(0), False, name, "exhaustive", drawn=total,
+                            message="no feasible combination")
+    ties = best_values == best_values[0]
+    first = int(np.flatnonzero(ties)[np.lexsort(best_combos[ties].T[::-1])[0]])
+    order = np.r_[first, np.delete(np.arange(len(best_values)), first)]
+    best_values, best_combos = best_values[order], best_combos[order]
+    grasps = pool.grasps(best_combos)
+    return SearchResult(grasps[0], float(best_values[0]), best_values, True, name, "exhaustive",
+                        grasps=grasps, drawn=total, evaluated=evaluated)
+
+
+def _is_planar(part):
+    from .shapes import PlanarPart
+
+    return isinstance(part, PlanarPart)

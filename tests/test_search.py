@@ -1,0 +1,126 @@
+import itertools
+
+import numpy as np
+import pytest
+
+import graspopt as go
+
+
+@pytest.fixture(scope="module")
+def sheet():
+    return go.load_problem("sheet").part
+
+
+def test_exhaustive_equals_brute_force(sheet):
+    subset = np.arange(0, 500, 25)  # 20 candidate faces
+    result = go.exhaustive(sheet, 3, candidates=subset)
+    brute = max(
+        (go.sdqm(sheet.face_centroids[list(c)], sheet.lengths), c) for c in itertools.combinations(subset, 3)
+    )
+    assert result.quality == pytest.approx(brute[0], rel=1e-12)
+    np.testing.assert_array_equal(np.sort(result.grasp.faces), brute[1])
+    assert result.evaluated == go.count_combinations(20, 3)
+    assert np.all(np.diff(result.qualities) <= 0)
+
+
+def test_exhaustive_for_a_wrench_measure_equals_brute_force(sheet):
+    subset = np.arange(3, 500, 60)
+    result = go.exhaustive(sheet, 3, measure="msv", candidates=subset, top_k=5)
+    values = [go.msv(sheet.grasp(list(c))) for c in itertools.combinations(subset, 3)]
+    assert result.quality == pytest.approx(max(values), rel=1e-12)
+    np.testing.assert_allclose(result.qualities, sorted(values, reverse=True)[:5], rtol=1e-12)
+
+
+def test_combination_chunks_enumerate_everything_once():
+    for f, n in [(7, 2), (9, 3), (8, 4), (6, 6)]:
+        combos = np.vstack(list(go.combination_chunks(f, n, chunk=5)))
+        expected = np.array(list(itertools.combinations(range(f), n)))
+        np.testing.assert_array_equal(combos, expected)
+
+
+def test_best_of_m_is_monotone_over_a_seeded_prefix(sheet):
+    bests = []
+    for m in (10, 30, 70, 300, 1000, 3000):
+        result = go.sample(sheet, 4, m=m, seed=42)
+        bests.append(result.quality)
+        if m > 10:
+            np.testing.assert_array_equal(result.qualities[:10], go.sample(sheet, 4, m=10, seed=42).qualities)
+    assert all(b2 >= b1 for b1, b2 in zip(bests, bests[1:]))
+
+
+def test_sample_is_reproducible_and_grasps_are_distinct(sheet):
+    a = go.sample(sheet, 5, m=200, seed=7)
+    b = go.sample(sheet, 5, m=200, seed=7)
+    np.testing.assert_array_equal(a.qualities, b.qualities)
+    faces = a.grasps.faces
+    assert np.all(np.sort(faces, axis=1)[:, 1:] != np.sort(faces, axis=1)[:, :-1])
+    np.testing.assert_allclose(a.qualities, go.sdqm(a.grasps.points, sheet.lengths))
+    assert a.quality == a.qualities.max()
+    assert not np.array_equal(a.qualities, go.sample(sheet, 5, m=200, seed=8).qualities)
+
+
+def test_surface_candidates_lie_on_the_surface(sheet):
+    result = go.sample(sheet, 3, m=100, seed=3, candidates="surface")
+    grasps = result.grasps
+    assert grasps.barycentric is not None and np.all(grasps.barycentric >= 0)
+    np.testing.assert_allclose(sheet.point_at(grasps.faces, grasps.barycentric), grasps.points)
+
+
+@pytest.mark.parametrize("measure", go.measure_names())
+def test_every_measure_works_in_sample_and_exhaustive(sheet, measure):
+    result = go.sample(sheet, 3, m=20, measure=measure, seed=0)
+    np.testing.assert_allclose(result.qualities, go.evaluate(measure, result.grasps, sheet.lengths))
+    best = go.exhaustive(sheet, 3, measure=measure, candidates=range(0, 500, 70))
+    assert best.quality == pytest.approx(max(go.evaluate(measure, best.grasps, sheet.lengths)))
+
+
+def test_sample_on_a_planar_problem():
+    problem = go.load_problem("planar")
+    result = go.sample(problem, 3, m=100, seed=1)
+    assert result.grasp.dim == 2 and result.grasp.contact == "point"
+    corners = np.flatnonzero(problem.part.corner)
+    chosen = result.grasps.points.reshape(-1, 2)
+    assert not np.any(np.isin(np.round(chosen, 12), np.round(problem.part.points[corners], 12)).all(axis=1))
+
+
+def test_top_k(sheet):
+    result = go.sample(sheet, 3, m=50, seed=5)
+    grasps, values = result.top(5)
+    assert len(grasps) == 5
+    np.testing.assert_allclose(values, np.sort(result.qualities)[::-1][:5])
+
+
+def test_sample_with_constraints_rejects_infeasible(sheet):
+    constraints = go.Constraints(clamp=go.ClampModel(throat_depth=0.08))
+    result = go.sample(sheet, 3, m=50, seed=11, constraints=constraints)
+    assert result.evaluated == 50 and result.drawn >= 50
+    assert np.all(constraints.feasible(sheet, result.grasps))
+    # the accepted grasps are exactly the feasible members of the unconstrained stream
+    stream = go.sample(sheet, 3, m=result.drawn, seed=11)
+    ok = constraints.feasible(sheet, stream.grasps)
+    assert ok.sum() == 50 and ok[-1]
+    np.testing.assert_array_equal(stream.qualities[ok], result.qualities)
+    assert 0 < result.acceptance <= 1
+
+
+def test_sample_reports_no_feasible_grasp(sheet):
+    keep_everything_out = go.Constraints(keep_out=[go.SphereRegion(sheet.center_mass, 10.0)])
+    result = go.sample(sheet, 3, m=10, seed=0, constraints=keep_everything_out, max_draws=500)
+    assert result.grasp is None and not result.feasible and "no feasible" in result.message
+
+
+def test_search_errors(sheet):
+    with pytest.raises(ValueError, match="unknown measure 'sdq'"):
+        go.sample(sheet, 3, measure="sdq")
+    with pytest.raises(ValueError, match="n_clamps"):
+        go.sample(sheet, 1)
+    with pytest.raises(ValueError, match="m:"):
+        go.sample(sheet, 3, m=0)
+    with pytest.raises(ValueError, match="candidates"):
+        go.sample(sheet, 3, candidates="vertices")
+    with pytest.raises(ValueError, match="part"):
+        go.sample("sheet.stl", 3)
+    with pytest.raises(ValueError, match="max_combinations"):
+        go.exhaustive(sheet, 5)
+    with pytest.raises(ValueError, match="unknown measure"):
+        go.exhaustive(sheet, 3, measure="best")
