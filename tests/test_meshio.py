@@ -399,6 +399,21 @@ def test_real_parts_load_as_thin_solids(realparts, filename, units, body, thickn
     assert info["rim_area"] == pytest.approx(info["free_edge_length"] * loaded.thickness, rel=0.1)
 
 
+@pytest.mark.parametrize("filename, units, body, thickness, rel", REAL)
+def test_real_parts_are_ready_to_plan(realparts, filename, units, body, thickness, rel):
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", MeshWarning)
+        part = go.Part.from_file(realparts / filename, units=units, body=body)
+    # every point of a sheet is near an edge: within half the sheet's width
+    distance = part.edge_distance(part.face_centroids)
+    assert np.all(np.isfinite(distance)) and distance.max() <= part.lengths[1] / 2
+    # three clamps spread over the part hold it (Theorem 3: non-collinear clamps)
+    local = (part.face_centroids - part.center_mass) @ part.frame.T
+    faces = [local[:, 0].argmin(), local[:, 0].argmax(), np.abs(local[:, 1]).argmax()]
+    assert go.is_force_closure(part.grasp(faces))
+    assert go.sdqm(part.grasp(faces).points, part.lengths) > 0
+
+
 def test_real_plate_geometry(realparts):
     part = go.Part.from_file(realparts / "tray_bottom_plate_mm.stl", units="mm")
     assert part.info["faces_read"] == 4520
