@@ -45,7 +45,10 @@ def main():
     part = go.Part(shapes.random_part(args.seed), thickness=0.002)
     loads = go.gravity_loads(part)
     print(f"{part!r}\nload cases: {len(loads)} (weight along +-x, +-y, +-z)\n")
-    print(f"{'clamps':>6} {'direct ms':>10} {'per-call ms':>12} {'cvxpy ms':>9} {'cvxpy/direct':>13} {'max rel. diff':>14} {'solved d/c':>11}")
+    print(
+        f"{'clamps':>6} {'direct ms':>10} {'per-call ms':>12} {'cvxpy ms':>9} {'cvxpy/direct':>13} "
+        f"{'max rel. diff':>14} {'solved d/c':>11}"
+    )
     for n in (3, 4, 5, 7):
         faces, barycentric = part.sample_surface((args.grasps, n), seed=args.seed + n)
         grasps = part.grasp(faces, barycentric, mu=0.5)
@@ -61,7 +64,8 @@ def main():
         diff = np.max(np.abs(a.objective[both] / b.objective[both] - 1)) if both.any() else np.nan
         print(
             f"{n:>6} {direct * 1e3:>10.3f} {calls * 1e3:>12.3f} {reference * 1e3:>9.2f} "
-            f"{reference / direct:>12.1f}x {diff:>14.1e} {(a.status == 'optimal').sum():>5}/{(b.status == 'optimal').sum()}"
+            f"{reference / direct:>12.1f}x {diff:>14.1e} "
+            f"{(a.status == 'optimal').sum():>5}/{(b.status == 'optimal').sum()}"
         )
 
 

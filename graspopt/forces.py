@@ -225,7 +225,8 @@ def _jaw_frames(grasp, frictional):
     normal = grasp.jaw_normals()[..., None, :]  # (..., n, J, 1, d)
     if not frictional:
         return normal
-    tangents = np.broadcast_to(_tangents(grasp.normals)[..., None, :, :], normal.shape[:-2] + (grasp.dim - 1, grasp.dim))
+    shape = normal.shape[:-2] + (grasp.dim - 1, grasp.dim)
+    tangents = np.broadcast_to(_tangents(grasp.normals)[..., None, :, :], shape)
     return np.concatenate([normal, tangents], axis=-2)
 
 
@@ -263,10 +264,7 @@ class _Program:
         D = d if frictional else 1
         J = jaws
         nj = k * n * J
-        if mode == "margin":
-            nc = 1
-        else:
-            nc = 1 if mode == "max" else n
+        nc = n if mode == "closing" else 1
         self.sizes = (n, J, k, d, D, w, nc)
         self.n_var = nc + nj * D
         jaw_col = nc + D * np.arange(nj).reshape(k, n, J)  # column of f_n of each jaw
@@ -305,8 +303,7 @@ class _Program:
             extra = nc
         row += extra
         # friction cones: s = (mu f_n, f_t) = -A x  (mu is filled per call)
-        cone_rows = row + np.arange(nj * D)
-        rows.append(cone_rows)
+        rows.append(row + np.arange(nj * D))
         cols.append((fn_col[:, None] + np.arange(D)).ravel())
         self.n_rows = row + nj * D
 
@@ -319,7 +316,6 @@ class _Program:
         self.constants = np.concatenate(constants)
         self.nnz = len(rows)
         self.frictional = frictional
-        self.jaw_col = jaw_col
         if frictional:
             self.cones = [clarabel.ZeroConeT(n_eq), clarabel.NonnegativeConeT(nj + extra)] + [
                 clarabel.SecondOrderConeT(D)
@@ -388,7 +384,9 @@ def _check_loads(loads, grasp):
     if loads.ndim == 1:
         loads = loads[None]
     if loads.ndim != 2 or loads.shape[1] != w or loads.shape[0] == 0:
-        raise ValueError(f"loads: expected shape ({w},) or (k, {w}) wrenches for a {grasp.dim}D grasp, got {loads.shape}")
+        raise ValueError(
+            f"loads: expected shape ({w},) or (k, {w}) wrenches for a {grasp.dim}D grasp, got {loads.shape}"
+        )
     return loads
 
 
@@ -504,7 +502,9 @@ def clamp_forces(grasp, loads, objective="l2", max_force=None, center=None, back
     failed = np.flatnonzero(np.char.startswith(status, "infeasible"))
     held = np.ones((m, len(loads)), dtype=bool)
     if len(failed):
-        held[failed] = _held_cases(flat[failed], loads, objective, max_force, arm[failed], length[failed], force[failed])
+        held[failed] = _held_cases(
+            flat[failed], loads, objective, max_force, arm[failed], length[failed], force[failed]
+        )
     message = np.array([_message(status[g], raw[g], np.flatnonzero(~held[g]), max_force) for g in range(m)])
     if objective == "l2":
         value = (closing**2).sum(axis=-1)
@@ -561,6 +561,23 @@ def _solve_all(program, data, b, q, P):
     return names, x
 
 
+def _scaled_data(grasp, loads, arm, length, force, frictional):
+    """Jaw frames (m, n, J, D, d), equilibrium entries (m, k w n J D) and loads (m, k, w), scaled.
+
+    Lengths are divided by each grasp's ``length`` and forces by its ``force`` scale, so the
+    solver sees numbers of order one.
+    """
+    m, k, d = len(arm), len(loads), grasp.dim
+    frames = _jaw_frames(grasp, frictional)
+    unit = _jaw_wrenches(frames, arm / length[:, None, None])  # (m, n, J, D, w)
+    by_row = np.moveaxis(unit, -1, 1)  # (m, w, n, J, D): the order of the equilibrium entries
+    geometry = np.broadcast_to(by_row[:, None], (m, k) + by_row.shape[1:])
+    scaled = np.concatenate(
+        [loads[None, :, :d] / force[:, None, None], loads[None, :, d:] / (force * length)[:, None, None]], axis=-1
+    )
+    return frames, geometry.reshape(m, -1), scaled
+
+
 def _clarabel_closing(grasp, loads, objective, max_force, arm, length, force):
     m, n, d, J = len(arm), grasp.n_contacts, grasp.dim, grasp.jaws
     k = len(loads)
@@ -569,15 +586,8 @@ def _clarabel_closing(grasp, loads, objective, max_force, arm, length, force):
     program = _program(n, J, k, d, frictional, mode, max_force is not None)
     _, _, _, _, D, w, nc = program.sizes
     force = np.where(force > 0, force, 1.0)
-
-    frames = _jaw_frames(grasp, frictional)  # (m, n, J, D, d)
-    unit = _jaw_wrenches(frames, arm / length[:, None, None])  # (m, n, J, D, w)
-    geometry = np.broadcast_to(np.moveaxis(unit, -1, 1)[:, None], (m, k, w, n, J, D)).reshape(m, -1)
+    frames, geometry, scaled = _scaled_data(grasp, loads, arm, length, force, frictional)
     data = program.values(geometry, grasp.mu)
-
-    scaled = np.concatenate(
-        [loads[None, :, :d] / force[:, None, None], loads[None, :, d:] / (force * length)[:, None, None]], axis=-1
-    )
     b = np.zeros((m, program.n_rows))
     b[:, : k * w] = -scaled.reshape(m, -1)
     if max_force is not None:
@@ -585,10 +595,10 @@ def _clarabel_closing(grasp, loads, objective, max_force, arm, length, force):
     q = np.zeros(program.n_var)
     if objective != "l2":
         q[:nc] = 1.0
-    P = sp.csc_matrix((program.n_var, program.n_var))
+    diagonal = np.zeros(program.n_var)
     if objective == "l2":
-        P = sp.csc_matrix((np.full(nc, 2.0), np.arange(nc), np.r_[np.arange(nc + 1), np.full(program.n_var - nc, nc)]),
-                          shape=(program.n_var, program.n_var))
+        diagonal[:nc] = 2.0  # (1/2) x' P x = sum c^2
+    P = sp.diags(diagonal, format="csc")
 
     names, x = _solve_all(program, data, b, q, P)
     status = np.array([_CLARABEL_STATUS.get(name, "solver_error") for name in names])
@@ -689,14 +699,8 @@ def _clarabel_margin(grasp, closing, loads, arm, length, force):
     k = len(loads)
     frictional = grasp.mu > 0
     program = _program(n, J, k, d, frictional, "margin", False)
-    _, _, _, _, D, w, nc = program.sizes
     force = np.where(force > 0, force, 1.0)
-    frames = _jaw_frames(grasp, frictional)
-    unit = _jaw_wrenches(frames, arm / length[:, None, None])
-    geometry = np.broadcast_to(np.moveaxis(unit, -1, 1)[:, None], (m, k, w, n, J, D)).reshape(m, -1)
-    scaled = np.concatenate(
-        [loads[None, :, :d] / force[:, None, None], loads[None, :, d:] / (force * length)[:, None, None]], axis=-1
-    )
+    _, geometry, scaled = _scaled_data(grasp, loads, arm, length, force, frictional)
     data = program.values(np.concatenate([geometry, scaled.reshape(m, -1)], axis=1), grasp.mu)
     b = np.zeros((m, program.n_rows))
     b[:, program.bound_rows] = np.broadcast_to(

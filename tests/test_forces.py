@@ -350,7 +350,8 @@ def test_tiny_and_huge_problems_solve_accurately(length, force):
 
 def test_millimetres_give_the_same_closing_forces():
     part, grasps = random_grasps(7, 10, 4)
-    loads = np.r_[go.gravity_loads(part), go.point_load([3.0, -2.0, 40.0], part.mesh.vertices[0], part.center_mass)[None]]
+    process = go.point_load([3.0, -2.0, 40.0], part.mesh.vertices[0], part.center_mass)
+    loads = np.r_[go.gravity_loads(part), process[None]]
     metres = go.clamp_forces(grasps, loads)
     in_mm = go.Grasp(grasps.points * 1e3, grasps.normals, mu=grasps.mu, center=part.center_mass * 1e3)
     loads_mm = np.c_[loads[:, :3], loads[:, 3:] * 1e3]  # N mm
