@@ -64,8 +64,13 @@ from .shapes import GENERATORS, PlanarPart
 
 __all__ = ["Problem", "load_problem", "PROBLEMS_DIR"]
 
-#: Directory of the bundled problem files (the repository's ``problems/``).
-PROBLEMS_DIR = Path(__file__).resolve().parent.parent / "problems"
+#: Directory of the bundled problem files: the repository's ``problems/``, which a
+#: wheel installs as ``graspopt/problems_data`` (see pyproject.toml).
+PROBLEMS_DIR = (
+    Path(__file__).resolve().parent / "problems_data"
+    if (Path(__file__).resolve().parent / "problems_data").is_dir()
+    else Path(__file__).resolve().parent.parent / "problems"
+)
 
 SEARCH_METHODS = ("sample", "exhaustive", "optimize")
 
