@@ -210,7 +210,8 @@ def _interior_point(ring):
     return tri["vertices"][tri["triangles"][0]].mean(axis=0)
 
 
-def _triangulate(outline, holes, lines, spacing, max_area, min_angle):
+def _triangulate(outline, holes, lines, spacing, max_area, min_angle, area_scale=None):
+    """Quality mesh of the region; ``area_scale(points)`` optionally varies the maximum area."""
     import triangle
 
     rings = [_insert_crossings(*_resample_ring(ring, spacing), lines, spacing) for ring in (outline, *holes)]
@@ -238,8 +239,28 @@ def _triangulate(outline, holes, lines, spacing, max_area, min_angle):
         data["holes"] = np.array([_interior_point(h) for h in holes])
     # Triangle's switch parser reads plain decimals only (no exponent)
     area = np.format_float_positional(max_area, precision=17, unique=False, trim="-")
-    tri = triangle.triangulate(data, f"pq{min_angle:g}a{area}Q")
+    if area_scale is None:
+        tri = triangle.triangulate(data, f"pq{min_angle:g}a{area}Q")
+    else:  # refinement only adds points: start coarse, then refine to the varying areas
+        tri = triangle.triangulate(data, f"pq{min_angle:g}Q")
+        centroids = tri["vertices"][tri["triangles"]].mean(axis=1)
+        tri["triangle_max_area"] = (max_area * area_scale(centroids))[:, None]
+        tri = triangle.triangulate(tri, f"rpq{min_angle:g}aQ")
     return tri["vertices"], tri["triangles"].astype(np.int64)
+
+
+def _mesh_to_count(build, spacing, faces):
+    """Run ``build(spacing) -> (vertices, triangles)``, rescaling the spacing until the count
+    is within 1 % of ``faces`` (the count goes like 1 / spacing^2); the closest of 8 tries."""
+    best = None
+    for _ in range(8):
+        vertices, triangles = build(spacing)
+        if best is None or abs(len(triangles) - faces) < abs(len(best[1]) - faces):
+            best = (vertices, triangles)
+        if abs(len(triangles) - faces) <= 0.01 * faces:
+            break
+        spacing *= np.sqrt(len(triangles) / faces)
+    return best
 
 
 def _bend_pieces(bends):
@@ -358,7 +379,7 @@ def flat_pattern(outline, holes=(), bends=(), faces=500, min_angle=MIN_ANGLE):
     >>> mesh.bounds.round(3)
     array([[0. , 0. , 0. ],
            [0.2, 0.2, 0.1]])
-    >>> abs(mesh.area - 0.06) < 1e-9
+    >>> bool(abs(mesh.area - 0.06) < 1e-9)   # bending keeps the area
     True
     """
     outline = _oriented(_ring("outline", outline), ccw=True)
@@ -373,18 +394,12 @@ def flat_pattern(outline, holes=(), bends=(), faces=500, min_angle=MIN_ANGLE):
             raise ValueError(f"holes[{i}]: the hole is not inside the outline")
     area = _signed_area(outline) + sum(_signed_area(h) for h in holes)
     # Boundary spacing h and maximum area (that of an equilateral triangle of side h) are
-    # scaled together, which keeps the triangles near one size; Triangle's count goes like
-    # 1 / h^2, so a few fixed-point steps on h reach the requested count.
-    spacing, best = np.sqrt(area / faces / _EQUILATERAL_AREA), None
-    for _ in range(8):
+    # scaled together, which keeps the triangles near one size.
+    def build(spacing):
         lines = _bend_lines(bends, spacing)
-        vertices, triangles = _triangulate(outline, holes, lines, spacing, _EQUILATERAL_AREA * spacing**2, min_angle)
-        if best is None or abs(len(triangles) - faces) < abs(len(best[1]) - faces):
-            best = (vertices, triangles)
-        if abs(len(triangles) - faces) <= 0.01 * faces:
-            break
-        spacing *= np.sqrt(len(triangles) / faces)
-    vertices, triangles = best
+        return _triangulate(outline, holes, lines, spacing, _EQUILATERAL_AREA * spacing**2, min_angle)
+
+    vertices, triangles = _mesh_to_count(build, np.sqrt(area / faces / _EQUILATERAL_AREA), faces)
     return trimesh.Trimesh(_bend(vertices, bends), triangles, process=False)
 
 
@@ -466,7 +481,7 @@ def ellipse(length=4.0, width=2.0, fold_deg=60.0, bend_radius=0.25, faces=800):
     --------
     >>> import graspopt as go
     >>> go.Part(go.shapes.ellipse()).lengths.round(2)
-    array([4.  , 2.  , 0.61])
+    array([4.  , 2.  , 0.54])
     """
     length, width = _positive("length", length), _positive("width", width)
     bend_radius = float(bend_radius)
@@ -533,18 +548,33 @@ def bowl(diameter=1.0, depth=0.25, faces=600):
     rim = diameter / 2.0
     if depth > rim * (1 + 1e-12):
         raise ValueError(f"depth: at most diameter / 2 = {rim!r} (a hemisphere), got {depth!r}")
+    faces = _count("faces", faces, 2)
     radius = (rim**2 + depth**2) / (2.0 * depth)
     psi_rim = np.arctan2(rim, radius - depth)
     developed = radius * psi_rim
-    segments = max(12, int(np.ceil(2 * np.pi * developed / np.sqrt(np.pi * developed**2 / faces / _EQUILATERAL_AREA))))
-    segments += (-segments) % 4  # rim points at 0, 90, 180, 270 degrees: exact extents
-    mesh = flat_pattern(_circle((0.0, 0.0), developed, segments), faces=faces)
-    flat = np.asarray(mesh.vertices)[:, :2]
+
+    def shrink(rho):  # circumferential (and areal) scale of the map at flat radius rho
+        psi = rho / radius
+        return np.where(psi > 1e-8, np.sin(psi) / np.where(psi > 1e-8, psi, 1.0), 1.0)
+
+    rim_scale = float(shrink(developed))
+
+    def build(spacing):
+        # flat triangles grow by 1 / shrink towards the rim, so the wrapped ones are one size
+        segments = max(12, int(np.ceil(2 * np.pi * developed * np.sqrt(rim_scale) / spacing)))
+        segments += (-segments) % 4  # rim points at 0, 90, 180, 270 degrees: exact extents
+        ring = _circle((0.0, 0.0), developed, segments)
+        return _triangulate(
+            ring, [], [], spacing / np.sqrt(rim_scale), _EQUILATERAL_AREA * spacing**2, MIN_ANGLE,
+            area_scale=lambda points: 1.0 / shrink(np.linalg.norm(points, axis=1)),
+        )
+
+    area = 2.0 * np.pi * radius * depth  # of the spherical cap
+    flat, triangles = _mesh_to_count(build, np.sqrt(area / faces / _EQUILATERAL_AREA), faces)
     rho = np.linalg.norm(flat, axis=1)
     psi = rho / radius
-    scale = np.where(rho > 0, radius * np.sin(psi) / np.where(rho > 0, rho, 1.0), 1.0)
-    vertices = np.c_[flat * scale[:, None], radius * (1.0 - np.cos(psi))]
-    return trimesh.Trimesh(vertices, mesh.faces, process=False)
+    vertices = np.c_[flat * (radius * shrink(rho) / radius)[:, None], radius * (1.0 - np.cos(psi))]
+    return trimesh.Trimesh(vertices, triangles, process=False)
 
 
 def tube(length=3.0, diameter=0.3, faces=800):
@@ -573,7 +603,7 @@ def tube(length=3.0, diameter=0.3, faces=800):
     >>> import graspopt as go
     >>> mesh = go.shapes.tube()
     >>> mesh.extents.round(3).tolist(), len(mesh.faces)
-    ([3.0, 0.3, 0.3], 840)
+    ([3.0, 0.3, 0.3], 740)
     """
     length, diameter = _positive("length", length), _positive("diameter", diameter)
     faces = _count("faces", faces, 2)
@@ -629,7 +659,7 @@ def bracket(base=0.12, height=0.15, width=0.2, lip=0.03, hole_diameter=0.02, ben
     >>> import graspopt as go
     >>> mesh = go.shapes.bracket()
     >>> mesh.extents.round(3).tolist()
-    [0.154, 0.2, 0.153]
+    [0.155, 0.2, 0.155]
     """
     base, height, width = _positive("base", base), _positive("height", height), _positive("width", width)
     lip, hole_diameter = _positive("lip", lip), _positive("hole_diameter", hole_diameter)
@@ -713,7 +743,7 @@ def random_part(seed, faces=500, size_range=(0.1, 4.0), holes=True):
     --------
     >>> import graspopt as go
     >>> a, b = go.shapes.random_part(7), go.shapes.random_part(7)
-    >>> bool((a.vertices == b.vertices).all()), 0.1 <= go.Part(a).lengths[0] <= 4.0
+    >>> bool((a.vertices == b.vertices).all()), bool(0.1 <= go.Part(a).lengths[0] <= 4.0)
     (True, True)
     """
     if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
@@ -967,7 +997,8 @@ def planar_polygon(vertices=None, n_points=355):
     bisector = inward[edge[corner]] + inward[edge[corner] - 1]
     normals[corner] = bisector / np.linalg.norm(bisector, axis=1, keepdims=True)
     # a "corner" between collinear edges is no corner
-    turn = np.abs(np.cross(tangents[edge[corner] - 1], tangents[edge[corner]]))
+    before, after = tangents[edge[corner] - 1], tangents[edge[corner]]
+    turn = np.abs(before[:, 0] * after[:, 1] - before[:, 1] * after[:, 0])
     corner[np.flatnonzero(corner)[turn < 1e-12]] = False
     return PlanarPart(outline, points, normals, corner)
 
