@@ -1,0 +1,231 @@
+import textwrap
+from pathlib import Path
+
+import numpy as np
+import pytest
+import trimesh
+
+import graspopt as go
+from graspopt import problems
+
+BUNDLED = sorted(p.stem for p in problems.PROBLEMS_DIR.glob("*.toml"))
+
+
+def write(tmp_path, text, name="x.toml"):
+    path = tmp_path / name
+    path.write_text(textwrap.dedent(text))
+    return path
+
+
+MINIMAL = """
+description = "a test problem"
+[part]
+generator = "sheet"
+"""
+
+
+def test_bundled_directory_is_the_repository_problems_folder():
+    assert problems.PROBLEMS_DIR == Path(go.__file__).resolve().parent.parent / "problems"
+    assert {"sheet", "ellipse", "bowl", "tube", "planar", "bracket"} <= set(BUNDLED)
+
+
+def test_list_names_every_bundled_file_with_a_one_line_description():
+    listed = go.problems.list()
+    assert sorted(listed) == BUNDLED
+    for description in listed.values():
+        assert description and "\n" not in description
+
+
+@pytest.mark.parametrize("name", BUNDLED)
+def test_every_bundled_problem_loads_with_sensible_values(name):
+    problem = go.load_problem(name)
+    assert isinstance(problem, go.Problem)
+    assert problem.name == name and problem.description == go.problems.list()[name]
+    assert problem.contact["model"] in ("clamp", "point") and problem.contact["mu"] >= 0
+    assert problem.search["n_clamps"] >= 2 and problem.search["m"] >= 1
+    part = problem.part
+    if problem.planar:
+        assert problem.thickness is None and problem.contact["model"] == "point"
+        assert np.all(part.lengths > 0)
+        return
+    lengths = part.lengths
+    assert np.all(np.diff(lengths) <= 0) and lengths[-1] >= part.thickness
+    assert 0.05 <= lengths[0] <= 5.0  # parts a clamp fixture handles
+    assert 0.5e-3 <= part.thickness <= 10e-3
+    assert part.mass == pytest.approx(part.area * part.thickness * part.material.density)
+    assert 0.1 <= part.mass <= 500.0
+    assert problem.clamp_model().throat_depth > 0
+
+
+def test_load_by_path_equals_load_by_name():
+    by_name = go.load_problem("tube")
+    by_path = go.load_problem(problems.PROBLEMS_DIR / "tube.toml")
+    assert np.array_equal(by_name.part.mesh.vertices, by_path.part.mesh.vertices)
+    assert by_path.path == problems.PROBLEMS_DIR / "tube.toml"
+
+
+def test_documented_sizes():
+    sheet = go.load_problem("sheet").part
+    assert 450 <= len(sheet.mesh.faces) <= 600
+    assert sheet.mass == pytest.approx(sheet.area * 0.002 * 7850.0)
+    ellipse = go.load_problem("ellipse").part
+    assert ellipse.lengths[:2] == pytest.approx([4.0, 2.0], rel=0.02)
+    planar = go.load_problem("planar").part
+    assert planar.points.shape == (355, 2) and planar.normals.shape == (355, 2)
+    assert planar.corner.sum() == len(planar.outline)
+
+
+def test_bracket_is_read_in_millimetres():
+    problem = go.load_problem("bracket")
+    assert problem.units == "mm"
+    assert problem.thickness == pytest.approx(0.003)
+    assert problem.part.mesh.extents[1] == pytest.approx(0.2)
+    (load,) = problem.loads["point"]
+    assert load["force"] == pytest.approx([-200.0, 0.0, 0.0])  # newtons are not scaled
+    assert load["point"] == pytest.approx([0.02, 0.1, 0.155])
+    # the load acts on the part: within a triangle's size of its surface
+    _, distance, _ = trimesh.proximity.closest_point(problem.part.mesh, load["point"][None])
+    assert distance[0] < 0.01
+    assert problem.clamp_model().throat_depth == pytest.approx(0.05)
+
+
+def test_defaults_of_a_minimal_problem(tmp_path):
+    problem = go.load_problem(write(tmp_path, MINIMAL))
+    assert problem.name == "x" and problem.units == "m"
+    assert problem.thickness == go.DEFAULT_THICKNESS and problem.material.name == "steel"
+    assert problem.contact == {"model": "clamp", "mu": 0.5, "cone_edges": 8}
+    assert problem.loads == {"gravity": 1.0, "point": ()}
+    assert problem.search == {"n_clamps": 3, "method": "sample", "measure": "sdqm", "m": 300, "seed": None}
+    assert problem.clamp_model() == go.ClampModel()
+    assert problem.grasp_kwargs == {"contact": "clamp", "mu": 0.5, "cone_edges": 8}
+
+
+def test_units_scale_generator_lengths_thickness_and_load_points(tmp_path):
+    text = """
+    description = "sheet in cm"
+    units = "cm"
+    [part]
+    generator = "sheet"
+    thickness = 0.2
+    [part.params]
+    width = 50.0
+    [[loads.point]]
+    force = [0, 0, -10]
+    point = [10, 20, 0]
+    """
+    problem = go.load_problem(write(tmp_path, text))
+    assert problem.part.mesh.extents[0] == pytest.approx(0.5)
+    assert problem.thickness == pytest.approx(0.002)
+    assert problem.loads["point"][0]["point"] == pytest.approx([0.1, 0.2, 0.0])
+
+
+def test_custom_material_table(tmp_path):
+    text = MINIMAL + """
+    [part.material]
+    name = "titanium"
+    density = 4430.0
+    youngs_modulus = 114e9
+    poisson_ratio = 0.34
+    yield_strength = 880e6
+    """
+    problem = go.load_problem(write(tmp_path, text))
+    assert problem.material == go.Material("titanium", 4430.0, 114e9, 0.34, 880e6)
+    assert problem.part.mass == pytest.approx(problem.part.area * go.DEFAULT_THICKNESS * 4430.0)
+
+
+def test_a_mesh_file_next_to_the_toml(tmp_path):
+    plate = trimesh.Trimesh([[0, 0, 0], [300, 0, 0], [300, 200, 0], [0, 200, 0]], [[0, 1, 2], [0, 2, 3]])
+    plate.export(tmp_path / "plate.obj")
+    text = """
+    description = "a plate from a file"
+    units = "mm"
+    [part]
+    file = "plate.obj"
+    thickness = 1.5
+    material = "aluminium"
+    """
+    problem = go.load_problem(write(tmp_path, text))
+    assert problem.part.area == pytest.approx(0.06)
+    assert problem.thickness == pytest.approx(0.0015)
+    assert problem.part.mass == pytest.approx(0.06 * 0.0015 * 2700.0)
+
+
+# -- every validation path ------------------------------------------------------------------
+BAD = {
+    "unknown top-level key": ("colour = 'red'\n" + MINIMAL, r"x.toml: colour: unknown key"),
+    "unknown contact key": (MINIMAL + "[contact]\nfriction = 0.3\n", r"\[contact\] friction: unknown key"),
+    "mu not a number": (MINIMAL + "[contact]\nmu = 'abc'\n", r"x.toml: \[contact\] mu: expected a number, got 'abc'"),
+    "negative mu": (MINIMAL + "[contact]\nmu = -0.1\n", r"\[contact\] mu: must be >= 0"),
+    "bad contact model": (MINIMAL + "[contact]\nmodel = 'glue'\n", r"\[contact\] model: expected one of"),
+    "cone edges float": (MINIMAL + "[contact]\ncone_edges = 8.5\n", r"\[contact\] cone_edges: expected an integer"),
+    "cone edges too few": (MINIMAL + "[contact]\ncone_edges = 2\n", r"\[contact\] cone_edges: must be >= 3"),
+    "missing description": ("[part]\ngenerator = 'sheet'\n", r"x.toml: missing field 'description'"),
+    "description not a string": ("description = 3\n[part]\ngenerator = 'sheet'\n", r"description: expected a string"),
+    "missing part": ("description = 'd'\n", r"x.toml: missing field 'part'"),
+    "part not a table": ("description = 'd'\npart = 'sheet'\n", r"\[part\]: expected a table"),
+    "neither generator nor file": ("description = 'd'\n[part]\nthickness = 0.002\n", r"\[part\] missing field: give exactly one of 'generator' or 'file'"),
+    "both generator and file": (MINIMAL + "file = 'a.stl'\n", r"exactly one of 'generator' or 'file'"),
+    "unknown generator": ("description = 'd'\n[part]\ngenerator = 'teapot'\n", r"\[part\] generator: unknown generator 'teapot'; known: \['bowl', 'bracket'"),
+    "unknown part key": (MINIMAL + "colour = 'red'\n", r"\[part\] colour: unknown key; expected one of \['body', 'file', 'generator'"),
+    "bad units": ("description = 'd'\nunits = 'furlong'\n[part]\ngenerator = 'sheet'\n", r"x.toml: units: unknown unit 'furlong'"),
+    "units not a string": ("description = 'd'\nunits = 1\n[part]\ngenerator = 'sheet'\n", r"units: expected a string"),
+    "thickness not a number": (MINIMAL + "thickness = 'thin'\n", r"\[part\] thickness: expected a number, got 'thin'"),
+    "thickness zero": (MINIMAL + "thickness = 0.0\n", r"\[part\] thickness: must be positive"),
+    "unknown material": (MINIMAL + "material = 'unobtainium'\n", r"\[part\] material: unknown preset 'unobtainium'"),
+    "material missing density": (MINIMAL + "[part.material]\nyoungs_modulus = 1e9\npoisson_ratio = 0.3\n", r"\[part.material\] missing field 'density'"),
+    "material bad poisson": (MINIMAL + "[part.material]\ndensity = 1e3\nyoungs_modulus = 1e9\npoisson_ratio = 0.7\n", r"\[part.material\] material.poisson_ratio"),
+    "unknown generator parameter": (MINIMAL + "[part.params]\nradius = 2.0\n", r"\[part.params\] radius: unknown parameter of generator 'sheet'"),
+    "generator parameter wrong type": (MINIMAL + "[part.params]\nwidth = 'wide'\n", r"\[part.params\] width: expected a number, got 'wide'"),
+    "generator rejects the value": (MINIMAL + "[part.params]\nwidth = -1.0\n", r"\[part.params\] width: must be a positive"),
+    "generator required parameter": ("description = 'd'\n[part]\ngenerator = 'random_part'\n", r"\[part.params\] missing field 'seed'"),
+    "body for a generator": (MINIMAL + "body = 'largest'\n", r"\[part\] body: only for a mesh file"),
+    "missing mesh file": ("description = 'd'\n[part]\nfile = 'nothing.stl'\n", r"\[part\] file: no such mesh file"),
+    "params for a file": ("description = 'd'\n[part]\nfile = 'nothing.stl'\n[part.params]\nwidth = 1.0\n", r"\[part\] params: only for a generator"),
+    "planar with thickness": ("description = 'd'\n[part]\ngenerator = 'planar_polygon'\nthickness = 0.002\n", r"\[part\] thickness: a planar part has no thickness"),
+    "planar with clamps": ("description = 'd'\n[part]\ngenerator = 'planar_polygon'\n[contact]\nmodel = 'clamp'\n", r"\[contact\] model: expected one of \['point'\]"),
+    "unknown clamp key": (MINIMAL + "[clamp]\njaw_length = 0.1\n", r"\[clamp\] jaw_length: unknown key"),
+    "clamp value rejected": (MINIMAL + "[clamp]\nthroat_depth = -0.1\n", r"\[clamp\]: .*throat_depth"),
+    "negative gravity": (MINIMAL + "[loads]\ngravity = -1.0\n", r"\[loads\] gravity: must be >= 0"),
+    "point load not a list": (MINIMAL + "[loads]\npoint = 3\n", r"\[loads\] point: expected an array of tables"),
+    "point load missing force": (MINIMAL + "[[loads.point]]\npoint = [0, 0, 0]\n", r"\[loads.point\[0\]\] missing field 'force'"),
+    "point load short vector": (MINIMAL + "[[loads.point]]\nforce = [0, 1]\npoint = [0, 0, 0]\n", r"\[loads.point\[0\]\] force: expected a list of 3 numbers"),
+    "point load unknown key": (MINIMAL + "[[loads.point]]\nforce = [0, 0, 1]\npoint = [0, 0, 0]\nmoment = [0, 0, 0]\n", r"\[loads.point\[0\]\] moment: unknown key"),
+    "unknown search key": (MINIMAL + "[search]\nclamps = 3\n", r"\[search\] clamps: unknown key"),
+    "search n_clamps float": (MINIMAL + "[search]\nn_clamps = 3.0\n", r"\[search\] n_clamps: expected an integer"),
+    "search n_clamps too few": (MINIMAL + "[search]\nn_clamps = 1\n", r"\[search\] n_clamps: must be >= 2"),
+    "search bad method": (MINIMAL + "[search]\nmethod = 'guess'\n", r"\[search\] method: expected one of \['sample', 'exhaustive', 'optimize'\]"),
+    "search bad measure": (MINIMAL + "[search]\nmeasure = 'beauty'\n", r"\[search\] measure: expected one of"),
+    "search m zero": (MINIMAL + "[search]\nm = 0\n", r"\[search\] m: must be >= 1"),
+    "search seed negative": (MINIMAL + "[search]\nseed = -4\n", r"\[search\] seed: must be >= 0"),
+    "search seed bool": (MINIMAL + "[search]\nseed = true\n", r"\[search\] seed: expected an integer"),
+    "invalid toml": ("description = 'd\n", r"x.toml: invalid TOML"),
+}
+
+
+@pytest.mark.parametrize("case", sorted(BAD))
+def test_invalid_problem_files_name_the_bad_key(tmp_path, case):
+    text, message = BAD[case]
+    path = write(tmp_path, text)
+    with pytest.raises(ValueError, match=message):
+        go.load_problem(path)
+
+
+def test_error_messages_start_with_the_file(tmp_path):
+    path = write(tmp_path, MINIMAL + "[contact]\nmu = 'abc'\n")
+    with pytest.raises(ValueError) as error:
+        go.load_problem(path)
+    assert str(error.value) == f"{path}: [contact] mu: expected a number, got 'abc'"
+
+
+def test_a_bad_mesh_file_is_reported_with_the_key(tmp_path):
+    (tmp_path / "junk.stl").write_text("not a mesh at all")
+    path = write(tmp_path, "description = 'd'\n[part]\nfile = 'junk.stl'\n")
+    with pytest.raises(ValueError, match=r"\[part\] file: "):
+        go.load_problem(path)
+
+
+def test_unknown_names_and_missing_files():
+    with pytest.raises(ValueError, match=r"no such file or bundled problem; bundled: \['bowl'"):
+        go.load_problem("teapot")
+    with pytest.raises(ValueError, match="no such problem file"):
+        go.load_problem("/nonexistent/dir/problem.toml")
