@@ -19,8 +19,12 @@ from .part import *  # noqa: F401,F403
 from .problems import *  # noqa: F401,F403
 from .quality import *  # noqa: F401,F403
 from .search import *  # noqa: F401,F403
+from . import plan as _plan_module  # the name `plan` is the function
+from .plan import *  # noqa: F401,F403
+from . import stress as _stress_module  # the name `stress` is the function below
+from .stress import *  # noqa: F401,F403
 
 __version__ = "0.1.0"
 
-_public_modules = (closure, constraints, forces, grasp, meshio, part, problems, quality, search)
+_public_modules = (closure, constraints, forces, grasp, meshio, part, problems, quality, search, _plan_module, _stress_module)
 __all__ = sorted({name for module in _public_modules for name in module.__all__})

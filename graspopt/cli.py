@@ -1,0 +1,231 @@
+"""The ``graspopt`` command line.
+
+Exit codes: 0 success, 1 no feasible grasp, 2 bad input (the message names it).
+Output files are written atomically: a failed run leaves none behind.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import warnings
+from pathlib import Path
+
+import numpy as np
+
+__all__ = ["main"]
+
+EXIT_OK, EXIT_INFEASIBLE, EXIT_BAD_INPUT = 0, 1, 2
+
+_DESCRIPTION = """\
+Plan clamp grasps for sheet-metal parts and prove that they hold.
+
+  graspopt problems                         list the bundled problems
+  graspopt plan sheet --clamps 4            plan 4 clamps on a bundled problem
+  graspopt plan part.stl --units mm --clamps 3 --out plan.json --figure plan.png
+  graspopt info part.stl --units mm         what was detected in a mesh file
+  graspopt measures grasp.json              every quality measure of a grasp
+
+A plan places the clamps (continuous optimizer by default), checks reach and collisions
+with the clamp model, computes the minimal closing force of every clamp for the part's
+weight in six directions, and (with scikit-fem installed) the stress of the sheet."""
+
+
+class _BadInput(Exception):
+    pass
+
+
+def _part_or_problem(target, units, thickness, body, material):
+    """A bundled problem name, a problem TOML, or a mesh file."""
+    from .meshio import MeshWarning
+    from .part import Part
+    from .problems import list_problems, load_problem
+
+    path = Path(target)
+    if path.suffix.lower() == ".toml" or (not path.exists() and target in list_problems()):
+        return load_problem(target)
+    if not path.exists():
+        known = ", ".join(list_problems())
+        raise _BadInput(f"{target}: no such file, and not a bundled problem (bundled: {known})")
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", MeshWarning)
+        part = Part.from_file(path, thickness=thickness, units=units, material=material, body=body)
+    for warning in caught:
+        text = str(warning.message)
+        if "implausible" in text:
+            raise _BadInput(f"{target}: {text} (check --units)")
+        print(f"warning: {target}: {text}", file=sys.stderr)
+    return part
+
+
+def _cmd_problems(args):
+    from .problems import list_problems
+
+    problems = list_problems()
+    width = max(map(len, problems))
+    for name, description in problems.items():
+        print(f"{name:<{width}}  {description}")
+    return EXIT_OK
+
+
+def _cmd_info(args):
+    from .meshio import describe_mesh
+
+    target = _part_or_problem(args.mesh, args.units, args.thickness, args.body, "steel")
+    part = getattr(target, "part", target)
+    print(describe_mesh(part) if hasattr(part, "mesh") else repr(part))
+    return EXIT_OK
+
+
+def _cmd_plan(args):
+    from .plan import plan, write_atomic
+
+    if args.clamps is not None and args.clamps < 2:
+        raise _BadInput(f"--clamps: a grasp needs at least 2 clamps, got {args.clamps}")
+    target = _part_or_problem(args.target, args.units, args.thickness, args.body, args.material)
+    part = getattr(target, "part", target)
+    result = plan(
+        target, n_clamps=args.clamps, method=args.method, measure=args.measure, seed=args.seed, m=args.m,
+        constraints=None if args.no_constraints else "default", max_force=args.max_force,
+        stress=False if args.no_stress else None,
+    )
+    outputs = []
+    if args.out:
+        outputs.append((args.out, result.to_json()))
+    if args.figure:
+        import io
+
+        buffer = io.BytesIO()
+        figure = result.figure(part)
+        figure.savefig(buffer, format="png", dpi=120)
+        outputs.append((args.figure, buffer.getvalue()))
+    if args.scene:
+        outputs.append((args.scene, result.scene(part).export(file_type="glb")))
+    for path, data in outputs:
+        write_atomic(path, data)
+    if not args.quiet:
+        print(result.summary())
+    return EXIT_OK if result.feasible else EXIT_INFEASIBLE
+
+
+def _cmd_measures(args):
+    from .closure import is_force_closure
+    from .grasp import Grasp
+    from .problems import load_problem
+    from .quality import evaluate, measure_names
+
+    path = Path(args.grasp)
+    if not path.exists():
+        raise _BadInput(f"{args.grasp}: no such file")
+    try:
+        data = json.loads(path.read_text())
+    except json.JSONDecodeError as error:
+        raise _BadInput(f"{args.grasp}: not valid JSON ({error})") from None
+    if "grasp" in data and isinstance(data["grasp"], dict):  # a plan written by `graspopt plan`
+        lengths = data.get("part", {}).get("lengths")
+        data = {**data["grasp"], "lengths": lengths}
+    if "problem" in data:
+        problem = load_problem(data["problem"])
+        if "faces" not in data:
+            raise _BadInput(f"{args.grasp}: 'faces' is required with 'problem'")
+        grasp = problem.part.grasp(data["faces"], data.get("barycentric"), **problem.grasp_kwargs)
+        lengths = problem.part.lengths
+    else:
+        missing = [key for key in ("points", "normals") if key not in data]
+        if missing:
+            raise _BadInput(f"{args.grasp}: missing field(s) {missing}; give points and normals, or problem and faces")
+        grasp = Grasp(data["points"], data["normals"], contact=data.get("contact", "clamp"),
+                      mu=data.get("mu", 0.5), cone_edges=data.get("cone_edges", 8), center=data.get("center"))
+        lengths = data.get("lengths")
+    names = measure_names() if lengths is not None else [n for n in measure_names() if n != "sdqm"]
+    values = {name: float(evaluate(name, grasp, lengths)) for name in names}
+    values["force_closure"] = bool(is_force_closure(grasp))
+    if args.json:
+        print(json.dumps(values, indent=2))
+    else:
+        for name, value in values.items():
+            print(f"{name:>14}  {value}")
+        if lengths is None:
+            print("(sdqm needs 'lengths', the part's characteristic lengths)")
+    return EXIT_OK
+
+
+def _parser():
+    parser = argparse.ArgumentParser(prog="graspopt", description=_DESCRIPTION,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--version", action="version", version=f"graspopt {_version()}")
+    commands = parser.add_subparsers(dest="command", metavar="COMMAND")
+
+    listing = commands.add_parser("problems", help="list the bundled problems")
+    listing.set_defaults(run=_cmd_problems)
+
+    def mesh_options(sub):
+        sub.add_argument("--units", default="m", help="length unit of a mesh file: m, cm, mm, in (default m)")
+        sub.add_argument("--thickness", type=float, help="sheet thickness in --units (default: detected, else 2 mm)")
+        sub.add_argument("--body", choices=("single", "largest"), default="single",
+                         help="a file with several bodies: refuse (single) or keep the largest")
+
+    info = commands.add_parser("info", help="what was detected in a mesh file (thickness, skins, bodies, lengths)")
+    info.add_argument("mesh", help="STL/OBJ/PLY/OFF/GLB file")
+    mesh_options(info)
+    info.set_defaults(run=_cmd_info)
+
+    planning = commands.add_parser(
+        "plan", help="plan a fixture on a bundled problem, a problem TOML or a mesh file",
+        description="Place the clamps, check reach and collisions, size the closing forces and report.",
+    )
+    planning.add_argument("target", metavar="PROBLEM_OR_MESH", help="bundled problem name, problem .toml, or mesh file")
+    planning.add_argument("--clamps", type=int, help="number of clamps (default: the problem's, else 4)")
+    planning.add_argument("--method", choices=("optimize", "sample", "exhaustive"), default="optimize",
+                          help="search: continuous optimizer (default), best-of-m sampling, or exhaustive")
+    planning.add_argument("--measure", default="sdqm", help="quality measure to maximise (default sdqm)")
+    planning.add_argument("--m", type=int, help="random grasps drawn (default: the problem's, else 300)")
+    planning.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    planning.add_argument("--material", default="steel", help="material of a mesh file's part (default steel)")
+    planning.add_argument("--max-force", type=float, help="clamp rating in N (bounds every closing force)")
+    planning.add_argument("--no-constraints", action="store_true", help="ignore the clamp model (reach, collisions)")
+    planning.add_argument("--no-stress", action="store_true", help="skip the FEM stress analysis")
+    planning.add_argument("--out", help="write the plan as JSON")
+    planning.add_argument("--figure", help="write a PNG picture of the plan")
+    planning.add_argument("--scene", help="write a GLB scene of the part and the clamps")
+    planning.add_argument("--quiet", action="store_true", help="print nothing on success")
+    mesh_options(planning)
+    planning.set_defaults(run=_cmd_plan)
+
+    measures = commands.add_parser(
+        "measures", help="evaluate every quality measure of a grasp given as JSON",
+        description='JSON: {"points": [[x,y,z],...], "normals": [...], "lengths": [b1,b2,b3], "mu": 0.5} '
+                    'or {"problem": "sheet", "faces": [1, 50, 300]} or a plan written by "graspopt plan --out".',
+    )
+    measures.add_argument("grasp", help="grasp JSON file")
+    measures.add_argument("--json", action="store_true", help="print JSON")
+    measures.set_defaults(run=_cmd_measures)
+    return parser
+
+
+def _version():
+    from . import __version__
+
+    return __version__
+
+
+def main(argv=None) -> int:
+    """Run the command line; returns the exit code."""
+    parser = _parser()
+    args = parser.parse_args(argv)
+    if getattr(args, "run", None) is None:
+        parser.print_help()
+        return EXIT_BAD_INPUT
+    np.seterr(all="ignore")
+    try:
+        return args.run(args)
+    except (_BadInput, ValueError, FileNotFoundError) as error:
+        print(f"graspopt {args.command}: error: {error}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except KeyboardInterrupt:
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,463 @@
+"""The fixture planner: where the clamps go, how hard they close, and what the sheet feels.
+
+:func:`plan` runs the whole flow on a problem or a part: a constrained search (the
+continuous optimizer by default), every quality measure and force closure of the result,
+the minimal clamp closing forces for the problem's loads with their safety margin, and
+(when scikit-fem is installed) the stress of the held sheet. A :class:`Plan` is plain data
+that round-trips through JSON.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import tempfile
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from .closure import is_force_closure
+from .constraints import ClampModel, Constraints, Feasibility, Violation
+from .forces import ForceResult, clamp_forces, gravity_loads, load_margin, point_load
+from .grasp import Grasp
+from .part import Part
+from .quality import evaluate, measure_names
+from .search import exhaustive, sample
+
+__all__ = ["Plan", "plan", "problem_loads", "PLAN_METHODS", "write_atomic"]
+
+PLAN_METHODS = ("optimize", "sample", "exhaustive")
+
+
+def write_atomic(path, data):
+    """Write text or bytes to ``path`` through a temporary file in the same folder.
+
+    A crash or an error mid-write leaves no partial file behind.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+    data : str or bytes
+    """
+    path = Path(path)
+    mode = "wb" if isinstance(data, bytes) else "w"
+    handle, temporary = tempfile.mkstemp(dir=path.parent if str(path.parent) else ".", prefix=f".{path.name}.")
+    try:
+        with os.fdopen(handle, mode) as out:
+            out.write(data)
+        os.replace(temporary, path)
+    except BaseException:
+        Path(temporary).unlink(missing_ok=True)
+        raise
+
+
+def problem_loads(part, gravity=1.0, point_loads=(), center=None) -> np.ndarray:
+    """Load cases of a fixture: the weight in six directions plus process loads.
+
+    Every process load (a force at a point) acts together with the weight, so it is added
+    to each of the six gravity cases.
+
+    Parameters
+    ----------
+    part : Part
+    gravity : float
+        Multiple of g (``gravity_loads`` factor).
+    point_loads : sequence of dict
+        ``{"force": (3,) N, "point": (3,) m}`` each.
+    center : (3,) float, optional
+        Reference point of the wrenches; default ``part.center_mass``.
+
+    Returns
+    -------
+    loads : (6, 6) float
+        Wrenches (N, N m) about ``center``.
+
+    Examples
+    --------
+    >>> import graspopt as go
+    >>> part = go.load_problem("sheet").part
+    >>> loads = go.problem_loads(part, point_loads=[{"force": [0, 0, -10.0], "point": part.center_mass}])
+    >>> round(float(loads[5, 2] + part.mass * 9.80665), 9)
+    -10.0
+    """
+    center = part.center_mass if center is None else np.asarray(center, dtype=float)
+    loads = gravity_loads(part, factor=gravity, center=center)
+    for load in point_loads:
+        loads = loads + point_load(load["force"], load["point"], center)
+    return loads
+
+
+def _json_ready(value):
+    if isinstance(value, dict):
+        return {str(k): _json_ready(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_json_ready(v) for v in value]
+    if isinstance(value, np.ndarray):
+        return _json_ready(value.tolist())
+    if isinstance(value, (np.floating, float)):
+        value = float(value)
+        return value if np.isfinite(value) else str(value)
+    if isinstance(value, np.integer):
+        return int(value)
+    if isinstance(value, np.bool_):
+        return bool(value)
+    return value
+
+
+def _float(value):
+    return float(value) if not isinstance(value, str) else float(value.replace("Infinity", "inf"))
+
+
+@dataclass
+class Plan:
+    """A fixture plan: the grasp and the evidence that it holds.
+
+    Attributes
+    ----------
+    name : str
+        Problem or part name.
+    method : str
+        Search used: ``"optimize"``, ``"sample"`` or ``"exhaustive"``.
+    measure : str
+        Measure the search maximised.
+    grasp : Grasp
+        The clamps: points (n, 3), normals, faces, barycentric coordinates.
+    qualities : dict
+        Every measure's value for the grasp.
+    force_closure : bool
+    feasibility : Feasibility or None
+        Constraint report (None when planned without constraints).
+    forces : ForceResult or None
+        Minimal closing forces for ``loads``.
+    margin : float
+        Safety factor of those closing forces against ``loads`` (1 at the optimum).
+    loads : (k, 6) float
+        The load cases (wrenches about the centre of mass), N and N m.
+    stress : dict or None
+        Summary of the stress analysis: ``max_von_mises`` (k,) Pa, ``location`` (k, 3),
+        ``max_displacement`` (k,) m, ``worst`` Pa, ``safety_factor``.
+    search : dict
+        Search statistics: quality, evaluated, drawn, acceptance, message.
+    timings : dict
+        Seconds spent in each stage.
+    part_summary : dict
+        Lengths, mass, thickness, faces of the part.
+    """
+
+    name: str
+    method: str
+    measure: str
+    grasp: Grasp
+    qualities: dict
+    force_closure: bool
+    feasibility: Feasibility | None
+    forces: ForceResult | None
+    margin: float
+    loads: np.ndarray
+    stress: dict | None = None
+    search: dict = field(default_factory=dict)
+    timings: dict = field(default_factory=dict)
+    part_summary: dict = field(default_factory=dict)
+
+    @property
+    def feasible(self) -> bool:
+        """True when the grasp passed every constraint (or none were set)."""
+        return self.feasibility is None or bool(self.feasibility.ok)
+
+    @property
+    def closing(self) -> np.ndarray:
+        """(n,) float: closing force of every clamp, N (NaN when the loads cannot be held)."""
+        return np.full(self.grasp.n_contacts, np.nan) if self.forces is None else np.asarray(self.forces.closing)
+
+    def to_dict(self) -> dict:
+        """The plan as JSON-ready data."""
+        g = self.grasp
+        data = {
+            "name": self.name,
+            "method": self.method,
+            "measure": self.measure,
+            "grasp": {
+                "points": g.points, "normals": g.normals, "contact": g.contact, "mu": g.mu,
+                "cone_edges": g.cone_edges, "center": g.center, "reference_points": g.reference_points,
+                "faces": g.faces, "barycentric": g.barycentric,
+            },
+            "qualities": self.qualities,
+            "force_closure": self.force_closure,
+            "feasible": self.feasible,
+            "feasibility": None if self.feasibility is None else {
+                "ok": self.feasibility.ok,
+                "violations": [vars(v) for v in self.feasibility.violations],
+                "clearances": self.feasibility.clearances,
+                "clearance": self.feasibility.clearance,
+            },
+            "forces": None if self.forces is None else {
+                "status": self.forces.status, "closing": self.forces.closing,
+                "jaw_forces": self.forces.jaw_forces, "objective": self.forces.objective,
+                "residual": self.forces.residual, "message": self.forces.message,
+            },
+            "margin": self.margin,
+            "loads": self.loads,
+            "stress": self.stress,
+            "search": self.search,
+            "timings": self.timings,
+            "part": self.part_summary,
+        }
+        return _json_ready(data)
+
+    def to_json(self, path=None, indent=2) -> str:
+        """Serialise to JSON; with ``path`` also write it (atomically).
+
+        Returns
+        -------
+        text : str
+        """
+        text = json.dumps(self.to_dict(), indent=indent)
+        if path is not None:
+            write_atomic(path, text)
+        return text
+
+    @classmethod
+    def from_json(cls, text_or_path) -> Plan:
+        """Rebuild a plan from :meth:`to_json` output (a JSON string or a file path).
+
+        Returns
+        -------
+        plan : Plan
+        """
+        text = str(text_or_path)
+        if not text.lstrip().startswith("{"):
+            text = Path(text_or_path).read_text()
+        data = json.loads(text)
+        try:
+            g = data["grasp"]
+            optional = {key: None if g.get(key) is None else np.asarray(g[key])
+                        for key in ("center", "reference_points", "faces", "barycentric")}
+            grasp = Grasp(g["points"], g["normals"], contact=g["contact"], mu=g["mu"],
+                          cone_edges=g["cone_edges"], **optional)
+            feasibility = None
+            if data["feasibility"] is not None:
+                f = data["feasibility"]
+                feasibility = Feasibility(
+                    bool(f["ok"]), tuple(Violation(**v) for v in f["violations"]),
+                    np.array([_float(c) for c in f["clearances"]]), _float(f["clearance"]),
+                )
+            forces = None
+            if data["forces"] is not None:
+                f = data["forces"]
+                forces = ForceResult(
+                    f["status"], np.array(f["closing"], dtype=float), np.array(f["jaw_forces"], dtype=float),
+                    _float(f["objective"]), _float(f["residual"]), f["message"],
+                )
+            return cls(
+                name=data["name"], method=data["method"], measure=data["measure"], grasp=grasp,
+                qualities={k: _float(v) for k, v in data["qualities"].items()},
+                force_closure=bool(data["force_closure"]), feasibility=feasibility, forces=forces,
+                margin=_float(data["margin"]), loads=np.array(data["loads"], dtype=float),
+                stress=data["stress"], search=data["search"], timings=data["timings"],
+                part_summary=data["part"],
+            )
+        except (KeyError, TypeError) as error:
+            raise ValueError(f"plan JSON: missing or malformed field {error}") from None
+
+    def figure(self, part, path=None):
+        """A PNG picture of the part with the clamps (matplotlib; extra ``viz``).
+
+        Parameters
+        ----------
+        part : Part
+            The planned part (a plan stores no mesh).
+        path : str or os.PathLike, optional
+            Write the PNG there (atomically).
+
+        Returns
+        -------
+        figure : matplotlib.figure.Figure
+        """
+        from .scene import scene_png
+
+        title = f"{self.name}: {self.grasp.n_contacts} clamps, SDQM {self.qualities.get('sdqm', float('nan')):.3f}"
+        return scene_png(part, self.grasp, path=path, title=title)
+
+    def scene(self, part, clamp=None, path=None):
+        """A trimesh.Scene of the part and the posed clamps; with ``path`` written as GLB.
+
+        Returns
+        -------
+        scene : trimesh.Scene
+        """
+        from .scene import scene_glb
+
+        return scene_glb(part, self.grasp, clamp=clamp, path=path)
+
+    def summary(self) -> str:
+        """A human-readable report."""
+        lines = [f"plan {self.name}: {self.grasp.n_contacts} clamps by {self.method} ({self.measure})"]
+        lines.append("  feasible: " + ("yes" if self.feasible else "NO: " + ", ".join(
+            sorted(self.feasibility.kinds))) + f"   force closure: {'yes' if self.force_closure else 'no'}")
+        lines.append("  qualities: " + "  ".join(f"{k} {v:.4g}" for k, v in self.qualities.items()))
+        for i, point in enumerate(self.grasp.points):
+            closing = self.closing[i]
+            lines.append(f"  clamp {i}: at ({', '.join(f'{x:.4f}' for x in point)}) m, closing force {closing:.4g} N")
+        if self.forces is not None and not np.all(np.isfinite(self.closing)):
+            lines.append(f"  forces: {self.forces.message}")
+        lines.append(f"  load margin: {self.margin:.4g}")
+        if self.stress is not None:
+            worst = self.stress["worst"]
+            lines.append(f"  max von Mises stress: {worst / 1e6:.4g} MPa (over {len(self.stress['max_von_mises'])} load cases)")
+        return "\n".join(lines)
+
+
+def _resolve_part(problem_or_part):
+    from .problems import Problem, load_problem
+
+    if isinstance(problem_or_part, (str, os.PathLike)):
+        problem_or_part = load_problem(problem_or_part)
+    if isinstance(problem_or_part, Problem):
+        problem = problem_or_part
+        if problem.planar:
+            raise ValueError("problem: plan() needs a 3D sheet-metal part; planar problems are for the measure studies")
+        return problem.part, problem
+    if isinstance(problem_or_part, Part):
+        return problem_or_part, None
+    raise ValueError(f"problem_or_part: expected a Problem, a Part or a problem name/path, got {type(problem_or_part).__name__}")
+
+
+def plan(problem_or_part, n_clamps=None, method="optimize", measure="sdqm", constraints="default", seed=0,
+         m=None, loads=None, max_force=None, objective="l2", stress=None, stress_options=None,
+         contact=None, mu=None, cone_edges=None) -> Plan:
+    """Plan a fixture: place the clamps, prove the grasp holds, size the forces.
+
+    Parameters
+    ----------
+    problem_or_part : Problem, Part or str
+        A problem, a part, or a bundled problem name / TOML path.
+    n_clamps : int, optional
+        Default the problem's ``search.n_clamps`` (else 4).
+    method : {"optimize", "sample", "exhaustive"}
+    measure : str
+        Measure to maximise.
+    constraints : Constraints, "default" or None
+        ``"default"``: the problem's clamp model (or :class:`ClampModel` defaults) with
+        collision and reach checks; None plans without constraints.
+    seed : int
+        Seed of the search.
+    m : int, optional
+        Grasps drawn by ``"sample"`` (and starts drawn for ``"optimize"``); default the
+        problem's ``search.m`` (else 300).
+    loads : (k, 6) float, optional
+        Load cases about the centre of mass; default :func:`problem_loads` of the problem.
+    max_force : float, optional
+        Clamp rating, N.
+    objective : {"l2", "sum", "max"}
+        Closing-force objective (:func:`graspopt.clamp_forces`).
+    stress : bool, optional
+        Run the FEM stress analysis (default: when scikit-fem is installed).
+    stress_options : dict, optional
+        Keyword arguments of :func:`graspopt.stress`.
+    contact, mu, cone_edges : optional
+        Contact model; default the problem's.
+
+    Returns
+    -------
+    plan : Plan
+        ``plan.feasible`` is False (with the violations) when no feasible grasp was found.
+
+    Raises
+    ------
+    ValueError
+        For bad arguments (named), or when the search found no grasp at all.
+    """
+    if method not in PLAN_METHODS:
+        raise ValueError(f"method: expected one of {PLAN_METHODS}, got {method!r}")
+    if measure not in measure_names():
+        raise ValueError(f"measure: unknown measure {measure!r}; expected one of {measure_names()}")
+    part, problem = _resolve_part(problem_or_part)
+    defaults = problem.search if problem is not None else {}
+    n_clamps = int(defaults.get("n_clamps", 4) if n_clamps is None else n_clamps)
+    m = int(defaults.get("m", 300) if m is None else m)
+    grasp_kwargs = dict(problem.grasp_kwargs) if problem is not None else {"contact": "clamp", "mu": 0.5, "cone_edges": 8}
+    for key, value in (("contact", contact), ("mu", mu), ("cone_edges", cone_edges)):
+        if value is not None:
+            grasp_kwargs[key] = value
+    if isinstance(constraints, str):
+        if constraints != "default":
+            raise ValueError(f"constraints: expected a Constraints, 'default' or None, got {constraints!r}")
+        clamp = problem.clamp_model() if problem is not None else ClampModel()
+        constraints = Constraints(clamp=clamp)
+    timings = {}
+
+    start = time.perf_counter()
+    if method == "optimize":
+        from .relax import optimize
+
+        result = optimize(part, n_clamps, constraints=constraints, seed=seed, measure=measure, m=m, **grasp_kwargs)
+    elif method == "sample":
+        result = sample(part, n_clamps, m=m, measure=measure, seed=seed, constraints=constraints, **grasp_kwargs)
+    else:
+        result = exhaustive(part, n_clamps, measure=measure, constraints=constraints, **grasp_kwargs)
+    timings["search"] = time.perf_counter() - start
+    if result.grasp is None:
+        raise ValueError(f"no feasible grasp: {result.message or 'the search found none'}")
+    grasp = result.grasp
+
+    start = time.perf_counter()
+    qualities = {name: float(evaluate(name, grasp, part.lengths)) for name in measure_names()}
+    closure = bool(is_force_closure(grasp))
+    feasibility = None if constraints is None else constraints.check(part, grasp)
+    timings["evaluate"] = time.perf_counter() - start
+
+    start = time.perf_counter()
+    if loads is None:
+        if problem is not None:
+            loads = problem_loads(part, problem.loads.get("gravity", 1.0), problem.loads.get("point", ()))
+        else:
+            loads = problem_loads(part)
+    loads = np.atleast_2d(np.asarray(loads, dtype=float))
+    forces = clamp_forces(grasp, loads, objective=objective, max_force=max_force, center=part.center_mass)
+    margin = float(load_margin(grasp, forces.closing, loads, center=part.center_mass)) if forces.ok else 0.0
+    timings["forces"] = time.perf_counter() - start
+
+    stress_summary = None
+    if stress is None:
+        try:
+            import skfem  # noqa: F401
+
+            stress = True
+        except ImportError:
+            stress = False
+    if stress:
+        from .stress import stress as stress_analysis
+
+        start = time.perf_counter()
+        factor = problem.loads.get("gravity", 1.0) if problem is not None else 1.0
+        result_stress = stress_analysis(part, grasp, "gravity", factor=factor, **(stress_options or {}))
+        stress_summary = {
+            "max_von_mises": result_stress.max_von_mises,
+            "location": result_stress.location,
+            "max_displacement": result_stress.max_displacement,
+            "worst": result_stress.worst,
+            "safety_factor": float(np.nanmin(result_stress.safety_factor)),
+            "factor": factor,
+        }
+        timings["stress"] = time.perf_counter() - start
+
+    return Plan(
+        name=problem.name if problem is not None else part.name,
+        method=method,
+        measure=measure,
+        grasp=grasp,
+        qualities=qualities,
+        force_closure=closure,
+        feasibility=feasibility,
+        forces=forces,
+        margin=margin,
+        loads=loads,
+        stress=stress_summary,
+        search={"quality": result.quality, "evaluated": result.evaluated, "drawn": result.drawn,
+                "feasible": bool(result.feasible), "message": result.message},
+        timings=timings,
+        part_summary={"name": part.name, "faces": int(len(part.mesh.faces)), "lengths": part.lengths,
+                      "thickness": part.thickness, "mass": part.mass, "material": part.material.name},
+    )
