@@ -1,0 +1,156 @@
+"""Shared helpers of the comparison scripts: arguments, Markdown tables, atomic writes, plots.
+
+Every script reproducing a table or figure of the paper takes ``--quick`` (CI: seconds) and
+``--out DIR`` (default ``docs/results``), writes its tables as Markdown and its figures as PNG
+there, and keeps the raw numbers of finished cells in a JSON file so that an interrupted full
+run resumes where it stopped.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+#: Where full runs write their results (committed to the repository).
+RESULTS_DIR = Path(__file__).resolve().parent.parent / "docs" / "results"
+
+#: Display names of the measures, in the paper's column order.
+MEASURE_ORDER = ("sdqm", "agp", "msv", "lbw", "vgw")
+LABELS = {"sdqm": "SDQM", "agp": "AGP", "msv": "MSV", "lbw": "LBW", "vgw": "VGW"}
+
+
+def parser(description) -> argparse.ArgumentParser:
+    """An argument parser with the options every comparison script shares."""
+    parser = argparse.ArgumentParser(description=description, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--quick", action="store_true", help="small sizes for CI (seconds); results are not the paper's")
+    parser.add_argument("--out", type=Path, default=RESULTS_DIR, help="directory for the Markdown tables, PNGs and JSON")
+    parser.add_argument("--seed", type=int, default=0, help="seed of every random stream (default 0)")
+    parser.add_argument("--fresh", action="store_true", help="ignore finished cells in an existing JSON and recompute")
+    return parser
+
+
+def atomic_write(path, data):
+    """Write text or bytes to ``path`` through a temporary file and a rename."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    handle, temporary = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(handle, "wb" if isinstance(data, bytes) else "w") as stream:
+            stream.write(data)
+        os.replace(temporary, path)
+    except BaseException:
+        os.unlink(temporary)
+        raise
+
+
+def save_json(path, data):
+    atomic_write(path, json.dumps(data, indent=1, sort_keys=True, default=_json_default) + "\n")
+
+
+def _json_default(value):
+    if isinstance(value, np.integer):
+        return int(value)
+    if isinstance(value, np.floating):
+        return float(value)
+    if isinstance(value, np.ndarray):
+        return value.tolist()
+    raise TypeError(f"not JSON serialisable: {type(value).__name__}")
+
+
+def load_json(path, fresh=False) -> dict:
+    """Finished cells of an earlier run (empty when absent, unreadable or ``fresh``)."""
+    path = Path(path)
+    if fresh or not path.exists():
+        return {}
+    try:
+        return json.loads(path.read_text())
+    except (OSError, json.JSONDecodeError):
+        return {}
+
+
+def markdown_table(headers, rows, align=None) -> str:
+    """A GitHub-flavoured Markdown table; cells are converted with ``str``."""
+    align = align or ["left"] + ["right"] * (len(headers) - 1)
+    rule = {"left": ":---", "right": "---:", "center": ":---:"}
+    lines = ["| " + " | ".join(map(str, headers)) + " |", "| " + " | ".join(rule[a] for a in align) + " |"]
+    lines += ["| " + " | ".join(map(str, row)) + " |" for row in rows]
+    return "\n".join(lines) + "\n"
+
+
+def pyplot():
+    """matplotlib.pyplot on the non-interactive Agg backend."""
+    try:
+        import matplotlib
+    except ImportError:
+        raise ImportError("the figures need matplotlib: pip install graspopt[viz]") from None
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def save_figure(figure, path, dpi=110):
+    """Save a matplotlib figure as PNG atomically and close it."""
+    import io
+
+    buffer = io.BytesIO()
+    figure.savefig(buffer, format="png", dpi=dpi, bbox_inches="tight")
+    pyplot().close(figure)
+    atomic_write(path, buffer.getvalue())
+
+
+def mean_std(values, digits=3) -> str:
+    values = np.asarray(values, dtype=float)
+    return f"{values.mean():.{digits}f} ± {values.std():.{digits}f}"
+
+
+class Stopwatch:
+    """Wall-clock seconds of a ``with`` block, in ``.seconds``."""
+
+    def __enter__(self):
+        self.start = time.perf_counter()
+        return self
+
+    def __exit__(self, *exc):
+        self.seconds = time.perf_counter() - self.start
+        return False
+
+
+def draw_part(axes, part, grasps=None, colors=None, labels=None, elev=35, azim=-60):
+    """Draw a part's mesh on 3D axes with the contacts of some grasps.
+
+    Parameters
+    ----------
+    axes : mpl_toolkits.mplot3d.Axes3D
+    part : graspopt.Part
+    grasps : list of (n, 3) float, optional
+        Contact points of each grasp to mark.
+    colors, labels : list of str, optional
+    """
+    from mpl_toolkits.mplot3d.art3d import Poly3DCollection
+
+    triangles = part.triangles
+    mesh = Poly3DCollection(triangles, facecolor=(0.78, 0.80, 0.84, 0.55), edgecolor=(0.4, 0.4, 0.45, 0.35),
+                            linewidth=0.2)
+    axes.add_collection3d(mesh)
+    lo, hi = part.mesh.bounds
+    middle, half = (lo + hi) / 2, (hi - lo).max() / 2
+    axes.set_xlim(middle[0] - half, middle[0] + half)
+    axes.set_ylim(middle[1] - half, middle[1] + half)
+    axes.set_zlim(middle[2] - half, middle[2] + half)
+    axes.set_box_aspect((1, 1, 1))
+    axes.view_init(elev=elev, azim=azim)
+    axes.set_axis_off()
+    for index, points in enumerate(grasps or []):
+        points = np.asarray(points)
+        color = colors[index] if colors else None
+        closed = np.vstack([points, points[:1]])
+        axes.plot(*closed.T, color=color, linewidth=1.2, alpha=0.8)
+        axes.scatter(*points.T, color=color, s=28, depthshade=False,
+                     label=labels[index] if labels else None, edgecolor="black", linewidth=0.4)
