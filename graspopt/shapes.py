@@ -8,7 +8,7 @@ well-shaped triangles, so that picking faces uniformly is close to picking area 
 - :func:`ellipse`: an elliptical sheet folded along its long axis, 4 m x 2 m (Fig. 7c, 5.4);
 - :func:`bowl`: a spherical dish (Fig. 7d);
 - :func:`tube`: a long open-ended tube (Fig. 7e);
-- :func:`bracket`: an L-bracket with mounting holes, a slot and a stiffening lip;
+- :func:`bracket`: a Z-profile bracket with mounting holes, a slot and a stiffening lip;
 - :func:`random_part`: varied plausible parts for studies (Section 5.3);
 - :func:`planar_polygon`: the planar object of Section 4.2 (a :class:`PlanarPart`);
 - :func:`flat_pattern`: the builder behind most of them: a flat outline with holes, meshed
@@ -631,7 +631,7 @@ def tube(length=3.0, diameter=0.3, faces=800):
 
 
 def bracket(base=0.12, height=0.15, width=0.2, lip=0.03, hole_diameter=0.02, bend_radius=0.004, faces=900):
-    """L-bracket with two mounting holes, a slot in the upright and a stiffening lip.
+    """Bracket with two mounting holes, a slot in the upright and a stiffening lip (a Z profile).
 
     The flat pattern: a base flange (``base`` deep, ``width`` wide, chamfered outer corners,
     two holes), a 90 degree bend, an upright tapering to 60 % of the width with a slot, and a
