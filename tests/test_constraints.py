@@ -1,0 +1,370 @@
+"""Tests of graspopt.constraints on hand-built parts with known answers."""
+
+import gc
+import pickle
+
+import numpy as np
+import pytest
+import trimesh
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+import graspopt as go
+from graspopt.constraints import _PART_OBJECTS, _part_object
+
+T = 0.002  # sheet thickness
+UP = [0.0, 0.0, 1.0]
+
+
+def sheet_mesh(nu=41, nv=41, u=(0.0, 1.0), v=(0.0, 1.0), fold=None):
+    """A grid over [u] x [v] at z = 0; with ``fold`` the part u < 0 is bent up into the plane x = 0."""
+    uu, vv = np.meshgrid(np.linspace(*u, nu), np.linspace(*v, nv), indexing="ij")
+    uu, vv = uu.ravel(), vv.ravel()
+    vertices = np.column_stack([np.maximum(uu, 0.0), vv, np.zeros_like(uu)])
+    if fold is not None:
+        vertices[:, 2] = np.maximum(-uu, 0.0)
+    index = np.arange(nu * nv).reshape(nu, nv)
+    a, b, c, d = index[:-1, :-1].ravel(), index[1:, :-1].ravel(), index[1:, 1:].ravel(), index[:-1, 1:].ravel()
+    faces = np.concatenate([np.column_stack([a, b, c]), np.column_stack([a, c, d])])
+    return trimesh.Trimesh(vertices, faces, process=False)
+
+
+@pytest.fixture(scope="module")
+def flat():
+    """A 1 m x 1 m sheet, 25 mm grid."""
+    return go.Part(sheet_mesh(), thickness=T)
+
+
+@pytest.fixture(scope="module")
+def folded():
+    """The sheet of ``flat`` with a 0.5 m flange bent up 90 degrees along x = 0."""
+    return go.Part(sheet_mesh(nu=61, u=(-0.5, 1.0), fold=True), thickness=T)
+
+
+def grasp(*points):
+    return go.Grasp(np.array(points, dtype=float), [UP] * len(points))
+
+
+def kinds(report, clamp):
+    return {v.kind for v in report.violations if v.clamp == clamp}
+
+
+def box(lo, hi):
+    lo, hi = np.asarray(lo, float), np.asarray(hi, float)
+    return trimesh.creation.box(extents=hi - lo, transform=trimesh.transformations.translation_matrix((lo + hi) / 2))
+
+
+# -- the clamp model --------------------------------------------------------------------------
+def test_clamp_geometry_matches_its_parameters():
+    clamp = go.ClampModel(
+        throat_depth=0.1, jaw_width=0.03, pad_size=0.02, arm_clearance=0.02, arm_thickness=0.01, body_size=(0.06, 0.05, 0.1)
+    )
+    centers, half = clamp.boxes(thickness=T)
+    lo, hi = centers - half, centers + half
+    pads, arms, body = slice(0, 2), slice(2, 4), 4
+    assert np.allclose(lo[0, 2], T / 2) and np.allclose(hi[1, 2], -T / 2)  # pads touch the skins
+    assert np.allclose(hi[pads, 0], 0.01) and np.allclose(lo[pads, 0], -0.01)
+    assert np.allclose(lo[2, 2], hi[0, 2]) and np.allclose(hi[3, 2], lo[1, 2])  # arms sit on the pads
+    assert np.allclose(hi[arms, 0], 0.01) and np.allclose(lo[arms, 0], -0.1)  # pads back to the throat
+    assert np.allclose(2 * half[arms, 1], 0.03) and np.allclose(2 * half[arms, 2], 0.01)
+    assert np.allclose(hi[body, 0], -0.1) and np.allclose(lo[body, 0], -0.16)
+    assert np.allclose(2 * half[body], [0.06, 0.05, 0.1])
+    assert np.allclose(clamp.mount, [-0.16, 0, 0])
+    center, radius = clamp.bounding_sphere(T)
+    corners = (centers[:, None] + half[:, None] * np.array(np.meshgrid([-1, 1], [-1, 1], [-1, 1])).reshape(3, -1).T).reshape(-1, 3)
+    assert np.linalg.norm(corners - center, axis=1).max() <= radius + 1e-12
+
+
+def test_presets_scale():
+    small, default, large = go.ClampModel.small(), go.ClampModel(), go.ClampModel.large()
+    assert small.throat_depth < default.throat_depth < large.throat_depth
+    assert small.jaw_width < default.jaw_width < large.jaw_width
+
+
+def test_pose_is_a_right_handed_frame_with_x_the_tangent_approach():
+    rng = np.random.default_rng(0)
+    normals = rng.normal(size=(20, 3))
+    approaches = rng.normal(size=(20, 3))
+    T4 = go.ClampModel().pose(rng.normal(size=(20, 3)), normals, approaches)
+    R = T4[:, :3, :3]
+    assert np.allclose(R.transpose(0, 2, 1) @ R, np.eye(3)) and np.allclose(np.linalg.det(R), 1.0)
+    n = normals / np.linalg.norm(normals, axis=1, keepdims=True)
+    assert np.allclose(R[:, :, 2], n)
+    assert np.all((R[:, :, 0] * approaches).sum(axis=1) > 0)
+
+
+def test_swept_boxes_cover_the_pose_and_the_start():
+    clamp = go.ClampModel()
+    centers, half = clamp.boxes(T)
+    sc, sh = clamp.swept_boxes(0.07, T)
+    assert np.allclose(sc[:, 0] + sh[:, 0], centers[:, 0] + half[:, 0])
+    assert np.allclose(sc[:, 0] - sh[:, 0], centers[:, 0] - half[:, 0] - 0.07)
+    assert np.allclose(sh[:, 1:], half[:, 1:]) and np.allclose(sc[:, 1:], centers[:, 1:])
+
+
+def test_approach_points_inward_from_the_nearest_edge(flat):
+    approach, distance = go.approach_directions(flat, [[0.5, 0.05, 0], [0.96, 0.5, 0], [0.3, 0.9, 0]], [UP] * 3)
+    assert np.allclose(approach, [[0, 1, 0], [-1, 0, 0], [0, -1, 0]])
+    assert np.allclose(distance, [0.05, 0.04, 0.1])
+    # on the edge itself the edge direction is undefined: fall back towards the part's interior
+    approach, distance = go.approach_directions(flat, [[0.5, 0.0, 0.0]], [UP])
+    assert distance[0] == 0 and approach[0, 1] > 0 and abs(approach[0, 2]) < 1e-12
+
+
+# -- hand-built cases: each rejected with the right kind, the mirrored placement accepted -----
+def test_reach_beyond_the_throat_depth(flat):
+    cons = go.Constraints(clamp=go.ClampModel(throat_depth=0.1))
+    far = cons.check(flat, grasp([0.5, 0.15, 0], [0.95, 0.5, 0]))
+    assert not far.ok and "reach" in kinds(far, 0) and kinds(far, 1) == set()
+    (reach,) = [v for v in far.violations if v.kind == "reach"]
+    assert reach.clearance == pytest.approx(-0.05, abs=1e-12)
+    near = cons.check(flat, grasp([0.5, 0.05, 0], [0.95, 0.5, 0]))
+    assert near.ok and near.violations == ()
+
+
+def test_arm_through_the_fold(folded):
+    cons = go.Constraints()
+    at_fold = cons.check(folded, grasp([0.01, 0.05, 0], [0.95, 0.5, 0]))
+    assert kinds(at_fold, 0) == {"collision_part"} and kinds(at_fold, 1) == set()
+    assert at_fold.clearances[0] < 0
+    away = cons.check(folded, grasp([0.3, 0.05, 0], [0.95, 0.5, 0]))
+    assert away.ok
+    # the flange is on the upper side only: the same contact with the clamp flipped is no better
+    flipped = cons.check(folded, go.Grasp([[0.01, 0.05, 0], [0.95, 0.5, 0]], [[0, 0, -1], UP]))
+    assert kinds(flipped, 0) == {"collision_part"}
+
+
+def test_two_overlapping_clamps(flat):
+    cons = go.Constraints()
+    overlap = cons.check(flat, grasp([0.5, 0.05, 0], [0.52, 0.05, 0], [0.95, 0.5, 0]))
+    assert [(v.clamp, v.kind, v.other) for v in overlap.violations] == [(0, "collision_clamp", 1)]
+    assert overlap.violations[0].clearance < 0
+    apart = cons.check(flat, grasp([0.3, 0.05, 0], [0.7, 0.05, 0], [0.95, 0.5, 0]))
+    assert apart.ok
+
+
+def test_clamp_under_a_table(flat):
+    table = box([0.2, -0.5, -0.8], [1.2, 1.5, -T / 2])  # the sheet overhangs the table by 0.2 m at x = 0
+    cons = go.Constraints(obstacles=[table])
+    on_table = cons.check(flat, grasp([0.5, 0.05, 0], [0.05, 0.5, 0]))
+    assert [(v.clamp, v.kind, v.other) for v in on_table.violations] == [(0, "collision_obstacle", 0)]
+    overhang = cons.check(flat, grasp([0.05, 0.3, 0], [0.05, 0.7, 0]))
+    assert overhang.ok
+
+
+def test_clamp_buried_in_a_convex_obstacle_collides(flat):
+    # no box face crosses the obstacle's surface: only a solid obstacle model sees this
+    block = box([0.3, -0.5, -0.5], [0.7, 0.5, 0.5])
+    report = go.Constraints(obstacles=block).check(flat, grasp([0.5, 0.05, 0], [0.95, 0.5, 0]))
+    assert kinds(report, 0) == {"collision_obstacle"}
+
+
+def test_approach_path_blocked_behind_the_clamp(flat):
+    # contact 0.08 m from the edge y = 0: the body ends at y = -0.08 and slid in from y = -0.17
+    post = box([0.45, -0.15, -0.2], [0.55, -0.10, 0.2])
+    cons = go.Constraints(obstacles=[post])
+    blocked = cons.check(flat, grasp([0.5, 0.08, 0], [0.95, 0.5, 0]))
+    assert [(v.clamp, v.kind, v.other) for v in blocked.violations] == [(0, "approach", 0)]
+    in_pose = cons.clearances(flat, grasp([0.5, 0.08, 0], [0.95, 0.5, 0]))
+    assert in_pose.obstacles[0] == pytest.approx(0.02, abs=1e-9)  # body back at y = -0.08, post at -0.10
+    assert in_pose.part[0] == pytest.approx(0.02 - T / 2, abs=1e-9)  # throat 0.02 beyond the edge
+    clear_path = go.Constraints(obstacles=[box([0.45, -0.35, -0.2], [0.55, -0.30, 0.2])])
+    assert clear_path.check(flat, grasp([0.5, 0.08, 0], [0.95, 0.5, 0])).ok
+
+
+def test_keep_out_regions_and_faces(flat):
+    contact = [0.5, 0.05, 0]
+    for keep_out in (go.SphereRegion(contact, 0.03), go.BoxRegion([0.45, 0.0, -0.1], [0.55, 0.1, 0.1])):
+        cons = go.Constraints(keep_out=[keep_out])
+        assert kinds(cons.check(flat, grasp(contact, [0.95, 0.5, 0])), 0) == {"keep_out"}
+        assert cons.check(flat, grasp([0.3, 0.05, 0], [0.95, 0.5, 0])).ok
+    _, _, (face,) = trimesh.proximity.closest_point(flat.mesh, [[0.51, 0.06, 0]])
+    cons = go.Constraints(keep_out=[[face]])
+    on_face = flat.grasp([[face, 0]])
+    assert kinds(cons.check(flat, on_face[0]), 0) == {"keep_out"}
+    assert kinds(cons.check(flat, go.Grasp([[0.51, 0.06, 0], [0.95, 0.5, 0]], [UP] * 2)), 0) == {"keep_out"}
+    assert cons.check(flat, grasp([0.3, 0.05, 0], [0.95, 0.5, 0])).ok
+
+
+def test_workspace_box_and_robot_link(flat):
+    # the mount of a clamp at (0.5, 0.05) is 0.16 m behind the contact, at (0.5, -0.11, 0)
+    contacts = grasp([0.5, 0.05, 0], [0.95, 0.5, 0])
+    tight = go.Constraints(workspace=go.BoxRegion([-0.5, -0.1, -1], [1.5, 1.5, 1]))
+    report = tight.check(flat, contacts)
+    assert kinds(report, 0) == {"workspace"} and kinds(report, 1) == set()
+    (v,) = report.violations
+    assert v.clearance == pytest.approx(-0.01, abs=1e-12)
+    assert go.Constraints(workspace=go.BoxRegion([-0.5, -0.2, -1], [1.5, 1.5, 1])).check(flat, contacts).ok
+    out_of_reach = go.Constraints(workspace=go.SphereRegion([0.5, 0.5, 0.5], 0.6))
+    assert kinds(out_of_reach.check(flat, contacts), 0) == {"workspace"}
+    # a base just above the far side: the link to the mount grazes across the sheet
+    low_base = go.Constraints(workspace=go.SphereRegion([0.5, 0.9, 0.03], 2.0), link_radius=0.02)
+    assert kinds(low_base.check(flat, grasp([0.5, 0.05, 0], [0.5, 0.95, 0])), 0) == {"workspace"}
+    high_base = go.Constraints(workspace=go.SphereRegion([0.5, 0.9, 0.6], 2.0), link_radius=0.02)
+    assert high_base.check(flat, grasp([0.5, 0.05, 0], [0.5, 0.95, 0])).ok
+
+
+def test_min_clearance_threshold(flat):
+    # bodies 0.05 wide, 0.1 apart: the clamps are 0.05 m apart
+    contacts = grasp([0.4, 0.05, 0], [0.5, 0.05, 0])
+    batch = go.Grasp(contacts.points[None], contacts.normals[None])
+    for c, expected in ((0.0, True), (0.0199, True), (0.049, True), (0.051, False)):
+        cons = go.Constraints(min_clearance=c)
+        # arms clear the sheet by arm_clearance = 0.02: above that the part check fails too
+        report = cons.check(flat, contacts)
+        assert ("collision_clamp" not in report.kinds) is expected
+        assert cons.feasible(flat, batch)[0] == report.ok
+        assert report.ok is (c <= 0.02)
+
+
+# -- clearances agree with an independent trimesh computation ---------------------------------
+def mesh_distance(a, b):
+    """Exact distance between two separated meshes when the closest pair is vertex-face."""
+    d1 = trimesh.proximity.closest_point(a, b.vertices)[1].min()
+    d2 = trimesh.proximity.closest_point(b, a.vertices)[1].min()
+    return min(d1, d2)
+
+
+def independent_clearances(part, clamp, transforms, obstacles):
+    n = len(transforms)
+    boxes = [clamp.meshes(t, part.thickness) for t in transforms]
+    part_clear = np.array([min(mesh_distance(part.mesh, b[k]) for k in ("arm_upper", "arm_lower", "body")) for b in boxes])
+    obstacle_clear = np.array([min([mesh_distance(o, m) for o in obstacles for m in b.values()] or [np.inf]) for b in boxes])
+    pair = np.full((n, n), np.inf)
+    for i in range(n):
+        for j in range(i + 1, n):
+            pair[i, j] = pair[j, i] = min(mesh_distance(p, q) for p in boxes[i].values() for q in boxes[j].values())
+    return part_clear - part.thickness / 2, obstacle_clear, pair
+
+
+def placed(part, cons, g):
+    approach, _ = go.approach_directions(part, g.points, g.normals)
+    return cons.clamp.pose(g.points, g.normals, approach)
+
+
+def test_clearances_match_trimesh(flat):
+    table = box([0.6, -0.5, -0.8], [1.2, 1.5, -0.06])
+    cons = go.Constraints(obstacles=[table])
+    g = grasp([0.4, 0.05, 0], [0.5, 0.05, 0], [0.95, 0.5, 0])
+    result = cons.clearances(flat, g)
+    part_clear, obstacle_clear, pair = independent_clearances(flat, cons.clamp, placed(flat, cons, g), [table])
+    assert np.allclose(result.part, part_clear, atol=1e-6, rtol=0)
+    assert np.allclose(result.obstacles, obstacle_clear, atol=1e-6, rtol=0)
+    assert np.allclose(result.clamps, pair, atol=1e-6, rtol=0)
+    # and the known values: arm clearance 0.02; bodies 0.05 apart; the body (half height 0.05)
+    # of the clamp at x = 0.95 hangs over the table top at z = -0.06
+    assert np.allclose(result.part, 0.02) and result.clamps[0, 1] == pytest.approx(0.05)
+    assert result.obstacles[2] == pytest.approx(0.01)
+    assert np.allclose(result.minimum, [0.02, 0.02, 0.01])
+    # nearest points are consistent with the distances, the direction points away from the other body
+    gap = np.linalg.norm(result.nearest[:, 0] - result.nearest[:, 1], axis=1)
+    assert np.allclose(gap - np.array([T / 2, T / 2, 0.0]), result.minimum, atol=1e-9)
+    assert np.allclose(np.linalg.norm(result.direction, axis=1), 1.0)
+    report = cons.check(flat, g)
+    assert report.ok and np.allclose(report.clearances, result.minimum) and report.clearance == pytest.approx(0.01)
+
+
+@settings(max_examples=8, deadline=None)
+@given(
+    angles=st.tuples(*[st.floats(-np.pi, np.pi)] * 3),
+    shift=st.tuples(*[st.floats(-2.0, 2.0)] * 3),
+    y=st.sampled_from([0.3, 0.45, 0.6]),
+)
+def test_clearances_invariant_under_rigid_motion_and_match_trimesh(angles, shift, y):
+    motion = trimesh.transformations.euler_matrix(*angles)
+    motion[:3, 3] = shift
+    base = sheet_mesh(nu=21, nv=21)
+    part = go.Part(base.copy().apply_transform(motion), thickness=T)
+    obstacle = box([0.0, 0.5, -0.5], [0.3, 1.0, -0.06]).apply_transform(motion)
+    cons = go.Constraints(obstacles=[obstacle])
+    local = np.array([[y, 0.05, 0.0], [y + 0.08, 0.05, 0.0], [0.05, 0.7, 0.0]])
+    normal = motion[:3, :3] @ UP
+    g = go.Grasp(local @ motion[:3, :3].T + motion[:3, 3], [normal] * 3)
+    result = cons.clearances(part, g)
+    part_clear, obstacle_clear, pair = independent_clearances(part, cons.clamp, placed(part, cons, g), [obstacle])
+    assert np.allclose(result.part, part_clear, atol=1e-6, rtol=0)
+    assert np.allclose(result.obstacles, obstacle_clear, atol=1e-6, rtol=0)
+    assert np.allclose(result.clamps, pair, atol=1e-6, rtol=0)
+    assert result.clamps[0, 1] == pytest.approx(0.08 - 0.05, abs=1e-6)  # bodies 0.05 wide
+    assert result.obstacles[2] == pytest.approx(0.06 - (T / 2 + 0.032), abs=1e-6)
+
+
+# -- batches ----------------------------------------------------------------------------------
+def test_feasible_batch_equals_check_one_by_one(folded):
+    rng = np.random.default_rng(3)
+    near_edge = np.flatnonzero(folded.edge_distance(folded.face_centroids) < 0.12)
+    faces = rng.choice(near_edge, size=(150, 3))
+    faces[:15, 2] = rng.integers(len(folded.mesh.faces), size=15)  # some out of reach
+    faces[15:30, 1] = faces[15:30, 0]  # coincident clamps
+    cons = go.Constraints(
+        obstacles=[box([0.6, 0.3, -0.8], [1.2, 0.7, -T / 2])],
+        keep_out=[go.SphereRegion([0.5, 0.0, 0.0], 0.1), np.arange(0, 40)],
+        workspace=go.SphereRegion([0.5, 0.5, 0.8], 1.25),
+        min_clearance=0.005,
+    )
+    grasps = folded.grasp(faces)
+    ok, first = cons.feasible(folded, grasps, return_kinds=True)
+    reports = [cons.check(folded, grasps[i]) for i in range(len(faces))]
+    assert ok.tolist() == [r.ok for r in reports]
+    assert all((k == "") == r.ok and (r.ok or k in r.kinds) for k, r in zip(first, reports))
+    seen = set().union(*(r.kinds for r in reports))
+    assert {"reach", "keep_out", "collision_clamp", "collision_obstacle", "collision_part"} <= seen
+    assert 0 < ok.sum() < len(ok)
+    # cached verdicts give the same answer, also in another batch shape
+    assert np.array_equal(cons.feasible(folded, folded.grasp(faces.reshape(10, 15, 3))), ok.reshape(10, 15))
+    # a fresh copy after pickling (fcl objects rebuilt in the "worker") agrees
+    clone = pickle.loads(pickle.dumps(cons))
+    assert np.array_equal(clone.feasible(folded, grasps), ok)
+
+
+def test_part_bvh_built_once_and_released():
+    part = go.Part(sheet_mesh(nu=5, nv=5), thickness=T)
+    first = _part_object(part)
+    cons = go.Constraints()
+    cons.feasible(part, grasp([0.5, 0.05, 0], [0.95, 0.5, 0]))
+    assert _part_object(part) is first
+    count = len(_PART_OBJECTS)
+    del part, first
+    gc.collect()
+    assert len(_PART_OBJECTS) == count - 1
+
+
+# -- bad input --------------------------------------------------------------------------------
+@pytest.mark.parametrize(
+    "make, name",
+    [
+        (lambda: go.ClampModel(throat_depth=0), "throat_depth"),
+        (lambda: go.ClampModel(jaw_width=float("nan")), "jaw_width"),
+        (lambda: go.ClampModel(body_size=(0.1, 0.1, 0.01)), "body_size"),
+        (lambda: go.ClampModel(body_size=(0.1, 0.1)), "body_size"),
+        (lambda: go.BoxRegion([0, 0, 0], [1, -1, 1]), "hi"),
+        (lambda: go.BoxRegion([0, 0], [1, 1, 1]), "lo"),
+        (lambda: go.SphereRegion([0, 0, 0], -1.0), "radius"),
+        (lambda: go.Constraints(clamp="big"), "clamp"),
+        (lambda: go.Constraints(obstacles=[np.zeros(3)]), "obstacles"),
+        (lambda: go.Constraints(keep_out=["rim"]), "keep_out"),
+        (lambda: go.Constraints(keep_out=[[-1, 2]]), "keep_out"),
+        (lambda: go.Constraints(workspace=(0, 0, 1)), "workspace"),
+        (lambda: go.Constraints(min_clearance=-0.01), "min_clearance"),
+        (lambda: go.Constraints(link_radius=0), "link_radius"),
+        (lambda: go.ClampModel().pose([0, 0, 0], UP, UP), "approaches"),
+    ],
+)
+def test_bad_arguments_raise_value_errors_naming_them(make, name):
+    with pytest.raises(ValueError, match=name):
+        make()
+
+
+def test_bad_calls_raise_value_errors_naming_them(flat):
+    cons = go.Constraints()
+    g = grasp([0.5, 0.05, 0], [0.95, 0.5, 0])
+    with pytest.raises(ValueError, match="part"):
+        cons.feasible(flat.mesh, g)
+    with pytest.raises(ValueError, match="grasps"):
+        cons.feasible(flat, g.points)
+    with pytest.raises(ValueError, match="grasps"):
+        cons.feasible(flat, go.Grasp([[0, 0], [1, 0]], [[0, 1], [0, 1]]))
+    with pytest.raises(ValueError, match="grasp"):
+        cons.check(flat, go.Grasp(g.points[None], g.normals[None]))
+    with pytest.raises(ValueError, match="keep_out"):
+        go.Constraints(keep_out=[[10**6]]).check(flat, g)
