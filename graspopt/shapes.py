@@ -788,19 +788,24 @@ def random_part(seed, faces=500, size_range=(0.1, 4.0), holes=True):
 
     placed, hole_rings = [], []  # (centre, reach) of the holes so far, and their rings
     if holes:
-        keep_out = [(x - r * np.radians(abs(a)) / 2.0, x + r * np.radians(abs(a)) / 2.0) for x, a, r in bends if kind == "bent"]
+        zones = [(x, r * np.radians(abs(a)) / 2.0) for x, a, r in bends] if kind == "bent" else []
         for _ in range(int(rng.integers(0, 4))):
             radius = rng.uniform(1.5, 4.0) * spacing
             slot = rng.random() < 0.3
             reach = radius * (3.0 if slot else 1.0)
-            center = np.array([rng.uniform(x_lo, x_hi), rng.uniform(outline[:, 1].min(), outline[:, 1].max())])
-            clear_edge = _inside(center, outline)[0] and _segment_distance(center[None], outline)[0] > reach + 2 * spacing
-            clear_bends = all(center[0] + reach + spacing < a or center[0] - reach - spacing > b for a, b in keep_out)
+            y_lo, y_hi = outline[:, 1].min(), outline[:, 1].max()
+            center = np.array([rng.uniform(x_lo, x_hi), rng.uniform(y_lo, y_hi)])
+            edge_gap = _segment_distance(center[None], outline)[0]
+            clear_edge = _inside(center, outline)[0] and edge_gap > reach + 2 * spacing
+            clear_bends = all(abs(center[0] - x) > half + reach + spacing for x, half in zones)
             clear_holes = all(np.linalg.norm(center - c) > reach + r + 2 * spacing for c, r in placed)
             if clear_edge and clear_bends and clear_holes:
                 segments = max(8, int(np.ceil(2 * np.pi * radius / spacing)))
                 placed.append((center, reach))
-                hole_rings.append(_slot(center, 2 * reach, 2 * radius, 2 * segments) if slot else _circle(center, radius, segments))
+                if slot:
+                    hole_rings.append(_slot(center, 2 * reach, 2 * radius, 2 * segments))
+                else:
+                    hole_rings.append(_circle(center, radius, segments))
 
     mesh = flat_pattern(outline, hole_rings, bends=bends, faces=faces)
     vertices = np.asarray(mesh.vertices)
