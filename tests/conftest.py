@@ -1,12 +1,20 @@
+import os
+from pathlib import Path
+
 import numpy as np
 import pytest
-from scipy.spatial.transform import Rotation
+
+#: The real CAD exports of ../shared/realparts (CI lays shared/ beside the clone).
+REALPARTS = Path(os.environ.get("GRASPOPT_REALPARTS", Path(__file__).parents[2] / "shared" / "realparts"))
+
+
+@pytest.fixture
+def realparts():
+    if not (REALPARTS / "SOURCES.md").is_file():
+        pytest.fail(f"real CAD parts not found at {REALPARTS} (set GRASPOPT_REALPARTS or put shared/ beside the repo)")
+    return REALPARTS
 
 
 @pytest.fixture
 def rng():
     return np.random.default_rng(12345)
-
-
-def random_rotation(seed):
-    return Rotation.random(random_state=seed).as_matrix()

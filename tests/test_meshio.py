@@ -1,7 +1,5 @@
-import os
 import struct
 import warnings
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -14,16 +12,6 @@ from scipy.spatial.transform import Rotation
 import graspopt as go
 from graspopt import meshio
 from graspopt.meshio import MeshWarning, load_mesh
-
-REALPARTS = Path(os.environ.get("GRASPOPT_REALPARTS", Path(__file__).parents[2] / "shared" / "realparts"))
-
-
-@pytest.fixture
-def realparts():
-    if not (REALPARTS / "SOURCES.md").is_file():
-        pytest.fail(f"real CAD parts not found at {REALPARTS} (set GRASPOPT_REALPARTS or put shared/ beside the repo)")
-    return REALPARTS
-
 
 def write_obj(path, vertices, faces):
     lines = [f"v {x:.17g} {y:.17g} {z:.17g}" for x, y, z in np.asarray(vertices, dtype=float)]
