@@ -1,0 +1,136 @@
+"""Table 7 of the paper: time to score 300 random grasps with each measure.
+
+For the sheet, the folded ellipse and the bowl (Fig. 7a, c, d) and 3, 5 and 7 clamps: draw 300
+random clamp grasps at face centroids (``go.sample``) and time ``go.evaluate`` of SDQM, AGP,
+LBW, VGW and MSV on that batch, repeated with fresh grasps (mean ± std). Printed beside the
+paper's milliseconds (MATLAB, Intel i7-2620M), and each measure's ratio to SDQM measured in
+the same run beside the paper's ratio. Also the best-of-300 SDQM synthesis time, sampling
+included (one ``go.sample`` call; the issue's target is <= 1 ms).
+
+Run: ``python examples/runtime_table.py [--quick] [--out DIR]``. Writes ``runtime_table.md``
+and ``runtime_table.json`` (finished cells are reused on a rerun). Timings depend on the
+machine and its load; the ratios measured in one run are the comparable numbers.
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+import graspopt as go  # noqa: E402
+from _common import LABELS, atomic_write, load_json, markdown_table, parser, save_json  # noqa: E402
+
+PARTS = ("sheet", "ellipse", "bowl")
+CLAMPS = (3, 5, 7)
+#: The paper's column order.
+MEASURES = ("sdqm", "agp", "lbw", "vgw", "msv")
+#: Measures needing one Qhull call per grasp: fewer repeats.
+HULL = ("lbw", "vgw")
+
+#: Table 7 of the paper: mean and std of the runtime for 300 grasps, ms.
+PAPER_MS = {
+    ("sheet", 3): {"sdqm": (31.73, 1.66), "agp": (27.74, 2.34), "lbw": (24338, 144), "vgw": (1203, 71.9), "msv": (1537, 94.4)},
+    ("sheet", 5): {"sdqm": (32.57, 4.3), "agp": (76.9, 4.2), "lbw": (65606, 3914), "vgw": (2865, 90.9), "msv": (1726, 91.2)},
+    ("sheet", 7): {"sdqm": (34.19, 3.32), "agp": (81.68, 3.32), "lbw": (103790, 632), "vgw": (5027, 120), "msv": (1837, 78.3)},
+    ("ellipse", 3): {"sdqm": (31.76, 2.3), "agp": (20.92, 2.12), "lbw": (20513, 1240), "vgw": (1007, 13.1), "msv": (1037, 89.2)},
+    ("ellipse", 5): {"sdqm": (32.06, 2.46), "agp": (57.7, 3.21), "lbw": (51543, 631), "vgw": (2470, 47.3), "msv": (1167, 25.2)},
+    ("ellipse", 7): {"sdqm": (32.5, 0.44), "agp": (58.64, 4.08), "lbw": (87709, 6150), "vgw": (4430, 64.6), "msv": (1291, 22.8)},
+    ("bowl", 3): {"sdqm": (32.11, 3.6), "agp": (22.98, 2.8), "lbw": (18755, 291), "vgw": (1748, 27.6), "msv": (959, 48.28)},
+    ("bowl", 5): {"sdqm": (32.24, 3.5), "agp": (54.86, 4.9), "lbw": (53450, 1641), "vgw": (4852, 19.26), "msv": (2467, 22.2)},
+    ("bowl", 7): {"sdqm": (32.84, 3.7), "agp": (56.41, 4.1), "lbw": (90734, 361), "vgw": (8827, 39.2), "msv": (4516, 18.52)},
+}
+
+
+def time_cell(problem, n, m, repeats, seed) -> dict:
+    """Evaluation times of every measure (ms) and the SDQM synthesis time, over ``repeats`` batches."""
+    lengths = problem.part.lengths
+    go.sample(problem, n, m=m, seed=seed)  # warm-up: caches of the part, first-call overheads
+    times = {name: [] for name in MEASURES}
+    synthesis = []
+    for k in range(repeats["fast"]):
+        start = time.perf_counter()
+        result = go.sample(problem, n, m=m, seed=[seed, n, k])
+        synthesis.append(1e3 * (time.perf_counter() - start))
+        for name in MEASURES:
+            if name in HULL and k >= repeats["hull"]:
+                continue
+            start = time.perf_counter()
+            go.evaluate(name, result.grasps, lengths)
+            times[name].append(1e3 * (time.perf_counter() - start))
+    return {"ms": times, "synthesis_ms": synthesis}
+
+
+def _ms(mean, std=None) -> str:
+    text = f"{mean:,.3g}" if mean < 100 else f"{mean:,.0f}"
+    if std is None:
+        return text
+    return text + " ± " + (f"{std:,.2g}" if std < 100 else f"{std:,.0f}")
+
+
+def main(argv=None):
+    args = parser(__doc__.split("\n\n")[0]).parse_args(argv)
+    quick = args.quick
+    m = 20 if quick else 300
+    clamps = (3, 5) if quick else CLAMPS
+    repeats = {"fast": 3, "hull": 1} if quick else {"fast": 30, "hull": 3}
+    out = args.out
+    json_path = out / "runtime_table.json"
+    state = load_json(json_path, args.fresh)
+    settings = {"m": m, "repeats": repeats, "seed": args.seed}
+    if state.get("settings") != settings:
+        state = {"settings": settings}
+    cells = state.setdefault("cells", {})
+    for part_name in PARTS:
+        problem = go.load_problem(part_name)
+        for n in clamps:
+            key = f"{part_name}/{n}"
+            if key not in cells:
+                cells[key] = time_cell(problem, n, m, repeats, args.seed)
+                save_json(json_path, state)
+            ms = cells[key]["ms"]
+            print(f"{part_name:>8} {n} clamps: " + ", ".join(f"{LABELS[x]} {np.mean(ms[x]):.3g} ms" for x in MEASURES))
+
+    time_rows, ratio_rows, synthesis_rows = [], [], []
+    for part_name in PARTS:
+        for n in clamps:
+            cell, paper = cells[f"{part_name}/{n}"], PAPER_MS[part_name, n]
+            ours = {x: np.asarray(cell["ms"][x]) for x in MEASURES}
+            label = [part_name, n]
+            time_rows.append(label + [f"{_ms(ours[x].mean(), ours[x].std())} ({_ms(*paper[x])})" for x in MEASURES])
+            sdqm_mean = ours["sdqm"].mean()
+            ratio_rows.append(label + [f"{ours[x].mean() / sdqm_mean:,.3g} ({paper[x][0] / paper['sdqm'][0]:,.3g})"
+                                       for x in MEASURES[1:]])
+            synthesis = np.asarray(cell["synthesis_ms"])
+            synthesis_rows.append(label + [_ms(synthesis.mean(), synthesis.std()), f"{np.median(synthesis):.3g}",
+                                           _ms(*paper["sdqm"]), f"{paper['sdqm'][0] / synthesis.mean():,.0f}x"])
+    headers = ["part", "clamps"] + [f"{LABELS[x]} ms: ours (paper)" for x in MEASURES]
+    time_table = markdown_table(headers, time_rows)
+    ratio_table = markdown_table(["part", "clamps"] + [f"{LABELS[x]} / SDQM: ours (paper)" for x in MEASURES[1:]],
+                                 ratio_rows)
+    synthesis_table = markdown_table(
+        ["part", "clamps", "go.sample best-of-%d SDQM, ms (mean ± std)" % m, "median ms", "paper SDQM, ms",
+         "speed-up"], synthesis_rows)
+    header = (
+        f"Evaluation of {m} random face-centroid clamp grasps (mu 0.5, 8 cone edges per jaw), "
+        f"{repeats['fast']} batches for SDQM/AGP/MSV and {repeats['hull']} for LBW/VGW (one Qhull call per grasp), "
+        f"seed {args.seed}; numpy/scipy on this machine vs the paper's MATLAB on an Intel i7-2620M. "
+        "The paper's times are for its whole synthesis (generate and score 300 grasps); ours for "
+        "`go.evaluate` on an already drawn batch, and the synthesis separately below.\n"
+    )
+    text = (
+        "# Runtime of the measures (Table 7)\n\n" + header + "\n## Milliseconds for the batch\n\n" + time_table
+        + "\n## Ratio to SDQM, measured in the same run\n\n" + ratio_table
+        + "\n## Best-of-m SDQM synthesis, sampling included\n\n" + synthesis_table
+    )
+    atomic_write(out / "runtime_table.md", text)
+    print("\n" + time_table + "\n" + ratio_table + "\n" + synthesis_table)
+    print(f"wrote {out / 'runtime_table.md'}")
+
+
+if __name__ == "__main__":
+    main()
