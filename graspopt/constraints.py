@@ -593,6 +593,8 @@ def box_pair_distance(center_a, rotation_a, half_a, center_b, rotation_b, half_b
     array([3.])
     """
     k = len(center_a)
+    if k == 0:
+        return np.zeros(0), np.zeros((0, 3)), np.zeros((0, 3)), np.zeros((0, 3))
     if k > _CHUNK:
         parts = [
             box_pair_distance(*(x[lo : lo + _CHUNK] for x in (center_a, rotation_a, half_a, center_b, rotation_b, half_b)))
