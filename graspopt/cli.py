@@ -123,9 +123,11 @@ def _cmd_measures(args):
     except json.JSONDecodeError as error:
         raise _BadInput(f"{args.grasp}: not valid JSON ({error})") from None
     if "grasp" in data and isinstance(data["grasp"], dict):  # a plan written by `graspopt plan`
-        lengths = data.get("part", {}).get("lengths")
-        data = {**data["grasp"], "lengths": lengths}
-    if "problem" in data:
+        from .plan import Plan
+
+        written = Plan.from_json(path.read_text())
+        grasp, lengths = written.grasp, written.part_summary.get("lengths")
+    elif "problem" in data:
         problem = load_problem(data["problem"])
         if "faces" not in data:
             raise _BadInput(f"{args.grasp}: 'faces' is required with 'problem'")
@@ -136,7 +138,8 @@ def _cmd_measures(args):
         if missing:
             raise _BadInput(f"{args.grasp}: missing field(s) {missing}; give points and normals, or problem and faces")
         grasp = Grasp(data["points"], data["normals"], contact=data.get("contact", "clamp"),
-                      mu=data.get("mu", 0.5), cone_edges=data.get("cone_edges", 8), center=data.get("center"))
+                      mu=data.get("mu", 0.5), cone_edges=data.get("cone_edges", 8), center=data.get("center"),
+                      reference_points=data.get("reference_points"))
         lengths = data.get("lengths")
     names = measure_names() if lengths is not None else [n for n in measure_names() if n != "sdqm"]
     values = {name: float(evaluate(name, grasp, lengths)) for name in names}

@@ -1,0 +1,120 @@
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+import graspopt as go
+from graspopt.cli import main
+
+
+def run(*args, cwd=None):
+    return subprocess.run([sys.executable, "-m", "graspopt.cli", *args], capture_output=True, text=True, cwd=cwd)
+
+
+def check_plan_json(path, part, n_clamps):
+    data = json.loads(path.read_text())
+    assert data["feasible"] is True and data["force_closure"] is True
+    points = np.array(data["grasp"]["points"])
+    assert points.shape == (n_clamps, 3)
+    assert data["qualities"]["sdqm"] == pytest.approx(go.sdqm(points, part.lengths), rel=1e-9)
+    closing = np.array(data["forces"]["closing"])
+    assert data["forces"]["status"].startswith("optimal") and np.all(closing >= 0) and closing.max() > 0
+    assert data["margin"] == pytest.approx(1.0, rel=1e-4)
+    return data
+
+
+def test_plan_bundled_problem_end_to_end(tmp_path):
+    out, figure = tmp_path / "plan.json", tmp_path / "plan.png"
+    done = run("plan", "sheet", "--clamps", "4", "--out", str(out), "--figure", str(figure), "--no-stress")
+    assert done.returncode == 0, done.stderr
+    assert "closing force" in done.stdout
+    check_plan_json(out, go.load_problem("sheet").part, 4)
+    assert figure.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_plan_real_mesh_end_to_end(tmp_path, realparts):
+    out = tmp_path / "bracket.json"
+    mesh = realparts / "l_bracket_m.stl"
+    done = run("plan", str(mesh), "--clamps", "3", "--method", "sample", "--out", str(out), "--no-stress")
+    assert done.returncode == 0, done.stderr
+    check_plan_json(out, go.Part.from_file(mesh), 3)
+
+
+def test_measures_of_a_written_plan(tmp_path):
+    out = tmp_path / "plan.json"
+    assert main(["plan", "sheet", "--clamps", "3", "--method", "sample", "--out", str(out), "--no-stress", "--quiet"]) == 0
+    done = run("measures", str(out), "--json")
+    assert done.returncode == 0, done.stderr
+    values = json.loads(done.stdout)
+    plan = go.Plan.from_json(out)
+    assert values["sdqm"] == pytest.approx(plan.qualities["sdqm"])
+    assert values["lbw"] == pytest.approx(go.lbw(plan.grasp))
+    assert values["force_closure"] is True
+
+
+def test_measures_of_hand_written_grasps(tmp_path, capsys):
+    grasp = tmp_path / "grasp.json"
+    grasp.write_text(json.dumps({"points": [[0, 0, 0], [1, 0, 0], [0, 1, 0]], "normals": [[0, 0, 1]] * 3,
+                                 "lengths": [1, 1, 0.002]}))
+    assert main(["measures", str(grasp), "--json"]) == 0
+    values = json.loads(capsys.readouterr().out)
+    assert values["agp"] == pytest.approx(0.5)
+    faces = tmp_path / "faces.json"
+    faces.write_text(json.dumps({"problem": "sheet", "faces": [1, 100, 300]}))
+    assert main(["measures", str(faces)]) == 0
+
+
+def test_problems_and_info(realparts, capsys):
+    assert main(["problems"]) == 0
+    assert "ellipse" in capsys.readouterr().out
+    assert main(["info", str(realparts / "tray_bottom_plate_mm.stl"), "--units", "mm"]) == 0
+    assert "thin" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize(
+    "args, message",
+    [
+        (["plan", "no_such_part.stl", "--clamps", "3"], "no_such_part.stl"),
+        (["plan", "ellipsoid", "--clamps", "3"], "not a bundled problem"),
+        (["plan", "sheet", "--clamps", "1"], "--clamps"),
+        (["plan", "sheet", "--clamps", "3", "--measure", "best"], "measure"),
+        (["measures", "missing.json"], "missing.json"),
+    ],
+)
+def test_bad_input_exits_2_and_names_it(tmp_path, args, message):
+    out = tmp_path / "plan.json"
+    done = run(*args, "--out", str(out)) if args[0] == "plan" else run(*args)
+    assert done.returncode == 2, done.stdout + done.stderr
+    assert message in done.stderr
+    assert not out.exists() and not list(tmp_path.iterdir())
+
+
+def test_mesh_in_wrong_units_exits_2(tmp_path, realparts):
+    out = tmp_path / "plan.json"
+    done = run("plan", str(realparts / "l_bracket_m.stl"), "--units", "mm", "--clamps", "3", "--out", str(out))
+    assert done.returncode == 2
+    assert "units" in done.stderr and "l_bracket_m.stl" in done.stderr
+    assert not list(tmp_path.iterdir())
+
+
+def test_malformed_grasp_json_exits_2(tmp_path):
+    bad = tmp_path / "bad.json"
+    bad.write_text("{not json")
+    assert run("measures", str(bad)).returncode == 2
+    bad.write_text(json.dumps({"points": [[0, 0, 0], [1, 0, 0]]}))
+    done = run("measures", str(bad))
+    assert done.returncode == 2 and "normals" in done.stderr
+
+
+def test_no_feasible_grasp_exits_1(tmp_path):
+    problem = tmp_path / "tiny.toml"
+    problem.write_text(
+        'name = "tiny"\ndescription = "a sheet too large for a tiny clamp"\n'
+        '[part]\ngenerator = "sheet"\n[clamp]\nthroat_depth = 0.001\n'
+    )
+    out = tmp_path / "plan.json"
+    done = run("plan", str(problem), "--clamps", "3", "--method", "sample", "--no-stress", "--out", str(out))
+    assert done.returncode in (1, 2), done.stderr
+    assert "feasible" in done.stderr + done.stdout

@@ -1,0 +1,62 @@
+import numpy as np
+import pytest
+
+import graspopt as go
+
+
+@pytest.fixture(scope="module")
+def sheet_plan():
+    return go.plan("sheet", 4, method="sample", seed=3, stress=False)
+
+
+def test_plan_reports_a_feasible_held_grasp(sheet_plan):
+    problem = go.load_problem("sheet")
+    assert sheet_plan.feasible and sheet_plan.force_closure
+    assert sheet_plan.qualities["sdqm"] == pytest.approx(go.sdqm(sheet_plan.grasp.points, problem.part.lengths))
+    assert set(sheet_plan.qualities) == set(go.measure_names())
+    # the forces hold every load case exactly at margin 1, and less force would not
+    assert sheet_plan.margin == pytest.approx(1.0, rel=1e-4)
+    weaker = go.load_margin(sheet_plan.grasp, 0.9 * sheet_plan.closing, sheet_plan.loads)
+    assert weaker == pytest.approx(0.9, rel=1e-3)
+    assert np.all(go.Constraints(clamp=problem.clamp_model()).feasible(problem.part, sheet_plan.grasp))
+
+
+def test_plan_json_round_trip(sheet_plan, tmp_path):
+    path = tmp_path / "plan.json"
+    sheet_plan.to_json(path)
+    again = go.Plan.from_json(path)
+    np.testing.assert_allclose(again.grasp.points, sheet_plan.grasp.points)
+    np.testing.assert_allclose(again.closing, sheet_plan.closing)
+    assert again.qualities == pytest.approx(sheet_plan.qualities)
+    assert again.summary() == sheet_plan.summary()
+    assert go.lbw(again.grasp) == pytest.approx(go.lbw(sheet_plan.grasp))
+    with pytest.raises(ValueError, match="plan JSON"):
+        go.Plan.from_json('{"name": "x"}')
+
+
+def test_problem_loads_add_process_loads_to_every_gravity_case():
+    part = go.load_problem("sheet").part
+    base = go.gravity_loads(part)
+    force, point = np.array([3.0, 0.0, -20.0]), part.center_mass + [0.1, 0.0, 0.0]
+    loads = go.problem_loads(part, point_loads=[{"force": force, "point": point}])
+    expected_torque = np.cross(point - part.center_mass, force)
+    np.testing.assert_allclose(loads - base, np.tile(np.r_[force, expected_torque], (6, 1)), atol=1e-12)
+
+
+def test_plan_with_stress_summary():
+    result = go.plan("sheet", 3, method="sample", m=50, seed=1, stress=True, constraints=None)
+    assert result.stress is not None and len(result.stress["max_von_mises"]) == 6
+    assert result.stress["worst"] > 0 and result.feasibility is None
+
+
+def test_plan_errors():
+    with pytest.raises(ValueError, match="method"):
+        go.plan("sheet", 3, method="anneal")
+    with pytest.raises(ValueError, match="planar"):
+        go.plan("planar", 3)
+    with pytest.raises(ValueError, match="constraints"):
+        go.plan("sheet", 3, constraints="strict")
+    with pytest.raises(ValueError, match="problem_or_part"):
+        go.plan(42, 3)
+    with pytest.raises(ValueError, match="measure"):
+        go.plan("sheet", 3, measure="volume")
