@@ -43,6 +43,9 @@ def atomic_write(path, data):
     try:
         with os.fdopen(handle, "wb" if isinstance(data, bytes) else "w") as stream:
             stream.write(data)
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(temporary, 0o666 & ~umask)  # mkstemp creates 0600; give the usual permissions
         os.replace(temporary, path)
     except BaseException:
         os.unlink(temporary)
