@@ -143,11 +143,12 @@ def draw_part(axes, part, grasps=None, colors=None, labels=None, elev=35, azim=-
                             linewidth=0.2)
     axes.add_collection3d(mesh)
     lo, hi = part.mesh.bounds
-    middle, half = (lo + hi) / 2, (hi - lo).max() / 2
-    axes.set_xlim(middle[0] - half, middle[0] + half)
-    axes.set_ylim(middle[1] - half, middle[1] + half)
-    axes.set_zlim(middle[2] - half, middle[2] + half)
-    axes.set_box_aspect((1, 1, 1))
+    # true proportions, but a flat part keeps some depth so that it stays visible
+    middle, half = (lo + hi) / 2, np.maximum((hi - lo) / 2, 0.1 * (hi - lo).max())
+    axes.set_xlim(middle[0] - half[0], middle[0] + half[0])
+    axes.set_ylim(middle[1] - half[1], middle[1] + half[1])
+    axes.set_zlim(middle[2] - half[2], middle[2] + half[2])
+    axes.set_box_aspect(tuple(half), zoom=1.05)
     axes.view_init(elev=elev, azim=azim)
     axes.set_axis_off()
     for index, points in enumerate(grasps or []):
