@@ -134,6 +134,20 @@ def test_arm_through_the_fold(folded):
     assert kinds(flipped, 0) == {"collision_part"}
 
 
+def test_arm_through_the_fold_of_the_folded_ellipse():
+    # a 90 degree V: the inner arm (jaw width 30 mm) of a clamp 12 mm from the fold line
+    # reaches across it into the other flap; 150 mm from the fold it is clear
+    part = go.Part(go.shapes.ellipse(fold_deg=90, bend_radius=0.02), thickness=T)
+    cons = go.Constraints()
+    for s, expected in ((0.012, {"collision_part"}), (0.15, set())):
+        targets = [[1.95, s / np.sqrt(2), s / np.sqrt(2)], [-1.93, -0.11, 0.10]]
+        points, _, faces = trimesh.proximity.closest_point(part.mesh, targets)
+        g = go.Grasp(points, part.face_normals[faces])
+        assert np.all(part.edge_distance(points) < cons.clamp.throat_depth)
+        report = cons.check(part, g)
+        assert kinds(report, 0) == expected and kinds(report, 1) == set()
+
+
 def test_two_overlapping_clamps(flat):
     cons = go.Constraints()
     overlap = cons.check(flat, grasp([0.5, 0.05, 0], [0.52, 0.05, 0], [0.95, 0.5, 0]))

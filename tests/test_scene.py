@@ -1,0 +1,84 @@
+"""Tests of graspopt.scene: GLB and PNG export of a part, its clamps and the cell."""
+
+import sys
+
+import numpy as np
+import pytest
+import trimesh
+
+import graspopt as go
+
+
+def plate():
+    vertices = [[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0]]
+    return go.Part(trimesh.Trimesh(vertices, [[0, 1, 2], [0, 2, 3]]), thickness=0.002)
+
+
+def grasp(*points):
+    return go.Grasp(np.array(points, float), [[0, 0, 1]] * len(points))
+
+
+TABLE = trimesh.creation.box(extents=(0.5, 0.5, 0.1), transform=trimesh.transformations.translation_matrix([0.5, 0.5, -0.2]))
+
+
+def test_scene_holds_part_posed_clamps_obstacles_and_keep_out():
+    part = plate()
+    cons = go.Constraints(obstacles=[TABLE], keep_out=[go.SphereRegion([0.5, 0.9, 0], 0.05)])
+    g = grasp([0.5, 0.05, 0], [0.95, 0.5, 0], [0.5, 0.5, 0])  # the last is out of reach
+    scene = go.clamp_scene(part, g, cons)
+    assert sorted(scene.geometry) == ["clamp_0", "clamp_1", "clamp_2", "keep_out_0", "obstacle_0", "part"]
+    # the clamp at (0.5, 0.05) approaches along +y: 0.16 m of throat and body behind the contact
+    lo, hi = scene.geometry["clamp_0"].bounds
+    assert np.allclose([lo[1], hi[1]], [0.05 - 0.16, 0.05 + 0.01])
+    assert np.allclose([lo[2], hi[2]], [-0.05, 0.05])
+    assert scene.geometry["clamp_0"].metadata["rgba"] == go.SCENE_COLORS["clamp"]
+    assert scene.geometry["clamp_2"].metadata["rgba"] == go.SCENE_COLORS["clamp_violating"]
+    assert np.allclose(scene.geometry["obstacle_0"].bounds, TABLE.bounds)
+    assert np.allclose(scene.geometry["part"].vertices, part.mesh.vertices)
+
+
+def test_glb_round_trip(tmp_path):
+    part = plate()
+    scene = go.clamp_scene(part, grasp([0.5, 0.05, 0], [0.95, 0.5, 0]), go.Constraints(obstacles=[TABLE]))
+    path = go.save_scene(tmp_path / "grasp.glb", part, grasp([0.5, 0.05, 0], [0.95, 0.5, 0]), go.Constraints(obstacles=[TABLE]))
+    loaded = trimesh.load(path, force="scene")
+    assert sorted(loaded.geometry) == sorted(scene.geometry)
+    for name, mesh in scene.geometry.items():
+        dumped = loaded.geometry[name]
+        assert len(dumped.faces) == len(mesh.faces)
+    assert np.allclose(loaded.bounds, scene.bounds, atol=1e-6)
+
+
+def test_png_export(tmp_path):
+    pytest.importorskip("matplotlib")
+    path = go.save_scene(tmp_path / "grasp.png", plate(), grasp([0.5, 0.05, 0], [0.95, 0.5, 0]))
+    data = path.read_bytes()
+    assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 10_000
+
+
+def test_clamp_model_figure(tmp_path):
+    pytest.importorskip("matplotlib")
+    figure = go.plot_clamp_model(go.ClampModel.small(), path=tmp_path / "clamp.png")
+    assert len(figure.axes) == 2 and (tmp_path / "clamp.png").stat().st_size > 10_000
+
+
+def test_missing_matplotlib_names_the_viz_extra(monkeypatch):
+    monkeypatch.setitem(sys.modules, "matplotlib.figure", None)
+    with pytest.raises(ImportError, match=r"graspopt\[viz\]"):
+        go.plot_scene(plate())
+    with pytest.raises(ImportError, match=r"graspopt\[viz\]"):
+        go.plot_clamp_model()
+
+
+def test_bad_input(tmp_path):
+    part = plate()
+    with pytest.raises(ValueError, match="path"):
+        go.save_scene(tmp_path / "grasp.obj", part)
+    with pytest.raises(ValueError, match="part"):
+        go.clamp_scene(part.mesh)
+    with pytest.raises(ValueError, match="grasp"):
+        go.clamp_scene(part, go.Grasp(np.zeros((2, 2, 3)) + [[0.5, 0.05, 0], [0.9, 0.5, 0]], np.tile([0, 0, 1.0], (2, 2, 1))))
+    with pytest.raises(ValueError, match="constraints"):
+        go.clamp_scene(part, constraints=go.ClampModel())
+    with pytest.raises(ValueError, match="clamp"):
+        go.plot_clamp_model(clamp="large")
