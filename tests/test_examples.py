@@ -1,0 +1,135 @@
+"""The comparison scripts in examples/ run end to end (--quick) and write sensible outputs."""
+
+import json
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
+PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
+
+
+def run(script, *args):
+    completed = subprocess.run([sys.executable, str(EXAMPLES / script), *map(str, args)],
+                               capture_output=True, text=True, timeout=300)
+    assert completed.returncode == 0, completed.stderr[-3000:]
+    return completed.stdout
+
+
+def tables(markdown):
+    """Every Markdown table of a text, as lists of rows of stripped cells (header first)."""
+    found, current = [], []
+    for line in markdown.splitlines() + [""]:
+        if line.startswith("|"):
+            cells = [cell.strip() for cell in line.strip().strip("|").split("|")]
+            if not all(re.fullmatch(r":?-+:?", cell) for cell in cells):
+                current.append(cells)
+        elif current:
+            found.append(current)
+            current = []
+    return found
+
+
+def number(text):
+    return float(text.replace(",", "").replace("−", "-"))
+
+
+def assert_png(path):
+    import matplotlib.image
+
+    assert path.read_bytes()[:8] == PNG_SIGNATURE
+    image = matplotlib.image.imread(path)
+    assert image.ndim == 3 and min(image.shape[:2]) > 100
+
+
+@pytest.fixture(scope="module")
+def best_of_m_run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("best_of_m")
+    return out, run("best_of_m.py", "--quick", "--out", out)
+
+
+def test_best_of_m_outputs(best_of_m_run):
+    out, stdout = best_of_m_run
+    state = json.loads((out / "best_of_m.json").read_text())
+    optimum = state["exhaustive"]["quality"]
+    assert state["exhaustive"]["combinations"] == 120 * 119 * 118 // 6
+    for key, cell in state["cells"].items():
+        n = int(key.split("/")[0])
+        best = np.asarray(cell["best"])
+        assert len(best) == state["settings"]["trials"]
+        assert np.all((best > 0) & (best <= 1))
+        if n == 3:  # no sample beats the certified optimum over the same candidates
+            assert best.max() <= optimum + 1e-12
+    (table,) = tables((out / "best_of_m.md").read_text())
+    rows = {int(row[0]): row for row in table[1:]}
+    assert sorted(rows) == [10, 30, 70, 100, 300]
+    means = {m: [number(row[1].split("±")[0]), number(row[4].split("±")[0])] for m, row in rows.items()}
+    for m, pair in means.items():
+        assert all(0 < value <= 100 for value in pair), (m, pair)
+    assert means[300][0] > means[10][0] and means[300][1] > means[10][1]
+    assert "77-84" in stdout
+    assert_png(out / "best_of_m.png")
+
+
+def test_best_of_m_resumes_from_its_json(best_of_m_run):
+    out, _ = best_of_m_run
+    before = (out / "best_of_m.md").read_text()
+    stdout = run("best_of_m.py", "--quick", "--out", out)
+    assert "mean best SDQM" not in stdout  # every cell came from the JSON
+    assert (out / "best_of_m.md").read_text() == before
+
+
+def test_runtime_table_outputs(tmp_path):
+    stdout = run("runtime_table.py", "--quick", "--out", tmp_path)
+    text = (tmp_path / "runtime_table.md").read_text()
+    times, ratios, synthesis = tables(text)
+    assert [row[:2] for row in times[1:]] == [[p, n] for p in ("sheet", "ellipse", "bowl") for n in ("3", "5")]
+    for row in times[1:]:
+        for cell in row[2:]:
+            ours, paper = re.fullmatch(r"(.+) \((.+)\)", cell).groups()
+            assert number(ours.split("±")[0]) > 0 and number(paper.split("±")[0]) > 10
+    for row in ratios[1:]:
+        assert all(number(cell.split(" (")[0]) > 0 for cell in row[2:])
+    assert all(number(row[2].split("±")[0]) > 0 for row in synthesis[1:])
+    state = json.loads((tmp_path / "runtime_table.json").read_text())
+    assert set(state["cells"]["bowl/5"]["ms"]) == {"sdqm", "agp", "lbw", "vgw", "msv"}
+    assert "31.7" in stdout  # the paper's numbers are printed beside ours
+
+
+def test_compare_measures_outputs(tmp_path):
+    out = tmp_path / "out"
+    run("compare_measures.py", "--quick", "--grasps", 60, "--out", out, "--cache", tmp_path / "cache")
+    state = json.loads((out / "compare_measures.json").read_text())
+    assert sorted(state) == ["ellipse", "planar", "sheet", "tube"]
+    measures = ["sdqm", "agp", "msv", "lbw", "vgw"]
+    for name, result in state.items():
+        r = np.asarray(result["correlations"])
+        assert r.shape == (5, 5)
+        assert np.all(np.abs(r) <= 1 + 1e-9)
+        np.testing.assert_allclose(np.diag(r), 1.0)
+        np.testing.assert_allclose(r, r.T)
+        for criterion, best in result["best"].items():
+            # the best grasp of a criterion scores at least as high by it as every other best grasp
+            others = [result["best"][x]["values"][criterion] for x in measures]
+            assert best["values"][criterion] == max(others)
+        # every planar grasp was kept for force closure; Theorem 3 makes every clamp grasp closure
+        assert result["lbw_positive"] == result["grasps"]
+        correlation, best_table = tables((out / f"compare_{name}.md").read_text())[:2]
+        assert [row[0] for row in correlation[1:]] == ["SDQM", "AGP", "MSV", "LBW", "VGW"]
+        for row in correlation[1:]:
+            for cell in filter(None, row[1:]):
+                assert -1 <= number(cell.split(" (")[0]) <= 1
+        assert len(best_table) == 6
+        assert_png(out / f"compare_{name}_best.png")
+        assert_png(out / f"compare_{name}_scatter.png")
+    assert state["planar"]["drawn"] >= state["planar"]["grasps"]
+    assert "(0.86)" in (out / "compare_planar.md").read_text()  # the paper's Table 2 beside ours
+
+
+@pytest.mark.parametrize("script", ["best_of_m.py", "runtime_table.py", "compare_measures.py"])
+def test_scripts_explain_themselves(script):
+    assert "--quick" in run(script, "--help")
