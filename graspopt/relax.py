@@ -1,0 +1,792 @@
+"""Continuous grasp optimisation: clamps slide over the mesh to a local optimum of a measure.
+
+:func:`optimize` is graspopt's own step beyond the paper's best-of-m sampling: it takes the
+best feasible grasps of a random run as starts and moves every clamp continuously over the
+surface, uphill in the quality measure (SDQM by default), while keeping the grasp feasible.
+
+Parametrisation
+    Each clamp is a (face, barycentric) pair. A step is a displacement in the tangent plane of
+    the clamp's face; :class:`SurfaceWalker` carries it across shared edges into the
+    neighbouring faces, unfolding the rest of the step into each new face's plane about the
+    shared edge (a straight line in the unfolded strip, so lengths are kept), until the step is
+    consumed. At a free edge (or the edge of a keep-out face) the walk stops on the edge.
+    Nothing is ever re-projected onto the mesh from 3D.
+
+Objective
+    :func:`sdqm_gradient` gives SDQM and its analytic gradient with respect to the contacts,
+    from the eigen-decomposition of the contact covariance. Other measures can be optimised
+    once a gradient is registered with :func:`register_gradient`.
+
+Constraints: a feasible-direction (gradient projection) method
+    Every accepted iterate passes :meth:`graspopt.Constraints.feasible`, the exact check, so a
+    start that is feasible stays feasible and the result never relies on a linearisation. The
+    step direction is the measure's gradient projected, clamp by clamp, onto the cone of
+    tangent directions that do not decrease any nearly active constraint margin (the free
+    edges a clamp sits on, reach ``throat_depth - edge distance``, keep-out regions, and the
+    fcl clearance of the clamp whose nearest points give the direction), which is Rosen's
+    gradient projection; a step that fails the exact check or does not improve the measure is
+    halved. Compared with penalties or an augmented Lagrangian this needs no multiplier or
+    penalty tuning and cannot end in a slightly infeasible grasp; compared with SLSQP in local
+    charts it needs no smooth constraint functions, which the clamp model (approach direction
+    switching with the nearest edge, swept boxes) does not have.
+"""
+
+from __future__ import annotations
+
+import weakref
+from typing import Callable
+
+import numpy as np
+
+from .constraints import Constraints
+from .grasp import Grasp
+from .part import Part
+from .quality import MEASURES, evaluate
+from .search import SearchResult
+
+__all__ = [
+    "SurfaceWalker",
+    "walk",
+    "sdqm_gradient",
+    "GRADIENTS",
+    "register_gradient",
+    "contact_feasible",
+    "sample_feasible",
+    "optimize",
+]
+
+#: Relative size under which a principal deviation counts as zero (its gradient term is 0).
+ZERO_DEVIATION = 1e-7
+#: Relative gap under which two principal deviations count as equal (their weights are averaged).
+TIED_DEVIATION = 1e-9
+
+#: Kinds of :meth:`Constraints.feasible` failures that the fcl clearances describe.
+_COLLISION_KINDS = ("collision_part", "collision_obstacle", "collision_clamp")
+
+
+# -- walking on the mesh ----------------------------------------------------------------------
+def _unit(vectors):
+    norm = np.linalg.norm(vectors, axis=-1, keepdims=True)
+    return vectors / np.where(norm > 0, norm, 1.0)
+
+
+class SurfaceWalker:
+    """Moves points over a triangle mesh by tangent steps, unfolding across shared edges.
+
+    Local edge ``k`` of a face is the edge opposite its vertex ``k``. An edge shared by exactly
+    two faces is crossed; a free edge, a non-manifold edge or an edge into a blocked face stops
+    the walk on it.
+
+    Parameters
+    ----------
+    part : Part
+    blocked_faces : (k,) int, optional
+        Faces a walk may not enter (e.g. keep-out faces).
+
+    Examples
+    --------
+    >>> import trimesh, graspopt as go
+    >>> plate = trimesh.Trimesh([[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0]], [[0, 1, 2], [0, 2, 3]])
+    >>> walker = go.SurfaceWalker(go.Part(plate))
+    >>> faces, bary, stopped, length = walker.walk([0], [[0.5, 0.25, 0.25]], [[-0.5, 0.5, 0.0]])
+    >>> faces, walker.part.point_at(faces, bary).round(3), stopped, length.round(3)
+    (array([1]), array([[0.   , 0.75 , 0.   ]]), array([ True]), array([0.354]))
+    """
+
+    def __init__(self, part, blocked_faces=()):
+        if not isinstance(part, Part):
+            raise ValueError(f"part: expected a graspopt.Part, got {type(part).__name__}")
+        self.part = part
+        faces = np.asarray(part.mesh.faces, dtype=np.int64)
+        f = len(faces)
+        self.blocked = np.zeros(f, dtype=bool)
+        blocked_faces = np.asarray(blocked_faces, dtype=np.int64).reshape(-1)
+        if np.any((blocked_faces < 0) | (blocked_faces >= f)):
+            raise ValueError(f"blocked_faces: indices must lie in [0, {f})")
+        self.blocked[blocked_faces] = True
+        tri = part.triangles
+        normals = part.face_normals
+        # barycentric change per displacement: db_k = dual[f, k] . d for d in the face plane
+        e1, e2 = tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]
+        gram = np.stack([np.stack([(e1 * e1).sum(1), (e1 * e2).sum(1)], -1),
+                         np.stack([(e1 * e2).sum(1), (e2 * e2).sum(1)], -1)], -2)
+        rows = np.linalg.solve(gram, np.stack([e1, e2], 1))  # (f, 2, 3)
+        self.dual = np.concatenate([-(rows[:, :1] + rows[:, 1:]), rows], axis=1)
+        self.dual_norm = np.linalg.norm(self.dual, axis=2)
+        # edges: local k joins vertices (k+1)%3 and (k+2)%3
+        ends_a, ends_c = faces[:, [1, 2, 0]], faces[:, [2, 0, 1]]
+        keys = np.sort(np.stack([ends_a, ends_c], -1).reshape(-1, 2), axis=1)
+        _, inverse, counts = np.unique(keys, axis=0, return_inverse=True, return_counts=True)
+        inverse = inverse.reshape(-1)
+        self.neighbor = np.full((f, 3), -1, dtype=np.int64)
+        self.neighbor_edge = np.full((f, 3), -1, dtype=np.int64)
+        shared = np.flatnonzero(counts[inverse] == 2)
+        order = shared[np.argsort(inverse[shared], kind="stable")]
+        first, second = order[0::2], order[1::2]
+        for one, other in ((first, second), (second, first)):
+            self.neighbor[one // 3, one % 3] = other // 3
+            self.neighbor_edge[one // 3, one % 3] = other % 3
+        # in-plane unit vectors: along each edge, and out of the face across it
+        va, vc = tri[:, [1, 2, 0]], tri[:, [2, 0, 1]]
+        self.along = _unit(vc - va)
+        out = np.cross(self.along, normals[:, None, :])
+        side = np.einsum("fki,fki->fk", out, va - tri)
+        self.outward = np.where((side < 0)[..., None], -out, out)
+        # where the two end vertices of edge k of f sit in the neighbour
+        self.neighbor_slots = np.full((f, 3, 2), -1, dtype=np.int64)
+        has = self.neighbor >= 0
+        nb_faces = faces[np.where(has, self.neighbor, 0)]  # (f, 3, 3)
+        for slot, ends in enumerate((ends_a, ends_c)):
+            match = nb_faces == ends[..., None]
+            self.neighbor_slots[..., slot] = np.where(has, match.argmax(-1), -1)
+        self.barrier = ~has | self.blocked[np.where(has, self.neighbor, 0)]
+
+    def tangent(self, faces, vectors):
+        """(..., 3) float: vectors with their component along the faces' normals removed."""
+        normals = self.part.face_normals[faces]
+        return vectors - (vectors * normals).sum(-1, keepdims=True) * normals
+
+    def barrier_cones(self, faces, barycentric, inset=0.0, tol=1e-9):
+        """Outward normals of the barrier edges each point lies on (or within ``inset`` of).
+
+        Returns
+        -------
+        normals : (..., 3, 3) float
+            One row per local edge; a step ``s`` may not have ``s . normal > 0`` where ``mask``.
+        mask : (..., 3) bool
+        """
+        faces = np.asarray(faces, dtype=np.int64)
+        mask = (np.asarray(barycentric) <= inset * self.dual_norm[faces] + tol) & self.barrier[faces]
+        return self.outward[faces], mask
+
+    def walk(self, faces, barycentric, steps, inset=0.0, max_crossings=None, return_path=False):
+        """Move points by tangent steps over the surface.
+
+        Parameters
+        ----------
+        faces : (k,) int
+        barycentric : (k, 3) float
+        steps : (k, 3) float
+            Displacements, m; their component along the start face's normal is dropped.
+        inset : float
+            Stop this far (m) short of a barrier edge instead of on it (a point already
+            closer stays where it is).
+        max_crossings : int, optional
+            Edge crossings allowed per point (default: the number of faces); a walk that needs
+            more stops where it is (``stopped`` True).
+        return_path : bool
+            Also return each walk's polyline (start, every edge crossing, end).
+
+        Returns
+        -------
+        faces : (k,) int
+        barycentric : (k, 3) float
+            Non-negative, summing to one.
+        stopped : (k,) bool
+            True where the walk ended on a barrier edge before the step was consumed.
+        length : (k,) float
+            Distance walked along the surface, m (the step's length unless stopped).
+        paths : list of (j, 3) float, optional
+        """
+        faces = np.array(faces, dtype=np.int64).reshape(-1)
+        bary = np.array(barycentric, dtype=float).reshape(-1, 3)
+        steps = np.asarray(steps, dtype=float).reshape(-1, 3)
+        if not (len(faces) == len(bary) == len(steps)):
+            raise ValueError(f"steps: expected {len(faces)} steps matching faces, got {len(steps)}")
+        if np.any((faces < 0) | (faces >= len(self.neighbor))):
+            raise ValueError(f"faces: indices must lie in [0, {len(self.neighbor)})")
+        if not np.all(np.isfinite(steps)):
+            raise ValueError("steps: contains NaN or infinite values")
+        bary = np.clip(bary, 0.0, None)
+        bary /= bary.sum(1, keepdims=True)
+        d = self.tangent(faces, steps)
+        stopped = np.zeros(len(faces), dtype=bool)
+        length = np.zeros(len(faces))
+        active = np.linalg.norm(d, axis=1) > 0
+        max_crossings = len(self.neighbor) if max_crossings is None else int(max_crossings)
+        paths = [[p] for p in self.part.point_at(faces, bary)] if return_path else None
+        for _ in range(max_crossings + 1):
+            idx = np.flatnonzero(active)
+            if len(idx) == 0:
+                break
+            f, b, step = faces[idx], bary[idx], d[idx]
+            norm = np.linalg.norm(step, axis=1)
+            db = np.einsum("kvi,ki->kv", self.dual[f], step)
+            leaving = db < -1e-12 * norm[:, None] * self.dual_norm[f]
+            keep = inset * self.dual_norm[f] * self.barrier[f]  # barycentric height of the inset
+            with np.errstate(divide="ignore", invalid="ignore"):
+                t_edge = np.where(leaving, np.maximum(b - keep, 0.0) / np.where(leaving, -db, 1.0), np.inf)
+            exit_edge = t_edge.argmin(1)
+            t = np.minimum(t_edge[np.arange(len(idx)), exit_edge], 1.0)
+            moved = b + t[:, None] * db
+            inside = t >= 1.0
+            rest = np.flatnonzero(~inside)
+            moved[rest, exit_edge[rest]] = keep[rest, exit_edge[rest]]
+            moved = np.clip(moved, 0.0, None)
+            moved /= moved.sum(1, keepdims=True)
+            length[idx] += t * norm
+            bary[idx] = moved
+            if return_path:
+                for j, p in zip(idx, self.part.point_at(f, moved)):
+                    paths[j].append(p)
+            active[idx[inside]] = False
+            if len(rest) == 0:
+                continue
+            i, k = idx[rest], exit_edge[rest]
+            fi = faces[i]
+            wall = self.barrier[fi, k]
+            stopped[i[wall]] = True
+            active[i[wall]] = False
+            i, k, fi = i[~wall], k[~wall], fi[~wall]
+            if len(i) == 0:
+                continue
+            remaining = (1.0 - t[rest][~wall])[:, None] * d[i]
+            g, kg = self.neighbor[fi, k], self.neighbor_edge[fi, k]
+            along = self.along[fi, k]
+            unfolded = ((remaining * along).sum(1, keepdims=True) * along
+                        - (remaining * self.outward[fi, k]).sum(1, keepdims=True) * self.outward[g, kg])
+            new = np.zeros((len(i), 3))
+            slots = self.neighbor_slots[fi, k]
+            rows = np.arange(len(i))
+            new[rows, slots[:, 0]] = bary[i, (k + 1) % 3]
+            new[rows, slots[:, 1]] = bary[i, (k + 2) % 3]
+            faces[i], bary[i], d[i] = g, new, unfolded
+        stopped |= active
+        if return_path:
+            return faces, bary, stopped, length, [np.array(p) for p in paths]
+        return faces, bary, stopped, length
+
+
+_WALKERS: "weakref.WeakKeyDictionary[Part, dict]" = weakref.WeakKeyDictionary()
+
+
+def _walker(part, blocked_faces=()) -> SurfaceWalker:
+    key = tuple(np.unique(np.asarray(blocked_faces, dtype=np.int64)).tolist())
+    cache = _WALKERS.setdefault(part, {})
+    if key not in cache:
+        cache[key] = SurfaceWalker(part, key)
+    return cache[key]
+
+
+def walk(part, faces, barycentric, steps, blocked_faces=()):
+    """Move surface points by tangent steps (see :meth:`SurfaceWalker.walk`); the walker is cached per part.
+
+    Parameters
+    ----------
+    part : Part
+    faces : (k,) int
+    barycentric : (k, 3) float
+    steps : (k, 3) float
+    blocked_faces : (j,) int, optional
+
+    Returns
+    -------
+    faces : (k,) int
+    barycentric : (k, 3) float
+    stopped : (k,) bool
+    length : (k,) float
+
+    Examples
+    --------
+    >>> import graspopt as go
+    >>> part = go.load_problem("tube").part
+    >>> faces, bary, stopped, length = go.walk(part, [0], [[1/3, 1/3, 1/3]], [[0.0, 0.0, 0.0]])
+    >>> bool(stopped[0]), float(length[0])
+    (False, 0.0)
+    """
+    return _walker(part, blocked_faces).walk(faces, barycentric, steps)
+
+
+# -- measure gradients ------------------------------------------------------------------------
+def sdqm_gradient(points, lengths):
+    """SDQM and its gradient with respect to the contact points.
+
+    With the 1/n covariance ``C = sum_i c_i c_i^T / n`` of the centred contacts
+    ``c_i = p_i - mean`` and its eigenpairs ``(lambda_k, v_k)``, each principal deviation has
+    ``d sqrt(lambda_k) / d p_i = v_k (v_k . c_i) / (n sqrt(lambda_k))`` (the mean's dependence
+    cancels since ``sum_i c_i = 0``). SDQM averages ``sqrt(lambda_k) / b_k`` with both sorted
+    descending. Two degenerate cases:
+
+    - a zero deviation (coplanar contacts: every flat sheet, every 3-contact grasp): all
+      ``c_i`` are orthogonal to ``v_k``, the numerator vanishes with the denominator, and the
+      term is set to 0. That is the exact derivative along every motion that keeps the
+      deviation zero (all tangent motions on a flat sheet) and the minimal-norm element of the
+      subdifferential otherwise. Deviations under ``ZERO_DEVIATION`` times the largest count
+      as zero: below that, eigenvector rounding dominates the numerator.
+    - tied deviations with different weights ``1 / b_k``: SDQM has a kink there and the
+      eigenvectors of the tied space are arbitrary, so the tied terms get their mean weight,
+      which makes the gradient basis independent (the mid-point of the one-sided gradients).
+
+    Each term is bounded by ``1 / (b_k sqrt(n))`` however small ``lambda_k``, because
+    ``(v_k . c_i)^2 <= n lambda_k``.
+
+    Parameters
+    ----------
+    points : (..., n, d) float
+        Contacts, d in {2, 3}.
+    lengths : (d,) float
+        Characteristic lengths, any order.
+
+    Returns
+    -------
+    quality : (...) float
+    gradient : (..., n, d) float
+
+    Examples
+    --------
+    >>> q, g = sdqm_gradient([[0, 0], [1, 0], [0, 1], [1, 1]], [1, 1])
+    >>> float(q), g.round(3).tolist()
+    (0.5, [[-0.25, -0.25], [0.25, -0.25], [-0.25, 0.25], [0.25, 0.25]])
+    """
+    p = np.asarray(points, dtype=float)
+    if p.ndim < 2 or p.shape[-1] not in (2, 3) or p.shape[-2] < 2:
+        raise ValueError(f"points: expected shape (..., n, d) with n >= 2 and d in (2, 3), got {p.shape}")
+    n, d = p.shape[-2], p.shape[-1]
+    b = np.asarray(lengths, dtype=float)
+    if b.shape != (d,) or not np.all(np.isfinite(b)) or np.any(b <= 0):
+        raise ValueError(f"lengths: expected {d} positive characteristic lengths, got {lengths!r}")
+    weights = 1.0 / (d * np.sort(b)[::-1])
+    centered = p - p.mean(-2, keepdims=True)
+    covariance = np.einsum("...ni,...nj->...ij", centered, centered) / n
+    eigenvalues, vectors = np.linalg.eigh(covariance)
+    eigenvalues, vectors = eigenvalues[..., ::-1], vectors[..., ::-1]
+    sigma = np.sqrt(np.clip(eigenvalues, 0.0, None))
+    # tied deviations share the mean of their weights (clusters of consecutive equal sigmas)
+    tied = np.abs(np.diff(sigma, axis=-1)) <= TIED_DEVIATION * sigma[..., :1]
+    cluster = np.concatenate([np.zeros(sigma.shape[:-1] + (1,), int), np.cumsum(~tied, axis=-1)], axis=-1)
+    same = cluster[..., :, None] == cluster[..., None, :]
+    w = (same * weights).sum(-1) / same.sum(-1)
+    zero = sigma <= ZERO_DEVIATION * sigma[..., :1]
+    coefficient = np.where(zero, 0.0, w / (n * np.where(zero, 1.0, sigma)))
+    projections = np.einsum("...ni,...ik->...nk", centered, vectors)
+    gradient = np.einsum("...nk,...ik,...k->...ni", projections, vectors, coefficient)
+    return (sigma * weights).sum(-1), gradient
+
+
+#: Measures with a gradient: name -> ``function(points, lengths) -> (quality, gradient)``.
+GRADIENTS: dict[str, Callable] = {"sdqm": sdqm_gradient}
+
+
+def register_gradient(name, function):
+    """Make a registered measure optimisable by :func:`optimize`.
+
+    Parameters
+    ----------
+    name : str
+        A name of :data:`graspopt.MEASURES` that depends on the contact points only.
+    function : callable
+        ``function(points (..., n, 3), lengths (3,)) -> (quality (...), gradient (..., n, 3))``.
+
+    Examples
+    --------
+    >>> register_gradient("sdqm", sdqm_gradient)
+    >>> sorted(GRADIENTS)
+    ['sdqm']
+    """
+    key = str(name).lower()
+    if key not in MEASURES:
+        raise ValueError(f"name: {name!r} is not a registered measure (graspopt.MEASURES)")
+    if not MEASURES[key].points_only:
+        raise ValueError(f"name: {name!r} depends on more than the contact points; optimize moves points only")
+    if not callable(function):
+        raise ValueError("function: expected a callable (points, lengths) -> (quality, gradient)")
+    GRADIENTS[key] = function
+
+
+# -- feasible starts --------------------------------------------------------------------------
+def contact_feasible(constraints, part, faces, barycentric=None, contact="clamp", mu=0.5, cone_edges=8):
+    """Which single clamps pass every per-clamp check (all but clamp-clamp collision).
+
+    A grasp needs at least two contacts, so each contact is checked as a grasp of itself
+    twice: :meth:`Constraints.feasible` reports the first failed kind in the order of
+    :data:`graspopt.VIOLATION_KINDS`, where ``"collision_clamp"`` (the only check coupling
+    clamps) comes last. A face that fails here is in no feasible grasp.
+
+    Parameters
+    ----------
+    constraints : Constraints
+    part : Part
+    faces : (k,) int
+    barycentric : (k, 3) float, optional
+        Default: the face centroids.
+
+    Returns
+    -------
+    ok : (k,) bool
+
+    Examples
+    --------
+    >>> import graspopt as go
+    >>> part = go.load_problem("tube").part
+    >>> ok = go.contact_feasible(go.Constraints(), part, range(len(part.mesh.faces)))
+    >>> 0 < ok.sum() < len(ok)      # only faces within the throat depth of the two ends
+    True
+    """
+    if not isinstance(constraints, Constraints):
+        raise ValueError(f"constraints: expected a graspopt.Constraints, got {type(constraints).__name__}")
+    faces = np.asarray(faces, dtype=np.int64).reshape(-1)
+    twice = np.stack([faces, faces], axis=1)
+    bary = None if barycentric is None else np.repeat(np.asarray(barycentric, float).reshape(-1, 1, 3), 2, 1)
+    grasps = part.grasp(twice, bary, contact=contact, mu=mu, cone_edges=cone_edges)
+    _, kinds = constraints.feasible(part, grasps, return_kinds=True)
+    return np.isin(kinds, ("", "collision_clamp"))
+
+
+def sample_feasible(part, n_clamps, m=300, constraints=None, measure="sdqm", seed=None, max_draws=None,
+                    contact="clamp", mu=0.5, cone_edges=8) -> SearchResult:
+    """Best of m random feasible grasps, drawing only faces that can hold a clamp at all.
+
+    Rejection sampling of distinct face centroids as :func:`graspopt.sample` does, but over the
+    faces that pass :func:`contact_feasible`: every feasible grasp uses only such faces, so
+    the accepted grasps have the same distribution (uniform over the feasible combinations)
+    while far fewer draws are wasted on unreachable faces (on the tube only 40 of 740 faces
+    are within a 0.1 m throat of a free edge).
+
+    Parameters
+    ----------
+    part : Part
+    n_clamps : int
+    m : int
+        Feasible grasps to evaluate.
+    constraints : Constraints, optional
+        Without constraints this is :func:`graspopt.sample` on face centroids.
+    measure : str
+    seed : int or numpy.random.Generator, optional
+    max_draws : int, optional
+        Default ``1000 * m``.
+    contact, mu, cone_edges
+        Contact model of the grasps.
+
+    Returns
+    -------
+    result : SearchResult
+        ``method="sample"``; ``drawn`` counts draws among the allowed faces.
+
+    Examples
+    --------
+    >>> import graspopt as go
+    >>> part = go.load_problem("tube").part
+    >>> result = go.sample_feasible(part, 3, m=50, constraints=go.Constraints(), seed=0)
+    >>> result.evaluated, bool(go.Constraints().check(part, result.grasp).ok)
+    (50, True)
+    """
+    from .search import sample
+
+    kwargs = {"contact": contact, "mu": mu, "cone_edges": cone_edges}
+    if constraints is None:
+        return sample(part, n_clamps, m=m, measure=measure, seed=seed, max_draws=max_draws, **kwargs)
+    n = int(n_clamps)
+    m = int(m)
+    max_draws = 1000 * m if max_draws is None else int(max_draws)
+    allowed = np.flatnonzero(contact_feasible(constraints, part, np.arange(len(part.mesh.faces)), **kwargs))
+    rng = np.random.default_rng(seed)
+    empty = SearchResult(None, float("nan"), np.empty(0), False, measure, "sample")
+    if len(allowed) < n:
+        empty.message = f"only {len(allowed)} faces can hold a clamp; {n} are needed"
+        return empty
+    kept, count, drawn = [], 0, 0
+    while count < m and drawn < max_draws:
+        combos = rng.integers(0, len(allowed), size=(1024, n))
+        ordered = np.sort(combos, axis=1)
+        combos = allowed[combos[np.all(ordered[:, 1:] != ordered[:, :-1], axis=1)]]
+        combos = combos[: max_draws - drawn]
+        drawn += len(combos)
+        ok = np.asarray(constraints.feasible(part, part.grasp(combos, **kwargs)), dtype=bool)
+        kept.append(combos[ok])
+        count += int(ok.sum())
+    combos = np.concatenate(kept)[:m]
+    if len(combos) == 0:
+        empty.drawn = drawn
+        empty.message = f"no feasible grasp among {drawn} drawn"
+        return empty
+    grasps = part.grasp(combos, **kwargs)
+    qualities = evaluate(measure, part.face_centroids[combos] if MEASURES[measure].points_only else grasps,
+                         part.lengths)
+    best = int(np.argmax(qualities))
+    message = "" if len(combos) == m else f"only {len(combos)} feasible grasps among {drawn} drawn"
+    return SearchResult(grasps[best], float(qualities[best]), qualities, True, measure, "sample",
+                        grasps=grasps, drawn=drawn, evaluated=len(combos), message=message)
+
+
+# -- the optimiser ----------------------------------------------------------------------------
+def _project_cone(step, normals, mask):
+    """Euclidean projection of tangent steps onto the cones ``{s : s . a_j <= 0 where mask_j}``.
+
+    In a 2D tangent plane the projection onto a polyhedral cone is the step itself, its
+    projection onto one constraint's boundary line, or zero: take the closest feasible one.
+
+    step : (k, 3); normals : (k, j, 3); mask : (k, j) bool.
+    """
+    if normals.shape[1] == 0:
+        return step
+    sq = np.maximum((normals**2).sum(-1), 1e-300)
+    onto = step[:, None, :] - ((step[:, None, :] * normals).sum(-1) / sq)[..., None] * normals  # (k, j, 3)
+    candidates = np.concatenate([step[:, None], onto, np.zeros_like(step[:, None])], axis=1)  # (k, j+2, 3)
+    slack = np.einsum("kci,kji->kcj", candidates, normals)
+    tol = 1e-12 * np.linalg.norm(step, axis=1)[:, None, None] * np.sqrt(sq)[:, None, :]
+    ok = np.all((slack <= tol) | ~mask[:, None, :], axis=2)
+    ok[:, 1:-1] &= mask  # only active constraints' lines are candidates
+    distance = np.where(ok, ((candidates - step[:, None]) ** 2).sum(-1), np.inf)
+    return candidates[np.arange(len(step)), distance.argmin(1)]
+
+
+def _region_margins(constraints, points, h):
+    """(k, r) signed distances to keep-out regions and (k, r, 3) central-difference gradients."""
+    regions = constraints.keep_out_regions
+    margins = np.stack([r.signed_distance(points) for r in regions], axis=1)
+    gradient = np.zeros(margins.shape + (3,))
+    for axis in range(3):
+        offset = np.zeros(3)
+        offset[axis] = h
+        plus = np.stack([r.signed_distance(points + offset) for r in regions], axis=1)
+        minus = np.stack([r.signed_distance(points - offset) for r in regions], axis=1)
+        gradient[..., axis] = (plus - minus) / (2.0 * h)
+    return margins, gradient
+
+
+def _as_starts(part, start, n):
+    if not isinstance(start, Grasp):
+        raise ValueError(f"start: expected a graspopt.Grasp from part.grasp(faces, barycentric), got {type(start).__name__}")
+    if start.faces is None:
+        raise ValueError("start: the grasp has no faces; build it with part.grasp(faces, barycentric)")
+    if start.n_contacts != n:
+        raise ValueError(f"start: has {start.n_contacts} contacts but n_clamps={n}")
+    faces = start.faces.reshape(-1, n)
+    if np.any((faces < 0) | (faces >= len(part.mesh.faces))):
+        raise ValueError(f"start: face indices must lie in [0, {len(part.mesh.faces)})")
+    if start.barycentric is None:
+        bary = np.full(faces.shape + (3,), 1.0 / 3.0)
+    else:
+        bary = np.asarray(start.barycentric, dtype=float).reshape(-1, n, 3)
+        if np.any(bary < -1e-9) or not np.allclose(bary.sum(-1), 1.0, atol=1e-9):
+            raise ValueError("start: barycentric coordinates must be non-negative and sum to one")
+    return faces.copy(), np.clip(bary, 0.0, None)
+
+
+def optimize(part, n_clamps, constraints=None, start=None, seed=None, measure="sdqm", starts=6, m=300,
+             max_iter=60, step=None, tol=None, inset=None, contact=None, mu=None, cone_edges=None) -> SearchResult:
+    """Slide the clamps over the surface to a local optimum of a measure, keeping the grasp feasible.
+
+    Starts are the ``starts`` best feasible grasps of a best-of-``m`` random run
+    (:func:`sample_feasible`, face centroids) or the ``start`` grasp(s). All starts are
+    optimised together, vectorised: each iteration computes the measure's gradient
+    (:data:`GRADIENTS`), projects it per clamp onto the tangent directions that keep every
+    nearly active constraint margin from decreasing (gradient projection, see the module
+    docstring), normalises it so that the clamp moving most moves by the start's step length,
+    walks the clamps over the mesh (:class:`SurfaceWalker`) and accepts the new grasp only if
+    it improves the measure and passes :meth:`Constraints.feasible`. An accepted step grows the
+    step length by 1.5, a rejected one halves it; a start stops when its step length falls
+    under ``tol``. The best final grasp is re-checked with :meth:`Constraints.check`.
+
+    Parameters
+    ----------
+    part : Part or Problem
+    n_clamps : int
+    constraints : Constraints, optional
+        None optimises the measure alone (no clamp geometry).
+    start : Grasp, optional
+        A grasp (or a batch of grasps) from ``part.grasp(faces, barycentric)``; replaces the
+        sampled starts.
+    seed : int or numpy.random.Generator, optional
+        Seed of the start sampling; the optimiser itself is deterministic.
+    measure : str
+        A measure with a registered gradient (:data:`GRADIENTS`).
+    starts : int
+        Number of sampled starts.
+    m : int
+        Feasible random grasps drawn for the starts.
+    max_iter : int
+        Iterations (each one step of every live start).
+    step : float, optional
+        Initial step length, m (default 5 % of the part's largest characteristic length).
+    tol : float, optional
+        Smallest step length, m (default 1e-4 of the largest characteristic length).
+    inset : float, optional
+        How far clamps stay from free edges (and keep-out faces), m; default 1e-3 of the largest
+        characteristic length. On the edge itself a clamp's approach direction (from the
+        nearest edge) is undefined and the clamp model falls back to an arbitrary one.
+    contact, mu, cone_edges : optional
+        Contact model; defaults from a Problem, else ``"clamp"``, 0.5, 8.
+
+    Returns
+    -------
+    result : SearchResult
+        ``method="optimize"``. ``grasp``/``quality`` the best final grasp; ``grasps`` and
+        ``qualities`` the final grasp of every start; ``feasible`` from
+        :meth:`Constraints.check`; ``history`` one dict per iteration (``iteration``,
+        ``quality``: best so far, ``qualities``: per start, ``step``: per-start step lengths,
+        ``accepted``: steps accepted); ``message`` says when a fallback or failure happened.
+
+    Examples
+    --------
+    >>> import graspopt as go
+    >>> part = go.load_problem("sheet").part
+    >>> result = go.optimize(part, 3, seed=0)
+    >>> best_of_300 = go.sample(part, 3, m=300, seed=0).quality
+    >>> result.method, bool(result.quality > best_of_300), result.feasible
+    ('optimize', True, True)
+    """
+    from .problems import Problem
+
+    if isinstance(part, Problem):
+        settings = part.grasp_kwargs
+        contact = settings["contact"] if contact is None else contact
+        mu = settings["mu"] if mu is None else mu
+        cone_edges = settings["cone_edges"] if cone_edges is None else cone_edges
+        part = part.part
+    if not isinstance(part, Part):
+        raise ValueError(f"part: expected a graspopt.Part or a 3D Problem, got {type(part).__name__}")
+    kwargs = {"contact": contact or "clamp", "mu": 0.5 if mu is None else mu,
+              "cone_edges": 8 if cone_edges is None else cone_edges}
+    if isinstance(n_clamps, bool) or int(n_clamps) != n_clamps or n_clamps < 2:
+        raise ValueError(f"n_clamps: expected an integer >= 2, got {n_clamps!r}")
+    n = int(n_clamps)
+    name = str(measure).lower()
+    if name not in GRADIENTS:
+        raise ValueError(f"measure: {measure!r} has no registered gradient; expected one of {sorted(GRADIENTS)}")
+    if constraints is not None and not isinstance(constraints, Constraints):
+        raise ValueError(f"constraints: expected a graspopt.Constraints or None, got {type(constraints).__name__}")
+    for label, value in (("starts", starts), ("m", m), ("max_iter", max_iter)):
+        if isinstance(value, bool) or int(value) != value or value < 1:
+            raise ValueError(f"{label}: expected an integer >= 1, got {value!r}")
+    scale = float(part.lengths[0])
+    step = 0.05 * scale if step is None else float(step)
+    tol = 1e-4 * scale if tol is None else float(tol)
+    inset = 1e-3 * scale if inset is None else float(inset)
+    if not (np.isfinite(inset) and inset >= 0):
+        raise ValueError(f"inset: expected a length >= 0, got {inset!r}")
+    if not (np.isfinite(step) and step > 0):
+        raise ValueError(f"step: expected a positive length, got {step!r}")
+    if not (np.isfinite(tol) and 0 < tol <= step):
+        raise ValueError(f"tol: expected a positive length <= step, got {tol!r}")
+
+    drawn, notes = 0, []
+    if start is not None:
+        faces, bary = _as_starts(part, start, n)
+    else:
+        pool = sample_feasible(part, n, m=m, constraints=constraints, measure=name, seed=seed, **kwargs)
+        drawn = pool.drawn
+        if pool.grasps is None:
+            return SearchResult(None, float("nan"), np.empty(0), False, name, "optimize", drawn=drawn,
+                                message=f"no feasible start: {pool.message}")
+        chosen, _ = pool.top(starts)
+        faces = chosen.faces.copy()
+        bary = np.full(faces.shape + (3,), 1.0 / 3.0)
+    blocked = () if constraints is None else constraints.keep_out_faces
+    walker = _walker(part, blocked)
+    gradient_of = GRADIENTS[name]
+    lengths = part.lengths
+    s = len(faces)
+
+    def grasps_of(f, b):
+        return part.grasp(f, b, **kwargs)
+
+    def feasibility(f, b):
+        if constraints is None:
+            return np.ones(len(f), bool), np.full(len(f), "", dtype=object)
+        return constraints.feasible(part, grasps_of(f, b), return_kinds=True)
+
+    points = part.point_at(faces, bary)
+    quality = np.asarray(evaluate(name, points, lengths), dtype=float)
+    feasible, _ = feasibility(faces, bary)
+    start_faces, start_bary, start_quality, start_feasible = faces.copy(), bary.copy(), quality.copy(), feasible.copy()
+    alpha = np.full(s, step)
+    live = np.ones(s, bool)
+    fresh = np.zeros(s, bool)  # fcl directions computed at the current iterate
+    fcl_normals = np.zeros((s, n, 3))
+    fcl_active = np.zeros((s, n), bool)
+    evaluated = s
+    history = []
+    for iteration in range(int(max_iter)):
+        rows = np.flatnonzero(live)
+        if len(rows) == 0:
+            break
+        f, b = faces[rows], bary[rows]
+        p = points[rows]
+        _, grad = gradient_of(p, lengths)
+        k = len(rows) * n
+        flat_f, flat_b = f.reshape(-1), b.reshape(-1, 3)
+        direction = walker.tangent(flat_f, grad.reshape(-1, 3))
+        cone_normals, cone_mask = walker.barrier_cones(flat_f, flat_b, inset)
+        extra_normals, extra_mask = [cone_normals], [cone_mask]
+        reach_radius = np.repeat(alpha[rows], n)
+        if constraints is not None:
+            flat_p = p.reshape(-1, 3)
+            distance, away = part.edge_distance(flat_p, return_direction=True)
+            margin = constraints.clamp.throat_depth - distance
+            extra_normals.append(away[:, None, :])  # moving along `away` shrinks the margin
+            extra_mask.append((margin < reach_radius)[:, None])
+            if constraints.keep_out_regions:
+                margins, region_grad = _region_margins(constraints, flat_p, 1e-6 * scale)
+                extra_normals.append(-region_grad)
+                extra_mask.append(margins < reach_radius[:, None])
+            extra_normals.append(-fcl_normals[rows].reshape(-1, 1, 3))
+            extra_mask.append(fcl_active[rows].reshape(-1, 1))
+        normals = walker.tangent(flat_f[:, None], np.concatenate(extra_normals, axis=1))
+        mask = np.concatenate(extra_mask, axis=1) & (np.linalg.norm(normals, axis=-1) > 1e-12)
+        direction = _project_cone(direction, normals, mask).reshape(len(rows), n, 3)
+        largest = np.linalg.norm(direction, axis=-1).max(-1)
+        stuck = largest <= 1e-12 * np.abs(grad).max(axis=(-1, -2)).clip(1e-300)
+        moving = np.flatnonzero(~stuck)
+        live[rows[stuck]] = False
+        rows, direction, largest = rows[moving], direction[moving], largest[moving]
+        if len(rows) == 0:
+            break
+        steps = direction * (alpha[rows] / largest)[:, None, None]
+        new_f, new_b, _, _ = walker.walk(faces[rows].reshape(-1), bary[rows].reshape(-1, 3), steps.reshape(-1, 3), inset)
+        new_f, new_b = new_f.reshape(-1, n), new_b.reshape(-1, n, 3)
+        new_p = part.point_at(new_f, new_b)
+        new_q = np.asarray(evaluate(name, new_p, lengths), dtype=float)
+        new_ok, kinds = feasibility(new_f, new_b)
+        evaluated += len(rows)
+        # an infeasible start (a user's) may move while infeasible; once feasible it stays so
+        accept = (new_q > quality[rows]) & (new_ok | ~feasible[rows])
+        acc = rows[accept]
+        faces[acc], bary[acc], points[acc], quality[acc] = new_f[accept], new_b[accept], new_p[accept], new_q[accept]
+        feasible[acc] |= new_ok[accept]
+        alpha[acc] = np.minimum(alpha[acc] * 1.5, step * 4.0)
+        fresh[acc], fcl_active[acc] = False, False
+        collided = ~accept & ~new_ok & np.isin(kinds, _COLLISION_KINDS)
+        refresh = rows[collided & ~fresh[rows] & feasible[rows]]
+        for r in refresh:
+            clear = constraints.clearances(part, grasps_of(faces[r], bary[r]))
+            fcl_normals[r] = clear.direction
+            fcl_active[r] = clear.minimum - constraints.min_clearance < 2.0 * alpha[r]
+            fresh[r] = True
+        shrink = rows[~accept & ~np.isin(rows, refresh)]
+        alpha[shrink] *= 0.5
+        live[rows[alpha[rows] < tol]] = False
+        history.append({"iteration": iteration, "quality": float(np.max(np.where(feasible, quality, -np.inf))),
+                        "qualities": quality.copy(), "step": alpha.copy(), "accepted": int(accept.sum())})
+
+    final = part.grasp(faces, bary, **kwargs)
+    order = np.lexsort((np.arange(s), -quality, ~feasible))  # feasible first, then by quality
+    result_faces, result_bary, result_quality = faces, bary, quality
+    chosen_ok, message = True, ""
+    if constraints is not None:
+        chosen_ok = False
+        for r in order[feasible[order]]:
+            if constraints.check(part, final[r]).ok:
+                best, chosen_ok = int(r), True
+                break
+        if not chosen_ok:
+            good = np.flatnonzero(start_feasible)
+            verified = [r for r in good[np.argsort(-start_quality[good], kind="stable")]
+                        if constraints.check(part, part.grasp(start_faces[r], start_bary[r], **kwargs)).ok]
+            if verified:
+                best = int(verified[0])
+                result_faces, result_bary, result_quality = start_faces, start_bary, start_quality
+                chosen_ok = True
+                notes.append("the optimised grasps failed Constraints.check; returning the best feasible start")
+            else:
+                best = int(order[0])
+                notes.append("no optimised grasp or start passes Constraints.check: the result is infeasible")
+    else:
+        best = int(order[0])
+    if start is None and len(faces) < starts:
+        notes.append(f"only {len(faces)} feasible starts")
+    message = "; ".join(notes)
+    grasps = part.grasp(result_faces, result_bary, **kwargs)
+    return SearchResult(grasps[best], float(result_quality[best]), result_quality.copy(), bool(chosen_ok), name,
+                        "optimize", grasps=grasps, drawn=drawn, evaluated=evaluated, message=message,
+                        history=history)
