@@ -27,7 +27,7 @@ SCENE_COLORS = {
     "part": (176, 186, 198, 255),
     "clamp": (46, 160, 67, 255),
     "clamp_violating": (214, 48, 49, 255),
-    "obstacle": (150, 111, 51, 120),
+    "obstacle": (150, 111, 51, 70),
     "keep_out": (230, 126, 34, 90),
 }
 
@@ -168,8 +168,14 @@ def plot_scene(part, grasp=None, constraints=None, ax=None, elev=35.0, azim=-60.
     if ax is None:
         ax = Figure(figsize=(7, 5)).add_subplot(projection="3d")
     # keep-out regions and obstacles can be large: draw them first, under the part and clamps
-    order = sorted(scene.geometry, key=lambda name: (not name.startswith(("obstacle", "keep_out")), name))
-    _draw_meshes(ax, [(scene.geometry[name], scene.geometry[name].metadata["rgba"]) for name in order])
+    # matplotlib depth-sorts whole triangles: split the big ones (a table) so they sort well
+    size = 0.05 * float(np.max(scene.extents))
+    meshes = []
+    for name in sorted(scene.geometry):
+        mesh = scene.geometry[name]
+        meshes.append((mesh.subdivide_to_size(size, max_iter=6) if mesh.edges_unique_length.max() > size else mesh,
+                       mesh.metadata["rgba"]))
+    _draw_meshes(ax, meshes)
     ax.view_init(elev=elev, azim=azim)
     return ax
 
