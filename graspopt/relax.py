@@ -38,7 +38,7 @@ from typing import Callable
 
 import numpy as np
 
-from .constraints import Constraints
+from .constraints import Constraints, approach_directions, box_pair_distance
 from .grasp import Grasp
 from .part import Part
 from .quality import MEASURES, evaluate
@@ -59,10 +59,6 @@ __all__ = [
 ZERO_DEVIATION = 1e-7
 #: Relative gap under which two principal deviations count as equal (their weights are averaged).
 TIED_DEVIATION = 1e-9
-
-#: Kinds of :meth:`Constraints.feasible` failures that the fcl clearances describe.
-_COLLISION_KINDS = ("collision_part", "collision_obstacle", "collision_clamp")
-
 
 # -- walking on the mesh ----------------------------------------------------------------------
 def _unit(vectors):
@@ -88,9 +84,9 @@ class SurfaceWalker:
     >>> import trimesh, graspopt as go
     >>> plate = trimesh.Trimesh([[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0]], [[0, 1, 2], [0, 2, 3]])
     >>> walker = go.SurfaceWalker(go.Part(plate))
-    >>> faces, bary, stopped, length = walker.walk([0], [[0.5, 0.25, 0.25]], [[-0.5, 0.5, 0.0]])
-    >>> faces, walker.part.point_at(faces, bary).round(3), stopped, length.round(3)
-    (array([1]), array([[0.   , 0.75 , 0.   ]]), array([ True]), array([0.354]))
+    >>> faces, bary, stopped, length = walker.walk([0], [[0.5, 0.25, 0.25]], [[-1.0, 1.0, 0.0]])
+    >>> faces, walker.part.point_at(faces, bary).round(3), stopped, length.round(3)   # stops on x = 0
+    (array([1]), array([[0.  , 0.75, 0.  ]]), array([ True]), array([0.707]))
     """
 
     def __init__(self, part, blocked_faces=()):
@@ -336,7 +332,7 @@ def sdqm_gradient(points, lengths):
     --------
     >>> q, g = sdqm_gradient([[0, 0], [1, 0], [0, 1], [1, 1]], [1, 1])
     >>> float(q), g.round(3).tolist()
-    (0.5, [[-0.25, -0.25], [0.25, -0.25], [-0.25, 0.25], [0.25, 0.25]])
+    (0.5, [[-0.125, -0.125], [0.125, -0.125], [-0.125, 0.125], [0.125, 0.125]])
     """
     p = np.asarray(points, dtype=float)
     if p.ndim < 2 or p.shape[-1] not in (2, 3) or p.shape[-2] < 2:
@@ -394,13 +390,14 @@ def register_gradient(name, function):
 
 
 # -- feasible starts --------------------------------------------------------------------------
-def contact_feasible(constraints, part, faces, barycentric=None, contact="clamp", mu=0.5, cone_edges=8):
-    """Which single clamps pass every per-clamp check (all but clamp-clamp collision).
+def contact_feasible(constraints, part, faces, barycentric=None):
+    """Which single clamps pass the per-clamp checks that need no collision query.
 
-    A grasp needs at least two contacts, so each contact is checked as a grasp of itself
-    twice: :meth:`Constraints.feasible` reports the first failed kind in the order of
-    :data:`graspopt.VIOLATION_KINDS`, where ``"collision_clamp"`` (the only check coupling
-    clamps) comes last. A face that fails here is in no feasible grasp.
+    Reach (edge distance <= ``throat_depth``), keep-out faces and regions, and a workspace
+    containing the mount, evaluated vectorised from the public pieces of
+    :mod:`graspopt.constraints`. These are necessary conditions: a contact that fails here is
+    in no feasible grasp, so random search can draw from the rest without changing which
+    grasps it accepts.
 
     Parameters
     ----------
@@ -419,17 +416,77 @@ def contact_feasible(constraints, part, faces, barycentric=None, contact="clamp"
     >>> import graspopt as go
     >>> part = go.load_problem("tube").part
     >>> ok = go.contact_feasible(go.Constraints(), part, range(len(part.mesh.faces)))
-    >>> 0 < ok.sum() < len(ok)      # only faces within the throat depth of the two ends
+    >>> bool(0 < ok.sum() < len(ok))      # only faces within the throat depth of the two ends
     True
     """
     if not isinstance(constraints, Constraints):
         raise ValueError(f"constraints: expected a graspopt.Constraints, got {type(constraints).__name__}")
     faces = np.asarray(faces, dtype=np.int64).reshape(-1)
-    twice = np.stack([faces, faces], axis=1)
-    bary = None if barycentric is None else np.repeat(np.asarray(barycentric, float).reshape(-1, 1, 3), 2, 1)
-    grasps = part.grasp(twice, bary, contact=contact, mu=mu, cone_edges=cone_edges)
-    _, kinds = constraints.feasible(part, grasps, return_kinds=True)
-    return np.isin(kinds, ("", "collision_clamp"))
+    if np.any((faces < 0) | (faces >= len(part.mesh.faces))):
+        raise ValueError(f"faces: indices must lie in [0, {len(part.mesh.faces)})")
+    if barycentric is None:
+        points = part.face_centroids[faces]
+    else:
+        points = part.point_at(faces, np.asarray(barycentric, dtype=float).reshape(-1, 3))
+    normals = part.face_normals[faces]
+    approach, distance = approach_directions(part, points, normals, faces)
+    ok = distance <= constraints.clamp.throat_depth
+    ok &= ~np.isin(faces, constraints.keep_out_faces)
+    for region in constraints.keep_out_regions:
+        ok &= region.signed_distance(points) > 0
+    if constraints.workspace is not None:
+        transforms = constraints.clamp.pose(points, normals, approach)
+        mounts = transforms[:, :3, :3] @ constraints.clamp.mount + points
+        ok &= constraints.workspace.signed_distance(mounts) <= 0
+    return ok
+
+
+def _clamp_pair_clearances(constraints, part, faces, bary):
+    """Each clamp's clearance to its nearest other clamp, and the direction it grows along.
+
+    Only pairs whose bounding spheres come within reach are measured (the boxes of
+    :meth:`ClampModel.boxes` with :func:`graspopt.box_pair_distance`), vectorised over grasps.
+
+    faces : (s, n); bary : (s, n, 3) -> minimum (s, n), direction (s, n, 3).
+    """
+    s, n = faces.shape
+    points = part.point_at(faces, bary).reshape(-1, 3)
+    normals = part.face_normals[faces].reshape(-1, 3)
+    approach, _ = approach_directions(part, points, normals, faces.reshape(-1))
+    transforms = constraints.clamp.pose(points, normals, approach).reshape(s, n, 4, 4)
+    centers, half = constraints.clamp.boxes(part.thickness)
+    sphere_center, sphere_radius = constraints.clamp.bounding_sphere(part.thickness)
+    rotation = transforms[..., :3, :3]
+    spheres = rotation @ sphere_center + transforms[..., :3, 3]
+    minimum = np.full((s, n), np.inf)
+    direction = np.zeros((s, n, 3))
+    i, j = np.triu_indices(n, k=1)
+    gap = np.linalg.norm(spheres[:, i] - spheres[:, j], axis=-1)
+    g, q = np.nonzero(gap < 2.0 * sphere_radius + constraints.min_clearance)
+    if len(g) == 0:
+        return minimum, direction
+    a, b = i[q], j[q]
+    world = np.einsum("snij,bj->snbi", rotation, centers) + transforms[..., None, :3, 3]  # (s, n, 5, 3)
+    boxes = len(centers)
+    ka, kb = np.repeat(np.arange(boxes), boxes), np.tile(np.arange(boxes), boxes)
+    rep = lambda x: np.repeat(x, boxes * boxes)  # noqa: E731
+    d, _, _, towards_a = box_pair_distance(
+        world[rep(g), rep(a), np.tile(ka, len(g))], rotation[rep(g), rep(a)], half[np.tile(ka, len(g))],
+        world[rep(g), rep(b), np.tile(kb, len(g))], rotation[rep(g), rep(b)], half[np.tile(kb, len(g))],
+    )
+    d, towards_a = d.reshape(len(g), -1), towards_a.reshape(len(g), -1, 3)
+    nearest = d.argmin(1)
+    d, towards_a = d[np.arange(len(g)), nearest], towards_a[np.arange(len(g)), nearest]
+    grasp_of = np.concatenate([g, g])
+    clamp_of = np.concatenate([a, b])
+    distance_of = np.concatenate([d, d])
+    direction_of = np.concatenate([towards_a, -towards_a])
+    key = grasp_of * n + clamp_of
+    order = np.lexsort((distance_of, key))
+    first = order[np.r_[True, key[order][1:] != key[order][:-1]]]
+    minimum[grasp_of[first], clamp_of[first]] = distance_of[first]
+    direction[grasp_of[first], clamp_of[first]] = direction_of[first]
+    return minimum, direction
 
 
 def sample_feasible(part, n_clamps, m=300, constraints=None, measure="sdqm", seed=None, max_draws=None,
@@ -478,7 +535,7 @@ def sample_feasible(part, n_clamps, m=300, constraints=None, measure="sdqm", see
     n = int(n_clamps)
     m = int(m)
     max_draws = 1000 * m if max_draws is None else int(max_draws)
-    allowed = np.flatnonzero(contact_feasible(constraints, part, np.arange(len(part.mesh.faces)), **kwargs))
+    allowed = np.flatnonzero(contact_feasible(constraints, part, np.arange(len(part.mesh.faces))))
     rng = np.random.default_rng(seed)
     empty = SearchResult(None, float("nan"), np.empty(0), False, measure, "sample")
     if len(allowed) < n:
@@ -693,8 +750,9 @@ def optimize(part, n_clamps, constraints=None, start=None, seed=None, measure="s
     alpha = np.full(s, step)
     live = np.ones(s, bool)
     fresh = np.zeros(s, bool)  # fcl directions computed at the current iterate
-    fcl_normals = np.zeros((s, n, 3))
-    fcl_active = np.zeros((s, n), bool)
+    # clearance constraints: slot 0 the nearest other clamp, slot 1 the part or an obstacle
+    fcl_normals = np.zeros((s, n, 2, 3))
+    fcl_active = np.zeros((s, n, 2), bool)
     evaluated = s
     history = []
     for iteration in range(int(max_iter)):
@@ -720,8 +778,8 @@ def optimize(part, n_clamps, constraints=None, start=None, seed=None, measure="s
                 margins, region_grad = _region_margins(constraints, flat_p, 1e-6 * scale)
                 extra_normals.append(-region_grad)
                 extra_mask.append(margins < reach_radius[:, None])
-            extra_normals.append(-fcl_normals[rows].reshape(-1, 1, 3))
-            extra_mask.append(fcl_active[rows].reshape(-1, 1))
+            extra_normals.append(-fcl_normals[rows].reshape(-1, 2, 3))
+            extra_mask.append(fcl_active[rows].reshape(-1, 2))
         normals = walker.tangent(flat_f[:, None], np.concatenate(extra_normals, axis=1))
         mask = np.concatenate(extra_mask, axis=1) & (np.linalg.norm(normals, axis=-1) > 1e-12)
         direction = _project_cone(direction, normals, mask).reshape(len(rows), n, 3)
@@ -746,13 +804,21 @@ def optimize(part, n_clamps, constraints=None, start=None, seed=None, measure="s
         feasible[acc] |= new_ok[accept]
         alpha[acc] = np.minimum(alpha[acc] * 1.5, step * 4.0)
         fresh[acc], fcl_active[acc] = False, False
-        collided = ~accept & ~new_ok & np.isin(kinds, _COLLISION_KINDS)
-        refresh = rows[collided & ~fresh[rows] & feasible[rows]]
-        for r in refresh:
+        # a step blocked by a collision: measure the clearances at the current grasp once, so
+        # that the next direction slides along them instead of into them
+        refresh = ~accept & ~new_ok & ~fresh[rows] & feasible[rows]
+        by_clamp = rows[refresh & (kinds == "collision_clamp")]
+        if len(by_clamp):
+            minimum, away = _clamp_pair_clearances(constraints, part, faces[by_clamp], bary[by_clamp])
+            fcl_normals[by_clamp, :, 0] = away
+            fcl_active[by_clamp, :, 0] = minimum - constraints.min_clearance < 2.0 * alpha[by_clamp, None]
+        by_body = rows[refresh & np.isin(kinds, ("collision_part", "collision_obstacle"))]
+        for r in by_body:  # fcl distance queries, one grasp at a time
             clear = constraints.clearances(part, grasps_of(faces[r], bary[r]))
-            fcl_normals[r] = clear.direction
-            fcl_active[r] = clear.minimum - constraints.min_clearance < 2.0 * alpha[r]
-            fresh[r] = True
+            fcl_normals[r, :, 1] = clear.direction
+            fcl_active[r, :, 1] = clear.minimum - constraints.min_clearance < 2.0 * alpha[r]
+        refresh = np.concatenate([by_clamp, by_body])
+        fresh[refresh] = True
         shrink = rows[~accept & ~np.isin(rows, refresh)]
         alpha[shrink] *= 0.5
         live[rows[alpha[rows] < tol]] = False
