@@ -90,20 +90,12 @@ def _cmd_plan(args):
         constraints=None if args.no_constraints else "default", max_force=args.max_force,
         stress=False if args.no_stress else None,
     )
-    outputs = []
     if args.out:
-        outputs.append((args.out, result.to_json()))
+        write_atomic(args.out, result.to_json())
     if args.figure:
-        import io
-
-        buffer = io.BytesIO()
-        figure = result.figure(part)
-        figure.savefig(buffer, format="png", dpi=120)
-        outputs.append((args.figure, buffer.getvalue()))
+        result.figure(part, path=args.figure)
     if args.scene:
-        outputs.append((args.scene, result.scene(part).export(file_type="glb")))
-    for path, data in outputs:
-        write_atomic(path, data)
+        result.scene(part, path=args.scene)
     if not args.quiet:
         print(result.summary())
     return EXIT_OK if result.feasible else EXIT_INFEASIBLE

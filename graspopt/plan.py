@@ -47,6 +47,9 @@ def write_atomic(path, data):
     try:
         with os.fdopen(handle, mode) as out:
             out.write(data)
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(temporary, 0o666 & ~umask)  # mkstemp makes the file private
         os.replace(temporary, path)
     except BaseException:
         Path(temporary).unlink(missing_ok=True)
@@ -144,6 +147,8 @@ class Plan:
         Seconds spent in each stage.
     part_summary : dict
         Lengths, mass, thickness, faces of the part.
+    constraints : Constraints or None
+        The constraints planned with (not serialised; pictures pose their clamp model).
     """
 
     name: str
@@ -160,6 +165,7 @@ class Plan:
     search: dict = field(default_factory=dict)
     timings: dict = field(default_factory=dict)
     part_summary: dict = field(default_factory=dict)
+    constraints: Constraints | None = field(default=None, repr=False)
 
     @property
     def feasible(self) -> bool:
@@ -262,34 +268,44 @@ class Plan:
             raise ValueError(f"plan JSON: missing or malformed field {error}") from None
 
     def figure(self, part, path=None):
-        """A PNG picture of the part with the clamps (matplotlib; extra ``viz``).
+        """A picture of the part with the posed clamps (matplotlib; extra ``viz``).
 
         Parameters
         ----------
         part : Part
             The planned part (a plan stores no mesh).
         path : str or os.PathLike, optional
-            Write the PNG there (atomically).
+            Also write it as PNG (atomically).
 
         Returns
         -------
         figure : matplotlib.figure.Figure
         """
-        from .scene import scene_png
+        import io
 
-        title = f"{self.name}: {self.grasp.n_contacts} clamps, SDQM {self.qualities.get('sdqm', float('nan')):.3f}"
-        return scene_png(part, self.grasp, path=path, title=title)
+        from .scene import plot_scene
 
-    def scene(self, part, clamp=None, path=None):
-        """A trimesh.Scene of the part and the posed clamps; with ``path`` written as GLB.
+        ax = plot_scene(part, self.grasp, self.constraints)
+        ax.set_title(f"{self.name}: {self.grasp.n_contacts} clamps, SDQM {self.qualities.get('sdqm', float('nan')):.3f}")
+        if path is not None:
+            buffer = io.BytesIO()
+            ax.figure.savefig(buffer, format="png", dpi=150, bbox_inches="tight")
+            write_atomic(path, buffer.getvalue())
+        return ax.figure
+
+    def scene(self, part, path=None):
+        """The part and the posed clamps as a :class:`trimesh.Scene`; with ``path`` also GLB.
 
         Returns
         -------
         scene : trimesh.Scene
         """
-        from .scene import scene_glb
+        from .scene import clamp_scene
 
-        return scene_glb(part, self.grasp, clamp=clamp, path=path)
+        scene = clamp_scene(part, self.grasp, self.constraints)
+        if path is not None:
+            write_atomic(path, scene.export(file_type="glb"))
+        return scene
 
     def summary(self) -> str:
         """A human-readable report."""
@@ -460,4 +476,5 @@ def plan(problem_or_part, n_clamps=None, method="optimize", measure="sdqm", cons
         timings=timings,
         part_summary={"name": part.name, "faces": int(len(part.mesh.faces)), "lengths": part.lengths,
                       "thickness": part.thickness, "mass": part.mass, "material": part.material.name},
+        constraints=constraints,
     )
