@@ -601,6 +601,25 @@ def _region_margins(constraints, points, h):
     return margins, gradient
 
 
+def _cheap_margins(constraints, part, points, h):
+    """Reach and keep-out region margins of contacts (k, 3), with their gradients.
+
+    Returns the reach margin ``throat_depth - edge distance`` (k,), the direction along which
+    it shrinks (k, 3), and the keep-out margins (k, r) with their gradients (k, r, 3).
+    """
+    distance, away = part.edge_distance(points, return_direction=True)
+    if constraints.keep_out_regions:
+        regions, region_grad = _region_margins(constraints, points, h)
+    else:
+        regions, region_grad = np.zeros((len(points), 0)), np.zeros((len(points), 0, 3))
+    return constraints.clamp.throat_depth - distance, away, regions, region_grad
+
+
+def _violation(reach, regions):
+    """Total violation of reach and keep-out regions per contact, m."""
+    return np.maximum(-reach, 0.0) + np.maximum(-regions, 0.0).sum(-1)
+
+
 def _as_starts(part, start, n):
     if not isinstance(start, Grasp):
         raise ValueError(f"start: expected a graspopt.Grasp from part.grasp(faces, barycentric), got {type(start).__name__}")
@@ -762,29 +781,31 @@ def optimize(part, n_clamps, constraints=None, start=None, seed=None, measure="s
         f, b = faces[rows], bary[rows]
         p = points[rows]
         _, grad = gradient_of(p, lengths)
-        k = len(rows) * n
         flat_f, flat_b = f.reshape(-1), b.reshape(-1, 3)
-        direction = walker.tangent(flat_f, grad.reshape(-1, 3))
+        direction = grad.reshape(-1, 3)
         cone_normals, cone_mask = walker.barrier_cones(flat_f, flat_b, inset)
         extra_normals, extra_mask = [cone_normals], [cone_mask]
         reach_radius = np.repeat(alpha[rows], n)
         if constraints is not None:
-            flat_p = p.reshape(-1, 3)
-            distance, away = part.edge_distance(flat_p, return_direction=True)
-            margin = constraints.clamp.throat_depth - distance
+            margin, away, regions, region_grad = _cheap_margins(constraints, part, p.reshape(-1, 3), 1e-6 * scale)
             extra_normals.append(away[:, None, :])  # moving along `away` shrinks the margin
             extra_mask.append((margin < reach_radius)[:, None])
-            if constraints.keep_out_regions:
-                margins, region_grad = _region_margins(constraints, flat_p, 1e-6 * scale)
-                extra_normals.append(-region_grad)
-                extra_mask.append(margins < reach_radius[:, None])
+            extra_normals.append(-region_grad)
+            extra_mask.append(regions < reach_radius[:, None])
+            # restoration: in an infeasible grasp, a clamp out of reach or inside a keep-out
+            # region heads for the edge or out of the region first
+            restoring = (~feasible[rows]).repeat(n) & (_violation(margin, regions) > 0)
+            repair = -away * (margin < 0)[:, None] + (region_grad * (regions <= 0)[..., None]).sum(1)
+            direction = np.where(restoring[:, None], repair, direction)
             extra_normals.append(-fcl_normals[rows].reshape(-1, 2, 3))
             extra_mask.append(fcl_active[rows].reshape(-1, 2))
         normals = walker.tangent(flat_f[:, None], np.concatenate(extra_normals, axis=1))
         mask = np.concatenate(extra_mask, axis=1) & (np.linalg.norm(normals, axis=-1) > 1e-12)
+        direction = walker.tangent(flat_f, direction)
+        size = np.linalg.norm(direction, axis=-1).reshape(len(rows), n).max(-1)
         direction = _project_cone(direction, normals, mask).reshape(len(rows), n, 3)
         largest = np.linalg.norm(direction, axis=-1).max(-1)
-        stuck = largest <= 1e-12 * np.abs(grad).max(axis=(-1, -2)).clip(1e-300)
+        stuck = largest <= 1e-12 * size
         moving = np.flatnonzero(~stuck)
         live[rows[stuck]] = False
         rows, direction, largest = rows[moving], direction[moving], largest[moving]
@@ -797,8 +818,17 @@ def optimize(part, n_clamps, constraints=None, start=None, seed=None, measure="s
         new_q = np.asarray(evaluate(name, new_p, lengths), dtype=float)
         new_ok, kinds = feasibility(new_f, new_b)
         evaluated += len(rows)
-        # an infeasible start (a user's) may move while infeasible; once feasible it stays so
-        accept = (new_q > quality[rows]) & (new_ok | ~feasible[rows])
+        # a feasible grasp must stay feasible and improve; an infeasible one (a user's start)
+        # takes a step that makes it feasible, reduces its violation, or improves it without
+        # increasing the violation
+        improves = new_q > quality[rows]
+        accept = improves & new_ok
+        if constraints is not None and not feasible[rows].all():
+            before = _violation(*_cheap_margins(constraints, part, points[rows].reshape(-1, 3), 1e-6 * scale)[::2])
+            after = _violation(*_cheap_margins(constraints, part, new_p.reshape(-1, 3), 1e-6 * scale)[::2])
+            before, after = before.reshape(-1, n).sum(1), after.reshape(-1, n).sum(1)
+            repaired = new_ok | (after < before) | (improves & (after <= before))
+            accept = np.where(feasible[rows], accept, repaired)
         acc = rows[accept]
         faces[acc], bary[acc], points[acc], quality[acc] = new_f[accept], new_b[accept], new_p[accept], new_q[accept]
         feasible[acc] |= new_ok[accept]

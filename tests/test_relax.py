@@ -316,3 +316,27 @@ def test_optimize_validates_its_arguments():
         go.optimize(part, 3, constraints="default")
     with pytest.raises(ValueError, match="step"):
         go.optimize(part, 3, step=-1.0)
+
+
+def test_an_infeasible_user_start_that_sdqm_pushes_outward_becomes_feasible():
+    part = grid_sheet(cells=8)
+    constraints = go.Constraints()  # 0.1 m throat: the centre of the square is out of reach
+    centre = int(np.argmin(np.linalg.norm(part.face_centroids - [0.5, 0.5, 0.0], axis=1)))
+    corners = [int(np.argmin(np.linalg.norm(part.face_centroids - c, axis=1))) for c in ([0, 0, 0], [1, 0, 0], [0, 1, 0])]
+    start = part.grasp(corners + [centre], np.full((4, 3), 1 / 3))
+    assert not constraints.check(part, start).ok
+    result = go.optimize(part, 4, constraints=constraints, start=start)
+    assert result.feasible and constraints.check(part, result.grasp).ok
+
+
+def test_a_start_far_out_of_reach_is_repaired():
+    """On the 3 m tube only faces within 0.1 m of the open ends can hold a clamp: a start in
+    the middle is 1.5 m out of reach and must walk to the ends first."""
+    part = go.load_problem("tube").part
+    constraints = go.Constraints()
+    middle = np.argsort(np.abs(part.face_centroids[:, 0] - part.center_mass[0]))[[0, 7, 15, 22]]
+    start = part.grasp(middle, np.full((4, 3), 1 / 3))
+    assert part.edge_distance(start.points).min() > 1.0
+    result = go.optimize(part, 4, constraints=constraints, start=start, max_iter=200)
+    assert result.feasible and constraints.check(part, result.grasp).ok
+    assert np.all(part.edge_distance(result.grasp.points) <= constraints.clamp.throat_depth)
