@@ -266,7 +266,8 @@ def main(argv=None):
     state = load_json(json_path, args.fresh)
     for name in args.problems:
         run_problem(name, count, args, args.cache, state)
-        save_json(json_path, state)
+        # merge into the file as it is now: another run may have added other problems meanwhile
+        save_json(json_path, {**load_json(json_path, False), name: state[name]})
     print(f"wrote {args.out}/compare_*.md, *.png and {json_path.name}")
 
 
