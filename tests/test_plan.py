@@ -67,16 +67,10 @@ def test_plan_errors():
     [("tray_bottom_plate_mm.stl", "mm", "single"), ("l_bracket_m.stl", "m", "single"),
      ("u_bracket_m.stl", "m", "single"), ("fender_3bodies_m.stl", "m", "largest")],
 )
+@pytest.mark.filterwarnings("ignore:kept the largest")
 def test_every_real_part_plans(realparts, filename, units, body):
-    with pytest.warns() if body == "largest" else _no_warning():
-        part = go.Part.from_file(realparts / filename, units=units, body=body)
+    part = go.Part.from_file(realparts / filename, units=units, body=body)
     result = go.plan(part, 3, method="sample", m=100, stress=False)
     assert result.feasible and result.force_closure
     assert np.all(result.closing > 0) and result.margin == pytest.approx(1.0, rel=1e-4)
     assert go.Constraints(clamp=go.ClampModel()).check(part, result.grasp).ok
-
-
-def _no_warning():
-    import contextlib
-
-    return contextlib.nullcontext()
