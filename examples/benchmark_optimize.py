@@ -17,7 +17,7 @@ opt / best-of-10,000 and opt / exhaustive, and the times, all measured in this r
 Targets: feasible, ratios >= 1, optimiser time <= 2 s.
 
 Run: ``python examples/benchmark_optimize.py [--quick]`` (``--quick``: sheet and tube, 3 and 4
-clamps, best of 1,000, no exhaustive search: for CI).
+clamps, best of 1,000, exhaustive search only where it is small (the tube): for CI).
 """
 
 import argparse
@@ -63,8 +63,8 @@ def main():
             few = go.sample_feasible(part, n, m=300, constraints=constraints, seed=1)
             best, t_best = timed(lambda: go.sample_feasible(part, n, m=many, constraints=constraints, seed=1))
             q_exh, t_exh = float("nan"), float("nan")
-            if exhaustive and n == 3:
-                allowed = np.flatnonzero(go.contact_feasible(constraints, part, np.arange(len(part.mesh.faces))))
+            allowed = np.flatnonzero(go.contact_feasible(constraints, part, np.arange(len(part.mesh.faces))))
+            if n == 3 and (exhaustive or go.count_combinations(len(allowed), 3) <= 200_000):
                 full, t_exh = timed(lambda: go.exhaustive(part, 3, candidates=allowed, constraints=constraints))
                 q_exh = full.quality
             ratio_best = result.quality / best.quality

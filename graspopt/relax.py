@@ -29,6 +29,10 @@ Constraints: a feasible-direction (gradient projection) method
     penalty tuning and cannot end in a slightly infeasible grasp; compared with SLSQP in local
     charts it needs no smooth constraint functions, which the clamp model (approach direction
     switching with the nearest edge, swept boxes) does not have.
+
+    An infeasible start (a user's) is repaired first: its clamps out of reach head for their
+    nearest free edge, those in a keep-out region out of it, and a step is taken when it reduces
+    that violation or makes the grasp feasible.
 """
 
 from __future__ import annotations
@@ -532,8 +536,15 @@ def sample_feasible(part, n_clamps, m=300, constraints=None, measure="sdqm", see
     kwargs = {"contact": contact, "mu": mu, "cone_edges": cone_edges}
     if constraints is None:
         return sample(part, n_clamps, m=m, measure=measure, seed=seed, max_draws=max_draws, **kwargs)
-    n = int(n_clamps)
-    m = int(m)
+    if not isinstance(part, Part):
+        raise ValueError(f"part: expected a graspopt.Part, got {type(part).__name__}")
+    for label, value, minimum in (("n_clamps", n_clamps, 2), ("m", m, 1), ("max_draws", max_draws or 1, 1)):
+        if isinstance(value, bool) or int(value) != value or value < minimum:
+            raise ValueError(f"{label}: expected an integer >= {minimum}, got {value!r}")
+    measure = str(measure).lower()
+    if measure not in MEASURES:
+        raise ValueError(f"measure: unknown measure {measure!r}; expected one of {sorted(MEASURES)}")
+    n, m = int(n_clamps), int(m)
     max_draws = 1000 * m if max_draws is None else int(max_draws)
     allowed = np.flatnonzero(contact_feasible(constraints, part, np.arange(len(part.mesh.faces))))
     rng = np.random.default_rng(seed)
@@ -650,7 +661,8 @@ def optimize(part, n_clamps, constraints=None, start=None, seed=None, measure="s
     nearly active constraint margin from decreasing (gradient projection, see the module
     docstring), normalises it so that the clamp moving most moves by the start's step length,
     walks the clamps over the mesh (:class:`SurfaceWalker`) and accepts the new grasp only if
-    it improves the measure and passes :meth:`Constraints.feasible`. An accepted step grows the
+    it improves the measure and passes :meth:`Constraints.feasible` (an infeasible start is
+    repaired first, see the module docstring). An accepted step grows the
     step length by 1.5, a rejected one halves it; a start stops when its step length falls
     under ``tol``. The best final grasp is re-checked with :meth:`Constraints.check`.
 

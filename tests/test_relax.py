@@ -340,3 +340,33 @@ def test_a_start_far_out_of_reach_is_repaired():
     result = go.optimize(part, 4, constraints=constraints, start=start, max_iter=200)
     assert result.feasible and constraints.check(part, result.grasp).ok
     assert np.all(part.edge_distance(result.grasp.points) <= constraints.clamp.throat_depth)
+
+
+def test_sample_feasible_accepts_only_feasible_grasps_and_validates():
+    part = go.load_problem("tube").part
+    constraints = go.Constraints()
+    result = go.sample_feasible(part, 3, m=40, constraints=constraints, seed=2)
+    assert result.evaluated == 40 and np.all(constraints.feasible(part, result.grasps))
+    np.testing.assert_allclose(result.qualities, go.sdqm(result.grasps.points, part.lengths))
+    allowed = go.contact_feasible(constraints, part, np.arange(len(part.mesh.faces)))
+    assert np.all(allowed[result.grasps.faces])
+    # a face failing contact_feasible fails the exact check in any grasp
+    good = int(np.flatnonzero(allowed)[0])
+    for bad in np.flatnonzero(~allowed)[::60]:
+        report = constraints.check(part, part.grasp([int(bad), good]))
+        assert not report.ok and 0 in {v.clamp for v in report.violations}
+    with pytest.raises(ValueError, match="n_clamps"):
+        go.sample_feasible(part, 1, constraints=constraints)
+    with pytest.raises(ValueError, match="measure"):
+        go.sample_feasible(part, 3, constraints=constraints, measure="nope")
+
+
+def test_benchmark_script_runs_quick():
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    script = Path(__file__).parents[1] / "examples" / "benchmark_optimize.py"
+    out = subprocess.run([sys.executable, str(script), "--quick"], capture_output=True, text=True, check=True).stdout
+    assert "all feasible: True" in out
+    assert len([line for line in out.splitlines() if line.strip().startswith(("sheet", "tube"))]) == 4
