@@ -633,7 +633,9 @@ def _violation(reach, regions):
 
 def _as_starts(part, start, n):
     if not isinstance(start, Grasp):
-        raise ValueError(f"start: expected a graspopt.Grasp from part.grasp(faces, barycentric), got {type(start).__name__}")
+        raise ValueError(
+            f"start: expected a graspopt.Grasp from part.grasp(faces, barycentric), got {type(start).__name__}"
+        )
     if start.faces is None:
         raise ValueError("start: the grasp has no faces; build it with part.grasp(faces, barycentric)")
     if start.n_contacts != n:
@@ -824,7 +826,8 @@ def optimize(part, n_clamps, constraints=None, start=None, seed=None, measure="s
         if len(rows) == 0:
             break
         steps = direction * (alpha[rows] / largest)[:, None, None]
-        new_f, new_b, _, _ = walker.walk(faces[rows].reshape(-1), bary[rows].reshape(-1, 3), steps.reshape(-1, 3), inset)
+        new_f, new_b, _, _ = walker.walk(faces[rows].reshape(-1), bary[rows].reshape(-1, 3),
+                                         steps.reshape(-1, 3), inset)
         new_f, new_b = new_f.reshape(-1, n), new_b.reshape(-1, n, 3)
         new_p = part.point_at(new_f, new_b)
         new_q = np.asarray(evaluate(name, new_p, lengths), dtype=float)
@@ -870,27 +873,22 @@ def optimize(part, n_clamps, constraints=None, start=None, seed=None, measure="s
     final = part.grasp(faces, bary, **kwargs)
     order = np.lexsort((np.arange(s), -quality, ~feasible))  # feasible first, then by quality
     result_faces, result_bary, result_quality = faces, bary, quality
-    chosen_ok, message = True, ""
+    best, chosen_ok = int(order[0]), True
     if constraints is not None:
-        chosen_ok = False
-        for r in order[feasible[order]]:
-            if constraints.check(part, final[r]).ok:
-                best, chosen_ok = int(r), True
-                break
-        if not chosen_ok:
+        passing = (int(r) for r in order[feasible[order]] if constraints.check(part, final[r]).ok)
+        chosen = next(passing, None)
+        if chosen is None:
             good = np.flatnonzero(start_feasible)
-            verified = [r for r in good[np.argsort(-start_quality[good], kind="stable")]
-                        if constraints.check(part, part.grasp(start_faces[r], start_bary[r], **kwargs)).ok]
-            if verified:
-                best = int(verified[0])
+            good = good[np.argsort(-start_quality[good], kind="stable")]
+            chosen = next((int(r) for r in good
+                           if constraints.check(part, part.grasp(start_faces[r], start_bary[r], **kwargs)).ok), None)
+            if chosen is not None:
                 result_faces, result_bary, result_quality = start_faces, start_bary, start_quality
-                chosen_ok = True
                 notes.append("the optimised grasps failed Constraints.check; returning the best feasible start")
             else:
-                best = int(order[0])
+                chosen_ok = False
                 notes.append("no optimised grasp or start passes Constraints.check: the result is infeasible")
-    else:
-        best = int(order[0])
+        best = best if chosen is None else chosen
     if start is None and len(faces) < starts:
         notes.append(f"only {len(faces)} feasible starts")
     message = "; ".join(notes)

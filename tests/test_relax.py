@@ -322,7 +322,8 @@ def test_an_infeasible_user_start_that_sdqm_pushes_outward_becomes_feasible():
     part = grid_sheet(cells=8)
     constraints = go.Constraints()  # 0.1 m throat: the centre of the square is out of reach
     centre = int(np.argmin(np.linalg.norm(part.face_centroids - [0.5, 0.5, 0.0], axis=1)))
-    corners = [int(np.argmin(np.linalg.norm(part.face_centroids - c, axis=1))) for c in ([0, 0, 0], [1, 0, 0], [0, 1, 0])]
+    corners = [int(np.argmin(np.linalg.norm(part.face_centroids - c, axis=1)))
+               for c in ([0, 0, 0], [1, 0, 0], [0, 1, 0])]
     start = part.grasp(corners + [centre], np.full((4, 3), 1 / 3))
     assert not constraints.check(part, start).ok
     result = go.optimize(part, 4, constraints=constraints, start=start)
