@@ -5,11 +5,11 @@ For the sheet, ellipse, bowl and tube problems and 3, 4, 5 and 7 clamps, with
 
 - ``go.optimize(part, n, constraints, seed=0)``: the continuous relaxation (timed, with a fresh
   ``Constraints`` so that no fcl verdict is cached from an earlier run);
-- the best of 300 and of 10,000 feasible random face-centroid grasps (``go.sample_feasible``,
-  seed 1: rejection sampling under the same constraints, drawing only faces that pass the
-  per-clamp checks, which accepts the same grasps as ``go.sample`` with far fewer draws);
+- the best of 300 and of 10,000 feasible random face-centroid grasps (``go.sample``, seed 1:
+  rejection sampling under the same constraints, drawing only faces that pass the per-clamp
+  checks of ``Constraints.contact_feasible``);
 - for 3 clamps, the exhaustive optimum over the face centroids under the same constraints
-  (``go.exhaustive`` over the faces that pass ``go.contact_feasible``: a face failing it is in
+  (``go.exhaustive`` over the faces that pass ``contact_feasible``: a face failing it is in
   no feasible grasp, so this is the constrained optimum over all centroids);
 
 re-checks the optimiser's grasp with ``Constraints.check`` and prints the qualities, the ratios
@@ -60,10 +60,10 @@ def main():
             result, t_opt = timed(lambda: go.optimize(part, n, constraints=go.Constraints(), seed=0))
             constraints = go.Constraints()
             feasible = result.grasp is not None and constraints.check(part, result.grasp).ok and result.feasible
-            few = go.sample_feasible(part, n, m=300, constraints=constraints, seed=1)
-            best, t_best = timed(lambda: go.sample_feasible(part, n, m=many, constraints=constraints, seed=1))
+            few = go.sample(part, n, m=300, constraints=constraints, seed=1)
+            best, t_best = timed(lambda: go.sample(part, n, m=many, constraints=constraints, seed=1))
             q_exh, t_exh = float("nan"), float("nan")
-            allowed = np.flatnonzero(go.contact_feasible(constraints, part, np.arange(len(part.mesh.faces))))
+            allowed = np.flatnonzero(constraints.contact_feasible(part, np.arange(len(part.mesh.faces))))
             if n == 3 and (exhaustive or go.count_combinations(len(allowed), 3) <= 200_000):
                 full, t_exh = timed(lambda: go.exhaustive(part, 3, candidates=allowed, constraints=constraints))
                 q_exh = full.quality

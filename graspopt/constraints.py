@@ -52,7 +52,7 @@ bounding spheres overlap, each pair once.
 from __future__ import annotations
 
 import weakref
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from itertools import combinations
 
 import fcl
@@ -944,6 +944,46 @@ class Constraints:
         return clear
 
     # -- public -----------------------------------------------------------------------------
+    def contact_feasible(self, part, faces, barycentric=None) -> np.ndarray:
+        """Which single contacts pass the checks that need no collision query.
+
+        Reach, keep-out (faces and regions) and workspace, vectorised over contacts. These
+        are necessary conditions: a contact failing them is in no feasible grasp, so a search
+        may draw from the others without changing which grasps it accepts.
+
+        Parameters
+        ----------
+        part : Part
+        faces : (k,) int
+            Faces of the contacts.
+        barycentric : (k, 3) float, optional
+            Default: the face centroids.
+
+        Returns
+        -------
+        ok : (k,) bool
+
+        Examples
+        --------
+        >>> import graspopt as go
+        >>> part = go.load_problem("tube").part
+        >>> ok = go.Constraints().contact_feasible(part, range(len(part.mesh.faces)))
+        >>> bool(0 < ok.sum() < len(ok))      # only faces within the throat depth of the two ends
+        True
+        """
+        if not isinstance(part, Part):
+            raise ValueError(f"part: expected a graspopt.Part, got {type(part).__name__}")
+        faces = np.asarray(faces, dtype=np.int64).reshape(-1)
+        if np.any((faces < 0) | (faces >= len(part.mesh.faces))):
+            raise ValueError(f"faces: indices must lie in [0, {len(part.mesh.faces)})")
+        if barycentric is None:
+            points = part.face_centroids[faces]
+        else:
+            points = part.point_at(faces, np.asarray(barycentric, dtype=float).reshape(-1, 3))
+        normals = part.face_normals[faces]
+        _, _, reach, keep_out, on_face, workspace, _ = self._contact_frames(part, points, normals, faces)
+        return (reach >= 0) & (keep_out > 0) & ~on_face & (workspace >= 0)
+
     def feasible(self, part, grasps, return_kinds=False):
         """Which grasps of a batch satisfy every constraint.
 

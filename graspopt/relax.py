@@ -46,7 +46,7 @@ from .constraints import Constraints, approach_directions, box_pair_distance
 from .grasp import Grasp
 from .part import Part
 from .quality import MEASURES, evaluate
-from .search import SearchResult
+from .search import SearchResult, sample
 
 __all__ = [
     "SurfaceWalker",
@@ -54,8 +54,6 @@ __all__ = [
     "sdqm_gradient",
     "GRADIENTS",
     "register_gradient",
-    "contact_feasible",
-    "sample_feasible",
     "optimize",
 ]
 
@@ -394,57 +392,6 @@ def register_gradient(name, function):
 
 
 # -- feasible starts --------------------------------------------------------------------------
-def contact_feasible(constraints, part, faces, barycentric=None):
-    """Which single clamps pass the per-clamp checks that need no collision query.
-
-    Reach (edge distance <= ``throat_depth``), keep-out faces and regions, and a workspace
-    containing the mount, evaluated vectorised from the public pieces of
-    :mod:`graspopt.constraints`. These are necessary conditions: a contact that fails here is
-    in no feasible grasp, so random search can draw from the rest without changing which
-    grasps it accepts.
-
-    Parameters
-    ----------
-    constraints : Constraints
-    part : Part
-    faces : (k,) int
-    barycentric : (k, 3) float, optional
-        Default: the face centroids.
-
-    Returns
-    -------
-    ok : (k,) bool
-
-    Examples
-    --------
-    >>> import graspopt as go
-    >>> part = go.load_problem("tube").part
-    >>> ok = go.contact_feasible(go.Constraints(), part, range(len(part.mesh.faces)))
-    >>> bool(0 < ok.sum() < len(ok))      # only faces within the throat depth of the two ends
-    True
-    """
-    if not isinstance(constraints, Constraints):
-        raise ValueError(f"constraints: expected a graspopt.Constraints, got {type(constraints).__name__}")
-    faces = np.asarray(faces, dtype=np.int64).reshape(-1)
-    if np.any((faces < 0) | (faces >= len(part.mesh.faces))):
-        raise ValueError(f"faces: indices must lie in [0, {len(part.mesh.faces)})")
-    if barycentric is None:
-        points = part.face_centroids[faces]
-    else:
-        points = part.point_at(faces, np.asarray(barycentric, dtype=float).reshape(-1, 3))
-    normals = part.face_normals[faces]
-    approach, distance = approach_directions(part, points, normals, faces)
-    ok = distance <= constraints.clamp.throat_depth
-    ok &= ~np.isin(faces, constraints.keep_out_faces)
-    for region in constraints.keep_out_regions:
-        ok &= region.signed_distance(points) > 0
-    if constraints.workspace is not None:
-        transforms = constraints.clamp.pose(points, normals, approach)
-        mounts = transforms[:, :3, :3] @ constraints.clamp.mount + points
-        ok &= constraints.workspace.signed_distance(mounts) <= 0
-    return ok
-
-
 def _clamp_pair_clearances(constraints, part, faces, bary):
     """Each clamp's clearance to its nearest other clamp, and the direction it grows along.
 
@@ -491,89 +438,6 @@ def _clamp_pair_clearances(constraints, part, faces, bary):
     minimum[grasp_of[first], clamp_of[first]] = distance_of[first]
     direction[grasp_of[first], clamp_of[first]] = direction_of[first]
     return minimum, direction
-
-
-def sample_feasible(part, n_clamps, m=300, constraints=None, measure="sdqm", seed=None, max_draws=None,
-                    contact="clamp", mu=0.5, cone_edges=8) -> SearchResult:
-    """Best of m random feasible grasps, drawing only faces that can hold a clamp at all.
-
-    Rejection sampling of distinct face centroids as :func:`graspopt.sample` does, but over the
-    faces that pass :func:`contact_feasible`: every feasible grasp uses only such faces, so
-    the accepted grasps have the same distribution (uniform over the feasible combinations)
-    while far fewer draws are wasted on unreachable faces (on the tube only 40 of 740 faces
-    are within a 0.1 m throat of a free edge).
-
-    Parameters
-    ----------
-    part : Part
-    n_clamps : int
-    m : int
-        Feasible grasps to evaluate.
-    constraints : Constraints, optional
-        Without constraints this is :func:`graspopt.sample` on face centroids.
-    measure : str
-    seed : int or numpy.random.Generator, optional
-    max_draws : int, optional
-        Default ``1000 * m``.
-    contact, mu, cone_edges
-        Contact model of the grasps.
-
-    Returns
-    -------
-    result : SearchResult
-        ``method="sample"``; ``drawn`` counts draws among the allowed faces.
-
-    Examples
-    --------
-    >>> import graspopt as go
-    >>> part = go.load_problem("tube").part
-    >>> result = go.sample_feasible(part, 3, m=50, constraints=go.Constraints(), seed=0)
-    >>> result.evaluated, bool(go.Constraints().check(part, result.grasp).ok)
-    (50, True)
-    """
-    from .search import sample
-
-    kwargs = {"contact": contact, "mu": mu, "cone_edges": cone_edges}
-    if constraints is None:
-        return sample(part, n_clamps, m=m, measure=measure, seed=seed, max_draws=max_draws, **kwargs)
-    if not isinstance(part, Part):
-        raise ValueError(f"part: expected a graspopt.Part, got {type(part).__name__}")
-    for label, value, minimum in (("n_clamps", n_clamps, 2), ("m", m, 1), ("max_draws", max_draws or 1, 1)):
-        if isinstance(value, bool) or int(value) != value or value < minimum:
-            raise ValueError(f"{label}: expected an integer >= {minimum}, got {value!r}")
-    measure = str(measure).lower()
-    if measure not in MEASURES:
-        raise ValueError(f"measure: unknown measure {measure!r}; expected one of {sorted(MEASURES)}")
-    n, m = int(n_clamps), int(m)
-    max_draws = 1000 * m if max_draws is None else int(max_draws)
-    allowed = np.flatnonzero(contact_feasible(constraints, part, np.arange(len(part.mesh.faces))))
-    rng = np.random.default_rng(seed)
-    empty = SearchResult(None, float("nan"), np.empty(0), False, measure, "sample")
-    if len(allowed) < n:
-        empty.message = f"only {len(allowed)} faces can hold a clamp; {n} are needed"
-        return empty
-    kept, count, drawn = [], 0, 0
-    while count < m and drawn < max_draws:
-        combos = rng.integers(0, len(allowed), size=(1024, n))
-        ordered = np.sort(combos, axis=1)
-        combos = allowed[combos[np.all(ordered[:, 1:] != ordered[:, :-1], axis=1)]]
-        combos = combos[: max_draws - drawn]
-        drawn += len(combos)
-        ok = np.asarray(constraints.feasible(part, part.grasp(combos, **kwargs)), dtype=bool)
-        kept.append(combos[ok])
-        count += int(ok.sum())
-    combos = np.concatenate(kept)[:m]
-    if len(combos) == 0:
-        empty.drawn = drawn
-        empty.message = f"no feasible grasp among {drawn} drawn"
-        return empty
-    grasps = part.grasp(combos, **kwargs)
-    qualities = evaluate(measure, part.face_centroids[combos] if MEASURES[measure].points_only else grasps,
-                         part.lengths)
-    best = int(np.argmax(qualities))
-    message = "" if len(combos) == m else f"only {len(combos)} feasible grasps among {drawn} drawn"
-    return SearchResult(grasps[best], float(qualities[best]), qualities, True, measure, "sample",
-                        grasps=grasps, drawn=drawn, evaluated=len(combos), message=message)
 
 
 # -- the optimiser ----------------------------------------------------------------------------
@@ -657,7 +521,7 @@ def optimize(part, n_clamps, constraints=None, start=None, seed=None, measure="s
     """Slide the clamps over the surface to a local optimum of a measure, keeping the grasp feasible.
 
     Starts are the ``starts`` best feasible grasps of a best-of-``m`` random run
-    (:func:`sample_feasible`, face centroids) or the ``start`` grasp(s). All starts are
+    (:func:`graspopt.sample`, face centroids) or the ``start`` grasp(s). All starts are
     optimised together, vectorised: each iteration computes the measure's gradient
     (:data:`GRADIENTS`), projects it per clamp onto the tangent directions that keep every
     nearly active constraint margin from decreasing (gradient projection, see the module
@@ -754,7 +618,7 @@ def optimize(part, n_clamps, constraints=None, start=None, seed=None, measure="s
     if start is not None:
         faces, bary = _as_starts(part, start, n)
     else:
-        pool = sample_feasible(part, n, m=m, constraints=constraints, measure=name, seed=seed, **kwargs)
+        pool = sample(part, n, m=m, constraints=constraints, measure=name, seed=seed, **kwargs)
         drawn = pool.drawn
         if pool.grasps is None:
             return SearchResult(None, float("nan"), np.empty(0), False, name, "optimize", drawn=drawn,

@@ -135,6 +135,17 @@ class _Pool:
         self.kwargs = {"mu": mu} if self.planar else {"contact": contact, "mu": mu, "cone_edges": cone_edges}
         self.lengths = part.lengths
 
+    def restrict(self, constraints):
+        """Keep only the face candidates that can hold a clamp at all.
+
+        A contact failing :meth:`Constraints.contact_feasible` is in no feasible grasp, so
+        drawing from the rest accepts the same grasps (uniform over the feasible
+        combinations) with far fewer wasted draws. Surface samples are not prefiltered.
+        """
+        if self.planar or self.surface or not hasattr(constraints, "contact_feasible"):
+            return
+        self.indices = self.indices[constraints.contact_feasible(self.part, self.indices)]
+
     def evaluate(self, measure, combos, barycentric, options) -> np.ndarray:
         """Qualities of the grasps at ``combos``; point-only measures skip building grasps."""
         if MEASURES[measure].points_only and not self.planar:
@@ -190,8 +201,10 @@ def sample(part, n_clamps, m=300, measure="sdqm", seed=None, candidates="faces",
 
     Grasps of ``n_clamps`` distinct candidates are drawn from a seeded stream in fixed-size
     chunks, so the first m grasps of a run with a larger m are exactly those of a run with
-    a smaller m. With ``constraints``, infeasible grasps are rejected until m feasible ones
-    are found or ``max_draws`` were drawn.
+    a smaller m. With ``constraints``, face candidates that cannot hold a clamp at all
+    (:meth:`Constraints.contact_feasible`) are left out of the draws, and the infeasible
+    grasps among the rest are rejected until m feasible ones are found or ``max_draws``
+    were drawn.
 
     Parameters
     ----------
@@ -235,6 +248,11 @@ def sample(part, n_clamps, m=300, measure="sdqm", seed=None, candidates="faces",
     pool = _Pool(part, candidates, contact, mu, cone_edges)
     if n > len(pool.indices):
         raise ValueError(f"n_clamps: {n} contacts requested but only {len(pool.indices)} candidates exist")
+    if constraints is not None:
+        pool.restrict(constraints)
+        if n > len(pool.indices):
+            return SearchResult(None, float("nan"), np.empty(0), False, name, "sample",
+                                message=f"only {len(pool.indices)} faces can hold a clamp; {n} are needed")
     rng = np.random.default_rng(seed)
     kept_combos, kept_bary, kept = [], [], 0
     drawn = 0
@@ -364,7 +382,8 @@ def exhaustive(part, n_clamps, measure="sdqm", candidates="faces", constraints=N
     candidates : {"faces"} or (c,) int
         Face centroids, or a subset of face (or planar point) indices.
     constraints : Constraints, optional
-        Only feasible combinations compete.
+        Only feasible combinations compete; faces that cannot hold a clamp at all are left
+        out of the enumeration first.
     contact, mu, cone_edges : optional
         As for :func:`sample`.
     top_k : int
@@ -409,6 +428,9 @@ def exhaustive(part, n_clamps, measure="sdqm", candidates="faces", constraints=N
     total = count_combinations(len(pool.indices), n)
     if n > len(pool.indices):
         raise ValueError(f"n_clamps: {n} contacts requested but only {len(pool.indices)} candidates exist")
+    if constraints is not None:
+        pool.restrict(constraints)
+        total = count_combinations(len(pool.indices), n)
     if total > max_combinations:
         raise ValueError(
             f"exhaustive: C({len(pool.indices)}, {n}) = {total:,} combinations exceeds max_combinations="

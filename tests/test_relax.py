@@ -258,7 +258,7 @@ def test_result_is_feasible_and_beats_its_starts(name, n):
     constraints = go.Constraints()
     result = go.optimize(part, n, constraints=constraints, seed=3)
     assert result.feasible and go.Constraints().check(part, result.grasp).ok
-    starts = go.sample_feasible(part, n, m=300, constraints=go.Constraints(), seed=3)
+    starts = go.sample(part, n, m=300, constraints=go.Constraints(), seed=3)
     assert result.quality > starts.quality
     again = go.optimize(part, n, constraints=go.Constraints(), seed=3)
     np.testing.assert_array_equal(again.grasp.faces, result.grasp.faces)
@@ -290,7 +290,7 @@ def test_a_final_grasp_failing_the_exact_check_falls_back_to_the_best_start():
     result = go.optimize(part, 3, constraints=CentroidsOnly(), seed=0)
     assert result.feasible and "best feasible start" in result.message
     np.testing.assert_allclose(result.grasp.barycentric, 1 / 3)
-    best_start = go.sample_feasible(part, 3, m=300, constraints=go.Constraints(), seed=0)
+    best_start = go.sample(part, 3, m=300, constraints=go.Constraints(), seed=0)
     assert result.quality == pytest.approx(best_start.quality, rel=1e-12)
 
 
@@ -341,25 +341,6 @@ def test_a_start_far_out_of_reach_is_repaired():
     result = go.optimize(part, 4, constraints=constraints, start=start, max_iter=200)
     assert result.feasible and constraints.check(part, result.grasp).ok
     assert np.all(part.edge_distance(result.grasp.points) <= constraints.clamp.throat_depth)
-
-
-def test_sample_feasible_accepts_only_feasible_grasps_and_validates():
-    part = go.load_problem("tube").part
-    constraints = go.Constraints()
-    result = go.sample_feasible(part, 3, m=40, constraints=constraints, seed=2)
-    assert result.evaluated == 40 and np.all(constraints.feasible(part, result.grasps))
-    np.testing.assert_allclose(result.qualities, go.sdqm(result.grasps.points, part.lengths))
-    allowed = go.contact_feasible(constraints, part, np.arange(len(part.mesh.faces)))
-    assert np.all(allowed[result.grasps.faces])
-    # a face failing contact_feasible fails the exact check in any grasp
-    good = int(np.flatnonzero(allowed)[0])
-    for bad in np.flatnonzero(~allowed)[::60]:
-        report = constraints.check(part, part.grasp([int(bad), good]))
-        assert not report.ok and 0 in {v.clamp for v in report.violations}
-    with pytest.raises(ValueError, match="n_clamps"):
-        go.sample_feasible(part, 1, constraints=constraints)
-    with pytest.raises(ValueError, match="measure"):
-        go.sample_feasible(part, 3, constraints=constraints, measure="nope")
 
 
 def test_benchmark_script_runs_quick():

@@ -2,6 +2,7 @@ import itertools
 
 import numpy as np
 import pytest
+import trimesh
 
 import graspopt as go
 
@@ -90,23 +91,47 @@ def test_top_k(sheet):
     np.testing.assert_allclose(values, np.sort(result.qualities)[::-1][:5])
 
 
-def test_sample_with_constraints_rejects_infeasible(sheet):
-    constraints = go.Constraints(clamp=go.ClampModel(throat_depth=0.08))
-    result = go.sample(sheet, 3, m=50, seed=11, constraints=constraints)
-    assert result.evaluated == 50 and result.drawn >= 50
-    assert np.all(constraints.feasible(sheet, result.grasps))
-    # the accepted grasps are exactly the feasible members of the unconstrained stream
-    stream = go.sample(sheet, 3, m=result.drawn, seed=11)
-    ok = constraints.feasible(sheet, stream.grasps)
-    assert ok.sum() == 50 and ok[-1]
-    np.testing.assert_array_equal(stream.qualities[ok], result.qualities)
-    assert 0 < result.acceptance <= 1
+def test_sample_with_constraints_draws_only_contacts_that_can_hold_a_clamp():
+    part = go.load_problem("tube").part
+    constraints = go.Constraints()
+    result = go.sample(part, 3, m=40, constraints=constraints, seed=2)
+    assert result.evaluated == 40 and result.drawn >= 40 and 0 < result.acceptance <= 1
+    assert np.all(constraints.feasible(part, result.grasps))
+    np.testing.assert_allclose(result.qualities, go.sdqm(result.grasps.points, part.lengths))
+    allowed = constraints.contact_feasible(part, np.arange(len(part.mesh.faces)))
+    assert np.all(allowed[result.grasps.faces])
+    # the prefilter is exact: a face failing it fails the full check in any grasp
+    good = int(np.flatnonzero(allowed)[0])
+    for bad in np.flatnonzero(~allowed)[::60]:
+        report = constraints.check(part, part.grasp([int(bad), good]))
+        assert not report.ok and 0 in {v.clamp for v in report.violations}
+    # the seeded stream still extends: a smaller m is a prefix
+    prefix = go.sample(part, 3, m=15, constraints=constraints, seed=2)
+    np.testing.assert_array_equal(prefix.qualities, result.qualities[:15])
+
+
+def test_exhaustive_with_constraints_equals_filtered_brute_force():
+    part = go.load_problem("tube").part
+    constraints = go.Constraints()
+    allowed = np.flatnonzero(constraints.contact_feasible(part, np.arange(len(part.mesh.faces))))[:14]
+    result = go.exhaustive(part, 3, candidates=allowed, constraints=constraints)
+    combos = np.array(list(itertools.combinations(allowed, 3)))
+    ok = constraints.feasible(part, part.grasp(combos))
+    values = go.sdqm(part.face_centroids[combos[ok]], part.lengths)
+    assert result.evaluated == ok.sum()
+    assert result.quality == pytest.approx(values.max(), rel=1e-12)
 
 
 def test_sample_reports_no_feasible_grasp(sheet):
     keep_everything_out = go.Constraints(keep_out=[go.SphereRegion(sheet.center_mass, 10.0)])
     result = go.sample(sheet, 3, m=10, seed=0, constraints=keep_everything_out, max_draws=500)
-    assert result.grasp is None and not result.feasible and "no feasible" in result.message
+    assert result.grasp is None and not result.feasible and "0 faces can hold a clamp" in result.message
+    # reachable contacts, but every clamp body is buried in a block around the sheet
+    block = trimesh.creation.box(extents=[3.0, 3.0, 0.5], transform=trimesh.transformations.translation_matrix(
+        sheet.center_mass))
+    buried = go.Constraints(obstacles=[block])
+    result = go.sample(sheet, 3, m=10, seed=0, constraints=buried, max_draws=500)
+    assert result.grasp is None and result.drawn == 500 and "no feasible grasp among 500" in result.message
 
 
 def test_search_errors(sheet):
