@@ -1,0 +1,175 @@
+"""Section 5.3 of the paper (Figs. 12-13): which criterion's grasp stresses the sheet least?
+
+For N random sheet-metal parts (``go.shapes.random_part(seed)``, 2 mm steel), the best
+4-clamp grasp of the same 300 random grasps by each of SDQM, AGP, LBW, VGW and MSV
+(``go.sample``, one seed per part) is loaded by 5 g in the six directions +-x, +-y, +-z
+(``go.stress``, 10 mm pads); sigma_j is the largest von Mises stress of the six. With
+sigma_min the least of the five, ``E_j = (sigma_j - sigma_min) / sigma_min`` (eq. 27).
+Reported beside the paper's numbers: the histogram of E_SDQM (Fig. 12), the mean and spread
+of E_j per criterion (Fig. 13), and the share of parts where each criterion is best.
+
+Our own rows (the paper's future work), relative to the same sigma_min, so negative means
+"better than all five": the grasp of ``go.optimize`` and a *stress-aware* choice, the least
+stressed of the top-k SDQM grasps of the same sample.
+
+The parts are mapped over a pluggable executor (:mod:`graspopt.study`): a joblib process pool
+by default, a Dask cluster with ``--scheduler ADDRESS``. Each part's result is appended to
+``stress_study.jsonl`` as it finishes; a rerun skips the parts already there.
+
+Run: ``python examples/stress_study.py [--parts 50] [--jobs 2] [--scheduler tcp://host:8786]
+[--quick] [--out DIR] [--fresh]``. Writes ``stress_study.md``, ``stress_study.png`` and
+``stress_study.jsonl`` in ``--out`` (default ``docs/results``).
+"""
+
+from __future__ import annotations
+
+import functools
+import sys
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+import graspopt as go  # noqa: E402
+from _common import LABELS, atomic_write, markdown_table, parser, pyplot, save_figure  # noqa: E402
+from graspopt import shapes  # noqa: E402
+from graspopt.study import run_resumable  # noqa: E402
+
+#: The paper's five criteria, in its Fig. 13 order.
+CRITERIA = ("sdqm", "agp", "lbw", "vgw", "msv")
+#: Our extra rows.
+EXTRA = {"optimized": "go.optimize", "stress_aware": "least stressed of top-k SDQM"}
+#: Section 5.3: SDQM best in 48 % of 550 parts; E_SDQM < 25 % in 60 %.
+PAPER = {"parts": 550, "sdqm_best": 48.0, "sdqm_below_25": 60.0}
+
+
+def study_part(seed, m, faces, top_k, factor, optimize) -> dict:
+    """Largest von Mises stress (of six 5 g cases) of each criterion's best grasp on one part."""
+    part = go.Part(shapes.random_part(seed, faces=faces), thickness=0.002, material="steel")
+    record = {"lengths": part.lengths.tolist(), "faces": len(part.mesh.faces), "stress": {}, "dofs": {}}
+
+    def worst(grasp):
+        result = go.stress(part, grasp, factor=factor)
+        return result.worst, result.n_dofs
+
+    best_sdqm = None
+    for name in CRITERIA:
+        search = go.sample(part, 4, m=m, measure=name, seed=seed)
+        record["stress"][name], record["dofs"][name] = worst(search.grasp)
+        if name == "sdqm":
+            best_sdqm = search
+    top = np.argsort(-best_sdqm.qualities, kind="stable")[:top_k]
+    record["stress"]["stress_aware"] = min(
+        [record["stress"]["sdqm"]] + [worst(best_sdqm.grasps[int(i)])[0] for i in top[1:]]
+    )
+    if optimize:
+        record["stress"]["optimized"] = worst(go.optimize(part, 4, seed=seed).grasp)[0]
+    return record
+
+
+def relative_differences(records):
+    """(parts, criteria) E_j in percent, and the extra rows against the same sigma_min."""
+    stresses = np.array([[record["stress"][name] for name in CRITERIA] for record in records])
+    usable = np.isfinite(stresses).all(axis=1) & (stresses > 0).all(axis=1)
+    stresses = stresses[usable]
+    sigma_min = stresses.min(axis=1, keepdims=True)
+    extra = {}
+    for name in EXTRA:
+        values = np.array([record["stress"].get(name, np.nan) for record, ok in zip(records, usable) if ok])
+        if len(values) and np.isfinite(values).any():
+            extra[name] = 100.0 * (values - sigma_min[:, 0]) / sigma_min[:, 0]
+    return 100.0 * (stresses - sigma_min) / sigma_min, extra, int((~usable).sum())
+
+
+def report(records, out, quick):
+    differences, extra, dropped = relative_differences(records)
+    n = len(differences)
+    best_share = 100.0 * (differences == 0).mean(axis=0)
+    sdqm = differences[:, CRITERIA.index("sdqm")]
+    lines = [
+        "# Stress study (Section 5.3, Figs. 12-13)\n",
+        f"{n} random parts{' (quick run: not the study)' if quick else ''}"
+        + (f", {dropped} left out (no stress outside the pads)" if dropped else "")
+        + f"; the paper used {PAPER['parts']}. Made by `python examples/stress_study.py`.\n",
+        "## SDQM against the paper\n",
+        markdown_table(
+            ["", "this run", "paper"],
+            [
+                ["SDQM grasp has the lowest stress", f"{100 * (sdqm == 0).mean():.0f} %", f"{PAPER['sdqm_best']:.0f} %"],
+                ["E_SDQM below 25 %", f"{100 * (sdqm < 25).mean():.0f} %", f"{PAPER['sdqm_below_25']:.0f} %"],
+            ],
+        ),
+        "## Relative difference to the least stressed of the five (Fig. 13)\n",
+        markdown_table(
+            ["criterion", "mean E (%)", "std E (%)", "median E (%)", "best in (% of parts)"],
+            [
+                [LABELS[name], f"{d.mean():.1f}", f"{d.std():.1f}", f"{np.median(d):.1f}", f"{share:.0f}"]
+                for name, d, share in zip(CRITERIA, differences.T, best_share)
+            ]
+            + [
+                [f"{name} ({EXTRA[name]})", f"{d.mean():.1f}", f"{d.std():.1f}", f"{np.median(d):.1f}",
+                 f"{100 * (d <= 0).mean():.0f} (<= all five)"]
+                for name, d in extra.items()
+            ],
+        ),
+        "## Histogram of E_SDQM (Fig. 12)\n",
+        markdown_table(["E_SDQM (%)", "parts (%)"], _histogram_rows(sdqm)),
+    ]
+    text = "\n".join(lines)
+    atomic_write(out / "stress_study.md", text)
+    print(text)
+    try:
+        plt = pyplot()
+    except ImportError:
+        return
+    figure, (left, right) = plt.subplots(1, 2, figsize=(10, 3.8))
+    left.hist(sdqm, bins=np.arange(0, max(100.0, sdqm.max()) + 12.5, 12.5), weights=np.full(n, 100.0 / n))
+    left.set(xlabel="E_SDQM (%)", ylabel="parts (%)", title="Fig. 12: SDQM against the least stress")
+    names = [LABELS[name] for name in CRITERIA] + list(extra)
+    values = list(differences.T) + list(extra.values())
+    right.bar(names, [v.mean() for v in values], yerr=[v.std() for v in values], capsize=4)
+    right.set(ylabel="mean E (%)", title="Fig. 13: average relative difference")
+    save_figure(figure, out / "stress_study.png")
+
+
+def _histogram_rows(values):
+    edges = [0, 1e-12, 25, 50, 75, 100, np.inf]
+    labels = ["0 (best)", "0-25", "25-50", "50-75", "75-100", "> 100"]
+    counts, _ = np.histogram(values, bins=edges)
+    return [[label, f"{100 * count / len(values):.0f}"] for label, count in zip(labels, counts)]
+
+
+def main():
+    arguments = parser(__doc__.splitlines()[0])
+    arguments.add_argument("--parts", type=int, default=50, help="number of random parts (paper: 550)")
+    arguments.add_argument("--m", type=int, default=300, help="random grasps per part (paper: 300)")
+    arguments.add_argument("--top-k", type=int, default=5, help="SDQM grasps the stress-aware choice considers")
+    arguments.add_argument("--jobs", type=int, default=-1, help="joblib workers (-1: one per core)")
+    arguments.add_argument("--scheduler", default=None, help="Dask scheduler address (default: joblib pool)")
+    arguments.add_argument("--no-optimize", action="store_true", help="skip the go.optimize row")
+    args = arguments.parse_args()
+    parts, m, faces, top_k = (2, 30, 150, 3) if args.quick else (args.parts, args.m, 500, args.top_k)
+    out = args.out / "quick" if args.quick else args.out
+    path = out / "stress_study.jsonl"
+    if args.fresh and path.exists():
+        path.unlink()
+    task = functools.partial(
+        study_part, m=m, faces=faces, top_k=top_k, factor=5.0, optimize=not args.no_optimize
+    )
+
+    def progress(record):
+        status = record.get("error") or ", ".join(
+            f"{name} {value / 1e6:.3g}" for name, value in record["stress"].items()
+        )
+        print(f"part {record['key']}: {status}", flush=True)
+
+    seeds = [args.seed + i for i in range(parts)]
+    done = run_resumable(task, seeds, path, scheduler=args.scheduler, n_jobs=args.jobs, progress=progress)
+    records = [done[str(seed)] for seed in seeds if str(seed) in done]
+    if records:
+        report(records, out, args.quick)
+
+
+if __name__ == "__main__":
+    main()
