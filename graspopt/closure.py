@@ -12,8 +12,7 @@ import numpy as np
 from scipy.optimize import linprog
 from scipy.spatial import ConvexHull, QhullError
 
-from .grasp import Grasp
-from .quality import RANK_TOLERANCE, wrench_rank_full
+from .quality import RANK_TOLERANCE, as_grasp, wrench_rank_full
 
 __all__ = ["is_force_closure", "clamp_theorem", "closure_margin"]
 
@@ -43,8 +42,7 @@ def clamp_theorem(grasp) -> np.ndarray | bool:
     >>> go.clamp_theorem(go.Grasp([[0, 0, 0], [1, 0, 0], [2, 0, 0]], [[0, 0, 1]] * 3))
     False
     """
-    if not isinstance(grasp, Grasp):
-        raise ValueError(f"grasp: expected a graspopt.Grasp, got {type(grasp).__name__}")
+    grasp = as_grasp(grasp)
     if grasp.contact != "clamp":
         raise ValueError("grasp: Theorem 3 applies to clamp (coupled) contacts only")
     if grasp.dim != 3:
@@ -134,8 +132,7 @@ def is_force_closure(grasp, method="auto", center=None) -> np.ndarray | bool:
     >>> go.is_force_closure(fingers)
     True
     """
-    if not isinstance(grasp, Grasp):
-        raise ValueError(f"grasp: expected a graspopt.Grasp, got {type(grasp).__name__}")
+    grasp = as_grasp(grasp)
     if method not in CLOSURE_METHODS:
         raise ValueError(f"method: expected one of {CLOSURE_METHODS}, got {method!r}")
     if method == "auto":

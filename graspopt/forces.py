@@ -40,6 +40,8 @@ from functools import lru_cache
 import numpy as np
 import scipy.sparse as sp
 
+from .grasp import as_finite_array
+
 __all__ = [
     "GRAVITY",
     "FORCE_OBJECTIVES",
@@ -102,16 +104,6 @@ class ForceResult:
 # -- loads -------------------------------------------------------------------------------------
 
 
-def _finite(name, value):
-    try:
-        array = np.asarray(value, dtype=float)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name}: expected an array of numbers") from None
-    if not np.all(np.isfinite(array)):
-        raise ValueError(f"{name}: contains NaN or infinite values")
-    return array
-
-
 def _moment(arm, force):
     """Torque of ``force`` at ``arm``: (..., 3) in 3D, (..., 1) in 2D."""
     if arm.shape[-1] == 3:
@@ -144,11 +136,11 @@ def gravity_loads(part, factor=1.0, center=None) -> np.ndarray:
     >>> go.gravity_loads(go.Part(plate, thickness=0.001))[5].round(2)   # 7.85 kg of steel, down
     array([  0.  ,   0.  , -76.98,   0.  ,   0.  ,   0.  ])
     """
-    factor = float(_finite("factor", factor))
+    factor = float(as_finite_array("factor", factor))
     weight = part.mass * GRAVITY * factor
     forces = np.repeat(np.eye(3), 2, axis=0) * np.tile([1.0, -1.0], 3)[:, None] * weight
     cm = np.asarray(part.center_mass, dtype=float)
-    reference = cm if center is None else _finite("center", center)
+    reference = cm if center is None else as_finite_array("center", center)
     if reference.shape != (3,):
         raise ValueError(f"center: expected shape (3,), got {reference.shape}")
     return np.concatenate([forces, _moment(np.broadcast_to(cm - reference, forces.shape), forces)], axis=1)
@@ -180,9 +172,9 @@ def point_load(force, point, center, torque=None) -> np.ndarray:
     >>> point_load([0.0, 0.0, -10.0], [0.5, 0.0, 0.0], center=[0.0, 0.0, 0.0])
     array([  0.,   0., -10.,   0.,   5.,   0.])
     """
-    force = _finite("force", force)
-    point = _finite("point", point)
-    center = _finite("center", center)
+    force = as_finite_array("force", force)
+    point = as_finite_array("point", point)
+    center = as_finite_array("center", center)
     d = force.shape[-1] if force.ndim else 0
     if d not in (2, 3):
         raise ValueError(f"force: expected shape (..., d) with d in (2, 3), got {force.shape}")
@@ -196,7 +188,7 @@ def point_load(force, point, center, torque=None) -> np.ndarray:
         raise ValueError(f"point: shape {point.shape} does not broadcast against force {force.shape}") from None
     moment = _moment(arm, force)
     if torque is not None:
-        torque = _finite("torque", torque)
+        torque = as_finite_array("torque", torque)
         if d == 2:
             torque = torque[..., None]
         try:
@@ -379,7 +371,7 @@ def _check_grasp(grasp):
 
 
 def _check_loads(loads, grasp):
-    loads = _finite("loads", loads)
+    loads = as_finite_array("loads", loads)
     w = grasp.wrench_dim
     if loads.ndim == 1:
         loads = loads[None]
@@ -482,7 +474,7 @@ def clamp_forces(grasp, loads, objective="l2", max_force=None, center=None, back
     if objective not in FORCE_OBJECTIVES:
         raise ValueError(f"objective: expected one of {FORCE_OBJECTIVES}, got {objective!r}")
     if max_force is not None:
-        max_force = float(_finite("max_force", max_force))
+        max_force = float(as_finite_array("max_force", max_force))
         if max_force < 0:
             raise ValueError(f"max_force: expected a force >= 0 in N, got {max_force!r}")
     if backend not in _BACKENDS:
@@ -671,7 +663,7 @@ def load_margin(grasp, closing, loads, center=None, backend="clarabel"):
     """
     _check_grasp(grasp)
     loads = _check_loads(loads, grasp)
-    closing = _finite("closing", closing)
+    closing = as_finite_array("closing", closing)
     n = grasp.n_contacts
     if closing.shape[-1:] != (n,):
         raise ValueError(f"closing: expected shape (..., {n}) for {n} contacts, got {closing.shape}")
@@ -781,7 +773,7 @@ def _cvxpy_closing(grasp, loads, objective, max_force, center):
 def _cvxpy_margin(grasp, closing, loads, center):
     import cvxpy as cp
 
-    n, J, k = grasp.n_contacts, grasp.jaws, len(loads)
+    J, k = grasp.jaws, len(loads)
     forces, normal_part, constraints, blocks = _cvxpy_model(grasp, loads, center)
     t = cp.Variable(nonneg=True)
     constraints += [blocks[c] + t * loads[c] == 0 for c in range(k)]

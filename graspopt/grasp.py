@@ -29,7 +29,8 @@ __all__ = ["Grasp", "CONTACT_MODELS", "cone_forces", "skew"]
 CONTACT_MODELS = ("clamp", "point")
 
 
-def _finite_array(name, value, last_dims=None):
+def as_finite_array(name, value) -> np.ndarray:
+    """``value`` as a float array, or a ValueError naming ``name`` if it is not numbers or not finite."""
     try:
         array = np.asarray(value, dtype=float)
     except (TypeError, ValueError):
@@ -151,8 +152,8 @@ class Grasp:
         faces=None,
         barycentric=None,
     ):
-        points = _finite_array("points", points)
-        normals = _finite_array("normals", normals)
+        points = as_finite_array("points", points)
+        normals = as_finite_array("normals", normals)
         if points.ndim < 2 or points.shape[-1] not in (2, 3):
             raise ValueError(f"points: expected shape (..., n, d) with d in (2, 3), got {points.shape}")
         if normals.shape != points.shape:
@@ -171,11 +172,11 @@ class Grasp:
             raise ValueError(f"cone_edges: expected an integer >= 3, got {cone_edges!r}")
         d = points.shape[-1]
         if center is not None:
-            center = _finite_array("center", center)
+            center = as_finite_array("center", center)
             if center.shape != (d,):
                 raise ValueError(f"center: expected shape ({d},), got {center.shape}")
         if reference_points is not None:
-            reference_points = _finite_array("reference_points", reference_points)
+            reference_points = as_finite_array("reference_points", reference_points)
             if reference_points.ndim != 2 or reference_points.shape[1] != d:
                 raise ValueError(f"reference_points: expected shape (r, {d}), got {reference_points.shape}")
         self.points = points
@@ -246,7 +247,7 @@ class Grasp:
     def wrench_center(self, center=None) -> np.ndarray:
         """(..., d) float: the torque reference point of each grasp."""
         if center is not None:
-            center = _finite_array("center", center)
+            center = as_finite_array("center", center)
             if center.shape[-1:] != (self.dim,):
                 raise ValueError(f"center: expected shape ({self.dim},), got {center.shape}")
             return np.broadcast_to(center, self.batch_shape + (self.dim,))

@@ -9,6 +9,7 @@ that round-trips through JSON.
 
 from __future__ import annotations
 
+import importlib.util
 import json
 import os
 import tempfile
@@ -437,12 +438,7 @@ def plan(problem_or_part, n_clamps=None, method="optimize", measure="sdqm", cons
 
     stress_summary = None
     if stress is None:
-        try:
-            import skfem  # noqa: F401
-
-            stress = True
-        except ImportError:
-            stress = False
+        stress = importlib.util.find_spec("skfem") is not None
     if stress:
         from .stress import stress as stress_analysis
 

@@ -15,7 +15,7 @@ from typing import Callable
 import numpy as np
 from scipy.spatial import ConvexHull, QhullError
 
-from .grasp import Grasp
+from .grasp import Grasp, as_finite_array
 
 __all__ = [
     "sdqm",
@@ -40,20 +40,16 @@ RANK_TOLERANCE = 1e-9
 def _points_array(points, name="points") -> np.ndarray:
     if isinstance(points, Grasp):
         return points.points
-    try:
-        array = np.asarray(points, dtype=float)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name}: expected an array of numbers") from None
+    array = as_finite_array(name, points)
     if array.ndim < 2 or array.shape[-1] not in (2, 3):
         raise ValueError(f"{name}: expected shape (..., n, d) with d in (2, 3), got {array.shape}")
     if array.shape[-2] < 2:
         raise ValueError(f"{name}: a grasp needs at least 2 contacts, got {array.shape[-2]}")
-    if not np.all(np.isfinite(array)):
-        raise ValueError(f"{name}: contains NaN or infinite values")
     return array
 
 
-def _as_grasp(grasp) -> Grasp:
+def as_grasp(grasp) -> Grasp:
+    """``grasp`` itself, or a ValueError naming the argument if it is not a :class:`Grasp`."""
     if not isinstance(grasp, Grasp):
         raise ValueError(f"grasp: expected a graspopt.Grasp, got {type(grasp).__name__}")
     return grasp
@@ -295,11 +291,9 @@ def hull_area_2d(points) -> np.ndarray | float:
 
 
 def _hull_area_block(p: np.ndarray) -> np.ndarray:
-    n = p.shape[1]
     scale_sq = np.maximum((p**2).sum(axis=2).max(axis=1), 1e-300)
     tol = 1e-12 * scale_sq[:, None, None, None]
-    edge = p[:, None, :, :] - p[:, :, None, :]  # (m, i, j, 2): p_j - p_i
-    rel = p[:, None, :, :] - p[:, :, None, :]  # (m, i, k, 2): p_k - p_i
+    edge = rel = p[:, None, :, :] - p[:, :, None, :]  # edge[m, i, j] = p_j - p_i, rel[m, i, k] = p_k - p_i
     cross = edge[:, :, :, None, 0] * rel[:, :, None, :, 1] - edge[:, :, :, None, 1] * rel[:, :, None, :, 0]
     length_sq = (edge**2).sum(axis=3)  # (m, i, j)
     along = (edge[:, :, :, None, :] * rel[:, :, None, :, :]).sum(axis=4)  # (m, i, j, k)
@@ -415,7 +409,7 @@ def msv(grasp, center=None, torque_scale="radius") -> np.ndarray | float:
     >>> round(go.msv(g), 4)
     1.2247
     """
-    g = _as_grasp(grasp)
+    g = as_grasp(grasp)
     matrix = g.grasp_matrix(center, torque_scale)
     eigenvalues = np.linalg.eigvalsh(matrix @ np.swapaxes(matrix, -1, -2))
     smallest, largest = eigenvalues[..., 0], eigenvalues[..., -1]
@@ -489,7 +483,7 @@ def lbw(grasp, center=None, torque_scale="radius") -> np.ndarray | float:
     >>> go.lbw(go.Grasp([[0, 0, 0], [1, 0, 0]], [[0, 0, 1]] * 2))
     0.0
     """
-    g = _as_grasp(grasp)
+    g = as_grasp(grasp)
     value = _hull_quantities(g.primitive_wrenches(center, torque_scale), "distance")
     return float(value) if value.ndim == 0 else value
 
@@ -516,7 +510,7 @@ def vgw(grasp, center=None, torque_scale="radius") -> np.ndarray | float:
     >>> go.vgw(g) > 0
     True
     """
-    g = _as_grasp(grasp)
+    g = as_grasp(grasp)
     value = _hull_quantities(g.primitive_wrenches(center, torque_scale), "volume")
     return float(value) if value.ndim == 0 else value
 
@@ -601,7 +595,7 @@ def evaluate(measure, grasp, lengths=None, **options) -> np.ndarray:
     except KeyError:
         raise ValueError(f"measure: unknown measure {measure!r}; expected one of {measure_names()}") from None
     if not entry.points_only:
-        grasp = _as_grasp(grasp)
+        grasp = as_grasp(grasp)
     if entry.name == "sdqm" and lengths is None:
         raise ValueError("lengths: the sdqm measure needs the characteristic lengths (Part.lengths)")
     return np.asarray(entry.function(grasp, lengths, **options), dtype=float)

@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 import trimesh
 
-from .constraints import CLAMP_BOXES, BoxRegion, ClampModel, Constraints, SphereRegion, approach_directions
+from .constraints import CLAMP_BOXES, ClampModel, Constraints, SphereRegion, approach_directions
 from .grasp import Grasp
 from .part import Part
 
