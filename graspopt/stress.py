@@ -24,7 +24,8 @@ tetrahedra of scikit-fem. Why this, and not a shell element:
   has no shell element, and a facet shell would mean writing an assembler.
 
 The cost is about three times the unknowns of a quadratic shell; a 4-clamp, 500-triangle part
-has ~30 000 unknowns and solves in about a second (``examples/benchmark_stress.py``).
+has ~33 000 unknowns and takes about 1.5 s, six load cases included
+(``examples/benchmark_stress.py``).
 
 The mesh
 --------
