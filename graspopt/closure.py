@@ -10,9 +10,8 @@ from __future__ import annotations
 
 import numpy as np
 from scipy.optimize import linprog
-from scipy.spatial import ConvexHull, QhullError
 
-from .quality import RANK_TOLERANCE, as_grasp, wrench_rank_full
+from .quality import RANK_TOLERANCE, as_grasp, robust_hull, wrench_rank_full
 
 __all__ = ["is_force_closure", "clamp_theorem", "closure_margin"]
 
@@ -96,9 +95,8 @@ def _closure_lp(wrenches: np.ndarray) -> bool:
 
 
 def _closure_hull(wrenches: np.ndarray) -> bool:
-    try:
-        hull = ConvexHull(wrenches)
-    except QhullError:
+    hull = robust_hull(wrenches)
+    if hull is None:
         return False
     return bool(np.all(hull.equations[:, -1] < -RANK_TOLERANCE * np.abs(wrenches).max()))
 

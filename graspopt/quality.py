@@ -27,6 +27,7 @@ __all__ = [
     "symmetric_eigenvalues",
     "hull_area_2d",
     "wrench_rank_full",
+    "robust_hull",
     "Measure",
     "MEASURES",
     "evaluate",
@@ -435,15 +436,43 @@ def wrench_rank_full(wrenches) -> np.ndarray:
     return singular[..., -1] > RANK_TOLERANCE * singular[..., 0]
 
 
+#: Qhull options tried in turn: the defaults, then a search of all points for the initial
+#: simplex ("Qs"), then joggled input ("QJ", facets accurate to about 1e-11 of the input).
+HULL_OPTIONS = (None, "Qs", "QJ")
+
+
+def robust_hull(points):
+    """The Qhull convex hull of full-rank points, retrying on precision errors.
+
+    Thin but valid wrench sets (a narrow triangle of clamps) can make Qhull's default
+    options fail; the retries in :data:`HULL_OPTIONS` recover them rather than reporting
+    a force-closure grasp as degenerate.
+
+    Parameters
+    ----------
+    points : (h, w) float
+
+    Returns
+    -------
+    hull : scipy.spatial.ConvexHull or None
+        None when every attempt failed (a flat set).
+    """
+    for options in HULL_OPTIONS:
+        try:
+            return ConvexHull(points, qhull_options=options)
+        except QhullError:
+            continue
+    return None
+
+
 def _hull_quantities(wrenches: np.ndarray, what: str) -> np.ndarray:
     batch = wrenches.shape[:-2]
     flat = wrenches.reshape((-1,) + wrenches.shape[-2:])
     full = wrench_rank_full(flat)
     out = np.zeros(len(flat))
     for index in np.flatnonzero(full):
-        try:
-            hull = ConvexHull(flat[index])
-        except QhullError:
+        hull = robust_hull(flat[index])
+        if hull is None:
             continue
         if what == "volume":
             out[index] = hull.volume

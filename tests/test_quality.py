@@ -285,3 +285,21 @@ def test_registry_evaluates_every_measure(rng):
         go.evaluate("sdqm", g)
     with pytest.raises(ValueError, match="grasp"):
         go.lbw(np.zeros((3, 3)))
+
+
+def test_thin_closure_grasp_that_breaks_default_qhull_options():
+    # a narrow clamp triangle on the sheet on which Qhull's default options raise a precision
+    # error; it is force closure (positive LP margin), so LBW must not fall to 0
+    part = go.load_problem("sheet").part
+    grasp = go.sample(part, 3, m=15000, seed=[0, 1]).grasps[7126]
+    wrenches = grasp.primitive_wrenches()
+    assert go.closure_margin(wrenches) > 0
+    distance, volume = independent_hull_metrics_joggled(wrenches)
+    assert go.lbw(grasp) == pytest.approx(distance, rel=1e-6)
+    assert go.vgw(grasp) == pytest.approx(volume, rel=1e-6)
+    assert go.is_force_closure(grasp, method="hull")
+
+
+def independent_hull_metrics_joggled(wrenches):
+    hull = ConvexHull(wrenches, qhull_options="QJ")
+    return -hull.equations[:, -1].max(), hull.volume
