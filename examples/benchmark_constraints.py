@@ -1,6 +1,6 @@
 """Feasibility checks per second for 4-clamp grasps on the folded ellipse (issue 5).
 
-Run: ``python examples/benchmark_constraints.py [--m 20000]``
+Run: ``python examples/benchmark_constraints.py [--m 20000] [--quick]``
 
 The part is the folded ellipse of the paper (4 m x 2 m, 60 degree fold) standing on a table,
 with the default clamp (100 mm throat) and a 5 mm minimum clearance. Grasps are drawn two
@@ -51,7 +51,10 @@ def main():
     parser.add_argument("--m", type=int, default=20000, help="grasps per batch")
     parser.add_argument("--baseline", type=int, default=200, help="grasps for the one-by-one baselines")
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--quick", action="store_true", help="small batches, for CI")
     args = parser.parse_args()
+    if args.quick:
+        args.m, args.baseline = 1000, 10
 
     part = go.Part(go.shapes.ellipse(), thickness=0.002)
     cons = make_constraints()

@@ -11,7 +11,7 @@ checks that the objectives agree (where both solved; "solved d/c" counts the gra
 path solved to full accuracy), and prints milliseconds per grasp and the speed-up, all
 measured in this run. Target: <= 2 ms per 4-clamp grasp direct, >= 5x faster than cvxpy.
 
-Run: ``python examples/benchmark_forces.py [--grasps 200] [--reference 20]``
+Run: ``python examples/benchmark_forces.py [--grasps 200] [--reference 20] [--quick]``
 """
 
 import argparse
@@ -39,7 +39,10 @@ def main():
     parser.add_argument("--grasps", type=int, default=200, help="grasps per size on the direct path")
     parser.add_argument("--reference", type=int, default=20, help="grasps per size through cvxpy")
     parser.add_argument("--seed", type=int, default=1)
+    parser.add_argument("--quick", action="store_true", help="few grasps, for CI")
     args = parser.parse_args()
+    if args.quick:
+        args.grasps, args.reference = 10, 2
     warnings.filterwarnings("ignore", message="Solution may be inaccurate")  # counted below
 
     part = go.Part(shapes.random_part(args.seed), thickness=0.002)

@@ -133,3 +133,16 @@ def test_compare_measures_outputs(tmp_path):
 @pytest.mark.parametrize("script", ["best_of_m.py", "runtime_table.py", "compare_measures.py"])
 def test_scripts_explain_themselves(script):
     assert "--quick" in run(script, "--help")
+
+
+@pytest.mark.parametrize("script", ["benchmark_measures.py", "benchmark_forces.py", "benchmark_constraints.py"])
+def test_benchmarks_run_quick(script):
+    output = run(script, "--quick")
+    ratios = [float(x) for x in re.findall(r"(\d+(?:\.\d+)?)x\b", output)]
+    assert ratios and all(r > 0 for r in ratios)
+
+
+def test_plot_shapes_writes_a_png(tmp_path):
+    out = tmp_path / "shapes.png"
+    run("plot_shapes.py", out)
+    assert out.read_bytes()[:8] == PNG_SIGNATURE
