@@ -138,7 +138,7 @@ def test_scripts_explain_themselves(script):
 @pytest.mark.parametrize("script", ["benchmark_measures.py", "benchmark_forces.py", "benchmark_constraints.py"])
 def test_benchmarks_run_quick(script):
     output = run(script, "--quick")
-    ratios = [float(x) for x in re.findall(r"(\d+(?:\.\d+)?)x\b", output)]
+    ratios = [float(a or b) for a, b in re.findall(r"\bx(\d+(?:\.\d+)?)|(\d+(?:\.\d+)?)x\b", output)]
     assert ratios and all(r > 0 for r in ratios)
 
 
