@@ -60,8 +60,9 @@ def study_part(seed, m, faces, top_k, factor, optimize) -> dict:
         if name == "sdqm":
             best_sdqm = search
     top = np.argsort(-best_sdqm.qualities, kind="stable")[:top_k]
-    record["stress"]["stress_aware"] = min(
-        [record["stress"]["sdqm"]] + [worst(best_sdqm.grasps[int(i)])[0] for i in top[1:]]
+    # a grasp whose pads cover the whole part has no stress outside them (nan): not a choice
+    record["stress"]["stress_aware"] = float(
+        np.nanmin([record["stress"]["sdqm"]] + [worst(best_sdqm.grasps[int(i)])[0] for i in top[1:]])
     )
     if optimize:
         record["stress"]["optimized"] = worst(go.optimize(part, 4, seed=seed).grasp)[0]

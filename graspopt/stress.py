@@ -195,8 +195,9 @@ class StressResult:
 
     @property
     def worst(self) -> float:
-        """Largest ``max_von_mises`` over the load cases, Pa."""
-        return float(np.nanmax(self.max_von_mises))
+        """Largest ``max_von_mises`` over the load cases, Pa (``nan`` if all are)."""
+        finite = self.max_von_mises[np.isfinite(self.max_von_mises)]
+        return float(finite.max()) if len(finite) else float("nan")
 
     @property
     def safety_factor(self) -> np.ndarray:
