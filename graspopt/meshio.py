@@ -6,22 +6,22 @@ calls.
 
 Checks and repairs, in order:
 
-========================================  ================================================
-problem                                   what happens
-========================================  ================================================
-file missing, unknown format, not a mesh  ``ValueError`` (a missing file is also a
-                                          ``FileNotFoundError``)
-no faces                                  ``ValueError``
-NaN or infinite vertices                  ``ValueError``
-more than ``max_faces`` faces             ``ValueError`` (default :data:`MAX_FACES`)
-degenerate (zero-area) or duplicate faces dropped, :class:`MeshWarning`
-several disconnected bodies               ``ValueError`` naming the count, unless
-                                          ``body="largest"`` keeps the largest by area
-non-manifold edges (> 2 faces)            :class:`MeshWarning`
-inconsistent winding                      fixed, :class:`MeshWarning`
-closed mesh with inward normals           inverted (recorded in ``info["repairs"]``)
-size implausible for ``units``            :class:`MeshWarning` with the likely unit
-========================================  ================================================
+==========================================  ================================================
+problem                                     what happens
+==========================================  ================================================
+file missing, unknown format, not a mesh    ``ValueError`` (a missing file is also a
+                                            ``FileNotFoundError``)
+no faces                                    ``ValueError``
+NaN or infinite vertices                    ``ValueError``
+more than ``max_faces`` faces               ``ValueError`` (default :data:`MAX_FACES`)
+degenerate (zero-area) or duplicate faces   dropped, :class:`MeshWarning`
+several disconnected bodies                 ``ValueError`` naming the count, unless
+                                            ``body="largest"`` keeps the largest by area
+non-manifold edges (> 2 faces)              :class:`MeshWarning`
+inconsistent winding                        fixed, :class:`MeshWarning`
+closed mesh with inward normals             inverted (recorded in ``info["repairs"]``)
+size implausible for ``units``              :class:`MeshWarning` with the likely unit
+==========================================  ================================================
 
 CAD exports of sheet metal are usually *closed thin solids*: two skins a thickness apart,
 joined by a narrow rim. A closed mesh is recognised as one when rays cast inward from the face
