@@ -11,7 +11,8 @@ loaded by 5 g in the six directions +x, -x, +y, -y, +z, -z:
 Checks that both give the same stresses, and prints seconds and the ratio, measured in this
 run. Target: <= 3 s for the shared path on this machine.
 
-Run: ``python examples/benchmark_stress.py [--seed 3] [--repeat 3]``
+Run: ``python examples/benchmark_stress.py [--seed 3] [--repeat 3] [--quick]`` (``--quick``:
+a 150-triangle part, one timing each, for CI).
 """
 
 import argparse
@@ -37,16 +38,18 @@ def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seed", type=int, default=3, help="seed of the random part")
     parser.add_argument("--repeat", type=int, default=3, help="timings per path (the best is kept)")
+    parser.add_argument("--quick", action="store_true", help="a small part, one timing each (CI)")
     args = parser.parse_args()
+    faces, repeat = (150, 1) if args.quick else (500, args.repeat)
 
-    part = go.Part(shapes.random_part(args.seed, faces=500, size_range=(0.3, 1.0)), thickness=0.002)
+    part = go.Part(shapes.random_part(args.seed, faces=faces, size_range=(0.3, 1.0)), thickness=0.002)
     grasp = go.sample(part, 4, m=300, measure="sdqm", seed=args.seed).grasp
     loads = go.gravity_accelerations(5.0)
     print(part)
 
-    shared_time, shared = best_time(lambda: go.stress(part, grasp, loads=loads), args.repeat)
+    shared_time, shared = best_time(lambda: go.stress(part, grasp, loads=loads), repeat)
     single_time, singles = best_time(
-        lambda: [go.stress(part, grasp, loads=load[None]) for load in loads], args.repeat
+        lambda: [go.stress(part, grasp, loads=load[None]) for load in loads], repeat
     )
     separate = np.concatenate([result.max_von_mises for result in singles])
     agree = np.allclose(shared.max_von_mises, separate, rtol=1e-9)
