@@ -146,3 +146,23 @@ def test_plot_shapes_writes_a_png(tmp_path):
     out = tmp_path / "shapes.png"
     run("plot_shapes.py", out)
     assert out.read_bytes()[:8] == PNG_SIGNATURE
+
+
+def test_benchmark_stress_runs_quick():
+    output = run("benchmark_stress.py", "--quick")
+    speed_up = re.search(r"speed-up\s*:\s*(\d+(?:\.\d+)?) x", output)
+    assert speed_up and float(speed_up.group(1)) > 0
+    assert "results agree: True" in output
+
+
+def test_stress_study_runs_quick_and_resumes(tmp_path):
+    first = run("stress_study.py", "--quick", "--out", tmp_path, "--jobs", "1")
+    out = tmp_path / "quick"
+    assert (out / "stress_study.md").is_file() and (out / "stress_study.png").read_bytes()[:8] == PNG_SIGNATURE
+    lines = (out / "stress_study.jsonl").read_text().splitlines()
+    records = [json.loads(line) for line in lines if line]
+    assert len(records) == 2 and not any(record.get("error") for record in records)
+    assert "part 0:" in first and "part 1:" in first
+    second = run("stress_study.py", "--quick", "--out", tmp_path, "--jobs", "1")
+    assert "part 0:" not in second  # finished parts are skipped, not recomputed
+    assert (out / "stress_study.jsonl").read_text().splitlines() == lines
