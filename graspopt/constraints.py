@@ -776,6 +776,13 @@ class Constraints:
     link_radius : float
         Radius of the capsule modelling the robot link to a sphere workspace's base, m.
 
+    Notes
+    -----
+    The configuration is read-only after construction (fcl verdicts are cached per part, so
+    a changed setting would otherwise give stale answers): setting ``clamp``,
+    ``min_clearance`` or any other attribute raises ``AttributeError``. Build a new
+    ``Constraints`` for other settings.
+
     Examples
     --------
     >>> import trimesh, graspopt as go
@@ -809,11 +816,23 @@ class Constraints:
         self.workspace = workspace
         self.min_clearance = min_clearance
         self.link_radius = _positive("link_radius", link_radius)
+        self.keep_out_faces.setflags(write=False)
         self._reset_caches()
 
     def _reset_caches(self):
         self._states = weakref.WeakKeyDictionary()
         self._obstacle_objects = None
+
+    def __setattr__(self, name, value):
+        if not name.startswith("_") and "_states" in self.__dict__:
+            raise AttributeError(
+                f"Constraints.{name} is read-only: cached collision verdicts depend on it; "
+                "build a new Constraints with the new setting"
+            )
+        object.__setattr__(self, name, value)
+
+    def __delattr__(self, name):
+        raise AttributeError(f"Constraints.{name} cannot be deleted: the configuration is read-only")
 
     # fcl objects cannot be pickled: workers rebuild them lazily.
     def __getstate__(self):
@@ -823,6 +842,7 @@ class Constraints:
 
     def __setstate__(self, state):
         self.__dict__.update(state)
+        self.keep_out_faces.setflags(write=False)
         self._reset_caches()
 
     def __repr__(self):

@@ -231,6 +231,35 @@ def test_min_clearance_threshold(flat):
         assert report.ok is (c <= 0.02)
 
 
+
+def test_configuration_is_read_only_so_cached_verdicts_cannot_go_stale(flat):
+    contacts = grasp([0.4, 0.05, 0], [0.5, 0.05, 0])
+    batch = go.Grasp(contacts.points[None], contacts.normals[None])
+    cons = go.Constraints()
+    assert cons.feasible(flat, batch)[0]  # fills the verdict cache
+    for name, value in (
+        ("min_clearance", 0.03),
+        ("clamp", go.ClampModel(throat_depth=0.01)),
+        ("link_radius", 0.5),
+        ("workspace", go.SphereRegion([0, 0, 0], 0.01)),
+        ("obstacles", ()),
+        ("keep_out_faces", np.arange(3)),
+    ):
+        with pytest.raises(AttributeError, match=f"{name} is read-only"):
+            setattr(cons, name, value)
+    with pytest.raises(AttributeError, match="read-only"):
+        del cons.min_clearance
+    with pytest.raises(ValueError, match="read-only"):
+        cons.keep_out_faces[...] = 0
+    assert cons.min_clearance == 0.0 and cons.feasible(flat, batch)[0] == cons.check(flat, contacts).ok
+    stricter = go.Constraints(min_clearance=0.03)
+    assert not stricter.feasible(flat, batch)[0]
+    assert stricter.feasible(flat, batch)[0] == stricter.check(flat, contacts).ok
+    clone = pickle.loads(pickle.dumps(stricter))
+    with pytest.raises(AttributeError, match="read-only"):
+        clone.min_clearance = 0.0
+    assert not clone.feasible(flat, batch)[0]
+
 # -- clearances agree with an independent trimesh computation ---------------------------------
 def mesh_distance(a, b):
     """Exact distance between two separated meshes when the closest pair is vertex-face."""
