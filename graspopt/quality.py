@@ -401,7 +401,9 @@ def msv(grasp, center=None, torque_scale="radius") -> np.ndarray | float:
     Returns
     -------
     value : float or (...) float
-        0 when the grasp matrix is rank deficient (e.g. two or collinear contacts).
+        0 when the grasp matrix is rank deficient (e.g. two or collinear contacts): singular
+        values below :data:`RANK_TOLERANCE` times the largest count as zero, as in
+        :func:`wrench_rank_full`.
 
     Examples
     --------
@@ -412,9 +414,13 @@ def msv(grasp, center=None, torque_scale="radius") -> np.ndarray | float:
     """
     g = as_grasp(grasp)
     matrix = g.grasp_matrix(center, torque_scale)
-    eigenvalues = np.linalg.eigvalsh(matrix @ np.swapaxes(matrix, -1, -2))
-    smallest, largest = eigenvalues[..., 0], eigenvalues[..., -1]
-    value = np.sqrt(np.where(smallest > RANK_TOLERANCE**2 * 1e2 * largest, smallest, 0.0))
+    rows, columns = matrix.shape[-2:]
+    singular = np.linalg.svd(matrix, compute_uv=False)
+    if columns < rows:  # fewer force components than wrench dimensions: never full rank
+        value = np.zeros(singular.shape[:-1])
+    else:
+        smallest = singular[..., -1]
+        value = np.where(smallest > RANK_TOLERANCE * singular[..., 0], smallest, 0.0)
     return float(value) if value.ndim == 0 else value
 
 

@@ -183,6 +183,24 @@ def test_msv_of_two_or_collinear_clamps_is_zero():
     assert go.msv(go.Grasp([[0, 0, 0], [1, 0, 0], [3, 0, 0]], [[0, 0, 1]] * 3)) == 0.0
 
 
+
+def test_msv_of_random_collinear_grasps_far_from_the_origin_is_zero(rng):
+    # collinear contacts cannot resist a torque about their line: G has rank 5 exactly, and
+    # round-off in a base offset up to 100 must not leak through as a small positive MSV
+    for n in (2, 3, 4, 5):
+        count = 500
+        base = rng.uniform(-100, 100, size=(count, 1, 3))
+        direction = rng.normal(size=(count, 1, 3))
+        direction /= np.linalg.norm(direction, axis=-1, keepdims=True)
+        t = rng.uniform(-2, 2, size=(count, n, 1))
+        g = go.Grasp(base + t * direction, rng.normal(size=(count, n, 3)))
+        assert np.all(go.msv(g) == 0.0), n
+        assert np.all(go.msv(g, torque_scale=1.0) == 0.0), n
+    # the same grasps moved off their line a little are full rank again
+    bent = g.points.copy()
+    bent[:, 0] += 0.1 * np.cross(direction[:, 0], rng.normal(size=(count, 3)))
+    assert np.all(go.msv(go.Grasp(bent, g.normals)) > 0)
+
 def test_msv_batch_equals_loop(rng):
     g = go.Grasp(rng.normal(size=(30, 4, 3)), rng.normal(size=(30, 4, 3)))
     np.testing.assert_allclose(go.msv(g), [go.msv(g[i]) for i in range(30)], rtol=1e-12)
