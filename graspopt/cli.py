@@ -36,6 +36,9 @@ class _BadInput(Exception):
     pass
 
 
+_MESH_OPTION_DEFAULTS = {"units": "m", "thickness": None, "body": "single", "material": "steel"}
+
+
 def _part_or_problem(target, units, thickness, body, material):
     """A bundled problem name, a problem TOML, or a mesh file."""
     from .meshio import MeshWarning
@@ -44,6 +47,10 @@ def _part_or_problem(target, units, thickness, body, material):
 
     path = Path(target)
     if path.suffix.lower() == ".toml" or (not path.exists() and target in list_problems()):
+        given = {"units": units, "thickness": thickness, "body": body, "material": material}
+        for option, value in given.items():
+            if value != _MESH_OPTION_DEFAULTS[option]:
+                raise _BadInput(f"--{option} applies to mesh files; the problem {target!r} states its own {option}")
         return load_problem(target)
     if not path.exists():
         known = ", ".join(list_problems())
@@ -83,6 +90,10 @@ def _cmd_plan(args):
 
     if args.clamps is not None and args.clamps < 2:
         raise _BadInput(f"--clamps: a grasp needs at least 2 clamps, got {args.clamps}")
+    for option in ("out", "figure", "scene"):
+        path = getattr(args, option)
+        if path is not None and not Path(path).resolve().parent.is_dir():
+            raise _BadInput(f"--{option}: the folder of {path} does not exist")
     target = _part_or_problem(args.target, args.units, args.thickness, args.body, args.material)
     part = getattr(target, "part", target)
     result = plan(
@@ -98,13 +109,17 @@ def _cmd_plan(args):
         result.scene(part, path=args.scene)
     if not args.quiet:
         print(result.summary())
-    return EXIT_OK if result.feasible else EXIT_INFEASIBLE
+    if not result.feasible:
+        print(f"graspopt plan: the best grasp violates: {', '.join(sorted(result.feasibility.kinds))}", file=sys.stderr)
+        return EXIT_INFEASIBLE
+    if not result.holds:
+        print(f"graspopt plan: the clamps cannot hold the loads: {result.forces.message}", file=sys.stderr)
+        return EXIT_INFEASIBLE
+    return EXIT_OK
 
 
 def _cmd_measures(args):
     from .closure import is_force_closure
-    from .grasp import Grasp
-    from .problems import load_problem
     from .quality import evaluate, measure_names
 
     path = Path(args.grasp)
@@ -114,25 +129,12 @@ def _cmd_measures(args):
         data = json.loads(path.read_text())
     except json.JSONDecodeError as error:
         raise _BadInput(f"{args.grasp}: not valid JSON ({error})") from None
-    if "grasp" in data and isinstance(data["grasp"], dict):  # a plan written by `graspopt plan`
-        from .plan import Plan
-
-        written = Plan.from_json(path.read_text())
-        grasp, lengths = written.grasp, written.part_summary.get("lengths")
-    elif "problem" in data:
-        problem = load_problem(data["problem"])
-        if "faces" not in data:
-            raise _BadInput(f"{args.grasp}: 'faces' is required with 'problem'")
-        grasp = problem.part.grasp(data["faces"], data.get("barycentric"), **problem.grasp_kwargs)
-        lengths = problem.part.lengths
-    else:
-        missing = [key for key in ("points", "normals") if key not in data]
-        if missing:
-            raise _BadInput(f"{args.grasp}: missing field(s) {missing}; give points and normals, or problem and faces")
-        grasp = Grasp(data["points"], data["normals"], contact=data.get("contact", "clamp"),
-                      mu=data.get("mu", 0.5), cone_edges=data.get("cone_edges", 8), center=data.get("center"),
-                      reference_points=data.get("reference_points"))
-        lengths = data.get("lengths")
+    if not isinstance(data, dict):
+        raise _BadInput(f"{args.grasp}: expected a JSON object, got {type(data).__name__}")
+    try:
+        grasp, lengths = _grasp_from_json(data, args.grasp)
+    except (TypeError, KeyError) as error:
+        raise _BadInput(f"{args.grasp}: malformed grasp ({error})") from None
     names = measure_names() if lengths is not None else [n for n in measure_names() if n != "sdqm"]
     values = {name: float(evaluate(name, grasp, lengths)) for name in names}
     values["force_closure"] = bool(is_force_closure(grasp))
@@ -144,6 +146,34 @@ def _cmd_measures(args):
         if lengths is None:
             print("(sdqm needs 'lengths', the part's characteristic lengths)")
     return EXIT_OK
+
+
+def _grasp_from_json(data, source):
+    from .grasp import Grasp
+    from .problems import load_problem
+
+    if "grasp" in data and isinstance(data["grasp"], dict):  # a plan written by `graspopt plan`
+        from .plan import Plan
+
+        written = Plan.from_json(json.dumps(data))
+        return written.grasp, written.part_summary.get("lengths")
+    if "problem" in data:
+        if not isinstance(data["problem"], str):
+            raise _BadInput(f"{source}: 'problem' must be a problem name or TOML path")
+        problem = load_problem(data["problem"])
+        if "faces" not in data:
+            raise _BadInput(f"{source}: 'faces' is required with 'problem'")
+        if problem.planar:
+            return problem.part.grasp(data["faces"], mu=problem.contact["mu"]), problem.part.lengths
+        grasp = problem.part.grasp(data["faces"], data.get("barycentric"), **problem.grasp_kwargs)
+        return grasp, problem.part.lengths
+    missing = [key for key in ("points", "normals") if key not in data]
+    if missing:
+        raise _BadInput(f"{source}: missing field(s) {missing}; give points and normals, or problem and faces")
+    grasp = Grasp(data["points"], data["normals"], contact=data.get("contact", "clamp"),
+                  mu=data.get("mu", 0.5), cone_edges=data.get("cone_edges", 8), center=data.get("center"),
+                  reference_points=data.get("reference_points"))
+    return grasp, data.get("lengths")
 
 
 def _parser():
@@ -212,9 +242,14 @@ def main(argv=None) -> int:
     if getattr(args, "run", None) is None:
         parser.print_help()
         return EXIT_BAD_INPUT
+    from .plan import NoFeasibleGrasp
+
     np.seterr(all="ignore")
     try:
         return args.run(args)
+    except NoFeasibleGrasp as error:
+        print(f"graspopt {args.command}: {error}", file=sys.stderr)
+        return EXIT_INFEASIBLE
     except (_BadInput, ValueError, FileNotFoundError) as error:
         print(f"graspopt {args.command}: error: {error}", file=sys.stderr)
         return EXIT_BAD_INPUT

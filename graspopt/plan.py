@@ -10,6 +10,7 @@ that round-trips through JSON.
 from __future__ import annotations
 
 import importlib.util
+import inspect
 import json
 import os
 import tempfile
@@ -27,9 +28,13 @@ from .part import Part
 from .quality import evaluate, measure_names
 from .search import exhaustive, sample
 
-__all__ = ["Plan", "plan", "problem_loads", "PLAN_METHODS", "write_atomic"]
+__all__ = ["Plan", "plan", "problem_loads", "NoFeasibleGrasp", "PLAN_METHODS", "write_atomic"]
 
 PLAN_METHODS = ("optimize", "sample", "exhaustive")
+
+
+class NoFeasibleGrasp(ValueError):
+    """The search found no grasp that satisfies the constraints."""
 
 
 def write_atomic(path, data):
@@ -172,6 +177,11 @@ class Plan:
     def feasible(self) -> bool:
         """True when the grasp passed every constraint (or none were set)."""
         return self.feasibility is None or bool(self.feasibility.ok)
+
+    @property
+    def holds(self) -> bool:
+        """True when closing forces were found that hold every load case."""
+        return self.forces is not None and bool(np.all(self.forces.ok))
 
     @property
     def closing(self) -> np.ndarray:
@@ -322,8 +332,14 @@ class Plan:
         lines.append(f"  load margin: {self.margin:.4g}")
         if self.stress is not None:
             worst = self.stress["worst"]
-            lines.append(f"  max von Mises stress: {worst / 1e6:.4g} MPa (over {len(self.stress['max_von_mises'])} load cases)")
+            lines.append(f"  max von Mises stress: {worst / 1e6:.4g} MPa ({self.stress.get('loads', 'load cases')})")
         return "\n".join(lines)
+
+
+def _count(name, value, minimum):
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < minimum:
+        raise ValueError(f"{name}: expected an integer >= {minimum}, got {value!r}")
+    return int(value)
 
 
 def _resolve_part(problem_or_part):
@@ -383,8 +399,10 @@ def plan(problem_or_part, n_clamps=None, method="optimize", measure="sdqm", cons
 
     Raises
     ------
+    NoFeasibleGrasp
+        When the search found no feasible grasp (a ValueError).
     ValueError
-        For bad arguments (named), or when the search found no grasp at all.
+        For bad arguments, named.
     """
     if method not in PLAN_METHODS:
         raise ValueError(f"method: expected one of {PLAN_METHODS}, got {method!r}")
@@ -392,8 +410,16 @@ def plan(problem_or_part, n_clamps=None, method="optimize", measure="sdqm", cons
         raise ValueError(f"measure: unknown measure {measure!r}; expected one of {measure_names()}")
     part, problem = _resolve_part(problem_or_part)
     defaults = problem.search if problem is not None else {}
-    n_clamps = int(defaults.get("n_clamps", 4) if n_clamps is None else n_clamps)
-    m = int(defaults.get("m", 300) if m is None else m)
+    n_clamps = _count("n_clamps", defaults.get("n_clamps", 4) if n_clamps is None else n_clamps, 2)
+    m = _count("m", defaults.get("m", 300) if m is None else m, 1)
+    stress_options = dict(stress_options or {})
+    if stress_options:
+        from .stress import stress as stress_analysis
+
+        try:
+            inspect.signature(stress_analysis).bind_partial(part, None, **stress_options)
+        except TypeError as error:
+            raise ValueError(f"stress_options: {error}") from None
     grasp_kwargs = dict(problem.grasp_kwargs) if problem is not None else {"contact": "clamp", "mu": 0.5, "cone_edges": 8}
     for key, value in (("contact", contact), ("mu", mu), ("cone_edges", cone_edges)):
         if value is not None:
@@ -416,7 +442,7 @@ def plan(problem_or_part, n_clamps=None, method="optimize", measure="sdqm", cons
         result = exhaustive(part, n_clamps, measure=measure, constraints=constraints, **grasp_kwargs)
     timings["search"] = time.perf_counter() - start
     if result.grasp is None:
-        raise ValueError(f"no feasible grasp: {result.message or 'the search found none'}")
+        raise NoFeasibleGrasp(f"no feasible grasp: {result.message or 'the search found none'}")
     grasp = result.grasp
 
     start = time.perf_counter()
@@ -444,7 +470,7 @@ def plan(problem_or_part, n_clamps=None, method="optimize", measure="sdqm", cons
 
         start = time.perf_counter()
         factor = problem.loads.get("gravity", 1.0) if problem is not None else 1.0
-        result_stress = stress_analysis(part, grasp, "gravity", factor=factor, **(stress_options or {}))
+        result_stress = stress_analysis(part, grasp, "gravity", factor=factor, **stress_options)
         stress_summary = {
             "max_von_mises": result_stress.max_von_mises,
             "location": result_stress.location,
@@ -452,6 +478,7 @@ def plan(problem_or_part, n_clamps=None, method="optimize", measure="sdqm", cons
             "worst": result_stress.worst,
             "safety_factor": float(np.nanmin(result_stress.safety_factor)),
             "factor": factor,
+            "loads": "self-weight in six directions",
         }
         timings["stress"] = time.perf_counter() - start
 

@@ -116,5 +116,48 @@ def test_no_feasible_grasp_exits_1(tmp_path):
     )
     out = tmp_path / "plan.json"
     done = run("plan", str(problem), "--clamps", "3", "--method", "sample", "--no-stress", "--out", str(out))
-    assert done.returncode in (1, 2), done.stderr
-    assert "feasible" in done.stderr + done.stdout
+    assert done.returncode == 1, done.stderr
+    assert "no feasible grasp" in done.stderr and not out.exists()
+
+
+def test_clamps_that_cannot_hold_the_loads_exit_1(tmp_path):
+    out = tmp_path / "plan.json"
+    done = run("plan", "sheet", "--clamps", "3", "--method", "sample", "--no-stress", "--max-force", "0.001",
+               "--out", str(out))
+    assert done.returncode == 1
+    assert "cannot hold" in done.stderr
+    assert json.loads(out.read_text())["forces"]["status"].startswith("infeasible")
+
+
+@pytest.mark.parametrize("option", [["--units", "mm"], ["--thickness", "1"], ["--material", "unobtainium"],
+                                    ["--body", "largest"]])
+def test_mesh_options_are_refused_for_problems(option):
+    done = run("plan", "sheet", "--clamps", "3", *option)
+    assert done.returncode == 2 and option[0] in done.stderr
+
+
+def test_missing_output_folder_is_refused_before_planning(tmp_path):
+    done = run("plan", "sheet", "--clamps", "3", "--out", str(tmp_path / "no" / "such" / "plan.json"))
+    assert done.returncode == 2 and "--out" in done.stderr and "does not exist" in done.stderr
+
+
+@pytest.mark.parametrize(
+    "content, message",
+    [("3", "JSON object"), ('{"points": [[0,0,0],[1,0,0]], "normals": [[0,0,1],[0,0,1]], "cone_edges": null}',
+                            "cone_edges"),
+     ('{"problem": 5, "faces": [1, 2, 3]}', "problem")],
+)
+def test_malformed_measures_input_exits_2(tmp_path, content, message):
+    bad = tmp_path / "grasp.json"
+    bad.write_text(content)
+    done = run("measures", str(bad))
+    assert done.returncode == 2 and message in done.stderr and "Traceback" not in done.stderr
+
+
+def test_measures_on_the_planar_problem(tmp_path, capsys):
+    grasp = tmp_path / "planar.json"
+    grasp.write_text(json.dumps({"problem": "planar", "faces": [5, 120, 240]}))
+    assert main(["measures", str(grasp), "--json"]) == 0
+    values = json.loads(capsys.readouterr().out)
+    planar = go.load_problem("planar").part
+    assert values["sdqm"] == pytest.approx(go.sdqm(planar.points[[5, 120, 240]], planar.lengths))

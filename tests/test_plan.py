@@ -60,6 +60,16 @@ def test_plan_errors():
         go.plan(42, 3)
     with pytest.raises(ValueError, match="measure"):
         go.plan("sheet", 3, measure="volume")
+    with pytest.raises(ValueError, match="n_clamps"):
+        go.plan("sheet", 2.5)
+    with pytest.raises(ValueError, match="stress_options"):
+        go.plan("sheet", 3, stress_options={"pad_radus": 0.01})
+
+
+def test_plan_without_a_feasible_grasp_raises_no_feasible_grasp():
+    tiny_clamp = go.Constraints(clamp=go.ClampModel(throat_depth=0.001))
+    with pytest.raises(go.NoFeasibleGrasp, match="no feasible grasp"):
+        go.plan("ellipse", 3, method="sample", constraints=tiny_clamp, stress=False)
 
 
 @pytest.mark.parametrize(
