@@ -1,8 +1,9 @@
 """Stress of the grasped sheet: linear elasticity by the finite element method.
 
 :func:`stress` loads the part by body forces (its own weight, or any acceleration field that
-is uniform over the part) while the clamps hold it, and reports the largest von Mises stress of
-each load case outside the immediate surroundings of the jaw pads.
+is uniform over the part) and by process point loads (a tool pressing on the sheet) while the
+clamps hold it, and reports the largest von Mises stress of each load case outside the
+immediate surroundings of the jaw pads and of the load points.
 
 Formulation
 -----------
@@ -32,7 +33,9 @@ The mesh
 The part's triangles are refined (conforming red-green-blue refinement of scikit-fem) until
 every triangle is no longer than ``element_size`` and, in a band of width
 ``2 * pad_element_size`` around each pad's edge, no longer than ``pad_element_size``, the size
-growing with the distance from that band (slope 1). Resolving the pad edge is what matters:
+growing with the distance from that band (slope 1). Likewise the whole disc of radius
+``load_radius`` around each load point, and a band ``pad_element_size`` wide around it, gets
+triangles no longer than ``min(pad_element_size, load_radius / 2)``. Resolving the pad edge is what matters:
 the stress near a pad depends on the pad's effective size, which the mesh sets. Refinement only adds vertices
 on the part's own facets; the geometry is the part's mesh.
 
@@ -61,6 +64,20 @@ volume is ``density * b``. ``"gravity"`` stands for the six cases ``factor * g``
 ``+x, -x, +y, -y, +z, -z`` (the paper's "5 g in six directions" is ``factor=5``), the same
 order as :func:`graspopt.gravity_loads`. Resultant wrenches such as those of
 ``gravity_loads`` do not define how a load is spread over the sheet, so they are not accepted.
+
+Process loads ``point_loads`` (forces ``F`` in N at points ``p`` on the sheet, the structure of
+``Problem.loads["point"]``) act together with the weight: their sum is added to *every*
+acceleration case (as :func:`graspopt.problem_loads` does for the wrenches), and ``factor``
+does not scale them. Each is spread as a uniform body force over the sheet material near
+``p``: the prisms whose mid-surface triangle has its centroid within ``load_radius`` of ``p``
+(measured in space, so a load next to a fold also loads the sheet across it), always
+including the triangle nearest ``p``; its consistent load vector (the shape-function integrals
+over those elements) is scaled so that the total is exactly ``F``. Its resultant acts at the
+centroid of that material, within ``load_radius`` of ``p``. A point farther than
+``load_radius`` from the mid-surface is refused. The stress under the loaded patch depends on
+how the real tool spreads the load, which the model does not know, so like the pads the load
+points are left out of ``max_von_mises``: it is taken farther than ``load_radius + exclusion``
+from every load point (``field`` still holds the local stress).
 """
 
 from __future__ import annotations
@@ -164,6 +181,11 @@ class StressResult:
         Where each maximum occurs (on a face of the sheet), m.
     max_displacement : (k,) float
         Largest displacement magnitude anywhere, m.
+    displacement : (k, v, 3) float
+        Displacement of the mid-surface at the v vertices of ``mesh``, m.
+    reaction_force : (k, 3) float
+        Total force the clamps exert on the sheet, N; in equilibrium it balances the weight
+        and the point loads.
     field : (k, e) float
         Largest von Mises stress in each triangle of ``mesh`` (through the thickness), Pa,
         pads included.
@@ -172,9 +194,14 @@ class StressResult:
     excluded : (e,) bool
         Triangles of ``mesh`` lying wholly within an exclusion zone.
     loads : (k, 3) float
-        The accelerations of the load cases, m/s^2.
+        The accelerations of the load cases, m/s^2 (``factor`` applied).
+    point_loads : tuple of dict
+        The process loads added to every case: ``{"force": (3,) N, "point": (3,) m}``.
     pad_radius, exclusion : float
-        Radius of the clamped disc, and the distance beyond it left out of the maxima, m.
+        Radius of the clamped disc, and the distance beyond it (and beyond ``load_radius``
+        around each load point) left out of the maxima, m.
+    load_radius : float
+        Radius over which each point load is spread, m.
     n_dofs : int
         Unknowns of the finite element system (after the clamps).
     yield_strength : float
@@ -188,8 +215,12 @@ class StressResult:
     mesh: trimesh.Trimesh = field(repr=False)
     excluded: np.ndarray = field(repr=False)
     loads: np.ndarray = field(repr=False)
+    displacement: np.ndarray = field(repr=False)
+    reaction_force: np.ndarray = field(repr=False)
+    point_loads: tuple = ()
     pad_radius: float = DEFAULT_PAD_RADIUS
     exclusion: float = 2.0 * DEFAULT_PAD_RADIUS
+    load_radius: float = DEFAULT_PAD_RADIUS
     n_dofs: int = 0
     yield_strength: float = float("nan")
 
@@ -205,18 +236,25 @@ class StressResult:
         return self.yield_strength / self.max_von_mises
 
 
-def _refine_mid_surface(skfem, vertices, faces, clamp_points, fine_band, element_size, pad_element_size):
-    """Refine the part's triangles: <= pad_element_size at distances in fine_band from a clamp."""
+def _refine_mid_surface(skfem, vertices, faces, zones, element_size):
+    """Refine the part's triangles to the finest target of the zones.
+
+    Each zone ``(centers (m, 3), (lo, hi), size)`` asks for triangles no longer than ``size``
+    at distances in ``[lo, hi]`` from one of its centers, graded away from that band.
+    """
     mesh = skfem.MeshTri1(np.ascontiguousarray(vertices.T), np.ascontiguousarray(faces.T))
     for _ in range(40):
         p, t = mesh.p, mesh.t
         corners = p[:, t]  # (3, 3, T)
         edges = np.linalg.norm(corners - np.roll(corners, 1, axis=1), axis=0).max(axis=0)
         centroids = corners.mean(axis=1).T
-        distance = np.linalg.norm(centroids[:, None] - clamp_points[None], axis=2).min(axis=1)
-        # graded target: fine in a band around the pad edge, coarsening away from it
-        outside = np.maximum(distance - fine_band[1], fine_band[0] - distance)
-        target = np.clip(pad_element_size + _GRADING * outside, pad_element_size, element_size)
+        target = np.full(len(centroids), element_size)
+        for centers, (lo, hi), size in zones:
+            if len(centers) == 0:
+                continue
+            distance = np.linalg.norm(centroids[:, None] - centers[None], axis=2).min(axis=1)
+            outside = np.maximum(distance - hi, lo - distance)
+            target = np.minimum(target, np.clip(size + _GRADING * outside, size, element_size))
         marked = np.flatnonzero(edges > target * (1.0 + _TIE))
         if len(marked) == 0:
             return p.T.copy(), t.T.copy()
@@ -301,8 +339,10 @@ def stress(
     exclusion=None,
     element_size=None,
     pad_element_size=None,
+    point_loads=(),
+    load_radius=None,
 ) -> StressResult:
-    """Von Mises stress of a sheet held by clamps under body-force load cases.
+    """Von Mises stress of a sheet held by clamps under body-force and point load cases.
 
     Linear elasticity of the sheet (mid-surface ``part.mesh``, ``part.thickness``,
     ``part.material``) with quadratic tetrahedra through the thickness, clamped over the jaw
@@ -330,6 +370,13 @@ def stress(
         Largest triangle edge away from the clamps, m; default ``part.lengths[0] / 15``.
     pad_element_size : float, optional
         Largest triangle edge at the pad edges, m; default ``pad_radius / 2``.
+    point_loads : sequence of dict
+        Process loads ``{"force": (3,) N, "point": (3,) m}`` (as ``Problem.loads["point"]``),
+        all added to every acceleration case and not scaled by ``factor``; each is spread
+        uniformly over the sheet within ``load_radius`` of its point (module docstring).
+    load_radius : float, optional
+        Radius over which a point load is spread, m; default ``pad_radius``. The maxima are
+        taken farther than ``load_radius + exclusion`` from every load point.
 
     Returns
     -------
@@ -339,7 +386,8 @@ def stress(
     ------
     ValueError
         For a batch of grasps, point contacts, a clamp off the part, a piece of the sheet
-        held by no clamp, or bad loads.
+        held by no clamp, bad loads, or a point load that is malformed, not finite, or
+        farther than ``load_radius`` from the part.
 
     Examples
     --------
@@ -352,6 +400,16 @@ def stress(
     >>> result.max_von_mises.shape, result.location.shape
     ((6,), (6, 3))
     >>> bool(result.max_von_mises[5] > 10 * result.max_von_mises[0])   # bending >> membrane
+    True
+
+    A 50 N tool pressing down in the middle, together with the weight in each direction:
+
+    >>> tool = [{"force": [0, 0, -50.0], "point": [0.15, 0.1, 0]}]
+    >>> pressed = go.stress(part, grasp, element_size=0.05, pad_element_size=0.01, point_loads=tool)
+    >>> bool(np.all(pressed.max_von_mises > result.max_von_mises))
+    True
+    >>> weight = part.mass * go.STANDARD_GRAVITY   # case 0: the weight along +x
+    >>> bool(np.allclose(pressed.reaction_force[0], [-weight, 0, 50]))   # the clamps carry both
     True
     """
     skfem = _skfem()
@@ -368,16 +426,20 @@ def stress(
     pad_element_size = pad_radius / 2.0 if pad_element_size is None else _positive("pad_element_size", pad_element_size)
     pad_element_size = min(pad_element_size, element_size)
     accelerations = _as_accelerations(loads, factor)
+    load_radius = pad_radius if load_radius is None else _positive("load_radius", load_radius)
+    point_loads = _as_point_loads(point_loads, part.mesh, load_radius)
+    load_points = np.array([load["point"] for load in point_loads]).reshape(-1, 3)
     clamp_points, clamp_normals = grasp.points, grasp.normals
 
     vertices, faces = _refine_mid_surface(
         skfem,
         np.asarray(part.mesh.vertices, dtype=float),
         np.asarray(part.mesh.faces, dtype=np.int64),
-        clamp_points,
-        (pad_radius - pad_element_size, pad_radius + pad_element_size),
+        [
+            (clamp_points, (pad_radius - pad_element_size, pad_radius + pad_element_size), pad_element_size),
+            (load_points, (0.0, load_radius + pad_element_size), min(pad_element_size, load_radius / 2.0)),
+        ],
         element_size,
-        pad_element_size,
     )
     faces, normals, labels = _oriented(vertices, faces)
     n_vertices = len(vertices)
@@ -393,6 +455,7 @@ def stress(
     n_nodes = scalar.N
     # unknown (node i, component c) is c * n_nodes + i; body force density * b_c on it
     body_forces = np.kron(material.density * accelerations.T, volumes[:, None])  # (3 n_nodes, k)
+    body_forces += _point_load_vector(skfem, solid, vertices, faces, point_loads, load_radius)[:, None]
 
     held_vertices, held_edges = _held_nodes(
         vertices, faces, normals, labels, solid.edges, clamp_points, clamp_normals, pad_radius
@@ -411,12 +474,17 @@ def stress(
     ).solve(body_forces[free])
     if not np.all(np.isfinite(displacement)):
         raise ValueError("grasp: the clamped sheet is singular (rigid motion free); check the pads")
+    held = np.setdiff1d(np.arange(3 * n_nodes), free)
+    reactions = stiffness[held] @ displacement - body_forces[held]  # (held unknowns, k)
+    reaction_force = np.stack([reactions[held // n_nodes == c].sum(axis=0) for c in range(3)], axis=1)
     displacement = displacement.reshape(3, n_nodes, -1)  # (component, node, case)
 
     von_mises = _vertex_von_mises(skfem, solid, displacement, lam, mu)  # (k, 4, n_tets)
     mid_of_corner = solid.t % n_vertices  # (4, n_tets)
-    near = np.linalg.norm(vertices[:, None] - clamp_points[None], axis=2).min(axis=1)
-    counted = near[mid_of_corner] > (pad_radius + exclusion) * (1.0 + _TIE)  # (4, n_tets)
+    counted_vertices = _farther(vertices, clamp_points, pad_radius + exclusion) & _farther(
+        vertices, load_points, load_radius + exclusion
+    )
+    counted = counted_vertices[mid_of_corner]  # (4, n_tets)
     masked = np.where(counted[None], von_mises, -np.inf).reshape(len(accelerations), -1)
     best = masked.argmax(axis=1)
     max_von_mises = masked[np.arange(len(best)), best]
@@ -430,6 +498,10 @@ def stress(
     per_face = per_tet.reshape(len(accelerations), 3, n_faces).max(axis=1)
     excluded = ~counted.reshape(4, 3, n_faces).any(axis=(0, 1))
     nodal = displacement[:, scalar.nodal_dofs[0]]  # (3, n_vertices, k)
+    # the mid-surface point of a vertex is the P2 node on the edge joining its two faces
+    edge_keys = solid.edges[0] * (2 * n_vertices) + solid.edges[1]
+    through = np.searchsorted(edge_keys, np.arange(n_vertices) * (2 * n_vertices + 1) + n_vertices)
+    mid_surface = displacement[:, scalar.edge_dofs[0, through]]  # (3, n_vertices, k)
     return StressResult(
         max_von_mises=max_von_mises,
         location=location,
@@ -438,11 +510,83 @@ def stress(
         mesh=trimesh.Trimesh(vertices, faces, process=False),
         excluded=excluded,
         loads=accelerations,
+        displacement=mid_surface.transpose(2, 1, 0),
+        reaction_force=reaction_force,
+        point_loads=point_loads,
         pad_radius=pad_radius,
         exclusion=exclusion,
+        load_radius=load_radius,
         n_dofs=len(free),
         yield_strength=material.yield_strength,
     )
+
+
+def _as_point_loads(point_loads, mesh, load_radius):
+    """Validated point loads as a tuple of {"force": (3,), "point": (3,)} float arrays."""
+    if point_loads is None:
+        return ()
+    if isinstance(point_loads, dict) or isinstance(point_loads, (str, bytes)) or not hasattr(point_loads, "__iter__"):
+        raise ValueError(
+            'point_loads: expected a sequence of {"force": (3,) N, "point": (3,) m} dicts, '
+            f"got {type(point_loads).__name__}"
+        )
+    validated = []
+    triangles = np.asarray(mesh.triangles, dtype=float)
+    for i, load in enumerate(point_loads):
+        name = f"point_loads[{i}]"
+        if not hasattr(load, "keys") or set(load.keys()) != {"force", "point"}:
+            keys = sorted(load.keys()) if hasattr(load, "keys") else type(load).__name__
+            raise ValueError(f'{name}: expected a dict with the keys "force" and "point", got {keys}')
+        entry = {}
+        for key in ("force", "point"):
+            try:
+                value = np.asarray(load[key], dtype=float)
+            except (TypeError, ValueError):
+                raise ValueError(f"{name}[{key!r}]: expected 3 numbers, got {load[key]!r}") from None
+            if value.shape != (3,):
+                raise ValueError(f"{name}[{key!r}]: expected shape (3,), got {value.shape}")
+            if not np.all(np.isfinite(value)):
+                raise ValueError(f"{name}[{key!r}]: contains NaN or infinite values")
+            entry[key] = value
+        nearest = trimesh.triangles.closest_point(triangles, np.repeat(entry["point"][None], len(triangles), axis=0))
+        gap = np.linalg.norm(nearest - entry["point"], axis=1).min()
+        if gap > load_radius:
+            raise ValueError(
+                f"{name}: the point lies {gap:.3g} m from the part's surface, farther than "
+                f"load_radius={load_radius:.3g} m"
+            )
+        validated.append(entry)
+    return tuple(validated)
+
+
+def _point_load_vector(skfem, solid, vertices, faces, point_loads, load_radius):
+    """(3 n_nodes,) consistent nodal forces of the point loads, each totalling its force.
+
+    A load is a uniform body force on the prisms whose mid-surface triangle has its centroid
+    within ``load_radius`` of the point, and on the prism under the point.
+    """
+    n_faces = len(faces)
+    triangles = vertices[faces]
+    centroids = triangles.mean(axis=1)
+    forces = np.zeros(3 * solid.nvertices + 3 * solid.nedges)
+    for load in point_loads:
+        point = load["point"]
+        loaded = np.linalg.norm(centroids - point, axis=1) <= load_radius * (1.0 + _TIE)
+        nearest = trimesh.triangles.closest_point(triangles, np.repeat(point[None], n_faces, axis=0))
+        loaded[np.argmin(np.linalg.norm(nearest - point, axis=1))] = True
+        prisms = np.flatnonzero(loaded)
+        tets = (prisms[None] + n_faces * np.arange(3)[:, None]).ravel()  # the order of _prism_tets
+        basis = skfem.Basis(solid, skfem.ElementTetP2(), intorder=2, elements=tets)
+        weights = _shape_integral(skfem).assemble(basis)
+        forces += np.kron(load["force"], weights / weights.sum())
+    return forces
+
+
+def _farther(points, centers, radius):
+    """(n,) bool: points farther than radius from every center (all, if there are none)."""
+    if len(centers) == 0:
+        return np.ones(len(points), dtype=bool)
+    return np.linalg.norm(points[:, None] - centers[None], axis=2).min(axis=1) > radius * (1.0 + _TIE)
 
 
 def _lame(material):

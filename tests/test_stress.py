@@ -207,3 +207,113 @@ def test_piece_without_clamp_is_refused():
     grasp = go.Grasp([[0.02, 0.02, 0.0], [0.08, 0.08, 0.0]], [[0.0, 0.0, 1.0]] * 2)
     with pytest.raises(ValueError, match="held by no clamp"):
         go.stress(part, grasp)
+
+
+# -- process point loads -------------------------------------------------------------------
+def test_point_load_vector_totals_the_force_near_the_point():
+    from graspopt.stress import _point_load_vector, _prism_tets
+
+    sheet = grid_sheet(0.1, 0.06, 10, 6)
+    vertices, faces = np.asarray(sheet.vertices), np.asarray(sheet.faces)
+    half = np.tile([0.0, 0.0, 0.001], (len(vertices), 1))
+    solid = skfem.MeshTet1(np.r_[vertices - half, vertices + half].T, _prism_tets(faces, len(vertices)).T)
+    scalar = skfem.Basis(solid, skfem.ElementTetP2(), intorder=2)
+    point, force, radius = np.array([0.043, 0.031, 0.0]), np.array([3.0, -4.0, 12.0]), 0.012
+    loads = _point_load_vector(skfem, solid, vertices, faces, [{"force": force, "point": point}], radius)
+    nodal = loads.reshape(3, scalar.N)
+    np.testing.assert_allclose(nodal.sum(axis=1), force, rtol=1e-12)
+    # a uniform spread: every component is the same weighting of the nodes, centred near the point
+    weights = nodal[2] / force[2]
+    np.testing.assert_allclose(nodal, np.outer(force, weights), atol=1e-12 * abs(force).max())
+    centroid = scalar.doflocs @ weights
+    assert np.linalg.norm(centroid - point) < radius
+    loaded = np.flatnonzero(weights)
+    assert np.linalg.norm(scalar.doflocs[:, loaded].T - point, axis=1).max() < radius + 0.015  # one element
+
+
+def test_clamps_balance_weight_and_point_loads(plate_case):
+    part, grasp = plate_case
+    accelerations = np.array([[0.0, 0.0, -9.81], [4.0, -2.0, 1.0]])
+    tools = [
+        {"force": np.array([0.0, 0.0, -30.0]), "point": np.array([0.08, 0.06, 0.0])},
+        {"force": np.array([5.0, 2.0, 0.0]), "point": np.array([0.12, 0.03, 0.0005])},
+    ]
+    result = go.stress(part, grasp, loads=accelerations, point_loads=tools, **COARSE)
+    applied = part.mass * accelerations + tools[0]["force"] + tools[1]["force"]
+    np.testing.assert_allclose(result.reaction_force, -applied, atol=1e-6 * abs(applied).max())
+    assert len(result.point_loads) == 2 and result.load_radius == result.pad_radius
+    np.testing.assert_array_equal(result.point_loads[1]["point"], tools[1]["point"])
+
+
+def test_cantilever_with_tip_load_matches_beam_theory():
+    length, width, thickness, force = 0.3, 0.02, 0.002, 2.0
+    part = go.Part(grid_sheet(length, width, 15, 2), thickness=thickness)
+    grasp = go.Grasp([[0.0, 0.005, 0.0], [0.0, 0.015, 0.0]], [[0.0, 0.0, 1.0]] * 2)
+    tip = 0.295
+    result = go.stress(
+        part, grasp, loads=np.zeros((1, 3)), pad_radius=0.012, load_radius=0.005,
+        point_loads=[{"force": [0.0, 0.0, -force], "point": [tip, width / 2, 0.0]}],
+    )  # fmt: skip
+    # statically determinate: M(x) = F (x_F - x), sigma = 6 M / (w t^2) on the faces
+    def beam(x):
+        return 6.0 * force * (tip - x) / (width * thickness**2)
+
+    # sections between the root exclusion and the tip: each triangle's largest stress is at
+    # its corner nearest the root
+    section_x = result.mesh.triangles[:, :, 0].min(axis=1)
+    between = (section_x > 0.06) & (section_x < 0.22)
+    assert between.sum() >= 30
+    np.testing.assert_allclose(result.field[0, between], beam(section_x[between]), rtol=0.10)
+    x = result.location[0, 0]
+    assert 0.036 <= x <= 0.05  # at the root, just outside the exclusion zone
+    assert result.max_von_mises[0] == pytest.approx(beam(x), rel=0.10)
+    # tip deflection of the beam clamped at the pad edge (x0 ~ 11.5 mm): F l^3 / (3 E I)
+    free = tip - 0.0115
+    deflection = force * free**3 / (3 * part.material.youngs_modulus * width * thickness**3 / 12)
+    assert -result.displacement[0, :, 2].min() == pytest.approx(deflection, rel=0.10)
+    np.testing.assert_allclose(result.reaction_force[0], [0.0, 0.0, force], atol=1e-6)
+
+
+def test_point_loads_superpose_on_every_case(plate_case):
+    part, grasp = plate_case
+    accelerations = np.array([[0.0, 0.0, -9.81], [3.0, 0.0, 2.0]])
+    point = [0.09, 0.05, 0.0]
+    tool = [{"force": [1.0, -2.0, -20.0], "point": point}]
+    # a zero force at the same point gives the same mesh, so the fields can be added node by node
+    weight_only = go.stress(part, grasp, loads=accelerations, point_loads=[{"force": [0, 0, 0], "point": point}], **COARSE)
+    tool_only = go.stress(part, grasp, loads=np.zeros((1, 3)), point_loads=tool, **COARSE)
+    together = go.stress(part, grasp, loads=accelerations, point_loads=tool, **COARSE)
+    np.testing.assert_array_equal(together.mesh.vertices, weight_only.mesh.vertices)
+    scale = abs(together.displacement).max()
+    assert abs(tool_only.displacement).max() > 0.5 * scale  # the tool dominates: a real test
+    expected = weight_only.displacement + tool_only.displacement[0]
+    np.testing.assert_allclose(together.displacement, expected, rtol=0, atol=1e-9 * scale)
+    # factor scales the accelerations, not the process loads
+    doubled = go.stress(part, grasp, loads=accelerations, factor=2.0, point_loads=tool, **COARSE)
+    expected = 2.0 * weight_only.displacement + tool_only.displacement[0]
+    np.testing.assert_allclose(doubled.displacement, expected, rtol=0, atol=1e-9 * scale)
+    # the neighbourhood of the load point is left out of the maxima, like the pads
+    reach = together.load_radius + together.exclusion
+    assert np.all(np.linalg.norm(together.location - point, axis=1) > reach)
+    centroids = together.mesh.triangles_center
+    assert together.excluded[np.linalg.norm(centroids - point, axis=1) < reach - 0.02].all()
+
+
+def test_bad_point_loads_are_refused_clearly(plate_case):
+    part, grasp = plate_case
+    good = {"force": [0.0, 0.0, -1.0], "point": [0.08, 0.06, 0.0]}
+    cases = [
+        ([good, {"force": [np.nan, 0.0, 0.0], "point": [0.08, 0.06, 0.0]}], r"point_loads\[1\]\['force'\].*NaN"),
+        ([{"force": [0.0, 0.0, -1.0], "point": [0.08, 0.06, 0.3]}], r"point_loads\[0\]: the point lies 0.3 m"),
+        ([{"force": [0.0, -1.0], "point": [0.08, 0.06, 0.0]}], r"point_loads\[0\]\['force'\].*shape \(3,\)"),
+        ([{"force": [0.0, 0.0, -1.0], "point": [[0.08, 0.06, 0.0]]}], r"point_loads\[0\]\['point'\].*shape"),
+        ([{"force": [0.0, 0.0, -1.0]}], r"point_loads\[0\].*keys"),
+        ([{"force": "down", "point": [0.08, 0.06, 0.0]}], r"point_loads\[0\]\['force'\]"),
+        ([[0.0, 0.0, -1.0]], r"point_loads\[0\].*keys"),
+        (good, r"point_loads: expected a sequence"),
+    ]
+    for point_loads, message in cases:
+        with pytest.raises(ValueError, match=message):
+            go.stress(part, grasp, point_loads=point_loads, **COARSE)
+    with pytest.raises(ValueError, match="load_radius"):
+        go.stress(part, grasp, point_loads=[good], load_radius=-1.0, **COARSE)
