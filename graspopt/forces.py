@@ -47,6 +47,8 @@ __all__ = [
     "FORCE_OBJECTIVES",
     "ForceResult",
     "gravity_loads",
+    "sphere_directions",
+    "GRAVITY_ORIENTATIONS",
     "point_load",
     "clamp_forces",
     "load_margin",
@@ -59,6 +61,9 @@ GRAVITY = 9.80665
 FORCE_OBJECTIVES = ("l2", "sum", "max")
 
 _BACKENDS = ("clarabel", "cvxpy")
+
+#: Largest load norm accepted: the ``"l2"`` objective squares forces of this order.
+_LARGEST_LOAD = 1e100
 
 
 @dataclass(frozen=True)
@@ -111,8 +116,41 @@ def _moment(arm, force):
     return (arm[..., 0] * force[..., 1] - arm[..., 1] * force[..., 0])[..., None]
 
 
-def gravity_loads(part, factor=1.0, center=None) -> np.ndarray:
-    """The part's weight along each coordinate direction, as six load cases.
+def sphere_directions(count) -> np.ndarray:
+    """Unit vectors spread evenly over the sphere (a Fibonacci lattice, deterministic).
+
+    Parameters
+    ----------
+    count : int
+        Number of directions, >= 4 (fewer cannot surround the origin).
+
+    Returns
+    -------
+    directions : (count, 3) float
+        Unit vectors; point ``i`` has height ``z = 1 - (2 i + 1) / count`` and longitude
+        ``i`` times the golden angle.
+
+    Examples
+    --------
+    >>> d = sphere_directions(42)
+    >>> d.shape, bool(np.allclose(np.linalg.norm(d, axis=1), 1.0))
+    ((42, 3), True)
+    """
+    if isinstance(count, bool) or not isinstance(count, (int, np.integer)) or count < 4:
+        raise ValueError(f"count: expected an integer >= 4, got {count!r}")
+    i = np.arange(count)
+    z = 1.0 - (2.0 * i + 1.0) / count
+    radius = np.sqrt(1.0 - z**2)
+    longitude = i * np.pi * (3.0 - np.sqrt(5.0))  # the golden angle
+    return np.stack([radius * np.cos(longitude), radius * np.sin(longitude), z], axis=1)
+
+
+#: Orientations of :func:`gravity_loads`.
+GRAVITY_ORIENTATIONS = ("axes", "any")
+
+
+def gravity_loads(part, factor=1.0, center=None, orientations="axes", directions=42) -> np.ndarray:
+    """The part's weight as load cases: along the coordinate axes, or for every orientation.
 
     Parameters
     ----------
@@ -122,12 +160,30 @@ def gravity_loads(part, factor=1.0, center=None) -> np.ndarray:
         Multiplies the weight (e.g. ``2.0`` for a 2 g acceleration of the fixture).
     center : (3,) float, optional
         Torque reference of the wrenches; default ``part.center_mass`` (torques are then zero).
+    orientations : {"axes", "any"}
+        ``"axes"``: the weight along +x, -x, +y, -y, +z, -z (the six orientations with a
+        coordinate axis of the part vertical). ``"any"``: cases that cover the weight in *every*
+        orientation (see Notes).
+    directions : int
+        Number of cases for ``"any"`` (>= 4; :func:`sphere_directions`).
 
     Returns
     -------
-    loads : (6, 6) float
-        Rows: weight ``m g factor`` along +x, -x, +y, -y, +z, -z, as wrenches
-        ``(force, torque)`` in N and N m about ``center``.
+    loads : (6, 6) float or (directions, 6) float
+        Wrenches ``(force, torque)`` in N and N m about ``center``. ``"axes"``: rows are the
+        weight ``W = m g factor`` along +x, -x, +y, -y, +z, -z. ``"any"``: rows are
+        ``W u_i / r`` for the directions ``u_i`` of :func:`sphere_directions`, with ``r`` the
+        inradius of their convex hull.
+
+    Notes
+    -----
+    For fixed closing forces the set of loads a grasp holds is convex (the cones and the
+    equilibrium are linear in the load) and contains 0, so holding a few cases holds every
+    load in their convex hull. The hull of the six axis cases contains only the ball of
+    radius ``W / sqrt(3)``: a weight along a diagonal is not covered. The hull of the
+    ``"any"`` cases contains the ball of radius ``W``, so closing forces sized for them hold
+    the weight in every orientation. The price is a conservatism of at most ``1 / r``
+    (1.096 for 42 directions): some directions are over-provisioned by up to that factor.
 
     Examples
     --------
@@ -135,15 +191,35 @@ def gravity_loads(part, factor=1.0, center=None) -> np.ndarray:
     >>> plate = trimesh.Trimesh([[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0]], [[0, 1, 2], [0, 2, 3]])
     >>> go.gravity_loads(go.Part(plate, thickness=0.001))[5].round(2)   # 7.85 kg of steel, down
     array([  0.  ,   0.  , -76.98,   0.  ,   0.  ,   0.  ])
+    >>> every = go.gravity_loads(go.Part(plate, thickness=0.001), orientations="any")
+    >>> every.shape, round(float(np.linalg.norm(every[0, :3])), 2)   # 76.98 / r
+    ((42, 6), 84.37)
     """
     factor = float(as_finite_array("factor", factor))
+    if orientations not in GRAVITY_ORIENTATIONS:
+        raise ValueError(f"orientations: expected one of {GRAVITY_ORIENTATIONS}, got {orientations!r}")
     weight = part.mass * GRAVITY * factor
-    forces = np.repeat(np.eye(3), 2, axis=0) * np.tile([1.0, -1.0], 3)[:, None] * weight
+    if orientations == "axes":
+        forces = np.repeat(np.eye(3), 2, axis=0) * np.tile([1.0, -1.0], 3)[:, None] * weight
+    else:
+        try:
+            unit = sphere_directions(directions)
+        except ValueError:
+            raise ValueError(f"directions: expected an integer >= 4, got {directions!r}") from None
+        forces = unit * (weight / _inradius(unit))
     cm = np.asarray(part.center_mass, dtype=float)
     reference = cm if center is None else as_finite_array("center", center)
     if reference.shape != (3,):
         raise ValueError(f"center: expected shape (3,), got {reference.shape}")
     return np.concatenate([forces, _moment(np.broadcast_to(cm - reference, forces.shape), forces)], axis=1)
+
+
+def _inradius(points):
+    """Radius of the largest ball about the origin inside the convex hull of ``points``."""
+    from scipy.spatial import ConvexHull
+
+    equations = ConvexHull(points).equations  # unit outward normals, offsets: n . x + offset <= 0
+    return float(-equations[:, -1].max())
 
 
 def point_load(force, point, center, torque=None) -> np.ndarray:
@@ -229,10 +305,17 @@ def _jaw_wrenches(frames, arm):
 
 
 def _wrench_norm(wrenches, length):
-    """Norm of (force, torque / length) of wrenches (..., k, w), lengths (...,)."""
+    """Norm of (force, torque / length) of wrenches (..., k, w), lengths (...,).
+
+    Divided by the largest entry first, so that neither huge loads overflow nor tiny ones
+    underflow in the squares.
+    """
     d = 3 if wrenches.shape[-1] == 6 else 2
     scaled = np.concatenate([wrenches[..., :d], wrenches[..., d:] / length[..., None, None]], axis=-1)
-    return np.linalg.norm(scaled, axis=-1)
+    largest = np.abs(scaled).max(axis=-1)
+    safe = np.where((largest > 0) & np.isfinite(largest), largest, 1.0)
+    norm = np.linalg.norm(scaled / safe[..., None], axis=-1) * safe
+    return np.where(np.isfinite(largest), norm, np.inf)
 
 
 # -- the conic program: structure built once, values per grasp ---------------------------------
@@ -392,6 +475,11 @@ def _scales(grasp, loads, center):
     length = np.where(length > 0, length, 1.0)
     load_norm = _wrench_norm(np.broadcast_to(loads, (m,) + loads.shape), length)  # (m, k)
     force = load_norm.max(axis=-1)
+    if np.any(force > _LARGEST_LOAD):
+        raise ValueError(
+            f"loads: wrench norms up to {force.max():.3g} (N, and N m over the grasp's size) are too large "
+            f"to scale (limit {_LARGEST_LOAD:g}): the squared closing forces would overflow; use larger units"
+        )
     return m, arm, length, force, load_norm
 
 
@@ -649,7 +737,8 @@ def load_margin(grasp, closing, loads, center=None, backend="clarabel"):
     -------
     margin : float or (...) float
         ``t >= 0``; 1 for the closing forces of :func:`clamp_forces`, ``inf`` when every load
-        is zero, NaN if the solver failed. The problem is linear in ``(c, forces)``, so
+        is zero, exactly 0 when every closing force is zero (and some load is not), NaN if
+        the solver failed. The problem is linear in ``(c, forces)``, so
         doubling ``closing`` doubles the margin.
 
     Examples
@@ -683,6 +772,8 @@ def load_margin(grasp, closing, loads, center=None, backend="clarabel"):
     else:
         margin = _clarabel_margin(flat, closing, loads, arm, length, force)
     margin = np.where(force > 0, margin, np.inf)
+    # no closing force holds no load at all (a solver would stop near, not at, zero)
+    margin = np.where((force > 0) & np.all(closing == 0, axis=-1), 0.0, margin)
     return _unflatten(margin, grasp.batch_shape)
 
 

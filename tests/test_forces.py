@@ -3,6 +3,7 @@ import pytest
 import trimesh
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from scipy.spatial import ConvexHull
 from scipy.spatial.transform import Rotation
 
 import graspopt as go
@@ -330,7 +331,9 @@ def test_margin_closed_form_and_edge_cases():
     np.testing.assert_allclose(go.load_margin(grasp, [10.0, 30.0, 10.0, 30.0], wrench([50.0, 0, 0])),
                                2 * 0.4 * 80.0 / 50.0, rtol=1e-6)
     assert go.load_margin(grasp, [5.0] * 4, np.zeros(6)) == np.inf
-    assert go.load_margin(grasp, [0.0] * 4, wrench([1.0, 0, 0])) == pytest.approx(0.0, abs=1e-8)
+    assert go.load_margin(grasp, [0.0] * 4, wrench([1.0, 0, 0])) == 0.0
+    part, grasps = random_grasps(3, 4, 3)
+    np.testing.assert_array_equal(go.load_margin(grasps, np.zeros(3), go.gravity_loads(part)), 0.0)
     axis = go.Grasp([[-1.0, 0, 0], [1.0, 0, 0]], [[0, 0, 1]] * 2, mu=MU, center=[0, 0, 0])
     assert go.load_margin(axis, [100.0, 100.0], wrench(torque=[1.0, 0, 0])) == pytest.approx(0.0, abs=1e-8)
 
@@ -346,6 +349,23 @@ def test_tiny_and_huge_problems_solve_accurately(length, force):
     expected = max(force / (2 * 0.3 * 5), force / 5, force / (2 * 0.3 * 5))
     np.testing.assert_allclose(result.closing, expected, rtol=1e-6)
     check_solution(grasp, result, loads)
+
+
+def test_extreme_load_magnitudes_scale_exactly_or_are_refused():
+    grasp = polygon_grasp(3, mu=0.5)
+    load = np.array([100.0, 0, -30.0, 0, 0, 5.0])
+    base = go.clamp_forces(grasp, load)
+    for factor in (1e-200, 1e-100, 1e90):  # the problem is linear in the loads
+        scaled = go.clamp_forces(grasp, factor * load)
+        assert scaled.status == "optimal"
+        np.testing.assert_allclose(scaled.closing / factor, base.closing, rtol=1e-6)
+        assert scaled.residual < 1e-6
+        assert go.load_margin(grasp, factor * base.closing, factor * load) == pytest.approx(1.0, rel=1e-6)
+    for huge in (np.full(6, 1e200), np.r_[1e120, 0, 0, 0, 0, 0]):
+        with pytest.raises(ValueError, match="loads"):
+            go.clamp_forces(grasp, huge)
+        with pytest.raises(ValueError, match="loads"):
+            go.load_margin(grasp, [1.0, 1.0, 1.0], huge)
 
 
 def test_millimetres_give_the_same_closing_forces():
@@ -397,6 +417,95 @@ def test_point_load_and_gravity_about_another_center():
     about_origin = go.gravity_loads(part, factor=2.0, center=[0, 0, 0])
     weight = 2.0 * 2.0 * 0.001 * 7850.0 * forces.GRAVITY
     np.testing.assert_allclose(about_origin[5], [0, 0, -weight, -0.5 * weight, weight, 0], rtol=1e-12)
+
+
+def test_sphere_directions_are_unit_deterministic_and_even():
+    from scipy.spatial.distance import cdist
+
+    for count in (4, 12, 42, 200):
+        d = go.sphere_directions(count)
+        assert d.shape == (count, 3)
+        np.testing.assert_allclose(np.linalg.norm(d, axis=1), 1.0, rtol=1e-12)
+        np.testing.assert_array_equal(d, go.sphere_directions(count))
+        distance = cdist(d, d)
+        np.fill_diagonal(distance, np.inf)
+        nearest = distance.min(axis=1)
+        # even spread: each point's nearest neighbour at about the spacing sqrt(4 pi / count)
+        assert nearest.max() / nearest.min() < 1.2
+        assert nearest.mean() == pytest.approx(np.sqrt(4 * np.pi / count), rel=0.2)
+    for bad in (3, 0, 4.0, "42", True):
+        with pytest.raises(ValueError, match="count"):
+            go.sphere_directions(bad)
+
+
+def _hexagon_part():
+    angle = 2 * np.pi * np.arange(6) / 6
+    vertices = np.r_[[[0.0, 0.0, 0.0]], np.c_[0.6 * np.cos(angle), 0.6 * np.sin(angle), np.zeros(6)]]
+    fan = trimesh.Trimesh(vertices, [[0, 1 + i, 1 + (i + 1) % 6] for i in range(6)])
+    return go.Part(fan, thickness=0.003, material="aluminium")
+
+
+def _weights(weight, directions, center_offset=np.zeros(3)):
+    forces_ = weight * np.atleast_2d(directions)
+    return np.c_[forces_, np.cross(np.broadcast_to(center_offset, forces_.shape), forces_)]
+
+
+def test_gravity_in_any_orientation_covers_the_ball_of_the_weight():
+    part = _hexagon_part()
+    weight = part.mass * forces.GRAVITY
+    for count in (12, 42, 100):
+        loads = go.gravity_loads(part, factor=2.0, orientations="any", directions=count)
+        assert loads.shape == (count, 6)
+        np.testing.assert_allclose(loads[:, 3:], 0.0, atol=1e-12 * weight)
+        # independent: the hull of the forces contains the ball of radius 2 W, touching it
+        equations = ConvexHull(loads[:, :3]).equations
+        assert -equations[:, -1].max() == pytest.approx(2 * weight, rel=1e-9)
+    offset = np.array([0.1, -0.2, 0.05])
+    shifted = go.gravity_loads(part, orientations="any", center=part.center_mass - offset)
+    np.testing.assert_allclose(shifted[:, 3:], np.cross(offset, shifted[:, :3]), atol=1e-12 * weight)
+    with pytest.raises(ValueError, match="orientations"):
+        go.gravity_loads(part, orientations="all")
+    with pytest.raises(ValueError, match="directions"):
+        go.gravity_loads(part, orientations="any", directions=2)
+
+
+def test_axis_cases_miss_diagonal_weights_and_any_orientation_holds_them():
+    part = _hexagon_part()
+    weight, mu = part.mass * forces.GRAVITY, 0.5
+    rng = np.random.default_rng(0)
+    directions = rng.normal(size=(500, 3))
+    directions /= np.linalg.norm(directions, axis=1, keepdims=True)
+    random_weights = _weights(weight, directions)
+    grasp = polygon_grasp(3, 0.4, mu=mu, phase=0.3)
+    grasp = go.Grasp(grasp.points, grasp.normals, mu=mu, center=part.center_mass)
+    axes = go.clamp_forces(grasp, go.gravity_loads(part)).closing
+    # closed form: c = W / 3 per clamp; a weight at angle theta from the normal needs
+    # t (sin theta + mu cos theta) <= 2 mu, worst at tan theta = 1 / mu: t = 2 mu / sqrt(1 + mu^2)
+    np.testing.assert_allclose(axes, weight / 3, rtol=1e-6)
+    theta = np.arctan(1 / mu)
+    worst = _weights(weight, np.array([np.sin(theta), 0.0, np.cos(theta)]))
+    expected = 2 * mu / np.sqrt(1 + mu**2)
+    assert expected < 0.9
+    assert go.load_margin(grasp, axes, worst) == pytest.approx(expected, rel=1e-6)
+    # several load cases share one margin: the margin of all 500 is the worst direction's
+    assert go.load_margin(grasp, axes, random_weights) < 0.95
+    anywhere = go.clamp_forces(grasp, go.gravity_loads(part, orientations="any")).closing
+    assert go.load_margin(grasp, anywhere, random_weights) >= 1.0
+    assert go.load_margin(grasp, anywhere, worst) >= 1.0
+
+
+def test_any_orientation_holds_every_weight_direction_on_random_parts():
+    rng = np.random.default_rng(1)
+    directions = rng.normal(size=(500, 3))
+    directions /= np.linalg.norm(directions, axis=1, keepdims=True)
+    for seed in (2, 11):
+        part, grasps = random_grasps(seed, 4, 4)
+        weights = _weights(part.mass * forces.GRAVITY, directions)
+        result = go.clamp_forces(grasps, go.gravity_loads(part, orientations="any"))
+        held = result.ok
+        assert held.any()
+        margin = go.load_margin(grasps[held], result.closing[held], weights)
+        assert np.all(margin >= 1.0), margin
 
 
 def test_bad_input_names_the_argument():
