@@ -40,6 +40,34 @@ def as_finite_array(name, value) -> np.ndarray:
     return array
 
 
+def as_index_array(name, value) -> np.ndarray:
+    """``value`` as an int64 array, or a ValueError naming ``name`` unless every entry is an integer.
+
+    Integral floats (``2.0``) are accepted; ``1.7`` is refused rather than truncated.
+    """
+    try:
+        array = np.asarray(value)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name}: expected integer indices") from None
+    if array.dtype == bool or not (np.issubdtype(array.dtype, np.integer) or np.issubdtype(array.dtype, np.floating)):
+        raise ValueError(f"{name}: expected integer indices, got values of type {array.dtype}")
+    if np.issubdtype(array.dtype, np.floating):
+        bad = ~np.isfinite(array) | (array != np.round(array))
+        if np.any(bad):
+            raise ValueError(f"{name}: expected integer indices, got {array[bad].ravel()[0]!r}")
+    return array.astype(np.int64)
+
+
+def as_generator(seed) -> np.random.Generator:
+    """``numpy.random.default_rng(seed)``, or a ValueError naming ``seed`` for a bad seed."""
+    try:
+        return np.random.default_rng(seed)
+    except (TypeError, ValueError):
+        raise ValueError(
+            f"seed: expected None, a non-negative integer or a numpy.random.Generator, got {seed!r}"
+        ) from None
+
+
 def skew(vectors: np.ndarray) -> np.ndarray:
     """Skew-symmetric cross-product matrices.
 
@@ -165,10 +193,17 @@ class Grasp:
             raise ValueError("normals: contains a zero-length normal")
         if contact not in CONTACT_MODELS:
             raise ValueError(f"contact: expected one of {CONTACT_MODELS}, got {contact!r}")
-        mu = float(mu)
+        try:
+            mu = float(mu)
+        except (TypeError, ValueError):
+            raise ValueError(f"mu: expected a friction coefficient (a number >= 0), got {mu!r}") from None
         if not np.isfinite(mu) or mu < 0:
             raise ValueError(f"mu: the friction coefficient must be finite and >= 0, got {mu!r}")
-        if int(cone_edges) != cone_edges or cone_edges < 3:
+        try:
+            integral = int(cone_edges) == cone_edges
+        except (TypeError, ValueError):
+            integral = False
+        if not integral or isinstance(cone_edges, bool) or cone_edges < 3:
             raise ValueError(f"cone_edges: expected an integer >= 3, got {cone_edges!r}")
         d = points.shape[-1]
         if center is not None:
@@ -179,6 +214,17 @@ class Grasp:
             reference_points = as_finite_array("reference_points", reference_points)
             if reference_points.ndim != 2 or reference_points.shape[1] != d:
                 raise ValueError(f"reference_points: expected shape (r, {d}), got {reference_points.shape}")
+        if faces is not None:
+            faces = as_index_array("faces", faces)
+            if faces.shape != points.shape[:-1]:
+                raise ValueError(f"faces: expected shape {points.shape[:-1]} (one per contact), got {faces.shape}")
+        if barycentric is not None:
+            barycentric = as_finite_array("barycentric", barycentric)
+            if barycentric.shape != points.shape[:-1] + (3,):
+                raise ValueError(
+                    f"barycentric: expected shape {points.shape[:-1] + (3,)} (one triple per contact), "
+                    f"got {barycentric.shape}"
+                )
         self.points = points
         self.normals = normals / norm
         self.contact = contact
@@ -186,8 +232,8 @@ class Grasp:
         self.cone_edges = int(cone_edges)
         self.center = center
         self.reference_points = reference_points
-        self.faces = None if faces is None else np.asarray(faces, dtype=np.int64)
-        self.barycentric = None if barycentric is None else np.asarray(barycentric, dtype=float)
+        self.faces = faces
+        self.barycentric = barycentric
 
     # -- shape --------------------------------------------------------------------------
     @property

@@ -15,6 +15,8 @@ from functools import cached_property
 import numpy as np
 import trimesh
 
+from .grasp import as_finite_array, as_generator, as_index_array
+
 __all__ = [
     "Material",
     "MATERIALS",
@@ -26,6 +28,9 @@ __all__ = [
 
 #: Thickness in metres given to an open surface when none is stated (a 2 mm sheet).
 DEFAULT_THICKNESS = 2.0e-3
+
+#: Slack allowed on barycentric coordinates: each >= -tolerance, their sum 1 +- tolerance.
+BARYCENTRIC_TOLERANCE = 1e-9
 
 #: Length units accepted by ``units=`` arguments, as metres per unit.
 UNITS = {"m": 1.0, "cm": 1.0e-2, "mm": 1.0e-3, "in": 0.0254, "inch": 0.0254, "ft": 0.3048}
@@ -302,19 +307,31 @@ class Part:
         >>> part.point_at(0, [1/3, 1/3, 1/3]).round(3)
         array([0.333, 0.333, 0.   ])
         """
-        faces = np.asarray(faces, dtype=np.int64)
-        barycentric = np.asarray(barycentric, dtype=float)
+        faces = self._face_indices(faces)
+        barycentric = as_finite_array("barycentric", barycentric)
         if barycentric.shape[-1:] != (3,) or barycentric.shape[:-1] != faces.shape:
             raise ValueError(
                 f"barycentric: expected shape {faces.shape + (3,)} to match faces, got {barycentric.shape}"
             )
-        if np.any(faces < 0) or np.any(faces >= len(self.mesh.faces)):
-            raise ValueError(f"faces: indices must lie in [0, {len(self.mesh.faces)})")
+        if np.any(barycentric < -BARYCENTRIC_TOLERANCE) or np.any(
+            np.abs(barycentric.sum(axis=-1) - 1.0) > BARYCENTRIC_TOLERANCE
+        ):
+            raise ValueError(
+                "barycentric: coordinates must be non-negative and sum to 1 (a point inside its face), "
+                f"within {BARYCENTRIC_TOLERANCE:g}"
+            )
         return np.einsum("...v,...vi->...i", barycentric, self.triangles[faces])
 
     def normal_at(self, faces) -> np.ndarray:
         """(..., 3) float: unit surface normals of the given faces."""
-        return self.face_normals[np.asarray(faces, dtype=np.int64)]
+        return self.face_normals[self._face_indices(faces)]
+
+    def _face_indices(self, faces):
+        """Integer face indices in range, or a ValueError naming ``faces``."""
+        faces = as_index_array("faces", faces)
+        if np.any(faces < 0) or np.any(faces >= len(self.mesh.faces)):
+            raise ValueError(f"faces: indices must lie in [0, {len(self.mesh.faces)})")
+        return faces
 
     def sample_surface(self, count, seed=None):
         """Area-uniform random points on the surface.
@@ -330,7 +347,7 @@ class Part:
         faces : (count...) int
         barycentric : (count..., 3) float
         """
-        rng = np.random.default_rng(seed)
+        rng = as_generator(seed)
         shape = (count,) if np.isscalar(count) else tuple(count)
         cumulative = np.cumsum(self.mesh.area_faces)
         faces = np.searchsorted(cumulative, rng.random(shape) * cumulative[-1], side="right")
@@ -427,13 +444,11 @@ class Part:
         """
         from .grasp import Grasp
 
-        faces = np.asarray(faces, dtype=np.int64)
+        faces = self._face_indices(faces)
         if barycentric is None:
-            if np.any(faces < 0) or np.any(faces >= len(self.mesh.faces)):
-                raise ValueError(f"faces: indices must lie in [0, {len(self.mesh.faces)})")
             points = self.face_centroids[faces]
         else:
-            barycentric = np.asarray(barycentric, dtype=float)
+            barycentric = as_finite_array("barycentric", barycentric)
             points = self.point_at(faces, barycentric)
         normals = self.normal_at(faces)
         if contact == "point":

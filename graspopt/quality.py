@@ -15,7 +15,7 @@ from typing import Callable
 import numpy as np
 from scipy.spatial import ConvexHull, QhullError
 
-from .grasp import Grasp, as_finite_array
+from .grasp import Grasp, as_finite_array, as_generator
 
 __all__ = [
     "sdqm",
@@ -247,7 +247,10 @@ def sdqm(points, lengths) -> np.ndarray | float:
     """
     p = _points_array(points)
     d = p.shape[-1]
-    b = np.asarray(lengths, dtype=float)
+    try:
+        b = np.asarray(lengths, dtype=float)
+    except (TypeError, ValueError):
+        raise ValueError(f"lengths: expected {d} positive characteristic lengths, got {lengths!r}") from None
     if b.shape[-1:] != (d,):
         raise ValueError(f"lengths: expected shape ({d},) to match {d}D points, got {b.shape}")
     if not np.all(np.isfinite(b)) or np.any(b <= 0):
@@ -363,7 +366,7 @@ def agp(points, plane="pca", seed=None) -> np.ndarray | float:
     else:
         frame = _plane_frame_pca(p)
         if plane == "random":
-            frame = _random_plane_frames(p, frame, np.random.default_rng(seed))
+            frame = _random_plane_frames(p, frame, as_generator(seed))
         local = np.einsum("...ni,...ki->...nk", p - p.mean(axis=-2, keepdims=True), frame)
         area = np.asarray(hull_area_2d(local))
     return float(area) if np.ndim(area) == 0 else area

@@ -19,7 +19,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .grasp import Grasp
+from .grasp import Grasp, as_generator
 from .part import Part
 from .quality import MEASURES, evaluate, measure_names
 
@@ -253,7 +253,7 @@ def sample(part, n_clamps, m=300, measure="sdqm", seed=None, candidates="faces",
         if n > len(pool.indices):
             return SearchResult(None, float("nan"), np.empty(0), False, name, "sample",
                                 message=f"only {len(pool.indices)} faces can hold a clamp; {n} are needed")
-    rng = np.random.default_rng(seed)
+    rng = as_generator(seed)
     kept_combos, kept_bary, kept = [], [], 0
     drawn = 0
     while kept < m and drawn < max_draws:

@@ -93,6 +93,17 @@ def test_batched_grasp_indexing(rng):
         (dict(normals=[[0, 0, np.inf], [0, 0, 1]]), "normals"),
         (dict(mu=-0.1), "mu"),
         (dict(mu=np.nan), "mu"),
+        (dict(mu="x"), "mu"),
+        (dict(mu=None), "mu"),
+        (dict(cone_edges=None), "cone_edges"),
+        (dict(cone_edges="eight"), "cone_edges"),
+        (dict(faces=[1]), "faces"),
+        (dict(faces=[1, 2, 3]), "faces"),
+        (dict(faces=[1.5, 2]), "faces"),
+        (dict(faces=["a", "b"]), "faces"),
+        (dict(barycentric=[[1, 0, 0]]), "barycentric"),
+        (dict(barycentric=[[1, 0], [0, 1]]), "barycentric"),
+        (dict(barycentric=[[1, 0, 0], [0, np.nan, 1]]), "barycentric"),
         (dict(cone_edges=2), "cone_edges"),
         (dict(cone_edges=4.5), "cone_edges"),
         (dict(contact="finger"), "contact"),
@@ -104,6 +115,18 @@ def test_grasp_errors(kwargs, match):
     arguments.update(kwargs)
     with pytest.raises(ValueError, match=match):
         go.Grasp(**arguments)
+
+
+def test_faces_and_barycentric_follow_the_contacts():
+    points = np.zeros((4, 3, 3)) + np.arange(3)[:, None]
+    normals = np.tile([0.0, 0, 1], (4, 3, 1))
+    g = go.Grasp(points, normals, faces=np.arange(12.0).reshape(4, 3), barycentric=np.full((4, 3, 3), 1 / 3))
+    assert g.faces.dtype == np.int64 and g[1].faces.tolist() == [3, 4, 5]
+    assert g[2:].barycentric.shape == (2, 3, 3)
+    with pytest.raises(ValueError, match="faces"):
+        go.Grasp(points, normals, faces=[[1, 2, 3]])  # one grasp's faces for a batch of four
+    with pytest.raises(ValueError, match="faces"):
+        go.Grasp(points[0], normals[0], faces=[1, 2])
 
 
 def test_torque_scale_errors():

@@ -50,6 +50,32 @@ def test_point_and_normal_at():
         part.point_at([0, 1], [[1, 0, 0]])
     with pytest.raises(ValueError, match="faces"):
         part.point_at([99], [[1, 0, 0]])
+    # coordinates outside the face would give points off the surface
+    for bary in ([2, -1, 0], [0.5, 0.5, 0.5], [0.2, 0.2, 0.2], [1 + 1e-6, 0, -1e-6], [np.nan, 0.5, 0.5]):
+        with pytest.raises(ValueError, match="barycentric"):
+            part.point_at(0, bary)
+    # within round-off of the simplex is accepted
+    corner = part.point_at(0, [1 + 1e-12, -1e-12, 0])
+    np.testing.assert_allclose(corner, part.triangles[0, 0], atol=1e-11)
+    with pytest.raises(ValueError, match="faces"):
+        part.point_at(1.5, [1, 0, 0])
+    with pytest.raises(ValueError, match="faces"):
+        part.normal_at([0, 99])
+
+
+def test_part_grasp_refuses_non_integer_faces():
+    part = go.Part(plate())
+    for faces in ([1.7, 2.2, 3.9], [1, 2, np.nan], [True, False, True], ["a", "b", "c"]):
+        with pytest.raises(ValueError, match="faces"):
+            part.grasp(faces)
+        with pytest.raises(ValueError, match="faces"):
+            part.grasp(faces, np.full((3, 3), 1 / 3))
+    # integral values of a float array are exact, not truncated
+    np.testing.assert_array_equal(part.grasp([1.0, 2.0, 3.0]).faces, [1, 2, 3])
+    with pytest.raises(ValueError, match="barycentric"):
+        part.grasp([1, 2, 3], [[2, -1, 0]] * 3)
+    with pytest.raises(ValueError, match="seed"):
+        part.sample_surface(3, seed="a")
 
 
 def test_sample_surface_is_area_uniform():

@@ -104,6 +104,10 @@ def test_sdqm_errors():
         go.sdqm([[0, 0, 0], [1, 0, 0]], [1, 1])
     with pytest.raises(ValueError, match="lengths"):
         go.sdqm([[0, 0, 0], [1, 0, 0]], [1, 0, 1])
+    with pytest.raises(ValueError, match="lengths"):
+        go.sdqm([[0, 0, 0], [1, 0, 0]], lengths="abc")
+    with pytest.raises(ValueError, match="seed"):
+        go.agp([[0, 0, 0], [1, 0, 0], [0, 1, 1], [1, 1, 0]], plane="random", seed="a")
 
 
 # ----------------------------------------------------------------------------------- AGP

@@ -149,3 +149,6 @@ def test_search_errors(sheet):
         go.exhaustive(sheet, 5)
     with pytest.raises(ValueError, match="unknown measure"):
         go.exhaustive(sheet, 3, measure="best")
+    for seed in ("a", -1, 1.5):
+        with pytest.raises(ValueError, match="seed"):
+            go.sample(sheet, 3, m=10, seed=seed)
