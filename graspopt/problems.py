@@ -53,7 +53,9 @@ from __future__ import annotations
 
 import builtins
 import inspect
+import math
 import tomllib
+import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -177,6 +179,45 @@ def _is_number(value):
     return isinstance(value, (int, float)) and not isinstance(value, bool)
 
 
+def _reject_non_finite(data, source, name=""):
+    """A ValueError naming file, table and key for any nan or inf anywhere in parsed TOML."""
+    where = f"{source}: [{name}]" if name else f"{source}:"
+    for key, value in data.items():
+        if isinstance(value, dict):
+            _reject_non_finite(value, source, f"{name}.{key}" if name else key)
+        elif isinstance(value, builtins.list) and value and all(isinstance(v, dict) for v in value):
+            for i, entry in enumerate(value):  # an array of tables
+                _reject_non_finite(entry, source, f"{name}.{key}[{i}]" if name else f"{key}[{i}]")
+        else:
+            index = _non_finite_index(value)
+            if index is not None:
+                at = "".join(f"[{i}]" for i in index)
+                raise ValueError(f"{where} {key}: expected finite numbers, got {_describe(_item(value, index))}"
+                                 + (f" at {key}{at}" if at else ""))
+
+
+def _non_finite_index(value, index=()):
+    """Index path of the first nan or inf in a TOML value (nested arrays), else None."""
+    if isinstance(value, float) and not math.isfinite(value):
+        return index
+    if isinstance(value, builtins.list):
+        for i, item in enumerate(value):
+            found = _non_finite_index(item, index + (i,))
+            if found is not None:
+                return found
+    if isinstance(value, dict):
+        for item in value.values():  # a table inside an array: report the array's entry
+            if _non_finite_index(item) is not None:
+                return index
+    return None
+
+
+def _item(value, index):
+    for i in index:
+        value = value[i]
+    return value
+
+
 class _Table:
     """One TOML table being validated; every error names the file, the table and the key."""
 
@@ -217,8 +258,12 @@ class _Table:
                 raise self.error(key, f"expected a string, got {_describe(value)}")
             return value
         if kind == "vector3":
-            if not (isinstance(value, builtins.list) and len(value) == 3 and all(_is_number(v) for v in value)):
-                raise self.error(key, f"expected a list of 3 numbers, got {_describe(value)}")
+            if not (
+                isinstance(value, builtins.list)
+                and len(value) == 3
+                and all(_is_number(v) and math.isfinite(v) for v in value)
+            ):
+                raise self.error(key, f"expected a list of 3 finite numbers, got {_describe(value)}")
             return np.array(value, dtype=float)
         if kind == "table":
             return _Table(value, self.source, f"{self.name}.{key}" if self.name else key)
@@ -303,6 +348,7 @@ def load_problem(path_or_name) -> Problem:
 
 
 def _problem(data, path, source):
+    _reject_non_finite(data, source)
     top = _Table(data, source, "")
     top.check_keys({"name", "description", "units", "part", "contact", "clamp", "loads", "search"})
     name = top.get("name", "string", default=path.stem)
@@ -315,7 +361,15 @@ def _problem(data, path, source):
     contact = _load_contact(top.get("contact", "table", default=_Table({}, source, "contact")), part)
     clamp = dict(top.get("clamp", "table", default=_Table({}, source, "clamp")).data)
     if not isinstance(part, PlanarPart):
-        _clamp_model(clamp, f"{source}: [clamp]")
+        throat = _clamp_model(clamp, f"{source}: [clamp]").throat_depth
+        largest = float(np.max(part.lengths))
+        if "throat_depth" in clamp and throat > largest:
+            warnings.warn(
+                f"{source}: [clamp] throat_depth: {throat:g} m exceeds the part's largest length "
+                f"{largest:.3g} m; [clamp] is in SI units (m) even when units = {units!r}",
+                UserWarning,
+                stacklevel=3,
+            )
     loads = _load_loads(top.get("loads", "table", default=_Table({}, source, "loads")), scale, part)
     search = _load_search(top.get("search", "table", default=_Table({}, source, "search")))
     return Problem(name, description, part, thickness, units, material, contact, clamp, loads, search, path)

@@ -1,4 +1,5 @@
 import textwrap
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -188,7 +189,7 @@ BAD = {
     "negative gravity": (MINIMAL + "[loads]\ngravity = -1.0\n", r"\[loads\] gravity: must be >= 0"),
     "point load not a list": (MINIMAL + "[loads]\npoint = 3\n", r"\[loads\] point: expected an array of tables"),
     "point load missing force": (MINIMAL + "[[loads.point]]\npoint = [0, 0, 0]\n", r"\[loads.point\[0\]\] missing field 'force'"),
-    "point load short vector": (MINIMAL + "[[loads.point]]\nforce = [0, 1]\npoint = [0, 0, 0]\n", r"\[loads.point\[0\]\] force: expected a list of 3 numbers"),
+    "point load short vector": (MINIMAL + "[[loads.point]]\nforce = [0, 1]\npoint = [0, 0, 0]\n", r"\[loads.point\[0\]\] force: expected a list of 3 finite numbers"),
     "point load unknown key": (MINIMAL + "[[loads.point]]\nforce = [0, 0, 1]\npoint = [0, 0, 0]\nmoment = [0, 0, 0]\n", r"\[loads.point\[0\]\] moment: unknown key"),
     "unknown search key": (MINIMAL + "[search]\nclamps = 3\n", r"\[search\] clamps: unknown key"),
     "search n_clamps float": (MINIMAL + "[search]\nn_clamps = 3.0\n", r"\[search\] n_clamps: expected an integer"),
@@ -208,6 +209,61 @@ def test_invalid_problem_files_name_the_bad_key(tmp_path, case):
     path = write(tmp_path, text)
     with pytest.raises(ValueError, match=message):
         go.load_problem(path)
+
+
+NON_FINITE = {
+    "nan in a point load": ("[[loads.point]]\nforce = [0, nan, 0]\npoint = [0, 0, 0]\n", r"\[loads.point\[0\]\] force: .*nan.* at force\[1\]"),
+    "inf load point": ("[[loads.point]]\nforce = [0, 0, 1]\npoint = [inf, 0, 0]\n", r"\[loads.point\[0\]\] point: .*inf"),
+    "second point load": ("[[loads.point]]\nforce = [0, 0, 1]\npoint = [0, 0, 0]\n[[loads.point]]\nforce = [-inf, 0, 1]\npoint = [0, 0, 0]\n", r"\[loads.point\[1\]\] force: "),
+    "inf mu": ("[contact]\nmu = inf\n", r"\[contact\] mu: expected finite numbers, got inf"),
+    "nan gravity": ("[loads]\ngravity = nan\n", r"\[loads\] gravity: .*nan"),
+    "generator parameter": ("[part.params]\nwidth = -inf\n", r"\[part.params\] width: .*-inf"),
+    "clamp": ("[clamp]\nthroat_depth = nan\n", r"\[clamp\] throat_depth: .*nan"),
+    "clamp body size": ("[clamp]\nbody_size = [0.06, inf, 0.1]\n", r"\[clamp\] body_size: .* at body_size\[1\]"),
+    "material": ("[part.material]\ndensity = nan\nyoungs_modulus = 1e9\npoisson_ratio = 0.3\n", r"\[part.material\] density: .*nan"),
+}
+
+
+@pytest.mark.parametrize("case", sorted(NON_FINITE))
+def test_non_finite_numbers_anywhere_are_refused_naming_file_table_and_key(tmp_path, case):
+    extra, message = NON_FINITE[case]
+    path = write(tmp_path, MINIMAL + extra)
+    with pytest.raises(ValueError, match=message) as error:
+        go.load_problem(path)
+    assert str(error.value).startswith(f"{path}: [")
+
+
+def test_top_level_non_finite_is_refused(tmp_path):
+    path = write(tmp_path, "scale = nan\n" + MINIMAL)
+    with pytest.raises(ValueError, match=r"x.toml: scale: expected finite numbers"):
+        go.load_problem(path)
+
+
+def test_a_throat_deeper_than_the_part_warns_of_a_unit_mistake(tmp_path):
+    # a 0.3 m wide sheet in mm; the clamp's 100 (meant as mm) is read as 100 m
+    text = """
+    description = "small sheet"
+    units = "mm"
+    [part]
+    generator = "sheet"
+    [part.params]
+    width = 300.0
+    [clamp]
+    throat_depth = {depth}
+    """
+    with pytest.warns(UserWarning, match=r"\[clamp\] throat_depth: 100 m exceeds the part's largest length 0.3"):
+        go.load_problem(write(tmp_path, text.format(depth=100.0)))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        problem = go.load_problem(write(tmp_path, text.format(depth=0.1)))
+    assert problem.clamp_model().throat_depth == 0.1
+
+
+@pytest.mark.parametrize("name", BUNDLED)
+def test_bundled_problems_load_without_warnings(name):
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        go.load_problem(name)
 
 
 def test_error_messages_start_with_the_file(tmp_path):
