@@ -52,7 +52,11 @@ def test_frictionless_clamps_use_the_lp():
     pts = np.array([[1, 0.3, 0], [-1, -0.3, 0], [0, 1, 0.3], [0, -1, -0.3], [0.3, 0, 1], [-0.3, 0, -1]], float)
     normals = np.array([[1, 0, 0], [1, 0, 0], [0, 1, 0], [0, 1, 0], [0, 0, 1], [0, 0, 1]], float)
     g = go.Grasp(pts, normals, mu=0.0)
-    assert go.is_force_closure(g) == go.is_force_closure(g, method="lp")
+    # bilateral jaws: closure exactly when the normal wrenches (n, p x n) span R^6
+    assert np.linalg.matrix_rank(np.c_[normals, np.cross(pts, normals)]) == 6
+    assert go.is_force_closure(g) is True
+    assert go.is_force_closure(g, method="lp") is True
+    assert go.lbw(g) > 0
     with pytest.raises(ValueError, match="friction"):
         go.clamp_theorem(g)
 
