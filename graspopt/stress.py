@@ -76,8 +76,12 @@ over those elements) is scaled so that the total is exactly ``F``. Its resultant
 centroid of that material, within ``load_radius`` of ``p``. A point farther than
 ``load_radius`` from the mid-surface is refused. The stress under the loaded patch depends on
 how the real tool spreads the load, which the model does not know, so like the pads the load
-points are left out of ``max_von_mises``: it is taken farther than ``load_radius + exclusion``
-from every load point (``field`` still holds the local stress).
+points are left out of ``max_von_mises``: it is taken farther than ``load_radius +
+load_exclusion`` from every load point (default ``load_exclusion = exclusion``; ``field``
+still holds the local stress). That zone can also hide stress the weight causes there, so a
+load point near the most stressed region lowers the reported maximum unless
+``load_exclusion`` is made small (``0`` leaves out only the loaded patch, which is not a
+singularity).
 """
 
 from __future__ import annotations
@@ -198,10 +202,10 @@ class StressResult:
     point_loads : tuple of dict
         The process loads added to every case: ``{"force": (3,) N, "point": (3,) m}``.
     pad_radius, exclusion : float
-        Radius of the clamped disc, and the distance beyond it (and beyond ``load_radius``
-        around each load point) left out of the maxima, m.
-    load_radius : float
-        Radius over which each point load is spread, m.
+        Radius of the clamped disc, and the distance beyond it left out of the maxima, m.
+    load_radius, load_exclusion : float
+        Radius over which each point load is spread, and the distance beyond it left out of
+        the maxima, m.
     n_dofs : int
         Unknowns of the finite element system (after the clamps).
     yield_strength : float
@@ -221,6 +225,7 @@ class StressResult:
     pad_radius: float = DEFAULT_PAD_RADIUS
     exclusion: float = 2.0 * DEFAULT_PAD_RADIUS
     load_radius: float = DEFAULT_PAD_RADIUS
+    load_exclusion: float = 2.0 * DEFAULT_PAD_RADIUS
     n_dofs: int = 0
     yield_strength: float = float("nan")
 
@@ -341,6 +346,7 @@ def stress(
     pad_element_size=None,
     point_loads=(),
     load_radius=None,
+    load_exclusion=None,
 ) -> StressResult:
     """Von Mises stress of a sheet held by clamps under body-force and point load cases.
 
@@ -375,8 +381,11 @@ def stress(
         all added to every acceleration case and not scaled by ``factor``; each is spread
         uniformly over the sheet within ``load_radius`` of its point (module docstring).
     load_radius : float, optional
-        Radius over which a point load is spread, m; default ``pad_radius``. The maxima are
-        taken farther than ``load_radius + exclusion`` from every load point.
+        Radius over which a point load is spread, m; default ``pad_radius``.
+    load_exclusion : float, optional
+        Distance beyond ``load_radius`` left out of ``max_von_mises`` around every load
+        point, m; default ``exclusion``. ``0`` leaves out only the loaded patch itself (the
+        patch load is not singular, so the stress next to it converges under refinement).
 
     Returns
     -------
@@ -427,6 +436,7 @@ def stress(
     pad_element_size = min(pad_element_size, element_size)
     accelerations = _as_accelerations(loads, factor)
     load_radius = pad_radius if load_radius is None else _positive("load_radius", load_radius)
+    load_exclusion = exclusion if load_exclusion is None else _non_negative("load_exclusion", load_exclusion)
     point_loads = _as_point_loads(point_loads, part.mesh, load_radius)
     load_points = np.array([load["point"] for load in point_loads]).reshape(-1, 3)
     clamp_points, clamp_normals = grasp.points, grasp.normals
@@ -482,7 +492,7 @@ def stress(
     von_mises = _vertex_von_mises(skfem, solid, displacement, lam, mu)  # (k, 4, n_tets)
     mid_of_corner = solid.t % n_vertices  # (4, n_tets)
     counted_vertices = _farther(vertices, clamp_points, pad_radius + exclusion) & _farther(
-        vertices, load_points, load_radius + exclusion
+        vertices, load_points, load_radius + load_exclusion
     )
     counted = counted_vertices[mid_of_corner]  # (4, n_tets)
     masked = np.where(counted[None], von_mises, -np.inf).reshape(len(accelerations), -1)
@@ -516,6 +526,7 @@ def stress(
         pad_radius=pad_radius,
         exclusion=exclusion,
         load_radius=load_radius,
+        load_exclusion=load_exclusion,
         n_dofs=len(free),
         yield_strength=material.yield_strength,
     )

@@ -293,10 +293,15 @@ def test_point_loads_superpose_on_every_case(plate_case):
     expected = 2.0 * weight_only.displacement + tool_only.displacement[0]
     np.testing.assert_allclose(doubled.displacement, expected, rtol=0, atol=1e-9 * scale)
     # the neighbourhood of the load point is left out of the maxima, like the pads
-    reach = together.load_radius + together.exclusion
+    reach = together.load_radius + together.load_exclusion
+    assert together.load_exclusion == together.exclusion
     assert np.all(np.linalg.norm(together.location - point, axis=1) > reach)
     centroids = together.mesh.triangles_center
     assert together.excluded[np.linalg.norm(centroids - point, axis=1) < reach - 0.02].all()
+    patch_only = go.stress(part, grasp, loads=accelerations, point_loads=tool, load_exclusion=0.0, **COARSE)
+    np.testing.assert_array_equal(patch_only.field, together.field)  # the same solution
+    assert np.all(patch_only.max_von_mises >= together.max_von_mises)
+    assert np.linalg.norm(patch_only.location - point, axis=1).min() < reach  # now counted
 
 
 def test_bad_point_loads_are_refused_clearly(plate_case):
@@ -317,3 +322,5 @@ def test_bad_point_loads_are_refused_clearly(plate_case):
             go.stress(part, grasp, point_loads=point_loads, **COARSE)
     with pytest.raises(ValueError, match="load_radius"):
         go.stress(part, grasp, point_loads=[good], load_radius=-1.0, **COARSE)
+    with pytest.raises(ValueError, match="load_exclusion"):
+        go.stress(part, grasp, point_loads=[good], load_exclusion=np.nan, **COARSE)
