@@ -536,7 +536,7 @@ def _as_point_loads(point_loads, mesh, load_radius):
     """Validated point loads as a tuple of {"force": (3,), "point": (3,)} float arrays."""
     if point_loads is None:
         return ()
-    if isinstance(point_loads, dict) or isinstance(point_loads, (str, bytes)) or not hasattr(point_loads, "__iter__"):
+    if isinstance(point_loads, (dict, str, bytes)) or not hasattr(point_loads, "__iter__"):
         raise ValueError(
             'point_loads: expected a sequence of {"force": (3,) N, "point": (3,) m} dicts, '
             f"got {type(point_loads).__name__}"

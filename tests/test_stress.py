@@ -280,7 +280,8 @@ def test_point_loads_superpose_on_every_case(plate_case):
     point = [0.09, 0.05, 0.0]
     tool = [{"force": [1.0, -2.0, -20.0], "point": point}]
     # a zero force at the same point gives the same mesh, so the fields can be added node by node
-    weight_only = go.stress(part, grasp, loads=accelerations, point_loads=[{"force": [0, 0, 0], "point": point}], **COARSE)
+    no_tool = [{"force": [0.0, 0.0, 0.0], "point": point}]
+    weight_only = go.stress(part, grasp, loads=accelerations, point_loads=no_tool, **COARSE)
     tool_only = go.stress(part, grasp, loads=np.zeros((1, 3)), point_loads=tool, **COARSE)
     together = go.stress(part, grasp, loads=accelerations, point_loads=tool, **COARSE)
     np.testing.assert_array_equal(together.mesh.vertices, weight_only.mesh.vertices)
