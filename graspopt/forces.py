@@ -211,7 +211,8 @@ def gravity_loads(part, factor=1.0, center=None, orientations="axes", directions
     reference = cm if center is None else as_finite_array("center", center)
     if reference.shape != (3,):
         raise ValueError(f"center: expected shape (3,), got {reference.shape}")
-    return np.concatenate([forces, _moment(np.broadcast_to(cm - reference, forces.shape), forces)], axis=1)
+    loads = np.concatenate([forces, _moment(np.broadcast_to(cm - reference, forces.shape), forces)], axis=1)
+    return loads + 0.0  # exact zeros print as 0, not -0 (0 * -W)
 
 
 def _inradius(points):
@@ -272,7 +273,7 @@ def point_load(force, point, center, torque=None) -> np.ndarray:
         except ValueError:
             raise ValueError(f"torque: shape does not broadcast against the moment {moment.shape}") from None
         force = np.broadcast_to(force, moment.shape[:-1] + (d,))
-    return np.concatenate([force, moment], axis=-1)
+    return np.concatenate([force, moment], axis=-1) + 0.0  # exact zeros print as 0, not -0
 
 
 # -- geometry of the jaws ----------------------------------------------------------------------
