@@ -146,7 +146,9 @@ class Plan:
         The load cases (wrenches about the centre of mass), N and N m.
     stress : dict or None
         Summary of the stress analysis: ``max_von_mises`` (k,) Pa, ``location`` (k, 3),
-        ``max_displacement`` (k,) m, ``worst`` Pa, ``safety_factor``.
+        ``max_displacement`` (k,) m, ``worst`` Pa, ``safety_factor``, and ``loads``, a
+        description: the self-weight in six directions (times the problem's gravity factor)
+        plus the problem's process loads, each acting with every weight case.
     search : dict
         Search statistics: quality, evaluated, drawn, acceptance, message.
     timings : dict
@@ -470,7 +472,10 @@ def plan(problem_or_part, n_clamps=None, method="optimize", measure="sdqm", cons
 
         start = time.perf_counter()
         factor = problem.loads.get("gravity", 1.0) if problem is not None else 1.0
-        result_stress = stress_analysis(part, grasp, "gravity", factor=factor, **stress_options)
+        point_loads = tuple(problem.loads.get("point", ())) if problem is not None else ()
+        # a process load spread over a disc is not a singularity: its neighbourhood counts
+        options = {"point_loads": point_loads, "load_exclusion": 0.0, **stress_options}
+        result_stress = stress_analysis(part, grasp, "gravity", factor=factor, **options)
         stress_summary = {
             "max_von_mises": result_stress.max_von_mises,
             "location": result_stress.location,
@@ -478,7 +483,7 @@ def plan(problem_or_part, n_clamps=None, method="optimize", measure="sdqm", cons
             "worst": result_stress.worst,
             "safety_factor": float(np.nanmin(result_stress.safety_factor)),
             "factor": factor,
-            "loads": "self-weight in six directions",
+            "loads": "self-weight in six directions" + (f" plus {len(point_loads)} process load(s)" if point_loads else ""),
         }
         timings["stress"] = time.perf_counter() - start
 

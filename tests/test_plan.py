@@ -84,3 +84,15 @@ def test_every_real_part_plans(realparts, filename, units, body):
     assert result.feasible and result.force_closure
     assert np.all(result.closing > 0) and result.margin == pytest.approx(1.0, rel=1e-4)
     assert go.Constraints(clamp=go.ClampModel()).check(part, result.grasp).ok
+
+
+def test_plan_stress_includes_the_process_loads():
+    problem = go.load_problem("bracket")
+    assert problem.loads["point"]
+    result = go.plan(problem, 3, method="sample", m=50, seed=0)
+    weight_only = go.stress(problem.part, result.grasp, "gravity", factor=problem.loads["gravity"],
+                            point_loads=[{"force": [0.0, 0.0, 0.0], "point": problem.loads["point"][0]["point"]}],
+                            load_exclusion=0.0)
+    assert "process load" in result.stress["loads"]
+    # the 200 N tool load on the lip dominates the bracket's 11 N weight
+    assert result.stress["worst"] > 1.2 * weight_only.worst
