@@ -26,7 +26,7 @@ from .forces import ForceResult, clamp_forces, gravity_loads, load_margin, point
 from .grasp import Grasp
 from .part import Part
 from .quality import evaluate, measure_names
-from .search import exhaustive, sample
+from .search import check_count, exhaustive, sample
 
 __all__ = ["Plan", "plan", "problem_loads", "NoFeasibleGrasp", "PLAN_METHODS", "write_atomic"]
 
@@ -338,12 +338,6 @@ class Plan:
         return "\n".join(lines)
 
 
-def _count(name, value, minimum):
-    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < minimum:
-        raise ValueError(f"{name}: expected an integer >= {minimum}, got {value!r}")
-    return int(value)
-
-
 def _resolve_part(problem_or_part):
     from .problems import Problem, load_problem
 
@@ -412,8 +406,8 @@ def plan(problem_or_part, n_clamps=None, method="optimize", measure="sdqm", cons
         raise ValueError(f"measure: unknown measure {measure!r}; expected one of {measure_names()}")
     part, problem = _resolve_part(problem_or_part)
     defaults = problem.search if problem is not None else {}
-    n_clamps = _count("n_clamps", defaults.get("n_clamps", 4) if n_clamps is None else n_clamps, 2)
-    m = _count("m", defaults.get("m", 300) if m is None else m, 1)
+    n_clamps = check_count("n_clamps", defaults.get("n_clamps", 4) if n_clamps is None else n_clamps, 2)
+    m = check_count("m", defaults.get("m", 300) if m is None else m, 1)
     stress_options = dict(stress_options or {})
     if stress_options:
         from .stress import stress as stress_analysis

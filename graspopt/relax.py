@@ -46,7 +46,7 @@ from .constraints import Constraints, approach_directions, box_pair_distance
 from .grasp import Grasp
 from .part import Part
 from .quality import MEASURES, evaluate
-from .search import SearchResult, sample
+from .search import SearchResult, check_count, resolve_contact, sample
 
 __all__ = [
     "SurfaceWalker",
@@ -580,20 +580,11 @@ def optimize(part, n_clamps, constraints=None, start=None, seed=None, measure="s
     >>> result.method, bool(result.quality > best_of_300), result.feasible
     ('optimize', True, True)
     """
-    from .problems import Problem
-
-    if isinstance(part, Problem):
-        settings = part.grasp_kwargs
-        contact = settings["contact"] if contact is None else contact
-        mu = settings["mu"] if mu is None else mu
-        cone_edges = settings["cone_edges"] if cone_edges is None else cone_edges
-        part = part.part
+    part, contact, mu, cone_edges = resolve_contact(part, contact, mu, cone_edges)
     if not isinstance(part, Part):
         raise ValueError(f"part: expected a graspopt.Part or a 3D Problem, got {type(part).__name__}")
-    kwargs = {"contact": contact or "clamp", "mu": 0.5 if mu is None else mu,
-              "cone_edges": 8 if cone_edges is None else cone_edges}
-    if isinstance(n_clamps, bool) or int(n_clamps) != n_clamps or n_clamps < 2:
-        raise ValueError(f"n_clamps: expected an integer >= 2, got {n_clamps!r}")
+    kwargs = {"contact": contact, "mu": mu, "cone_edges": cone_edges}
+    check_count("n_clamps", n_clamps, 2)
     n = int(n_clamps)
     name = str(measure).lower()
     if name not in GRADIENTS:

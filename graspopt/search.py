@@ -107,8 +107,13 @@ def _check_measure(measure):
     return name
 
 
-def _check_count(name, value, minimum):
-    if isinstance(value, bool) or int(value) != value or value < minimum:
+def check_count(name, value, minimum):
+    """``value`` as an int, or a ValueError naming ``name`` unless it is an integer >= minimum."""
+    try:
+        valid = not isinstance(value, bool) and int(value) == value and value >= minimum
+    except (TypeError, ValueError):
+        valid = False
+    if not valid:
         raise ValueError(f"{name}: expected an integer >= {minimum}, got {value!r}")
     return int(value)
 
@@ -182,7 +187,7 @@ class _Pool:
         return combos[np.all(ordered[:, 1:] != ordered[:, :-1], axis=1)], None
 
 
-def _resolve(part, contact, mu, cone_edges):
+def resolve_contact(part, contact, mu, cone_edges):
     """A Problem supplies its part and contact settings; explicit arguments win."""
     from .problems import Problem
 
@@ -240,11 +245,11 @@ def sample(part, n_clamps, m=300, measure="sdqm", seed=None, candidates="faces",
     >>> result.qualities.shape, bool(result.quality == result.qualities.max())
     ((300,), True)
     """
-    part, contact, mu, cone_edges = _resolve(part, contact, mu, cone_edges)
+    part, contact, mu, cone_edges = resolve_contact(part, contact, mu, cone_edges)
     name = _check_measure(measure)
-    n = _check_count("n_clamps", n_clamps, 2)
-    m = _check_count("m", m, 1)
-    max_draws = 1000 * m if max_draws is None else _check_count("max_draws", max_draws, 1)
+    n = check_count("n_clamps", n_clamps, 2)
+    m = check_count("m", m, 1)
+    max_draws = 1000 * m if max_draws is None else check_count("max_draws", max_draws, 1)
     pool = _Pool(part, candidates, contact, mu, cone_edges)
     if n > len(pool.indices):
         raise ValueError(f"n_clamps: {n} contacts requested but only {len(pool.indices)} candidates exist")
@@ -410,10 +415,10 @@ def exhaustive(part, n_clamps, measure="sdqm", candidates="faces", constraints=N
     >>> best.evaluated == go.count_combinations(40, 3)
     True
     """
-    part, contact, mu, cone_edges = _resolve(part, contact, mu, cone_edges)
+    part, contact, mu, cone_edges = resolve_contact(part, contact, mu, cone_edges)
     name = _check_measure(measure)
-    n = _check_count("n_clamps", n_clamps, 2)
-    top_k = _check_count("top_k", top_k, 1)
+    n = check_count("n_clamps", n_clamps, 2)
+    top_k = check_count("top_k", top_k, 1)
     subset = None
     if not isinstance(candidates, str):
         subset = np.unique(np.asarray(list(candidates), dtype=np.int64))
