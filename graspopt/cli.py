@@ -99,6 +99,7 @@ def _cmd_plan(args):
     result = plan(
         target, n_clamps=args.clamps, method=args.method, measure=args.measure, seed=args.seed, m=args.m,
         constraints=None if args.no_constraints else "default", max_force=args.max_force,
+        orientations="any" if args.any_orientation else "axes",
         stress=False if args.no_stress else None,
     )
     if args.out:
@@ -209,6 +210,8 @@ def _parser():
     planning.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
     planning.add_argument("--material", default="steel", help="material of a mesh file's part (default steel)")
     planning.add_argument("--max-force", type=float, help="clamp rating in N (bounds every closing force)")
+    planning.add_argument("--any-orientation", action="store_true",
+                          help="size the forces for the weight in every orientation, not only the six axes")
     planning.add_argument("--no-constraints", action="store_true", help="ignore the clamp model (reach, collisions)")
     planning.add_argument("--no-stress", action="store_true", help="skip the FEM stress analysis")
     planning.add_argument("--out", help="write the plan as JSON")

@@ -22,7 +22,7 @@ import numpy as np
 
 from .closure import is_force_closure
 from .constraints import ClampModel, Constraints, Feasibility, Violation
-from .forces import ForceResult, clamp_forces, gravity_loads, load_margin, point_load
+from .forces import GRAVITY, ForceResult, clamp_forces, gravity_loads, load_margin, point_load, sphere_directions
 from .grasp import Grasp
 from .part import Part
 from .quality import evaluate, measure_names
@@ -31,6 +31,9 @@ from .search import check_count, exhaustive, sample
 __all__ = ["Plan", "plan", "problem_loads", "NoFeasibleGrasp", "PLAN_METHODS", "write_atomic"]
 
 PLAN_METHODS = ("optimize", "sample", "exhaustive")
+
+#: Weight orientations sampled for :attr:`Plan.orientation_margin`.
+ORIENTATION_SAMPLES = 200
 
 
 class NoFeasibleGrasp(ValueError):
@@ -62,11 +65,11 @@ def write_atomic(path, data):
         raise
 
 
-def problem_loads(part, gravity=1.0, point_loads=(), center=None) -> np.ndarray:
-    """Load cases of a fixture: the weight in six directions plus process loads.
+def problem_loads(part, gravity=1.0, point_loads=(), center=None, orientations="axes") -> np.ndarray:
+    """Load cases of a fixture: the weight in six directions (or any) plus process loads.
 
     Every process load (a force at a point) acts together with the weight, so it is added
-    to each of the six gravity cases.
+    to each of the gravity cases.
 
     Parameters
     ----------
@@ -77,11 +80,14 @@ def problem_loads(part, gravity=1.0, point_loads=(), center=None) -> np.ndarray:
         ``{"force": (3,) N, "point": (3,) m}`` each.
     center : (3,) float, optional
         Reference point of the wrenches; default ``part.center_mass``.
+    orientations : {"axes", "any"}
+        The weight along the six coordinate axes (the paper's cases), or cases that cover it
+        in every orientation (:func:`graspopt.gravity_loads`).
 
     Returns
     -------
-    loads : (6, 6) float
-        Wrenches (N, N m) about ``center``.
+    loads : (k, 6) float
+        Wrenches (N, N m) about ``center``; k = 6 for ``"axes"``.
 
     Examples
     --------
@@ -92,7 +98,7 @@ def problem_loads(part, gravity=1.0, point_loads=(), center=None) -> np.ndarray:
     -10.0
     """
     center = part.center_mass if center is None else np.asarray(center, dtype=float)
-    loads = gravity_loads(part, factor=gravity, center=center)
+    loads = gravity_loads(part, factor=gravity, center=center, orientations=orientations)
     for load in point_loads:
         loads = loads + point_load(load["force"], load["point"], center)
     return loads
@@ -142,6 +148,10 @@ class Plan:
         Minimal closing forces for ``loads``.
     margin : float
         Safety factor of those closing forces against ``loads`` (1 at the optimum).
+    orientation_margin : float
+        Safety factor of those closing forces against the weight (with the process loads)
+        in the worst of :data:`ORIENTATION_SAMPLES` orientations: below 1 when the part
+        may slip in an orientation between the designed load cases.
     loads : (k, 6) float
         The load cases (wrenches about the centre of mass), N and N m.
     stress : dict or None
@@ -168,6 +178,7 @@ class Plan:
     feasibility: Feasibility | None
     forces: ForceResult | None
     margin: float
+    orientation_margin: float
     loads: np.ndarray
     stress: dict | None = None
     search: dict = field(default_factory=dict)
@@ -217,6 +228,7 @@ class Plan:
                 "residual": self.forces.residual, "message": self.forces.message,
             },
             "margin": self.margin,
+            "orientation_margin": self.orientation_margin,
             "loads": self.loads,
             "stress": self.stress,
             "search": self.search,
@@ -273,7 +285,8 @@ class Plan:
                 name=data["name"], method=data["method"], measure=data["measure"], grasp=grasp,
                 qualities={k: _float(v) for k, v in data["qualities"].items()},
                 force_closure=bool(data["force_closure"]), feasibility=feasibility, forces=forces,
-                margin=_float(data["margin"]), loads=np.array(data["loads"], dtype=float),
+                margin=_float(data["margin"]), orientation_margin=_float(data["orientation_margin"]),
+                loads=np.array(data["loads"], dtype=float),
                 stress=data["stress"], search=data["search"], timings=data["timings"],
                 part_summary=data["part"],
             )
@@ -331,7 +344,8 @@ class Plan:
             lines.append(f"  clamp {i}: at ({', '.join(f'{x:.4f}' for x in point)}) m, closing force {closing:.4g} N")
         if self.forces is not None and not np.all(np.isfinite(self.closing)):
             lines.append(f"  forces: {self.forces.message}")
-        lines.append(f"  load margin: {self.margin:.4g}")
+        lines.append(f"  load margin: {self.margin:.4g} on the design load cases, "
+                     f"{self.orientation_margin:.4g} for the weight in its worst orientation")
         if self.stress is not None:
             worst = self.stress["worst"]
             lines.append(f"  max von Mises stress: {worst / 1e6:.4g} MPa ({self.stress.get('loads', 'load cases')})")
@@ -354,8 +368,8 @@ def _resolve_part(problem_or_part):
 
 
 def plan(problem_or_part, n_clamps=None, method="optimize", measure="sdqm", constraints="default", seed=0,
-         m=None, loads=None, max_force=None, objective="l2", stress=None, stress_options=None,
-         contact=None, mu=None, cone_edges=None) -> Plan:
+         m=None, loads=None, orientations="axes", max_force=None, objective="l2", stress=None,
+         stress_options=None, contact=None, mu=None, cone_edges=None) -> Plan:
     """Plan a fixture: place the clamps, prove the grasp holds, size the forces.
 
     Parameters
@@ -377,6 +391,9 @@ def plan(problem_or_part, n_clamps=None, method="optimize", measure="sdqm", cons
         problem's ``search.m`` (else 300).
     loads : (k, 6) float, optional
         Load cases about the centre of mass; default :func:`problem_loads` of the problem.
+    orientations : {"axes", "any"}
+        Default load cases: the weight along the six axes (the paper's), or covering every
+        orientation of the part (closing forces about 10 % above the worst axis case).
     max_force : float, optional
         Clamp rating, N.
     objective : {"l2", "sum", "max"}
@@ -448,14 +465,20 @@ def plan(problem_or_part, n_clamps=None, method="optimize", measure="sdqm", cons
     timings["evaluate"] = time.perf_counter() - start
 
     start = time.perf_counter()
+    gravity = problem.loads.get("gravity", 1.0) if problem is not None else 1.0
+    point_loads = tuple(problem.loads.get("point", ())) if problem is not None else ()
     if loads is None:
-        if problem is not None:
-            loads = problem_loads(part, problem.loads.get("gravity", 1.0), problem.loads.get("point", ()))
-        else:
-            loads = problem_loads(part)
+        loads = problem_loads(part, gravity, point_loads, orientations=orientations)
     loads = np.atleast_2d(np.asarray(loads, dtype=float))
     forces = clamp_forces(grasp, loads, objective=objective, max_force=max_force, center=part.center_mass)
-    margin = float(load_margin(grasp, forces.closing, loads, center=part.center_mass)) if forces.ok else 0.0
+    margin = orientation_margin = 0.0
+    if forces.ok:
+        margin = float(load_margin(grasp, forces.closing, loads, center=part.center_mass))
+        weight = part.mass * GRAVITY * gravity * sphere_directions(ORIENTATION_SAMPLES)
+        every_orientation = np.hstack([weight, np.zeros_like(weight)])
+        for load in point_loads:
+            every_orientation = every_orientation + point_load(load["force"], load["point"], part.center_mass)
+        orientation_margin = float(load_margin(grasp, forces.closing, every_orientation, center=part.center_mass))
     timings["forces"] = time.perf_counter() - start
 
     stress_summary = None
@@ -465,18 +488,16 @@ def plan(problem_or_part, n_clamps=None, method="optimize", measure="sdqm", cons
         from .stress import stress as stress_analysis
 
         start = time.perf_counter()
-        factor = problem.loads.get("gravity", 1.0) if problem is not None else 1.0
-        point_loads = tuple(problem.loads.get("point", ())) if problem is not None else ()
         # a process load spread over a disc is not a singularity: its neighbourhood counts
         options = {"point_loads": point_loads, "load_exclusion": 0.0, **stress_options}
-        result_stress = stress_analysis(part, grasp, "gravity", factor=factor, **options)
+        result_stress = stress_analysis(part, grasp, "gravity", factor=gravity, **options)
         stress_summary = {
             "max_von_mises": result_stress.max_von_mises,
             "location": result_stress.location,
             "max_displacement": result_stress.max_displacement,
             "worst": result_stress.worst,
             "safety_factor": float(np.nanmin(result_stress.safety_factor)),
-            "factor": factor,
+            "factor": gravity,
             "loads": "self-weight in six directions" + (f" plus {len(point_loads)} process load(s)" if point_loads else ""),
         }
         timings["stress"] = time.perf_counter() - start
@@ -491,6 +512,7 @@ def plan(problem_or_part, n_clamps=None, method="optimize", measure="sdqm", cons
         feasibility=feasibility,
         forces=forces,
         margin=margin,
+        orientation_margin=orientation_margin,
         loads=loads,
         stress=stress_summary,
         search={"quality": result.quality, "evaluated": result.evaluated, "drawn": result.drawn,

@@ -149,7 +149,7 @@ def gravity_accelerations(factor=1.0) -> np.ndarray:
     if not np.isfinite(factor):
         raise ValueError(f"factor must be finite, got {factor!r}")
     directions = np.repeat(np.eye(3), 2, axis=0) * np.tile([1.0, -1.0], 3)[:, None]
-    return factor * STANDARD_GRAVITY * directions
+    return factor * STANDARD_GRAVITY * directions + 0.0  # + 0.0 turns -0.0 into 0.0
 
 
 def _as_accelerations(loads, factor) -> np.ndarray:

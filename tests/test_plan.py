@@ -96,3 +96,21 @@ def test_plan_stress_includes_the_process_loads():
     assert "process load" in result.stress["loads"]
     # the 200 N tool load on the lip dominates the bracket's 11 N weight
     assert result.stress["worst"] > 1.2 * weight_only.worst
+
+
+def test_orientation_margin_reveals_and_any_orientation_fixes_slip_between_the_axes():
+    axes = go.plan("sheet", 4, method="sample", seed=3, stress=False)
+    every = go.plan("sheet", 4, method="sample", seed=3, stress=False, orientations="any")
+    np.testing.assert_allclose(axes.grasp.points, every.grasp.points)
+    # an independent check over random weight directions of the same closing forces
+    rng = np.random.default_rng(0)
+    directions = rng.normal(size=(300, 3))
+    directions /= np.linalg.norm(directions, axis=1, keepdims=True)
+    part = go.load_problem("sheet").part
+    weights = np.hstack([part.mass * go.GRAVITY * directions, np.zeros((300, 3))])
+    worst_axes = go.load_margin(axes.grasp, axes.closing, weights, center=part.center_mass)
+    assert axes.margin == pytest.approx(1.0, rel=1e-4)
+    assert worst_axes < 0.99  # the part slips for weights between the six axis cases
+    assert axes.orientation_margin == pytest.approx(worst_axes, abs=1e-3)  # two samples of one minimum
+    assert every.orientation_margin >= 1.0
+    assert go.load_margin(every.grasp, every.closing, weights, center=part.center_mass) >= 1.0
