@@ -66,15 +66,22 @@ def _json_default(value):
     raise TypeError(f"not JSON serialisable: {type(value).__name__}")
 
 
-def load_json(path, fresh=False) -> dict:
-    """Finished cells of an earlier run (empty when absent, unreadable or ``fresh``)."""
+def load_json(path, fresh=False, settings=None) -> dict:
+    """Finished cells of an earlier run (empty when absent, unreadable or ``fresh``).
+
+    With ``settings``, cells from a run with other settings are dropped too, and the
+    returned state records the new ones under ``"settings"``.
+    """
     path = Path(path)
-    if fresh or not path.exists():
-        return {}
-    try:
-        return json.loads(path.read_text())
-    except (OSError, json.JSONDecodeError):
-        return {}
+    state = {}
+    if not fresh and path.exists():
+        try:
+            state = json.loads(path.read_text())
+        except (OSError, json.JSONDecodeError):
+            state = {}
+    if settings is not None and state.get("settings") != settings:
+        state = {"settings": settings}
+    return state
 
 
 def markdown_table(headers, rows, align=None) -> str:

@@ -83,10 +83,8 @@ def main(argv=None):
     m_values = M_VALUES[:5] if quick else M_VALUES
     out = args.out
     json_path = out / "best_of_m.json"
-    state = load_json(json_path, args.fresh)
     settings = {"trials": trials, "quick": quick, "seed": args.seed}
-    if state.get("settings") != settings:
-        state = {"settings": settings}
+    state = load_json(json_path, args.fresh, settings)
 
     problem = go.load_problem("ellipse")
     part = problem.part

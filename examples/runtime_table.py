@@ -80,10 +80,8 @@ def main(argv=None):
     repeats = {"fast": 3, "hull": 1} if quick else {"fast": 30, "hull": 3}
     out = args.out
     json_path = out / "runtime_table.json"
-    state = load_json(json_path, args.fresh)
     settings = {"m": m, "repeats": repeats, "seed": args.seed}
-    if state.get("settings") != settings:
-        state = {"settings": settings}
+    state = load_json(json_path, args.fresh, settings)
     cells = state.setdefault("cells", {})
     for part_name in PARTS:
         problem = go.load_problem(part_name)
