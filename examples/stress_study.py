@@ -131,6 +131,8 @@ def report(records, out, quick):
     values = list(differences.T) + list(extra.values())
     right.bar(names, [v.mean() for v in values], yerr=[v.std() for v in values], capsize=4)
     right.set(ylabel="mean E (%)", title="Fig. 13: average relative difference")
+    right.tick_params(axis="x", labelrotation=30)
+    figure.tight_layout()
     save_figure(figure, out / "stress_study.png")
 
 
