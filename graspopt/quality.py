@@ -124,14 +124,8 @@ def _unit(vectors):
     return vectors / np.maximum(np.linalg.norm(vectors, axis=-1, keepdims=True), 1e-300)
 
 
-def _variance_along(centered, direction):
-    return np.einsum("...ni,...i->...n", centered, direction) ** 2
-
-
-def _planar_deviations(centered, e1, e2):
-    """Principal variances of centred data within the plane spanned by e1, e2, from the data."""
-    u1 = np.einsum("...ni,...i->...n", centered, e1)
-    u2 = np.einsum("...ni,...i->...n", centered, e2)
+def _principal_variances_2d(u1, u2):
+    """Principal variances of planar data given by coordinates (..., n), measured on the data."""
     a, d, b = (u1 * u1).mean(axis=-1), (u2 * u2).mean(axis=-1), (u1 * u2).mean(axis=-1)
     theta = 0.5 * np.arctan2(2.0 * b, a - d)
     cos, sin = np.cos(theta)[..., None], np.sin(theta)[..., None]
@@ -141,14 +135,15 @@ def _planar_deviations(centered, e1, e2):
 
 
 def _eigenvector(entries, eigenvalue):
+    """Unit eigenvector of a simple eigenvalue: the largest cross product of two rows of C - lambda I."""
     a00, a11, a22, a01, a02, a12 = entries
-    rows = (
-        np.stack([a00 - eigenvalue, a01, a02], axis=-1),
-        np.stack([a01, a11 - eigenvalue, a12], axis=-1),
-        np.stack([a02, a12, a22 - eigenvalue], axis=-1),
-    )
-    candidates = np.stack([np.cross(rows[0], rows[1]), np.cross(rows[0], rows[2]), np.cross(rows[1], rows[2])], -2)
-    best = (candidates**2).sum(axis=-1).argmax(axis=-1)
+    b00, b11, b22 = a00 - eigenvalue, a11 - eigenvalue, a22 - eigenvalue
+    candidates = np.stack([
+        a01 * a12 - a02 * b11, a02 * a01 - b00 * a12, b00 * b11 - a01 * a01,  # row 0 x row 1
+        a01 * b22 - a02 * a12, a02 * a02 - b00 * b22, b00 * a12 - a01 * a02,  # row 0 x row 2
+        b11 * b22 - a12 * a12, a12 * a02 - a01 * b22, a01 * a12 - b11 * a02,  # row 1 x row 2
+    ], axis=-1).reshape(eigenvalue.shape + (3, 3))
+    best = np.einsum("...ij,...ij->...i", candidates, candidates).argmax(axis=-1)
     return _unit(np.take_along_axis(candidates, best[..., None, None], axis=-2)[..., 0, :])
 
 
@@ -165,9 +160,10 @@ def _accurate_variances_3d(centered, entries, eigenvalues):
     axis = _eigenvector(entries, np.where(use_smallest, eigenvalues[..., 2], eigenvalues[..., 0]))
     least = np.argmin(np.abs(axis), axis=-1)
     e1 = _unit(np.cross(axis, np.eye(3)[least]))
-    e2 = np.cross(axis, e1)
-    first, second = _planar_deviations(centered, e1, e2)
-    along = _variance_along(centered, axis).mean(axis=-1)
+    frame = np.stack([axis, e1, np.cross(axis, e1)], axis=-2)
+    projected = np.einsum("...ni,...ki->...nk", centered, frame)
+    first, second = _principal_variances_2d(projected[..., 1], projected[..., 2])
+    along = (projected[..., 0] ** 2).mean(axis=-1)
     return -np.sort(-np.stack([along, first, second], axis=-1), axis=-1)
 
 
@@ -198,7 +194,7 @@ def principal_deviations(points) -> np.ndarray:
     n, d = p.shape[-2], p.shape[-1]
     centered = p - p.mean(axis=-2, keepdims=True)
     if d == 2:
-        first, second = _planar_deviations(centered, np.array([1.0, 0.0]), np.array([0.0, 1.0]))
+        first, second = _principal_variances_2d(centered[..., 0], centered[..., 1])
         variances = -np.sort(-np.stack([first, second], axis=-1), axis=-1)
     elif n == 2:
         zero = np.zeros(p.shape[:-2])
