@@ -99,7 +99,7 @@ def _cmd_plan(args):
     result = plan(
         target, n_clamps=args.clamps, method=args.method, measure=args.measure, seed=args.seed, m=args.m,
         constraints=None if args.no_constraints else "default", max_force=args.max_force,
-        orientations="any" if args.any_orientation else "axes",
+        orientations="any" if args.any_orientation else "axes", stress_top_k=args.stress_top_k,
         stress=False if args.no_stress else None,
     )
     if args.out:
@@ -214,6 +214,8 @@ def _parser():
                           help="size the forces for the weight in every orientation, not only the six axes")
     planning.add_argument("--no-constraints", action="store_true", help="ignore the clamp model (reach, collisions)")
     planning.add_argument("--no-stress", action="store_true", help="skip the FEM stress analysis")
+    planning.add_argument("--stress-top-k", type=int, metavar="K",
+                          help="stress-aware choice: keep the least stressed of the K best grasps")
     planning.add_argument("--out", help="write the plan as JSON")
     planning.add_argument("--figure", help="write a PNG picture of the plan")
     planning.add_argument("--scene", help="write a GLB scene of the part and the clamps")

@@ -114,3 +114,16 @@ def test_orientation_margin_reveals_and_any_orientation_fixes_slip_between_the_a
     assert axes.orientation_margin == pytest.approx(worst_axes, abs=1e-3)  # two samples of one minimum
     assert every.orientation_margin >= 1.0
     assert go.load_margin(every.grasp, every.closing, weights, center=part.center_mass) >= 1.0
+
+
+def test_stress_aware_choice_among_the_top_grasps():
+    best_only = go.plan("sheet", 4, method="sample", m=100, seed=2)
+    aware = go.plan("sheet", 4, method="sample", m=100, seed=2, stress_top_k=3)
+    choice = aware.search["stress_choice"]
+    assert choice["candidates"] == 3
+    assert aware.stress["worst"] == pytest.approx(min(choice["worst"]))
+    assert choice["worst"][0] == pytest.approx(best_only.stress["worst"], rel=1e-9)  # rank 0 is the best grasp
+    assert aware.stress["worst"] <= best_only.stress["worst"]
+    assert aware.feasible and aware.margin == pytest.approx(1.0, rel=1e-4)
+    with pytest.raises(ValueError, match="stress_top_k"):
+        go.plan("sheet", 4, method="sample", stress=False, stress_top_k=3)
