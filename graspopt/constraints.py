@@ -745,13 +745,27 @@ def _as_keep_out(keep_out):
     return tuple(regions), face_set
 
 
+#: Verdicts a cache keeps before it starts over (bounds memory in long optimiser runs over
+#: surface points, whose contacts rarely repeat).
+MAX_CACHED_VERDICTS = 200_000
+
+
+class _BoundedCache(dict):
+    """A dict that empties itself when it reaches :data:`MAX_CACHED_VERDICTS` entries."""
+
+    def __setitem__(self, key, value):
+        if len(self) >= MAX_CACHED_VERDICTS:
+            self.clear()
+        super().__setitem__(key, value)
+
+
 class _PartState:
     """Per-(constraints, part) caches: fcl verdicts per contact and per contact pair."""
 
     def __init__(self, part):
         self.part_object = _part_object(part)
-        self.contacts = {}  # contact key -> first violation kind index, or -1 when clear
-        self.pairs = {}  # (key, key) -> clear?
+        self.contacts = _BoundedCache()  # contact key -> first violation kind index, or -1 when clear
+        self.pairs = _BoundedCache()  # (key, key) -> clear?
 
 
 class Constraints:

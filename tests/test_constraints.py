@@ -411,3 +411,18 @@ def test_bad_calls_raise_value_errors_naming_them(flat):
         cons.check(flat, go.Grasp(g.points[None], g.normals[None]))
     with pytest.raises(ValueError, match="keep_out"):
         go.Constraints(keep_out=[[10**6]]).check(flat, g)
+
+
+def test_verdict_caches_stay_bounded(monkeypatch):
+    from graspopt import constraints as module
+
+    monkeypatch.setattr(module, "MAX_CACHED_VERDICTS", 50)
+    part = go.load_problem("sheet").part
+    cons = go.Constraints()
+    first = go.sample(part, 3, m=200, seed=0, candidates="surface").grasps
+    ok = cons.feasible(part, first)
+    state = cons._states[part]
+    assert 0 < len(state.contacts) <= 50 and len(state.pairs) <= 50
+    # verdicts after a reset are the same as fresh ones
+    np.testing.assert_array_equal(ok, go.Constraints().feasible(part, first))
+    np.testing.assert_array_equal(cons.feasible(part, first), ok)
