@@ -59,7 +59,7 @@ import fcl
 import numpy as np
 import trimesh
 
-from .grasp import Grasp
+from .grasp import Grasp, as_nonnegative
 from .part import Part
 
 __all__ = [
@@ -818,12 +818,7 @@ class Constraints:
             raise ValueError(f"clamp: expected a graspopt.ClampModel, got {type(clamp).__name__}")
         if workspace is not None and not isinstance(workspace, _REGIONS):
             raise ValueError(f"workspace: expected a BoxRegion, a SphereRegion or None, got {type(workspace).__name__}")
-        try:
-            min_clearance = float(min_clearance)
-        except (TypeError, ValueError):
-            raise ValueError(f"min_clearance: expected a number >= 0, got {min_clearance!r}") from None
-        if not np.isfinite(min_clearance) or min_clearance < 0:
-            raise ValueError(f"min_clearance: expected a finite number >= 0, got {min_clearance!r}")
+        min_clearance = as_nonnegative("min_clearance", min_clearance)
         self.clamp = clamp
         self.obstacles = _as_obstacles(obstacles)
         self.keep_out_regions, self.keep_out_faces = _as_keep_out(keep_out)

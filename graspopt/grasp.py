@@ -40,6 +40,17 @@ def as_finite_array(name, value) -> np.ndarray:
     return array
 
 
+def as_nonnegative(name, value) -> float:
+    """``value`` as a float, or a ValueError naming ``name`` unless it is a finite number >= 0."""
+    try:
+        number = float(value)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name}: expected a finite number >= 0, got {value!r}") from None
+    if not np.isfinite(number) or number < 0:
+        raise ValueError(f"{name}: expected a finite number >= 0, got {value!r}")
+    return number
+
+
 def as_index_array(name, value) -> np.ndarray:
     """``value`` as an int64 array, or a ValueError naming ``name`` unless every entry is an integer.
 
@@ -193,12 +204,7 @@ class Grasp:
             raise ValueError("normals: contains a zero-length normal")
         if contact not in CONTACT_MODELS:
             raise ValueError(f"contact: expected one of {CONTACT_MODELS}, got {contact!r}")
-        try:
-            mu = float(mu)
-        except (TypeError, ValueError):
-            raise ValueError(f"mu: expected a friction coefficient (a number >= 0), got {mu!r}") from None
-        if not np.isfinite(mu) or mu < 0:
-            raise ValueError(f"mu: the friction coefficient must be finite and >= 0, got {mu!r}")
+        mu = as_nonnegative("mu", mu)
         try:
             integral = int(cone_edges) == cone_edges
         except (TypeError, ValueError):
