@@ -91,16 +91,14 @@ from dataclasses import dataclass, field
 import numpy as np
 import trimesh
 
+from .forces import GRAVITY
+
 __all__ = [
     "StressResult",
     "stress",
     "gravity_accelerations",
-    "STANDARD_GRAVITY",
     "DEFAULT_PAD_RADIUS",
 ]
-
-#: Standard acceleration of gravity, m/s^2.
-STANDARD_GRAVITY = 9.80665
 
 #: Default radius of a clamp's jaw pad, m (a 20 mm round pad).
 DEFAULT_PAD_RADIUS = 0.010
@@ -149,7 +147,7 @@ def gravity_accelerations(factor=1.0) -> np.ndarray:
     if not np.isfinite(factor):
         raise ValueError(f"factor must be finite, got {factor!r}")
     directions = np.repeat(np.eye(3), 2, axis=0) * np.tile([1.0, -1.0], 3)[:, None]
-    return factor * STANDARD_GRAVITY * directions + 0.0  # + 0.0 turns -0.0 into 0.0
+    return factor * GRAVITY * directions + 0.0  # + 0.0 turns -0.0 into 0.0
 
 
 def _as_accelerations(loads, factor) -> np.ndarray:
@@ -417,7 +415,7 @@ def stress(
     >>> pressed = go.stress(part, grasp, element_size=0.05, pad_element_size=0.01, point_loads=tool)
     >>> bool(np.all(pressed.max_von_mises > result.max_von_mises))
     True
-    >>> weight = part.mass * go.STANDARD_GRAVITY   # case 0: the weight along +x
+    >>> weight = part.mass * go.GRAVITY   # case 0: the weight along +x
     >>> bool(np.allclose(pressed.reaction_force[0], [-weight, 0, 50]))   # the clamps carry both
     True
     """

@@ -8,7 +8,8 @@ from hypothesis import strategies as st
 from scipy.spatial.transform import Rotation
 
 import graspopt as go
-from graspopt.stress import STANDARD_GRAVITY, gravity_accelerations
+from graspopt.forces import GRAVITY
+from graspopt.stress import gravity_accelerations
 
 skfem = pytest.importorskip("skfem")
 
@@ -53,11 +54,11 @@ def test_cantilever_strip_matches_beam_theory():
     part = go.Part(grid_sheet(length, width, 15, 2), thickness=thickness)
     # two pads on the root edge clamp the whole width (x up to ~11 mm)
     grasp = go.Grasp([[0.0, 0.005, 0.0], [0.0, 0.015, 0.0]], [[0.0, 0.0, 1.0]] * 2)
-    result = go.stress(part, grasp, loads=[[0.0, 0.0, -STANDARD_GRAVITY]], pad_radius=0.012)
+    result = go.stress(part, grasp, loads=[[0.0, 0.0, -GRAVITY]], pad_radius=0.012)
     x = result.location[0, 0]
     # statically determinate: M(x) = q (L - x)^2 / 2 with q = rho g w t, sigma = 6 M / (w t^2)
     rho = part.material.density
-    beam = 3.0 * rho * STANDARD_GRAVITY * (length - x) ** 2 / thickness
+    beam = 3.0 * rho * GRAVITY * (length - x) ** 2 / thickness
     assert result.max_von_mises[0] == pytest.approx(beam, rel=0.10)
     # the maximum is at the root, just outside the exclusion zone, on a face of the sheet
     assert 0.036 <= x <= 0.05
@@ -65,14 +66,14 @@ def test_cantilever_strip_matches_beam_theory():
     # tip deflection of the beam clamped at the pad edge (x0 ~ 11 mm): q l^4 / (8 E I)
     free = length - 0.0115
     inertia = width * thickness**3 / 12
-    tip = rho * STANDARD_GRAVITY * width * thickness * free**4 / (8 * part.material.youngs_modulus * inertia)
+    tip = rho * GRAVITY * width * thickness * free**4 / (8 * part.material.youngs_modulus * inertia)
     assert result.max_displacement[0] == pytest.approx(tip, rel=0.10)
 
 
 def test_single_clamp_holds_sheet_as_cantilever():
     part = go.Part(grid_sheet(0.2, 0.05, 8, 2), thickness=0.002)
     grasp = go.Grasp([[0.0, 0.025, 0.0], [0.0, 0.025, 0.0]], [[0.0, 0.0, 1.0]] * 2)  # one pad, twice
-    result = go.stress(part, grasp, loads=[[0.0, 0.0, -STANDARD_GRAVITY]])
+    result = go.stress(part, grasp, loads=[[0.0, 0.0, -GRAVITY]])
     assert np.isfinite(result.max_von_mises).all() and result.max_von_mises[0] > 0
 
 
