@@ -94,6 +94,8 @@ def _cmd_plan(args):
         path = getattr(args, option)
         if path is not None and not Path(path).resolve().parent.is_dir():
             raise _BadInput(f"--{option}: the folder of {path} does not exist")
+        if path is not None and Path(path).is_dir():
+            raise _BadInput(f"--{option}: {path} is a folder, not a file name")
     target = _part_or_problem(args.target, args.units, args.thickness, args.body, args.material)
     part = getattr(target, "part", target)
     result = plan(
@@ -255,7 +257,7 @@ def main(argv=None) -> int:
     except NoFeasibleGrasp as error:
         print(f"graspopt {args.command}: {error}", file=sys.stderr)
         return EXIT_INFEASIBLE
-    except (_BadInput, ValueError, FileNotFoundError) as error:
+    except (_BadInput, ValueError, OSError) as error:
         print(f"graspopt {args.command}: error: {error}", file=sys.stderr)
         return EXIT_BAD_INPUT
     except KeyboardInterrupt:

@@ -285,7 +285,8 @@ class Plan:
                 name=data["name"], method=data["method"], measure=data["measure"], grasp=grasp,
                 qualities={k: _float(v) for k, v in data["qualities"].items()},
                 force_closure=bool(data["force_closure"]), feasibility=feasibility, forces=forces,
-                margin=_float(data["margin"]), orientation_margin=_float(data["orientation_margin"]),
+                margin=_float(data["margin"]),
+                orientation_margin=_float(data.get("orientation_margin", float("nan"))),
                 loads=np.array(data["loads"], dtype=float),
                 stress=data["stress"], search=data["search"], timings=data["timings"],
                 part_summary=data["part"],
@@ -499,14 +500,24 @@ def plan(problem_or_part, n_clamps=None, method="optimize", measure="sdqm", cons
 
         start = time.perf_counter()
         if stress_top_k is not None:
-            candidates, _ = result.top(stress_top_k)
-            if constraints is not None:
-                candidates = candidates[np.asarray(constraints.feasible(part, candidates), dtype=bool)]
-            summaries = [stress_of(candidates[i]) for i in range(len(candidates))]  # one FEM each
-            chosen = int(np.argmin([summary["worst"] for summary in summaries]))
-            grasp, stress_summary = candidates[chosen], summaries[chosen]
-            search_info["stress_choice"] = {"candidates": len(summaries), "chosen_rank": chosen,
-                                            "worst": [summary["worst"] for summary in summaries]}
+            candidates, qualities_top = result.top(stress_top_k)
+            ranks = np.arange(len(qualities_top))
+            if constraints is not None:  # the same exact check the searches end with
+                ok = np.array([constraints.check(part, candidates[i]).ok for i in ranks], dtype=bool)
+                candidates, qualities_top, ranks = candidates[ok], qualities_top[ok], ranks[ok]
+            summaries = [stress_of(candidates[i]) for i in range(len(ranks))]  # one FEM each
+            worst = np.array([summary["worst"] for summary in summaries], dtype=float)
+            if np.isfinite(worst).any():
+                chosen = int(np.nanargmin(worst))
+                grasp, stress_summary = candidates[chosen], summaries[chosen]
+                search_info["quality"] = float(qualities_top[chosen])
+                search_info["stress_choice"] = {"candidates": len(summaries), "chosen_rank": int(ranks[chosen]),
+                                                "ranks": ranks, "worst": worst}
+            else:
+                stress_summary = stress_of(grasp)
+                search_info["stress_choice"] = {"candidates": len(summaries), "chosen_rank": 0, "ranks": ranks,
+                                                "worst": worst, "message": "no feasible candidate with a finite "
+                                                "stress: kept the search's best grasp"}
         else:
             stress_summary = stress_of(grasp)
         timings["stress"] = time.perf_counter() - start

@@ -193,6 +193,10 @@ def principal_deviations(points) -> np.ndarray:
     p = _points_array(points)
     n, d = p.shape[-2], p.shape[-1]
     centered = p - p.mean(axis=-2, keepdims=True)
+    # work at unit scale: second moments of 1e-120 m or 1e150 m contact sets under- or overflow
+    scale = np.abs(centered).max(axis=(-2, -1))
+    scale = np.where(scale > 0, scale, 1.0)
+    centered = centered / scale[..., None, None]
     if d == 2:
         first, second = _principal_variances_2d(centered[..., 0], centered[..., 1])
         variances = -np.sort(-np.stack([first, second], axis=-1), axis=-1)
@@ -215,7 +219,7 @@ def principal_deviations(points) -> np.ndarray:
             variances[refine] = _accurate_variances_3d(
                 centered[refine], tuple(e[refine] for e in entries), variances[refine]
             )
-    return np.sqrt(np.clip(variances, 0.0, None))
+    return np.sqrt(np.clip(variances, 0.0, None)) * scale[..., None]
 
 
 def sdqm(points, lengths) -> np.ndarray | float:

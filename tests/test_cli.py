@@ -161,3 +161,8 @@ def test_measures_on_the_planar_problem(tmp_path, capsys):
     values = json.loads(capsys.readouterr().out)
     planar = go.load_problem("planar").part
     assert values["sdqm"] == pytest.approx(go.sdqm(planar.points[[5, 120, 240]], planar.lengths))
+
+
+def test_output_path_that_is_a_folder_is_refused_before_planning(tmp_path):
+    done = run("plan", "sheet", "--clamps", "3", "--out", str(tmp_path))
+    assert done.returncode == 2 and "is a folder" in done.stderr and "Traceback" not in done.stderr

@@ -1,3 +1,5 @@
+import json
+
 import numpy as np
 import pytest
 
@@ -127,3 +129,10 @@ def test_stress_aware_choice_among_the_top_grasps():
     assert aware.feasible and aware.margin == pytest.approx(1.0, rel=1e-4)
     with pytest.raises(ValueError, match="stress_top_k"):
         go.plan("sheet", 4, method="sample", stress=False, stress_top_k=3)
+
+
+def test_plans_written_before_orientation_margins_still_load(sheet_plan):
+    data = json.loads(sheet_plan.to_json())
+    del data["orientation_margin"]
+    old = go.Plan.from_json(json.dumps(data))
+    assert np.isnan(old.orientation_margin) and old.margin == pytest.approx(sheet_plan.margin)

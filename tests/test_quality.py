@@ -325,3 +325,13 @@ def test_thin_closure_grasp_that_breaks_default_qhull_options():
 def independent_hull_metrics_joggled(wrenches):
     hull = ConvexHull(wrenches, qhull_options="QJ")
     return -hull.equations[:, -1].max(), hull.volume
+
+
+@pytest.mark.parametrize("scale", [1e-120, 1e-30, 1e30, 1e150])
+def test_sdqm_at_extreme_length_scales(rng, scale):
+    for n in (2, 3, 5):
+        pts = rng.normal(size=(n, 3))
+        centered = pts - pts.mean(axis=0)
+        expected = np.linalg.svd(centered, compute_uv=False) / np.sqrt(n)
+        expected = np.pad(expected, (0, 3 - len(expected)))  # two points have two singular values
+        np.testing.assert_allclose(go.principal_deviations(pts * scale) / scale, expected, rtol=1e-9, atol=1e-12)
