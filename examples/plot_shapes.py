@@ -11,7 +11,6 @@ from pathlib import Path
 
 import numpy as np
 
-import graspopt as go
 from graspopt import shapes
 
 
