@@ -12,7 +12,7 @@ Our own rows (the paper's future work), relative to the same sigma_min, so negat
 "better than all five": the grasp of ``go.optimize`` and a *stress-aware* choice, the least
 stressed of the top-k SDQM grasps of the same sample.
 
-The parts are mapped over a pluggable executor (:mod:`graspopt.study`): a joblib process pool
+The parts are mapped over a pluggable executor (:mod:`graspopt.executor`): a joblib process pool
 by default, a Dask cluster with ``--scheduler ADDRESS``. Each part's result is appended to
 ``stress_study.jsonl`` as it finishes; a rerun skips the parts already there.
 
@@ -34,7 +34,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 import graspopt as go  # noqa: E402
 from _common import LABELS, atomic_write, markdown_table, parser, pyplot, save_figure  # noqa: E402
 from graspopt import shapes  # noqa: E402
-from graspopt.study import run_resumable  # noqa: E402
+from graspopt.executor import run_resumable  # noqa: E402
 
 #: The paper's five criteria, in its Fig. 13 order.
 CRITERIA = ("sdqm", "agp", "lbw", "vgw", "msv")

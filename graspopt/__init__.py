@@ -9,24 +9,22 @@ forces and the stress of the grasped sheet.
 0.5
 """
 
-from . import closure, constraints, forces, grasp, meshio, part, problems, quality, relax, scene, search, shapes
+from . import closure, constraints, fem, figures, forces, grasp, meshfile, optimizer, part, planner, problems, quality, search, shapes
 from .closure import *  # noqa: F401,F403
 from .constraints import *  # noqa: F401,F403
+from .fem import *  # noqa: F401,F403
+from .figures import *  # noqa: F401,F403
 from .forces import *  # noqa: F401,F403
 from .grasp import *  # noqa: F401,F403
-from .meshio import *  # noqa: F401,F403
+from .meshfile import *  # noqa: F401,F403
+from .optimizer import *  # noqa: F401,F403
 from .part import *  # noqa: F401,F403
+from .planner import *  # noqa: F401,F403
 from .problems import *  # noqa: F401,F403
 from .quality import *  # noqa: F401,F403
-from .relax import *  # noqa: F401,F403
-from .scene import *  # noqa: F401,F403
 from .search import *  # noqa: F401,F403
-from . import plan as _plan_module  # the name `plan` is the function
-from .plan import *  # noqa: F401,F403
-from . import stress as _stress_module  # the name `stress` is the function below
-from .stress import *  # noqa: F401,F403
 
 __version__ = "0.1.0"
 
-_public_modules = (closure, constraints, forces, grasp, meshio, part, problems, quality, relax, scene, search, _plan_module, _stress_module)
+_public_modules = (closure, constraints, fem, figures, forces, grasp, meshfile, optimizer, part, planner, problems, quality, search)
 __all__ = sorted({name for module in _public_modules for name in module.__all__})

@@ -41,7 +41,7 @@ _MESH_OPTION_DEFAULTS = {"units": "m", "thickness": None, "body": "single", "mat
 
 def _part_or_problem(target, units, thickness, body, material):
     """A bundled problem name, a problem TOML, or a mesh file."""
-    from .meshio import MeshWarning
+    from .meshfile import MeshWarning
     from .part import Part
     from .problems import list_problems, load_problem
 
@@ -77,7 +77,7 @@ def _cmd_problems(args):
 
 
 def _cmd_info(args):
-    from .meshio import describe_mesh
+    from .meshfile import describe_mesh
 
     target = _part_or_problem(args.mesh, args.units, args.thickness, args.body, "steel")
     part = getattr(target, "part", target)
@@ -86,7 +86,7 @@ def _cmd_info(args):
 
 
 def _cmd_plan(args):
-    from .plan import plan, write_atomic
+    from .planner import plan, write_atomic
 
     if args.clamps is not None and args.clamps < 2:
         raise _BadInput(f"--clamps: a grasp needs at least 2 clamps, got {args.clamps}")
@@ -156,7 +156,7 @@ def _grasp_from_json(data, source):
     from .problems import load_problem
 
     if "grasp" in data and isinstance(data["grasp"], dict):  # a plan written by `graspopt plan`
-        from .plan import Plan
+        from .planner import Plan
 
         written = Plan.from_json(json.dumps(data))
         return written.grasp, written.part_summary.get("lengths")
@@ -249,7 +249,7 @@ def main(argv=None) -> int:
     if getattr(args, "run", None) is None:
         parser.print_help()
         return EXIT_BAD_INPUT
-    from .plan import NoFeasibleGrasp
+    from .planner import NoFeasibleGrasp
 
     np.seterr(all="ignore")
     try:

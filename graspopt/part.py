@@ -1,7 +1,7 @@
 """The grasped part: a sheet-metal surface with thickness and material.
 
 A :class:`Part` wraps a :class:`trimesh.Trimesh` *mid-surface* (or the one skin kept from a
-closed thin solid, see :mod:`graspopt.meshio`) in metres, with the sheet thickness and the
+closed thin solid, see :mod:`graspopt.meshfile`) in metres, with the sheet thickness and the
 material. It derives what every later stage needs: mass, centre of mass, the PCA frame and
 characteristic lengths of the SDQM (eq. 20 of the paper), and surface helpers that map
 (face, barycentric) coordinates to points and normals.
@@ -186,7 +186,7 @@ class Part:
 
         Closed thin solids (two skins and a rim, as CAD exports of sheet metal are) are
         detected: the thickness is estimated and one skin is kept. See
-        :func:`graspopt.meshio.load_mesh` for the validation and repairs done.
+        :func:`graspopt.meshfile.load_mesh` for the validation and repairs done.
 
         Parameters
         ----------
@@ -202,7 +202,7 @@ class Part:
             ``"single"`` refuses files with several disconnected bodies; ``"largest"`` keeps
             the largest one.
         max_faces : int, optional
-            Refuse meshes with more faces (default :data:`graspopt.meshio.MAX_FACES`).
+            Refuse meshes with more faces (default :data:`graspopt.meshfile.MAX_FACES`).
         name : str, optional
             Defaults to the file's stem.
 
@@ -210,9 +210,9 @@ class Part:
         -------
         part : Part
         """
-        from . import meshio
+        from . import meshfile
 
-        loaded = meshio.load_mesh(path, units=units, thickness=thickness, body=body, max_faces=max_faces)
+        loaded = meshfile.load_mesh(path, units=units, thickness=thickness, body=body, max_faces=max_faces)
         return cls(
             loaded.mesh,
             thickness=loaded.thickness,

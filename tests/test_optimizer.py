@@ -5,7 +5,7 @@ from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 import graspopt as go
-from graspopt.relax import SurfaceWalker
+from graspopt.optimizer import SurfaceWalker
 
 
 # -- meshes -----------------------------------------------------------------------------------

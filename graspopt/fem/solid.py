@@ -91,7 +91,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import trimesh
 
-from .forces import GRAVITY
+from ..forces import GRAVITY
 
 __all__ = [
     "StressResult",

@@ -175,7 +175,7 @@ def load_mesh(path, units="m", thickness=None, body="single", max_faces=None) ->
     if faces_read > max_faces:
         raise ValueError(
             f"{path.name}: {faces_read} faces is more than max_faces={max_faces} "
-            f"(default graspopt.meshio.MAX_FACES = {MAX_FACES}); decimate the mesh or pass max_faces"
+            f"(default graspopt.meshfile.MAX_FACES = {MAX_FACES}); decimate the mesh or pass max_faces"
         )
     if faces.min() < 0 or faces.max() >= len(vertices):
         raise ValueError(f"{path.name}: faces reference vertices that do not exist")

@@ -10,8 +10,8 @@ from hypothesis import strategies as st
 from scipy.spatial.transform import Rotation
 
 import graspopt as go
-from graspopt import meshio
-from graspopt.meshio import MeshWarning, load_mesh
+from graspopt import meshfile
+from graspopt.meshfile import MeshWarning, load_mesh
 
 def write_obj(path, vertices, faces):
     lines = [f"v {x:.17g} {y:.17g} {z:.17g}" for x, y, z in np.asarray(vertices, dtype=float)]
@@ -281,10 +281,10 @@ def test_too_many_faces(tmp_path, monkeypatch):
     with pytest.raises(ValueError, match="200 faces is more than max_faces=100"):
         load_mesh(path, units="mm", max_faces=100)
     assert len(load_quietly(path, units="mm", max_faces=200).mesh.faces) == 200
-    monkeypatch.setattr(meshio, "MAX_FACES", 150)
+    monkeypatch.setattr(meshfile, "MAX_FACES", 150)
     with pytest.raises(ValueError, match="MAX_FACES"):
         load_mesh(path, units="mm")
-    assert meshio.MAX_FACES == 150 and isinstance(go.MAX_FACES, int)
+    assert meshfile.MAX_FACES == 150 and isinstance(go.MAX_FACES, int)
 
 
 @pytest.mark.parametrize(
@@ -307,7 +307,7 @@ def test_bad_arguments_name_the_argument(tmp_path, kwargs, name):
 # -- formats and units --------------------------------------------------------------------
 
 
-@pytest.mark.parametrize("suffix", meshio.MESH_FORMATS)
+@pytest.mark.parametrize("suffix", meshfile.MESH_FORMATS)
 def test_every_format_reads_the_same_part(tmp_path, suffix):
     box = trimesh.creation.box([300, 200, 2])
     box.apply_translation([150, 100, 1])
@@ -424,11 +424,11 @@ def test_real_part_in_wrong_units_warns(realparts):
 
 
 def test_describe_mesh_reports_what_was_detected(realparts, tmp_path):
-    text = meshio.describe_mesh(load_quietly(realparts / "tray_bottom_plate_mm.stl", units="mm"))
+    text = meshfile.describe_mesh(load_quietly(realparts / "tray_bottom_plate_mm.stl", units="mm"))
     assert "thin solid" in text and "3.175 mm (estimated" in text
     assert "4520 read" in text and "0.3556 x 0.3556 x 0.003175 m" in text
     path = write_obj(tmp_path / "sheet.obj", *grid_plate())
     with pytest.warns(MeshWarning):
         part = go.Part.from_file(path, units="m")  # 300 m: implausible
-    text = meshio.describe_mesh(part)
+    text = meshfile.describe_mesh(part)
     assert "open surface" in text and "2 mm (default" in text and "implausible" in text

@@ -5,7 +5,7 @@ import os
 
 import pytest
 
-from graspopt.study import read_results, run_resumable
+from graspopt.executor import read_results, run_resumable
 
 
 def counting_square(marker_dir):

@@ -1,4 +1,4 @@
-"""Tests of graspopt.scene: GLB and PNG export of a part, its clamps and the cell."""
+"""Tests of graspopt.figures: GLB and PNG export of a part, its clamps and the cell."""
 
 import sys
 

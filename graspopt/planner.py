@@ -310,7 +310,7 @@ class Plan:
         """
         import io
 
-        from .scene import plot_scene
+        from .figures import plot_scene
 
         ax = plot_scene(part, self.grasp, self.constraints)
         ax.set_title(f"{self.name}: {self.grasp.n_contacts} clamps, SDQM {self.qualities.get('sdqm', float('nan')):.3f}")
@@ -327,7 +327,7 @@ class Plan:
         -------
         scene : trimesh.Scene
         """
-        from .scene import clamp_scene
+        from .figures import clamp_scene
 
         scene = clamp_scene(part, self.grasp, self.constraints)
         if path is not None:
@@ -454,7 +454,7 @@ def plan(problem_or_part, n_clamps=None, method="optimize", measure="sdqm", cons
     point_loads = tuple(problem.loads.get("point", ())) if problem is not None else ()
     stress_options = dict(stress_options or {})
     if stress_options:
-        from .stress import stress as stress_analysis
+        from .fem import stress as stress_analysis
 
         try:
             inspect.signature(stress_analysis).bind_partial(part, None, **stress_options)
@@ -473,7 +473,7 @@ def plan(problem_or_part, n_clamps=None, method="optimize", measure="sdqm", cons
 
     start = time.perf_counter()
     if method == "optimize":
-        from .relax import optimize
+        from .optimizer import optimize
 
         result = optimize(part, n_clamps, constraints=constraints, seed=seed, measure=measure, m=m, **grasp_kwargs)
     elif method == "sample":
@@ -489,7 +489,7 @@ def plan(problem_or_part, n_clamps=None, method="optimize", measure="sdqm", cons
 
     stress_summary = None
     if stress:
-        from .stress import stress as stress_analysis
+        from .fem import stress as stress_analysis
 
         # a process load spread over a disc is not a singularity: its neighbourhood counts
         options = {"point_loads": point_loads, "load_exclusion": 0.0, **stress_options}

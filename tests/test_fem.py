@@ -9,7 +9,7 @@ from scipy.spatial.transform import Rotation
 
 import graspopt as go
 from graspopt.forces import GRAVITY
-from graspopt.stress import gravity_accelerations
+from graspopt.fem.solid import gravity_accelerations
 
 skfem = pytest.importorskip("skfem")
 
@@ -168,7 +168,7 @@ def test_rotating_everything_leaves_stress_unchanged(plate_case, seed):
 def test_stiffness_matches_scikit_fem_vector_form():
     from skfem.models.elasticity import lame_parameters, linear_elasticity
 
-    from graspopt.stress import _elasticity_system
+    from graspopt.fem.solid import _elasticity_system
 
     mesh = skfem.MeshTet().refined(1).with_defaults()
     lam, mu = lame_parameters(200e9, 0.3)
@@ -212,7 +212,7 @@ def test_piece_without_clamp_is_refused():
 
 # -- process point loads -------------------------------------------------------------------
 def test_point_load_vector_totals_the_force_near_the_point():
-    from graspopt.stress import _point_load_vector, _prism_tets
+    from graspopt.fem.solid import _point_load_vector, _prism_tets
 
     sheet = grid_sheet(0.1, 0.06, 10, 6)
     vertices, faces = np.asarray(sheet.vertices), np.asarray(sheet.faces)
