@@ -77,7 +77,7 @@ def _cmd_problems(args):
 
 
 def _cmd_info(args):
-    from .meshfile import describe_mesh
+    from .part import describe_mesh
 
     target = _part_or_problem(args.mesh, args.units, args.thickness, args.body, "steel")
     part = getattr(target, "part", target)
@@ -167,19 +167,19 @@ def _grasp_from_json(data, source):
         if "faces" not in data:
             raise _BadInput(f"{source}: 'faces' is required with 'problem'")
         if problem.planar:
-            return problem.part.grasp(data["faces"], mu=problem.contact["mu"]), problem.part.lengths
-        grasp = problem.part.grasp(data["faces"], data.get("barycentric"), **problem.grasp_kwargs)
+            return problem.part.grasp(data["faces"], mu=problem.contact.mu), problem.part.lengths
+        grasp = problem.part.grasp(data["faces"], data.get("barycentric"), **problem.contact.kwargs())
         return grasp, problem.part.lengths
     missing = [key for key in ("points", "normals") if key not in data]
     if missing:
         raise _BadInput(f"{source}: missing field(s) {missing}; give points and normals, or problem and faces")
-    grasp = Grasp(data["points"], data["normals"], contact=data.get("contact", "clamp"),
-                  mu=data.get("mu", 0.5), cone_edges=data.get("cone_edges", 8), center=data.get("center"),
-                  reference_points=data.get("reference_points"))
-    return grasp, data.get("lengths")
+    fields = {key: value for key, value in data.items() if key != "lengths"}
+    return Grasp.from_dict(fields, source), data.get("lengths")
 
 
 def _parser():
+    from .optimizer import METHODS
+
     parser = argparse.ArgumentParser(prog="graspopt", description=_DESCRIPTION,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--version", action="version", version=f"graspopt {_version()}")
@@ -205,7 +205,7 @@ def _parser():
     )
     planning.add_argument("target", metavar="PROBLEM_OR_MESH", help="bundled problem name, problem .toml, or mesh file")
     planning.add_argument("--clamps", type=int, help="number of clamps (default: the problem's, else 4)")
-    planning.add_argument("--method", choices=("optimize", "sample", "exhaustive"), default="optimize",
+    planning.add_argument("--method", choices=METHODS, default="optimize",
                           help="search: continuous optimizer (default), best-of-m sampling, or exhaustive")
     planning.add_argument("--measure", default="sdqm", help="quality measure to maximise (default sdqm)")
     planning.add_argument("--m", type=int, help="random grasps drawn (default: the problem's, else 300)")

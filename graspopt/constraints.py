@@ -59,7 +59,8 @@ import fcl
 import numpy as np
 import trimesh
 
-from .grasp import Grasp, as_nonnegative
+from . import _checks
+from .grasp import Grasp
 from .part import Part
 
 __all__ = [
@@ -95,29 +96,8 @@ _CONTACT_REQUEST = fcl.CollisionRequest(num_max_contacts=64, enable_contact=True
 _COLLISION_REQUEST = fcl.CollisionRequest()
 
 
-def _positive(name, value):
-    try:
-        value = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name}: expected a positive number, got {value!r}") from None
-    if not np.isfinite(value) or value <= 0:
-        raise ValueError(f"{name}: expected a positive finite number, got {value!r}")
-    return value
 
 
-def _vector3(name, value):
-    try:
-        array = np.asarray(value, dtype=float)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name}: expected 3 numbers, got {value!r}") from None
-    if array.shape != (3,) or not np.all(np.isfinite(array)):
-        raise ValueError(f"{name}: expected 3 finite numbers, got {value!r}")
-    return array
-
-
-def _unit(vectors):
-    norm = np.linalg.norm(vectors, axis=-1, keepdims=True)
-    return vectors / np.where(norm > 0, norm, 1.0), norm[..., 0]
 
 
 # -- the clamp --------------------------------------------------------------------------------
@@ -178,7 +158,7 @@ class ClampModel:
 
     def __post_init__(self):
         for name in ("throat_depth", "jaw_width", "pad_size", "arm_clearance", "arm_thickness"):
-            object.__setattr__(self, name, _positive(name, getattr(self, name)))
+            object.__setattr__(self, name, _checks.positive(name, getattr(self, name)))
         try:
             body = tuple(float(x) for x in self.body_size)
         except (TypeError, ValueError):
@@ -301,10 +281,10 @@ class ClampModel:
         approaches = np.broadcast_to(np.asarray(approaches, dtype=float), points.shape)
         if points.shape[-1:] != (3,):
             raise ValueError(f"points: expected shape (..., 3), got {points.shape}")
-        z, znorm = _unit(normals)
+        z, znorm = _checks.unit_vectors(normals)
         if np.any(znorm < 1e-12):
             raise ValueError("normals: contains a zero-length normal")
-        x, xnorm = _unit(approaches - (approaches * z).sum(axis=-1, keepdims=True) * z)
+        x, xnorm = _checks.unit_vectors(approaches - (approaches * z).sum(axis=-1, keepdims=True) * z)
         if np.any(xnorm < 1e-9):
             raise ValueError("approaches: an approach direction is parallel to its normal (or zero)")
         transforms = np.zeros(points.shape[:-1] + (4, 4))
@@ -343,7 +323,7 @@ class BoxRegion:
     hi: np.ndarray
 
     def __post_init__(self):
-        lo, hi = _vector3("lo", self.lo), _vector3("hi", self.hi)
+        lo, hi = _checks.vector3("lo", self.lo), _checks.vector3("hi", self.hi)
         if np.any(hi <= lo):
             raise ValueError(f"hi: every coordinate must exceed lo, got lo={lo}, hi={hi}")
         object.__setattr__(self, "lo", lo)
@@ -372,8 +352,8 @@ class SphereRegion:
     radius: float
 
     def __post_init__(self):
-        object.__setattr__(self, "center", _vector3("center", self.center))
-        object.__setattr__(self, "radius", _positive("radius", self.radius))
+        object.__setattr__(self, "center", _checks.vector3("center", self.center))
+        object.__setattr__(self, "radius", _checks.positive("radius", self.radius))
 
     def signed_distance(self, points) -> np.ndarray:
         """(...) float: distance to the sphere, negative inside."""
@@ -518,16 +498,16 @@ def _signed_distance(other, obj):
     distance = fcl.distance(other, obj, _DISTANCE_REQUEST, result)
     p_other, p_obj = (np.array(p, dtype=float) for p in result.nearest_points)
     if distance > 0:
-        direction, _ = _unit(p_obj - p_other)
+        direction, _ = _checks.unit_vectors(p_obj - p_other)
         return float(distance), p_obj, p_other, direction
     contacts = fcl.CollisionResult()
     fcl.collide(other, obj, _CONTACT_REQUEST, contacts)
     if not contacts.contacts:
-        direction, _ = _unit(p_obj - p_other)
+        direction, _ = _checks.unit_vectors(p_obj - p_other)
         return 0.0, p_obj, p_other, direction
     deepest = max(contacts.contacts, key=lambda c: c.penetration_depth)
     position = np.array(deepest.pos, dtype=float)
-    direction, _ = _unit(np.array(deepest.normal, dtype=float))
+    direction, _ = _checks.unit_vectors(np.array(deepest.normal, dtype=float))
     return -float(deepest.penetration_depth), position, position, direction
 
 
@@ -633,7 +613,7 @@ def box_pair_distance(center_a, rotation_a, half_a, center_b, rotation_b, half_b
     distances = np.linalg.norm(candidates_a - candidates_b, axis=2)
     nearest = distances.argmin(axis=1)
     point_a, point_b = candidates_a[rows, nearest], candidates_b[rows, nearest]
-    direction, _ = _unit(point_a - point_b)
+    direction, _ = _checks.unit_vectors(point_a - point_b)
 
     inside = separation <= 0
     if np.any(inside):
@@ -677,16 +657,16 @@ def approach_directions(part: Part, points, normals, faces=None):
     --------
     >>> import trimesh, graspopt as go
     >>> plate = trimesh.Trimesh([[0, 0, 0], [2, 0, 0], [2, 1, 0], [0, 1, 0]], [[0, 1, 2], [0, 2, 3]])
-    >>> a, d = go.approach_directions(go.Part(plate), [[1.0, 0.1, 0.0]], [[0.0, 0.0, 1.0]])
+    >>> a, d = go.constraints.approach_directions(go.Part(plate), [[1.0, 0.1, 0.0]], [[0.0, 0.0, 1.0]])
     >>> a.round(6), d.round(6)
     (array([[0., 1., 0.]]), array([0.1]))
     """
     points = np.asarray(points, dtype=float)
-    normals, _ = _unit(np.broadcast_to(np.asarray(normals, dtype=float), points.shape))
+    normals, _ = _checks.unit_vectors(np.broadcast_to(np.asarray(normals, dtype=float), points.shape))
     distance, direction = part.edge_distance(points, return_direction=True)
 
     def tangent(v):
-        return _unit(v - (v * normals).sum(axis=-1, keepdims=True) * normals)
+        return _checks.unit_vectors(v - (v * normals).sum(axis=-1, keepdims=True) * normals)
 
     approach, size = tangent(direction)
     bad = size < 1e-9
@@ -818,13 +798,13 @@ class Constraints:
             raise ValueError(f"clamp: expected a graspopt.ClampModel, got {type(clamp).__name__}")
         if workspace is not None and not isinstance(workspace, _REGIONS):
             raise ValueError(f"workspace: expected a BoxRegion, a SphereRegion or None, got {type(workspace).__name__}")
-        min_clearance = as_nonnegative("min_clearance", min_clearance)
+        min_clearance = _checks.nonnegative("min_clearance", min_clearance)
         self.clamp = clamp
         self.obstacles = _as_obstacles(obstacles)
         self.keep_out_regions, self.keep_out_faces = _as_keep_out(keep_out)
         self.workspace = workspace
         self.min_clearance = min_clearance
-        self.link_radius = _positive("link_radius", link_radius)
+        self.link_radius = _checks.positive("link_radius", link_radius)
         self.keep_out_faces.setflags(write=False)
         self._reset_caches()
 

@@ -40,22 +40,17 @@ from functools import lru_cache
 import numpy as np
 import scipy.sparse as sp
 
-from .grasp import as_finite_array
+from . import _checks
+from ._checks import GraspoptError
+from .grasp import Grasp
+from .loads import moment_of
 
 __all__ = [
-    "GRAVITY",
     "FORCE_OBJECTIVES",
     "ForceResult",
-    "gravity_loads",
-    "sphere_directions",
-    "GRAVITY_ORIENTATIONS",
-    "point_load",
     "clamp_forces",
     "load_margin",
 ]
-
-#: Standard gravity, m/s^2.
-GRAVITY = 9.80665
 
 #: Objectives of :func:`clamp_forces`.
 FORCE_OBJECTIVES = ("l2", "sum", "max")
@@ -106,176 +101,6 @@ class ForceResult:
         return np.char.startswith(np.asarray(self.status, dtype=str), "optimal")[()]
 
 
-# -- loads -------------------------------------------------------------------------------------
-
-
-def _moment(arm, force):
-    """Torque of ``force`` at ``arm``: (..., 3) in 3D, (..., 1) in 2D."""
-    if arm.shape[-1] == 3:
-        return np.cross(arm, force)
-    return (arm[..., 0] * force[..., 1] - arm[..., 1] * force[..., 0])[..., None]
-
-
-def sphere_directions(count) -> np.ndarray:
-    """Unit vectors spread evenly over the sphere (a Fibonacci lattice, deterministic).
-
-    Parameters
-    ----------
-    count : int
-        Number of directions, >= 4 (fewer cannot surround the origin).
-
-    Returns
-    -------
-    directions : (count, 3) float
-        Unit vectors; point ``i`` has height ``z = 1 - (2 i + 1) / count`` and longitude
-        ``i`` times the golden angle.
-
-    Examples
-    --------
-    >>> d = sphere_directions(42)
-    >>> d.shape, bool(np.allclose(np.linalg.norm(d, axis=1), 1.0))
-    ((42, 3), True)
-    """
-    if isinstance(count, bool) or not isinstance(count, (int, np.integer)) or count < 4:
-        raise ValueError(f"count: expected an integer >= 4, got {count!r}")
-    i = np.arange(count)
-    z = 1.0 - (2.0 * i + 1.0) / count
-    radius = np.sqrt(1.0 - z**2)
-    longitude = i * np.pi * (3.0 - np.sqrt(5.0))  # the golden angle
-    return np.stack([radius * np.cos(longitude), radius * np.sin(longitude), z], axis=1)
-
-
-#: Orientations of :func:`gravity_loads`.
-GRAVITY_ORIENTATIONS = ("axes", "any")
-
-
-def gravity_loads(part, factor=1.0, center=None, orientations="axes", directions=42) -> np.ndarray:
-    """The part's weight as load cases: along the coordinate axes, or for every orientation.
-
-    Parameters
-    ----------
-    part : Part
-        The part; its ``mass`` and ``center_mass`` are used.
-    factor : float
-        Multiplies the weight (e.g. ``2.0`` for a 2 g acceleration of the fixture).
-    center : (3,) float, optional
-        Torque reference of the wrenches; default ``part.center_mass`` (torques are then zero).
-    orientations : {"axes", "any"}
-        ``"axes"``: the weight along +x, -x, +y, -y, +z, -z (the six orientations with a
-        coordinate axis of the part vertical). ``"any"``: cases that cover the weight in *every*
-        orientation (see Notes).
-    directions : int
-        Number of cases for ``"any"`` (>= 4; :func:`sphere_directions`).
-
-    Returns
-    -------
-    loads : (6, 6) float or (directions, 6) float
-        Wrenches ``(force, torque)`` in N and N m about ``center``. ``"axes"``: rows are the
-        weight ``W = m g factor`` along +x, -x, +y, -y, +z, -z. ``"any"``: rows are
-        ``W u_i / r`` for the directions ``u_i`` of :func:`sphere_directions`, with ``r`` the
-        inradius of their convex hull.
-
-    Notes
-    -----
-    For fixed closing forces the set of loads a grasp holds is convex (the cones and the
-    equilibrium are linear in the load) and contains 0, so holding a few cases holds every
-    load in their convex hull. The hull of the six axis cases contains only the ball of
-    radius ``W / sqrt(3)``: a weight along a diagonal is not covered. The hull of the
-    ``"any"`` cases contains the ball of radius ``W``, so closing forces sized for them hold
-    the weight in every orientation. The price is a conservatism of at most ``1 / r``
-    (1.096 for 42 directions): some directions are over-provisioned by up to that factor.
-
-    Examples
-    --------
-    >>> import trimesh, graspopt as go
-    >>> plate = trimesh.Trimesh([[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0]], [[0, 1, 2], [0, 2, 3]])
-    >>> go.gravity_loads(go.Part(plate, thickness=0.001))[5].round(2)   # 7.85 kg of steel, down
-    array([  0.  ,   0.  , -76.98,   0.  ,   0.  ,   0.  ])
-    >>> every = go.gravity_loads(go.Part(plate, thickness=0.001), orientations="any")
-    >>> every.shape, round(float(np.linalg.norm(every[0, :3])), 2)   # 76.98 / r
-    ((42, 6), 84.37)
-    """
-    factor = float(as_finite_array("factor", factor))
-    if orientations not in GRAVITY_ORIENTATIONS:
-        raise ValueError(f"orientations: expected one of {GRAVITY_ORIENTATIONS}, got {orientations!r}")
-    weight = part.mass * GRAVITY * factor
-    if orientations == "axes":
-        forces = np.repeat(np.eye(3), 2, axis=0) * np.tile([1.0, -1.0], 3)[:, None] * weight
-    else:
-        try:
-            unit = sphere_directions(directions)
-        except ValueError:
-            raise ValueError(f"directions: expected an integer >= 4, got {directions!r}") from None
-        forces = unit * (weight / _inradius(unit))
-    cm = np.asarray(part.center_mass, dtype=float)
-    reference = cm if center is None else as_finite_array("center", center)
-    if reference.shape != (3,):
-        raise ValueError(f"center: expected shape (3,), got {reference.shape}")
-    loads = np.concatenate([forces, _moment(np.broadcast_to(cm - reference, forces.shape), forces)], axis=1)
-    return loads + 0.0  # exact zeros print as 0, not -0 (0 * -W)
-
-
-def _inradius(points):
-    """Radius of the largest ball about the origin inside the convex hull of ``points``."""
-    from scipy.spatial import ConvexHull
-
-    equations = ConvexHull(points).equations  # unit outward normals, offsets: n . x + offset <= 0
-    return float(-equations[:, -1].max())
-
-
-def point_load(force, point, center, torque=None) -> np.ndarray:
-    """The wrench of a force applied at a point (a process load: a drill, a weld gun, a hose).
-
-    Parameters
-    ----------
-    force : (..., d) float
-        Force acting on the part, N, d in {2, 3}.
-    point : (..., d) float
-        Where it acts, m (broadcast against ``force``).
-    center : (d,) float
-        Torque reference: use the grasp's centre (``grasp.wrench_center()``, the part's
-        centre of mass for grasps made by :meth:`graspopt.Part.grasp`).
-    torque : (..., 3) float or (...,) float in 2D, optional
-        A pure couple added to the load, N m.
-
-    Returns
-    -------
-    load : (..., 6) float or (..., 3) in 2D
-        ``(force, (point - center) x force + torque)``. Add it to :func:`gravity_loads` to
-        combine a process load with every weight case, or stack several as load cases.
-
-    Examples
-    --------
-    >>> point_load([0.0, 0.0, -10.0], [0.5, 0.0, 0.0], center=[0.0, 0.0, 0.0])
-    array([  0.,   0., -10.,   0.,   5.,   0.])
-    """
-    force = as_finite_array("force", force)
-    point = as_finite_array("point", point)
-    center = as_finite_array("center", center)
-    d = force.shape[-1] if force.ndim else 0
-    if d not in (2, 3):
-        raise ValueError(f"force: expected shape (..., d) with d in (2, 3), got {force.shape}")
-    if point.shape[-1:] != (d,):
-        raise ValueError(f"point: expected shape (..., {d}) to match force, got {point.shape}")
-    if center.shape != (d,):
-        raise ValueError(f"center: expected shape ({d},), got {center.shape}")
-    try:
-        force, arm = np.broadcast_arrays(force, point - center)
-    except ValueError:
-        raise ValueError(f"point: shape {point.shape} does not broadcast against force {force.shape}") from None
-    moment = _moment(arm, force)
-    if torque is not None:
-        torque = as_finite_array("torque", torque)
-        if d == 2:
-            torque = torque[..., None]
-        try:
-            moment = moment + torque
-        except ValueError:
-            raise ValueError(f"torque: shape does not broadcast against the moment {moment.shape}") from None
-        force = np.broadcast_to(force, moment.shape[:-1] + (d,))
-    return np.concatenate([force, moment], axis=-1) + 0.0  # exact zeros print as 0, not -0
-
-
 # -- geometry of the jaws ----------------------------------------------------------------------
 
 
@@ -302,7 +127,7 @@ def _jaw_frames(grasp, frictional):
 def _jaw_wrenches(frames, arm):
     """(..., n, J, D, w): wrench of every unit jaw direction, arms (..., n, d)."""
     arm = np.broadcast_to(arm[..., :, None, None, :], frames.shape)
-    return np.concatenate([frames, _moment(arm, frames)], axis=-1)
+    return np.concatenate([frames, moment_of(arm, frames)], axis=-1)
 
 
 def _wrench_norm(wrenches, length):
@@ -448,14 +273,12 @@ def _status_name(status):
 
 
 def _check_grasp(grasp):
-    from .grasp import Grasp
-
     if not isinstance(grasp, Grasp):
         raise ValueError(f"grasp: expected a graspopt.Grasp, got {type(grasp).__name__}")
 
 
 def _check_loads(loads, grasp):
-    loads = as_finite_array("loads", loads)
+    loads = _checks.finite_array("loads", loads)
     w = grasp.wrench_dim
     if loads.ndim == 1:
         loads = loads[None]
@@ -485,20 +308,10 @@ def _scales(grasp, loads, center):
 
 
 def _flat_grasp(grasp, m):
-    from .grasp import Grasp
-
     if grasp.batch_shape == (m,):
         return grasp
     n, d = grasp.n_contacts, grasp.dim
-    return Grasp(
-        grasp.points.reshape(m, n, d),
-        grasp.normals.reshape(m, n, d),
-        contact=grasp.contact,
-        mu=grasp.mu,
-        cone_edges=grasp.cone_edges,
-        center=grasp.center,
-        reference_points=grasp.reference_points,
-    )
+    return grasp.replace(points=grasp.points.reshape(m, n, d), normals=grasp.normals.reshape(m, n, d))
 
 
 def _unflatten(value, batch_shape):
@@ -563,7 +376,7 @@ def clamp_forces(grasp, loads, objective="l2", max_force=None, center=None, back
     if objective not in FORCE_OBJECTIVES:
         raise ValueError(f"objective: expected one of {FORCE_OBJECTIVES}, got {objective!r}")
     if max_force is not None:
-        max_force = float(as_finite_array("max_force", max_force))
+        max_force = float(_checks.finite_array("max_force", max_force))
         if max_force < 0:
             raise ValueError(f"max_force: expected a force >= 0 in N, got {max_force!r}")
     if backend not in _BACKENDS:
@@ -609,7 +422,7 @@ def clamp_forces(grasp, loads, objective="l2", max_force=None, center=None, back
 def _residual(grasp, jaw_forces, loads, arm, length, load_norm):
     """Relative equilibrium error of world-frame jaw forces (m, k, n, J, d)."""
     forces = jaw_forces.sum(axis=-2)  # per contact (m, k, n, d)
-    moments = _moment(arm[:, None], forces)
+    moments = moment_of(arm[:, None], forces)
     error = np.concatenate([forces.sum(axis=-2), moments.sum(axis=-2)], axis=-1) + loads
     worst = _wrench_norm(error, length).max(axis=-1)
     scale = load_norm.max(axis=-1)
@@ -753,7 +566,7 @@ def load_margin(grasp, closing, loads, center=None, backend="clarabel"):
     """
     _check_grasp(grasp)
     loads = _check_loads(loads, grasp)
-    closing = as_finite_array("closing", closing)
+    closing = _checks.finite_array("closing", closing)
     n = grasp.n_contacts
     if closing.shape[-1:] != (n,):
         raise ValueError(f"closing: expected shape (..., {n}) for {n} contacts, got {closing.shape}")

@@ -22,61 +22,93 @@ axis least aligned with the normal. The wrench of a force ``f`` at ``p`` is
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
-__all__ = ["Grasp", "CONTACT_MODELS", "cone_forces", "skew"]
+from . import _checks
+from ._checks import GraspoptError
+
+__all__ = ["Grasp", "ContactModel", "DEFAULT_CONTACT", "CONTACT_MODELS", "MAX_CONE_EDGES", "cone_forces", "skew"]
 
 CONTACT_MODELS = ("clamp", "point")
 
-
-def as_finite_array(name, value) -> np.ndarray:
-    """``value`` as a float array, or a ValueError naming ``name`` if it is not numbers or not finite."""
-    try:
-        array = np.asarray(value, dtype=float)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name}: expected an array of numbers") from None
-    if not np.all(np.isfinite(array)):
-        raise ValueError(f"{name}: contains NaN or infinite values")
-    return array
+#: Most primitive forces per friction cone: past a few dozen the discretised cone is the
+#: exact cone to better than 1e-3, and the wrench sets (and memory) grow linearly with it.
+MAX_CONE_EDGES = 1024
 
 
-def as_nonnegative(name, value) -> float:
-    """``value`` as a float, or a ValueError naming ``name`` unless it is a finite number >= 0."""
-    try:
-        number = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name}: expected a finite number >= 0, got {value!r}") from None
-    if not np.isfinite(number) or number < 0:
-        raise ValueError(f"{name}: expected a finite number >= 0, got {value!r}")
-    return number
+@dataclass(frozen=True)
+class ContactModel:
+    """How the contacts of a grasp touch the part: the model, its friction and its cone.
 
+    Parameters
+    ----------
+    contact : {"clamp", "point"}
+        ``"clamp"``: two jaws at one point pushing along ``+normal`` and ``-normal``
+        (Definition 1 of the paper); ``"point"``: one frictional point contact.
+    mu : float
+        Coulomb friction coefficient, >= 0.
+    cone_edges : int
+        Primitive forces per friction cone in 3D, 3 to :data:`MAX_CONE_EDGES`.
 
-def as_index_array(name, value) -> np.ndarray:
-    """``value`` as an int64 array, or a ValueError naming ``name`` unless every entry is an integer.
-
-    Integral floats (``2.0``) are accepted; ``1.7`` is refused rather than truncated.
+    Examples
+    --------
+    >>> ContactModel()
+    ContactModel(contact='clamp', mu=0.5, cone_edges=8)
+    >>> ContactModel(mu=0.3).kwargs()
+    {'contact': 'clamp', 'mu': 0.3, 'cone_edges': 8}
     """
-    try:
-        array = np.asarray(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name}: expected integer indices") from None
-    if array.dtype == bool or not (np.issubdtype(array.dtype, np.integer) or np.issubdtype(array.dtype, np.floating)):
-        raise ValueError(f"{name}: expected integer indices, got values of type {array.dtype}")
-    if np.issubdtype(array.dtype, np.floating):
-        bad = ~np.isfinite(array) | (array != np.round(array))
-        if np.any(bad):
-            raise ValueError(f"{name}: expected integer indices, got {array[bad].ravel()[0]!r}")
-    return array.astype(np.int64)
+
+    contact: str = "clamp"
+    mu: float = 0.5
+    cone_edges: int = 8
+
+    def __post_init__(self):
+        if self.contact not in CONTACT_MODELS:
+            raise GraspoptError(f"contact: expected one of {CONTACT_MODELS}, got {self.contact!r}")
+        object.__setattr__(self, "mu", _checks.nonnegative("mu", self.mu))
+        object.__setattr__(self, "cone_edges", _checks.count("cone_edges", self.cone_edges, 3, MAX_CONE_EDGES))
+
+    def kwargs(self) -> dict:
+        """The model as keyword arguments of :class:`Grasp` and :meth:`graspopt.Part.grasp`."""
+        return {"contact": self.contact, "mu": self.mu, "cone_edges": self.cone_edges}
+
+    @classmethod
+    def of(cls, target, contact=None, mu=None, cone_edges=None):
+        """The part of a search target and its contact model; explicit arguments win.
+
+        Parameters
+        ----------
+        target : Part, PlanarPart or Problem
+            Anything with ``.part`` and a ``.contact`` ContactModel (a Problem) supplies
+            both; otherwise the target is the part and the defaults apply.
+        contact : str or ContactModel, optional
+        mu : float, optional
+        cone_edges : int, optional
+
+        Returns
+        -------
+        part : Part or PlanarPart
+        model : ContactModel
+        """
+        base = getattr(target, "contact", None)
+        if isinstance(base, cls) and hasattr(target, "part"):
+            target = target.part
+        else:
+            base = DEFAULT_CONTACT
+        if isinstance(contact, cls):
+            base, contact = contact, None
+        return target, cls(
+            base.contact if contact is None else contact,
+            base.mu if mu is None else mu,
+            base.cone_edges if cone_edges is None else cone_edges,
+        )
 
 
-def as_generator(seed) -> np.random.Generator:
-    """``numpy.random.default_rng(seed)``, or a ValueError naming ``seed`` for a bad seed."""
-    try:
-        return np.random.default_rng(seed)
-    except (TypeError, ValueError):
-        raise ValueError(
-            f"seed: expected None, a non-negative integer or a numpy.random.Generator, got {seed!r}"
-        ) from None
+#: The contact model used wherever none is given: clamps, mu = 0.5, 8 cone edges.
+DEFAULT_CONTACT = ContactModel()
+
 
 
 def skew(vectors: np.ndarray) -> np.ndarray:
@@ -183,59 +215,51 @@ class Grasp:
         self,
         points,
         normals,
-        contact="clamp",
-        mu=0.5,
-        cone_edges=8,
+        contact=DEFAULT_CONTACT.contact,
+        mu=DEFAULT_CONTACT.mu,
+        cone_edges=DEFAULT_CONTACT.cone_edges,
         center=None,
         reference_points=None,
         faces=None,
         barycentric=None,
     ):
-        points = as_finite_array("points", points)
-        normals = as_finite_array("normals", normals)
+        points = _checks.finite_array("points", points)
+        normals = _checks.finite_array("normals", normals)
         if points.ndim < 2 or points.shape[-1] not in (2, 3):
-            raise ValueError(f"points: expected shape (..., n, d) with d in (2, 3), got {points.shape}")
+            raise GraspoptError(f"points: expected shape (..., n, d) with d in (2, 3), got {points.shape}")
         if normals.shape != points.shape:
-            raise ValueError(f"normals: expected shape {points.shape} to match points, got {normals.shape}")
+            raise GraspoptError(f"normals: expected shape {points.shape} to match points, got {normals.shape}")
         if points.shape[-2] < 2:
-            raise ValueError(f"points: a grasp needs at least 2 contacts, got {points.shape[-2]}")
+            raise GraspoptError(f"points: a grasp needs at least 2 contacts, got {points.shape[-2]}")
         norm = np.linalg.norm(normals, axis=-1, keepdims=True)
         if np.any(norm < 1e-12):
-            raise ValueError("normals: contains a zero-length normal")
-        if contact not in CONTACT_MODELS:
-            raise ValueError(f"contact: expected one of {CONTACT_MODELS}, got {contact!r}")
-        mu = as_nonnegative("mu", mu)
-        try:
-            integral = int(cone_edges) == cone_edges
-        except (TypeError, ValueError):
-            integral = False
-        if not integral or isinstance(cone_edges, bool) or cone_edges < 3:
-            raise ValueError(f"cone_edges: expected an integer >= 3, got {cone_edges!r}")
+            raise GraspoptError("normals: contains a zero-length normal")
+        model = ContactModel(contact, mu, cone_edges)
         d = points.shape[-1]
         if center is not None:
-            center = as_finite_array("center", center)
+            center = _checks.finite_array("center", center)
             if center.shape != (d,):
-                raise ValueError(f"center: expected shape ({d},), got {center.shape}")
+                raise GraspoptError(f"center: expected shape ({d},), got {center.shape}")
         if reference_points is not None:
-            reference_points = as_finite_array("reference_points", reference_points)
+            reference_points = _checks.finite_array("reference_points", reference_points)
             if reference_points.ndim != 2 or reference_points.shape[1] != d:
-                raise ValueError(f"reference_points: expected shape (r, {d}), got {reference_points.shape}")
+                raise GraspoptError(f"reference_points: expected shape (r, {d}), got {reference_points.shape}")
         if faces is not None:
-            faces = as_index_array("faces", faces)
+            faces = _checks.index_array("faces", faces)
             if faces.shape != points.shape[:-1]:
-                raise ValueError(f"faces: expected shape {points.shape[:-1]} (one per contact), got {faces.shape}")
+                raise GraspoptError(f"faces: expected shape {points.shape[:-1]} (one per contact), got {faces.shape}")
         if barycentric is not None:
-            barycentric = as_finite_array("barycentric", barycentric)
+            barycentric = _checks.finite_array("barycentric", barycentric)
             if barycentric.shape != points.shape[:-1] + (3,):
-                raise ValueError(
+                raise GraspoptError(
                     f"barycentric: expected shape {points.shape[:-1] + (3,)} (one triple per contact), "
                     f"got {barycentric.shape}"
                 )
         self.points = points
         self.normals = normals / norm
-        self.contact = contact
-        self.mu = mu
-        self.cone_edges = int(cone_edges)
+        self.contact = model.contact
+        self.mu = model.mu
+        self.cone_edges = model.cone_edges
         self.center = center
         self.reference_points = reference_points
         self.faces = faces
@@ -275,33 +299,97 @@ class Grasp:
     def __getitem__(self, index):
         if not self.batch_shape:
             raise TypeError("a single grasp cannot be indexed; index a batch of grasps")
-        return self._with(
-            self.points[index],
-            self.normals[index],
-            None if self.faces is None else self.faces[index],
-            None if self.barycentric is None else self.barycentric[index],
+        return self.replace(
+            points=self.points[index],
+            normals=self.normals[index],
+            faces=None if self.faces is None else self.faces[index],
+            barycentric=None if self.barycentric is None else self.barycentric[index],
         )
 
-    def _with(self, points, normals, faces=None, barycentric=None):
-        return Grasp(
-            points,
-            normals,
-            contact=self.contact,
-            mu=self.mu,
-            cone_edges=self.cone_edges,
-            center=self.center,
-            reference_points=self.reference_points,
-            faces=faces,
-            barycentric=barycentric,
-        )
+    _FIELDS = ("points", "normals", "contact", "mu", "cone_edges", "center", "reference_points", "faces", "barycentric")
+
+    @property
+    def contact_model(self) -> ContactModel:
+        """The grasp's :class:`ContactModel`."""
+        return ContactModel(self.contact, self.mu, self.cone_edges)
+
+    def replace(self, **changes) -> "Grasp":
+        """A copy with some fields changed (validated as the constructor does).
+
+        Parameters
+        ----------
+        **changes
+            Any of ``points, normals, contact, mu, cone_edges, center, reference_points,
+            faces, barycentric``. Changing the points drops ``faces``/``barycentric``
+            unless they are given too, since they would no longer describe the points.
+
+        Examples
+        --------
+        >>> g = Grasp([[0, 0, 0], [1, 0, 0], [0, 1, 0]], [[0, 0, 1]] * 3)
+        >>> g.replace(mu=0.2).mu
+        0.2
+        """
+        unknown = set(changes) - set(self._FIELDS)
+        if unknown:
+            raise GraspoptError(f"replace: unknown field(s) {sorted(unknown)}; expected some of {list(self._FIELDS)}")
+        values = {name: getattr(self, name) for name in self._FIELDS}
+        if "points" in changes:
+            values["faces"] = values["barycentric"] = None
+        values.update(changes)
+        return Grasp(**values)
+
+    def to_dict(self) -> dict:
+        """The grasp as JSON-ready lists and numbers (``None`` fields left out).
+
+        Examples
+        --------
+        >>> g = Grasp([[0, 0, 0], [1, 0, 0]], [[0, 0, 1]] * 2, mu=0.3)
+        >>> Grasp.from_dict(g.to_dict()).mu
+        0.3
+        """
+        data = {}
+        for name in self._FIELDS:
+            value = getattr(self, name)
+            if value is not None:
+                data[name] = value.tolist() if isinstance(value, np.ndarray) else value
+        return data
+
+    @classmethod
+    def from_dict(cls, data, source="grasp") -> "Grasp":
+        """A grasp from :meth:`to_dict` output (e.g. read from a plan JSON).
+
+        Parameters
+        ----------
+        data : dict
+            ``points`` and ``normals`` required; the other fields optional.
+        source : str
+            Named in error messages (a file name, or ``"grasp"``).
+
+        Raises
+        ------
+        GraspoptError
+            Not a dict, a missing or unknown key, or a bad value (the message names it).
+        """
+        if not isinstance(data, dict):
+            raise GraspoptError(f"{source}: expected an object with 'points' and 'normals', got {type(data).__name__}")
+        missing = [key for key in ("points", "normals") if key not in data]
+        if missing:
+            raise GraspoptError(f"{source}: missing {missing[0]!r}")
+        unknown = set(data) - set(cls._FIELDS)
+        if unknown:
+            raise GraspoptError(f"{source}: unknown grasp field(s) {sorted(unknown)}; expected some of {list(cls._FIELDS)}")
+        try:
+            return cls(**data)
+        except GraspoptError as error:
+            raise GraspoptError(f"{source}: {error}") from None
 
     # -- reference frame ----------------------------------------------------------------
     def wrench_center(self, center=None) -> np.ndarray:
         """(..., d) float: the torque reference point of each grasp."""
         if center is not None:
-            center = as_finite_array("center", center)
+            center = _checks.finite_array("center", center)
             if center.shape[-1:] != (self.dim,):
-                raise ValueError(f"center: expected shape ({self.dim},), got {center.shape}")
+                raise GraspoptError(f"center: expected shape ({self.dim},), got {center.shape}")
             return np.broadcast_to(center, self.batch_shape + (self.dim,))
         if self.center is not None:
             return np.broadcast_to(self.center, self.batch_shape + (self.dim,))
@@ -316,7 +404,7 @@ class Grasp:
         """
         if isinstance(torque_scale, str):
             if torque_scale != "radius":
-                raise ValueError(f"torque_scale: expected 'radius' or a positive number, got {torque_scale!r}")
+                raise GraspoptError(f"torque_scale: expected 'radius' or a positive number, got {torque_scale!r}")
             c = self.wrench_center(center)
             if self.reference_points is not None:
                 rel = self.reference_points - c[..., None, :]
@@ -326,7 +414,7 @@ class Grasp:
             return np.where(length > 0, length, 1.0)
         value = float(torque_scale)
         if not np.isfinite(value) or value <= 0:
-            raise ValueError(f"torque_scale: expected 'radius' or a positive number, got {torque_scale!r}")
+            raise GraspoptError(f"torque_scale: expected 'radius' or a positive number, got {torque_scale!r}")
         return np.full(self.batch_shape, value)
 
     # -- forces and wrenches ------------------------------------------------------------

@@ -44,7 +44,9 @@ import trimesh
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 
-from .part import DEFAULT_THICKNESS, Part, unit_scale
+from . import _checks
+from ._checks import GraspoptError
+from .units import DEFAULT_THICKNESS, unit_scale
 
 __all__ = [
     "MESH_FORMATS",
@@ -52,7 +54,6 @@ __all__ = [
     "LoadedMesh",
     "MeshFileNotFoundError",
     "MeshWarning",
-    "describe_mesh",
     "load_mesh",
 ]
 
@@ -280,68 +281,6 @@ def load_mesh(path, units="m", thickness=None, body="single", max_faces=None) ->
         warnings=notes.warnings,
     )
     return LoadedMesh(out, thickness_m, path.stem, info)
-
-
-def describe_mesh(loaded) -> str:
-    """Human-readable summary of what was loaded, as ``graspopt info`` prints it.
-
-    Parameters
-    ----------
-    loaded : LoadedMesh or Part
-        Anything with ``.mesh``, ``.name`` and the ``.info`` of :func:`load_mesh`.
-
-    Returns
-    -------
-    text : str
-
-    Examples
-    --------
-    >>> import tempfile, os, trimesh
-    >>> path = os.path.join(tempfile.mkdtemp(), "box.stl")
-    >>> _ = trimesh.creation.box([200, 100, 2]).export(path)
-    >>> print(describe_mesh(load_mesh(path, units="mm")))
-    box  (box.stl, units mm)
-    kind        thin solid: two skins and a rim; one skin kept
-    thickness   2 mm (estimated, 10-90 % range 2-2 mm)
-    bodies      1
-    faces       12 read, 2 kept
-    lengths     0.2 x 0.1 x 0.002 m
-    area        0.02 m^2 kept (solid 0.0412 m^2, rim 0.0012 m^2)
-    free edges  4 (0.6 m)
-    repairs     none
-    warnings    none
-    """
-    info = loaded.info
-    thickness = getattr(loaded, "thickness", None)
-    thickness = info.get("thickness", DEFAULT_THICKNESS) if thickness is None else thickness
-    part = Part(loaded.mesh, thickness=thickness)
-    kinds = {
-        "thin_solid": "thin solid: two skins and a rim; one skin kept",
-        "open_surface": "open surface",
-        "closed_solid": "closed solid, not a thin sheet",
-    }
-    source = info.get("thickness_source", "given")
-    line = f"{thickness * 1e3:.4g} mm ({source}"
-    if info.get("thickness_spread"):
-        low, high = (x * 1e3 for x in info["thickness_spread"])
-        line += f", 10-90 % range {low:.4g}-{high:.4g} mm"
-    area = f"{part.area:.4g} m^2 kept"
-    if info.get("solid_area") is not None:
-        area += f" (solid {info['solid_area']:.4g} m^2, rim {info['rim_area']:.4g} m^2)"
-    rows = [
-        ("kind", kinds.get(info.get("kind"), str(info.get("kind")))),
-        ("thickness", line + ")"),
-        ("bodies", str(info.get("bodies", 1))),
-        ("faces", f"{info.get('faces_read', len(part.mesh.faces))} read, {len(part.mesh.faces)} kept"),
-        ("lengths", " x ".join(f"{x:.4g}" for x in part.lengths) + " m"),
-        ("area", area),
-        ("free edges", f"{len(part.free_edges)} ({info.get('free_edge_length', 0.0):.4g} m)"),
-        ("repairs", "; ".join(info.get("repairs", [])) or "none"),
-        ("warnings", "; ".join(info.get("warnings", [])) or "none"),
-    ]
-    source_file = Path(info["path"]).name if "path" in info else "in memory"
-    header = f"{loaded.name}  ({source_file}, units {info.get('units', 'm')})"
-    return "\n".join([header] + [f"{key:<11} {value}" for key, value in rows])
 
 
 # -- steps -------------------------------------------------------------------------------

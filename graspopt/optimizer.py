@@ -43,12 +43,15 @@ from typing import Callable
 import numpy as np
 
 from .constraints import Constraints, approach_directions, box_pair_distance
-from .grasp import Grasp
+from ._checks import GraspoptError
+from .grasp import ContactModel, Grasp
 from .part import Part
 from .quality import MEASURES, evaluate
-from .search import SearchResult, check_count, resolve_contact, sample
+from . import _checks
+from .search import SearchResult, sample
 
 __all__ = [
+    "METHODS",
     "SurfaceWalker",
     "walk",
     "sdqm_gradient",
@@ -57,15 +60,15 @@ __all__ = [
     "optimize",
 ]
 
+#: The grasp search methods, as ``method=`` of :func:`graspopt.plan` and ``[search] method``.
+METHODS = ("optimize", "sample", "exhaustive")
+
 #: Relative size under which a principal deviation counts as zero (its gradient term is 0).
 ZERO_DEVIATION = 1e-7
 #: Relative gap under which two principal deviations count as equal (their weights are averaged).
 TIED_DEVIATION = 1e-9
 
 # -- walking on the mesh ----------------------------------------------------------------------
-def _unit(vectors):
-    norm = np.linalg.norm(vectors, axis=-1, keepdims=True)
-    return vectors / np.where(norm > 0, norm, 1.0)
 
 
 class SurfaceWalker:
@@ -85,7 +88,7 @@ class SurfaceWalker:
     --------
     >>> import trimesh, graspopt as go
     >>> plate = trimesh.Trimesh([[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0]], [[0, 1, 2], [0, 2, 3]])
-    >>> walker = go.SurfaceWalker(go.Part(plate))
+    >>> walker = go.optimizer.SurfaceWalker(go.Part(plate))
     >>> faces, bary, stopped, length = walker.walk([0], [[0.5, 0.25, 0.25]], [[-1.0, 1.0, 0.0]])
     >>> faces, walker.part.point_at(faces, bary).round(3), stopped, length.round(3)   # stops on x = 0
     (array([1]), array([[0.  , 0.75, 0.  ]]), array([ True]), array([0.707]))
@@ -126,7 +129,7 @@ class SurfaceWalker:
             self.neighbor_edge[one // 3, one % 3] = other % 3
         # in-plane unit vectors: along each edge, and out of the face across it
         va, vc = tri[:, [1, 2, 0]], tri[:, [2, 0, 1]]
-        self.along = _unit(vc - va)
+        self.along = _checks.unit_vectors(vc - va)[0]
         out = np.cross(self.along, normals[:, None, :])
         side = np.einsum("fki,fki->fk", out, va - tri)
         self.outward = np.where((side < 0)[..., None], -out, out)
@@ -288,7 +291,7 @@ def walk(part, faces, barycentric, steps, blocked_faces=()):
     --------
     >>> import graspopt as go
     >>> part = go.load_problem("tube").part
-    >>> faces, bary, stopped, length = go.walk(part, [0], [[1/3, 1/3, 1/3]], [[0.0, 0.0, 0.0]])
+    >>> faces, bary, stopped, length = go.optimizer.walk(part, [0], [[1/3, 1/3, 1/3]], [[0.0, 0.0, 0.0]])
     >>> bool(stopped[0]), float(length[0])
     (False, 0.0)
     """
@@ -580,11 +583,11 @@ def optimize(part, n_clamps, constraints=None, start=None, seed=None, measure="s
     >>> result.method, bool(result.quality > best_of_300), result.feasible
     ('optimize', True, True)
     """
-    part, contact, mu, cone_edges = resolve_contact(part, contact, mu, cone_edges)
+    part, model = ContactModel.of(part, contact, mu, cone_edges)
     if not isinstance(part, Part):
         raise ValueError(f"part: expected a graspopt.Part or a 3D Problem, got {type(part).__name__}")
-    kwargs = {"contact": contact, "mu": mu, "cone_edges": cone_edges}
-    check_count("n_clamps", n_clamps, 2)
+    kwargs = model.kwargs()
+    _checks.count("n_clamps", n_clamps, 2)
     n = int(n_clamps)
     name = str(measure).lower()
     if name not in GRADIENTS:

@@ -10,20 +10,22 @@ characteristic lengths of the SDQM (eq. 20 of the paper), and surface helpers th
 from __future__ import annotations
 
 from dataclasses import dataclass
+from pathlib import Path
 from functools import cached_property
 
 import numpy as np
 import trimesh
 
-from .grasp import as_finite_array, as_generator, as_index_array
+from . import _checks, meshfile
+from ._checks import GraspoptError
+from .grasp import DEFAULT_CONTACT, Grasp
+from .units import DEFAULT_THICKNESS, unit_scale
 
 __all__ = [
     "Material",
     "MATERIALS",
     "Part",
-    "DEFAULT_THICKNESS",
-    "UNITS",
-    "unit_scale",
+    "describe_mesh",
 ]
 
 #: Thickness in metres given to an open surface when none is stated (a 2 mm sheet).
@@ -31,34 +33,6 @@ DEFAULT_THICKNESS = 2.0e-3
 
 #: Slack allowed on barycentric coordinates: each >= -tolerance, their sum 1 +- tolerance.
 BARYCENTRIC_TOLERANCE = 1e-9
-
-#: Length units accepted by ``units=`` arguments, as metres per unit.
-UNITS = {"m": 1.0, "cm": 1.0e-2, "mm": 1.0e-3, "in": 0.0254, "inch": 0.0254, "ft": 0.3048}
-
-
-def unit_scale(units: str) -> float:
-    """Metres per unit of a length unit name.
-
-    Parameters
-    ----------
-    units : str
-        One of ``"m"``, ``"cm"``, ``"mm"``, ``"in"``, ``"ft"``.
-
-    Returns
-    -------
-    scale : float
-        Metres per unit.
-
-    Examples
-    --------
-    >>> unit_scale("mm")
-    0.001
-    """
-    try:
-        return UNITS[str(units).lower()]
-    except KeyError:
-        raise ValueError(f"units: unknown unit {units!r}; expected one of {sorted(UNITS)}") from None
-
 
 @dataclass(frozen=True)
 class Material:
@@ -210,8 +184,6 @@ class Part:
         -------
         part : Part
         """
-        from . import meshfile
-
         loaded = meshfile.load_mesh(path, units=units, thickness=thickness, body=body, max_faces=max_faces)
         return cls(
             loaded.mesh,
@@ -308,7 +280,7 @@ class Part:
         array([0.333, 0.333, 0.   ])
         """
         faces = self._face_indices(faces)
-        barycentric = as_finite_array("barycentric", barycentric)
+        barycentric = _checks.finite_array("barycentric", barycentric)
         if barycentric.shape[-1:] != (3,) or barycentric.shape[:-1] != faces.shape:
             raise ValueError(
                 f"barycentric: expected shape {faces.shape + (3,)} to match faces, got {barycentric.shape}"
@@ -328,7 +300,7 @@ class Part:
 
     def _face_indices(self, faces):
         """Integer face indices in range, or a ValueError naming ``faces``."""
-        faces = as_index_array("faces", faces)
+        faces = _checks.index_array("faces", faces)
         if np.any(faces < 0) or np.any(faces >= len(self.mesh.faces)):
             raise ValueError(f"faces: indices must lie in [0, {len(self.mesh.faces)})")
         return faces
@@ -347,7 +319,7 @@ class Part:
         faces : (count...) int
         barycentric : (count..., 3) float
         """
-        rng = as_generator(seed)
+        rng = _checks.generator(seed)
         shape = (count,) if np.isscalar(count) else tuple(count)
         cumulative = np.cumsum(self.mesh.area_faces)
         faces = np.searchsorted(cumulative, rng.random(shape) * cumulative[-1], side="right")
@@ -425,7 +397,8 @@ class Part:
         return distance
 
     # -- grasps -------------------------------------------------------------------------
-    def grasp(self, faces, barycentric=None, contact="clamp", mu=0.5, cone_edges=8):
+    def grasp(self, faces, barycentric=None, contact=DEFAULT_CONTACT.contact, mu=DEFAULT_CONTACT.mu,
+              cone_edges=DEFAULT_CONTACT.cone_edges):
         """A :class:`graspopt.Grasp` at (face, barycentric) coordinates of this part.
 
         Parameters
@@ -442,13 +415,11 @@ class Part:
         grasp : Grasp
             With ``center`` at the centre of mass and the part's hull as torque reference.
         """
-        from .grasp import Grasp
-
         faces = self._face_indices(faces)
         if barycentric is None:
             points = self.face_centroids[faces]
         else:
-            barycentric = as_finite_array("barycentric", barycentric)
+            barycentric = _checks.finite_array("barycentric", barycentric)
             points = self.point_at(faces, barycentric)
         normals = self.normal_at(faces)
         if contact == "point":
@@ -471,3 +442,66 @@ class Part:
             f"<Part {self.name!r}: {len(self.mesh.faces)} faces, lengths=({b}) m, "
             f"t={self.thickness * 1e3:.3g} mm, {self.material.name}, {self.mass:.4g} kg>"
         )
+
+
+def describe_mesh(loaded) -> str:
+    """Human-readable summary of what was loaded, as ``graspopt info`` prints it.
+
+    Parameters
+    ----------
+    loaded : LoadedMesh or Part
+        Anything with ``.mesh``, ``.name`` and the ``.info`` of :func:`load_mesh`.
+
+    Returns
+    -------
+    text : str
+
+    Examples
+    --------
+    >>> import tempfile, os, trimesh
+    >>> path = os.path.join(tempfile.mkdtemp(), "box.stl")
+    >>> _ = trimesh.creation.box([200, 100, 2]).export(path)
+    >>> from graspopt.meshfile import load_mesh
+    >>> print(describe_mesh(load_mesh(path, units="mm")))
+    box  (box.stl, units mm)
+    kind        thin solid: two skins and a rim; one skin kept
+    thickness   2 mm (estimated, 10-90 % range 2-2 mm)
+    bodies      1
+    faces       12 read, 2 kept
+    lengths     0.2 x 0.1 x 0.002 m
+    area        0.02 m^2 kept (solid 0.0412 m^2, rim 0.0012 m^2)
+    free edges  4 (0.6 m)
+    repairs     none
+    warnings    none
+    """
+    info = loaded.info
+    thickness = getattr(loaded, "thickness", None)
+    thickness = info.get("thickness", DEFAULT_THICKNESS) if thickness is None else thickness
+    part = Part(loaded.mesh, thickness=thickness)
+    kinds = {
+        "thin_solid": "thin solid: two skins and a rim; one skin kept",
+        "open_surface": "open surface",
+        "closed_solid": "closed solid, not a thin sheet",
+    }
+    source = info.get("thickness_source", "given")
+    line = f"{thickness * 1e3:.4g} mm ({source}"
+    if info.get("thickness_spread"):
+        low, high = (x * 1e3 for x in info["thickness_spread"])
+        line += f", 10-90 % range {low:.4g}-{high:.4g} mm"
+    area = f"{part.area:.4g} m^2 kept"
+    if info.get("solid_area") is not None:
+        area += f" (solid {info['solid_area']:.4g} m^2, rim {info['rim_area']:.4g} m^2)"
+    rows = [
+        ("kind", kinds.get(info.get("kind"), str(info.get("kind")))),
+        ("thickness", line + ")"),
+        ("bodies", str(info.get("bodies", 1))),
+        ("faces", f"{info.get('faces_read', len(part.mesh.faces))} read, {len(part.mesh.faces)} kept"),
+        ("lengths", " x ".join(f"{x:.4g}" for x in part.lengths) + " m"),
+        ("area", area),
+        ("free edges", f"{len(part.free_edges)} ({info.get('free_edge_length', 0.0):.4g} m)"),
+        ("repairs", "; ".join(info.get("repairs", [])) or "none"),
+        ("warnings", "; ".join(info.get("warnings", [])) or "none"),
+    ]
+    source_file = Path(info["path"]).name if "path" in info else "in memory"
+    header = f"{loaded.name}  ({source_file}, units {info.get('units', 'm')})"
+    return "\n".join([header] + [f"{key:<11} {value}" for key, value in rows])

@@ -20,23 +20,29 @@ from pathlib import Path
 
 import numpy as np
 
+from . import _checks
+from ._checks import GraspoptError
 from .closure import is_force_closure
 from .constraints import ClampModel, Constraints, Feasibility, Violation
-from .forces import GRAVITY, ForceResult, clamp_forces, gravity_loads, load_margin, point_load, sphere_directions
-from .grasp import Grasp
+from .forces import ForceResult, clamp_forces, load_margin
+from .loads import point_load, problem_loads, sphere_directions
+from .units import GRAVITY
+from .fem import stress as stress_analysis
+from .figures import clamp_scene, plot_scene
+from .grasp import ContactModel, Grasp
 from .part import Part
+from .optimizer import METHODS, optimize
+from .problems import Problem, load_problem
 from .quality import evaluate, measure_names
-from .search import check_count, exhaustive, sample
+from .search import exhaustive, sample
 
-__all__ = ["Plan", "plan", "problem_loads", "NoFeasibleGrasp", "PLAN_METHODS", "write_atomic"]
-
-PLAN_METHODS = ("optimize", "sample", "exhaustive")
+__all__ = ["Plan", "plan", "NoFeasibleGrasp", "write_atomic"]
 
 #: Weight orientations sampled for :attr:`Plan.orientation_margin`.
 ORIENTATION_SAMPLES = 200
 
 
-class NoFeasibleGrasp(ValueError):
+class NoFeasibleGrasp(GraspoptError):
     """The search found no grasp that satisfies the constraints."""
 
 
@@ -63,45 +69,6 @@ def write_atomic(path, data):
     except BaseException:
         Path(temporary).unlink(missing_ok=True)
         raise
-
-
-def problem_loads(part, gravity=1.0, point_loads=(), center=None, orientations="axes") -> np.ndarray:
-    """Load cases of a fixture: the weight in six directions (or any) plus process loads.
-
-    Every process load (a force at a point) acts together with the weight, so it is added
-    to each of the gravity cases.
-
-    Parameters
-    ----------
-    part : Part
-    gravity : float
-        Multiple of g (``gravity_loads`` factor).
-    point_loads : sequence of dict
-        ``{"force": (3,) N, "point": (3,) m}`` each.
-    center : (3,) float, optional
-        Reference point of the wrenches; default ``part.center_mass``.
-    orientations : {"axes", "any"}
-        The weight along the six coordinate axes (the paper's cases), or cases that cover it
-        in every orientation (:func:`graspopt.gravity_loads`).
-
-    Returns
-    -------
-    loads : (k, 6) float
-        Wrenches (N, N m) about ``center``; k = 6 for ``"axes"``.
-
-    Examples
-    --------
-    >>> import graspopt as go
-    >>> part = go.load_problem("sheet").part
-    >>> loads = go.problem_loads(part, point_loads=[{"force": [0, 0, -10.0], "point": part.center_mass}])
-    >>> round(float(loads[5, 2] + part.mass * 9.80665), 9)
-    -10.0
-    """
-    center = part.center_mass if center is None else np.asarray(center, dtype=float)
-    loads = gravity_loads(part, factor=gravity, center=center, orientations=orientations)
-    for load in point_loads:
-        loads = loads + point_load(load["force"], load["point"], center)
-    return loads
 
 
 def _json_ready(value):
@@ -208,11 +175,7 @@ class Plan:
             "name": self.name,
             "method": self.method,
             "measure": self.measure,
-            "grasp": {
-                "points": g.points, "normals": g.normals, "contact": g.contact, "mu": g.mu,
-                "cone_edges": g.cone_edges, "center": g.center, "reference_points": g.reference_points,
-                "faces": g.faces, "barycentric": g.barycentric,
-            },
+            "grasp": g.to_dict(),
             "qualities": self.qualities,
             "force_closure": self.force_closure,
             "feasible": self.feasible,
@@ -263,10 +226,7 @@ class Plan:
         data = json.loads(text)
         try:
             g = data["grasp"]
-            optional = {key: None if g.get(key) is None else np.asarray(g[key])
-                        for key in ("center", "reference_points", "faces", "barycentric")}
-            grasp = Grasp(g["points"], g["normals"], contact=g["contact"], mu=g["mu"],
-                          cone_edges=g["cone_edges"], **optional)
+            grasp = Grasp.from_dict({key: value for key, value in g.items() if value is not None}, "plan JSON: grasp")
             feasibility = None
             if data["feasibility"] is not None:
                 f = data["feasibility"]
@@ -292,7 +252,7 @@ class Plan:
                 part_summary=data["part"],
             )
         except (KeyError, TypeError) as error:
-            raise ValueError(f"plan JSON: missing or malformed field {error}") from None
+            raise GraspoptError(f"plan JSON: missing or malformed field {error}") from None
 
     def figure(self, part, path=None):
         """A picture of the part with the posed clamps (matplotlib; extra ``viz``).
@@ -310,8 +270,6 @@ class Plan:
         """
         import io
 
-        from .figures import plot_scene
-
         ax = plot_scene(part, self.grasp, self.constraints)
         ax.set_title(f"{self.name}: {self.grasp.n_contacts} clamps, SDQM {self.qualities.get('sdqm', float('nan')):.3f}")
         if path is not None:
@@ -327,8 +285,6 @@ class Plan:
         -------
         scene : trimesh.Scene
         """
-        from .figures import clamp_scene
-
         scene = clamp_scene(part, self.grasp, self.constraints)
         if path is not None:
             write_atomic(path, scene.export(file_type="glb"))
@@ -366,21 +322,19 @@ def _stress_summary(result, gravity, point_loads):
 
 
 def _resolve_part(problem_or_part):
-    from .problems import Problem, load_problem
-
     if isinstance(problem_or_part, (str, os.PathLike)):
         problem_or_part = load_problem(problem_or_part)
     if isinstance(problem_or_part, Problem):
         problem = problem_or_part
         if problem.planar:
-            raise ValueError("problem: plan() needs a 3D sheet-metal part; planar problems are for the measure studies")
+            raise GraspoptError("problem: plan() needs a 3D sheet-metal part; planar problems are for the measure studies")
         return problem.part, problem
     if isinstance(problem_or_part, Part):
         return problem_or_part, None
-    raise ValueError(f"problem_or_part: expected a Problem, a Part or a problem name/path, got {type(problem_or_part).__name__}")
+    raise GraspoptError(f"problem_or_part: expected a Problem, a Part or a problem name/path, got {type(problem_or_part).__name__}")
 
 
-def plan(problem_or_part, n_clamps=None, method="optimize", measure="sdqm", constraints="default", seed=0,
+def plan(problem_or_part, n_clamps=None, method=None, measure=None, constraints="default", seed=None,
          m=None, loads=None, orientations="axes", max_force=None, objective="l2", stress=None,
          stress_options=None, stress_top_k=None, contact=None, mu=None, cone_edges=None) -> Plan:
     """Plan a fixture: place the clamps, prove the grasp holds, size the forces.
@@ -390,15 +344,16 @@ def plan(problem_or_part, n_clamps=None, method="optimize", measure="sdqm", cons
     problem_or_part : Problem, Part or str
         A problem, a part, or a bundled problem name / TOML path.
     n_clamps : int, optional
-        Default the problem's ``search.n_clamps`` (else 4).
-    method : {"optimize", "sample", "exhaustive"}
-    measure : str
-        Measure to maximise.
+        Default the problem's ``[search] n_clamps`` (else 4).
+    method : {"optimize", "sample", "exhaustive"}, optional
+        Default the problem's ``[search] method`` (else ``"optimize"``).
+    measure : str, optional
+        Measure to maximise; default the problem's ``[search] measure`` (else ``"sdqm"``).
     constraints : Constraints, "default" or None
         ``"default"``: the problem's clamp model (or :class:`ClampModel` defaults) with
         collision and reach checks; None plans without constraints.
-    seed : int
-        Seed of the search.
+    seed : int, optional
+        Seed of the search; default the problem's ``[search] seed`` (else 0).
     m : int, optional
         Grasps drawn by ``"sample"`` (and starts drawn for ``"optimize"``); default the
         problem's ``search.m`` (else 300).
@@ -435,46 +390,43 @@ def plan(problem_or_part, n_clamps=None, method="optimize", measure="sdqm", cons
     ValueError
         For bad arguments, named.
     """
-    if method not in PLAN_METHODS:
-        raise ValueError(f"method: expected one of {PLAN_METHODS}, got {method!r}")
-    if measure not in measure_names():
-        raise ValueError(f"measure: unknown measure {measure!r}; expected one of {measure_names()}")
     part, problem = _resolve_part(problem_or_part)
-    defaults = problem.search if problem is not None else {}
-    n_clamps = check_count("n_clamps", defaults.get("n_clamps", 4) if n_clamps is None else n_clamps, 2)
-    m = check_count("m", defaults.get("m", 300) if m is None else m, 1)
+    defaults = {key: value for key, value in (problem.search if problem is not None else {}).items() if value is not None}
+    method = defaults.get("method", "optimize") if method is None else method
+    measure = defaults.get("measure", "sdqm") if measure is None else measure
+    seed = defaults.get("seed", 0) if seed is None else seed
+    if method not in METHODS:
+        raise GraspoptError(f"method: expected one of {METHODS}, got {method!r}")
+    if measure not in measure_names():
+        raise GraspoptError(f"measure: unknown measure {measure!r}; expected one of {measure_names()}")
+    n_clamps = _checks.count("n_clamps", defaults.get("n_clamps", 4) if n_clamps is None else n_clamps, 2)
+    m = _checks.count("m", defaults.get("m", 300) if m is None else m, 1)
     if stress is None:
         stress = importlib.util.find_spec("skfem") is not None
     if stress_top_k is not None:
-        stress_top_k = check_count("stress_top_k", stress_top_k, 1)
+        stress_top_k = _checks.count("stress_top_k", stress_top_k, 1)
         if not stress:
-            raise ValueError("stress_top_k: the stress-aware choice needs the stress analysis "
+            raise GraspoptError("stress_top_k: the stress-aware choice needs the stress analysis "
                              "(stress=True and scikit-fem: pip install graspopt[stress])")
     gravity = problem.loads.get("gravity", 1.0) if problem is not None else 1.0
     point_loads = tuple(problem.loads.get("point", ())) if problem is not None else ()
     stress_options = dict(stress_options or {})
     if stress_options:
-        from .fem import stress as stress_analysis
-
         try:
             inspect.signature(stress_analysis).bind_partial(part, None, **stress_options)
         except TypeError as error:
-            raise ValueError(f"stress_options: {error}") from None
-    grasp_kwargs = dict(problem.grasp_kwargs) if problem is not None else {"contact": "clamp", "mu": 0.5, "cone_edges": 8}
-    for key, value in (("contact", contact), ("mu", mu), ("cone_edges", cone_edges)):
-        if value is not None:
-            grasp_kwargs[key] = value
+            raise GraspoptError(f"stress_options: {error}") from None
+    _, model = ContactModel.of(problem if problem is not None else part, contact, mu, cone_edges)
+    grasp_kwargs = model.kwargs()
     if isinstance(constraints, str):
         if constraints != "default":
-            raise ValueError(f"constraints: expected a Constraints, 'default' or None, got {constraints!r}")
+            raise GraspoptError(f"constraints: expected a Constraints, 'default' or None, got {constraints!r}")
         clamp = problem.clamp_model() if problem is not None else ClampModel()
         constraints = Constraints(clamp=clamp)
     timings = {}
 
     start = time.perf_counter()
     if method == "optimize":
-        from .optimizer import optimize
-
         result = optimize(part, n_clamps, constraints=constraints, seed=seed, measure=measure, m=m, **grasp_kwargs)
     elif method == "sample":
         result = sample(part, n_clamps, m=m, measure=measure, seed=seed, constraints=constraints, **grasp_kwargs)
@@ -489,8 +441,6 @@ def plan(problem_or_part, n_clamps=None, method="optimize", measure="sdqm", cons
 
     stress_summary = None
     if stress:
-        from .fem import stress as stress_analysis
-
         # a process load spread over a disc is not a singularity: its neighbourhood counts
         options = {"point_loads": point_loads, "load_exclusion": 0.0, **stress_options}
 
@@ -530,7 +480,7 @@ def plan(problem_or_part, n_clamps=None, method="optimize", measure="sdqm", cons
 
     start = time.perf_counter()
     if loads is None:
-        loads = problem_loads(part, gravity, point_loads, orientations=orientations)
+        loads = problem_loads(part, gravity, point_loads=point_loads, orientations=orientations)
     loads = np.atleast_2d(np.asarray(loads, dtype=float))
     forces = clamp_forces(grasp, loads, objective=objective, max_force=max_force, center=part.center_mass)
     margin = orientation_margin = 0.0

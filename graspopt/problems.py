@@ -51,7 +51,6 @@ thickness or material, and its contacts are ``"point"``.
 
 from __future__ import annotations
 
-import builtins
 import inspect
 import math
 import tomllib
@@ -61,10 +60,17 @@ from pathlib import Path
 
 import numpy as np
 
-from .part import MATERIALS, UNITS, Material, Part, unit_scale
-from .shapes import GENERATORS, PlanarPart
+from ._checks import GraspoptError
+from .constraints import ClampModel
+from .grasp import CONTACT_MODELS, DEFAULT_CONTACT, ContactModel
+from .optimizer import METHODS
+from .part import MATERIALS, Material, Part
+from .quality import MEASURES
+from .units import UNITS, unit_scale
+from .planar import PlanarPart
+from .shapes import GENERATORS
 
-__all__ = ["Problem", "load_problem", "PROBLEMS_DIR"]
+__all__ = ["Problem", "load_problem", "list_problems", "PROBLEMS_DIR"]
 
 #: Directory of the bundled problem files: the repository's ``problems/``, which a
 #: wheel installs as ``graspopt/problems_data`` (see pyproject.toml).
@@ -74,10 +80,8 @@ PROBLEMS_DIR = (
     else Path(__file__).resolve().parent.parent / "problems"
 )
 
-SEARCH_METHODS = ("sample", "exhaustive", "optimize")
 
-_DEFAULT_CONTACT = {"model": "clamp", "mu": 0.5, "cone_edges": 8}
-_DEFAULT_SEARCH = {"n_clamps": 3, "method": "sample", "measure": "sdqm", "m": 300, "seed": None}
+_DEFAULT_SEARCH = {"n_clamps": 3, "method": "optimize", "measure": "sdqm", "m": 300, "seed": None}
 
 
 @dataclass(frozen=True, eq=False)
@@ -96,8 +100,8 @@ class Problem:
     units : str
         The unit the problem file was written in (the part is stored in metres).
     material : Material or None
-    contact : dict
-        ``model`` ("clamp" | "point"), ``mu``, ``cone_edges``.
+    contact : ContactModel
+        The contact model (the TOML's ``[contact] model``, ``mu``, ``cone_edges``).
     clamp : dict
         Keyword arguments of :class:`graspopt.ClampModel`; see :meth:`clamp_model`.
     loads : dict
@@ -114,8 +118,8 @@ class Problem:
     >>> problem = go.load_problem("ellipse")
     >>> problem.part.lengths.round(1)
     array([4. , 2. , 0.5])
-    >>> problem.grasp_kwargs
-    {'contact': 'clamp', 'mu': 0.5, 'cone_edges': 8}
+    >>> problem.contact
+    ContactModel(contact='clamp', mu=0.5, cone_edges=8)
     """
 
     name: str
@@ -124,7 +128,7 @@ class Problem:
     thickness: float | None
     units: str
     material: Material | None
-    contact: dict = field(default_factory=lambda: dict(_DEFAULT_CONTACT))
+    contact: ContactModel = DEFAULT_CONTACT
     clamp: dict = field(default_factory=dict)
     loads: dict = field(default_factory=lambda: {"gravity": 1.0, "point": ()})
     search: dict = field(default_factory=lambda: dict(_DEFAULT_SEARCH))
@@ -134,11 +138,6 @@ class Problem:
     def planar(self) -> bool:
         """True for a planar problem (its part is a :class:`PlanarPart`)."""
         return isinstance(self.part, PlanarPart)
-
-    @property
-    def grasp_kwargs(self) -> dict:
-        """Contact keyword arguments for :class:`graspopt.Grasp` and :meth:`graspopt.Part.grasp`."""
-        return {"contact": self.contact["model"], "mu": self.contact["mu"], "cone_edges": self.contact["cone_edges"]}
 
     def clamp_model(self):
         """The problem's clamp, ``graspopt.ClampModel(**self.clamp)``.
@@ -158,16 +157,14 @@ class Problem:
 
 
 def _clamp_model(params, where):
-    from .constraints import ClampModel
-
     allowed = [p for p in inspect.signature(ClampModel).parameters]
     for key in params:
         if key not in allowed:
-            raise ValueError(f"{where} {key}: unknown key; expected one of {allowed}")
+            raise GraspoptError(f"{where} {key}: unknown key; expected one of {allowed}")
     try:
         return ClampModel(**params)
     except (TypeError, ValueError) as error:
-        raise ValueError(f"{where}: {error}") from None
+        raise GraspoptError(f"{where}: {error}") from None
 
 
 # -- validation helpers --------------------------------------------------------------------
@@ -185,14 +182,14 @@ def _reject_non_finite(data, source, name=""):
     for key, value in data.items():
         if isinstance(value, dict):
             _reject_non_finite(value, source, f"{name}.{key}" if name else key)
-        elif isinstance(value, builtins.list) and value and all(isinstance(v, dict) for v in value):
+        elif isinstance(value, list) and value and all(isinstance(v, dict) for v in value):
             for i, entry in enumerate(value):  # an array of tables
                 _reject_non_finite(entry, source, f"{name}.{key}[{i}]" if name else f"{key}[{i}]")
         else:
             index = _non_finite_index(value)
             if index is not None:
                 at = "".join(f"[{i}]" for i in index)
-                raise ValueError(f"{where} {key}: expected finite numbers, got {_describe(_item(value, index))}"
+                raise GraspoptError(f"{where} {key}: expected finite numbers, got {_describe(_item(value, index))}"
                                  + (f" at {key}{at}" if at else ""))
 
 
@@ -200,7 +197,7 @@ def _non_finite_index(value, index=()):
     """Index path of the first nan or inf in a TOML value (nested arrays), else None."""
     if isinstance(value, float) and not math.isfinite(value):
         return index
-    if isinstance(value, builtins.list):
+    if isinstance(value, list):
         for i, item in enumerate(value):
             found = _non_finite_index(item, index + (i,))
             if found is not None:
@@ -224,7 +221,7 @@ class _Table:
     def __init__(self, data, source, name):
         self.source, self.name = source, name
         if not isinstance(data, dict):
-            raise ValueError(f"{self.where}: expected a table, got {_describe(data)}")
+            raise GraspoptError(f"{self.where}: expected a table, got {_describe(data)}")
         self.data = data
 
     @property
@@ -232,7 +229,7 @@ class _Table:
         return f"{self.source}: [{self.name}]" if self.name else f"{self.source}:"
 
     def error(self, key, message):
-        return ValueError(f"{self.where} {key}: {message}")
+        return GraspoptError(f"{self.where} {key}: {message}")
 
     def check_keys(self, allowed):
         for key in self.data:
@@ -242,7 +239,7 @@ class _Table:
     def get(self, key, kind, default=None, required=False):
         if key not in self.data:
             if required:
-                raise ValueError(f"{self.where} missing field {key!r}")
+                raise GraspoptError(f"{self.where} missing field {key!r}")
             return default
         value = self.data[key]
         if kind == "number":
@@ -259,7 +256,7 @@ class _Table:
             return value
         if kind == "vector3":
             if not (
-                isinstance(value, builtins.list)
+                isinstance(value, list)
                 and len(value) == 3
                 and all(_is_number(v) and math.isfinite(v) for v in value)
             ):
@@ -292,7 +289,7 @@ def list_problems() -> dict:
     Examples
     --------
     >>> import graspopt as go
-    >>> problems = go.problems.list()
+    >>> problems = go.list_problems()
     >>> "ellipse" in problems and "planar" in problems
     True
     """
@@ -334,16 +331,16 @@ def load_problem(path_or_name) -> Problem:
         candidate = PROBLEMS_DIR / f"{path_or_name}.toml"
         if not candidate.is_file():
             names = [p.stem for p in _bundled()]
-            raise ValueError(f"problem {str(path_or_name)!r}: no such file or bundled problem; bundled: {names}")
+            raise GraspoptError(f"problem {str(path_or_name)!r}: no such file or bundled problem; bundled: {names}")
         path = candidate
     if not path.is_file():
-        raise ValueError(f"{path}: no such problem file")
+        raise GraspoptError(f"{path}: no such problem file")
     source = str(path)
     try:
         with open(path, "rb") as handle:
             data = tomllib.load(handle)
     except tomllib.TOMLDecodeError as error:
-        raise ValueError(f"{source}: invalid TOML: {error}") from None
+        raise GraspoptError(f"{source}: invalid TOML: {error}") from None
     return _problem(data, path, source)
 
 
@@ -380,7 +377,7 @@ def _load_part(table, path, units, name):
     generator = table.get("generator", "string")
     file = table.get("file", "string")
     if (generator is None) == (file is None):
-        raise ValueError(f"{table.where} missing field: give exactly one of 'generator' or 'file'")
+        raise GraspoptError(f"{table.where} missing field: give exactly one of 'generator' or 'file'")
     thickness = table.get("thickness", "number")
     if thickness is not None and thickness <= 0:
         raise table.error("thickness", f"must be positive, got {thickness!r}")
@@ -412,11 +409,11 @@ def _load_part(table, path, units, name):
             raise params.error(key, f"expected a number, got {_describe(value)}")
     missing = [key for key, p in signature.parameters.items() if p.default is p.empty and key not in params.data]
     if missing:
-        raise ValueError(f"{params.where} missing field {missing[0]!r} (required by generator {generator!r})")
+        raise GraspoptError(f"{params.where} missing field {missing[0]!r} (required by generator {generator!r})")
     try:
         shape = function(**params.data)
     except ValueError as error:
-        raise ValueError(f"{params.where} {error}") from None
+        raise GraspoptError(f"{params.where} {error}") from None
     scale = unit_scale(units)
     if isinstance(shape, PlanarPart):
         for key in ("thickness", "material"):
@@ -442,21 +439,25 @@ def _load_material(table):
     try:
         return Material(**values)
     except ValueError as error:
-        raise ValueError(f"{material.where} {error}") from None
+        raise GraspoptError(f"{material.where} {error}") from None
 
 
 def _load_contact(table, part):
-    table.check_keys(set(_DEFAULT_CONTACT))
+    table.check_keys({"model", "mu", "cone_edges"})
     planar = isinstance(part, PlanarPart)
-    model = table.get("model", "string", default="point" if planar else "clamp")
-    _choice(table, "model", model, ("point",) if planar else ("clamp", "point"))
-    mu = table.get("mu", "number", default=_DEFAULT_CONTACT["mu"])
+    model = table.get("model", "string", default="point" if planar else DEFAULT_CONTACT.contact)
+    _choice(table, "model", model, ("point",) if planar else CONTACT_MODELS)
+    mu = table.get("mu", "number", default=DEFAULT_CONTACT.mu)
     if mu < 0:
         raise table.error("mu", f"must be >= 0, got {mu!r}")
-    cone_edges = table.get("cone_edges", "integer", default=_DEFAULT_CONTACT["cone_edges"])
+    cone_edges = table.get("cone_edges", "integer", default=DEFAULT_CONTACT.cone_edges)
     if cone_edges < 3:
         raise table.error("cone_edges", f"must be >= 3, got {cone_edges!r}")
-    return {"model": model, "mu": mu, "cone_edges": cone_edges}
+    try:
+        return ContactModel(model, mu, cone_edges)
+    except GraspoptError as error:
+        key = str(error).split(":", 1)[0]
+        raise table.error(key, str(error).split(": ", 1)[1]) from None
 
 
 def _load_loads(table, scale, part):
@@ -465,7 +466,7 @@ def _load_loads(table, scale, part):
     if gravity < 0:
         raise table.error("gravity", f"must be >= 0, got {gravity!r}")
     entries = table.data.get("point", [])
-    if not isinstance(entries, builtins.list):
+    if not isinstance(entries, list):
         raise table.error("point", f"expected an array of tables [[loads.point]], got {_describe(entries)}")
     points = []
     for i, entry in enumerate(entries):
@@ -478,13 +479,11 @@ def _load_loads(table, scale, part):
 
 
 def _load_search(table):
-    from .quality import MEASURES
-
     table.check_keys(set(_DEFAULT_SEARCH))
     n_clamps = table.get("n_clamps", "integer", default=_DEFAULT_SEARCH["n_clamps"])
     if n_clamps < 2:
         raise table.error("n_clamps", f"must be >= 2, got {n_clamps!r}")
-    method = _choice(table, "method", table.get("method", "string", default="sample"), SEARCH_METHODS)
+    method = _choice(table, "method", table.get("method", "string", default=_DEFAULT_SEARCH["method"]), METHODS)
     measure = _choice(table, "measure", table.get("measure", "string", default="sdqm"), sorted(MEASURES))
     m = table.get("m", "integer", default=_DEFAULT_SEARCH["m"])
     if m < 1:
@@ -493,7 +492,3 @@ def _load_search(table):
     if seed is not None and seed < 0:
         raise table.error("seed", f"must be >= 0, got {seed!r}")
     return {"n_clamps": n_clamps, "method": method, "measure": measure, "m": m, "seed": seed}
-
-
-# ``go.problems.list()`` reads naturally; inside this module the builtin is ``builtins.list``.
-list = list_problems  # noqa: A001

@@ -15,7 +15,8 @@ from typing import Callable
 import numpy as np
 from scipy.spatial import ConvexHull, QhullError
 
-from .grasp import Grasp, as_finite_array, as_generator
+from . import _checks
+from .grasp import Grasp
 
 __all__ = [
     "sdqm",
@@ -41,7 +42,7 @@ RANK_TOLERANCE = 1e-9
 def _points_array(points, name="points") -> np.ndarray:
     if isinstance(points, Grasp):
         return points.points
-    array = as_finite_array(name, points)
+    array = _checks.finite_array(name, points)
     if array.ndim < 2 or array.shape[-1] not in (2, 3):
         raise ValueError(f"{name}: expected shape (..., n, d) with d in (2, 3), got {array.shape}")
     if array.shape[-2] < 2:
@@ -120,8 +121,6 @@ def _covariance(points: np.ndarray) -> np.ndarray:
     return np.einsum("...ni,...nj->...ij", centered, centered) / points.shape[-2]
 
 
-def _unit(vectors):
-    return vectors / np.maximum(np.linalg.norm(vectors, axis=-1, keepdims=True), 1e-300)
 
 
 def _principal_variances_2d(u1, u2):
@@ -144,7 +143,7 @@ def _eigenvector(entries, eigenvalue):
         b11 * b22 - a12 * a12, a12 * a02 - a01 * b22, a01 * a12 - b11 * a02,  # row 1 x row 2
     ], axis=-1).reshape(eigenvalue.shape + (3, 3))
     best = np.einsum("...ij,...ij->...i", candidates, candidates).argmax(axis=-1)
-    return _unit(np.take_along_axis(candidates, best[..., None, None], axis=-2)[..., 0, :])
+    return _checks.unit_vectors(np.take_along_axis(candidates, best[..., None, None], axis=-2)[..., 0, :])[0]
 
 
 def _accurate_variances_3d(centered, entries, eigenvalues):
@@ -159,7 +158,7 @@ def _accurate_variances_3d(centered, entries, eigenvalues):
     use_smallest = (eigenvalues[..., 1] - eigenvalues[..., 2]) >= (eigenvalues[..., 0] - eigenvalues[..., 1])
     axis = _eigenvector(entries, np.where(use_smallest, eigenvalues[..., 2], eigenvalues[..., 0]))
     least = np.argmin(np.abs(axis), axis=-1)
-    e1 = _unit(np.cross(axis, np.eye(3)[least]))
+    e1 = _checks.unit_vectors(np.cross(axis, np.eye(3)[least]))[0]
     frame = np.stack([axis, e1, np.cross(axis, e1)], axis=-2)
     projected = np.einsum("...ni,...ki->...nk", centered, frame)
     first, second = _principal_variances_2d(projected[..., 1], projected[..., 2])
@@ -366,7 +365,7 @@ def agp(points, plane="pca", seed=None) -> np.ndarray | float:
     else:
         frame = _plane_frame_pca(p)
         if plane == "random":
-            frame = _random_plane_frames(p, frame, as_generator(seed))
+            frame = _random_plane_frames(p, frame, _checks.generator(seed))
         local = np.einsum("...ni,...ki->...nk", p - p.mean(axis=-2, keepdims=True), frame)
         area = np.asarray(hull_area_2d(local))
     return float(area) if np.ndim(area) == 0 else area

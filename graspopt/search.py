@@ -8,7 +8,7 @@ continuous searches are measured against.
 
 Candidates are the face centroids of a :class:`graspopt.Part` (the paper's setting),
 area-uniform surface points (``candidates="surface"``), or the boundary points of a
-:class:`graspopt.shapes.PlanarPart`.
+:class:`graspopt.planar.PlanarPart`.
 """
 
 from __future__ import annotations
@@ -19,8 +19,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .grasp import Grasp, as_generator
+from . import _checks
+from ._checks import GraspoptError
+from .grasp import ContactModel, Grasp
 from .part import Part
+from .planar import PlanarPart
 from .quality import MEASURES, evaluate, measure_names
 
 __all__ = ["SearchResult", "sample", "exhaustive", "count_combinations", "combination_chunks"]
@@ -89,7 +92,7 @@ class SearchResult:
         qualities : (k,) float
         """
         if self.grasps is None:
-            raise ValueError("this result kept no grasps")
+            raise GraspoptError("this result kept no grasps")
         order = np.argsort(-self.qualities, kind="stable")[: int(k)]
         return self.grasps[order], self.qualities[order]
 
@@ -103,41 +106,29 @@ class SearchResult:
 def _check_measure(measure):
     name = str(measure).lower()
     if name not in MEASURES:
-        raise ValueError(f"measure: unknown measure {measure!r}; expected one of {measure_names()}")
+        raise GraspoptError(f"measure: unknown measure {measure!r}; expected one of {measure_names()}")
     return name
 
-
-def check_count(name, value, minimum):
-    """``value`` as an int, or a ValueError naming ``name`` unless it is an integer >= minimum."""
-    try:
-        valid = not isinstance(value, bool) and int(value) == value and value >= minimum
-    except (TypeError, ValueError):
-        valid = False
-    if not valid:
-        raise ValueError(f"{name}: expected an integer >= {minimum}, got {value!r}")
-    return int(value)
 
 
 class _Pool:
     """Candidate contacts of a part and how to turn index combinations into grasps."""
 
-    def __init__(self, part, candidates, contact, mu, cone_edges):
-        from .shapes import PlanarPart
-
+    def __init__(self, part, candidates, model):
         self.part = part
         self.planar = isinstance(part, PlanarPart)
         if self.planar:
             if candidates not in ("faces", "points"):
-                raise ValueError("candidates: a planar part samples its boundary points ('points')")
+                raise GraspoptError("candidates: a planar part samples its boundary points ('points')")
             self.indices = part.candidates
         elif isinstance(part, Part):
             if candidates not in ("faces", "surface"):
-                raise ValueError(f"candidates: expected 'faces' or 'surface', got {candidates!r}")
+                raise GraspoptError(f"candidates: expected 'faces' or 'surface', got {candidates!r}")
             self.indices = np.arange(len(part.mesh.faces))
         else:
-            raise ValueError(f"part: expected a graspopt.Part or PlanarPart, got {type(part).__name__}")
+            raise GraspoptError(f"part: expected a graspopt.Part or PlanarPart, got {type(part).__name__}")
         self.surface = candidates == "surface"
-        self.kwargs = {"mu": mu} if self.planar else {"contact": contact, "mu": mu, "cone_edges": cone_edges}
+        self.kwargs = {"mu": model.mu} if self.planar else model.kwargs()
         self.lengths = part.lengths
 
     def restrict(self, constraints):
@@ -187,19 +178,6 @@ class _Pool:
         return combos[np.all(ordered[:, 1:] != ordered[:, :-1], axis=1)], None
 
 
-def resolve_contact(part, contact, mu, cone_edges):
-    """A Problem supplies its part and contact settings; explicit arguments win."""
-    from .problems import Problem
-
-    if isinstance(part, Problem):
-        settings = part.grasp_kwargs
-        contact = settings["contact"] if contact is None else contact
-        mu = settings["mu"] if mu is None else mu
-        cone_edges = settings["cone_edges"] if cone_edges is None else cone_edges
-        part = part.part
-    return part, contact or "clamp", 0.5 if mu is None else mu, 8 if cone_edges is None else cone_edges
-
-
 def sample(part, n_clamps, m=300, measure="sdqm", seed=None, candidates="faces", constraints=None,
            contact=None, mu=None, cone_edges=None, max_draws=None, measure_options=None) -> SearchResult:
     """Best of m random grasps by a quality measure.
@@ -225,8 +203,10 @@ def sample(part, n_clamps, m=300, measure="sdqm", seed=None, candidates="faces",
         Face centroids (the paper) or area-uniform surface points.
     constraints : Constraints, optional
         Reject grasps for which ``constraints.feasible(part, grasps)`` is False.
-    contact, mu, cone_edges : optional
-        Contact model; defaults from a Problem, else ``"clamp"``, 0.5, 8.
+    contact : str or ContactModel, optional
+        Contact model; default the Problem's, else :data:`graspopt.DEFAULT_CONTACT`.
+    mu, cone_edges : optional
+        Override the friction coefficient and cone edges of the contact model.
     max_draws : int, optional
         Stop drawing after this many grasps (default ``1000 * m``).
     measure_options : dict, optional
@@ -245,20 +225,20 @@ def sample(part, n_clamps, m=300, measure="sdqm", seed=None, candidates="faces",
     >>> result.qualities.shape, bool(result.quality == result.qualities.max())
     ((300,), True)
     """
-    part, contact, mu, cone_edges = resolve_contact(part, contact, mu, cone_edges)
+    part, model = ContactModel.of(part, contact, mu, cone_edges)
     name = _check_measure(measure)
-    n = check_count("n_clamps", n_clamps, 2)
-    m = check_count("m", m, 1)
-    max_draws = 1000 * m if max_draws is None else check_count("max_draws", max_draws, 1)
-    pool = _Pool(part, candidates, contact, mu, cone_edges)
+    n = _checks.count("n_clamps", n_clamps, 2)
+    m = _checks.count("m", m, 1)
+    max_draws = 1000 * m if max_draws is None else _checks.count("max_draws", max_draws, 1)
+    pool = _Pool(part, candidates, model)
     if n > len(pool.indices):
-        raise ValueError(f"n_clamps: {n} contacts requested but only {len(pool.indices)} candidates exist")
+        raise GraspoptError(f"n_clamps: {n} contacts requested but only {len(pool.indices)} candidates exist")
     if constraints is not None:
         pool.restrict(constraints)
         if n > len(pool.indices):
             return SearchResult(None, float("nan"), np.empty(0), False, name, "sample",
                                 message=f"only {len(pool.indices)} faces can hold a clamp; {n} are needed")
-    rng = as_generator(seed)
+    rng = _checks.generator(seed)
     kept_combos, kept_bary, kept = [], [], 0
     drawn = 0
     while kept < m and drawn < max_draws:
@@ -415,29 +395,29 @@ def exhaustive(part, n_clamps, measure="sdqm", candidates="faces", constraints=N
     >>> best.evaluated == go.count_combinations(40, 3)
     True
     """
-    part, contact, mu, cone_edges = resolve_contact(part, contact, mu, cone_edges)
+    part, model = ContactModel.of(part, contact, mu, cone_edges)
     name = _check_measure(measure)
-    n = check_count("n_clamps", n_clamps, 2)
-    top_k = check_count("top_k", top_k, 1)
+    n = _checks.count("n_clamps", n_clamps, 2)
+    top_k = _checks.count("top_k", top_k, 1)
     subset = None
     if not isinstance(candidates, str):
         subset = np.unique(np.asarray(list(candidates), dtype=np.int64))
         candidates = "faces"
     if candidates != "faces":
-        raise ValueError("candidates: exhaustive search enumerates face centroids ('faces') or an index subset")
-    pool = _Pool(part, "points" if _is_planar(part) else "faces", contact, mu, cone_edges)
+        raise GraspoptError("candidates: exhaustive search enumerates face centroids ('faces') or an index subset")
+    pool = _Pool(part, "points" if _is_planar(part) else "faces", model)
     if subset is not None:
         if np.any(subset < 0) or np.any(subset >= len(pool.indices)):
-            raise ValueError(f"candidates: indices must lie in [0, {len(pool.indices)})")
+            raise GraspoptError(f"candidates: indices must lie in [0, {len(pool.indices)})")
         pool.indices = pool.indices[subset]
     total = count_combinations(len(pool.indices), n)
     if n > len(pool.indices):
-        raise ValueError(f"n_clamps: {n} contacts requested but only {len(pool.indices)} candidates exist")
+        raise GraspoptError(f"n_clamps: {n} contacts requested but only {len(pool.indices)} candidates exist")
     if constraints is not None:
         pool.restrict(constraints)
         total = count_combinations(len(pool.indices), n)
     if total > max_combinations:
-        raise ValueError(
+        raise GraspoptError(
             f"exhaustive: C({len(pool.indices)}, {n}) = {total:,} combinations exceeds max_combinations="
             f"{max_combinations:,}; pass a candidate subset or raise the limit"
         )
@@ -477,6 +457,4 @@ def exhaustive(part, n_clamps, measure="sdqm", candidates="faces", constraints=N
 
 
 def _is_planar(part):
-    from .shapes import PlanarPart
-
     return isinstance(part, PlanarPart)

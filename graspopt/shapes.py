@@ -10,7 +10,8 @@ well-shaped triangles, so that picking faces uniformly is close to picking area 
 - :func:`tube`: a long open-ended tube (Fig. 7e);
 - :func:`bracket`: a Z-profile bracket with mounting holes, a slot and a stiffening lip;
 - :func:`random_part`: varied plausible parts for studies (Section 5.3);
-- :func:`planar_polygon`: the planar object of Section 4.2 (a :class:`PlanarPart`);
+- :func:`graspopt.planar.planar_polygon`: the planar object of Section 4.2 (a
+  :class:`graspopt.planar.PlanarPart`, listed here so problem files can name it);
 - :func:`flat_pattern`: the builder behind most of them: a flat outline with holes, meshed
   with Shewchuk's Triangle under a minimum-angle and a maximum-area constraint, then bent
   isometrically along straight bend lines.
@@ -21,20 +22,20 @@ only calls generators from it.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-from functools import cached_property
-
 import numpy as np
 import trimesh
 
+from . import _checks
+from ._checks import GraspoptError
+from .part import Part
+from .planar import as_ring, inside, is_simple, oriented, planar_polygon, segment_distance, signed_area
+
 __all__ = [
     "GENERATORS",
-    "PlanarPart",
     "bowl",
     "bracket",
     "ellipse",
     "flat_pattern",
-    "planar_polygon",
     "random_part",
     "sheet",
     "tube",
@@ -45,88 +46,6 @@ __all__ = [
 MIN_ANGLE = 30.0
 
 _EQUILATERAL_AREA = np.sqrt(3.0) / 4.0  # area of an equilateral triangle of unit side
-
-
-# -- argument checks -----------------------------------------------------------------------
-def _positive(name, value):
-    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
-        raise ValueError(f"{name}: expected a number, got {value!r}")
-    value = float(value)
-    if not np.isfinite(value) or value <= 0:
-        raise ValueError(f"{name}: must be a positive finite number, got {value!r}")
-    return value
-
-
-def _count(name, value, minimum):
-    if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
-        raise ValueError(f"{name}: expected an integer, got {value!r}")
-    if value < minimum:
-        raise ValueError(f"{name}: must be >= {minimum}, got {value!r}")
-    return int(value)
-
-
-def _ring(name, points):
-    try:
-        ring = np.asarray(points, dtype=float)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name}: expected an (k, 2) array of numbers") from None
-    if ring.ndim != 2 or ring.shape[1] != 2 or len(ring) < 3:
-        raise ValueError(f"{name}: expected an (k, 2) array with k >= 3, got shape {ring.shape}")
-    if not np.all(np.isfinite(ring)):
-        raise ValueError(f"{name}: contains NaN or infinite coordinates")
-    if np.allclose(ring[0], ring[-1]):
-        ring = ring[:-1]
-    if _signed_area(ring) == 0.0:
-        raise ValueError(f"{name}: the polygon has zero area")
-    return ring
-
-
-# -- planar geometry -----------------------------------------------------------------------
-def _signed_area(ring):
-    x, y = ring[:, 0], ring[:, 1]
-    return 0.5 * float(np.dot(x, np.roll(y, -1)) - np.dot(np.roll(x, -1), y))
-
-
-def _oriented(ring, ccw):
-    return ring if (_signed_area(ring) > 0) == ccw else ring[::-1]
-
-
-def _inside(points, ring):
-    """Even-odd point-in-polygon test, (p,) bool."""
-    points = np.atleast_2d(points)
-    a, b = ring, np.roll(ring, -1, axis=0)
-    px, py = points[:, 0:1], points[:, 1:2]
-    straddles = (a[:, 1] > py) != (b[:, 1] > py)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        x_cross = a[:, 0] + (py - a[:, 1]) * (b[:, 0] - a[:, 0]) / (b[:, 1] - a[:, 1])
-    return (np.sum(straddles & (px < x_cross), axis=1) % 2) == 1
-
-
-def _segment_distance(points, ring):
-    """Distance from points (p, 2) to the closed polyline ``ring``, (p,)."""
-    a, b = ring, np.roll(ring, -1, axis=0)
-    d = b - a
-    rel = points[:, None, :] - a[None]
-    t = np.clip((rel * d).sum(-1) / np.maximum((d * d).sum(-1), 1e-300), 0.0, 1.0)
-    return np.linalg.norm(rel - t[..., None] * d, axis=-1).min(axis=1)
-
-
-def _simple(ring):
-    """True when no two non-adjacent edges of the closed polygon intersect."""
-    a, b = ring, np.roll(ring, -1, axis=0)
-    k = len(ring)
-
-    def orient(p, q, r):
-        return np.sign((q[..., 0] - p[..., 0]) * (r[..., 1] - p[..., 1]) - (q[..., 1] - p[..., 1]) * (r[..., 0] - p[..., 0]))
-
-    i, j = np.triu_indices(k, 2)
-    keep = ~((i == 0) & (j == k - 1))
-    i, j = i[keep], j[keep]
-    o1 = orient(a[i], b[i], a[j])
-    o2 = orient(a[i], b[i], b[j])
-    o3 = orient(a[j], b[j], a[i])
-    o4 = orient(a[j], b[j], b[i])
-    return not np.any((o1 * o2 < 0) & (o3 * o4 < 0))
 
 
 def _circle(center, radius, segments):
@@ -382,17 +301,17 @@ def flat_pattern(outline, holes=(), bends=(), faces=500, min_angle=MIN_ANGLE):
     >>> bool(abs(mesh.area - 0.06) < 1e-9)   # bending keeps the area
     True
     """
-    outline = _oriented(_ring("outline", outline), ccw=True)
-    holes = [_oriented(_ring(f"holes[{i}]", h), ccw=False) for i, h in enumerate(holes)]
+    outline = oriented(as_ring("outline", outline), ccw=True)
+    holes = [oriented(as_ring(f"holes[{i}]", h), ccw=False) for i, h in enumerate(holes)]
     bends = _check_bends(bends)
-    faces = _count("faces", faces, 2)
+    faces = _checks.count("faces", faces, 2)
     min_angle = float(min_angle)
     if not 0 < min_angle <= 33:
         raise ValueError(f"min_angle: must lie in (0, 33] degrees, got {min_angle!r}")
     for i, hole in enumerate(holes):
-        if not np.all(_inside(hole, outline)):
+        if not np.all(inside(hole, outline)):
             raise ValueError(f"holes[{i}]: the hole is not inside the outline")
-    area = _signed_area(outline) + sum(_signed_area(h) for h in holes)
+    area = signed_area(outline) + sum(signed_area(h) for h in holes)
     # Boundary spacing h and maximum area (that of an equilateral triangle of side h) are
     # scaled together, which keeps the triangles near one size.
     def build(spacing):
@@ -446,7 +365,7 @@ def sheet(width=1.0, faces=509):
     >>> 450 <= len(mesh.faces) <= 600, mesh.extents.round(2).tolist()
     (True, [1.0, 0.64, 0.0])
     """
-    width = _positive("width", width)
+    width = _checks.positive("width", width)
     return flat_pattern(_SHEET_OUTLINE * width, faces=faces)
 
 
@@ -483,7 +402,7 @@ def ellipse(length=4.0, width=2.0, fold_deg=60.0, bend_radius=0.25, faces=800):
     >>> go.Part(go.shapes.ellipse()).lengths.round(2)
     array([4.  , 2.  , 0.54])
     """
-    length, width = _positive("length", length), _positive("width", width)
+    length, width = _checks.positive("length", length), _checks.positive("width", width)
     bend_radius = float(bend_radius)
     if not np.isfinite(bend_radius) or bend_radius < 0:
         raise ValueError(f"bend_radius: must be finite and >= 0, got {bend_radius!r}")
@@ -544,11 +463,11 @@ def bowl(diameter=1.0, depth=0.25, faces=600):
     >>> go.shapes.bowl().extents.round(3).tolist()
     [1.0, 1.0, 0.25]
     """
-    diameter, depth = _positive("diameter", diameter), _positive("depth", depth)
+    diameter, depth = _checks.positive("diameter", diameter), _checks.positive("depth", depth)
     rim = diameter / 2.0
     if depth > rim * (1 + 1e-12):
         raise ValueError(f"depth: at most diameter / 2 = {rim!r} (a hemisphere), got {depth!r}")
-    faces = _count("faces", faces, 2)
+    faces = _checks.count("faces", faces, 2)
     radius = (rim**2 + depth**2) / (2.0 * depth)
     psi_rim = np.arctan2(rim, radius - depth)
     developed = radius * psi_rim
@@ -605,8 +524,8 @@ def tube(length=3.0, diameter=0.3, faces=800):
     >>> mesh.extents.round(3).tolist(), len(mesh.faces)
     ([3.0, 0.3, 0.3], 740)
     """
-    length, diameter = _positive("length", length), _positive("diameter", diameter)
-    faces = _count("faces", faces, 2)
+    length, diameter = _checks.positive("length", length), _checks.positive("diameter", diameter)
+    faces = _checks.count("faces", faces, 2)
     r = diameter / 2.0
     # faces = 2 n rows, rows = length / (sqrt(3)/2 * 2 r sin(pi/n))  =>  solve for n
     segments = max(6, int(round(np.sqrt(faces * np.sqrt(3.0) * np.pi * r / (2.0 * length)))))
@@ -661,8 +580,8 @@ def bracket(base=0.12, height=0.15, width=0.2, lip=0.03, hole_diameter=0.02, ben
     >>> mesh.extents.round(3).tolist()
     [0.155, 0.2, 0.155]
     """
-    base, height, width = _positive("base", base), _positive("height", height), _positive("width", width)
-    lip, hole_diameter = _positive("lip", lip), _positive("hole_diameter", hole_diameter)
+    base, height, width = _checks.positive("base", base), _checks.positive("height", height), _checks.positive("width", width)
+    lip, hole_diameter = _checks.positive("lip", lip), _checks.positive("hole_diameter", hole_diameter)
     bend_radius = float(bend_radius)
     if not np.isfinite(bend_radius) or bend_radius < 0:
         raise ValueError(f"bend_radius: must be finite and >= 0, got {bend_radius!r}")
@@ -748,8 +667,8 @@ def random_part(seed, faces=500, size_range=(0.1, 4.0), holes=True):
     """
     if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
         raise ValueError(f"seed: expected a non-negative integer, got {seed!r}")
-    faces = _count("faces", faces, 20)
-    lo, hi = (_positive("size_range", v) for v in size_range)
+    faces = _checks.count("faces", faces, 20)
+    lo, hi = (_checks.positive("size_range", v) for v in size_range)
     if lo > hi:
         raise ValueError(f"size_range: expected (low, high) with low <= high, got {size_range!r}")
     rng = np.random.default_rng([int(seed), 0x5EED])
@@ -764,7 +683,7 @@ def random_part(seed, faces=500, size_range=(0.1, 4.0), holes=True):
     turn = rng.uniform(0, 2 * np.pi)  # random bend direction relative to the outline
     c, s = np.cos(turn), np.sin(turn)
     outline = outline @ np.array([[c, s], [-s, c]])
-    area = _signed_area(outline)
+    area = signed_area(outline)
     spacing = np.sqrt(area / faces / _EQUILATERAL_AREA)
     x_lo, x_hi = outline[:, 0].min(), outline[:, 0].max()
     span = x_hi - x_lo
@@ -795,8 +714,8 @@ def random_part(seed, faces=500, size_range=(0.1, 4.0), holes=True):
             reach = radius * (3.0 if slot else 1.0)
             y_lo, y_hi = outline[:, 1].min(), outline[:, 1].max()
             center = np.array([rng.uniform(x_lo, x_hi), rng.uniform(y_lo, y_hi)])
-            edge_gap = _segment_distance(center[None], outline)[0]
-            clear_edge = _inside(center, outline)[0] and edge_gap > reach + 2 * spacing
+            edge_gap = segment_distance(center[None], outline)[0]
+            clear_edge = inside(center, outline)[0] and edge_gap > reach + 2 * spacing
             clear_bends = all(abs(center[0] - x) > half + reach + spacing for x, half in zones)
             clear_holes = all(np.linalg.norm(center - c) > reach + r + 2 * spacing for c, r in placed)
             if clear_edge and clear_bends and clear_holes:
@@ -817,195 +736,8 @@ def random_part(seed, faces=500, size_range=(0.1, 4.0), holes=True):
         # z = sum w_i slope x_i^2 / (2 half_i): largest slope on the rim equals `slope`
         vertices = np.c_[vertices[:, :2], (weights * slope * vertices[:, :2] ** 2 / (2 * half)).sum(axis=1)]
     size = np.exp(rng.uniform(np.log(lo), np.log(hi)))
-    from .part import Part
-
     largest = Part(trimesh.Trimesh(vertices, mesh.faces, process=False)).lengths[0]
     return trimesh.Trimesh(vertices * (size / largest), mesh.faces, process=False)
-
-
-# -- the planar object of Section 4.2 ------------------------------------------------------
-#: The planar polygon of Section 4.2 (Fig. 2a): an irregular non-convex outline, metres.
-PLANAR_OUTLINE = np.array(
-    [
-        [0.00, 0.00],
-        [0.30, 0.00],
-        [0.42, 0.10],
-        [0.50, 0.06],
-        [0.56, 0.22],
-        [0.40, 0.34],
-        [0.28, 0.26],
-        [0.14, 0.38],
-        [0.02, 0.27],
-        [0.08, 0.14],
-    ]
-)
-
-
-@dataclass(frozen=True, eq=False)
-class PlanarPart:
-    """A planar object given by its boundary, discretised into candidate contact points.
-
-    Parameters
-    ----------
-    outline : (k, 2) float
-        Polygon corners, counter-clockwise, m.
-    points : (n, 2) float
-        Boundary points, m.
-    normals : (n, 2) float
-        Unit inward normals at the points (the push direction of a finger).
-    corner : (n,) bool
-        Points on a corner, where the normal is undefined; they are not contact candidates
-        (Section 4.2 excludes them; points *near* corners are allowed).
-    name : str
-        Name used in reports.
-    """
-
-    outline: np.ndarray
-    points: np.ndarray
-    normals: np.ndarray
-    corner: np.ndarray
-    name: str = "planar"
-
-    @property
-    def candidates(self) -> np.ndarray:
-        """(c,) int: indices of the points allowed as contacts (not corners)."""
-        return np.flatnonzero(~self.corner)
-
-    @cached_property
-    def area(self) -> float:
-        """Area enclosed by the outline, m^2."""
-        return _signed_area(self.outline)
-
-    @cached_property
-    def center_mass(self) -> np.ndarray:
-        """(2,) float: centroid of the enclosed region, m."""
-        x, y = self.outline[:, 0], self.outline[:, 1]
-        xn, yn = np.roll(x, -1), np.roll(y, -1)
-        cross = x * yn - xn * y
-        return np.array([((x + xn) * cross).sum(), ((y + yn) * cross).sum()]) / (6.0 * self.area)
-
-    @cached_property
-    def frame(self) -> np.ndarray:
-        """(2, 2) float: principal axes of the region's second moment of area, as rows, by decreasing spread."""
-        p = self.outline - self.center_mass
-        x, y = p[:, 0], p[:, 1]
-        xn, yn = np.roll(x, -1), np.roll(y, -1)
-        cross = x * yn - xn * y
-        ixx = ((x * x + x * xn + xn * xn) * cross).sum() / 12.0
-        iyy = ((y * y + y * yn + yn * yn) * cross).sum() / 12.0
-        ixy = ((x * yn + 2 * x * y + 2 * xn * yn + xn * y) * cross).sum() / 24.0
-        _, vectors = np.linalg.eigh(np.array([[ixx, ixy], [ixy, iyy]]))
-        axes = vectors[:, ::-1].T
-        if np.linalg.det(axes) < 0:
-            axes[1] *= -1.0
-        return axes
-
-    @cached_property
-    def lengths(self) -> np.ndarray:
-        """(2,) float: characteristic lengths, descending: extents of the outline in :attr:`frame`, m."""
-        local = (self.outline - self.center_mass) @ self.frame.T
-        return np.sort(local.max(axis=0) - local.min(axis=0))[::-1]
-
-    def grasp(self, indices, mu=0.5):
-        """A point-contact :class:`graspopt.Grasp` at boundary points.
-
-        Parameters
-        ----------
-        indices : (..., n) int
-            Indices into :attr:`points`; a leading shape gives a batch of grasps.
-        mu : float
-            Friction coefficient.
-
-        Returns
-        -------
-        grasp : Grasp
-            Torques about :attr:`center_mass`, the outline as torque reference.
-
-        Examples
-        --------
-        >>> import graspopt as go
-        >>> planar = go.shapes.planar_polygon()
-        >>> planar.grasp(planar.candidates[[0, 100, 200]]).points.shape
-        (3, 2)
-        """
-        from .grasp import Grasp
-
-        indices = np.asarray(indices, dtype=np.int64)
-        if np.any(indices < 0) or np.any(indices >= len(self.points)):
-            raise ValueError(f"indices: must lie in [0, {len(self.points)})")
-        return Grasp(
-            self.points[indices],
-            self.normals[indices],
-            contact="point",
-            mu=mu,
-            center=self.center_mass,
-            reference_points=self.outline,
-        )
-
-    def scaled(self, factor) -> PlanarPart:
-        """The same object with lengths multiplied by ``factor`` (a unit conversion)."""
-        factor = _positive("factor", factor)
-        return PlanarPart(self.outline * factor, self.points * factor, self.normals, self.corner, self.name)
-
-    def __repr__(self):
-        b = ", ".join(f"{x:.4g}" for x in self.lengths)
-        return (
-            f"<PlanarPart {self.name!r}: {len(self.points)} boundary points "
-            f"({int(self.corner.sum())} corners), lengths=({b}) m>"
-        )
-
-
-def planar_polygon(vertices=None, n_points=355):
-    """The planar object of Section 4.2: a polygon uniformly discretised along its boundary.
-
-    Each edge gets a share of the ``n_points`` proportional to its length (largest
-    remainders), starting at its first corner, so the spacing is uniform to within one point
-    per edge and every corner is a boundary point, marked in :attr:`PlanarPart.corner`.
-
-    Parameters
-    ----------
-    vertices : (k, 2) float, optional
-        Polygon corners (either orientation, simple). Default :data:`PLANAR_OUTLINE`.
-    n_points : int
-        Number of boundary points (355 in the paper).
-
-    Returns
-    -------
-    planar : PlanarPart
-
-    Examples
-    --------
-    >>> import graspopt as go
-    >>> planar = go.shapes.planar_polygon()
-    >>> planar.points.shape, planar.normals.shape, int(planar.corner.sum())
-    ((355, 2), (355, 2), 10)
-    """
-    outline = _oriented(_ring("vertices", PLANAR_OUTLINE if vertices is None else vertices), ccw=True)
-    if not _simple(outline):
-        raise ValueError("vertices: the polygon's edges cross each other")
-    n_points = _count("n_points", n_points, 2 * len(outline))
-    edges = np.roll(outline, -1, axis=0) - outline
-    lengths = np.linalg.norm(edges, axis=1)
-    if np.any(lengths == 0):
-        raise ValueError("vertices: the polygon has repeated corners")
-    share = n_points * lengths / lengths.sum()
-    counts = np.floor(share).astype(int)
-    counts[np.argsort(counts - share)[: n_points - counts.sum()]] += 1
-    steps = [np.arange(k) / k for k in counts]
-    edge = np.repeat(np.arange(len(outline)), counts)
-    t = np.concatenate(steps)
-    points = outline[edge] + t[:, None] * edges[edge]
-    tangents = edges / lengths[:, None]
-    inward = np.c_[-tangents[:, 1], tangents[:, 0]]  # left of a counter-clockwise edge
-    normals = inward[edge]
-    corner = t == 0.0
-    bisector = inward[edge[corner]] + inward[edge[corner] - 1]
-    normals[corner] = bisector / np.linalg.norm(bisector, axis=1, keepdims=True)
-    # a "corner" between collinear edges is no corner
-    before, after = tangents[edge[corner] - 1], tangents[edge[corner]]
-    turn = np.abs(before[:, 0] * after[:, 1] - before[:, 1] * after[:, 0])
-    corner[np.flatnonzero(corner)[turn < 1e-12]] = False
-    return PlanarPart(outline, points, normals, corner)
 
 
 #: Generators by name, as the problem files refer to them.

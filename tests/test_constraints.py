@@ -103,11 +103,11 @@ def test_swept_boxes_cover_the_pose_and_the_start():
 
 
 def test_approach_points_inward_from_the_nearest_edge(flat):
-    approach, distance = go.approach_directions(flat, [[0.5, 0.05, 0], [0.96, 0.5, 0], [0.3, 0.9, 0]], [UP] * 3)
+    approach, distance = go.constraints.approach_directions(flat, [[0.5, 0.05, 0], [0.96, 0.5, 0], [0.3, 0.9, 0]], [UP] * 3)
     assert np.allclose(approach, [[0, 1, 0], [-1, 0, 0], [0, -1, 0]])
     assert np.allclose(distance, [0.05, 0.04, 0.1])
     # on the edge itself the edge direction is undefined: fall back towards the part's interior
-    approach, distance = go.approach_directions(flat, [[0.5, 0.0, 0.0]], [UP])
+    approach, distance = go.constraints.approach_directions(flat, [[0.5, 0.0, 0.0]], [UP])
     assert distance[0] == 0 and approach[0, 1] > 0 and abs(approach[0, 2]) < 1e-12
 
 
@@ -281,7 +281,7 @@ def independent_clearances(part, clamp, transforms, obstacles):
 
 
 def placed(part, cons, g):
-    approach, _ = go.approach_directions(part, g.points, g.normals)
+    approach, _ = go.constraints.approach_directions(part, g.points, g.normals)
     return cons.clamp.pose(g.points, g.normals, approach)
 
 

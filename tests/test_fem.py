@@ -8,8 +8,8 @@ from hypothesis import strategies as st
 from scipy.spatial.transform import Rotation
 
 import graspopt as go
-from graspopt.forces import GRAVITY
-from graspopt.fem.solid import gravity_accelerations
+from graspopt.units import GRAVITY
+from graspopt.loads import gravity_accelerations
 
 skfem = pytest.importorskip("skfem")
 

@@ -31,8 +31,8 @@ def test_scene_holds_part_posed_clamps_obstacles_and_keep_out():
     lo, hi = scene.geometry["clamp_0"].bounds
     assert np.allclose([lo[1], hi[1]], [0.05 - 0.16, 0.05 + 0.01])
     assert np.allclose([lo[2], hi[2]], [-0.05, 0.05])
-    assert scene.geometry["clamp_0"].metadata["rgba"] == go.SCENE_COLORS["clamp"]
-    assert scene.geometry["clamp_2"].metadata["rgba"] == go.SCENE_COLORS["clamp_violating"]
+    assert scene.geometry["clamp_0"].metadata["rgba"] == go.figures.SCENE_COLORS["clamp"]
+    assert scene.geometry["clamp_2"].metadata["rgba"] == go.figures.SCENE_COLORS["clamp_violating"]
     assert np.allclose(scene.geometry["obstacle_0"].bounds, TABLE.bounds)
     assert np.allclose(scene.geometry["part"].vertices, part.mesh.vertices)
 

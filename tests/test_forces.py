@@ -151,7 +151,7 @@ def test_gravity_on_a_hexagonal_plate():
     vertices = np.r_[[[0.0, 0.0, 0.0]], np.c_[radius * np.cos(angle), radius * np.sin(angle), np.zeros(6)]]
     fan = trimesh.Trimesh(vertices, [[0, 1 + i, 1 + (i + 1) % 6] for i in range(6)])
     part = go.Part(fan, thickness=thickness, material="aluminium")
-    weight = 1.5 * np.sqrt(3) * radius**2 * thickness * 2700.0 * forces.GRAVITY
+    weight = 1.5 * np.sqrt(3) * radius**2 * thickness * 2700.0 * go.GRAVITY
     loads = go.gravity_loads(part)
     np.testing.assert_allclose(np.abs(loads[:, :3]).max(axis=0), weight)
     np.testing.assert_allclose(loads[5], [0, 0, -weight, 0, 0, 0], atol=1e-9 * weight)
@@ -415,7 +415,7 @@ def test_point_load_and_gravity_about_another_center():
     plate = trimesh.Trimesh([[0, 0, 0], [2, 0, 0], [2, 1, 0], [0, 1, 0]], [[0, 1, 2], [0, 2, 3]])
     part = go.Part(plate, thickness=0.001)
     about_origin = go.gravity_loads(part, factor=2.0, center=[0, 0, 0])
-    weight = 2.0 * 2.0 * 0.001 * 7850.0 * forces.GRAVITY
+    weight = 2.0 * 2.0 * 0.001 * 7850.0 * go.GRAVITY
     np.testing.assert_allclose(about_origin[5], [0, 0, -weight, -0.5 * weight, weight, 0], rtol=1e-12)
 
 
@@ -452,7 +452,7 @@ def _weights(weight, directions, center_offset=np.zeros(3)):
 
 def test_gravity_in_any_orientation_covers_the_ball_of_the_weight():
     part = _hexagon_part()
-    weight = part.mass * forces.GRAVITY
+    weight = part.mass * go.GRAVITY
     for count in (12, 42, 100):
         loads = go.gravity_loads(part, factor=2.0, orientations="any", directions=count)
         assert loads.shape == (count, 6)
@@ -471,7 +471,7 @@ def test_gravity_in_any_orientation_covers_the_ball_of_the_weight():
 
 def test_axis_cases_miss_diagonal_weights_and_any_orientation_holds_them():
     part = _hexagon_part()
-    weight, mu = part.mass * forces.GRAVITY, 0.5
+    weight, mu = part.mass * go.GRAVITY, 0.5
     rng = np.random.default_rng(0)
     directions = rng.normal(size=(500, 3))
     directions /= np.linalg.norm(directions, axis=1, keepdims=True)
@@ -500,7 +500,7 @@ def test_any_orientation_holds_every_weight_direction_on_random_parts():
     directions /= np.linalg.norm(directions, axis=1, keepdims=True)
     for seed in (2, 11):
         part, grasps = random_grasps(seed, 4, 4)
-        weights = _weights(part.mass * forces.GRAVITY, directions)
+        weights = _weights(part.mass * go.GRAVITY, directions)
         result = go.clamp_forces(grasps, go.gravity_loads(part, orientations="any"))
         held = result.ok
         assert held.any()

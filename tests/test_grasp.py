@@ -6,7 +6,7 @@ import graspopt as go
 
 def test_cone_orientation_rule_of_the_design():
     # n = z: least aligned axis is x, t1 = unit(z x x) = y, t2 = z x y = -x
-    forces = go.cone_forces([0.0, 0.0, 1.0], mu=0.5, cone_edges=4)
+    forces = go.grasp.cone_forces([0.0, 0.0, 1.0], mu=0.5, cone_edges=4)
     expected = np.array([[0, 0.5, 1], [0.5, 0, 1], [0, -0.5, 1], [-0.5, 0, 1]])
     expected /= np.linalg.norm(expected, axis=1, keepdims=True)
     t1, t2 = np.array([0, 1.0, 0]), np.array([-1.0, 0, 0])
@@ -15,7 +15,7 @@ def test_cone_orientation_rule_of_the_design():
     np.testing.assert_allclose(forces, manual / np.linalg.norm(manual, axis=1, keepdims=True), atol=1e-12)
     # ties go to the lower index: n = (1, 1, 0)/sqrt(2) has least aligned axis z
     n = np.array([1.0, 1.0, 0.0]) / np.sqrt(2)
-    first = go.cone_forces(n, mu=1.0, cone_edges=3)[0]
+    first = go.grasp.cone_forces(n, mu=1.0, cone_edges=3)[0]
     t1 = np.cross(n, [0, 0, 1.0])
     t1 /= np.linalg.norm(t1)
     np.testing.assert_allclose(first, (n + t1) / np.linalg.norm(n + t1))
@@ -24,14 +24,14 @@ def test_cone_orientation_rule_of_the_design():
 def test_primitive_forces_are_unit_vectors_on_the_cone_boundary(rng):
     normals = rng.normal(size=(50, 3))
     normals /= np.linalg.norm(normals, axis=1, keepdims=True)
-    forces = go.cone_forces(normals, mu=0.3, cone_edges=7)
+    forces = go.grasp.cone_forces(normals, mu=0.3, cone_edges=7)
     np.testing.assert_allclose(np.linalg.norm(forces, axis=-1), 1.0)
     cosine = np.einsum("nsi,ni->ns", forces, normals)
     np.testing.assert_allclose(cosine, 1 / np.sqrt(1 + 0.3**2))
 
 
 def test_2d_cone_edges():
-    forces = go.cone_forces([1.0, 0.0], mu=0.5)
+    forces = go.grasp.cone_forces([1.0, 0.0], mu=0.5)
     t = np.array([0.0, 1.0])
     expected = np.array([[1, 0] + 0.5 * t, [1, 0] - 0.5 * t])
     np.testing.assert_allclose(forces, expected / np.linalg.norm(expected, axis=1, keepdims=True))

@@ -284,7 +284,7 @@ def test_too_many_faces(tmp_path, monkeypatch):
     monkeypatch.setattr(meshfile, "MAX_FACES", 150)
     with pytest.raises(ValueError, match="MAX_FACES"):
         load_mesh(path, units="mm")
-    assert meshfile.MAX_FACES == 150 and isinstance(go.MAX_FACES, int)
+    assert meshfile.MAX_FACES == 150 and isinstance(go.meshfile.MAX_FACES, int)
 
 
 @pytest.mark.parametrize(

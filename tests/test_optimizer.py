@@ -74,7 +74,7 @@ def test_sdqm_gradient_matches_central_differences(seed, n):
     points = rng.normal(size=(n, 3)) * [2.0, 1.0, 0.5]
     lengths = rng.uniform(0.5, 3.0, size=3)
     assume(well_separated(points))  # away from repeated or zero deviations, where SDQM has kinks
-    quality, gradient = go.sdqm_gradient(points, lengths)
+    quality, gradient = go.optimizer.sdqm_gradient(points, lengths)
     assert quality == pytest.approx(go.sdqm(points, lengths), rel=1e-12)
     np.testing.assert_allclose(gradient, central_difference(points, lengths), rtol=1e-5, atol=1e-8)
 
@@ -82,7 +82,7 @@ def test_sdqm_gradient_matches_central_differences(seed, n):
 def test_sdqm_gradient_is_batched_and_2d():
     rng = np.random.default_rng(3)
     points = rng.normal(size=(6, 5, 2))
-    quality, gradient = go.sdqm_gradient(points, [2.0, 1.0])
+    quality, gradient = go.optimizer.sdqm_gradient(points, [2.0, 1.0])
     np.testing.assert_allclose(quality, go.sdqm(points, [2.0, 1.0]), rtol=1e-12)
     for g in range(6):
         np.testing.assert_allclose(gradient[g], central_difference(points[g], [2.0, 1.0]), rtol=1e-5, atol=1e-8)
@@ -93,13 +93,13 @@ def test_sdqm_gradient_on_flat_contacts_is_the_in_plane_derivative():
     rng = np.random.default_rng(5)
     points = np.column_stack([rng.uniform(size=(6, 2)), np.zeros(6)])
     lengths = [1.0, 0.7, 0.002]
-    _, gradient = go.sdqm_gradient(points, lengths)
+    _, gradient = go.optimizer.sdqm_gradient(points, lengths)
     numeric = central_difference(points, lengths)
     np.testing.assert_allclose(gradient[:, :2], numeric[:, :2], rtol=1e-5, atol=1e-8)
     np.testing.assert_array_equal(gradient[:, 2], 0.0)
     # three contacts are always coplanar: every direction, also out of their plane, agrees
     triangle = rng.normal(size=(3, 3))
-    np.testing.assert_allclose(go.sdqm_gradient(triangle, lengths)[1], central_difference(triangle, lengths),
+    np.testing.assert_allclose(go.optimizer.sdqm_gradient(triangle, lengths)[1], central_difference(triangle, lengths),
                                rtol=1e-5, atol=1e-8)
 
 
@@ -108,7 +108,7 @@ def test_sdqm_gradient_at_tied_deviations_is_the_central_derivative():
     what a central difference measures (the average of the two one-sided slopes)."""
     square = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]])
     lengths = [2.0, 1.0]
-    _, gradient = go.sdqm_gradient(square, lengths)
+    _, gradient = go.optimizer.sdqm_gradient(square, lengths)
     rng = np.random.default_rng(0)
     h = 1e-7  # the odd part of the kink leaves an O(h) error in the central difference
     for _ in range(5):
@@ -123,11 +123,11 @@ def test_sdqm_gradient_at_tied_deviations_is_the_central_derivative():
 
 def test_register_gradient_validates():
     with pytest.raises(ValueError, match="name"):
-        go.register_gradient("nonsense", go.sdqm_gradient)
+        go.optimizer.register_gradient("nonsense", go.optimizer.sdqm_gradient)
     with pytest.raises(ValueError, match="name"):
-        go.register_gradient("lbw", go.sdqm_gradient)
+        go.optimizer.register_gradient("lbw", go.optimizer.sdqm_gradient)
     with pytest.raises(ValueError, match="function"):
-        go.register_gradient("sdqm", None)
+        go.optimizer.register_gradient("sdqm", None)
 
 
 # -- walking ----------------------------------------------------------------------------------

@@ -31,7 +31,7 @@ def test_bundled_directory_is_the_repository_problems_folder():
 
 
 def test_list_names_every_bundled_file_with_a_one_line_description():
-    listed = go.problems.list()
+    listed = go.list_problems()
     assert sorted(listed) == BUNDLED
     for description in listed.values():
         assert description and "\n" not in description
@@ -41,12 +41,12 @@ def test_list_names_every_bundled_file_with_a_one_line_description():
 def test_every_bundled_problem_loads_with_sensible_values(name):
     problem = go.load_problem(name)
     assert isinstance(problem, go.Problem)
-    assert problem.name == name and problem.description == go.problems.list()[name]
-    assert problem.contact["model"] in ("clamp", "point") and problem.contact["mu"] >= 0
+    assert problem.name == name and problem.description == go.list_problems()[name]
+    assert problem.contact.contact in ("clamp", "point") and problem.contact.mu >= 0
     assert problem.search["n_clamps"] >= 2 and problem.search["m"] >= 1
     part = problem.part
     if problem.planar:
-        assert problem.thickness is None and problem.contact["model"] == "point"
+        assert problem.thickness is None and problem.contact.contact == "point"
         assert np.all(part.lengths > 0)
         return
     lengths = part.lengths
@@ -94,11 +94,11 @@ def test_defaults_of_a_minimal_problem(tmp_path):
     problem = go.load_problem(write(tmp_path, MINIMAL))
     assert problem.name == "x" and problem.units == "m"
     assert problem.thickness == go.DEFAULT_THICKNESS and problem.material.name == "steel"
-    assert problem.contact == {"model": "clamp", "mu": 0.5, "cone_edges": 8}
+    assert problem.contact == go.ContactModel("clamp", 0.5, 8)
     assert problem.loads == {"gravity": 1.0, "point": ()}
-    assert problem.search == {"n_clamps": 3, "method": "sample", "measure": "sdqm", "m": 300, "seed": None}
+    assert problem.search == {"n_clamps": 3, "method": "optimize", "measure": "sdqm", "m": 300, "seed": None}
     assert problem.clamp_model() == go.ClampModel()
-    assert problem.grasp_kwargs == {"contact": "clamp", "mu": 0.5, "cone_edges": 8}
+    assert problem.contact.kwargs() == {"contact": "clamp", "mu": 0.5, "cone_edges": 8}
 
 
 def test_units_scale_generator_lengths_thickness_and_load_points(tmp_path):
@@ -194,7 +194,7 @@ BAD = {
     "unknown search key": (MINIMAL + "[search]\nclamps = 3\n", r"\[search\] clamps: unknown key"),
     "search n_clamps float": (MINIMAL + "[search]\nn_clamps = 3.0\n", r"\[search\] n_clamps: expected an integer"),
     "search n_clamps too few": (MINIMAL + "[search]\nn_clamps = 1\n", r"\[search\] n_clamps: must be >= 2"),
-    "search bad method": (MINIMAL + "[search]\nmethod = 'guess'\n", r"\[search\] method: expected one of \['sample', 'exhaustive', 'optimize'\]"),
+    "search bad method": (MINIMAL + "[search]\nmethod = 'guess'\n", r"\[search\] method: expected one of \['optimize', 'sample', 'exhaustive'\]"),
     "search bad measure": (MINIMAL + "[search]\nmeasure = 'beauty'\n", r"\[search\] measure: expected one of"),
     "search m zero": (MINIMAL + "[search]\nm = 0\n", r"\[search\] m: must be >= 1"),
     "search seed negative": (MINIMAL + "[search]\nseed = -4\n", r"\[search\] seed: must be >= 0"),

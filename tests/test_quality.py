@@ -132,7 +132,7 @@ def test_hull_area_matches_qhull(rng):
     for n in (4, 5, 7, 12):
         pts = rng.normal(size=(100, n, 2))
         expected = np.array([ConvexHull(p).volume for p in pts])
-        np.testing.assert_allclose(go.hull_area_2d(pts), expected, rtol=1e-10)
+        np.testing.assert_allclose(go.quality.hull_area_2d(pts), expected, rtol=1e-10)
 
 
 def test_agp_pca_plane_is_frame_invariant_and_exact_for_planar_sets(rng):
@@ -140,7 +140,7 @@ def test_agp_pca_plane_is_frame_invariant_and_exact_for_planar_sets(rng):
     pts3 = np.concatenate([pts2, np.zeros((50, 6, 1))], axis=2)
     rotation = Rotation.random(random_state=3).as_matrix()
     moved = pts3 @ rotation.T + [1.0, -2.0, 3.0]
-    np.testing.assert_allclose(go.agp(moved), go.hull_area_2d(pts2), rtol=1e-9)
+    np.testing.assert_allclose(go.agp(moved), go.quality.hull_area_2d(pts2), rtol=1e-9)
 
 
 def test_agp_random_plane_is_seeded_and_uses_a_contact_triple(rng):
@@ -315,7 +315,7 @@ def test_thin_closure_grasp_that_breaks_default_qhull_options():
     part = go.load_problem("sheet").part
     grasp = go.sample(part, 3, m=15000, seed=[0, 1]).grasps[7126]
     wrenches = grasp.primitive_wrenches()
-    assert go.closure_margin(wrenches) > 0
+    assert go.closure.closure_margin(wrenches) > 0
     distance, volume = independent_hull_metrics_joggled(wrenches)
     assert go.lbw(grasp) == pytest.approx(distance, rel=1e-6)
     assert go.vgw(grasp) == pytest.approx(volume, rel=1e-6)

@@ -34,7 +34,7 @@ def test_exhaustive_for_a_wrench_measure_equals_brute_force(sheet):
 
 def test_combination_chunks_enumerate_everything_once():
     for f, n in [(7, 2), (9, 3), (8, 4), (6, 6)]:
-        combos = np.vstack(list(go.combination_chunks(f, n, chunk=5)))
+        combos = np.vstack(list(go.search.combination_chunks(f, n, chunk=5)))
         expected = np.array(list(itertools.combinations(range(f), n)))
         np.testing.assert_array_equal(combos, expected)
 

@@ -91,12 +91,11 @@ from dataclasses import dataclass, field
 import numpy as np
 import trimesh
 
-from ..forces import GRAVITY
+from ..loads import gravity_accelerations
 
 __all__ = [
     "StressResult",
     "stress",
-    "gravity_accelerations",
     "DEFAULT_PAD_RADIUS",
 ]
 
@@ -123,31 +122,6 @@ def _skfem():
             "graspopt.stress needs scikit-fem; install it with `pip install graspopt[stress]`"
         ) from error
     return skfem
-
-
-def gravity_accelerations(factor=1.0) -> np.ndarray:
-    """The six gravity load cases as accelerations.
-
-    Parameters
-    ----------
-    factor : float
-        Multiple of standard gravity (the paper loads by 5 g).
-
-    Returns
-    -------
-    accelerations : (6, 3) float
-        ``factor * g`` along ``+x, -x, +y, -y, +z, -z``, m/s^2.
-
-    Examples
-    --------
-    >>> gravity_accelerations(2.0)[5]
-    array([  0.    ,   0.    , -19.6133])
-    """
-    factor = float(factor)
-    if not np.isfinite(factor):
-        raise ValueError(f"factor must be finite, got {factor!r}")
-    directions = np.repeat(np.eye(3), 2, axis=0) * np.tile([1.0, -1.0], 3)[:, None]
-    return factor * GRAVITY * directions + 0.0  # + 0.0 turns -0.0 into 0.0
 
 
 def _as_accelerations(loads, factor) -> np.ndarray:

@@ -1,0 +1,153 @@
+"""Argument validators shared by every module: one rule each, errors that name the argument.
+
+Every check raises :class:`GraspoptError` (a ``ValueError``) whose message starts with the
+name of the offending argument, so a user can catch the package's own errors and read which
+input to fix.
+"""
+
+from __future__ import annotations
+
+import numbers
+
+import numpy as np
+
+__all__ = [
+    "GraspoptError",
+    "finite_array",
+    "finite_number",
+    "positive",
+    "nonnegative",
+    "count",
+    "index_array",
+    "generator",
+    "vector3",
+    "unit_vectors",
+]
+
+
+class GraspoptError(ValueError):
+    """Base of graspopt's own errors: bad input, or a problem with no solution.
+
+    Subclasses ``ValueError`` so existing ``except ValueError`` code keeps working.
+    """
+
+
+def _real(name, value, expected):
+    """``value`` as a float if it is a real number (not a bool, not a string), else an error."""
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Real):
+        raise GraspoptError(f"{name}: expected {expected}, got {value!r}")
+    try:
+        return float(value)
+    except OverflowError:
+        raise GraspoptError(f"{name}: expected {expected}, got a number too large for a float") from None
+
+
+def finite_array(name, value) -> np.ndarray:
+    """``value`` as a float array, or an error naming ``name`` if it is not numbers or not finite."""
+    try:
+        array = np.asarray(value, dtype=float)
+    except (TypeError, ValueError, OverflowError):
+        raise GraspoptError(f"{name}: expected an array of numbers (equal-length rows)") from None
+    if not np.all(np.isfinite(array)):
+        raise GraspoptError(f"{name}: contains NaN or infinite values")
+    return array
+
+
+def finite_number(name, value) -> float:
+    """``value`` as a float, or an error naming ``name`` unless it is a finite real number."""
+    number = _real(name, value, "a finite number")
+    if not np.isfinite(number):
+        raise GraspoptError(f"{name}: expected a finite number, got {value!r}")
+    return number
+
+
+def positive(name, value) -> float:
+    """``value`` as a float, or an error naming ``name`` unless it is a finite number > 0."""
+    number = _real(name, value, "a positive finite number")
+    if not np.isfinite(number) or number <= 0:
+        raise GraspoptError(f"{name}: must be a positive finite number, got {value!r}")
+    return number
+
+
+def nonnegative(name, value) -> float:
+    """``value`` as a float, or an error naming ``name`` unless it is a finite number >= 0."""
+    number = _real(name, value, "a finite number >= 0")
+    if not np.isfinite(number) or number < 0:
+        raise GraspoptError(f"{name}: must be a finite number >= 0, got {value!r}")
+    return number
+
+
+def count(name, value, minimum, maximum=None) -> int:
+    """``value`` as an int, or an error naming ``name`` unless it is an integer in [minimum, maximum].
+
+    Integral floats (``3.0``) are accepted; ``2.5``, bools and strings are refused.
+    """
+    valid = False
+    if not isinstance(value, (bool, np.bool_, str)):
+        try:
+            valid = int(value) == value and value >= minimum
+        except (TypeError, ValueError, OverflowError):
+            valid = False
+    if not valid:
+        raise GraspoptError(f"{name}: expected an integer >= {minimum}, got {value!r}")
+    if maximum is not None and value > maximum:
+        raise GraspoptError(f"{name}: {value!r} is more than the limit of {maximum}")
+    return int(value)
+
+
+def index_array(name, value) -> np.ndarray:
+    """``value`` as an int64 array, or an error naming ``name`` unless every entry is an integer.
+
+    Integral floats (``2.0``) are accepted; ``1.7`` is refused rather than truncated.
+    """
+    try:
+        array = np.asarray(value)
+    except (TypeError, ValueError):
+        raise GraspoptError(f"{name}: expected integer indices") from None
+    if array.dtype == bool or not (np.issubdtype(array.dtype, np.integer) or np.issubdtype(array.dtype, np.floating)):
+        raise GraspoptError(f"{name}: expected integer indices, got values of type {array.dtype}")
+    if np.issubdtype(array.dtype, np.floating):
+        bad = ~np.isfinite(array) | (array != np.round(array)) | (np.abs(array) > 2**62)
+        if np.any(bad):
+            raise GraspoptError(f"{name}: expected integer indices, got {array[bad].ravel()[0]!r}")
+    return array.astype(np.int64)
+
+
+def generator(seed) -> np.random.Generator:
+    """``numpy.random.default_rng(seed)``, or an error naming ``seed`` for a bad seed."""
+    if isinstance(seed, (bool, np.bool_)):
+        raise GraspoptError(f"seed: expected None, a non-negative integer or a numpy.random.Generator, got {seed!r}")
+    try:
+        return np.random.default_rng(seed)
+    except (TypeError, ValueError):
+        raise GraspoptError(
+            f"seed: expected None, a non-negative integer or a numpy.random.Generator, got {seed!r}"
+        ) from None
+
+
+def vector3(name, value) -> np.ndarray:
+    """``value`` as a (3,) float array, or an error naming ``name`` unless it is 3 finite numbers."""
+    try:
+        array = np.asarray(value, dtype=float)
+    except (TypeError, ValueError, OverflowError):
+        raise GraspoptError(f"{name}: expected 3 numbers, got {value!r}") from None
+    if array.shape != (3,) or not np.all(np.isfinite(array)):
+        raise GraspoptError(f"{name}: expected 3 finite numbers, got {value!r}")
+    return array
+
+
+def unit_vectors(vectors) -> tuple[np.ndarray, np.ndarray]:
+    """Vectors scaled to unit length (zero vectors stay zero) and their lengths.
+
+    Parameters
+    ----------
+    vectors : (..., d) float
+
+    Returns
+    -------
+    units : (..., d) float
+    lengths : (...) float
+    """
+    vectors = np.asarray(vectors, dtype=float)
+    norm = np.linalg.norm(vectors, axis=-1, keepdims=True)
+    return vectors / np.where(norm > 0, norm, 1.0), norm[..., 0]

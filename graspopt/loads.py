@@ -1,0 +1,262 @@
+"""Load cases: the weight of the part in every orientation, process loads, accelerations.
+
+One vocabulary across the package:
+
+* a **load** is an external wrench on the part, ``(force, torque)`` in N and N m about a
+  reference point: shape ``(6,)`` in 3D, ``(3,)`` in 2D; a stack of load cases is ``(k, 6)``.
+  :func:`graspopt.clamp_forces` and :func:`graspopt.load_margin` take loads.
+* an **acceleration** is a uniform body acceleration of the part, m/s^2, shape ``(k, 3)``:
+  what the finite element model (:func:`graspopt.stress`) takes, since a wrench does not say
+  how a load is spread over the sheet.
+* ``factor`` is the multiple of the weight (or of g) everywhere: ``factor=5`` is the paper's
+  5 g.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.spatial import ConvexHull
+
+from . import _checks
+from ._checks import GraspoptError
+from .units import GRAVITY
+
+__all__ = [
+    "GRAVITY_ORIENTATIONS",
+    "gravity_loads",
+    "gravity_accelerations",
+    "point_load",
+    "problem_loads",
+    "sphere_directions",
+    "moment_of",
+]
+
+
+# -- loads -------------------------------------------------------------------------------------
+
+
+def moment_of(arm, force):
+    """Torque of ``force`` at ``arm``: (..., 3) in 3D, (..., 1) in 2D."""
+    if arm.shape[-1] == 3:
+        return np.cross(arm, force)
+    return (arm[..., 0] * force[..., 1] - arm[..., 1] * force[..., 0])[..., None]
+
+
+def sphere_directions(count) -> np.ndarray:
+    """Unit vectors spread evenly over the sphere (a Fibonacci lattice, deterministic).
+
+    Parameters
+    ----------
+    count : int
+        Number of directions, >= 4 (fewer cannot surround the origin).
+
+    Returns
+    -------
+    directions : (count, 3) float
+        Unit vectors; point ``i`` has height ``z = 1 - (2 i + 1) / count`` and longitude
+        ``i`` times the golden angle.
+
+    Examples
+    --------
+    >>> d = sphere_directions(42)
+    >>> d.shape, bool(np.allclose(np.linalg.norm(d, axis=1), 1.0))
+    ((42, 3), True)
+    """
+    if isinstance(count, bool) or not isinstance(count, (int, np.integer)) or count < 4:
+        raise GraspoptError(f"count: expected an integer >= 4, got {count!r}")
+    i = np.arange(count)
+    z = 1.0 - (2.0 * i + 1.0) / count
+    radius = np.sqrt(1.0 - z**2)
+    longitude = i * np.pi * (3.0 - np.sqrt(5.0))  # the golden angle
+    return np.stack([radius * np.cos(longitude), radius * np.sin(longitude), z], axis=1)
+
+
+#: Orientations of :func:`gravity_loads`.
+GRAVITY_ORIENTATIONS = ("axes", "any")
+
+
+def gravity_loads(part, factor=1.0, center=None, orientations="axes", directions=42) -> np.ndarray:
+    """The part's weight as load cases: along the coordinate axes, or for every orientation.
+
+    Parameters
+    ----------
+    part : Part
+        The part; its ``mass`` and ``center_mass`` are used.
+    factor : float
+        Multiplies the weight (e.g. ``2.0`` for a 2 g acceleration of the fixture).
+    center : (3,) float, optional
+        Torque reference of the wrenches; default ``part.center_mass`` (torques are then zero).
+    orientations : {"axes", "any"}
+        ``"axes"``: the weight along +x, -x, +y, -y, +z, -z (the six orientations with a
+        coordinate axis of the part vertical). ``"any"``: cases that cover the weight in *every*
+        orientation (see Notes).
+    directions : int
+        Number of cases for ``"any"`` (>= 4; :func:`sphere_directions`).
+
+    Returns
+    -------
+    loads : (6, 6) float or (directions, 6) float
+        Wrenches ``(force, torque)`` in N and N m about ``center``. ``"axes"``: rows are the
+        weight ``W = m g factor`` along +x, -x, +y, -y, +z, -z. ``"any"``: rows are
+        ``W u_i / r`` for the directions ``u_i`` of :func:`sphere_directions`, with ``r`` the
+        inradius of their convex hull.
+
+    Notes
+    -----
+    For fixed closing forces the set of loads a grasp holds is convex (the cones and the
+    equilibrium are linear in the load) and contains 0, so holding a few cases holds every
+    load in their convex hull. The hull of the six axis cases contains only the ball of
+    radius ``W / sqrt(3)``: a weight along a diagonal is not covered. The hull of the
+    ``"any"`` cases contains the ball of radius ``W``, so closing forces sized for them hold
+    the weight in every orientation. The price is a conservatism of at most ``1 / r``
+    (1.096 for 42 directions): some directions are over-provisioned by up to that factor.
+
+    Examples
+    --------
+    >>> import trimesh, graspopt as go
+    >>> plate = trimesh.Trimesh([[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0]], [[0, 1, 2], [0, 2, 3]])
+    >>> go.gravity_loads(go.Part(plate, thickness=0.001))[5].round(2)   # 7.85 kg of steel, down
+    array([  0.  ,   0.  , -76.98,   0.  ,   0.  ,   0.  ])
+    >>> every = go.gravity_loads(go.Part(plate, thickness=0.001), orientations="any")
+    >>> every.shape, round(float(np.linalg.norm(every[0, :3])), 2)   # 76.98 / r
+    ((42, 6), 84.37)
+    """
+    factor = float(_checks.finite_array("factor", factor))
+    if orientations not in GRAVITY_ORIENTATIONS:
+        raise GraspoptError(f"orientations: expected one of {GRAVITY_ORIENTATIONS}, got {orientations!r}")
+    weight = part.mass * GRAVITY * factor
+    if orientations == "axes":
+        forces = np.repeat(np.eye(3), 2, axis=0) * np.tile([1.0, -1.0], 3)[:, None] * weight
+    else:
+        try:
+            unit = sphere_directions(directions)
+        except ValueError:
+            raise GraspoptError(f"directions: expected an integer >= 4, got {directions!r}") from None
+        forces = unit * (weight / _inradius(unit))
+    cm = np.asarray(part.center_mass, dtype=float)
+    reference = cm if center is None else _checks.finite_array("center", center)
+    if reference.shape != (3,):
+        raise GraspoptError(f"center: expected shape (3,), got {reference.shape}")
+    loads = np.concatenate([forces, moment_of(np.broadcast_to(cm - reference, forces.shape), forces)], axis=1)
+    return loads + 0.0  # exact zeros print as 0, not -0 (0 * -W)
+
+
+def _inradius(points):
+    """Radius of the largest ball about the origin inside the convex hull of ``points``."""
+    equations = ConvexHull(points).equations  # unit outward normals, offsets: n . x + offset <= 0
+    return float(-equations[:, -1].max())
+
+
+def point_load(force, point, center, torque=None) -> np.ndarray:
+    """The wrench of a force applied at a point (a process load: a drill, a weld gun, a hose).
+
+    Parameters
+    ----------
+    force : (..., d) float
+        Force acting on the part, N, d in {2, 3}.
+    point : (..., d) float
+        Where it acts, m (broadcast against ``force``).
+    center : (d,) float
+        Torque reference: use the grasp's centre (``grasp.wrench_center()``, the part's
+        centre of mass for grasps made by :meth:`graspopt.Part.grasp`).
+    torque : (..., 3) float or (...,) float in 2D, optional
+        A pure couple added to the load, N m.
+
+    Returns
+    -------
+    load : (..., 6) float or (..., 3) in 2D
+        ``(force, (point - center) x force + torque)``. Add it to :func:`gravity_loads` to
+        combine a process load with every weight case, or stack several as load cases.
+
+    Examples
+    --------
+    >>> point_load([0.0, 0.0, -10.0], [0.5, 0.0, 0.0], center=[0.0, 0.0, 0.0])
+    array([  0.,   0., -10.,   0.,   5.,   0.])
+    """
+    force = _checks.finite_array("force", force)
+    point = _checks.finite_array("point", point)
+    center = _checks.finite_array("center", center)
+    d = force.shape[-1] if force.ndim else 0
+    if d not in (2, 3):
+        raise GraspoptError(f"force: expected shape (..., d) with d in (2, 3), got {force.shape}")
+    if point.shape[-1:] != (d,):
+        raise GraspoptError(f"point: expected shape (..., {d}) to match force, got {point.shape}")
+    if center.shape != (d,):
+        raise GraspoptError(f"center: expected shape ({d},), got {center.shape}")
+    try:
+        force, arm = np.broadcast_arrays(force, point - center)
+    except ValueError:
+        raise GraspoptError(f"point: shape {point.shape} does not broadcast against force {force.shape}") from None
+    moment = moment_of(arm, force)
+    if torque is not None:
+        torque = _checks.finite_array("torque", torque)
+        if d == 2:
+            torque = torque[..., None]
+        try:
+            moment = moment + torque
+        except ValueError:
+            raise GraspoptError(f"torque: shape does not broadcast against the moment {moment.shape}") from None
+        force = np.broadcast_to(force, moment.shape[:-1] + (d,))
+    return np.concatenate([force, moment], axis=-1) + 0.0  # exact zeros print as 0, not -0
+
+
+def problem_loads(part, factor=1.0, point_loads=(), center=None, orientations="axes") -> np.ndarray:
+    """Load cases of a fixture: the weight in six directions (or any) plus process loads.
+
+    Every process load (a force at a point) acts together with the weight, so it is added
+    to each of the gravity cases.
+
+    Parameters
+    ----------
+    part : Part
+    factor : float
+        Multiple of the weight (as :func:`gravity_loads`).
+    point_loads : sequence of dict
+        ``{"force": (3,) N, "point": (3,) m}`` each.
+    center : (3,) float, optional
+        Reference point of the wrenches; default ``part.center_mass``.
+    orientations : {"axes", "any"}
+        The weight along the six coordinate axes (the paper's cases), or cases that cover it
+        in every orientation (:func:`graspopt.gravity_loads`).
+
+    Returns
+    -------
+    loads : (k, 6) float
+        Wrenches (N, N m) about ``center``; k = 6 for ``"axes"``.
+
+    Examples
+    --------
+    >>> import graspopt as go
+    >>> part = go.load_problem("sheet").part
+    >>> loads = go.problem_loads(part, point_loads=[{"force": [0, 0, -10.0], "point": part.center_mass}])
+    >>> round(float(loads[5, 2] + part.mass * 9.80665), 9)
+    -10.0
+    """
+    center = part.center_mass if center is None else _checks.vector3("center", center)
+    loads = gravity_loads(part, factor=factor, center=center, orientations=orientations)
+    for load in point_loads:
+        loads = loads + point_load(load["force"], load["point"], center)
+    return loads
+
+
+def gravity_accelerations(factor=1.0) -> np.ndarray:
+    """The six gravity load cases as accelerations.
+
+    Parameters
+    ----------
+    factor : float
+        Multiple of standard gravity (the paper loads by 5 g).
+
+    Returns
+    -------
+    accelerations : (6, 3) float
+        ``factor * g`` along ``+x, -x, +y, -y, +z, -z``, m/s^2.
+
+    Examples
+    --------
+    >>> gravity_accelerations(2.0)[5]
+    array([  0.    ,   0.    , -19.6133])
+    """
+    factor = _checks.finite_number("factor", factor)
+    directions = np.repeat(np.eye(3), 2, axis=0) * np.tile([1.0, -1.0], 3)[:, None]
+    return factor * GRAVITY * directions + 0.0  # + 0.0 turns -0.0 into 0.0
