@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 import trimesh
 
-from .constraints import CLAMP_BOXES, ClampModel, Constraints, SphereRegion, approach_directions
+from .constraints import CLAMP_BOXES, ClampModel, Constraints, SphereRegion
 from .grasp import Grasp
 from .part import Part
 
@@ -98,8 +98,7 @@ def clamp_scene(part, grasp=None, constraints=None) -> trimesh.Scene:
         if not isinstance(grasp, Grasp) or grasp.batch_shape or grasp.dim != 3:
             raise ValueError("grasp: expected a single 3D graspopt.Grasp (points (n, 3))")
         violating = {v.clamp for v in constraints.check(part, grasp).violations}
-        approach, _ = approach_directions(part, grasp.points, grasp.normals, grasp.faces)
-        transforms = constraints.clamp.pose(grasp.points, grasp.normals, approach)
+        transforms, _ = constraints.clamp.poses(part, grasp.points, grasp.normals, grasp.faces)
         for i, transform in enumerate(transforms):
             boxes = constraints.clamp.meshes(transform, part.thickness)
             color = SCENE_COLORS["clamp_violating" if i in violating else "clamp"]

@@ -42,7 +42,7 @@ from typing import Callable
 
 import numpy as np
 
-from .constraints import Constraints, approach_directions, box_pair_distance
+from .constraints import Constraints, clamp_pair_distance
 from ._checks import GraspoptError
 from .grasp import ContactModel, Grasp
 from .part import Part
@@ -395,55 +395,36 @@ def register_gradient(name, function):
 
 
 # -- feasible starts --------------------------------------------------------------------------
-def _clamp_pair_clearances(constraints, part, faces, bary):
+def _clamp_pair_clearances(constraints, part, faces, bary, cutoff):
     """Each clamp's clearance to its nearest other clamp, and the direction it grows along.
 
-    Only pairs whose bounding spheres come within reach are measured (the boxes of
-    :meth:`ClampModel.boxes` with :func:`graspopt.box_pair_distance`), vectorised over grasps.
+    Only pairs closer than ``cutoff`` are measured (exactly, by
+    :func:`graspopt.constraints.clamp_pair_distance`); farther ones report ``inf``.
 
     faces : (s, n); bary : (s, n, 3) -> minimum (s, n), direction (s, n, 3).
     """
     s, n = faces.shape
     points = part.point_at(faces, bary).reshape(-1, 3)
     normals = part.face_normals[faces].reshape(-1, 3)
-    approach, _ = approach_directions(part, points, normals, faces.reshape(-1))
-    transforms = constraints.clamp.pose(points, normals, approach).reshape(s, n, 4, 4)
-    centers, half = constraints.clamp.boxes(part.thickness)
-    sphere_center, sphere_radius = constraints.clamp.bounding_sphere(part.thickness)
-    rotation = transforms[..., :3, :3]
-    spheres = rotation @ sphere_center + transforms[..., :3, 3]
-    minimum = np.full((s, n), np.inf)
-    direction = np.zeros((s, n, 3))
+    transforms = constraints.clamp.poses(part, points, normals, faces.reshape(-1))[0].reshape(s, n, 4, 4)
     i, j = np.triu_indices(n, k=1)
-    gap = np.linalg.norm(spheres[:, i] - spheres[:, j], axis=-1)
-    g, q = np.nonzero(gap < 2.0 * sphere_radius + constraints.min_clearance)
-    if len(g) == 0:
-        return minimum, direction
+    g, q = np.divmod(np.arange(s * len(i)), len(i))
     a, b = i[q], j[q]
-    world = np.einsum("snij,bj->snbi", rotation, centers) + transforms[..., None, :3, 3]  # (s, n, 5, 3)
-    boxes = len(centers)
-    ka, kb = np.repeat(np.arange(boxes), boxes), np.tile(np.arange(boxes), boxes)
-    rep = lambda x: np.repeat(x, boxes * boxes)  # noqa: E731
-    d, _, _, towards_a = box_pair_distance(
-        world[rep(g), rep(a), np.tile(ka, len(g))], rotation[rep(g), rep(a)], half[np.tile(ka, len(g))],
-        world[rep(g), rep(b), np.tile(kb, len(g))], rotation[rep(g), rep(b)], half[np.tile(kb, len(g))],
-    )
-    d, towards_a = d.reshape(len(g), -1), towards_a.reshape(len(g), -1, 3)
-    nearest = d.argmin(1)
-    d, towards_a = d[np.arange(len(g)), nearest], towards_a[np.arange(len(g)), nearest]
-    grasp_of = np.concatenate([g, g])
-    clamp_of = np.concatenate([a, b])
+    d, _, _, towards_a = clamp_pair_distance(constraints.clamp, transforms[g, a], transforms[g, b], part.thickness,
+                                             cutoff=cutoff)
+    grasp_of, clamp_of = np.concatenate([g, g]), np.concatenate([a, b])
     distance_of = np.concatenate([d, d])
     direction_of = np.concatenate([towards_a, -towards_a])
     key = grasp_of * n + clamp_of
     order = np.lexsort((distance_of, key))
     first = order[np.r_[True, key[order][1:] != key[order][:-1]]]
+    minimum = np.full((s, n), np.inf)
+    direction = np.zeros((s, n, 3))
     minimum[grasp_of[first], clamp_of[first]] = distance_of[first]
-    direction[grasp_of[first], clamp_of[first]] = direction_of[first]
+    direction[grasp_of[first], clamp_of[first]] = np.where(np.isfinite(distance_of[first])[:, None], direction_of[first], 0.0)
     return minimum, direction
 
 
-# -- the optimiser ----------------------------------------------------------------------------
 def _project_cone(step, normals, mask):
     """Euclidean projection of tangent steps onto the cones ``{s : s . a_j <= 0 where mask_j}``.
 
@@ -712,7 +693,8 @@ def optimize(part, n_clamps, constraints=None, start=None, seed=None, measure="s
         refresh = ~accept & ~new_ok & ~fresh[rows] & feasible[rows]
         by_clamp = rows[refresh & (kinds == "collision_clamp")]
         if len(by_clamp):
-            minimum, away = _clamp_pair_clearances(constraints, part, faces[by_clamp], bary[by_clamp])
+            cutoff = constraints.min_clearance + 2.0 * float(alpha[by_clamp].max())
+            minimum, away = _clamp_pair_clearances(constraints, part, faces[by_clamp], bary[by_clamp], cutoff)
             fcl_normals[by_clamp, :, 0] = away
             fcl_active[by_clamp, :, 0] = minimum - constraints.min_clearance < 2.0 * alpha[by_clamp, None]
         by_body = rows[refresh & np.isin(kinds, ("collision_part", "collision_obstacle"))]

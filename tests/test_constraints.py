@@ -10,7 +10,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import graspopt as go
-from graspopt.constraints import _PART_OBJECTS, _part_object
+from graspopt.constraints.collision import _PART_OBJECTS, part_object
 
 T = 0.002  # sheet thickness
 UP = [0.0, 0.0, 1.0]
@@ -362,10 +362,10 @@ def test_feasible_batch_equals_check_one_by_one(folded):
 
 def test_part_bvh_built_once_and_released():
     part = go.Part(sheet_mesh(nu=5, nv=5), thickness=T)
-    first = _part_object(part)
+    first = part_object(part)
     cons = go.Constraints()
     cons.feasible(part, grasp([0.5, 0.05, 0], [0.95, 0.5, 0]))
-    assert _part_object(part) is first
+    assert part_object(part) is first
     count = len(_PART_OBJECTS)
     del part, first
     gc.collect()
@@ -414,7 +414,7 @@ def test_bad_calls_raise_value_errors_naming_them(flat):
 
 
 def test_verdict_caches_stay_bounded(monkeypatch):
-    from graspopt import constraints as module
+    from graspopt.constraints import checker as module
 
     monkeypatch.setattr(module, "MAX_CACHED_VERDICTS", 50)
     part = go.load_problem("sheet").part

@@ -424,11 +424,11 @@ def test_real_part_in_wrong_units_warns(realparts):
 
 
 def test_describe_mesh_reports_what_was_detected(realparts, tmp_path):
-    text = meshfile.describe_mesh(load_quietly(realparts / "tray_bottom_plate_mm.stl", units="mm"))
+    text = go.describe_mesh(load_quietly(realparts / "tray_bottom_plate_mm.stl", units="mm"))
     assert "thin solid" in text and "3.175 mm (estimated" in text
     assert "4520 read" in text and "0.3556 x 0.3556 x 0.003175 m" in text
     path = write_obj(tmp_path / "sheet.obj", *grid_plate())
     with pytest.warns(MeshWarning):
         part = go.Part.from_file(path, units="m")  # 300 m: implausible
-    text = meshfile.describe_mesh(part)
+    text = go.describe_mesh(part)
     assert "open surface" in text and "2 mm (default" in text and "implausible" in text

@@ -1,18 +1,4 @@
-"""Physical feasibility of clamp grasps: clamp geometry, collision, reachability, keep-out.
-
-A grasp that scores well is worthless if the clamps cannot get there. This module models a
-sheet-metal clamp (:class:`ClampModel`) and checks every clamp of a grasp against the part,
-the other clamps and the cell (:class:`Constraints`), with python-fcl doing the geometry.
-
-Model
------
-A clamp lives in its own frame: the origin at the contact on the sheet's mid-surface, ``z``
-along the surface normal and ``x`` the approach direction, from the nearest free edge inward
-(``y = z x x``). Five boxes make it (:data:`CLAMP_BOXES`): two jaw pads touching the two skins
-of the sheet, two arms running back from the pads to the throat at ``x = -throat_depth``, and
-the throat body beyond the edge. The sheet is the mid-surface thickened by half the part
-thickness on each side, so every clearance to the part is the fcl distance to the
-mid-surface mesh minus ``thickness / 2``.
+"""Feasibility of clamp grasps: reach, keep-out, workspace and collisions, and the results.
 
 Checks, and the violation kinds they report (:data:`VIOLATION_KINDS`):
 
@@ -59,26 +45,15 @@ import fcl
 import numpy as np
 import trimesh
 
-from . import _checks
-from .grasp import Grasp
-from .part import Part
+from .. import _checks
+from .._checks import GraspoptError
+from ..grasp import Grasp
+from ..part import Part
+from .clamp import CLAMP_BOXES, ClampModel
+from .collision import box_object, clamp_pair_distance, is_clear, mesh_object, part_object, signed_distance
 
-__all__ = [
-    "CLAMP_BOXES",
-    "VIOLATION_KINDS",
-    "ClampModel",
-    "BoxRegion",
-    "SphereRegion",
-    "Violation",
-    "Feasibility",
-    "Clearances",
-    "Constraints",
-    "approach_directions",
-    "box_pair_distance",
-]
+__all__ = ["VIOLATION_KINDS", "BoxRegion", "SphereRegion", "Violation", "Feasibility", "Clearances", "Constraints"]
 
-#: Names of the boxes of a clamp, in the order of :meth:`ClampModel.boxes`.
-CLAMP_BOXES = ("pad_upper", "pad_lower", "arm_upper", "arm_lower", "body")
 #: Violation kinds, in the order :meth:`Constraints.feasible` tests them.
 VIOLATION_KINDS = (
     "reach",
@@ -91,220 +66,6 @@ VIOLATION_KINDS = (
 )
 
 _PADS = np.array([True, True, False, False, False])  # pads touch the sheet: not part-checked
-_DISTANCE_REQUEST = fcl.DistanceRequest(enable_nearest_points=True, enable_signed_distance=True)
-_CONTACT_REQUEST = fcl.CollisionRequest(num_max_contacts=64, enable_contact=True)
-_COLLISION_REQUEST = fcl.CollisionRequest()
-
-
-
-
-
-
-# -- the clamp --------------------------------------------------------------------------------
-@dataclass(frozen=True)
-class ClampModel:
-    """Geometry of a sheet-metal clamp, in its own frame.
-
-    The frame has its origin at the contact on the mid-surface, ``z`` along the surface
-    normal, ``x`` the approach direction (from the nearest free edge inward). The clamp is
-    symmetric about the sheet: for a sheet of thickness ``t``
-
-    - pads: ``pad_size x pad_size x arm_clearance`` boxes centred on the contact, from the
-      skins ``z = +-t/2`` out to ``z = +-(t/2 + arm_clearance)``;
-    - arms: ``jaw_width`` wide, ``arm_thickness`` thick, from the front of the pads
-      ``x = pad_size/2`` back to the throat ``x = -throat_depth``, on top of the pads;
-    - body: ``body_size = (length, width, height)`` from the throat back to
-      ``x = -throat_depth - length``, centred on the sheet plane; its back face centre is the
-      ``mount`` where a robot or fixture holds the clamp.
-
-    Parameters
-    ----------
-    throat_depth : float
-        How far from the free edge the jaws reach, m.
-    jaw_width : float
-        Width of the arms (across the approach), m.
-    pad_size : float
-        Side of the square jaw pads, m.
-    arm_clearance : float
-        Gap between each skin of the sheet and its arm (the pad height), m.
-    arm_thickness : float
-        Thickness of each arm, m.
-    body_size : (3,) float
-        Length (along the approach), width and height of the throat body, m. The height must
-        cover both arms: ``height >= 2 * (arm_clearance + arm_thickness)``.
-    name : str
-        Used in reports.
-
-    Examples
-    --------
-    >>> import graspopt as go
-    >>> clamp = go.ClampModel(throat_depth=0.1)
-    >>> centers, half_extents = clamp.boxes(thickness=0.002)
-    >>> centers.shape, half_extents.shape
-    ((5, 3), (5, 3))
-    >>> float(clamp.mount[0])   # behind the throat
-    -0.16
-    >>> go.ClampModel.large().throat_depth > go.ClampModel.small().throat_depth
-    True
-    """
-
-    throat_depth: float = 0.1
-    jaw_width: float = 0.03
-    pad_size: float = 0.02
-    arm_clearance: float = 0.02
-    arm_thickness: float = 0.012
-    body_size: tuple = (0.06, 0.05, 0.1)
-    name: str = "clamp"
-
-    def __post_init__(self):
-        for name in ("throat_depth", "jaw_width", "pad_size", "arm_clearance", "arm_thickness"):
-            object.__setattr__(self, name, _checks.positive(name, getattr(self, name)))
-        try:
-            body = tuple(float(x) for x in self.body_size)
-        except (TypeError, ValueError):
-            raise ValueError(f"body_size: expected (length, width, height), got {self.body_size!r}") from None
-        if len(body) != 3 or not all(np.isfinite(x) and x > 0 for x in body):
-            raise ValueError(f"body_size: expected 3 positive finite numbers, got {self.body_size!r}")
-        if body[2] < 2.0 * (self.arm_clearance + self.arm_thickness):
-            raise ValueError(
-                f"body_size: height {body[2]} must cover both arms, "
-                f">= 2 * (arm_clearance + arm_thickness) = {2.0 * (self.arm_clearance + self.arm_thickness)}"
-            )
-        object.__setattr__(self, "body_size", body)
-
-    @classmethod
-    def small(cls):
-        """A small hand-sized clamp: 50 mm throat, 20 mm jaws."""
-        return cls(0.05, 0.02, 0.015, 0.01, 0.008, (0.04, 0.03, 0.05), name="small clamp")
-
-    @classmethod
-    def large(cls):
-        """A large fixture clamp: 250 mm throat, 50 mm jaws."""
-        return cls(0.25, 0.05, 0.04, 0.03, 0.02, (0.1, 0.08, 0.16), name="large clamp")
-
-    @property
-    def mount(self) -> np.ndarray:
-        """(3,) float: the back-face centre of the body in the clamp frame, m."""
-        return np.array([-self.throat_depth - self.body_size[0], 0.0, 0.0])
-
-    def boxes(self, thickness=0.0):
-        """The five boxes of the clamp (:data:`CLAMP_BOXES`) in the clamp frame.
-
-        Parameters
-        ----------
-        thickness : float
-            Sheet thickness t, m: the pads sit on the skins ``z = +-t/2``.
-
-        Returns
-        -------
-        centers : (5, 3) float
-        half_extents : (5, 3) float
-        """
-        h = 0.5 * float(thickness)
-        pad, ac, at, depth = self.pad_size, self.arm_clearance, self.arm_thickness, self.throat_depth
-        length, width, height = self.body_size
-        arm_x = 0.5 * (0.5 * pad - depth)
-        arm_z = h + ac + 0.5 * at
-        centers = np.array(
-            [
-                [0.0, 0.0, h + 0.5 * ac],
-                [0.0, 0.0, -h - 0.5 * ac],
-                [arm_x, 0.0, arm_z],
-                [arm_x, 0.0, -arm_z],
-                [-depth - 0.5 * length, 0.0, 0.0],
-            ]
-        )
-        half = np.array(
-            [
-                [0.5 * pad, 0.5 * pad, 0.5 * ac],
-                [0.5 * pad, 0.5 * pad, 0.5 * ac],
-                [0.5 * (0.5 * pad + depth), 0.5 * self.jaw_width, 0.5 * at],
-                [0.5 * (0.5 * pad + depth), 0.5 * self.jaw_width, 0.5 * at],
-                [0.5 * length, 0.5 * width, 0.5 * height],
-            ]
-        )
-        return centers, half
-
-    def swept_boxes(self, travel, thickness=0.0):
-        """The boxes swept while the clamp slides ``travel`` along ``+x`` into its pose.
-
-        Parameters
-        ----------
-        travel : float
-            Distance slid, m (>= 0).
-        thickness : float
-            Sheet thickness, m.
-
-        Returns
-        -------
-        centers, half_extents : (5, 3) float
-            Each box lengthened backwards (towards ``-x``) by ``travel``.
-        """
-        centers, half = self.boxes(thickness)
-        centers[:, 0] -= 0.5 * travel
-        half[:, 0] += 0.5 * travel
-        return centers, half
-
-    def bounding_sphere(self, thickness=0.0):
-        """Centre (3,) in the clamp frame and radius of a sphere enclosing the clamp."""
-        centers, half = self.boxes(thickness)
-        lo, hi = (centers - half).min(axis=0), (centers + half).max(axis=0)
-        return 0.5 * (lo + hi), float(0.5 * np.linalg.norm(hi - lo))
-
-    def pose(self, points, normals, approaches) -> np.ndarray:
-        """Clamp-to-world transforms from contacts, normals and approach directions.
-
-        Parameters
-        ----------
-        points : (..., 3) float
-            Contacts on the mid-surface.
-        normals : (..., 3) float
-            Surface normals (the clamp's ``z``).
-        approaches : (..., 3) float
-            Approach directions; their component along the normal is removed (the clamp's ``x``).
-
-        Returns
-        -------
-        transforms : (..., 4, 4) float
-
-        Examples
-        --------
-        >>> import graspopt as go
-        >>> T = go.ClampModel().pose([0.0, 0.0, 0.0], [0.0, 0.0, 1.0], [0.0, 1.0, 0.0])
-        >>> T[:3, :3].round(6)   # columns: x = approach, y = z cross x, z = normal
-        array([[ 0., -1.,  0.],
-               [ 1.,  0.,  0.],
-               [ 0.,  0.,  1.]])
-        """
-        points = np.asarray(points, dtype=float)
-        normals = np.broadcast_to(np.asarray(normals, dtype=float), points.shape)
-        approaches = np.broadcast_to(np.asarray(approaches, dtype=float), points.shape)
-        if points.shape[-1:] != (3,):
-            raise ValueError(f"points: expected shape (..., 3), got {points.shape}")
-        z, znorm = _checks.unit_vectors(normals)
-        if np.any(znorm < 1e-12):
-            raise ValueError("normals: contains a zero-length normal")
-        x, xnorm = _checks.unit_vectors(approaches - (approaches * z).sum(axis=-1, keepdims=True) * z)
-        if np.any(xnorm < 1e-9):
-            raise ValueError("approaches: an approach direction is parallel to its normal (or zero)")
-        transforms = np.zeros(points.shape[:-1] + (4, 4))
-        transforms[..., :3, 0] = x
-        transforms[..., :3, 1] = np.cross(z, x)
-        transforms[..., :3, 2] = z
-        transforms[..., :3, 3] = points
-        transforms[..., 3, 3] = 1.0
-        return transforms
-
-    def meshes(self, transform=None, thickness=0.0) -> dict:
-        """The boxes as trimesh meshes, posed by ``transform`` (4, 4), keyed by :data:`CLAMP_BOXES`."""
-        centers, half = self.boxes(thickness)
-        transform = np.eye(4) if transform is None else np.asarray(transform, dtype=float)
-        out = {}
-        for name, center, h in zip(CLAMP_BOXES, centers, half):
-            local = np.eye(4)
-            local[:3, 3] = center
-            out[name] = trimesh.creation.box(extents=2.0 * h, transform=transform @ local)
-        return out
 
 
 # -- regions ----------------------------------------------------------------------------------
@@ -325,7 +86,7 @@ class BoxRegion:
     def __post_init__(self):
         lo, hi = _checks.vector3("lo", self.lo), _checks.vector3("hi", self.hi)
         if np.any(hi <= lo):
-            raise ValueError(f"hi: every coordinate must exceed lo, got lo={lo}, hi={hi}")
+            raise GraspoptError(f"hi: every coordinate must exceed lo, got lo={lo}, hi={hi}")
         object.__setattr__(self, "lo", lo)
         object.__setattr__(self, "hi", hi)
 
@@ -450,236 +211,6 @@ class Clearances:
     direction: np.ndarray
 
 
-# -- geometry helpers -------------------------------------------------------------------------
-_PART_OBJECTS: "weakref.WeakKeyDictionary[Part, fcl.CollisionObject]" = weakref.WeakKeyDictionary()
-
-
-def _part_object(part: Part) -> fcl.CollisionObject:
-    """The part's mid-surface as an fcl BVH, built once per part (per process)."""
-    obj = _PART_OBJECTS.get(part)
-    if obj is None:
-        mesh = part.mesh
-        bvh = fcl.BVHModel()
-        bvh.beginModel(len(mesh.vertices), len(mesh.faces))
-        bvh.addSubModel(np.asarray(mesh.vertices, dtype=float), np.asarray(mesh.faces, dtype=np.int32))
-        bvh.endModel()
-        obj = fcl.CollisionObject(bvh, fcl.Transform())
-        _PART_OBJECTS[part] = obj
-    return obj
-
-
-def _mesh_object(mesh: trimesh.Trimesh) -> fcl.CollisionObject:
-    """A solid fcl.Convex for a convex mesh, a triangle-soup BVH otherwise."""
-    vertices = np.asarray(mesh.vertices, dtype=float)
-    faces = np.asarray(mesh.faces, dtype=np.int64)
-    if mesh.is_watertight and mesh.is_convex:
-        flat = np.column_stack([np.full(len(faces), 3), faces]).ravel()
-        geometry = fcl.Convex(vertices, len(faces), flat)
-    else:
-        geometry = fcl.BVHModel()
-        geometry.beginModel(len(vertices), len(faces))
-        geometry.addSubModel(vertices, faces.astype(np.int32))
-        geometry.endModel()
-    return fcl.CollisionObject(geometry, fcl.Transform())
-
-
-def _box_object(half_extents, rotation, center):
-    return fcl.CollisionObject(fcl.Box(*(2.0 * half_extents)), fcl.Transform(rotation, center))
-
-
-def _signed_distance(other, obj):
-    """Signed distance between two fcl objects, nearest points and a separating direction.
-
-    Returns ``(distance, point_on_obj, point_on_other, direction)``; ``direction`` points from
-    ``other`` towards ``obj``. When the two penetrate, the distance is minus the deepest
-    penetration depth of fcl's contacts and the direction is that contact's normal.
-    """
-    result = fcl.DistanceResult()
-    distance = fcl.distance(other, obj, _DISTANCE_REQUEST, result)
-    p_other, p_obj = (np.array(p, dtype=float) for p in result.nearest_points)
-    if distance > 0:
-        direction, _ = _checks.unit_vectors(p_obj - p_other)
-        return float(distance), p_obj, p_other, direction
-    contacts = fcl.CollisionResult()
-    fcl.collide(other, obj, _CONTACT_REQUEST, contacts)
-    if not contacts.contacts:
-        direction, _ = _checks.unit_vectors(p_obj - p_other)
-        return 0.0, p_obj, p_other, direction
-    deepest = max(contacts.contacts, key=lambda c: c.penetration_depth)
-    position = np.array(deepest.pos, dtype=float)
-    direction, _ = _checks.unit_vectors(np.array(deepest.normal, dtype=float))
-    return -float(deepest.penetration_depth), position, position, direction
-
-
-def _clear(other, half_extents, rotation, center, threshold):
-    """True when a box's signed distance to ``other`` is >= threshold (fast conservative test first)."""
-    inflated = _box_object(half_extents + max(threshold, 0.0), rotation, center)
-    if not fcl.collide(other, inflated, _COLLISION_REQUEST, fcl.CollisionResult()):
-        return True
-    return _signed_distance(other, _box_object(half_extents, rotation, center))[0] >= threshold
-
-
-_CORNERS = np.array([[x, y, z] for x in (-1.0, 1.0) for y in (-1.0, 1.0) for z in (-1.0, 1.0)])
-_CHUNK = 4096  # box pairs per vectorised block (bounds the (k, 12, 12, 3) edge-pair arrays)
-_EDGES = np.array([(i, j) for i in range(8) for j in range(i + 1, 8) if np.sum(_CORNERS[i] != _CORNERS[j]) == 1])
-
-
-def _segment_closest(p1, q1, p2, q2):
-    """Closest points of segments p1-q1 and p2-q2 (broadcast over leading axes), Ericson's method."""
-    d1, d2, r = q1 - p1, q2 - p2, p1 - p2
-    a, e = (d1 * d1).sum(-1), (d2 * d2).sum(-1)
-    b, c, f = (d1 * d2).sum(-1), (d1 * r).sum(-1), (d2 * r).sum(-1)
-    denom = a * e - b * b
-    safe = denom > 1e-14 * np.maximum(a * e, 1e-300)
-    s = np.where(safe, np.clip((b * f - c * e) / np.where(safe, denom, 1.0), 0.0, 1.0), 0.0)
-    t = (b * s + f) / e
-    s = np.where(t < 0, np.clip(-c / a, 0.0, 1.0), np.where(t > 1, np.clip((b - c) / a, 0.0, 1.0), s))
-    t = np.clip(t, 0.0, 1.0)
-    return p1 + s[..., None] * d1, p2 + t[..., None] * d2
-
-
-def box_pair_distance(center_a, rotation_a, half_a, center_b, rotation_b, half_b):
-    """Exact signed distances between pairs of oriented boxes, with nearest points.
-
-    Vectorised over pairs. A separating-axis test over the 15 axes decides overlap and gives
-    the penetration depth (the smallest overlap over the axes, exact for boxes); separated
-    boxes take the smallest corner-to-box and edge-to-edge distance, which is exact for convex
-    polytopes. (fcl's GJK box-box distance is wrong for equal parallel boxes, fcl issue #508 --
-    exactly two identical clamps side by side -- so clamp pairs are measured here.)
-
-    Parameters
-    ----------
-    center_a, center_b : (k, 3) float
-    rotation_a, rotation_b : (k, 3, 3) float
-        Box axes as columns (world = R @ local).
-    half_a, half_b : (k, 3) float
-        Half extents.
-
-    Returns
-    -------
-    distance : (k,) float
-        Negative: minus the penetration depth.
-    point_a, point_b : (k, 3) float
-        Nearest points (for overlapping boxes, both the midpoint of the deepest supports).
-    direction : (k, 3) float
-        Unit vector from box b towards box a along which the distance grows.
-
-    Examples
-    --------
-    >>> import numpy as np
-    >>> I = np.eye(3)[None]
-    >>> d, *_ = box_pair_distance(np.zeros((1, 3)), I, np.full((1, 3), 0.5), np.array([[0.0, 4.0, 0.0]]), I, np.full((1, 3), 0.5))
-    >>> d
-    array([3.])
-    """
-    k = len(center_a)
-    if k == 0:
-        return np.zeros(0), np.zeros((0, 3)), np.zeros((0, 3)), np.zeros((0, 3))
-    if k > _CHUNK:
-        parts = [
-            box_pair_distance(*(x[lo : lo + _CHUNK] for x in (center_a, rotation_a, half_a, center_b, rotation_b, half_b)))
-            for lo in range(0, k, _CHUNK)
-        ]
-        return tuple(np.concatenate(column) for column in zip(*parts))
-    delta = center_b - center_a
-    cross = np.cross(rotation_a.transpose(0, 2, 1)[:, :, None, :], rotation_b.transpose(0, 2, 1)[:, None, :, :])
-    axes = np.concatenate([rotation_a.transpose(0, 2, 1), rotation_b.transpose(0, 2, 1), cross.reshape(k, 9, 3)], axis=1)
-    length = np.linalg.norm(axes, axis=2)
-    valid = length > 1e-9
-    axes = axes / np.where(valid, length, 1.0)[..., None]
-    radius_a = (half_a[:, None, :] * np.abs(np.einsum("kli,kij->klj", axes, rotation_a))).sum(axis=2)
-    radius_b = (half_b[:, None, :] * np.abs(np.einsum("kli,kij->klj", axes, rotation_b))).sum(axis=2)
-    along = np.einsum("kli,ki->kl", axes, delta)
-    gap = np.where(valid, np.abs(along) - radius_a - radius_b, -np.inf)
-    best_axis = gap.argmax(axis=1)
-    rows = np.arange(k)
-    separation = gap[rows, best_axis]
-
-    corners_a = center_a[:, None] + np.einsum("kij,kvj->kvi", rotation_a, _CORNERS * half_a[:, None])
-    corners_b = center_b[:, None] + np.einsum("kij,kvj->kvi", rotation_b, _CORNERS * half_b[:, None])
-
-    def onto_box(points, center, rotation, half):
-        local = np.einsum("kji,kvj->kvi", rotation, points - center[:, None])
-        return center[:, None] + np.einsum("kij,kvj->kvi", rotation, np.clip(local, -half[:, None], half[:, None]))
-
-    on_b = onto_box(corners_a, center_b, rotation_b, half_b)
-    on_a = onto_box(corners_b, center_a, rotation_a, half_a)
-    ea, eb = corners_a[:, _EDGES], corners_b[:, _EDGES]  # (k, 12, 2, 3)
-    seg_a, seg_b = _segment_closest(
-        ea[:, :, None, 0], ea[:, :, None, 1], eb[:, None, :, 0], eb[:, None, :, 1]
-    )  # (k, 12, 12, 3)
-    candidates_a = np.concatenate([corners_a, on_a, seg_a.reshape(k, -1, 3)], axis=1)
-    candidates_b = np.concatenate([on_b, corners_b, seg_b.reshape(k, -1, 3)], axis=1)
-    distances = np.linalg.norm(candidates_a - candidates_b, axis=2)
-    nearest = distances.argmin(axis=1)
-    point_a, point_b = candidates_a[rows, nearest], candidates_b[rows, nearest]
-    direction, _ = _checks.unit_vectors(point_a - point_b)
-
-    inside = separation <= 0
-    if np.any(inside):
-        axis = axes[rows, best_axis] * -np.sign(np.where(along[rows, best_axis] == 0, 1.0, along[rows, best_axis]))[:, None]
-        support_a = center_a - np.einsum("kij,kj->ki", rotation_a, half_a * np.sign(np.einsum("kji,kj->ki", rotation_a, axis)))
-        support_b = center_b + np.einsum("kij,kj->ki", rotation_b, half_b * np.sign(np.einsum("kji,kj->ki", rotation_b, axis)))
-        middle = 0.5 * (support_a + support_b)
-        point_a = np.where(inside[:, None], middle, point_a)
-        point_b = np.where(inside[:, None], middle, point_b)
-        direction = np.where(inside[:, None], axis, direction)
-    distance = np.where(inside, separation, distances[rows, nearest])
-    return distance, point_a, point_b, direction
-
-
-def approach_directions(part: Part, points, normals, faces=None):
-    """Approach directions of clamps at contacts, and their distances to the nearest free edge.
-
-    The approach is the direction from the nearest free-edge point to the contact, projected
-    into the tangent plane. Where that is undefined (a contact on the edge, or an edge straight
-    above it), the direction from the contact to its face centroid (or, without faces, to the
-    part's centre of mass) projected into the tangent plane is used instead.
-
-    Parameters
-    ----------
-    part : Part
-    points : (..., 3) float
-        Contacts on the part.
-    normals : (..., 3) float
-        Surface normals at the contacts.
-    faces : (...) int, optional
-        Faces of the contacts.
-
-    Returns
-    -------
-    approach : (..., 3) float
-        Unit vectors orthogonal to the normals.
-    edge_distance : (...) float
-        Distance to the nearest free edge, m (``inf`` on a closed surface).
-
-    Examples
-    --------
-    >>> import trimesh, graspopt as go
-    >>> plate = trimesh.Trimesh([[0, 0, 0], [2, 0, 0], [2, 1, 0], [0, 1, 0]], [[0, 1, 2], [0, 2, 3]])
-    >>> a, d = go.constraints.approach_directions(go.Part(plate), [[1.0, 0.1, 0.0]], [[0.0, 0.0, 1.0]])
-    >>> a.round(6), d.round(6)
-    (array([[0., 1., 0.]]), array([0.1]))
-    """
-    points = np.asarray(points, dtype=float)
-    normals, _ = _checks.unit_vectors(np.broadcast_to(np.asarray(normals, dtype=float), points.shape))
-    distance, direction = part.edge_distance(points, return_direction=True)
-
-    def tangent(v):
-        return _checks.unit_vectors(v - (v * normals).sum(axis=-1, keepdims=True) * normals)
-
-    approach, size = tangent(direction)
-    bad = size < 1e-9
-    if np.any(bad):
-        target = part.center_mass if faces is None else part.face_centroids[np.asarray(faces)]
-        fallback, fsize = tangent(np.broadcast_to(target, points.shape) - points)
-        axis = np.eye(3)[np.argmin(np.abs(normals), axis=-1)]
-        last, _ = tangent(axis)
-        fallback = np.where((fsize < 1e-9)[..., None], last, fallback)
-        approach = np.where(bad[..., None], fallback, approach)
-    return approach, distance
-
-
 # -- the constraints --------------------------------------------------------------------------
 def _as_obstacles(obstacles):
     if obstacles is None:
@@ -689,9 +220,9 @@ def _as_obstacles(obstacles):
     out = []
     for i, mesh in enumerate(obstacles):
         if not isinstance(mesh, trimesh.Trimesh):
-            raise ValueError(f"obstacles[{i}]: expected a trimesh.Trimesh, got {type(mesh).__name__}")
+            raise GraspoptError(f"obstacles[{i}]: expected a trimesh.Trimesh, got {type(mesh).__name__}")
         if len(mesh.faces) == 0:
-            raise ValueError(f"obstacles[{i}]: the mesh has no faces")
+            raise GraspoptError(f"obstacles[{i}]: the mesh has no faces")
         out.append(mesh)
     return tuple(out)
 
@@ -714,12 +245,12 @@ def _as_keep_out(keep_out):
         except (TypeError, ValueError):
             array = np.zeros(0, dtype=object)
         if array.ndim != 1 or not np.issubdtype(array.dtype, np.integer):
-            raise ValueError(
+            raise GraspoptError(
                 f"keep_out[{i}]: expected a BoxRegion, a SphereRegion or a 1-d array of face indices, "
                 f"got {type(item).__name__}"
             )
         if np.any(array < 0):
-            raise ValueError(f"keep_out[{i}]: face indices must be >= 0")
+            raise GraspoptError(f"keep_out[{i}]: face indices must be >= 0")
         faces.append(array.astype(np.int64))
     face_set = np.unique(np.concatenate(faces)) if faces else np.zeros(0, dtype=np.int64)
     return tuple(regions), face_set
@@ -743,7 +274,7 @@ class _PartState:
     """Per-(constraints, part) caches: fcl verdicts per contact and per contact pair."""
 
     def __init__(self, part):
-        self.part_object = _part_object(part)
+        self.part_object = part_object(part)
         self.contacts = _BoundedCache()  # contact key -> first violation kind index, or -1 when clear
         self.pairs = _BoundedCache()  # (key, key) -> clear?
 
@@ -795,9 +326,9 @@ class Constraints:
         if clamp is None:
             clamp = ClampModel()
         if not isinstance(clamp, ClampModel):
-            raise ValueError(f"clamp: expected a graspopt.ClampModel, got {type(clamp).__name__}")
+            raise GraspoptError(f"clamp: expected a graspopt.ClampModel, got {type(clamp).__name__}")
         if workspace is not None and not isinstance(workspace, _REGIONS):
-            raise ValueError(f"workspace: expected a BoxRegion, a SphereRegion or None, got {type(workspace).__name__}")
+            raise GraspoptError(f"workspace: expected a BoxRegion, a SphereRegion or None, got {type(workspace).__name__}")
         min_clearance = _checks.nonnegative("min_clearance", min_clearance)
         self.clamp = clamp
         self.obstacles = _as_obstacles(obstacles)
@@ -852,23 +383,23 @@ class Constraints:
 
     def _obstacles_fcl(self):
         if self._obstacle_objects is None:
-            self._obstacle_objects = [_mesh_object(mesh) for mesh in self.obstacles]
+            self._obstacle_objects = [mesh_object(mesh) for mesh in self.obstacles]
         return self._obstacle_objects
 
     def _validate(self, part, grasp, batched):
         if not isinstance(part, Part):
-            raise ValueError(f"part: expected a graspopt.Part, got {type(part).__name__}")
+            raise GraspoptError(f"part: expected a graspopt.Part, got {type(part).__name__}")
         if not isinstance(grasp, Grasp):
-            raise ValueError(f"grasps: expected a graspopt.Grasp, got {type(grasp).__name__}")
+            raise GraspoptError(f"grasps: expected a graspopt.Grasp, got {type(grasp).__name__}")
         if grasp.dim != 3:
-            raise ValueError(f"grasps: clamp constraints need 3D contacts, got {grasp.dim}D")
+            raise GraspoptError(f"grasps: clamp constraints need 3D contacts, got {grasp.dim}D")
         if not batched and grasp.batch_shape:
-            raise ValueError(
+            raise GraspoptError(
                 f"grasp: expected a single grasp (points (n, 3)), got batch shape {grasp.batch_shape}; "
                 "use feasible() for batches"
             )
         if len(self.keep_out_faces) and self.keep_out_faces.max() >= len(part.mesh.faces):
-            raise ValueError(f"keep_out: face index {self.keep_out_faces.max()} is out of range for this part")
+            raise GraspoptError(f"keep_out: face index {self.keep_out_faces.max()} is out of range for this part")
 
     def _contact_faces(self, part, grasp_faces, points):
         """(k,) faces of contacts: the grasp's own; else the nearest faces when keep-out faces need them."""
@@ -881,8 +412,7 @@ class Constraints:
 
     def _contact_frames(self, part, points, normals, faces):
         """Vectorised per-contact quantities: transforms, edge distance, reach/keep-out/workspace margins."""
-        approach, distance = approach_directions(part, points, normals, faces)
-        transforms = self.clamp.pose(points, normals, approach)
+        transforms, distance = self.clamp.poses(part, points, normals, faces)
         reach = self.clamp.throat_depth - distance
         keep_out = np.full(len(points), np.inf)
         for region in self.keep_out_regions:
@@ -918,39 +448,26 @@ class Constraints:
         static_centers, static_half = self.clamp.boxes(thickness)
         static_world = static_centers @ rotation.T + point
         for k in np.flatnonzero(~_PADS):
-            if not _clear(state.part_object, half[k], rotation, world[k], part_threshold):
-                static_ok = _clear(state.part_object, static_half[k], rotation, static_world[k], part_threshold)
+            if not is_clear(state.part_object, half[k], rotation, world[k], part_threshold):
+                static_ok = is_clear(state.part_object, static_half[k], rotation, static_world[k], part_threshold)
                 return VIOLATION_KINDS.index("approach" if static_ok else "collision_part")
         for obstacle in self._obstacles_fcl():
             for k in range(len(CLAMP_BOXES)):
-                if not _clear(obstacle, half[k], rotation, world[k], c):
-                    static_ok = _clear(obstacle, static_half[k], rotation, static_world[k], c)
+                if not is_clear(obstacle, half[k], rotation, world[k], c):
+                    static_ok = is_clear(obstacle, static_half[k], rotation, static_world[k], c)
                     return VIOLATION_KINDS.index("approach" if static_ok else "collision_obstacle")
         link = self._link(transform[:3, :3] @ self.clamp.mount + point)
         if link is not None:
             for other, threshold in [(state.part_object, part_threshold)] + [(o, c) for o in self._obstacles_fcl()]:
-                if _signed_distance(other, link)[0] < threshold:
+                if signed_distance(other, link)[0] < threshold:
                     return VIOLATION_KINDS.index("workspace")
         return -1
 
-    def _pairs_clear(self, transforms, pairs, thickness):
-        """(k,) bool: clamp pairs (index pairs into transforms) at least min_clearance apart.
-
-        Box pairs whose bounding spheres are farther apart than min_clearance are skipped; the
-        rest are measured exactly, vectorised, by :func:`box_pair_distance`.
-        """
-        centers, half = self.clamp.boxes(thickness)
-        radius = np.linalg.norm(half, axis=1)
+    def _pairsis_clear(self, transforms, pairs, thickness):
+        """(k,) bool: clamp pairs (index pairs into transforms) at least min_clearance apart."""
         c = self.min_clearance
-        rot = transforms[:, :3, :3]
-        world = np.einsum("kij,bj->kbi", rot, centers) + transforms[:, None, :3, 3]  # (u, 5, 3)
-        a, b = pairs[:, 0], pairs[:, 1]
-        gap = np.linalg.norm(world[a][:, :, None] - world[b][:, None, :], axis=-1)  # (k, 5, 5)
-        pair, i, j = np.nonzero(gap < radius[:, None] + radius[None, :] + c)
-        distance = box_pair_distance(world[a[pair], i], rot[a[pair]], half[i], world[b[pair], j], rot[b[pair]], half[j])[0]
-        clear = np.ones(len(pairs), dtype=bool)
-        clear[pair[distance < c]] = False
-        return clear
+        distance = clamp_pair_distance(self.clamp, transforms[pairs[:, 0]], transforms[pairs[:, 1]], thickness, cutoff=c)[0]
+        return distance >= c
 
     # -- public -----------------------------------------------------------------------------
     def contact_feasible(self, part, faces, barycentric=None) -> np.ndarray:
@@ -981,10 +498,10 @@ class Constraints:
         True
         """
         if not isinstance(part, Part):
-            raise ValueError(f"part: expected a graspopt.Part, got {type(part).__name__}")
+            raise GraspoptError(f"part: expected a graspopt.Part, got {type(part).__name__}")
         faces = np.asarray(faces, dtype=np.int64).reshape(-1)
         if np.any((faces < 0) | (faces >= len(part.mesh.faces))):
-            raise ValueError(f"faces: indices must lie in [0, {len(part.mesh.faces)})")
+            raise GraspoptError(f"faces: indices must lie in [0, {len(part.mesh.faces)})")
         if barycentric is None:
             points = part.face_centroids[faces]
         else:
@@ -1060,7 +577,7 @@ class Constraints:
                 verdicts = np.array([state.pairs.get((keys[i], keys[j]), -1) for i, j in candidate], dtype=int)
                 todo = np.flatnonzero(verdicts < 0)
                 if len(todo):
-                    verdicts[todo] = self._pairs_clear(transforms, candidate[todo], part.thickness)
+                    verdicts[todo] = self._pairsis_clear(transforms, candidate[todo], part.thickness)
                     for k in todo:
                         i, j = candidate[k]
                         state.pairs[(keys[i], keys[j])] = int(verdicts[k])
@@ -1097,7 +614,7 @@ class Constraints:
         centers, half = self.clamp.boxes(thickness)
         rotation = transform[:3, :3]
         world = centers @ rotation.T + transform[:3, 3]
-        return [_box_object(h, rotation, w) for h, w in zip(half, world)]
+        return [box_object(h, rotation, w) for h, w in zip(half, world)]
 
     def _clearances(self, part, transforms):
         n = len(transforms)
@@ -1115,28 +632,21 @@ class Constraints:
         clamp_clear = np.full((n, n), np.inf)
         for i, boxes in enumerate(objects):
             for k in np.flatnonzero(~_PADS):
-                d, p_obj, p_other, direction = _signed_distance(state.part_object, boxes[k])
+                d, p_obj, p_other, direction = signed_distance(state.part_object, boxes[k])
                 part_clear[i] = min(part_clear[i], d - half_t)
                 keep(i, (d - half_t, p_obj, p_other, direction))
             for obstacle in self._obstacles_fcl():
                 for box in boxes:
-                    value = _signed_distance(obstacle, box)
+                    value = signed_distance(obstacle, box)
                     obstacle_clear[i] = min(obstacle_clear[i], value[0])
                     keep(i, value)
         if n > 1:
-            centers, half = self.clamp.boxes(part.thickness)
-            rot = transforms[:, :3, :3]
-            world = np.einsum("kij,bj->kbi", rot, centers) + transforms[:, None, :3, 3]
             pairs = np.array(list(combinations(range(n), 2)))
-            ia, ib = np.repeat(pairs, 25, axis=0).T
-            ka, kb = np.tile(np.repeat(np.arange(5), 5), len(pairs)), np.tile(np.arange(5), 5 * len(pairs))
-            d, p_a, p_b, direction = box_pair_distance(world[ia, ka], rot[ia], half[ka], world[ib, kb], rot[ib], half[kb])
+            d, p_a, p_b, direction = clamp_pair_distance(self.clamp, transforms[pairs[:, 0]], transforms[pairs[:, 1]], part.thickness)
             for q, (i, j) in enumerate(pairs):
-                block = slice(25 * q, 25 * (q + 1))
-                r = 25 * q + int(np.argmin(d[block]))
-                clamp_clear[i, j] = clamp_clear[j, i] = d[r]
-                keep(i, (d[r], p_a[r], p_b[r], direction[r]))
-                keep(j, (d[r], p_b[r], p_a[r], -direction[r]))
+                clamp_clear[i, j] = clamp_clear[j, i] = d[q]
+                keep(i, (d[q], p_a[q], p_b[q], direction[q]))
+                keep(j, (d[q], p_b[q], p_a[q], -direction[q]))
         minimum = np.array([b[0] for b in best])
         nearest = np.array([[b[1], b[2]] for b in best]).reshape(n, 2, 3)
         direction = np.array([b[3] for b in best]).reshape(n, 3)
@@ -1179,27 +689,27 @@ class Constraints:
             link = self._link(mounts[i])
             if link is not None:
                 link_clear = min(
-                    [_signed_distance(state.part_object, link)[0] - half_t]
-                    + [_signed_distance(o, link)[0] for o in self._obstacles_fcl()]
+                    [signed_distance(state.part_object, link)[0] - half_t]
+                    + [signed_distance(o, link)[0] for o in self._obstacles_fcl()]
                 )
                 if link_clear < c:
                     violations.append(Violation(i, "workspace", float(link_clear)))
             rotation, point = transforms[i, :3, :3], transforms[i, :3, 3]
             centers, half = self.clamp.swept_boxes(distance[i] + 0.5 * self.clamp.pad_size, thickness)
-            swept = [_box_object(h, rotation, w) for h, w in zip(half, centers @ rotation.T + point)]
+            swept = [box_object(h, rotation, w) for h, w in zip(half, centers @ rotation.T + point)]
             if clear.part[i] < c:
                 violations.append(Violation(i, "collision_part", float(clear.part[i])))
             else:
-                swept_clear = min(_signed_distance(state.part_object, swept[k])[0] for k in np.flatnonzero(~_PADS))
+                swept_clear = min(signed_distance(state.part_object, swept[k])[0] for k in np.flatnonzero(~_PADS))
                 if swept_clear - half_t < c:
                     violations.append(Violation(i, "approach", float(swept_clear - half_t)))
             static = self._clamp_objects(transforms[i], thickness)
             for o, obstacle in enumerate(self._obstacles_fcl()):
-                static_clear = min(_signed_distance(obstacle, box)[0] for box in static)
+                static_clear = min(signed_distance(obstacle, box)[0] for box in static)
                 if static_clear < c:
                     violations.append(Violation(i, "collision_obstacle", float(static_clear), o))
                     continue
-                swept_clear = min(_signed_distance(obstacle, box)[0] for box in swept)
+                swept_clear = min(signed_distance(obstacle, box)[0] for box in swept)
                 if swept_clear < c:
                     violations.append(Violation(i, "approach", float(swept_clear), o))
         for i, j in combinations(range(n), 2):
