@@ -50,7 +50,7 @@ from .quality import MEASURES, agp, evaluate, lbw, measure_names, msv, principal
 from .search import SearchResult, count_combinations, exhaustive, sample
 from .units import DEFAULT_THICKNESS, GRAVITY, unit_scale
 
-__version__ = "0.1.0"
+from ._version import __version__  # noqa: E402
 
 __all__ = [
     # parts and problems

@@ -237,7 +237,7 @@ def _parser():
 
 
 def _version():
-    from . import __version__
+    from ._version import __version__
 
     return __version__
 
