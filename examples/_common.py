@@ -25,11 +25,32 @@ MEASURE_ORDER = ("sdqm", "agp", "msv", "lbw", "vgw")
 LABELS = {"sdqm": "SDQM", "agp": "AGP", "msv": "MSV", "lbw": "LBW", "vgw": "VGW"}
 
 
+class _ResultsParser(argparse.ArgumentParser):
+    """Parses ``--out`` so that only full runs write to the committed ``docs/results``."""
+
+    def parse_args(self, args=None, namespace=None):
+        parsed = super().parse_args(args, namespace)
+        if parsed.out is None:
+            if parsed.quick:
+                parsed.out = Path(tempfile.mkdtemp(prefix="graspopt-quick-"))
+                print(f"--quick without --out: writing to {parsed.out} (docs/results keeps the full run)")
+            else:
+                parsed.out = RESULTS_DIR
+        return parsed
+
+
 def parser(description) -> argparse.ArgumentParser:
-    """An argument parser with the options every comparison script shares."""
-    parser = argparse.ArgumentParser(description=description, formatter_class=argparse.RawDescriptionHelpFormatter)
+    """An argument parser with the options every comparison script shares.
+
+    ``--out`` defaults to ``docs/results`` for full runs; a ``--quick`` run without ``--out``
+    writes to a new temporary folder and says where, so it never overwrites the committed
+    full-run results with quick-run numbers.
+    """
+    parser = _ResultsParser(description=description, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--quick", action="store_true", help="small sizes for CI (seconds); results are not the paper's")
-    parser.add_argument("--out", type=Path, default=RESULTS_DIR, help="directory for the Markdown tables, PNGs and JSON")
+    parser.add_argument("--out", type=Path, default=None,
+                        help="directory for the Markdown tables, PNGs and JSON (default docs/results; "
+                             "a temporary folder with --quick)")
     parser.add_argument("--seed", type=int, default=0, help="seed of every random stream (default 0)")
     parser.add_argument("--fresh", action="store_true", help="ignore finished cells in an existing JSON and recompute")
     return parser

@@ -42,6 +42,7 @@ def test_hull_method_agrees_with_lp(rng):
     hull = [go.is_force_closure(g, method="hull") for g in grasps]
     lp = [go.is_force_closure(g, method="lp") for g in grasps]
     assert hull == lp
+    assert 0 < sum(lp) < len(lp)  # both outcomes occur, so the agreement means something
 
 
 def test_frictionless_clamps_use_the_lp():

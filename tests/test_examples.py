@@ -166,3 +166,20 @@ def test_stress_study_runs_quick_and_resumes(tmp_path):
     second = run("stress_study.py", "--quick", "--out", tmp_path, "--jobs", "1")
     assert "part 0:" not in second  # finished parts are skipped, not recomputed
     assert (out / "stress_study.jsonl").read_text().splitlines() == lines
+
+
+def test_benchmark_optimize_runs_quick():
+    out = run("benchmark_optimize.py", "--quick")
+    assert "all feasible: True" in out
+    assert len([line for line in out.splitlines() if line.strip().startswith(("sheet", "tube"))]) == 4
+
+
+def test_a_quick_run_without_out_leaves_the_committed_results_alone():
+    results = EXAMPLES.parent / "docs" / "results"
+    before = {path.name: path.read_bytes() for path in results.iterdir()}
+    stdout = run("runtime_table.py", "--quick")
+    where = re.search(r"--quick without --out: writing to (\S+)", stdout)
+    assert where, stdout[:500]
+    assert (Path(where.group(1)) / "runtime_table.md").is_file()
+    assert {path.name: path.read_bytes() for path in results.iterdir()} == before
+

@@ -341,14 +341,3 @@ def test_a_start_far_out_of_reach_is_repaired():
     result = go.optimize(part, 4, constraints=constraints, start=start, max_iter=200)
     assert result.feasible and constraints.check(part, result.grasp).ok
     assert np.all(part.edge_distance(result.grasp.points) <= constraints.clamp.throat_depth)
-
-
-def test_benchmark_script_runs_quick():
-    import subprocess
-    import sys
-    from pathlib import Path
-
-    script = Path(__file__).parents[1] / "examples" / "benchmark_optimize.py"
-    out = subprocess.run([sys.executable, str(script), "--quick"], capture_output=True, text=True, check=True).stdout
-    assert "all feasible: True" in out
-    assert len([line for line in out.splitlines() if line.strip().startswith(("sheet", "tube"))]) == 4
