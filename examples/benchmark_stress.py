@@ -42,7 +42,7 @@ def main():
     args = parser.parse_args()
     faces, repeat = (150, 1) if args.quick else (500, args.repeat)
 
-    part = go.Part(shapes.random_part(args.seed, faces=faces, size_range=(0.3, 1.0)), thickness=0.002)
+    part = go.Part(shapes.random_part(args.seed, n_faces=faces, size_range=(0.3, 1.0)), thickness=0.002)
     grasp = go.sample(part, 4, m=300, measure="sdqm", seed=args.seed).grasp
     loads = go.gravity_accelerations(5.0)
     print(part)

@@ -46,7 +46,7 @@ PAPER = {"parts": 550, "sdqm_best": 48.0, "sdqm_below_25": 60.0}
 
 def study_part(seed, m, faces, top_k, factor, optimize) -> dict:
     """Largest von Mises stress (of six 5 g cases) of each criterion's best grasp on one part."""
-    part = go.Part(shapes.random_part(seed, faces=faces), thickness=0.002, material="steel")
+    part = go.Part(shapes.random_part(seed, n_faces=faces), thickness=0.002, material="steel")
     record = {"lengths": part.lengths.tolist(), "faces": len(part.mesh.faces), "stress": {}, "dofs": {}}
 
     def worst(grasp):

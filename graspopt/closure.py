@@ -11,6 +11,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.optimize import linprog
 
+from ._checks import GraspoptError
 from .quality import RANK_TOLERANCE, as_grasp, robust_hull, wrench_rank_full
 
 __all__ = ["is_force_closure", "clamp_theorem", "closure_margin"]
@@ -43,11 +44,11 @@ def clamp_theorem(grasp) -> np.ndarray | bool:
     """
     grasp = as_grasp(grasp)
     if grasp.contact != "clamp":
-        raise ValueError("grasp: Theorem 3 applies to clamp (coupled) contacts only")
+        raise GraspoptError("grasp: Theorem 3 applies to clamp (coupled) contacts only")
     if grasp.dim != 3:
-        raise ValueError("grasp: Theorem 3 is stated for spatial (3D) clamp grasps")
+        raise GraspoptError("grasp: Theorem 3 is stated for spatial (3D) clamp grasps")
     if grasp.mu <= 0:
-        raise ValueError("grasp: Theorem 3 needs friction (mu > 0); use method='lp' for frictionless clamps")
+        raise GraspoptError("grasp: Theorem 3 needs friction (mu > 0); use method='lp' for frictionless clamps")
     centered = grasp.points - grasp.points.mean(axis=-2, keepdims=True)
     singular = np.linalg.svd(centered, compute_uv=False)
     spread = singular[..., 1] > RANK_TOLERANCE * np.maximum(singular[..., 0], 1e-300)
@@ -132,7 +133,7 @@ def is_force_closure(grasp, method="auto", center=None) -> np.ndarray | bool:
     """
     grasp = as_grasp(grasp)
     if method not in CLOSURE_METHODS:
-        raise ValueError(f"method: expected one of {CLOSURE_METHODS}, got {method!r}")
+        raise GraspoptError(f"method: expected one of {CLOSURE_METHODS}, got {method!r}")
     if method == "auto":
         use_theorem = grasp.contact == "clamp" and grasp.dim == 3 and grasp.mu > 0
         method = "theorem" if use_theorem else "lp"

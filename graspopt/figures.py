@@ -16,6 +16,7 @@ from pathlib import Path
 import numpy as np
 import trimesh
 
+from ._checks import GraspoptError
 from .constraints import CLAMP_BOXES, ClampModel, Constraints, SphereRegion
 from .grasp import Grasp
 from .part import Part
@@ -87,16 +88,16 @@ def clamp_scene(part, grasp=None, constraints=None) -> trimesh.Scene:
     ['clamp_0', 'clamp_1', 'clamp_2', 'part']
     """
     if not isinstance(part, Part):
-        raise ValueError(f"part: expected a graspopt.Part, got {type(part).__name__}")
+        raise GraspoptError(f"part: expected a graspopt.Part, got {type(part).__name__}")
     if constraints is None:
         constraints = Constraints()
     if not isinstance(constraints, Constraints):
-        raise ValueError(f"constraints: expected a graspopt.Constraints, got {type(constraints).__name__}")
+        raise GraspoptError(f"constraints: expected a graspopt.Constraints, got {type(constraints).__name__}")
     scene = trimesh.Scene()
     scene.add_geometry(_colored(part.mesh, SCENE_COLORS["part"], "part"), geom_name="part")
     if grasp is not None:
         if not isinstance(grasp, Grasp) or grasp.batch_shape or grasp.dim != 3:
-            raise ValueError("grasp: expected a single 3D graspopt.Grasp (points (n, 3))")
+            raise GraspoptError("grasp: expected a single 3D graspopt.Grasp (points (n, 3))")
         violating = {v.clamp for v in constraints.check(part, grasp).violations}
         transforms, _ = constraints.clamp.poses(part, grasp.points, grasp.normals, grasp.faces)
         for i, transform in enumerate(transforms):
@@ -203,7 +204,7 @@ def save_scene(path, part, grasp=None, constraints=None, elev=35.0, azim=-60.0, 
         ax = plot_scene(part, grasp, constraints, elev=elev, azim=azim)
         ax.figure.savefig(path, dpi=dpi, bbox_inches="tight")
     else:
-        raise ValueError(f"path: expected a .glb or .png file name, got {path.name!r}")
+        raise GraspoptError(f"path: expected a .glb or .png file name, got {path.name!r}")
     return path
 
 
@@ -231,7 +232,7 @@ def plot_clamp_model(clamp=None, thickness=0.002, edge_distance=None, path=None,
 
     clamp = ClampModel() if clamp is None else clamp
     if not isinstance(clamp, ClampModel):
-        raise ValueError(f"clamp: expected a graspopt.ClampModel, got {type(clamp).__name__}")
+        raise GraspoptError(f"clamp: expected a graspopt.ClampModel, got {type(clamp).__name__}")
     edge = 0.7 * clamp.throat_depth if edge_distance is None else float(edge_distance)
     centers, half = clamp.boxes(thickness)
     figure = Figure(figsize=(11, 4.2))

@@ -274,7 +274,7 @@ def _status_name(status):
 
 def _check_grasp(grasp):
     if not isinstance(grasp, Grasp):
-        raise ValueError(f"grasp: expected a graspopt.Grasp, got {type(grasp).__name__}")
+        raise GraspoptError(f"grasp: expected a graspopt.Grasp, got {type(grasp).__name__}")
 
 
 def _check_loads(loads, grasp):
@@ -283,7 +283,7 @@ def _check_loads(loads, grasp):
     if loads.ndim == 1:
         loads = loads[None]
     if loads.ndim != 2 or loads.shape[1] != w or loads.shape[0] == 0:
-        raise ValueError(
+        raise GraspoptError(
             f"loads: expected shape ({w},) or (k, {w}) wrenches for a {grasp.dim}D grasp, got {loads.shape}"
         )
     return loads
@@ -300,7 +300,7 @@ def _scales(grasp, loads, center):
     load_norm = _wrench_norm(np.broadcast_to(loads, (m,) + loads.shape), length)  # (m, k)
     force = load_norm.max(axis=-1)
     if np.any(force > _LARGEST_LOAD):
-        raise ValueError(
+        raise GraspoptError(
             f"loads: wrench norms up to {force.max():.3g} (N, and N m over the grasp's size) are too large "
             f"to scale (limit {_LARGEST_LOAD:g}): the squared closing forces would overflow; use larger units"
         )
@@ -374,13 +374,13 @@ def clamp_forces(grasp, loads, objective="l2", max_force=None, center=None, back
     _check_grasp(grasp)
     loads = _check_loads(loads, grasp)
     if objective not in FORCE_OBJECTIVES:
-        raise ValueError(f"objective: expected one of {FORCE_OBJECTIVES}, got {objective!r}")
+        raise GraspoptError(f"objective: expected one of {FORCE_OBJECTIVES}, got {objective!r}")
     if max_force is not None:
         max_force = float(_checks.finite_array("max_force", max_force))
         if max_force < 0:
-            raise ValueError(f"max_force: expected a force >= 0 in N, got {max_force!r}")
+            raise GraspoptError(f"max_force: expected a force >= 0 in N, got {max_force!r}")
     if backend not in _BACKENDS:
-        raise ValueError(f"backend: expected one of {_BACKENDS}, got {backend!r}")
+        raise GraspoptError(f"backend: expected one of {_BACKENDS}, got {backend!r}")
     m, arm, length, force, load_norm = _scales(grasp, loads, center)
     flat = _flat_grasp(grasp, m)
     if not np.any(loads):  # nothing to hold: exactly zero forces (a solver would stop near zero)
@@ -569,15 +569,15 @@ def load_margin(grasp, closing, loads, center=None, backend="clarabel"):
     closing = _checks.finite_array("closing", closing)
     n = grasp.n_contacts
     if closing.shape[-1:] != (n,):
-        raise ValueError(f"closing: expected shape (..., {n}) for {n} contacts, got {closing.shape}")
+        raise GraspoptError(f"closing: expected shape (..., {n}) for {n} contacts, got {closing.shape}")
     if np.any(closing < 0):
-        raise ValueError("closing: closing forces must be >= 0")
+        raise GraspoptError("closing: closing forces must be >= 0")
     if backend not in _BACKENDS:
-        raise ValueError(f"backend: expected one of {_BACKENDS}, got {backend!r}")
+        raise GraspoptError(f"backend: expected one of {_BACKENDS}, got {backend!r}")
     try:
         closing = np.broadcast_to(closing, grasp.batch_shape + (n,))
     except ValueError:
-        raise ValueError(f"closing: shape {closing.shape} does not match the grasp batch {grasp.batch_shape}") from None
+        raise GraspoptError(f"closing: shape {closing.shape} does not match the grasp batch {grasp.batch_shape}") from None
     m, arm, length, force, load_norm = _scales(grasp, loads, center)
     closing = closing.reshape(m, n)
     flat = _flat_grasp(grasp, m)

@@ -44,7 +44,6 @@ import trimesh
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 
-from . import _checks
 from ._checks import GraspoptError
 from .units import DEFAULT_THICKNESS, unit_scale
 
@@ -85,7 +84,7 @@ class MeshWarning(UserWarning):
     """A mesh problem that :func:`load_mesh` repaired or could only report."""
 
 
-class MeshFileNotFoundError(FileNotFoundError, ValueError):
+class MeshFileNotFoundError(FileNotFoundError, GraspoptError):
     """The mesh file does not exist (both a ``FileNotFoundError`` and a ``ValueError``)."""
 
 
@@ -157,33 +156,33 @@ def load_mesh(path, units="m", thickness=None, body="single", max_faces=None) ->
     """
     scale = unit_scale(units)
     if body not in ("single", "largest"):
-        raise ValueError(f"body: expected 'single' or 'largest', got {body!r}")
+        raise GraspoptError(f"body: expected 'single' or 'largest', got {body!r}")
     if max_faces is None:
         max_faces = MAX_FACES
     elif isinstance(max_faces, bool) or not isinstance(max_faces, (int, np.integer)) or max_faces < 1:
-        raise ValueError(f"max_faces: expected a positive integer, got {max_faces!r}")
+        raise GraspoptError(f"max_faces: expected a positive integer, got {max_faces!r}")
     if thickness is not None:
         thickness = float(thickness)
         if not np.isfinite(thickness) or thickness <= 0:
-            raise ValueError(f"thickness: expected a positive finite number, got {thickness!r}")
+            raise GraspoptError(f"thickness: expected a positive finite number, got {thickness!r}")
 
     path = Path(path)
     notes = _Notes()
     vertices, faces = _read(path)
     faces_read = len(faces)
     if faces_read == 0:
-        raise ValueError(f"{path.name}: the mesh is empty (no faces)")
+        raise GraspoptError(f"{path.name}: the mesh is empty (no faces)")
     if faces_read > max_faces:
-        raise ValueError(
+        raise GraspoptError(
             f"{path.name}: {faces_read} faces is more than max_faces={max_faces} "
             f"(default graspopt.meshfile.MAX_FACES = {MAX_FACES}); decimate the mesh or pass max_faces"
         )
     if faces.min() < 0 or faces.max() >= len(vertices):
-        raise ValueError(f"{path.name}: faces reference vertices that do not exist")
+        raise GraspoptError(f"{path.name}: faces reference vertices that do not exist")
     used = np.unique(faces)
     bad = ~np.isfinite(vertices[used]).all(axis=1)
     if bad.any():
-        raise ValueError(f"{path.name}: {int(bad.sum())} vertices have NaN or infinite coordinates")
+        raise GraspoptError(f"{path.name}: {int(bad.sum())} vertices have NaN or infinite coordinates")
 
     mesh = trimesh.Trimesh(vertices, faces, process=False)
     mesh.merge_vertices(merge_tex=True, merge_norm=True)
@@ -259,7 +258,7 @@ def load_mesh(path, units="m", thickness=None, body="single", max_faces=None) ->
                 f"{estimate / scale:.4g} {units}; using the given one"
             )
         if thickness_m >= size:
-            raise ValueError(
+            raise GraspoptError(
                 f"thickness: {thickness:g} {units} is not smaller than the part ({size / scale:.4g} {units})"
             )
     elif info["thickness_estimate"] is not None:
@@ -304,12 +303,12 @@ def _read(path: Path):
         raise MeshFileNotFoundError(f"path: no such mesh file: {str(path)!r}")
     suffix = path.suffix.lower().lstrip(".")
     if suffix not in MESH_FORMATS:
-        raise ValueError(f"{path.name}: unsupported format {suffix!r}; expected one of {', '.join(MESH_FORMATS)}")
+        raise GraspoptError(f"{path.name}: unsupported format {suffix!r}; expected one of {', '.join(MESH_FORMATS)}")
     try:
         loaded = trimesh.load(str(path), file_type=suffix, process=False)
     except Exception as error:  # trimesh raises many kinds for garbage input
         reason = f"{type(error).__name__}: {error}"
-        raise ValueError(f"{path.name}: not a readable {suffix.upper()} mesh ({reason})") from None
+        raise GraspoptError(f"{path.name}: not a readable {suffix.upper()} mesh ({reason})") from None
     if isinstance(loaded, trimesh.Scene):
         meshes = [g for g in loaded.dump() if isinstance(g, trimesh.Trimesh)]
     elif isinstance(loaded, trimesh.Trimesh):
@@ -317,9 +316,9 @@ def _read(path: Path):
     else:
         meshes = []
     if isinstance(loaded, trimesh.Scene) and not loaded.geometry:
-        raise ValueError(f"{path.name}: the mesh is empty (no faces), or the file is not a {suffix.upper()} mesh")
+        raise GraspoptError(f"{path.name}: the mesh is empty (no faces), or the file is not a {suffix.upper()} mesh")
     if not meshes:
-        raise ValueError(f"{path.name}: contains no triangle mesh (read a {type(loaded).__name__})")
+        raise GraspoptError(f"{path.name}: contains no triangle mesh (read a {type(loaded).__name__})")
     offsets = np.cumsum([0] + [len(m.vertices) for m in meshes[:-1]])
     vertices = np.vstack([np.asarray(m.vertices, dtype=float).reshape(-1, 3) for m in meshes])
     faces = np.vstack([np.asarray(m.faces, dtype=np.int64).reshape(-1, 3) + o for m, o in zip(meshes, offsets)])
@@ -345,7 +344,7 @@ def _drop_bad_faces(mesh, name, notes):
         notes.warn(f"dropped {int(duplicate.sum())} duplicate faces", repair=True)
     keep = ~(degenerate | duplicate)
     if not keep.any():
-        raise ValueError(f"{name}: the mesh is empty (every face is degenerate)")
+        raise GraspoptError(f"{name}: the mesh is empty (every face is degenerate)")
     if keep.all():
         return mesh
     cleaned = trimesh.Trimesh(mesh.vertices, mesh.faces[keep], process=False)
@@ -366,7 +365,7 @@ def _select_body(mesh, body, name, notes):
     areas = np.bincount(face_body, weights=mesh.area_faces, minlength=count)
     if body == "single":
         listing = ", ".join(f"{a:.4g}" for a in np.sort(areas)[::-1][:5])
-        raise ValueError(
+        raise GraspoptError(
             f"{name}: {count} disconnected bodies (areas {listing}{', ...' if count > 5 else ''} in file units^2); "
             "pass body='largest' to keep the largest, or split the file"
         )

@@ -96,14 +96,14 @@ class SurfaceWalker:
 
     def __init__(self, part, blocked_faces=()):
         if not isinstance(part, Part):
-            raise ValueError(f"part: expected a graspopt.Part, got {type(part).__name__}")
+            raise GraspoptError(f"part: expected a graspopt.Part, got {type(part).__name__}")
         self.part = part
         faces = np.asarray(part.mesh.faces, dtype=np.int64)
         f = len(faces)
         self.blocked = np.zeros(f, dtype=bool)
         blocked_faces = np.asarray(blocked_faces, dtype=np.int64).reshape(-1)
         if np.any((blocked_faces < 0) | (blocked_faces >= f)):
-            raise ValueError(f"blocked_faces: indices must lie in [0, {f})")
+            raise GraspoptError(f"blocked_faces: indices must lie in [0, {f})")
         self.blocked[blocked_faces] = True
         tri = part.triangles
         normals = part.face_normals
@@ -193,11 +193,11 @@ class SurfaceWalker:
         bary = np.array(barycentric, dtype=float).reshape(-1, 3)
         steps = np.asarray(steps, dtype=float).reshape(-1, 3)
         if not (len(faces) == len(bary) == len(steps)):
-            raise ValueError(f"steps: expected {len(faces)} steps matching faces, got {len(steps)}")
+            raise GraspoptError(f"steps: expected {len(faces)} steps matching faces, got {len(steps)}")
         if np.any((faces < 0) | (faces >= len(self.neighbor))):
-            raise ValueError(f"faces: indices must lie in [0, {len(self.neighbor)})")
+            raise GraspoptError(f"faces: indices must lie in [0, {len(self.neighbor)})")
         if not np.all(np.isfinite(steps)):
-            raise ValueError("steps: contains NaN or infinite values")
+            raise GraspoptError("steps: contains NaN or infinite values")
         bary = np.clip(bary, 0.0, None)
         bary /= bary.sum(1, keepdims=True)
         d = self.tangent(faces, steps)
@@ -341,11 +341,11 @@ def sdqm_gradient(points, lengths):
     """
     p = np.asarray(points, dtype=float)
     if p.ndim < 2 or p.shape[-1] not in (2, 3) or p.shape[-2] < 2:
-        raise ValueError(f"points: expected shape (..., n, d) with n >= 2 and d in (2, 3), got {p.shape}")
+        raise GraspoptError(f"points: expected shape (..., n, d) with n >= 2 and d in (2, 3), got {p.shape}")
     n, d = p.shape[-2], p.shape[-1]
     b = np.asarray(lengths, dtype=float)
     if b.shape != (d,) or not np.all(np.isfinite(b)) or np.any(b <= 0):
-        raise ValueError(f"lengths: expected {d} positive characteristic lengths, got {lengths!r}")
+        raise GraspoptError(f"lengths: expected {d} positive characteristic lengths, got {lengths!r}")
     weights = 1.0 / (d * np.sort(b)[::-1])
     centered = p - p.mean(-2, keepdims=True)
     covariance = np.einsum("...ni,...nj->...ij", centered, centered) / n
@@ -386,11 +386,11 @@ def register_gradient(name, function):
     """
     key = str(name).lower()
     if key not in MEASURES:
-        raise ValueError(f"name: {name!r} is not a registered measure (graspopt.MEASURES)")
+        raise GraspoptError(f"name: {name!r} is not a registered measure (graspopt.MEASURES)")
     if not MEASURES[key].points_only:
-        raise ValueError(f"name: {name!r} depends on more than the contact points; optimize moves points only")
+        raise GraspoptError(f"name: {name!r} depends on more than the contact points; optimize moves points only")
     if not callable(function):
-        raise ValueError("function: expected a callable (points, lengths) -> (quality, gradient)")
+        raise GraspoptError("function: expected a callable (points, lengths) -> (quality, gradient)")
     GRADIENTS[key] = function
 
 
@@ -481,22 +481,22 @@ def _violation(reach, regions):
 
 def _as_starts(part, start, n):
     if not isinstance(start, Grasp):
-        raise ValueError(
+        raise GraspoptError(
             f"start: expected a graspopt.Grasp from part.grasp(faces, barycentric), got {type(start).__name__}"
         )
     if start.faces is None:
-        raise ValueError("start: the grasp has no faces; build it with part.grasp(faces, barycentric)")
+        raise GraspoptError("start: the grasp has no faces; build it with part.grasp(faces, barycentric)")
     if start.n_contacts != n:
-        raise ValueError(f"start: has {start.n_contacts} contacts but n_clamps={n}")
+        raise GraspoptError(f"start: has {start.n_contacts} contacts but n_clamps={n}")
     faces = start.faces.reshape(-1, n)
     if np.any((faces < 0) | (faces >= len(part.mesh.faces))):
-        raise ValueError(f"start: face indices must lie in [0, {len(part.mesh.faces)})")
+        raise GraspoptError(f"start: face indices must lie in [0, {len(part.mesh.faces)})")
     if start.barycentric is None:
         bary = np.full(faces.shape + (3,), 1.0 / 3.0)
     else:
         bary = np.asarray(start.barycentric, dtype=float).reshape(-1, n, 3)
         if np.any(bary < -1e-9) or not np.allclose(bary.sum(-1), 1.0, atol=1e-9):
-            raise ValueError("start: barycentric coordinates must be non-negative and sum to one")
+            raise GraspoptError("start: barycentric coordinates must be non-negative and sum to one")
     return faces.copy(), np.clip(bary, 0.0, None)
 
 
@@ -566,28 +566,28 @@ def optimize(part, n_clamps, constraints=None, start=None, seed=None, measure="s
     """
     part, model = ContactModel.of(part, contact, mu, cone_edges)
     if not isinstance(part, Part):
-        raise ValueError(f"part: expected a graspopt.Part or a 3D Problem, got {type(part).__name__}")
+        raise GraspoptError(f"part: expected a graspopt.Part or a 3D Problem, got {type(part).__name__}")
     kwargs = model.kwargs()
     _checks.count("n_clamps", n_clamps, 2)
     n = int(n_clamps)
     name = str(measure).lower()
     if name not in GRADIENTS:
-        raise ValueError(f"measure: {measure!r} has no registered gradient; expected one of {sorted(GRADIENTS)}")
+        raise GraspoptError(f"measure: {measure!r} has no registered gradient; expected one of {sorted(GRADIENTS)}")
     if constraints is not None and not isinstance(constraints, Constraints):
-        raise ValueError(f"constraints: expected a graspopt.Constraints or None, got {type(constraints).__name__}")
+        raise GraspoptError(f"constraints: expected a graspopt.Constraints or None, got {type(constraints).__name__}")
     for label, value in (("starts", starts), ("m", m), ("max_iter", max_iter)):
         if isinstance(value, bool) or int(value) != value or value < 1:
-            raise ValueError(f"{label}: expected an integer >= 1, got {value!r}")
+            raise GraspoptError(f"{label}: expected an integer >= 1, got {value!r}")
     scale = float(part.lengths[0])
     step = 0.05 * scale if step is None else float(step)
     tol = 1e-4 * scale if tol is None else float(tol)
     inset = 1e-3 * scale if inset is None else float(inset)
     if not (np.isfinite(inset) and inset >= 0):
-        raise ValueError(f"inset: expected a length >= 0, got {inset!r}")
+        raise GraspoptError(f"inset: expected a length >= 0, got {inset!r}")
     if not (np.isfinite(step) and step > 0):
-        raise ValueError(f"step: expected a positive length, got {step!r}")
+        raise GraspoptError(f"step: expected a positive length, got {step!r}")
     if not (np.isfinite(tol) and 0 < tol <= step):
-        raise ValueError(f"tol: expected a positive length <= step, got {tol!r}")
+        raise GraspoptError(f"tol: expected a positive length <= step, got {tol!r}")
 
     drawn, notes = 0, []
     if start is not None:

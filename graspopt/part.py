@@ -28,9 +28,6 @@ __all__ = [
     "describe_mesh",
 ]
 
-#: Thickness in metres given to an open surface when none is stated (a 2 mm sheet).
-DEFAULT_THICKNESS = 2.0e-3
-
 #: Slack allowed on barycentric coordinates: each >= -tolerance, their sum 1 +- tolerance.
 BARYCENTRIC_TOLERANCE = 1e-9
 
@@ -62,9 +59,9 @@ class Material:
         for field in ("density", "youngs_modulus"):
             value = getattr(self, field)
             if not np.isfinite(value) or value <= 0:
-                raise ValueError(f"material.{field} must be a positive finite number, got {value!r}")
+                raise GraspoptError(f"material.{field} must be a positive finite number, got {value!r}")
         if not -1.0 < self.poisson_ratio < 0.5:
-            raise ValueError(f"material.poisson_ratio must lie in (-1, 0.5), got {self.poisson_ratio!r}")
+            raise GraspoptError(f"material.poisson_ratio must lie in (-1, 0.5), got {self.poisson_ratio!r}")
 
 
 #: Material presets by name.
@@ -83,13 +80,13 @@ def _as_material(material) -> Material:
         try:
             return MATERIALS[material.lower()]
         except KeyError:
-            raise ValueError(
+            raise GraspoptError(
                 f"material: unknown preset {material!r}; expected one of {sorted(MATERIALS)} "
                 "or a graspopt.Material"
             ) from None
     if isinstance(material, dict):
         return Material(**material)
-    raise ValueError(f"material: expected a preset name or a graspopt.Material, got {type(material).__name__}")
+    raise GraspoptError(f"material: expected a preset name or a graspopt.Material, got {type(material).__name__}")
 
 
 def _triangle_second_moments(triangles: np.ndarray, areas: np.ndarray) -> np.ndarray:
@@ -130,24 +127,24 @@ class Part:
 
     def __init__(self, mesh, thickness=None, units="m", material="steel", name=None, info=None):
         if not isinstance(mesh, trimesh.Trimesh):
-            raise ValueError(f"mesh: expected a trimesh.Trimesh, got {type(mesh).__name__}")
+            raise GraspoptError(f"mesh: expected a trimesh.Trimesh, got {type(mesh).__name__}")
         scale = unit_scale(units)
         vertices = np.asarray(mesh.vertices, dtype=float)
         faces = np.asarray(mesh.faces, dtype=np.int64)
         if len(faces) == 0 or len(vertices) < 3:
-            raise ValueError("mesh: the mesh is empty (no faces)")
+            raise GraspoptError("mesh: the mesh is empty (no faces)")
         if not np.all(np.isfinite(vertices)):
-            raise ValueError("mesh: vertices contain NaN or infinite coordinates")
+            raise GraspoptError("mesh: vertices contain NaN or infinite coordinates")
         if thickness is None:
             thickness_m = DEFAULT_THICKNESS
         else:
             thickness = float(thickness)
             if not np.isfinite(thickness) or thickness <= 0:
-                raise ValueError(f"thickness must be a positive finite number, got {thickness!r}")
+                raise GraspoptError(f"thickness must be a positive finite number, got {thickness!r}")
             thickness_m = thickness * scale
         self.mesh = trimesh.Trimesh(vertices * scale, faces, process=False)
         if np.any(self.mesh.area_faces <= 0):
-            raise ValueError("mesh: contains zero-area (degenerate) faces; load it with Part.from_file to repair")
+            raise GraspoptError("mesh: contains zero-area (degenerate) faces; load it with Part.from_file to repair")
         self.thickness = thickness_m
         self.material = _as_material(material)
         self.name = name or "part"
@@ -282,13 +279,13 @@ class Part:
         faces = self._face_indices(faces)
         barycentric = _checks.finite_array("barycentric", barycentric)
         if barycentric.shape[-1:] != (3,) or barycentric.shape[:-1] != faces.shape:
-            raise ValueError(
+            raise GraspoptError(
                 f"barycentric: expected shape {faces.shape + (3,)} to match faces, got {barycentric.shape}"
             )
         if np.any(barycentric < -BARYCENTRIC_TOLERANCE) or np.any(
             np.abs(barycentric.sum(axis=-1) - 1.0) > BARYCENTRIC_TOLERANCE
         ):
-            raise ValueError(
+            raise GraspoptError(
                 "barycentric: coordinates must be non-negative and sum to 1 (a point inside its face), "
                 f"within {BARYCENTRIC_TOLERANCE:g}"
             )
@@ -302,7 +299,7 @@ class Part:
         """Integer face indices in range, or a ValueError naming ``faces``."""
         faces = _checks.index_array("faces", faces)
         if np.any(faces < 0) or np.any(faces >= len(self.mesh.faces)):
-            raise ValueError(f"faces: indices must lie in [0, {len(self.mesh.faces)})")
+            raise GraspoptError(f"faces: indices must lie in [0, {len(self.mesh.faces)})")
         return faces
 
     def sample_surface(self, count, seed=None):
@@ -367,7 +364,7 @@ class Part:
         """
         points = np.asarray(points, dtype=float)
         if points.shape[-1:] != (3,):
-            raise ValueError(f"points: expected shape (..., 3), got {points.shape}")
+            raise GraspoptError(f"points: expected shape (..., 3), got {points.shape}")
         flat = points.reshape(-1, 3)
         segments = self.free_edge_segments
         if len(segments) == 0:

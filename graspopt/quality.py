@@ -16,6 +16,7 @@ import numpy as np
 from scipy.spatial import ConvexHull, QhullError
 
 from . import _checks
+from ._checks import GraspoptError
 from .grasp import Grasp
 
 __all__ = [
@@ -44,16 +45,16 @@ def _points_array(points, name="points") -> np.ndarray:
         return points.points
     array = _checks.finite_array(name, points)
     if array.ndim < 2 or array.shape[-1] not in (2, 3):
-        raise ValueError(f"{name}: expected shape (..., n, d) with d in (2, 3), got {array.shape}")
+        raise GraspoptError(f"{name}: expected shape (..., n, d) with d in (2, 3), got {array.shape}")
     if array.shape[-2] < 2:
-        raise ValueError(f"{name}: a grasp needs at least 2 contacts, got {array.shape[-2]}")
+        raise GraspoptError(f"{name}: a grasp needs at least 2 contacts, got {array.shape[-2]}")
     return array
 
 
 def as_grasp(grasp) -> Grasp:
     """``grasp`` itself, or a ValueError naming the argument if it is not a :class:`Grasp`."""
     if not isinstance(grasp, Grasp):
-        raise ValueError(f"grasp: expected a graspopt.Grasp, got {type(grasp).__name__}")
+        raise GraspoptError(f"grasp: expected a graspopt.Grasp, got {type(grasp).__name__}")
     return grasp
 
 
@@ -107,7 +108,7 @@ def symmetric_eigenvalues(matrices) -> np.ndarray:
         half_gap = np.hypot(0.5 * (a[..., 0, 0] - a[..., 1, 1]), a[..., 0, 1])
         return np.stack([mean + half_gap, mean - half_gap], axis=-1)
     if d != 3:
-        raise ValueError(f"matrices: expected 2x2 or 3x3 matrices, got {a.shape}")
+        raise GraspoptError(f"matrices: expected 2x2 or 3x3 matrices, got {a.shape}")
     eigenvalues, near_repeated = _trig_eigenvalues(
         a[..., 0, 0], a[..., 1, 1], a[..., 2, 2], a[..., 0, 1], a[..., 0, 2], a[..., 1, 2]
     )
@@ -249,11 +250,11 @@ def sdqm(points, lengths) -> np.ndarray | float:
     try:
         b = np.asarray(lengths, dtype=float)
     except (TypeError, ValueError):
-        raise ValueError(f"lengths: expected {d} positive characteristic lengths, got {lengths!r}") from None
+        raise GraspoptError(f"lengths: expected {d} positive characteristic lengths, got {lengths!r}") from None
     if b.shape[-1:] != (d,):
-        raise ValueError(f"lengths: expected shape ({d},) to match {d}D points, got {b.shape}")
+        raise GraspoptError(f"lengths: expected shape ({d},) to match {d}D points, got {b.shape}")
     if not np.all(np.isfinite(b)) or np.any(b <= 0):
-        raise ValueError("lengths: characteristic lengths must be positive and finite")
+        raise GraspoptError("lengths: characteristic lengths must be positive and finite")
     b = -np.sort(-b, axis=-1)
     quality = (principal_deviations(p) / b).mean(axis=-1)
     return float(quality) if quality.ndim == 0 else quality
@@ -350,7 +351,7 @@ def agp(points, plane="pca", seed=None) -> np.ndarray | float:
     """
     p = _points_array(points)
     if plane not in ("pca", "random"):
-        raise ValueError(f"plane: expected 'pca' or 'random', got {plane!r}")
+        raise GraspoptError(f"plane: expected 'pca' or 'random', got {plane!r}")
     n, d = p.shape[-2], p.shape[-1]
     if n == 2:
         area = np.zeros(p.shape[:-2])
@@ -630,9 +631,9 @@ def evaluate(measure, grasp, lengths=None, **options) -> np.ndarray:
     try:
         entry = MEASURES[str(measure).lower()]
     except KeyError:
-        raise ValueError(f"measure: unknown measure {measure!r}; expected one of {measure_names()}") from None
+        raise GraspoptError(f"measure: unknown measure {measure!r}; expected one of {measure_names()}") from None
     if not entry.points_only:
         grasp = as_grasp(grasp)
     if entry.name == "sdqm" and lengths is None:
-        raise ValueError("lengths: the sdqm measure needs the characteristic lengths (Part.lengths)")
+        raise GraspoptError("lengths: the sdqm measure needs the characteristic lengths (Part.lengths)")
     return np.asarray(entry.function(grasp, lengths, **options), dtype=float)

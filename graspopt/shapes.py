@@ -28,7 +28,7 @@ import trimesh
 from . import _checks
 from ._checks import GraspoptError
 from .part import Part
-from .planar import as_ring, inside, is_simple, oriented, planar_polygon, segment_distance, signed_area
+from .planar import as_ring, inside, oriented, planar_polygon, segment_distance, signed_area
 
 __all__ = [
     "GENERATORS",
@@ -168,17 +168,17 @@ def _triangulate(outline, holes, lines, spacing, max_area, min_angle, area_scale
     return tri["vertices"], tri["triangles"].astype(np.int64)
 
 
-def _mesh_to_count(build, spacing, faces):
+def _mesh_to_count(build, spacing, n_faces):
     """Run ``build(spacing) -> (vertices, triangles)``, rescaling the spacing until the count
-    is within 1 % of ``faces`` (the count goes like 1 / spacing^2); the closest of 8 tries."""
+    is within 1 % of ``n_faces`` (the count goes like 1 / spacing^2); the closest of 8 tries."""
     best = None
     for _ in range(8):
         vertices, triangles = build(spacing)
-        if best is None or abs(len(triangles) - faces) < abs(len(best[1]) - faces):
+        if best is None or abs(len(triangles) - n_faces) < abs(len(best[1]) - n_faces):
             best = (vertices, triangles)
-        if abs(len(triangles) - faces) <= 0.01 * faces:
+        if abs(len(triangles) - n_faces) <= 0.01 * n_faces:
             break
-        spacing *= np.sqrt(len(triangles) / faces)
+        spacing *= np.sqrt(len(triangles) / n_faces)
     return best
 
 
@@ -192,7 +192,7 @@ def _bend_pieces(bends):
         half = 0.5 * radius * abs(theta)
         lo, hi = x - half, x + half
         if breaks and lo < breaks[-1]:
-            raise ValueError(f"bends: the bend zones at x={breaks[-1]:g} and x={x:g} overlap")
+            raise GraspoptError(f"bends: the bend zones at x={breaks[-1]:g} and x={x:g} overlap")
         if pos is None:
             pos = np.array([lo, 0.0])
         else:  # straight run from the previous zone to this one
@@ -252,21 +252,21 @@ def _check_bends(bends):
         try:
             x, angle, radius = (float(v) for v in bend)
         except (TypeError, ValueError):
-            raise ValueError(f"bends[{i}]: expected (x, angle_deg, radius), got {bend!r}") from None
+            raise GraspoptError(f"bends[{i}]: expected (x, angle_deg, radius), got {bend!r}") from None
         if not (np.isfinite(x) and np.isfinite(angle) and np.isfinite(radius)) or radius < 0:
-            raise ValueError(f"bends[{i}]: x and angle must be finite and radius >= 0, got {bend!r}")
+            raise GraspoptError(f"bends[{i}]: x and angle must be finite and radius >= 0, got {bend!r}")
         if not 0 < abs(angle) <= 180:
-            raise ValueError(f"bends[{i}]: angle must lie in [-180, 0) or (0, 180] degrees, got {angle!r}")
+            raise GraspoptError(f"bends[{i}]: angle must lie in [-180, 0) or (0, 180] degrees, got {angle!r}")
         checked.append((x, angle, radius))
     return checked
 
 
 # -- generic builder -----------------------------------------------------------------------
-def flat_pattern(outline, holes=(), bends=(), faces=500, min_angle=MIN_ANGLE):
+def flat_pattern(outline, holes=(), bends=(), n_faces=500, min_angle=MIN_ANGLE):
     """Mesh a flat sheet-metal pattern and bend it along lines of constant x.
 
     The outline (with holes) is meshed in the plane with Shewchuk's Triangle (minimum angle
-    ``min_angle``, a maximum area tuned to reach about ``faces`` triangles, boundary resampled
+    ``min_angle``, a maximum area tuned to reach about ``n_faces`` triangles, boundary resampled
     at the matching edge length), the bend lines are built into the mesh so that no triangle
     straddles a sharp fold, and the flat mesh is bent isometrically: lengths, angles and
     areas of the flat triangles are kept.
@@ -281,7 +281,7 @@ def flat_pattern(outline, holes=(), bends=(), faces=500, min_angle=MIN_ANGLE):
         Bend lines ``x = const`` of the flat pattern. The part beyond the line (larger x)
         turns by ``angle_deg`` about the line (positive folds towards +z), over an arc of
         inner ``radius`` (0 for a sharp fold) centred on the line. Zones must not overlap.
-    faces : int
+    n_faces : int
         Approximate number of triangles (within a few percent).
     min_angle : float
         Smallest triangle angle of the flat mesh, degrees, at most 33.
@@ -294,7 +294,7 @@ def flat_pattern(outline, holes=(), bends=(), faces=500, min_angle=MIN_ANGLE):
     Examples
     --------
     >>> import graspopt as go
-    >>> mesh = go.shapes.flat_pattern([[0, 0], [0.3, 0], [0.3, 0.2], [0, 0.2]], bends=[(0.2, 90, 0)], faces=200)
+    >>> mesh = go.shapes.flat_pattern([[0, 0], [0.3, 0], [0.3, 0.2], [0, 0.2]], bends=[(0.2, 90, 0)], n_faces=200)
     >>> mesh.bounds.round(3)
     array([[0. , 0. , 0. ],
            [0.2, 0.2, 0.1]])
@@ -304,13 +304,13 @@ def flat_pattern(outline, holes=(), bends=(), faces=500, min_angle=MIN_ANGLE):
     outline = oriented(as_ring("outline", outline), ccw=True)
     holes = [oriented(as_ring(f"holes[{i}]", h), ccw=False) for i, h in enumerate(holes)]
     bends = _check_bends(bends)
-    faces = _checks.count("faces", faces, 2)
+    n_faces = _checks.count("n_faces", n_faces, 2)
     min_angle = float(min_angle)
     if not 0 < min_angle <= 33:
-        raise ValueError(f"min_angle: must lie in (0, 33] degrees, got {min_angle!r}")
+        raise GraspoptError(f"min_angle: must lie in (0, 33] degrees, got {min_angle!r}")
     for i, hole in enumerate(holes):
         if not np.all(inside(hole, outline)):
-            raise ValueError(f"holes[{i}]: the hole is not inside the outline")
+            raise GraspoptError(f"holes[{i}]: the hole is not inside the outline")
     area = signed_area(outline) + sum(signed_area(h) for h in holes)
     # Boundary spacing h and maximum area (that of an equilateral triangle of side h) are
     # scaled together, which keeps the triangles near one size.
@@ -318,7 +318,7 @@ def flat_pattern(outline, holes=(), bends=(), faces=500, min_angle=MIN_ANGLE):
         lines = _bend_lines(bends, spacing)
         return _triangulate(outline, holes, lines, spacing, _EQUILATERAL_AREA * spacing**2, min_angle)
 
-    vertices, triangles = _mesh_to_count(build, np.sqrt(area / faces / _EQUILATERAL_AREA), faces)
+    vertices, triangles = _mesh_to_count(build, np.sqrt(area / n_faces / _EQUILATERAL_AREA), n_faces)
     return trimesh.Trimesh(_bend(vertices, bends), triangles, process=False)
 
 
@@ -340,7 +340,7 @@ _SHEET_OUTLINE = np.array(
 )
 
 
-def sheet(width=1.0, faces=509):
+def sheet(width=1.0, n_faces=509):
     """Flat sheet with an irregular outline (the simple sheet of Fig. 7a-b).
 
     A ten-sided outline with a stepped edge, a notch and cut corners, ``width`` by
@@ -350,7 +350,7 @@ def sheet(width=1.0, faces=509):
     ----------
     width : float
         Extent along x, m.
-    faces : int
+    n_faces : int
         Approximate number of triangles.
 
     Returns
@@ -366,10 +366,10 @@ def sheet(width=1.0, faces=509):
     (True, [1.0, 0.64, 0.0])
     """
     width = _checks.positive("width", width)
-    return flat_pattern(_SHEET_OUTLINE * width, faces=faces)
+    return flat_pattern(_SHEET_OUTLINE * width, n_faces=n_faces)
 
 
-def ellipse(length=4.0, width=2.0, fold_deg=60.0, bend_radius=0.25, faces=800):
+def ellipse(length=4.0, width=2.0, fold_deg=60.0, bend_radius=0.25, n_faces=800):
     """Elliptical sheet folded along its long axis (the folded ellipse of Fig. 7c).
 
     The flat ellipse is folded into a shallow V about its major axis by ``fold_deg`` (each
@@ -388,7 +388,7 @@ def ellipse(length=4.0, width=2.0, fold_deg=60.0, bend_radius=0.25, faces=800):
         Total fold angle in degrees, in [0, 120); 0 gives a flat ellipse.
     bend_radius : float
         Inner radius of the fold, m.
-    faces : int
+    n_faces : int
         Approximate number of triangles.
 
     Returns
@@ -405,10 +405,10 @@ def ellipse(length=4.0, width=2.0, fold_deg=60.0, bend_radius=0.25, faces=800):
     length, width = _checks.positive("length", length), _checks.positive("width", width)
     bend_radius = float(bend_radius)
     if not np.isfinite(bend_radius) or bend_radius < 0:
-        raise ValueError(f"bend_radius: must be finite and >= 0, got {bend_radius!r}")
+        raise GraspoptError(f"bend_radius: must be finite and >= 0, got {bend_radius!r}")
     fold = float(fold_deg)
     if not 0 <= fold < 120:
-        raise ValueError(f"fold_deg: must lie in [0, 120) degrees, got {fold_deg!r}")
+        raise GraspoptError(f"fold_deg: must lie in [0, 120) degrees, got {fold_deg!r}")
     phi = np.radians(fold / 2.0)
     arc = bend_radius * phi  # developed half-width of the bend zone
     if phi > 0:
@@ -417,15 +417,15 @@ def ellipse(length=4.0, width=2.0, fold_deg=60.0, bend_radius=0.25, faces=800):
     else:
         semi_minor = width / 2.0
     if semi_minor <= arc:
-        raise ValueError(f"bend_radius: {bend_radius!r} is too large for a part {width!r} wide")
+        raise GraspoptError(f"bend_radius: {bend_radius!r} is too large for a part {width!r} wide")
     # outline resampled at the mesh spacing; the points at the four apexes are kept exactly
-    spacing = np.sqrt(np.pi * semi_minor * length / 2.0 / faces / _EQUILATERAL_AREA)
+    spacing = np.sqrt(np.pi * semi_minor * length / 2.0 / n_faces / _EQUILATERAL_AREA)
     quarter = max(4, int(np.ceil(np.pi * (semi_minor + length / 2.0) / 4.0 / spacing)))
     t = 2.0 * np.pi * np.arange(4 * quarter) / (4 * quarter)
     outline = np.c_[semi_minor * np.cos(t), length / 2.0 * np.sin(t)]
     # one bend at the fold line turns the x > 0 half by the full angle; turning the whole
     # part back by half of it makes the V symmetric
-    mesh = flat_pattern(outline, bends=[(0.0, fold, bend_radius)] if phi > 0 else [], faces=faces)
+    mesh = flat_pattern(outline, bends=[(0.0, fold, bend_radius)] if phi > 0 else [], n_faces=n_faces)
     c, s = np.cos(phi), np.sin(phi)
     vertices = np.asarray(mesh.vertices) @ np.array([[c, 0.0, -s], [0.0, 1.0, 0.0], [s, 0.0, c]])
     # centre the mirror plane of the V on x = 0 (the middle of the x-range, by symmetry);
@@ -436,7 +436,7 @@ def ellipse(length=4.0, width=2.0, fold_deg=60.0, bend_radius=0.25, faces=800):
     return trimesh.Trimesh(vertices, mesh.faces, process=False)
 
 
-def bowl(diameter=1.0, depth=0.25, faces=600):
+def bowl(diameter=1.0, depth=0.25, n_faces=600):
     """Spherical dish (the bowl of Fig. 7d).
 
     A disc of the dish's developed radius is meshed flat and wrapped onto the sphere by the
@@ -449,7 +449,7 @@ def bowl(diameter=1.0, depth=0.25, faces=600):
         Rim diameter, m.
     depth : float
         Depth of the dish, m, at most ``diameter / 2`` (a hemisphere).
-    faces : int
+    n_faces : int
         Approximate number of triangles.
 
     Returns
@@ -466,8 +466,8 @@ def bowl(diameter=1.0, depth=0.25, faces=600):
     diameter, depth = _checks.positive("diameter", diameter), _checks.positive("depth", depth)
     rim = diameter / 2.0
     if depth > rim * (1 + 1e-12):
-        raise ValueError(f"depth: at most diameter / 2 = {rim!r} (a hemisphere), got {depth!r}")
-    faces = _checks.count("faces", faces, 2)
+        raise GraspoptError(f"depth: at most diameter / 2 = {rim!r} (a hemisphere), got {depth!r}")
+    n_faces = _checks.count("n_faces", n_faces, 2)
     radius = (rim**2 + depth**2) / (2.0 * depth)
     psi_rim = np.arctan2(rim, radius - depth)
     developed = radius * psi_rim
@@ -489,14 +489,14 @@ def bowl(diameter=1.0, depth=0.25, faces=600):
         )
 
     area = 2.0 * np.pi * radius * depth  # of the spherical cap
-    flat, triangles = _mesh_to_count(build, np.sqrt(area / faces / _EQUILATERAL_AREA), faces)
+    flat, triangles = _mesh_to_count(build, np.sqrt(area / n_faces / _EQUILATERAL_AREA), n_faces)
     rho = np.linalg.norm(flat, axis=1)
     psi = rho / radius
     vertices = np.c_[flat * (radius * shrink(rho) / radius)[:, None], radius * (1.0 - np.cos(psi))]
     return trimesh.Trimesh(vertices, triangles, process=False)
 
 
-def tube(length=3.0, diameter=0.3, faces=800):
+def tube(length=3.0, diameter=0.3, n_faces=800):
     """Long tube with open ends (the tube of Fig. 7e).
 
     A structured mesh of staggered rings: ring spacing ``sqrt(3)/2`` of the ring's chord, so
@@ -508,7 +508,7 @@ def tube(length=3.0, diameter=0.3, faces=800):
         Length along x, m.
     diameter : float
         Outer diameter, m.
-    faces : int
+    n_faces : int
         Approximate number of triangles (``2 x segments x rows``).
 
     Returns
@@ -525,10 +525,10 @@ def tube(length=3.0, diameter=0.3, faces=800):
     ([3.0, 0.3, 0.3], 740)
     """
     length, diameter = _checks.positive("length", length), _checks.positive("diameter", diameter)
-    faces = _checks.count("faces", faces, 2)
+    n_faces = _checks.count("n_faces", n_faces, 2)
     r = diameter / 2.0
-    # faces = 2 n rows, rows = length / (sqrt(3)/2 * 2 r sin(pi/n))  =>  solve for n
-    segments = max(6, int(round(np.sqrt(faces * np.sqrt(3.0) * np.pi * r / (2.0 * length)))))
+    # n_faces = 2 n rows, rows = length / (sqrt(3)/2 * 2 r sin(pi/n))  =>  solve for n
+    segments = max(6, int(round(np.sqrt(n_faces * np.sqrt(3.0) * np.pi * r / (2.0 * length)))))
     segments += segments % 2  # even: the rings have points at 0 and 180 degrees
     chord = 2.0 * r * np.sin(np.pi / segments)
     rows = max(1, int(round(length / (np.sqrt(3.0) / 2.0 * chord))))
@@ -549,7 +549,7 @@ def tube(length=3.0, diameter=0.3, faces=800):
     return trimesh.Trimesh(vertices, triangles, process=False)
 
 
-def bracket(base=0.12, height=0.15, width=0.2, lip=0.03, hole_diameter=0.02, bend_radius=0.004, faces=900):
+def bracket(base=0.12, height=0.15, width=0.2, lip=0.03, hole_diameter=0.02, bend_radius=0.004, n_faces=900):
     """Bracket with two mounting holes, a slot in the upright and a stiffening lip (a Z profile).
 
     The flat pattern: a base flange (``base`` deep, ``width`` wide, chamfered outer corners,
@@ -565,7 +565,7 @@ def bracket(base=0.12, height=0.15, width=0.2, lip=0.03, hole_diameter=0.02, ben
         Diameter of the mounting holes and width of the slot, m.
     bend_radius : float
         Inner radius of both bends, m.
-    faces : int
+    n_faces : int
         Approximate number of triangles.
 
     Returns
@@ -584,9 +584,9 @@ def bracket(base=0.12, height=0.15, width=0.2, lip=0.03, hole_diameter=0.02, ben
     lip, hole_diameter = _checks.positive("lip", lip), _checks.positive("hole_diameter", hole_diameter)
     bend_radius = float(bend_radius)
     if not np.isfinite(bend_radius) or bend_radius < 0:
-        raise ValueError(f"bend_radius: must be finite and >= 0, got {bend_radius!r}")
+        raise GraspoptError(f"bend_radius: must be finite and >= 0, got {bend_radius!r}")
     if hole_diameter > 0.4 * min(base, width / 2.0, height):
-        raise ValueError(f"hole_diameter: {hole_diameter!r} is too large for the flanges")
+        raise GraspoptError(f"hole_diameter: {hole_diameter!r} is too large for the flanges")
     # developed length of a 90 degree bend at the inner radius, centred on each bend line
     zone = bend_radius * np.pi / 2.0
     top = height + zone / 2.0
@@ -606,7 +606,7 @@ def bracket(base=0.12, height=0.15, width=0.2, lip=0.03, hole_diameter=0.02, ben
             [-base, width - chamfer],
         ]
     )
-    spacing = np.sqrt(0.9 * base * width / faces / _EQUILATERAL_AREA)
+    spacing = np.sqrt(0.9 * base * width / n_faces / _EQUILATERAL_AREA)
     segments = max(8, int(np.ceil(np.pi * hole_diameter / spacing)))
     r = hole_diameter / 2.0
     holes = [
@@ -614,7 +614,7 @@ def bracket(base=0.12, height=0.15, width=0.2, lip=0.03, hole_diameter=0.02, ben
         _circle((-0.55 * base, 0.78 * width), r, segments),
         _slot((0.5 * height, width / 2.0), 0.3 * width, hole_diameter, 2 * segments),
     ]
-    return flat_pattern(outline, holes, bends=[(0.0, 90.0, bend_radius), (top, -90.0, bend_radius)], faces=faces)
+    return flat_pattern(outline, holes, bends=[(0.0, 90.0, bend_radius), (top, -90.0, bend_radius)], n_faces=n_faces)
 
 
 # -- random parts --------------------------------------------------------------------------
@@ -633,7 +633,7 @@ def _fold_lines_ok(x, angle, radius, outline, spacing):
     return True
 
 
-def random_part(seed, faces=500, size_range=(0.1, 4.0), holes=True):
+def random_part(seed, n_faces=500, size_range=(0.1, 4.0), holes=True):
     """A random plausible sheet-metal part, for studies over many parts (Section 5.3).
 
     The flat pattern is a random star-shaped outline (5 to 12 corners on an ellipse of
@@ -647,7 +647,7 @@ def random_part(seed, faces=500, size_range=(0.1, 4.0), holes=True):
     ----------
     seed : int
         Random seed; the same seed gives the same part.
-    faces : int
+    n_faces : int
         Approximate number of triangles.
     size_range : (2,) float
         Range of the largest PCA extent, m.
@@ -666,11 +666,11 @@ def random_part(seed, faces=500, size_range=(0.1, 4.0), holes=True):
     (True, True)
     """
     if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
-        raise ValueError(f"seed: expected a non-negative integer, got {seed!r}")
-    faces = _checks.count("faces", faces, 20)
+        raise GraspoptError(f"seed: expected a non-negative integer, got {seed!r}")
+    n_faces = _checks.count("n_faces", n_faces, 20)
     lo, hi = (_checks.positive("size_range", v) for v in size_range)
     if lo > hi:
-        raise ValueError(f"size_range: expected (low, high) with low <= high, got {size_range!r}")
+        raise GraspoptError(f"size_range: expected (low, high) with low <= high, got {size_range!r}")
     rng = np.random.default_rng([int(seed), 0x5EED])
 
     corners = int(rng.integers(5, 13))
@@ -684,7 +684,7 @@ def random_part(seed, faces=500, size_range=(0.1, 4.0), holes=True):
     c, s = np.cos(turn), np.sin(turn)
     outline = outline @ np.array([[c, s], [-s, c]])
     area = signed_area(outline)
-    spacing = np.sqrt(area / faces / _EQUILATERAL_AREA)
+    spacing = np.sqrt(area / n_faces / _EQUILATERAL_AREA)
     x_lo, x_hi = outline[:, 0].min(), outline[:, 0].max()
     span = x_hi - x_lo
 
@@ -726,7 +726,7 @@ def random_part(seed, faces=500, size_range=(0.1, 4.0), holes=True):
                 else:
                     hole_rings.append(_circle(center, radius, segments))
 
-    mesh = flat_pattern(outline, hole_rings, bends=bends, faces=faces)
+    mesh = flat_pattern(outline, hole_rings, bends=bends, n_faces=n_faces)
     vertices = np.asarray(mesh.vertices)
     if kind == "dome":
         slope = rng.uniform(0.15, 0.4)

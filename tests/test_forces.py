@@ -9,22 +9,7 @@ from scipy.spatial.transform import Rotation
 import graspopt as go
 from graspopt import forces
 
-try:
-    from graspopt.shapes import random_part as _random_mesh
-except ImportError:  # the bundled generators are optional here: curved sheets suffice
-
-    def _random_mesh(seed, faces=400):
-        rng = np.random.default_rng(seed)
-        size = np.exp(rng.uniform(np.log(0.1), np.log(4.0)))
-        a, b = size, size * rng.uniform(0.3, 1.0)
-        x, y = np.meshgrid(np.linspace(-a / 2, a / 2, 15), np.linspace(-b / 2, b / 2, 15))
-        curvature = rng.uniform(-0.6, 0.6, 3) / size
-        z = curvature[0] * x**2 + curvature[1] * y**2 + curvature[2] * x * y
-        vertices = np.c_[x.ravel(), y.ravel(), z.ravel()]
-        i = np.arange(14)[:, None] * 15 + np.arange(14)[None, :]
-        quads = np.c_[i.ravel(), i.ravel() + 1, i.ravel() + 16, i.ravel() + 15]
-        faces = np.r_[quads[:, [0, 1, 2]], quads[:, [0, 2, 3]]]
-        return trimesh.Trimesh(vertices @ Rotation.random(random_state=rng).as_matrix().T, faces)
+from graspopt.shapes import random_part as _random_mesh
 
 
 MU = 0.5

@@ -71,7 +71,7 @@ def test_sheet_is_flat_with_the_paper_face_count_and_its_outline_area():
 
 @pytest.mark.parametrize("faces", [200, 509, 2000])
 def test_face_count_follows_the_request(faces):
-    assert abs(len(shapes.sheet(faces=faces).faces) - faces) <= 0.05 * faces
+    assert abs(len(shapes.sheet(n_faces=faces).faces) - faces) <= 0.05 * faces
 
 
 def test_ellipse_has_the_paper_extents_and_the_folded_depth():
@@ -110,14 +110,14 @@ def test_bowl_lies_on_its_sphere():
 
 
 def test_hemisphere_is_allowed_and_deeper_is_refused():
-    assert_good_mesh(shapes.bowl(diameter=1.0, depth=0.5, faces=400))
+    assert_good_mesh(shapes.bowl(diameter=1.0, depth=0.5, n_faces=400))
     with pytest.raises(ValueError, match="depth"):
         shapes.bowl(diameter=1.0, depth=0.6)
 
 
 def test_tube_is_an_open_cylinder_with_outward_normals():
     length, diameter = 2.0, 0.4
-    mesh = shapes.tube(length=length, diameter=diameter, faces=600)
+    mesh = shapes.tube(length=length, diameter=diameter, n_faces=600)
     radial = np.linalg.norm(mesh.vertices[:, 1:], axis=1)
     assert radial == pytest.approx(np.full(len(radial), diameter / 2), rel=1e-12)
     assert mesh.vertices[:, 0].min() == 0 and mesh.vertices[:, 0].max() == pytest.approx(length)
@@ -133,7 +133,7 @@ def test_tube_is_an_open_cylinder_with_outward_normals():
 def test_flat_pattern_keeps_area_and_folds_by_the_angle():
     outline = [[0, 0], [0.3, 0], [0.3, 0.2], [0, 0.2]]
     hole = shapes._circle((0.1, 0.1), 0.03, 16)
-    mesh = shapes.flat_pattern(outline, [hole], bends=[(0.2, 90.0, 0.0)], faces=400)
+    mesh = shapes.flat_pattern(outline, [hole], bends=[(0.2, 90.0, 0.0)], n_faces=400)
     assert mesh.area == pytest.approx(0.06 - shoelace(hole), rel=1e-12)
     # the base keeps +z, the flange beyond the fold line turns up: its normal is -x
     base = np.isclose(mesh.face_normals, [0, 0, 1]).all(axis=1)
@@ -149,7 +149,7 @@ def test_a_u_bend_of_radius_r_closes_at_height_2r():
     radius = 0.05
     zone = np.pi * radius
     outline = [[0, 0], [0.6, 0], [0.6, 0.2], [0, 0.2]]
-    mesh = shapes.flat_pattern(outline, bends=[(0.3, 180.0, radius)], faces=600)
+    mesh = shapes.flat_pattern(outline, bends=[(0.3, 180.0, radius)], n_faces=600)
     far = mesh.vertices[mesh.vertices[:, 2] > 2 * radius - 1e-9]
     assert mesh.vertices[:, 2].max() == pytest.approx(2 * radius)
     # the returning flange is 0.3 - zone / 2 long, from the arc's end back towards x = 0
@@ -177,7 +177,7 @@ def test_bracket_flanges_are_perpendicular_and_holes_are_free_edges():
     [
         (lambda: shapes.sheet(width=-1.0), "width"),
         (lambda: shapes.sheet(width="wide"), "width"),
-        (lambda: shapes.sheet(faces=1.5), "faces"),
+        (lambda: shapes.sheet(n_faces=1.5), "n_faces"),
         (lambda: shapes.ellipse(fold_deg=150.0), "fold_deg"),
         (lambda: shapes.ellipse(bend_radius=-0.1), "bend_radius"),
         (lambda: shapes.tube(diameter=0.0), "diameter"),
@@ -236,7 +236,7 @@ def test_random_parts_vary_across_seeds():
 
 
 def test_random_part_options():
-    mesh = shapes.random_part(3, faces=200, size_range=(1.0, 1.0), holes=False)
+    mesh = shapes.random_part(3, n_faces=200, size_range=(1.0, 1.0), holes=False)
     assert go.Part(mesh).lengths[0] == pytest.approx(1.0)
     assert boundary_loops(mesh) == 1
     assert abs(len(mesh.faces) - 200) <= 20

@@ -24,7 +24,7 @@ __all__ = ["CLAMP_BOXES", "ClampModel", "approach_directions"]
 CLAMP_BOXES = ("pad_upper", "pad_lower", "arm_upper", "arm_lower", "body")
 
 
-def approach_directions(part: Part, points, normals, faces=None):
+def approach_directions(part, points, normals, faces=None):
     """Approach directions of clamps at contacts, and their distances to the nearest free edge.
 
     The approach is the direction from the nearest free-edge point to the contact, projected
