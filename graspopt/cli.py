@@ -86,7 +86,8 @@ def _cmd_info(args):
 
 
 def _cmd_plan(args):
-    from .planner import plan, write_atomic
+    from ._files import write_atomic
+    from .planner import plan
 
     if args.clamps is not None and args.clamps < 2:
         raise _BadInput(f"--clamps: a grasp needs at least 2 clamps, got {args.clamps}")

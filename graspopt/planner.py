@@ -13,7 +13,6 @@ import importlib.util
 import inspect
 import json
 import os
-import tempfile
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -28,6 +27,7 @@ from .forces import ForceResult, clamp_forces, load_margin
 from .loads import point_load, problem_loads, sphere_directions
 from .units import GRAVITY
 from .fem import stress as stress_analysis
+from ._files import write_atomic
 from .figures import clamp_scene, plot_scene
 from .grasp import ContactModel, Grasp
 from .part import Part
@@ -36,7 +36,7 @@ from .problems import Problem, load_problem
 from .quality import evaluate, measure_names
 from .search import exhaustive, sample
 
-__all__ = ["Plan", "plan", "NoFeasibleGrasp", "write_atomic"]
+__all__ = ["Plan", "plan", "NoFeasibleGrasp"]
 
 #: Weight orientations sampled for :attr:`Plan.orientation_margin`.
 ORIENTATION_SAMPLES = 200
@@ -44,31 +44,6 @@ ORIENTATION_SAMPLES = 200
 
 class NoFeasibleGrasp(GraspoptError):
     """The search found no grasp that satisfies the constraints."""
-
-
-def write_atomic(path, data):
-    """Write text or bytes to ``path`` through a temporary file in the same folder.
-
-    A crash or an error mid-write leaves no partial file behind.
-
-    Parameters
-    ----------
-    path : str or os.PathLike
-    data : str or bytes
-    """
-    path = Path(path)
-    mode = "wb" if isinstance(data, bytes) else "w"
-    handle, temporary = tempfile.mkstemp(dir=path.parent if str(path.parent) else ".", prefix=f".{path.name}.")
-    try:
-        with os.fdopen(handle, mode) as out:
-            out.write(data)
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(temporary, 0o666 & ~umask)  # mkstemp makes the file private
-        os.replace(temporary, path)
-    except BaseException:
-        Path(temporary).unlink(missing_ok=True)
-        raise
 
 
 def _json_ready(value):

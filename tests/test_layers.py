@@ -19,6 +19,7 @@ import graspopt
 LAYERS = [
     "_version",
     "_checks",
+    "_files",
     "units",
     "meshfile",
     "grasp",
