@@ -9,7 +9,7 @@ from scipy.spatial.transform import Rotation
 
 import graspopt as go
 from graspopt.forces import GRAVITY
-from graspopt.fem.solid import gravity_accelerations
+from graspopt.fem import gravity_accelerations
 
 skfem = pytest.importorskip("skfem")
 

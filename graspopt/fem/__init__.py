@@ -1,4 +1,15 @@
-"""Stress and deflection of the grasped sheet by the finite element method."""
+"""Stress and deflection of the grasped sheet by the finite element method.
 
-from .solid import *  # noqa: F401,F403
-from .solid import __all__
+:func:`stress` (in :mod:`graspopt.fem.analysis`) with a shell model (:mod:`graspopt.fem.shell`,
+the default) or a solid reference (:mod:`graspopt.fem.solid`); the mid-surface mesh
+(:mod:`graspopt.fem.mesh`), the load cases (:mod:`graspopt.fem.loading`) and the
+:class:`StressResult` (:mod:`graspopt.fem.result`) are shared.
+"""
+
+from .analysis import stress
+from .loading import gravity_accelerations
+from .mesh import DEFAULT_PAD_RADIUS
+from .result import StressResult
+from .shell import ShellModel
+
+__all__ = ["stress", "StressResult", "gravity_accelerations", "DEFAULT_PAD_RADIUS", "ShellModel"]

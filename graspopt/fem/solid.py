@@ -1,9 +1,8 @@
-"""Stress of the grasped sheet: linear elasticity by the finite element method.
+"""The solid model of the grasped sheet: quadratic tetrahedra through the thickness.
 
-:func:`stress` loads the part by body forces (its own weight, or any acceleration field that
-is uniform over the part) and by process point loads (a tool pressing on the sheet) while the
-clamps hold it, and reports the largest von Mises stress of each load case outside the
-immediate surroundings of the jaw pads and of the load points.
+``graspopt.stress(..., model="solid")`` calls :func:`solid_stress`. It is the reference the
+shell model (the default, :mod:`graspopt.fem.shell`) is validated against: no shell theory,
+the full 3D stress, at about thirty times the cost.
 
 Formulation
 -----------
@@ -15,7 +14,7 @@ tetrahedra of scikit-fem. Why this, and not a shell element:
 * A quadratic displacement field through the thickness reproduces pure bending exactly, with
   the Poisson coupling of the 3D solution, so one layer suffices and there is no shear locking
   of the kind linear wedges or tetrahedra suffer at the aspect ratios of sheet metal (element
-  size / thickness of 5 to 20). The validation in ``tests/test_stress.py`` measures this: a
+  size / thickness of 5 to 20). The validation in ``tests/test_fem.py`` measures this: a
   cantilever strip under self-weight against beam theory, mesh refinement of a flat plate and
   of a cylindrical shell.
 * It needs no shell theory: folds, flanges and curved sheets are handled alike, the clamp is
@@ -86,33 +85,15 @@ singularity).
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
-
 import numpy as np
 import trimesh
 
-from ..forces import GRAVITY
+from .analysis import check_grasp
+from .loading import as_accelerations, as_point_loads, non_negative, positive
+from .mesh import DEFAULT_PAD_RADIUS, farther_than, held_vertices, loaded_faces, orient_faces, refine_mid_surface, vertex_normals
+from .result import StressResult, masked_maximum
 
-__all__ = [
-    "StressResult",
-    "stress",
-    "gravity_accelerations",
-    "DEFAULT_PAD_RADIUS",
-]
-
-#: Default radius of a clamp's jaw pad, m (a 20 mm round pad).
-DEFAULT_PAD_RADIUS = 0.010
-
-#: A pad only holds sheet whose normal is within this angle of the clamp's normal.
-_PAD_NORMAL_COS = np.cos(np.radians(45.0))
-
-
-#: Growth of the element size with the distance beyond the fine zone around the clamps.
-_GRADING = 1.0
-
-#: Relative tolerance of distance comparisons, so that ties (common on regular meshes) fall
-#: the same way however the part is placed or rotated.
-_TIE = 1e-9
+__all__ = ["solid_stress"]
 
 
 def _skfem():
@@ -123,166 +104,6 @@ def _skfem():
             "graspopt.stress needs scikit-fem; install it with `pip install graspopt[stress]`"
         ) from error
     return skfem
-
-
-def gravity_accelerations(factor=1.0) -> np.ndarray:
-    """The six gravity load cases as accelerations.
-
-    Parameters
-    ----------
-    factor : float
-        Multiple of standard gravity (the paper loads by 5 g).
-
-    Returns
-    -------
-    accelerations : (6, 3) float
-        ``factor * g`` along ``+x, -x, +y, -y, +z, -z``, m/s^2.
-
-    Examples
-    --------
-    >>> gravity_accelerations(2.0)[5]
-    array([  0.    ,   0.    , -19.6133])
-    """
-    factor = float(factor)
-    if not np.isfinite(factor):
-        raise ValueError(f"factor must be finite, got {factor!r}")
-    directions = np.repeat(np.eye(3), 2, axis=0) * np.tile([1.0, -1.0], 3)[:, None]
-    return factor * GRAVITY * directions + 0.0  # + 0.0 turns -0.0 into 0.0
-
-
-def _as_accelerations(loads, factor) -> np.ndarray:
-    if loads is None or (isinstance(loads, str) and loads == "gravity"):
-        return gravity_accelerations(factor)
-    if isinstance(loads, str):
-        raise ValueError(f"loads: expected 'gravity' or a (k, 3) array of accelerations, got {loads!r}")
-    try:
-        accelerations = np.asarray(loads, dtype=float)
-    except (TypeError, ValueError):
-        raise ValueError("loads: expected 'gravity' or a (k, 3) array of accelerations in m/s^2") from None
-    if accelerations.shape == (3,):
-        accelerations = accelerations[None]
-    if accelerations.ndim != 2 or accelerations.shape[1] != 3 or len(accelerations) == 0:
-        shape = accelerations.shape
-        hint = " (wrenches are not accepted: give accelerations)" if shape[-1:] == (6,) else ""
-        raise ValueError(f"loads: expected a (k, 3) array of accelerations in m/s^2, got shape {shape}{hint}")
-    if not np.all(np.isfinite(accelerations)):
-        raise ValueError("loads: contains NaN or infinite values")
-    return accelerations * float(factor)
-
-
-@dataclass(frozen=True)
-class StressResult:
-    """Stress of a grasped sheet under k load cases.
-
-    Attributes
-    ----------
-    max_von_mises : (k,) float
-        Largest von Mises stress of each load case outside the pad exclusion zones, Pa
-        (``nan`` if the zones cover the whole part).
-    location : (k, 3) float
-        Where each maximum occurs (on a face of the sheet), m.
-    max_displacement : (k,) float
-        Largest displacement magnitude anywhere, m.
-    displacement : (k, v, 3) float
-        Displacement of the mid-surface at the v vertices of ``mesh``, m.
-    reaction_force : (k, 3) float
-        Total force the clamps exert on the sheet, N; in equilibrium it balances the weight
-        and the point loads.
-    field : (k, e) float
-        Largest von Mises stress in each triangle of ``mesh`` (through the thickness), Pa,
-        pads included.
-    mesh : trimesh.Trimesh
-        The refined mid-surface the field lives on (e triangles), m.
-    excluded : (e,) bool
-        Triangles of ``mesh`` lying wholly within an exclusion zone.
-    loads : (k, 3) float
-        The accelerations of the load cases, m/s^2 (``factor`` applied).
-    point_loads : tuple of dict
-        The process loads added to every case: ``{"force": (3,) N, "point": (3,) m}``.
-    pad_radius, exclusion : float
-        Radius of the clamped disc, and the distance beyond it left out of the maxima, m.
-    load_radius, load_exclusion : float
-        Radius over which each point load is spread, and the distance beyond it left out of
-        the maxima, m.
-    n_dofs : int
-        Unknowns of the finite element system (after the clamps).
-    yield_strength : float
-        Of the part's material, Pa (``nan`` if unknown).
-    """
-
-    max_von_mises: np.ndarray
-    location: np.ndarray
-    max_displacement: np.ndarray
-    field: np.ndarray
-    mesh: trimesh.Trimesh = field(repr=False)
-    excluded: np.ndarray = field(repr=False)
-    loads: np.ndarray = field(repr=False)
-    displacement: np.ndarray = field(repr=False)
-    reaction_force: np.ndarray = field(repr=False)
-    point_loads: tuple = ()
-    pad_radius: float = DEFAULT_PAD_RADIUS
-    exclusion: float = 2.0 * DEFAULT_PAD_RADIUS
-    load_radius: float = DEFAULT_PAD_RADIUS
-    load_exclusion: float = 2.0 * DEFAULT_PAD_RADIUS
-    n_dofs: int = 0
-    yield_strength: float = float("nan")
-
-    @property
-    def worst(self) -> float:
-        """Largest ``max_von_mises`` over the load cases, Pa (``nan`` if all are)."""
-        finite = self.max_von_mises[np.isfinite(self.max_von_mises)]
-        return float(finite.max()) if len(finite) else float("nan")
-
-    @property
-    def safety_factor(self) -> np.ndarray:
-        """(k,) float: yield strength over ``max_von_mises`` per load case."""
-        return self.yield_strength / self.max_von_mises
-
-
-def _refine_mid_surface(skfem, vertices, faces, zones, element_size):
-    """Refine the part's triangles to the finest target of the zones.
-
-    Each zone ``(centers (m, 3), (lo, hi), size)`` asks for triangles no longer than ``size``
-    at distances in ``[lo, hi]`` from one of its centers, graded away from that band.
-    """
-    mesh = skfem.MeshTri1(np.ascontiguousarray(vertices.T), np.ascontiguousarray(faces.T))
-    for _ in range(40):
-        p, t = mesh.p, mesh.t
-        corners = p[:, t]  # (3, 3, T)
-        edges = np.linalg.norm(corners - np.roll(corners, 1, axis=1), axis=0).max(axis=0)
-        centroids = corners.mean(axis=1).T
-        target = np.full(len(centroids), element_size)
-        for centers, (lo, hi), size in zones:
-            if len(centers) == 0:
-                continue
-            distance = np.linalg.norm(centroids[:, None] - centers[None], axis=2).min(axis=1)
-            outside = np.maximum(distance - hi, lo - distance)
-            target = np.minimum(target, np.clip(size + _GRADING * outside, size, element_size))
-        marked = np.flatnonzero(edges > target * (1.0 + _TIE))
-        if len(marked) == 0:
-            return p.T.copy(), t.T.copy()
-        mesh = mesh.refined(marked)
-    raise RuntimeError("mesh refinement did not converge")  # pragma: no cover
-
-
-def _oriented(vertices, faces):
-    """Faces wound consistently (fix_winding), vertex normals, and connected components."""
-    mid = trimesh.Trimesh(vertices, faces, process=False)
-    trimesh.repair.fix_winding(mid)
-    faces = np.asarray(mid.faces)
-    face_normals = np.cross(vertices[faces[:, 1]] - vertices[faces[:, 0]], vertices[faces[:, 2]] - vertices[faces[:, 0]])
-    summed = np.zeros_like(vertices)
-    np.add.at(summed, faces.ravel(), np.repeat(face_normals, 3, axis=0))
-    incident = np.zeros(len(vertices))
-    np.add.at(incident, faces.ravel(), np.repeat(np.linalg.norm(face_normals, axis=1), 3))
-    norm = np.linalg.norm(summed, axis=1)
-    if np.any(norm < 0.25 * incident):
-        raise ValueError(
-            "part.mesh: the sheet folds back on itself or is not orientable at some vertex; "
-            "it cannot be given a thickness"
-        )
-    labels = trimesh.graph.connected_component_labels(mid.face_adjacency, node_count=len(faces))
-    return faces, summed / norm[:, None], labels
 
 
 def _prism_tets(faces, n_vertices):
@@ -298,45 +119,10 @@ def _prism_tets(faces, n_vertices):
     )
 
 
-def _held_nodes(vertices, faces, normals, labels, edges, clamp_points, clamp_normals, pad_radius):
-    """Which P2 nodes of the solid the pads hold: (2 n_vertices,) vertex and (n_edges,) edge masks.
-
-    A mid-surface vertex is held when it lies within ``pad_radius`` of a clamp point, on the
-    clamp's piece of sheet, facing the clamp; the triangle under the clamp point always is.
-    Every node above and below a held vertex, and on an edge between held vertices, is held.
-    """
-    n_vertices = len(vertices)
-    held = np.zeros(n_vertices, dtype=bool)
-    triangles = vertices[faces]
-    for i, (point, normal) in enumerate(zip(clamp_points, clamp_normals)):
-        nearest = trimesh.triangles.closest_point(triangles, np.repeat(point[None], len(faces), axis=0))
-        gaps = np.linalg.norm(nearest - point, axis=1)
-        face = int(np.argmin(gaps))
-        if gaps[face] > pad_radius:
-            raise ValueError(
-                f"grasp.points[{i}] lies {gaps[face]:.3g} m from the part's surface, farther than "
-                f"pad_radius={pad_radius:.3g} m"
-            )
-        in_disc = np.linalg.norm(vertices - point, axis=1) <= pad_radius * (1.0 + _TIE)
-        aligned = np.abs(normals @ normal) >= _PAD_NORMAL_COS
-        same_piece = np.isin(np.arange(n_vertices), faces[labels == labels[face]])
-        held |= in_disc & aligned & same_piece
-        held[faces[face]] = True
-    pieces = np.unique(labels)
-    unheld = [piece for piece in pieces if not held[faces[labels == piece]].any()]
-    if unheld:
-        raise ValueError(
-            f"grasp: {len(unheld)} of the {len(pieces)} connected pieces of the sheet are held by no "
-            "clamp pad, so their rigid motion is free; put a clamp on every piece"
-        )
-    held_vertices = np.concatenate([held, held])
-    return held_vertices, held_vertices[edges].all(axis=0)
-
-
-def stress(
+def solid_stress(
     part,
     grasp,
-    loads=None,
+    accelerations="gravity",
     factor=1.0,
     pad_radius=DEFAULT_PAD_RADIUS,
     exclusion=None,
@@ -345,102 +131,51 @@ def stress(
     point_loads=(),
     load_radius=None,
     load_exclusion=None,
+    max_unknowns=300_000,
 ) -> StressResult:
-    """Von Mises stress of a sheet held by clamps under body-force and point load cases.
-
-    Linear elasticity of the sheet (mid-surface ``part.mesh``, ``part.thickness``,
-    ``part.material``) with quadratic tetrahedra through the thickness, clamped over the jaw
-    pads; the stiffness is factorised once and all load cases solved together. See the module
-    docstring for the formulation and its validation.
+    """Stress of a clamped sheet with quadratic tetrahedra; see :func:`graspopt.stress`.
 
     Parameters
     ----------
-    part : Part
-        The sheet.
-    grasp : Grasp
-        One grasp (no batch shape) of ``contact="clamp"`` contacts on the part.
-    loads : "gravity" or (k, 3) float, optional
-        Uniform accelerations of the load cases, m/s^2 (body force ``density * loads``).
-        Default ``"gravity"``: the six cases ``g`` along +x, -x, +y, -y, +z, -z.
-    factor : float
-        Multiplies the loads (``factor=5`` is the paper's 5 g).
-    pad_radius : float
-        Radius of the disc each clamp holds, m.
-    exclusion : float, optional
-        Distance beyond the pad edge left out of ``max_von_mises``, m; default
-        ``2 * pad_radius`` (the maxima are taken farther than ``3 * pad_radius`` from every
-        clamp point).
+    part, grasp, accelerations, factor, pad_radius, exclusion, point_loads, load_radius, load_exclusion
+        As in :func:`graspopt.stress`.
     element_size : float, optional
         Largest triangle edge away from the clamps, m; default ``part.lengths[0] / 15``.
     pad_element_size : float, optional
         Largest triangle edge at the pad edges, m; default ``pad_radius / 2``.
-    point_loads : sequence of dict
-        Process loads ``{"force": (3,) N, "point": (3,) m}`` (as ``Problem.loads["point"]``),
-        all added to every acceleration case and not scaled by ``factor``; each is spread
-        uniformly over the sheet within ``load_radius`` of its point (module docstring).
-    load_radius : float, optional
-        Radius over which a point load is spread, m; default ``pad_radius``.
-    load_exclusion : float, optional
-        Distance beyond ``load_radius`` left out of ``max_von_mises`` around every load
-        point, m; default ``exclusion``. ``0`` leaves out only the loaded patch itself (the
-        patch load is not singular, so the stress next to it converges under refinement).
+    max_unknowns : int
+        Refuse a mesh with more unknowns (``ValueError``).
 
     Returns
     -------
     result : StressResult
-
-    Raises
-    ------
-    ValueError
-        For a batch of grasps, point contacts, a clamp off the part, a piece of the sheet
-        held by no clamp, bad loads, or a point load that is malformed, not finite, or
-        farther than ``load_radius`` from the part.
+        With ``model="solid"``.
 
     Examples
     --------
     >>> import trimesh, graspopt as go
     >>> plate = trimesh.Trimesh([[0, 0, 0], [0.3, 0, 0], [0.3, 0.2, 0], [0, 0.2, 0]], [[0, 1, 2], [0, 2, 3]])
     >>> part = go.Part(plate, thickness=0.002)
-    >>> corners = [[0.03, 0.03, 0], [0.27, 0.03, 0], [0.27, 0.17, 0], [0.03, 0.17, 0]]
-    >>> grasp = go.Grasp(corners, [[0, 0, 1]] * 4)
-    >>> result = go.stress(part, grasp, element_size=0.05, pad_element_size=0.01)
-    >>> result.max_von_mises.shape, result.location.shape
-    ((6,), (6, 3))
-    >>> bool(result.max_von_mises[5] > 10 * result.max_von_mises[0])   # bending >> membrane
-    True
-
-    A 50 N tool pressing down in the middle, together with the weight in each direction:
-
-    >>> tool = [{"force": [0, 0, -50.0], "point": [0.15, 0.1, 0]}]
-    >>> pressed = go.stress(part, grasp, element_size=0.05, pad_element_size=0.01, point_loads=tool)
-    >>> bool(np.all(pressed.max_von_mises > result.max_von_mises))
-    True
-    >>> weight = part.mass * go.GRAVITY   # case 0: the weight along +x
-    >>> bool(np.allclose(pressed.reaction_force[0], [-weight, 0, 50]))   # the clamps carry both
-    True
+    >>> grasp = go.Grasp([[0.03, 0.03, 0], [0.27, 0.03, 0], [0.27, 0.17, 0], [0.03, 0.17, 0]], [[0, 0, 1]] * 4)
+    >>> result = solid_stress(part, grasp, element_size=0.05, pad_element_size=0.01)
+    >>> result.model, result.surface_von_mises.shape[:2]
+    ('solid', (6, 2))
     """
     skfem = _skfem()
-
-    if grasp.batch_shape:
-        raise ValueError(f"grasp: expected a single grasp, got a batch of shape {grasp.batch_shape}")
-    if grasp.dim != 3:
-        raise ValueError("grasp: stress needs a 3D grasp")
-    if grasp.contact != "clamp":
-        raise ValueError(f"grasp: stress models clamps holding the sheet, got contact={grasp.contact!r}")
-    pad_radius = _positive("pad_radius", pad_radius)
-    exclusion = 2.0 * pad_radius if exclusion is None else _non_negative("exclusion", exclusion)
-    element_size = part.lengths[0] / 15.0 if element_size is None else _positive("element_size", element_size)
-    pad_element_size = pad_radius / 2.0 if pad_element_size is None else _positive("pad_element_size", pad_element_size)
+    check_grasp(grasp)
+    pad_radius = positive("pad_radius", pad_radius)
+    exclusion = 2.0 * pad_radius if exclusion is None else non_negative("exclusion", exclusion)
+    element_size = part.lengths[0] / 15.0 if element_size is None else positive("element_size", element_size)
+    pad_element_size = pad_radius / 2.0 if pad_element_size is None else positive("pad_element_size", pad_element_size)
     pad_element_size = min(pad_element_size, element_size)
-    accelerations = _as_accelerations(loads, factor)
-    load_radius = pad_radius if load_radius is None else _positive("load_radius", load_radius)
-    load_exclusion = exclusion if load_exclusion is None else _non_negative("load_exclusion", load_exclusion)
-    point_loads = _as_point_loads(point_loads, part.mesh, load_radius)
+    accelerations = as_accelerations(accelerations, factor)
+    load_radius = pad_radius if load_radius is None else positive("load_radius", load_radius)
+    load_exclusion = exclusion if load_exclusion is None else non_negative("load_exclusion", load_exclusion)
+    point_loads = as_point_loads(point_loads, part.mesh, load_radius)
     load_points = np.array([load["point"] for load in point_loads]).reshape(-1, 3)
     clamp_points, clamp_normals = grasp.points, grasp.normals
 
-    vertices, faces = _refine_mid_surface(
-        skfem,
+    vertices, faces = refine_mid_surface(
         np.asarray(part.mesh.vertices, dtype=float),
         np.asarray(part.mesh.faces, dtype=np.int64),
         [
@@ -449,7 +184,15 @@ def stress(
         ],
         element_size,
     )
-    faces, normals, labels = _oriented(vertices, faces)
+    # P2 tetrahedra of the prism layer: 2 v vertex nodes and about 7 v edge nodes, 3 unknowns each
+    if 27 * len(vertices) > max_unknowns:
+        raise ValueError(
+            f"the solid model of this part would have about {27 * len(vertices)} unknowns, more than "
+            f"max_unknowns={max_unknowns}; pass a larger element_size or pad_element_size, raise "
+            "max_unknowns, or use model='shell'"
+        )
+    faces, labels = orient_faces(vertices, faces)
+    normals = vertex_normals(vertices, faces)
     n_vertices = len(vertices)
     half = 0.5 * part.thickness * normals
     solid = skfem.MeshTet1(
@@ -465,10 +208,10 @@ def stress(
     body_forces = np.kron(material.density * accelerations.T, volumes[:, None])  # (3 n_nodes, k)
     body_forces += _point_load_vector(skfem, solid, vertices, faces, point_loads, load_radius)[:, None]
 
-    held_vertices, held_edges = _held_nodes(
-        vertices, faces, normals, labels, solid.edges, clamp_points, clamp_normals, pad_radius
-    )
-    held_nodes = np.concatenate([scalar.nodal_dofs[0, held_vertices], scalar.edge_dofs[0, held_edges]])
+    held = held_vertices(vertices, faces, normals, labels, clamp_points, clamp_normals, pad_radius)
+    held_both = np.concatenate([held, held])  # every node above and below, and between held vertices
+    held_edges = held_both[solid.edges].all(axis=0)
+    held_nodes = np.concatenate([scalar.nodal_dofs[0, held_both], scalar.edge_dofs[0, held_edges]])
     free_nodes = np.setdiff1d(np.arange(n_nodes), held_nodes)
     # interleaved (node-major) order: 3x3 nodal blocks make supernodes for the factorisation
     free = (free_nodes[:, None] + n_nodes * np.arange(3)[None]).ravel()
@@ -482,44 +225,50 @@ def stress(
     ).solve(body_forces[free])
     if not np.all(np.isfinite(displacement)):
         raise ValueError("grasp: the clamped sheet is singular (rigid motion free); check the pads")
-    held = np.setdiff1d(np.arange(3 * n_nodes), free)
-    reactions = stiffness[held] @ displacement - body_forces[held]  # (held unknowns, k)
-    reaction_force = np.stack([reactions[held // n_nodes == c].sum(axis=0) for c in range(3)], axis=1)
+    held_unknowns = np.setdiff1d(np.arange(3 * n_nodes), free)
+    reactions = stiffness[held_unknowns] @ displacement - body_forces[held_unknowns]  # (held unknowns, k)
+    reaction_force = np.stack([reactions[held_unknowns // n_nodes == c].sum(axis=0) for c in range(3)], axis=1)
     displacement = displacement.reshape(3, n_nodes, -1)  # (component, node, case)
 
+    k = len(accelerations)
     von_mises = _vertex_von_mises(skfem, solid, displacement, lam, mu)  # (k, 4, n_tets)
-    mid_of_corner = solid.t % n_vertices  # (4, n_tets)
-    counted_vertices = _farther(vertices, clamp_points, pad_radius + exclusion) & _farther(
+    # the largest corner value at each of the 2 v vertex nodes: bottom (0..v-1) and top faces
+    surface = np.zeros((k, 2 * n_vertices))
+    for corner in range(4):
+        np.maximum.at(surface, (slice(None), solid.t[corner]), von_mises[:, corner])
+    counted_vertices = farther_than(vertices, clamp_points, pad_radius + exclusion) & farther_than(
         vertices, load_points, load_radius + load_exclusion
     )
-    counted = counted_vertices[mid_of_corner]  # (4, n_tets)
-    masked = np.where(counted[None], von_mises, -np.inf).reshape(len(accelerations), -1)
-    best = masked.argmax(axis=1)
-    max_von_mises = masked[np.arange(len(best)), best]
-    location = solid.p[:, solid.t.ravel()[best]].T
-    none_counted = ~np.isfinite(max_von_mises)
-    max_von_mises[none_counted] = np.nan
-    location[none_counted] = np.nan
+    counted = np.concatenate([counted_vertices, counted_vertices])
+    points = solid.p.T
+    max_von_mises, location = masked_maximum(surface, points, counted)
+    max_sheet, location_sheet = masked_maximum(surface, points, np.ones(2 * n_vertices, dtype=bool))
 
     n_faces = len(faces)
     per_tet = von_mises.max(axis=1)  # (k, n_tets)
-    per_face = per_tet.reshape(len(accelerations), 3, n_faces).max(axis=1)
-    excluded = ~counted.reshape(4, 3, n_faces).any(axis=(0, 1))
-    nodal = displacement[:, scalar.nodal_dofs[0]]  # (3, n_vertices, k)
+    per_face = per_tet.reshape(k, 3, n_faces).max(axis=1)
+    excluded = ~counted_vertices[faces].any(axis=1)
     # the mid-surface point of a vertex is the P2 node on the edge joining its two faces
     edge_keys = solid.edges[0] * (2 * n_vertices) + solid.edges[1]
     through = np.searchsorted(edge_keys, np.arange(n_vertices) * (2 * n_vertices + 1) + n_vertices)
-    mid_surface = displacement[:, scalar.edge_dofs[0, through]]  # (3, n_vertices, k)
+    mid_surface = displacement[:, scalar.edge_dofs[0, through]].transpose(2, 1, 0)  # (k, v, 3)
+    magnitude = np.linalg.norm(mid_surface, axis=2)
+    deepest = magnitude.argmax(axis=1)
     return StressResult(
         max_von_mises=max_von_mises,
         location=location,
-        max_displacement=np.linalg.norm(nodal, axis=0).max(axis=0),
+        max_deflection=magnitude[np.arange(k), deepest],
+        deflection_location=vertices[deepest],
         field=per_face,
         mesh=trimesh.Trimesh(vertices, faces, process=False),
         excluded=excluded,
-        loads=accelerations,
-        displacement=mid_surface.transpose(2, 1, 0),
+        accelerations=accelerations,
+        displacement=mid_surface,
         reaction_force=reaction_force,
+        max_von_mises_sheet=max_sheet,
+        location_sheet=location_sheet,
+        surface_von_mises=surface.reshape(k, 2, n_vertices),
+        held=held,
         point_loads=point_loads,
         pad_radius=pad_radius,
         exclusion=exclusion,
@@ -527,45 +276,8 @@ def stress(
         load_exclusion=load_exclusion,
         n_dofs=len(free),
         yield_strength=material.yield_strength,
+        model="solid",
     )
-
-
-def _as_point_loads(point_loads, mesh, load_radius):
-    """Validated point loads as a tuple of {"force": (3,), "point": (3,)} float arrays."""
-    if point_loads is None:
-        return ()
-    if isinstance(point_loads, (dict, str, bytes)) or not hasattr(point_loads, "__iter__"):
-        raise ValueError(
-            'point_loads: expected a sequence of {"force": (3,) N, "point": (3,) m} dicts, '
-            f"got {type(point_loads).__name__}"
-        )
-    validated = []
-    triangles = np.asarray(mesh.triangles, dtype=float)
-    for i, load in enumerate(point_loads):
-        name = f"point_loads[{i}]"
-        if not hasattr(load, "keys") or set(load.keys()) != {"force", "point"}:
-            keys = sorted(load.keys()) if hasattr(load, "keys") else type(load).__name__
-            raise ValueError(f'{name}: expected a dict with the keys "force" and "point", got {keys}')
-        entry = {}
-        for key in ("force", "point"):
-            try:
-                value = np.asarray(load[key], dtype=float)
-            except (TypeError, ValueError):
-                raise ValueError(f"{name}[{key!r}]: expected 3 numbers, got {load[key]!r}") from None
-            if value.shape != (3,):
-                raise ValueError(f"{name}[{key!r}]: expected shape (3,), got {value.shape}")
-            if not np.all(np.isfinite(value)):
-                raise ValueError(f"{name}[{key!r}]: contains NaN or infinite values")
-            entry[key] = value
-        nearest = trimesh.triangles.closest_point(triangles, np.repeat(entry["point"][None], len(triangles), axis=0))
-        gap = np.linalg.norm(nearest - entry["point"], axis=1).min()
-        if gap > load_radius:
-            raise ValueError(
-                f"{name}: the point lies {gap:.3g} m from the part's surface, farther than "
-                f"load_radius={load_radius:.3g} m"
-            )
-        validated.append(entry)
-    return tuple(validated)
 
 
 def _point_load_vector(skfem, solid, vertices, faces, point_loads, load_radius):
@@ -575,27 +287,15 @@ def _point_load_vector(skfem, solid, vertices, faces, point_loads, load_radius):
     within ``load_radius`` of the point, and on the prism under the point.
     """
     n_faces = len(faces)
-    triangles = vertices[faces]
-    centroids = triangles.mean(axis=1)
     forces = np.zeros(3 * solid.nvertices + 3 * solid.nedges)
     for load in point_loads:
-        point = load["point"]
-        loaded = np.linalg.norm(centroids - point, axis=1) <= load_radius * (1.0 + _TIE)
-        nearest = trimesh.triangles.closest_point(triangles, np.repeat(point[None], n_faces, axis=0))
-        loaded[np.argmin(np.linalg.norm(nearest - point, axis=1))] = True
+        loaded = loaded_faces(vertices, faces, load["point"], load_radius)
         prisms = np.flatnonzero(loaded)
         tets = (prisms[None] + n_faces * np.arange(3)[:, None]).ravel()  # the order of _prism_tets
         basis = skfem.Basis(solid, skfem.ElementTetP2(), intorder=2, elements=tets)
         weights = _shape_integral(skfem).assemble(basis)
         forces += np.kron(load["force"], weights / weights.sum())
     return forces
-
-
-def _farther(points, centers, radius):
-    """(n,) bool: points farther than radius from every center (all, if there are none)."""
-    if len(centers) == 0:
-        return np.ones(len(points), dtype=bool)
-    return np.linalg.norm(points[:, None] - centers[None], axis=2).min(axis=1) > radius * (1.0 + _TIE)
 
 
 def _lame(material):
@@ -659,17 +359,3 @@ def _vertex_von_mises(skfem, solid, displacement, lam, mu):
         # von Mises = sqrt(3/2 s:s) with the deviatoric stress s = 2 mu dev(strain)
         result.append((2.0 * mu) * np.sqrt(1.5 * np.einsum("ij...,ij...->...", deviator, deviator)).T)
     return np.stack(result)
-
-
-def _positive(name, value):
-    value = float(value)
-    if not np.isfinite(value) or value <= 0:
-        raise ValueError(f"{name} must be a positive finite number, got {value!r}")
-    return value
-
-
-def _non_negative(name, value):
-    value = float(value)
-    if not np.isfinite(value) or value < 0:
-        raise ValueError(f"{name} must be a finite number >= 0, got {value!r}")
-    return value

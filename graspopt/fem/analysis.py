@@ -1,0 +1,188 @@
+"""The stress analysis of a grasped sheet: :func:`stress`, with a shell or a solid model.
+
+:func:`stress` loads the part by body forces (its own weight, or any acceleration uniform over
+the part) and by process point loads while the clamps hold it, and reports, per load case, the
+largest von Mises stress outside the immediate surroundings of the jaw pads and load points,
+the largest over the whole sheet, the largest deflection, and the fields for figures.
+
+Two models of the sheet:
+
+* ``model="shell"`` (default, :mod:`graspopt.fem.shell`): flat triangular facet shell, six
+  unknowns per vertex (OPT membrane with drilling rotations + DKT plate bending). The mesh
+  does not depend on the grasp (refined uniformly to ``element_size``), so a
+  :class:`~graspopt.fem.shell.ShellModel` is assembled once per part and reused for every
+  grasp: a grasp costs the held-vertex reduction and one sparse Cholesky factorisation.
+* ``model="solid"`` (:mod:`graspopt.fem.solid`): one layer of quadratic tetrahedra through
+  the thickness, refined at the pad edges for each grasp; about five times the unknowns and
+  thirty times the time. It is the reference the shell is validated against.
+
+Clamps: each pad holds the sheet rigidly (the shell: all six unknowns of a vertex; the solid:
+every node through the thickness) over a disc of radius ``pad_radius`` around its contact
+point, measured in space, restricted to the clamp's connected piece of sheet and to sheet
+whose normal is within 45 degrees of the clamp's (a jaw does not reach around a fold); the
+triangle under the contact point is always held. A grasp leaving some connected piece of the
+sheet held by no pad is refused.
+
+The pad edge is a singularity of the elastic solution (the stress there grows without bound
+under refinement), so ``max_von_mises`` is taken only farther than ``pad_radius + exclusion``
+from every clamp point (default ``exclusion = 2 * pad_radius``: beyond three pad radii), where
+by Saint-Venant's principle the details of the jaw no longer matter. Likewise around each load
+point, beyond ``load_radius + load_exclusion``.
+"""
+
+from __future__ import annotations
+
+from .loading import as_accelerations, as_point_loads, non_negative, positive
+from .mesh import DEFAULT_PAD_RADIUS
+from .result import StressResult
+
+__all__ = ["stress", "check_grasp", "MODELS"]
+
+#: The models of the sheet :func:`stress` offers.
+MODELS = ("shell", "solid")
+
+
+def check_grasp(grasp):
+    """Refuse anything but one 3D clamp grasp, with a ``ValueError`` naming the problem.
+
+    Examples
+    --------
+    >>> import graspopt as go
+    >>> check_grasp(go.Grasp([[0, 0, 0], [1, 0, 0]], [[0, 0, 1]] * 2))
+    """
+    if grasp.batch_shape:
+        raise ValueError(f"grasp: expected a single grasp, got a batch of shape {grasp.batch_shape}")
+    if grasp.dim != 3:
+        raise ValueError("grasp: stress needs a 3D grasp")
+    if grasp.contact != "clamp":
+        raise ValueError(f"grasp: stress models clamps holding the sheet, got contact={grasp.contact!r}")
+
+
+def stress(
+    part,
+    grasp,
+    accelerations="gravity",
+    factor=1.0,
+    model="shell",
+    pad_radius=DEFAULT_PAD_RADIUS,
+    exclusion=None,
+    element_size=None,
+    pad_element_size=None,
+    point_loads=(),
+    load_radius=None,
+    load_exclusion=None,
+    max_unknowns=None,
+) -> StressResult:
+    """Von Mises stress and sag of a sheet held by clamps, under body-force and point loads.
+
+    Linear elasticity of the sheet (mid-surface ``part.mesh``, ``part.thickness``,
+    ``part.material``) clamped over the jaw pads; one factorisation, all load cases solved
+    together. See :mod:`graspopt.fem.analysis` for the model and the exclusion zones.
+
+    Parameters
+    ----------
+    part : Part
+        The sheet.
+    grasp : Grasp
+        One grasp (no batch shape) of ``contact="clamp"`` contacts on the part.
+    accelerations : "gravity" or (k, 3) float, optional
+        Uniform accelerations of the load cases, m/s^2 (body force ``density * a``).
+        Default ``"gravity"``: the six cases ``g`` along +x, -x, +y, -y, +z, -z.
+    factor : float
+        Multiplies the accelerations (``factor=5`` is the paper's 5 g), not the point loads.
+    model : {"shell", "solid"}
+        The shell model (default; fast) or the solid reference (quadratic tetrahedra).
+    pad_radius : float
+        Radius of the disc each clamp holds, m.
+    exclusion : float, optional
+        Distance beyond the pad edge left out of ``max_von_mises``, m; default
+        ``2 * pad_radius``.
+    element_size : float, optional
+        Largest triangle edge, m. Shell: everywhere, default ``min(pad_radius,
+        part.lengths[0] / 20)`` floored at ``part.lengths[0] / 60``; solid: away from the
+        clamps, default ``part.lengths[0] / 15``.
+    pad_element_size : float, optional
+        Solid only: largest triangle edge at the pad edges, m; default ``pad_radius / 2``.
+    point_loads : sequence of dict
+        Process loads ``{"force": (3,) N, "point": (3,) m}`` (as ``Problem.loads["point"]``),
+        added to every case and not scaled by ``factor``; each spread uniformly over the
+        triangles whose centroid lies within ``load_radius`` of its point (and the one under it).
+    load_radius : float, optional
+        Radius over which a point load is spread, m; default ``pad_radius``.
+    load_exclusion : float, optional
+        Distance beyond ``load_radius`` left out of ``max_von_mises`` around every load
+        point, m; default ``exclusion`` (``0``: only the loaded patch).
+    max_unknowns : int, optional
+        Refuse a model with more unknowns than this (``ValueError``); default 400 000 for the
+        shell, 300 000 for the solid.
+
+    Returns
+    -------
+    result : StressResult
+
+    Raises
+    ------
+    ValueError
+        For a batch of grasps, point contacts, a clamp off the part, a piece of the sheet
+        held by no clamp, bad accelerations or point loads, an unknown model, or a mesh
+        larger than ``max_unknowns``.
+
+    Examples
+    --------
+    >>> import trimesh, graspopt as go
+    >>> plate = trimesh.Trimesh([[0, 0, 0], [0.3, 0, 0], [0.3, 0.2, 0], [0, 0.2, 0]], [[0, 1, 2], [0, 2, 3]])
+    >>> part = go.Part(plate, thickness=0.002)
+    >>> corners = [[0.03, 0.03, 0], [0.27, 0.03, 0], [0.27, 0.17, 0], [0.03, 0.17, 0]]
+    >>> grasp = go.Grasp(corners, [[0, 0, 1]] * 4)
+    >>> result = go.stress(part, grasp)
+    >>> result.max_von_mises.shape, result.location.shape, result.max_deflection.shape
+    ((6,), (6, 3), (6,))
+    >>> bool(result.max_von_mises[5] > 10 * result.max_von_mises[0])   # bending >> membrane
+    True
+
+    A 50 N tool pressing down in the middle, together with the weight in each direction:
+
+    >>> tool = [{"force": [0, 0, -50.0], "point": [0.15, 0.1, 0]}]
+    >>> pressed = go.stress(part, grasp, point_loads=tool)
+    >>> bool(np.all(pressed.max_von_mises > result.max_von_mises))
+    True
+    >>> weight = part.mass * go.GRAVITY   # case 0: the weight along +x
+    >>> bool(np.allclose(pressed.reaction_force[0], [-weight, 0, 50]))   # the clamps carry both
+    True
+
+    The solid reference agrees:
+
+    >>> solid = go.stress(part, grasp, accelerations=[0, 0, -go.GRAVITY], model="solid", element_size=0.05)
+    >>> bool(abs(solid.max_von_mises[0] / result.max_von_mises[5] - 1) < 0.1)
+    True
+    """
+    if model not in MODELS:
+        raise ValueError(f"model: expected one of {MODELS}, got {model!r}")
+    if model == "solid":
+        from .solid import solid_stress
+
+        return solid_stress(
+            part, grasp, accelerations=accelerations, factor=factor, pad_radius=pad_radius, exclusion=exclusion,
+            element_size=element_size, pad_element_size=pad_element_size, point_loads=point_loads,
+            load_radius=load_radius, load_exclusion=load_exclusion,
+            max_unknowns=300_000 if max_unknowns is None else max_unknowns,
+        )  # fmt: skip
+    from .shell import DEFAULT_MAX_UNKNOWNS, shell_model
+
+    check_grasp(grasp)
+    pad_radius = positive("pad_radius", pad_radius)
+    if pad_element_size is not None:
+        positive("pad_element_size", pad_element_size)  # accepted for the solid's sake, unused
+    as_accelerations(accelerations, factor)  # refuse bad loads before meshing
+    if load_radius is not None:
+        positive("load_radius", load_radius)
+    if exclusion is not None:
+        non_negative("exclusion", exclusion)
+    if load_exclusion is not None:
+        non_negative("load_exclusion", load_exclusion)
+    as_point_loads(point_loads, part.mesh, pad_radius if load_radius is None else load_radius)
+    shell = shell_model(
+        part, element_size=element_size, pad_radius=pad_radius, point_loads=point_loads, load_radius=load_radius,
+        max_unknowns=DEFAULT_MAX_UNKNOWNS if max_unknowns is None else max_unknowns,
+    )  # fmt: skip
+    return shell.stress(grasp, accelerations, factor, exclusion=exclusion, load_exclusion=load_exclusion)

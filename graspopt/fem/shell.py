@@ -1,0 +1,731 @@
+"""Flat triangular facet shell of the grasped sheet: element, assembly, solution, recovery.
+
+Each triangle of the mid-surface is a flat shell element with six unknowns per vertex (three
+displacements, three rotations, in the global frame):
+
+* **membrane**: Felippa's optimal ANDES triangle OPT (C. A. Felippa, *A study of optimal
+  membrane triangles with drilling freedoms*, CMAME 192, 2003): the constant-strain triangle
+  plus a higher-order stiffness on the corner *drilling* rotations, which makes in-plane
+  bending of a flange nearly exact on coarse meshes and gives the rotation about the normal a
+  physical stiffness (no artificial drilling spring is needed, and a flat region is not
+  singular about its normal);
+* **plate bending**: the discrete Kirchhoff triangle DKT (Batoz, Bathe & Ho, IJNME 15, 1980),
+  Kirchhoff (thin-plate) theory, free of shear locking for any thickness/size ratio;
+* the two are assembled in the element's own frame (x along the first edge, z along the
+  facet normal) and rotated to the global frame, so folds (two facets meeting at an angle)
+  couple one facet's bending to the other's membrane action.
+
+Everything is vectorised over elements with numpy (no numba: the element matrices of 20 000
+triangles take a few tens of milliseconds, the factorisation dominates).
+
+Stresses: the membrane strain ``e`` and the curvature ``k`` at each corner of each triangle
+give the surface stresses ``C (e +- t/2 k)`` (``sigma = N/t +- 6 M / t^2``) on the top
+(``+normal``) and bottom faces; they are averaged over the triangles around a vertex as
+global tensors (area weighted) and reported as von Mises stress per vertex and face.
+"""
+
+from __future__ import annotations
+
+import weakref
+from collections import OrderedDict
+
+import numpy as np
+import scipy.sparse as sparse
+import trimesh
+
+from .loading import as_point_loads, positive
+from .mesh import (
+    DEFAULT_PAD_RADIUS,
+    farther_than,
+    held_vertices,
+    loaded_faces,
+    orient_faces,
+    refine_mid_surface,
+    vertex_normals,
+)
+from .result import StressResult, masked_maximum
+
+__all__ = [
+    "ShellModel",
+    "shell_model",
+    "DEFAULT_MAX_UNKNOWNS",
+    "element_frames",
+    "membrane_stiffness",
+    "bending_stiffness",
+    "membrane_strain_operator",
+    "curvature_operator",
+]
+
+#: Membrane (u, v, drilling) and bending (w, theta_x, theta_y) positions in a node's 6 unknowns.
+_MEMBRANE = np.array([0, 1, 5])
+_BENDING = np.array([2, 3, 4])
+
+#: The three-point interior rule on the reference triangle (area 1/2): exact for the DKT energy.
+_GAUSS = np.array([[1.0 / 6.0, 1.0 / 6.0], [2.0 / 3.0, 1.0 / 6.0], [1.0 / 6.0, 2.0 / 3.0]])
+_CORNERS = np.array([[0.0, 0.0], [1.0, 0.0], [0.0, 1.0]])
+
+#: OPT's free parameters beta_1..beta_9 and alpha_b (Felippa 2003, table 4).
+_OPT_BETA = np.array([1.0, 2.0, 1.0, 0.0, 1.0, -1.0, -1.0, -1.0, -2.0])
+_OPT_ALPHA = 1.5
+
+
+def element_frames(corners):
+    """Local frames of flat triangles.
+
+    Parameters
+    ----------
+    corners : (e, 3, 3) float
+        The three corners of each triangle.
+
+    Returns
+    -------
+    rotation : (e, 3, 3) float
+        Rows are the local axes in global coordinates: x along the first edge, z along the
+        normal ``(p1 - p0) x (p2 - p0)``; ``local = rotation @ global``.
+    xy : (e, 3, 2) float
+        Local in-plane coordinates of the corners (the first corner at the origin).
+    area : (e,) float
+
+    Examples
+    --------
+    >>> rotation, xy, area = element_frames(np.array([[[0, 0, 0], [0, 2, 0], [0, 0, 1.0]]]))
+    >>> rotation[0]
+    array([[0., 1., 0.],
+           [0., 0., 1.],
+           [1., 0., 0.]])
+    >>> xy[0].tolist(), area.tolist()
+    ([[0.0, 0.0], [2.0, 0.0], [0.0, 1.0]], [1.0])
+    """
+    first = corners[:, 1] - corners[:, 0]
+    normal = np.cross(first, corners[:, 2] - corners[:, 0])
+    twice_area = np.linalg.norm(normal, axis=1)
+    e1 = first / np.linalg.norm(first, axis=1)[:, None]
+    e3 = normal / twice_area[:, None]
+    e2 = np.cross(e3, e1)
+    rotation = np.stack([e1, e2, e3], axis=1)
+    xy = np.einsum("eij,ecj->eci", rotation[:, :2], corners - corners[:, :1])
+    return rotation, xy, 0.5 * twice_area
+
+
+def _plane_stress(youngs_modulus, poisson_ratio):
+    nu = poisson_ratio
+    return youngs_modulus / (1.0 - nu**2) * np.array([[1.0, nu, 0.0], [nu, 1.0, 0.0], [0.0, 0.0, 0.5 * (1.0 - nu)]])
+
+
+def _differences(xy):
+    """x_ij, y_ij for ij in 23, 31, 12 (the sides opposite corners 1, 2, 3): (e, 3) each."""
+    x, y = xy[..., 0], xy[..., 1]
+    nxt, prv = [1, 2, 0], [2, 0, 1]
+    return x[:, nxt] - x[:, prv], y[:, nxt] - y[:, prv]
+
+
+def _opt_parts(xy, area):
+    """Pieces of the OPT membrane: lumping L (e, 9, 3) without thickness, T_theta_u (e, 3, 9),
+    natural-to-Cartesian strain T_e (e, 3, 3), Q_1..Q_3 (3, e, 3, 3)."""
+    (x23, x31, x12), (y23, y31, y12) = (d.T for d in _differences(xy))
+    x32, x13, x21, y32, y13, y21 = -x23, -x31, -x12, -y23, -y31, -y12
+    a = _OPT_ALPHA
+    zero = np.zeros_like(x23)
+    lumping = 0.5 * np.stack(
+        [
+            np.stack([y23, zero, x32], axis=1),
+            np.stack([zero, x32, y23], axis=1),
+            np.stack([a / 6 * y23 * (y13 - y21), a / 6 * x32 * (x31 - x12), a / 3 * (x31 * y13 - x12 * y21)], axis=1),
+            np.stack([y31, zero, x13], axis=1),
+            np.stack([zero, x13, y31], axis=1),
+            np.stack([a / 6 * y31 * (y21 - y32), a / 6 * x13 * (x12 - x23), a / 3 * (x12 * y21 - x23 * y32)], axis=1),
+            np.stack([y12, zero, x21], axis=1),
+            np.stack([zero, x21, y12], axis=1),
+            np.stack([a / 6 * y12 * (y32 - y13), a / 6 * x21 * (x23 - x31), a / 3 * (x23 * y32 - x31 * y13)], axis=1),
+        ],
+        axis=1,
+    )
+    a4 = 4.0 * area
+    rows = []
+    for k in range(3):
+        drilling = [zero, zero, zero]
+        drilling[k] = a4
+        rows.append(np.stack([x32, y32, drilling[0], x13, y13, drilling[1], x21, y21, drilling[2]], axis=1))
+    theta_u = np.stack(rows, axis=1) / a4[:, None, None]
+    l21, l32, l13 = x21**2 + y21**2, x32**2 + y32**2, x13**2 + y13**2
+    strain = np.stack(
+        [
+            np.stack([y23 * y13 * l21, y31 * y21 * l32, y12 * y32 * l13], axis=1),
+            np.stack([x23 * x13 * l21, x31 * x21 * l32, x12 * x32 * l13], axis=1),
+            np.stack(
+                [(y23 * x31 + x32 * y13) * l21, (y31 * x12 + x13 * y21) * l32, (y12 * x23 + x21 * y32) * l13], axis=1
+            ),
+        ],
+        axis=1,
+    ) / (4.0 * area**2)[:, None, None]
+    b = _OPT_BETA
+    sides = np.stack([l21, l32, l13], axis=1)[:, :, None]  # (e, 3, 1)
+    scale = (2.0 * area / 3.0)[:, None, None]
+    orders = [[0, 1, 2, 3, 4, 5, 6, 7, 8], [8, 6, 7, 2, 0, 1, 5, 3, 4], [4, 5, 3, 7, 8, 6, 1, 2, 0]]
+    q = np.stack([scale * b[order].reshape(3, 3)[None] / sides for order in orders])
+    return lumping, theta_u, strain, q
+
+
+def membrane_stiffness(xy, area, thickness, youngs_modulus, poisson_ratio):
+    """OPT membrane stiffness in the element frame.
+
+    Parameters
+    ----------
+    xy : (e, 3, 2) float
+        Local corner coordinates, counter-clockwise.
+    area : (e,) float
+    thickness, youngs_modulus, poisson_ratio : float
+
+    Returns
+    -------
+    stiffness : (e, 9, 9) float
+        Unknowns ``(u, v, theta_z)`` of corner 1, 2, 3.
+
+    Examples
+    --------
+    Rigid motions (a translation and an in-plane rotation, drilling included) cost nothing:
+
+    >>> xy = np.array([[[0, 0], [0.1, 0.01], [0.03, 0.08]]])
+    >>> area = np.array([0.5 * (0.1 * 0.08 - 0.03 * 0.01)])
+    >>> k = membrane_stiffness(xy, area, 0.002, 200e9, 0.3)[0]
+    >>> rotation = np.c_[-xy[0, :, 1], xy[0, :, 0], np.ones(3)].ravel()
+    >>> bool(abs(k @ rotation).max() < 1e-6 * abs(k).max()), int(np.linalg.matrix_rank(k))
+    (True, 6)
+    """
+    lumping, theta_u, strain, q = _opt_parts(xy, area)
+    c = _plane_stress(youngs_modulus, poisson_ratio)
+    volume = thickness * area
+    lumping = lumping * thickness
+    basic = np.einsum("eia,ab,ejb->eij", lumping, c, lumping) / volume[:, None, None]
+    beta0 = max(0.5 * (1.0 - 4.0 * poisson_ratio**2), 0.01)
+    natural = np.einsum("eai,ab,ebj->eij", strain, c, strain)
+    mids = [0.5 * (q[0] + q[1]), 0.5 * (q[1] + q[2]), 0.5 * (q[2] + q[0])]
+    k_theta = sum(np.einsum("eai,eab,ebj->eij", m, natural, m) for m in mids)
+    k_theta *= (0.75 * beta0 * volume)[:, None, None]
+    higher = np.einsum("eai,eab,ebj->eij", theta_u, k_theta, theta_u)
+    return basic + higher
+
+
+def membrane_strain_operator(xy, area):
+    """Membrane strain ``(e_xx, e_yy, gamma_xy)`` at the corners from the OPT unknowns.
+
+    Parameters
+    ----------
+    xy : (e, 3, 2) float
+    area : (e,) float
+
+    Returns
+    -------
+    operator : (e, 3, 3, 9) float
+        ``operator[e, c] @ u_e`` is the strain at corner c.
+
+    Examples
+    --------
+    A uniform stretch along x is exact:
+
+    >>> xy = np.array([[[0, 0], [0.1, 0.01], [0.03, 0.08]]])
+    >>> u = np.c_[1e-3 * xy[0, :, 0], np.zeros(3), np.zeros(3)].ravel()
+    >>> np.round(membrane_strain_operator(xy, np.array([0.00385]))[0] @ u, 9) + 0.0
+    array([[0.001, 0.   , 0.   ],
+           [0.001, 0.   , 0.   ],
+           [0.001, 0.   , 0.   ]])
+    """
+    lumping, theta_u, strain, q = _opt_parts(xy, area)
+    mean = np.transpose(lumping, (0, 2, 1)) / area[:, None, None]
+    corner = [1.5 * np.einsum("eab,ebc,eci->eai", strain, q[c], theta_u) for c in range(3)]
+    return np.stack([mean + corner[c] for c in range(3)], axis=1)
+
+
+def _dkt_coefficients(xy):
+    """(e, 9, 6) and (e, 9, 6): H_x and H_y as combinations of the six quadratic shape functions."""
+    xd, yd = _differences(xy)  # sides 4 (23), 5 (31), 6 (12)
+    l2 = xd**2 + yd**2
+    a, b, c = -xd / l2, 0.75 * xd * yd / l2, (0.25 * xd**2 - 0.5 * yd**2) / l2
+    d, e = -yd / l2, (0.25 * yd**2 - 0.5 * xd**2) / l2
+    n = len(xy)
+    hx = np.zeros((n, 9, 6))
+    hy = np.zeros((n, 9, 6))
+    # corner i: its shape function N_i and the two sides meeting there, as indices of the
+    # midside functions N4, N5, N6 (3, 4, 5); the side's index in a..e is that minus 3
+    for i, (p, m) in enumerate([(5, 4), (3, 5), (4, 3)]):
+        sp, sm = p - 3, m - 3
+        r = 3 * i
+        hx[:, r, p], hx[:, r, m] = 1.5 * a[:, sp], -1.5 * a[:, sm]
+        hx[:, r + 1, p], hx[:, r + 1, m] = b[:, sp], b[:, sm]
+        hx[:, r + 2, i], hx[:, r + 2, p], hx[:, r + 2, m] = 1.0, -c[:, sp], -c[:, sm]
+        hy[:, r, p], hy[:, r, m] = 1.5 * d[:, sp], -1.5 * d[:, sm]
+        hy[:, r + 1, i], hy[:, r + 1, p], hy[:, r + 1, m] = -1.0, e[:, sp], e[:, sm]
+        hy[:, r + 2] = -hx[:, r + 1]
+    return hx, hy
+
+
+def _shape_gradients(points):
+    """(g, 2, 6): d/dxi and d/deta of the six quadratic shape functions at reference points."""
+    xi, eta = points[:, 0], points[:, 1]
+    rest = 1.0 - xi - eta
+    dxi = np.stack([1.0 - 4.0 * rest, 4.0 * xi - 1.0, 0 * xi, 4.0 * eta, -4.0 * eta, 4.0 * (rest - xi)], axis=1)
+    deta = np.stack([1.0 - 4.0 * rest, 0 * xi, 4.0 * eta - 1.0, 4.0 * xi, 4.0 * (rest - eta), -4.0 * xi], axis=1)
+    return np.stack([dxi, deta], axis=1)
+
+
+def curvature_operator(xy, area, points=_CORNERS):
+    """DKT curvatures ``(k_xx, k_yy, 2 k_xy)`` at reference points from the bending unknowns.
+
+    Parameters
+    ----------
+    xy : (e, 3, 2) float
+    area : (e,) float
+    points : (g, 2) float
+        Reference coordinates (xi, eta); default the three corners.
+
+    Returns
+    -------
+    operator : (e, g, 3, 9) float
+        On the unknowns ``(w, theta_x, theta_y)`` of the three corners; the displacement at
+        height z over the mid-surface is ``z * (theta_y, -theta_x)`` and the strain
+        ``z * curvature``.
+
+    Examples
+    --------
+    The sag ``w = x^2 / 2`` (``theta_x = w_y = 0``, ``theta_y = -w_x = -x``) has the curvature
+    ``-1`` everywhere:
+
+    >>> xy = np.array([[[0, 0], [0.1, 0.01], [0.03, 0.08]]])
+    >>> x = xy[0, :, 0]
+    >>> u = np.c_[x**2 / 2, np.zeros(3), -x].ravel()
+    >>> np.round(curvature_operator(xy, np.array([0.00385]))[0] @ u, 9) + 0.0
+    array([[-1.,  0.,  0.],
+           [-1.,  0.,  0.],
+           [-1.,  0.,  0.]])
+    """
+    hx, hy = _dkt_coefficients(xy)
+    gradients = _shape_gradients(points)  # (g, 2, 6)
+    (x23, x31, x12), (y23, y31, y12) = (d.T for d in _differences(xy))
+    twice = 2.0 * area
+    # d/dx = (y31 d/dxi + y12 d/deta) / 2A,  d/dy = (x13 d/dxi + x21 d/deta) / 2A
+    to_x = np.stack([y31, y12], axis=1) / twice[:, None]
+    to_y = np.stack([-x31, -x12], axis=1) / twice[:, None]
+    dhx = np.einsum("eis,gds->egdi", hx, gradients)  # (e, g, 2, 9)
+    dhy = np.einsum("eis,gds->egdi", hy, gradients)
+    hx_x = np.einsum("ed,egdi->egi", to_x, dhx)
+    hx_y = np.einsum("ed,egdi->egi", to_y, dhx)
+    hy_x = np.einsum("ed,egdi->egi", to_x, dhy)
+    hy_y = np.einsum("ed,egdi->egi", to_y, dhy)
+    return np.stack([hx_x, hy_y, hx_y + hy_x], axis=2)
+
+
+def bending_stiffness(xy, area, thickness, youngs_modulus, poisson_ratio):
+    """DKT plate-bending stiffness in the element frame.
+
+    Parameters
+    ----------
+    xy : (e, 3, 2) float
+    area : (e,) float
+    thickness, youngs_modulus, poisson_ratio : float
+
+    Returns
+    -------
+    stiffness : (e, 9, 9) float
+        Unknowns ``(w, theta_x, theta_y)`` of corner 1, 2, 3.
+
+    Examples
+    --------
+    >>> xy = np.array([[[0, 0], [0.1, 0.01], [0.03, 0.08]]])
+    >>> k = bending_stiffness(xy, np.array([0.00385]), 0.002, 200e9, 0.3)[0]
+    >>> tilt = np.c_[xy[0, :, 1], np.ones(3), np.zeros(3)].ravel()   # w = y, theta_x = 1
+    >>> bool(abs(k @ tilt).max() < 1e-9 * abs(k).max()), int(np.linalg.matrix_rank(k))
+    (True, 6)
+    """
+    b = curvature_operator(xy, area, _GAUSS)  # (e, 3, 3, 9)
+    d = _plane_stress(youngs_modulus, poisson_ratio) * thickness**3 / 12.0
+    weights = (2.0 * area / 6.0)[:, None, None]
+    return weights * np.einsum("egai,ab,egbj->eij", b, d, b)
+
+
+def _local_stiffness(xy, area, thickness, youngs_modulus, poisson_ratio):
+    """(e, 18, 18): membrane and bending in the element frame, unknowns (u, v, w, tx, ty, tz) x 3."""
+    stiffness = np.zeros((len(xy), 18, 18))
+    membrane = (6 * np.arange(3)[:, None] + _MEMBRANE[None]).ravel()
+    bending = (6 * np.arange(3)[:, None] + _BENDING[None]).ravel()
+    stiffness[:, membrane[:, None], membrane[None]] = membrane_stiffness(xy, area, thickness, youngs_modulus, poisson_ratio)
+    stiffness[:, bending[:, None], bending[None]] = bending_stiffness(xy, area, thickness, youngs_modulus, poisson_ratio)
+    return stiffness
+
+
+def _global_stiffness(rotation, local):
+    """(e, 18, 18): ``T^T K T`` with ``T`` the block diagonal of the six 3x3 frame rotations."""
+    blocks = local.reshape(-1, 6, 3, 6, 3)
+    return np.einsum("eai,eAaBb,ebj->eAiBj", rotation, blocks, rotation, optimize=True).reshape(-1, 18, 18)
+
+
+#: Default limit of the unknowns of one model (memory: ~3 kB per unknown with the factor).
+DEFAULT_MAX_UNKNOWNS = 400_000
+
+#: Elements per chunk of the element-matrix computation (bounds its memory to ~60 MB).
+_CHUNK = 20_000
+
+
+def _estimated_faces(vertices, faces, element_size):
+    """About how many triangles refining to ``element_size`` makes (an upper estimate)."""
+    corners = vertices[faces]
+    longest = np.linalg.norm(corners - np.roll(corners, 1, axis=1), axis=2).max(axis=1)
+    return float(np.sum(4.0 ** np.ceil(np.log2(np.maximum(longest / element_size, 1.0)))))
+
+
+def _factorize(matrix):
+    """A solver ``b -> matrix^-1 b`` for a sparse symmetric positive definite matrix.
+
+    CHOLMOD (scikit-sparse) when installed, else SuperLU in symmetric mode (see
+    ``examples/benchmark_stress.py`` for the comparison).
+    """
+    try:
+        from sksparse.cholmod import cholesky
+    except ImportError:
+        cholesky = None
+    if cholesky is not None:
+        factor = cholesky(sparse.csc_matrix(matrix))
+        return factor
+    from scipy.sparse.linalg import splu
+
+    lu = splu(sparse.csc_matrix(matrix), permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0, options={"SymmetricMode": True})
+    return lu.solve
+
+
+class ShellModel:
+    """The shell model of one part, ready for many grasps.
+
+    Meshes the mid-surface (grasp-independent: refined to ``element_size`` everywhere, and
+    around the point loads), assembles the stiffness, the masses and the point-load vector
+    once. :meth:`stress` then only fixes the held vertices of a grasp, factorises and solves
+    all load cases at once.
+
+    Parameters
+    ----------
+    part : Part
+    element_size : float, optional
+        Largest triangle edge, m; default ``min(pad_radius, part.lengths[0] / 20)``, floored
+        at ``part.lengths[0] / 60``.
+    pad_radius : float
+        Radius of the clamp pads (sets the default ``element_size``), m.
+    point_loads : sequence of dict
+        Process loads ``{"force": (3,) N, "point": (3,) m}``, added to every load case.
+    load_radius : float, optional
+        Radius over which each point load is spread, m; default ``pad_radius``.
+    max_unknowns : int
+        Refuse a mesh with more unknowns (6 per vertex) than this, with a ``ValueError``.
+
+    Examples
+    --------
+    >>> import trimesh, graspopt as go
+    >>> plate = trimesh.Trimesh([[0, 0, 0], [0.3, 0, 0], [0.3, 0.2, 0], [0, 0.2, 0]], [[0, 1, 2], [0, 2, 3]])
+    >>> model = ShellModel(go.Part(plate, thickness=0.002), element_size=0.02)
+    >>> corners = go.Grasp([[0.03, 0.03, 0], [0.27, 0.03, 0], [0.27, 0.17, 0], [0.03, 0.17, 0]], [[0, 0, 1]] * 4)
+    >>> result = model.stress(corners, factor=5.0)
+    >>> result.max_von_mises.shape, result.surface_von_mises.shape[:2]
+    ((6,), (6, 2))
+    >>> bool(result.max_deflection[5] > 100 * result.max_deflection[0])   # sag >> stretch
+    True
+    """
+
+    def __init__(self, part, element_size=None, pad_radius=DEFAULT_PAD_RADIUS, point_loads=(), load_radius=None,
+                 max_unknowns=DEFAULT_MAX_UNKNOWNS):
+        pad_radius = positive("pad_radius", pad_radius)
+        length = float(part.lengths[0])
+        if element_size is None:
+            element_size = max(min(pad_radius, length / 20.0), length / 60.0)
+        element_size = positive("element_size", element_size)
+        load_radius = pad_radius if load_radius is None else positive("load_radius", load_radius)
+        self.part = part
+        self.element_size = element_size
+        self.pad_radius = pad_radius
+        self.load_radius = load_radius
+        self.point_loads = as_point_loads(point_loads, part.mesh, load_radius)
+        self.max_unknowns = int(max_unknowns)
+        load_points = np.array([load["point"] for load in self.point_loads]).reshape(-1, 3)
+        vertices = np.asarray(part.mesh.vertices, dtype=float)
+        faces = np.asarray(part.mesh.faces, dtype=np.int64)
+        estimate = 6 * 0.5 * _estimated_faces(vertices, faces, element_size)
+        if estimate > 4 * self.max_unknowns:  # the estimate is an upper bound, up to ~4x
+            raise ValueError(self._too_big(int(estimate), "about "))
+        load_size = min(element_size, load_radius / 2.0)
+        vertices, faces = refine_mid_surface(
+            vertices, faces, [(load_points, (0.0, load_radius + load_size), load_size)], element_size
+        )
+        if 6 * len(vertices) > self.max_unknowns:
+            raise ValueError(self._too_big(6 * len(vertices), ""))
+        faces, labels = orient_faces(vertices, faces)
+        self.vertices, self.faces, self.labels = vertices, faces, labels
+        self.normals = vertex_normals(vertices, faces, check=False)
+        self._assemble()
+
+    def _too_big(self, unknowns, about):
+        return (
+            f"the shell model of this part would have {about}{unknowns} unknowns, more than "
+            f"max_unknowns={self.max_unknowns}; pass a larger element_size (now {self.element_size:.3g} m) "
+            "or raise max_unknowns"
+        )
+
+    def _assemble(self):
+        part, vertices, faces = self.part, self.vertices, self.faces
+        material, thickness = part.material, part.thickness
+        e_modulus, nu = material.youngs_modulus, material.poisson_ratio
+        n_faces, n_vertices = len(faces), len(vertices)
+        self.rotation, xy, self.area = element_frames(vertices[faces])
+        dofs = (6 * faces[:, :, None] + np.arange(6)[None, None]).reshape(n_faces, 18)
+        rows = np.repeat(dofs, 18, axis=1).ravel()
+        cols = np.tile(dofs, (1, 18)).ravel()
+        data = np.empty(n_faces * 324)
+        for start in range(0, n_faces, _CHUNK):
+            chunk = slice(start, start + _CHUNK)
+            local = _local_stiffness(xy[chunk], self.area[chunk], thickness, e_modulus, nu)
+            data[start * 324:(start + len(local)) * 324] = _global_stiffness(self.rotation[chunk], local).ravel()
+        size = 6 * n_vertices
+        self.stiffness = sparse.csr_matrix((data, (rows, cols)), shape=(size, size))
+        self.dofs = dofs
+        # stress recovery: strain and curvature at the corners of every triangle
+        self._membrane_strain = membrane_strain_operator(xy, self.area)  # (e, 3, 3, 9)
+        self._curvature = curvature_operator(xy, self.area)  # (e, 3, 3, 9)
+        self._plane_stress = _plane_stress(e_modulus, nu)
+        # area-weighted averaging of corner values onto vertices: (v, 3e)
+        weights = np.repeat(self.area, 3)
+        corner_vertex = faces.ravel()
+        totals = np.bincount(corner_vertex, weights, n_vertices)
+        self._averaging = sparse.csr_matrix(
+            (weights / totals[corner_vertex], (corner_vertex, np.arange(3 * n_faces))), shape=(n_vertices, 3 * n_faces)
+        )
+        # lumped masses (consistent for the translations of a linear field): a third of each triangle
+        self.vertex_mass = material.density * thickness * totals / 3.0
+        point_forces = np.zeros((n_vertices, 3))
+        for load in self.point_loads:
+            loaded = loaded_faces(vertices, faces, load["point"], self.load_radius)
+            share = np.bincount(faces[loaded].ravel(), np.repeat(self.area[loaded], 3), n_vertices)
+            point_forces += np.outer(share / share.sum(), load["force"])
+        self.point_forces = point_forces
+
+    @property
+    def mesh(self) -> trimesh.Trimesh:
+        """The refined, consistently wound mid-surface (a new Trimesh each time)."""
+        return trimesh.Trimesh(self.vertices, self.faces, process=False)
+
+    def load_vectors(self, accelerations):
+        """(6 v, k) nodal forces of the load cases: weight ``m a`` plus the point loads.
+
+        Examples
+        --------
+        >>> import trimesh, graspopt as go
+        >>> plate = trimesh.Trimesh([[0, 0, 0], [0.3, 0, 0], [0.3, 0.2, 0]], [[0, 1, 2]])
+        >>> part = go.Part(plate, thickness=0.002)
+        >>> forces = ShellModel(part).load_vectors(np.array([[0, 0, -9.8]]))
+        >>> bool(np.isclose(forces[2::6].sum(), -9.8 * part.mass))
+        True
+        """
+        n_vertices = len(self.vertices)
+        forces = np.zeros((n_vertices, 6, len(accelerations)))
+        forces[:, :3] = self.vertex_mass[:, None, None] * accelerations.T[None] + self.point_forces[:, :, None]
+        return forces.reshape(6 * n_vertices, -1)
+
+    def held_vertices(self, grasp):
+        """(v,) bool: vertices the pads of ``grasp`` hold (the rule of :func:`graspopt.fem.mesh.held_vertices`)."""
+        return held_vertices(
+            self.vertices, self.faces, self.normals, self.labels, grasp.points, grasp.normals, self.pad_radius
+        )
+
+    def solve(self, held_dofs, forces):
+        """Displacements and reactions with some unknowns held at zero.
+
+        Parameters
+        ----------
+        held_dofs : (6 v,) bool
+            Unknowns fixed at zero (vertex i's ``u, v, w, theta_x, theta_y, theta_z`` at
+            ``6 i .. 6 i + 5``, global frame).
+        forces : (6 v, k) float
+
+        Returns
+        -------
+        displacement : (6 v, k) float
+        reactions : (6 v, k) float
+            Forces the supports exert (zero on free unknowns).
+        """
+        free = np.flatnonzero(~held_dofs)
+        held = np.flatnonzero(held_dofs)
+        displacement = np.zeros_like(forces)
+        reactions = np.zeros_like(forces)
+        if len(free):
+            reduced = self.stiffness[free][:, free]
+            displacement[free] = _factorize(reduced)(forces[free])
+        if not np.all(np.isfinite(displacement)):
+            raise ValueError("grasp: the clamped sheet is singular (rigid motion free); check the pads")
+        reactions[held] = self.stiffness[held] @ displacement - forces[held]
+        return displacement, reactions
+
+    def surface_stresses(self, displacement):
+        """(k, 2, v, 6) stress tensors on the bottom and top faces, averaged at the vertices.
+
+        Components ``xx, yy, zz, xy, yz, zx`` in the global frame, Pa.
+        """
+        k = displacement.shape[1]
+        n_faces = len(self.faces)
+        on_elements = displacement[self.dofs].reshape(n_faces, 3, 2, 3, k)  # (e, node, trans/rot, xyz, k)
+        local = np.einsum("eij,enmjk->enmik", self.rotation, on_elements, optimize=True)
+        membrane = local[:, :, [0, 0, 1], [0, 1, 2]].reshape(n_faces, 9, k)  # u, v, theta_z
+        bending = local[:, :, [0, 1, 1], [2, 0, 1]].reshape(n_faces, 9, k)  # w, theta_x, theta_y
+        strain = np.einsum("ecai,eik->ecak", self._membrane_strain, membrane, optimize=True)
+        curvature = np.einsum("ecai,eik->ecak", self._curvature, bending, optimize=True)
+        half = 0.5 * self.part.thickness
+        faces = np.stack([strain - half * curvature, strain + half * curvature])  # (2, e, c, 3, k)
+        plane = np.einsum("ab,secbk->secak", self._plane_stress, faces, optimize=True)
+        e1, e2 = self.rotation[:, 0], self.rotation[:, 1]
+        pairs = [(0, 0), (1, 1), (2, 2), (0, 1), (1, 2), (2, 0)]
+        basis = np.stack(
+            [
+                np.stack([e1[:, i] * e1[:, j], e2[:, i] * e2[:, j], e1[:, i] * e2[:, j] + e2[:, i] * e1[:, j]], axis=1)
+                for i, j in pairs
+            ],
+            axis=1,
+        )  # (e, 6, 3)
+        tensors = np.einsum("eta,secak->sectk", basis, plane, optimize=True)  # (2, e, c, 6, k)
+        averaged = self._averaging @ tensors.transpose(1, 2, 0, 3, 4).reshape(3 * n_faces, -1)  # (v, 2*6*k)
+        return averaged.reshape(-1, 2, 6, k).transpose(3, 1, 0, 2)
+
+    def stress(self, grasp, accelerations="gravity", factor=1.0, exclusion=None, load_exclusion=None):
+        """Stress and sag of the sheet held by ``grasp``; see :func:`graspopt.stress`.
+
+        Parameters
+        ----------
+        grasp : Grasp
+            One clamp grasp on the part.
+        accelerations : "gravity" or (k, 3) float
+        factor : float
+        exclusion, load_exclusion : float, optional
+            As in :func:`graspopt.stress`.
+
+        Returns
+        -------
+        result : StressResult
+        """
+        from .analysis import check_grasp
+        from .loading import as_accelerations, non_negative
+
+        check_grasp(grasp)
+        pad_radius = self.pad_radius
+        exclusion = 2.0 * pad_radius if exclusion is None else non_negative("exclusion", exclusion)
+        load_exclusion = exclusion if load_exclusion is None else non_negative("load_exclusion", load_exclusion)
+        accelerations = as_accelerations(accelerations, factor)
+        held = self.held_vertices(grasp)
+        held_dofs = np.repeat(held, 6)
+        displacement, reactions = self.solve(held_dofs, self.load_vectors(accelerations))
+        return self._result(grasp.points, held, displacement, reactions, accelerations, exclusion, load_exclusion)
+
+    def _result(self, clamp_points, held, displacement, reactions, accelerations, exclusion, load_exclusion):
+        vertices, n_vertices = self.vertices, len(self.vertices)
+        k = len(accelerations)
+        tensors = self.surface_stresses(displacement)
+        von_mises = _von_mises(tensors)  # (k, 2, v)
+        load_points = np.array([load["point"] for load in self.point_loads]).reshape(-1, 3)
+        counted = farther_than(vertices, clamp_points, self.pad_radius + exclusion) & farther_than(
+            vertices, load_points, self.load_radius + load_exclusion
+        )
+        half = 0.5 * self.part.thickness * self.normals
+        surface_points = np.concatenate([vertices - half, vertices + half])  # (2 v, 3)
+        flat = von_mises.reshape(k, 2 * n_vertices)
+        max_von_mises, location = masked_maximum(flat, surface_points, np.concatenate([counted, counted]))
+        max_sheet, location_sheet = masked_maximum(flat, surface_points, np.ones(2 * n_vertices, dtype=bool))
+        translation = displacement.reshape(n_vertices, 6, k)[:, :3].transpose(2, 0, 1)  # (k, v, 3)
+        magnitude = np.linalg.norm(translation, axis=2)
+        deepest = magnitude.argmax(axis=1)
+        reaction_force = reactions.reshape(n_vertices, 6, k)[:, :3].sum(axis=0).T
+        per_vertex = von_mises.max(axis=1)  # (k, v)
+        return StressResult(
+            max_von_mises=max_von_mises,
+            location=location,
+            max_deflection=magnitude[np.arange(k), deepest],
+            deflection_location=vertices[deepest],
+            field=per_vertex[:, self.faces].max(axis=2),
+            mesh=self.mesh,
+            excluded=~counted[self.faces].any(axis=1),
+            accelerations=accelerations,
+            displacement=translation,
+            reaction_force=reaction_force,
+            max_von_mises_sheet=max_sheet,
+            location_sheet=location_sheet,
+            surface_von_mises=von_mises,
+            held=held,
+            point_loads=self.point_loads,
+            pad_radius=self.pad_radius,
+            exclusion=exclusion,
+            load_radius=self.load_radius,
+            load_exclusion=load_exclusion,
+            n_dofs=int(6 * (n_vertices - held.sum())),
+            yield_strength=self.part.material.yield_strength,
+            model="shell",
+        )
+
+
+def _von_mises(tensors):
+    """Von Mises stress of (..., 6) tensors ``xx, yy, zz, xy, yz, zx``."""
+    xx, yy, zz, xy, yz, zx = np.moveaxis(tensors, -1, 0)
+    return np.sqrt(0.5 * ((xx - yy) ** 2 + (yy - zz) ** 2 + (zz - xx) ** 2) + 3.0 * (xy**2 + yz**2 + zx**2))
+
+
+#: Models built by :func:`shell_model`, newest last: (weak reference to the part, fingerprint, model).
+_CACHE: OrderedDict = OrderedDict()
+_CACHE_SIZE = 4
+
+
+def _fingerprint(part):
+    vertices = np.ascontiguousarray(part.mesh.vertices)
+    faces = np.ascontiguousarray(part.mesh.faces)
+    material = part.material
+    return (
+        part.thickness, material.youngs_modulus, material.poisson_ratio, material.density,
+        hash(vertices.tobytes()), hash(faces.tobytes()),
+    )  # fmt: skip
+
+
+def shell_model(part, element_size=None, pad_radius=DEFAULT_PAD_RADIUS, point_loads=(), load_radius=None,
+                max_unknowns=DEFAULT_MAX_UNKNOWNS) -> ShellModel:
+    """The :class:`ShellModel` of a part, reused while the part and the options are the same.
+
+    :func:`graspopt.stress` calls this, so analysing many grasps of one part meshes and
+    assembles it once. The last few models are kept (keyed by the part object, checked
+    against its mesh, thickness and material).
+
+    Parameters
+    ----------
+    part : Part
+    element_size, pad_radius, point_loads, load_radius, max_unknowns
+        As in :class:`ShellModel`.
+
+    Returns
+    -------
+    model : ShellModel
+
+    Examples
+    --------
+    >>> import trimesh, graspopt as go
+    >>> part = go.Part(trimesh.Trimesh([[0, 0, 0], [0.3, 0, 0], [0.3, 0.2, 0]], [[0, 1, 2]]), thickness=0.002)
+    >>> shell_model(part) is shell_model(part)
+    True
+    """
+    loads = tuple(
+        (tuple(np.asarray(load["force"], float)), tuple(np.asarray(load["point"], float)))
+        for load in (point_loads or ())
+        if hasattr(load, "keys") and set(load.keys()) == {"force", "point"}
+    )
+    if point_loads is not None and len(loads) != len(point_loads):
+        return ShellModel(part, element_size, pad_radius, point_loads, load_radius, max_unknowns)  # let it refuse
+    try:
+        key = (id(part), element_size, pad_radius, loads, load_radius, max_unknowns)
+        hash(key)
+    except TypeError:
+        return ShellModel(part, element_size, pad_radius, point_loads, load_radius, max_unknowns)
+    fingerprint = _fingerprint(part)
+    entry = _CACHE.get(key)
+    if entry is not None and entry[0]() is part and entry[1] == fingerprint:
+        _CACHE.move_to_end(key)
+        return entry[2]
+    model = ShellModel(part, element_size, pad_radius, point_loads, load_radius, max_unknowns)
+    _CACHE[key] = (weakref.ref(part), fingerprint, model)
+    while len(_CACHE) > _CACHE_SIZE:
+        _CACHE.popitem(last=False)
+    return model
