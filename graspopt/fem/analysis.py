@@ -171,8 +171,6 @@ def stress(
 
     check_grasp(grasp)
     pad_radius = positive("pad_radius", pad_radius)
-    if pad_element_size is not None:
-        positive("pad_element_size", pad_element_size)  # accepted for the solid's sake, unused
     as_accelerations(accelerations, factor)  # refuse bad loads before meshing
     if load_radius is not None:
         positive("load_radius", load_radius)
@@ -182,7 +180,8 @@ def stress(
         non_negative("load_exclusion", load_exclusion)
     as_point_loads(point_loads, part.mesh, pad_radius if load_radius is None else load_radius)
     shell = shell_model(
-        part, element_size=element_size, pad_radius=pad_radius, point_loads=point_loads, load_radius=load_radius,
+        part, element_size=element_size, pad_radius=pad_radius, pad_element_size=pad_element_size,
+        point_loads=point_loads, load_radius=load_radius,
         max_unknowns=DEFAULT_MAX_UNKNOWNS if max_unknowns is None else max_unknowns,
     )  # fmt: skip
     return shell.stress(grasp, accelerations, factor, exclusion=exclusion, load_exclusion=load_exclusion)

@@ -196,13 +196,13 @@ def membrane_stiffness(xy, area, thickness, youngs_modulus, poisson_ratio):
     c = _plane_stress(youngs_modulus, poisson_ratio)
     volume = thickness * area
     lumping = lumping * thickness
-    basic = np.einsum("eia,ab,ejb->eij", lumping, c, lumping) / volume[:, None, None]
+    basic = (lumping @ c) @ np.swapaxes(lumping, 1, 2) / volume[:, None, None]
     beta0 = max(0.5 * (1.0 - 4.0 * poisson_ratio**2), 0.01)
-    natural = np.einsum("eai,ab,ebj->eij", strain, c, strain)
+    natural = np.swapaxes(strain, 1, 2) @ (c @ strain)
     mids = [0.5 * (q[0] + q[1]), 0.5 * (q[1] + q[2]), 0.5 * (q[2] + q[0])]
-    k_theta = sum(np.einsum("eai,eab,ebj->eij", m, natural, m) for m in mids)
+    k_theta = sum(np.swapaxes(m, 1, 2) @ natural @ m for m in mids)
     k_theta *= (0.75 * beta0 * volume)[:, None, None]
-    higher = np.einsum("eai,eab,ebj->eij", theta_u, k_theta, theta_u)
+    higher = np.swapaxes(theta_u, 1, 2) @ k_theta @ theta_u
     return basic + higher
 
 
@@ -339,7 +339,7 @@ def bending_stiffness(xy, area, thickness, youngs_modulus, poisson_ratio):
     b = curvature_operator(xy, area, _GAUSS)  # (e, 3, 3, 9)
     d = _plane_stress(youngs_modulus, poisson_ratio) * thickness**3 / 12.0
     weights = (2.0 * area / 6.0)[:, None, None]
-    return weights * np.einsum("egai,ab,egbj->eij", b, d, b)
+    return weights * (np.swapaxes(b, 2, 3) @ (d @ b)).sum(axis=1)
 
 
 def _local_stiffness(xy, area, thickness, youngs_modulus, poisson_ratio):
@@ -354,8 +354,11 @@ def _local_stiffness(xy, area, thickness, youngs_modulus, poisson_ratio):
 
 def _global_stiffness(rotation, local):
     """(e, 18, 18): ``T^T K T`` with ``T`` the block diagonal of the six 3x3 frame rotations."""
-    blocks = local.reshape(-1, 6, 3, 6, 3)
-    return np.einsum("eai,eAaBb,ebj->eAiBj", rotation, blocks, rotation, optimize=True).reshape(-1, 18, 18)
+    transform = np.zeros((len(local), 6, 3, 6, 3))
+    for block in range(6):
+        transform[:, block, :, block, :] = rotation
+    transform = transform.reshape(-1, 18, 18)
+    return np.swapaxes(transform, 1, 2) @ local @ transform
 
 
 #: Default limit of the unknowns of one model (memory: ~3 kB per unknown with the factor).
@@ -391,22 +394,94 @@ def _factorize(matrix):
     return lu.solve
 
 
+class _Elements:
+    """Per-triangle data of a mesh: global stiffness, frame, area, stress operators."""
+
+    def __init__(self, vertices, faces, part):
+        material = part.material
+        rotation, xy, area = element_frames(vertices[faces])
+        self.stiffness = np.empty((len(faces), 18, 18))
+        for start in range(0, len(faces), _CHUNK):
+            chunk = slice(start, start + _CHUNK)
+            local = _local_stiffness(xy[chunk], area[chunk], part.thickness, material.youngs_modulus, material.poisson_ratio)
+            self.stiffness[chunk] = _global_stiffness(rotation[chunk], local)
+        self.rotation, self.area = rotation, area
+        self.membrane_strain = membrane_strain_operator(xy, area)  # (e, 3, 3, 9)
+        self.curvature = curvature_operator(xy, area)  # (e, 3, 3, 9)
+
+    def take(self, index, other=None, other_index=None):
+        """These elements at ``index``, with ``other``'s at ``other_index`` appended."""
+        taken = object.__new__(_Elements)
+        for name in ("stiffness", "rotation", "area", "membrane_strain", "curvature"):
+            value = getattr(self, name)[index]
+            if other is not None:
+                value = np.concatenate([value, getattr(other, name)[other_index]])
+            setattr(taken, name, value)
+        return taken
+
+
+def _canonical(faces):
+    """Each face rotated (winding kept) to start at its lowest vertex."""
+    start = faces.argmin(axis=1)
+    return np.take_along_axis(faces, (start[:, None] + np.arange(3)[None]) % 3, axis=1)
+
+
+def _face_keys(faces):
+    return (faces[:, 0].astype(np.int64) << 42) | (faces[:, 1].astype(np.int64) << 21) | faces[:, 2].astype(np.int64)
+
+
+class _Mesh:
+    """A mid-surface mesh with everything the shell needs of it, for one grasp or all."""
+
+    def __init__(self, model, vertices, faces, labels, elements):
+        self.vertices, self.faces, self.labels, self.elements = vertices, faces, labels, elements
+        n_faces, n_vertices = len(faces), len(vertices)
+        self.normals = vertex_normals(vertices, faces, check=False)
+        dofs = (6 * faces[:, :, None] + np.arange(6)[None, None]).reshape(n_faces, 18).astype(np.int32)
+        rows = np.broadcast_to(dofs[:, :, None], (n_faces, 18, 18)).ravel()
+        cols = np.broadcast_to(dofs[:, None, :], (n_faces, 18, 18)).ravel()
+        size = 6 * n_vertices
+        self.stiffness = sparse.csr_matrix((elements.stiffness.ravel(), (rows, cols)), shape=(size, size))
+        self.dofs = dofs
+        area = elements.area
+        weights = np.repeat(area, 3)
+        corner_vertex = faces.ravel()
+        totals = np.bincount(corner_vertex, weights, n_vertices)
+        # area-weighted averaging of corner values onto vertices: (v, 3e)
+        self.averaging = sparse.csr_matrix(
+            (weights / totals[corner_vertex], (corner_vertex, np.arange(3 * n_faces))), shape=(n_vertices, 3 * n_faces)
+        )
+        # lumped masses (consistent for the translations of a linear field): a third of each triangle
+        self.vertex_mass = model.part.material.density * model.part.thickness * totals / 3.0
+        point_forces = np.zeros((n_vertices, 3))
+        for load in model.point_loads:
+            loaded = loaded_faces(vertices, faces, load["point"], model.load_radius)
+            share = np.bincount(faces[loaded].ravel(), np.repeat(area[loaded], 3), n_vertices)
+            point_forces += np.outer(share / share.sum(), load["force"])
+        self.point_forces = point_forces
+
+
 class ShellModel:
     """The shell model of one part, ready for many grasps.
 
-    Meshes the mid-surface (grasp-independent: refined to ``element_size`` everywhere, and
-    around the point loads), assembles the stiffness, the masses and the point-load vector
-    once. :meth:`stress` then only fixes the held vertices of a grasp, factorises and solves
-    all load cases at once.
+    The part's triangles are refined once to ``element_size`` (and finer around the point
+    loads) and the element matrices of that *base* mesh computed. A grasp then refines the
+    base mesh only around its pads (to ``pad_element_size`` in a band at each pad's edge,
+    graded away from it, as the solid model does: the stress near a pad depends on the pad's
+    effective size, which the mesh sets), reuses the element matrices of every triangle the
+    pads left alone, assembles, fixes the held vertices, factorises once and solves all load
+    cases. With ``pad_element_size >= element_size`` the mesh does not depend on the grasp
+    at all and the assembled stiffness is reused too.
 
     Parameters
     ----------
     part : Part
     element_size : float, optional
-        Largest triangle edge, m; default ``min(pad_radius, part.lengths[0] / 20)``, floored
-        at ``part.lengths[0] / 60``.
+        Largest triangle edge away from the clamps, m; default ``part.lengths[0] / 15``.
     pad_radius : float
-        Radius of the clamp pads (sets the default ``element_size``), m.
+        Radius of the clamp pads, m.
+    pad_element_size : float, optional
+        Largest triangle edge at the pad edges, m; default ``pad_radius / 2``.
     point_loads : sequence of dict
         Process loads ``{"force": (3,) N, "point": (3,) m}``, added to every load case.
     load_radius : float, optional
@@ -418,7 +493,7 @@ class ShellModel:
     --------
     >>> import trimesh, graspopt as go
     >>> plate = trimesh.Trimesh([[0, 0, 0], [0.3, 0, 0], [0.3, 0.2, 0], [0, 0.2, 0]], [[0, 1, 2], [0, 2, 3]])
-    >>> model = ShellModel(go.Part(plate, thickness=0.002), element_size=0.02)
+    >>> model = ShellModel(go.Part(plate, thickness=0.002))
     >>> corners = go.Grasp([[0.03, 0.03, 0], [0.27, 0.03, 0], [0.27, 0.17, 0], [0.03, 0.17, 0]], [[0, 0, 1]] * 4)
     >>> result = model.stress(corners, factor=5.0)
     >>> result.max_von_mises.shape, result.surface_von_mises.shape[:2]
@@ -427,114 +502,111 @@ class ShellModel:
     True
     """
 
-    def __init__(self, part, element_size=None, pad_radius=DEFAULT_PAD_RADIUS, point_loads=(), load_radius=None,
-                 max_unknowns=DEFAULT_MAX_UNKNOWNS):
+    def __init__(self, part, element_size=None, pad_radius=DEFAULT_PAD_RADIUS, pad_element_size=None, point_loads=(),
+                 load_radius=None, max_unknowns=DEFAULT_MAX_UNKNOWNS):
         pad_radius = positive("pad_radius", pad_radius)
-        length = float(part.lengths[0])
-        if element_size is None:
-            element_size = max(min(pad_radius, length / 20.0), length / 60.0)
-        element_size = positive("element_size", element_size)
+        element_size = part.lengths[0] / 15.0 if element_size is None else positive("element_size", element_size)
+        pad_element_size = pad_radius / 2.0 if pad_element_size is None else positive("pad_element_size", pad_element_size)
         load_radius = pad_radius if load_radius is None else positive("load_radius", load_radius)
         self.part = part
         self.element_size = element_size
         self.pad_radius = pad_radius
+        self.pad_element_size = min(pad_element_size, element_size)
         self.load_radius = load_radius
         self.point_loads = as_point_loads(point_loads, part.mesh, load_radius)
         self.max_unknowns = int(max_unknowns)
-        load_points = np.array([load["point"] for load in self.point_loads]).reshape(-1, 3)
+        self._load_points = np.array([load["point"] for load in self.point_loads]).reshape(-1, 3)
         vertices = np.asarray(part.mesh.vertices, dtype=float)
         faces = np.asarray(part.mesh.faces, dtype=np.int64)
-        estimate = 6 * 0.5 * _estimated_faces(vertices, faces, element_size)
+        estimate = 3 * _estimated_faces(vertices, faces, element_size)  # 6 per vertex, ~2 faces per vertex
         if estimate > 4 * self.max_unknowns:  # the estimate is an upper bound, up to ~4x
             raise ValueError(self._too_big(int(estimate), "about "))
-        load_size = min(element_size, load_radius / 2.0)
-        vertices, faces = refine_mid_surface(
-            vertices, faces, [(load_points, (0.0, load_radius + load_size), load_size)], element_size
-        )
-        if 6 * len(vertices) > self.max_unknowns:
-            raise ValueError(self._too_big(6 * len(vertices), ""))
+        load_size = min(self.pad_element_size, load_radius / 2.0)
+        self._load_zone = (self._load_points, (0.0, load_radius + load_size), load_size)
+        vertices, faces = refine_mid_surface(vertices, faces, [self._load_zone], element_size)
+        self._check_size(len(vertices))
         faces, labels = orient_faces(vertices, faces)
-        self.vertices, self.faces, self.labels = vertices, faces, labels
-        self.normals = vertex_normals(vertices, faces, check=False)
-        self._assemble()
+        faces = _canonical(faces)
+        self.base = _Mesh(self, vertices, faces, labels, _Elements(vertices, faces, part))
+        order = np.argsort(_face_keys(faces))
+        self._base_order, self._base_keys = order, _face_keys(faces)[order]
+
+    def _check_size(self, n_vertices):
+        if 6 * n_vertices > self.max_unknowns:
+            raise ValueError(self._too_big(6 * n_vertices, ""))
 
     def _too_big(self, unknowns, about):
         return (
             f"the shell model of this part would have {about}{unknowns} unknowns, more than "
             f"max_unknowns={self.max_unknowns}; pass a larger element_size (now {self.element_size:.3g} m) "
-            "or raise max_unknowns"
+            "or pad_element_size, or raise max_unknowns"
         )
 
-    def _assemble(self):
-        part, vertices, faces = self.part, self.vertices, self.faces
-        material, thickness = part.material, part.thickness
-        e_modulus, nu = material.youngs_modulus, material.poisson_ratio
-        n_faces, n_vertices = len(faces), len(vertices)
-        self.rotation, xy, self.area = element_frames(vertices[faces])
-        dofs = (6 * faces[:, :, None] + np.arange(6)[None, None]).reshape(n_faces, 18)
-        rows = np.repeat(dofs, 18, axis=1).ravel()
-        cols = np.tile(dofs, (1, 18)).ravel()
-        data = np.empty(n_faces * 324)
-        for start in range(0, n_faces, _CHUNK):
-            chunk = slice(start, start + _CHUNK)
-            local = _local_stiffness(xy[chunk], self.area[chunk], thickness, e_modulus, nu)
-            data[start * 324:(start + len(local)) * 324] = _global_stiffness(self.rotation[chunk], local).ravel()
-        size = 6 * n_vertices
-        self.stiffness = sparse.csr_matrix((data, (rows, cols)), shape=(size, size))
-        self.dofs = dofs
-        # stress recovery: strain and curvature at the corners of every triangle
-        self._membrane_strain = membrane_strain_operator(xy, self.area)  # (e, 3, 3, 9)
-        self._curvature = curvature_operator(xy, self.area)  # (e, 3, 3, 9)
-        self._plane_stress = _plane_stress(e_modulus, nu)
-        # area-weighted averaging of corner values onto vertices: (v, 3e)
-        weights = np.repeat(self.area, 3)
-        corner_vertex = faces.ravel()
-        totals = np.bincount(corner_vertex, weights, n_vertices)
-        self._averaging = sparse.csr_matrix(
-            (weights / totals[corner_vertex], (corner_vertex, np.arange(3 * n_faces))), shape=(n_vertices, 3 * n_faces)
-        )
-        # lumped masses (consistent for the translations of a linear field): a third of each triangle
-        self.vertex_mass = material.density * thickness * totals / 3.0
-        point_forces = np.zeros((n_vertices, 3))
-        for load in self.point_loads:
-            loaded = loaded_faces(vertices, faces, load["point"], self.load_radius)
-            share = np.bincount(faces[loaded].ravel(), np.repeat(self.area[loaded], 3), n_vertices)
-            point_forces += np.outer(share / share.sum(), load["force"])
-        self.point_forces = point_forces
+    def mesh_for(self, grasp):
+        """The mesh a grasp is analysed on: the base mesh, refined around the pads.
 
-    @property
-    def mesh(self) -> trimesh.Trimesh:
-        """The refined, consistently wound mid-surface (a new Trimesh each time)."""
-        return trimesh.Trimesh(self.vertices, self.faces, process=False)
+        Returns
+        -------
+        mesh : _Mesh
+        """
+        base = self.base
+        if self.pad_element_size >= self.element_size:
+            return base
+        radius, size = self.pad_radius, self.pad_element_size
+        zones = [(np.asarray(grasp.points, float), (radius - size, radius + size), size), self._load_zone]
+        vertices, faces = refine_mid_surface(base.vertices, base.faces, zones, self.element_size)
+        if len(faces) == len(base.faces):
+            return base
+        self._check_size(len(vertices))
+        faces, labels = orient_faces(vertices, faces)
+        faces = _canonical(faces)
+        keys = _face_keys(faces)
+        where = np.minimum(np.searchsorted(self._base_keys, keys), len(self._base_keys) - 1)
+        same = self._base_keys[where] == keys
+        reversed_keys = _face_keys(_canonical(faces[:, [0, 2, 1]]))
+        where_reversed = np.minimum(np.searchsorted(self._base_keys, reversed_keys), len(self._base_keys) - 1)
+        flipped = self._base_keys[where_reversed] == reversed_keys
+        # a piece wound against the base (orient_faces chose its other side): flip it back
+        against = np.bincount(labels, flipped.astype(float)) > np.bincount(labels, same.astype(float))
+        if against.any():
+            flip = against[labels]
+            faces[flip] = _canonical(faces[flip][:, [0, 2, 1]])
+            keys = _face_keys(faces)
+            where = np.minimum(np.searchsorted(self._base_keys, keys), len(self._base_keys) - 1)
+            same = self._base_keys[where] == keys
+        kept = np.flatnonzero(same)
+        new = np.flatnonzero(~same)
+        order = np.r_[kept, new]
+        faces, labels = faces[order], labels[order]
+        computed = _Elements(vertices, faces[len(kept):], self.part)
+        elements = base.elements.take(self._base_order[where[kept]], computed, slice(None))
+        return _Mesh(self, vertices, faces, labels, elements)
 
-    def load_vectors(self, accelerations):
-        """(6 v, k) nodal forces of the load cases: weight ``m a`` plus the point loads.
+    def load_vectors(self, mesh, accelerations):
+        """(6 v, k) nodal forces of the load cases on ``mesh``: weight ``m a`` plus the point loads.
 
         Examples
         --------
         >>> import trimesh, graspopt as go
         >>> plate = trimesh.Trimesh([[0, 0, 0], [0.3, 0, 0], [0.3, 0.2, 0]], [[0, 1, 2]])
         >>> part = go.Part(plate, thickness=0.002)
-        >>> forces = ShellModel(part).load_vectors(np.array([[0, 0, -9.8]]))
+        >>> model = ShellModel(part)
+        >>> forces = model.load_vectors(model.base, np.array([[0, 0, -9.8]]))
         >>> bool(np.isclose(forces[2::6].sum(), -9.8 * part.mass))
         True
         """
-        n_vertices = len(self.vertices)
+        n_vertices = len(mesh.vertices)
         forces = np.zeros((n_vertices, 6, len(accelerations)))
-        forces[:, :3] = self.vertex_mass[:, None, None] * accelerations.T[None] + self.point_forces[:, :, None]
+        forces[:, :3] = mesh.vertex_mass[:, None, None] * accelerations.T[None] + mesh.point_forces[:, :, None]
         return forces.reshape(6 * n_vertices, -1)
 
-    def held_vertices(self, grasp):
-        """(v,) bool: vertices the pads of ``grasp`` hold (the rule of :func:`graspopt.fem.mesh.held_vertices`)."""
-        return held_vertices(
-            self.vertices, self.faces, self.normals, self.labels, grasp.points, grasp.normals, self.pad_radius
-        )
-
-    def solve(self, held_dofs, forces):
-        """Displacements and reactions with some unknowns held at zero.
+    @staticmethod
+    def solve(mesh, held_dofs, forces):
+        """Displacements and reactions on ``mesh`` with some unknowns held at zero.
 
         Parameters
         ----------
+        mesh : _Mesh
         held_dofs : (6 v,) bool
             Unknowns fixed at zero (vertex i's ``u, v, w, theta_x, theta_y, theta_z`` at
             ``6 i .. 6 i + 5``, global frame).
@@ -551,30 +623,32 @@ class ShellModel:
         displacement = np.zeros_like(forces)
         reactions = np.zeros_like(forces)
         if len(free):
-            reduced = self.stiffness[free][:, free]
+            reduced = mesh.stiffness[free][:, free]
             displacement[free] = _factorize(reduced)(forces[free])
         if not np.all(np.isfinite(displacement)):
             raise ValueError("grasp: the clamped sheet is singular (rigid motion free); check the pads")
-        reactions[held] = self.stiffness[held] @ displacement - forces[held]
+        reactions[held] = mesh.stiffness[held] @ displacement - forces[held]
         return displacement, reactions
 
-    def surface_stresses(self, displacement):
+    def surface_stresses(self, mesh, displacement):
         """(k, 2, v, 6) stress tensors on the bottom and top faces, averaged at the vertices.
 
         Components ``xx, yy, zz, xy, yz, zx`` in the global frame, Pa.
         """
+        elements = mesh.elements
         k = displacement.shape[1]
-        n_faces = len(self.faces)
-        on_elements = displacement[self.dofs].reshape(n_faces, 3, 2, 3, k)  # (e, node, trans/rot, xyz, k)
-        local = np.einsum("eij,enmjk->enmik", self.rotation, on_elements, optimize=True)
+        n_faces = len(mesh.faces)
+        on_elements = displacement[mesh.dofs].reshape(n_faces, 3, 2, 3, k)  # (e, node, trans/rot, xyz, k)
+        local = np.einsum("eij,enmjk->enmik", elements.rotation, on_elements, optimize=True)
         membrane = local[:, :, [0, 0, 1], [0, 1, 2]].reshape(n_faces, 9, k)  # u, v, theta_z
         bending = local[:, :, [0, 1, 1], [2, 0, 1]].reshape(n_faces, 9, k)  # w, theta_x, theta_y
-        strain = np.einsum("ecai,eik->ecak", self._membrane_strain, membrane, optimize=True)
-        curvature = np.einsum("ecai,eik->ecak", self._curvature, bending, optimize=True)
+        strain = elements.membrane_strain.reshape(n_faces, 9, 9) @ membrane  # (e, corner * 3, k)
+        curvature = elements.curvature.reshape(n_faces, 9, 9) @ bending
         half = 0.5 * self.part.thickness
-        faces = np.stack([strain - half * curvature, strain + half * curvature])  # (2, e, c, 3, k)
-        plane = np.einsum("ab,secbk->secak", self._plane_stress, faces, optimize=True)
-        e1, e2 = self.rotation[:, 0], self.rotation[:, 1]
+        surfaces = np.stack([strain - half * curvature, strain + half * curvature]).reshape(2, n_faces, 3, 3, k)
+        plane = np.einsum("ab,secbk->secak", _plane_stress(self.part.material.youngs_modulus,
+                                                           self.part.material.poisson_ratio), surfaces, optimize=True)
+        e1, e2 = elements.rotation[:, 0], elements.rotation[:, 1]
         pairs = [(0, 0), (1, 1), (2, 2), (0, 1), (1, 2), (2, 0)]
         basis = np.stack(
             [
@@ -584,7 +658,7 @@ class ShellModel:
             axis=1,
         )  # (e, 6, 3)
         tensors = np.einsum("eta,secak->sectk", basis, plane, optimize=True)  # (2, e, c, 6, k)
-        averaged = self._averaging @ tensors.transpose(1, 2, 0, 3, 4).reshape(3 * n_faces, -1)  # (v, 2*6*k)
+        averaged = mesh.averaging @ tensors.transpose(1, 2, 0, 3, 4).reshape(3 * n_faces, -1)  # (v, 2*6*k)
         return averaged.reshape(-1, 2, 6, k).transpose(3, 1, 0, 2)
 
     def stress(self, grasp, accelerations="gravity", factor=1.0, exclusion=None, load_exclusion=None):
@@ -607,25 +681,24 @@ class ShellModel:
         from .loading import as_accelerations, non_negative
 
         check_grasp(grasp)
-        pad_radius = self.pad_radius
-        exclusion = 2.0 * pad_radius if exclusion is None else non_negative("exclusion", exclusion)
+        exclusion = 2.0 * self.pad_radius if exclusion is None else non_negative("exclusion", exclusion)
         load_exclusion = exclusion if load_exclusion is None else non_negative("load_exclusion", load_exclusion)
         accelerations = as_accelerations(accelerations, factor)
-        held = self.held_vertices(grasp)
-        held_dofs = np.repeat(held, 6)
-        displacement, reactions = self.solve(held_dofs, self.load_vectors(accelerations))
-        return self._result(grasp.points, held, displacement, reactions, accelerations, exclusion, load_exclusion)
-
-    def _result(self, clamp_points, held, displacement, reactions, accelerations, exclusion, load_exclusion):
-        vertices, n_vertices = self.vertices, len(self.vertices)
-        k = len(accelerations)
-        tensors = self.surface_stresses(displacement)
-        von_mises = _von_mises(tensors)  # (k, 2, v)
-        load_points = np.array([load["point"] for load in self.point_loads]).reshape(-1, 3)
-        counted = farther_than(vertices, clamp_points, self.pad_radius + exclusion) & farther_than(
-            vertices, load_points, self.load_radius + load_exclusion
+        mesh = self.mesh_for(grasp)
+        held = held_vertices(
+            mesh.vertices, mesh.faces, mesh.normals, mesh.labels, grasp.points, grasp.normals, self.pad_radius
         )
-        half = 0.5 * self.part.thickness * self.normals
+        displacement, reactions = self.solve(mesh, np.repeat(held, 6), self.load_vectors(mesh, accelerations))
+        return self._result(mesh, grasp.points, held, displacement, reactions, accelerations, exclusion, load_exclusion)
+
+    def _result(self, mesh, clamp_points, held, displacement, reactions, accelerations, exclusion, load_exclusion):
+        vertices, n_vertices = mesh.vertices, len(mesh.vertices)
+        k = len(accelerations)
+        von_mises = _von_mises(self.surface_stresses(mesh, displacement))  # (k, 2, v)
+        counted = farther_than(vertices, clamp_points, self.pad_radius + exclusion) & farther_than(
+            vertices, self._load_points, self.load_radius + load_exclusion
+        )
+        half = 0.5 * self.part.thickness * mesh.normals
         surface_points = np.concatenate([vertices - half, vertices + half])  # (2 v, 3)
         flat = von_mises.reshape(k, 2 * n_vertices)
         max_von_mises, location = masked_maximum(flat, surface_points, np.concatenate([counted, counted]))
@@ -640,9 +713,9 @@ class ShellModel:
             location=location,
             max_deflection=magnitude[np.arange(k), deepest],
             deflection_location=vertices[deepest],
-            field=per_vertex[:, self.faces].max(axis=2),
-            mesh=self.mesh,
-            excluded=~counted[self.faces].any(axis=1),
+            field=per_vertex[:, mesh.faces].max(axis=2),
+            mesh=trimesh.Trimesh(vertices, mesh.faces, process=False),
+            excluded=~counted[mesh.faces].any(axis=1),
             accelerations=accelerations,
             displacement=translation,
             reaction_force=reaction_force,
@@ -682,8 +755,8 @@ def _fingerprint(part):
     )  # fmt: skip
 
 
-def shell_model(part, element_size=None, pad_radius=DEFAULT_PAD_RADIUS, point_loads=(), load_radius=None,
-                max_unknowns=DEFAULT_MAX_UNKNOWNS) -> ShellModel:
+def shell_model(part, element_size=None, pad_radius=DEFAULT_PAD_RADIUS, pad_element_size=None, point_loads=(),
+                load_radius=None, max_unknowns=DEFAULT_MAX_UNKNOWNS) -> ShellModel:
     """The :class:`ShellModel` of a part, reused while the part and the options are the same.
 
     :func:`graspopt.stress` calls this, so analysing many grasps of one part meshes and
@@ -693,7 +766,7 @@ def shell_model(part, element_size=None, pad_radius=DEFAULT_PAD_RADIUS, point_lo
     Parameters
     ----------
     part : Part
-    element_size, pad_radius, point_loads, load_radius, max_unknowns
+    element_size, pad_radius, pad_element_size, point_loads, load_radius, max_unknowns
         As in :class:`ShellModel`.
 
     Returns
@@ -713,18 +786,18 @@ def shell_model(part, element_size=None, pad_radius=DEFAULT_PAD_RADIUS, point_lo
         if hasattr(load, "keys") and set(load.keys()) == {"force", "point"}
     )
     if point_loads is not None and len(loads) != len(point_loads):
-        return ShellModel(part, element_size, pad_radius, point_loads, load_radius, max_unknowns)  # let it refuse
+        return ShellModel(part, element_size, pad_radius, pad_element_size, point_loads, load_radius, max_unknowns)  # let it refuse
     try:
-        key = (id(part), element_size, pad_radius, loads, load_radius, max_unknowns)
+        key = (id(part), element_size, pad_radius, pad_element_size, loads, load_radius, max_unknowns)
         hash(key)
     except TypeError:
-        return ShellModel(part, element_size, pad_radius, point_loads, load_radius, max_unknowns)
+        return ShellModel(part, element_size, pad_radius, pad_element_size, point_loads, load_radius, max_unknowns)
     fingerprint = _fingerprint(part)
     entry = _CACHE.get(key)
     if entry is not None and entry[0]() is part and entry[1] == fingerprint:
         _CACHE.move_to_end(key)
         return entry[2]
-    model = ShellModel(part, element_size, pad_radius, point_loads, load_radius, max_unknowns)
+    model = ShellModel(part, element_size, pad_radius, pad_element_size, point_loads, load_radius, max_unknowns)
     _CACHE[key] = (weakref.ref(part), fingerprint, model)
     while len(_CACHE) > _CACHE_SIZE:
         _CACHE.popitem(last=False)
