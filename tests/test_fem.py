@@ -49,12 +49,14 @@ def corner_grasp(part, inset):
 
 
 # -- beam theory ---------------------------------------------------------------------------
-def test_cantilever_strip_matches_beam_theory():
+@pytest.mark.parametrize("model", ["shell", "solid"])
+def test_cantilever_strip_matches_beam_theory(model):
     length, width, thickness = 0.3, 0.02, 0.002
     part = go.Part(grid_sheet(length, width, 15, 2), thickness=thickness)
     # two pads on the root edge clamp the whole width (x up to ~11 mm)
     grasp = go.Grasp([[0.0, 0.005, 0.0], [0.0, 0.015, 0.0]], [[0.0, 0.0, 1.0]] * 2)
-    result = go.stress(part, grasp, loads=[[0.0, 0.0, -GRAVITY]], pad_radius=0.012)
+    result = go.stress(part, grasp, accelerations=[[0.0, 0.0, -GRAVITY]], pad_radius=0.012, model=model)
+    assert result.model == model
     x = result.location[0, 0]
     # statically determinate: M(x) = q (L - x)^2 / 2 with q = rho g w t, sigma = 6 M / (w t^2)
     rho = part.material.density
@@ -73,7 +75,7 @@ def test_cantilever_strip_matches_beam_theory():
 def test_single_clamp_holds_sheet_as_cantilever():
     part = go.Part(grid_sheet(0.2, 0.05, 8, 2), thickness=0.002)
     grasp = go.Grasp([[0.0, 0.025, 0.0], [0.0, 0.025, 0.0]], [[0.0, 0.0, 1.0]] * 2)  # one pad, twice
-    result = go.stress(part, grasp, loads=[[0.0, 0.0, -GRAVITY]])
+    result = go.stress(part, grasp, accelerations=[[0.0, 0.0, -GRAVITY]])
     assert np.isfinite(result.max_von_mises).all() and result.max_von_mises[0] > 0
 
 
@@ -121,28 +123,28 @@ def test_fully_clamped_part_has_no_stress(plate_case):
 
 def test_zero_load_gives_zero_stress(plate_case):
     part, grasp = plate_case
-    result = go.stress(part, grasp, loads=np.zeros((2, 3)), **COARSE)
+    result = go.stress(part, grasp, accelerations=np.zeros((2, 3)), **COARSE)
     assert np.all(result.field == 0.0) and np.all(result.max_von_mises == 0.0)
 
 
 def test_stress_is_linear_in_the_load(plate_case):
     part, grasp = plate_case
     loads = np.array([[1.0, 2.0, -9.0], [0.0, 0.0, 3.0]])
-    single = go.stress(part, grasp, loads=loads, **COARSE)
-    doubled = go.stress(part, grasp, loads=loads, factor=2.0, **COARSE)
+    single = go.stress(part, grasp, accelerations=loads, **COARSE)
+    doubled = go.stress(part, grasp, accelerations=loads, factor=2.0, **COARSE)
     np.testing.assert_allclose(doubled.max_von_mises, 2 * single.max_von_mises, rtol=1e-9)
     np.testing.assert_allclose(doubled.field, 2 * single.field, rtol=1e-9, atol=1e-9 * single.field.max())
     # opposite loads give the same von Mises field
-    np.testing.assert_allclose(single.field, go.stress(part, grasp, loads=-loads, **COARSE).field, rtol=1e-9)
+    np.testing.assert_allclose(single.field, go.stress(part, grasp, accelerations=-loads, **COARSE).field, rtol=1e-9)
 
 
 def test_six_gravity_cases_are_the_default(plate_case):
     part, grasp = plate_case
-    by_name = go.stress(part, grasp, loads="gravity", factor=5.0, **COARSE)
-    by_array = go.stress(part, grasp, loads=gravity_accelerations(5.0), **COARSE)
+    by_name = go.stress(part, grasp, accelerations="gravity", factor=5.0, **COARSE)
+    by_array = go.stress(part, grasp, accelerations=gravity_accelerations(5.0), **COARSE)
     np.testing.assert_allclose(by_name.max_von_mises, by_array.max_von_mises)
     np.testing.assert_allclose(go.stress(part, grasp, **COARSE).max_von_mises * 5, by_name.max_von_mises, rtol=1e-9)
-    assert by_name.loads.shape == (6, 3)
+    assert by_name.accelerations.shape == (6, 3)
     # bending (out of plane) stresses the plate far more than the in-plane cases
     assert by_name.max_von_mises[4] > 10 * by_name.max_von_mises[:4].max()
 
@@ -159,8 +161,8 @@ def test_rotating_everything_leaves_stress_unchanged(plate_case, seed):
         material=part.material,
     )
     moved_grasp = go.Grasp(grasp.points @ rotation.T, grasp.normals @ rotation.T)
-    before = go.stress(part, grasp, loads=loads, **COARSE)
-    after = go.stress(moved, moved_grasp, loads=loads @ rotation.T, **COARSE)
+    before = go.stress(part, grasp, accelerations=loads, **COARSE)
+    after = go.stress(moved, moved_grasp, accelerations=loads @ rotation.T, **COARSE)
     np.testing.assert_allclose(after.max_von_mises, before.max_von_mises, rtol=1e-6)
     np.testing.assert_allclose(after.location, before.location @ rotation.T, atol=1e-9)
 
@@ -192,9 +194,11 @@ def test_bad_input_is_refused_clearly(plate_case):
     with pytest.raises(ValueError, match="clamps"):
         go.stress(part, go.Grasp(grasp.points, grasp.normals, contact="point"))
     with pytest.raises(ValueError, match="accelerations"):
-        go.stress(part, grasp, loads=np.zeros((6, 6)))
-    with pytest.raises(ValueError, match="loads"):
-        go.stress(part, grasp, loads="wind")
+        go.stress(part, grasp, accelerations=np.zeros((6, 6)))
+    with pytest.raises(ValueError, match="accelerations"):
+        go.stress(part, grasp, accelerations="wind")
+    with pytest.raises(ValueError, match="model"):
+        go.stress(part, grasp, model="beam")
     with pytest.raises(ValueError, match="pad_radius"):
         go.stress(part, grasp, pad_radius=0.0)
     with pytest.raises(ValueError, match=r"points\[1\]"):
@@ -239,20 +243,21 @@ def test_clamps_balance_weight_and_point_loads(plate_case):
         {"force": np.array([0.0, 0.0, -30.0]), "point": np.array([0.08, 0.06, 0.0])},
         {"force": np.array([5.0, 2.0, 0.0]), "point": np.array([0.12, 0.03, 0.0005])},
     ]
-    result = go.stress(part, grasp, loads=accelerations, point_loads=tools, **COARSE)
+    result = go.stress(part, grasp, accelerations=accelerations, point_loads=tools, **COARSE)
     applied = part.mass * accelerations + tools[0]["force"] + tools[1]["force"]
     np.testing.assert_allclose(result.reaction_force, -applied, atol=1e-6 * abs(applied).max())
     assert len(result.point_loads) == 2 and result.load_radius == result.pad_radius
     np.testing.assert_array_equal(result.point_loads[1]["point"], tools[1]["point"])
 
 
-def test_cantilever_with_tip_load_matches_beam_theory():
+@pytest.mark.parametrize("model", ["shell", "solid"])
+def test_cantilever_with_tip_load_matches_beam_theory(model):
     length, width, thickness, force = 0.3, 0.02, 0.002, 2.0
     part = go.Part(grid_sheet(length, width, 15, 2), thickness=thickness)
     grasp = go.Grasp([[0.0, 0.005, 0.0], [0.0, 0.015, 0.0]], [[0.0, 0.0, 1.0]] * 2)
     tip = 0.295
     result = go.stress(
-        part, grasp, loads=np.zeros((1, 3)), pad_radius=0.012, load_radius=0.005,
+        part, grasp, accelerations=np.zeros((1, 3)), pad_radius=0.012, load_radius=0.005, model=model,
         point_loads=[{"force": [0.0, 0.0, -force], "point": [tip, width / 2, 0.0]}],
     )  # fmt: skip
     # statically determinate: M(x) = F (x_F - x), sigma = 6 M / (w t^2) on the faces
@@ -282,16 +287,16 @@ def test_point_loads_superpose_on_every_case(plate_case):
     tool = [{"force": [1.0, -2.0, -20.0], "point": point}]
     # a zero force at the same point gives the same mesh, so the fields can be added node by node
     no_tool = [{"force": [0.0, 0.0, 0.0], "point": point}]
-    weight_only = go.stress(part, grasp, loads=accelerations, point_loads=no_tool, **COARSE)
-    tool_only = go.stress(part, grasp, loads=np.zeros((1, 3)), point_loads=tool, **COARSE)
-    together = go.stress(part, grasp, loads=accelerations, point_loads=tool, **COARSE)
+    weight_only = go.stress(part, grasp, accelerations=accelerations, point_loads=no_tool, **COARSE)
+    tool_only = go.stress(part, grasp, accelerations=np.zeros((1, 3)), point_loads=tool, **COARSE)
+    together = go.stress(part, grasp, accelerations=accelerations, point_loads=tool, **COARSE)
     np.testing.assert_array_equal(together.mesh.vertices, weight_only.mesh.vertices)
     scale = abs(together.displacement).max()
     assert abs(tool_only.displacement).max() > 0.5 * scale  # the tool dominates: a real test
     expected = weight_only.displacement + tool_only.displacement[0]
     np.testing.assert_allclose(together.displacement, expected, rtol=0, atol=1e-9 * scale)
     # factor scales the accelerations, not the process loads
-    doubled = go.stress(part, grasp, loads=accelerations, factor=2.0, point_loads=tool, **COARSE)
+    doubled = go.stress(part, grasp, accelerations=accelerations, factor=2.0, point_loads=tool, **COARSE)
     expected = 2.0 * weight_only.displacement + tool_only.displacement[0]
     np.testing.assert_allclose(doubled.displacement, expected, rtol=0, atol=1e-9 * scale)
     # the neighbourhood of the load point is left out of the maxima, like the pads
@@ -300,7 +305,7 @@ def test_point_loads_superpose_on_every_case(plate_case):
     assert np.all(np.linalg.norm(together.location - point, axis=1) > reach)
     centroids = together.mesh.triangles_center
     assert together.excluded[np.linalg.norm(centroids - point, axis=1) < reach - 0.02].all()
-    patch_only = go.stress(part, grasp, loads=accelerations, point_loads=tool, load_exclusion=0.0, **COARSE)
+    patch_only = go.stress(part, grasp, accelerations=accelerations, point_loads=tool, load_exclusion=0.0, **COARSE)
     np.testing.assert_array_equal(patch_only.field, together.field)  # the same solution
     assert np.all(patch_only.max_von_mises >= together.max_von_mises)
     assert np.linalg.norm(patch_only.location - point, axis=1).min() < reach  # now counted
@@ -326,3 +331,197 @@ def test_bad_point_loads_are_refused_clearly(plate_case):
         go.stress(part, grasp, point_loads=[good], load_radius=-1.0, **COARSE)
     with pytest.raises(ValueError, match="load_exclusion"):
         go.stress(part, grasp, point_loads=[good], load_exclusion=np.nan, **COARSE)
+
+
+# -- the shell model: validation against plate and beam theory and the solid model -------------
+def held_edge_tip(result):
+    """x of the clamped root (the farthest held vertex) of a strip along x."""
+    return result.mesh.vertices[result.held, 0].max()
+
+
+def test_shell_cantilever_under_self_weight_within_5_percent_of_beam_theory():
+    length, width, thickness = 0.3, 0.02, 0.002
+    part = go.Part(grid_sheet(length, width, 15, 2), thickness=thickness)
+    grasp = go.Grasp([[0.0, 0.005, 0.0], [0.0, 0.015, 0.0]], [[0.0, 0.0, 1.0]] * 2)
+    result = go.stress(part, grasp, accelerations=[[0.0, 0.0, -GRAVITY]], pad_radius=0.012)
+    assert result.model == "shell"
+    rho, young = part.material.density, part.material.youngs_modulus
+    x = result.location[0, 0]
+    assert 0.036 <= x <= 0.05 and abs(abs(result.location[0, 2]) - thickness / 2) < 1e-9
+    assert result.max_von_mises[0] == pytest.approx(3.0 * rho * GRAVITY * (length - x) ** 2 / thickness, rel=0.05)
+    # the clamped length ends at the last held vertex; the tip sags by q l^4 / (8 E I)
+    free = length - held_edge_tip(result)
+    tip = rho * GRAVITY * width * thickness * free**4 / (8 * young * width * thickness**3 / 12)
+    assert result.max_deflection[0] == pytest.approx(tip, rel=0.05)
+    assert result.deflection_location[0, 0] == pytest.approx(length)
+    # the whole-sheet maximum lies at the pad edge, at least the excluded one
+    assert result.max_von_mises_sheet[0] >= result.max_von_mises[0]
+    assert result.location_sheet[0, 0] < x
+
+
+def test_shell_cantilever_under_tip_load_within_5_percent_of_beam_theory():
+    length, width, thickness, force, tip = 0.3, 0.02, 0.002, 2.0, 0.295
+    part = go.Part(grid_sheet(length, width, 15, 2), thickness=thickness)
+    grasp = go.Grasp([[0.0, 0.005, 0.0], [0.0, 0.015, 0.0]], [[0.0, 0.0, 1.0]] * 2)
+    result = go.stress(
+        part, grasp, accelerations=np.zeros((1, 3)), pad_radius=0.012, load_radius=0.005,
+        point_loads=[{"force": [0.0, 0.0, -force], "point": [tip, width / 2, 0.0]}],
+    )  # fmt: skip
+    x = result.location[0, 0]
+    assert result.max_von_mises[0] == pytest.approx(6.0 * force * (tip - x) / (width * thickness**2), rel=0.05)
+    free = tip - held_edge_tip(result)
+    deflection = force * free**3 / (3 * part.material.youngs_modulus * width * thickness**3 / 12)
+    # at the load point (the free end beyond it only tilts)
+    at_tip = np.isclose(result.mesh.vertices[:, 0], length)
+    slope = force * free**2 / (2 * part.material.youngs_modulus * width * thickness**3 / 12)
+    assert -result.displacement[0, at_tip, 2].mean() == pytest.approx(deflection + slope * (length - tip), rel=0.05)
+
+
+def square_plate_deflection(held_components):
+    """Centre deflection of a 0.2 m square plate under self-weight, edges held in the given unknowns."""
+    from graspopt.fem.shell import ShellModel
+
+    side, thickness, cells = 0.2, 0.002, 16
+    part = go.Part(grid_sheet(side, side, cells, cells), thickness=thickness)
+    size = 1.5 * side / cells  # no refinement: the grid is the mesh
+    model = ShellModel(part, element_size=size, pad_element_size=size)
+    mesh = model.base
+    edge = np.isclose(mesh.vertices[:, :2], 0.0).any(axis=1) | np.isclose(mesh.vertices[:, :2], side).any(axis=1)
+    held = np.zeros((len(mesh.vertices), 6), dtype=bool)
+    held[np.ix_(edge, held_components)] = True
+    displacement, reactions = model.solve(mesh, held.ravel(), model.load_vectors(mesh, np.array([[0.0, 0.0, -GRAVITY]])))
+    centre = np.argmin(np.linalg.norm(mesh.vertices[:, :2] - side / 2, axis=1))
+    material = part.material
+    q = material.density * GRAVITY * thickness
+    rigidity = material.youngs_modulus * thickness**3 / (12 * (1 - material.poisson_ratio**2))
+    np.testing.assert_allclose(reactions[2::6].sum(), q * side**2, rtol=1e-9)
+    return -displacement[6 * centre + 2, 0], q * side**4 / rigidity
+
+
+def test_clamped_square_plate_matches_plate_theory():
+    centre, scale = square_plate_deflection([0, 1, 2, 3, 4, 5])
+    assert centre == pytest.approx(0.00126 * scale, rel=0.05)
+
+
+def test_simply_supported_square_plate_matches_plate_theory():
+    centre, scale = square_plate_deflection([0, 1, 2])  # translations held, rotations free
+    assert centre == pytest.approx(0.00406 * scale, rel=0.05)
+
+
+def folded_part(flange=0.06):
+    """A 0.15 x 0.1 m base with a 90-degree flange of height ``flange`` along its edge x = 0.15."""
+    base, cells = 0.15, 10
+    along = np.r_[np.linspace(0, base, cells + 1), base + np.linspace(0, flange, 5)[1:]]
+    sheet = grid_sheet(1.0, 0.1, len(along) - 1, 6)
+    vertices = np.asarray(sheet.vertices).copy()
+    u = along[np.rint(vertices[:, 0] * (len(along) - 1)).astype(int)]
+    vertices[:, 0], vertices[:, 2] = np.minimum(u, base), np.maximum(u - base, 0.0)
+    return trimesh.Trimesh(vertices, sheet.faces, process=False)
+
+
+def cylinder_case():
+    part = go.Part(cylinder_patch(0.1, np.pi / 2, 0.15, 24, 6), thickness=0.002)
+    theta = np.array([-1, 1, 1, -1]) * np.pi / 4 * 0.7
+    points = np.c_[[0.02, 0.02, 0.13, 0.13], 0.1 * np.sin(theta), -0.1 * np.cos(theta)]
+    normals = np.c_[np.zeros(4), -np.sin(theta), np.cos(theta)]
+    return part, go.Grasp(points, normals)
+
+
+def folded_case():
+    part = go.Part(folded_part(), thickness=0.002)
+    grasp = go.Grasp([[0.02, 0.02, 0.0], [0.02, 0.08, 0.0], [0.1, 0.05, 0.0]], [[0.0, 0.0, 1.0]] * 3)
+    return part, grasp
+
+
+def maximum_away(result, keep):
+    """(k,) largest surface von Mises stress over the vertices ``keep`` selects, outside the pad zones."""
+    vertices = result.mesh.vertices
+    from graspopt.fem.mesh import farther_than
+
+    counted = keep(vertices) & farther_than(vertices, CLAMPS[id(result)], result.pad_radius + result.exclusion)
+    return result.surface_von_mises[:, :, counted].max(axis=(1, 2))
+
+
+CLAMPS = {}
+
+
+@pytest.mark.parametrize("case", [cylinder_case, folded_case], ids=["cylinder", "folded"])
+def test_shell_agrees_with_solid_and_converges(case):
+    part, grasp = case()
+    shell = go.stress(part, grasp)
+    solid = go.stress(part, grasp, model="solid")
+    fine = go.stress(part, grasp, element_size=part.lengths[0] / 30, pad_element_size=0.0025)
+    assert len(fine.mesh.faces) > 3 * len(shell.mesh.faces)
+    assert abs(fine.worst - shell.worst) / fine.worst < 0.05
+    np.testing.assert_allclose(shell.max_deflection, solid.max_deflection, rtol=0.10)
+    if case is cylinder_case:
+        np.testing.assert_allclose(shell.max_von_mises, solid.max_von_mises, rtol=0.10)
+        return
+    # The solid's fold is a sharp re-entrant corner of the 3D body, a stress singularity of
+    # its own (a real fold has a bend radius); the shell carries the nominal bending stress
+    # there. So the two are compared one element beyond the fold line ...
+    for result in (shell, solid):
+        CLAMPS[id(result)] = grasp.points
+    beyond = lambda v: (v[:, 0] < 0.15 - 0.015) | (v[:, 2] > 0.015)  # noqa: E731
+    np.testing.assert_allclose(maximum_away(shell, beyond), maximum_away(solid, beyond), rtol=0.10)
+    # ... and at the fold the shell matches the flange as a cantilever under gravity along x:
+    # M = rho g t h^2 / 2 per width, sigma = 6 M / t^2
+    nominal = 3 * part.material.density * GRAVITY * 0.06**2 / part.thickness
+    assert shell.max_von_mises[0] == pytest.approx(nominal, rel=0.05)
+    assert abs(shell.location[0, 0] - 0.15) < 0.01 and shell.location[0, 2] < 0.01
+
+
+def test_millimetres_or_metres_give_the_same_result(plate_case):
+    part, grasp = plate_case
+    in_mm = go.Part(
+        trimesh.Trimesh(part.mesh.vertices * 1000, part.mesh.faces, process=False),
+        thickness=part.thickness * 1000, units="mm", material=part.material,
+    )  # fmt: skip
+    accelerations = np.array([[0.0, 0.0, -9.81], [3.0, -1.0, 0.5]])
+    metres = go.stress(part, grasp, accelerations=accelerations)
+    millimetres = go.stress(in_mm, grasp, accelerations=accelerations)
+    np.testing.assert_allclose(millimetres.max_von_mises, metres.max_von_mises, rtol=1e-9)
+    np.testing.assert_allclose(millimetres.max_deflection, metres.max_deflection, rtol=1e-9)
+    np.testing.assert_allclose(millimetres.location, metres.location, atol=1e-12)
+
+
+def test_one_shell_model_serves_many_grasps(plate_case):
+    from graspopt.fem.shell import ShellModel
+
+    part, grasp = plate_case
+    model = ShellModel(part)
+    other = go.Grasp(grasp.points[:3], grasp.normals[:3])
+    for each in (grasp, other, grasp):
+        reused = model.stress(each)
+        fresh = ShellModel(part).stress(each)
+        np.testing.assert_allclose(reused.max_von_mises, fresh.max_von_mises, rtol=1e-9)
+        np.testing.assert_allclose(reused.displacement, fresh.displacement, rtol=1e-9, atol=1e-15)
+    # the pads' refinement left most triangles alone: their element matrices were reused
+    assert len(model.mesh_for(grasp).faces) > len(model.base.faces)
+    # go.stress keeps the model of the part between calls
+    from graspopt.fem.shell import shell_model
+
+    assert shell_model(part) is shell_model(part)
+
+
+def test_size_guard_names_the_limit_and_the_knob(plate_case):
+    part, grasp = plate_case
+    with pytest.raises(ValueError, match=r"max_unknowns=1000.*element_size"):
+        go.stress(part, grasp, max_unknowns=1000)
+    with pytest.raises(ValueError, match=r"max_unknowns=1000.*element_size"):
+        go.stress(part, grasp, max_unknowns=1000, model="solid")
+    with pytest.raises(ValueError, match=r"max_unknowns"):
+        go.stress(part, grasp, element_size=1e-5)  # refused before meshing
+
+
+def test_result_reports_whole_sheet_and_surfaces(plate_case):
+    part, grasp = plate_case
+    for model in ("shell", "solid"):
+        result = go.stress(part, grasp, model=model, **COARSE)
+        k, v = 6, len(result.mesh.vertices)
+        assert result.surface_von_mises.shape == (k, 2, v) and result.field.shape == (k, len(result.mesh.faces))
+        assert np.all(result.max_von_mises_sheet >= result.max_von_mises)
+        np.testing.assert_allclose(result.max_von_mises_sheet, result.surface_von_mises.max(axis=(1, 2)))
+        assert result.location_sheet.shape == result.deflection_location.shape == (k, 3)
+        np.testing.assert_array_equal(result.max_displacement, result.max_deflection)
+        assert result.held.shape == (v,) and result.held.any()

@@ -135,7 +135,10 @@ def masked_maximum(values, points, counted):
     (array([2.]), array([[0., 0., 1.]]))
     """
     masked = np.where(counted[None], values, -np.inf)
-    best = masked.argmax(axis=1)
+    top = masked.max(axis=1, keepdims=True)
+    # near-ties (top and bottom face of a stretched sheet, mirror-symmetric parts) go to the
+    # lowest index, so that rounding does not move the location when the part is moved
+    best = (masked >= top - 1e-9 * np.abs(top)).argmax(axis=1)
     maximum = masked[np.arange(len(best)), best]
     location = points[best].astype(float)
     none = ~np.isfinite(maximum)

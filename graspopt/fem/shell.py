@@ -20,8 +20,8 @@ triangles take a few tens of milliseconds, the factorisation dominates).
 
 Stresses: the membrane strain ``e`` and the curvature ``k`` at each corner of each triangle
 give the surface stresses ``C (e +- t/2 k)`` (``sigma = N/t +- 6 M / t^2``) on the top
-(``+normal``) and bottom faces; they are averaged over the triangles around a vertex as
-global tensors (area weighted) and reported as von Mises stress per vertex and face.
+(``+normal``) and bottom faces; their von Mises values are averaged over the triangles around
+a vertex (area weighted) and reported per vertex and face.
 """
 
 from __future__ import annotations
@@ -630,10 +630,11 @@ class ShellModel:
         reactions[held] = mesh.stiffness[held] @ displacement - forces[held]
         return displacement, reactions
 
-    def surface_stresses(self, mesh, displacement):
-        """(k, 2, v, 6) stress tensors on the bottom and top faces, averaged at the vertices.
+    def corner_stresses(self, mesh, displacement):
+        """(2, e, 3, 6, k) stress tensors at the corners of every triangle, bottom and top face.
 
-        Components ``xx, yy, zz, xy, yz, zx`` in the global frame, Pa.
+        Components ``xx, yy, zz, xy, yz, zx`` in the global frame, Pa:
+        ``C (e_membrane -+ t/2 curvature)`` of the element at that corner.
         """
         elements = mesh.elements
         k = displacement.shape[1]
@@ -646,8 +647,9 @@ class ShellModel:
         curvature = elements.curvature.reshape(n_faces, 9, 9) @ bending
         half = 0.5 * self.part.thickness
         surfaces = np.stack([strain - half * curvature, strain + half * curvature]).reshape(2, n_faces, 3, 3, k)
-        plane = np.einsum("ab,secbk->secak", _plane_stress(self.part.material.youngs_modulus,
-                                                           self.part.material.poisson_ratio), surfaces, optimize=True)
+        material = self.part.material
+        plane = np.einsum("ab,secbk->secak", _plane_stress(material.youngs_modulus, material.poisson_ratio), surfaces,
+                          optimize=True)  # fmt: skip
         e1, e2 = elements.rotation[:, 0], elements.rotation[:, 1]
         pairs = [(0, 0), (1, 1), (2, 2), (0, 1), (1, 2), (2, 0)]
         basis = np.stack(
@@ -657,9 +659,19 @@ class ShellModel:
             ],
             axis=1,
         )  # (e, 6, 3)
-        tensors = np.einsum("eta,secak->sectk", basis, plane, optimize=True)  # (2, e, c, 6, k)
-        averaged = mesh.averaging @ tensors.transpose(1, 2, 0, 3, 4).reshape(3 * n_faces, -1)  # (v, 2*6*k)
-        return averaged.reshape(-1, 2, 6, k).transpose(3, 1, 0, 2)
+        return np.einsum("eta,secak->sectk", basis, plane, optimize=True)
+
+    def surface_von_mises(self, mesh, displacement):
+        """(k, 2, v) von Mises stress on the bottom and top faces at the vertices, Pa.
+
+        The area-weighted mean of the corner values of the triangles around each vertex (the
+        corner values, not the tensors, are averaged, so that at a fold the two flanges'
+        stresses, which act in different planes, do not cancel).
+        """
+        k = displacement.shape[1]
+        corner = _von_mises(np.moveaxis(self.corner_stresses(mesh, displacement), 3, -1))  # (2, e, c, k)
+        averaged = mesh.averaging @ corner.transpose(1, 2, 0, 3).reshape(-1, 2 * k)  # (v, 2 k)
+        return averaged.reshape(-1, 2, k).transpose(2, 1, 0)
 
     def stress(self, grasp, accelerations="gravity", factor=1.0, exclusion=None, load_exclusion=None):
         """Stress and sag of the sheet held by ``grasp``; see :func:`graspopt.stress`.
@@ -694,7 +706,7 @@ class ShellModel:
     def _result(self, mesh, clamp_points, held, displacement, reactions, accelerations, exclusion, load_exclusion):
         vertices, n_vertices = mesh.vertices, len(mesh.vertices)
         k = len(accelerations)
-        von_mises = _von_mises(self.surface_stresses(mesh, displacement))  # (k, 2, v)
+        von_mises = self.surface_von_mises(mesh, displacement)  # (k, 2, v)
         counted = farther_than(vertices, clamp_points, self.pad_radius + exclusion) & farther_than(
             vertices, self._load_points, self.load_radius + load_exclusion
         )

@@ -106,6 +106,25 @@ def _skfem():
     return skfem
 
 
+def _mitre(vertices, faces, normals):
+    """(v,) area-weighted mean cosine between each vertex normal and its faces' normals.
+
+    Offsetting a vertex by ``thickness / 2 / mitre`` along its normal keeps the sheet its
+    full thickness across a fold (a 90-degree fold has mitre ``cos 45``; offsetting by
+    ``thickness / 2`` alone would thin the fold line by that factor, and double its bending
+    stress). Floored at 0.5 (folds sharper than 120 degrees keep a thinner corner).
+    """
+    face_normals = np.cross(vertices[faces[:, 1]] - vertices[faces[:, 0]], vertices[faces[:, 2]] - vertices[faces[:, 0]])
+    area = np.linalg.norm(face_normals, axis=1)
+    unit = face_normals / area[:, None]
+    cosines = np.einsum("fcj,fj->fc", normals[faces], unit)  # (f, 3)
+    weights = np.repeat(area, 3)
+    mean = np.bincount(faces.ravel(), cosines.ravel() * weights, len(vertices)) / np.bincount(
+        faces.ravel(), weights, len(vertices)
+    )
+    return np.clip(mean, 0.5, 1.0)
+
+
 def _prism_tets(faces, n_vertices):
     """Split each prism (face, face + n_vertices) into three tetrahedra, conforming across faces."""
     a, b, c = np.sort(faces, axis=1).T
@@ -194,7 +213,7 @@ def solid_stress(
     faces, labels = orient_faces(vertices, faces)
     normals = vertex_normals(vertices, faces)
     n_vertices = len(vertices)
-    half = 0.5 * part.thickness * normals
+    half = 0.5 * part.thickness * normals / _mitre(vertices, faces, normals)[:, None]
     solid = skfem.MeshTet1(
         np.ascontiguousarray(np.concatenate([vertices - half, vertices + half]).T),
         np.ascontiguousarray(_prism_tets(faces, n_vertices).T),
