@@ -495,7 +495,7 @@ def plan(problem_or_part, n_clamps=None, method="optimize", measure="sdqm", cons
         options = {"point_loads": point_loads, "load_exclusion": 0.0, **stress_options}
 
         def stress_of(candidate):
-            analysed = stress_analysis(part, candidate, "gravity", factor=gravity, **options)
+            analysed = stress_analysis(part, candidate, accelerations="gravity", factor=gravity, **options)
             return _stress_summary(analysed, gravity, point_loads)
 
         start = time.perf_counter()

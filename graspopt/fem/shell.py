@@ -640,7 +640,7 @@ class ShellModel:
         k = displacement.shape[1]
         n_faces = len(mesh.faces)
         on_elements = displacement[mesh.dofs].reshape(n_faces, 3, 2, 3, k)  # (e, node, trans/rot, xyz, k)
-        local = np.einsum("eij,enmjk->enmik", elements.rotation, on_elements, optimize=True)
+        local = elements.rotation[:, None, None] @ on_elements  # to the element frames
         membrane = local[:, :, [0, 0, 1], [0, 1, 2]].reshape(n_faces, 9, k)  # u, v, theta_z
         bending = local[:, :, [0, 1, 1], [2, 0, 1]].reshape(n_faces, 9, k)  # w, theta_x, theta_y
         strain = elements.membrane_strain.reshape(n_faces, 9, 9) @ membrane  # (e, corner * 3, k)
@@ -648,8 +648,7 @@ class ShellModel:
         half = 0.5 * self.part.thickness
         surfaces = np.stack([strain - half * curvature, strain + half * curvature]).reshape(2, n_faces, 3, 3, k)
         material = self.part.material
-        plane = np.einsum("ab,secbk->secak", _plane_stress(material.youngs_modulus, material.poisson_ratio), surfaces,
-                          optimize=True)  # fmt: skip
+        plane = _plane_stress(material.youngs_modulus, material.poisson_ratio) @ surfaces  # (2, e, c, 3, k)
         e1, e2 = elements.rotation[:, 0], elements.rotation[:, 1]
         pairs = [(0, 0), (1, 1), (2, 2), (0, 1), (1, 2), (2, 0)]
         basis = np.stack(
@@ -659,7 +658,7 @@ class ShellModel:
             ],
             axis=1,
         )  # (e, 6, 3)
-        return np.einsum("eta,secak->sectk", basis, plane, optimize=True)
+        return basis[None, :, None] @ plane
 
     def surface_von_mises(self, mesh, displacement):
         """(k, 2, v) von Mises stress on the bottom and top faces at the vertices, Pa.
