@@ -101,7 +101,9 @@ def main():
     print(f"shell, same grasp, cached model      : {again_time:7.3f} s")
     print(f"shell, another grasp, cached model   : {other_time:7.3f} s")
     print(f"solid (baseline)                     : {solid_time:7.3f} s")
-    print(f"speed-up shell vs solid              : {solid_time / shell_time:7.1f} x   (target >= 8 x)")
+    agree = abs(shell.worst / solid.worst - 1) < 0.10
+    print(f"speed-up                             : {solid_time / shell_time:7.1f} x   (shell vs solid, target >= 8 x; "
+          f"results agree: {agree}, worst stress within 10 %)")
 
     n, timings = solvers(part, grasp, loads, repeat)
     baseline = timings["SuperLU, symmetric mode"]

@@ -129,7 +129,7 @@ def stress(
 
     Examples
     --------
-    >>> import trimesh, graspopt as go
+    >>> import numpy as np, trimesh, graspopt as go
     >>> plate = trimesh.Trimesh([[0, 0, 0], [0.3, 0, 0], [0.3, 0.2, 0], [0, 0.2, 0]], [[0, 1, 2], [0, 2, 3]])
     >>> part = go.Part(plate, thickness=0.002)
     >>> corners = [[0.03, 0.03, 0], [0.27, 0.03, 0], [0.27, 0.17, 0], [0.03, 0.17, 0]]
