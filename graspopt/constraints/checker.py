@@ -463,7 +463,7 @@ class Constraints:
                     return VIOLATION_KINDS.index("workspace")
         return -1
 
-    def _pairsis_clear(self, transforms, pairs, thickness):
+    def _pairs_clear(self, transforms, pairs, thickness):
         """(k,) bool: clamp pairs (index pairs into transforms) at least min_clearance apart."""
         c = self.min_clearance
         distance = clamp_pair_distance(self.clamp, transforms[pairs[:, 0]], transforms[pairs[:, 1]], thickness, cutoff=c)[0]
@@ -577,7 +577,7 @@ class Constraints:
                 verdicts = np.array([state.pairs.get((keys[i], keys[j]), -1) for i, j in candidate], dtype=int)
                 todo = np.flatnonzero(verdicts < 0)
                 if len(todo):
-                    verdicts[todo] = self._pairsis_clear(transforms, candidate[todo], part.thickness)
+                    verdicts[todo] = self._pairs_clear(transforms, candidate[todo], part.thickness)
                     for k in todo:
                         i, j = candidate[k]
                         state.pairs[(keys[i], keys[j])] = int(verdicts[k])

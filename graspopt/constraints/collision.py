@@ -113,6 +113,26 @@ def _segment_closest(p1, q1, p2, q2):
     return p1 + s[..., None] * d1, p2 + t[..., None] * d2
 
 
+def _separating_axes(center_a, rotation_a, half_a, center_b, rotation_b, half_b):
+    """The 15 separating-axis candidates of box pairs: unit axes (k, 15, 3), centre offsets
+    along them (k, 15) and the gaps between the projections (k, 15; -inf on degenerate axes).
+
+    The largest gap is a lower bound of the distance (exact when it is <= 0: minus the
+    penetration depth).
+    """
+    k = len(center_a)
+    delta = center_b - center_a
+    cross = np.cross(rotation_a.transpose(0, 2, 1)[:, :, None, :], rotation_b.transpose(0, 2, 1)[:, None, :, :])
+    axes = np.concatenate([rotation_a.transpose(0, 2, 1), rotation_b.transpose(0, 2, 1), cross.reshape(k, 9, 3)], axis=1)
+    length = np.linalg.norm(axes, axis=2)
+    valid = length > 1e-9
+    axes = axes / np.where(valid, length, 1.0)[..., None]
+    radius_a = (half_a[:, None, :] * np.abs(np.einsum("kli,kij->klj", axes, rotation_a))).sum(axis=2)
+    radius_b = (half_b[:, None, :] * np.abs(np.einsum("kli,kij->klj", axes, rotation_b))).sum(axis=2)
+    along = np.einsum("kli,ki->kl", axes, delta)
+    return axes, along, np.where(valid, np.abs(along) - radius_a - radius_b, -np.inf)
+
+
 def box_pair_distance(center_a, rotation_a, half_a, center_b, rotation_b, half_b):
     """Exact signed distances between pairs of oriented boxes, with nearest points.
 
@@ -156,16 +176,7 @@ def box_pair_distance(center_a, rotation_a, half_a, center_b, rotation_b, half_b
             for lo in range(0, k, _CHUNK)
         ]
         return tuple(np.concatenate(column) for column in zip(*parts))
-    delta = center_b - center_a
-    cross = np.cross(rotation_a.transpose(0, 2, 1)[:, :, None, :], rotation_b.transpose(0, 2, 1)[:, None, :, :])
-    axes = np.concatenate([rotation_a.transpose(0, 2, 1), rotation_b.transpose(0, 2, 1), cross.reshape(k, 9, 3)], axis=1)
-    length = np.linalg.norm(axes, axis=2)
-    valid = length > 1e-9
-    axes = axes / np.where(valid, length, 1.0)[..., None]
-    radius_a = (half_a[:, None, :] * np.abs(np.einsum("kli,kij->klj", axes, rotation_a))).sum(axis=2)
-    radius_b = (half_b[:, None, :] * np.abs(np.einsum("kli,kij->klj", axes, rotation_b))).sum(axis=2)
-    along = np.einsum("kli,ki->kl", axes, delta)
-    gap = np.where(valid, np.abs(along) - radius_a - radius_b, -np.inf)
+    axes, along, gap = _separating_axes(center_a, rotation_a, half_a, center_b, rotation_b, half_b)
     best_axis = gap.argmax(axis=1)
     rows = np.arange(k)
     separation = gap[rows, best_axis]
@@ -246,6 +257,11 @@ def clamp_pair_distance(clamp, transforms_a, transforms_b, thickness=0.0, cutoff
     radius = np.linalg.norm(half, axis=1)
     gap = np.linalg.norm(world_a[:, :, None] - world_b[:, None, :], axis=-1)  # (k, 5, 5)
     pair, i, j = np.nonzero(gap < radius[:, None] + radius[None, :] + cutoff)
+    if np.isfinite(cutoff) and len(pair):
+        # a separating axis with a gap >= cutoff proves the pair at least that far apart
+        _, _, axis_gap = _separating_axes(world_a[pair, i], rot_a[pair], half[i], world_b[pair, j], rot_b[pair], half[j])
+        near = axis_gap.max(axis=1) < cutoff
+        pair, i, j = pair[near], i[near], j[near]
     d, p_a, p_b, towards_a = box_pair_distance(world_a[pair, i], rot_a[pair], half[i], world_b[pair, j], rot_b[pair], half[j])
     distance = np.full(k, np.inf)
     point_a, point_b, direction = np.zeros((k, 3)), np.zeros((k, 3)), np.zeros((k, 3))
