@@ -371,23 +371,11 @@ class Part:
             distance = np.full(len(flat), np.inf)
             direction = np.zeros_like(flat)
         else:
-            distance = np.empty(len(flat))
-            direction = np.empty_like(flat)
-            start, delta = segments[:, 0], segments[:, 1] - segments[:, 0]
-            length_sq = np.maximum((delta**2).sum(axis=1), 1e-300)
-            chunk = max(1, 2_000_000 // len(segments))
-            for lo in range(0, len(flat), chunk):
-                block = flat[lo : lo + chunk]
-                rel = block[:, None, :] - start[None]
-                t = np.clip((rel * delta[None]).sum(axis=2) / length_sq, 0.0, 1.0)
-                offset = rel - t[..., None] * delta[None]
-                dist_sq = (offset**2).sum(axis=2)
-                nearest = dist_sq.argmin(axis=1)
-                rows = np.arange(len(block))
-                distance[lo : lo + chunk] = np.sqrt(dist_sq[rows, nearest])
-                best = offset[rows, nearest]
-                norm = np.linalg.norm(best, axis=1, keepdims=True)
-                direction[lo : lo + chunk] = np.where(norm > 0, best / np.where(norm > 0, norm, 1.0), 0.0)
+            from ._kernels import segment_distances  # numba: imported on first use
+
+            distance, best = segment_distances(flat, segments)
+            norm = np.linalg.norm(best, axis=1, keepdims=True)
+            direction = np.where(norm > 0, best / np.where(norm > 0, norm, 1.0), 0.0)
         distance = distance.reshape(points.shape[:-1])
         if return_direction:
             return distance, direction.reshape(points.shape)
