@@ -20,7 +20,7 @@ from .constraints import CLAMP_BOXES, ClampModel, Constraints, SphereRegion, app
 from .grasp import Grasp
 from .part import Part
 
-__all__ = ["SCENE_COLORS", "clamp_scene", "save_scene", "plot_scene", "plot_clamp_model"]
+__all__ = ["SCENE_COLORS", "clamp_labels", "clamp_scene", "save_scene", "plot_scene", "plot_clamp_model"]
 
 #: RGBA colours (0-255) of the scene's kinds of geometry.
 SCENE_COLORS = {
@@ -38,6 +38,31 @@ _BOX_COLORS = {
     "arm_lower": (52, 101, 164, 255),
     "body": (114, 159, 207, 255),
 }
+
+
+def clamp_labels(closing=None, n=None):
+    """Labels of the clamps in pictures and reports: the index as in ``Plan.summary()``, and the force.
+
+    Parameters
+    ----------
+    closing : (n,) float, optional
+        Closing force of every clamp, N (NaN when unknown).
+    n : int, optional
+        Number of clamps when ``closing`` is None.
+
+    Returns
+    -------
+    labels : list of str
+
+    Examples
+    --------
+    >>> from graspopt.figures import clamp_labels
+    >>> clamp_labels([232.4, float("nan")]), clamp_labels(n=2)
+    (['0: 232 N', '1: n/a N'], ['0', '1'])
+    """
+    if closing is None:
+        return [str(i) for i in range(int(n or 0))]
+    return [f"{i}: {c:.3g} N" if np.isfinite(c) else f"{i}: n/a N" for i, c in enumerate(np.asarray(closing, dtype=float))]
 
 
 def _pyplot_figure():
@@ -147,13 +172,18 @@ def _draw_meshes(ax, meshes, edges=False):
     ax.set_zlabel("z [m]")
 
 
-def plot_scene(part, grasp=None, constraints=None, ax=None, elev=35.0, azim=-60.0):
+def plot_scene(part, grasp=None, constraints=None, ax=None, elev=35.0, azim=-60.0, labels=True, closing=None):
     """Draw :func:`clamp_scene` on a matplotlib 3D axes.
 
     Parameters
     ----------
     part, grasp, constraints
         As for :func:`clamp_scene`.
+    labels : bool
+        Number the clamps (and give their closing forces) as the HTML report does
+        (:func:`clamp_labels`).
+    closing : (n,) float, optional
+        Closing forces for the labels, N.
     ax : mpl_toolkits.mplot3d.Axes3D, optional
         Drawn on a new figure when omitted.
     elev, azim : float
@@ -176,6 +206,12 @@ def plot_scene(part, grasp=None, constraints=None, ax=None, elev=35.0, azim=-60.
         meshes.append((mesh.subdivide_to_size(size, max_iter=6) if mesh.edges_unique_length.max() > size else mesh,
                        mesh.metadata["rgba"]))
     _draw_meshes(ax, meshes)
+    if labels and grasp is not None:
+        lift = 0.06 * float(np.max(scene.extents))
+        for point, normal, text in zip(grasp.points, grasp.normals, clamp_labels(closing, grasp.n_contacts)):
+            x, y, z = point + lift * np.asarray(normal) / (np.linalg.norm(normal) or 1.0)
+            ax.text(x, y, z, text, fontsize=8, ha="center", zorder=10,
+                    bbox={"boxstyle": "round,pad=0.2", "fc": "white", "ec": "0.3", "alpha": 0.85})
     ax.view_init(elev=elev, azim=azim)
     return ax
 

@@ -167,6 +167,9 @@ class Plan:
         Lengths, mass, thickness, faces of the part.
     constraints : Constraints or None
         The constraints planned with (not serialised; pictures pose their clamp model).
+    stress_result : graspopt.fem.StressResult or None
+        The stress analysis of the grasp with its fields (not serialised; the report colours
+        the part with it).
     """
 
     name: str
@@ -185,6 +188,7 @@ class Plan:
     timings: dict = field(default_factory=dict)
     part_summary: dict = field(default_factory=dict)
     constraints: Constraints | None = field(default=None, repr=False)
+    stress_result: object = field(default=None, repr=False, compare=False)
 
     @property
     def feasible(self) -> bool:
@@ -312,7 +316,7 @@ class Plan:
 
         from .figures import plot_scene
 
-        ax = plot_scene(part, self.grasp, self.constraints)
+        ax = plot_scene(part, self.grasp, self.constraints, closing=self.closing)
         ax.set_title(f"{self.name}: {self.grasp.n_contacts} clamps, SDQM {self.qualities.get('sdqm', float('nan')):.3f}")
         if path is not None:
             buffer = io.BytesIO()
@@ -333,6 +337,38 @@ class Plan:
         if path is not None:
             write_atomic(path, scene.export(file_type="glb"))
         return scene
+
+    def to_html(self, path=None, part=None, **kwargs) -> str:
+        """The report a person opens: one offline HTML page with the plan in interactive 3D.
+
+        A thin call into :mod:`graspopt.report` (extra ``report``: plotly).
+
+        Parameters
+        ----------
+        path : str or os.PathLike, optional
+            Also write it there (atomically).
+        part : Part, optional
+            The planned part; default loaded again when the plan names a bundled problem.
+        **kwargs
+            Passed to :func:`graspopt.report.report_data`.
+
+        Returns
+        -------
+        html : str
+
+        Examples
+        --------
+        >>> import graspopt as go
+        >>> plan = go.plan("sheet", n_clamps=3, method="sample", m=20, stress=False)
+        >>> "clamp 0" in plan.to_html()
+        True
+        """
+        from .report import render_html, report_data
+
+        page = render_html(report_data(self, part=part, **kwargs))
+        if path is not None:
+            write_atomic(path, page)
+        return page
 
     def summary(self) -> str:
         """A human-readable report."""
@@ -494,8 +530,11 @@ def plan(problem_or_part, n_clamps=None, method="optimize", measure="sdqm", cons
         # a process load spread over a disc is not a singularity: its neighbourhood counts
         options = {"point_loads": point_loads, "load_exclusion": 0.0, **stress_options}
 
+        analysed_results = []
+
         def stress_of(candidate):
             analysed = stress_analysis(part, candidate, "gravity", factor=gravity, **options)
+            analysed_results.append(analysed)
             return _stress_summary(analysed, gravity, point_loads)
 
         start = time.perf_counter()
@@ -510,6 +549,7 @@ def plan(problem_or_part, n_clamps=None, method="optimize", measure="sdqm", cons
             if np.isfinite(worst).any():
                 chosen = int(np.nanargmin(worst))
                 grasp, stress_summary = candidates[chosen], summaries[chosen]
+                analysed_results.append(analysed_results[chosen])
                 search_info["quality"] = float(qualities_top[chosen])
                 search_info["stress_choice"] = {"candidates": len(summaries), "chosen_rank": int(ranks[chosen]),
                                                 "ranks": ranks, "worst": worst}
@@ -562,4 +602,5 @@ def plan(problem_or_part, n_clamps=None, method="optimize", measure="sdqm", cons
         part_summary={"name": part.name, "faces": int(len(part.mesh.faces)), "lengths": part.lengths,
                       "thickness": part.thickness, "mass": part.mass, "material": part.material.name},
         constraints=constraints,
+        stress_result=analysed_results[-1] if stress else None,
     )
