@@ -592,57 +592,77 @@ def _rgba(rgba, alpha=None):
     return f"rgba({r},{g},{b},{(a / 255.0) if alpha is None else alpha:.3f})"
 
 
+def _clamp_hover(clamp):
+    return (f"<b>{clamp['label']}</b><br>position {_xyz(clamp['position'], 1e3)} mm<br>"
+            f"approach {_xyz(clamp['approach'])}<br>closing force {_fmt(clamp['closing_force'], 'N')}<br>"
+            f"clearance {_fmt(clamp['clearance'], 'mm', 1e3)}<br>margin {_fmt(clamp['margin'])}"
+            + (f"<br>violates {', '.join(clamp['violations'])}" if clamp["violations"] else ""))
+
+
 def _scene_figure(data):
     import plotly.graph_objects as go
 
     traces, buttons = [], []
     mesh = data["part"]["mesh"]
     cases = data["cases"]
-    options = []  # (label, values, mode, title, cmax)
+    options = []  # (label, values, mode, colour bar title, top of the scale)
     for case in cases:
         if case["von_mises"] is not None:
-            options.append((f"von Mises: {case['name']}", [None if x is None else x / 1e6 for x in case["von_mises"]],
-                            "cell", "von Mises<br>[MPa]"))
+            values = np.array([np.nan if x is None else x / 1e6 for x in case["von_mises"]], dtype=float)
+            # the pads hold stress singularities: scale to the maximum outside them (values above saturate)
+            top = case["max_von_mises"] / 1e6 if case["max_von_mises"] else None
+            options.append((f"von Mises: {case['name']}", values, "cell", "von Mises<br>[MPa]", top))
     for case in cases:
         if case["sag"] is not None:
-            options.append((f"sag: {case['name']}", [None if x is None else x * 1e3 for x in case["sag"]],
-                            "vertex", "sag<br>[mm]"))
+            values = np.array([np.nan if x is None else x * 1e3 for x in case["sag"]], dtype=float)
+            options.append((f"sag: {case['name']}", values, "vertex", "sag<br>[mm]", None))
     if mesh is not None:
         part_kwargs = dict(name="part", flatshading=True, hoverinfo="skip", showlegend=True,
                            lighting={"ambient": 0.55, "diffuse": 0.7, "specular": 0.1})
         if options:
-            label, values, mode, title = options[0]
-            values = np.array([np.nan if x is None else x for x in values])
-            traces.append(_mesh3d(go, mesh, intensity=np.nan_to_num(values, nan=0.0), intensitymode=mode,
-                                  colorscale="Viridis", cmin=0.0, cmax=float(np.nanmax(values)) if np.isfinite(values).any() else 1.0,
-                                  colorbar={"title": {"text": title}, "x": 1.0, "len": 0.75}, **part_kwargs))
-            for label, values, mode, title in options:
-                values = np.nan_to_num(np.array([np.nan if x is None else x for x in values]), nan=0.0)
-                buttons.append({"label": label, "method": "restyle", "args": [
-                    {"intensity": [values.tolist()], "intensitymode": mode, "cmin": 0.0,
-                     "cmax": float(values.max()) or 1.0, "colorbar.title.text": title}, [0]]})
+            for label, values, mode, title, top in options:
+                finite = values[np.isfinite(values)]
+                top = top or (float(finite.max()) if len(finite) else 0.0) or 1.0
+                style = {"intensity": np.nan_to_num(values, nan=0.0).tolist(), "intensitymode": mode,
+                         "cmin": 0.0, "cmax": top, "colorbar.title.text": title}
+                buttons.append({"label": label, "method": "restyle",
+                                "args": [{**style, "intensity": [style["intensity"]]}, [0]]})
+            first = buttons[0]["args"][0]
+            traces.append(_mesh3d(go, mesh, intensity=first["intensity"][0], intensitymode=first["intensitymode"],
+                                  colorscale="Viridis", cmin=0.0, cmax=first["cmax"],
+                                  colorbar={"title": {"text": first["colorbar.title.text"]}, "x": 1.0, "len": 0.7},
+                                  **part_kwargs))
         else:
             traces.append(_mesh3d(go, mesh, color=_rgba((176, 186, 198, 255)), **part_kwargs))
-    for clamp in data["clamps"]:
-        hover = (f"<b>{clamp['label']}</b><br>position {_xyz(clamp['position'], 1e3)} mm<br>"
-                 f"approach {_xyz(clamp['approach'])}<br>closing force {_fmt(clamp['closing_force'], 'N')}<br>"
-                 f"clearance {_fmt(clamp['clearance'], 'mm', 1e3)}<br>margin {_fmt(clamp['margin'])}"
-                 + (f"<br>violates {', '.join(clamp['violations'])}" if clamp["violations"] else "")
-                 + "<extra></extra>")
-        if clamp["body"] is not None:
-            traces.append(_mesh3d(go, clamp["body"], color=_rgba(clamp["body"]["rgba"]), opacity=0.55, flatshading=True,
-                                  name=clamp["label"], legendgroup="clamps", showlegend=clamp["index"] == 0,
-                                  legendgrouptitle_text=None, hovertemplate=hover))
+    bodies = [c for c in data["clamps"] if c["body"] is not None]
+    if bodies:  # one trace for all clamp bodies: each WebGL trace costs start-up time
+        vertices, faces, colors, texts = [], [], [], []
+        offset = 0
+        for clamp in bodies:
+            v = np.asarray(clamp["body"]["vertices"], dtype=float)
+            f = np.asarray(clamp["body"]["faces"], dtype=np.int64).reshape(-1, 3)
+            vertices.append(v)
+            faces.append(f + offset)
+            offset += len(v)
+            colors += [_rgba(clamp["body"]["rgba"], 1.0)] * len(f)
+            texts += [_clamp_hover(clamp)] * len(v)
+        v, f = np.concatenate(vertices), np.concatenate(faces)
+        traces.append(go.Mesh3d(x=v[:, 0], y=v[:, 1], z=v[:, 2], i=f[:, 0], j=f[:, 1], k=f[:, 2], facecolor=colors,
+                                opacity=0.6, flatshading=True, name="clamp bodies", text=texts,
+                                hovertemplate="%{text}<extra></extra>", showlegend=True))
     if data["clamps"]:
         points = np.array([c["position"] for c in data["clamps"]], dtype=float)
+        normals = np.array([c["normal"] for c in data["clamps"]], dtype=float)
+        normals /= np.maximum(np.linalg.norm(normals, axis=1, keepdims=True), 1e-12)
+        extent = np.ptp(np.asarray(mesh["vertices"], dtype=float), axis=0).max() if mesh is not None else 0.0
+        labels = points + 0.06 * extent * normals
         traces.append(go.Scatter3d(
-            x=points[:, 0], y=points[:, 1], z=points[:, 2], mode="markers+text", name="clamp labels",
+            x=labels[:, 0], y=labels[:, 1], z=labels[:, 2], mode="markers+text", name="clamp labels",
             text=[c["short_label"] for c in data["clamps"]], textposition="top center",
             textfont={"size": 14, "color": "black"},
             marker={"size": 5, "color": ["#d63031" if c["violations"] else "#2ea043" for c in data["clamps"]],
                     "line": {"width": 1, "color": "black"}},
-            hovertemplate=[f"<b>{c['label']}</b><br>closing force {_fmt(c['closing_force'], 'N')}<extra></extra>"
-                           for c in data["clamps"]]))
+            hovertemplate=[_clamp_hover(c) + "<extra></extra>" for c in data["clamps"]]))
     for k, obstacle in enumerate(data["obstacles"]):
         traces.append(_mesh3d(go, obstacle, color=_rgba(obstacle["rgba"], 0.25), opacity=0.25, name=f"obstacle {k}",
                               hovertemplate=f"obstacle {k}<extra></extra>"))
@@ -672,7 +692,7 @@ def _scene_figure(data):
                   "zaxis": {"title": {"text": "z [m]"}}},
         "margin": {"l": 0, "r": 0, "t": 40, "b": 0},
         "legend": {"x": 0.0, "y": 1.0, "bgcolor": "rgba(255,255,255,0.7)"},
-        "height": 640,
+        "height": 600,
         "uirevision": "keep",
     }
     if buttons:
@@ -709,12 +729,12 @@ header{padding:14px 24px;background:#fff;border-bottom:1px solid #dde1e6;display
 h1{font-size:20px;margin:0} h2{font-size:16px;margin:18px 0 8px}
 .verdict{font-weight:700;font-size:22px;padding:4px 14px;border-radius:6px;color:#fff;background:#6c757d}
 .verdict.PASS{background:#2ea043}.verdict.FAIL{background:#d63031}
-main{display:grid;grid-template-columns:minmax(0,3fr) minmax(320px,2fr);gap:16px;padding:16px 24px}
+main{display:grid;grid-template-columns:minmax(0,1.35fr) minmax(380px,1fr);gap:16px;padding:16px 24px}
 section{background:#fff;border:1px solid #dde1e6;border-radius:8px;padding:10px 14px;overflow-x:auto}
-table{border-collapse:collapse;font-size:13px;width:100%} th,td{padding:3px 8px;border-bottom:1px solid #eef0f2;text-align:right;white-space:nowrap}
+table{border-collapse:collapse;font-size:12px;width:100%} th,td{padding:3px 8px;border-bottom:1px solid #eef0f2;text-align:right;white-space:nowrap}
 th:first-child,td:first-child{text-align:left} tr.bad td{color:#b02a2a;font-weight:600}
 .facts{display:flex;gap:18px;flex-wrap:wrap;font-size:14px} .facts span b{font-weight:600}
-.note{font-size:12px;color:#5c6670} #scene{min-height:640px}
+.note{font-size:12px;color:#5c6670} #scene{height:600px}
 """
 
 
@@ -785,6 +805,9 @@ def render_html(data) -> str:
     ]
     fact_html = "".join(f'<span>{html.escape(k)}: <b>{html.escape(v)}</b></span>' for k, v in facts)
     reasons = "".join(f"<li>{html.escape(r)}</li>" for r in verdict["reasons"])
+    ok_text = "<li>no violation; the clamps hold every load case</li>" if verdict["feasible"] and verdict["holds"] else ""
+    if status == _NA:
+        ok_text += "<li>PASS/FAIL n/a: the plan carries no verdict against a required safety factor</li>"
     source_note = " (derived: the plan carries no verdict)" if verdict["source"] == "derived" else ""
 
     clamp_rows, clamp_classes = [], []
@@ -807,8 +830,12 @@ def render_html(data) -> str:
                                _NA if v["other"] is None else v["other"]] for v in data["violations"]],
                              ["bad"] * len(data["violations"])) if data["violations"] else "<p>none</p>"
     summary = data["part"]["summary"]
-    part_facts = ", ".join(f"{k} {_fmt(v) if isinstance(v, (int, float)) and not isinstance(v, bool) else v}"
-                           for k, v in summary.items() if k != "lengths")
+    part_facts = ", ".join(x for x in (
+        f"{summary['faces']} faces" if summary.get("faces") is not None else "",
+        f"lengths {_xyz(summary.get('lengths'), 1e3)} mm" if summary.get("lengths") is not None else "",
+        f"thickness {_fmt(summary.get('thickness'), 'mm', 1e3)}" if summary.get("thickness") is not None else "",
+        f"mass {_fmt(summary.get('mass'), 'kg')}" if summary.get("mass") is not None else "",
+        str(summary.get("material") or "")) if x)
     notes = "".join(f"<li>{html.escape(n)}</li>" for n in data["notes"])
     tradeoff = ('<section><h2>Trade-off: SDQM vs sag</h2><div id="tradeoff"></div></section>'
                 if "tradeoff" in specs else "")
@@ -828,12 +855,12 @@ def render_html(data) -> str:
 <p class="note">Drag to turn the part, scroll to zoom; hover a clamp for its numbers. The menu at the top right
 switches the colour between load cases and between stress and sag. Clamps are numbered as in
 <code>plan.summary()</code>; red ones violate a constraint.</p></section>
+<section><h2>Clamps</h2>{clamp_table}</section>
+<section><h2>Violations</h2>{violation_table}</section>
 {tradeoff}
 </div>
 <div>
-<section><h2>Verdict: {html.escape(status)}{html.escape(source_note)}</h2><ul>{reasons or '<li>no violation; the clamps hold every load case</li>' if status != 'FAIL' or reasons else ''}</ul></section>
-<section><h2>Clamps</h2>{clamp_table}</section>
-<section><h2>Violations</h2>{violation_table}</section>
+<section><h2>Verdict: {html.escape(status)}{html.escape(source_note)}</h2><ul>{reasons or ok_text}</ul></section>
 <section><h2>Quality measures</h2>{quality_table}</section>
 <section><h2>Load cases</h2>{case_table}<p class="note">{html.escape(data.get('stress_loads') or '')}</p></section>
 <section><h2>Part</h2><p class="note">{html.escape(data['name'])}: {html.escape(part_facts)}; {data['method']} search
