@@ -24,6 +24,8 @@ Plan clamp grasps for sheet-metal parts and prove that they hold.
   graspopt problems                         list the bundled problems
   graspopt plan sheet --clamps 4            plan 4 clamps on a bundled problem
   graspopt plan part.stl --units mm --clamps 3 --out plan.json --figure plan.png
+  graspopt plan bracket --report plan.html  an interactive HTML report (offline; extra report)
+  graspopt report plan.json -o plan.html    the report of a plan written with --out
   graspopt info part.stl --units mm         what was detected in a mesh file
   graspopt measures grasp.json              every quality measure of a grasp
 
@@ -90,7 +92,7 @@ def _cmd_plan(args):
 
     if args.clamps is not None and args.clamps < 2:
         raise _BadInput(f"--clamps: a grasp needs at least 2 clamps, got {args.clamps}")
-    for option in ("out", "figure", "scene"):
+    for option in ("out", "figure", "scene", "report"):
         path = getattr(args, option)
         if path is not None and not Path(path).resolve().parent.is_dir():
             raise _BadInput(f"--{option}: the folder of {path} does not exist")
@@ -105,7 +107,9 @@ def _cmd_plan(args):
         stress=False if args.no_stress else None,
     )
     if args.out:
-        write_atomic(args.out, result.to_json())
+        write_atomic(args.out, _plan_json(result, args, part))
+    if args.report:
+        _write_report(args.report, result, part=part)
     if args.figure:
         result.figure(part, path=args.figure)
     if args.scene:
@@ -118,6 +122,55 @@ def _cmd_plan(args):
     if not result.holds:
         print(f"graspopt plan: the clamps cannot hold the loads: {result.forces.message}", file=sys.stderr)
         return EXIT_INFEASIBLE
+    return EXIT_OK
+
+
+def _plan_json(result, args, part):
+    """The plan JSON plus what its report needs: where the part came from and its stress fields."""
+    data = result.to_dict()
+    path = Path(args.target)
+    target = str(path.resolve()) if path.exists() else args.target
+    data["source"] = {"target": target, "units": args.units, "thickness": args.thickness, "body": args.body,
+                      "material": args.material}
+    if getattr(result, "stress_result", None) is not None:
+        from .report import stress_fields
+
+        data["fields"] = stress_fields(part, result.stress_result)
+    return json.dumps(data, indent=2)
+
+
+def _write_report(path, plan, **kwargs):
+    from .report import write_report
+
+    try:
+        write_report(path, plan, **kwargs)
+    except ImportError as error:
+        raise _BadInput(f"--report: {error}") from None
+
+
+def _cmd_report(args):
+    from .constraints import Constraints
+
+    path = Path(args.plan)
+    if not path.exists():
+        raise _BadInput(f"{args.plan}: no such file")
+    if not Path(args.out).resolve().parent.is_dir() or Path(args.out).is_dir():
+        raise _BadInput(f"--out: {args.out} is not a file name in an existing folder")
+    try:
+        data = json.loads(path.read_text())
+    except json.JSONDecodeError as error:
+        raise _BadInput(f"{args.plan}: not valid JSON ({error})") from None
+    if not isinstance(data, dict) or "grasp" not in data:
+        raise _BadInput(f"{args.plan}: not a plan written by 'graspopt plan --out'")
+    part = constraints = None
+    if args.part is not None:
+        target = _part_or_problem(args.part, args.units, args.thickness, args.body, args.material)
+        part = getattr(target, "part", target)
+        if hasattr(target, "clamp_model"):
+            constraints = Constraints(clamp=target.clamp_model())
+    _write_report(args.out, data, part=part, constraints=constraints)
+    if not args.quiet:
+        print(f"wrote {args.out}")
     return EXIT_OK
 
 
@@ -221,9 +274,24 @@ def _parser():
     planning.add_argument("--out", help="write the plan as JSON")
     planning.add_argument("--figure", help="write a PNG picture of the plan")
     planning.add_argument("--scene", help="write a GLB scene of the part and the clamps")
+    planning.add_argument("--report", metavar="PATH", help="write the HTML report (interactive 3D, offline)")
     planning.add_argument("--quiet", action="store_true", help="print nothing on success")
     mesh_options(planning)
     planning.set_defaults(run=_cmd_plan)
+
+    reporting = commands.add_parser(
+        "report", help="write the HTML report of a plan JSON",
+        description="One self-contained HTML page (works offline): the part in 3D coloured by stress or sag per "
+                    "load case, the clamp bodies, the verdict and the tables. The part is loaded again from the "
+                    "plan's source (recorded by 'graspopt plan --out'), or from --part.",
+    )
+    reporting.add_argument("plan", help="plan JSON written by 'graspopt plan --out'")
+    reporting.add_argument("-o", "--out", required=True, help="the HTML file to write")
+    reporting.add_argument("--part", metavar="PROBLEM_OR_MESH", help="the part the plan was made on (default: its source)")
+    reporting.add_argument("--material", default="steel", help="material of a mesh file's part (default steel)")
+    reporting.add_argument("--quiet", action="store_true", help="print nothing on success")
+    mesh_options(reporting)
+    reporting.set_defaults(run=_cmd_report)
 
     measures = commands.add_parser(
         "measures", help="evaluate every quality measure of a grasp given as JSON",
