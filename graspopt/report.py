@@ -329,7 +329,7 @@ def _extra(plan, raw, key, default=None):
     return default if value is None else value
 
 
-def _verdict(plan, raw, stress_cases):
+def _verdict(plan, raw, load_cases):
     verdict = _extra(plan, raw, "verdict", {}) or {}
     if isinstance(verdict, str):
         verdict = {"status": verdict}
@@ -358,8 +358,8 @@ def _verdict(plan, raw, stress_cases):
     if status in ("TRUE", "FALSE"):
         status = "PASS" if status == "TRUE" else "FAIL"
     governing_case = pick("governing_case", "governing_load_case")
-    if isinstance(governing_case, (int, np.integer)) and 0 <= governing_case < len(stress_cases):
-        governing_case = f"{int(governing_case)} ({stress_cases[int(governing_case)]})"
+    if isinstance(governing_case, (int, np.integer)) and 0 <= governing_case < len(load_cases):
+        governing_case = f"{int(governing_case)} ({load_cases[int(governing_case)]})"
     return {
         "status": status,
         "source": source,
@@ -558,7 +558,7 @@ def report_data(plan, part=None, constraints=None, fields=None, source=None, max
         "method": plan.method,
         "measure": plan.measure,
         "contact": {"model": grasp.contact, "mu": _num(grasp.mu), "cone_edges": int(grasp.cone_edges)},
-        "verdict": _verdict(plan, raw, names),
+        "verdict": _verdict(plan, raw, case_names(len(plan.loads))),
         "qualities": {name: _num(value) for name, value in plan.qualities.items()},
         "part": {"summary": summary, "mesh": mesh, "clamp_model": None if constraints is None else constraints.clamp.name},
         "cases": cases,
@@ -734,7 +734,7 @@ section{background:#fff;border:1px solid #dde1e6;border-radius:8px;padding:10px 
 table{border-collapse:collapse;font-size:12px;width:100%} th,td{padding:3px 8px;border-bottom:1px solid #eef0f2;text-align:right;white-space:nowrap}
 th:first-child,td:first-child{text-align:left} tr.bad td{color:#b02a2a;font-weight:600}
 .facts{display:flex;gap:18px;flex-wrap:wrap;font-size:14px} .facts span b{font-weight:600}
-.note{font-size:12px;color:#5c6670} #scene{height:600px}
+.note{font-size:12px;color:#5c6670} #view-3d{height:600px}
 """
 
 
@@ -776,16 +776,16 @@ def render_html(data) -> str:
     >>> from graspopt.report import report_data, render_html
     >>> plan = go.plan("sheet", n_clamps=3, method="sample", m=20, stress=False)
     >>> page = render_html(report_data(plan))
-    >>> page.startswith("<!DOCTYPE html>"), "clamp 2" in page, "cdn.plot.ly" in page
+    >>> page.startswith("<!DOCTYPE html>"), "clamp 2" in page, "<script src=" in page
     (True, True, False)
     """
     plotly = _plotly()
     if not isinstance(data, dict) or data.get("format") != REPORT_FORMAT:
         raise ValueError(f"data: expected report_data() output (format {REPORT_FORMAT!r})")
     verdict = data["verdict"]
-    figures = {"scene": _scene_figure(data)}
+    figures = {"view-3d": _scene_figure(data)}
     if data.get("tradeoff"):
-        figures["tradeoff"] = _tradeoff_figure(data)
+        figures["view-tradeoff"] = _tradeoff_figure(data)
     config = {"displaylogo": False, "responsive": True, "modeBarButtonsToRemove": ["sendDataToCloud"]}
     specs = {key: json.loads(fig.to_json()) for key, fig in figures.items()}
 
@@ -837,8 +837,8 @@ def render_html(data) -> str:
         f"mass {_fmt(summary.get('mass'), 'kg')}" if summary.get("mass") is not None else "",
         str(summary.get("material") or "")) if x)
     notes = "".join(f"<li>{html.escape(n)}</li>" for n in data["notes"])
-    tradeoff = ('<section><h2>Trade-off: SDQM vs sag</h2><div id="tradeoff"></div></section>'
-                if "tradeoff" in specs else "")
+    tradeoff = ('<section><h2>Trade-off: SDQM vs sag</h2><div id="view-tradeoff"></div></section>'
+                if "view-tradeoff" in specs else "")
     title = html.escape(data["title"])
     page = f"""<!DOCTYPE html>
 <html lang="en"><head><meta charset="utf-8"><title>{title}</title>
@@ -851,7 +851,7 @@ def render_html(data) -> str:
 <div class="facts">{fact_html}</div></header>
 <main>
 <div>
-<section><div id="scene"></div>
+<section><div id="view-3d"></div>
 <p class="note">Drag to turn the part, scroll to zoom; hover a clamp for its numbers. The menu at the top right
 switches the colour between load cases and between stress and sag. Clamps are numbered as in
 <code>plan.summary()</code>; red ones violate a constraint.</p></section>

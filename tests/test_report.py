@@ -1,0 +1,274 @@
+"""Tests of graspopt.report: the data of the HTML plan report, the page, and the page in a real browser."""
+
+import copy
+import dataclasses
+import io
+import json
+import shutil
+import sys
+import time
+import types
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import graspopt as go
+from graspopt.cli import main
+from graspopt.constraints import Feasibility, Violation
+from graspopt.report import REPORT_FORMAT, case_names, render_html, report_data, resolve_part, write_report
+
+CHROMIUM = "/usr/bin/chromium"
+CHROMIUM_FLAGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
+                  "--disable-background-networking", "--disable-component-update", "--disable-sync"]
+
+
+def sheet_plan(faces=509, n_clamps=3):
+    part = go.Part(go.shapes.sheet(faces=faces), thickness=0.002, name="sheet")
+    return go.plan(part, n_clamps=n_clamps, method="sample", m=20, stress=False), part
+
+
+@pytest.fixture(scope="module")
+def planned():
+    return sheet_plan()
+
+
+def synthetic_stress(plan, part, seed=0):
+    """A plan with a stress summary and the per-face / per-vertex fields of six load cases."""
+    rng = np.random.default_rng(seed)
+    von_mises = rng.uniform(1e5, 5e6, (6, len(part.mesh.faces)))
+    sag = rng.uniform(0, 1e-4, (6, len(part.mesh.vertices)))
+    stress = {"max_von_mises": von_mises.max(axis=1), "location": part.face_centroids[von_mises.argmax(axis=1)],
+              "max_displacement": sag.max(axis=1), "worst": float(von_mises.max()), "safety_factor": 50.0,
+              "loads": "self-weight in six directions"}
+    fields = {"cases": case_names(6), "von_mises": von_mises.tolist(), "sag": sag.tolist()}
+    return dataclasses.replace(plan, stress=stress), fields
+
+
+# -- the data -------------------------------------------------------------------------------
+def test_data_holds_every_clamp_with_its_numbers_and_body(planned):
+    plan, part = planned
+    data = report_data(plan, part=part)
+    assert data["format"] == REPORT_FORMAT
+    assert [c["label"] for c in data["clamps"]] == [f"clamp {i}" for i in range(plan.grasp.n_contacts)]
+    for i, clamp in enumerate(data["clamps"]):
+        assert np.allclose(clamp["position"], plan.grasp.points[i])
+        assert clamp["closing_force"] == pytest.approx(plan.closing[i])
+        assert clamp["short_label"] == go.clamp_labels(plan.closing)[i]  # as in the PNG figure
+        assert np.isclose(np.linalg.norm(clamp["approach"]), 1.0, atol=1e-5)
+        assert abs(np.dot(clamp["approach"], clamp["normal"])) < 1e-5
+        assert len(clamp["body"]["vertices"]) == 8 * len(go.CLAMP_BOXES)  # the five posed boxes
+        assert clamp["clearance"] == pytest.approx(plan.feasibility.clearances[i])
+    # the bodies are the same geometry as the PNG / GLB scene
+    scene = go.clamp_scene(part, plan.grasp, plan.constraints)
+    assert np.allclose(data["clamps"][1]["body"]["vertices"], scene.geometry["clamp_1"].vertices, atol=1e-6)
+    assert data["part"]["mesh"]["decimated_from"] is None
+    assert len(data["part"]["mesh"]["faces"]) == len(part.mesh.faces)
+    json.dumps(data, allow_nan=False)  # JSON-ready: no numpy types, no NaN
+
+
+def test_data_holds_every_load_case_and_its_fields(planned):
+    part = planned[1]
+    plan, fields = synthetic_stress(*planned)
+    data = report_data(plan, part=part, fields=fields)
+    assert [c["name"] for c in data["cases"]] == ["weight +x", "weight -x", "weight +y", "weight -y", "weight +z", "weight -z"]
+    for i, case in enumerate(data["cases"]):
+        assert case["max_von_mises"] == pytest.approx(plan.stress["max_von_mises"][i])
+        assert len(case["von_mises"]) == len(part.mesh.faces)
+        assert len(case["sag"]) == len(part.mesh.vertices)
+        assert np.allclose(case["von_mises"], fields["von_mises"][i], rtol=1e-3)
+    page = render_html(data)
+    for case in data["cases"]:  # one menu entry per case and field
+        assert f"von Mises: {case['name']}" in page and f"sag: {case['name']}" in page
+
+
+def test_verdict_degrades_to_na_and_reads_fields_that_are_present(planned):
+    plan, part = planned
+    verdict = report_data(plan, part=part)["verdict"]
+    assert verdict["status"] == "n/a" and verdict["safety_factor"] is None and verdict["governing_case"] is None
+    assert verdict["margin"] == pytest.approx(plan.margin) and verdict["feasible"] and verdict["holds"]
+
+    fields = {"passed": True, "safety_factor": 2.5, "required_safety_factor": 2.0, "governing_case": 3,
+              "governing_clamp": 1}
+    data = report_data(plan.to_dict() | {"verdict": fields}, part=part)  # as a JSON key
+    with_attribute = copy.copy(plan)
+    with_attribute.verdict = types.SimpleNamespace(**fields)  # as an attribute
+    assert report_data(with_attribute, part=part)["verdict"] == data["verdict"]
+    assert data["verdict"]["status"] == "PASS" and data["verdict"]["source"] == "plan"
+    assert data["verdict"]["safety_factor"] == 2.5 and data["verdict"]["governing_case"] == "3 (weight -y)"
+    assert data["verdict"]["governing_clamp"] == "1"
+
+
+def test_failed_plan_is_fail_with_its_violations_marked(planned):
+    plan, part = planned
+    violation = Violation(clamp=1, kind="reach", clearance=0.004)
+    failed = dataclasses.replace(plan, feasibility=Feasibility(False, (violation,), plan.feasibility.clearances, 0.0))
+    data = report_data(failed, part=part)
+    assert data["verdict"]["status"] == "FAIL" and data["verdict"]["source"] == "derived"
+    assert data["verdict"]["reasons"] == ["violates reach"]
+    assert data["violations"] == [{"clamp": 1, "kind": "reach", "clearance": 0.004, "other": None,
+                                   "position": plan.grasp.points[1].tolist()}]
+    assert data["clamps"][1]["violations"] == ["reach"] and data["clamps"][0]["violations"] == []
+    page = render_html(data)
+    assert 'class="verdict FAIL"' in page and '"name":"violations"' in page
+
+
+def test_keep_out_and_obstacles_are_in_the_scene(planned):
+    plan, part = planned
+    table = go.shapes.sheet(width=2.0)  # any mesh
+    cons = go.Constraints(obstacles=[table], keep_out=[go.SphereRegion([0.5, 0.3, 0.0], 0.05), [0, 1, 2]])
+    data = report_data(plan, part=part, constraints=cons)
+    assert len(data["obstacles"]) == 1 and len(data["keep_out"]) == 1
+    assert len(data["keep_out_faces"]["faces"]) == 3
+    page = render_html(data)
+    assert "obstacle 0" in page and "keep-out 0" in page and "keep-out faces" in page
+
+
+def test_tradeoff_is_drawn_only_when_the_plan_holds_it(planned):
+    plan, part = planned
+    assert report_data(plan, part=part)["tradeoff"] is None
+    assert 'id="view-tradeoff"' not in render_html(report_data(plan, part=part))
+    points = [{"sdqm": 0.3, "max_deflection": 2e-4}, {"sdqm": 0.28, "max_deflection": 1e-4, "chosen": True}]
+    data = report_data(plan.to_dict() | {"tradeoff": points}, part=part)
+    assert data["tradeoff"] == [{"sdqm": 0.3, "max_deflection": 2e-4, "chosen": False},
+                                {"sdqm": 0.28, "max_deflection": 1e-4, "chosen": True}]
+    assert 'id="view-tradeoff"' in render_html(data)
+
+
+def test_report_from_json_matches_the_report_from_the_plan(tmp_path, planned):
+    part = planned[1]
+    plan, fields = synthetic_stress(*planned)
+    direct = report_data(plan, part=part, fields=fields)
+    raw = json.loads(plan.to_json()) | {"fields": fields}
+    path = tmp_path / "plan.json"
+    path.write_text(json.dumps(raw))
+    loaded = report_data(str(path), part=part)
+    for key in ("verdict", "qualities", "cases", "violations"):
+        assert loaded[key] == direct[key]
+    assert [c["position"] for c in loaded["clamps"]] == [c["position"] for c in direct["clamps"]]
+
+
+def test_without_a_part_the_page_says_why_and_still_lists_the_clamps(planned):
+    plan, _ = planned
+    data = report_data(dataclasses.replace(plan, name="no-such-part"))
+    assert data["part"]["mesh"] is None and data["clamps"][0]["body"] is None
+    assert any("3D part not shown" in note for note in data["notes"])
+    assert "clamp 2" in render_html(data)
+
+
+def test_resolve_part_loads_bundled_problems_and_mesh_files(tmp_path):
+    part, problem, note = resolve_part("sheet")
+    assert problem.name == "sheet" and note == ""
+    path = tmp_path / "plate.stl"
+    go.shapes.sheet(width=100.0).export(path)
+    part, problem, note = resolve_part({"target": str(path), "units": "mm", "thickness": 2.0})
+    assert problem is None and part.mesh.extents[0] == pytest.approx(0.1)
+    assert resolve_part(str(tmp_path / "missing.stl"))[2].startswith("part")
+
+
+def test_large_meshes_are_decimated_and_their_fields_follow(planned):
+    plan, _ = planned
+    part = go.Part(go.shapes.sheet(faces=4000), thickness=0.002)
+    rng = np.random.default_rng(1)
+    fields = {"von_mises": rng.uniform(0, 1, (1, len(part.mesh.faces))).tolist(),
+              "sag": rng.uniform(0, 1, (1, len(part.mesh.vertices))).tolist()}
+    stressed = dataclasses.replace(plan, stress={"max_von_mises": [1.0], "max_displacement": [1.0], "worst": 1.0},
+                                   constraints=None)
+    data = report_data(stressed, part=part, fields=fields, max_faces=800)
+    mesh = data["part"]["mesh"]
+    assert mesh["decimated_from"] == len(part.mesh.faces) and len(mesh["faces"]) <= 800
+    assert len(data["cases"][0]["von_mises"]) == len(mesh["faces"])
+    assert len(data["cases"][0]["sag"]) == len(mesh["vertices"])
+    assert max(data["cases"][0]["von_mises"]) <= max(fields["von_mises"][0])
+    assert np.max(mesh["faces"]) < len(mesh["vertices"])
+
+
+def test_missing_plotly_names_the_extra(monkeypatch, planned):
+    plan, part = planned
+    data = report_data(plan, part=part)
+    monkeypatch.setitem(sys.modules, "plotly", None)
+    with pytest.raises(ImportError, match=r"graspopt\[report\]"):
+        render_html(data)
+
+
+def test_page_is_self_contained(planned):
+    plan, part = planned
+    import plotly.offline
+
+    page = plan.to_html(part=part)
+    assert page.startswith("<!DOCTYPE html>")
+    bundle = plotly.offline.get_plotlyjs()
+    assert page.count(bundle) == 1  # inlined once
+    page = page.replace(bundle, "")
+    for remote in ("cdn.plot.ly", "<script src=", "<link ", "https://cdn", "mathjax.org"):
+        assert remote not in page
+    assert "Plotly.newPlot" in page and 'id="verdict"' in page
+
+
+def test_cli_plan_report_and_report_subcommand(tmp_path):
+    out, html_path, again = tmp_path / "plan.json", tmp_path / "plan.html", tmp_path / "again.html"
+    code = main(["plan", "sheet", "--clamps", "3", "--method", "sample", "--m", "20", "--no-stress", "--quiet",
+                 "--out", str(out), "--report", str(html_path)])
+    assert code == 0 and html_path.stat().st_size > 1e6
+    assert json.loads(out.read_text())["source"]["target"] == "sheet"
+    assert main(["report", str(out), "-o", str(again), "--quiet"]) == 0
+    assert again.read_text() == html_path.read_text()
+    assert main(["report", str(tmp_path / "missing.json"), "-o", str(again)]) == 2
+    assert main(["report", str(out), "-o", str(tmp_path)]) == 2
+
+
+# -- the page in a real browser ------------------------------------------------------------------
+def test_report_opens_in_a_real_browser(tmp_path):
+    """Headless Chromium, networking off: the 3D view renders, no console errors, labels in the DOM.
+
+    Fails (does not skip) without /usr/bin/chromium or playwright: .ci/run installs chromium.
+    """
+    assert Path(CHROMIUM).exists() or shutil.which("chromium"), \
+        "chromium is missing: apt-get install -y chromium (.ci/run does this)"
+    from PIL import Image
+    from playwright.sync_api import sync_playwright
+
+    # a 5,000-face part with six stress and sag cases
+    plan, part = sheet_plan(faces=5000, n_clamps=4)
+    assert 4500 <= len(part.mesh.faces) <= 5500
+    plan, fields = synthetic_stress(plan, part)
+    path = tmp_path / "plan.html"
+    write_report(path, plan, part=part, fields=fields)
+    size = path.stat().st_size
+    print(f"\nreport of a {len(part.mesh.faces)}-face part: {size / 1e6:.2f} MB")
+    assert size < 10e6
+
+    messages, requests = [], []
+    with sync_playwright() as playwright:
+        browser = playwright.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_FLAGS, headless=True)
+        try:
+            context = browser.new_context(offline=True, viewport={"width": 1400, "height": 900})
+            page = context.new_page()
+            page.on("console", lambda message: messages.append((message.type, message.text)))
+            page.on("pageerror", lambda error: messages.append(("pageerror", str(error))))
+            page.on("request", lambda request: requests.append(request.url))
+            start = time.perf_counter()
+            page.goto(path.as_uri())
+            page.wait_for_selector("body[data-rendered='1']", timeout=60_000)
+            page.wait_for_selector("#view-3d canvas", timeout=10_000)
+            opened = time.perf_counter() - start
+            print(f"opened and rendered in {opened:.2f} s")
+            shot = page.locator("#view-3d").screenshot()
+            page.screenshot(path=str(tmp_path / "page.png"), full_page=True)
+            text = page.inner_text("body")
+            verdict = page.inner_text("#verdict")
+        finally:
+            browser.close()
+
+    errors = [m for m in messages if m[0] in ("error", "pageerror")]
+    assert errors == []
+    assert [url for url in requests if not url.startswith("file:")] == []  # fetched nothing
+    pixels = np.asarray(Image.open(io.BytesIO(shot)).convert("L"), dtype=float)
+    assert pixels.std() > 10.0, "the 3D view is blank"
+    # the part's colours: a Viridis field is not grey
+    rgb = np.asarray(Image.open(io.BytesIO(shot)).convert("RGB"), dtype=float)
+    assert (np.ptp(rgb, axis=2) > 60).mean() > 0.01
+    for i in range(plan.grasp.n_contacts):
+        assert f"clamp {i}" in text
+    assert verdict in ("PASS", "FAIL", "n/a")
+    assert "Quality measures" in text and "weight -z" in text
