@@ -451,7 +451,7 @@ def report_data(plan, part=None, constraints=None, fields=None, source=None, max
             constraints = Constraints(clamp=problem.clamp_model())
         else:
             constraints = Constraints(clamp=ClampModel())
-            notes.append("clamp bodies drawn with the default clamp model (the plan JSON holds none)")
+            notes.append("clamp bodies drawn with the default clamp model (the plan holds none)")
 
     # stress and sag fields
     if fields is None:

@@ -16,7 +16,7 @@ import pytest
 import graspopt as go
 from graspopt.cli import main
 from graspopt.constraints import Feasibility, Violation
-from graspopt.report import REPORT_FORMAT, case_names, render_html, report_data, resolve_part, write_report
+from graspopt.report import REPORT_FORMAT, case_names, render_html, report_data, resolve_part, stress_fields, write_report
 
 CHROMIUM = "/usr/bin/chromium"
 CHROMIUM_FLAGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
@@ -272,3 +272,20 @@ def test_report_opens_in_a_real_browser(tmp_path):
         assert f"clamp {i}" in text
     assert verdict in ("PASS", "FAIL", "n/a")
     assert "Quality measures" in text and "weight -z" in text
+
+
+def test_a_stress_plan_colours_the_part_with_its_own_fem_fields():
+    plan = go.plan("sheet", 3, method="sample", m=30, seed=1, stress_top_k=2, constraints=None)
+    part = go.load_problem("sheet").part
+    # the kept StressResult is the chosen grasp's (the stress-aware choice may pick the second)
+    assert np.allclose(plan.stress_result.max_von_mises, plan.stress["max_von_mises"])
+    data = report_data(plan, part=part)
+    assert len(data["cases"]) == 6 and not [note for note in data["notes"] if "stress" in note]
+    for case in data["cases"]:
+        assert len(case["von_mises"]) == len(part.mesh.faces) and len(case["sag"]) == len(part.mesh.vertices)
+        # each face holds the largest stress of the FEM triangles on it: pads included, so above the maximum outside
+        assert max(case["von_mises"]) >= 0.999 * case["max_von_mises"]
+        assert max(case["sag"]) == pytest.approx(case["max_sag"], rel=0.05)
+    # the JSON of `graspopt plan --out` carries the fields: the report needs no new FEM solve
+    raw = plan.to_dict() | {"fields": stress_fields(part, plan.stress_result)}
+    assert report_data(raw, part=part)["cases"] == data["cases"]
