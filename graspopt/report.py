@@ -655,7 +655,12 @@ def _scene_figure(data):
         normals = np.array([c["normal"] for c in data["clamps"]], dtype=float)
         normals /= np.maximum(np.linalg.norm(normals, axis=1, keepdims=True), 1e-12)
         extent = np.ptp(np.asarray(mesh["vertices"], dtype=float), axis=0).max() if mesh is not None else 0.0
-        labels = points + 0.06 * extent * normals
+        lift = np.full(len(points), 0.06 * extent)
+        for i, clamp in enumerate(data["clamps"]):  # above the clamp's upper arm, where no body hides the label
+            if clamp["body"] is not None:
+                height = (np.asarray(clamp["body"]["vertices"], dtype=float) - points[i]) @ normals[i]
+                lift[i] = height.max() + 0.03 * extent
+        labels = points + lift[:, None] * normals
         traces.append(go.Scatter3d(
             x=labels[:, 0], y=labels[:, 1], z=labels[:, 2], mode="markers+text", name="clamp labels",
             text=[c["short_label"] for c in data["clamps"]], textposition="top center",
@@ -734,7 +739,7 @@ section{background:#fff;border:1px solid #dde1e6;border-radius:8px;padding:10px 
 table{border-collapse:collapse;font-size:12px;width:100%} th,td{padding:3px 8px;border-bottom:1px solid #eef0f2;text-align:right;white-space:nowrap}
 th:first-child,td:first-child{text-align:left} tr.bad td{color:#b02a2a;font-weight:600}
 .facts{display:flex;gap:18px;flex-wrap:wrap;font-size:14px} .facts span b{font-weight:600}
-.note{font-size:12px;color:#5c6670} #view-3d{height:600px}
+.note{font-size:12px;color:#5c6670} .wide{grid-column:1/-1} #view-3d{height:600px}
 """
 
 
@@ -855,8 +860,6 @@ def render_html(data) -> str:
 <p class="note">Drag to turn the part, scroll to zoom; hover a clamp for its numbers. The menu at the top right
 switches the colour between load cases and between stress and sag. Clamps are numbered as in
 <code>plan.summary()</code>; red ones violate a constraint.</p></section>
-<section><h2>Clamps</h2>{clamp_table}</section>
-<section><h2>Violations</h2>{violation_table}</section>
 {tradeoff}
 </div>
 <div>
@@ -867,6 +870,8 @@ switches the colour between load cases and between stress and sag. Clamps are nu
 maximising {html.escape(data['measure'])}; clamp model {html.escape(str(data['part']['clamp_model']))}.</p>
 <ul class="note">{notes}</ul></section>
 </div>
+<section class="wide"><h2>Clamps</h2>{clamp_table}</section>
+<section class="wide"><h2>Violations</h2>{violation_table}</section>
 </main>
 <script id="report-data" type="application/json">{_json_script({k: v for k, v in data.items() if k not in ("part", "cases", "clamps", "obstacles", "keep_out", "keep_out_faces")})}</script>
 <script>
