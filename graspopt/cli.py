@@ -7,6 +7,7 @@ Output files are written atomically: a failed run leaves none behind.
 from __future__ import annotations
 
 import argparse
+import importlib.util
 import json
 import sys
 import warnings
@@ -98,6 +99,8 @@ def _cmd_plan(args):
             raise _BadInput(f"--{option}: the folder of {path} does not exist")
         if path is not None and Path(path).is_dir():
             raise _BadInput(f"--{option}: {path} is a folder, not a file name")
+    if args.report is not None and importlib.util.find_spec("plotly") is None:
+        raise _BadInput("--report: the HTML report needs plotly: pip install graspopt[report]")
     target = _part_or_problem(args.target, args.units, args.thickness, args.body, args.material)
     part = getattr(target, "part", target)
     result = plan(

@@ -303,6 +303,12 @@ def _map_vertex_field(values, mapping):
 
 
 # -- the data of the page ------------------------------------------------------------------------
+def _numpy_default(value):
+    if isinstance(value, (np.ndarray, np.generic)):
+        return value.tolist()
+    raise TypeError(f"not JSON serialisable: {type(value).__name__}")
+
+
 def _as_plan(plan):
     """A Plan and the raw dict it came from (JSON text, path or dict), or the Plan itself."""
     from .planner import Plan
@@ -310,7 +316,7 @@ def _as_plan(plan):
     if isinstance(plan, Plan):
         return plan, {}
     if isinstance(plan, dict):
-        return Plan.from_json(json.dumps(plan)), plan
+        return Plan.from_json(json.dumps(plan, default=_numpy_default)), plan
     if isinstance(plan, (str, os.PathLike)):
         text = str(plan)
         if not text.lstrip().startswith("{"):

@@ -64,7 +64,8 @@ def test_data_holds_every_clamp_with_its_numbers_and_body(planned):
     assert np.allclose(data["clamps"][1]["body"]["vertices"], scene.geometry["clamp_1"].vertices, atol=1e-6)
     assert data["part"]["mesh"]["decimated_from"] is None
     assert len(data["part"]["mesh"]["faces"]) == len(part.mesh.faces)
-    json.dumps(data, allow_nan=False)  # JSON-ready: no numpy types, no NaN
+    text = json.dumps(data, allow_nan=False)  # JSON-ready: no numpy types, no NaN
+    assert render_html(json.loads(text)) == render_html(data)  # the page can be made from the JSON alone
 
 
 def test_data_holds_every_load_case_and_its_fields(planned):
@@ -215,6 +216,17 @@ def test_cli_plan_report_and_report_subcommand(tmp_path):
     assert again.read_text() == html_path.read_text()
     assert main(["report", str(tmp_path / "missing.json"), "-o", str(again)]) == 2
     assert main(["report", str(out), "-o", str(tmp_path)]) == 2
+
+
+def test_cli_without_plotly_refuses_report_before_planning(tmp_path, monkeypatch, capsys):
+    monkeypatch.setitem(sys.modules, "plotly", None)
+    import importlib.util
+
+    real = importlib.util.find_spec
+    monkeypatch.setattr(importlib.util, "find_spec", lambda name, *a: None if name == "plotly" else real(name, *a))
+    assert main(["plan", "sheet", "--report", str(tmp_path / "plan.html")]) == 2
+    assert "pip install graspopt[report]" in capsys.readouterr().err
+    assert not (tmp_path / "plan.html").exists()
 
 
 # -- the page in a real browser ------------------------------------------------------------------
