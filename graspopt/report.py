@@ -548,7 +548,10 @@ def report_data(plan, part=None, constraints=None, fields=None, source=None, max
     if constraints is not None and part is not None and len(constraints.keep_out_faces):
         faces = np.asarray(constraints.keep_out_faces)
         faces = faces[faces < len(part.mesh.faces)]
-        keep_out_faces = {"vertices": _list(part.mesh.vertices, 7), "faces": part.mesh.faces[faces].tolist()}
+        # lifted off both skins' mid-surface a little, so that it is not hidden in the part's own faces
+        lift = max(0.6 * float(part.thickness), 2e-3 * float(np.max(part.mesh.extents)))
+        vertices = part.mesh.vertices + lift * part.mesh.vertex_normals
+        keep_out_faces = {"vertices": _list(vertices, 7), "faces": part.mesh.faces[faces].tolist()}
 
     tradeoff = _extra(plan, raw, "tradeoff")
     if tradeoff is not None:
@@ -590,7 +593,9 @@ def _fmt(value, unit="", scale=1.0, digits=4):
 def _mesh3d(go, mesh, **kwargs):
     v = np.asarray(mesh["vertices"], dtype=float)
     f = np.asarray(mesh["faces"], dtype=np.int64).reshape(-1, 3)
-    return go.Mesh3d(x=v[:, 0], y=v[:, 1], z=v[:, 2], i=f[:, 0], j=f[:, 1], k=f[:, 2], **kwargs)
+    # plotly drops the normals of small faces (below its epsilons) and draws them black: parts are in metres
+    lighting = {"facenormalsepsilon": 0.0, "vertexnormalsepsilon": 0.0, **kwargs.pop("lighting", {})}
+    return go.Mesh3d(x=v[:, 0], y=v[:, 1], z=v[:, 2], i=f[:, 0], j=f[:, 1], k=f[:, 2], lighting=lighting, **kwargs)
 
 
 def _rgba(rgba, alpha=None):
@@ -654,6 +659,7 @@ def _scene_figure(data):
             texts += [_clamp_hover(clamp)] * len(v)
         v, f = np.concatenate(vertices), np.concatenate(faces)
         traces.append(go.Mesh3d(x=v[:, 0], y=v[:, 1], z=v[:, 2], i=f[:, 0], j=f[:, 1], k=f[:, 2], facecolor=colors,
+                                lighting={"facenormalsepsilon": 0.0, "vertexnormalsepsilon": 0.0},
                                 opacity=0.6, flatshading=True, name="clamp bodies", text=texts,
                                 hovertemplate="%{text}<extra></extra>", showlegend=True))
     if data["clamps"]:
@@ -675,13 +681,13 @@ def _scene_figure(data):
                     "line": {"width": 1, "color": "black"}},
             hovertemplate=[_clamp_hover(c) + "<extra></extra>" for c in data["clamps"]]))
     for k, obstacle in enumerate(data["obstacles"]):
-        traces.append(_mesh3d(go, obstacle, color=_rgba(obstacle["rgba"], 0.25), opacity=0.25, name=f"obstacle {k}",
+        traces.append(_mesh3d(go, obstacle, color=_rgba(obstacle["rgba"], 0.25), opacity=0.25, name=f"obstacle {k}", showlegend=True,
                               hovertemplate=f"obstacle {k}<extra></extra>"))
     for k, region in enumerate(data["keep_out"]):
-        traces.append(_mesh3d(go, region, color=_rgba(region["rgba"], 0.3), opacity=0.3, name=f"keep-out {k}",
+        traces.append(_mesh3d(go, region, color=_rgba(region["rgba"], 0.3), opacity=0.3, name=f"keep-out {k}", showlegend=True,
                               hovertemplate=f"keep-out region {k}<extra></extra>"))
     if data.get("keep_out_faces"):
-        traces.append(_mesh3d(go, data["keep_out_faces"], color="rgb(230,126,34)", opacity=0.8, name="keep-out faces",
+        traces.append(_mesh3d(go, data["keep_out_faces"], color="rgb(230,126,34)", opacity=0.8, name="keep-out faces", showlegend=True,
                               hovertemplate="keep-out faces<extra></extra>"))
     if data["violations"]:
         points = np.array([v["position"] for v in data["violations"]], dtype=float)
