@@ -10,12 +10,10 @@ A report is built in two steps, so that the page can also be made from a plan JS
 2. :func:`render_html` turns that data into one HTML file with plotly's offline bundle inlined:
    it fetches nothing from the network.
 
-Where the data comes from
--------------------------
-A :class:`graspopt.Plan` stores no mesh, so the report needs the part: pass it, or let the
-report load it again from ``source`` (a problem name, a problem TOML or a mesh file with its
-options; ``graspopt plan --out`` records it in the plan JSON), or from the plan's name when
-that is a bundled problem. Without a part the page still shows the verdict, the measures and
+*Where the data comes from.* A :class:`graspopt.Plan` stores no mesh, so the report needs
+the part: pass it, or let the report load it again from ``source`` (a problem name, a problem
+TOML or a mesh file with its options; ``graspopt plan --out`` records it in the plan JSON), or
+from the plan's name when that is a bundled problem. Without a part the page still shows the verdict, the measures and
 the clamps (as points), and says why the 3D part is missing.
 
 The stress and sag *fields* come, in this order, from ``fields=`` (the output of
@@ -358,11 +356,12 @@ def _verdict(plan, raw, load_cases):
         reasons.append("violates " + ", ".join(sorted(plan.feasibility.kinds)))
     if not plan.holds:
         reasons.append("the clamps cannot hold the loads" + (f" ({plan.forces.message})" if plan.forces is not None and plan.forces.message else ""))
-    if reasons and status is None:
-        status, source = "FAIL", "derived"
-    status = str(status).upper() if status is not None else _NA
+    status = None if status is None else str(status).upper()
     if status in ("TRUE", "FALSE"):
         status = "PASS" if status == "TRUE" else "FAIL"
+    if reasons and status != "FAIL":  # infeasible or not held: a FAIL whatever the plan says
+        status, source = "FAIL", "derived"
+    status = _NA if status is None else status
     governing_case = pick("governing_case", "governing_load_case")
     if isinstance(governing_case, (int, np.integer)) and 0 <= governing_case < len(load_cases):
         governing_case = f"{int(governing_case)} ({load_cases[int(governing_case)]})"

@@ -110,6 +110,8 @@ def test_failed_plan_is_fail_with_its_violations_marked(planned):
     assert data["violations"] == [{"clamp": 1, "kind": "reach", "clearance": 0.004, "other": None,
                                    "position": plan.grasp.points[1].tolist()}]
     assert data["clamps"][1]["violations"] == ["reach"] and data["clamps"][0]["violations"] == []
+    said_pass = report_data(failed.to_dict() | {"verdict": {"status": "PASS"}}, part=part)["verdict"]
+    assert said_pass["status"] == "FAIL" and said_pass["source"] == "derived"
     page = render_html(data)
     assert 'class="verdict FAIL"' in page and '"name":"violations"' in page
 
