@@ -546,17 +546,20 @@ def plan(problem_or_part, n_clamps=None, method="optimize", measure="sdqm", cons
                 candidates, qualities_top, ranks = candidates[ok], qualities_top[ok], ranks[ok]
             summaries = [stress_of(candidates[i]) for i in range(len(ranks))]  # one FEM each
             worst = np.array([summary["worst"] for summary in summaries], dtype=float)
+            sag = np.array([np.max(summary["max_displacement"]) for summary in summaries], dtype=float)
             if np.isfinite(worst).any():
                 chosen = int(np.nanargmin(worst))
                 grasp, stress_summary = candidates[chosen], summaries[chosen]
                 analysed_results.append(analysed_results[chosen])
                 search_info["quality"] = float(qualities_top[chosen])
                 search_info["stress_choice"] = {"candidates": len(summaries), "chosen_rank": int(ranks[chosen]),
-                                                "ranks": ranks, "worst": worst}
+                                                "ranks": ranks, "worst": worst, "quality": qualities_top,
+                                                "max_deflection": sag}
             else:
                 stress_summary = stress_of(grasp)
                 search_info["stress_choice"] = {"candidates": len(summaries), "chosen_rank": 0, "ranks": ranks,
-                                                "worst": worst, "message": "no feasible candidate with a finite "
+                                                "worst": worst, "quality": qualities_top, "max_deflection": sag,
+                                                "message": "no feasible candidate with a finite "
                                                 "stress: kept the search's best grasp"}
         else:
             stress_summary = stress_of(grasp)

@@ -553,8 +553,14 @@ def report_data(plan, part=None, constraints=None, fields=None, source=None, max
         keep_out_faces = {"vertices": _list(vertices, 7), "faces": part.mesh.faces[faces].tolist()}
 
     tradeoff = _extra(plan, raw, "tradeoff")
+    choice = (plan.search or {}).get("stress_choice") or {}
+    if tradeoff is None and choice.get("quality") is not None and choice.get("max_deflection") is not None:
+        # the stress-aware choice: the measure and the sag of each candidate it solved
+        ranks = list(choice.get("ranks", range(len(choice["quality"]))))
+        tradeoff = [{"sdqm": q, "max_deflection": d, "chosen": rank == choice.get("chosen_rank")}
+                    for q, d, rank in zip(choice["quality"], choice["max_deflection"], ranks)]
     if tradeoff is not None:
-        tradeoff = [{"sdqm": _num(_get(t, "sdqm")), "max_deflection": _num(_get(t, "max_deflection")),
+        tradeoff = [{"sdqm": _num(_get(t, "sdqm", _get(t, "quality"))), "max_deflection": _num(_get(t, "max_deflection")),
                      "chosen": bool(_get(t, "chosen", False))} for t in tradeoff]
         tradeoff = [t for t in tradeoff if t["sdqm"] is not None and t["max_deflection"] is not None] or None
 
@@ -724,12 +730,13 @@ def _tradeoff_figure(data):
     x = [p["sdqm"] for p in points]
     y = [p["max_deflection"] * 1e3 for p in points]
     traces = [go.Scatter(x=x, y=y, mode="markers", name="candidates", marker={"size": 8, "color": "#3465a4"},
-                         hovertemplate="SDQM %{x:.4g}<br>max sag %{y:.4g} mm<extra></extra>")]
+                         hovertemplate="quality %{x:.4g}<br>max sag %{y:.4g} mm<extra></extra>")]
     chosen = [p for p in points if p["chosen"]]
     if chosen:
         traces.append(go.Scatter(x=[p["sdqm"] for p in chosen], y=[p["max_deflection"] * 1e3 for p in chosen],
                                  mode="markers", name="chosen", marker={"size": 14, "symbol": "star", "color": "#d63031"}))
-    return go.Figure(data=traces, layout={"xaxis": {"title": {"text": "SDQM"}}, "yaxis": {"title": {"text": "max sag [mm]"}},
+    measure = "SDQM" if data.get("measure") == "sdqm" else str(data.get("measure", "quality")).upper()
+    return go.Figure(data=traces, layout={"xaxis": {"title": {"text": measure}}, "yaxis": {"title": {"text": "max sag [mm]"}},
                                           "height": 380, "margin": {"l": 60, "r": 20, "t": 20, "b": 50}})
 
 

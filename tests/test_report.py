@@ -303,3 +303,10 @@ def test_a_stress_plan_colours_the_part_with_its_own_fem_fields():
     # the JSON of `graspopt plan --out` carries the fields: the report needs no new FEM solve
     raw = plan.to_dict() | {"fields": stress_fields(part, plan.stress_result)}
     assert report_data(raw, part=part)["cases"] == data["cases"]
+    # the stress-aware choice is a trade-off: each candidate's SDQM and sag, the chosen one marked
+    choice = plan.search["stress_choice"]
+    assert len(data["tradeoff"]) == choice["candidates"] == 2
+    assert [t["chosen"] for t in data["tradeoff"]].count(True) == 1
+    chosen = next(t for t in data["tradeoff"] if t["chosen"])
+    assert chosen["max_deflection"] == pytest.approx(max(plan.stress["max_displacement"]))
+    assert 'id="view-tradeoff"' in render_html(data)
