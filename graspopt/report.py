@@ -743,7 +743,8 @@ def _tradeoff_figure(data):
 def _xyz(values, scale=1.0):
     if values is None:
         return _NA
-    return "(" + ", ".join(_fmt(None if v is None else v, scale=scale, digits=4) for v in values) + ")"
+    return "(" + ", ".join(_fmt(None if v is None else (0.0 if abs(v) < 1e-12 else v), scale=scale, digits=4)
+                           for v in values) + ")"
 
 
 _CSS = """
@@ -860,7 +861,9 @@ def render_html(data) -> str:
         f"mass {_fmt(summary.get('mass'), 'kg')}" if summary.get("mass") is not None else "",
         str(summary.get("material") or "")) if x)
     notes = "".join(f"<li>{html.escape(n)}</li>" for n in data["notes"])
-    tradeoff = ('<section><h2>Trade-off: SDQM vs sag</h2><div id="view-tradeoff"></div></section>'
+    measure_name = "SDQM" if data["measure"] == "sdqm" else html.escape(str(data["measure"]).upper())
+    tradeoff = (f'<section><h2>Trade-off: {measure_name} vs sag</h2><div id="view-tradeoff"></div>'
+                '<p class="note">Each candidate the plan analysed; the star is the one it chose.</p></section>'
                 if "view-tradeoff" in specs else "")
     title = html.escape(data["title"])
     page = f"""<!DOCTYPE html>
