@@ -447,6 +447,11 @@ def report_data(plan, part=None, constraints=None, fields=None, source=None, max
     problem = None
     if part is None:
         part, problem, note = resolve_part(source if source is not None else _extra(plan, raw, "source"), plan.name)
+        planned_faces = (plan.part_summary or {}).get("faces")
+        if part is not None and planned_faces is not None and len(part.mesh.faces) != int(planned_faces):
+            note = (f"the part loaded again has {len(part.mesh.faces)} faces, the planned part had "
+                    f"{int(planned_faces)} (pass part=, or --part)")
+            part = problem = None
         if note:
             notes.append(f"3D part not shown: {note}")
     if constraints is None:

@@ -157,6 +157,10 @@ def test_without_a_part_the_page_says_why_and_still_lists_the_clamps(planned):
     assert data["part"]["mesh"] is None and data["clamps"][0]["body"] is None
     assert any("3D part not shown" in note for note in data["notes"])
     assert "clamp 2" in render_html(data)
+    # a plan named like a bundled problem but made on another mesh is not drawn on the wrong part
+    other = report_data(dataclasses.replace(plan, part_summary=plan.part_summary | {"faces": 12345}))
+    assert other["part"]["mesh"] is None and any("12345" in note for note in other["notes"])
+    assert report_data(dataclasses.replace(plan, name="sheet"))["part"]["mesh"] is not None  # the bundled sheet
 
 
 def test_resolve_part_loads_bundled_problems_and_mesh_files(tmp_path):
