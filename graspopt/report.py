@@ -644,15 +644,17 @@ def _scene_figure(data):
             for label, values, mode, title, top in options:
                 finite = values[np.isfinite(values)]
                 top = top or (float(finite.max()) if len(finite) else 0.0) or 1.0
+                unit = "MPa" if mode == "cell" else "mm"
                 style = {"intensity": np.nan_to_num(values, nan=0.0).tolist(), "intensitymode": mode,
-                         "cmin": 0.0, "cmax": top, "colorbar.title.text": title}
+                         "cmin": 0.0, "cmax": top, "colorbar.title.text": title, "hoverinfo": "all",
+                         "hovertemplate": f"{label}<br>%{{intensity:.4g}} {unit}<extra></extra>"}
                 buttons.append({"label": label, "method": "restyle",
                                 "args": [{**style, "intensity": [style["intensity"]]}, [0]]})
             first = buttons[0]["args"][0]
             traces.append(_mesh3d(go, mesh, intensity=first["intensity"][0], intensitymode=first["intensitymode"],
                                   colorscale="Viridis", cmin=0.0, cmax=first["cmax"],
                                   colorbar={"title": {"text": first["colorbar.title.text"]}, "x": 1.0, "len": 0.7},
-                                  **part_kwargs))
+                                  **{**part_kwargs, "hoverinfo": "all", "hovertemplate": first["hovertemplate"]}))
         else:
             traces.append(_mesh3d(go, mesh, color=_rgba((176, 186, 198, 255)), **part_kwargs))
     bodies = [c for c in data["clamps"] if c["body"] is not None]
@@ -723,8 +725,10 @@ def _scene_figure(data):
         "uirevision": "keep",
     }
     if buttons:
-        layout["updatemenus"] = [{"type": "dropdown", "buttons": buttons, "x": 1.0, "xanchor": "right", "y": 1.08,
-                                  "yanchor": "top", "showactive": True, "active": 0}]
+        # top left: plotly's tool bar takes the top right when the pointer is over the view
+        layout["updatemenus"] = [{"type": "dropdown", "buttons": buttons, "x": 0.0, "xanchor": "left", "y": 1.0,
+                                  "yanchor": "top", "showactive": True, "active": 0, "name": "colour"}]
+        layout["legend"]["y"] = 0.9
     return go.Figure(data=traces, layout=layout)
 
 
@@ -883,7 +887,7 @@ def render_html(data) -> str:
 <main>
 <div>
 <section><div id="view-3d"></div>
-<p class="note">Drag to turn the part, scroll to zoom; hover a clamp for its numbers. The menu at the top right
+<p class="note">Drag to turn the part, scroll to zoom; hover a clamp or the part for its numbers. The menu at the top left
 switches the colour between load cases and between stress and sag. Clamps are numbered as in
 <code>plan.summary()</code>; red ones violate a constraint.</p></section>
 {tradeoff}

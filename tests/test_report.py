@@ -275,6 +275,17 @@ def test_report_opens_in_a_real_browser(tmp_path):
             page.screenshot(path=str(tmp_path / "page.png"), full_page=True)
             text = page.inner_text("body")
             verdict = page.inner_text("#verdict")
+            # hovering the part reads its stress; the menu switches the colour to another case's sag
+            box = page.locator("#view-3d").bounding_box()
+            hovered = []
+            for fx, fy in ((0.5, 0.55), (0.45, 0.5), (0.55, 0.6), (0.4, 0.6), (0.6, 0.5)):
+                page.mouse.move(box["x"] + fx * box["width"], box["y"] + fy * box["height"])
+                page.wait_for_timeout(300)
+                hovered += page.evaluate("Array.from(document.querySelectorAll('.hovertext')).map(e => e.textContent)")
+            page.locator(".updatemenu-header-group").click()
+            page.locator(".updatemenu-item-text", has_text="sag: weight -z").click()
+            page.wait_for_timeout(300)
+            mode = page.evaluate("document.getElementById('view-3d').data[0].intensitymode")
         finally:
             browser.close()
 
@@ -290,6 +301,8 @@ def test_report_opens_in_a_real_browser(tmp_path):
         assert f"clamp {i}" in text
     assert verdict in ("PASS", "FAIL", "n/a")
     assert "Quality measures" in text and "weight -z" in text
+    assert any("MPa" in h or "clamp" in h for h in hovered), hovered
+    assert mode == "vertex"  # the sag is per vertex
 
 
 def test_a_stress_plan_colours_the_part_with_its_own_fem_fields():
