@@ -109,6 +109,9 @@ class Plan:
         Lengths, mass, thickness, faces of the part.
     constraints : Constraints or None
         The constraints planned with (not serialised; pictures pose their clamp model).
+    stress_result : graspopt.fem.StressResult or None
+        The stress analysis of the grasp with its fields (not serialised; the report colours
+        the part with it).
     """
 
     name: str
@@ -127,6 +130,7 @@ class Plan:
     timings: dict = field(default_factory=dict)
     part_summary: dict = field(default_factory=dict)
     constraints: Constraints | None = field(default=None, repr=False)
+    stress_result: object = field(default=None, repr=False, compare=False)
 
     @property
     def feasible(self) -> bool:
@@ -245,7 +249,7 @@ class Plan:
         """
         import io
 
-        ax = plot_scene(part, self.grasp, self.constraints)
+        ax = plot_scene(part, self.grasp, self.constraints, closing=self.closing)
         ax.set_title(f"{self.name}: {self.grasp.n_contacts} clamps, SDQM {self.qualities.get('sdqm', float('nan')):.3f}")
         if path is not None:
             buffer = io.BytesIO()
@@ -264,6 +268,38 @@ class Plan:
         if path is not None:
             write_atomic(path, scene.export(file_type="glb"))
         return scene
+
+    def to_html(self, path=None, part=None, **kwargs) -> str:
+        """The report a person opens: one offline HTML page with the plan in interactive 3D.
+
+        A thin call into :mod:`graspopt.report` (extra ``report``: plotly).
+
+        Parameters
+        ----------
+        path : str or os.PathLike, optional
+            Also write it there (atomically).
+        part : Part, optional
+            The planned part; default loaded again when the plan names a bundled problem.
+        **kwargs
+            Passed to :func:`graspopt.report.report_data`.
+
+        Returns
+        -------
+        html : str
+
+        Examples
+        --------
+        >>> import graspopt as go
+        >>> plan = go.plan("sheet", n_clamps=3, method="sample", m=20, stress=False)
+        >>> "clamp 0" in plan.to_html()
+        True
+        """
+        from .report import render_html, report_data  # the report layer sits above the planner
+
+        page = render_html(report_data(self, part=part, **kwargs))
+        if path is not None:
+            write_atomic(path, page)
+        return page
 
     def summary(self) -> str:
         """A human-readable report."""
@@ -419,8 +455,11 @@ def plan(problem_or_part, n_clamps=None, method=None, measure=None, constraints=
         # a process load spread over a disc is not a singularity: its neighbourhood counts
         options = {"point_loads": point_loads, "load_exclusion": 0.0, **stress_options}
 
+        analysed_results = []
+
         def stress_of(candidate):
             analysed = stress_analysis(part, candidate, accelerations="gravity", factor=gravity, **options)
+            analysed_results.append(analysed)
             return _stress_summary(analysed, gravity, point_loads)
 
         start = time.perf_counter()
@@ -432,16 +471,20 @@ def plan(problem_or_part, n_clamps=None, method=None, measure=None, constraints=
                 candidates, qualities_top, ranks = candidates[ok], qualities_top[ok], ranks[ok]
             summaries = [stress_of(candidates[i]) for i in range(len(ranks))]  # one FEM each
             worst = np.array([summary["worst"] for summary in summaries], dtype=float)
+            sag = np.array([np.max(summary["max_displacement"]) for summary in summaries], dtype=float)
             if np.isfinite(worst).any():
                 chosen = int(np.nanargmin(worst))
                 grasp, stress_summary = candidates[chosen], summaries[chosen]
+                analysed_results.append(analysed_results[chosen])
                 search_info["quality"] = float(qualities_top[chosen])
                 search_info["stress_choice"] = {"candidates": len(summaries), "chosen_rank": int(ranks[chosen]),
-                                                "ranks": ranks, "worst": worst}
+                                                "ranks": ranks, "worst": worst, "quality": qualities_top,
+                                                "max_deflection": sag}
             else:
                 stress_summary = stress_of(grasp)
                 search_info["stress_choice"] = {"candidates": len(summaries), "chosen_rank": 0, "ranks": ranks,
-                                                "worst": worst, "message": "no feasible candidate with a finite "
+                                                "worst": worst, "quality": qualities_top, "max_deflection": sag,
+                                                "message": "no feasible candidate with a finite "
                                                 "stress: kept the search's best grasp"}
         else:
             stress_summary = stress_of(grasp)
@@ -487,4 +530,5 @@ def plan(problem_or_part, n_clamps=None, method=None, measure=None, constraints=
         part_summary={"name": part.name, "faces": int(len(part.mesh.faces)), "lengths": part.lengths,
                       "thickness": part.thickness, "mass": part.mass, "material": part.material.name},
         constraints=constraints,
+        stress_result=analysed_results[-1] if stress else None,
     )

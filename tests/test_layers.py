@@ -38,9 +38,15 @@ LAYERS = [
     "figures",
     "problems",
     "planner",
+    "report",
     "executor",
     "cli",
 ]
+
+#: Upward imports allowed on purpose, each with its reason (a lazy import inside a function).
+ALLOWED_UPWARD = {
+    ("graspopt.planner", "graspopt.report"): "Plan.to_html, the contract's shortcut to the report layer above",
+}
 
 PACKAGE = Path(graspopt.__file__).parent
 
@@ -112,7 +118,7 @@ def violations(graph):
             target_rank = _layer(target)
             if target_rank is None or target_rank == -1:
                 continue
-            if target_rank > rank:
+            if target_rank > rank and (module, target) not in ALLOWED_UPWARD:
                 problems.append(f"{module} imports {target}, a higher layer ({LAYERS[target_rank]} > {LAYERS[rank]})")
     # cycles (within a subpackage the order is free but must be acyclic)
     state = {}
@@ -122,8 +128,8 @@ def violations(graph):
         for target in sorted(graph.get(node, ())):
             if target not in graph or target == "graspopt":
                 continue
-            if target.startswith(node + "."):
-                continue  # a package's __init__ importing its own submodules
+            if target.startswith(node + ".") or (node, target) in ALLOWED_UPWARD:
+                continue  # a package's __init__ importing its own submodules; a documented exception
             if state.get(target) == "open":
                 cycle = stack[stack.index(target):] + [target]
                 problems.append("import cycle: " + " -> ".join(cycle))
