@@ -28,6 +28,7 @@ from . import (
     planner,
     problems,
     quality,
+    report,
     search,
     shapes,
     units,

@@ -24,7 +24,7 @@ CHROMIUM_FLAGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic
 
 
 def sheet_plan(faces=509, n_clamps=3):
-    part = go.Part(go.shapes.sheet(faces=faces), thickness=0.002, name="sheet")
+    part = go.Part(go.shapes.sheet(n_faces=faces), thickness=0.002, name="sheet")
     return go.plan(part, n_clamps=n_clamps, method="sample", m=20, stress=False), part
 
 
@@ -54,10 +54,10 @@ def test_data_holds_every_clamp_with_its_numbers_and_body(planned):
     for i, clamp in enumerate(data["clamps"]):
         assert np.allclose(clamp["position"], plan.grasp.points[i])
         assert clamp["closing_force"] == pytest.approx(plan.closing[i])
-        assert clamp["short_label"] == go.clamp_labels(plan.closing)[i]  # as in the PNG figure
+        assert clamp["short_label"] == go.figures.clamp_labels(plan.closing)[i]  # as in the PNG figure
         assert np.isclose(np.linalg.norm(clamp["approach"]), 1.0, atol=1e-5)
         assert abs(np.dot(clamp["approach"], clamp["normal"])) < 1e-5
-        assert len(clamp["body"]["vertices"]) == 8 * len(go.CLAMP_BOXES)  # the five posed boxes
+        assert len(clamp["body"]["vertices"]) == 8 * len(go.constraints.CLAMP_BOXES)  # the five posed boxes
         assert clamp["clearance"] == pytest.approx(plan.feasibility.clearances[i])
     # the bodies are the same geometry as the PNG / GLB scene
     scene = go.clamp_scene(part, plan.grasp, plan.constraints)
@@ -175,7 +175,7 @@ def test_resolve_part_loads_bundled_problems_and_mesh_files(tmp_path):
 
 def test_large_meshes_are_decimated_and_their_fields_follow(planned):
     plan, _ = planned
-    part = go.Part(go.shapes.sheet(faces=4000), thickness=0.002)
+    part = go.Part(go.shapes.sheet(n_faces=4000), thickness=0.002)
     rng = np.random.default_rng(1)
     fields = {"von_mises": rng.uniform(0, 1, (1, len(part.mesh.faces))).tolist(),
               "sag": rng.uniform(0, 1, (1, len(part.mesh.vertices))).tolist()}
