@@ -26,6 +26,7 @@ from . import (
     part,
     planar,
     planner,
+    plans,
     problems,
     quality,
     report,
@@ -45,7 +46,8 @@ from .meshfile import MeshWarning
 from .optimizer import optimize
 from .part import MATERIALS, Material, Part, describe_mesh
 from .planar import PlanarPart
-from .planner import NoFeasibleGrasp, Plan, plan
+from .planner import plan
+from .plans import Plan
 from .problems import Problem, list_problems, load_problem
 from .quality import MEASURES, agp, evaluate, lbw, measure_names, msv, principal_deviations, sdqm, vgw
 from .search import SearchResult, count_combinations, exhaustive, sample
@@ -68,7 +70,7 @@ __all__ = [
     "gravity_loads", "gravity_accelerations", "point_load", "problem_loads", "sphere_directions",
     "clamp_forces", "load_margin", "ForceResult", "stress", "StressResult",
     # plans and pictures
-    "plan", "Plan", "NoFeasibleGrasp", "clamp_scene", "plot_scene", "save_scene", "plot_clamp_model",
+    "plan", "Plan", "clamp_scene", "plot_scene", "save_scene", "plot_clamp_model",
     # units and errors
     "GRAVITY", "DEFAULT_THICKNESS", "unit_scale", "GraspoptError",
 ]

@@ -3,18 +3,21 @@
 :func:`plan` runs the whole flow on a problem or a part: a constrained search (the
 continuous optimizer by default), every quality measure and force closure of the result,
 the minimal clamp closing forces for the problem's loads with their safety margin, and
-(when scikit-fem is installed) the stress of the held sheet. A :class:`Plan` is plain data
-that round-trips through JSON.
+(when scikit-fem is installed) the stress and sag of the held sheet, and the verdict: PASS
+only when the grasp is feasible, the closing forces hold ``safety_factor`` times every load
+case within the clamp rating, and the sheet stays within yield / safety factor (and the sag
+limit). It chooses the clamp that fits (``clamp="auto"``) and the number of clamps
+(``n_clamps="auto"``), and when nothing passes it says why (:attr:`Plan.diagnosis`).
 """
 
 from __future__ import annotations
 
+import dataclasses
 import importlib.util
 import inspect
-import json
 import os
+import sys
 import time
-from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -22,312 +25,126 @@ import numpy as np
 from . import _checks
 from ._checks import GraspoptError
 from .closure import is_force_closure
-from .constraints import ClampModel, Constraints, Feasibility, Violation
-from .forces import ForceResult, clamp_forces, load_margin
+from .constraints import VIOLATION_KINDS, ClampModel, Constraints
+from .forces import FORCE_OBJECTIVES, ForceResult, clamp_forces, load_margin
 from .loads import point_load, problem_loads, sphere_directions
-from .units import GRAVITY
+from .units import GRAVITY, UNITS, unit_scale
 from .fem import stress as stress_analysis
-from ._files import write_atomic
-from .figures import clamp_scene, plot_scene
-from .grasp import ContactModel, Grasp
+from .grasp import ContactModel
+from .plans import ORIENTATION_SAMPLES, Plan, verdict_line
 from .part import Part
 from .optimizer import METHODS, optimize
-from .problems import Problem, load_problem
+from .problems import Problem, load_clamp, load_problem
 from .quality import evaluate, measure_names
 from .search import exhaustive, sample
 
-__all__ = ["Plan", "plan", "NoFeasibleGrasp"]
+__all__ = ["plan", "CLAMP_PRESETS", "clamp_preset"]
 
-#: Weight orientations sampled for :attr:`Plan.orientation_margin`.
-ORIENTATION_SAMPLES = 200
+#: The clamp presets of ``clamp=``, largest first.
+CLAMP_PRESETS = ("large", "medium", "small")
 
+#: How many of the search's best grasps are tried, in quality order, when the best one needs
+#: more closing force than the clamp rating.
+FORCE_CANDIDATES = 20
 
-class NoFeasibleGrasp(GraspoptError):
-    """The search found no grasp that satisfies the constraints."""
+#: Random grasps drawn to find out which constraint rejects the grasps of an infeasible plan.
+DIAGNOSIS_GRASPS = 2000
 
+#: Relative slack on the verdict's comparisons (the programs are solved to about 1e-8).
+_VERDICT_TOLERANCE = 1e-6
 
-def _json_ready(value):
-    if isinstance(value, dict):
-        return {str(k): _json_ready(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [_json_ready(v) for v in value]
-    if isinstance(value, np.ndarray):
-        return _json_ready(value.tolist())
-    if isinstance(value, (np.floating, float)):
-        value = float(value)
-        return value if np.isfinite(value) else str(value)
-    if isinstance(value, np.integer):
-        return int(value)
-    if isinstance(value, np.bool_):
-        return bool(value)
-    return value
-
-
-def _float(value):
-    return float(value) if not isinstance(value, str) else float(value.replace("Infinity", "inf"))
+_ADVICE = {
+    "reach": "a clamp with a deeper throat (clamp='large', --clamp large) or fewer clamps",
+    "keep_out": "a smaller keep-out region",
+    "workspace": "a larger workspace or a robot base closer to the part",
+    "collision_part": "a smaller clamp (clamp='small', --clamp small)",
+    "approach": "a smaller clamp (clamp='small', --clamp small), whose path in is clear",
+    "collision_obstacle": "moving the obstacles or a smaller clamp (clamp='small', --clamp small)",
+    "collision_clamp": "fewer clamps (n_clamps, --clamps) or a smaller clamp (clamp='small', --clamp small)",
+}
 
 
-@dataclass
-class Plan:
-    """A fixture plan: the grasp and the evidence that it holds.
+def clamp_preset(name) -> ClampModel:
+    """A clamp preset by name: ``"small"`` (50 mm throat), ``"medium"`` (100 mm, the
+    :class:`ClampModel` defaults) or ``"large"`` (250 mm).
 
-    Attributes
-    ----------
-    name : str
-        Problem or part name.
-    method : str
-        Search used: ``"optimize"``, ``"sample"`` or ``"exhaustive"``.
-    measure : str
-        Measure the search maximised.
-    grasp : Grasp
-        The clamps: points (n, 3), normals, faces, barycentric coordinates.
-    qualities : dict
-        Every measure's value for the grasp.
-    force_closure : bool
-    feasibility : Feasibility or None
-        Constraint report (None when planned without constraints).
-    forces : ForceResult or None
-        Minimal closing forces for ``loads``.
-    margin : float
-        Safety factor of those closing forces against ``loads`` (1 at the optimum).
-    orientation_margin : float
-        Safety factor of those closing forces against the weight (with the process loads)
-        in the worst of :data:`ORIENTATION_SAMPLES` orientations: below 1 when the part
-        may slip in an orientation between the designed load cases.
-    loads : (k, 6) float
-        The load cases (wrenches about the centre of mass), N and N m.
-    stress : dict or None
-        Summary of the stress analysis: ``max_von_mises`` (k,) Pa, ``location`` (k, 3),
-        ``max_displacement`` (k,) m, ``worst`` Pa, ``safety_factor``, and ``loads``, a
-        description: the self-weight in six directions (times the problem's gravity factor)
-        plus the problem's process loads, each acting with every weight case.
-    search : dict
-        Search statistics: quality, evaluated, drawn, acceptance, message.
-    timings : dict
-        Seconds spent in each stage.
-    part_summary : dict
-        Lengths, mass, thickness, faces of the part.
-    constraints : Constraints or None
-        The constraints planned with (not serialised; pictures pose their clamp model).
-    stress_result : graspopt.fem.StressResult or None
-        The stress analysis of the grasp with its fields (not serialised; the report colours
-        the part with it).
+    Examples
+    --------
+    >>> clamp_preset("small").throat_depth
+    0.05
     """
-
-    name: str
-    method: str
-    measure: str
-    grasp: Grasp
-    qualities: dict
-    force_closure: bool
-    feasibility: Feasibility | None
-    forces: ForceResult | None
-    margin: float
-    orientation_margin: float
-    loads: np.ndarray
-    stress: dict | None = None
-    search: dict = field(default_factory=dict)
-    timings: dict = field(default_factory=dict)
-    part_summary: dict = field(default_factory=dict)
-    constraints: Constraints | None = field(default=None, repr=False)
-    stress_result: object = field(default=None, repr=False, compare=False)
-
-    @property
-    def feasible(self) -> bool:
-        """True when the grasp passed every constraint (or none were set)."""
-        return self.feasibility is None or bool(self.feasibility.ok)
-
-    @property
-    def holds(self) -> bool:
-        """True when closing forces were found that hold every load case."""
-        return self.forces is not None and bool(np.all(self.forces.ok))
-
-    @property
-    def closing(self) -> np.ndarray:
-        """(n,) float: closing force of every clamp, N (NaN when the loads cannot be held)."""
-        return np.full(self.grasp.n_contacts, np.nan) if self.forces is None else np.asarray(self.forces.closing)
-
-    def to_dict(self) -> dict:
-        """The plan as JSON-ready data."""
-        g = self.grasp
-        data = {
-            "name": self.name,
-            "method": self.method,
-            "measure": self.measure,
-            "grasp": g.to_dict(),
-            "qualities": self.qualities,
-            "force_closure": self.force_closure,
-            "feasible": self.feasible,
-            "feasibility": None if self.feasibility is None else {
-                "ok": self.feasibility.ok,
-                "violations": [vars(v) for v in self.feasibility.violations],
-                "clearances": self.feasibility.clearances,
-                "clearance": self.feasibility.clearance,
-            },
-            "forces": None if self.forces is None else {
-                "status": self.forces.status, "closing": self.forces.closing,
-                "jaw_forces": self.forces.jaw_forces, "objective": self.forces.objective,
-                "residual": self.forces.residual, "message": self.forces.message,
-            },
-            "margin": self.margin,
-            "orientation_margin": self.orientation_margin,
-            "loads": self.loads,
-            "stress": self.stress,
-            "search": self.search,
-            "timings": self.timings,
-            "part": self.part_summary,
-        }
-        return _json_ready(data)
-
-    def to_json(self, path=None, indent=2) -> str:
-        """Serialise to JSON; with ``path`` also write it (atomically).
-
-        Returns
-        -------
-        text : str
-        """
-        text = json.dumps(self.to_dict(), indent=indent)
-        if path is not None:
-            write_atomic(path, text)
-        return text
-
-    @classmethod
-    def from_json(cls, text_or_path) -> Plan:
-        """Rebuild a plan from :meth:`to_json` output (a JSON string or a file path).
-
-        Returns
-        -------
-        plan : Plan
-        """
-        text = str(text_or_path)
-        if not text.lstrip().startswith("{"):
-            text = Path(text_or_path).read_text()
-        data = json.loads(text)
-        try:
-            g = data["grasp"]
-            grasp = Grasp.from_dict({key: value for key, value in g.items() if value is not None}, "plan JSON: grasp")
-            feasibility = None
-            if data["feasibility"] is not None:
-                f = data["feasibility"]
-                feasibility = Feasibility(
-                    bool(f["ok"]), tuple(Violation(**v) for v in f["violations"]),
-                    np.array([_float(c) for c in f["clearances"]]), _float(f["clearance"]),
-                )
-            forces = None
-            if data["forces"] is not None:
-                f = data["forces"]
-                forces = ForceResult(
-                    f["status"], np.array(f["closing"], dtype=float), np.array(f["jaw_forces"], dtype=float),
-                    _float(f["objective"]), _float(f["residual"]), f["message"],
-                )
-            return cls(
-                name=data["name"], method=data["method"], measure=data["measure"], grasp=grasp,
-                qualities={k: _float(v) for k, v in data["qualities"].items()},
-                force_closure=bool(data["force_closure"]), feasibility=feasibility, forces=forces,
-                margin=_float(data["margin"]),
-                orientation_margin=_float(data.get("orientation_margin", float("nan"))),
-                loads=np.array(data["loads"], dtype=float),
-                stress=data["stress"], search=data["search"], timings=data["timings"],
-                part_summary=data["part"],
-            )
-        except (KeyError, TypeError) as error:
-            raise GraspoptError(f"plan JSON: missing or malformed field {error}") from None
-
-    def figure(self, part, path=None):
-        """A picture of the part with the posed clamps (matplotlib; extra ``viz``).
-
-        Parameters
-        ----------
-        part : Part
-            The planned part (a plan stores no mesh).
-        path : str or os.PathLike, optional
-            Also write it as PNG (atomically).
-
-        Returns
-        -------
-        figure : matplotlib.figure.Figure
-        """
-        import io
-
-        ax = plot_scene(part, self.grasp, self.constraints, closing=self.closing)
-        ax.set_title(f"{self.name}: {self.grasp.n_contacts} clamps, SDQM {self.qualities.get('sdqm', float('nan')):.3f}")
-        if path is not None:
-            buffer = io.BytesIO()
-            ax.figure.savefig(buffer, format="png", dpi=150, bbox_inches="tight")
-            write_atomic(path, buffer.getvalue())
-        return ax.figure
-
-    def scene(self, part, path=None):
-        """The part and the posed clamps as a :class:`trimesh.Scene`; with ``path`` also GLB.
-
-        Returns
-        -------
-        scene : trimesh.Scene
-        """
-        scene = clamp_scene(part, self.grasp, self.constraints)
-        if path is not None:
-            write_atomic(path, scene.export(file_type="glb"))
-        return scene
-
-    def to_html(self, path=None, part=None, **kwargs) -> str:
-        """The report a person opens: one offline HTML page with the plan in interactive 3D.
-
-        A thin call into :mod:`graspopt.report` (extra ``report``: plotly).
-
-        Parameters
-        ----------
-        path : str or os.PathLike, optional
-            Also write it there (atomically).
-        part : Part, optional
-            The planned part; default loaded again when the plan names a bundled problem.
-        **kwargs
-            Passed to :func:`graspopt.report.report_data`.
-
-        Returns
-        -------
-        html : str
-
-        Examples
-        --------
-        >>> import graspopt as go
-        >>> plan = go.plan("sheet", n_clamps=3, method="sample", m=20, stress=False)
-        >>> "clamp 0" in plan.to_html()
-        True
-        """
-        from .report import render_html, report_data  # the report layer sits above the planner
-
-        page = render_html(report_data(self, part=part, **kwargs))
-        if path is not None:
-            write_atomic(path, page)
-        return page
-
-    def summary(self) -> str:
-        """A human-readable report."""
-        lines = [f"plan {self.name}: {self.grasp.n_contacts} clamps by {self.method} ({self.measure})"]
-        lines.append("  feasible: " + ("yes" if self.feasible else "NO: " + ", ".join(
-            sorted(self.feasibility.kinds))) + f"   force closure: {'yes' if self.force_closure else 'no'}")
-        lines.append("  qualities: " + "  ".join(f"{k} {v:.4g}" for k, v in self.qualities.items()))
-        for i, point in enumerate(self.grasp.points):
-            closing = self.closing[i]
-            lines.append(f"  clamp {i}: at ({', '.join(f'{x:.4f}' for x in point)}) m, closing force {closing:.4g} N")
-        if self.forces is not None and not np.all(np.isfinite(self.closing)):
-            lines.append(f"  forces: {self.forces.message}")
-        lines.append(f"  load margin: {self.margin:.4g} on the design load cases, "
-                     f"{self.orientation_margin:.4g} for the weight in its worst orientation")
-        if self.stress is not None:
-            worst = self.stress["worst"]
-            lines.append(f"  max von Mises stress: {worst / 1e6:.4g} MPa ({self.stress.get('loads', 'load cases')})")
-        return "\n".join(lines)
+    if name == "small":
+        return ClampModel.small()
+    if name == "medium":
+        return ClampModel(name="medium clamp")
+    if name == "large":
+        return ClampModel.large()
+    raise GraspoptError(f"clamp: unknown preset {name!r}; expected one of {CLAMP_PRESETS}, 'auto', a ClampModel or a .toml file")
 
 
-def _stress_summary(result, gravity, point_loads):
+def _jaws_fit(clamp, part) -> bool:
+    """A clamp fits a part when its pad covers at most a quarter, and its jaws at most half,
+    of the part's middle characteristic length."""
+    middle = float(part.lengths[1])
+    return clamp.pad_size <= 0.25 * middle and clamp.jaw_width <= 0.5 * middle
+
+
+def _clamp_choices(clamp, problem, part):
+    """The clamp models to try, in order."""
+    if isinstance(clamp, ClampModel):
+        return [clamp]
+    if isinstance(clamp, (str, os.PathLike)) and str(clamp) != "auto":
+        if str(clamp) in CLAMP_PRESETS:
+            return [clamp_preset(str(clamp))]
+        if str(clamp).lower().endswith(".toml") or Path(clamp).is_file():
+            return [load_clamp(clamp)]
+        clamp_preset(str(clamp))  # raises, naming the choices
+    if clamp != "auto":
+        raise GraspoptError(f"clamp: expected 'auto', one of {CLAMP_PRESETS}, a ClampModel or a .toml file, got {clamp!r}")
+    if problem is not None and problem.clamp:
+        return [problem.clamp_model()]
+    presets = [clamp_preset(name) for name in CLAMP_PRESETS]
+    fitting = [i for i, preset in enumerate(presets) if _jaws_fit(preset, part)]
+    return presets[fitting[0]:] if fitting else presets[-1:]
+
+
+def _axis_names(prefix=""):
+    return [f"{prefix}weight {sign}{axis}" for axis in "xyz" for sign in "+-"]
+
+
+def _load_cases(part, factor, point_loads, orientations, loads):
+    """(k, 6) load cases about the centre of mass and a name for each."""
+    if loads is not None:
+        loads = _checks.finite_array("loads", loads)
+        loads = np.atleast_2d(loads)
+        if loads.ndim != 2 or loads.shape[1] != 6:
+            raise GraspoptError(f"loads: expected (k, 6) wrenches about the centre of mass, got shape {loads.shape}")
+        return loads, [f"case {i}" for i in range(len(loads))]
+    loads = problem_loads(part, factor, point_loads=point_loads, orientations=orientations)
+    if orientations == "axes":
+        names = _axis_names()
+    else:
+        directions = loads[:, :3] - sum((np.asarray(p["force"], dtype=float) for p in point_loads), np.zeros(3))
+        unit = directions / np.linalg.norm(directions, axis=1, keepdims=True)
+        names = [f"weight along ({u[0]:.2f}, {u[1]:.2f}, {u[2]:.2f})" for u in unit]
+    if point_loads:
+        names = [f"{name} + {len(point_loads)} process load(s)" for name in names]
+    return loads, names
+
+
+def _stress_summary(result, factor, point_loads):
     return {
         "max_von_mises": result.max_von_mises,
         "location": result.location,
-        "max_displacement": result.max_displacement,
+        "max_von_mises_sheet": result.max_von_mises_sheet,
+        "max_deflection": result.max_deflection,
+        "deflection_location": result.deflection_location,
+        "max_displacement": result.max_deflection,
         "worst": result.worst,
         "safety_factor": float(np.nanmin(result.safety_factor)),
-        "factor": gravity,
+        "yield_strength": result.yield_strength,
+        "model": result.model,
+        "factor": factor,
         "loads": "self-weight in six directions" + (f" plus {len(point_loads)} process load(s)" if point_loads else ""),
     }
 
@@ -345,61 +162,220 @@ def _resolve_part(problem_or_part):
     raise GraspoptError(f"problem_or_part: expected a Problem, a Part or a problem name/path, got {type(problem_or_part).__name__}")
 
 
-def plan(problem_or_part, n_clamps=None, method=None, measure=None, constraints="default", seed=None,
-         m=None, loads=None, orientations="axes", max_force=None, objective="l2", stress=None,
-         stress_options=None, stress_top_k=None, contact=None, mu=None, cone_edges=None) -> Plan:
-    """Plan a fixture: place the clamps, prove the grasp holds, size the forces.
+def _clamp_poses(part, grasp, clamp, closing):
+    """Per clamp: contact, approach, jaw axis, rotation and transform (the clamp frame)."""
+    model = clamp if clamp is not None else ClampModel()
+    transforms, edge = model.poses(part, grasp.points, grasp.normals, grasp.faces)
+    scale = unit_scale(_units_of(part))
+    return [
+        {
+            "index": i,
+            "point": transforms[i, :3, 3],
+            "point_in_units": transforms[i, :3, 3] / scale,
+            "approach": transforms[i, :3, 0],
+            "jaw_axis": transforms[i, :3, 2],
+            "rotation": transforms[i, :3, :3],
+            "transform": transforms[i],
+            "closing_force": float(closing[i]),
+            "edge_distance": float(edge[i]),
+        }
+        for i in range(grasp.n_contacts)
+    ]
+
+
+def _units_of(part):
+    units = (getattr(part, "info", None) or {}).get("units", "m")
+    return units if units in UNITS else "m"
+
+
+def _governing(forces, grasp, closing):
+    """The clamp closing hardest, and the load case that needs its full closing force."""
+    if not np.all(np.isfinite(closing)) or len(closing) == 0:
+        return None, None
+    clamp = int(np.argmax(closing))
+    jaws = np.asarray(forces.jaw_forces)[:, clamp]  # (k, jaws, d)
+    normal = grasp.jaw_normals()[clamp]  # (jaws, d)
+    pressing = np.einsum("kjd,jd->kj", jaws, normal).max(axis=1)
+    return clamp, int(np.argmax(pressing))
+
+
+def _diagnose(part, constraints, n, seed, grasp_kwargs):
+    """Which constraint rejects the grasps, over random grasps, and the best near-feasible one."""
+    draws = sample(part, n, m=DIAGNOSIS_GRASPS, seed=seed, **grasp_kwargs)
+    ok, kinds = constraints.feasible(part, draws.grasps, return_kinds=True)
+    counts = {kind: int(np.sum(kinds == kind)) for kind in VIOLATION_KINDS}
+    counts = {kind: count for kind, count in counts.items() if count}
+    holding = int(np.sum(constraints.contact_feasible(part, np.arange(len(part.mesh.faces)))))
+    binding = max(counts, key=counts.get) if counts else None
+    clamp = constraints.clamp
+    if holding < n:
+        message = (f"only {holding} of {len(part.mesh.faces)} faces can hold the {clamp.name} at all "
+                   f"(throat {clamp.throat_depth * 1e3:.4g} mm); {n} clamps need {n}")
+    else:
+        rejected = ", ".join(f"{kind} {count}" for kind, count in sorted(counts.items(), key=lambda kv: -kv[1]))
+        message = (f"of {len(kinds)} random {n}-clamp grasps with the {clamp.name}, {int(ok.sum())} are feasible; "
+                   f"rejected by {rejected}")
+    if binding is not None:
+        message += f"; binding: {binding}: try {_ADVICE[binding]}"
+    order = np.argsort(-draws.qualities, kind="stable")
+    nearest = draws.grasps[int(order[0])]
+    return {"message": message, "rejected": counts, "binding": binding, "grasps_tried": int(len(kinds)),
+            "feasible_grasps": int(ok.sum()), "faces_that_can_hold": holding, "clamp": clamp.name}, nearest
+
+
+def _search(part, n, method, measure, seed, m, constraints, grasp_kwargs):
+    if method == "optimize":
+        return optimize(part, n, constraints=constraints, seed=seed, measure=measure, m=m, **grasp_kwargs)
+    if method == "sample":
+        return sample(part, n, m=m, measure=measure, seed=seed, constraints=constraints, **grasp_kwargs)
+    return exhaustive(part, n, measure=measure, constraints=constraints, **grasp_kwargs)
+
+
+def _ranked_candidates(result, part, constraints):
+    """The search's feasible grasps, best first (at most FORCE_CANDIDATES), as a batch."""
+    if result.grasps is not None and len(result.qualities):
+        candidates, qualities = result.top(FORCE_CANDIDATES)
+    else:
+        candidates = result.grasp.replace(
+            points=result.grasp.points[None], normals=result.grasp.normals[None],
+            faces=None if result.grasp.faces is None else result.grasp.faces[None],
+            barycentric=None if result.grasp.barycentric is None else result.grasp.barycentric[None],
+        )
+        qualities = np.array([result.quality])
+    if constraints is not None:
+        ok = np.asarray(constraints.feasible(part, candidates), dtype=bool)
+        ok[0] = ok[0] or bool(result.feasible)  # the search's own (exact) verdict on its best
+        index = np.flatnonzero(ok)
+        if len(index) == 0:
+            index = np.array([0])
+        candidates, qualities = candidates[index], qualities[index]
+    return candidates, qualities
+
+
+def _attempt(part, n, clamp, method, measure, seed, m, grasp_kwargs, loads, safety_factor, force_norm, max_force,
+             progress):
+    """One search with one clamp and clamp count: the best grasp whose forces stay within the rating."""
+    constraints = None if clamp is None else Constraints(clamp=clamp)
+    label = "no constraints" if clamp is None else clamp.name
+    start = time.perf_counter()
+    result = _search(part, n, method, measure, seed, m, constraints, grasp_kwargs)
+    found = result.grasp is not None and (constraints is None or result.feasible)
+    attempt = {"n": n, "clamp": clamp, "constraints": constraints, "result": result, "diagnosis": None,
+               "search_time": time.perf_counter() - start}
+    progress(f"{n} clamps, {label}: search {attempt['search_time']:.1f} s, "
+             + ("found a feasible grasp" if found else "no feasible grasp"))
+    start = time.perf_counter()
+    if not found:
+        attempt["diagnosis"], attempt["grasp"] = _diagnose(part, constraints, n, seed, grasp_kwargs)
+        attempt["quality"] = float(evaluate(measure, attempt["grasp"], part.lengths))
+        attempt["forces"] = clamp_forces(attempt["grasp"], safety_factor * loads, objective=force_norm,
+                                         max_force=max_force, center=part.center_mass)
+        attempt["force_time"] = time.perf_counter() - start
+        return attempt
+    candidates, qualities = _ranked_candidates(result, part, constraints)
+    batch = clamp_forces(candidates, safety_factor * loads, objective=force_norm, max_force=max_force, center=part.center_mass)
+    held = np.flatnonzero(np.atleast_1d(batch.ok))
+    chosen = int(held[0]) if len(held) else 0
+    attempt["grasp"], attempt["quality"] = candidates[chosen], float(qualities[chosen])
+    attempt["candidates"], attempt["candidate_qualities"], attempt["held"] = candidates, qualities, held
+    attempt["forces"] = ForceResult(*(np.asarray(getattr(batch, name))[chosen] for name in
+                                      ("status", "closing", "jaw_forces", "objective", "residual", "message")))
+    attempt["forces"] = ForceResult(str(attempt["forces"].status), attempt["forces"].closing, attempt["forces"].jaw_forces,
+                                    float(attempt["forces"].objective), float(attempt["forces"].residual),
+                                    str(attempt["forces"].message))
+    attempt["rank"] = chosen
+    attempt["force_time"] = time.perf_counter() - start
+    return attempt
+
+
+def _progress_printer(progress):
+    if progress is None or progress is False:
+        return lambda message: None
+    if progress is True:
+        return lambda message: print(f"graspopt: {message}", file=sys.stderr, flush=True)
+    if callable(progress):
+        return progress
+    raise GraspoptError(f"progress: expected None, a bool or a callable taking a message, got {progress!r}")
+
+
+def plan(problem_or_part, n_clamps=None, method=None, measure=None, constraints="default", clamp="auto", seed=None,
+         m=None, safety_factor=2.0, orientations="any", loads=None, max_force=None, force_norm="l2",
+         max_deflection=None, stress=None, stress_options=None, stress_top_k=None, max_clamps=8, contact=None,
+         mu=None, cone_edges=None, progress=None) -> Plan:
+    """Plan a fixture: place the clamps, prove the grasp holds with a safety reserve, size the forces.
 
     Parameters
     ----------
     problem_or_part : Problem, Part or str
         A problem, a part, or a bundled problem name / TOML path.
-    n_clamps : int, optional
-        Default the problem's ``[search] n_clamps`` (else 4).
+    n_clamps : int or "auto", optional
+        Default the problem's ``[search] n_clamps`` (else 4). ``"auto"``: the fewest clamps
+        from 3 to ``max_clamps`` whose plan passes.
     method : {"optimize", "sample", "exhaustive"}, optional
         Default the problem's ``[search] method`` (else ``"optimize"``).
     measure : str, optional
         Measure to maximise; default the problem's ``[search] measure`` (else ``"sdqm"``).
-    constraints : Constraints, "default" or None
-        ``"default"``: the problem's clamp model (or :class:`ClampModel` defaults) with
-        collision and reach checks; None plans without constraints.
+    constraints : "default", Constraints or None
+        ``"default"``: collision and reach checks with the clamp of ``clamp``; a
+        :class:`Constraints` as given (its clamp); None plans without constraints.
+    clamp : "auto", "small", "medium", "large", ClampModel or path
+        The clamp (with ``constraints="default"``). ``"auto"``: the problem's ``[clamp]`` if
+        it has one, else the largest preset whose jaws fit the part (pad at most a quarter,
+        jaws at most half of the part's middle length), then the smaller presets in turn
+        when no plan passes. A path names a TOML file of :class:`ClampModel` keys.
     seed : int, optional
         Seed of the search; default the problem's ``[search] seed`` (else 0).
     m : int, optional
         Grasps drawn by ``"sample"`` (and starts drawn for ``"optimize"``); default the
-        problem's ``search.m`` (else 300).
+        problem's ``[search] m`` (else 300).
+    safety_factor : float
+        Closing forces are sized to hold ``safety_factor`` times every load case (>= 1); the
+        verdict passes only with at least that margin, the stress within yield / safety factor.
+    orientations : {"any", "axes"}
+        Default load cases: the weight in every orientation of the handled part (cases whose
+        hull holds the weight in any direction, :func:`graspopt.gravity_loads`), or along the
+        six axes only (the paper's cases), each with the problem's process loads.
     loads : (k, 6) float, optional
-        Load cases about the centre of mass; default :func:`problem_loads` of the problem.
-    orientations : {"axes", "any"}
-        Default load cases: the weight along the six axes (the paper's), or covering every
-        orientation of the part (closing forces about 10 % above the worst axis case).
+        Explicit load cases about the centre of mass (N, N m) instead.
     max_force : float, optional
-        Clamp rating, N.
-    objective : {"l2", "sum", "max"}
-        Closing-force objective (:func:`graspopt.clamp_forces`).
+        Clamp rating, N: no closing force above it. When the best grasp needs more, the next
+        best feasible grasps of the search are tried, then (``n_clamps="auto"``) more clamps.
+    force_norm : {"l2", "sum", "max"}
+        What the closing forces minimise (:func:`graspopt.clamp_forces` ``norm``).
+    max_deflection : float, optional
+        Largest allowed sag of the sheet under the stress load cases, m (checked by the verdict).
     stress : bool, optional
-        Run the FEM stress analysis (default: when scikit-fem is installed).
+        Run the FEM stress and sag analysis (default: when scikit-fem is installed).
     stress_options : dict, optional
         Keyword arguments of :func:`graspopt.stress`.
     stress_top_k : int, optional
-        Stress-aware choice (the paper's future work): among the ``k`` best feasible grasps of
-        the search, keep the one whose worst von Mises stress is lowest. One FEM solve per
-        candidate. On 50 random parts the least stressed of the five best SDQM grasps was at
-        or below the grasps of all five criteria in 86 % of the parts.
+        Stress-aware choice: among the ``k`` best feasible grasps that hold the loads, keep the
+        least stressed (one FEM solve each).
+    max_clamps : int
+        Most clamps ``n_clamps="auto"`` tries.
     contact, mu, cone_edges : optional
         Contact model; default the problem's.
+    progress : bool or callable, optional
+        ``True`` prints a line per stage to stderr; a callable receives each message.
 
     Returns
     -------
     plan : Plan
-        ``plan.feasible`` is False (with the violations) when no feasible grasp was found.
+        Always a plan: ``plan.passed`` (and ``plan.verdict``) say whether it holds; a plan with
+        no feasible grasp carries the best near-feasible grasp, its violations and a
+        ``diagnosis`` naming the binding constraint and what to change.
 
     Raises
     ------
-    NoFeasibleGrasp
-        When the search found no feasible grasp (a ValueError).
-    ValueError
+    GraspoptError
         For bad arguments, named.
+
+    Examples
+    --------
+    >>> import graspopt as go
+    >>> result = go.plan("sheet", n_clamps=3, method="sample", m=50, stress=False)
+    >>> result.verdict["status"], result.margin >= 2.0 * (1 - 1e-6)
+    ('PASS', True)
     """
     part, problem = _resolve_part(problem_or_part)
     defaults = {key: value for key, value in (problem.search if problem is not None else {}).items() if value is not None}
@@ -410,16 +386,33 @@ def plan(problem_or_part, n_clamps=None, method=None, measure=None, constraints=
         raise GraspoptError(f"method: expected one of {METHODS}, got {method!r}")
     if measure not in measure_names():
         raise GraspoptError(f"measure: unknown measure {measure!r}; expected one of {measure_names()}")
-    n_clamps = _checks.count("n_clamps", defaults.get("n_clamps", 4) if n_clamps is None else n_clamps, 2)
+    max_clamps = _checks.count("max_clamps", max_clamps, 3, 64)
+    if n_clamps == "auto":
+        counts = list(range(3, max_clamps + 1))
+    else:
+        n_default = defaults.get("n_clamps", 4) if n_clamps is None else n_clamps
+        counts = [_checks.count("n_clamps", n_default, 2)]
     m = _checks.count("m", defaults.get("m", 300) if m is None else m, 1)
+    safety_factor = _checks.finite_number("safety_factor", safety_factor)
+    if safety_factor < 1:
+        raise GraspoptError(f"safety_factor: must be >= 1 (forces are sized for safety_factor x the loads), got {safety_factor!r}")
+    if max_force is not None:
+        max_force = _checks.positive("max_force", max_force)
+    if max_deflection is not None:
+        max_deflection = _checks.positive("max_deflection", max_deflection)
+    if orientations not in ("any", "axes"):
+        raise GraspoptError(f"orientations: expected 'any' or 'axes', got {orientations!r}")
+    if force_norm not in FORCE_OBJECTIVES:
+        raise GraspoptError(f"force_norm: expected one of {FORCE_OBJECTIVES}, got {force_norm!r}")
+    say = _progress_printer(progress)
     if stress is None:
         stress = importlib.util.find_spec("skfem") is not None
     if stress_top_k is not None:
         stress_top_k = _checks.count("stress_top_k", stress_top_k, 1)
         if not stress:
             raise GraspoptError("stress_top_k: the stress-aware choice needs the stress analysis "
-                             "(stress=True and scikit-fem: pip install graspopt[stress])")
-    gravity = problem.loads.get("gravity", 1.0) if problem is not None else 1.0
+                                "(stress=True and scikit-fem: pip install graspopt[stress])")
+    factor = problem.loads.get("gravity", 1.0) if problem is not None else 1.0
     point_loads = tuple(problem.loads.get("point", ())) if problem is not None else ()
     stress_options = dict(stress_options or {})
     if stress_options:
@@ -429,106 +422,162 @@ def plan(problem_or_part, n_clamps=None, method=None, measure=None, constraints=
             raise GraspoptError(f"stress_options: {error}") from None
     _, model = ContactModel.of(problem if problem is not None else part, contact, mu, cone_edges)
     grasp_kwargs = model.kwargs()
-    if isinstance(constraints, str):
-        if constraints != "default":
-            raise GraspoptError(f"constraints: expected a Constraints, 'default' or None, got {constraints!r}")
-        clamp = problem.clamp_model() if problem is not None else ClampModel()
-        constraints = Constraints(clamp=clamp)
-    timings = {}
-
-    start = time.perf_counter()
-    if method == "optimize":
-        result = optimize(part, n_clamps, constraints=constraints, seed=seed, measure=measure, m=m, **grasp_kwargs)
-    elif method == "sample":
-        result = sample(part, n_clamps, m=m, measure=measure, seed=seed, constraints=constraints, **grasp_kwargs)
+    if isinstance(constraints, Constraints):
+        if clamp != "auto":
+            raise GraspoptError("clamp: give either constraints=Constraints(clamp=...) or clamp=, not both")
+        clamps = [constraints.clamp]
+    elif constraints is None:
+        clamps = [None]
+    elif constraints == "default":
+        clamps = _clamp_choices(clamp, problem, part)
     else:
-        result = exhaustive(part, n_clamps, measure=measure, constraints=constraints, **grasp_kwargs)
-    timings["search"] = time.perf_counter() - start
-    if result.grasp is None:
-        raise NoFeasibleGrasp(f"no feasible grasp: {result.message or 'the search found none'}")
-    grasp = result.grasp
-    search_info = {"quality": result.quality, "evaluated": result.evaluated, "drawn": result.drawn,
-                   "feasible": bool(result.feasible), "message": result.message}
+        raise GraspoptError(f"constraints: expected a Constraints, 'default' or None, got {constraints!r}")
+    loads, case_names = _load_cases(part, factor, point_loads, orientations, loads)
 
-    stress_summary = None
-    if stress:
-        # a process load spread over a disc is not a singularity: its neighbourhood counts
-        options = {"point_loads": point_loads, "load_exclusion": 0.0, **stress_options}
+    attempts, timings = [], {"search": 0.0, "forces": 0.0}
+    geometry_failed = set()
 
-        analysed_results = []
+    def finish(chosen):
+        """The plan of one attempt: stress, measures, margins and the verdict."""
+        constraints = chosen["constraints"]
+        grasp, forces = chosen["grasp"], chosen["forces"]
+        n, result = chosen["n"], chosen["result"]
+        search_info = {"quality": chosen["quality"], "evaluated": result.evaluated, "drawn": result.drawn,
+                       "feasible": chosen["diagnosis"] is None, "message": result.message, "rank": chosen.get("rank", 0),
+                       "attempts": [{"n_clamps": a["n"], "clamp": None if a["clamp"] is None else a["clamp"].name,
+                                     "feasible": a["diagnosis"] is None, "held": bool(a["diagnosis"] is None and len(a["held"])),
+                                     "seconds": a["search_time"] + a["force_time"]} for a in attempts]}
+        if max_force is not None and chosen.get("rank", 0) > 0:
+            search_info["message"] = (f"the best grasp needs more than max_force={max_force:g} N; "
+                                      f"kept the search's grasp of rank {chosen['rank']}")
 
-        def stress_of(candidate):
-            analysed = stress_analysis(part, candidate, accelerations="gravity", factor=gravity, **options)
-            analysed_results.append(analysed)
-            return _stress_summary(analysed, gravity, point_loads)
-
-        start = time.perf_counter()
-        if stress_top_k is not None:
-            candidates, qualities_top = result.top(stress_top_k)
-            ranks = np.arange(len(qualities_top))
-            if constraints is not None:  # the same exact check the searches end with
-                ok = np.array([constraints.check(part, candidates[i]).ok for i in ranks], dtype=bool)
-                candidates, qualities_top, ranks = candidates[ok], qualities_top[ok], ranks[ok]
-            summaries = [stress_of(candidates[i]) for i in range(len(ranks))]  # one FEM each
-            worst = np.array([summary["worst"] for summary in summaries], dtype=float)
-            sag = np.array([np.max(summary["max_displacement"]) for summary in summaries], dtype=float)
-            if np.isfinite(worst).any():
-                chosen = int(np.nanargmin(worst))
-                grasp, stress_summary = candidates[chosen], summaries[chosen]
-                analysed_results.append(analysed_results[chosen])
-                search_info["quality"] = float(qualities_top[chosen])
-                search_info["stress_choice"] = {"candidates": len(summaries), "chosen_rank": int(ranks[chosen]),
-                                                "ranks": ranks, "worst": worst, "quality": qualities_top,
+        stress_summary = stress_result = None
+        if stress and chosen["diagnosis"] is None:
+            options = {"point_loads": point_loads, "load_exclusion": 0.0, **stress_options}
+            start = time.perf_counter()
+            if stress_top_k is not None and len(chosen["held"]) > 1:
+                held = chosen["held"][:stress_top_k]
+                results = [stress_analysis(part, chosen["candidates"][int(i)], accelerations="gravity", factor=factor,
+                                           **options) for i in held]
+                worst = np.array([r.worst for r in results], dtype=float)
+                sag = np.array([np.nanmax(r.max_deflection) for r in results], dtype=float)
+                pick = int(np.nanargmin(worst)) if np.isfinite(worst).any() else 0
+                rank = int(held[pick])
+                grasp = chosen["candidates"][rank]
+                forces = clamp_forces(grasp, safety_factor * loads, objective=force_norm, max_force=max_force,
+                                      center=part.center_mass)
+                stress_result = results[pick]
+                search_info["quality"] = float(chosen["candidate_qualities"][rank])
+                search_info["stress_choice"] = {"candidates": len(results), "chosen_rank": rank, "ranks": held,
+                                                "worst": worst, "quality": chosen["candidate_qualities"][held],
                                                 "max_deflection": sag}
             else:
-                stress_summary = stress_of(grasp)
-                search_info["stress_choice"] = {"candidates": len(summaries), "chosen_rank": 0, "ranks": ranks,
-                                                "worst": worst, "quality": qualities_top, "max_deflection": sag,
-                                                "message": "no feasible candidate with a finite "
-                                                "stress: kept the search's best grasp"}
-        else:
-            stress_summary = stress_of(grasp)
-        timings["stress"] = time.perf_counter() - start
+                stress_result = stress_analysis(part, grasp, accelerations="gravity", factor=factor, **options)
+            stress_summary = _stress_summary(stress_result, factor, point_loads)
+            timings["stress"] = time.perf_counter() - start
+            say(f"stress and sag ({stress_result.model} model): {timings['stress']:.1f} s")
 
-    start = time.perf_counter()
-    qualities = {name: float(evaluate(name, grasp, part.lengths)) for name in measure_names()}
-    closure = bool(is_force_closure(grasp))
-    feasibility = None if constraints is None else constraints.check(part, grasp)
-    timings["evaluate"] = time.perf_counter() - start
+        start = time.perf_counter()
+        qualities = {name: float(evaluate(name, grasp, part.lengths)) for name in measure_names()}
+        closure = bool(is_force_closure(grasp))
+        feasibility = None if constraints is None else constraints.check(part, grasp)
+        timings["evaluate"] = time.perf_counter() - start
 
-    start = time.perf_counter()
-    if loads is None:
-        loads = problem_loads(part, gravity, point_loads=point_loads, orientations=orientations)
-    loads = np.atleast_2d(np.asarray(loads, dtype=float))
-    forces = clamp_forces(grasp, loads, objective=objective, max_force=max_force, center=part.center_mass)
-    margin = orientation_margin = 0.0
-    if forces.ok:
-        margin = float(load_margin(grasp, forces.closing, loads, center=part.center_mass))
-        weight = part.mass * GRAVITY * gravity * sphere_directions(ORIENTATION_SAMPLES)
-        every_orientation = np.hstack([weight, np.zeros_like(weight)])
-        for load in point_loads:
-            every_orientation = every_orientation + point_load(load["force"], load["point"], part.center_mass)
-        orientation_margin = float(load_margin(grasp, forces.closing, every_orientation, center=part.center_mass))
-    timings["forces"] = time.perf_counter() - start
+        start = time.perf_counter()
+        closing = np.asarray(forces.closing, dtype=float)
+        margin = orientation_margin = 0.0
+        if forces.ok:
+            margin = float(load_margin(grasp, closing, loads, center=part.center_mass))
+            weight = part.mass * GRAVITY * factor * sphere_directions(ORIENTATION_SAMPLES)
+            every_orientation = np.hstack([weight, np.zeros_like(weight)])
+            for load in point_loads:
+                every_orientation = every_orientation + point_load(load["force"], load["point"], part.center_mass)
+            orientation_margin = float(load_margin(grasp, closing, every_orientation, center=part.center_mass))
+        timings["forces"] += time.perf_counter() - start
 
+        governing_clamp, governing_case = _governing(forces, grasp, closing) if forces.ok else (None, None)
+        reasons = []
+        if feasibility is not None and not feasibility.ok:
+            reasons.append("the clamps violate " + ", ".join(sorted(feasibility.kinds)))
+        if not forces.ok:
+            reasons.append(f"the clamps cannot hold {safety_factor:g} x the loads"
+                           + (f" within max_force={max_force:g} N" if max_force is not None else "")
+                           + (": try more clamps (n_clamps='auto', --clamps auto)" if n_clamps != "auto" else ""))
+        elif margin < safety_factor * (1 - _VERDICT_TOLERANCE):
+            reasons.append(f"load margin {margin:.4g} is below the safety factor {safety_factor:g}")
+        if forces.ok and orientations == "any" and orientation_margin < safety_factor * (1 - _VERDICT_TOLERANCE):
+            reasons.append(f"the weight in its worst orientation leaves a margin of {orientation_margin:.4g}")
+        material = part.material
+        allowable = material.yield_strength / safety_factor
+        if stress_summary is not None:
+            if np.isfinite(allowable) and stress_summary["worst"] > allowable:
+                reasons.append(f"max von Mises stress {stress_summary['worst'] / 1e6:.4g} MPa exceeds yield / "
+                               f"{safety_factor:g} = {allowable / 1e6:.4g} MPa")
+            sag = float(np.nanmax(stress_summary["max_deflection"]))
+            if max_deflection is not None and sag > max_deflection:
+                reasons.append(f"max sag {sag * 1e3:.4g} mm exceeds max_deflection={max_deflection * 1e3:.4g} mm")
+        elif max_deflection is not None:
+            reasons.append("max_deflection was given but the sag was not computed (stress=False or no scikit-fem)")
+        verdict = {
+            "status": "FAIL" if reasons else "PASS",
+            "margin": margin,
+            "required_safety_factor": safety_factor,
+            "orientation_margin": orientation_margin,
+            "governing_clamp": governing_clamp,
+            "governing_case": governing_case,
+            "governing_case_name": None if governing_case is None else case_names[governing_case],
+            "reasons": reasons,
+            "stress_allowable": allowable,
+            "deflection_limit": max_deflection,
+        }
+        say(verdict_line(verdict))
+        clamp_used = None if constraints is None else constraints.clamp
+        return Plan(
+            name=problem.name if problem is not None else part.name,
+            method=method,
+            measure=measure,
+            grasp=grasp,
+            qualities=qualities,
+            force_closure=closure,
+            feasibility=feasibility,
+            forces=forces,
+            margin=margin,
+            orientation_margin=orientation_margin,
+            loads=loads,
+            stress=stress_summary,
+            search=search_info,
+            timings=timings,
+            part_summary={"name": part.name, "faces": int(len(part.mesh.faces)), "lengths": part.lengths,
+                          "thickness": part.thickness, "mass": part.mass, "material": part.material.name},
+            verdict=verdict,
+            clamps=_clamp_poses(part, grasp, clamp_used, closing),
+            clamp_model=None if clamp_used is None else dataclasses.asdict(clamp_used),
+            load_cases=case_names,
+            units=_units_of(part),
+            diagnosis=chosen["diagnosis"],
+            constraints=constraints,
+            stress_result=stress_result,
+        )
 
-    return Plan(
-        name=problem.name if problem is not None else part.name,
-        method=method,
-        measure=measure,
-        grasp=grasp,
-        qualities=qualities,
-        force_closure=closure,
-        feasibility=feasibility,
-        forces=forces,
-        margin=margin,
-        orientation_margin=orientation_margin,
-        loads=loads,
-        stress=stress_summary,
-        search=search_info,
-        timings=timings,
-        part_summary={"name": part.name, "faces": int(len(part.mesh.faces)), "lengths": part.lengths,
-                      "thickness": part.thickness, "mass": part.mass, "material": part.material.name},
-        constraints=constraints,
-        stress_result=analysed_results[-1] if stress else None,
-    )
+    planned = None
+    for n in counts:
+        attempt = None
+        for index, clamp_model in enumerate(clamps):
+            if index in geometry_failed:
+                continue  # more clamps cannot make a clamp that fits nowhere fit
+            candidate = _attempt(part, n, clamp_model, method, measure, seed, m, grasp_kwargs, loads, safety_factor,
+                                 force_norm, max_force, say)
+            if isinstance(constraints, Constraints):
+                candidate["constraints"] = constraints
+            timings["search"] += candidate["search_time"]
+            timings["forces"] += candidate["force_time"]
+            attempts.append(candidate)
+            if candidate["diagnosis"] is None:
+                attempt = candidate
+                break
+            geometry_failed.add(index)
+        if attempt is not None:
+            planned = finish(attempt)
+            if planned.passed:
+                break
+    return planned if planned is not None else finish(attempts[0])

@@ -70,7 +70,7 @@ from .units import UNITS, unit_scale
 from .planar import PlanarPart
 from .shapes import GENERATORS
 
-__all__ = ["Problem", "load_problem", "list_problems", "PROBLEMS_DIR"]
+__all__ = ["Problem", "load_problem", "list_problems", "load_clamp", "PROBLEMS_DIR"]
 
 #: Directory of the bundled problem files: the repository's ``problems/``, which a
 #: wheel installs as ``graspopt/problems_data`` (see pyproject.toml).
@@ -492,3 +492,44 @@ def _load_search(table):
     if seed is not None and seed < 0:
         raise table.error("seed", f"must be >= 0, got {seed!r}")
     return {"n_clamps": n_clamps, "method": method, "measure": measure, "m": m, "seed": seed}
+
+
+def load_clamp(path) -> ClampModel:
+    """A clamp model from a TOML file: the keys of :class:`graspopt.ClampModel`, at the top
+    level or under ``[clamp]`` (so a problem file's clamp can be reused), in SI units (m).
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+
+    Returns
+    -------
+    clamp : ClampModel
+
+    Raises
+    ------
+    GraspoptError
+        A missing or unreadable file, invalid TOML, an unknown key or a bad value, named.
+
+    Examples
+    --------
+    >>> import tempfile, os
+    >>> path = os.path.join(tempfile.mkdtemp(), "vise.toml")
+    >>> _ = open(path, "w").write('name = "vise"\\nthroat_depth = 0.08\\n')
+    >>> load_clamp(path).throat_depth
+    0.08
+    """
+    path = Path(path)
+    try:
+        data = tomllib.loads(path.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise GraspoptError(f"{path}: no such clamp file") from None
+    except (OSError, UnicodeDecodeError) as error:
+        raise GraspoptError(f"{path}: cannot read the clamp file ({error})") from None
+    except tomllib.TOMLDecodeError as error:
+        raise GraspoptError(f"{path}: invalid TOML ({error})") from None
+    params = data.get("clamp", data)
+    if not isinstance(params, dict):
+        raise GraspoptError(f"{path}: [clamp] must be a table of ClampModel keys")
+    _reject_non_finite(params, str(path))
+    return _clamp_model(params, f"{path}:")

@@ -49,7 +49,7 @@ from .constraints import ClampModel, Constraints, approach_directions
 from .figures import clamp_labels, clamp_scene
 from .part import Part
 from .problems import list_problems, load_problem
-from .planner import Plan
+from .plans import Plan
 
 __all__ = ["REPORT_FORMAT", "MAX_FACES", "report_data", "render_html", "write_report", "stress_fields",
            "case_names", "resolve_part"]

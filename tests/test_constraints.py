@@ -426,3 +426,23 @@ def test_verdict_caches_stay_bounded(monkeypatch):
     # verdicts after a reset are the same as fresh ones
     np.testing.assert_array_equal(ok, go.Constraints().feasible(part, first))
     np.testing.assert_array_equal(cons.feasible(part, first), ok)
+
+
+def test_compiled_box_distance_equals_the_numpy_formulation(rng):
+    from scipy.spatial.transform import Rotation
+
+    from graspopt.constraints.collision import _numpy_box_pair_distance, box_pair_distance
+
+    k = 3000
+    center_a, center_b = rng.normal(size=(k, 3)), rng.normal(size=(k, 3))
+    rotation_a = Rotation.random(k, random_state=1).as_matrix()
+    rotation_b = Rotation.random(k, random_state=2).as_matrix()
+    half_a, half_b = rng.uniform(0.05, 1.0, (k, 3)), rng.uniform(0.05, 1.0, (k, 3))
+    rotation_b[:50], half_b[:50] = rotation_a[:50], half_a[:50]  # equal parallel boxes (fcl issue #508)
+    compiled = box_pair_distance(center_a, rotation_a, half_a, center_b, rotation_b, half_b)
+    reference = _numpy_box_pair_distance(center_a, rotation_a, half_a, center_b, rotation_b, half_b)
+    assert 0 < np.sum(reference[0] < 0) < k  # both overlapping and separated pairs occur
+    np.testing.assert_allclose(compiled[0], reference[0], rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(compiled[3], reference[3], atol=1e-9)
+    apart = compiled[0] > 0  # the nearest points may differ only where they are not unique
+    np.testing.assert_allclose(np.linalg.norm(compiled[1] - compiled[2], axis=1)[apart], compiled[0][apart], rtol=1e-12)

@@ -37,6 +37,7 @@ LAYERS = [
     "fem",
     "figures",
     "problems",
+    "plans",
     "planner",
     "report",
     "executor",
@@ -45,7 +46,7 @@ LAYERS = [
 
 #: Upward imports allowed on purpose, each with its reason (a lazy import inside a function).
 ALLOWED_UPWARD = {
-    ("graspopt.planner", "graspopt.report"): "Plan.to_html, the contract's shortcut to the report layer above",
+    ("graspopt.plans", "graspopt.report"): "Plan.to_html, the contract's shortcut to the report layer above",
 }
 
 PACKAGE = Path(graspopt.__file__).parent

@@ -136,6 +136,9 @@ def _separating_axes(center_a, rotation_a, half_a, center_b, rotation_b, half_b)
 def box_pair_distance(center_a, rotation_a, half_a, center_b, rotation_b, half_b):
     """Exact signed distances between pairs of oriented boxes, with nearest points.
 
+    A compiled kernel (:func:`graspopt._kernels.box_pair_distances`); the numpy formulation
+    :func:`_numpy_box_pair_distance` is its reference in the tests and benchmarks.
+
     Vectorised over pairs. A separating-axis test over the 15 axes decides overlap and gives
     the penetration depth (the smallest overlap over the axes, exact for boxes); separated
     boxes take the smallest corner-to-box and edge-to-edge distance, which is exact for convex
@@ -167,12 +170,19 @@ def box_pair_distance(center_a, rotation_a, half_a, center_b, rotation_b, half_b
     >>> d
     array([3.])
     """
+    from .._kernels import box_pair_distances  # numba: imported on first use
+
+    return box_pair_distances(center_a, rotation_a, half_a, center_b, rotation_b, half_b)
+
+
+def _numpy_box_pair_distance(center_a, rotation_a, half_a, center_b, rotation_b, half_b):
+    """The vectorised numpy formulation of :func:`box_pair_distance`, its reference in the tests."""
     k = len(center_a)
     if k == 0:
         return np.zeros(0), np.zeros((0, 3)), np.zeros((0, 3)), np.zeros((0, 3))
     if k > _CHUNK:
         parts = [
-            box_pair_distance(*(x[lo : lo + _CHUNK] for x in (center_a, rotation_a, half_a, center_b, rotation_b, half_b)))
+            _numpy_box_pair_distance(*(x[lo : lo + _CHUNK] for x in (center_a, rotation_a, half_a, center_b, rotation_b, half_b)))
             for lo in range(0, k, _CHUNK)
         ]
         return tuple(np.concatenate(column) for column in zip(*parts))
@@ -181,36 +191,43 @@ def box_pair_distance(center_a, rotation_a, half_a, center_b, rotation_b, half_b
     rows = np.arange(k)
     separation = gap[rows, best_axis]
 
-    corners_a = center_a[:, None] + np.einsum("kij,kvj->kvi", rotation_a, _CORNERS * half_a[:, None])
-    corners_b = center_b[:, None] + np.einsum("kij,kvj->kvi", rotation_b, _CORNERS * half_b[:, None])
+    distance = separation.copy()
+    point_a, point_b, direction = np.zeros((k, 3)), np.zeros((k, 3)), np.zeros((k, 3))
+    apart = np.flatnonzero(separation > 0)  # the corner and edge stage only where the boxes are apart
+    if len(apart):
+        ca, ra, ha = center_a[apart], rotation_a[apart], half_a[apart]
+        cb, rb, hb = center_b[apart], rotation_b[apart], half_b[apart]
+        corners_a = ca[:, None] + np.einsum("kij,kvj->kvi", ra, _CORNERS * ha[:, None])
+        corners_b = cb[:, None] + np.einsum("kij,kvj->kvi", rb, _CORNERS * hb[:, None])
 
-    def onto_box(points, center, rotation, half):
-        local = np.einsum("kji,kvj->kvi", rotation, points - center[:, None])
-        return center[:, None] + np.einsum("kij,kvj->kvi", rotation, np.clip(local, -half[:, None], half[:, None]))
+        def onto_box(points, center, rotation, half):
+            local = np.einsum("kji,kvj->kvi", rotation, points - center[:, None])
+            return center[:, None] + np.einsum("kij,kvj->kvi", rotation, np.clip(local, -half[:, None], half[:, None]))
 
-    on_b = onto_box(corners_a, center_b, rotation_b, half_b)
-    on_a = onto_box(corners_b, center_a, rotation_a, half_a)
-    ea, eb = corners_a[:, _EDGES], corners_b[:, _EDGES]  # (k, 12, 2, 3)
-    seg_a, seg_b = _segment_closest(
-        ea[:, :, None, 0], ea[:, :, None, 1], eb[:, None, :, 0], eb[:, None, :, 1]
-    )  # (k, 12, 12, 3)
-    candidates_a = np.concatenate([corners_a, on_a, seg_a.reshape(k, -1, 3)], axis=1)
-    candidates_b = np.concatenate([on_b, corners_b, seg_b.reshape(k, -1, 3)], axis=1)
-    distances = np.linalg.norm(candidates_a - candidates_b, axis=2)
-    nearest = distances.argmin(axis=1)
-    point_a, point_b = candidates_a[rows, nearest], candidates_b[rows, nearest]
-    direction, _ = _checks.unit_vectors(point_a - point_b)
-
-    inside = separation <= 0
-    if np.any(inside):
-        axis = axes[rows, best_axis] * -np.sign(np.where(along[rows, best_axis] == 0, 1.0, along[rows, best_axis]))[:, None]
-        support_a = center_a - np.einsum("kij,kj->ki", rotation_a, half_a * np.sign(np.einsum("kji,kj->ki", rotation_a, axis)))
-        support_b = center_b + np.einsum("kij,kj->ki", rotation_b, half_b * np.sign(np.einsum("kji,kj->ki", rotation_b, axis)))
-        middle = 0.5 * (support_a + support_b)
-        point_a = np.where(inside[:, None], middle, point_a)
-        point_b = np.where(inside[:, None], middle, point_b)
-        direction = np.where(inside[:, None], axis, direction)
-    distance = np.where(inside, separation, distances[rows, nearest])
+        on_b = onto_box(corners_a, cb, rb, hb)
+        on_a = onto_box(corners_b, ca, ra, ha)
+        ea, eb = corners_a[:, _EDGES], corners_b[:, _EDGES]  # (a, 12, 2, 3)
+        seg_a, seg_b = _segment_closest(
+            ea[:, :, None, 0], ea[:, :, None, 1], eb[:, None, :, 0], eb[:, None, :, 1]
+        )  # (a, 12, 12, 3)
+        candidates_a = np.concatenate([corners_a, on_a, seg_a.reshape(len(apart), -1, 3)], axis=1)
+        candidates_b = np.concatenate([on_b, corners_b, seg_b.reshape(len(apart), -1, 3)], axis=1)
+        distances = np.linalg.norm(candidates_a - candidates_b, axis=2)
+        nearest = distances.argmin(axis=1)
+        picked = np.arange(len(apart))
+        point_a[apart], point_b[apart] = candidates_a[picked, nearest], candidates_b[picked, nearest]
+        direction[apart] = _checks.unit_vectors(point_a[apart] - point_b[apart])[0]
+        distance[apart] = distances[picked, nearest]
+    inside = np.flatnonzero(separation <= 0)
+    if len(inside):
+        best = best_axis[inside]
+        toward = along[inside, best]
+        axis = axes[inside, best] * -np.sign(np.where(toward == 0, 1.0, toward))[:, None]
+        ra, rb = rotation_a[inside], rotation_b[inside]
+        support_a = center_a[inside] - np.einsum("kij,kj->ki", ra, half_a[inside] * np.sign(np.einsum("kji,kj->ki", ra, axis)))
+        support_b = center_b[inside] + np.einsum("kij,kj->ki", rb, half_b[inside] * np.sign(np.einsum("kji,kj->ki", rb, axis)))
+        point_a[inside] = point_b[inside] = 0.5 * (support_a + support_b)
+        direction[inside] = axis
     return distance, point_a, point_b, direction
 
 
@@ -257,12 +274,11 @@ def clamp_pair_distance(clamp, transforms_a, transforms_b, thickness=0.0, cutoff
     radius = np.linalg.norm(half, axis=1)
     gap = np.linalg.norm(world_a[:, :, None] - world_b[:, None, :], axis=-1)  # (k, 5, 5)
     pair, i, j = np.nonzero(gap < radius[:, None] + radius[None, :] + cutoff)
-    if np.isfinite(cutoff) and len(pair):
-        # a separating axis with a gap >= cutoff proves the pair at least that far apart
-        _, _, axis_gap = _separating_axes(world_a[pair, i], rot_a[pair], half[i], world_b[pair, j], rot_b[pair], half[j])
-        near = axis_gap.max(axis=1) < cutoff
-        pair, i, j = pair[near], i[near], j[near]
-    d, p_a, p_b, towards_a = box_pair_distance(world_a[pair, i], rot_a[pair], half[i], world_b[pair, j], rot_b[pair], half[j])
+    from .._kernels import box_pair_distances  # numba: imported on first use
+
+    # a separating axis with a gap >= cutoff proves a box pair at least that far apart (inf)
+    d, p_a, p_b, towards_a = box_pair_distances(world_a[pair, i], rot_a[pair], half[i], world_b[pair, j], rot_b[pair],
+                                                half[j], cutoff)
     distance = np.full(k, np.inf)
     point_a, point_b, direction = np.zeros((k, 3)), np.zeros((k, 3)), np.zeros((k, 3))
     order = np.lexsort((d, pair))
