@@ -446,3 +446,16 @@ def test_compiled_box_distance_equals_the_numpy_formulation(rng):
     np.testing.assert_allclose(compiled[3], reference[3], atol=1e-9)
     apart = compiled[0] > 0  # the nearest points may differ only where they are not unique
     np.testing.assert_allclose(np.linalg.norm(compiled[1] - compiled[2], axis=1)[apart], compiled[0][apart], rtol=1e-12)
+
+
+def test_face_centroid_contacts_get_the_same_verdicts_as_any_contacts():
+    part = go.load_problem("sheet").part
+    faces = np.random.default_rng(4).integers(0, len(part.mesh.faces), size=(3000, 4))
+    by_face = go.Constraints(clamp=go.ClampModel.large()).feasible(part, part.grasp(faces), return_kinds=True)
+    grasps = part.grasp(faces)
+    anonymous = go.Grasp(grasps.points, grasps.normals, center=grasps.center, reference_points=grasps.reference_points)
+    by_point = go.Constraints(clamp=go.ClampModel.large()).feasible(part, anonymous, return_kinds=True)
+    np.testing.assert_array_equal(by_face[0], by_point[0])
+    np.testing.assert_array_equal(by_face[1], by_point[1])
+    assert 0 < by_face[0].sum() < len(faces)  # both outcomes occur
+    assert len({kind for kind in by_face[1] if kind}) >= 2

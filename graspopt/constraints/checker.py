@@ -66,6 +66,7 @@ VIOLATION_KINDS = (
 )
 
 _PADS = np.array([True, True, False, False, False])  # pads touch the sheet: not part-checked
+_UNKNOWN, _PENDING = -2, -3  # face cache: not looked at yet; passed the cheap checks, fcl not run yet
 
 
 # -- regions ----------------------------------------------------------------------------------
@@ -270,6 +271,28 @@ class _BoundedCache(dict):
         super().__setitem__(key, value)
 
 
+class _PairVerdicts:
+    """Verdicts of face pairs under int64 keys, in sorted arrays (vectorised lookups)."""
+
+    def __init__(self):
+        self.keys = np.zeros(0, dtype=np.int64)
+        self.values = np.zeros(0, dtype=np.int8)
+
+    def get(self, keys):
+        """(k,) int: the stored verdict of each key, -1 where none is stored."""
+        at = np.minimum(np.searchsorted(self.keys, keys), max(len(self.keys) - 1, 0))
+        found = (len(self.keys) > 0) & (self.keys[at] == keys) if len(self.keys) else np.zeros(len(keys), bool)
+        return np.where(found, self.values[at] if len(self.keys) else -1, -1)
+
+    def put(self, keys, values):
+        if len(self.keys) + len(keys) > MAX_CACHED_VERDICTS:
+            self.keys, self.values = self.keys[:0], self.values[:0]
+        keys = np.concatenate([self.keys, keys])
+        values = np.concatenate([self.values, np.asarray(values, dtype=np.int8)])
+        order = np.argsort(keys, kind="stable")
+        self.keys, self.values = keys[order], values[order]
+
+
 class _PartState:
     """Per-(constraints, part) caches: fcl verdicts per contact and per contact pair."""
 
@@ -277,6 +300,13 @@ class _PartState:
         self.part_object = part_object(part)
         self.contacts = _BoundedCache()  # contact key -> first violation kind index, or -1 when clear
         self.pairs = _BoundedCache()  # (key, key) -> clear?
+        # contacts at face centroids (the searches' candidates), by face: filled in lazily
+        faces = len(part.mesh.faces)
+        self.face_rows = np.full((faces, 6), np.nan)  # the contact (point, normal) each entry is for
+        self.face_code = np.full(faces, _UNKNOWN)
+        self.face_transforms = np.zeros((faces, 4, 4))
+        self.face_distance = np.zeros(faces)
+        self.face_pairs = _PairVerdicts()
 
 
 class Constraints:
@@ -510,6 +540,63 @@ class Constraints:
         _, _, reach, keep_out, on_face, workspace, _ = self._contact_frames(part, points, normals, faces)
         return (reach >= 0) & (keep_out > 0) & ~on_face & (workspace >= 0)
 
+    def _cheap_codes(self, part, points, normals, faces):
+        """Frames, edge distances and the reach/keep-out/workspace verdict of contacts."""
+        transforms, distance, reach, keep_out, on_face, workspace, _ = self._contact_frames(part, points, normals, faces)
+        code = np.full(len(points), -1)
+        code[workspace < 0] = VIOLATION_KINDS.index("workspace")
+        code[(keep_out <= 0) | on_face] = VIOLATION_KINDS.index("keep_out")
+        code[reach < 0] = VIOLATION_KINDS.index("reach")
+        return transforms, distance, code
+
+    def _face_contacts(self, part, state, grasps, rows):
+        """Contacts at face centroids, checked once per face and part across calls.
+
+        Returns None (use :meth:`_distinct_contacts`) unless every contact is the centroid
+        contact its face entry was made for.
+        """
+        if grasps.faces is None or grasps.barycentric is not None:
+            return None
+        faces = grasps.faces.reshape(-1)
+        unique, first = np.unique(faces, return_index=True)
+        fresh = unique[state.face_code[unique] == _UNKNOWN]
+        fresh_rows = rows[first[state.face_code[unique] == _UNKNOWN]]
+        if not np.array_equal(fresh_rows[:, :3], part.face_centroids[fresh]):
+            return None
+        stored = state.face_rows.copy()
+        stored[fresh] = fresh_rows
+        if not np.array_equal(rows, stored[faces]):
+            return None
+        if len(fresh):
+            transforms, distance, code = self._cheap_codes(part, fresh_rows[:, :3], fresh_rows[:, 3:], fresh)
+            state.face_rows[fresh] = fresh_rows
+            state.face_transforms[fresh], state.face_distance[fresh] = transforms, distance
+            state.face_code[fresh] = np.where(code < 0, _PENDING, code)
+        inverse = faces.reshape(grasps.batch_shape + (-1,)).reshape(-1, grasps.n_contacts)
+        pending = np.unique(inverse[_first_code(np.maximum(state.face_code[inverse], -1)) < 0])
+        for face in pending[state.face_code[pending] == _PENDING]:
+            state.face_code[face] = self._contact_verdict(state, part.thickness, state.face_transforms[face],
+                                                          state.face_distance[face])
+        code = np.maximum(state.face_code, -1)  # a pending face lies only in grasps already rejected
+        return faces, state.face_transforms, code, None
+
+    def _distinct_contacts(self, part, state, grasps, rows):
+        """Any contacts: each distinct (point, normal) checked once per part across calls."""
+        unique, first, inverse = np.unique(rows, axis=0, return_index=True, return_inverse=True)
+        points, normals = unique[:, :3], unique[:, 3:]
+        faces = None if grasps.faces is None else grasps.faces.reshape(-1)[first]
+        faces = self._contact_faces(part, faces, points)
+        transforms, distance, code = self._cheap_codes(part, points, normals, faces)
+        inverse = inverse.reshape(-1, grasps.n_contacts)
+        keys = [unique[i].tobytes() for i in range(len(unique))]
+        for i in np.unique(inverse[_first_code(code[inverse]) < 0]):
+            verdict = state.contacts.get(keys[i])
+            if verdict is None:
+                verdict = self._contact_verdict(state, part.thickness, transforms[i], distance[i])
+                state.contacts[keys[i]] = verdict
+            code[i] = verdict
+        return inverse.reshape(-1), transforms, code, keys
+
     def feasible(self, part, grasps, return_kinds=False):
         """Which grasps of a batch satisfy every constraint.
 
@@ -539,29 +626,13 @@ class Constraints:
         self._validate(part, grasps, batched=True)
         batch, n = grasps.batch_shape, grasps.n_contacts
         m = int(np.prod(batch))
-        rows = np.concatenate([grasps.points.reshape(-1, 3), grasps.normals.reshape(-1, 3)], axis=1)
-        unique, first, inverse = np.unique(rows, axis=0, return_index=True, return_inverse=True)
-        inverse = inverse.reshape(m, n)
-        points, normals = unique[:, :3], unique[:, 3:]
-        faces = None if grasps.faces is None else grasps.faces.reshape(-1)[first]
-        faces = self._contact_faces(part, faces, points)
-        transforms, distance, reach, keep_out, on_face, workspace, _ = self._contact_frames(part, points, normals, faces)
-
-        code = np.full(len(unique), -1)
-        code[workspace < 0] = VIOLATION_KINDS.index("workspace")
-        code[(keep_out <= 0) | on_face] = VIOLATION_KINDS.index("keep_out")
-        code[reach < 0] = VIOLATION_KINDS.index("reach")
-
         state = self._state(part)
-        grasp_code = _first_code(code[inverse])
-        needed = np.unique(inverse[grasp_code < 0])
-        keys = [unique[i].tobytes() for i in range(len(unique))]
-        for i in needed:
-            verdict = state.contacts.get(keys[i])
-            if verdict is None:
-                verdict = self._contact_verdict(state, part.thickness, transforms[i], distance[i])
-                state.contacts[keys[i]] = verdict
-            code[i] = verdict
+        rows = np.concatenate([grasps.points.reshape(-1, 3), grasps.normals.reshape(-1, 3)], axis=1)
+        contacts = self._face_contacts(part, state, grasps, rows)
+        if contacts is None:
+            contacts = self._distinct_contacts(part, state, grasps, rows)
+        inverse, transforms, code, pair_key = contacts
+        inverse = inverse.reshape(m, n)
         grasp_code = _first_code(code[inverse])
 
         alive = np.flatnonzero(grasp_code < 0)
@@ -574,13 +645,20 @@ class Constraints:
             if near.any():
                 near_pairs = np.stack([np.minimum(a, b)[near], np.maximum(a, b)[near]], axis=1)
                 candidate, which = np.unique(near_pairs, axis=0, return_inverse=True)
-                verdicts = np.array([state.pairs.get((keys[i], keys[j]), -1) for i, j in candidate], dtype=int)
+                if pair_key is None:  # face contacts: int64 keys, vectorised
+                    keys = candidate[:, 0] * len(part.mesh.faces) + candidate[:, 1]
+                    verdicts = state.face_pairs.get(keys)
+                else:
+                    keys = [(pair_key[i], pair_key[j]) for i, j in candidate]
+                    verdicts = np.array([state.pairs.get(key, -1) for key in keys], dtype=int)
                 todo = np.flatnonzero(verdicts < 0)
                 if len(todo):
                     verdicts[todo] = self._pairs_clear(transforms, candidate[todo], part.thickness)
-                    for k in todo:
-                        i, j = candidate[k]
-                        state.pairs[(keys[i], keys[j])] = int(verdicts[k])
+                    if pair_key is None:
+                        state.face_pairs.put(keys[todo], verdicts[todo])
+                    else:
+                        for k in todo:
+                            state.pairs[keys[k]] = int(verdicts[k])
                 blocked = alive[np.nonzero(near)[0][verdicts[which.reshape(-1)] == 0]]
                 grasp_code[blocked] = VIOLATION_KINDS.index("collision_clamp")
         ok = (grasp_code < 0).reshape(batch)
