@@ -1,7 +1,9 @@
 """The ``graspopt`` command line.
 
-Exit codes: 0 success, 1 no feasible grasp, 2 bad input (the message names it).
-Output files are written atomically: a failed run leaves none behind.
+Exit codes: 0 success (a plan: PASS), 1 a FAIL verdict (no feasible grasp, clamps that cannot
+hold the loads with the safety factor, stress or sag over the allowable), 2 bad input (the
+message names it). Output files are written atomically; a FAIL plan is still written to
+``--out`` (its verdict and diagnosis say why) so there is something to look at.
 """
 
 from __future__ import annotations
@@ -24,15 +26,17 @@ Plan clamp grasps for sheet-metal parts and prove that they hold.
 
   graspopt problems                         list the bundled problems
   graspopt plan sheet --clamps 4            plan 4 clamps on a bundled problem
+  graspopt plan part.stl --units mm --clamps auto --clamp small --max-force 500
   graspopt plan part.stl --units mm --clamps 3 --out plan.json --figure plan.png
   graspopt plan bracket --report plan.html  an interactive HTML report (offline; extra report)
   graspopt report plan.json -o plan.html    the report of a plan written with --out
   graspopt info part.stl --units mm         what was detected in a mesh file
   graspopt measures grasp.json              every quality measure of a grasp
 
-A plan places the clamps (continuous optimizer by default), checks reach and collisions
-with the clamp model, computes the minimal closing force of every clamp for the part's
-weight in six directions, and (with scikit-fem installed) the stress of the sheet."""
+A plan chooses a clamp that fits, places the clamps (continuous optimizer by default), checks
+reach and collisions, sizes the closing force of every clamp for the safety factor times the
+part's weight in any orientation, computes the stress and sag of the held sheet (with
+scikit-fem), and ends with a PASS/FAIL verdict line."""
 
 
 class _BadInput(Exception):
@@ -88,12 +92,23 @@ def _cmd_info(args):
     return EXIT_OK
 
 
+def _clamp_count(text):
+    """``--clamps``: an integer >= 2, or ``auto``."""
+    if text == "auto":
+        return "auto"
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected an integer >= 2 or 'auto', got {text!r}") from None
+    if value < 2:
+        raise argparse.ArgumentTypeError(f"a grasp needs at least 2 clamps, got {value}")
+    return value
+
+
 def _cmd_plan(args):
     from ._files import write_atomic
     from .planner import plan
 
-    if args.clamps is not None and args.clamps < 2:
-        raise _BadInput(f"--clamps: a grasp needs at least 2 clamps, got {args.clamps}")
     for option in ("out", "figure", "scene", "report"):
         path = getattr(args, option)
         if path is not None and not Path(path).resolve().parent.is_dir():
@@ -106,9 +121,11 @@ def _cmd_plan(args):
     part = getattr(target, "part", target)
     result = plan(
         target, n_clamps=args.clamps, method=args.method, measure=args.measure, seed=args.seed, m=args.m,
-        constraints=None if args.no_constraints else "default", max_force=args.max_force,
-        orientations="any" if args.any_orientation else "axes", stress_top_k=args.stress_top_k,
-        stress=False if args.no_stress else None,
+        constraints=None if args.no_constraints else "default", clamp=args.clamp,
+        safety_factor=args.safety_factor, orientations=args.orientations, max_force=args.max_force,
+        force_norm=args.force_norm,
+        max_deflection=None if args.max_deflection is None else args.max_deflection * 1e-3,
+        stress_top_k=args.stress_top_k, stress=False if args.no_stress else None, progress=not args.quiet,
     )
     if args.out:
         write_atomic(args.out, _plan_json(result, args, part))
@@ -120,13 +137,7 @@ def _cmd_plan(args):
         result.scene(part, path=args.scene)
     if not args.quiet:
         print(result.summary())
-    if not result.feasible:
-        print(f"graspopt plan: the best grasp violates: {', '.join(sorted(result.feasibility.kinds))}", file=sys.stderr)
-        return EXIT_INFEASIBLE
-    if not result.holds:
-        print(f"graspopt plan: the clamps cannot hold the loads: {result.forces.message}", file=sys.stderr)
-        return EXIT_INFEASIBLE
-    return EXIT_OK
+    return EXIT_OK if result.passed else EXIT_INFEASIBLE
 
 
 def _plan_json(result, args, part):
@@ -261,16 +272,26 @@ def _parser():
         description="Place the clamps, check reach and collisions, size the closing forces and report.",
     )
     planning.add_argument("target", metavar="PROBLEM_OR_MESH", help="bundled problem name, problem .toml, or mesh file")
-    planning.add_argument("--clamps", type=int, help="number of clamps (default: the problem's, else 4)")
-    planning.add_argument("--method", choices=METHODS, default="optimize",
-                          help="search: continuous optimizer (default), best-of-m sampling, or exhaustive")
-    planning.add_argument("--measure", default="sdqm", help="quality measure to maximise (default sdqm)")
+    planning.add_argument("--clamps", type=_clamp_count, metavar="N|auto",
+                          help="number of clamps, or auto: the fewest from 3 that pass (default: the problem's, else 4)")
+    planning.add_argument("--clamp", default="auto", metavar="small|medium|large|auto|FILE.toml",
+                          help="the clamp: a preset, a TOML file of ClampModel keys (m), or auto (default): the "
+                               "problem's, else the largest preset whose jaws fit, smaller ones when none passes")
+    planning.add_argument("--safety-factor", type=float, default=2.0, metavar="S",
+                          help="forces sized for S x the loads; PASS needs margin >= S and stress <= yield / S (default 2)")
+    planning.add_argument("--orientations", choices=("any", "axes"), default="any",
+                          help="load cases: the weight in any orientation (default) or along the six axes only")
+    planning.add_argument("--max-force", type=float, metavar="N", help="clamp rating in N (bounds every closing force)")
+    planning.add_argument("--max-deflection", type=float, metavar="MM", help="largest allowed sag of the sheet, mm")
+    planning.add_argument("--force-norm", choices=("l2", "sum", "max"), default="l2",
+                          help="what the closing forces minimise: sum of squares (default), sum, or one common force")
+    planning.add_argument("--method", choices=METHODS,
+                          help="search: continuous optimizer, best-of-m sampling, or exhaustive (default: the "
+                               "problem's, else optimize)")
+    planning.add_argument("--measure", help="quality measure to maximise (default: the problem's, else sdqm)")
     planning.add_argument("--m", type=int, help="random grasps drawn (default: the problem's, else 300)")
-    planning.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    planning.add_argument("--seed", type=int, help="random seed (default: the problem's, else 0)")
     planning.add_argument("--material", default="steel", help="material of a mesh file's part (default steel)")
-    planning.add_argument("--max-force", type=float, help="clamp rating in N (bounds every closing force)")
-    planning.add_argument("--any-orientation", action="store_true",
-                          help="size the forces for the weight in every orientation, not only the six axes")
     planning.add_argument("--no-constraints", action="store_true", help="ignore the clamp model (reach, collisions)")
     planning.add_argument("--no-stress", action="store_true", help="skip the FEM stress analysis")
     planning.add_argument("--stress-top-k", type=int, metavar="K",
@@ -279,7 +300,7 @@ def _parser():
     planning.add_argument("--figure", help="write a PNG picture of the plan")
     planning.add_argument("--scene", help="write a GLB scene of the part and the clamps")
     planning.add_argument("--report", metavar="PATH", help="write the HTML report (interactive 3D, offline)")
-    planning.add_argument("--quiet", action="store_true", help="print nothing on success")
+    planning.add_argument("--quiet", action="store_true", help="print nothing but errors (no progress, no summary)")
     mesh_options(planning)
     planning.set_defaults(run=_cmd_plan)
 
@@ -321,14 +342,9 @@ def main(argv=None) -> int:
     if getattr(args, "run", None) is None:
         parser.print_help()
         return EXIT_BAD_INPUT
-    from .planner import NoFeasibleGrasp
-
     np.seterr(all="ignore")
     try:
         return args.run(args)
-    except NoFeasibleGrasp as error:
-        print(f"graspopt {args.command}: {error}", file=sys.stderr)
-        return EXIT_INFEASIBLE
     except (_BadInput, ValueError, OSError) as error:
         print(f"graspopt {args.command}: error: {error}", file=sys.stderr)
         return EXIT_BAD_INPUT
