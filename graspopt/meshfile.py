@@ -1,10 +1,13 @@
-"""Reading real part files: validation, repair, and closed thin solids.
+"""Reading real part files: validation, repair, bodies, and closed thin solids.
 
-:func:`load_mesh` reads STL, OBJ, PLY, OFF and GLB files through trimesh, checks them and
-returns the surface the clamps act on, in metres. It is what :meth:`graspopt.Part.from_file`
-calls.
+:func:`load_mesh` reads STL, OBJ, PLY, OFF and GLB files through trimesh, and STEP files
+through gmsh (the optional ``graspopt[cad]`` extra, see :mod:`graspopt.step`), checks and
+repairs them, splits them into bodies, and returns the surface the clamps act on, in metres.
+It is what :meth:`graspopt.Part.from_file` calls. :func:`list_bodies` describes every body of
+a file (what ``graspopt info`` lists).
 
-Checks and repairs, in order:
+Checks and repairs, in order (repairs come *before* any classification, so a repair can never
+turn a thin solid into an open surface):
 
 ==========================================  ================================================
 problem                                     what happens
@@ -14,55 +17,86 @@ file missing, unknown format, not a mesh    ``ValueError`` (a missing file is al
 no faces                                    ``ValueError``
 NaN or infinite vertices                    ``ValueError``
 more than ``max_faces`` faces               ``ValueError`` (default :data:`MAX_FACES`)
-degenerate (zero-area) or duplicate faces   dropped, :class:`MeshWarning`
-several disconnected bodies                 ``ValueError`` naming the count, unless
-                                            ``body="largest"`` keeps the largest by area
+coincident vertices                         merged
+degenerate (zero-area) or duplicate faces   dropped, :class:`MeshWarning`; a face together
+                                            with its reversed copy (a zero-thickness
+                                            membrane) is dropped as a pair
+several bodies                              :class:`BodySelectionError` naming them, unless
+                                            ``body=`` says which (``"largest"``, an index
+                                            or ``"all"``)
 non-manifold edges (> 2 faces)              :class:`MeshWarning`
 inconsistent winding                        fixed, :class:`MeshWarning`
 closed mesh with inward normals             inverted (recorded in ``info["repairs"]``)
 size implausible for ``units``              :class:`MeshWarning` with the likely unit
 ==========================================  ================================================
 
-CAD exports of sheet metal are usually *closed thin solids*: two skins a thickness apart,
-joined by a narrow rim. A closed mesh is recognised as one when rays cast inward from the face
-centroids meet an opposite, anti-parallel face at a common short distance over most of the
-area. That distance (area-weighted median) is the thickness; the faces whose ray meets the
-opposite skin at about that distance are the skins, the rest is the rim. One skin is kept,
-with its outward normals: the outer one (larger area: the convex side of the bends), or, when
-both skins have the same area (a flat part), the one facing the positive end of the coordinate
-axis nearest to the sheet normal.
+**Bodies.** A body is a set of faces connected through manifold edges (edges shared by
+exactly two faces) once coincident vertices are merged. Two solids that merely touch, along
+an edge or at a vertex, are two bodies (a rail assembly exported with its brackets touching
+the rails); an open piece joined to another piece along a non-manifold edge (a T-junction of
+a mid-surface model) stays part of it. The two skins and the rim of a thin solid are one
+body. Bodies are numbered 0, 1, ... by decreasing surface area; bodies of equal area (within
+one part in 10^6) are ordered by their centroids (x, then y, then z).
+
+**Thin solids.** CAD exports of sheet metal are usually *closed thin solids*: two skins a
+thickness apart, joined by a narrow rim. A body is recognised as one when, over most of its
+area, rays cast inward from the face centroids meet an opposite, anti-parallel face at a
+common short distance (the faces that do are the *paired* faces). Watertightness is not
+required (a few missing, dropped or bad faces do not matter), only that at least 60 % of the
+area pairs up. The thickness is the area-weighted median of the paired distances. The paired
+faces are grouped into smooth patches (neighbours whose normals are within 60 degrees) and
+the patches are 2-coloured: a face and the face its ray meets lie on opposite sides, and
+patches that meet at a sharp fold vote for their relative side. Patches that cannot be
+placed consistently (the rim across a web narrower than the rim is high, whose rays pair up
+too) count as rim. Unpaired faces that continue a skin without a kink (the outer corner of
+a sharp fold) join it.
+
+**The kept surface.** By default (``surface="mid"``) the loader returns the *mid-surface*:
+the larger skin (the outer one, on the convex side of the bends; for a flat part the one
+facing the positive end of the coordinate axis nearest the sheet normal) moved inward by
+half the thickness. Each vertex moves to the point a half-thickness from the planes of all
+its faces (least squares, so a sharp fold gets its exact mitre). This is the surface the
+shell model, the mass (area x thickness) and the clamp contacts assume. ``surface="skin"``
+keeps the outer skin where the file has it. Either way the rim is dropped, so the surface has
+free edges along the outline and the holes, where clamps slide on.
 """
 
 from __future__ import annotations
 
 import warnings
-from dataclasses import dataclass, field
+from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
 import numpy as np
 import trimesh
 from scipy.sparse import coo_matrix
-from scipy.sparse.csgraph import connected_components
+from scipy.sparse.csgraph import breadth_first_order, connected_components, minimum_spanning_tree
 
 from ._checks import GraspoptError
 from .units import DEFAULT_THICKNESS, unit_scale
 
 __all__ = [
     "MESH_FORMATS",
+    "CAD_FORMATS",
     "MAX_FACES",
+    "Body",
+    "BodySelectionError",
     "LoadedMesh",
     "MeshFileNotFoundError",
     "MeshWarning",
+    "list_bodies",
     "load_mesh",
 ]
 
-#: File formats read by :func:`load_mesh` (file name suffixes).
+#: File formats read by :func:`load_mesh` through trimesh (file name suffixes).
 MESH_FORMATS = ("stl", "obj", "ply", "off", "glb")
 
+#: CAD formats read through gmsh's OpenCASCADE kernel (the ``graspopt[cad]`` extra).
+CAD_FORMATS = ("step", "stp")
+
 #: Default face limit of :func:`load_mesh`. Candidate search and the thin-solid analysis
-#: scale with the face count (a closed 150 000-face solid takes about 10 s to load on two
-#: cores, a 5 000-face one a fraction of a second); decimate larger meshes (or pass
-#: ``max_faces``).
+#: scale with the face count (a closed 38 000-face solid takes about 2 s to load on two
+#: cores); decimate larger meshes (or pass ``max_faces``).
 MAX_FACES = 200_000
 
 #: Plausible range of a part's largest extent, metres; outside it the units are suspect.
@@ -74,10 +108,25 @@ _MIN_SKIN_FRACTION = 0.6
 _MAX_THICKNESS_RATIO = 0.2
 #: Faces count as facing each other when their normals are within ~40 degrees of opposite (coarse bends).
 _OPPOSED_COS = -0.75
+#: Paired faces whose normals are within 60 degrees, across a shared edge, are one smooth patch.
+_SMOOTH_COS = 0.5
 #: An unpaired face continues a skin when its normal is within 30 degrees of the skin's.
 _CONTINUE_COS = np.cos(np.radians(30.0))
 #: A user thickness this far (relative) from the estimate gets a warning.
 _THICKNESS_DISAGREEMENT = 0.25
+#: "largest" is ambiguous when the two largest bodies' areas are within this fraction.
+_LARGEST_MARGIN = 0.01
+#: Faces whose inward ray sets the first thickness estimate (area-weighted, fixed seed).
+_SAMPLE_RAYS = 4000
+
+BODY_CHOICES = ("single", "largest", "all")
+SURFACES = ("mid", "skin")
+
+KINDS = {
+    "thin_solid": "thin solid",
+    "open_surface": "open surface",
+    "closed_solid": "closed solid",
+}
 
 
 class MeshWarning(UserWarning):
@@ -89,23 +138,140 @@ class MeshFileNotFoundError(FileNotFoundError, GraspoptError):
 
 
 @dataclass(frozen=True)
+class Body:
+    """One body of a part file, as :func:`list_bodies` reports it (SI units).
+
+    Parameters
+    ----------
+    index : int
+        Its number: bodies are ordered by decreasing ``solid_area``, ties by centroid.
+    kind : str
+        ``"thin_solid"``, ``"open_surface"`` or ``"closed_solid"``.
+    faces : int
+        Faces of the body in the file (after repair).
+    solid_area : float
+        Area of all its faces in the file (both skins and the rim of a thin solid), m^2.
+    area : float
+        Area of the surface kept for planning (the mid-surface of a thin solid), m^2.
+    thickness : float or None
+        Estimated thickness of a thin solid, m; ``None`` otherwise.
+    thickness_spread : tuple of float or None
+        10 % and 90 % area-weighted quantiles of the paired distances, m.
+    rim_area : float or None
+        Area of the rim of a thin solid, m^2.
+    free_edge_length : float
+        Length of the kept surface's free edges, m (0 for a closed solid).
+    free_edges : int
+        Number of free edges of the kept surface.
+    centroid : (3,) float
+        Area-weighted centroid of the body's faces, m.
+    warnings : tuple of str
+        What was noticed about this body alone.
+    """
+
+    index: int
+    kind: str
+    faces: int
+    solid_area: float
+    area: float
+    thickness: float | None
+    thickness_spread: tuple | None
+    rim_area: float | None
+    free_edge_length: float
+    free_edges: int
+    centroid: tuple
+    warnings: tuple = ()
+
+    def to_dict(self) -> dict:
+        """The fields as plain Python values (JSON-ready)."""
+        return asdict(self)
+
+
+class BodySelectionError(GraspoptError):
+    """The file's bodies do not fit ``body=``: several for ``"single"``, a tie for ``"largest"``,
+    or an index out of range.
+
+    The error carries the data, so an interface can word its own advice: ``reason``
+    (``"several"``, ``"tie"``, ``"index"``), ``file``, ``areas`` (m^2 per body, in body
+    order), ``candidates`` (the bodies in question), and ``suggestions`` (values of ``body``
+    that would work, e.g. ``["largest", 0, "all"]``). ``str(error)`` uses the Python
+    spelling; :meth:`advice` rewrites the suggestions in another one, e.g. the command line's:
+
+    >>> error = BodySelectionError("several", "two.stl", [0.06, 0.005], [0, 1], ["largest", 0, "all"])
+    >>> print(error.advice(lambda value: f"--body {value}"))
+    two.stl: 2 separate bodies (areas 0.06, 0.005 m^2, largest first); pass --body largest, --body 0 or --body all
+    """
+
+    def __init__(self, reason, file, areas, candidates, suggestions, index=None):
+        self.reason = reason
+        self.file = file
+        self.areas = [float(a) for a in areas]
+        self.candidates = list(candidates)
+        self.suggestions = list(suggestions)
+        self.index = index
+        super().__init__(self.advice(lambda value: f"body={value!r}", command_line=True))
+
+    def cause(self) -> str:
+        """What is wrong, without advice."""
+        count = len(self.areas)
+        listing = ", ".join(f"{a:.4g}" for a in self.areas[:5]) + (", ..." if count > 5 else "")
+        if self.reason == "tie":
+            a, b = self.candidates[:2]
+            return (
+                f"{self.file}: 'largest' is ambiguous: bodies {a} and {b} have areas "
+                f"{self.areas[a]:.4g} and {self.areas[b]:.4g} m^2 (within {_LARGEST_MARGIN:.0%})"
+            )
+        if self.reason == "index":
+            return f"{self.file}: body {self.index} does not exist; the file has {count} bodies (0 to {count - 1})"
+        return f"{self.file}: {count} separate bodies (areas {listing} m^2, largest first)"
+
+    def advice(self, spell, command_line=False) -> str:
+        """The message, with each suggestion written by ``spell(value)``.
+
+        Parameters
+        ----------
+        spell : callable
+            Maps a value of ``body`` (``"largest"``, ``"all"``, an int) to its spelling in
+            the caller's interface.
+        command_line : bool
+            Also give the command line's spelling in brackets after the first suggestion.
+
+        Returns
+        -------
+        message : str
+        """
+        words = [spell(s) for s in self.suggestions]
+        if command_line and words:
+            words[0] += f" (command line: --body {self.suggestions[0]})"
+        if len(words) > 1:
+            advice = ", ".join(words[:-1]) + " or " + words[-1]
+        else:
+            advice = words[0] if words else ""
+        return self.cause() + (f"; pass {advice}" if advice else "")
+
+
+@dataclass(frozen=True)
 class LoadedMesh:
     """A validated part surface, as returned by :func:`load_mesh`.
 
     Parameters
     ----------
     mesh : trimesh.Trimesh
-        The surface the clamps act on, in metres: the open surface of the file, or one skin
-        of a closed thin solid.
+        The surface the clamps act on, in metres: the open surface of the file, or the
+        mid-surface (or one skin) of each closed thin solid kept.
     thickness : float or None
         Sheet thickness in metres: given, or estimated from a thin solid; ``None`` for an
         open surface without a given thickness (the part then uses its default).
     name : str
         The file's stem.
     info : dict
-        What was detected and done: ``kind`` (``"open_surface"``, ``"thin_solid"`` or
-        ``"closed_solid"``), ``bodies``, ``skins``, ``thickness_estimate``,
-        ``thickness_source``, areas, face counts, ``repairs`` and ``warnings``.
+        What was detected and done: ``kind`` (``"open_surface"``, ``"thin_solid"``,
+        ``"closed_solid"``, or ``"mixed"`` for ``body="all"`` over bodies of different
+        kinds), ``bodies`` (count in the file), ``body`` (the selection) and
+        ``body_indices``, ``body_list`` (a :meth:`Body.to_dict` per kept body), ``skins``,
+        ``surface``, ``thickness_estimate``, ``thickness_source``, areas, face counts,
+        ``repairs`` (every repair done) and ``warnings`` (every :class:`MeshWarning`
+        issued, repairs included).
     """
 
     mesh: trimesh.Trimesh
@@ -114,24 +280,31 @@ class LoadedMesh:
     info: dict = field(default_factory=dict)
 
 
-def load_mesh(path, units="m", thickness=None, body="single", max_faces=None) -> LoadedMesh:
-    """Read, validate and repair a part file; keep one skin of a closed thin solid.
+def load_mesh(path, units="m", thickness=None, body="single", max_faces=None, surface="mid") -> LoadedMesh:
+    """Read, validate and repair a part file; keep the mid-surface of each closed thin solid.
 
     Parameters
     ----------
     path : str or os.PathLike
-        An STL, OBJ, PLY, OFF or GLB file. Scenes (GLB, multi-object OBJ) are flattened
-        with their transforms applied.
+        An STL, OBJ, PLY, OFF or GLB file, or a STEP file (``.step``, ``.stp``; needs the
+        ``graspopt[cad]`` extra). Scenes (GLB, multi-object OBJ) are flattened with their
+        transforms applied.
     units : str
-        Length unit of the file: ``"mm"``, ``"cm"``, ``"m"``, ``"in"``.
+        Length unit of the file: ``"mm"``, ``"cm"``, ``"m"``, ``"in"``. A STEP file states
+        its own unit, so ``units`` then only applies to ``thickness``.
     thickness : float, optional
         Sheet thickness in ``units``. Overrides the estimate of a thin solid (with a
         :class:`MeshWarning` if they disagree by more than 25 %).
-    body : {"single", "largest"}
-        ``"single"`` refuses a file with several disconnected bodies; ``"largest"`` keeps
-        the one of largest area.
+    body : {"single", "largest", "all"} or int
+        Which bodies to keep (see the module notes for what a body is): ``"single"``
+        refuses a file with several; ``"largest"`` keeps the one of largest area (refused
+        when the two largest are within 1 % of each other); an int ``N`` keeps body ``N``
+        (0-based, by decreasing area, see :func:`list_bodies`); ``"all"`` keeps every body
+        as one rigid part (a welded assembly), each thin solid reduced to its mid-surface.
     max_faces : int, optional
         Refuse files with more faces. Default :data:`MAX_FACES`.
+    surface : {"mid", "skin"}
+        What to keep of a thin solid: its mid-surface (default) or its outer skin.
 
     Returns
     -------
@@ -140,9 +313,16 @@ def load_mesh(path, units="m", thickness=None, body="single", max_faces=None) ->
 
     Raises
     ------
-    ValueError
-        For a missing file, an unreadable or empty mesh, NaN vertices, too many faces,
-        several bodies with ``body="single"`` or a bad argument.
+    MeshFileNotFoundError
+        The file does not exist (a ``FileNotFoundError`` and a ``ValueError``).
+    BodySelectionError
+        Several bodies with ``body="single"``, two largest bodies of equal area with
+        ``body="largest"``, or an index ``body`` out of range (a ``ValueError``).
+    GraspoptError
+        (a ``ValueError``) for an unreadable or empty mesh, NaN vertices, too many faces or
+        a bad argument.
+    ImportError
+        A STEP file without gmsh installed (the message names ``graspopt[cad]``).
 
     Examples
     --------
@@ -153,105 +333,51 @@ def load_mesh(path, units="m", thickness=None, body="single", max_faces=None) ->
     >>> loaded = load_mesh(path, units="mm")
     >>> loaded.info["kind"], round(loaded.thickness * 1e3, 3), round(float(loaded.mesh.area), 4)
     ('thin_solid', 3.0, 0.06)
+    >>> float(loaded.mesh.vertices[:, 2].max())   # the mid-plane of the 3 mm plate
+    0.0015
     """
     scale = unit_scale(units)
-    if body not in ("single", "largest"):
-        raise GraspoptError(f"body: expected 'single' or 'largest', got {body!r}")
-    if max_faces is None:
-        max_faces = MAX_FACES
-    elif isinstance(max_faces, bool) or not isinstance(max_faces, (int, np.integer)) or max_faces < 1:
-        raise GraspoptError(f"max_faces: expected a positive integer, got {max_faces!r}")
+    body = _body_choice(body)
+    if surface not in SURFACES:
+        raise GraspoptError(f"surface: expected 'mid' or 'skin', got {surface!r}")
     if thickness is not None:
         thickness = float(thickness)
         if not np.isfinite(thickness) or thickness <= 0:
             raise GraspoptError(f"thickness: expected a positive finite number, got {thickness!r}")
-
     path = Path(path)
     notes = _Notes()
-    vertices, faces = _read(path)
-    faces_read = len(faces)
-    if faces_read == 0:
-        raise GraspoptError(f"{path.name}: the mesh is empty (no faces)")
-    if faces_read > max_faces:
-        raise GraspoptError(
-            f"{path.name}: {faces_read} faces is more than max_faces={max_faces} "
-            f"(default graspopt.meshfile.MAX_FACES = {MAX_FACES}); decimate the mesh or pass max_faces"
-        )
-    if faces.min() < 0 or faces.max() >= len(vertices):
-        raise GraspoptError(f"{path.name}: faces reference vertices that do not exist")
-    used = np.unique(faces)
-    bad = ~np.isfinite(vertices[used]).all(axis=1)
-    if bad.any():
-        raise GraspoptError(f"{path.name}: {int(bad.sum())} vertices have NaN or infinite coordinates")
+    mesh, info = _prepare(path, units, scale, max_faces, notes)
+    groups = _split_bodies(mesh)
+    info["bodies"] = len(groups)
+    chosen = _select_bodies(mesh, groups, body, path.name, notes)
+    label = len(groups) > 1
+    results = [
+        _analyse_body(mesh, groups[i], i, surface, notes, f"body {i}: " if label else "") for i in chosen
+    ]
+    out = results[0]["surface"] if len(results) == 1 else trimesh.util.concatenate([r["surface"] for r in results])
+    out = trimesh.Trimesh(out.vertices, out.faces, process=False)
+    size = float(out.extents.max())
+    _check_size(size, size / info.pop("_scale"), units, notes)
 
-    mesh = trimesh.Trimesh(vertices, faces, process=False)
-    mesh.merge_vertices(merge_tex=True, merge_norm=True)
-    mesh = _drop_bad_faces(mesh, path.name, notes)
-    mesh, bodies = _select_body(mesh, body, path.name, notes)
-
-    edge_use = np.unique(mesh.edges_sorted, axis=0, return_counts=True)[1]
-    non_manifold = int((edge_use > 2).sum())
-    if non_manifold:
-        notes.warn(
-            f"{non_manifold} non-manifold edges (shared by more than two faces); "
-            "normals and free edges near them are unreliable"
-        )
-    if not mesh.is_winding_consistent:
-        before = mesh.faces.copy()
-        trimesh.repair.fix_winding(mesh)
-        flipped = int((mesh.faces != before).any(axis=1).sum())
-        if mesh.is_winding_consistent:
-            notes.warn(f"inconsistent winding: {flipped} faces flipped to match their neighbours", repair=True)
-        else:
-            notes.warn("inconsistent winding that could not be fixed (non-orientable or non-manifold)")
-    closed = bool(mesh.is_watertight and mesh.is_winding_consistent)
-    if closed and mesh.volume < 0:
-        mesh.invert()
-        notes.repairs.append("inverted inward-pointing normals of the closed mesh")
-
-    size = float(mesh.extents.max()) * scale
-    _check_size(size, float(mesh.extents.max()), units, notes)
-
-    info = {
-        "path": str(path),
-        "format": path.suffix.lower().lstrip("."),
-        "units": str(units),
-        "bodies": bodies,
-        "faces_read": faces_read,
-        "non_manifold_edges": non_manifold,
-        "closed": closed,
-        "solid_area": None,
-        "rim_area": None,
-        "thickness_estimate": None,
-        "thickness_spread": None,
-    }
-    sheet = _thin_solid(mesh) if closed else None
-    if sheet is not None:
-        kept = sheet["skin"]
-        info.update(
-            kind="thin_solid",
-            skins=2,
-            solid_area=float(mesh.area) * scale**2,
-            rim_area=sheet["rim_area"] * scale**2,
-            thickness_estimate=sheet["thickness"] * scale,
-            thickness_spread=[float(x) * scale for x in sheet["spread"]],
-        )
-        surface = trimesh.Trimesh(mesh.vertices, mesh.faces[kept], process=False)
-        surface.remove_unreferenced_vertices()
-        if sheet["skin_components"] > 1:
-            notes.warn(f"the kept skin is in {sheet['skin_components']} disconnected pieces")
-    else:
-        surface = mesh
-        info.update(kind="closed_solid" if closed else "open_surface", skins=1)
-        if closed:
-            notes.warn(
-                "closed solid that is not a thin sheet: the whole closed surface is kept; "
-                "it has no free edges for clamps to reach"
-            )
-
+    kinds = {r["body"].kind for r in results}
+    thin = [r["body"] for r in results if r["body"].kind == "thin_solid"]
+    estimate, spread = _common_thickness(thin, notes)
+    info.update(
+        body=body,
+        body_indices=list(chosen),
+        body_list=[r["body"].to_dict() for r in results],
+        kind=kinds.pop() if len(kinds) == 1 else "mixed",
+        skins=2 if thin else 1,
+        surface="mid-surface" if surface == "mid" and thin else ("outer skin" if thin else "as in the file"),
+        closed=all(r["closed"] for r in results),
+        non_manifold_edges=sum(r["non_manifold"] for r in results),
+        solid_area=sum(b.solid_area for b in thin) if thin else None,
+        rim_area=sum(b.rim_area for b in thin) if thin else None,
+        thickness_estimate=estimate,
+        thickness_spread=spread,
+    )
     if thickness is not None:
         thickness_m, source = thickness * scale, "given"
-        estimate = info["thickness_estimate"]
         if estimate is not None and abs(thickness_m - estimate) > _THICKNESS_DISAGREEMENT * estimate:
             notes.warn(
                 f"given thickness {thickness:g} {units} differs from the estimated "
@@ -261,12 +387,11 @@ def load_mesh(path, units="m", thickness=None, body="single", max_faces=None) ->
             raise GraspoptError(
                 f"thickness: {thickness:g} {units} is not smaller than the part ({size / scale:.4g} {units})"
             )
-    elif info["thickness_estimate"] is not None:
-        thickness_m, source = info["thickness_estimate"], "estimated"
+    elif estimate is not None:
+        thickness_m, source = estimate, "estimated"
     else:
         thickness_m, source = None, "default"
 
-    out = trimesh.Trimesh(surface.vertices * scale, surface.faces, process=False)
     edges, counts = np.unique(out.edges_sorted, axis=0, return_counts=True)
     free = edges[counts == 1]
     info.update(
@@ -282,28 +407,141 @@ def load_mesh(path, units="m", thickness=None, body="single", max_faces=None) ->
     return LoadedMesh(out, thickness_m, path.stem, info)
 
 
+def list_bodies(path, units="m", max_faces=None) -> list[Body]:
+    """Every body of a part file, analysed as :func:`load_mesh` would keep it.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        A mesh or STEP file, as for :func:`load_mesh`.
+    units : str
+        Length unit of the file.
+    max_faces : int, optional
+        Refuse files with more faces. Default :data:`MAX_FACES`.
+
+    Returns
+    -------
+    bodies : list of Body
+        In body order (decreasing area, ties by centroid): ``bodies[i].index == i``, the
+        value of ``body=`` that keeps it. Areas, lengths and thicknesses in SI units.
+
+    Raises
+    ------
+    GraspoptError
+        As :func:`load_mesh` for a missing, unreadable or empty file.
+
+    Examples
+    --------
+    >>> import tempfile, os, trimesh
+    >>> big, small = trimesh.creation.box([300, 200, 2]), trimesh.creation.box([100, 50, 2])
+    >>> small.apply_translation([0, 0, 100])
+    >>> path = os.path.join(tempfile.mkdtemp(), "two.stl")
+    >>> _ = trimesh.util.concatenate([small, big]).export(path)
+    >>> [(b.index, b.kind, round(b.area, 4), round(b.thickness, 4)) for b in list_bodies(path, units="mm")]
+    [(0, 'thin_solid', 0.06, 0.002), (1, 'thin_solid', 0.005, 0.002)]
+    """
+    scale = unit_scale(units)
+    path = Path(path)
+    notes = _Notes()
+    mesh, _ = _prepare(path, units, scale, max_faces, notes)
+    groups = _split_bodies(mesh)
+    return [_analyse_body(mesh, g, i, "mid", _Notes(quiet=True), "")["body"] for i, g in enumerate(groups)]
+
+
 # -- steps -------------------------------------------------------------------------------
 
 
 class _Notes:
-    """Repairs done and warnings raised while loading, kept for ``info``."""
+    """Repairs done and warnings raised while loading, kept for ``info``.
 
-    def __init__(self):
+    ``warnings`` holds every message issued as a :class:`MeshWarning` (repairs included);
+    ``repairs`` every repair, warned or silent.
+    """
+
+    def __init__(self, quiet=False):
         self.repairs: list[str] = []
         self.warnings: list[str] = []
+        self.quiet = quiet
 
     def warn(self, message, repair=False):
-        (self.repairs if repair else self.warnings).append(message)
-        warnings.warn(message, MeshWarning, stacklevel=4)
+        if repair:
+            self.repairs.append(message)
+        self.warnings.append(message)
+        if not self.quiet:
+            warnings.warn(message, MeshWarning, stacklevel=4)
+
+    def repair(self, message):
+        """A repair worth recording but not warning about."""
+        self.repairs.append(message)
+
+
+def _body_choice(body):
+    if isinstance(body, (int, np.integer)) and not isinstance(body, (bool, np.bool_)):
+        if body < 0:
+            raise GraspoptError(f"body: expected a body index >= 0, got {body!r}")
+        return int(body)
+    if isinstance(body, str) and body.lstrip("-").isdigit():
+        return _body_choice(int(body))
+    if body not in BODY_CHOICES:
+        raise GraspoptError(f"body: expected 'single', 'largest', 'all' or a body index, got {body!r}")
+    return body
+
+
+def _prepare(path, units, scale, max_faces, notes):
+    """The file's surface in metres, checked, vertices merged, bad faces dropped; and ``info``."""
+    if max_faces is None:
+        max_faces = MAX_FACES
+    elif isinstance(max_faces, bool) or not isinstance(max_faces, (int, np.integer)) or max_faces < 1:
+        raise GraspoptError(f"max_faces: expected a positive integer, got {max_faces!r}")
+    vertices, faces, native = _read(path)
+    if native is not None:  # a STEP file states its unit: read in metres
+        scale, units = native, "m (from the STEP file)"
+    faces_read = len(faces)
+    if faces_read == 0:
+        raise GraspoptError(f"{path.name}: the mesh is empty (no faces)")
+    if faces_read > max_faces:
+        raise GraspoptError(
+            f"{path.name}: {faces_read} faces is more than max_faces={max_faces} "
+            f"(default graspopt.meshfile.MAX_FACES = {MAX_FACES}); decimate the mesh or pass max_faces"
+        )
+    if faces.min() < 0 or faces.max() >= len(vertices):
+        raise GraspoptError(f"{path.name}: faces reference vertices that do not exist")
+    used = np.unique(faces)
+    bad = ~np.isfinite(vertices[used]).all(axis=1)
+    if bad.any():
+        raise GraspoptError(f"{path.name}: {int(bad.sum())} vertices have NaN or infinite coordinates")
+
+    mesh = trimesh.Trimesh(vertices[used] * scale, np.searchsorted(used, faces), process=False)
+    mesh.merge_vertices(merge_tex=True, merge_norm=True)
+    mesh = _drop_bad_faces(mesh, path.name, notes)
+    info = {
+        "path": str(path),
+        "format": path.suffix.lower().lstrip("."),
+        "units": str(units),
+        "faces_read": faces_read,
+        "_scale": scale,
+    }
+    return mesh, info
 
 
 def _read(path: Path):
-    """Vertices and faces of a mesh file, scenes flattened with their transforms."""
+    """Vertices and faces of a mesh file, scenes flattened with their transforms.
+
+    Returns ``(vertices, faces, native)``: ``native`` is the file's own metres per unit
+    (1.0 for a STEP file, read in metres), or ``None`` when ``units=`` applies.
+    """
     if not path.is_file():
         raise MeshFileNotFoundError(f"path: no such mesh file: {str(path)!r}")
     suffix = path.suffix.lower().lstrip(".")
+    if suffix in CAD_FORMATS:
+        from . import step
+
+        vertices, faces = step.read_step(path)
+        return vertices, faces, 1.0
     if suffix not in MESH_FORMATS:
-        raise GraspoptError(f"{path.name}: unsupported format {suffix!r}; expected one of {', '.join(MESH_FORMATS)}")
+        raise GraspoptError(
+            f"{path.name}: unsupported format {suffix!r}; expected one of {', '.join(MESH_FORMATS + CAD_FORMATS)}"
+        )
     try:
         loaded = trimesh.load(str(path), file_type=suffix, process=False)
     except Exception as error:  # trimesh raises many kinds for garbage input
@@ -322,11 +560,15 @@ def _read(path: Path):
     offsets = np.cumsum([0] + [len(m.vertices) for m in meshes[:-1]])
     vertices = np.vstack([np.asarray(m.vertices, dtype=float).reshape(-1, 3) for m in meshes])
     faces = np.vstack([np.asarray(m.faces, dtype=np.int64).reshape(-1, 3) + o for m, o in zip(meshes, offsets)])
-    return vertices, faces
+    return vertices, faces, None
 
 
 def _drop_bad_faces(mesh, name, notes):
-    """Drop zero-area and duplicate faces (warning), then unused vertices."""
+    """Drop zero-area and duplicate faces (warning), then unused vertices.
+
+    A face repeated with the same winding keeps one copy; a face together with its reversed
+    copy (a zero-thickness membrane, which encloses nothing) is dropped as a pair.
+    """
     triangles = mesh.triangles
     edges = np.roll(triangles, -1, axis=1) - triangles
     longest = np.linalg.norm(edges, axis=2).max(axis=1)
@@ -335,14 +577,41 @@ def _drop_bad_faces(mesh, name, notes):
     a, b, c = mesh.faces.T
     repeated = (a == b) | (b == c) | (a == c)
     degenerate = repeated | (twice_area <= 1e-10 * diagonal * np.maximum(longest, 1e-300))
-    duplicate = np.ones(len(mesh.faces), dtype=bool)
-    duplicate[np.unique(np.sort(mesh.faces, axis=1), axis=0, return_index=True)[1]] = False
-    duplicate &= ~degenerate
+    # same vertex set: same winding when the cyclic rotation starting at the smallest index matches
+    start = np.argmin(mesh.faces, axis=1)
+    rows = np.arange(len(mesh.faces))[:, None]
+    rotated = mesh.faces[rows, (start[:, None] + np.arange(3)) % 3]
+    key = np.sort(mesh.faces, axis=1)
+    _, group, group_size = np.unique(key, axis=0, return_inverse=True, return_counts=True)
+    group = group.ravel()
+    oriented = np.where(rotated[:, 1] < rotated[:, 2], 1, -1)
+    duplicate = np.zeros(len(mesh.faces), dtype=bool)
+    membrane = np.zeros(len(mesh.faces), dtype=bool)
+    shared = ~degenerate & (group_size[group] > 1)
+    if shared.any():
+        ups = np.bincount(group[shared], weights=oriented[shared] > 0, minlength=len(group_size))
+        downs = np.bincount(group[shared], weights=oriented[shared] < 0, minlength=len(group_size))
+        pairs = np.minimum(ups, downs)
+        for sign in (1, -1):
+            these = np.flatnonzero(shared & (oriented == sign))
+            order = these[np.argsort(group[these], kind="stable")]
+            sorted_groups = group[order]
+            starts = np.r_[0, np.flatnonzero(sorted_groups[1:] != sorted_groups[:-1]) + 1]
+            rank = np.arange(len(order)) - np.repeat(starts, np.diff(np.r_[starts, len(order)]))
+            p = pairs[sorted_groups]
+            membrane[order] = rank < p  # cancels a copy of the opposite winding
+            duplicate[order] = rank > p  # a further copy of the one kept
     if degenerate.any():
         notes.warn(f"dropped {int(degenerate.sum())} degenerate (zero-area) faces", repair=True)
     if duplicate.any():
         notes.warn(f"dropped {int(duplicate.sum())} duplicate faces", repair=True)
-    keep = ~(degenerate | duplicate)
+    if membrane.any():
+        notes.warn(
+            f"dropped {int(membrane.sum()) // 2} pairs of coincident faces of opposite winding "
+            "(zero-thickness membranes)",
+            repair=True,
+        )
+    keep = ~(degenerate | duplicate | membrane)
     if not keep.any():
         raise GraspoptError(f"{name}: the mesh is empty (every face is degenerate)")
     if keep.all():
@@ -352,30 +621,199 @@ def _drop_bad_faces(mesh, name, notes):
     return cleaned
 
 
-def _select_body(mesh, body, name, notes):
-    """The mesh's single body, or its largest one; bodies are vertex-connected components."""
-    faces = mesh.faces
-    rows = np.concatenate([faces[:, 0], faces[:, 1]])
-    cols = np.concatenate([faces[:, 1], faces[:, 2]])
-    graph = coo_matrix((np.ones(len(rows)), (rows, cols)), shape=(len(mesh.vertices),) * 2)
-    count, labels = connected_components(graph, directed=False)
+def _components(pairs, count, nodes=None):
+    """Connected-component label of each node (or of ``nodes``) in the graph of ``pairs``."""
+    pairs = np.asarray(pairs, dtype=np.int64).reshape(-1, 2)
+    graph = coo_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), shape=(count, count))
+    labels = connected_components(graph, directed=False)[1]
+    return labels if nodes is None else labels[nodes]
+
+
+def _edge_table(faces):
+    """Per face edge (3f rows): unique edge id, its use count, and the faces in face order."""
+    edges = np.sort(faces[:, [0, 1, 1, 2, 2, 0]].reshape(-1, 2), axis=1)
+    _, edge_id, counts = np.unique(edges, axis=0, return_inverse=True, return_counts=True)
+    return edge_id.ravel(), counts
+
+
+def _free_length(vertices, faces):
+    """Total length of the edges used by one face only."""
+    edge_id, counts = _edge_table(faces)
+    once = counts[edge_id] == 1
+    segments = np.sort(faces[:, [0, 1, 1, 2, 2, 0]].reshape(-1, 2), axis=1)[once]
+    return float(np.linalg.norm(vertices[segments[:, 0]] - vertices[segments[:, 1]], axis=1).sum())
+
+
+def _split_bodies(mesh):
+    """Face indices of each body, ordered by decreasing area, ties by centroid (x, y, z).
+
+    Pieces are faces connected through manifold edges. Pieces that share a non-manifold edge
+    are one body unless both are closed (their free edges total less than 5 % of the square
+    root of their area: two solids touching); an open piece joins the closed piece it
+    shares most such edges with.
+    """
+    count = len(mesh.faces)
+    labels = _components(mesh.face_adjacency, count)
+    pieces = labels.max() + 1
+    edge_id, counts = _edge_table(mesh.faces)
+    non_manifold = counts[edge_id] > 2
+    if pieces > 1 and non_manifold.any():
+        areas = np.bincount(labels, weights=mesh.area_faces, minlength=pieces)
+        owner = np.repeat(labels, 3)
+        # free edges of each piece on its own: (piece, edge) rows used once
+        rows = np.unique(np.c_[owner, edge_id], axis=0, return_counts=True)
+        once = rows[0][rows[1] == 1]
+        vertex_pairs = np.sort(mesh.faces[:, [0, 1, 1, 2, 2, 0]].reshape(-1, 2), axis=1)
+        first = np.unique(edge_id, return_index=True)[1]
+        lengths = np.linalg.norm(np.diff(mesh.vertices[vertex_pairs[first]], axis=1)[:, 0], axis=1)
+        free = np.bincount(once[:, 0], weights=lengths[once[:, 1]], minlength=pieces)
+        closed = free <= 0.05 * np.sqrt(areas)
+        on_edge = np.unique(np.c_[edge_id[non_manifold], owner[non_manifold]], axis=0)
+        links = []
+        for edge in np.unique(on_edge[:, 0]):
+            here = on_edge[on_edge[:, 0] == edge, 1]
+            for i, p in enumerate(here):
+                for q in here[i + 1 :]:
+                    if not (closed[p] and closed[q]):
+                        links.append((p, q, float(lengths[edge]), bool(closed[p] or closed[q])))
+        pairs = []
+        best = {}
+        for p, q, length, to_closed in links:
+            if not to_closed:
+                pairs.append((p, q))
+                continue
+            piece, solid = (p, q) if not closed[p] else (q, p)
+            best.setdefault(piece, {}).setdefault(solid, 0.0)
+            best[piece][solid] += length
+        pairs += [(piece, max(votes, key=votes.get)) for piece, votes in best.items()]
+        if pairs:
+            merged = _components(np.array(pairs), pieces)
+            labels = merged[labels]
+    _, labels = np.unique(labels, return_inverse=True)
+    labels = labels.ravel()
+    total = labels.max() + 1
+    areas = np.bincount(labels, weights=mesh.area_faces, minlength=total)
+    weighted = mesh.triangles_center * mesh.area_faces[:, None]
+    centroid = np.stack([np.bincount(labels, weights=weighted[:, k], minlength=total) for k in range(3)], axis=1)
+    centroid /= areas[:, None]
+    rounded = np.round(areas / areas.max() * 1e6)
+    order = np.lexsort((centroid[:, 2], centroid[:, 1], centroid[:, 0], -rounded))
+    by_body = np.argsort(labels, kind="stable")
+    splits = np.cumsum(np.bincount(labels, minlength=total))[:-1]
+    groups = np.split(by_body, splits)
+    return [groups[i] for i in order]
+
+
+def _select_bodies(mesh, groups, body, name, notes):
+    """Indices of the bodies ``body`` asks for, or a :class:`BodySelectionError`."""
+    count = len(groups)
+    areas = [float(mesh.area_faces[g].sum()) for g in groups]
+    if body == "all":
+        if count > 1:
+            notes.repair(f"kept all {count} bodies as one rigid part")
+        return list(range(count))
+    if isinstance(body, int):
+        if body >= count:
+            raise BodySelectionError("index", name, areas, [], ["all", "largest"] if count > 1 else [0], index=body)
+        if count > 1:
+            notes.repair(f"kept body {body} of {count} ({areas[body] / sum(areas):.0%} of the area)")
+        return [body]
     if count == 1:
-        return mesh, 1
-    face_body = labels[faces[:, 0]]
-    areas = np.bincount(face_body, weights=mesh.area_faces, minlength=count)
+        return [0]
     if body == "single":
-        listing = ", ".join(f"{a:.4g}" for a in np.sort(areas)[::-1][:5])
-        raise GraspoptError(
-            f"{name}: {count} disconnected bodies (areas {listing}{', ...' if count > 5 else ''} in file units^2); "
-            "pass body='largest' to keep the largest, or split the file"
+        raise BodySelectionError("several", name, areas, list(range(count)), ["largest", 0, "all"])
+    if areas[1] >= (1 - _LARGEST_MARGIN) * areas[0]:
+        raise BodySelectionError("tie", name, areas, [0, 1], [0, 1, "all"])
+    notes.warn(f"kept the largest of {count} bodies ({areas[0] / sum(areas):.0%} of the area)", repair=True)
+    return [0]
+
+
+def _analyse_body(mesh, faces, index, surface, notes, label):
+    """Repair the winding of one body, classify it and keep its surface (metres)."""
+    sub = trimesh.Trimesh(mesh.vertices, mesh.faces[faces], process=False)
+    sub.remove_unreferenced_vertices()
+    own = _Notes(quiet=True)
+
+    def warn(message, repair=False):
+        own.warn(message, repair)
+        notes.warn(label + message, repair)
+
+    edge_id, counts = _edge_table(sub.faces)
+    non_manifold = int((counts > 2).sum())
+    if non_manifold:
+        warn(
+            f"{non_manifold} non-manifold edges (shared by more than two faces); "
+            "normals and free edges near them are unreliable"
         )
-    largest = int(areas.argmax())
-    notes.warn(
-        f"kept the largest of {count} bodies ({areas[largest] / areas.sum():.0%} of the area)", repair=True
+    if not sub.is_winding_consistent:
+        before = sub.faces.copy()
+        trimesh.repair.fix_winding(sub)
+        flipped = int((sub.faces != before).any(axis=1).sum())
+        if sub.is_winding_consistent:
+            warn(f"inconsistent winding: {flipped} faces flipped to match their neighbours", repair=True)
+        else:
+            warn("inconsistent winding that could not be fixed (non-orientable or non-manifold)")
+    area = float(sub.area)
+    free = _free_length(sub.vertices, sub.faces)
+    closed = bool(sub.is_winding_consistent and free <= 0.05 * np.sqrt(area))
+    if closed and sub.volume < 0:
+        sub.invert()
+        notes.repair(label + "inverted inward-pointing normals of the closed mesh")
+    sheet = _thin_solid(sub)
+    rim_area = thickness = spread = None
+    if sheet is not None:
+        kind, thickness, rim_area = "thin_solid", sheet["thickness"], sheet["rim_area"]
+        spread = tuple(float(x) for x in sheet["spread"])
+        kept = sheet["skin"]
+        surface_mesh = trimesh.Trimesh(sub.vertices, sub.faces[kept], process=False)
+        surface_mesh.remove_unreferenced_vertices()
+        if surface == "mid":
+            surface_mesh = _offset_inward(surface_mesh, thickness / 2)
+        if sheet["skin_components"] > 1:
+            warn(f"the kept skin is in {sheet['skin_components']} disconnected pieces")
+    else:
+        surface_mesh = sub
+        kind = "closed_solid" if closed else "open_surface"
+        if closed:
+            warn(
+                "closed solid that is not a thin sheet: the whole closed surface is kept; "
+                "it has no free edges for clamps to reach"
+            )
+    edges, uses = np.unique(surface_mesh.edges_sorted, axis=0, return_counts=True)
+    free_edges = edges[uses == 1]
+    free_length = float(np.linalg.norm(np.diff(surface_mesh.vertices[free_edges], axis=1), axis=2).sum())
+    centroid = (sub.triangles_center * sub.area_faces[:, None]).sum(axis=0) / area
+    record = Body(
+        index=int(index),
+        kind=kind,
+        faces=len(sub.faces),
+        solid_area=area,
+        area=float(surface_mesh.area),
+        thickness=None if thickness is None else float(thickness),
+        thickness_spread=spread,
+        rim_area=rim_area,
+        free_edge_length=free_length,
+        free_edges=len(free_edges),
+        centroid=tuple(float(x) for x in centroid),
+        warnings=tuple(own.warnings),
     )
-    kept = trimesh.Trimesh(mesh.vertices, faces[face_body == largest], process=False)
-    kept.remove_unreferenced_vertices()
-    return kept, int(count)
+    return {"surface": surface_mesh, "body": record, "closed": closed, "non_manifold": non_manifold}
+
+
+def _common_thickness(thin, notes):
+    """Thickness (area-weighted median) and 10-90 % range over the thin-solid bodies kept."""
+    if not thin:
+        return None, None
+    values = np.array([b.thickness for b in thin])
+    weights = np.array([b.area for b in thin])
+    estimate = float(_weighted_quantile(values, weights, 0.5))
+    low = min(b.thickness_spread[0] for b in thin)
+    high = max(b.thickness_spread[1] for b in thin)
+    off = [b for b in thin if abs(b.thickness - estimate) > _THICKNESS_DISAGREEMENT * estimate]
+    if off:
+        listing = ", ".join(f"body {b.index} {b.thickness * 1e3:.3g} mm" for b in off[:5])
+        notes.warn(f"the bodies differ in thickness ({listing}); the part uses {estimate * 1e3:.3g} mm")
+    return estimate, [float(low), float(high)]
 
 
 def _check_size(size_m, size_raw, units, notes):
@@ -391,52 +829,75 @@ def _check_size(size_m, size_raw, units, notes):
     notes.warn(message)
 
 
-def _first_hits(mesh, max_distance, block=20_000):
-    """Nearest face hit by a segment from each face centroid along -normal, and its distance.
+# -- thin solids -------------------------------------------------------------------------
 
-    Returns ``(hit, distance)``: (f,) int (-1 for none) and (f,) float (inf for none).
-    Segments stop at ``max_distance`` so rays along the sheet (the rim's) stay cheap; rays
-    are processed in blocks to bound the memory of the candidate pairs.
+
+def _first_hits(mesh, rays, max_distance, block=400_000):
+    """Nearest face hit by a segment from face centroids along -normal, and its distance.
+
+    Parameters
+    ----------
+    mesh : trimesh.Trimesh
+    rays : (r,) int
+        Faces to cast from.
+    max_distance : float
+        Segment length.
+
+    Returns
+    -------
+    hit : (r,) int
+        Face hit first, -1 for none.
+    distance : (r,) float
+        Its distance, ``inf`` for none.
+
+    The broad phase is the mesh's r-tree of triangle boxes; the narrow phase intersects the
+    candidates' planes first and tests barycentric coordinates only for crossings within the
+    segment, in blocks of about ``block`` candidate pairs.
     """
-    origins = mesh.triangles_center
-    directions = -mesh.face_normals
-    tree = mesh.triangles_tree
-    hit = np.full(len(origins), -1, dtype=np.int64)
-    distance = np.full(len(origins), np.inf)
-    for lo in range(0, len(origins), block):
-        rays = np.arange(lo, min(lo + block, len(origins)))
-        ends = origins[rays] + directions[rays] * max_distance
-        ids, counts = tree.intersection_v(np.minimum(origins[rays], ends), np.maximum(origins[rays], ends))
-        rays = np.repeat(rays, counts.astype(np.int64))
-        tris = ids.astype(np.int64)
-        other = tris != rays
-        rays, tris = rays[other], tris[other]
-        t = _segment_hits(origins[rays], directions[rays], mesh.triangles[tris], max_distance)
-        rays, tris, t = rays[t < np.inf], tris[t < np.inf], t[t < np.inf]
-        order = np.lexsort((t, rays))
-        rays, tris, t = rays[order], tris[order], t[order]
-        first = np.r_[True, rays[1:] != rays[:-1]] if len(rays) else np.zeros(0, dtype=bool)
-        hit[rays[first]] = tris[first]
-        distance[rays[first]] = t[first]
-    return hit, distance
-
-
-def _segment_hits(origins, directions, triangles, max_distance):
-    """Distance along each unit direction to its triangle (Moller-Trumbore), inf if missed."""
+    origins = mesh.triangles_center[rays]
+    directions = -mesh.face_normals[rays]
+    ends = origins + directions * max_distance
+    ids, counts = mesh.triangles_tree.intersection_v(np.minimum(origins, ends), np.maximum(origins, ends))
+    counts = counts.astype(np.int64)
+    ids = ids.astype(np.int64)
+    triangles = mesh.triangles
     v0 = triangles[:, 0]
     e1, e2 = triangles[:, 1] - v0, triangles[:, 2] - v0
-    p = np.cross(directions, e2)
-    det = (e1 * p).sum(axis=1)
-    parallel = np.abs(det) < 1e-12 * (np.linalg.norm(e1, axis=1) * np.linalg.norm(e2, axis=1))
-    inv = 1.0 / np.where(parallel, 1.0, det)
-    s = origins - v0
-    u = (s * p).sum(axis=1) * inv
-    q = np.cross(s, e1)
-    v = (directions * q).sum(axis=1) * inv
-    t = (e2 * q).sum(axis=1) * inv
+    normal = np.cross(e1, e2)
+    # barycentric coordinates of a point q in its triangle's plane: u = (q - v0) . g1, v = (q - v0) . g2
+    e11, e12, e22 = (e1 * e1).sum(1), (e1 * e2).sum(1), (e2 * e2).sum(1)
+    det = np.where(e11 * e22 - e12**2 > 0, e11 * e22 - e12**2, np.inf)
+    g1 = (e22[:, None] * e1 - e12[:, None] * e2) / det[:, None]
+    g2 = (e11[:, None] * e2 - e12[:, None] * e1) / det[:, None]
+    hit = np.full(len(rays), -1, dtype=np.int64)
+    distance = np.full(len(rays), np.inf)
+    ray_of = np.repeat(np.arange(len(rays)), counts)
     tol = 1e-9
-    ok = ~parallel & (u >= -tol) & (v >= -tol) & (u + v <= 1 + tol) & (t > 1e-9 * max_distance) & (t <= max_distance)
-    return np.where(ok, t, np.inf)
+    for lo in range(0, len(ids), block):
+        r, tri = ray_of[lo : lo + block], ids[lo : lo + block]
+        keep = tri != rays[r]
+        r, tri = r[keep], tri[keep]
+        n = normal[tri]
+        denom = (n * directions[r]).sum(axis=1)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            t = ((v0[tri] - origins[r]) * n).sum(axis=1) / denom
+        ok = np.isfinite(t) & (t > 1e-9 * max_distance) & (t <= max_distance)
+        r, tri, t = r[ok], tri[ok], t[ok]
+        q = origins[r] + directions[r] * t[:, None] - v0[tri]
+        u = (q * g1[tri]).sum(axis=1)
+        v = (q * g2[tri]).sum(axis=1)
+        inside = (u >= -tol) & (v >= -tol) & (u + v <= 1 + tol)
+        r, tri, t = r[inside], tri[inside], t[inside]
+        if not len(r):
+            continue
+        order = np.lexsort((t, r))
+        r, tri, t = r[order], tri[order], t[order]
+        first = np.r_[True, r[1:] != r[:-1]]
+        r, tri, t = r[first], tri[first], t[first]
+        better = t < distance[r]
+        hit[r[better]] = tri[better]
+        distance[r[better]] = t[better]
+    return hit, distance
 
 
 def _weighted_quantile(values, weights, q):
@@ -446,27 +907,50 @@ def _weighted_quantile(values, weights, q):
 
 
 def _thin_solid(mesh):
-    """Thickness and kept skin of a closed thin solid, or None if the mesh is not one."""
+    """Thickness and kept skin of a thin solid, or None if the mesh is not one.
+
+    A first estimate of the thickness comes from rays of an area-weighted sample of faces
+    (fixed seed) reaching up to a fifth of the part's middle extent; then every face casts a
+    ray 1.6 times that estimate long (short rays keep the cost down on fine meshes).
+    """
     centered = mesh.vertices - mesh.vertices.mean(axis=0)
     axes = np.linalg.svd(centered, full_matrices=False)[2]
     extents = np.sort(np.ptp(centered @ axes.T, axis=0))[::-1]
-    max_thickness = _MAX_THICKNESS_RATIO * extents[1]
-    if max_thickness <= 0:
-        return None
-    hit, distance = _first_hits(mesh, max_thickness)
+    max_thickness = _MAX_THICKNESS_RATIO * extents[1] if len(extents) > 1 else 0.0
     normals, areas = mesh.face_normals, mesh.area_faces
+    total = float(areas.sum())
+    if max_thickness <= 0 or total <= 0:
+        return None
+    count = len(mesh.faces)
+    if count <= _SAMPLE_RAYS:
+        sample, weight = np.arange(count), areas
+    else:
+        drawn = np.random.default_rng(0).choice(count, size=_SAMPLE_RAYS, p=areas / total)
+        sample, weight = np.unique(drawn, return_counts=True)
+        weight = weight.astype(float)
+    hit, distance = _first_hits(mesh, sample, max_thickness)
+    facing = np.where(hit >= 0, (normals[sample] * normals[np.maximum(hit, 0)]).sum(axis=1), 1.0)
+    opposed = facing < _OPPOSED_COS
+    if weight[opposed].sum() < 0.8 * _MIN_SKIN_FRACTION * weight.sum():
+        return None
+    first_guess = float(_weighted_quantile(distance[opposed], weight[opposed], 0.5))
+
+    hit, distance = _first_hits(mesh, np.arange(count), min(1.6 * first_guess, max_thickness))
     facing = np.where(hit >= 0, (normals * normals[np.maximum(hit, 0)]).sum(axis=1), 1.0)
     opposed = facing < _OPPOSED_COS
-    if areas[opposed].sum() < _MIN_SKIN_FRACTION * mesh.area:
+    if areas[opposed].sum() < _MIN_SKIN_FRACTION * total:
         return None
     thickness = float(_weighted_quantile(distance[opposed], areas[opposed], 0.5))
-    skin = opposed & (distance > 0.5 * thickness) & (distance < 1.5 * thickness)
-    if areas[skin].sum() < _MIN_SKIN_FRACTION * mesh.area:
+    paired = opposed & (distance > 0.5 * thickness) & (distance < 1.5 * thickness)
+    if areas[paired].sum() < _MIN_SKIN_FRACTION * total:
         return None
-    side = _skin_sides(mesh, skin, hit)
+    side = _skin_sides(mesh, paired, hit)
     if side is None:
         return None
     side = _extend_skins(mesh, side)
+    if areas[side >= 0].sum() < _MIN_SKIN_FRACTION * total:
+        return None
+    skin = side >= 0
     side_area = [areas[side == k].sum() for k in (0, 1)]
     if abs(side_area[0] - side_area[1]) > 1e-3 * max(side_area):
         keep_side = int(np.argmax(side_area))
@@ -476,18 +960,118 @@ def _thin_solid(mesh):
         keep_side = 0 if mean_normal[0][axis] > mean_normal[1][axis] else 1
     kept = np.flatnonzero(side == keep_side)
     adjacency = mesh.face_adjacency
-    inside = np.isin(adjacency, kept).all(axis=1)
-    pieces = _components(adjacency[inside], len(mesh.faces), kept)
+    inside = (side[adjacency] == keep_side).all(axis=1)
+    pieces = _components(adjacency[inside], count, kept)
+    in_skin = paired & skin
     return {
         "thickness": thickness,
         "spread": (
-            _weighted_quantile(distance[skin], areas[skin], 0.1),
-            _weighted_quantile(distance[skin], areas[skin], 0.9),
+            _weighted_quantile(distance[in_skin], areas[in_skin], 0.1),
+            _weighted_quantile(distance[in_skin], areas[in_skin], 0.9),
         ),
         "skin": kept,
         "rim_area": float(areas[side < 0].sum()),
         "skin_components": len(np.unique(pieces)),
     }
+
+
+def _parity(pairs, weights, count):
+    """2-colouring (0/1) of ``count`` nodes along a maximum-weight spanning forest of
+    "opposite" links ``pairs`` (k, 2), and the forest's component of each node."""
+    if len(pairs) == 0:
+        return np.zeros(count, dtype=np.int64), np.arange(count)
+    lo, hi = np.minimum(pairs[:, 0], pairs[:, 1]), np.maximum(pairs[:, 0], pairs[:, 1])
+    keys, index = np.unique(lo * count + hi, return_inverse=True)
+    total = np.bincount(index.ravel(), weights=weights, minlength=len(keys))
+    links = coo_matrix((1.0 / total, (keys // count, keys % count)), shape=(count, count))
+    forest = minimum_spanning_tree(links).tocoo()
+    a, b = forest.row, forest.col
+    # nodes (p, 0) and (p, 1): an opposite link joins (a, 0)-(b, 1) and (a, 1)-(b, 0)
+    doubled = np.r_[np.c_[a, b + count], np.c_[a + count, b]]
+    labels = _components(doubled, 2 * count)
+    colour = (labels[:count] > labels[count:]).astype(np.int64)
+    component = _components(np.c_[a, b], count)
+    return colour, component
+
+
+def _skin_sides(mesh, paired, hit):
+    """Side 0 or 1 of each skin face (-1 elsewhere), or None if the skins do not separate.
+
+    Paired faces joined by smooth edges (normals within 60 degrees) form patches. A face and
+    the face its inward ray meets lie on opposite sides: those links 2-colour the patches
+    along a maximum-weight spanning forest (weights: area). Groups of patches so coloured
+    that the links do not join are placed relative to each other by the sharp edges between
+    their patches (patches meeting at a fold lie on one side); a group whose sharp edges
+    vote both ways (the rim of a web, touching both skins) or that meets no placed group is
+    rim. None when over 10 % of the opposite links join faces of one side.
+    """
+    count = len(mesh.faces)
+    normals, areas = mesh.face_normals, mesh.area_faces
+    adjacency = mesh.face_adjacency
+    both = paired[adjacency].all(axis=1)
+    smooth = both & ((normals[adjacency[:, 0]] * normals[adjacency[:, 1]]).sum(axis=1) > _SMOOTH_COS)
+    faces = np.flatnonzero(paired)
+    patch = np.full(count, -1)
+    _, patch[faces] = np.unique(_components(adjacency[smooth], count, faces), return_inverse=True)
+    patches = patch.max() + 1
+    source = faces[paired[hit[faces]]]
+    a, b, w = patch[source], patch[hit[source]], areas[source]
+    if w[a == b].sum() > 0.1 * w.sum():
+        return None  # the two skins are one smooth patch: not a two-skinned sheet
+    cross = a != b
+    colour, group = _parity(np.c_[a[cross], b[cross]], w[cross], patches)
+    wrong = cross & (colour[a] == colour[b])
+    if w[wrong].sum() + w[~cross].sum() > 0.1 * w.sum():
+        return None
+    # place the groups relative to the largest one through the sharp edges between patches
+    groups = group.max() + 1
+    group_area = np.bincount(group[patch[faces]], weights=areas[faces], minlength=groups)
+    flip = np.full(groups, -1)
+    main = int(group_area.argmax())
+    flip[main] = 0
+    if groups > 1:
+        sharp = adjacency[both & ~smooth]
+        p, q = patch[sharp[:, 0]], patch[sharp[:, 1]]
+        gp, gq = group[p], group[q]
+        apart = gp != gq
+        edge = mesh.face_adjacency_edges[both & ~smooth][apart]
+        length = np.linalg.norm(mesh.vertices[edge[:, 0]] - mesh.vertices[edge[:, 1]], axis=1)
+        gp, gq = gp[apart], gq[apart]
+        relative = colour[p[apart]] ^ colour[q[apart]]  # flip of gq's colours relative to gp's
+        lo, hi = np.minimum(gp, gq), np.maximum(gp, gq)
+        key = lo * groups + hi
+        votes = np.zeros((0, 2))
+        keys = np.unique(key)
+        if len(keys):
+            index = np.searchsorted(keys, key)
+            votes = np.stack([np.bincount(index, weights=length * (relative == k), minlength=len(keys)) for k in (0, 1)], 1)
+            decided = np.abs(votes[:, 0] - votes[:, 1]) > 0.5 * votes.sum(axis=1)
+            keys, votes = keys[decided], votes[decided]
+        if len(keys):
+            lo, hi = keys // groups, keys % groups
+            relative = (votes[:, 1] > votes[:, 0]).astype(np.int64)
+            strength = np.abs(votes[:, 0] - votes[:, 1])
+            # same-side links as "opposite" links of a doubled node: flip 0 joins (lo,0)-(hi,0)
+            graph = coo_matrix((1.0 / strength, (lo, hi)), shape=(groups, groups))
+            forest = minimum_spanning_tree(graph).tocoo()
+            lookup = dict(zip(zip(lo.tolist(), hi.tolist()), relative.tolist()))
+            rel = np.array([lookup[(min(i, j), max(i, j))] for i, j in zip(forest.row, forest.col)], dtype=np.int64)
+            i, j = forest.row, forest.col
+            doubled = np.r_[
+                np.c_[i, np.where(rel == 0, j, j + groups)],
+                np.c_[i + groups, np.where(rel == 0, j + groups, j)],
+            ]
+            labels = _components(doubled, 2 * groups)
+            reached = labels[:groups] == labels[main]
+            reached |= labels[:groups] == labels[main + groups]
+            flip = np.where(labels[:groups] == labels[main], 0, np.where(labels[:groups] == labels[main + groups], 1, -1))
+            flip[~reached] = -1
+    side = np.full(count, -1)
+    placed = flip[group[patch[faces]]]
+    side[faces] = np.where(placed >= 0, colour[patch[faces]] ^ np.maximum(placed, 0), -1)
+    if not ((side == 0).any() and (side == 1).any()):
+        return None
+    return side
 
 
 def _extend_skins(mesh, side):
@@ -513,48 +1097,21 @@ def _extend_skins(mesh, side):
         reference[target] = reference[source]
 
 
-def _components(pairs, count, nodes):
-    """Connected-component label of each of ``nodes`` in the graph of face ``pairs``."""
-    graph = coo_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), shape=(count, count))
-    return connected_components(graph, directed=False)[1][nodes]
-
-
-def _skin_sides(mesh, skin, hit):
-    """Side 0 or 1 of each skin face (-1 elsewhere), or None if the skins do not separate.
-
-    Skin faces connected through skin faces lie on one side; a face and the face its inward
-    ray meets lie on opposite sides. Components are 2-coloured by those opposite links,
-    weighted by area, starting from the largest component.
-    """
-    skin_faces = np.flatnonzero(skin)
-    adjacency = mesh.face_adjacency
-    adjacency = adjacency[skin[adjacency].all(axis=1)]
-    labels = np.full(len(mesh.faces), -1)
-    labels[skin_faces] = _components(adjacency, len(mesh.faces), skin_faces)
-    _, labels[skin_faces] = np.unique(labels[skin_faces], return_inverse=True)
-    count = labels.max() + 1
-    partner = hit[skin_faces]
-    linked = skin[partner]
-    a, b = labels[skin_faces[linked]], labels[partner[linked]]
-    weight = mesh.area_faces[skin_faces[linked]]
-    if weight[a == b].sum() > 0.05 * weight.sum():
-        return None  # the two skins are connected: not a two-skinned sheet
-    links = coo_matrix((weight, (a, b)), shape=(count, count)).toarray()
-    links = links + links.T
-    component_area = np.bincount(labels[skin_faces], weights=mesh.area_faces[skin_faces], minlength=count)
-    colour = np.full(count, -1)
-    colour[int(component_area.argmax())] = 0
-    # grow from the coloured set along the strongest link (components are few: a handful)
-    while (colour < 0).any():
-        strength = np.where((colour >= 0)[:, None] & (colour < 0)[None, :], links, 0.0)
-        source, target = np.unravel_index(int(strength.argmax()), strength.shape)
-        if strength[source, target] <= 0:
-            break
-        votes = links[target] * (colour >= 0)
-        opposite_of = [votes[colour == k].sum() for k in (0, 1)]
-        colour[target] = 1 if opposite_of[0] >= opposite_of[1] else 0
-    side = np.full(len(mesh.faces), -1)
-    side[skin_faces] = colour[labels[skin_faces]]
-    if not ((side == 0).any() and (side == 1).any()):
-        return None
-    return side
+def _offset_inward(mesh, distance):
+    """The surface moved ``distance`` against its normals, each vertex to the least-squares
+    point ``distance`` from the planes of its faces (the exact mitre at a sharp fold)."""
+    faces, normals = mesh.faces, mesh.face_normals
+    count = len(mesh.vertices)
+    outer = np.einsum("fi,fj->fij", normals, normals).reshape(-1, 9)
+    system = np.zeros((count, 9))
+    rhs = np.zeros((count, 3))
+    for k in range(3):
+        for c in range(9):
+            system[:, c] += np.bincount(faces[:, k], weights=outer[:, c], minlength=count)
+        for c in range(3):
+            rhs[:, c] += np.bincount(faces[:, k], weights=normals[:, c], minlength=count)
+    values, vectors = np.linalg.eigh(system.reshape(-1, 3, 3))
+    keep = values > 0.05 * values[:, -1:]
+    inverse = np.where(keep, 1.0 / np.where(keep, values, 1.0), 0.0)
+    shift = np.einsum("vij,vj,vkj,vk->vi", vectors, inverse, vectors, rhs)
+    return trimesh.Trimesh(mesh.vertices - distance * shift, faces, process=False)
