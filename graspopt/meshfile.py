@@ -434,7 +434,7 @@ def list_bodies(path, units="m", max_faces=None) -> list[Body]:
     --------
     >>> import tempfile, os, trimesh
     >>> big, small = trimesh.creation.box([300, 200, 2]), trimesh.creation.box([100, 50, 2])
-    >>> small.apply_translation([0, 0, 100])
+    >>> _ = small.apply_translation([0, 0, 100])
     >>> path = os.path.join(tempfile.mkdtemp(), "two.stl")
     >>> _ = trimesh.util.concatenate([small, big]).export(path)
     >>> [(b.index, b.kind, round(b.area, 4), round(b.thickness, 4)) for b in list_bodies(path, units="mm")]

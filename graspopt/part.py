@@ -26,6 +26,7 @@ __all__ = [
     "MATERIALS",
     "Part",
     "describe_mesh",
+    "describe_bodies",
 ]
 
 #: Slack allowed on barycentric coordinates: each >= -tolerance, their sum 1 +- tolerance.
@@ -152,36 +153,49 @@ class Part:
 
     # -- construction -------------------------------------------------------------------
     @classmethod
-    def from_file(cls, path, thickness=None, units="m", material="steel", body="single", max_faces=None, name=None):
-        """Load a part from a mesh file (STL, OBJ, PLY, OFF, GLB).
+    def from_file(cls, path, thickness=None, units="m", material="steel", body="single", max_faces=None, name=None,
+                  surface="mid"):
+        """Load a part from a mesh file (STL, OBJ, PLY, OFF, GLB) or a STEP file.
 
         Closed thin solids (two skins and a rim, as CAD exports of sheet metal are) are
-        detected: the thickness is estimated and one skin is kept. See
-        :func:`graspopt.meshfile.load_mesh` for the validation and repairs done.
+        detected: the thickness is estimated and the mid-surface is kept. See
+        :func:`graspopt.meshfile.load_mesh` for the validation, repairs and bodies.
 
         Parameters
         ----------
         path : str or os.PathLike
-            The mesh file.
+            The mesh file; ``.step`` / ``.stp`` need the ``graspopt[cad]`` extra (gmsh).
         thickness : float, optional
             Sheet thickness in ``units``; overrides the estimate of a thin solid.
         units : str
-            Length unit of the file (``"m"``, ``"mm"``, ``"cm"``, ``"in"``).
+            Length unit of the file (``"m"``, ``"mm"``, ``"cm"``, ``"in"``); a STEP file
+            states its own, and ``units`` then only applies to ``thickness``.
         material : str or Material
             Material preset or object.
-        body : {"single", "largest"}
-            ``"single"`` refuses files with several disconnected bodies; ``"largest"`` keeps
-            the largest one.
+        body : {"single", "largest", "all"} or int
+            ``"single"`` refuses files with several bodies; ``"largest"`` keeps the largest
+            (refused when the two largest are within 1 % in area); ``N`` keeps body ``N``
+            (0-based, by decreasing area, as :func:`graspopt.meshfile.list_bodies` numbers
+            them); ``"all"`` keeps every body as one rigid part.
         max_faces : int, optional
             Refuse meshes with more faces (default :data:`graspopt.meshfile.MAX_FACES`).
         name : str, optional
             Defaults to the file's stem.
+        surface : {"mid", "skin"}
+            Keep a thin solid's mid-surface (default) or its outer skin.
 
         Returns
         -------
         part : Part
+
+        Raises
+        ------
+        graspopt.meshfile.BodySelectionError
+            When ``body`` does not pick out the bodies of the file (a ``ValueError``).
         """
-        loaded = meshfile.load_mesh(path, units=units, thickness=thickness, body=body, max_faces=max_faces)
+        loaded = meshfile.load_mesh(
+            path, units=units, thickness=thickness, body=body, max_faces=max_faces, surface=surface
+        )
         return cls(
             loaded.mesh,
             thickness=loaded.thickness,
@@ -444,6 +458,9 @@ class Part:
 def describe_mesh(loaded) -> str:
     """Human-readable summary of what was loaded, as ``graspopt info`` prints it.
 
+    Every repair and every warning of the load is listed: the ``warnings`` row says
+    ``none`` only when no :class:`graspopt.MeshWarning` was issued.
+
     Parameters
     ----------
     loaded : LoadedMesh or Part
@@ -461,7 +478,7 @@ def describe_mesh(loaded) -> str:
     >>> from graspopt.meshfile import load_mesh
     >>> print(describe_mesh(load_mesh(path, units="mm")))
     box  (box.stl, units mm)
-    kind        thin solid: two skins and a rim; one skin kept
+    kind        thin solid: two skins and a rim; mid-surface kept
     thickness   2 mm (estimated, 10-90 % range 2-2 mm)
     bodies      1
     faces       12 read, 2 kept
@@ -475,10 +492,12 @@ def describe_mesh(loaded) -> str:
     thickness = getattr(loaded, "thickness", None)
     thickness = info.get("thickness", DEFAULT_THICKNESS) if thickness is None else thickness
     part = Part(loaded.mesh, thickness=thickness)
+    surface = info.get("surface", "mid-surface")
     kinds = {
-        "thin_solid": "thin solid: two skins and a rim; one skin kept",
+        "thin_solid": f"thin solid: two skins and a rim; {surface} kept",
         "open_surface": "open surface",
         "closed_solid": "closed solid, not a thin sheet",
+        "mixed": f"bodies of several kinds (thin solids: {surface} kept)",
     }
     source = info.get("thickness_source", "given")
     line = f"{thickness * 1e3:.4g} mm ({source}"
@@ -488,17 +507,72 @@ def describe_mesh(loaded) -> str:
     area = f"{part.area:.4g} m^2 kept"
     if info.get("solid_area") is not None:
         area += f" (solid {info['solid_area']:.4g} m^2, rim {info['rim_area']:.4g} m^2)"
+    count = info.get("bodies", 1)
+    bodies = str(count)
+    kept = info.get("body_indices", [0])
+    if count > 1:
+        if len(kept) == count:
+            bodies += f"; all kept as one rigid part"
+        else:
+            bodies += f"; kept body {', '.join(map(str, kept))}"
+    repairs = list(info.get("repairs", []))
+    issued = list(info.get("warnings", []))
+    others = [w for w in issued if w not in repairs]
+    if others:
+        warned = "; ".join(others)
+    elif issued:
+        warned = f"{len(issued)}, the repairs above"
+    else:
+        warned = "none"
     rows = [
         ("kind", kinds.get(info.get("kind"), str(info.get("kind")))),
         ("thickness", line + ")"),
-        ("bodies", str(info.get("bodies", 1))),
+        ("bodies", bodies),
         ("faces", f"{info.get('faces_read', len(part.mesh.faces))} read, {len(part.mesh.faces)} kept"),
         ("lengths", " x ".join(f"{x:.4g}" for x in part.lengths) + " m"),
         ("area", area),
         ("free edges", f"{len(part.free_edges)} ({info.get('free_edge_length', 0.0):.4g} m)"),
-        ("repairs", "; ".join(info.get("repairs", [])) or "none"),
-        ("warnings", "; ".join(info.get("warnings", [])) or "none"),
+        ("repairs", "; ".join(repairs) or "none"),
+        ("warnings", warned),
     ]
     source_file = Path(info["path"]).name if "path" in info else "in memory"
     header = f"{loaded.name}  ({source_file}, units {info.get('units', 'm')})"
     return "\n".join([header] + [f"{key:<11} {value}" for key, value in rows])
+
+
+def describe_bodies(bodies) -> str:
+    """A table of the bodies of a file, as ``graspopt info`` lists them.
+
+    Parameters
+    ----------
+    bodies : list of graspopt.meshfile.Body
+        From :func:`graspopt.meshfile.list_bodies`.
+
+    Returns
+    -------
+    text : str
+        One row per body: its index (the value of ``body=`` / ``--body`` that keeps it),
+        kind, kept area, thickness, free-edge length and face count.
+
+    Examples
+    --------
+    >>> import tempfile, os, trimesh
+    >>> from graspopt.meshfile import list_bodies
+    >>> big, small = trimesh.creation.box([300, 200, 2]), trimesh.creation.box([100, 50, 2])
+    >>> _ = small.apply_translation([0, 0, 100])
+    >>> path = os.path.join(tempfile.mkdtemp(), "two.stl")
+    >>> _ = trimesh.util.concatenate([small, big]).export(path)
+    >>> print(describe_bodies(list_bodies(path, units="mm")))
+    body  kind            area m^2  thickness  free edges  faces
+       0  thin solid          0.06  2 mm       1 m            12
+       1  thin solid         0.005  2 mm       0.3 m          12
+    """
+    lines = [f"{'body':>4}  {'kind':<14}  {'area m^2':>8}  {'thickness':<9}  {'free edges':<10}  {'faces':>5}"]
+    for b in bodies:
+        kind = meshfile.KINDS.get(b.kind, b.kind)
+        thickness = "-" if b.thickness is None else f"{b.thickness * 1e3:.3g} mm"
+        lines.append(
+            f"{b.index:>4}  {kind:<14}  {b.area:>8.4g}  {thickness:<9}  {b.free_edge_length:.4g} m".ljust(56)
+            + f"  {b.faces:>5}"
+        )
+    return "\n".join(lines)

@@ -21,6 +21,7 @@ LAYERS = [
     "_checks",
     "_files",
     "units",
+    "step",
     "meshfile",
     "grasp",
     "part",

@@ -65,9 +65,13 @@ def test_extruded_plate_with_hole_is_a_thin_solid(tmp_path):
     boundary = outline.exterior.length + sum(ring.length for ring in outline.interiors)
     assert info["free_edge_length"] == pytest.approx(boundary * 1e-3, rel=1e-6)
     assert info["rim_area"] == pytest.approx(boundary * 2.0 * 1e-6, rel=1e-6)
-    # a flat part keeps the skin facing the positive end of the sheet-normal axis
+    # a flat part keeps the skin facing the positive end of the sheet-normal axis, moved to
+    # the mid-plane
     assert np.allclose(loaded.mesh.face_normals, [0, 0, 1])
-    assert np.allclose(loaded.mesh.vertices[:, 2], 2.0e-3)
+    assert np.allclose(loaded.mesh.vertices[:, 2], 1.0e-3)
+    skin = load_quietly(tmp_path / "plate.stl", units="mm", surface="skin")
+    assert np.allclose(skin.mesh.vertices[:, 2], 2.0e-3) and skin.info["surface"] == "outer skin"
+    assert skin.mesh.area == pytest.approx(loaded.mesh.area, rel=1e-9)
     assert kept_skin_components(loaded.mesh) == 1
 
 
@@ -84,7 +88,7 @@ def l_profile(leg_x, leg_y, t, inner_radius, segments=8):
 
 
 @pytest.mark.parametrize("inner_radius", [0.0, 3.0])
-def test_bent_thin_solid_keeps_the_outer_skin(tmp_path, inner_radius):
+def test_bent_thin_solid_keeps_the_mid_surface(tmp_path, inner_radius):
     leg_x, leg_y, t, width, segments = 120.0, 80.0, 2.0, 60.0, 8
     profile = l_profile(leg_x, leg_y, t, inner_radius, segments)
     solid = trimesh.creation.extrude_polygon(profile, height=width)
@@ -92,15 +96,18 @@ def test_bent_thin_solid_keeps_the_outer_skin(tmp_path, inner_radius):
     loaded = load_quietly(tmp_path / "bent.stl", units="mm")
     assert loaded.info["kind"] == "thin_solid"
     assert loaded.thickness == pytest.approx(t * 1e-3, rel=0.05)
-    # outer skin: the two straight legs plus the (faceted) outer arc of the bend, or, for a
-    # sharp fold, the full outer legs including the corner strip
+    # mid-surface: the two straight legs plus the (faceted) arc of radius r + t/2 of the bend,
+    # or, for a sharp fold, the legs to the mitre at (t/2, t/2)
     big = inner_radius + t
     if inner_radius == 0:
-        outer_length = leg_x + leg_y
+        mid_length = (leg_x - t / 2) + (leg_y - t / 2)
     else:
-        arc = 2 * big * np.sin(np.pi / 4 / segments) * segments
-        outer_length = (leg_x - big) + (leg_y - big) + arc
-    assert loaded.mesh.area == pytest.approx(outer_length * width * 1e-6, rel=1e-6)
+        arc = 2 * (inner_radius + t / 2) * np.sin(np.pi / 4 / segments) * segments
+        mid_length = (leg_x - big) + (leg_y - big) + arc
+    assert loaded.mesh.area == pytest.approx(mid_length * width * 1e-6, rel=1e-6)
+    skin = load_quietly(tmp_path / "bent.stl", units="mm", surface="skin")
+    outer_length = leg_x + leg_y if inner_radius == 0 else mid_length + (arc / (inner_radius + t / 2)) * t / 2
+    assert skin.mesh.area == pytest.approx(outer_length * width * 1e-6, rel=1e-6)
     # outward normals of the outer skin point away from the bend's centre (-x, -y side)
     centre = np.array([big, big]) * 1e-3
     radial = loaded.mesh.triangles_center[:, :2] - centre
@@ -205,7 +212,7 @@ def test_several_bodies(tmp_path):
     large = trimesh.creation.box([300, 200, 2])
     large.apply_translation([0, 0, 100])
     trimesh.util.concatenate([small, large]).export(tmp_path / "two.stl")
-    with pytest.raises(ValueError, match="2 disconnected bodies.*body='largest'"):
+    with pytest.raises(meshfile.BodySelectionError, match="2 separate bodies.*body='largest'"):
         load_mesh(tmp_path / "two.stl", units="mm")
     with pytest.warns(MeshWarning, match="largest of 2 bodies"):
         loaded = load_mesh(tmp_path / "two.stl", units="mm", body="largest")
@@ -262,8 +269,8 @@ def test_inward_normals_of_a_closed_mesh_are_inverted(tmp_path):
     loaded = load_quietly(write_obj(tmp_path / "inside_out.obj", box.vertices, box.faces[:, ::-1]), units="mm")
     assert "inverted" in " ".join(loaded.info["repairs"])
     assert loaded.info["kind"] == "thin_solid"
-    top = loaded.mesh.vertices[:, 2].mean()
-    assert top == pytest.approx(1e-3) and np.allclose(loaded.mesh.face_normals, [0, 0, 1])
+    mid = loaded.mesh.vertices[:, 2]
+    assert np.allclose(mid, 0.0, atol=1e-12) and np.allclose(loaded.mesh.face_normals, [0, 0, 1])
 
 
 @pytest.mark.parametrize(
@@ -291,7 +298,10 @@ def test_too_many_faces(tmp_path, monkeypatch):
     "kwargs, name",
     [
         ({"units": "furlong"}, "units"),
-        ({"body": "all"}, "body"),
+        ({"body": "biggest"}, "body"),
+        ({"body": -1}, "body"),
+        ({"body": 1.5}, "body"),
+        ({"surface": "outer"}, "surface"),
         ({"max_faces": 0}, "max_faces"),
         ({"max_faces": 2.5}, "max_faces"),
         ({"thickness": -1.0}, "thickness"),
@@ -316,7 +326,7 @@ def test_every_format_reads_the_same_part(tmp_path, suffix):
     assert loaded.name == "plate"
     assert loaded.info["format"] == suffix
     assert loaded.thickness == pytest.approx(2e-3)
-    assert np.allclose(loaded.mesh.bounds, [[0, 0, 2e-3], [0.3, 0.2, 2e-3]])
+    assert np.allclose(loaded.mesh.bounds, [[0, 0, 1e-3], [0.3, 0.2, 1e-3]])
 
 
 def test_scene_transforms_are_applied(tmp_path):
@@ -328,7 +338,7 @@ def test_scene_transforms_are_applied(tmp_path):
     assert loaded.mesh.vertices[:, 0].mean() == pytest.approx(1.0)
     scene.add_geometry(trimesh.creation.box([300, 200, 2]), transform=shift([0, 0, 500]))
     scene.export(tmp_path / "two.glb")
-    with pytest.raises(ValueError, match="2 disconnected bodies"):
+    with pytest.raises(ValueError, match="2 separate bodies"):
         load_mesh(tmp_path / "two.glb", units="mm")
 
 
@@ -411,7 +421,7 @@ def test_real_plate_geometry(realparts):
 
 
 def test_real_fender_refuses_several_bodies_by_default(realparts):
-    with pytest.raises(ValueError, match="3 disconnected bodies"):
+    with pytest.raises(ValueError, match="3 separate bodies"):
         go.Part.from_file(realparts / "fender_3bodies_m.stl")
 
 
