@@ -1111,7 +1111,7 @@ def _offset_inward(mesh, distance):
         for c in range(3):
             rhs[:, c] += np.bincount(faces[:, k], weights=normals[:, c], minlength=count)
     values, vectors = np.linalg.eigh(system.reshape(-1, 3, 3))
-    keep = values > 0.05 * values[:, -1:]
+    keep = values > 1e-3 * values[:, -1:]
     inverse = np.where(keep, 1.0 / np.where(keep, values, 1.0), 0.0)
     shift = np.einsum("vij,vj,vkj,vk->vi", vectors, inverse, vectors, rhs)
     return trimesh.Trimesh(mesh.vertices - distance * shift, faces, process=False)

@@ -96,18 +96,19 @@ def test_bent_thin_solid_keeps_the_mid_surface(tmp_path, inner_radius):
     loaded = load_quietly(tmp_path / "bent.stl", units="mm")
     assert loaded.info["kind"] == "thin_solid"
     assert loaded.thickness == pytest.approx(t * 1e-3, rel=0.05)
-    # mid-surface: the two straight legs plus the (faceted) arc of radius r + t/2 of the bend,
-    # or, for a sharp fold, the legs to the mitre at (t/2, t/2)
+    # mid-surface: the outer profile line (legs and faceted outer arc) offset by t/2 into the
+    # sheet with mitred corners; the outer skin is the outer line itself
     big = inner_radius + t
     if inner_radius == 0:
-        mid_length = (leg_x - t / 2) + (leg_y - t / 2)
+        outer = shapely.LineString([(0, leg_y), (0, 0), (leg_x, 0)])
     else:
-        arc = 2 * (inner_radius + t / 2) * np.sin(np.pi / 4 / segments) * segments
-        mid_length = (leg_x - big) + (leg_y - big) + arc
-    assert loaded.mesh.area == pytest.approx(mid_length * width * 1e-6, rel=1e-6)
+        angles = np.linspace(np.pi, 1.5 * np.pi, segments + 1)
+        arc = big + big * np.c_[np.cos(angles), np.sin(angles)]
+        outer = shapely.LineString(np.vstack([[[0, leg_y]], arc, [[leg_x, 0]]]))
+    mid = shapely.offset_curve(outer, t / 2, join_style="mitre", mitre_limit=10)
+    assert loaded.mesh.area == pytest.approx(mid.length * width * 1e-6, rel=1e-6)
     skin = load_quietly(tmp_path / "bent.stl", units="mm", surface="skin")
-    outer_length = leg_x + leg_y if inner_radius == 0 else mid_length + (arc / (inner_radius + t / 2)) * t / 2
-    assert skin.mesh.area == pytest.approx(outer_length * width * 1e-6, rel=1e-6)
+    assert skin.mesh.area == pytest.approx(outer.length * width * 1e-6, rel=1e-6)
     # outward normals of the outer skin point away from the bend's centre (-x, -y side)
     centre = np.array([big, big]) * 1e-3
     radial = loaded.mesh.triangles_center[:, :2] - centre
