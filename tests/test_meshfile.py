@@ -443,3 +443,232 @@ def test_describe_mesh_reports_what_was_detected(realparts, tmp_path):
         part = go.Part.from_file(path, units="m")  # 300 m: implausible
     text = go.describe_mesh(part)
     assert "open surface" in text and "2 mm (default" in text and "implausible" in text
+
+
+# -- robust thin solids, bodies (issue 13) ------------------------------------------------
+
+
+def cell_plate(mask, cell, t):
+    """Closed thin solid of the grid cells ``mask[i, j]`` (x index i, y index j), ``cell`` wide,
+    from z=0 to z=t: two skins of squares and a rim of quads along the region's boundary."""
+    nx, ny = mask.shape
+    index = lambda i, j, k: (k * (ny + 1) + j) * (nx + 1) + i  # noqa: E731
+    gx, gy = np.meshgrid(np.arange(nx + 1) * cell, np.arange(ny + 1) * cell)
+    vertices = np.vstack([np.c_[gx.ravel(), gy.ravel(), np.full(gx.size, z)] for z in (0.0, t)])
+    faces = []
+    for i, j in zip(*np.nonzero(mask)):
+        a, b, c, d = index(i, j, 1), index(i + 1, j, 1), index(i + 1, j + 1, 1), index(i, j + 1, 1)
+        faces += [[a, b, c], [a, c, d]]
+        a, b, c, d = index(i, j, 0), index(i + 1, j, 0), index(i + 1, j + 1, 0), index(i, j + 1, 0)
+        faces += [[a, c, b], [a, d, c]]
+    padded = np.pad(mask, 1)
+    for i, j in zip(*np.nonzero(mask)):
+        # each side of the cell without a neighbour gets a rim quad, wound outward
+        for di, dj, (p, q) in ((1, 0, ((1, 0), (1, 1))), (-1, 0, ((0, 1), (0, 0))),
+                               (0, 1, ((1, 1), (0, 1))), (0, -1, ((0, 0), (1, 0)))):
+            if not padded[i + 1 + di, j + 1 + dj]:
+                p0, p1 = index(i + p[0], j + p[1], 0), index(i + q[0], j + q[1], 0)
+                p2, p3 = index(i + q[0], j + q[1], 1), index(i + p[0], j + p[1], 1)
+                faces += [[p0, p1, p2], [p0, p2, p3]]
+    mesh = trimesh.Trimesh(vertices, faces, process=False)
+    mesh.remove_unreferenced_vertices()
+    return mesh
+
+
+def bent_strip_with_holes(t=2.5, cell=2.0, inner_radius=4.0):
+    """A closed thin solid: a 120 x 40 mm strip with two slots 2 mm apart (a web narrower than
+    t) and a round hole, bent 90 degrees about a line 80 mm along; and its flat area (mm^2)."""
+    nx, ny = int(120 / cell), int(40 / cell)
+    cx, cy = (np.arange(nx) + 0.5) * cell, (np.arange(ny) + 0.5) * cell
+    x, y = np.meshgrid(cx, cy, indexing="ij")
+    slots = ((x > 30) & (x < 40) | (x > 42) & (x < 52)) & (y > 10) & (y < 30)
+    hole = (x - 65) ** 2 + (y - 20) ** 2 < 6**2
+    mask = ~(slots | hole)
+    flat = cell_plate(mask, cell, t)
+    x, y, z = flat.vertices.T
+    start, neutral = 80.0, inner_radius + t / 2
+    arc = np.pi / 2 * neutral
+    rho = inner_radius + t - z  # z = 0 is the outer skin of the bend
+    phi = np.clip(x - start, 0, arc) / neutral
+    bent_x = np.where(x <= start, x, start + rho * np.sin(phi))
+    bent_z = np.where(x <= start, z, inner_radius + t - rho * np.cos(phi))
+    beyond = x > start + arc
+    bent_x = np.where(beyond, start + rho, bent_x)
+    bent_z = np.where(beyond, inner_radius + t + (x - start - arc), bent_z)
+    return trimesh.Trimesh(np.c_[bent_x, y, bent_z], flat.faces, process=False), mask.sum() * cell**2
+
+
+def test_thin_solid_with_a_narrow_web_fine_mesh_and_bad_faces(tmp_path):
+    t = 2.5
+    solid, flat_area = bent_strip_with_holes(t, cell=2.0)
+    assert solid.is_watertight and solid.volume > 0
+    reference = load_quietly(_export(solid, tmp_path / "coarse.stl"), units="mm")
+    fine, _ = bent_strip_with_holes(t, cell=1.0)
+    faces, vertices = np.array(fine.faces), np.array(fine.vertices)
+    # two zero-area faces on an edge, one duplicate, and two faces missing (not watertight)
+    a, b = faces[0, 0], faces[0, 1]
+    vertices = np.vstack([vertices, (vertices[a] + vertices[b]) / 2])
+    extra = [[a, len(vertices) - 1, b], [a, b, b], faces[5]]
+    faces = np.vstack([np.delete(faces, [100, 101], axis=0), extra])
+    path = write_obj(tmp_path / "fine.obj", vertices, faces)
+    with pytest.warns(MeshWarning) as record:
+        loaded = load_mesh(path, units="mm")
+    assert len(faces) > 3 * len(solid.faces)
+    messages = " ".join(str(w.message) for w in record)
+    assert "dropped 2 degenerate" in messages and "dropped 1 duplicate" in messages
+    info = loaded.info
+    assert info["kind"] == "thin_solid" and not trimesh.Trimesh(vertices, faces).is_watertight
+    assert loaded.thickness == pytest.approx(t * 1e-3, rel=1e-3)
+    # the mid-surface of a bend keeps the flat outline's area (the neutral axis does not stretch)
+    for result in (reference, loaded):
+        assert result.mesh.area == pytest.approx(flat_area * 1e-6, rel=5e-3)
+        assert kept_skin_components(result.mesh) == 1 and max_edge_use(result.mesh) == 2
+    assert info["free_edge_length"] == pytest.approx(reference.info["free_edge_length"], rel=0.01)
+    assert info["rim_area"] == pytest.approx(info["free_edge_length"] * t * 1e-3, rel=0.05)
+    # every warning issued is in info["warnings"], and describe_mesh shows it
+    assert {str(w.message) for w in record} <= set(info["warnings"])
+    assert "warnings    none" not in go.describe_mesh(loaded)
+
+
+def _export(mesh, path):
+    mesh.export(path)
+    return path
+
+
+def test_a_rim_pairing_across_a_web_does_not_join_the_skins(tmp_path):
+    # a 3 mm panel with slots 2 mm apart: the rim faces of the web pair up at 2 mm too
+    outline = shapely.box(0, 0, 300, 200)
+    for k in range(6):
+        outline = outline.difference(shapely.box(40 + 12 * k, 50, 50 + 12 * k, 150))  # 2 mm webs
+    solid = trimesh.creation.extrude_polygon(outline, height=3.0)
+    loaded = load_quietly(_export(solid, tmp_path / "panel.stl"), units="mm")
+    assert loaded.info["kind"] == "thin_solid"
+    assert loaded.thickness == pytest.approx(3e-3)
+    assert loaded.mesh.area == pytest.approx(outline.area * 1e-6, rel=1e-6)
+    assert np.allclose(loaded.mesh.face_normals, [0, 0, 1])
+
+
+def two_plates(tmp_path, shift=(0, 0, 100), size=(300, 200, 2), other=(300, 200, 2)):
+    first = trimesh.creation.box(size)
+    second = trimesh.creation.box(other)
+    second.apply_translation(shift)
+    return _export(trimesh.util.concatenate([second, first]), tmp_path / "two.stl")
+
+
+def test_identical_bodies_make_largest_ambiguous(tmp_path):
+    path = two_plates(tmp_path, shift=(400, 0, 0))
+    with pytest.raises(meshfile.BodySelectionError, match="'largest' is ambiguous: bodies 0 and 1") as caught:
+        load_mesh(path, units="mm", body="largest")
+    error = caught.value
+    assert error.reason == "tie" and error.candidates == [0, 1] and error.suggestions == [0, 1, "all"]
+    assert "body=0 (command line: --body 0)" in str(error)
+    assert error.advice(lambda v: f"--body {v}").endswith("pass --body 0, --body 1 or --body all")
+    # ties are ordered by centroid: body 0 is the one at smaller x
+    first = load_quietly(path, units="mm", body=0)
+    second = load_quietly(path, units="mm", body=1)
+    assert first.mesh.vertices[:, 0].mean() == pytest.approx(0.0, abs=1e-9)
+    assert second.mesh.vertices[:, 0].mean() == pytest.approx(0.4)
+    both = load_quietly(path, units="mm", body="all")
+    assert both.info["body_indices"] == [0, 1] and both.info["kind"] == "thin_solid"
+    assert both.mesh.area == pytest.approx(0.12) and both.thickness == pytest.approx(2e-3)
+    assert "all kept as one rigid part" in go.describe_mesh(both)
+
+
+def test_body_index_and_errors_carry_data(tmp_path):
+    path = two_plates(tmp_path, other=(100, 50, 2))
+    with pytest.raises(meshfile.BodySelectionError) as caught:
+        load_mesh(path, units="mm")
+    error = caught.value
+    assert error.reason == "several" and error.areas == pytest.approx([0.1212, 0.0106], rel=0.01)
+    assert str(error).endswith("pass body='largest' (command line: --body largest), body=0 or body='all'")
+    with pytest.raises(meshfile.BodySelectionError, match="body 2 does not exist; the file has 2 bodies") as caught:
+        load_mesh(path, units="mm", body=2)
+    assert caught.value.reason == "index"
+    assert load_quietly(path, units="mm", body=1).mesh.area == pytest.approx(0.005)
+    assert load_quietly(path, units="mm", body="1").mesh.area == pytest.approx(0.005)
+    with pytest.warns(MeshWarning, match="largest of 2"):
+        assert load_mesh(path, units="mm", body="largest").mesh.area == pytest.approx(0.06)
+
+
+def test_touching_solids_are_separate_bodies(tmp_path):
+    # two plates sharing one edge (a non-manifold edge of four faces): two bodies, not one
+    first = trimesh.creation.box([100, 50, 2])
+    first.apply_translation([50, 25, 1])
+    second = trimesh.creation.box([100, 50, 2])
+    second.apply_translation([150, 25, 3])
+    path = _export(trimesh.util.concatenate([first, second]), tmp_path / "touching.stl")
+    bodies = meshfile.list_bodies(path, units="mm")
+    assert [b.index for b in bodies] == [0, 1] and all(b.kind == "thin_solid" for b in bodies)
+    assert [b.area for b in bodies] == pytest.approx([0.005, 0.005])
+    assert bodies[0].centroid[0] < bodies[1].centroid[0]
+
+
+def test_list_bodies_reports_kind_thickness_and_edges(tmp_path):
+    plate = trimesh.creation.box([300, 200, 2])
+    block = trimesh.creation.box([50, 50, 50])
+    block.apply_translation([0, 0, 200])
+    sheet = trimesh.Trimesh(*grid_plate(nx=2, ny=2, size=(100.0, 100.0)))
+    sheet.apply_translation([0, 0, -300])
+    path = _export(trimesh.util.concatenate([plate, block, sheet]), tmp_path / "three.ply")
+    bodies = meshfile.list_bodies(path, units="mm")
+    assert [b.kind for b in bodies] == ["thin_solid", "closed_solid", "open_surface"]
+    assert bodies[0].thickness == pytest.approx(2e-3) and bodies[1].thickness is None
+    assert bodies[0].free_edge_length == pytest.approx(1.0) and bodies[1].free_edge_length == 0
+    assert bodies[2].free_edge_length == pytest.approx(0.4) and bodies[2].faces == 8
+    assert bodies[0].to_dict()["kind"] == "thin_solid"
+    table = go.part.describe_bodies(bodies)
+    assert "closed solid" in table and "open surface" in table and "2 mm" in table
+    with pytest.warns(MeshWarning, match="body 1: closed solid that is not a thin sheet"):
+        mixed = load_mesh(path, units="mm", body="all")
+    assert mixed.info["kind"] == "mixed"
+
+
+def test_membrane_pairs_are_dropped(tmp_path):
+    vertices, faces = grid_plate()
+    faces = np.vstack([faces, [[20, 21, 22], [21, 20, 22]]])  # a stray face and its reverse
+    vertices = np.vstack([vertices, [[0, 0, 50], [10, 0, 50], [0, 10, 50]]])
+    with pytest.warns(MeshWarning, match="1 pairs of coincident faces of opposite winding"):
+        loaded = load_mesh(write_obj(tmp_path / "membrane.obj", vertices, faces), units="mm")
+    assert loaded.info["bodies"] == 1 and len(loaded.mesh.faces) == 24
+
+
+def test_a_warned_repair_is_never_reported_as_no_warnings(realparts):
+    with pytest.warns(MeshWarning, match="largest of 3 bodies") as record:
+        loaded = load_mesh(realparts / "fender_3bodies_m.stl", body="largest")
+    text = go.describe_mesh(loaded)
+    assert str(record[0].message) in loaded.info["warnings"]
+    assert "warnings    none" not in text and "kept body 0" in text
+
+
+def test_real_fine_plate_is_a_thin_solid(realparts):
+    loaded = load_quietly(realparts / "bridge_plate_fine_m.stl")
+    info = loaded.info
+    assert info["faces_read"] == 37816 and info["kind"] == "thin_solid"
+    assert 2.2e-3 < loaded.thickness < 2.6e-3
+    assert info["free_edges"] > 0 and kept_skin_components(loaded.mesh) == 1
+    assert loaded.mesh.area == pytest.approx((info["solid_area"] - info["rim_area"]) / 2, rel=0.03)
+
+
+def test_real_identical_bodies(realparts):
+    path = realparts / "camera_bracket_2bodies_mm.stl"
+    with pytest.raises(meshfile.BodySelectionError, match="ambiguous"):
+        load_mesh(path, units="mm", body="largest")
+    bodies = meshfile.list_bodies(path, units="mm")
+    assert len(bodies) == 2 and bodies[0].area == pytest.approx(bodies[1].area, rel=1e-6)
+    assert all(b.kind == "thin_solid" and b.free_edges > 0 for b in bodies)
+    both = load_quietly(path, units="mm", body="all")
+    assert both.mesh.area == pytest.approx(sum(b.area for b in bodies))
+
+
+def test_real_assembly_splits_touching_bodies(realparts):
+    path = realparts / "user_rail_24bodies_m.stl"
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", MeshWarning)
+        bodies = meshfile.list_bodies(path)
+        part = go.Part.from_file(path, body="all")
+    # more bodies than the 8 vertex-connected groups: solids touching along edges are apart
+    assert len(bodies) > 8
+    areas = [b.area for b in bodies]
+    solid = [b.solid_area for b in bodies]
+    assert all(a >= b * (1 - 1e-6) for a, b in zip(solid, solid[1:]))  # by area, near-ties by centroid
+    assert part.info["bodies"] == len(bodies) and part.area == pytest.approx(sum(areas))
