@@ -73,6 +73,8 @@ def read_step(path, mesh_size=None):
     try:
         gmsh.option.setNumber("General.Terminal", 0)
         gmsh.model.add(f"graspopt-{path.stem}")
+        # OpenCASCADE converts to metres; the unit is process-wide in OCC (gmsh 4.15 applies it
+        # once), so other gmsh sessions of the process then read and write in metres too
         gmsh.option.setString("Geometry.OCCTargetUnit", "M")
         try:
             gmsh.model.occ.importShapes(str(path))
