@@ -22,6 +22,7 @@ LAYERS = [
     "_checks",
     "_files",
     "units",
+    "step",
     "meshfile",
     "grasp",
     "part",
