@@ -43,28 +43,46 @@ class _BadInput(Exception):
     pass
 
 
-_MESH_OPTION_DEFAULTS = {"units": "m", "thickness": None, "body": "single", "material": "steel"}
+_MESH_OPTION_DEFAULTS = {"units": "m", "thickness": None, "body": "single", "material": "steel", "max_faces": None}
 
 
-def _part_or_problem(target, units, thickness, body, material):
-    """A bundled problem name, a problem TOML, or a mesh file."""
-    from .meshfile import MeshWarning
+def _body(text):
+    """``--body``: single, largest, all, or a body number."""
+    if text in ("single", "largest", "all") or text.isdigit():
+        return text
+    raise argparse.ArgumentTypeError(f"expected single, largest, all or a body number (0 = the largest), got {text!r}")
+
+
+def _is_problem(target):
+    from .problems import list_problems
+
+    path = Path(target)
+    return path.suffix.lower() == ".toml" or (not path.suffix and target in list_problems())
+
+
+def _part_or_problem(target, units, thickness, body, material, max_faces=None):
+    """A bundled problem name (a bare name wins over a file of that name), a problem TOML, or a mesh file."""
+    from .meshfile import BodySelectionError, MeshWarning
     from .part import Part
     from .problems import list_problems, load_problem
 
     path = Path(target)
-    if path.suffix.lower() == ".toml" or (not path.exists() and target in list_problems()):
-        given = {"units": units, "thickness": thickness, "body": body, "material": material}
+    if _is_problem(target):
+        given = {"units": units, "thickness": thickness, "body": body, "material": material, "max_faces": max_faces}
         for option, value in given.items():
             if value != _MESH_OPTION_DEFAULTS[option]:
-                raise _BadInput(f"--{option} applies to mesh files; the problem {target!r} states its own {option}")
+                raise _BadInput(f"--{option.replace('_', '-')} applies to mesh files; the problem {target!r} states its own")
         return load_problem(target)
     if not path.exists():
         known = ", ".join(list_problems())
         raise _BadInput(f"{target}: no such file, and not a bundled problem (bundled: {known})")
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", MeshWarning)
-        part = Part.from_file(path, thickness=thickness, units=units, material=material, body=body)
+        try:
+            part = Part.from_file(path, thickness=thickness, units=units, material=material, body=body,
+                                  max_faces=max_faces)
+        except BodySelectionError as error:
+            raise _BadInput(error.advice(lambda value: f"--body {value}")) from None
     for warning in caught:
         text = str(warning.message)
         if "implausible" in text:
@@ -74,21 +92,44 @@ def _part_or_problem(target, units, thickness, body, material):
 
 
 def _cmd_problems(args):
-    from .problems import list_problems
+    from .problems import load_problem, list_problems
 
     problems = list_problems()
     width = max(map(len, problems))
+    planar = [name for name in problems if load_problem(name).planar]
     for name, description in problems.items():
-        print(f"{name:<{width}}  {description}")
+        if name not in planar:
+            print(f"{name:<{width}}  {description}")
+    if planar:
+        print("\nplanar (point fingers, for the measure studies; 'graspopt measures' takes them, 'plan' does not):")
+        for name in planar:
+            print(f"{name:<{width}}  {problems[name]}")
     return EXIT_OK
 
 
 def _cmd_info(args):
-    from .part import describe_mesh
+    from .meshfile import list_bodies
+    from .part import describe_bodies, describe_mesh
 
-    target = _part_or_problem(args.mesh, args.units, args.thickness, args.body, "steel")
-    part = getattr(target, "part", target)
-    print(describe_mesh(part) if hasattr(part, "mesh") else repr(part))
+    if _is_problem(args.mesh):
+        target = _part_or_problem(args.mesh, args.units, args.thickness, args.body, "steel", args.max_faces)
+        part = target.part
+        print(describe_mesh(part) if hasattr(part, "mesh") else repr(part))
+        return EXIT_OK
+    if not Path(args.mesh).exists():
+        _part_or_problem(args.mesh, args.units, args.thickness, args.body, "steel", args.max_faces)  # names the problem
+    bodies = list_bodies(args.mesh, units=args.units, max_faces=args.max_faces)
+    if len(bodies) > 1:
+        print(describe_bodies(bodies))
+        print()
+    try:
+        part = _part_or_problem(args.mesh, args.units, args.thickness, args.body, "steel", args.max_faces)
+    except _BadInput as error:
+        if len(bodies) > 1 and args.body == "single":
+            print(f"{error}")
+            return EXIT_OK
+        raise
+    print(describe_mesh(part))
     return EXIT_OK
 
 
@@ -117,7 +158,7 @@ def _cmd_plan(args):
             raise _BadInput(f"--{option}: {path} is a folder, not a file name")
     if args.report is not None and importlib.util.find_spec("plotly") is None:
         raise _BadInput("--report: the HTML report needs plotly: pip install graspopt[report]")
-    target = _part_or_problem(args.target, args.units, args.thickness, args.body, args.material)
+    target = _part_or_problem(args.target, args.units, args.thickness, args.body, args.material, args.max_faces)
     part = getattr(target, "part", target)
     result = plan(
         target, n_clamps=args.clamps, method=args.method, measure=args.measure, seed=args.seed, m=args.m,
@@ -179,7 +220,7 @@ def _cmd_report(args):
         raise _BadInput(f"{args.plan}: not a plan written by 'graspopt plan --out'")
     part = constraints = None
     if args.part is not None:
-        target = _part_or_problem(args.part, args.units, args.thickness, args.body, args.material)
+        target = _part_or_problem(args.part, args.units, args.thickness, args.body, args.material, args.max_faces)
         part = getattr(target, "part", target)
         if hasattr(target, "clamp_model"):
             constraints = Constraints(clamp=target.clamp_model())
@@ -259,8 +300,11 @@ def _parser():
     def mesh_options(sub):
         sub.add_argument("--units", default="m", help="length unit of a mesh file: m, cm, mm, in (default m)")
         sub.add_argument("--thickness", type=float, help="sheet thickness in --units (default: detected, else 2 mm)")
-        sub.add_argument("--body", choices=("single", "largest"), default="single",
-                         help="a file with several bodies: refuse (single) or keep the largest")
+        sub.add_argument("--body", type=_body, default="single", metavar="single|largest|all|N",
+                         help="a file with several bodies: refuse (single, default), keep the largest, body N "
+                              "(0 = the largest; 'graspopt info' lists them), or all as one rigid part")
+        sub.add_argument("--max-faces", type=int, metavar="N",
+                         help="refuse mesh files with more faces (default 200000)")
 
     info = commands.add_parser("info", help="what was detected in a mesh file (thickness, skins, bodies, lengths)")
     info.add_argument("mesh", help="STL/OBJ/PLY/OFF/GLB file")

@@ -6,7 +6,7 @@ violates one), the obstacles and the keep-out regions of a :class:`graspopt.Cons
 :func:`save_scene` writes it as ``.glb`` or renders it to ``.png``; :func:`plot_scene` draws it
 on a matplotlib 3D axes and :func:`plot_clamp_model` draws the clamp model in its own frame
 (the figure of the tutorial). matplotlib is imported only by the plotting functions
-(``pip install graspopt[viz]``).
+(a dependency of graspopt).
 """
 
 from __future__ import annotations
@@ -71,7 +71,7 @@ def _pyplot_figure():
         from matplotlib.figure import Figure
         from mpl_toolkits.mplot3d import Axes3D  # noqa: F401  (registers the 3d projection)
     except ImportError as error:
-        raise ImportError("plotting needs matplotlib: pip install graspopt[viz]") from error
+        raise ImportError("plotting needs matplotlib, a dependency of graspopt: pip install matplotlib") from error
     return Figure
 
 

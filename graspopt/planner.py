@@ -13,7 +13,6 @@ limit). It chooses the clamp that fits (``clamp="auto"``) and the number of clam
 from __future__ import annotations
 
 import dataclasses
-import importlib.util
 import inspect
 import os
 import sys
@@ -216,7 +215,11 @@ def _diagnose(part, constraints, n, seed, grasp_kwargs):
         message = (f"of {len(kinds)} random {n}-clamp grasps with the {clamp.name}, {int(ok.sum())} are feasible; "
                    f"rejected by {rejected}")
     if binding is not None:
-        message += f"; binding: {binding}: try {_ADVICE[binding]}"
+        advice = _ADVICE[binding]
+        if binding == "reach" and clamp.throat_depth >= ClampModel.large().throat_depth:
+            advice = ("a clamp with a deeper throat than the presets (clamp='FILE.toml', --clamp FILE.toml), "
+                      "fewer clamps, or a part with free edges (a closed solid has none)")
+        message += f"; binding: {binding}: try {advice}"
     order = np.argsort(-draws.qualities, kind="stable")
     nearest = draws.grasps[int(order[0])]
     return {"message": message, "rejected": counts, "binding": binding, "grasps_tried": int(len(kinds)),
@@ -345,7 +348,7 @@ def plan(problem_or_part, n_clamps=None, method=None, measure=None, constraints=
     max_deflection : float, optional
         Largest allowed sag of the sheet under the stress load cases, m (checked by the verdict).
     stress : bool, optional
-        Run the FEM stress and sag analysis (default: when scikit-fem is installed).
+        Run the FEM stress and sag analysis (default True).
     stress_options : dict, optional
         Keyword arguments of :func:`graspopt.stress`.
     stress_top_k : int, optional
@@ -405,13 +408,11 @@ def plan(problem_or_part, n_clamps=None, method=None, measure=None, constraints=
     if force_norm not in FORCE_OBJECTIVES:
         raise GraspoptError(f"force_norm: expected one of {FORCE_OBJECTIVES}, got {force_norm!r}")
     say = _progress_printer(progress)
-    if stress is None:
-        stress = importlib.util.find_spec("skfem") is not None
+    stress = True if stress is None else bool(stress)
     if stress_top_k is not None:
         stress_top_k = _checks.count("stress_top_k", stress_top_k, 1)
         if not stress:
-            raise GraspoptError("stress_top_k: the stress-aware choice needs the stress analysis "
-                                "(stress=True and scikit-fem: pip install graspopt[stress])")
+            raise GraspoptError("stress_top_k: the stress-aware choice needs the stress analysis (stress=True)")
     factor = problem.loads.get("gravity", 1.0) if problem is not None else 1.0
     point_loads = tuple(problem.loads.get("point", ())) if problem is not None else ()
     stress_options = dict(stress_options or {})
@@ -441,7 +442,7 @@ def plan(problem_or_part, n_clamps=None, method=None, measure=None, constraints=
         """The plan of one attempt: stress, measures, margins and the verdict."""
         constraints = chosen["constraints"]
         grasp, forces = chosen["grasp"], chosen["forces"]
-        n, result = chosen["n"], chosen["result"]
+        result = chosen["result"]
         search_info = {"quality": chosen["quality"], "evaluated": result.evaluated, "drawn": result.drawn,
                        "feasible": chosen["diagnosis"] is None, "message": result.message, "rank": chosen.get("rank", 0),
                        "attempts": [{"n_clamps": a["n"], "clamp": None if a["clamp"] is None else a["clamp"].name,

@@ -68,7 +68,7 @@ def refine_mid_surface(vertices, faces, zones, element_size):
         import skfem
     except ImportError as error:  # pragma: no cover - exercised only without the extra
         raise ImportError(
-            "graspopt.stress needs scikit-fem; install it with `pip install graspopt[stress]`"
+            "graspopt.stress needs scikit-fem; reinstall graspopt (`pip install graspopt`: scikit-fem is a dependency)"
         ) from error
     mesh = skfem.MeshTri1(np.ascontiguousarray(np.asarray(vertices, dtype=float).T), np.ascontiguousarray(np.asarray(faces).T))
     for _ in range(40):

@@ -102,7 +102,7 @@ def _skfem():
         import skfem
     except ImportError as error:  # pragma: no cover - exercised only without the extra
         raise ImportError(
-            "graspopt.stress needs scikit-fem; install it with `pip install graspopt[stress]`"
+            "graspopt.stress needs scikit-fem; reinstall graspopt (`pip install graspopt`: scikit-fem is a dependency)"
         ) from error
     return skfem
 
