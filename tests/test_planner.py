@@ -1,3 +1,4 @@
+import dataclasses
 import json
 
 import numpy as np
@@ -8,7 +9,8 @@ import graspopt as go
 
 @pytest.fixture(scope="module")
 def sheet_plan():
-    return go.plan("sheet", 4, method="sample", seed=3, stress=False)
+    # safety factor 1 on the paper's six axis cases: the forces are the minimal ones
+    return go.plan("sheet", 4, method="sample", seed=3, stress=False, safety_factor=1.0, orientations="axes")
 
 
 def test_plan_reports_a_feasible_held_grasp(sheet_plan):
@@ -68,10 +70,14 @@ def test_plan_errors():
         go.plan("sheet", 3, stress_options={"pad_radus": 0.01})
 
 
-def test_plan_without_a_feasible_grasp_raises_no_feasible_grasp():
+def test_plan_without_a_feasible_grasp_says_why_and_keeps_the_nearest_grasp():
     tiny_clamp = go.Constraints(clamp=go.ClampModel(throat_depth=0.001))
-    with pytest.raises(go.NoFeasibleGrasp, match="no feasible grasp"):
-        go.plan("ellipse", 3, method="sample", constraints=tiny_clamp, stress=False)
+    result = go.plan("ellipse", 3, method="sample", constraints=tiny_clamp, stress=False)
+    assert not result.passed and not result.feasible and result.verdict["status"] == "FAIL"
+    assert result.diagnosis["binding"] == "reach" and "deeper throat" in result.diagnosis["message"]
+    assert result.diagnosis["feasible_grasps"] == 0 and result.diagnosis["rejected"]["reach"] > 0
+    assert "reach" in result.feasibility.kinds  # the nearest grasp, with its violations
+    assert result.summary().splitlines()[-1].startswith("FAIL")
 
 
 @pytest.mark.parametrize(
@@ -82,10 +88,11 @@ def test_plan_without_a_feasible_grasp_raises_no_feasible_grasp():
 @pytest.mark.filterwarnings("ignore:kept the largest")
 def test_every_real_part_plans(realparts, filename, units, body):
     part = go.Part.from_file(realparts / filename, units=units, body=body)
-    result = go.plan(part, 3, method="sample", m=100, stress=False)
-    assert result.feasible and result.force_closure
-    assert np.all(result.closing > 0) and result.margin == pytest.approx(1.0, rel=1e-4)
-    assert go.Constraints(clamp=go.ClampModel()).check(part, result.grasp).ok
+    result = go.plan(part, 3, method="sample", m=100, stress=False)  # defaults: auto clamp, factor 2, any orientation
+    assert result.passed and result.feasible and result.force_closure
+    assert np.all(result.closing > 0) and result.margin == pytest.approx(2.0, rel=1e-4)
+    clamp = go.ClampModel(**result.clamp_model)
+    assert go.Constraints(clamp=clamp).check(part, result.grasp).ok
 
 
 def test_plan_stress_includes_the_process_loads():
@@ -101,8 +108,8 @@ def test_plan_stress_includes_the_process_loads():
 
 
 def test_orientation_margin_reveals_and_any_orientation_fixes_slip_between_the_axes():
-    axes = go.plan("sheet", 4, method="sample", seed=3, stress=False)
-    every = go.plan("sheet", 4, method="sample", seed=3, stress=False, orientations="any")
+    axes = go.plan("sheet", 4, method="sample", seed=3, stress=False, safety_factor=1.0, orientations="axes")
+    every = go.plan("sheet", 4, method="sample", seed=3, stress=False, safety_factor=1.0, orientations="any")
     np.testing.assert_allclose(axes.grasp.points, every.grasp.points)
     # an independent check over random weight directions of the same closing forces
     rng = np.random.default_rng(0)
@@ -119,8 +126,8 @@ def test_orientation_margin_reveals_and_any_orientation_fixes_slip_between_the_a
 
 
 def test_stress_aware_choice_among_the_top_grasps():
-    best_only = go.plan("sheet", 4, method="sample", m=100, seed=2)
-    aware = go.plan("sheet", 4, method="sample", m=100, seed=2, stress_top_k=3)
+    best_only = go.plan("sheet", 4, method="sample", m=100, seed=2, safety_factor=1.0)
+    aware = go.plan("sheet", 4, method="sample", m=100, seed=2, stress_top_k=3, safety_factor=1.0)
     choice = aware.search["stress_choice"]
     assert choice["candidates"] == 3
     assert aware.stress["worst"] == pytest.approx(min(choice["worst"]))
@@ -136,3 +143,80 @@ def test_plans_written_before_orientation_margins_still_load(sheet_plan):
     del data["orientation_margin"]
     old = go.Plan.from_json(json.dumps(data))
     assert np.isnan(old.orientation_margin) and old.margin == pytest.approx(sheet_plan.margin)
+
+
+def test_forces_are_sized_for_the_safety_factor():
+    once = go.plan("sheet", 4, method="sample", seed=3, stress=False, safety_factor=1.0)
+    thrice = go.plan("sheet", 4, method="sample", seed=3, stress=False, safety_factor=3.0)
+    np.testing.assert_allclose(thrice.grasp.points, once.grasp.points)
+    np.testing.assert_allclose(thrice.closing, 3.0 * once.closing, rtol=1e-4)  # the programs are linear
+    assert thrice.margin == pytest.approx(3.0, rel=1e-4) and thrice.passed
+    assert thrice.verdict["required_safety_factor"] == 3.0
+    with pytest.raises(ValueError, match="safety_factor"):
+        go.plan("sheet", 3, safety_factor=0.5)
+
+
+def test_the_verdict_fails_a_sheet_stressed_beyond_yield_over_the_safety_factor():
+    result = go.plan("ellipse", 3, method="sample", m=100, seed=0)
+    allowable = result.verdict["stress_allowable"]
+    assert allowable == pytest.approx(go.load_problem("ellipse").part.material.yield_strength / 2.0)
+    assert (result.stress["worst"] > allowable) == (not result.passed)
+    relaxed = go.plan("ellipse", 3, method="sample", m=100, seed=0, safety_factor=1.0)
+    assert relaxed.verdict["stress_allowable"] == pytest.approx(2.0 * allowable)
+
+
+def test_a_sag_limit_is_part_of_the_verdict():
+    free = go.plan("sheet", 4, method="sample", seed=3)
+    sag = float(np.max(free.stress["max_deflection"]))
+    assert sag > 0 and free.passed
+    strict = go.plan("sheet", 4, method="sample", seed=3, max_deflection=0.5 * sag)
+    assert not strict.passed and any("sag" in reason for reason in strict.verdict["reasons"])
+    assert go.plan("sheet", 4, method="sample", seed=3, max_deflection=2.0 * sag).passed
+
+
+def test_auto_clamp_fits_the_part_and_falls_back_to_smaller_ones():
+    pan = go.Part(go.shapes.flat_pattern([[0, 0], [0.12, 0], [0.12, 0.085], [0, 0.085]], n_faces=300), thickness=0.001)
+    chosen = go.plan(pan, 3, method="sample", m=100, stress=False)
+    assert chosen.passed and chosen.clamp_model["name"] != "large clamp"  # the large jaws do not fit
+    large = go.plan(pan, 3, method="sample", m=100, stress=False, clamp="large")
+    assert large.clamp_model["name"] == "large clamp"
+    small = go.plan(pan, 3, method="sample", m=100, stress=False, clamp="small")
+    assert small.clamp_model == dataclasses.asdict(go.ClampModel.small())
+    with pytest.raises(ValueError, match="clamp"):
+        go.plan(pan, 3, clamp="huge")
+
+
+def test_a_clamp_file(tmp_path):
+    path = tmp_path / "vise.toml"
+    path.write_text('[clamp]\nname = "vise"\nthroat_depth = 0.3\njaw_width = 0.02\n')
+    result = go.plan("sheet", 3, method="sample", m=50, stress=False, clamp=path)
+    assert result.clamp_model["name"] == "vise" and result.clamp_model["throat_depth"] == 0.3
+    path.write_text('[clamp]\nthroat = 0.3\n')
+    with pytest.raises(ValueError, match="throat"):
+        go.plan("sheet", 3, clamp=path)
+
+
+def test_auto_clamp_count_adds_clamps_until_the_rating_holds():
+    three = go.plan("sheet", 3, method="sample", seed=1, stress=False)
+    rating = 0.6 * float(np.max(three.closing))
+    auto = go.plan("sheet", "auto", method="sample", seed=1, stress=False, max_force=rating)
+    assert auto.passed and auto.grasp.n_contacts > 3
+    assert np.all(auto.closing <= rating * (1 + 1e-6))
+    assert [a["n_clamps"] for a in auto.search["attempts"]][0] == 3
+
+
+def test_each_clamp_has_its_pose_in_the_input_units(tmp_path):
+    part = go.Part(go.shapes.sheet(300.0), thickness=2.0, units="mm", info={"units": "mm"})
+    result = go.plan(part, 3, method="sample", m=50, stress=False)
+    assert result.units == "mm"
+    for clamp, point in zip(result.clamps, result.grasp.points):
+        rotation = np.asarray(clamp["rotation"])
+        np.testing.assert_allclose(rotation.T @ rotation, np.eye(3), atol=1e-9)
+        np.testing.assert_allclose(rotation[:, 0], clamp["approach"])
+        np.testing.assert_allclose(rotation[:, 2], clamp["jaw_axis"])
+        np.testing.assert_allclose(np.asarray(clamp["transform"])[:3, 3], point)
+        np.testing.assert_allclose(clamp["point_in_units"], point * 1e3)
+    assert f"{result.grasp.points[0, 0] * 1e3:.4g}" in result.summary() and " mm, closing force" in result.summary()
+    again = go.Plan.from_json(result.to_json(tmp_path / "plan.json"))
+    assert again.units == "mm" and again.verdict["status"] == result.verdict["status"]
+    assert again.verdict["margin"] == pytest.approx(result.verdict["margin"]) and again.passed == result.passed
