@@ -22,7 +22,28 @@ __all__ = [
     "generator",
     "vector3",
     "unit_vectors",
+    "friction",
+    "MU_MIN",
+    "MU_MAX",
+    "MAX_SAMPLES",
 ]
+
+#: Smallest nonzero Coulomb friction coefficient accepted (0 itself is the frictionless
+#: model). Measured (3 clamps holding an in-plane load, closing force W / (2 mu n)): the
+#: conic programs of :mod:`graspopt.forces` are exact to 1e-9 down to mu = 1e-5 and lose
+#: the solution below 1e-6 (closing forces of 1e7 x the load); 1e-4 keeps a factor 10 of
+#: margin and is far below any real pair of materials (PTFE on steel is about 0.04).
+MU_MIN = 1.0e-4
+
+#: Largest Coulomb friction coefficient accepted. Measured as for :data:`MU_MIN`: the
+#: closing forces are exact to 1e-5 up to mu = 100 and 2e-3 off at 1e3, x2 at 1e4 (the
+#: answer ``W / (2 mu n)`` falls under the solver's absolute tolerance); real pads stay
+#: below about 3, so mu > 100 only ever meant "infinite friction".
+MU_MAX = 1.0e2
+
+#: Largest number of grasps a search may sample or evaluate (``m`` of ``graspopt.sample`` and
+#: ``--m``): 10 million grasps of 3 clamps are about 1 GB of points and hours of measures.
+MAX_SAMPLES = 10_000_000
 
 
 class GraspoptError(ValueError):
@@ -93,6 +114,30 @@ def count(name, value, minimum, maximum=None) -> int:
     if maximum is not None and value > maximum:
         raise GraspoptError(f"{name}: {value!r} is more than the limit of {maximum}")
     return int(value)
+
+
+def friction(name, value) -> float:
+    """``value`` as a float, or an error naming ``name`` unless it is 0 or in [MU_MIN, MU_MAX].
+
+    Examples
+    --------
+    >>> friction("mu", 0.5), friction("mu", 0)
+    (0.5, 0.0)
+    >>> friction("mu", 1e-9)
+    Traceback (most recent call last):
+    ...
+    graspopt._checks.GraspoptError: mu: 1e-09 is outside the supported friction range: ...
+    """
+    number = _real(name, value, f"a friction coefficient, 0 or in [{MU_MIN:g}, {MU_MAX:g}]")
+    if number == 0:
+        return 0.0
+    if not (MU_MIN <= number <= MU_MAX):  # NaN fails too
+        raise GraspoptError(
+            f"{name}: {value!r} is outside the supported friction range: use 0 (frictionless) or a value in "
+            f"[{MU_MIN:g}, {MU_MAX:g}] (graspopt._checks.MU_MIN, MU_MAX); the force programs are not "
+            "accurate beyond it"
+        )
+    return number
 
 
 def index_array(name, value) -> np.ndarray:

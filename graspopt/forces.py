@@ -8,8 +8,9 @@ The model
 ---------
 Clamp ``i`` at ``p_i`` with unit normal ``n_i`` has two jaws, pushing along ``+n_i`` and
 ``-n_i`` (a point contact has one jaw, along its normal). For every load case ``k``, each jaw
-applies a force ``f`` with normal part ``f_n = f . n_jaw`` and tangential part ``f_t`` in the
-exact Coulomb cone ``||f_t|| <= mu f_n`` (no linearisation), the normal part bounded by the
+applies a force ``f`` with normal part ``f_n = f . n_jaw >= 0`` (jaws push, never pull) and
+tangential part ``f_t`` in the exact Coulomb cone ``||f_t|| <= mu f_n`` (no linearisation;
+``mu`` is 0 or in [1e-4, 100], see :class:`graspopt.ContactModel`), the normal part bounded by the
 clamp's closing force, ``f_n <= c_i`` (the same ``c`` for all load cases), and
 
     sum over jaws of (f, (p - center) x f)  +  load_k  =  0,
@@ -152,10 +153,14 @@ class _Program:
 
     Variables: ``nc`` closing variables (``n`` clamps, one common setting for ``"max"``, the
     margin ``t`` in margin mode), then ``D`` local coordinates ``(f_n, f_t...)`` for every
-    (load case, contact, jaw). Rows, in Clarabel's cone order: ``w k`` equilibrium rows
-    (zero cone), ``f_n <= c`` rows, then ``c <= max_force`` or ``t >= 0`` rows (nonnegative
-    cone), then one friction cone per jaw (second-order cones of size ``D``; a frictionless
-    jaw has ``D = 1`` and its cone is ``f_n >= 0``).
+    (load case, contact, jaw): ``(f_n, g)`` with the tangential force ``f_t = mu g``.
+    Rows, in Clarabel's cone order: ``w k`` equilibrium rows (zero cone), ``f_n <= c`` rows,
+    then ``c <= max_force`` or ``t >= 0`` rows, then ``f_n >= 0`` rows (nonnegative cone; the
+    jaws push, never pull, stated explicitly rather than left to the cone's tolerance), then
+    one friction cone ``||g|| <= f_n`` per jaw (second-order cones of size ``D``; a
+    frictionless jaw has ``D = 1`` and its cone is ``f_n >= 0``). Writing the cone in ``g``
+    keeps mu out of the cone rows: with ``(mu f_n, f_t)`` a cone met to the solver's
+    tolerance ``e`` let ``f_n`` go down to ``-e / mu``, i.e. a jaw pulled for small mu.
     """
 
     def __init__(self, n, jaws, k, d, frictional, mode, bounded):
@@ -203,7 +208,15 @@ class _Program:
             constants.append(np.ones(nc))
             extra = nc
         row += extra
-        # friction cones: s = (mu f_n, f_t) = -A x  (mu is filled per call)
+        n_sign = 0
+        if frictional:  # f_n >= 0, explicit (the cone implies it, but only up to the solver's tolerance)
+            rows.append(row + np.arange(nj))
+            cols.append(fn_col)
+            constants.append(-np.ones(nj))
+            n_sign = nj
+        row += n_sign
+        # friction cones: s = (f_n, g) = -A x with f_t = mu g, so ||g|| <= f_n is ||f_t|| <= mu f_n
+        # and mu sits in the equilibrium columns of g (see _scaled_data), not in the cone
         rows.append(row + np.arange(nj * D))
         cols.append((fn_col[:, None] + np.arange(D)).ravel())
         self.n_rows = row + nj * D
@@ -218,7 +231,7 @@ class _Program:
         self.nnz = len(rows)
         self.frictional = frictional
         if frictional:
-            self.cones = [clarabel.ZeroConeT(n_eq), clarabel.NonnegativeConeT(nj + extra)] + [
+            self.cones = [clarabel.ZeroConeT(n_eq), clarabel.NonnegativeConeT(nj + extra + n_sign)] + [
                 clarabel.SecondOrderConeT(D)
             ] * nj
         else:
@@ -226,7 +239,7 @@ class _Program:
         self.bound_rows = slice(n_eq, n_eq + nj)
         self.extra_rows = slice(n_eq + nj, n_eq + nj + extra)
 
-    def values(self, geometry, mu):
+    def values(self, geometry):
         """CSC data (m, nnz) from the geometry entries (m, n_geometry)."""
         m = len(geometry)
         data = np.empty((m, self.nnz))
@@ -234,9 +247,7 @@ class _Program:
         n_const = len(self.constants)
         data[:, self.n_geometry : self.n_geometry + n_const] = self.constants
         n, J, k, d, D, w, nc = self.sizes
-        cone = np.full(D, -1.0)
-        cone[0] = -mu if self.frictional else -1.0
-        data[:, self.n_geometry + n_const :] = np.tile(cone, k * n * J)
+        data[:, self.n_geometry + n_const :] = -1.0
         return data[:, self.perm]
 
     def matrix(self, data):
@@ -376,9 +387,9 @@ def clamp_forces(grasp, loads, objective="l2", max_force=None, center=None, back
     if objective not in FORCE_OBJECTIVES:
         raise GraspoptError(f"objective: expected one of {FORCE_OBJECTIVES}, got {objective!r}")
     if max_force is not None:
-        max_force = float(_checks.finite_array("max_force", max_force))
-        if max_force < 0:
-            raise GraspoptError(f"max_force: expected a force >= 0 in N, got {max_force!r}")
+        if isinstance(max_force, np.ndarray) and max_force.ndim == 0:
+            max_force = max_force.item()
+        max_force = _checks.nonnegative("max_force", max_force)
     if backend not in _BACKENDS:
         raise GraspoptError(f"backend: expected one of {_BACKENDS}, got {backend!r}")
     m, arm, length, force, load_norm = _scales(grasp, loads, center)
@@ -463,6 +474,8 @@ def _scaled_data(grasp, loads, arm, length, force, frictional):
     """
     m, k, d = len(arm), len(loads), grasp.dim
     frames = _jaw_frames(grasp, frictional)
+    if frictional:  # tangential variables are f_t / mu: the cone is ||g|| <= f_n whatever mu
+        frames = frames * np.concatenate([[1.0], np.full(d - 1, grasp.mu)])[:, None]
     unit = _jaw_wrenches(frames, arm / length[:, None, None])  # (m, n, J, D, w)
     by_row = np.moveaxis(unit, -1, 1)  # (m, w, n, J, D): the order of the equilibrium entries
     geometry = np.broadcast_to(by_row[:, None], (m, k) + by_row.shape[1:])
@@ -481,7 +494,7 @@ def _clarabel_closing(grasp, loads, objective, max_force, arm, length, force):
     _, _, _, _, D, w, nc = program.sizes
     force = np.where(force > 0, force, 1.0)
     frames, geometry, scaled = _scaled_data(grasp, loads, arm, length, force, frictional)
-    data = program.values(geometry, grasp.mu)
+    data = program.values(geometry)
     b = np.zeros((m, program.n_rows))
     b[:, : k * w] = -scaled.reshape(m, -1)
     if max_force is not None:
@@ -598,7 +611,7 @@ def _clarabel_margin(grasp, closing, loads, arm, length, force):
     program = _program(n, J, k, d, frictional, "margin", False)
     force = np.where(force > 0, force, 1.0)
     _, geometry, scaled = _scaled_data(grasp, loads, arm, length, force, frictional)
-    data = program.values(np.concatenate([geometry, scaled.reshape(m, -1)], axis=1), grasp.mu)
+    data = program.values(np.concatenate([geometry, scaled.reshape(m, -1)], axis=1))
     b = np.zeros((m, program.n_rows))
     b[:, program.bound_rows] = np.broadcast_to(
         (closing / force[:, None])[:, None, :, None], (m, k, n, J)
@@ -626,7 +639,7 @@ def _cvxpy_model(grasp, loads, center):
     normal_part = cp.sum(cp.multiply(normals, forces), axis=0)
     tangential = forces - cp.multiply(normals, np.ones((d, 1)) @ cp.reshape(normal_part, (1, k * n * J), order="F"))
     if grasp.mu > 0:
-        cones = [cp.SOC(grasp.mu * normal_part, tangential, axis=0)]
+        cones = [cp.SOC(grasp.mu * normal_part, tangential, axis=0), normal_part >= 0]
     else:
         cones = [tangential == 0, normal_part >= 0]
     blocks = [per_jaw @ cp.vec(forces[:, c * n * J : (c + 1) * n * J], order="F") for c in range(k)]

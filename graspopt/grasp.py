@@ -29,13 +29,27 @@ import numpy as np
 from . import _checks
 from ._checks import GraspoptError
 
-__all__ = ["Grasp", "ContactModel", "DEFAULT_CONTACT", "CONTACT_MODELS", "MAX_CONE_EDGES", "cone_forces", "skew"]
+__all__ = [
+    "Grasp",
+    "ContactModel",
+    "DEFAULT_CONTACT",
+    "CONTACT_MODELS",
+    "MAX_CONE_EDGES",
+    "MU_MIN",
+    "MU_MAX",
+    "cone_forces",
+    "skew",
+]
 
 CONTACT_MODELS = ("clamp", "point")
 
 #: Most primitive forces per friction cone: past a few dozen the discretised cone is the
 #: exact cone to better than 1e-3, and the wrench sets (and memory) grow linearly with it.
 MAX_CONE_EDGES = 1024
+
+#: Friction range: ``mu = 0`` (frictionless) or ``MU_MIN <= mu <= MU_MAX`` (1e-4 to 100);
+#: see :data:`graspopt._checks.MU_MIN` for the measurements behind the bounds.
+MU_MIN, MU_MAX = _checks.MU_MIN, _checks.MU_MAX
 
 
 @dataclass(frozen=True)
@@ -48,7 +62,13 @@ class ContactModel:
         ``"clamp"``: two jaws at one point pushing along ``+normal`` and ``-normal``
         (Definition 1 of the paper); ``"point"``: one frictional point contact.
     mu : float
-        Coulomb friction coefficient, >= 0.
+        Coulomb friction coefficient: 0 (frictionless, its own model: jaws push along their
+        normals only) or in [:data:`MU_MIN`, :data:`MU_MAX`] = [1e-4, 100]. The bounds are
+        measured: inside them the clamp-force programs are exact to 1e-5 or better and
+        :func:`graspopt.is_force_closure` agrees with LBW and the LP/hull tests; at
+        mu = 1e-6 the programs lose the solution (closing forces 1e7 x the load), at 1e3
+        the closing forces of a sliding load are 0.2 % off and at 1e4 twice too large.
+        Real materials lie within 0.04 (PTFE) to about 3 (rubber pads).
     cone_edges : int
         Primitive forces per friction cone in 3D, 3 to :data:`MAX_CONE_EDGES`.
 
@@ -67,7 +87,7 @@ class ContactModel:
     def __post_init__(self):
         if self.contact not in CONTACT_MODELS:
             raise GraspoptError(f"contact: expected one of {CONTACT_MODELS}, got {self.contact!r}")
-        object.__setattr__(self, "mu", _checks.nonnegative("mu", self.mu))
+        object.__setattr__(self, "mu", _checks.friction("mu", self.mu))
         object.__setattr__(self, "cone_edges", _checks.count("cone_edges", self.cone_edges, 3, MAX_CONE_EDGES))
 
     def kwargs(self) -> dict:
@@ -159,8 +179,11 @@ def cone_forces(normals, mu, cone_edges=8) -> np.ndarray:
     array([[-0.7071,  0.7071],
            [ 0.7071,  0.7071]])
     """
+    mu = _checks.friction("mu", mu)
     n = np.asarray(normals, dtype=float)
     d = n.shape[-1]
+    if d == 3:
+        cone_edges = _checks.count("cone_edges", cone_edges, 3, MAX_CONE_EDGES)
     if d == 2:
         tangent = np.stack([-n[..., 1], n[..., 0]], axis=-1)
         edges = np.stack([n + mu * tangent, n - mu * tangent], axis=-2)
@@ -189,9 +212,10 @@ class Grasp:
     contact : {"clamp", "point"}
         Contact model.
     mu : float
-        Coulomb friction coefficient, >= 0.
+        Coulomb friction coefficient: 0 or in [:data:`MU_MIN`, :data:`MU_MAX`] (see
+        :class:`ContactModel`).
     cone_edges : int
-        Primitive forces per friction cone (3D), >= 3.
+        Primitive forces per friction cone (3D), 3 to :data:`MAX_CONE_EDGES`.
     center : (d,) float, optional
         Torque reference point; default the centroid of each grasp's contacts. Grasps made
         by :meth:`graspopt.Part.grasp` use the part's centre of mass.

@@ -94,3 +94,21 @@ def test_theorem_errors():
         go.is_force_closure(go.Grasp([[0, 0, 0], [1, 0, 0]], [[0, 0, 1]] * 2), method="qp")
     with pytest.raises(ValueError, match="grasp"):
         go.is_force_closure([[0, 0, 0]])
+
+
+@pytest.mark.parametrize("mu", [go.grasp.MU_MIN, 1e-3, 0.5, 10.0, go.grasp.MU_MAX])
+def test_every_closure_test_agrees_with_lbw_over_the_whole_friction_range(mu):
+    # was: for mu <= 1e-9 or >= 1e9 the theorem said True while LBW, VGW, the LP and the hull said no
+    rng = np.random.default_rng(int(mu * 1e4))
+    for trial in range(40):
+        n = int(rng.integers(2, 6))
+        points = rng.normal(size=(n, 3))
+        if trial % 3 == 0:
+            points[:, 2] = 0.0
+        if trial % 5 == 0 and n >= 3:
+            points[2] = points[0] + 1e-3 * rng.normal() * (points[1] - points[0])
+        grasp = go.Grasp(points, rng.normal(size=(n, 3)), mu=mu)
+        verdicts = {method: go.is_force_closure(grasp, method=method) for method in ("auto", "lp", "hull")}
+        verdicts["lbw > 0"] = go.lbw(grasp) > 0
+        verdicts["vgw > 0"] = go.vgw(grasp) > 0
+        assert len(set(verdicts.values())) == 1, (n, trial, verdicts)

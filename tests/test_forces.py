@@ -527,3 +527,56 @@ def test_zero_load_needs_no_force():
     result = go.clamp_forces(polygon_grasp(3), np.zeros(6))
     assert result.status == "optimal"
     np.testing.assert_allclose(result.closing, 0.0, atol=1e-9)
+
+
+# -- the friction range: right at its limits (issue 18) --------------------------------------------
+
+
+@pytest.mark.parametrize("mu", [go.grasp.MU_MIN, 1e-3, 0.5, 10.0, go.grasp.MU_MAX])
+def test_closing_forces_are_exact_at_the_limits_of_the_friction_range(mu):
+    grasp = polygon_grasp(3, mu=mu)
+    down = go.clamp_forces(grasp, [0, 0, -100.0, 0, 0, 0])  # held by the normal forces alone
+    assert down.status == "optimal"
+    np.testing.assert_allclose(down.closing, 100.0 / 3, rtol=1e-7)
+    sliding = go.clamp_forces(grasp, [100.0, 0, 0, 0, 0, 0])  # held by friction: W / (2 mu n)
+    assert sliding.status == "optimal"
+    np.testing.assert_allclose(sliding.closing, 100.0 / (6 * mu), rtol=1e-4)
+    check_solution(grasp, sliding, wrench([100.0, 0, 0]))
+    assert np.all(np.einsum("knjd,njd->knj", down.jaw_forces, grasp.jaw_normals()) >= -1e-9 * 100)
+    np.testing.assert_allclose(go.load_margin(grasp, sliding.closing, [100.0, 0, 0, 0, 0, 0]), 1.0, rtol=1e-5)
+    np.testing.assert_allclose(go.load_margin(grasp, [40.0] * 3, [0, 0, -100.0, 0, 0, 0]), 1.2, rtol=1e-7)
+
+
+def test_jaws_never_pull_for_small_friction():
+    # was: mu = 1e-9 gave 23.1 N and mu = 1e-12 gave 0 N ("optimal"): the -n jaws pulled on
+    # the part inside the tolerance of a cone (mu f_n, f_t); the margin was 2.28 for 1.2
+    grasp = polygon_grasp(3, mu=go.grasp.MU_MIN)
+    result = go.clamp_forces(grasp, [0, 0, -100.0, 0, 0, 0])
+    normal = np.einsum("knjd,njd->knj", result.jaw_forces, grasp.jaw_normals())
+    assert normal.min() >= -1e-7
+    np.testing.assert_allclose(normal[0, :, 0], 100.0 / 3, rtol=1e-7)  # the +n jaws carry it
+    np.testing.assert_allclose(normal[0, :, 1], 0.0, atol=1e-6)
+
+
+@pytest.mark.parametrize("mu", [1e-12, 1e-9, 1e-5, 1e3, 1e4, 1e9, 1e308, np.inf, np.nan, -0.1, True])
+def test_friction_outside_the_range_is_refused_with_the_range(mu):
+    with pytest.raises(go.GraspoptError, match=r"mu: .*(0 \(frictionless\) or a value in \[0.0001, 100\]|friction coefficient)"):
+        polygon_grasp(3, mu=mu)
+
+
+def test_frictionless_is_its_own_exact_model():
+    grasp = polygon_grasp(3, mu=0.0)
+    np.testing.assert_allclose(go.clamp_forces(grasp, [0, 0, -100.0, 0, 0, 0]).closing, 100.0 / 3, rtol=1e-7)
+    assert go.clamp_forces(grasp, [100.0, 0, 0, 0, 0, 0]).status == "infeasible"
+
+
+def test_ragged_or_text_input_names_the_field():
+    grasp = polygon_grasp(3)
+    with pytest.raises(go.GraspoptError, match="loads: "):
+        go.clamp_forces(grasp, [[1.0, 0, 0, 0, 0, 0], [1.0, 2.0]])
+    with pytest.raises(go.GraspoptError, match="closing: "):
+        go.load_margin(grasp, [1.0, "a", 2.0], [1.0, 0, 0, 0, 0, 0])
+    with pytest.raises(go.GraspoptError, match="closing: "):
+        go.load_margin(grasp, [1.0, None, 2.0], [1.0, 0, 0, 0, 0, 0])
+    with pytest.raises(go.GraspoptError, match="max_force: "):
+        go.clamp_forces(grasp, [1.0, 0, 0, 0, 0, 0], max_force="10")

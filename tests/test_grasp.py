@@ -135,3 +135,47 @@ def test_torque_scale_errors():
         g.primitive_wrenches(torque_scale="diameter")
     with pytest.raises(ValueError, match="torque_scale"):
         g.grasp_matrix(torque_scale=0.0)
+
+
+def test_friction_bounds_are_enforced_on_every_path(tmp_path):
+    from graspopt._checks import MU_MAX, MU_MIN
+
+    points, normals = [[0, 0, 0], [1, 0, 0], [0, 1, 0]], [[0, 0, 1]] * 3
+    for mu in (0.0, MU_MIN, 0.5, MU_MAX):
+        assert go.Grasp(points, normals, mu=mu).mu == mu
+        assert go.ContactModel(mu=mu).mu == mu
+    for mu in (1e-9, MU_MIN / 2, MU_MAX * 2, 1e308, True, "0.5", None):
+        with pytest.raises(go.GraspoptError, match="^mu: "):
+            go.ContactModel(mu=mu)
+        with pytest.raises(go.GraspoptError, match="^mu: "):
+            go.Grasp(points, normals, mu=mu)
+        with pytest.raises(go.GraspoptError, match="plan.json: mu: "):
+            go.Grasp.from_dict({"points": points, "normals": normals, "mu": mu}, "plan.json")
+    with pytest.raises(go.GraspoptError, match="mu: "):
+        go.grasp.cone_forces([0.0, 0.0, 1.0], mu=1e-12)
+    with pytest.raises(go.GraspoptError, match="mu: "):
+        go.Grasp(points, normals).replace(mu=1e9)
+
+
+def test_cone_edges_limit_is_enforced_on_every_path():
+    points, normals = [[0, 0, 0], [1, 0, 0], [0, 1, 0]], [[0, 0, 1]] * 3
+    limit = go.grasp.MAX_CONE_EDGES
+    assert go.Grasp(points, normals, cone_edges=limit).cone_edges == limit
+    for path in (
+        lambda: go.ContactModel(cone_edges=10_000_000),
+        lambda: go.Grasp(points, normals, cone_edges=limit + 1),
+        lambda: go.Grasp.from_dict({"points": points, "normals": normals, "cone_edges": 10_000_000}, "plan.json"),
+        lambda: go.grasp.cone_forces([0.0, 0.0, 1.0], mu=0.5, cone_edges=10_000_000),
+    ):
+        with pytest.raises(go.GraspoptError, match=f"cone_edges: .*limit of {limit}"):
+            path()
+
+
+def test_batch_shaped_json_points_name_the_field():
+    # was: raw JSON points with a batch shape gave a TypeError somewhere later
+    with pytest.raises(go.GraspoptError, match="normals: expected shape"):
+        go.Grasp.from_dict({"points": [[[0, 0, 0], [1, 0, 0]]], "normals": [[0, 0, 1]] * 2}, "grasp.json")
+    with pytest.raises(go.GraspoptError, match="grasp.json: points: "):
+        go.Grasp.from_dict({"points": [[0, 0, 0], [1, 0]], "normals": [[0, 0, 1]] * 2}, "grasp.json")
+    with pytest.raises(go.GraspoptError, match="grasp.json: points: "):
+        go.Grasp.from_dict({"points": [[0, 0, 10**400], [1, 0, 0]], "normals": [[0, 0, 1]] * 2}, "grasp.json")
