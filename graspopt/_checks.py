@@ -26,6 +26,7 @@ __all__ = [
     "MU_MIN",
     "MU_MAX",
     "MAX_SAMPLES",
+    "MAX_EXTENT",
 ]
 
 #: Smallest nonzero Coulomb friction coefficient accepted (0 itself is the frictionless
@@ -40,6 +41,11 @@ MU_MIN = 1.0e-4
 #: answer ``W / (2 mu n)`` falls under the solver's absolute tolerance); real pads stay
 #: below about 3, so mu > 100 only ever meant "infinite friction".
 MU_MAX = 1.0e2
+
+#: Largest coordinate, m, of anything placed in a collision scene (part, obstacles, clamps):
+#: fcl is exact and fast to 1e12 m but segfaults near 1e14 m and runs for minutes near 1e15 m;
+#: 1000 km is far beyond any cell and far below both.
+MAX_EXTENT = 1.0e6
 
 #: Largest number of grasps a search may sample or evaluate (``m`` of ``graspopt.sample`` and
 #: ``--m``): 10 million grasps of 3 clamps are about 1 GB of points and hours of measures.

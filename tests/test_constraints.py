@@ -426,3 +426,44 @@ def test_verdict_caches_stay_bounded(monkeypatch):
     # verdicts after a reset are the same as fresh ones
     np.testing.assert_array_equal(ok, go.Constraints().feasible(part, first))
     np.testing.assert_array_equal(cons.feasible(part, first), ok)
+
+
+# -- size bounds (issue 18): fcl segfaulted near 1e14 m and ran for minutes near 1e15 m --------
+
+
+@pytest.mark.parametrize("name", ["throat_depth", "jaw_width", "pad_size", "arm_clearance", "arm_thickness"])
+def test_clamp_dimensions_beyond_the_limit_are_refused_with_the_limit(name):
+    from graspopt.constraints.clamp import MAX_CLAMP_SIZE
+
+    for size in (1e15, 1e300, MAX_CLAMP_SIZE * 1.01):
+        with pytest.raises(go.GraspoptError, match=f"{name}: .* limit of 10 m .*MAX_CLAMP_SIZE"):
+            go.ClampModel(**{name: size, "body_size": (0.06, 0.05, 0.1)})
+    for body in ((1e15, 0.05, 0.1), (0.06, 1e300, 0.1), (0.06, 0.05, 20.0)):
+        with pytest.raises(go.GraspoptError, match=r"body_size\[\d\]: .* limit of 10 m"):
+            go.ClampModel(body_size=body)
+    for bad in ("abc", (0.1, 0.1), (0.1, "x", 0.1), (0.1, True, 0.1), 5):
+        with pytest.raises(go.GraspoptError, match="body_size"):
+            go.ClampModel(body_size=bad)
+
+
+def test_clamp_limit_in_a_problem_toml_names_the_file(tmp_path):
+    path = tmp_path / "huge.toml"
+    path.write_text('description = "x"\n[part]\ngenerator = "sheet"\n[clamp]\nthroat_depth = 1e300\n')
+    with pytest.raises(go.GraspoptError, match=r"huge.toml.*throat_depth.*limit of 10 m"):
+        go.load_problem(path)
+
+
+def test_obstacles_and_parts_beyond_the_scene_extent_are_refused():
+    from graspopt.constraints import collision
+
+    part = go.Part(go.shapes.random_part(0))
+    grasp = go.sample(part, 3, m=5, seed=0, constraints=None).grasp
+    box = trimesh.creation.box([1e15] * 3)
+    with pytest.raises(go.GraspoptError, match=r"obstacle: a coordinate of 5e\+14 m is beyond .* 1e\+06 m"):
+        go.Constraints(obstacles=[box]).check(part, grasp)
+    far = go.Part(trimesh.Trimesh(part.mesh.vertices * 1e9, part.mesh.faces))
+    with pytest.raises(go.GraspoptError, match="part: a coordinate"):
+        collision.part_object(far)
+    floor = trimesh.creation.box([1e5, 1e5, 1.0])
+    floor.apply_translation([0, 0, -10.0])
+    assert go.Constraints(obstacles=[floor]).check(part, grasp) is not None

@@ -18,7 +18,12 @@ import trimesh
 from .. import _checks
 from .._checks import GraspoptError
 
-__all__ = ["CLAMP_BOXES", "ClampModel", "approach_directions"]
+__all__ = ["CLAMP_BOXES", "MAX_CLAMP_SIZE", "ClampModel", "approach_directions"]
+
+#: Largest dimension of a clamp, m (throat depth, jaw width, pad, arms, body). The largest
+#: fixture clamps have throats under 1 m; the limit keeps every box far inside what the
+#: collision library handles (it crashes near 1e14 m, see ``_checks.MAX_EXTENT``).
+MAX_CLAMP_SIZE = 10.0
 
 #: Names of the boxes of a clamp, in the order of :meth:`ClampModel.boxes`.
 CLAMP_BOXES = ("pad_upper", "pad_lower", "arm_upper", "arm_lower", "body")
@@ -76,6 +81,16 @@ def approach_directions(part, points, normals, faces=None):
     return approach, distance
 
 
+def _size(name, value):
+    size = _checks.positive(name, value)
+    if size > MAX_CLAMP_SIZE:
+        raise GraspoptError(
+            f"{name}: {value!r} m is more than the limit of {MAX_CLAMP_SIZE:g} m for a clamp dimension "
+            "(graspopt.constraints.clamp.MAX_CLAMP_SIZE); check the units (the clamp is in metres)"
+        )
+    return size
+
+
 @dataclass(frozen=True)
 class ClampModel:
     """Geometry of a sheet-metal clamp, in its own frame.
@@ -95,7 +110,8 @@ class ClampModel:
     Parameters
     ----------
     throat_depth : float
-        How far from the free edge the jaws reach, m.
+        How far from the free edge the jaws reach, m. Every dimension is a positive number
+        up to :data:`MAX_CLAMP_SIZE` (10 m).
     jaw_width : float
         Width of the arms (across the approach), m.
     pad_size : float
@@ -133,13 +149,16 @@ class ClampModel:
 
     def __post_init__(self):
         for name in ("throat_depth", "jaw_width", "pad_size", "arm_clearance", "arm_thickness"):
-            object.__setattr__(self, name, _checks.positive(name, getattr(self, name)))
+            object.__setattr__(self, name, _size(name, getattr(self, name)))
+        if isinstance(self.body_size, (str, bytes)):
+            raise GraspoptError(f"body_size: expected (length, width, height), got {self.body_size!r}")
         try:
-            body = tuple(float(x) for x in self.body_size)
-        except (TypeError, ValueError):
+            parts = list(self.body_size)
+        except TypeError:
             raise GraspoptError(f"body_size: expected (length, width, height), got {self.body_size!r}") from None
-        if len(body) != 3 or not all(np.isfinite(x) and x > 0 for x in body):
+        if len(parts) != 3:
             raise GraspoptError(f"body_size: expected 3 positive finite numbers, got {self.body_size!r}")
+        body = tuple(_size(f"body_size[{i}]", x) for i, x in enumerate(parts))
         if body[2] < 2.0 * (self.arm_clearance + self.arm_thickness):
             raise GraspoptError(
                 f"body_size: height {body[2]} must cover both arms, "

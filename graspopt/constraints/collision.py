@@ -17,6 +17,7 @@ import numpy as np
 import trimesh
 
 from .. import _checks
+from .._checks import GraspoptError
 from ..part import Part
 
 __all__ = ["box_pair_distance", "clamp_pair_distance", "part_object", "mesh_object", "box_object", "signed_distance", "is_clear"]
@@ -29,11 +30,26 @@ _COLLISION_REQUEST = fcl.CollisionRequest()
 _PART_OBJECTS: "weakref.WeakKeyDictionary[Part, fcl.CollisionObject]" = weakref.WeakKeyDictionary()
 
 
+def _within_extent(name, vertices):
+    """Refuse coordinates fcl cannot handle (it segfaults near 1e14 m, see ``_checks.MAX_EXTENT``)."""
+    vertices = np.asarray(vertices, dtype=float)
+    if not np.all(np.isfinite(vertices)):
+        raise GraspoptError(f"{name}: has NaN or infinite coordinates")
+    largest = float(np.abs(vertices).max()) if vertices.size else 0.0
+    if largest > _checks.MAX_EXTENT:
+        raise GraspoptError(
+            f"{name}: a coordinate of {largest:.3g} m is beyond the collision scene's limit of "
+            f"{_checks.MAX_EXTENT:g} m (graspopt._checks.MAX_EXTENT); check the units or move it closer to the part"
+        )
+    return vertices
+
+
 def part_object(part: Part) -> fcl.CollisionObject:
     """The part's mid-surface as an fcl BVH, built once per part (per process)."""
     obj = _PART_OBJECTS.get(part)
     if obj is None:
         mesh = part.mesh
+        _within_extent("part", mesh.vertices)
         bvh = fcl.BVHModel()
         bvh.beginModel(len(mesh.vertices), len(mesh.faces))
         bvh.addSubModel(np.asarray(mesh.vertices, dtype=float), np.asarray(mesh.faces, dtype=np.int32))
@@ -43,9 +59,15 @@ def part_object(part: Part) -> fcl.CollisionObject:
     return obj
 
 
-def mesh_object(mesh: trimesh.Trimesh) -> fcl.CollisionObject:
-    """A solid fcl.Convex for a convex mesh, a triangle-soup BVH otherwise."""
-    vertices = np.asarray(mesh.vertices, dtype=float)
+def mesh_object(mesh: trimesh.Trimesh, name="obstacle") -> fcl.CollisionObject:
+    """A solid fcl.Convex for a convex mesh, a triangle-soup BVH otherwise.
+
+    Raises
+    ------
+    GraspoptError
+        Naming ``name``, for coordinates beyond :data:`graspopt._checks.MAX_EXTENT`.
+    """
+    vertices = _within_extent(name, mesh.vertices)
     faces = np.asarray(mesh.faces, dtype=np.int64)
     if mesh.is_watertight and mesh.is_convex:
         flat = np.column_stack([np.full(len(faces), 3), faces]).ravel()
@@ -59,6 +81,7 @@ def mesh_object(mesh: trimesh.Trimesh) -> fcl.CollisionObject:
 
 
 def box_object(half_extents, rotation, center):
+    """An fcl box; its sizes come from a :class:`ClampModel` (at most 10 m) posed on a checked part."""
     return fcl.CollisionObject(fcl.Box(*(2.0 * half_extents)), fcl.Transform(rotation, center))
 
 
