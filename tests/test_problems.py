@@ -251,7 +251,10 @@ def test_a_throat_deeper_than_the_part_warns_of_a_unit_mistake(tmp_path):
     [clamp]
     throat_depth = {depth}
     """
-    with pytest.warns(UserWarning, match=r"\[clamp\] throat_depth: 100 m exceeds the part's largest length 0.3"):
+    with pytest.warns(UserWarning, match=r"\[clamp\] throat_depth: 5 m exceeds the part's largest length 0.3"):
+        go.load_problem(write(tmp_path, text.format(depth=5.0)))
+    # past the clamp-size limit (10 m) it is an error that says to check the units
+    with pytest.raises(go.GraspoptError, match=r"\[clamp\]: throat_depth: 100.0 m is more than the limit.*check the units"):
         go.load_problem(write(tmp_path, text.format(depth=100.0)))
     with warnings.catch_warnings():
         warnings.simplefilter("error")
