@@ -342,6 +342,11 @@ def agp(points, plane="pca", seed=None) -> np.ndarray | float:
     area : float or (...) float
         In squared units of ``points``; 0 for two contacts or collinear contacts.
 
+    Raises
+    ------
+    GraspoptError
+        More than :data:`MAX_AGP_CONTACTS` contacts, or an area beyond the float range.
+
     Examples
     --------
     >>> agp([[0, 0, 0], [2, 0, 0], [0, 1, 0]])
@@ -353,6 +358,14 @@ def agp(points, plane="pca", seed=None) -> np.ndarray | float:
     if plane not in ("pca", "random"):
         raise GraspoptError(f"plane: expected 'pca' or 'random', got {plane!r}")
     n, d = p.shape[-2], p.shape[-1]
+    if n > MAX_AGP_CONTACTS:
+        raise GraspoptError(
+            f"points: {n} contacts is more than the limit of {MAX_AGP_CONTACTS} for agp "
+            "(graspopt.quality.MAX_AGP_CONTACTS); pass fewer contacts"
+        )
+    # in units of a power of two of the largest coordinate: exact, and neither the squares of
+    # 1e150 m nor of 1e-200 m leave the float range before the area is scaled back
+    p, scale = _unit_scaled(p)
     if n == 2:
         area = np.zeros(p.shape[:-2])
     elif n == 3:
@@ -362,14 +375,56 @@ def agp(points, plane="pca", seed=None) -> np.ndarray | float:
         else:
             area = 0.5 * np.linalg.norm(np.cross(e1, e2), axis=-1)
     elif d == 2:
-        area = np.asarray(hull_area_2d(p))
+        area = np.asarray(_polygon_area(p))
     else:
         frame = _plane_frame_pca(p)
         if plane == "random":
             frame = _random_plane_frames(p, frame, _checks.generator(seed))
         local = np.einsum("...ni,...ki->...nk", p - p.mean(axis=-2, keepdims=True), frame)
-        area = np.asarray(hull_area_2d(local))
+        area = np.asarray(_polygon_area(local))
+    with np.errstate(over="ignore"):
+        area = area * scale**2
+    if not np.all(np.isfinite(area)):
+        raise GraspoptError(
+            "points: the grasp polygon's area is beyond the float range (coordinates near 1e154 or more); "
+            "use larger units"
+        )
     return float(area) if np.ndim(area) == 0 else area
+
+
+#: Most contacts per grasp :func:`agp` accepts. Up to :data:`_SMALL_HULL` contacts the
+#: vectorised O(n^3) hull is used, beyond it Qhull per grasp (O(n log n) time, O(n) memory).
+MAX_AGP_CONTACTS = 100_000
+_SMALL_HULL = 32
+
+
+def _unit_scaled(p):
+    """``p / s`` and ``s`` (...), with ``s`` the power of two at or above each set's largest |coordinate|."""
+    largest = np.abs(p).max(axis=(-2, -1))
+    _, exponent = np.frexp(np.where(largest > 0, largest, 1.0))
+    scale = np.ldexp(1.0, exponent)
+    return p / scale[..., None, None], scale
+
+
+def _polygon_area(p):
+    """Convex-hull area of planar sets (..., n, 2): vectorised for small n, Qhull beyond."""
+    n = p.shape[-2]
+    if n <= _SMALL_HULL:
+        return hull_area_2d(p)
+    from scipy.spatial import ConvexHull, QhullError
+
+    flat = p.reshape(-1, n, 2)
+    area = np.zeros(len(flat))
+    for g, points in enumerate(flat):  # large contact sets only: one hull each
+        spread = np.linalg.svd(points - points.mean(axis=0), compute_uv=False)
+        if spread[1] <= 1e-12 * max(spread[0], 1e-300):
+            continue  # collinear or coincident: area 0
+        try:
+            area[g] = ConvexHull(points).volume
+        except QhullError:
+            area[g] = 0.0
+    area = area.reshape(p.shape[:-2])
+    return float(area) if area.ndim == 0 else area
 
 
 def _random_plane_frames(p, fallback, rng):

@@ -335,3 +335,48 @@ def test_sdqm_at_extreme_length_scales(rng, scale):
         expected = np.linalg.svd(centered, compute_uv=False) / np.sqrt(n)
         expected = np.pad(expected, (0, 3 - len(expected)))  # two points have two singular values
         np.testing.assert_allclose(go.principal_deviations(pts * scale) / scale, expected, rtol=1e-9, atol=1e-12)
+
+
+# -- agp at its limits (issue 18) ----------------------------------------------------------
+
+
+def test_agp_on_many_contacts_uses_a_hull_of_linear_memory():
+    # was: 3,000 contacts built (3000, 3000, 3000) arrays (memory ~ n^3)
+    angle = np.linspace(0, 2 * np.pi, 3000, endpoint=False)
+    circle = np.stack([np.cos(angle), np.sin(angle), np.zeros_like(angle)], axis=1)
+    inside = 0.5 * np.random.default_rng(0).uniform(-1, 1, (3000, 3)) * [1, 1, 0]
+    area = go.agp(np.concatenate([circle, inside]))
+    polygon = 0.5 * 3000 * np.sin(2 * np.pi / 3000)
+    np.testing.assert_allclose(area, polygon, rtol=1e-12)
+    with pytest.raises(go.GraspoptError, match=r"points: 100001 contacts is more than the limit of 100000"):
+        go.agp(np.zeros((100_001, 2)))
+
+
+def test_agp_small_and_large_paths_agree(rng):
+    from graspopt import quality
+
+    for n in (quality._SMALL_HULL, quality._SMALL_HULL + 1, 50):
+        points = rng.normal(size=(4, n, 3))
+        fast = go.agp(points)
+        slow = np.array([quality._polygon_area(np.einsum(
+            "ni,ki->nk", p - p.mean(axis=0), quality._plane_frame_pca(p))) if n > quality._SMALL_HULL
+            else quality.hull_area_2d(np.einsum("ni,ki->nk", p - p.mean(axis=0), quality._plane_frame_pca(p)))
+            for p in points])
+        np.testing.assert_allclose(fast, slow, rtol=1e-12)
+    # collinear and coincident large sets have no area
+    line = np.zeros((40, 3))
+    line[:, 0] = np.arange(40)
+    assert go.agp(line) == 0.0 and go.agp(np.ones((40, 3))) == 0.0
+
+
+@pytest.mark.parametrize("scale", [1e-150, 1e-100, 1.0, 1e100, 1e150])
+def test_agp_scales_exactly_over_the_float_range(scale):
+    # was: inf near 1e150 (the squares overflowed)
+    square = np.array([[0, 0, 0], [2, 0, 0], [2, 1, 0], [0, 1, 0], [1, 0.5, 0]], dtype=float)
+    np.testing.assert_allclose(go.agp(square * scale), 2.0 * scale**2, rtol=1e-12)
+    np.testing.assert_allclose(go.agp(square[:3, :2] * scale), 1.0 * scale**2, rtol=1e-12)
+
+
+def test_agp_beyond_the_float_range_is_refused():
+    with pytest.raises(go.GraspoptError, match="points: .*area is beyond the float range"):
+        go.agp(np.array([[0, 0], [2, 0], [2, 1], [0, 1]]) * 1e160)
