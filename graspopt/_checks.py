@@ -27,6 +27,7 @@ __all__ = [
     "MU_MAX",
     "MAX_SAMPLES",
     "MAX_EXTENT",
+    "MAX_CLAMPS",
 ]
 
 #: Smallest nonzero Coulomb friction coefficient accepted (0 itself is the frictionless
@@ -50,6 +51,10 @@ MAX_EXTENT = 1.0e6
 #: Largest number of grasps a search may sample or evaluate (``m`` of ``graspopt.sample`` and
 #: ``--m``): 10 million grasps of 3 clamps are about 1 GB of points and hours of measures.
 MAX_SAMPLES = 10_000_000
+
+#: Most clamps (contacts) of one grasp a search may place: every measure, the force program
+#: (6 load cases x n clamps x 2 jaws cones) and the stress model grow with it.
+MAX_CLAMPS = 100
 
 
 class GraspoptError(ValueError):

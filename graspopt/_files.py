@@ -524,8 +524,8 @@ def field(data, key, kind, source, required=True, default=None):
 def reading(source):
     """Turn any error raised while interpreting a file's data into a GraspoptError naming it.
 
-    ``GraspoptError`` passes through, prefixed with ``source`` unless it already names it;
-    ``KeyError`` (a missing key), ``TypeError``, ``AttributeError``, ``IndexError``,
+    ``GraspoptError`` (already the package's own message naming its field) passes through
+    unchanged, subclass and all; ``KeyError`` (a missing key), ``TypeError``, ``AttributeError``, ``IndexError``,
     ``ValueError``, ``OverflowError`` and ``RecursionError`` become a ``GraspoptError``
     ``"<source>: ..."``.
 
@@ -539,10 +539,8 @@ def reading(source):
     """
     try:
         yield
-    except GraspoptError as error:
-        if str(error).startswith(str(source)):
-            raise
-        raise GraspoptError(f"{source}: {error}") from None
+    except GraspoptError:
+        raise
     except KeyError as error:
         raise GraspoptError(f"{source}: missing {error.args[0]!r}") from None
     except (TypeError, AttributeError, IndexError, ValueError, OverflowError, RecursionError) as error:

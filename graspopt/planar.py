@@ -30,6 +30,15 @@ __all__ = [
 ]
 
 
+#: Largest |coordinate| of an outline, in its own units: far beyond any part (1000 km in m,
+#: 1 km in mm) and far inside the range where areas and squared lengths stay finite.
+MAX_COORDINATE = 1.0e6
+
+#: Most boundary points of :func:`planar_polygon` (the paper uses 355): a planar search
+#: evaluates pairs and triples of them, and 100,000 points are already 8 MB of coordinates.
+MAX_POINTS = 100_000
+
+
 def as_ring(name, points):
     """``points`` as a (k, 2) polygon ring (a repeated last point dropped), or an error naming ``name``."""
     try:
@@ -40,6 +49,12 @@ def as_ring(name, points):
         raise GraspoptError(f"{name}: expected an (k, 2) array with k >= 3, got shape {ring.shape}")
     if not np.all(np.isfinite(ring)):
         raise GraspoptError(f"{name}: contains NaN or infinite coordinates")
+    largest = float(np.abs(ring).max())
+    if largest > MAX_COORDINATE:
+        raise GraspoptError(
+            f"{name}: a coordinate of {largest:.3g} is beyond the limit of {MAX_COORDINATE:g} "
+            "(graspopt.planar.MAX_COORDINATE); use larger units"
+        )
     if np.allclose(ring[0], ring[-1]):
         ring = ring[:-1]
     if signed_area(ring) == 0.0:
@@ -238,7 +253,7 @@ def planar_polygon(vertices=None, n_points=355):
     vertices : (k, 2) float, optional
         Polygon corners (either orientation, simple). Default :data:`PLANAR_OUTLINE`.
     n_points : int
-        Number of boundary points (355 in the paper).
+        Number of boundary points (355 in the paper), at most :data:`MAX_POINTS`.
 
     Returns
     -------
@@ -254,7 +269,7 @@ def planar_polygon(vertices=None, n_points=355):
     outline = oriented(as_ring("vertices", PLANAR_OUTLINE if vertices is None else vertices), ccw=True)
     if not is_simple(outline):
         raise GraspoptError("vertices: the polygon's edges cross each other")
-    n_points = _checks.count("n_points", n_points, 2 * len(outline))
+    n_points = _checks.count("n_points", n_points, 2 * len(outline), MAX_POINTS)
     edges = np.roll(outline, -1, axis=0) - outline
     lengths = np.linalg.norm(edges, axis=1)
     if np.any(lengths == 0):

@@ -60,7 +60,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ._checks import GraspoptError
+from ._checks import MAX_CLAMPS, MAX_SAMPLES, GraspoptError
+from ._files import read_toml, reading
 from .constraints import ClampModel
 from .grasp import CONTACT_MODELS, DEFAULT_CONTACT, ContactModel
 from .optimizer import METHODS
@@ -336,12 +337,9 @@ def load_problem(path_or_name) -> Problem:
     if not path.is_file():
         raise GraspoptError(f"{path}: no such problem file")
     source = str(path)
-    try:
-        with open(path, "rb") as handle:
-            data = tomllib.load(handle)
-    except tomllib.TOMLDecodeError as error:
-        raise GraspoptError(f"{source}: invalid TOML: {error}") from None
-    return _problem(data, path, source)
+    data = read_toml(path, source)  # not UTF-8, too deep, huge integers: errors naming the file
+    with reading(source):  # and nothing interpreting it escapes as a traceback
+        return _problem(data, path, source)
 
 
 def _problem(data, path, source):
@@ -420,6 +418,12 @@ def _load_part(table, path, units, name):
             if key in table.data:
                 raise table.error(key, "a planar part has no thickness or material")
         return PlanarPart(shape.outline * scale, shape.points * scale, shape.normals, shape.corner, name), None, None
+    if thickness is not None and thickness >= float(np.max(shape.extents)):
+        raise table.error(
+            "thickness",
+            f"{thickness!r} {units} is not smaller than the part itself (largest extent "
+            f"{float(np.max(shape.extents)):.3g} {units}); a sheet is thin: check the units or the value",
+        )
     part = Part(shape, thickness=thickness, units=units, material=material, name=name)
     return part, part.thickness, part.material
 
@@ -483,11 +487,15 @@ def _load_search(table):
     n_clamps = table.get("n_clamps", "integer", default=_DEFAULT_SEARCH["n_clamps"])
     if n_clamps < 2:
         raise table.error("n_clamps", f"must be >= 2, got {n_clamps!r}")
+    if n_clamps > MAX_CLAMPS:
+        raise table.error("n_clamps", f"{n_clamps!r} is more than the limit of {MAX_CLAMPS} (graspopt._checks.MAX_CLAMPS)")
     method = _choice(table, "method", table.get("method", "string", default=_DEFAULT_SEARCH["method"]), METHODS)
     measure = _choice(table, "measure", table.get("measure", "string", default="sdqm"), sorted(MEASURES))
     m = table.get("m", "integer", default=_DEFAULT_SEARCH["m"])
     if m < 1:
         raise table.error("m", f"must be >= 1, got {m!r}")
+    if m > MAX_SAMPLES:
+        raise table.error("m", f"{m!r} is more than the limit of {MAX_SAMPLES} grasps (graspopt._checks.MAX_SAMPLES)")
     seed = table.get("seed", "integer")
     if seed is not None and seed < 0:
         raise table.error("seed", f"must be >= 0, got {seed!r}")

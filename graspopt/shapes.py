@@ -27,6 +27,7 @@ import trimesh
 
 from . import _checks
 from ._checks import GraspoptError
+from .meshfile import MAX_FACES
 from .part import Part
 from .planar import as_ring, inside, oriented, planar_polygon, segment_distance, signed_area
 
@@ -44,6 +45,27 @@ __all__ = [
 #: Smallest angle Triangle is asked to guarantee in the flat mesh, degrees (it is proven to
 #: terminate up to about 33.8 degrees).
 MIN_ANGLE = 30.0
+
+#: Smallest and largest length a generator takes, in its own units (m, or mm in a TOML with
+#: ``units = "mm"``): beyond them areas and spacings leave the float range (``width = 1e300``
+#: used to fail with "cannot convert float NaN to integer").
+MIN_LENGTH, MAX_LENGTH = 1.0e-6, 1.0e6
+
+#: Generators make at most :data:`graspopt.meshfile.MAX_FACES` (200,000) triangles, the cap of
+#: a mesh file (``n_faces = 100000000`` used to run 85 s and take 5.8 GB before failing).
+GENERATOR_MAX_FACES = MAX_FACES
+
+
+def _length(name, value):
+    """A generator's length: positive, finite, within [MIN_LENGTH, MAX_LENGTH]."""
+    length = _checks.positive(name, value)
+    if not MIN_LENGTH <= length <= MAX_LENGTH:
+        raise GraspoptError(
+            f"{name}: {value!r} is outside the generators' range [{MIN_LENGTH:g}, {MAX_LENGTH:g}] "
+            "(graspopt.shapes.MIN_LENGTH, MAX_LENGTH); use other units"
+        )
+    return length
+
 
 _EQUILATERAL_AREA = np.sqrt(3.0) / 4.0  # area of an equilateral triangle of unit side
 
@@ -255,6 +277,8 @@ def _check_bends(bends):
             raise GraspoptError(f"bends[{i}]: expected (x, angle_deg, radius), got {bend!r}") from None
         if not (np.isfinite(x) and np.isfinite(angle) and np.isfinite(radius)) or radius < 0:
             raise GraspoptError(f"bends[{i}]: x and angle must be finite and radius >= 0, got {bend!r}")
+        if abs(x) > MAX_LENGTH or radius > MAX_LENGTH:
+            raise GraspoptError(f"bends[{i}]: x and radius must be at most {MAX_LENGTH:g} (graspopt.shapes.MAX_LENGTH)")
         if not 0 < abs(angle) <= 180:
             raise GraspoptError(f"bends[{i}]: angle must lie in [-180, 0) or (0, 180] degrees, got {angle!r}")
         checked.append((x, angle, radius))
@@ -304,7 +328,7 @@ def flat_pattern(outline, holes=(), bends=(), n_faces=500, min_angle=MIN_ANGLE):
     outline = oriented(as_ring("outline", outline), ccw=True)
     holes = [oriented(as_ring(f"holes[{i}]", h), ccw=False) for i, h in enumerate(holes)]
     bends = _check_bends(bends)
-    n_faces = _checks.count("n_faces", n_faces, 2)
+    n_faces = _checks.count("n_faces", n_faces, 2, GENERATOR_MAX_FACES)
     min_angle = float(min_angle)
     if not 0 < min_angle <= 33:
         raise GraspoptError(f"min_angle: must lie in (0, 33] degrees, got {min_angle!r}")
@@ -365,7 +389,8 @@ def sheet(width=1.0, n_faces=509):
     >>> 450 <= len(mesh.faces) <= 600, mesh.extents.round(2).tolist()
     (True, [1.0, 0.64, 0.0])
     """
-    width = _checks.positive("width", width)
+    width = _length("width", width)
+    n_faces = _checks.count("n_faces", n_faces, 2, GENERATOR_MAX_FACES)
     return flat_pattern(_SHEET_OUTLINE * width, n_faces=n_faces)
 
 
@@ -402,7 +427,8 @@ def ellipse(length=4.0, width=2.0, fold_deg=60.0, bend_radius=0.25, n_faces=800)
     >>> go.Part(go.shapes.ellipse()).lengths.round(2)
     array([4.  , 2.  , 0.54])
     """
-    length, width = _checks.positive("length", length), _checks.positive("width", width)
+    length, width = _length("length", length), _length("width", width)
+    n_faces = _checks.count("n_faces", n_faces, 2, GENERATOR_MAX_FACES)
     bend_radius = float(bend_radius)
     if not np.isfinite(bend_radius) or bend_radius < 0:
         raise GraspoptError(f"bend_radius: must be finite and >= 0, got {bend_radius!r}")
@@ -463,11 +489,11 @@ def bowl(diameter=1.0, depth=0.25, n_faces=600):
     >>> go.shapes.bowl().extents.round(3).tolist()
     [1.0, 1.0, 0.25]
     """
-    diameter, depth = _checks.positive("diameter", diameter), _checks.positive("depth", depth)
+    diameter, depth = _length("diameter", diameter), _length("depth", depth)
     rim = diameter / 2.0
     if depth > rim * (1 + 1e-12):
         raise GraspoptError(f"depth: at most diameter / 2 = {rim!r} (a hemisphere), got {depth!r}")
-    n_faces = _checks.count("n_faces", n_faces, 2)
+    n_faces = _checks.count("n_faces", n_faces, 2, GENERATOR_MAX_FACES)
     radius = (rim**2 + depth**2) / (2.0 * depth)
     psi_rim = np.arctan2(rim, radius - depth)
     developed = radius * psi_rim
@@ -524,8 +550,8 @@ def tube(length=3.0, diameter=0.3, n_faces=800):
     >>> mesh.extents.round(3).tolist(), len(mesh.faces)
     ([3.0, 0.3, 0.3], 740)
     """
-    length, diameter = _checks.positive("length", length), _checks.positive("diameter", diameter)
-    n_faces = _checks.count("n_faces", n_faces, 2)
+    length, diameter = _length("length", length), _length("diameter", diameter)
+    n_faces = _checks.count("n_faces", n_faces, 2, GENERATOR_MAX_FACES)
     r = diameter / 2.0
     # n_faces = 2 n rows, rows = length / (sqrt(3)/2 * 2 r sin(pi/n))  =>  solve for n
     segments = max(6, int(round(np.sqrt(n_faces * np.sqrt(3.0) * np.pi * r / (2.0 * length)))))
@@ -580,8 +606,9 @@ def bracket(base=0.12, height=0.15, width=0.2, lip=0.03, hole_diameter=0.02, ben
     >>> mesh.extents.round(3).tolist()
     [0.155, 0.2, 0.155]
     """
-    base, height, width = _checks.positive("base", base), _checks.positive("height", height), _checks.positive("width", width)
-    lip, hole_diameter = _checks.positive("lip", lip), _checks.positive("hole_diameter", hole_diameter)
+    base, height, width = _length("base", base), _length("height", height), _length("width", width)
+    lip, hole_diameter = _length("lip", lip), _length("hole_diameter", hole_diameter)
+    n_faces = _checks.count("n_faces", n_faces, 2, GENERATOR_MAX_FACES)
     bend_radius = float(bend_radius)
     if not np.isfinite(bend_radius) or bend_radius < 0:
         raise GraspoptError(f"bend_radius: must be finite and >= 0, got {bend_radius!r}")
@@ -667,8 +694,8 @@ def random_part(seed, n_faces=500, size_range=(0.1, 4.0), holes=True):
     """
     if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
         raise GraspoptError(f"seed: expected a non-negative integer, got {seed!r}")
-    n_faces = _checks.count("n_faces", n_faces, 20)
-    lo, hi = (_checks.positive("size_range", v) for v in size_range)
+    n_faces = _checks.count("n_faces", n_faces, 20, GENERATOR_MAX_FACES)
+    lo, hi = (_length("size_range", v) for v in size_range)
     if lo > hi:
         raise GraspoptError(f"size_range: expected (low, high) with low <= high, got {size_range!r}")
     rng = np.random.default_rng([int(seed), 0x5EED])

@@ -254,9 +254,12 @@ def test_field_and_reading_name_the_file_and_key():
     with pytest.raises(GraspoptError, match="plan.json: missing 'forces'"):
         with _files.reading("plan.json"):
             data["forces"]
-    with pytest.raises(GraspoptError, match="plan.json: points: "):
+    class Special(GraspoptError):
+        pass
+
+    with pytest.raises(Special, match="^points: bad$"):
         with _files.reading("plan.json"):
-            raise GraspoptError("points: bad")
+            raise Special("points: bad")
 
 
 json_values = st.recursive(

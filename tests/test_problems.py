@@ -288,3 +288,43 @@ def test_unknown_names_and_missing_files():
         go.load_problem("teapot")
     with pytest.raises(ValueError, match="no such problem file"):
         go.load_problem("/nonexistent/dir/problem.toml")
+
+
+# -- hostile problem files (issue 18): errors naming the file, never a traceback ----------
+
+
+@pytest.mark.parametrize(
+    "text, match",
+    [
+        ("a = " + "[" * 5000 + "]" * 5000, "nested deeper"),  # was: RecursionError
+        (MINIMAL + "[loads]\ngravity = " + "9" * 400 + "\n", "too large"),  # was: OverflowError
+        (MINIMAL + "[contact]\ncone_edges = 100000\n", r"\[contact\] cone_edges: .*limit of 1024"),
+        (MINIMAL + "[contact]\nmu = 1e-9\n", r"\[contact\] mu: .*\[0.0001, 100\]"),
+        (MINIMAL + "[contact]\nmu = 1e308\n", r"\[contact\] mu: .*friction range"),
+        (MINIMAL + "[contact]\nmu = true\n", r"\[contact\] mu: expected a number, got"),
+        (MINIMAL + "[search]\nm = 1000000000\n", r"\[search\] m: 1000000000 is more than the limit of 10000000"),
+        (MINIMAL + "[search]\nn_clamps = 1000000\n", r"\[search\] n_clamps: .*limit of 100"),
+        (MINIMAL + "[part.params]\nn_faces = 100000000\n", r"n_faces: 100000000 is more than the limit of 200000"),
+        (MINIMAL + "[part.params]\nwidth = 1e300\n", r"width: 1e\+300 is outside the generators' range"),
+        (MINIMAL + "thickness = 5.0\n", r"\[part\] thickness: 5.0 m is not smaller than the part itself"),
+        (MINIMAL + "[clamp]\njaw_width = 1e15\n", r"\[clamp\]: jaw_width: .*limit of 10 m"),
+    ],
+)
+def test_hostile_problem_files_are_refused_naming_the_file(tmp_path, text, match):
+    path = write(tmp_path, text, name="hostile.toml")
+    with pytest.raises(go.GraspoptError, match=match) as error:
+        go.load_problem(path)
+    assert "hostile.toml" in str(error.value)
+
+
+def test_a_non_utf8_problem_names_the_file(tmp_path):
+    path = tmp_path / "latin1.toml"
+    path.write_bytes('description = "tôle"\n[part]\ngenerator = "sheet"\n'.encode("latin-1"))
+    with pytest.raises(go.GraspoptError, match=r"latin1.toml: not UTF-8 .*save the file as UTF-8"):
+        go.load_problem(path)
+
+
+def test_planar_point_count_is_capped(tmp_path):
+    text = 'description = "x"\n[part]\ngenerator = "planar_polygon"\n[part.params]\nn_points = 1e9\n'
+    with pytest.raises(go.GraspoptError, match=r"hostile.toml.*n_points: .*limit of 100000"):
+        go.load_problem(write(tmp_path, text, name="hostile.toml"))

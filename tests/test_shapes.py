@@ -313,3 +313,58 @@ def test_planar_scaled_changes_lengths_not_normals():
     cm = planar.scaled(100.0)
     assert cm.lengths == pytest.approx(100 * planar.lengths)
     assert np.array_equal(cm.normals, planar.normals)
+
+
+# -- bounds on what a user can ask a generator for (issue 18) ------------------------------
+
+
+GENERATOR_CALLS = {
+    "sheet": go.shapes.sheet,
+    "ellipse": go.shapes.ellipse,
+    "bowl": go.shapes.bowl,
+    "tube": go.shapes.tube,
+    "bracket": go.shapes.bracket,
+    "random_part": lambda **kw: go.shapes.random_part(0, **kw),
+}
+
+
+@pytest.mark.parametrize("name", sorted(GENERATOR_CALLS))
+def test_face_counts_beyond_the_mesh_file_cap_are_refused_at_once(name):
+    # was: n_faces = 100000000 ran 85 s and took 5.8 GB before a RuntimeError
+    limit = go.meshfile.MAX_FACES
+    with pytest.raises(go.GraspoptError, match=f"n_faces: 100000000 is more than the limit of {limit}"):
+        GENERATOR_CALLS[name](n_faces=100_000_000)
+
+
+def test_flat_pattern_face_cap():
+    with pytest.raises(go.GraspoptError, match="n_faces: .*limit of 200000"):
+        go.shapes.flat_pattern([[0, 0], [1, 0], [1, 1]], n_faces=200_001)
+
+
+@pytest.mark.parametrize("value", [1e300, 1e7, 1e-300, 1e-7])
+def test_lengths_outside_the_generator_range_name_the_argument(value):
+    # was: width = 1e300 gave "cannot convert float NaN to integer"
+    with pytest.raises(go.GraspoptError, match=r"width: .* outside the generators' range \[1e-06, 1e\+06\]"):
+        go.shapes.sheet(width=value)
+    with pytest.raises(go.GraspoptError, match="length: .*outside"):
+        go.shapes.tube(length=value)
+    with pytest.raises(go.GraspoptError, match="diameter: .*outside"):
+        go.shapes.bowl(diameter=value)
+    with pytest.raises(go.GraspoptError, match="bends\\[0\\]: x and radius must be at most"):
+        go.shapes.flat_pattern([[0, 0], [1, 0], [1, 1]], bends=[(0.5, 90, 1e300)])
+
+
+def test_generators_work_at_the_ends_of_the_length_range():
+    for width in (1e-5, 1e5):
+        mesh = go.shapes.sheet(width=width, n_faces=100)
+        assert np.isclose(mesh.extents.max(), width, rtol=1e-9)
+
+
+def test_planar_polygon_point_and_coordinate_limits():
+    from graspopt.planar import MAX_COORDINATE, MAX_POINTS, planar_polygon
+
+    with pytest.raises(go.GraspoptError, match=f"n_points: 1000000000.0 is more than the limit of {MAX_POINTS}"):
+        planar_polygon(n_points=1e9)  # was: MemoryError
+    assert len(planar_polygon(n_points=MAX_POINTS).points) == MAX_POINTS
+    with pytest.raises(go.GraspoptError, match=f"vertices: a coordinate of 1e\\+300 is beyond the limit of 1e\\+06"):
+        planar_polygon([[0, 0], [1e300, 0], [0, 1]])
