@@ -44,7 +44,7 @@ import trimesh
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 
-from ._checks import GraspoptError
+from ._checks import MAX_EXTENT, GraspoptError
 from .units import DEFAULT_THICKNESS, unit_scale
 
 __all__ = [
@@ -168,21 +168,26 @@ def load_mesh(path, units="m", thickness=None, body="single", max_faces=None) ->
 
     path = Path(path)
     notes = _Notes()
-    vertices, faces = _read(path)
+    vertices, faces = _read(path, max_faces)
     faces_read = len(faces)
     if faces_read == 0:
         raise GraspoptError(f"{path.name}: the mesh is empty (no faces)")
     if faces_read > max_faces:
-        raise GraspoptError(
-            f"{path.name}: {faces_read} faces is more than max_faces={max_faces} "
-            f"(default graspopt.meshfile.MAX_FACES = {MAX_FACES}); decimate the mesh or pass max_faces"
-        )
+        raise GraspoptError(_too_many_faces(path.name, faces_read, max_faces))
     if faces.min() < 0 or faces.max() >= len(vertices):
         raise GraspoptError(f"{path.name}: faces reference vertices that do not exist")
     used = np.unique(faces)
     bad = ~np.isfinite(vertices[used]).all(axis=1)
     if bad.any():
         raise GraspoptError(f"{path.name}: {int(bad.sum())} vertices have NaN or infinite coordinates")
+    far = np.abs(vertices[used]).max(axis=1) * scale
+    if far.max() > MAX_EXTENT:
+        index = int(used[np.argmax(far)])
+        raise GraspoptError(
+            f"{path.name}: vertex {index} at {vertices[index].tolist()} ({units}) is {far.max():.3g} m from the "
+            f"origin, beyond the limit of {MAX_EXTENT:g} m (graspopt._checks.MAX_EXTENT): a stray vertex, "
+            "or the wrong units; fix or remove it"
+        )
 
     mesh = trimesh.Trimesh(vertices, faces, process=False)
     mesh.merge_vertices(merge_tex=True, merge_norm=True)
@@ -297,15 +302,76 @@ class _Notes:
         warnings.warn(message, MeshWarning, stacklevel=4)
 
 
-def _read(path: Path):
+def _too_many_faces(name, count, max_faces):
+    return (
+        f"{name}: {count} faces is more than the limit of {max_faces} (max_faces; default "
+        f"graspopt.meshfile.MAX_FACES = {MAX_FACES}); decimate the mesh, or raise the limit with "
+        "max_faces= (Python) or --max-faces (command line)"
+    )
+
+
+#: Leading bytes of common files that are not meshes, for a message that says what they are.
+_NOT_MESHES = {
+    b"\x89PNG": "a PNG image",
+    b"\xff\xd8\xff": "a JPEG image",
+    b"GIF8": "a GIF image",
+    b"%PDF": "a PDF document",
+    b"PK\x03\x04": "a ZIP archive",
+    b"\x1f\x8b": "a gzip archive",
+}
+
+
+def _sniff(path, suffix, max_faces):
+    """Refuse files that are plainly not a mesh of their suffix, before trimesh guesses."""
+    size = path.stat().st_size
+    with open(path, "rb") as handle:
+        head = handle.read(84)
+    for magic, kind in _NOT_MESHES.items():
+        if head.startswith(magic):
+            raise GraspoptError(f"{path.name}: is {kind}, not a {suffix.upper()} mesh; give the part's mesh file")
+    if suffix != "stl":
+        return
+    if size >= 84:
+        count = int.from_bytes(head[80:84], "little")
+        if size == 84 + 50 * count:  # binary STL: the header's count matches the size exactly
+            if count > max_faces:
+                raise GraspoptError(_too_many_faces(path.name, count, max_faces))
+            return
+    if head.lstrip().lower().startswith(b"solid"):
+        with open(path, "rb") as handle:
+            text = handle.read(1 << 16)
+        try:
+            text.decode("ascii")
+            return  # ASCII STL (its faces are counted after reading)
+        except UnicodeDecodeError:
+            pass
+    if size >= 84:
+        count = int.from_bytes(head[80:84], "little")
+        raise GraspoptError(
+            f"{path.name}: not a readable STL mesh: as binary STL its header announces {count} triangles "
+            f"({84 + 50 * count} bytes) but the file has {size} bytes (truncated or not an STL), and it is "
+            "not ASCII STL text either; export the mesh again"
+        )
+    raise GraspoptError(f"{path.name}: not a readable STL mesh ({size} bytes: too short for binary STL, not ASCII STL)")
+
+
+def _read(path: Path, max_faces=None):
     """Vertices and faces of a mesh file, scenes flattened with their transforms."""
     if not path.is_file():
         raise MeshFileNotFoundError(f"path: no such mesh file: {str(path)!r}")
     suffix = path.suffix.lower().lstrip(".")
     if suffix not in MESH_FORMATS:
         raise GraspoptError(f"{path.name}: unsupported format {suffix!r}; expected one of {', '.join(MESH_FORMATS)}")
+    _sniff(path, suffix, MAX_FACES if max_faces is None else max_faces)
     try:
         loaded = trimesh.load(str(path), file_type=suffix, process=False)
+    except (ImportError, UnicodeDecodeError):  # trimesh guessing an encoding (charset_normalizer)
+        raise GraspoptError(
+            f"{path.name}: not a readable {suffix.upper()} mesh (the file is neither the binary format nor "
+            "plain text); export the mesh again"
+        ) from None
+    except RecursionError:
+        raise GraspoptError(f"{path.name}: not a readable {suffix.upper()} mesh (nested too deeply)") from None
     except Exception as error:  # trimesh raises many kinds for garbage input
         reason = f"{type(error).__name__}: {error}"
         raise GraspoptError(f"{path.name}: not a readable {suffix.upper()} mesh ({reason})") from None
@@ -344,7 +410,10 @@ def _drop_bad_faces(mesh, name, notes):
         notes.warn(f"dropped {int(duplicate.sum())} duplicate faces", repair=True)
     keep = ~(degenerate | duplicate)
     if not keep.any():
-        raise GraspoptError(f"{name}: the mesh is empty (every face is degenerate)")
+        raise GraspoptError(
+            f"{name}: the mesh is empty: every face is degenerate (zero area relative to the mesh's size "
+            f"{diagonal:.3g}); check for stray vertices far from the part"
+        )
     if keep.all():
         return mesh
     cleaned = trimesh.Trimesh(mesh.vertices, mesh.faces[keep], process=False)

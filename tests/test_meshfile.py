@@ -278,7 +278,7 @@ def test_absurd_size_for_the_units_warns_with_a_hint(tmp_path, size, units, hint
 
 def test_too_many_faces(tmp_path, monkeypatch):
     path = write_obj(tmp_path / "plate.obj", *grid_plate(nx=10, ny=10))  # 200 faces
-    with pytest.raises(ValueError, match="200 faces is more than max_faces=100"):
+    with pytest.raises(ValueError, match=r"200 faces is more than the limit of 100 \(max_faces.*max_faces= \(Python\) or --max-faces"):
         load_mesh(path, units="mm", max_faces=100)
     assert len(load_quietly(path, units="mm", max_faces=200).mesh.faces) == 200
     monkeypatch.setattr(meshfile, "MAX_FACES", 150)
@@ -432,3 +432,89 @@ def test_describe_mesh_reports_what_was_detected(realparts, tmp_path):
         part = go.Part.from_file(path, units="m")  # 300 m: implausible
     text = go.describe_mesh(part)
     assert "open surface" in text and "2 mm (default" in text and "implausible" in text
+
+
+# -- hostile mesh files (issue 18): messages that name the file and the fix ---------------
+
+
+def binary_stl(path, triangles, count=None):
+    triangles = np.asarray(triangles, dtype="<f4").reshape(-1, 3, 3)
+    body = b"".join(struct.pack("<12fH", 0, 0, 0, *t.ravel(), 0) for t in triangles)
+    path.write_bytes(b"binary header".ljust(80, b" ") + struct.pack("<I", len(triangles) if count is None else count) + body)
+    return path
+
+
+def test_truncated_binary_stl_says_truncated(tmp_path):
+    # was: "No module named 'charset_normalizer'"
+    tri = [[[0, 0, 0], [1, 0, 0], [0, 1, 0]]] * 4
+    path = binary_stl(tmp_path / "cut.stl", tri)
+    path.write_bytes(path.read_bytes()[:-30])
+    with pytest.raises(go.GraspoptError, match=r"cut.stl: not a readable STL mesh: .*announces 4 triangles \(284 bytes\) but the file has 254 bytes \(truncated"):
+        load_mesh(path)
+
+
+def test_an_image_renamed_stl_says_what_it_is(tmp_path):
+    path = tmp_path / "photo.stl"
+    path.write_bytes(b"\x89PNG\r\n\x1a\n" + bytes(range(256)) * 4)
+    with pytest.raises(go.GraspoptError, match="photo.stl: is a PNG image, not a STL mesh"):
+        load_mesh(path)
+    obj = tmp_path / "photo.obj"
+    obj.write_bytes(path.read_bytes())
+    with pytest.raises(go.GraspoptError, match="photo.obj: is a PNG image"):
+        load_mesh(obj)
+
+
+def test_binary_stl_over_the_face_cap_is_refused_before_reading(tmp_path, monkeypatch):
+    tri = np.array([[[0, 0, 0], [1, 0, 0], [0, 1, 0]]]) + np.arange(20)[:, None, None]
+    path = binary_stl(tmp_path / "big.stl", tri)
+    monkeypatch.setattr(trimesh, "load", lambda *a, **k: pytest.fail("read a file it should have refused"))
+    with pytest.raises(go.GraspoptError, match="big.stl: 20 faces is more than the limit of 10"):
+        load_mesh(path, max_faces=10)
+
+
+def test_a_stray_far_vertex_is_named(tmp_path):
+    # was: "every face is degenerate"
+    vertices, faces = grid_plate(nx=4, ny=3)
+    vertices = np.vstack([vertices, [1e30, 0, 0], [0, 1, 0]])
+    faces = np.vstack([faces, [len(vertices) - 2, len(vertices) - 1, 0]])
+    path = write_obj(tmp_path / "stray.obj", vertices, faces)
+    with pytest.raises(go.GraspoptError, match=rf"stray.obj: vertex {len(vertices) - 2} at .* m from the origin, beyond the limit of 1e\+06 m.*stray vertex"):
+        load_mesh(path, units="mm")
+
+
+from fuzz import FUZZ_EXAMPLES  # noqa: E402
+
+_VALID_OBJ = b"v 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\nf 1 2 3\nf 2 4 3\n"
+
+
+def _mutations(seed_bytes):
+    return st.tuples(st.integers(0, len(seed_bytes)), st.integers(0, 40), st.binary(max_size=40)).map(
+        lambda cut: seed_bytes[: cut[0]] + cut[2] + seed_bytes[cut[0] + cut[1] :]
+    )
+
+
+_STL_SEED = (
+    b"h".ljust(80, b" ")
+    + struct.pack("<I", 2)
+    + struct.pack("<12fH", 0, 0, 1, 0, 0, 0, 1, 0, 0, 0, 1, 0, 0)
+    + struct.pack("<12fH", 0, 0, 1, 1, 0, 0, 1, 1, 0, 0, 1, 0, 0)
+)
+_ASCII_STL = b"solid x\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 1 0 0\nvertex 0 1 0\nendloop\nendfacet\nendsolid x\n"
+
+
+@settings(max_examples=FUZZ_EXAMPLES, deadline=None)
+@given(
+    suffix=st.sampled_from(["stl", "obj"]),
+    content=st.binary(max_size=400) | _mutations(_STL_SEED) | _mutations(_ASCII_STL) | _mutations(_VALID_OBJ),
+)
+def test_fuzz_mesh_files_raise_only_graspopt_errors(tmp_path_factory, suffix, content):
+    path = tmp_path_factory.mktemp("mesh") / f"fuzz.{suffix}"
+    path.write_bytes(content)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        try:
+            loaded = load_mesh(path)
+        except go.GraspoptError as error:
+            assert "fuzz." in str(error)
+            return
+    assert len(loaded.mesh.faces) > 0 and np.all(np.isfinite(loaded.mesh.vertices))
