@@ -31,17 +31,19 @@ __all__ = [
 ]
 
 #: Smallest nonzero Coulomb friction coefficient accepted (0 itself is the frictionless
-#: model). Measured (3 clamps holding an in-plane load, closing force W / (2 mu n)): the
-#: conic programs of :mod:`graspopt.forces` are exact to 1e-9 down to mu = 1e-5 and lose
-#: the solution below 1e-6 (closing forces of 1e7 x the load); 1e-4 keeps a factor 10 of
-#: margin and is far below any real pair of materials (PTFE on steel is about 0.04).
-MU_MIN = 1.0e-4
+#: model). Measured: 3 clamps on a triangle holding an in-plane load (closing force
+#: W / (2 mu n)) are exact to 1e-9 down to mu = 1e-5 and lose the solution at 1e-6; but 200
+#: random 3-clamp grasps under 6 random load cases leave an equilibrium error of up to
+#: 1.6e-4 of the load at mu = 1e-4 (3 % not solved), 2.6e-8 at 1e-3 and 3e-11 at 0.5. So
+#: 1e-3: far below any real pair of materials (PTFE on steel is about 0.04).
+MU_MIN = 1.0e-3
 
-#: Largest Coulomb friction coefficient accepted. Measured as for :data:`MU_MIN`: the
-#: closing forces are exact to 1e-5 up to mu = 100 and 2e-3 off at 1e3, x2 at 1e4 (the
-#: answer ``W / (2 mu n)`` falls under the solver's absolute tolerance); real pads stay
-#: below about 3, so mu > 100 only ever meant "infinite friction".
-MU_MAX = 1.0e2
+#: Largest Coulomb friction coefficient accepted. Measured as for :data:`MU_MIN` (the force
+#: programs scale forces by load / mu for mu > 1, where friction carries loads at ~load / mu):
+#: exact to 2e-8 up to mu = 1e4 on the triangle; 200 random grasps all solve at 1e3
+#: (equilibrium error 4e-13) but 10 % fail at 1e4, and at 1e5 even a normal load fails. Real
+#: pads stay below about 3, so mu > 1e3 only ever meant "infinite friction".
+MU_MAX = 1.0e3
 
 #: Largest coordinate, m, of anything placed in a collision scene (part, obstacles, clamps):
 #: fcl is exact and fast to 1e12 m but segfaults near 1e14 m and runs for minutes near 1e15 m;

@@ -10,7 +10,7 @@ Clamp ``i`` at ``p_i`` with unit normal ``n_i`` has two jaws, pushing along ``+n
 ``-n_i`` (a point contact has one jaw, along its normal). For every load case ``k``, each jaw
 applies a force ``f`` with normal part ``f_n = f . n_jaw >= 0`` (jaws push, never pull) and
 tangential part ``f_t`` in the exact Coulomb cone ``||f_t|| <= mu f_n`` (no linearisation;
-``mu`` is 0 or in [1e-4, 100], see :class:`graspopt.ContactModel`), the normal part bounded by the
+``mu`` is 0 or in [1e-3, 1000], see :class:`graspopt.ContactModel`), the normal part bounded by the
 clamp's closing force, ``f_n <= c_i`` (the same ``c`` for all load cases), and
 
     sum over jaws of (f, (p - center) x f)  +  load_k  =  0,
@@ -492,7 +492,8 @@ def _clarabel_closing(grasp, loads, objective, max_force, arm, length, force):
     mode = "max" if objective == "max" else "closing"
     program = _program(n, J, k, d, frictional, mode, max_force is not None)
     _, _, _, _, D, w, nc = program.sizes
-    force = np.where(force > 0, force, 1.0)
+    # friction carries loads at forces ~ load / mu: for large mu that is the force scale
+    force = np.where(force > 0, force, 1.0) / max(1.0, grasp.mu)
     frames, geometry, scaled = _scaled_data(grasp, loads, arm, length, force, frictional)
     data = program.values(geometry)
     b = np.zeros((m, program.n_rows))
@@ -609,7 +610,8 @@ def _clarabel_margin(grasp, closing, loads, arm, length, force):
     k = len(loads)
     frictional = grasp.mu > 0
     program = _program(n, J, k, d, frictional, "margin", False)
-    force = np.where(force > 0, force, 1.0)
+    # friction carries loads at forces ~ load / mu: for large mu that is the force scale
+    force = np.where(force > 0, force, 1.0) / max(1.0, grasp.mu)
     _, geometry, scaled = _scaled_data(grasp, loads, arm, length, force, frictional)
     data = program.values(np.concatenate([geometry, scaled.reshape(m, -1)], axis=1))
     b = np.zeros((m, program.n_rows))

@@ -47,7 +47,7 @@ CONTACT_MODELS = ("clamp", "point")
 #: exact cone to better than 1e-3, and the wrench sets (and memory) grow linearly with it.
 MAX_CONE_EDGES = 1024
 
-#: Friction range: ``mu = 0`` (frictionless) or ``MU_MIN <= mu <= MU_MAX`` (1e-4 to 100);
+#: Friction range: ``mu = 0`` (frictionless) or ``MU_MIN <= mu <= MU_MAX`` (1e-3 to 1000);
 #: see :data:`graspopt._checks.MU_MIN` for the measurements behind the bounds.
 MU_MIN, MU_MAX = _checks.MU_MIN, _checks.MU_MAX
 
@@ -63,7 +63,7 @@ class ContactModel:
         (Definition 1 of the paper); ``"point"``: one frictional point contact.
     mu : float
         Coulomb friction coefficient: 0 (frictionless, its own model: jaws push along their
-        normals only) or in [:data:`MU_MIN`, :data:`MU_MAX`] = [1e-4, 100]. The bounds are
+        normals only) or in [:data:`MU_MIN`, :data:`MU_MAX`] = [1e-3, 1000]. The bounds are
         measured: inside them the clamp-force programs are exact to 1e-5 or better and
         :func:`graspopt.is_force_closure` agrees with LBW and the LP/hull tests; at
         mu = 1e-6 the programs lose the solution (closing forces 1e7 x the load), at 1e3

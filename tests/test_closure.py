@@ -96,7 +96,7 @@ def test_theorem_errors():
         go.is_force_closure([[0, 0, 0]])
 
 
-@pytest.mark.parametrize("mu", [go.grasp.MU_MIN, 1e-3, 0.5, 10.0, go.grasp.MU_MAX])
+@pytest.mark.parametrize("mu", [go.grasp.MU_MIN, 1e-2, 0.5, 10.0, go.grasp.MU_MAX])
 def test_every_closure_test_agrees_with_lbw_over_the_whole_friction_range(mu):
     # was: for mu <= 1e-9 or >= 1e9 the theorem said True while LBW, VGW, the LP and the hull said no
     rng = np.random.default_rng(int(mu * 1e4))

@@ -532,7 +532,7 @@ def test_zero_load_needs_no_force():
 # -- the friction range: right at its limits (issue 18) --------------------------------------------
 
 
-@pytest.mark.parametrize("mu", [go.grasp.MU_MIN, 1e-3, 0.5, 10.0, go.grasp.MU_MAX])
+@pytest.mark.parametrize("mu", [go.grasp.MU_MIN, 1e-2, 0.5, 10.0, go.grasp.MU_MAX])
 def test_closing_forces_are_exact_at_the_limits_of_the_friction_range(mu):
     grasp = polygon_grasp(3, mu=mu)
     down = go.clamp_forces(grasp, [0, 0, -100.0, 0, 0, 0])  # held by the normal forces alone
@@ -540,7 +540,7 @@ def test_closing_forces_are_exact_at_the_limits_of_the_friction_range(mu):
     np.testing.assert_allclose(down.closing, 100.0 / 3, rtol=1e-7)
     sliding = go.clamp_forces(grasp, [100.0, 0, 0, 0, 0, 0])  # held by friction: W / (2 mu n)
     assert sliding.status == "optimal"
-    np.testing.assert_allclose(sliding.closing, 100.0 / (6 * mu), rtol=1e-4)
+    np.testing.assert_allclose(sliding.closing, 100.0 / (6 * mu), rtol=2e-5)
     check_solution(grasp, sliding, wrench([100.0, 0, 0]))
     assert np.all(np.einsum("knjd,njd->knj", down.jaw_forces, grasp.jaw_normals()) >= -1e-9 * 100)
     np.testing.assert_allclose(go.load_margin(grasp, sliding.closing, [100.0, 0, 0, 0, 0, 0]), 1.0, rtol=1e-5)
@@ -558,9 +558,9 @@ def test_jaws_never_pull_for_small_friction():
     np.testing.assert_allclose(normal[0, :, 1], 0.0, atol=1e-6)
 
 
-@pytest.mark.parametrize("mu", [1e-12, 1e-9, 1e-5, 1e3, 1e4, 1e9, 1e308, np.inf, np.nan, -0.1, True])
+@pytest.mark.parametrize("mu", [1e-12, 1e-9, 1e-5, 1e-4, 1e4, 1e5, 1e9, 1e308, np.inf, np.nan, -0.1, True])
 def test_friction_outside_the_range_is_refused_with_the_range(mu):
-    with pytest.raises(go.GraspoptError, match=r"mu: .*(0 \(frictionless\) or a value in \[0.0001, 100\]|friction coefficient)"):
+    with pytest.raises(go.GraspoptError, match=r"mu: .*(0 \(frictionless\) or a value in \[0.001, 1000\]|friction coefficient)"):
         polygon_grasp(3, mu=mu)
 
 
@@ -580,3 +580,41 @@ def test_ragged_or_text_input_names_the_field():
         go.load_margin(grasp, [1.0, None, 2.0], [1.0, 0, 0, 0, 0, 0])
     with pytest.raises(go.GraspoptError, match="max_force: "):
         go.clamp_forces(grasp, [1.0, 0, 0, 0, 0, 0], max_force="10")
+
+
+from hypothesis.extra.numpy import arrays  # noqa: E402
+
+from fuzz import FUZZ_EXAMPLES  # noqa: E402
+
+
+@settings(max_examples=FUZZ_EXAMPLES, deadline=None)
+@given(
+    n=st.integers(2, 5),
+    shape=st.sampled_from(["general", "coincident", "collinear", "parallel-normals"]),
+    mu=st.sampled_from([0.0, go.grasp.MU_MIN, 0.5, go.grasp.MU_MAX]),
+    scale=st.sampled_from([1e-3, 1.0, 1e3]),
+    load=arrays(float, 6, elements=st.floats(-1e3, 1e3)),
+    seed=st.integers(0, 2**16),
+)
+def test_fuzz_forces_on_degenerate_grasps(n, shape, mu, scale, load, seed):
+    rng = np.random.default_rng(seed)
+    points = rng.normal(size=(n, 3))
+    normals = rng.normal(size=(n, 3))
+    if shape == "coincident":
+        points[:] = points[0]
+    elif shape == "collinear":
+        points = points[:1] + np.linspace(0, 1, n)[:, None] * (points[-1:] - points[:1])
+    elif shape == "parallel-normals":
+        normals[:] = normals[0]
+    grasp = go.Grasp(points * scale, normals, mu=mu)
+    result = go.clamp_forces(grasp, load)
+    assert result.status in ("optimal", "optimal_inaccurate", "infeasible", "infeasible_inaccurate", "solver_error")
+    if result.status == "optimal":
+        assert np.all(np.isfinite(result.closing)) and np.all(result.closing >= -1e-9 * (1 + np.abs(load).max()))
+        normal = np.einsum("knjd,njd->knj", result.jaw_forces, grasp.jaw_normals())
+        assert normal.min() >= -1e-6 * (1 + np.abs(load).max())  # jaws push, never pull
+        assert result.residual <= 1e-6
+        margin = go.load_margin(grasp, result.closing, load)
+        assert np.isinf(margin) if not np.any(load) else abs(margin - 1.0) <= 1e-4 or np.all(result.closing == 0)
+    else:
+        assert np.all(np.isnan(result.closing))

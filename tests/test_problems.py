@@ -299,7 +299,7 @@ def test_unknown_names_and_missing_files():
         ("a = " + "[" * 5000 + "]" * 5000, "nested deeper"),  # was: RecursionError
         (MINIMAL + "[loads]\ngravity = " + "9" * 400 + "\n", "too large"),  # was: OverflowError
         (MINIMAL + "[contact]\ncone_edges = 100000\n", r"\[contact\] cone_edges: .*limit of 1024"),
-        (MINIMAL + "[contact]\nmu = 1e-9\n", r"\[contact\] mu: .*\[0.0001, 100\]"),
+        (MINIMAL + "[contact]\nmu = 1e-9\n", r"\[contact\] mu: .*\[0.001, 1000\]"),
         (MINIMAL + "[contact]\nmu = 1e308\n", r"\[contact\] mu: .*friction range"),
         (MINIMAL + "[contact]\nmu = true\n", r"\[contact\] mu: expected a number, got"),
         (MINIMAL + "[search]\nm = 1000000000\n", r"\[search\] m: 1000000000 is more than the limit of 10000000"),
@@ -328,3 +328,43 @@ def test_planar_point_count_is_capped(tmp_path):
     text = 'description = "x"\n[part]\ngenerator = "planar_polygon"\n[part.params]\nn_points = 1e9\n'
     with pytest.raises(go.GraspoptError, match=r"hostile.toml.*n_points: .*limit of 100000"):
         go.load_problem(write(tmp_path, text, name="hostile.toml"))
+
+
+from hypothesis import given, settings  # noqa: E402
+from hypothesis import strategies as st  # noqa: E402
+
+from fuzz import FUZZ_EXAMPLES  # noqa: E402
+
+_TOML_VALUES = st.sampled_from(
+    ["1", "-1", "0", "1e300", "-1e300", "1e-300", "nan", "inf", "true", '"x"', '""', "[]", "[1, 2]", "[1, 2, 3]",
+     "[[1]]", "{}", "{ a = 1 }", "9" * 30, "0.5", "3", "100000000", "1.5", '"sheet"', '"planar_polygon"', '"point"']
+)
+_TOML_KEYS = st.sampled_from(
+    ["description", "units", "name", "generator", "file", "thickness", "material", "mu", "cone_edges", "model",
+     "throat_depth", "jaw_width", "body_size", "gravity", "n_clamps", "m", "seed", "method", "measure",
+     "width", "n_faces", "n_points", "length", "force", "point", "params"]
+)
+_TOML_TABLES = st.sampled_from(["", "[part]", "[part.params]", "[contact]", "[clamp]", "[loads]", "[search]", "[[loads.point]]"])
+
+
+@settings(max_examples=FUZZ_EXAMPLES, deadline=None)
+@given(
+    lines=st.lists(st.tuples(_TOML_TABLES, _TOML_KEYS, _TOML_VALUES), max_size=6),
+    noise=st.binary(max_size=20),
+)
+def test_fuzz_problem_files_raise_only_graspopt_errors(tmp_path_factory, lines, noise):
+    text = 'description = "fuzz"\n'
+    for table, key, value in lines:
+        text += f"{table}\n{key} = {value}\n"
+    if not lines:
+        text += '[part]\ngenerator = "sheet"\n'
+    path = tmp_path_factory.mktemp("toml") / "fuzz.toml"
+    path.write_bytes(text.encode() + (noise if len(noise) % 3 == 0 else b""))
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        try:
+            problem = go.load_problem(path)
+        except go.GraspoptError as error:
+            assert "fuzz.toml" in str(error), error
+            return
+    assert problem.part is not None

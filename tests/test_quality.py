@@ -380,3 +380,47 @@ def test_agp_scales_exactly_over_the_float_range(scale):
 def test_agp_beyond_the_float_range_is_refused():
     with pytest.raises(go.GraspoptError, match="points: .*area is beyond the float range"):
         go.agp(np.array([[0, 0], [2, 0], [2, 1], [0, 1]]) * 1e160)
+
+
+# -- fuzz: measures on degenerate grasps (issue 18) ----------------------------------------
+
+from fuzz import FUZZ_EXAMPLES  # noqa: E402
+
+
+@st.composite
+def degenerate_grasps(draw):
+    n = draw(st.integers(2, 6))
+    d = draw(st.sampled_from([2, 3]))
+    base = draw(arrays(float, (n, d), elements=st.floats(-1, 1)))
+    shape = draw(st.sampled_from(["general", "coincident", "collinear", "planar"]))
+    if shape == "coincident":
+        base[:] = base[0]
+    elif shape == "collinear":
+        base = base[:1] + np.linspace(0, 1, n)[:, None] * (base[-1:] - base[:1])
+    elif shape == "planar" and d == 3:
+        base[:, 2] = 0.0
+    scale = draw(st.sampled_from([1e-6, 1e-3, 1.0, 1e3, 1e6]))
+    normals = draw(arrays(float, (n, d), elements=st.floats(-1, 1)))
+    normals[np.linalg.norm(normals, axis=1) < 1e-3] = np.eye(d)[0]
+    if draw(st.booleans()):
+        normals[:] = normals[0]
+    mu = draw(st.sampled_from([0.0, go.grasp.MU_MIN, 0.5, go.grasp.MU_MAX]))
+    contact = "point" if d == 2 else draw(st.sampled_from(["clamp", "point"]))
+    return go.Grasp(base * scale, normals, contact=contact, mu=mu, cone_edges=draw(st.sampled_from([3, 4, 8])))
+
+
+@settings(max_examples=FUZZ_EXAMPLES, deadline=None)
+@given(grasp=degenerate_grasps())
+def test_fuzz_measures_on_degenerate_grasps_are_finite_and_consistent(grasp):
+    values = {
+        "agp": go.agp(grasp),
+        "msv": go.msv(grasp),
+        "lbw": go.lbw(grasp),
+        "vgw": go.vgw(grasp),
+    }
+    for name, value in values.items():
+        assert np.isfinite(value) and value >= 0, (name, value)
+    closure = go.is_force_closure(grasp, method="lp")
+    assert closure == go.is_force_closure(grasp, method="hull") == (values["lbw"] > 0)
+    if grasp.contact == "clamp" and grasp.mu > 0:
+        assert go.is_force_closure(grasp) == closure
