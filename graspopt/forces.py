@@ -61,6 +61,10 @@ _BACKENDS = ("clarabel", "cvxpy")
 #: Largest load norm accepted: the ``"l2"`` objective squares forces of this order.
 _LARGEST_LOAD = 1e100
 
+#: Smallest norm of a nonzero load case: below it (denormals included) the scaled program
+#: cannot tell the load from zero, and ``clamp_forces`` and ``load_margin`` would disagree.
+_SMALLEST_LOAD = 1e-100
+
 
 @dataclass(frozen=True)
 class ForceResult:
@@ -314,6 +318,12 @@ def _scales(grasp, loads, center):
         raise GraspoptError(
             f"loads: wrench norms up to {force.max():.3g} (N, and N m over the grasp's size) are too large "
             f"to scale (limit {_LARGEST_LOAD:g}): the squared closing forces would overflow; use larger units"
+        )
+    tiny = np.any(loads != 0, axis=-1)[None, :] & (load_norm < _SMALLEST_LOAD)
+    if np.any(tiny):
+        raise GraspoptError(
+            f"loads: a nonzero load case with a wrench norm under {_SMALLEST_LOAD:g} (N, and N m over the grasp's "
+            "size) is too small to scale: the solver would see it as zero; set it to exactly 0 or use smaller units"
         )
     return m, arm, length, force, load_norm
 

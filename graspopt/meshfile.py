@@ -385,9 +385,14 @@ def _read(path: Path, max_faces=None):
         raise GraspoptError(f"{path.name}: the mesh is empty (no faces), or the file is not a {suffix.upper()} mesh")
     if not meshes:
         raise GraspoptError(f"{path.name}: contains no triangle mesh (read a {type(loaded).__name__})")
-    offsets = np.cumsum([0] + [len(m.vertices) for m in meshes[:-1]])
-    vertices = np.vstack([np.asarray(m.vertices, dtype=float).reshape(-1, 3) for m in meshes])
-    faces = np.vstack([np.asarray(m.faces, dtype=np.int64).reshape(-1, 3) + o for m, o in zip(meshes, offsets)])
+    try:
+        offsets = np.cumsum([0] + [len(m.vertices) for m in meshes[:-1]])
+        vertices = np.vstack([np.asarray(m.vertices, dtype=float).reshape(-1, 3) for m in meshes])
+        faces = np.vstack([np.asarray(m.faces, dtype=np.int64).reshape(-1, 3) + o for m, o in zip(meshes, offsets)])
+    except (ValueError, TypeError, IndexError) as error:  # e.g. an OBJ vertex with two coordinates
+        raise GraspoptError(
+            f"{path.name}: not a readable {suffix.upper()} mesh (malformed vertices or faces: {error})"
+        ) from None
     return vertices, faces
 
 

@@ -607,7 +607,11 @@ def test_fuzz_forces_on_degenerate_grasps(n, shape, mu, scale, load, seed):
     elif shape == "parallel-normals":
         normals[:] = normals[0]
     grasp = go.Grasp(points * scale, normals, mu=mu)
-    result = go.clamp_forces(grasp, load)
+    try:
+        result = go.clamp_forces(grasp, load)
+    except go.GraspoptError as error:  # the one refusal a finite load can meet
+        assert str(error).startswith("loads: a nonzero load case with a wrench norm under")
+        return
     assert result.status in ("optimal", "optimal_inaccurate", "infeasible", "infeasible_inaccurate", "solver_error")
     if result.status == "optimal":
         assert np.all(np.isfinite(result.closing)) and np.all(result.closing >= -1e-9 * (1 + np.abs(load).max()))
@@ -618,3 +622,15 @@ def test_fuzz_forces_on_degenerate_grasps(n, shape, mu, scale, load, seed):
         assert np.isinf(margin) if not np.any(load) else abs(margin - 1.0) <= 1e-4 or np.all(result.closing == 0)
     else:
         assert np.all(np.isnan(result.closing))
+
+
+def test_loads_too_small_to_scale_are_refused():
+    # found by the fuzz test: a denormal torque was "optimal" with nonzero forces while
+    # load_margin called it no load at all (inf)
+    grasp = polygon_grasp(3)
+    for tiny in (5e-324, 1e-200, 1e-101):
+        with pytest.raises(go.GraspoptError, match="loads: a nonzero load case with a wrench norm under 1e-100"):
+            go.clamp_forces(grasp, [0, 0, 0, tiny, 0, 0])
+        with pytest.raises(go.GraspoptError, match="loads: a nonzero load case"):
+            go.load_margin(grasp, [1.0, 1.0, 1.0], [tiny, 0, 0, 0, 0, 0])
+    np.testing.assert_allclose(go.clamp_forces(grasp, [[0.0] * 6, [0, 0, -1e-90, 0, 0, 0]]).closing, 1e-90 / 3, rtol=1e-7)

@@ -518,3 +518,13 @@ def test_fuzz_mesh_files_raise_only_graspopt_errors(tmp_path_factory, suffix, co
             assert "fuzz." in str(error)
             return
     assert len(loaded.mesh.faces) > 0 and np.all(np.isfinite(loaded.mesh.vertices))
+
+
+def test_an_obj_vertex_with_two_coordinates_names_the_file(tmp_path):
+    # found by the fuzz test: "cannot reshape array of size 8 into shape (3)"
+    path = tmp_path / "short.obj"
+    path.write_bytes(b"v 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\nf 1 2 3\nf 2 4 3\n")
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        with pytest.raises(go.GraspoptError, match="short.obj: not a readable OBJ mesh"):
+            load_mesh(path)
