@@ -61,9 +61,13 @@ _BACKENDS = ("clarabel", "cvxpy")
 #: Largest load norm accepted: the ``"l2"`` objective squares forces of this order.
 _LARGEST_LOAD = 1e100
 
-#: Smallest norm of a nonzero load case: below it (denormals included) the scaled program
+#: Equilibrium error (``ForceResult.residual``, relative to the largest load) up to which a
+#: solution is reported ``"optimal"``; beyond it the status is ``"optimal_inaccurate"``.
+ACCURATE = 1e-6
+
+#: Smallest norm of a nonzero load case: below it (near and in the denormals) the scaled program
 #: cannot tell the load from zero, and ``clamp_forces`` and ``load_margin`` would disagree.
-_SMALLEST_LOAD = 1e-100
+_SMALLEST_LOAD = 1e-250
 
 
 @dataclass(frozen=True)
@@ -75,8 +79,9 @@ class ForceResult:
     Attributes
     ----------
     status : str or (...) str
-        ``"optimal"``, ``"optimal_inaccurate"``, ``"infeasible"``,
-        ``"infeasible_inaccurate"`` or ``"solver_error"``.
+        ``"optimal"`` (the loads are balanced to :data:`ACCURATE` = 1e-6 of the largest
+        load), ``"optimal_inaccurate"``, ``"infeasible"``, ``"infeasible_inaccurate"`` or
+        ``"solver_error"``.
     closing : (n,) float
         Closing force ``c_i`` of every clamp, N; NaN unless a solution was found.
     jaw_forces : (k, n, jaws, d) float
@@ -429,6 +434,15 @@ def clamp_forces(grasp, loads, objective="l2", max_force=None, center=None, back
         value = closing.max(axis=-1)
     value = np.where(ok, value, np.inf)
     residual = _residual(flat, jaw_forces, loads, arm, length, load_norm)
+    # "optimal" promises equilibrium to ACCURATE of the load; a solution that met the solver's
+    # own tolerances but not that (a load within 1e-6 of what the grasp cannot hold) says so
+    loose = (status == "optimal") & (residual > ACCURATE)
+    if np.any(loose):
+        status = np.where(loose, "optimal_inaccurate", status)
+        message = np.array([
+            f"{text}; equilibrium only to {r:.1e} of the load (> {ACCURATE:g})" if bad else text
+            for text, r, bad in zip(message, residual, loose)
+        ])
     batch = grasp.batch_shape
     return ForceResult(
         status=_unflatten(status, batch),

@@ -593,7 +593,7 @@ from fuzz import FUZZ_EXAMPLES  # noqa: E402
     shape=st.sampled_from(["general", "coincident", "collinear", "parallel-normals"]),
     mu=st.sampled_from([0.0, go.grasp.MU_MIN, 0.5, go.grasp.MU_MAX]),
     scale=st.sampled_from([1e-3, 1.0, 1e3]),
-    load=arrays(float, 6, elements=st.floats(-1e3, 1e3)),
+    load=arrays(float, 6, elements=st.floats(-1e3, 1e3)),  # subnormals included: refused
     seed=st.integers(0, 2**16),
 )
 def test_fuzz_forces_on_degenerate_grasps(n, shape, mu, scale, load, seed):
@@ -617,9 +617,12 @@ def test_fuzz_forces_on_degenerate_grasps(n, shape, mu, scale, load, seed):
         assert np.all(np.isfinite(result.closing)) and np.all(result.closing >= -1e-9 * (1 + np.abs(load).max()))
         normal = np.einsum("knjd,njd->knj", result.jaw_forces, grasp.jaw_normals())
         assert normal.min() >= -1e-6 * (1 + np.abs(load).max())  # jaws push, never pull
-        assert result.residual <= 1e-6
+        assert result.residual <= forces.ACCURATE
         margin = go.load_margin(grasp, result.closing, load)
-        assert np.isinf(margin) if not np.any(load) else abs(margin - 1.0) <= 1e-4 or np.all(result.closing == 0)
+        if not np.any(load):
+            assert np.isinf(margin)
+        elif shape != "collinear" and n >= 3 and mu > 0:  # closure (Theorem 3): every load is well held
+            assert abs(margin - 1.0) <= 1e-4, margin
     else:
         assert np.all(np.isnan(result.closing))
 
@@ -628,9 +631,22 @@ def test_loads_too_small_to_scale_are_refused():
     # found by the fuzz test: a denormal torque was "optimal" with nonzero forces while
     # load_margin called it no load at all (inf)
     grasp = polygon_grasp(3)
-    for tiny in (5e-324, 1e-200, 1e-101):
-        with pytest.raises(go.GraspoptError, match="loads: a nonzero load case with a wrench norm under 1e-100"):
+    for tiny in (5e-324, 1e-300, 1e-251):
+        with pytest.raises(go.GraspoptError, match="loads: a nonzero load case with a wrench norm under 1e-250"):
             go.clamp_forces(grasp, [0, 0, 0, tiny, 0, 0])
         with pytest.raises(go.GraspoptError, match="loads: a nonzero load case"):
             go.load_margin(grasp, [1.0, 1.0, 1.0], [tiny, 0, 0, 0, 0, 0])
-    np.testing.assert_allclose(go.clamp_forces(grasp, [[0.0] * 6, [0, 0, -1e-90, 0, 0, 0]]).closing, 1e-90 / 3, rtol=1e-7)
+    np.testing.assert_allclose(go.clamp_forces(grasp, [[0.0] * 6, [0, 0, -1e-240, 0, 0, 0]]).closing, 1e-240 / 3, rtol=1e-7)
+
+
+def test_optimal_promises_equilibrium_to_one_millionth():
+    # found by the fuzz test: two clamps 1.8 km apart, a load whose torque about their axis
+    # is 3e-7 of the load (unholdable, inside the solver's tolerance) was "optimal" with an
+    # equilibrium error of 3.6e-6
+    rng = np.random.default_rng(2386)
+    points, normals = rng.normal(size=(2, 3)) * 1e3, rng.normal(size=(2, 3))
+    grasp = go.Grasp(points, normals, mu=1e-3)
+    result = go.clamp_forces(grasp, [12.0, 0, 0, -353.0, 198.0, -794.0])
+    assert result.status != "optimal" or result.residual <= forces.ACCURATE
+    if result.status == "optimal_inaccurate":
+        assert "equilibrium only to" in result.message or "AlmostSolved" in result.message
