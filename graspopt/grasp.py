@@ -255,8 +255,12 @@ class Grasp:
             raise GraspoptError(f"normals: expected shape {points.shape} to match points, got {normals.shape}")
         if points.shape[-2] < 2:
             raise GraspoptError(f"points: a grasp needs at least 2 contacts, got {points.shape[-2]}")
+        # divided by the largest component first, so that 1e308 neither overflows the norm
+        # (which made the normal silently zero) nor 1e-200 underflows it
+        largest = np.abs(normals).max(axis=-1, keepdims=True)
+        normals = normals / np.where(largest > 0, largest, 1.0)
         norm = np.linalg.norm(normals, axis=-1, keepdims=True)
-        if np.any(norm < 1e-12):
+        if np.any(largest < 1e-12):
             raise GraspoptError("normals: contains a zero-length normal")
         model = ContactModel(contact, mu, cone_edges)
         d = points.shape[-1]

@@ -179,3 +179,40 @@ def test_batch_shaped_json_points_name_the_field():
         go.Grasp.from_dict({"points": [[0, 0, 0], [1, 0]], "normals": [[0, 0, 1]] * 2}, "grasp.json")
     with pytest.raises(go.GraspoptError, match="grasp.json: points: "):
         go.Grasp.from_dict({"points": [[0, 0, 10**400], [1, 0, 0]], "normals": [[0, 0, 1]] * 2}, "grasp.json")
+
+
+import json  # noqa: E402
+
+from hypothesis import given, settings  # noqa: E402
+from hypothesis import strategies as st  # noqa: E402
+
+from fuzz import FUZZ_EXAMPLES  # noqa: E402
+from graspopt import _files  # noqa: E402
+
+_json_leaf = st.none() | st.booleans() | st.integers(-(10**20), 10**20) | st.floats(allow_nan=False) | st.text(max_size=4)
+_json_any = st.recursive(_json_leaf, lambda c: st.lists(c, max_size=4) | st.dictionaries(st.text(max_size=3), c, max_size=3), max_leaves=16)
+_grasp_field = st.sampled_from(list(go.Grasp._FIELDS) + ["extra"])
+_good_points = st.sampled_from([[[0, 0, 0], [1, 0, 0], [0, 1, 0]], [[[0, 0], [1, 0]]], [[0, 0], [1, 0]], [[0, 0, 1e308], [1, 0, 0]]])
+
+
+@settings(max_examples=FUZZ_EXAMPLES, deadline=None)
+@given(data=st.dictionaries(_grasp_field, _json_any | _good_points, max_size=6))
+def test_fuzz_grasp_json_raises_only_graspopt_errors(tmp_path_factory, data):
+    path = tmp_path_factory.mktemp("json") / "grasp.json"
+    path.write_text(json.dumps(data))
+    try:
+        with _files.reading(str(path)):
+            grasp = go.Grasp.from_dict(_files.read_json(path, expect=dict), str(path))
+    except go.GraspoptError:
+        return
+    assert grasp.mu == 0 or go.grasp.MU_MIN <= grasp.mu <= go.grasp.MU_MAX
+    assert np.all(np.isfinite(grasp.points)) and np.all(np.isfinite(grasp.normals))
+
+
+def test_normals_of_any_finite_size_are_normalised():
+    # found by the JSON fuzz test: a normal of 1e308 overflowed the norm and became zero
+    points = [[0, 0, 0], [1, 0, 0], [0, 1, 0]]
+    grasp = go.Grasp(points, [[1e308, 0, 0], [0, 1e-11, 0], [0, 0, -3.0]])
+    np.testing.assert_allclose(grasp.normals, [[1, 0, 0], [0, 1, 0], [0, 0, -1]])
+    with pytest.raises(go.GraspoptError, match="normals: contains a zero-length normal"):
+        go.Grasp(points, [[1e-13, 0, 0], [0, 1, 0], [0, 0, 1]])
