@@ -440,14 +440,6 @@ def read_json(path_or_text, source=None, text=False, expect=None):
     else:
         source = str(path_or_text) if source is None else source
         content = _decode(_read_bytes(path_or_text, source), source)
-    depth = 0
-    for char in content:  # cheap pre-check, so the parser never recurses deeply
-        if char in "[{":
-            depth += 1
-            if depth > MAX_DEPTH:
-                break
-        elif char in "]}":
-            depth -= 1
     try:
         data = json.loads(content, parse_constant=_json_constant, parse_float=_json_float)
     except json.JSONDecodeError as error:

@@ -212,6 +212,8 @@ def test_read_json_names_the_file_for_every_failure(tmp_path):
         path.write_bytes(content)
         with pytest.raises(GraspoptError, match=f"plan.json: .*{message}"):
             _files.read_json(path)
+    path.write_bytes(b'{"note": "' + b"[" * 100 + b'"}')  # brackets inside a string are text
+    assert _files.read_json(path) == {"note": "[" * 100}
     path.write_bytes(b"[1, 2]")
     with pytest.raises(GraspoptError, match="plan.json: expected a JSON object, got array"):
         _files.read_json(path, expect=dict)
