@@ -258,7 +258,9 @@ class Grasp:
         # divided by the largest component first, so that 1e308 neither overflows the norm
         # (which made the normal silently zero) nor 1e-200 underflows it
         largest = np.abs(normals).max(axis=-1, keepdims=True)
-        normals = normals / np.where(largest > 0, largest, 1.0)
+        extreme = (largest > 1e150) | ((largest < 1e-150) & (largest > 0))
+        if np.any(extreme):  # only then: ordinary normals keep their exact rounding
+            normals = normals / np.where(extreme, largest, 1.0)
         norm = np.linalg.norm(normals, axis=-1, keepdims=True)
         if np.any(largest < 1e-12):
             raise GraspoptError("normals: contains a zero-length normal")
