@@ -22,7 +22,41 @@ __all__ = [
     "generator",
     "vector3",
     "unit_vectors",
+    "friction",
+    "MU_MIN",
+    "MU_MAX",
+    "MAX_SAMPLES",
+    "MAX_EXTENT",
+    "MAX_CLAMPS",
 ]
+
+#: Smallest nonzero Coulomb friction coefficient accepted (0 itself is the frictionless
+#: model). Measured: 3 clamps on a triangle holding an in-plane load (closing force
+#: W / (2 mu n)) are exact to 1e-9 down to mu = 1e-5 and lose the solution at 1e-6; but 200
+#: random 3-clamp grasps under 6 random load cases leave an equilibrium error of up to
+#: 1.6e-4 of the load at mu = 1e-4 (3 % not solved), 2.6e-8 at 1e-3 and 3e-11 at 0.5. So
+#: 1e-3: far below any real pair of materials (PTFE on steel is about 0.04).
+MU_MIN = 1.0e-3
+
+#: Largest Coulomb friction coefficient accepted. Measured as for :data:`MU_MIN` (the force
+#: programs scale forces by load / mu for mu > 1, where friction carries loads at ~load / mu):
+#: exact to 2e-8 up to mu = 1e4 on the triangle; 200 random grasps all solve at 1e3
+#: (equilibrium error 4e-13) but 10 % fail at 1e4, and at 1e5 even a normal load fails. Real
+#: pads stay below about 3, so mu > 1e3 only ever meant "infinite friction".
+MU_MAX = 1.0e3
+
+#: Largest coordinate, m, of anything placed in a collision scene (part, obstacles, clamps):
+#: fcl is exact and fast to 1e12 m but segfaults near 1e14 m and runs for minutes near 1e15 m;
+#: 1000 km is far beyond any cell and far below both.
+MAX_EXTENT = 1.0e6
+
+#: Largest number of grasps a search may sample or evaluate (``m`` of ``graspopt.sample`` and
+#: ``--m``): 10 million grasps of 3 clamps are about 1 GB of points and hours of measures.
+MAX_SAMPLES = 10_000_000
+
+#: Most clamps (contacts) of one grasp a search may place: every measure, the force program
+#: (6 load cases x n clamps x 2 jaws cones) and the stress model grow with it.
+MAX_CLAMPS = 100
 
 
 class GraspoptError(ValueError):
@@ -93,6 +127,30 @@ def count(name, value, minimum, maximum=None) -> int:
     if maximum is not None and value > maximum:
         raise GraspoptError(f"{name}: {value!r} is more than the limit of {maximum}")
     return int(value)
+
+
+def friction(name, value) -> float:
+    """``value`` as a float, or an error naming ``name`` unless it is 0 or in [MU_MIN, MU_MAX].
+
+    Examples
+    --------
+    >>> friction("mu", 0.5), friction("mu", 0)
+    (0.5, 0.0)
+    >>> friction("mu", 1e-9)
+    Traceback (most recent call last):
+    ...
+    graspopt._checks.GraspoptError: mu: 1e-09 is outside the supported friction range: ...
+    """
+    number = _real(name, value, f"a friction coefficient, 0 or in [{MU_MIN:g}, {MU_MAX:g}]")
+    if number == 0:
+        return 0.0
+    if not (MU_MIN <= number <= MU_MAX):  # NaN fails too
+        raise GraspoptError(
+            f"{name}: {value!r} is outside the supported friction range: use 0 (frictionless) or a value in "
+            f"[{MU_MIN:g}, {MU_MAX:g}] (graspopt._checks.MU_MIN, MU_MAX); the force programs are not "
+            "accurate beyond it"
+        )
+    return number
 
 
 def index_array(name, value) -> np.ndarray:

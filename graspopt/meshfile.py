@@ -70,9 +70,9 @@ from pathlib import Path
 import numpy as np
 import trimesh
 from scipy.sparse import coo_matrix
-from scipy.sparse.csgraph import breadth_first_order, connected_components, minimum_spanning_tree
+from scipy.sparse.csgraph import connected_components, minimum_spanning_tree
 
-from ._checks import GraspoptError
+from ._checks import MAX_EXTENT, GraspoptError
 from .units import DEFAULT_THICKNESS, unit_scale
 
 __all__ = [
@@ -493,23 +493,28 @@ def _prepare(path, units, scale, max_faces, notes):
         max_faces = MAX_FACES
     elif isinstance(max_faces, bool) or not isinstance(max_faces, (int, np.integer)) or max_faces < 1:
         raise GraspoptError(f"max_faces: expected a positive integer, got {max_faces!r}")
-    vertices, faces, native = _read(path)
+    vertices, faces, native = _read(path, max_faces)
     if native is not None:  # a STEP file states its unit: read in metres
         scale, units = native, "m (from the STEP file)"
     faces_read = len(faces)
     if faces_read == 0:
         raise GraspoptError(f"{path.name}: the mesh is empty (no faces)")
     if faces_read > max_faces:
-        raise GraspoptError(
-            f"{path.name}: {faces_read} faces is more than max_faces={max_faces} "
-            f"(default graspopt.meshfile.MAX_FACES = {MAX_FACES}); decimate the mesh or pass max_faces"
-        )
+        raise GraspoptError(_too_many_faces(path.name, faces_read, max_faces))
     if faces.min() < 0 or faces.max() >= len(vertices):
         raise GraspoptError(f"{path.name}: faces reference vertices that do not exist")
     used = np.unique(faces)
     bad = ~np.isfinite(vertices[used]).all(axis=1)
     if bad.any():
         raise GraspoptError(f"{path.name}: {int(bad.sum())} vertices have NaN or infinite coordinates")
+    far = np.abs(vertices[used]).max(axis=1) * scale
+    if far.max() > MAX_EXTENT:
+        index = int(used[np.argmax(far)])
+        raise GraspoptError(
+            f"{path.name}: vertex {index} at {vertices[index].tolist()} ({units}) is {far.max():.3g} m from the "
+            f"origin, beyond the limit of {MAX_EXTENT:g} m (graspopt._checks.MAX_EXTENT): a stray vertex, "
+            "or the wrong units; fix or remove it"
+        )
 
     mesh = trimesh.Trimesh(vertices[used] * scale, np.searchsorted(used, faces), process=False)
     mesh.merge_vertices(merge_tex=True, merge_norm=True)
@@ -524,7 +529,60 @@ def _prepare(path, units, scale, max_faces, notes):
     return mesh, info
 
 
-def _read(path: Path):
+def _too_many_faces(name, count, max_faces):
+    return (
+        f"{name}: {count} faces is more than the limit of {max_faces} (max_faces; default "
+        f"graspopt.meshfile.MAX_FACES = {MAX_FACES}); decimate the mesh, or raise the limit with "
+        "max_faces= (Python) or --max-faces (command line)"
+    )
+
+
+#: Leading bytes of common files that are not meshes, for a message that says what they are.
+_NOT_MESHES = {
+    b"\x89PNG": "a PNG image",
+    b"\xff\xd8\xff": "a JPEG image",
+    b"GIF8": "a GIF image",
+    b"%PDF": "a PDF document",
+    b"PK\x03\x04": "a ZIP archive",
+    b"\x1f\x8b": "a gzip archive",
+}
+
+
+def _sniff(path, suffix, max_faces):
+    """Refuse files that are plainly not a mesh of their suffix, before trimesh guesses."""
+    size = path.stat().st_size
+    with open(path, "rb") as handle:
+        head = handle.read(84)
+    for magic, kind in _NOT_MESHES.items():
+        if head.startswith(magic):
+            raise GraspoptError(f"{path.name}: is {kind}, not a {suffix.upper()} mesh; give the part's mesh file")
+    if suffix != "stl":
+        return
+    if size >= 84:
+        count = int.from_bytes(head[80:84], "little")
+        if size == 84 + 50 * count:  # binary STL: the header's count matches the size exactly
+            if count > max_faces:
+                raise GraspoptError(_too_many_faces(path.name, count, max_faces))
+            return
+    if head.lstrip().lower().startswith(b"solid"):
+        with open(path, "rb") as handle:
+            text = handle.read(1 << 16)
+        try:
+            text.decode("ascii")
+            return  # ASCII STL (its faces are counted after reading)
+        except UnicodeDecodeError:
+            pass
+    if size >= 84:
+        count = int.from_bytes(head[80:84], "little")
+        raise GraspoptError(
+            f"{path.name}: not a readable STL mesh: as binary STL its header announces {count} triangles "
+            f"({84 + 50 * count} bytes) but the file has {size} bytes (truncated or not an STL), and it is "
+            "not ASCII STL text either; export the mesh again"
+        )
+    raise GraspoptError(f"{path.name}: not a readable STL mesh ({size} bytes: too short for binary STL, not ASCII STL)")
+
+
+def _read(path: Path, max_faces=None):
     """Vertices and faces of a mesh file, scenes flattened with their transforms.
 
     Returns ``(vertices, faces, native)``: ``native`` is the file's own metres per unit
@@ -542,8 +600,16 @@ def _read(path: Path):
         raise GraspoptError(
             f"{path.name}: unsupported format {suffix!r}; expected one of {', '.join(MESH_FORMATS + CAD_FORMATS)}"
         )
+    _sniff(path, suffix, MAX_FACES if max_faces is None else max_faces)
     try:
         loaded = trimesh.load(str(path), file_type=suffix, process=False)
+    except (ImportError, UnicodeDecodeError):  # trimesh guessing an encoding (charset_normalizer)
+        raise GraspoptError(
+            f"{path.name}: not a readable {suffix.upper()} mesh (the file is neither the binary format nor "
+            "plain text); export the mesh again"
+        ) from None
+    except RecursionError:
+        raise GraspoptError(f"{path.name}: not a readable {suffix.upper()} mesh (nested too deeply)") from None
     except Exception as error:  # trimesh raises many kinds for garbage input
         reason = f"{type(error).__name__}: {error}"
         raise GraspoptError(f"{path.name}: not a readable {suffix.upper()} mesh ({reason})") from None
@@ -557,9 +623,14 @@ def _read(path: Path):
         raise GraspoptError(f"{path.name}: the mesh is empty (no faces), or the file is not a {suffix.upper()} mesh")
     if not meshes:
         raise GraspoptError(f"{path.name}: contains no triangle mesh (read a {type(loaded).__name__})")
-    offsets = np.cumsum([0] + [len(m.vertices) for m in meshes[:-1]])
-    vertices = np.vstack([np.asarray(m.vertices, dtype=float).reshape(-1, 3) for m in meshes])
-    faces = np.vstack([np.asarray(m.faces, dtype=np.int64).reshape(-1, 3) + o for m, o in zip(meshes, offsets)])
+    try:
+        offsets = np.cumsum([0] + [len(m.vertices) for m in meshes[:-1]])
+        vertices = np.vstack([np.asarray(m.vertices, dtype=float).reshape(-1, 3) for m in meshes])
+        faces = np.vstack([np.asarray(m.faces, dtype=np.int64).reshape(-1, 3) + o for m, o in zip(meshes, offsets)])
+    except (ValueError, TypeError, IndexError) as error:  # e.g. an OBJ vertex with two coordinates
+        raise GraspoptError(
+            f"{path.name}: not a readable {suffix.upper()} mesh (malformed vertices or faces: {error})"
+        ) from None
     return vertices, faces, None
 
 
@@ -613,7 +684,10 @@ def _drop_bad_faces(mesh, name, notes):
         )
     keep = ~(degenerate | duplicate | membrane)
     if not keep.any():
-        raise GraspoptError(f"{name}: the mesh is empty (every face is degenerate)")
+        raise GraspoptError(
+            f"{name}: the mesh is empty: every face is degenerate (zero area relative to the mesh's size "
+            f"{diagonal:.3g}); check for stray vertices far from the part"
+        )
     if keep.all():
         return mesh
     cleaned = trimesh.Trimesh(mesh.vertices, mesh.faces[keep], process=False)

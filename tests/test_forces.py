@@ -527,3 +527,126 @@ def test_zero_load_needs_no_force():
     result = go.clamp_forces(polygon_grasp(3), np.zeros(6))
     assert result.status == "optimal"
     np.testing.assert_allclose(result.closing, 0.0, atol=1e-9)
+
+
+# -- the friction range: right at its limits (issue 18) --------------------------------------------
+
+
+@pytest.mark.parametrize("mu", [go.grasp.MU_MIN, 1e-2, 0.5, 10.0, go.grasp.MU_MAX])
+def test_closing_forces_are_exact_at_the_limits_of_the_friction_range(mu):
+    grasp = polygon_grasp(3, mu=mu)
+    down = go.clamp_forces(grasp, [0, 0, -100.0, 0, 0, 0])  # held by the normal forces alone
+    assert down.status == "optimal"
+    np.testing.assert_allclose(down.closing, 100.0 / 3, rtol=1e-7)
+    sliding = go.clamp_forces(grasp, [100.0, 0, 0, 0, 0, 0])  # held by friction: W / (2 mu n)
+    assert sliding.status == "optimal"
+    np.testing.assert_allclose(sliding.closing, 100.0 / (6 * mu), rtol=2e-5)
+    check_solution(grasp, sliding, wrench([100.0, 0, 0]))
+    assert np.all(np.einsum("knjd,njd->knj", down.jaw_forces, grasp.jaw_normals()) >= -1e-9 * 100)
+    np.testing.assert_allclose(go.load_margin(grasp, sliding.closing, [100.0, 0, 0, 0, 0, 0]), 1.0, rtol=1e-5)
+    np.testing.assert_allclose(go.load_margin(grasp, [40.0] * 3, [0, 0, -100.0, 0, 0, 0]), 1.2, rtol=1e-7)
+
+
+def test_jaws_never_pull_for_small_friction():
+    # was: mu = 1e-9 gave 23.1 N and mu = 1e-12 gave 0 N ("optimal"): the -n jaws pulled on
+    # the part inside the tolerance of a cone (mu f_n, f_t); the margin was 2.28 for 1.2
+    grasp = polygon_grasp(3, mu=go.grasp.MU_MIN)
+    result = go.clamp_forces(grasp, [0, 0, -100.0, 0, 0, 0])
+    normal = np.einsum("knjd,njd->knj", result.jaw_forces, grasp.jaw_normals())
+    assert normal.min() >= -1e-7
+    np.testing.assert_allclose(normal[0, :, 0], 100.0 / 3, rtol=1e-7)  # the +n jaws carry it
+    np.testing.assert_allclose(normal[0, :, 1], 0.0, atol=1e-6)
+
+
+@pytest.mark.parametrize("mu", [1e-12, 1e-9, 1e-5, 1e-4, 1e4, 1e5, 1e9, 1e308, np.inf, np.nan, -0.1, True])
+def test_friction_outside_the_range_is_refused_with_the_range(mu):
+    with pytest.raises(go.GraspoptError, match=r"mu: .*(0 \(frictionless\) or a value in \[0.001, 1000\]|friction coefficient)"):
+        polygon_grasp(3, mu=mu)
+
+
+def test_frictionless_is_its_own_exact_model():
+    grasp = polygon_grasp(3, mu=0.0)
+    np.testing.assert_allclose(go.clamp_forces(grasp, [0, 0, -100.0, 0, 0, 0]).closing, 100.0 / 3, rtol=1e-7)
+    assert go.clamp_forces(grasp, [100.0, 0, 0, 0, 0, 0]).status == "infeasible"
+
+
+def test_ragged_or_text_input_names_the_field():
+    grasp = polygon_grasp(3)
+    with pytest.raises(go.GraspoptError, match="loads: "):
+        go.clamp_forces(grasp, [[1.0, 0, 0, 0, 0, 0], [1.0, 2.0]])
+    with pytest.raises(go.GraspoptError, match="closing: "):
+        go.load_margin(grasp, [1.0, "a", 2.0], [1.0, 0, 0, 0, 0, 0])
+    with pytest.raises(go.GraspoptError, match="closing: "):
+        go.load_margin(grasp, [1.0, None, 2.0], [1.0, 0, 0, 0, 0, 0])
+    with pytest.raises(go.GraspoptError, match="max_force: "):
+        go.clamp_forces(grasp, [1.0, 0, 0, 0, 0, 0], max_force="10")
+
+
+from hypothesis.extra.numpy import arrays  # noqa: E402
+
+from fuzz import FUZZ_EXAMPLES  # noqa: E402
+
+
+@settings(max_examples=FUZZ_EXAMPLES, deadline=None)
+@given(
+    n=st.integers(2, 5),
+    shape=st.sampled_from(["general", "coincident", "collinear", "parallel-normals"]),
+    mu=st.sampled_from([0.0, go.grasp.MU_MIN, 0.5, go.grasp.MU_MAX]),
+    scale=st.sampled_from([1e-3, 1.0, 1e3]),
+    load=arrays(float, 6, elements=st.floats(-1e3, 1e3)),  # subnormals included: refused
+    seed=st.integers(0, 2**16),
+)
+def test_fuzz_forces_on_degenerate_grasps(n, shape, mu, scale, load, seed):
+    rng = np.random.default_rng(seed)
+    points = rng.normal(size=(n, 3))
+    normals = rng.normal(size=(n, 3))
+    if shape == "coincident":
+        points[:] = points[0]
+    elif shape == "collinear":
+        points = points[:1] + np.linspace(0, 1, n)[:, None] * (points[-1:] - points[:1])
+    elif shape == "parallel-normals":
+        normals[:] = normals[0]
+    grasp = go.Grasp(points * scale, normals, mu=mu)
+    try:
+        result = go.clamp_forces(grasp, load)
+    except go.GraspoptError as error:  # the one refusal a finite load can meet
+        assert str(error).startswith("loads: a nonzero load case with a wrench norm under")
+        return
+    assert result.status in ("optimal", "optimal_inaccurate", "infeasible", "infeasible_inaccurate", "solver_error")
+    if result.status == "optimal":
+        assert np.all(np.isfinite(result.closing)) and np.all(result.closing >= -1e-9 * (1 + np.abs(load).max()))
+        normal = np.einsum("knjd,njd->knj", result.jaw_forces, grasp.jaw_normals())
+        assert normal.min() >= -1e-6 * (1 + np.abs(load).max())  # jaws push, never pull
+        assert result.residual <= forces.ACCURATE
+        margin = go.load_margin(grasp, result.closing, load)
+        if not np.any(load):
+            assert np.isinf(margin)
+        elif shape != "collinear" and n >= 3 and mu > 0:  # closure (Theorem 3): every load is well held
+            assert abs(margin - 1.0) <= 1e-4, margin
+    else:
+        assert np.all(np.isnan(result.closing))
+
+
+def test_loads_too_small_to_scale_are_refused():
+    # found by the fuzz test: a denormal torque was "optimal" with nonzero forces while
+    # load_margin called it no load at all (inf)
+    grasp = polygon_grasp(3)
+    for tiny in (5e-324, 1e-300, 1e-251):
+        with pytest.raises(go.GraspoptError, match="loads: a nonzero load case with a wrench norm under 1e-250"):
+            go.clamp_forces(grasp, [0, 0, 0, tiny, 0, 0])
+        with pytest.raises(go.GraspoptError, match="loads: a nonzero load case"):
+            go.load_margin(grasp, [1.0, 1.0, 1.0], [tiny, 0, 0, 0, 0, 0])
+    np.testing.assert_allclose(go.clamp_forces(grasp, [[0.0] * 6, [0, 0, -1e-240, 0, 0, 0]]).closing, 1e-240 / 3, rtol=1e-7)
+
+
+def test_optimal_promises_equilibrium_to_one_millionth():
+    # found by the fuzz test: two clamps 1.8 km apart, a load whose torque about their axis
+    # is 3e-7 of the load (unholdable, inside the solver's tolerance) was "optimal" with an
+    # equilibrium error of 3.6e-6
+    rng = np.random.default_rng(2386)
+    points, normals = rng.normal(size=(2, 3)) * 1e3, rng.normal(size=(2, 3))
+    grasp = go.Grasp(points, normals, mu=1e-3)
+    result = go.clamp_forces(grasp, [12.0, 0, 0, -353.0, 198.0, -794.0])
+    assert result.status != "optimal" or result.residual <= forces.ACCURATE
+    if result.status == "optimal_inaccurate":
+        assert "equilibrium only to" in result.message or "AlmostSolved" in result.message

@@ -251,7 +251,10 @@ def test_a_throat_deeper_than_the_part_warns_of_a_unit_mistake(tmp_path):
     [clamp]
     throat_depth = {depth}
     """
-    with pytest.warns(UserWarning, match=r"\[clamp\] throat_depth: 100 m exceeds the part's largest length 0.3"):
+    with pytest.warns(UserWarning, match=r"\[clamp\] throat_depth: 5 m exceeds the part's largest length 0.3"):
+        go.load_problem(write(tmp_path, text.format(depth=5.0)))
+    # past the clamp-size limit (10 m) it is an error that says to check the units
+    with pytest.raises(go.GraspoptError, match=r"\[clamp\]: throat_depth: 100.0 m is more than the limit.*check the units"):
         go.load_problem(write(tmp_path, text.format(depth=100.0)))
     with warnings.catch_warnings():
         warnings.simplefilter("error")
@@ -285,3 +288,83 @@ def test_unknown_names_and_missing_files():
         go.load_problem("teapot")
     with pytest.raises(ValueError, match="no such problem file"):
         go.load_problem("/nonexistent/dir/problem.toml")
+
+
+# -- hostile problem files (issue 18): errors naming the file, never a traceback ----------
+
+
+@pytest.mark.parametrize(
+    "text, match",
+    [
+        ("a = " + "[" * 5000 + "]" * 5000, "nested deeper"),  # was: RecursionError
+        (MINIMAL + "[loads]\ngravity = " + "9" * 400 + "\n", "too large"),  # was: OverflowError
+        (MINIMAL + "[contact]\ncone_edges = 100000\n", r"\[contact\] cone_edges: .*limit of 1024"),
+        (MINIMAL + "[contact]\nmu = 1e-9\n", r"\[contact\] mu: .*\[0.001, 1000\]"),
+        (MINIMAL + "[contact]\nmu = 1e308\n", r"\[contact\] mu: .*friction range"),
+        (MINIMAL + "[contact]\nmu = true\n", r"\[contact\] mu: expected a number, got"),
+        (MINIMAL + "[search]\nm = 1000000000\n", r"\[search\] m: 1000000000 is more than the limit of 10000000"),
+        (MINIMAL + "[search]\nn_clamps = 1000000\n", r"\[search\] n_clamps: .*limit of 100"),
+        (MINIMAL + "[part.params]\nn_faces = 100000000\n", r"n_faces: 100000000 is more than the limit of 200000"),
+        (MINIMAL + "[part.params]\nwidth = 1e300\n", r"width: 1e\+300 is outside the generators' range"),
+        (MINIMAL + "thickness = 5.0\n", r"\[part\] thickness: 5.0 m is not smaller than the part itself"),
+        (MINIMAL + "[clamp]\njaw_width = 1e15\n", r"\[clamp\]: jaw_width: .*limit of 10 m"),
+    ],
+)
+def test_hostile_problem_files_are_refused_naming_the_file(tmp_path, text, match):
+    path = write(tmp_path, text, name="hostile.toml")
+    with pytest.raises(go.GraspoptError, match=match) as error:
+        go.load_problem(path)
+    assert "hostile.toml" in str(error.value)
+
+
+def test_a_non_utf8_problem_names_the_file(tmp_path):
+    path = tmp_path / "latin1.toml"
+    path.write_bytes('description = "tôle"\n[part]\ngenerator = "sheet"\n'.encode("latin-1"))
+    with pytest.raises(go.GraspoptError, match=r"latin1.toml: not UTF-8 .*save the file as UTF-8"):
+        go.load_problem(path)
+
+
+def test_planar_point_count_is_capped(tmp_path):
+    text = 'description = "x"\n[part]\ngenerator = "planar_polygon"\n[part.params]\nn_points = 1e9\n'
+    with pytest.raises(go.GraspoptError, match=r"hostile.toml.*n_points: .*limit of 100000"):
+        go.load_problem(write(tmp_path, text, name="hostile.toml"))
+
+
+from hypothesis import given, settings  # noqa: E402
+from hypothesis import strategies as st  # noqa: E402
+
+from fuzz import FUZZ_EXAMPLES  # noqa: E402
+
+_TOML_VALUES = st.sampled_from(
+    ["1", "-1", "0", "1e300", "-1e300", "1e-300", "nan", "inf", "true", '"x"', '""', "[]", "[1, 2]", "[1, 2, 3]",
+     "[[1]]", "{}", "{ a = 1 }", "9" * 30, "0.5", "3", "100000000", "1.5", '"sheet"', '"planar_polygon"', '"point"']
+)
+_TOML_KEYS = st.sampled_from(
+    ["description", "units", "name", "generator", "file", "thickness", "material", "mu", "cone_edges", "model",
+     "throat_depth", "jaw_width", "body_size", "gravity", "n_clamps", "m", "seed", "method", "measure",
+     "width", "n_faces", "n_points", "length", "force", "point", "params"]
+)
+_TOML_TABLES = st.sampled_from(["", "[part]", "[part.params]", "[contact]", "[clamp]", "[loads]", "[search]", "[[loads.point]]"])
+
+
+@settings(max_examples=FUZZ_EXAMPLES, deadline=None)
+@given(
+    lines=st.lists(st.tuples(_TOML_TABLES, _TOML_KEYS, _TOML_VALUES), max_size=6),
+    noise=st.binary(max_size=20),
+)
+def test_fuzz_problem_files_raise_only_graspopt_errors(tmp_path_factory, lines, noise):
+    text = 'description = "fuzz"\n'
+    for table, key, value in lines:
+        text += f"{table}\n{key} = {value}\n"
+    if not lines:
+        text += '[part]\ngenerator = "sheet"\n'
+    path = tmp_path_factory.mktemp("toml") / "fuzz.toml"
+    path.write_bytes(text.encode() + (noise if len(noise) % 3 == 0 else b""))
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        try:
+            problem = go.load_problem(path)
+        except go.GraspoptError as error:
+            assert "fuzz.toml" in str(error), error
+            return
+    assert problem.part is not None
