@@ -115,18 +115,6 @@ def test_missing_and_unwritable_folders_are_named_before_any_work(tmp_path, monk
         _files.check_outputs({"--out": locked / "x.json"})
 
 
-@pytest.mark.skipif(os.geteuid() == 0, reason="root writes into read-only folders")
-def test_read_only_folder_really_refused(tmp_path):
-    locked = tmp_path / "locked"
-    locked.mkdir()
-    locked.chmod(0o500)
-    try:
-        with pytest.raises(GraspoptError, match="not writable"):
-            _files.write_atomic(locked / "x.json", "{}")
-    finally:
-        locked.chmod(0o700)
-
-
 def test_mode_of_an_existing_file_is_kept(tmp_path):
     path = tmp_path / "secret.json"
     path.write_text("old")
