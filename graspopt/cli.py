@@ -9,6 +9,7 @@ message names it). Output files are written atomically; a FAIL plan is still wri
 from __future__ import annotations
 
 import argparse
+import io
 import importlib.util
 import json
 import sys
@@ -146,19 +147,30 @@ def _clamp_count(text):
     return value
 
 
+def _inputs_of(target, args):
+    """The files a run reads: the target, a problem's TOML and the mesh file it names."""
+    inputs = [args.target] if Path(args.target).exists() else []
+    if target is not None:
+        if getattr(target, "path", None) is not None:
+            inputs.append(target.path)
+        part = getattr(target, "part", target)
+        source = (getattr(part, "info", None) or {}).get("path")
+        if source:
+            inputs.append(source)
+    return inputs
+
+
 def _cmd_plan(args):
-    from ._files import write_atomic
+    from ._files import check_outputs, write_all
     from .planner import plan
 
-    for option in ("out", "figure", "scene", "report"):
-        path = getattr(args, option)
-        if path is not None and not Path(path).resolve().parent.is_dir():
-            raise _BadInput(f"--{option}: the folder of {path} does not exist")
-        if path is not None and Path(path).is_dir():
-            raise _BadInput(f"--{option}: {path} is a folder, not a file name")
+    outputs = {"--out": args.out, "--figure": args.figure, "--scene": args.scene, "--report": args.report}
+    check_outputs(outputs, _inputs_of(None, args))  # before any work
     if args.report is not None and importlib.util.find_spec("plotly") is None:
         raise _BadInput("--report: the HTML report needs plotly: pip install graspopt[report]")
     target = _part_or_problem(args.target, args.units, args.thickness, args.body, args.material, args.max_faces)
+    inputs = _inputs_of(target, args)
+    check_outputs(outputs, inputs)
     part = getattr(target, "part", target)
     result = plan(
         target, n_clamps=args.clamps, method=args.method, measure=args.measure, seed=args.seed, m=args.m,
@@ -168,14 +180,20 @@ def _cmd_plan(args):
         max_deflection=None if args.max_deflection is None else args.max_deflection * 1e-3,
         stress_top_k=args.stress_top_k, stress=False if args.no_stress else None, progress=not args.quiet,
     )
+    files = {}
     if args.out:
-        write_atomic(args.out, _plan_json(result, args, part))
+        files["--out"] = (args.out, _plan_json(result, args, part))
     if args.report:
-        _write_report(args.report, result, part=part)
+        from .report import render_html, report_data
+
+        files["--report"] = (args.report, render_html(report_data(result, part=part)))
     if args.figure:
-        result.figure(part, path=args.figure)
+        buffer = io.BytesIO()
+        result.figure(part).savefig(buffer, format="png", dpi=150, bbox_inches="tight")
+        files["--figure"] = (args.figure, buffer.getvalue())
     if args.scene:
-        result.scene(part, path=args.scene)
+        files["--scene"] = (args.scene, result.scene(part).export(file_type="glb"))
+    write_all(files, inputs)  # all or nothing; a FAIL plan is written too, marked by its verdict
     if not args.quiet:
         print(result.summary())
     return EXIT_OK if result.passed else EXIT_INFEASIBLE
@@ -195,28 +213,18 @@ def _plan_json(result, args, part):
     return json.dumps(data, indent=2)
 
 
-def _write_report(path, plan, **kwargs):
-    from .report import write_report
-
-    try:
-        write_report(path, plan, **kwargs)
-    except ImportError as error:
-        raise _BadInput(f"--report: {error}") from None
-
-
 def _cmd_report(args):
+    from ._files import check_outputs, read_json, write_atomic
     from .constraints import Constraints
 
     path = Path(args.plan)
     if not path.exists():
         raise _BadInput(f"{args.plan}: no such file")
-    if not Path(args.out).resolve().parent.is_dir() or Path(args.out).is_dir():
-        raise _BadInput(f"--out: {args.out} is not a file name in an existing folder")
-    try:
-        data = json.loads(path.read_text())
-    except json.JSONDecodeError as error:
-        raise _BadInput(f"{args.plan}: not valid JSON ({error})") from None
-    if not isinstance(data, dict) or "grasp" not in data:
+    check_outputs({"--out": args.out}, [args.plan, args.part])
+    if importlib.util.find_spec("plotly") is None:
+        raise _BadInput("report: the HTML report needs plotly: pip install graspopt[report]")
+    data = read_json(path, expect=dict)
+    if "grasp" not in data:
         raise _BadInput(f"{args.plan}: not a plan written by 'graspopt plan --out'")
     part = constraints = None
     if args.part is not None:
@@ -224,7 +232,9 @@ def _cmd_report(args):
         part = getattr(target, "part", target)
         if hasattr(target, "clamp_model"):
             constraints = Constraints(clamp=target.clamp_model())
-    _write_report(args.out, data, part=part, constraints=constraints)
+    from .report import render_html, report_data
+
+    write_atomic(args.out, render_html(report_data(data, part=part, constraints=constraints)), inputs=[args.plan])
     if not args.quiet:
         print(f"wrote {args.out}")
     return EXIT_OK
@@ -234,19 +244,16 @@ def _cmd_measures(args):
     from .closure import is_force_closure
     from .quality import evaluate, measure_names
 
+    from ._files import read_json, reading
+
     path = Path(args.grasp)
     if not path.exists():
         raise _BadInput(f"{args.grasp}: no such file")
-    try:
-        data = json.loads(path.read_text())
-    except json.JSONDecodeError as error:
-        raise _BadInput(f"{args.grasp}: not valid JSON ({error})") from None
-    if not isinstance(data, dict):
-        raise _BadInput(f"{args.grasp}: expected a JSON object, got {type(data).__name__}")
-    try:
+    data = read_json(path, expect=dict)
+    with reading(args.grasp):
         grasp, lengths = _grasp_from_json(data, args.grasp)
-    except (TypeError, KeyError) as error:
-        raise _BadInput(f"{args.grasp}: malformed grasp ({error})") from None
+    if grasp.batch_shape:
+        raise _BadInput(f"{args.grasp}: points: expected one grasp, shape (n, d), got {grasp.points.shape}")
     names = measure_names() if lengths is not None else [n for n in measure_names() if n != "sdqm"]
     values = {name: float(evaluate(name, grasp, lengths)) for name in names}
     values["force_closure"] = bool(is_force_closure(grasp))
@@ -265,7 +272,7 @@ def _grasp_from_json(data, source):
     from .problems import load_problem
 
     if "grasp" in data and isinstance(data["grasp"], dict):  # a plan written by `graspopt plan`
-        from .planner import Plan
+        from .plans import Plan
 
         written = Plan.from_json(json.dumps(data))
         return written.grasp, written.part_summary.get("lengths")

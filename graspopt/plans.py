@@ -10,12 +10,11 @@ from __future__ import annotations
 
 import json
 from dataclasses import dataclass, field
-from pathlib import Path
 
 import numpy as np
 
-from ._checks import GraspoptError
-from ._files import write_atomic
+from . import _files
+from ._files import read_json, reading, write_atomic
 from .constraints import Constraints, Feasibility, Violation
 from .figures import clamp_scene, plot_scene
 from .forces import ForceResult
@@ -221,10 +220,9 @@ class Plan:
         plan : Plan
         """
         text = str(text_or_path)
-        if not text.lstrip().startswith("{"):
-            text = Path(text_or_path).read_text()
-        data = json.loads(text)
-        try:
+        source = "plan JSON" if text.lstrip().startswith("{") else str(text_or_path)
+        data = read_json(text_or_path, source=source, text=text.lstrip().startswith("{"), expect=dict)
+        with reading(source):
             g = data["grasp"]
             grasp = Grasp.from_dict({key: value for key, value in g.items() if value is not None}, "plan JSON: grasp")
             feasibility = None
@@ -243,21 +241,19 @@ class Plan:
                 )
             return cls(
                 name=data["name"], method=data["method"], measure=data["measure"], grasp=grasp,
-                qualities={k: _float(v) for k, v in data["qualities"].items()},
+                qualities={k: _float(v) for k, v in _files.field(data, "qualities", dict, source).items()},
                 force_closure=bool(data["force_closure"]), feasibility=feasibility, forces=forces,
                 margin=_float(data["margin"]),
                 orientation_margin=_float(data.get("orientation_margin", float("nan"))),
                 loads=np.array(data["loads"], dtype=float),
-                stress=data["stress"], search=data["search"], timings=data["timings"],
-                part_summary=data["part"], verdict=data.get("verdict") or {}, clamps=data.get("clamps") or [],
+                stress=_files.field(data, "stress", dict, source, required=False), search=_files.field(data, "search", dict, source),
+                timings=_files.field(data, "timings", dict, source), part_summary=_files.field(data, "part", dict, source), verdict=data.get("verdict") or {}, clamps=data.get("clamps") or [],
                 clamp_model=data.get("clamp_model"), load_cases=data.get("load_cases") or [],
                 units=data.get("units", "m"), diagnosis=data.get("diagnosis"),
             )
-        except (KeyError, TypeError, AttributeError, ValueError) as error:
-            raise GraspoptError(f"plan JSON: missing or malformed field {error}") from None
 
     def figure(self, part, path=None):
-        """A picture of the part with the posed clamps (matplotlib; extra ``viz``).
+        """A picture of the part with the posed clamps, numbered and labelled with their forces (matplotlib).
 
         Parameters
         ----------

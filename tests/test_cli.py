@@ -21,7 +21,9 @@ def check_plan_json(path, part, n_clamps):
     assert data["qualities"]["sdqm"] == pytest.approx(go.sdqm(points, part.lengths), rel=1e-9)
     closing = np.array(data["forces"]["closing"])
     assert data["forces"]["status"].startswith("optimal") and np.all(closing >= 0) and closing.max() > 0
-    assert data["margin"] == pytest.approx(1.0, rel=1e-4)
+    # the default verdict: forces sized for twice the weight in any orientation
+    assert data["margin"] == pytest.approx(2.0, rel=1e-4) and data["verdict"]["status"] == "PASS"
+    assert len(data["clamps"]) == n_clamps and data["clamp_model"]["name"]
     return data
 
 
@@ -117,7 +119,13 @@ def test_no_feasible_grasp_exits_1(tmp_path):
     out = tmp_path / "plan.json"
     done = run("plan", str(problem), "--clamps", "3", "--method", "sample", "--no-stress", "--out", str(out))
     assert done.returncode == 1, done.stderr
-    assert "no feasible grasp" in done.stderr and not out.exists()
+    assert "no feasible grasp" in done.stderr and "Traceback" not in done.stderr
+    last = done.stdout.strip().splitlines()[-1]
+    assert last.startswith("FAIL") and "reach" in last
+    assert "binding: reach" in done.stdout and "deeper throat" in done.stdout  # what to change
+    written = json.loads(out.read_text())  # the nearest grasp, to look at, marked as failed
+    assert written["verdict"]["status"] == "FAIL" and written["feasible"] is False
+    assert written["diagnosis"]["binding"] == "reach"
 
 
 def test_clamps_that_cannot_hold_the_loads_exit_1(tmp_path):
@@ -165,4 +173,44 @@ def test_measures_on_the_planar_problem(tmp_path, capsys):
 
 def test_output_path_that_is_a_folder_is_refused_before_planning(tmp_path):
     done = run("plan", "sheet", "--clamps", "3", "--out", str(tmp_path))
-    assert done.returncode == 2 and "is a folder" in done.stderr and "Traceback" not in done.stderr
+    assert done.returncode == 2 and "is a directory" in done.stderr and "Traceback" not in done.stderr
+
+
+def test_an_output_never_replaces_an_input_or_a_device(tmp_path, realparts):
+    mesh = tmp_path / "part.stl"
+    mesh.write_bytes((realparts / "l_bracket_m.stl").read_bytes())
+    before = mesh.read_bytes()
+    done = run("plan", str(mesh), "--clamps", "3", "--out", str(mesh))
+    assert done.returncode == 2 and "input" in done.stderr and mesh.read_bytes() == before
+    done = run("plan", "sheet", "--clamps", "3", "--out", str(tmp_path / "x"), "--figure", str(tmp_path / "x"))
+    assert done.returncode == 2 and "--figure" in done.stderr and not (tmp_path / "x").exists()
+    done = run("plan", "sheet", "--clamps", "3", "--out", "/dev/null")
+    assert done.returncode == 2 and "/dev/null" in done.stderr
+    import stat, os
+
+    assert stat.S_ISCHR(os.stat("/dev/null").st_mode)
+
+
+def test_auto_clamps_small_clamp_and_quiet(tmp_path, realparts):
+    out = tmp_path / "plan.json"
+    done = run("plan", str(realparts / "l_bracket_m.stl"), "--clamps", "auto", "--clamp", "small", "--method", "sample",
+               "--no-stress", "--quiet", "--out", str(out))
+    assert done.returncode == 0, done.stderr
+    assert done.stdout == "" and done.stderr == ""  # --quiet: nothing but errors
+    data = json.loads(out.read_text())
+    assert data["clamp_model"]["name"] == "small clamp" and len(data["clamps"]) == 3  # the fewest: 3
+    assert data["units"] == "m" and data["verdict"]["status"] == "PASS"
+    loud = run("plan", "sheet", "--clamps", "3", "--method", "sample", "--no-stress")
+    assert "graspopt: 3 clamps" in loud.stderr and loud.stdout.strip().splitlines()[-1].startswith("PASS")
+
+
+def test_several_bodies_in_command_line_words(realparts):
+    done = run("plan", str(realparts / "camera_bracket_2bodies_mm.stl"), "--units", "mm", "--clamps", "3")
+    assert done.returncode == 2 and "--body" in done.stderr and "body=" not in done.stderr
+    done = run("plan", str(realparts / "camera_bracket_2bodies_mm.stl"), "--units", "mm", "--body", "largest")
+    assert done.returncode == 2 and "ambiguous" in done.stderr
+    listed = run("info", str(realparts / "fender_3bodies_m.stl"))
+    assert listed.returncode == 0 and all(f"   {i}  " in listed.stdout for i in range(3))
+    done = run("plan", str(realparts / "fender_3bodies_m.stl"), "--body", "all", "--clamps", "3", "--method",
+               "sample", "--no-stress")
+    assert done.returncode == 0, done.stderr
