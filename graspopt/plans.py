@@ -151,9 +151,11 @@ class Plan:
         return self.forces is not None and bool(np.all(self.forces.ok))
 
     @property
-    def passed(self) -> bool:
+    def passed(self) -> bool | None:
         """True for a PASS verdict: feasible, held with the required safety factor, within the
-        allowable stress and sag."""
+        allowable stress and sag; None for a plan without a verdict (an older plan JSON)."""
+        if not self.verdict:
+            return None
         return self.verdict.get("status") == "PASS"
 
     @property

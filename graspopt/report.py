@@ -456,6 +456,10 @@ def report_data(plan, part=None, constraints=None, fields=None, source=None, max
             notes.append(f"3D part not shown: {note}")
     if constraints is None:
         constraints = plan.constraints
+    if constraints is None and part is not None and getattr(plan, "clamp_model", None):
+        clamp = dict(plan.clamp_model)
+        clamp["body_size"] = tuple(clamp.get("body_size", ClampModel().body_size))
+        constraints = Constraints(clamp=ClampModel(**clamp))  # the clamp the plan was made with
     if constraints is None and part is not None:
         if problem is not None:
             constraints = Constraints(clamp=problem.clamp_model())

@@ -85,6 +85,8 @@ def test_data_holds_every_load_case_and_its_fields(planned):
 
 def test_verdict_degrades_to_na_and_reads_fields_that_are_present(planned):
     plan, part = planned
+    assert report_data(plan, part=part)["verdict"]["status"] == plan.verdict["status"]  # the plan's own verdict
+    plan = dataclasses.replace(plan, verdict={})  # a plan written before verdicts
     verdict = report_data(plan, part=part)["verdict"]
     assert verdict["status"] == "n/a" and verdict["safety_factor"] is None and verdict["governing_case"] is None
     assert verdict["margin"] == pytest.approx(plan.margin) and verdict["feasible"] and verdict["holds"]
