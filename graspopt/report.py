@@ -579,7 +579,7 @@ def report_data(plan, part=None, constraints=None, fields=None, source=None, max
         "method": plan.method,
         "measure": plan.measure,
         "contact": {"model": grasp.contact, "mu": _num(grasp.mu), "cone_edges": int(grasp.cone_edges)},
-        "verdict": _verdict(plan, raw, case_names(len(plan.loads))),
+        "verdict": _verdict(plan, raw, case_names(len(plan.loads), getattr(plan, "load_cases", None) or None)),
         "qualities": {name: _num(value) for name, value in plan.qualities.items()},
         "part": {"summary": summary, "mesh": mesh, "clamp_model": None if constraints is None else constraints.clamp.name},
         "cases": cases,

@@ -98,7 +98,7 @@ def test_verdict_degrades_to_na_and_reads_fields_that_are_present(planned):
     with_attribute.verdict = types.SimpleNamespace(**fields)  # as an attribute
     assert report_data(with_attribute, part=part)["verdict"] == data["verdict"]
     assert data["verdict"]["status"] == "PASS" and data["verdict"]["source"] == "plan"
-    assert data["verdict"]["safety_factor"] == 2.5 and data["verdict"]["governing_case"] == "3 (weight -y)"
+    assert data["verdict"]["safety_factor"] == 2.5 and data["verdict"]["governing_case"] == f"3 ({plan.load_cases[3]})"
     assert data["verdict"]["governing_clamp"] == "1"
 
 
