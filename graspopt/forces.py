@@ -47,14 +47,14 @@ from .grasp import Grasp
 from .loads import moment_of
 
 __all__ = [
-    "FORCE_OBJECTIVES",
+    "FORCE_NORMS",
     "ForceResult",
     "clamp_forces",
     "load_margin",
 ]
 
 #: Objectives of :func:`clamp_forces`.
-FORCE_OBJECTIVES = ("l2", "sum", "max")
+FORCE_NORMS = ("l2", "sum", "max")
 
 _BACKENDS = ("clarabel", "cvxpy")
 
@@ -351,7 +351,7 @@ def _unflatten(value, batch_shape):
 # -- clamp forces ------------------------------------------------------------------------------
 
 
-def clamp_forces(grasp, loads, objective="l2", max_force=None, center=None, backend="clarabel") -> ForceResult:
+def clamp_forces(grasp, loads, norm="l2", max_force=None, center=None, backend="clarabel") -> ForceResult:
     """Minimal closing forces of the clamps that hold every load case.
 
     Parameters
@@ -363,7 +363,7 @@ def clamp_forces(grasp, loads, objective="l2", max_force=None, center=None, back
         External wrenches acting on the part, ``(force, torque)`` in N and N m about
         ``center`` (``(fx, fy, tz)`` in 2D); see :func:`gravity_loads` and :func:`point_load`.
         The jaw forces balance them: ``sum of jaw wrenches + load = 0``.
-    objective : {"l2", "sum", "max"}
+    norm : {"l2", "sum", "max"}
         Minimise ``sum c_i^2`` (a QP; the closing forces are unique), ``sum c_i``, or one
         common setting for all clamps.
     max_force : float, optional
@@ -399,8 +399,8 @@ def clamp_forces(grasp, loads, objective="l2", max_force=None, center=None, back
     """
     _check_grasp(grasp)
     loads = _check_loads(loads, grasp)
-    if objective not in FORCE_OBJECTIVES:
-        raise GraspoptError(f"objective: expected one of {FORCE_OBJECTIVES}, got {objective!r}")
+    if norm not in FORCE_NORMS:
+        raise GraspoptError(f"norm: expected one of {FORCE_NORMS}, got {norm!r}")
     if max_force is not None:
         if isinstance(max_force, np.ndarray) and max_force.ndim == 0:
             max_force = max_force.item()
@@ -414,21 +414,21 @@ def clamp_forces(grasp, loads, objective="l2", max_force=None, center=None, back
         status, raw = np.full(m, "optimal"), np.full(m, "all loads are zero")
         closing, jaw_forces = np.zeros((m, n)), np.zeros((m, k, n, grasp.jaws, grasp.dim))
     elif backend == "cvxpy":
-        solved = [_cvxpy_closing(flat[i], loads, objective, max_force, center) for i in range(m)]
+        solved = [_cvxpy_closing(flat[i], loads, norm, max_force, center) for i in range(m)]
         status, closing, jaw_forces, raw = (np.array(v) for v in zip(*solved))
     else:
-        status, closing, jaw_forces, raw = _clarabel_closing(flat, loads, objective, max_force, arm, length, force)
+        status, closing, jaw_forces, raw = _clarabel_closing(flat, loads, norm, max_force, arm, length, force)
     ok = np.char.startswith(status, "optimal")
     failed = np.flatnonzero(np.char.startswith(status, "infeasible"))
     held = np.ones((m, len(loads)), dtype=bool)
     if len(failed):
         held[failed] = _held_cases(
-            flat[failed], loads, objective, max_force, arm[failed], length[failed], force[failed]
+            flat[failed], loads, norm, max_force, arm[failed], length[failed], force[failed]
         )
     message = np.array([_message(status[g], raw[g], np.flatnonzero(~held[g]), max_force) for g in range(m)])
-    if objective == "l2":
+    if norm == "l2":
         value = (closing**2).sum(axis=-1)
-    elif objective == "sum":
+    elif norm == "sum":
         value = closing.sum(axis=-1)
     else:
         value = closing.max(axis=-1)
@@ -509,11 +509,11 @@ def _scaled_data(grasp, loads, arm, length, force, frictional):
     return frames, geometry.reshape(m, -1), scaled
 
 
-def _clarabel_closing(grasp, loads, objective, max_force, arm, length, force):
+def _clarabel_closing(grasp, loads, norm, max_force, arm, length, force):
     m, n, d, J = len(arm), grasp.n_contacts, grasp.dim, grasp.jaws
     k = len(loads)
     frictional = grasp.mu > 0
-    mode = "max" if objective == "max" else "closing"
+    mode = "max" if norm == "max" else "closing"
     program = _program(n, J, k, d, frictional, mode, max_force is not None)
     _, _, _, _, D, w, nc = program.sizes
     # friction carries loads at forces ~ load / mu: for large mu that is the force scale
@@ -525,10 +525,10 @@ def _clarabel_closing(grasp, loads, objective, max_force, arm, length, force):
     if max_force is not None:
         b[:, program.extra_rows] = (max_force / force)[:, None]
     q = np.zeros(program.n_var)
-    if objective != "l2":
+    if norm != "l2":
         q[:nc] = 1.0
     diagonal = np.zeros(program.n_var)
-    if objective == "l2":
+    if norm == "l2":
         diagonal[:nc] = 2.0  # (1/2) x' P x = sum c^2
     P = sp.diags(diagonal, format="csc")
 
@@ -543,7 +543,7 @@ def _clarabel_closing(grasp, loads, objective, max_force, arm, length, force):
     return status, closing, jaw_forces, np.array([f"Clarabel: {name}" for name in names])
 
 
-def _held_cases(grasp, loads, objective, max_force, arm, length, force):
+def _held_cases(grasp, loads, norm, max_force, arm, length, force):
     """(m, k) bool: which load cases each grasp can hold on its own.
 
     Load cases share only the closing forces, and ``c = max_force`` (or ``c`` large) is the
@@ -551,7 +551,7 @@ def _held_cases(grasp, loads, objective, max_force, arm, length, force):
     """
     held = np.empty((len(arm), len(loads)), dtype=bool)
     for case in range(len(loads)):
-        status = _clarabel_closing(grasp, loads[case : case + 1], objective, max_force, arm, length, force)[0]
+        status = _clarabel_closing(grasp, loads[case : case + 1], norm, max_force, arm, length, force)[0]
         held[:, case] = np.char.startswith(status, "optimal")
     return held
 
@@ -685,7 +685,7 @@ def _cvxpy_status(problem):
     return "solver_error"
 
 
-def _cvxpy_closing(grasp, loads, objective, max_force, center):
+def _cvxpy_closing(grasp, loads, norm, max_force, center):
     import cvxpy as cp
 
     n, d, J, k = grasp.n_contacts, grasp.dim, grasp.jaws, len(loads)
@@ -696,7 +696,7 @@ def _cvxpy_closing(grasp, loads, objective, max_force, center):
     constraints.append(normal_part <= clamp_of_jaw @ closing)
     if max_force is not None:
         constraints.append(closing <= max_force)
-    goal = {"l2": cp.sum_squares, "sum": cp.sum, "max": cp.max}[objective](closing)
+    goal = {"l2": cp.sum_squares, "sum": cp.sum, "max": cp.max}[norm](closing)
     problem = cp.Problem(cp.Minimize(goal), constraints)
     try:
         problem.solve(solver=cp.CLARABEL)
@@ -705,7 +705,7 @@ def _cvxpy_closing(grasp, loads, objective, max_force, center):
         status, raw = "solver_error", str(error)
     if status.startswith("optimal"):
         value = closing.value
-        if objective == "max":
+        if norm == "max":
             value = np.full(n, value.max())
         jaws = forces.value.T.reshape(k, n, J, d)
     else:

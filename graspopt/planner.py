@@ -25,7 +25,7 @@ from . import _checks
 from ._checks import GraspoptError
 from .closure import is_force_closure
 from .constraints import VIOLATION_KINDS, ClampModel, Constraints
-from .forces import FORCE_OBJECTIVES, ForceResult, clamp_forces, load_margin
+from .forces import FORCE_NORMS, ForceResult, clamp_forces, load_margin
 from .loads import point_load, problem_loads, sphere_directions
 from .units import GRAVITY, UNITS, unit_scale
 from .fem import stress as stress_analysis
@@ -271,12 +271,12 @@ def _attempt(part, n, clamp, method, measure, seed, m, grasp_kwargs, loads, safe
     if not found:
         attempt["diagnosis"], attempt["grasp"] = _diagnose(part, constraints, n, seed, grasp_kwargs)
         attempt["quality"] = float(evaluate(measure, attempt["grasp"], part.lengths))
-        attempt["forces"] = clamp_forces(attempt["grasp"], safety_factor * loads, objective=force_norm,
+        attempt["forces"] = clamp_forces(attempt["grasp"], safety_factor * loads, norm=force_norm,
                                          max_force=max_force, center=part.center_mass)
         attempt["force_time"] = time.perf_counter() - start
         return attempt
     candidates, qualities = _ranked_candidates(result, part, constraints)
-    batch = clamp_forces(candidates, safety_factor * loads, objective=force_norm, max_force=max_force, center=part.center_mass)
+    batch = clamp_forces(candidates, safety_factor * loads, norm=force_norm, max_force=max_force, center=part.center_mass)
     held = np.flatnonzero(np.atleast_1d(batch.ok))
     chosen = int(held[0]) if len(held) else 0
     attempt["grasp"], attempt["quality"] = candidates[chosen], float(qualities[chosen])
@@ -405,8 +405,8 @@ def plan(problem_or_part, n_clamps=None, method=None, measure=None, constraints=
         max_deflection = _checks.positive("max_deflection", max_deflection)
     if orientations not in ("any", "axes"):
         raise GraspoptError(f"orientations: expected 'any' or 'axes', got {orientations!r}")
-    if force_norm not in FORCE_OBJECTIVES:
-        raise GraspoptError(f"force_norm: expected one of {FORCE_OBJECTIVES}, got {force_norm!r}")
+    if force_norm not in FORCE_NORMS:
+        raise GraspoptError(f"force_norm: expected one of {FORCE_NORMS}, got {force_norm!r}")
     say = _progress_printer(progress)
     stress = True if stress is None else bool(stress)
     if stress_top_k is not None:
@@ -465,7 +465,7 @@ def plan(problem_or_part, n_clamps=None, method=None, measure=None, constraints=
                 pick = int(np.nanargmin(worst)) if np.isfinite(worst).any() else 0
                 rank = int(held[pick])
                 grasp = chosen["candidates"][rank]
-                forces = clamp_forces(grasp, safety_factor * loads, objective=force_norm, max_force=max_force,
+                forces = clamp_forces(grasp, safety_factor * loads, norm=force_norm, max_force=max_force,
                                       center=part.center_mass)
                 stress_result = results[pick]
                 search_info["quality"] = float(chosen["candidate_qualities"][rank])

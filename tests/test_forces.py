@@ -87,8 +87,8 @@ def test_in_plane_weight_needs_weight_over_two_mu_n(n, radius, mu, load, seed):
     np.testing.assert_allclose(result.objective, n * expected**2, rtol=1e-6)
     check_solution(grasp, result, loads)
     # the total friction bound gives the "sum" optimum, the symmetric point the "max" one
-    np.testing.assert_allclose(go.clamp_forces(grasp, loads, objective="sum").objective, load / (2 * mu), rtol=1e-6)
-    np.testing.assert_allclose(go.clamp_forces(grasp, loads, objective="max").closing, expected, rtol=1e-6)
+    np.testing.assert_allclose(go.clamp_forces(grasp, loads, norm="sum").objective, load / (2 * mu), rtol=1e-6)
+    np.testing.assert_allclose(go.clamp_forces(grasp, loads, norm="max").closing, expected, rtol=1e-6)
 
 
 @settings(max_examples=25, deadline=None)
@@ -210,11 +210,11 @@ def test_max_force_too_low_is_infeasible_and_enough_is_the_same_optimum():
     grasp = polygon_grasp(3, mu=MU)
     loads = wrench([100.0, 0, 0])
     needed = 100.0 / (2 * MU * 3)
-    for objective in forces.FORCE_OBJECTIVES:
-        low = go.clamp_forces(grasp, loads, objective=objective, max_force=0.95 * needed)
+    for objective in forces.FORCE_NORMS:
+        low = go.clamp_forces(grasp, loads, norm=objective, max_force=0.95 * needed)
         assert low.status.startswith("infeasible")
         assert "max_force" in low.message
-        enough = go.clamp_forces(grasp, loads, objective=objective, max_force=1.05 * needed)
+        enough = go.clamp_forces(grasp, loads, norm=objective, max_force=1.05 * needed)
         assert enough.status == "optimal"
         np.testing.assert_allclose(enough.closing.max(), needed, rtol=1e-6)
         check_solution(grasp, enough, loads, max_force=1.05 * needed)
@@ -244,11 +244,11 @@ def test_direct_clarabel_matches_the_cvxpy_model(seed):
     point = part.mesh.vertices[rng.integers(len(part.mesh.vertices))]
     process = go.point_load(rng.normal(size=3) * part.mass * 5.0, point, part.center_mass)
     loads = np.r_[go.gravity_loads(part, factor=1.5), process[None]]
-    objective = forces.FORCE_OBJECTIVES[seed % 3]
-    direct = go.clamp_forces(grasps, loads, objective=objective)
+    objective = forces.FORCE_NORMS[seed % 3]
+    direct = go.clamp_forces(grasps, loads, norm=objective)
     assert direct.status.shape == (25,)
     assert direct.closing.shape == (25, n) and direct.jaw_forces.shape == (25, 7, n, 2, 3)
-    reference = go.clamp_forces(grasps, loads, objective=objective, backend="cvxpy")
+    reference = go.clamp_forces(grasps, loads, norm=objective, backend="cvxpy")
     both = direct.ok & reference.ok
     assert np.all(direct.status == reference.status)
     assert both.sum() >= 20
@@ -267,7 +267,7 @@ def test_direct_matches_cvxpy_with_a_clamp_rating():
     part, grasps = random_grasps(11, 20, 4)
     loads = go.gravity_loads(part)
     # a rating is enough exactly when the least common setting ("max") fits under it
-    common = go.clamp_forces(grasps, loads, objective="max").closing[:, 0]
+    common = go.clamp_forces(grasps, loads, norm="max").closing[:, 0]
     rating = np.median(common)
     direct = go.clamp_forces(grasps, loads, max_force=rating)
     reference = go.clamp_forces(grasps, loads, max_force=rating, backend="cvxpy")
@@ -300,8 +300,8 @@ def test_batch_equals_one_grasp_at_a_time():
 def test_margin_of_the_optimal_closing_forces_is_one_and_scales():
     part, grasps = random_grasps(5, 10, 4)
     loads = go.gravity_loads(part)
-    for objective in forces.FORCE_OBJECTIVES:
-        closing = go.clamp_forces(grasps, loads, objective=objective).closing
+    for objective in forces.FORCE_NORMS:
+        closing = go.clamp_forces(grasps, loads, norm=objective).closing
         np.testing.assert_allclose(go.load_margin(grasps, closing, loads), 1.0, rtol=1e-6)
         np.testing.assert_allclose(go.load_margin(grasps, 2 * closing, loads), 2.0, rtol=1e-6)
         np.testing.assert_allclose(go.load_margin(grasps, 0.5 * closing, loads), 0.5, rtol=1e-6)
@@ -502,7 +502,7 @@ def test_bad_input_names_the_argument():
     with pytest.raises(ValueError, match="loads"):
         go.clamp_forces(grasp, np.zeros((0, 6)))
     with pytest.raises(ValueError, match="objective"):
-        go.clamp_forces(grasp, np.zeros(6), objective="l1")
+        go.clamp_forces(grasp, np.zeros(6), norm="l1")
     with pytest.raises(ValueError, match="max_force"):
         go.clamp_forces(grasp, np.zeros(6), max_force=-1.0)
     with pytest.raises(ValueError, match="max_force"):
