@@ -501,7 +501,7 @@ def test_bad_input_names_the_argument():
         go.clamp_forces(grasp, np.zeros((2, 5)))
     with pytest.raises(ValueError, match="loads"):
         go.clamp_forces(grasp, np.zeros((0, 6)))
-    with pytest.raises(ValueError, match="objective"):
+    with pytest.raises(ValueError, match="norm"):
         go.clamp_forces(grasp, np.zeros(6), norm="l1")
     with pytest.raises(ValueError, match="max_force"):
         go.clamp_forces(grasp, np.zeros(6), max_force=-1.0)
