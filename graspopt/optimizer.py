@@ -568,7 +568,7 @@ def optimize(part, n_clamps, constraints=None, start=None, seed=None, measure="s
     if not isinstance(part, Part):
         raise GraspoptError(f"part: expected a graspopt.Part or a 3D Problem, got {type(part).__name__}")
     kwargs = model.kwargs()
-    _checks.count("n_clamps", n_clamps, 2)
+    _checks.count("n_clamps", n_clamps, 2, _checks.MAX_CLAMPS)
     n = int(n_clamps)
     name = str(measure).lower()
     if name not in GRADIENTS:

@@ -389,13 +389,13 @@ def plan(problem_or_part, n_clamps=None, method=None, measure=None, constraints=
         raise GraspoptError(f"method: expected one of {METHODS}, got {method!r}")
     if measure not in measure_names():
         raise GraspoptError(f"measure: unknown measure {measure!r}; expected one of {measure_names()}")
-    max_clamps = _checks.count("max_clamps", max_clamps, 3, 64)
+    max_clamps = _checks.count("max_clamps", max_clamps, 3, _checks.MAX_CLAMPS)
     if n_clamps == "auto":
         counts = list(range(3, max_clamps + 1))
     else:
         n_default = defaults.get("n_clamps", 4) if n_clamps is None else n_clamps
-        counts = [_checks.count("n_clamps", n_default, 2)]
-    m = _checks.count("m", defaults.get("m", 300) if m is None else m, 1)
+        counts = [_checks.count("n_clamps", n_default, 2, _checks.MAX_CLAMPS)]
+    m = _checks.count("m", defaults.get("m", 300) if m is None else m, 1, _checks.MAX_SAMPLES)
     safety_factor = _checks.finite_number("safety_factor", safety_factor)
     if safety_factor < 1:
         raise GraspoptError(f"safety_factor: must be >= 1 (forces are sized for safety_factor x the loads), got {safety_factor!r}")

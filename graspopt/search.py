@@ -227,9 +227,9 @@ def sample(part, n_clamps, m=300, measure="sdqm", seed=None, candidates="faces",
     """
     part, model = ContactModel.of(part, contact, mu, cone_edges)
     name = _check_measure(measure)
-    n = _checks.count("n_clamps", n_clamps, 2)
-    m = _checks.count("m", m, 1)
-    max_draws = 1000 * m if max_draws is None else _checks.count("max_draws", max_draws, 1)
+    n = _checks.count("n_clamps", n_clamps, 2, _checks.MAX_CLAMPS)
+    m = _checks.count("m", m, 1, _checks.MAX_SAMPLES)
+    max_draws = min(1000 * m, 100 * _checks.MAX_SAMPLES) if max_draws is None else _checks.count("max_draws", max_draws, 1)
     pool = _Pool(part, candidates, model)
     if n > len(pool.indices):
         raise GraspoptError(f"n_clamps: {n} contacts requested but only {len(pool.indices)} candidates exist")
@@ -397,7 +397,7 @@ def exhaustive(part, n_clamps, measure="sdqm", candidates="faces", constraints=N
     """
     part, model = ContactModel.of(part, contact, mu, cone_edges)
     name = _check_measure(measure)
-    n = _checks.count("n_clamps", n_clamps, 2)
+    n = _checks.count("n_clamps", n_clamps, 2, _checks.MAX_CLAMPS)
     top_k = _checks.count("top_k", top_k, 1)
     subset = None
     if not isinstance(candidates, str):

@@ -224,6 +224,7 @@ def _as_obstacles(obstacles):
             raise GraspoptError(f"obstacles[{i}]: expected a trimesh.Trimesh, got {type(mesh).__name__}")
         if len(mesh.faces) == 0:
             raise GraspoptError(f"obstacles[{i}]: the mesh has no faces")
+        mesh_object(mesh, f"obstacles[{i}]")  # refuses a size fcl cannot handle now, not at the first check
         out.append(mesh)
     return tuple(out)
 
