@@ -216,6 +216,8 @@ def _diagnose(part, constraints, n, seed, grasp_kwargs):
                    f"rejected by {rejected}")
     if binding is not None:
         advice = _ADVICE[binding]
+        if "clamp='small'" in advice and clamp.jaw_width <= ClampModel.small().jaw_width:
+            advice = "fewer clamps (n_clamps, --clamps) or a clamp smaller than the presets (--clamp FILE.toml)"
         if binding == "reach" and clamp.throat_depth >= ClampModel.large().throat_depth:
             advice = ("a clamp with a deeper throat than the presets (clamp='FILE.toml', --clamp FILE.toml), "
                       "fewer clamps, or a part with free edges (a closed solid has none)")
