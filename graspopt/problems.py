@@ -528,14 +528,9 @@ def load_clamp(path) -> ClampModel:
     0.08
     """
     path = Path(path)
-    try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise GraspoptError(f"{path}: no such clamp file") from None
-    except (OSError, UnicodeDecodeError) as error:
-        raise GraspoptError(f"{path}: cannot read the clamp file ({error})") from None
-    except tomllib.TOMLDecodeError as error:
-        raise GraspoptError(f"{path}: invalid TOML ({error})") from None
+    if not path.is_file():
+        raise GraspoptError(f"{path}: no such clamp file")
+    data = read_toml(path)
     params = data.get("clamp", data)
     if not isinstance(params, dict):
         raise GraspoptError(f"{path}: [clamp] must be a table of ClampModel keys")
