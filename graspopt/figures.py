@@ -21,7 +21,7 @@ from .constraints import CLAMP_BOXES, ClampModel, Constraints, SphereRegion
 from .grasp import Grasp
 from .part import Part
 
-__all__ = ["SCENE_COLORS", "clamp_labels", "clamp_scene", "save_scene", "plot_scene", "plot_clamp_model"]
+__all__ = ["SCENE_COLORS", "VIEWS", "clamp_labels", "clamp_scene", "save_scene", "plot_scene", "plot_views", "plot_clamp_model"]
 
 #: RGBA colours (0-255) of the scene's kinds of geometry.
 SCENE_COLORS = {
@@ -172,7 +172,8 @@ def _draw_meshes(ax, meshes, edges=False):
     ax.set_zlabel("z [m]")
 
 
-def plot_scene(part, grasp=None, constraints=None, ax=None, elev=35.0, azim=-60.0, labels=True, closing=None):
+def plot_scene(part, grasp=None, constraints=None, ax=None, elev=35.0, azim=-60.0, labels=True, closing=None,
+               clamp_alpha=None):
     """Draw :func:`clamp_scene` on a matplotlib 3D axes.
 
     Parameters
@@ -188,6 +189,9 @@ def plot_scene(part, grasp=None, constraints=None, ax=None, elev=35.0, azim=-60.
         Drawn on a new figure when omitted.
     elev, azim : float
         View angles in degrees.
+    clamp_alpha : float, optional
+        Opacity of the clamp bodies (0 to 1), so that the part shows through them; default
+        opaque.
 
     Returns
     -------
@@ -203,8 +207,11 @@ def plot_scene(part, grasp=None, constraints=None, ax=None, elev=35.0, azim=-60.
     meshes = []
     for name in sorted(scene.geometry):
         mesh = scene.geometry[name]
+        rgba = np.array(mesh.metadata["rgba"], dtype=float)
+        if clamp_alpha is not None and name.startswith("clamp_"):
+            rgba[3] = 255.0 * float(clamp_alpha)
         meshes.append((mesh.subdivide_to_size(size, max_iter=6) if mesh.edges_unique_length.max() > size else mesh,
-                       mesh.metadata["rgba"]))
+                       tuple(rgba)))
     _draw_meshes(ax, meshes)
     if labels and grasp is not None:
         lift = 0.06 * float(np.max(scene.extents))
@@ -214,6 +221,55 @@ def plot_scene(part, grasp=None, constraints=None, ax=None, elev=35.0, azim=-60.
                     bbox={"boxstyle": "round,pad=0.2", "fc": "white", "ec": "0.3", "alpha": 0.85})
     ax.view_init(elev=elev, azim=azim)
     return ax
+
+
+#: The views of :func:`plot_views`: (title, elevation, azimuth) in degrees.
+VIEWS = (("view", 35.0, -60.0), ("from above", 90.0, -90.0), ("from the front", 0.0, -90.0))
+
+
+def plot_views(part, grasp=None, constraints=None, closing=None, title=None, views=VIEWS):
+    """The scene of a grasp in several views side by side, with a legend of the colours.
+
+    Parameters
+    ----------
+    part, grasp, constraints, closing
+        As for :func:`plot_scene` (clamps numbered as the plan summary numbers them).
+    title : str, optional
+    views : sequence of (str, float, float)
+        Title, elevation and azimuth of each view (default :data:`VIEWS`).
+
+    Returns
+    -------
+    figure : matplotlib.figure.Figure
+
+    Examples
+    --------
+    >>> import graspopt as go
+    >>> part = go.Part(go.shapes.sheet(width=1.0))
+    >>> grasp = go.Grasp([[0.5, 0.05, 0.0], [0.9, 0.3, 0.0], [0.2, 0.55, 0.0]], [[0, 0, 1]] * 3)
+    >>> len(plot_views(part, grasp).axes)
+    3
+    """
+    Figure = _pyplot_figure()
+    from matplotlib.patches import Patch
+
+    figure = Figure(figsize=(5.0 * len(views), 5.0))
+    for i, (name, elev, azim) in enumerate(views):
+        ax = figure.add_subplot(1, len(views), i + 1, projection="3d")
+        plot_scene(part, grasp, constraints, ax=ax, elev=elev, azim=azim, closing=closing, clamp_alpha=0.35)
+        ax.set_title(name, fontsize=10)
+        if i:
+            ax.set_axis_off()  # the first view carries the axes
+    legend = [("part", "part"), ("clamp", "clamp"), ("clamp_violating", "clamp violating a constraint")]
+    if constraints is not None and constraints.obstacles:
+        legend.append(("obstacle", "obstacle"))
+    if constraints is not None and constraints.keep_out_regions:
+        legend.append(("keep_out", "keep-out region"))
+    figure.legend(handles=[Patch(color=np.asarray(SCENE_COLORS[key]) / 255.0, label=label) for key, label in legend],
+                  loc="lower center", ncol=len(legend), frameon=False)
+    if title:
+        figure.suptitle(title)
+    return figure
 
 
 def save_scene(path, part, grasp=None, constraints=None, elev=35.0, azim=-60.0, dpi=150):

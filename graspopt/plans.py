@@ -15,8 +15,8 @@ import numpy as np
 
 from . import _files
 from ._files import read_json, reading, write_atomic
-from .constraints import Constraints, Feasibility, Violation
-from .figures import clamp_scene, plot_scene
+from .constraints import ClampModel, Constraints, Feasibility, Violation
+from .figures import clamp_scene, plot_views
 from .forces import ForceResult
 from .grasp import Grasp
 from .units import unit_scale
@@ -267,16 +267,22 @@ class Plan:
         Returns
         -------
         figure : matplotlib.figure.Figure
+            Three views (:data:`graspopt.figures.VIEWS`) with a legend.
         """
         import io
 
-        ax = plot_scene(part, self.grasp, self.constraints, closing=self.closing)
-        ax.set_title(f"{self.name}: {self.grasp.n_contacts} clamps, SDQM {self.qualities.get('sdqm', float('nan')):.3f}")
+        constraints = self.constraints
+        if constraints is None and self.clamp_model:
+            clamp = dict(self.clamp_model, body_size=tuple(self.clamp_model["body_size"]))
+            constraints = Constraints(clamp=ClampModel(**clamp))  # the clamp the plan was made with
+        figure = plot_views(part, self.grasp, constraints, closing=self.closing,
+                            title=f"{self.name}: {self.grasp.n_contacts} clamps, SDQM "
+                                  f"{self.qualities.get('sdqm', float('nan')):.3f}, {self.verdict.get('status', '')}")
         if path is not None:
             buffer = io.BytesIO()
-            ax.figure.savefig(buffer, format="png", dpi=150, bbox_inches="tight")
+            figure.savefig(buffer, format="png", dpi=150, bbox_inches="tight")
             write_atomic(path, buffer.getvalue())
-        return ax.figure
+        return figure
 
     def scene(self, part, path=None):
         """The part and the posed clamps as a :class:`trimesh.Scene`; with ``path`` also GLB.
