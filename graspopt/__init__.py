@@ -12,48 +12,90 @@ reachable from its module, e.g. ``graspopt.constraints.approach_directions``.
 0.5
 """
 
-from . import (
-    closure,
-    constraints,
-    executor,
-    fem,
-    figures,
-    forces,
-    grasp,
-    loads,
-    meshfile,
-    optimizer,
-    part,
-    planar,
-    planner,
-    plans,
-    problems,
-    quality,
-    report,
-    search,
-    shapes,
-    units,
-)
-from ._checks import GraspoptError
-from .closure import clamp_theorem, is_force_closure
-from .constraints import BoxRegion, ClampModel, Constraints, Feasibility, SphereRegion, Violation
-from .fem import StressResult, stress
-from .figures import clamp_scene, plot_clamp_model, plot_scene, save_scene
-from .forces import ForceResult, clamp_forces, load_margin
-from .grasp import DEFAULT_CONTACT, ContactModel, Grasp
-from .loads import gravity_accelerations, gravity_loads, point_load, problem_loads, sphere_directions
-from .meshfile import MeshWarning
-from .optimizer import optimize
-from .part import MATERIALS, Material, Part, describe_mesh
-from .planar import PlanarPart
-from .planner import plan
-from .plans import Plan
-from .problems import Problem, list_problems, load_problem
-from .quality import MEASURES, agp, evaluate, lbw, measure_names, msv, principal_deviations, sdqm, vgw
-from .search import SearchResult, count_combinations, exhaustive, sample
-from .units import DEFAULT_THICKNESS, GRAVITY, unit_scale
+from __future__ import annotations
 
-from ._version import __version__  # noqa: E402
+import importlib
+
+from ._version import __version__  # noqa: F401
+
+#: Where each name of the user's API lives; the package imports a module on first use, so that
+#: ``graspopt --version`` and the commands that plan nothing start fast.
+_API = {
+    "GraspoptError": "_checks",
+    "clamp_theorem": "closure",
+    "is_force_closure": "closure",
+    "BoxRegion": "constraints",
+    "ClampModel": "constraints",
+    "Constraints": "constraints",
+    "Feasibility": "constraints",
+    "SphereRegion": "constraints",
+    "Violation": "constraints",
+    "StressResult": "fem",
+    "stress": "fem",
+    "clamp_scene": "figures",
+    "plot_clamp_model": "figures",
+    "plot_scene": "figures",
+    "save_scene": "figures",
+    "ForceResult": "forces",
+    "clamp_forces": "forces",
+    "load_margin": "forces",
+    "DEFAULT_CONTACT": "grasp",
+    "ContactModel": "grasp",
+    "Grasp": "grasp",
+    "gravity_accelerations": "loads",
+    "gravity_loads": "loads",
+    "point_load": "loads",
+    "problem_loads": "loads",
+    "sphere_directions": "loads",
+    "MeshWarning": "meshfile",
+    "optimize": "optimizer",
+    "MATERIALS": "part",
+    "Material": "part",
+    "Part": "part",
+    "describe_mesh": "part",
+    "PlanarPart": "planar",
+    "plan": "planner",
+    "Plan": "plans",
+    "Problem": "problems",
+    "list_problems": "problems",
+    "load_problem": "problems",
+    "MEASURES": "quality",
+    "agp": "quality",
+    "evaluate": "quality",
+    "lbw": "quality",
+    "measure_names": "quality",
+    "msv": "quality",
+    "principal_deviations": "quality",
+    "sdqm": "quality",
+    "vgw": "quality",
+    "SearchResult": "search",
+    "count_combinations": "search",
+    "exhaustive": "search",
+    "sample": "search",
+    "DEFAULT_THICKNESS": "units",
+    "GRAVITY": "units",
+    "unit_scale": "units",
+}
+
+#: The modules reachable as attributes (``go.shapes``, ``go.constraints``, ...).
+_MODULES = ("closure", "constraints", "executor", "fem", "figures", "forces", "grasp", "loads", "meshfile", "optimizer", "part", "planar", "planner", "plans", "problems", "quality", "report", "search", "shapes", "units")
+
+
+
+def __getattr__(name):
+    if name in _API:
+        value = getattr(importlib.import_module(f".{_API[name]}", __name__), name)
+    elif name in _MODULES:
+        value = importlib.import_module(f".{name}", __name__)
+    else:
+        raise AttributeError(f"module 'graspopt' has no attribute {name!r}")
+    globals()[name] = value
+    return value
+
+
+def __dir__():
+    return sorted(set(globals()) | set(_API) | set(_MODULES))
+
 
 __all__ = [
     # parts and problems

@@ -294,7 +294,7 @@ def _grasp_from_json(data, source):
 
 
 def _parser():
-    from .optimizer import METHODS
+    from .units import METHODS
 
     parser = argparse.ArgumentParser(prog="graspopt", description=_DESCRIPTION,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)

@@ -51,7 +51,6 @@ from . import _checks
 from .search import SearchResult, sample
 
 __all__ = [
-    "METHODS",
     "SurfaceWalker",
     "walk",
     "sdqm_gradient",
@@ -59,9 +58,6 @@ __all__ = [
     "register_gradient",
     "optimize",
 ]
-
-#: The grasp search methods, as ``method=`` of :func:`graspopt.plan` and ``[search] method``.
-METHODS = ("optimize", "sample", "exhaustive")
 
 #: Relative size under which a principal deviation counts as zero (its gradient term is 0).
 ZERO_DEVIATION = 1e-7

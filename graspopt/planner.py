@@ -27,12 +27,12 @@ from .closure import is_force_closure
 from .constraints import VIOLATION_KINDS, ClampModel, Constraints
 from .forces import FORCE_NORMS, ForceResult, clamp_forces, load_margin
 from .loads import point_load, problem_loads, sphere_directions
-from .units import GRAVITY, UNITS, unit_scale
+from .units import GRAVITY, METHODS, UNITS, unit_scale
 from .fem import stress as stress_analysis
 from .grasp import ContactModel
 from .plans import ORIENTATION_SAMPLES, Plan, verdict_line
 from .part import Part
-from .optimizer import METHODS, optimize
+from .optimizer import optimize
 from .problems import Problem, load_clamp, load_problem
 from .quality import evaluate, measure_names
 from .search import exhaustive, sample

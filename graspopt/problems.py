@@ -64,10 +64,9 @@ from ._checks import MAX_CLAMPS, MAX_SAMPLES, GraspoptError
 from ._files import read_toml, reading
 from .constraints import ClampModel
 from .grasp import CONTACT_MODELS, DEFAULT_CONTACT, ContactModel
-from .optimizer import METHODS
 from .part import MATERIALS, Material, Part
 from .quality import MEASURES
-from .units import UNITS, unit_scale
+from .units import METHODS, UNITS, unit_scale
 from .planar import PlanarPart
 from .shapes import GENERATORS
 

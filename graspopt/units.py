@@ -7,13 +7,17 @@ from __future__ import annotations
 
 from ._checks import GraspoptError
 
-__all__ = ["UNITS", "unit_scale", "GRAVITY", "DEFAULT_THICKNESS"]
+__all__ = ["UNITS", "unit_scale", "GRAVITY", "DEFAULT_THICKNESS", "METHODS"]
 
 #: Standard gravity, m/s^2.
 GRAVITY = 9.80665
 
 #: Thickness in metres given to an open surface when none is stated (a 2 mm sheet).
 DEFAULT_THICKNESS = 2.0e-3
+
+#: The grasp search methods, as ``method=`` of :func:`graspopt.plan` and a problem's
+#: ``[search] method``: the continuous optimizer, best-of-m sampling, the exhaustive optimum.
+METHODS = ("optimize", "sample", "exhaustive")
 
 #: Length units accepted by ``units=`` arguments, as metres per unit.
 UNITS = {"m": 1.0, "cm": 1.0e-2, "mm": 1.0e-3, "in": 0.0254, "inch": 0.0254, "ft": 0.3048}
