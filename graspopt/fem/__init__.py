@@ -7,8 +7,10 @@ the default) or a solid reference (:mod:`graspopt.fem.solid`); the mid-surface m
 """
 
 from .analysis import stress
+from .layout import LayoutEvaluator, LayoutResult, choose_layout, pareto_front
 from .mesh import DEFAULT_PAD_RADIUS
 from .result import StressResult
 from .shell import ShellModel
 
-__all__ = ["stress", "StressResult", "DEFAULT_PAD_RADIUS", "ShellModel"]
+__all__ = ["stress", "StressResult", "DEFAULT_PAD_RADIUS", "ShellModel", "LayoutEvaluator", "LayoutResult", "choose_layout",
+           "pareto_front"]

@@ -1,0 +1,462 @@
+"""Fast exact stress and sag of many clamp layouts: :class:`LayoutEvaluator`, :func:`choose_layout`.
+
+A layout's sag and stress under the load cases depend only on which vertices the pads hold,
+so everything that does not depend on the layout is computed once per part and candidate set,
+and a layout costs a small dense solve plus one batched back-substitution.
+
+Formulation (the FETI form of a floating structure; exact for the shell model)
+-----------------------------------------------------------------------------
+The free sheet's stiffness ``K`` (``N = 6 v`` unknowns, mesh independent of the layout) is
+singular: its null space is spanned by the rigid motions ``R`` (``N x 6`` per connected
+piece, known in closed form). Fixing six well-spread translation unknowns per piece (chosen
+by a column-pivoted QR of the translation rows of ``R``) leaves a nonsingular ``K_ff``;
+``K+ = [[K_ff^-1, 0], [0, 0]]`` is then a generalised inverse of ``K`` (``K K+ b = b`` for every
+self-equilibrated ``b``). A layout holding the unknowns ``D`` (the pads' vertices, all six
+unknowns each, as :func:`graspopt.stress` holds them) has the reactions ``lambda`` on ``D``
+and the displacement
+
+    u = K+ (f + E_D lambda) + R alpha
+
+with ``E_D^T u = 0`` (the pads do not move) and ``R^T (f + E_D lambda) = 0`` (the reactions
+balance the loads), i.e. the small symmetric system
+
+    [[W_DD, R_D], [R_D^T, 0]] [lambda; alpha] = [-(K+ f)_D; -R^T f],   W = E_C^T K+ E_C,
+
+of size ``|D| + 6 p``. ``W`` (the compliance between the union ``C`` of all candidate pads'
+unknowns) and ``K+ f`` are computed once: one sparse Cholesky factorisation and ``|C|``
+back-substitutions. Per batch of layouts: the gathered systems are solved with one batched
+``numpy.linalg.solve``, the field ``u`` is recovered with one multi-right-hand-side
+back-substitution of the scattered reactions, and the stresses with the shell's own
+recovery (:meth:`ShellModel.surface_von_mises`). Nothing is approximated beyond round-off.
+
+Where it differs from :func:`graspopt.stress`
+---------------------------------------------
+The mesh must not depend on the layout, so the evaluator uses the shell's *base* mesh
+(refined to ``element_size`` only); :func:`graspopt.stress` by default refines each grasp's
+pad edges to ``pad_element_size``. The two agree to solver precision when ``go.stress`` is
+given ``pad_element_size=element_size`` (the same mesh and the same held vertices); with its
+default pad refinement the stress near the pads differs by the discretisation of the pad
+edge (a pad is a patch of held mesh vertices: on a coarse base mesh, the corners of the
+triangle under the contact plus the vertices within ``pad_radius``).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import scipy.linalg
+import trimesh
+
+from .._checks import GraspoptError
+from .. import _checks
+from .loading import as_accelerations
+from .mesh import DEFAULT_PAD_RADIUS, PAD_NORMAL_COS, TIE
+from .shell import DEFAULT_MAX_UNKNOWNS, _factorize, shell_model
+
+__all__ = ["LayoutEvaluator", "LayoutResult", "choose_layout", "pareto_front", "OBJECTIVES"]
+
+#: The objectives of :func:`choose_layout` (and ``go.plan(objective=...)``).
+OBJECTIVES = ("sdqm", "deflection", "stress", "constrained")
+
+#: Largest number of condensed unknowns (the dense compliance ``W`` is its square, 8 bytes each).
+MAX_CONDENSED = 7000
+
+
+class LayoutResult:
+    """Sag and stress of a batch of layouts.
+
+    Attributes
+    ----------
+    max_deflection : (B, k) float
+        Largest displacement magnitude over the sheet per layout and load case, m.
+    max_von_mises : (B, k) float
+        Largest surface von Mises stress outside the pad (and load) exclusion zones, Pa,
+        as :attr:`graspopt.StressResult.max_von_mises` (``nan`` when not computed).
+    max_von_mises_sheet : (B, k) float
+        Largest over the whole sheet, Pa.
+    valid : (B,) bool
+        Layouts that hold every connected piece of the sheet (the others are ``inf``).
+    """
+
+    def __init__(self, max_deflection, max_von_mises, max_von_mises_sheet, valid):
+        self.max_deflection = max_deflection
+        self.max_von_mises = max_von_mises
+        self.max_von_mises_sheet = max_von_mises_sheet
+        self.valid = valid
+
+    @property
+    def deflection(self) -> np.ndarray:
+        """(B,) float: the largest sag over the load cases, m."""
+        return self.max_deflection.max(axis=1)
+
+    @property
+    def worst(self) -> np.ndarray:
+        """(B,) float: the largest ``max_von_mises`` over the load cases, Pa."""
+        return np.nanmax(np.where(np.isnan(self.max_von_mises), -np.inf, self.max_von_mises), axis=1)
+
+
+def _rigid_modes(vertices, vertex_piece, n_pieces):
+    """(6 v, 6 p) orthonormal rigid motions of each piece (translations and rotations)."""
+    n = len(vertices)
+    modes = np.zeros((n, 6, n_pieces, 6))
+    for piece in range(n_pieces):
+        mine = vertex_piece == piece
+        x = vertices[mine]
+        center = x.mean(axis=0)
+        scale = max(float(np.abs(x - center).max()), 1e-12)
+        block = np.zeros((len(x), 6, 6))
+        for j in range(3):
+            block[:, j, j] = 1.0
+            axis = np.zeros(3)
+            axis[j] = 1.0
+            block[:, :3, 3 + j] = np.cross(axis, (x - center) / scale)
+            block[:, 3 + j, 3 + j] = 1.0 / scale
+        modes[mine, :, piece, :] = block
+    modes = modes.reshape(6 * n, 6 * n_pieces)
+    q, _ = np.linalg.qr(modes)
+    return q
+
+
+class LayoutEvaluator:
+    """Exact sag and stress of any layout of clamps chosen among candidate sites, batched.
+
+    Precomputes, once per part and candidate set, the layout-independent part of the shell
+    model (see :mod:`graspopt.fem.layout` for the formulation); then :meth:`evaluate` gives
+    the largest deflection and von Mises stress of thousands of layouts per second, equal to
+    ``go.stress(part, grasp, element_size=e, pad_element_size=e)`` on the same layout to
+    solver precision.
+
+    Parameters
+    ----------
+    part : Part
+    candidates : "faces", (c,) int or (c, 3) float
+        The candidate clamp sites: every face centroid of ``part.mesh`` (default), the
+        centroids of the given faces, or points on the surface (then ``normals`` is needed).
+    normals : (c, 3) float, optional
+        Clamp normals of point candidates (default: the faces' normals).
+    accelerations : "gravity" or (k, 3) float
+        Load cases as in :func:`graspopt.stress`.
+    factor : float
+        Multiplies the accelerations.
+    pad_radius, exclusion, point_loads, load_radius, load_exclusion
+        As in :func:`graspopt.stress`.
+    element_size : float, optional
+        Largest triangle edge of the (layout-independent) mesh, m; default the shell's
+        ``part.lengths[0] / 15``.
+    max_unknowns : int
+        As in :func:`graspopt.stress`.
+
+    Attributes
+    ----------
+    points, normals : (c, 3) float
+        The candidate sites.
+    faces : (c,) int or None
+        Their faces of ``part.mesh`` (face candidates).
+    model : ShellModel
+    held : list of (h_i,) int
+        Mesh vertices each site's pad holds.
+
+    Examples
+    --------
+    >>> import numpy as np, trimesh, graspopt as go
+    >>> plate = trimesh.Trimesh([[0, 0, 0], [0.3, 0, 0], [0.3, 0.2, 0], [0, 0.2, 0]], [[0, 1, 2], [0, 2, 3]])
+    >>> part = go.Part(plate, thickness=0.002)
+    >>> sites = [[0.03, 0.03, 0], [0.27, 0.03, 0], [0.27, 0.17, 0], [0.03, 0.17, 0], [0.15, 0.1, 0]]
+    >>> evaluator = go.fem.LayoutEvaluator(part, np.array(sites), normals=[[0, 0, 1.0]] * 5, element_size=0.03)
+    >>> result = evaluator.evaluate([[0, 1, 2, 3], [0, 1, 2, 4]])
+    >>> result.max_deflection.shape
+    (2, 6)
+    >>> grasp = go.Grasp(np.array(sites)[:4], [[0, 0, 1.0]] * 4)
+    >>> exact = go.stress(part, grasp, element_size=0.03, pad_element_size=0.03)
+    >>> bool(np.allclose(result.max_deflection[0], exact.max_deflection, rtol=1e-6))
+    True
+    """
+
+    def __init__(self, part, candidates="faces", normals=None, accelerations="gravity", factor=1.0,
+                 pad_radius=DEFAULT_PAD_RADIUS, exclusion=None, element_size=None, point_loads=(), load_radius=None,
+                 load_exclusion=None, max_unknowns=DEFAULT_MAX_UNKNOWNS):
+        pad_radius = _checks.positive("pad_radius", pad_radius)
+        element_size = part.lengths[0] / 15.0 if element_size is None else _checks.positive("element_size", element_size)
+        self.part = part
+        self.accelerations = as_accelerations(accelerations, factor)
+        self.element_size = element_size
+        self.pad_radius = pad_radius
+        self.exclusion = 2.0 * pad_radius if exclusion is None else _checks.nonnegative("exclusion", exclusion)
+        self.model = shell_model(part, element_size=element_size, pad_radius=pad_radius, pad_element_size=element_size,
+                                 point_loads=point_loads, load_radius=load_radius, max_unknowns=max_unknowns)
+        model = self.model
+        self.load_exclusion = self.exclusion if load_exclusion is None else _checks.nonnegative("load_exclusion", load_exclusion)
+        self.points, self.normals, self.faces = self._sites(part, candidates, normals)
+        mesh = self.mesh = model.base
+        vertices, faces = mesh.vertices, mesh.faces
+        n_vertices = len(vertices)
+        # pieces of the sheet, per vertex
+        n_pieces = int(mesh.labels.max()) + 1
+        vertex_piece = np.zeros(n_vertices, dtype=np.int64)
+        vertex_piece[faces.ravel()] = np.repeat(mesh.labels, 3)
+        self.n_pieces = n_pieces
+        # the vertices each site holds (the rule of graspopt.fem.mesh.held_vertices, per clamp)
+        self.held, self.site_piece = self._held(mesh, vertex_piece)
+        n_sites = len(self.points)
+        width = max(len(h) for h in self.held)
+        self._site_vertices = np.full((n_sites, width), -1, dtype=np.int64)
+        for i, h in enumerate(self.held):
+            self._site_vertices[i, :len(h)] = h
+        union = np.unique(np.concatenate(self.held))
+        self.condensed = 6 * len(union)
+        if self.condensed > MAX_CONDENSED:
+            raise GraspoptError(
+                f"candidates: the pads of the {n_sites} candidate sites hold {len(union)} mesh vertices "
+                f"({self.condensed} unknowns, more than {MAX_CONDENSED}); pass fewer candidates or a larger element_size"
+            )
+        self._vertex_position = np.full(n_vertices, -1, dtype=np.int64)
+        self._vertex_position[union] = np.arange(len(union))
+        condensed_dofs = (6 * union[:, None] + np.arange(6)).ravel()
+        # the generalised inverse: six well-spread translation unknowns fixed per piece
+        modes = _rigid_modes(vertices, vertex_piece, n_pieces)
+        fixed = []
+        for piece in range(n_pieces):
+            translation = (6 * np.flatnonzero(vertex_piece == piece)[:, None] + np.arange(3)).ravel()
+            block = modes[translation][:, 6 * piece:6 * piece + 6]
+            _, _, pivots = scipy.linalg.qr(block.T, mode="economic", pivoting=True)
+            fixed.append(translation[pivots[:6]])
+        fixed = np.sort(np.concatenate(fixed))
+        size = 6 * n_vertices
+        free = np.setdiff1d(np.arange(size), fixed)
+        solve = _factorize(mesh.stiffness[free][:, free])
+        self._free, self._solve, self._modes = free, solve, modes
+        forces = model.load_vectors(mesh, self.accelerations)  # (N, k)
+        self._forces = forces
+        self._base = self._pseudo_solve(forces)  # K+ f, (N, k)
+        unit = np.zeros((size, len(condensed_dofs)))
+        unit[condensed_dofs, np.arange(len(condensed_dofs))] = 1.0
+        self._compliance = self._pseudo_solve(unit)[condensed_dofs]  # W, (|C|, |C|)
+        self._compliance = 0.5 * (self._compliance + self._compliance.T)
+        self._modes_c = modes[condensed_dofs]  # (|C|, 6p)
+        self._base_c = self._base[condensed_dofs]  # (|C|, k)
+        self._load_balance = modes.T @ forces  # R^T f, (6p, k)
+        # exclusion zones of max_von_mises
+        radius = (self.pad_radius + self.exclusion) * (1.0 + TIE)
+        self._near = np.linalg.norm(vertices[None] - self.points[:, None], axis=2) <= radius  # (c, v)
+        load_points = model._load_points
+        if len(load_points):
+            load_near = np.linalg.norm(vertices[None] - load_points[:, None], axis=2) <= (
+                model.load_radius + self.load_exclusion) * (1.0 + TIE)
+            self._load_counted = ~load_near.any(axis=0)
+        else:
+            self._load_counted = np.ones(n_vertices, dtype=bool)
+
+    # -- set-up ------------------------------------------------------------------------------
+
+    @staticmethod
+    def _sites(part, candidates, normals):
+        if isinstance(candidates, str):
+            if candidates != "faces":
+                raise GraspoptError(f"candidates: expected 'faces', (c,) face indices or (c, 3) points, got {candidates!r}")
+            candidates = np.arange(len(part.mesh.faces))
+        candidates = np.asarray(candidates)
+        if candidates.ndim == 1 and np.issubdtype(candidates.dtype, np.integer):
+            if len(candidates) == 0 or candidates.min() < 0 or candidates.max() >= len(part.mesh.faces):
+                raise GraspoptError(f"candidates: face indices must lie in [0, {len(part.mesh.faces)})")
+            faces = candidates.astype(np.int64)
+            points = np.asarray(part.face_centroids, dtype=float)[faces]
+            site_normals = np.asarray(part.mesh.face_normals, dtype=float)[faces] if normals is None else normals
+        else:
+            points = _checks.finite_array("candidates", candidates)
+            if points.ndim != 2 or points.shape[1] != 3 or len(points) == 0:
+                raise GraspoptError(f"candidates: expected (c, 3) points, got shape {points.shape}")
+            if normals is None:
+                raise GraspoptError("normals: point candidates need their (c, 3) clamp normals")
+            faces, site_normals = None, normals
+        site_normals = _checks.finite_array("normals", site_normals).reshape(-1, 3)
+        if len(site_normals) != len(points):
+            raise GraspoptError(f"normals: expected {len(points)} normals, got {len(site_normals)}")
+        site_normals = site_normals / np.linalg.norm(site_normals, axis=1, keepdims=True)
+        return points, site_normals, faces
+
+    def _held(self, mesh, vertex_piece):
+        vertices, faces = mesh.vertices, mesh.faces
+        triangles = vertices[faces]
+        held, pieces = [], []
+        chunk = max(1, 200_000 // len(faces))
+        for start in range(0, len(self.points), chunk):
+            points = self.points[start:start + chunk]
+            nearest = trimesh.triangles.closest_point(np.tile(triangles, (len(points), 1, 1)),
+                                                      np.repeat(points, len(faces), axis=0))
+            gaps = np.linalg.norm(nearest - np.repeat(points, len(faces), axis=0), axis=1).reshape(len(points), -1)
+            for i, point in enumerate(points):
+                face = int(np.argmin(gaps[i]))
+                if gaps[i, face] > self.pad_radius:
+                    raise GraspoptError(f"candidates[{start + i}] lies {gaps[i, face]:.3g} m from the part's surface, "
+                                        f"farther than pad_radius={self.pad_radius:.3g} m")
+                normal = self.normals[start + i]
+                piece = mesh.labels[face]
+                keep = (np.linalg.norm(vertices - point, axis=1) <= self.pad_radius * (1.0 + TIE)) & (
+                    np.abs(mesh.normals @ normal) >= PAD_NORMAL_COS) & (vertex_piece == piece)
+                # a vertex on two pieces (never: pieces share no vertex) is not an issue
+                keep[faces[face]] = True
+                held.append(np.flatnonzero(keep))
+                pieces.append(piece)
+        return held, np.array(pieces, dtype=np.int64)
+
+    def _pseudo_solve(self, right):
+        """``K+ right`` for (N, m) right-hand sides."""
+        out = np.zeros_like(right, dtype=float)
+        if right.shape[1]:
+            out[self._free] = self._solve(np.ascontiguousarray(right[self._free]))
+        return out
+
+    # -- evaluation --------------------------------------------------------------------------
+
+    def _layouts(self, layouts):
+        layouts = np.asarray(layouts)
+        if layouts.ndim == 1:
+            layouts = layouts[None]
+        if layouts.ndim != 2 or not np.issubdtype(layouts.dtype, np.integer):
+            raise GraspoptError(f"layouts: expected (B, n) int site indices, got shape {layouts.shape}")
+        if layouts.size and (layouts.min() < 0 or layouts.max() >= len(self.points)):
+            raise GraspoptError(f"layouts: site indices must lie in [0, {len(self.points)})")
+        return layouts.astype(np.int64)
+
+    def displacements(self, layouts):
+        """Displacements of a batch of layouts on the evaluator's mesh.
+
+        Parameters
+        ----------
+        layouts : (B, n) int
+            Site indices of each layout.
+
+        Returns
+        -------
+        displacement : (N, B, k) float
+            All six unknowns of every mesh vertex (``N = 6 v``), per layout and load case.
+        valid : (B,) bool
+            Layouts holding every connected piece (the others' fields are ``nan``).
+        """
+        layouts = self._layouts(layouts)
+        batch, k = len(layouts), self.accelerations.shape[0]
+        n_modes = 6 * self.n_pieces
+        vertices = self._site_vertices[layouts].reshape(batch, -1)  # (B, n h), -1 padded
+        vertices = np.sort(vertices, axis=1)
+        vertices[:, 1:][vertices[:, 1:] == vertices[:, :-1]] = -1  # drop repeats (overlapping pads)
+        present = vertices >= 0
+        covered = np.zeros((batch, self.n_pieces), dtype=bool)
+        np.put_along_axis(covered, self.site_piece[layouts], True, axis=1)
+        valid = covered.all(axis=1)
+        position = np.where(present, self._vertex_position[np.maximum(vertices, 0)], 0)
+        index = (6 * position[:, :, None] + np.arange(6)).reshape(batch, -1)  # into C
+        mask = np.repeat(present, 6, axis=1) & valid[:, None]
+        size = index.shape[1]
+        system = np.zeros((batch, size + n_modes, size + n_modes))
+        block = self._compliance[index[:, :, None], index[:, None, :]]
+        system[:, :size, :size] = np.where(mask[:, :, None] & mask[:, None, :], block, 0.0)
+        diagonal = np.arange(size)
+        system[:, diagonal, diagonal] += ~mask  # padding: lambda = 0
+        coupling = np.where(mask[:, :, None], self._modes_c[index], 0.0)
+        system[:, :size, size:] = coupling
+        system[:, size:, :size] = np.swapaxes(coupling, 1, 2)
+        system[~valid, size:, size:] = np.eye(n_modes)
+        right = np.zeros((batch, size + n_modes, k))
+        right[:, :size] = -np.where(mask[:, :, None], self._base_c[index], 0.0)
+        right[:, size:] = -self._load_balance[None]
+        right[~valid] = 0.0
+        solution = np.linalg.solve(system, right)
+        reactions, alpha = solution[:, :size], solution[:, size:]
+        n_dofs = len(self._forces)
+        dofs = (6 * np.maximum(vertices, 0)[:, :, None] + np.arange(6)).reshape(batch, -1)
+        scattered = np.zeros((n_dofs, batch, k))
+        rows = np.broadcast_to(dofs[:, :, None], reactions.shape)
+        columns = np.broadcast_to(np.arange(batch)[:, None, None], reactions.shape)
+        cases = np.broadcast_to(np.arange(k)[None, None], reactions.shape)
+        np.add.at(scattered, (rows[mask], columns[mask], cases[mask]), reactions[mask])
+        displacement = self._pseudo_solve(scattered.reshape(n_dofs, batch * k)).reshape(n_dofs, batch, k)
+        displacement += self._base[:, None, :] + np.einsum("nm,bmk->nbk", self._modes, alpha)
+        displacement[:, ~valid] = np.nan
+        return displacement, valid
+
+    def evaluate(self, layouts, stress=True, batch=32):
+        """Largest sag and von Mises stress of each layout under every load case.
+
+        Parameters
+        ----------
+        layouts : (B, n) int
+            Site indices of each layout (a single (n,) layout is a batch of one).
+        stress : bool
+            Also compute the von Mises stresses (else they are ``nan``; about 3x faster).
+        batch : int
+            Layouts per vectorised step (bounds the memory to about ``batch * 40 * N * k``
+            bytes).
+
+        Returns
+        -------
+        result : LayoutResult
+            ``max_deflection``, ``max_von_mises``, ``max_von_mises_sheet`` (B, k), ``valid`` (B,).
+
+        Examples
+        --------
+        >>> import numpy as np, graspopt as go
+        >>> part = go.load_problem("sheet").part
+        >>> evaluator = go.fem.LayoutEvaluator(part, np.arange(0, len(part.mesh.faces), 25))
+        >>> rng = np.random.default_rng(0)
+        >>> layouts = np.stack([rng.choice(len(evaluator.points), 4, replace=False) for _ in range(10)])
+        >>> result = evaluator.evaluate(layouts)
+        >>> result.max_deflection.shape, result.max_von_mises.shape
+        ((10, 6), (10, 6))
+        """
+        layouts = self._layouts(layouts)
+        batch = _checks.count("batch", batch, 1)
+        total, k = len(layouts), self.accelerations.shape[0]
+        deflection = np.full((total, k), np.inf)
+        von_mises = np.full((total, k), np.nan)
+        sheet = np.full((total, k), np.nan)
+        valid = np.zeros(total, dtype=bool)
+        n_vertices = len(self.mesh.vertices)
+        for start in range(0, total, batch):
+            chunk = layouts[start:start + batch]
+            b = len(chunk)
+            displacement, ok = self.displacements(chunk)
+            valid[start:start + b] = ok
+            translation = displacement.reshape(n_vertices, 6, b, k)[:, :3]
+            magnitude = np.sqrt(np.einsum("vibk,vibk->vbk", translation, translation))
+            deflection[start:start + b] = np.where(ok[:, None], magnitude.max(axis=0), np.inf)
+            if not stress or not ok.any():
+                continue
+            good = np.flatnonzero(ok)
+            field = displacement[:, good].reshape(len(displacement), -1)
+            surface = self.model.surface_von_mises(self.mesh, field).reshape(len(good), k, 2 * n_vertices)
+            counted = ~self._near[chunk[good]].any(axis=1) & self._load_counted[None]  # (g, v)
+            counted = np.concatenate([counted, counted], axis=1)[:, None]
+            masked = np.where(counted, surface, -np.inf).max(axis=2)
+            von_mises[start + good] = np.where(np.isfinite(masked), masked, np.nan)
+            sheet[start + good] = surface.max(axis=2)
+        return LayoutResult(deflection, von_mises, sheet, valid)
+
+
+def pareto_front(sdqm, cost):
+    """Indices of the layouts no other beats on both SDQM (higher) and cost (lower).
+
+    Parameters
+    ----------
+    sdqm, cost : (m,) float
+
+    Returns
+    -------
+    front : (f,) int
+        Sorted by increasing cost.
+
+    Examples
+    --------
+    >>> pareto_front(np.array([0.5, 0.4, 0.3, 0.45]), np.array([3.0, 2.0, 1.0, 2.5])).tolist()
+    [2, 1, 3, 0]
+    """
+    sdqm, cost = np.asarray(sdqm, float), np.asarray(cost, float)
+    order = np.lexsort((-sdqm, cost))
+    front, best = [], -np.inf
+    for i in order:
+        if np.isfinite(cost[i]) and sdqm[i] > best:
+            front.append(int(i))
+            best = sdqm[i]
+    return np.array(front, dtype=np.int64)
+
+
+def choose_layout(*args, **kwargs):  # placeholder, defined below
+    raise NotImplementedError
