@@ -44,15 +44,16 @@ from __future__ import annotations
 
 import numpy as np
 import scipy.linalg
+import scipy.sparse as sparse
 import trimesh
 
 from .._checks import GraspoptError
 from .. import _checks
 from .loading import as_accelerations
 from .mesh import DEFAULT_PAD_RADIUS, PAD_NORMAL_COS, TIE
-from .shell import DEFAULT_MAX_UNKNOWNS, _factorize, shell_model
+from .shell import DEFAULT_MAX_UNKNOWNS, _factorize, _plane_stress, shell_model
 
-__all__ = ["LayoutEvaluator", "LayoutResult", "choose_layout", "pareto_front", "OBJECTIVES"]
+__all__ = ["LayoutEvaluator", "LayoutResult", "LayoutChoice", "choose_layout", "pareto_front", "OBJECTIVES"]
 
 #: The objectives of :func:`choose_layout` (and ``go.plan(objective=...)``).
 OBJECTIVES = ("sdqm", "deflection", "stress", "constrained")
@@ -114,6 +115,35 @@ def _rigid_modes(vertices, vertex_piece, n_pieces):
     modes = modes.reshape(6 * n, 6 * n_pieces)
     q, _ = np.linalg.qr(modes)
     return q
+
+
+def _stress_operator(model, mesh):
+    """(e, 36, 18): corner stress tensors of each triangle from its 18 unknowns.
+
+    Rows ``(component xx, yy, zz, xy, yz, zx) x (surface bottom, top) x (corner)``; the same
+    arithmetic as :meth:`ShellModel.corner_stresses`, applied to the identity.
+    """
+    elements = mesh.elements
+    n_faces = len(mesh.faces)
+    on_elements = np.broadcast_to(np.eye(18).reshape(1, 3, 2, 3, 18), (n_faces, 3, 2, 3, 18))
+    local = elements.rotation[:, None, None] @ on_elements
+    membrane = local[:, :, [0, 0, 1], [0, 1, 2]].reshape(n_faces, 9, 18)
+    bending = local[:, :, [0, 1, 1], [2, 0, 1]].reshape(n_faces, 9, 18)
+    strain = elements.membrane_strain.reshape(n_faces, 9, 9) @ membrane
+    curvature = elements.curvature.reshape(n_faces, 9, 9) @ bending
+    half = 0.5 * model.part.thickness
+    surfaces = np.stack([strain - half * curvature, strain + half * curvature]).reshape(2, n_faces, 3, 3, 18)
+    material = model.part.material
+    plane = _plane_stress(material.youngs_modulus, material.poisson_ratio) @ surfaces  # (2, e, c, 3, 18)
+    e1, e2 = elements.rotation[:, 0], elements.rotation[:, 1]
+    pairs = [(0, 0), (1, 1), (2, 2), (0, 1), (1, 2), (2, 0)]
+    basis = np.stack(
+        [np.stack([e1[:, i] * e1[:, j], e2[:, i] * e2[:, j], e1[:, i] * e2[:, j] + e2[:, i] * e1[:, j]], axis=1)
+         for i, j in pairs],
+        axis=1,
+    )  # (e, 6, 3)
+    tensors = basis[None, :, None] @ plane  # (2, e, c, 6, 18)
+    return np.ascontiguousarray(tensors.transpose(1, 3, 0, 2, 4).reshape(n_faces, 36, 18))
 
 
 class LayoutEvaluator:
@@ -229,8 +259,15 @@ class LayoutEvaluator:
         self._base = self._pseudo_solve(forces)  # K+ f, (N, k)
         unit = np.zeros((size, len(condensed_dofs)))
         unit[condensed_dofs, np.arange(len(condensed_dofs))] = 1.0
-        self._compliance = self._pseudo_solve(unit)[condensed_dofs]  # W, (|C|, |C|)
+        green = self._pseudo_solve(unit)  # K+ E_C, (N, |C|)
+        del unit
+        self._compliance = green[condensed_dofs]  # W, (|C|, |C|)
         self._compliance = 0.5 * (self._compliance + self._compliance.T)
+        self._green = np.ascontiguousarray(green.T)  # (|C|, N): K+ is symmetric
+        del green
+        self._translations = (6 * np.arange(n_vertices)[:, None] + np.arange(3)).ravel()
+        self._green_translations = np.ascontiguousarray(self._green[:, self._translations])
+        self._stress_operator = _stress_operator(model, mesh)  # (e, 36, 18)
         self._modes_c = modes[condensed_dofs]  # (|C|, 6p)
         self._base_c = self._base[condensed_dofs]  # (|C|, k)
         self._load_balance = modes.T @ forces  # R^T f, (6p, k)
@@ -305,6 +342,18 @@ class LayoutEvaluator:
             out[self._free] = self._solve(np.ascontiguousarray(right[self._free]))
         return out
 
+    def _surface_von_mises(self, displacement):
+        """(2, v, m) von Mises stress on the bottom and top faces at the vertices (as
+        :meth:`ShellModel.surface_von_mises`) of (N, m) displacement fields."""
+        mesh = self.mesh
+        n_faces, m = len(mesh.faces), displacement.shape[1]
+        on_elements = displacement[mesh.dofs]  # (e, 18, m)
+        tensors = np.matmul(self._stress_operator, on_elements).reshape(n_faces, 6, 6, m)  # (e, component, surface x corner, m)
+        xx, yy, zz, xy, yz, zx = (tensors[:, i] for i in range(6))
+        corner = np.sqrt(0.5 * ((xx - yy) ** 2 + (yy - zz) ** 2 + (zz - xx) ** 2) + 3.0 * (xy**2 + yz**2 + zx**2))
+        corner = corner.reshape(n_faces, 2, 3, m).transpose(0, 2, 1, 3).reshape(3 * n_faces, 2 * m)
+        return np.asarray(mesh.averaging @ corner).reshape(-1, 2, m).transpose(1, 0, 2)
+
     # -- evaluation --------------------------------------------------------------------------
 
     def _layouts(self, layouts):
@@ -317,18 +366,20 @@ class LayoutEvaluator:
             raise GraspoptError(f"layouts: site indices must lie in [0, {len(self.points)})")
         return layouts.astype(np.int64)
 
-    def displacements(self, layouts):
+    def displacements(self, layouts, outputs=None):
         """Displacements of a batch of layouts on the evaluator's mesh.
 
         Parameters
         ----------
         layouts : (B, n) int
             Site indices of each layout.
+        outputs : (o,) int, optional
+            Only these unknowns of the field (default all ``N = 6 v``).
 
         Returns
         -------
         displacement : (N, B, k) float
-            All six unknowns of every mesh vertex (``N = 6 v``), per layout and load case.
+            (``(o, B, k)`` with ``outputs``.) All six unknowns of every mesh vertex (``N = 6 v``), per layout and load case.
         valid : (B,) bool
             Layouts holding every connected piece (the others' fields are ``nan``).
         """
@@ -361,15 +412,19 @@ class LayoutEvaluator:
         right[~valid] = 0.0
         solution = np.linalg.solve(system, right)
         reactions, alpha = solution[:, :size], solution[:, size:]
-        n_dofs = len(self._forces)
-        dofs = (6 * np.maximum(vertices, 0)[:, :, None] + np.arange(6)).reshape(batch, -1)
-        scattered = np.zeros((n_dofs, batch, k))
-        rows = np.broadcast_to(dofs[:, :, None], reactions.shape)
-        columns = np.broadcast_to(np.arange(batch)[:, None, None], reactions.shape)
-        cases = np.broadcast_to(np.arange(k)[None, None], reactions.shape)
-        np.add.at(scattered, (rows[mask], columns[mask], cases[mask]), reactions[mask])
-        displacement = self._pseudo_solve(scattered.reshape(n_dofs, batch * k)).reshape(n_dofs, batch, k)
-        displacement += self._base[:, None, :] + np.einsum("nm,bmk->nbk", self._modes, alpha)
+        # the field: u = K+ f + K+ E_D lambda + R alpha, with K+ E_C precomputed (rows C of K+)
+        rows = np.broadcast_to(np.arange(batch)[:, None, None] * k + np.arange(k)[None, None], reactions.shape)
+        columns = np.broadcast_to(index[:, :, None], reactions.shape)
+        full = np.broadcast_to(mask[:, :, None], reactions.shape)
+        scattered = sparse.csr_matrix((reactions[full], (rows[full], columns[full])), shape=(batch * k, len(self._green)))
+        if outputs is None:
+            green, base, modes = self._green, self._base, self._modes
+        elif outputs is self._translations:
+            green, base, modes = self._green_translations, self._base[outputs], self._modes[outputs]
+        else:
+            green, base, modes = self._green[:, outputs], self._base[outputs], self._modes[outputs]
+        displacement = np.asarray(scattered @ green).reshape(batch, k, -1).transpose(2, 0, 1)
+        displacement += base[:, None, :] + np.einsum("nm,bmk->nbk", modes, alpha)
         displacement[:, ~valid] = np.nan
         return displacement, valid
 
@@ -413,16 +468,16 @@ class LayoutEvaluator:
         for start in range(0, total, batch):
             chunk = layouts[start:start + batch]
             b = len(chunk)
-            displacement, ok = self.displacements(chunk)
+            displacement, ok = self.displacements(chunk, None if stress else self._translations)
             valid[start:start + b] = ok
-            translation = displacement.reshape(n_vertices, 6, b, k)[:, :3]
+            translation = displacement.reshape(n_vertices, 6, b, k)[:, :3] if stress else displacement.reshape(n_vertices, 3, b, k)
             magnitude = np.sqrt(np.einsum("vibk,vibk->vbk", translation, translation))
             deflection[start:start + b] = np.where(ok[:, None], magnitude.max(axis=0), np.inf)
             if not stress or not ok.any():
                 continue
             good = np.flatnonzero(ok)
-            field = displacement[:, good].reshape(len(displacement), -1)
-            surface = self.model.surface_von_mises(self.mesh, field).reshape(len(good), k, 2 * n_vertices)
+            surface = self._surface_von_mises(displacement[:, good].reshape(len(displacement), -1))
+            surface = surface.reshape(2, n_vertices, len(good), k).transpose(2, 3, 0, 1).reshape(len(good), k, -1)
             counted = ~self._near[chunk[good]].any(axis=1) & self._load_counted[None]  # (g, v)
             counted = np.concatenate([counted, counted], axis=1)[:, None]
             masked = np.where(counted, surface, -np.inf).max(axis=2)
@@ -458,5 +513,237 @@ def pareto_front(sdqm, cost):
     return np.array(front, dtype=np.int64)
 
 
-def choose_layout(*args, **kwargs):  # placeholder, defined below
-    raise NotImplementedError
+class LayoutChoice:
+    """The layouts :func:`choose_layout` ranks, best first, with the evidence.
+
+    Attributes
+    ----------
+    grasps : Grasp
+        Batch of the ``r`` best layouts that satisfy the clamp constraints, best first.
+    sdqm, max_deflection, max_von_mises : (r,) float
+        Their SDQM, largest sag over the load cases (m) and largest von Mises stress (Pa,
+        outside the pad exclusion zones; ``nan`` where not computed), on the evaluator's mesh.
+    meets_limits : (r,) bool
+        Within ``max_deflection`` and ``max_stress`` (all True without limits).
+    tradeoff : list of dict
+        The Pareto front of SDQM against the largest sag over every feasible layout
+        evaluated: ``{"sdqm", "max_deflection", "max_von_mises", "chosen", "rank"}``, by
+        increasing sag; ``rank`` is the layout's place in ``grasps`` (None if not kept).
+    stress_front : list of dict
+        The Pareto front of SDQM against the largest stress, likewise.
+    evaluated : int
+        Layouts evaluated (sag; stress for the ones that needed it).
+    seconds : float
+    """
+
+    def __init__(self, **fields):
+        self.__dict__.update(fields)
+
+
+def _site_table(part, faces, extra):
+    """Faces and barycentric coordinates of the sites: face centroids, then ``extra`` contacts."""
+    barycentric = np.full((len(faces), 3), 1.0 / 3.0)
+    if extra is not None and extra.faces is not None:
+        extra_faces = np.asarray(extra.faces).reshape(-1)
+        extra_bary = (np.full((len(extra_faces), 3), 1.0 / 3.0) if extra.barycentric is None
+                      else np.asarray(extra.barycentric, float).reshape(-1, 3))
+        faces = np.r_[faces, extra_faces]
+        barycentric = np.r_[barycentric, extra_bary]
+    return np.asarray(faces, dtype=np.int64), barycentric
+
+
+def _score(objective, sdqm, deflection, worst, max_deflection, max_stress):
+    """Sort keys (lower is better) of layouts and whether each meets the limits."""
+    meets = np.ones(len(sdqm), dtype=bool)
+    if max_deflection is not None:
+        meets &= deflection <= max_deflection
+    if max_stress is not None:
+        meets &= np.nan_to_num(worst, nan=np.inf) <= max_stress
+    if objective == "deflection":
+        key = deflection
+    elif objective == "stress":
+        key = np.nan_to_num(worst, nan=np.inf)
+    else:  # sdqm, constrained: the best SDQM among those within the limits
+        key = -sdqm
+    # layouts within the limits first; among the others, the least excess
+    excess = np.zeros(len(sdqm))
+    if max_deflection is not None:
+        excess += np.maximum(deflection / max_deflection - 1.0, 0.0)
+    if max_stress is not None:
+        excess += np.maximum(np.nan_to_num(worst, nan=np.inf) / max_stress - 1.0, 0.0)
+    return np.where(meets, key, np.inf), excess, meets
+
+
+def choose_layout(part, n_clamps, objective="deflection", constraints=None, m=2000, seed=0, max_deflection=None,
+                  max_stress=None, include=None, keep=20, exhaustive_limit=20_000, refine_rounds=6, neighbours=8,
+                  grasp_kwargs=None, evaluator=None, **evaluator_options) -> LayoutChoice:
+    """The clamp layouts that keep the sheet flattest (or least stressed), among feasible ones.
+
+    Candidate sites are the face centroids of ``part.mesh`` that can hold a clamp
+    (:meth:`Constraints.contact_feasible`), plus the contacts of ``include`` (e.g. the SDQM
+    search's best grasp). Every combination of ``n_clamps`` sites is tried when there are at
+    most ``exhaustive_limit`` of them, else ``m`` random ones; those the clamp constraints
+    reject (:meth:`Constraints.feasible`) are dropped, the rest evaluated exactly with a
+    :class:`LayoutEvaluator`; then the best is refined by swapping one clamp at a time for a
+    nearby site while that improves it (``refine_rounds`` rounds, ``neighbours`` nearest
+    sites per clamp).
+
+    Parameters
+    ----------
+    part : Part
+    n_clamps : int
+    objective : {"deflection", "stress", "constrained", "sdqm"}
+        Minimise the largest sag, minimise the largest von Mises stress, or maximise the
+        SDQM (``"constrained"``: subject to ``max_deflection`` and ``max_stress``; ``"sdqm"``
+        ranks by SDQM alone, within any limits given).
+    constraints : Constraints, optional
+    m : int
+        Random layouts drawn when exhaustive enumeration is too large.
+    seed : int
+    max_deflection : float, optional
+        Largest allowed sag, m.
+    max_stress : float, optional
+        Largest allowed von Mises stress, Pa (e.g. yield / safety factor).
+    include : Grasp, optional
+        Contacts added to the sites (with ``faces``), and their layout to the evaluated ones.
+    keep : int
+        Layouts returned, best first.
+    exhaustive_limit : int
+    refine_rounds, neighbours : int
+    grasp_kwargs : dict, optional
+        Contact model of the grasps (``contact``, ``mu``, ``cone_edges``).
+    evaluator : LayoutEvaluator, optional
+        Reuse one built on the same sites.
+    **evaluator_options
+        Passed to :class:`LayoutEvaluator` (``accelerations``, ``factor``, ``element_size``,
+        ``pad_radius``, ``point_loads``, ...).
+
+    Returns
+    -------
+    choice : LayoutChoice
+
+    Examples
+    --------
+    >>> import graspopt as go
+    >>> part = go.load_problem("sheet").part
+    >>> flat = go.fem.choose_layout(part, 4, "deflection", m=300, refine_rounds=1)
+    >>> best = go.fem.choose_layout(part, 4, "sdqm", m=300, refine_rounds=1)
+    >>> bool(flat.max_deflection[0] < best.max_deflection[0]), bool(flat.sdqm[0] <= best.sdqm[0])
+    (True, True)
+    """
+    import time
+
+    from ..quality import sdqm as sdqm_measure
+    from ..search import combination_chunks, count_combinations
+
+    start = time.perf_counter()
+    if objective not in OBJECTIVES:
+        raise GraspoptError(f"objective: expected one of {OBJECTIVES}, got {objective!r}")
+    n = _checks.count("n_clamps", n_clamps, 1)
+    if objective == "constrained" and max_deflection is None and max_stress is None:
+        raise GraspoptError("objective='constrained' needs max_deflection or max_stress")
+    grasp_kwargs = dict(grasp_kwargs or {})
+    faces = np.arange(len(part.mesh.faces))
+    if constraints is not None and hasattr(constraints, "contact_feasible"):
+        faces = faces[np.asarray(constraints.contact_feasible(part, faces), dtype=bool)]
+    site_faces, site_bary = _site_table(part, faces, include)
+    n_sites = len(site_faces)
+    if n_sites < n:
+        raise GraspoptError(f"n_clamps: {n} clamps but only {n_sites} candidate sites can hold a clamp")
+    points = np.asarray(part.point_at(site_faces, site_bary), dtype=float)
+    normals = np.asarray(part.normal_at(site_faces), dtype=float)
+    if evaluator is None:
+        evaluator = LayoutEvaluator(part, points, normals=normals, **evaluator_options)
+    rng = np.random.default_rng(seed)
+    if count_combinations(n_sites, n) <= exhaustive_limit:
+        layouts = np.concatenate(list(combination_chunks(n_sites, n)))
+    else:
+        layouts = np.sort(np.stack([rng.choice(n_sites, n, replace=False) for _ in range(m)]), axis=1)
+    if include is not None and include.faces is not None:
+        included = n_sites - np.asarray(include.faces).reshape(-1, n).shape[0] * n + np.arange(
+            np.asarray(include.faces).size).reshape(-1, n)
+        layouts = np.r_[included, layouts]
+    layouts = np.unique(layouts, axis=0)
+
+    def grasps_of(rows):
+        return part.grasp(site_faces[rows], site_bary[rows], **grasp_kwargs)
+
+    def feasible(rows):
+        if constraints is None or len(rows) == 0:
+            return np.ones(len(rows), dtype=bool)
+        return np.asarray(constraints.feasible(part, grasps_of(rows)), dtype=bool).reshape(-1)
+
+    need_stress = objective in ("stress", "constrained") or max_stress is not None
+    table = {}  # layout (sorted tuple) -> [sdqm, deflection, worst]
+
+    def evaluate(rows, stress):
+        rows = np.sort(rows, axis=1)
+        rows = np.unique(rows, axis=0) if len(rows) else rows
+        new = np.array([r for r in rows if tuple(r) not in table or (stress and np.isnan(table[tuple(r)][2]))],
+                       dtype=np.int64).reshape(-1, n)
+        if len(new):
+            ok = feasible(new)
+            for r in new[~ok]:
+                table[tuple(r)] = [np.nan, np.inf, np.nan, False]
+            good = new[ok]
+            if len(good):
+                result = evaluator.evaluate(good, stress=stress)
+                quality = np.asarray(sdqm_measure(evaluator.points[good], part.lengths), dtype=float)
+                for r, q, d, w in zip(good, quality, result.deflection, result.worst if stress else np.full(len(good), np.nan)):
+                    table[tuple(r)] = [float(q), float(d), float(w), True]
+        return rows
+
+    evaluate(layouts, need_stress)
+
+    def ranked():
+        rows = np.array([r for r, v in table.items() if v[3]], dtype=np.int64).reshape(-1, n)
+        values = np.array([table[tuple(r)][:3] for r in rows], dtype=float).reshape(-1, 3)
+        key, excess, meets = _score(objective, values[:, 0], values[:, 1], values[:, 2], max_deflection, max_stress)
+        order = np.lexsort((excess, key))  # within limits by key, then the least excess
+        return rows[order], values[order], meets[order]
+
+    rows, values, meets = ranked()
+    if len(rows) == 0:
+        raise GraspoptError(f"constraints: none of the {len(layouts)} candidate {n}-clamp layouts is feasible")
+    # local refinement: swap one clamp for one of its nearest sites while that improves the best
+    distances = np.linalg.norm(points[:, None] - points[None], axis=2)
+    nearest = np.argsort(distances, axis=1)[:, 1:neighbours + 1]
+    for _ in range(refine_rounds):
+        best = rows[0]
+        trial = np.repeat(best[None], n * nearest.shape[1], axis=0).reshape(n, nearest.shape[1], n)
+        for i in range(n):
+            trial[i, :, i] = nearest[best[i]]
+        trial = trial.reshape(-1, n)
+        trial = trial[np.all(np.sort(trial, axis=1)[:, 1:] != np.sort(trial, axis=1)[:, :-1], axis=1)]
+        evaluate(trial, need_stress)
+        rows, values, meets = ranked()
+        if np.array_equal(rows[0], best):
+            break
+    top = rows[:keep]
+    if not need_stress:  # stress of the kept ones and of the fronts, for the report
+        evaluate(top, True)
+    # Pareto fronts over everything evaluated
+    every = np.array([r for r, v in table.items() if v[3]], dtype=np.int64).reshape(-1, n)
+    every_values = np.array([table[tuple(r)][:3] for r in every], dtype=float).reshape(-1, 3)
+    front = every[pareto_front(every_values[:, 0], every_values[:, 1])]
+    if not need_stress:
+        evaluate(front, True)
+    rows, values, meets = ranked()
+    top, top_values, top_meets = rows[:keep], values[:keep], meets[:keep]
+    rank_of = {tuple(r): i for i, r in enumerate(top)}
+    every = np.array([r for r, v in table.items() if v[3]], dtype=np.int64).reshape(-1, n)
+    every_values = np.array([table[tuple(r)][:3] for r in every], dtype=float).reshape(-1, 3)
+
+    def front_list(cost_column):
+        cost = np.nan_to_num(every_values[:, cost_column], nan=np.inf)
+        return [{"sdqm": float(every_values[i, 0]), "max_deflection": float(every_values[i, 1]),
+                 "max_von_mises": None if np.isnan(every_values[i, 2]) else float(every_values[i, 2]),
+                 "chosen": rank_of.get(tuple(every[i])) == 0, "rank": rank_of.get(tuple(every[i]))}
+                for i in pareto_front(every_values[:, 0], cost)]
+
+    return LayoutChoice(
+        grasps=grasps_of(top), sdqm=top_values[:, 0], max_deflection=top_values[:, 1], max_von_mises=top_values[:, 2],
+        meets_limits=top_meets, layouts=top, tradeoff=front_list(1), stress_front=front_list(2),
+        evaluated=len(table), seconds=time.perf_counter() - start, evaluator=evaluator, objective=objective,
+        sites=len(points),
+    )

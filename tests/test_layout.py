@@ -1,0 +1,125 @@
+"""Tests of graspopt.fem.layout: the exact batched layout evaluator and the layout choice."""
+
+import numpy as np
+import pytest
+import trimesh
+
+import graspopt as go
+from graspopt.fem.layout import LayoutEvaluator, choose_layout, pareto_front
+
+
+@pytest.fixture(scope="module")
+def sheet():
+    return go.load_problem("sheet").part
+
+
+@pytest.fixture(scope="module")
+def evaluator(sheet):
+    return LayoutEvaluator(sheet, np.arange(0, len(sheet.mesh.faces), 7))
+
+
+def _random_layouts(count, n_sites, n, seed):
+    rng = np.random.default_rng(seed)
+    return np.stack([rng.choice(n_sites, n, replace=False) for _ in range(count)])
+
+
+def test_evaluator_equals_stress_on_the_same_mesh(sheet, evaluator):
+    layouts = _random_layouts(4, len(evaluator.points), 4, seed=3)
+    result = evaluator.evaluate(layouts)
+    size = evaluator.element_size
+    for row, layout in enumerate(layouts):
+        grasp = sheet.grasp(evaluator.faces[layout])
+        exact = go.stress(sheet, grasp, element_size=size, pad_element_size=size)
+        assert np.array_equal(np.flatnonzero(exact.held), np.unique(np.concatenate([evaluator.held[i] for i in layout])))
+        np.testing.assert_allclose(result.max_deflection[row], exact.max_deflection, rtol=1e-7)
+        np.testing.assert_allclose(result.max_von_mises[row], exact.max_von_mises, rtol=1e-7)
+        np.testing.assert_allclose(result.max_von_mises_sheet[row], exact.max_von_mises_sheet, rtol=1e-7)
+
+
+def test_evaluator_field_is_the_stress_field(sheet, evaluator):
+    layout = np.array([0, 20, 40, 60])
+    displacement, valid = evaluator.displacements(layout[None])
+    size = evaluator.element_size
+    exact = go.stress(sheet, sheet.grasp(evaluator.faces[layout]), element_size=size, pad_element_size=size)
+    translation = displacement[:, 0].reshape(-1, 6, 6)[:, :3].transpose(2, 0, 1)
+    assert valid.all()
+    np.testing.assert_allclose(translation, exact.displacement, atol=1e-9 * np.abs(exact.displacement).max())
+
+
+def test_batch_equals_loop(evaluator):
+    layouts = _random_layouts(11, len(evaluator.points), 3, seed=5)
+    batched = evaluator.evaluate(layouts, batch=4)
+    for row, layout in enumerate(layouts):
+        single = evaluator.evaluate(layout)
+        np.testing.assert_allclose(batched.max_deflection[row], single.max_deflection[0], rtol=1e-10)
+        np.testing.assert_allclose(batched.max_von_mises[row], single.max_von_mises[0], rtol=1e-10)
+    sag_only = evaluator.evaluate(layouts, stress=False, batch=64)
+    np.testing.assert_allclose(sag_only.max_deflection, batched.max_deflection, rtol=1e-10)
+    assert np.isnan(sag_only.max_von_mises).all()
+
+
+def test_invariant_under_rotation_of_part_and_candidates(sheet):
+    rotation = trimesh.transformations.rotation_matrix(0.7, [0.3, -0.5, 0.8])[:3, :3]
+    moved = sheet.mesh.copy()
+    moved.vertices = moved.vertices @ rotation.T
+    rotated = go.Part(moved, thickness=sheet.thickness, material=sheet.material)
+    faces = np.arange(0, len(sheet.mesh.faces), 9)
+    points = np.asarray(sheet.face_centroids)[faces]
+    normals = np.asarray(sheet.mesh.face_normals)[faces]
+    accelerations = go.GRAVITY * np.array([[0, 0, -1.0], [1.0, 0, 0], [0, 0.6, 0.8]])
+    # no refinement: scikit-fem's refinement of tie-length edges can fall differently once rotated
+    size = 1.01 * sheet.mesh.edges_unique_length.max()
+    here = LayoutEvaluator(sheet, points, normals=normals, accelerations=accelerations, element_size=size)
+    there = LayoutEvaluator(rotated, points @ rotation.T, normals=normals @ rotation.T,
+                            accelerations=accelerations @ rotation.T, element_size=size)
+    layouts = _random_layouts(6, len(points), 4, seed=2)
+    a, b = here.evaluate(layouts), there.evaluate(layouts)
+    np.testing.assert_allclose(a.max_deflection, b.max_deflection, rtol=1e-6)
+    np.testing.assert_allclose(a.max_von_mises, b.max_von_mises, rtol=1e-6)
+
+
+def test_a_layout_missing_a_piece_is_invalid_not_a_crash():
+    square = trimesh.creation.box(extents=[0.2, 0.2, 0.0])
+    plate = trimesh.Trimesh([[0, 0, 0], [0.2, 0, 0], [0.2, 0.2, 0], [0, 0.2, 0]], [[0, 1, 2], [0, 2, 3]])
+    other = plate.copy()
+    other.vertices = other.vertices + [0.5, 0, 0]
+    part = go.Part(trimesh.util.concatenate([plate, other]), thickness=0.002)
+    sites = np.array([[0.03, 0.03, 0], [0.17, 0.17, 0], [0.53, 0.03, 0], [0.67, 0.17, 0.0]])
+    evaluator = LayoutEvaluator(part, sites, normals=np.tile([0, 0, 1.0], (4, 1)), element_size=0.05)
+    result = evaluator.evaluate([[0, 1], [0, 2], [2, 3]])
+    assert result.valid.tolist() == [False, True, False]
+    assert np.isinf(result.max_deflection[0]).all() and np.isfinite(result.max_deflection[1]).all()
+    del square
+
+
+def test_deflection_optimal_beats_sdqm_optimal_on_deflection(sheet):
+    constraints = go.Constraints(clamp=go.ClampModel())
+    flat = choose_layout(sheet, 4, "deflection", constraints=constraints, m=400, seed=1, refine_rounds=2)
+    best = choose_layout(sheet, 4, "sdqm", constraints=constraints, m=400, seed=1, refine_rounds=2)
+    assert flat.max_deflection[0] < 0.8 * best.max_deflection.min()
+    assert flat.sdqm[0] <= best.sdqm[0]
+    assert constraints.feasible(sheet, flat.grasps[0:1]).all()
+    # the evaluator's sag is go.stress's on the same mesh
+    size = flat.evaluator.element_size
+    exact = go.stress(sheet, flat.grasps[0], element_size=size, pad_element_size=size)
+    assert np.isclose(exact.max_deflection.max(), flat.max_deflection[0], rtol=1e-6)
+    # the trade-off is a Pareto front: sdqm and sag both increase along it
+    sag = [t["max_deflection"] for t in flat.tradeoff]
+    quality = [t["sdqm"] for t in flat.tradeoff]
+    assert sag == sorted(sag) and quality == sorted(quality) and any(t["chosen"] for t in flat.tradeoff)
+
+
+def test_constrained_keeps_the_limit(sheet):
+    free = choose_layout(sheet, 3, "sdqm", m=300, seed=0, refine_rounds=1)
+    limit = 0.5 * free.max_deflection[0]
+    bounded = choose_layout(sheet, 3, "constrained", m=300, seed=0, refine_rounds=1, max_deflection=limit)
+    assert bounded.meets_limits[0] and bounded.max_deflection[0] <= limit
+    assert bounded.sdqm[0] <= free.sdqm[0]
+    with pytest.raises(ValueError, match="objective"):
+        choose_layout(sheet, 3, "flatness")
+
+
+def test_pareto_front():
+    sdqm = np.array([0.5, 0.4, 0.3, 0.45, 0.2])
+    cost = np.array([3.0, 2.0, 1.0, 2.5, 1.5])
+    assert pareto_front(sdqm, cost).tolist() == [2, 1, 3, 0]
