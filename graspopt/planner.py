@@ -256,7 +256,7 @@ def _ranked_candidates(result, part, constraints):
 
 
 def _attempt(part, n, clamp, method, measure, seed, m, grasp_kwargs, loads, safety_factor, force_norm, max_force,
-             progress):
+             progress, layout=None):
     """One search with one clamp and clamp count: the best grasp whose forces stay within the rating."""
     constraints = None if clamp is None else Constraints(clamp=clamp)
     label = "no constraints" if clamp is None else clamp.name
@@ -276,6 +276,9 @@ def _attempt(part, n, clamp, method, measure, seed, m, grasp_kwargs, loads, safe
         attempt["force_time"] = time.perf_counter() - start
         return attempt
     candidates, qualities = _ranked_candidates(result, part, constraints)
+    if layout is not None:  # issue 15: rank by sag / stress (graspopt.fem.layout), see _layout_candidates
+        candidates, qualities, attempt["layout"] = _layout_candidates(part, n, constraints, candidates, measure,
+                                                                      seed, m, grasp_kwargs, layout, progress)
     batch = clamp_forces(candidates, safety_factor * loads, objective=force_norm, max_force=max_force, center=part.center_mass)
     held = np.flatnonzero(np.atleast_1d(batch.ok))
     chosen = int(held[0]) if len(held) else 0
@@ -300,11 +303,71 @@ def _progress_printer(progress):
         return progress
     raise GraspoptError(f"progress: expected None, a bool or a callable taking a message, got {progress!r}")
 
+# -- issue 15: layouts that keep the sheet flat (graspopt.fem.layout) ----------------------------
+
+#: Layouts the sag/stress objectives draw (or fewer when all combinations are tried).
+LAYOUT_DRAWS = 2000
+
+
+def _layout_options(objective, max_deflection, max_stress, safety_factor, part, problem, stress_options):
+    """None for ``objective="sdqm"`` without ``max_stress``, else the options of :func:`choose_layout`."""
+    from .fem.layout import OBJECTIVES
+
+    if objective not in OBJECTIVES:
+        raise GraspoptError(f"objective: expected one of {OBJECTIVES}, got {objective!r}")
+    if max_stress is not None:
+        max_stress = _checks.positive("max_stress", max_stress)
+    if objective == "sdqm" and max_stress is None:
+        return None
+    if objective == "constrained" and max_stress is None:
+        max_stress = part.material.yield_strength / safety_factor
+        max_stress = max_stress if np.isfinite(max_stress) else None
+    if objective == "constrained" and max_stress is None and max_deflection is None:
+        raise GraspoptError("objective='constrained' needs max_deflection or max_stress (or a material yield strength)")
+    options = {key: value for key, value in (stress_options or {}).items()
+               if key in ("pad_radius", "exclusion", "element_size", "load_radius", "max_unknowns")}
+    options["factor"] = problem.loads.get("gravity", 1.0) if problem is not None else 1.0
+    options["point_loads"] = tuple(problem.loads.get("point", ())) if problem is not None else ()
+    return {"objective": "constrained" if objective == "sdqm" else objective, "max_deflection": max_deflection,
+            "max_stress": max_stress, "options": options}
+
+
+def _layout_candidates(part, n, constraints, candidates, measure, seed, m, grasp_kwargs, layout, progress):
+    """The feasible layouts best for ``layout["objective"]``, best first, with the search's best among the sites."""
+    from .fem.layout import choose_layout
+
+    start = time.perf_counter()
+    choice = choose_layout(part, n, layout["objective"], constraints=constraints, m=max(m, LAYOUT_DRAWS), seed=seed,
+                           max_deflection=layout["max_deflection"], max_stress=layout["max_stress"],
+                           include=candidates[0] if candidates.faces is not None else None, grasp_kwargs=grasp_kwargs,
+                           **layout["options"])
+    progress(f"{n} clamps: {choice.evaluated} layouts by {layout['objective']} in {time.perf_counter() - start:.1f} s")
+    return choice.grasps, np.asarray(evaluate(measure, choice.grasps, part.lengths), dtype=float), choice
+
+
+def _with_tradeoff(chosen, search_info, planned):
+    """The plan with the SDQM/sag trade-off of the layout choice (``plan.tradeoff``, ``plan.search["layout"]``)."""
+    choice = chosen.get("layout")
+    if choice is None:
+        return planned
+    rank = chosen.get("rank", 0)
+    tradeoff = [dict(t, chosen=t["rank"] == rank) for t in choice.tradeoff]
+    stress_front = [dict(t, chosen=t["rank"] == rank) for t in choice.stress_front]
+    planned.tradeoff = tradeoff
+    search_info["layout"] = {"objective": choice.objective, "evaluated": choice.evaluated, "sites": choice.sites,
+                             "seconds": choice.seconds, "tradeoff": tradeoff, "stress_tradeoff": stress_front,
+                             "max_deflection": float(choice.max_deflection[rank]),
+                             "max_von_mises": float(choice.max_von_mises[rank]),
+                             "meets_limits": bool(choice.meets_limits[rank])}
+    return planned
+
+# -- end of issue 15 --------------------------------------------------------------------------------
+
 
 def plan(problem_or_part, n_clamps=None, method=None, measure=None, constraints="default", clamp="auto", seed=None,
          m=None, safety_factor=2.0, orientations="any", loads=None, max_force=None, force_norm="l2",
          max_deflection=None, stress=None, stress_options=None, stress_top_k=None, max_clamps=8, contact=None,
-         mu=None, cone_edges=None, progress=None) -> Plan:
+         mu=None, cone_edges=None, progress=None, objective="sdqm", max_stress=None) -> Plan:
     """Plan a fixture: place the clamps, prove the grasp holds with a safety reserve, size the forces.
 
     Parameters
@@ -360,6 +423,17 @@ def plan(problem_or_part, n_clamps=None, method=None, measure=None, constraints=
         Contact model; default the problem's.
     progress : bool or callable, optional
         ``True`` prints a line per stage to stderr; a callable receives each message.
+    objective : {"sdqm", "deflection", "stress", "constrained"}
+        What chooses among the feasible layouts: the search's measure (default); the least
+        sag or the least von Mises stress under the weight cases; or the best SDQM with sag
+        at most ``max_deflection`` and stress at most ``max_stress``. The last three evaluate
+        every (or ``LAYOUT_DRAWS`` random) feasible layout of face-centroid sites plus the
+        search's best grasp exactly with :class:`graspopt.fem.LayoutEvaluator`
+        (:func:`graspopt.fem.choose_layout`) and put the Pareto front of SDQM against sag in
+        ``plan.tradeoff`` (and ``plan.search["layout"]``).
+    max_stress : float, optional
+        Largest allowed von Mises stress for the layout choice, Pa; with
+        ``objective="constrained"`` the default is yield / ``safety_factor``.
 
     Returns
     -------
@@ -408,6 +482,7 @@ def plan(problem_or_part, n_clamps=None, method=None, measure=None, constraints=
     if force_norm not in FORCE_OBJECTIVES:
         raise GraspoptError(f"force_norm: expected one of {FORCE_OBJECTIVES}, got {force_norm!r}")
     say = _progress_printer(progress)
+    layout = _layout_options(objective, max_deflection, max_stress, safety_factor, part, problem, stress_options)
     stress = True if stress is None else bool(stress)
     if stress_top_k is not None:
         stress_top_k = _checks.count("stress_top_k", stress_top_k, 1)
@@ -533,7 +608,7 @@ def plan(problem_or_part, n_clamps=None, method=None, measure=None, constraints=
         }
         say(verdict_line(verdict))
         clamp_used = None if constraints is None else constraints.clamp
-        return Plan(
+        return _with_tradeoff(chosen, search_info, Plan(
             name=problem.name if problem is not None else part.name,
             method=method,
             measure=measure,
@@ -558,7 +633,7 @@ def plan(problem_or_part, n_clamps=None, method=None, measure=None, constraints=
             diagnosis=chosen["diagnosis"],
             constraints=constraints,
             stress_result=stress_result,
-        )
+        ))
 
     planned = None
     for n in counts:
@@ -567,7 +642,7 @@ def plan(problem_or_part, n_clamps=None, method=None, measure=None, constraints=
             if index in geometry_failed:
                 continue  # more clamps cannot make a clamp that fits nowhere fit
             candidate = _attempt(part, n, clamp_model, method, measure, seed, m, grasp_kwargs, loads, safety_factor,
-                                 force_norm, max_force, say)
+                                 force_norm, max_force, say, layout=layout)
             if isinstance(constraints, Constraints):
                 candidate["constraints"] = constraints
             timings["search"] += candidate["search_time"]
