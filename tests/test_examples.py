@@ -183,3 +183,11 @@ def test_a_quick_run_without_out_leaves_the_committed_results_alone():
     assert (Path(where.group(1)) / "runtime_table.md").is_file()
     assert {path.name: path.read_bytes() for path in results.iterdir()} == before
 
+
+
+def test_benchmark_layout_runs_quick():
+    output = run("benchmark_layout.py", "--quick")
+    assert "results agree: True" in output
+    ratios = [float(r) for r in re.findall(r"(\d+(?:\.\d+)?)x\b", output)]
+    assert ratios and all(r > 0 for r in ratios)
+    assert "largest sag ratio" in output

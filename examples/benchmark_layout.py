@@ -1,0 +1,166 @@
+"""Layouts that keep the sheet flat: the exact layout evaluator and the sag-aware planner, measured in one run.
+
+1. Throughput: :class:`graspopt.fem.LayoutEvaluator` on the 507-face ``sheet`` (every face
+   centroid a candidate site), random 4-clamp layouts, sag and stress under the six gravity
+   cases, against the same layouts solved one by one with ``go.stress`` on the same mesh
+   (``pad_element_size=element_size``), the baseline; the two must agree.
+2. Plans: ``go.plan(objective="deflection")`` against ``go.plan(objective="sdqm")`` (the SDQM
+   optimiser), 4 clamps, on sheet, ellipse, bowl and two real parts; the sag of both is
+   ``go.stress``'s (default mesh, pad refinement). Target: sag <= 0.6 x, both feasible.
+3. A metaheuristic baseline: a small genetic algorithm whose fitness is one full
+   ``go.stress`` solve per layout (infeasible layouts penalised), given as many solves as
+   ``choose_layout`` evaluated layouts; both results re-checked with ``go.stress``.
+
+Run: ``python examples/benchmark_layout.py [--quick] [--seed 0] [--section 1 ...]`` (``--quick``: seconds, for CI).
+"""
+
+import argparse
+import os
+import time
+
+import numpy as np
+
+import graspopt as go
+from graspopt.fem.layout import LayoutEvaluator, choose_layout
+
+REAL_PARTS = ["/work/shared/realparts/l_bracket_m.stl", "/work/shared/realparts/u_bracket_m.stl"]
+
+
+def throughput(quick, seed):
+    part = go.load_problem("sheet").part
+    start = time.perf_counter()
+    evaluator = LayoutEvaluator(part)
+    setup = time.perf_counter() - start
+    rng = np.random.default_rng(seed)
+    count = 64 if quick else 1024
+    layouts = np.stack([rng.choice(len(evaluator.points), 4, replace=False) for _ in range(count)])
+    start = time.perf_counter()
+    result = evaluator.evaluate(layouts)
+    batched = time.perf_counter() - start
+    start = time.perf_counter()
+    sag_only = evaluator.evaluate(layouts, stress=False, batch=128)
+    batched_sag = time.perf_counter() - start
+    size = evaluator.element_size
+    loop = 5 if quick else 40
+    go.stress(part, part.grasp(evaluator.faces[layouts[0]]), element_size=size, pad_element_size=size)  # model built
+    start = time.perf_counter()
+    exact = [go.stress(part, part.grasp(evaluator.faces[layout]), element_size=size, pad_element_size=size)
+             for layout in layouts[:loop]]
+    one_by_one = (time.perf_counter() - start) / loop
+    error = max(max(np.abs(result.max_deflection[i] / e.max_deflection - 1).max(),
+                    np.abs(result.max_von_mises[i] / e.max_von_mises - 1).max()) for i, e in enumerate(exact))
+    agree = error < 1e-6 and np.allclose(sag_only.max_deflection, result.max_deflection, rtol=1e-9)
+    print(f"## 1. evaluator throughput, 4 clamps on the {len(part.mesh.faces)}-face sheet "
+          f"({len(evaluator.points)} sites, {len(evaluator.mesh.vertices)} mesh vertices, {evaluator.condensed} condensed unknowns)")
+    print(f"set-up (once)           : {setup:.2f} s")
+    print(f"go.stress one by one    : {1 / one_by_one:8.0f} layouts/s  (baseline, {loop} layouts)")
+    print(f"evaluator, sag + stress : {count / batched:8.0f} layouts/s  {one_by_one * count / batched:6.1f}x")
+    print(f"evaluator, sag only     : {count / batched_sag:8.0f} layouts/s  {one_by_one * count / batched_sag:6.1f}x")
+    print(f"results agree: {agree} (largest relative difference {error:.1e})")
+
+
+def parts(quick):
+    names = ["sheet"] if quick else ["sheet", "ellipse", "bowl"] + REAL_PARTS
+    for name in names:
+        if name.endswith(".stl"):
+            if os.path.exists(name):
+                yield os.path.basename(name)[:-4], go.Part.from_file(name)
+        else:
+            yield name, go.load_problem(name)
+
+
+def plans(quick):
+    print("\n## 2. deflection-optimal vs SDQM-optimal plans, 4 clamps (sag by go.stress)")
+    print(f"{'part':14s} {'sag sdqm mm':>11s} {'sag defl mm':>11s} {'ratio':>6s} {'SDQM sdqm':>9s} {'SDQM defl':>9s} "
+          f"{'loss':>6s} {'feasible':>8s} {'verdict':>9s} {'s sdqm':>6s} {'s defl':>6s}")
+    options = {"method": "sample", "m": 50} if quick else {}
+    ratios = []
+    for name, problem in parts(quick):
+        row = {}
+        for objective in ("sdqm", "deflection"):
+            start = time.perf_counter()
+            row[objective] = go.plan(problem, n_clamps=4, objective=objective, **options)
+            row[objective].seconds = time.perf_counter() - start
+        a, b = row["sdqm"], row["deflection"]
+        sag_a, sag_b = np.max(a.stress["max_deflection"]), np.max(b.stress["max_deflection"])
+        qa, qb = a.qualities["sdqm"], b.qualities["sdqm"]
+        ratios.append(sag_b / sag_a)
+        print(f"{name:14s} {sag_a * 1e3:11.4g} {sag_b * 1e3:11.4g} {sag_b / sag_a:6.3f} {qa:9.4f} {qb:9.4f} "
+              f"{1 - qb / qa:6.1%} {str(a.feasible and b.feasible):>8s} {a.verdict['status'] + '/' + b.verdict['status']:>9s} "
+              f"{a.seconds:6.1f} {b.seconds:6.1f}")
+    print(f"largest sag ratio: {max(ratios):.3f} (target <= 0.6)")
+
+
+def genetic(part, constraints, budget, seed, n=4):
+    """A small GA over face-centroid layouts; fitness = the largest sag of one go.stress solve."""
+    rng = np.random.default_rng(seed)
+    faces = np.flatnonzero(constraints.contact_feasible(part, np.arange(len(part.mesh.faces))))
+    population = 16 if budget >= 64 else 4
+    cache = {}
+
+    def fitness(layout):
+        key = tuple(sorted(layout))
+        if key not in cache:
+            if len(set(key)) < n or not constraints.feasible(part, part.grasp(faces[list(key)][None])).all():
+                cache[key] = np.inf  # infeasible: no FEM solve
+            else:
+                cache[key] = float(np.max(go.stress(part, part.grasp(faces[list(key)])).max_deflection))
+        return cache[key]
+
+    pool = [rng.choice(len(faces), n, replace=False) for _ in range(population)]
+    solves = lambda: sum(np.isfinite(v) for v in cache.values())  # noqa: E731
+    scores = [fitness(x) for x in pool]
+    while solves() < budget and len(cache) < 50 * budget:
+        children = []
+        for _ in range(population):
+            i, j = (min(rng.choice(population, 2, replace=False), key=lambda k: scores[k]) for _ in range(2))
+            cut = rng.integers(1, n)
+            child = np.r_[pool[i][:cut], pool[j][cut:]]
+            mutate = rng.random(n) < 0.3
+            child[mutate] = rng.choice(len(faces), mutate.sum())
+            children.append(child)
+        child_scores = [fitness(x) for x in children]
+        merged = sorted(zip(scores + child_scores, pool + children), key=lambda t: t[0])[:population]
+        scores, pool = [s for s, _ in merged], [x for _, x in merged]
+    best = pool[int(np.argmin(scores))]
+    return part.grasp(faces[np.sort(best)]), solves()
+
+
+def metaheuristic(quick, seed):
+    print("\n## 3. against a genetic algorithm with the same number of full FEM solves (sheet, 4 clamps)")
+    part = go.load_problem("sheet").part
+    constraints = go.Constraints(clamp=go.ClampModel.large())
+    m = 100 if quick else 2000
+    constraints.feasible(part, part.grasp(np.arange(4)[None]))  # warm the collision caches for both
+    start = time.perf_counter()
+    choice = choose_layout(part, 4, "deflection", constraints=constraints, m=m, seed=seed, refine_rounds=2 if quick else 6)
+    ours = time.perf_counter() - start
+    budget = 24 if quick else choice.evaluated
+    start = time.perf_counter()
+    ga_grasp, solves = genetic(part, constraints, budget, seed)
+    theirs = time.perf_counter() - start
+    sag_ours = np.max(go.stress(part, choice.grasps[0]).max_deflection)
+    sag_ga = np.max(go.stress(part, ga_grasp).max_deflection)
+    print(f"choose_layout : {choice.evaluated} layouts evaluated exactly, {ours:7.1f} s, sag {sag_ours * 1e3:.4g} mm")
+    print(f"GA (go.stress): {solves} full FEM solves, {theirs:7.1f} s, sag {sag_ga * 1e3:.4g} mm")
+    print(f"time ratio    : {theirs / ours:.1f}x faster; layout equal or better: {bool(sag_ours <= sag_ga * (1 + 1e-6))}")
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--quick", action="store_true", help="seconds: fewer layouts, the sheet only (CI)")
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--section", type=int, choices=(1, 2, 3), action="append",
+                        help="run only these sections (repeatable; default all)")
+    args = parser.parse_args()
+    sections = args.section or (1, 2, 3)
+    if 1 in sections:
+        throughput(args.quick, args.seed)
+    if 2 in sections:
+        plans(args.quick)
+    if 3 in sections:
+        metaheuristic(args.quick, args.seed)
+
+
+if __name__ == "__main__":
+    main()
