@@ -308,6 +308,9 @@ def _progress_printer(progress):
 #: Layouts the sag/stress objectives draw (or fewer when all combinations are tried).
 LAYOUT_DRAWS = 2000
 
+#: The best layouts re-ranked by a full go.stress solve (the evaluator's mesh is coarse at the pads).
+LAYOUT_VERIFIED = 10
+
 
 def _layout_options(objective, max_deflection, max_stress, safety_factor, part, problem, stress_options):
     """None for ``objective="sdqm"`` without ``max_stress``, else the options of :func:`choose_layout`."""
@@ -340,7 +343,7 @@ def _layout_candidates(part, n, constraints, candidates, measure, seed, m, grasp
     choice = choose_layout(part, n, layout["objective"], constraints=constraints, m=max(m, LAYOUT_DRAWS), seed=seed,
                            max_deflection=layout["max_deflection"], max_stress=layout["max_stress"],
                            include=candidates[0] if candidates.faces is not None else None, grasp_kwargs=grasp_kwargs,
-                           **layout["options"])
+                           verify=LAYOUT_VERIFIED, **layout["options"])
     progress(f"{n} clamps: {choice.evaluated} layouts by {layout['objective']} in {time.perf_counter() - start:.1f} s")
     return choice.grasps, np.asarray(evaluate(measure, choice.grasps, part.lengths), dtype=float), choice
 
@@ -429,7 +432,8 @@ def plan(problem_or_part, n_clamps=None, method=None, measure=None, constraints=
         at most ``max_deflection`` and stress at most ``max_stress``. The last three evaluate
         every (or ``LAYOUT_DRAWS`` random) feasible layout of face-centroid sites plus the
         search's best grasp exactly with :class:`graspopt.fem.LayoutEvaluator`
-        (:func:`graspopt.fem.choose_layout`) and put the Pareto front of SDQM against sag in
+        (:func:`graspopt.fem.choose_layout`), re-rank the best ``LAYOUT_VERIFIED`` with a full
+        :func:`graspopt.stress` solve each, and put the Pareto front of SDQM against sag in
         ``plan.tradeoff`` (and ``plan.search["layout"]``).
     max_stress : float, optional
         Largest allowed von Mises stress for the layout choice, Pa; with

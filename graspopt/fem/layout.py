@@ -533,6 +533,8 @@ class LayoutChoice:
         The Pareto front of SDQM against the largest stress, likewise.
     evaluated : int
         Layouts evaluated (sag; stress for the ones that needed it).
+    verified : int
+        Of the best, how many were re-ranked by :func:`graspopt.stress` (``verify``).
     seconds : float
     """
 
@@ -550,6 +552,16 @@ def _site_table(part, faces, extra):
         faces = np.r_[faces, extra_faces]
         barycentric = np.r_[barycentric, extra_bary]
     return np.asarray(faces, dtype=np.int64), barycentric
+
+
+def _spread(points, count):
+    """Indices of ``count`` well-spread points (farthest-point sampling from the first)."""
+    chosen = [0]
+    distance = np.linalg.norm(points - points[0], axis=1)
+    for _ in range(count - 1):
+        chosen.append(int(np.argmax(distance)))
+        distance = np.minimum(distance, np.linalg.norm(points - points[chosen[-1]], axis=1))
+    return np.sort(np.unique(chosen))
 
 
 def _score(objective, sdqm, deflection, worst, max_deflection, max_stress):
@@ -576,12 +588,13 @@ def _score(objective, sdqm, deflection, worst, max_deflection, max_stress):
 
 def choose_layout(part, n_clamps, objective="deflection", constraints=None, m=2000, seed=0, max_deflection=None,
                   max_stress=None, include=None, keep=20, exhaustive_limit=20_000, refine_rounds=6, neighbours=8,
-                  grasp_kwargs=None, evaluator=None, **evaluator_options) -> LayoutChoice:
+                  grasp_kwargs=None, evaluator=None, verify=0, **evaluator_options) -> LayoutChoice:
     """The clamp layouts that keep the sheet flattest (or least stressed), among feasible ones.
 
     Candidate sites are the face centroids of ``part.mesh`` that can hold a clamp
     (:meth:`Constraints.contact_feasible`), plus the contacts of ``include`` (e.g. the SDQM
-    search's best grasp). Every combination of ``n_clamps`` sites is tried when there are at
+    search's best grasp); when their pads hold more than :data:`MAX_CONDENSED` unknowns, a
+    well-spread subset of the face sites (farthest-point sampling) is kept. Every combination of ``n_clamps`` sites is tried when there are at
     most ``exhaustive_limit`` of them, else ``m`` random ones; those the clamp constraints
     reject (:meth:`Constraints.feasible`) are dropped, the rest evaluated exactly with a
     :class:`LayoutEvaluator`; then the best is refined by swapping one clamp at a time for a
@@ -614,6 +627,11 @@ def choose_layout(part, n_clamps, objective="deflection", constraints=None, m=20
         Contact model of the grasps (``contact``, ``mu``, ``cone_edges``).
     evaluator : LayoutEvaluator, optional
         Reuse one built on the same sites.
+    verify : int
+        Re-evaluate this many of the best layouts with :func:`graspopt.stress` on its own
+        (pad-refined) mesh and rank those by the verified values (their ``max_deflection``
+        and ``max_von_mises`` are then go.stress's). Useful when the evaluator's mesh is
+        coarse next to the pads (its pad is the patch of mesh vertices it holds).
     **evaluator_options
         Passed to :class:`LayoutEvaluator` (``accelerations``, ``factor``, ``element_size``,
         ``pad_radius``, ``point_loads``, ...).
@@ -652,8 +670,18 @@ def choose_layout(part, n_clamps, objective="deflection", constraints=None, m=20
         raise GraspoptError(f"n_clamps: {n} clamps but only {n_sites} candidate sites can hold a clamp")
     points = np.asarray(part.point_at(site_faces, site_bary), dtype=float)
     normals = np.asarray(part.normal_at(site_faces), dtype=float)
-    if evaluator is None:
-        evaluator = LayoutEvaluator(part, points, normals=normals, **evaluator_options)
+    extra = 0 if include is None or include.faces is None else int(np.asarray(include.faces).size)
+    while evaluator is None:
+        try:
+            evaluator = LayoutEvaluator(part, points, normals=normals, **evaluator_options)
+        except GraspoptError as error:
+            if "condensed" not in str(error) and "unknowns, more than" not in str(error) or len(points) - extra <= 2 * n:
+                raise
+            # too many pads for the dense compliance: keep a well-spread subset of the sites
+            keep = _spread(points[:len(points) - extra], max(2 * n, int(0.6 * (len(points) - extra))))
+            keep = np.r_[keep, np.arange(len(points) - extra, len(points))]
+            site_faces, site_bary, points, normals = site_faces[keep], site_bary[keep], points[keep], normals[keep]
+    n_sites = len(site_faces)
     rng = np.random.default_rng(seed)
     if count_combinations(n_sites, n) <= exhaustive_limit:
         layouts = np.concatenate(list(combination_chunks(n_sites, n)))
@@ -730,6 +758,24 @@ def choose_layout(part, n_clamps, objective="deflection", constraints=None, m=20
         evaluate(front, True)
     rows, values, meets = ranked()
     top, top_values, top_meets = rows[:keep], values[:keep], meets[:keep]
+    verified = 0
+    if verify:
+        from .analysis import stress as full_stress
+
+        options = {key: value for key, value in evaluator_options.items()
+                   if key in ("accelerations", "factor", "pad_radius", "exclusion", "point_loads", "load_radius",
+                              "load_exclusion", "max_unknowns")}
+        verified = min(int(verify), len(top))
+        checked = top_values[:verified].copy()
+        for i, grasp_rows in enumerate(top[:verified]):
+            result = full_stress(part, grasps_of(grasp_rows[None])[0], **options)
+            checked[i, 1], checked[i, 2] = float(np.max(result.max_deflection)), float(result.worst)
+        key, excess, meets_checked = _score(objective, checked[:, 0], checked[:, 1], checked[:, 2], max_deflection,
+                                            max_stress)
+        order = np.lexsort((excess, key))
+        top = np.r_[top[:verified][order], top[verified:]]
+        top_values = np.r_[checked[order], top_values[verified:]]
+        top_meets = np.r_[meets_checked[order], top_meets[verified:]]
     rank_of = {tuple(r): i for i, r in enumerate(top)}
     every = np.array([r for r, v in table.items() if v[3]], dtype=np.int64).reshape(-1, n)
     every_values = np.array([table[tuple(r)][:3] for r in every], dtype=float).reshape(-1, 3)
@@ -745,5 +791,5 @@ def choose_layout(part, n_clamps, objective="deflection", constraints=None, m=20
         grasps=grasps_of(top), sdqm=top_values[:, 0], max_deflection=top_values[:, 1], max_von_mises=top_values[:, 2],
         meets_limits=top_meets, layouts=top, tradeoff=front_list(1), stress_front=front_list(2),
         evaluated=len(table), seconds=time.perf_counter() - start, evaluator=evaluator, objective=objective,
-        sites=len(points),
+        sites=len(points), verified=verified,
     )

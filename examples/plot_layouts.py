@@ -1,0 +1,67 @@
+"""The figure of docs/tutorials/keeping_the_sheet_flat.md: SDQM-optimal vs deflection-optimal layouts.
+
+Plans the ``sheet`` problem with 4 clamps twice (``objective="sdqm"`` and
+``objective="deflection"``), draws each layout on its sag field (the worst gravity case, by
+``go.stress``), and the Pareto front of SDQM against sag the deflection plan found.
+
+Run: ``python examples/plot_layouts.py [OUT.png]`` (default ``docs/_static/keeping_the_sheet_flat.png``).
+"""
+
+import sys
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+import graspopt as go  # noqa: E402
+
+OUT = Path(__file__).resolve().parent.parent / "docs" / "_static" / "keeping_the_sheet_flat.png"
+
+
+def sag_panel(ax, plan, title, vmax, frame):
+    result = plan.stress_result
+    case = int(np.argmax(result.max_deflection))
+    sag = np.linalg.norm(result.displacement[case], axis=1) * 1e3
+    vertices = result.mesh.vertices
+    center, axes = frame
+    xy = (vertices - center) @ axes[:2].T
+    shading = ax.tripcolor(xy[:, 0], xy[:, 1], result.mesh.faces, sag, shading="gouraud", cmap="viridis", vmin=0, vmax=vmax)
+    clamps = (np.asarray(plan.grasp.points) - center) @ axes[:2].T
+    ax.plot(clamps[:, 0], clamps[:, 1], "o", ms=9, mfc="red", mec="white", mew=1.5)
+    ax.set_aspect("equal")
+    ax.set_xticks([]), ax.set_yticks([])
+    ax.set_title(f"{title}\nSDQM {plan.qualities['sdqm']:.3f}, max sag {sag.max():.2f} mm")
+    return shading
+
+
+def main():
+    out = Path(sys.argv[1]) if len(sys.argv) > 1 else OUT
+    sdqm_plan = go.plan("sheet", n_clamps=4, objective="sdqm")
+    flat_plan = go.plan("sheet", n_clamps=4, objective="deflection")
+    vertices = np.asarray(sdqm_plan.stress_result.mesh.vertices)
+    center = vertices.mean(axis=0)
+    frame = (center, np.linalg.svd(vertices - center, full_matrices=False)[2])
+    vmax = 1e3 * max(np.max(p.stress["max_deflection"]) for p in (sdqm_plan, flat_plan))
+    figure, axes = plt.subplots(1, 3, figsize=(15, 4.2), gridspec_kw={"width_ratios": [1.2, 1.2, 1]})
+    sag_panel(axes[0], sdqm_plan, "SDQM-optimal (go.optimize)", vmax, frame)
+    shading = sag_panel(axes[1], flat_plan, "deflection-optimal", vmax, frame)
+    figure.colorbar(shading, ax=axes[:2], label="sag under the worst gravity case, mm", shrink=0.8)
+    front = flat_plan.tradeoff
+    axes[2].plot([t["max_deflection"] * 1e3 for t in front], [t["sdqm"] for t in front], "o-", label="Pareto front (evaluator)")
+    chosen = [t for t in front if t["chosen"]]
+    axes[2].plot([t["max_deflection"] * 1e3 for t in chosen], [t["sdqm"] for t in chosen], "r*", ms=14, label="chosen")
+    axes[2].set_xscale("log")
+    axes[2].set_xlabel("max sag, mm (base mesh)")
+    axes[2].set_ylabel("SDQM")
+    axes[2].legend()
+    axes[2].set_title("SDQM vs sag, 4 clamps")
+    out.parent.mkdir(parents=True, exist_ok=True)
+    figure.savefig(out, dpi=110, bbox_inches="tight")
+    print(f"wrote {out}")
+
+
+if __name__ == "__main__":
+    main()
