@@ -178,6 +178,7 @@ def _cmd_plan(args):
         safety_factor=args.safety_factor, orientations=args.orientations, max_force=args.max_force,
         force_norm=args.force_norm,
         max_deflection=None if args.max_deflection is None else args.max_deflection * 1e-3,
+        objective=args.objective, max_stress=None if args.max_stress is None else args.max_stress * 1e6,
         stress_top_k=args.stress_top_k, stress=False if args.no_stress else None, progress=not args.quiet,
     )
     files = {}
@@ -334,6 +335,10 @@ def _parser():
                           help="load cases: the weight in any orientation (default) or along the six axes only")
     planning.add_argument("--max-force", type=float, metavar="N", help="clamp rating in N (bounds every closing force)")
     planning.add_argument("--max-deflection", type=float, metavar="MM", help="largest allowed sag of the sheet, mm")
+    planning.add_argument("--objective", choices=("sdqm", "deflection", "stress", "constrained"), default="sdqm",
+                          help="what the layout optimises: SDQM (default), the sag, the stress, or the best SDQM "
+                               "within --max-deflection and --max-stress (default yield / safety factor)")
+    planning.add_argument("--max-stress", type=float, metavar="MPA", help="largest allowed von Mises stress, MPa")
     planning.add_argument("--force-norm", choices=("l2", "sum", "max"), default="l2",
                           help="what the closing forces minimise: sum of squares (default), sum, or one common force")
     planning.add_argument("--method", choices=METHODS,

@@ -106,6 +106,9 @@ class Plan:
         A name for every row of ``loads``.
     units : str
         The unit of the input part file: coordinates in the summary are printed in it.
+    tradeoff : list of dict or None
+        For a sag- or stress-aware plan (``objective=``): the Pareto front of SDQM against the
+        largest sag, ``{"sdqm", "max_deflection", "max_von_mises", "chosen", ...}`` per layout.
     diagnosis : dict or None
         For a plan with no feasible grasp: how many grasps each constraint rejected, the
         binding one, and what to change.
@@ -137,6 +140,7 @@ class Plan:
     load_cases: list = field(default_factory=list)
     units: str = "m"
     diagnosis: dict | None = None
+    tradeoff: list | None = None
     constraints: Constraints | None = field(default=None, repr=False)
     stress_result: object = field(default=None, repr=False, compare=False)
 
@@ -198,6 +202,7 @@ class Plan:
             "load_cases": self.load_cases,
             "units": self.units,
             "diagnosis": self.diagnosis,
+            "tradeoff": self.tradeoff,
         }
         return _json_ready(data)
 
@@ -251,7 +256,7 @@ class Plan:
                 stress=_files.field(data, "stress", dict, source, required=False), search=_files.field(data, "search", dict, source),
                 timings=_files.field(data, "timings", dict, source), part_summary=_files.field(data, "part", dict, source), verdict=data.get("verdict") or {}, clamps=data.get("clamps") or [],
                 clamp_model=data.get("clamp_model"), load_cases=data.get("load_cases") or [],
-                units=data.get("units", "m"), diagnosis=data.get("diagnosis"),
+                units=data.get("units", "m"), diagnosis=data.get("diagnosis"), tradeoff=data.get("tradeoff"),
             )
 
     def figure(self, part, path=None):
@@ -361,6 +366,13 @@ class Plan:
             limit = verdict.get("deflection_limit")
             lines.append(f"  max sag: {sag * 1e3:.4g} mm" + ("" if limit is None else f" (limit {limit * 1e3:.4g} mm)")
                          + f"   ({self.stress.get('loads', 'load cases')})")
+        layout = self.search.get("layout") if isinstance(self.search, dict) else None
+        if layout and self.tradeoff:
+            best = max(self.tradeoff, key=lambda point: point["sdqm"])
+            lines.append(f"  layout by {layout['objective']}: sag {layout['max_deflection'] * 1e3:.4g} mm, SDQM "
+                         f"{self.qualities.get('sdqm', float('nan')):.4g}; the best-SDQM layout of the front: sag "
+                         f"{best['max_deflection'] * 1e3:.4g} mm, SDQM {best['sdqm']:.4g} "
+                         f"({layout['evaluated']} layouts evaluated)")
         if self.diagnosis is not None:
             lines.append(f"  why: {self.diagnosis['message']}")
         if verdict:
