@@ -592,9 +592,9 @@ def plan(problem_or_part, n_clamps=None, method=None, measure=None, constraints=
                 reasons.append(f"max von Mises stress {stress_summary['worst'] / 1e6:.4g} MPa exceeds yield / "
                                f"{safety_factor:g} = {allowable / 1e6:.4g} MPa")
             if max_stress is not None and stress_summary["worst"] > max_stress:
-            reasons.append(f"max von Mises stress {stress_summary['worst'] / 1e6:.4g} MPa exceeds max_stress="
-                           f"{max_stress / 1e6:.4g} MPa")
-        sag = float(np.nanmax(stress_summary["max_deflection"]))
+                reasons.append(f"max von Mises stress {stress_summary['worst'] / 1e6:.4g} MPa exceeds max_stress="
+                               f"{max_stress / 1e6:.4g} MPa")
+            sag = float(np.nanmax(stress_summary["max_deflection"]))
             if max_deflection is not None and sag > max_deflection:
                 reasons.append(f"max sag {sag * 1e3:.4g} mm exceeds max_deflection={max_deflection * 1e3:.4g} mm")
         elif max_deflection is not None:
