@@ -22,6 +22,7 @@ LAYERS = [
     "_checks",
     "_files",
     "units",
+    "skins",
     "step",
     "meshfile",
     "grasp",
