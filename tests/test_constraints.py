@@ -492,8 +492,8 @@ def test_obstacles_and_parts_beyond_the_scene_extent_are_refused():
     part = go.Part(go.shapes.random_part(0))
     grasp = go.sample(part, 3, m=5, seed=0, constraints=None).grasp
     box = trimesh.creation.box([1e15] * 3)
-    with pytest.raises(go.GraspoptError, match=r"obstacle: a coordinate of 5e\+14 m is beyond .* 1e\+06 m"):
-        go.Constraints(obstacles=[box]).check(part, grasp)
+    with pytest.raises(go.GraspoptError, match=r"obstacles\[0\]: a coordinate of 5e\+14 m is beyond .* 1e\+06 m"):
+        go.Constraints(obstacles=[box])  # refused when the constraints are built, before any check
     far = go.Part(trimesh.Trimesh(part.mesh.vertices * 1e9, part.mesh.faces))
     with pytest.raises(go.GraspoptError, match="part: a coordinate"):
         collision.part_object(far)
