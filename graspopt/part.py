@@ -500,7 +500,7 @@ def describe_mesh(loaded) -> str:
     kept = info.get("body_indices", [0])
     if count > 1:
         if len(kept) == count:
-            bodies += f"; all kept as one rigid part"
+            bodies += "; all kept as one rigid part"
         else:
             bodies += f"; kept body {', '.join(map(str, kept))}"
     repairs = list(info.get("repairs", []))
@@ -512,14 +512,17 @@ def describe_mesh(loaded) -> str:
         warned = f"{len(issued)}, the repairs above"
     else:
         warned = "none"
+    segments = part.free_edge_segments
+    free_length = info.get("free_edge_length", float(np.linalg.norm(segments[:, 1] - segments[:, 0], axis=1).sum()))
     rows = [
-        ("kind", kinds.get(info.get("kind"), str(info.get("kind")))),
+        ("kind", kinds.get(info.get("kind"), "open surface (not read from a file)" if info.get("kind") is None
+                           else str(info.get("kind")))),
         ("thickness", line + ")"),
         ("bodies", bodies),
         ("faces", f"{info.get('faces_read', len(part.mesh.faces))} read, {len(part.mesh.faces)} kept"),
         ("lengths", " x ".join(f"{x:.4g}" for x in part.lengths) + " m"),
         ("area", area),
-        ("free edges", f"{len(part.free_edges)} ({info.get('free_edge_length', 0.0):.4g} m)"),
+        ("free edges", f"{len(part.free_edges)} ({free_length:.4g} m)"),
         ("repairs", "; ".join(repairs) or "none"),
         ("warnings", warned),
     ]
