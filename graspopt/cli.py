@@ -401,6 +401,9 @@ def main(argv=None) -> int:
     np.seterr(all="ignore")
     try:
         return args.run(args)
+    except BrokenPipeError:  # the reader went away (graspopt info part.stl | head): not an error of ours
+        sys.stderr.close()
+        return EXIT_OK
     except (_BadInput, ValueError, OSError) as error:
         print(f"graspopt {args.command}: error: {error}", file=sys.stderr)
         return EXIT_BAD_INPUT
