@@ -38,10 +38,13 @@ __all__ = [
 RANK_TOLERANCE = 1e-9
 
 
-def _points_array(points, name="points") -> np.ndarray:
+def _points_array(points, name="points", finite=True) -> np.ndarray:
     if isinstance(points, Grasp):
         return points.points
-    array = as_finite_array(name, points)
+    if finite or not isinstance(points, np.ndarray) or points.dtype != np.float64:
+        array = as_finite_array(name, points)
+    else:
+        array = points  # a compiled kernel checks finiteness on the way
     if array.ndim < 2 or array.shape[-1] not in (2, 3):
         raise ValueError(f"{name}: expected shape (..., n, d) with d in (2, 3), got {array.shape}")
     if array.shape[-2] < 2:
@@ -167,13 +170,80 @@ def _accurate_variances_3d(centered, entries, eigenvalues):
     return -np.sort(-np.stack([along, first, second], axis=-1), axis=-1)
 
 
+def _triangle_variances(centered):
+    """(..., 3) variances of centred triangles (..., 3, 3): largest, middle, 0.
+
+    All pairwise cross products of centred triangle vertices equal c = x0 x x1, so in the
+    in-plane frame with e1 along the farthest vertex x_a the others sit at
+    (g_i / |x_a|, +-|c| / |x_a|), g_i = x_a . x_i. The half gap of the in-plane covariance is
+    then sqrt((A / 2)^2 + |c|^2 (g1 - g2)^2) / (3 q_a), A = q_a^2 + g1^2 + g2^2 - 2 |c|^2,
+    with no cancellation for (nearly) equilateral triangles, where the textbook
+    T/2 + sqrt(T^2/4 - product) keeps only half the digits; the middle variance is
+    product / largest, accurate for needles.
+    """
+    x0, x1, x2 = centered[..., 0, :], centered[..., 1, :], centered[..., 2, :]
+    q = (centered**2).sum(axis=-1)
+    total = q.sum(axis=-1) / 3.0
+    cross_sq = (np.cross(x0, x1) ** 2).sum(axis=-1)
+    g01, g02, g12 = (x0 * x1).sum(axis=-1), (x0 * x2).sum(axis=-1), (x1 * x2).sum(axis=-1)
+    first = (q[..., 0] >= q[..., 1]) & (q[..., 0] >= q[..., 2])
+    second = ~first & (q[..., 1] >= q[..., 2])
+    qa = np.where(first, q[..., 0], np.where(second, q[..., 1], q[..., 2]))
+    g1 = np.where(first | second, g01, g02)
+    g2 = np.where(first, g02, g12)
+    half_a = 0.5 * (qa * qa + g1 * g1 + g2 * g2 - 2.0 * cross_sq)
+    flat = ~(cross_sq > 0)
+    safe_qa = np.where(flat, 1.0, qa)
+    largest = np.where(flat, total, 0.5 * total + np.sqrt(half_a**2 + cross_sq * (g1 - g2) ** 2) / (3.0 * safe_qa))
+    middle = np.where(flat, 0.0, cross_sq / 3.0 / np.where(flat, 1.0, largest))
+    return np.stack([largest, middle, np.zeros_like(largest)], axis=-1)
+
+
+def _principal_deviations_numpy(points) -> np.ndarray:
+    """Reference implementation of :func:`principal_deviations` in vectorised numpy.
+
+    The compiled kernels (:mod:`graspopt._kernels`) follow the same algorithm and are held
+    to it by the tests; the benchmarks use it as their baseline.
+    """
+    p = _points_array(points)
+    n, d = p.shape[-2], p.shape[-1]
+    centered = p - p.mean(axis=-2, keepdims=True)
+    # work at unit scale: second moments of 1e-120 m or 1e150 m contact sets under- or overflow
+    scale = np.abs(centered).max(axis=(-2, -1))
+    scale = np.where(scale > 0, scale, 1.0)
+    centered = centered / scale[..., None, None]
+    if d == 2:
+        first, second = _principal_variances_2d(centered[..., 0], centered[..., 1])
+        variances = -np.sort(-np.stack([first, second], axis=-1), axis=-1)
+    elif n == 2:
+        zero = np.zeros(p.shape[:-2])
+        variances = np.stack([(centered[..., 0, :] ** 2).sum(axis=-1), zero, zero], axis=-1)
+    elif n == 3:
+        variances = _triangle_variances(centered)
+    else:
+        x, y, z = centered[..., 0], centered[..., 1], centered[..., 2]
+        entries = ((x * x).mean(-1), (y * y).mean(-1), (z * z).mean(-1),
+                   (x * y).mean(-1), (x * z).mean(-1), (y * z).mean(-1))
+        variances, near_repeated = _trig_eigenvalues(*entries)
+        refine = near_repeated | (variances[..., 2] < 1e-4 * variances[..., 0])
+        if np.any(refine):
+            variances[refine] = _accurate_variances_3d(
+                centered[refine], tuple(e[refine] for e in entries), variances[refine]
+            )
+    return np.sqrt(np.clip(variances, 0.0, None)) * scale[..., None]
+
+
+
+
 def principal_deviations(points) -> np.ndarray:
     """PCA standard deviations of contact sets (eq. 18), descending.
 
-    Closed forms throughout, vectorised over grasps, with the accuracy of an SVD of the
-    centred contacts: three contacts are coplanar, so their third deviation is exactly 0
-    and the other two come from the triangle; larger sets use Smith's eigenvalues and, for
-    nearly flat, collinear or symmetric sets, variances measured along closed-form axes.
+    Closed forms throughout, with the accuracy of an SVD of the centred contacts: three
+    contacts are coplanar, so their third deviation is exactly 0 and the other two come from
+    the triangle; larger sets use Smith's eigenvalues and, for nearly flat, collinear or
+    symmetric sets, variances measured along closed-form axes. Float batches run in a
+    compiled kernel, parallel over grasps (:mod:`graspopt._kernels`); the numpy reference
+    computes the same values (to 1e-9 relative, usually to a few ulps).
 
     Parameters
     ----------
@@ -190,44 +260,48 @@ def principal_deviations(points) -> np.ndarray:
     >>> principal_deviations([[-1.0, 0.0], [1.0, 0.0]])
     array([1., 0.])
     """
-    p = _points_array(points)
-    n, d = p.shape[-2], p.shape[-1]
-    centered = p - p.mean(axis=-2, keepdims=True)
-    # work at unit scale: second moments of 1e-120 m or 1e150 m contact sets under- or overflow
-    scale = np.abs(centered).max(axis=(-2, -1))
-    scale = np.where(scale > 0, scale, 1.0)
-    centered = centered / scale[..., None, None]
-    if d == 2:
-        first, second = _principal_variances_2d(centered[..., 0], centered[..., 1])
-        variances = -np.sort(-np.stack([first, second], axis=-1), axis=-1)
-    elif n == 2:
-        zero = np.zeros(p.shape[:-2])
-        variances = np.stack([(centered[..., 0, :] ** 2).sum(axis=-1), zero, zero], axis=-1)
-    elif n == 3:
-        total = (centered**2).sum(axis=(-1, -2)) / 3.0
-        product = (np.cross(centered[..., 0, :], centered[..., 1, :]) ** 2).sum(axis=-1) / 3.0
-        largest = 0.5 * total + np.sqrt(np.maximum(0.25 * total**2 - product, 0.0))
-        middle = np.where(largest > 0, product / np.where(largest > 0, largest, 1.0), 0.0)
-        variances = np.stack([largest, middle, np.zeros_like(largest)], axis=-1)
-    else:
-        x, y, z = centered[..., 0], centered[..., 1], centered[..., 2]
-        entries = ((x * x).mean(-1), (y * y).mean(-1), (z * z).mean(-1),
-                   (x * y).mean(-1), (x * z).mean(-1), (y * z).mean(-1))
-        variances, near_repeated = _trig_eigenvalues(*entries)
-        refine = near_repeated | (variances[..., 2] < 1e-4 * variances[..., 0])
-        if np.any(refine):
-            variances[refine] = _accurate_variances_3d(
-                centered[refine], tuple(e[refine] for e in entries), variances[refine]
-            )
-    return np.sqrt(np.clip(variances, 0.0, None)) * scale[..., None]
+    p = _points_array(points, finite=False)
+    kernels = _kernels()
+    if kernels is None:
+        return _principal_deviations_numpy(as_finite_array("points", p))
+    batch, (n, d) = p.shape[:-2], p.shape[-2:]
+    deviations, bad = kernels.principal_deviations(p.reshape((-1, n, d)))
+    if bad:
+        raise ValueError("points: contains NaN or infinite values")
+    return deviations.reshape(batch + (d,))
 
 
-def sdqm(points, lengths) -> np.ndarray | float:
+#: ``sdqm(normalize=...)``: what the principal deviations are divided by.
+NORMALIZATIONS = ("edges", "half-edges")
+
+
+def _kernels():
+    """The compiled kernel module, imported on first use (None without numba, or when the
+    environment variable GRASPOPT_KERNELS is 0)."""
+    global _KERNELS
+    if _KERNELS is False:
+        import os
+
+        _KERNELS = None
+        if os.environ.get("GRASPOPT_KERNELS", "1") != "0":
+            try:
+                from . import _kernels as module
+            except ImportError:  # pragma: no cover - numba is a dependency
+                module = None
+            _KERNELS = module
+    return _KERNELS
+
+
+_KERNELS = False
+
+
+def sdqm(points, lengths, normalize="edges") -> np.ndarray | float:
     """Standard deviation based quality measure (eq. 20).
 
     The principal standard deviations of the contacts (1/n normalisation), sorted
     descending, each divided by the matching characteristic length sorted descending, and
-    averaged. Invariant to rotations, translations and the order of the contacts.
+    averaged. Invariant to rotations, translations and the order of the contacts. Float
+    batches run in a compiled kernel, parallel over grasps.
 
     Parameters
     ----------
@@ -235,6 +309,11 @@ def sdqm(points, lengths) -> np.ndarray | float:
         Contact points, d in {2, 3}; a leading batch shape gives one value per grasp.
     lengths : (d,) or (..., d) float
         Characteristic lengths of the object (``Part.lengths``), any order, positive.
+    normalize : {"edges", "half-edges"}
+        What the deviations are divided by: the characteristic lengths themselves
+        (``"edges"``, the default), or half of them (``"half-edges"``: the paper's "bounding
+        lengths" read as half-extents, exactly twice the value, so that the corners of a
+        rectangle score 1).
 
     Returns
     -------
@@ -244,8 +323,12 @@ def sdqm(points, lengths) -> np.ndarray | float:
     --------
     >>> round(sdqm([[0, 0, 0], [2, 0, 0], [2, 1, 0], [0, 1, 0]], lengths=[2, 1, 0.002]), 12)
     0.333333333333
+    >>> round(sdqm([[0, 0], [2, 0], [2, 1], [0, 1]], lengths=[2, 1], normalize="half-edges"), 12)
+    1.0
     """
-    p = _points_array(points)
+    if normalize not in NORMALIZATIONS:
+        raise ValueError(f"normalize: expected 'edges' or 'half-edges', got {normalize!r}")
+    p = _points_array(points, finite=False)
     d = p.shape[-1]
     try:
         b = np.asarray(lengths, dtype=float)
@@ -256,7 +339,26 @@ def sdqm(points, lengths) -> np.ndarray | float:
     if not np.all(np.isfinite(b)) or np.any(b <= 0):
         raise ValueError("lengths: characteristic lengths must be positive and finite")
     b = -np.sort(-b, axis=-1)
-    quality = (principal_deviations(p) / b).mean(axis=-1)
+    if normalize == "half-edges":
+        b = 0.5 * b
+    kernels = _kernels()
+    if kernels is None or b.ndim != 1:
+        quality = (principal_deviations(p) / b).mean(axis=-1)
+    else:
+        batch, (n, d) = p.shape[:-2], p.shape[-2:]
+        quality, bad = kernels.sdqm(p.reshape((-1, n, d)), b)
+        if bad:
+            raise ValueError("points: contains NaN or infinite values")
+        quality = quality.reshape(batch)
+    return float(quality) if quality.ndim == 0 else quality
+
+
+def _sdqm_numpy(points, lengths, normalize="edges") -> np.ndarray | float:
+    """Reference :func:`sdqm` on :func:`_principal_deviations_numpy` (tests and benchmarks)."""
+    b = -np.sort(-np.asarray(lengths, dtype=float), axis=-1)
+    if normalize == "half-edges":
+        b = 0.5 * b
+    quality = (_principal_deviations_numpy(points) / b).mean(axis=-1)
     return float(quality) if quality.ndim == 0 else quality
 
 
@@ -578,7 +680,7 @@ class Measure:
 
 
 MEASURES = {
-    "sdqm": Measure("sdqm", lambda g, lengths, **kw: sdqm(g, lengths), True, True,
+    "sdqm": Measure("sdqm", lambda g, lengths, normalize="edges", **kw: sdqm(g, lengths, normalize), True, True,
                     "standard deviation based quality (distribution of the contacts)"),
     "agp": Measure("agp", lambda g, lengths, **kw: agp(g, **kw), True, True,
                    "area of the grasp polygon"),

@@ -1,0 +1,556 @@
+"""Compiled SDQM kernels (numba), private to :mod:`graspopt.quality` and :mod:`graspopt.search`.
+
+Importing this module imports numba, which costs a few tenths of a second; callers import it
+lazily, on the first batch they score. Every kernel is compiled with ``cache=True``, so only
+the first run on a machine pays the compile time.
+
+The per-grasp core computes the principal variances of one contact set with the algorithm of
+the numpy reference :func:`graspopt.quality._principal_deviations_numpy` (which the tests
+hold it to, 1e-9 relative):
+
+* the contacts are centred and scaled to unit size first (second moments of 1e-120 m or
+  1e150 m sets would under- or overflow);
+* 2 contacts: one variance; 3 contacts: the triangle in its own plane (third deviation 0,
+  the largest from the in-plane 2x2 covariance, the middle one as product / largest, so
+  both keep full relative accuracy, also for equilateral and needle triangles);
+* 4 or more: Smith's trigonometric eigenvalues of the 3x3 covariance; where they are not
+  accurate (nearly repeated eigenvalues, or a smallest one under 1e-4 of the largest: flat
+  or collinear contacts) the variances are measured on the data along closed-form axes
+  (eigenvector of the best separated extreme eigenvalue, then a 2D rotation in the plane
+  orthogonal to it). In scalar compiled code this "refinement" costs about as much as the
+  fast path, so flat parts are no longer slow.
+
+Grasps are independent, so the batch kernels run in parallel over grasps (``prange``).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit, prange
+
+_TWO_PI_3 = 2.0 * math.pi / 3.0
+
+
+@njit(cache=True)
+def _row(C, g, n, i):
+    """Row of P holding contact i of grasp g: ``C[g, i]`` for index rows, ``g * n + i`` when C is empty."""
+    if C.shape[0] == 0:
+        return g * n + i
+    return C[g, i]
+
+
+@njit(cache=True)
+def _sort3(a, b, c):
+    """(a, b, c) sorted descending."""
+    if a < b:
+        a, b = b, a
+    if b < c:
+        b, c = c, b
+    if a < b:
+        a, b = b, a
+    return a, b, c
+
+
+@njit(cache=True)
+def _center_scale(P, C, g, n, d):
+    """Mean and unit scale (largest absolute centred coordinate, 1 if 0) of the rows of grasp g."""
+    m0 = 0.0
+    m1 = 0.0
+    m2 = 0.0
+    for i in range(n):
+        r = _row(C, g, n, i)
+        m0 += P[r, 0]
+        m1 += P[r, 1]
+        if d == 3:
+            m2 += P[r, 2]
+    m0 /= n
+    m1 /= n
+    m2 /= n
+    s = 0.0
+    for i in range(n):
+        r = _row(C, g, n, i)
+        s = max(s, abs(P[r, 0] - m0), abs(P[r, 1] - m1))
+        if d == 3:
+            s = max(s, abs(P[r, 2] - m2))
+    if not s > 0.0:
+        s = 1.0
+    return m0, m1, m2, s
+
+
+@njit(cache=True)
+def _rotation_2d(a, d, b):
+    """cos and sin of theta = atan2(2 b, a - d) / 2, without trigonometric calls."""
+    h = math.sqrt((a - d) * (a - d) + 4.0 * b * b)  # unit scale: no overflow
+    if h == 0.0:
+        return 1.0, 0.0
+    c2 = (a - d) / h
+    s2 = 2.0 * b / h
+    if c2 >= 0.0:
+        c = math.sqrt(0.5 * (1.0 + c2))
+        return c, s2 / (2.0 * c)
+    s = math.sqrt(0.5 * (1.0 - c2))
+    if s2 < 0.0:
+        s = -s
+    return s2 / (2.0 * s), s
+
+
+@njit(cache=True)
+def _variances2(P, C, g, n):
+    """Principal variances (descending, unit scale) and the scale of planar the contacts of grasp g."""
+    m0, m1, _, s = _center_scale(P, C, g, n, 2)
+    inv = 1.0 / s
+    a = 0.0
+    d = 0.0
+    b = 0.0
+    for i in range(n):
+        r = _row(C, g, n, i)
+        u = (P[r, 0] - m0) * inv
+        v = (P[r, 1] - m1) * inv
+        a += u * u
+        d += v * v
+        b += u * v
+    c, sn = _rotation_2d(a / n, d / n, b / n)
+    first = 0.0
+    second = 0.0
+    for i in range(n):
+        r = _row(C, g, n, i)
+        u = (P[r, 0] - m0) * inv
+        v = (P[r, 1] - m1) * inv
+        x = c * u + sn * v
+        y = c * v - sn * u
+        first += x * x
+        second += y * y
+    first /= n
+    second /= n
+    if first < second:
+        first, second = second, first
+    return first, second, s
+
+
+@njit(cache=True)
+def _variances3(P, C, g, n):
+    """Principal variances (descending, unit scale) and the scale of the contacts of grasp g in 3D."""
+    m0, m1, m2, s = _center_scale(P, C, g, n, 3)
+    inv = 1.0 / s
+    if n == 2:
+        r = _row(C, g, n, 0)
+        x = (P[r, 0] - m0) * inv
+        y = (P[r, 1] - m1) * inv
+        z = (P[r, 2] - m2) * inv
+        return x * x + y * y + z * z, 0.0, 0.0, s
+    if n == 3:
+        return _triangle(P, C, g, n, m0, m1, m2, s)
+    a00 = 0.0
+    a11 = 0.0
+    a22 = 0.0
+    a01 = 0.0
+    a02 = 0.0
+    a12 = 0.0
+    for i in range(n):
+        r = _row(C, g, n, i)
+        x = (P[r, 0] - m0) * inv
+        y = (P[r, 1] - m1) * inv
+        z = (P[r, 2] - m2) * inv
+        a00 += x * x
+        a11 += y * y
+        a22 += z * z
+        a01 += x * y
+        a02 += x * z
+        a12 += y * z
+    a00 /= n
+    a11 /= n
+    a22 /= n
+    a01 /= n
+    a02 /= n
+    a12 /= n
+    # Smith's trigonometric eigenvalues
+    q = (a00 + a11 + a22) / 3.0
+    b00 = a00 - q
+    b11 = a11 - q
+    b22 = a22 - q
+    p = math.sqrt((b00 * b00 + b11 * b11 + b22 * b22 + 2.0 * (a01 * a01 + a02 * a02 + a12 * a12)) / 6.0)
+    safe_p = p if p > 0.0 else 1.0
+    det = b00 * (b11 * b22 - a12 * a12) - a01 * (a01 * b22 - a12 * a02) + a02 * (a01 * a12 - b11 * a02)
+    rr = det / (2.0 * safe_p * safe_p * safe_p)
+    rr = min(max(rr, -1.0), 1.0)
+    phi = math.acos(rr) / 3.0
+    largest = q + 2.0 * p * math.cos(phi)
+    smallest = q + 2.0 * p * math.cos(phi + _TWO_PI_3)
+    middle = 3.0 * q - largest - smallest
+    near_repeated = abs(rr) > 1.0 - 1e-6 and p > 0.0
+    if not (near_repeated or smallest < 1e-4 * largest):
+        return largest, middle, smallest, s
+    return _refine(P, C, g, n, m0, m1, m2, s, a00, a11, a22, a01, a02, a12, largest, middle, smallest)
+
+
+@njit(cache=True)
+def _triangle(P, C, g, n, m0, m1, m2, s):
+    """Variances of three contacts: (largest, middle, 0) from the triangle in its plane.
+
+    Centred, the three contacts span a plane with all pairwise cross products equal to
+    c = x0 x x1. In the in-plane frame (e1 along the farthest contact x_a, e2 = unit(c) x e1)
+    the other two contacts have coordinates (g_i / |x_a|, +-|c| / |x_a|), g_i = x_a . x_i,
+    so the half gap of the 2x2 covariance is sqrt((A / 2)^2 + |c|^2 (g1 - g2)^2) / (3 q_a)
+    with A = q_a^2 + g1^2 + g2^2 - 2 |c|^2: no cancellation when the two variances nearly
+    coincide (the classic T/2 + sqrt(T^2/4 - product) keeps only half the digits there).
+    The middle variance is product / largest, accurate for needle triangles.
+    """
+    inv = 1.0 / s
+    r0, r1, r2 = _row(C, g, n, 0), _row(C, g, n, 1), _row(C, g, n, 2)
+    x0 = (P[r0, 0] - m0) * inv
+    y0 = (P[r0, 1] - m1) * inv
+    z0 = (P[r0, 2] - m2) * inv
+    x1 = (P[r1, 0] - m0) * inv
+    y1 = (P[r1, 1] - m1) * inv
+    z1 = (P[r1, 2] - m2) * inv
+    x2 = (P[r2, 0] - m0) * inv
+    y2 = (P[r2, 1] - m1) * inv
+    z2 = (P[r2, 2] - m2) * inv
+    q0 = x0 * x0 + y0 * y0 + z0 * z0
+    q1 = x1 * x1 + y1 * y1 + z1 * z1
+    q2 = x2 * x2 + y2 * y2 + z2 * z2
+    total = (q0 + q1 + q2) / 3.0
+    cx = y0 * z1 - z0 * y1
+    cy = z0 * x1 - x0 * z1
+    cz = x0 * y1 - y0 * x1
+    cross_sq = cx * cx + cy * cy + cz * cz
+    if not cross_sq > 0.0:
+        return total, 0.0, 0.0, s
+    g01 = x0 * x1 + y0 * y1 + z0 * z1
+    g02 = x0 * x2 + y0 * y2 + z0 * z2
+    g12 = x1 * x2 + y1 * y2 + z1 * z2
+    if q0 >= q1 and q0 >= q2:
+        qa, g1, g2 = q0, g01, g02
+    elif q1 >= q2:
+        qa, g1, g2 = q1, g01, g12
+    else:
+        qa, g1, g2 = q2, g02, g12
+    half_a = 0.5 * (qa * qa + g1 * g1 + g2 * g2 - 2.0 * cross_sq)
+    gap = g1 - g2
+    largest = 0.5 * total + math.sqrt(half_a * half_a + cross_sq * gap * gap) / (3.0 * qa)
+    return largest, cross_sq / 3.0 / largest, 0.0, s
+
+
+@njit(cache=True)
+def _refine(P, C, g, n, m0, m1, m2, s, a00, a11, a22, a01, a02, a12, largest, middle, smallest):
+    """Variances measured on the data along closed-form principal axes (flat, collinear, symmetric sets)."""
+    inv = 1.0 / s
+    lam = smallest if (middle - smallest) >= (largest - middle) else largest
+    b00 = a00 - lam
+    b11 = a11 - lam
+    b22 = a22 - lam
+    # eigenvector: the largest cross product of two rows of C - lambda I
+    best = -1.0
+    ax = ay = az = 0.0
+    for k in range(3):
+        if k == 0:  # row 0 x row 1
+            cx, cy, cz = a01 * a12 - a02 * b11, a02 * a01 - b00 * a12, b00 * b11 - a01 * a01
+        elif k == 1:  # row 0 x row 2
+            cx, cy, cz = a01 * b22 - a02 * a12, a02 * a02 - b00 * b22, b00 * a12 - a01 * a02
+        else:  # row 1 x row 2
+            cx, cy, cz = b11 * b22 - a12 * a12, a12 * a02 - a01 * b22, a01 * a12 - b11 * a02
+        norm = cx * cx + cy * cy + cz * cz
+        if norm > best:
+            best = norm
+            ax, ay, az = cx, cy, cz
+    if not best > 0.0:
+        # C - lambda I has rank <= 1: lambda is (numerically) a repeated eigenvalue and every
+        # vector orthogonal to the nonzero row (if any) is an eigenvector
+        rx, ry, rz = b00, a01, a02
+        if b11 * b11 + a01 * a01 + a12 * a12 > rx * rx + ry * ry + rz * rz:
+            rx, ry, rz = a01, b11, a12
+        if b22 * b22 + a02 * a02 + a12 * a12 > rx * rx + ry * ry + rz * rz:
+            rx, ry, rz = a02, a12, b22
+        if rx * rx + ry * ry + rz * rz > 0.0:
+            # r x (axis least aligned with r)
+            if abs(rx) <= abs(ry) and abs(rx) <= abs(rz):
+                ax, ay, az = 0.0, rz, -ry
+            elif abs(ry) <= abs(rz):
+                ax, ay, az = -rz, 0.0, rx
+            else:
+                ax, ay, az = ry, -rx, 0.0
+        else:
+            ax, ay, az = 1.0, 0.0, 0.0
+    unit = 1.0 / max(math.sqrt(ax * ax + ay * ay + az * az), 1e-300)
+    ax *= unit
+    ay *= unit
+    az *= unit
+    # e1 = unit(axis x e_least), e_least the coordinate axis least aligned with axis
+    if abs(ax) <= abs(ay) and abs(ax) <= abs(az):
+        ux, uy, uz = 0.0, az, -ay
+    elif abs(ay) <= abs(az):
+        ux, uy, uz = -az, 0.0, ax
+    else:
+        ux, uy, uz = ay, -ax, 0.0
+    unit = 1.0 / max(math.sqrt(ux * ux + uy * uy + uz * uz), 1e-300)
+    ux *= unit
+    uy *= unit
+    uz *= unit
+    vx = ay * uz - az * uy
+    vy = az * ux - ax * uz
+    vz = ax * uy - ay * ux
+    along = 0.0
+    a = 0.0
+    d = 0.0
+    b = 0.0
+    for i in range(n):
+        r = _row(C, g, n, i)
+        x = (P[r, 0] - m0) * inv
+        y = (P[r, 1] - m1) * inv
+        z = (P[r, 2] - m2) * inv
+        t = x * ax + y * ay + z * az
+        p1 = x * ux + y * uy + z * uz
+        p2 = x * vx + y * vy + z * vz
+        along += t * t
+        a += p1 * p1
+        d += p2 * p2
+        b += p1 * p2
+    c, sn = _rotation_2d(a / n, d / n, b / n)
+    first = 0.0
+    second = 0.0
+    for i in range(n):
+        r = _row(C, g, n, i)
+        x = (P[r, 0] - m0) * inv
+        y = (P[r, 1] - m1) * inv
+        z = (P[r, 2] - m2) * inv
+        p1 = x * ux + y * uy + z * uz
+        p2 = x * vx + y * vy + z * vz
+        f1 = c * p1 + sn * p2
+        f2 = c * p2 - sn * p1
+        first += f1 * f1
+        second += f2 * f2
+    v0, v1, v2 = _sort3(along / n, first / n, second / n)
+    return v0, v1, v2, s
+
+
+@njit(cache=True)
+def _quality3(P, C, g, ib0, ib1):
+    """SDQM of a grasp of three contacts in 3D, unrolled; NaN when a coordinate is not finite.
+
+    The same closed form as :func:`_triangle`, with the reciprocal lengths ``ib0``, ``ib1``
+    (the third deviation of three contacts is 0).
+    """
+    r0, r1, r2 = _row(C, g, 3, 0), _row(C, g, 3, 1), _row(C, g, 3, 2)
+    px0, py0, pz0 = P[r0, 0], P[r0, 1], P[r0, 2]
+    px1, py1, pz1 = P[r1, 0], P[r1, 1], P[r1, 2]
+    px2, py2, pz2 = P[r2, 0], P[r2, 1], P[r2, 2]
+    check = (px0 - px0) + (py0 - py0) + (pz0 - pz0) + (px1 - px1) + (py1 - py1) + (pz1 - pz1) \
+        + (px2 - px2) + (py2 - py2) + (pz2 - pz2)
+    if check != 0.0:
+        return np.nan
+    m0 = (px0 + px1 + px2) / 3.0
+    m1 = (py0 + py1 + py2) / 3.0
+    m2 = (pz0 + pz1 + pz2) / 3.0
+    x0, y0, z0 = px0 - m0, py0 - m1, pz0 - m2
+    x1, y1, z1 = px1 - m0, py1 - m1, pz1 - m2
+    x2, y2, z2 = px2 - m0, py2 - m1, pz2 - m2
+    s = max(max(max(abs(x0), abs(y0)), max(abs(z0), abs(x1))),
+            max(max(abs(y1), abs(z1)), max(max(abs(x2), abs(y2)), abs(z2))))
+    if not s > 0.0:
+        return 0.0
+    inv = 1.0 / s
+    x0, y0, z0 = x0 * inv, y0 * inv, z0 * inv
+    x1, y1, z1 = x1 * inv, y1 * inv, z1 * inv
+    x2, y2, z2 = x2 * inv, y2 * inv, z2 * inv
+    q0 = x0 * x0 + y0 * y0 + z0 * z0
+    q1 = x1 * x1 + y1 * y1 + z1 * z1
+    q2 = x2 * x2 + y2 * y2 + z2 * z2
+    total = (q0 + q1 + q2) / 3.0
+    cx = y0 * z1 - z0 * y1
+    cy = z0 * x1 - x0 * z1
+    cz = x0 * y1 - y0 * x1
+    cross_sq = cx * cx + cy * cy + cz * cz
+    if not cross_sq > 0.0:
+        return math.sqrt(total) * s * ib0 / 3.0
+    g01 = x0 * x1 + y0 * y1 + z0 * z1
+    g02 = x0 * x2 + y0 * y2 + z0 * z2
+    g12 = x1 * x2 + y1 * y2 + z1 * z2
+    if q0 >= q1 and q0 >= q2:
+        qa, g1, g2 = q0, g01, g02
+    elif q1 >= q2:
+        qa, g1, g2 = q1, g01, g12
+    else:
+        qa, g1, g2 = q2, g02, g12
+    half_a = 0.5 * (qa * qa + g1 * g1 + g2 * g2 - 2.0 * cross_sq)
+    gap = g1 - g2
+    largest = 0.5 * total + math.sqrt(half_a * half_a + cross_sq * gap * gap) / (3.0 * qa)
+    middle = cross_sq / 3.0 / largest
+    return (math.sqrt(largest) * s * ib0 + math.sqrt(middle) * s * ib1) / 3.0
+
+
+@njit(cache=True)
+def _deviations(P, C, g, n, d):
+    """Principal standard deviations (descending) of the contacts of grasp g; the third is 0 in 2D."""
+    if d == 2:
+        v0, v1, s = _variances2(P, C, g, n)
+        v2 = 0.0
+    else:
+        v0, v1, v2, s = _variances3(P, C, g, n)
+    return math.sqrt(max(v0, 0.0)) * s, math.sqrt(max(v1, 0.0)) * s, math.sqrt(max(v2, 0.0)) * s
+
+
+@njit(cache=True)
+def _quality(P, C, g, n, d, b):
+    """SDQM of the contacts of grasp g with descending characteristic lengths ``b``."""
+    s0, s1, s2 = _deviations(P, C, g, n, d)
+    if d == 2:
+        return (s0 / b[0] + s1 / b[1]) / 2.0
+    return (s0 / b[0] + s1 / b[1] + s2 / b[2]) / 3.0
+
+
+_NO_INDEX = np.empty((0, 0), dtype=np.int64)
+
+
+@njit(cache=True)
+def _finite_rows(P, C, g, n, d):
+    """Whether every coordinate of grasp g is finite (x - x is 0 for finite x, NaN otherwise)."""
+    t = 0.0
+    for i in range(n):
+        r = _row(C, g, n, i)
+        for k in range(d):
+            t += P[r, k] - P[r, k]
+    return t == 0.0
+
+
+@njit(cache=True)
+def _deviations_range(P, C, n, d, out, lo, hi):
+    """Deviations of grasps lo..hi-1 into ``out``; the number of grasps with non-finite coordinates."""
+    bad = 0
+    for g in range(lo, hi):
+        if not _finite_rows(P, C, g, n, d):
+            bad += 1
+            for k in range(d):
+                out[g, k] = np.nan
+            continue
+        s0, s1, s2 = _deviations(P, C, g, n, d)
+        out[g, 0] = s0
+        out[g, 1] = s1
+        if d == 3:
+            out[g, 2] = s2
+    return bad
+
+
+@njit(cache=True)
+def _sdqm_range(P, C, n, d, b, out, lo, hi):
+    """SDQM of grasps lo..hi-1 into ``out``; the number of grasps with non-finite coordinates."""
+    bad = 0
+    if n == 3 and d == 3:
+        ib0 = 1.0 / b[0]
+        ib1 = 1.0 / b[1]
+        for g in range(lo, hi):
+            value = _quality3(P, C, g, ib0, ib1)
+            out[g] = value
+            if value != value:
+                bad += 1
+        return bad
+    for g in range(lo, hi):
+        if not _finite_rows(P, C, g, n, d):
+            bad += 1
+            out[g] = np.nan
+            continue
+        out[g] = _quality(P, C, g, n, d, b)
+    return bad
+
+
+#: Grasps per task of the parallel kernels; smaller batches run on the calling thread.
+BLOCK = 2048
+
+
+@njit(cache=True, parallel=True)
+def _deviations_parallel(P, C, m, n, d):
+    out = np.empty((m, d))
+    bad = 0
+    for block in prange((m + BLOCK - 1) // BLOCK):
+        bad += _deviations_range(P, C, n, d, out, block * BLOCK, min(m, (block + 1) * BLOCK))
+    return out, bad
+
+
+@njit(cache=True, parallel=True)
+def _sdqm_parallel(P, C, m, n, d, b):
+    out = np.empty(m)
+    bad = 0
+    for block in prange((m + BLOCK - 1) // BLOCK):
+        bad += _sdqm_range(P, C, n, d, b, out, block * BLOCK, min(m, (block + 1) * BLOCK))
+    return out, bad
+
+
+def _deviations_batch(P, C, m, n, d):
+    if m <= BLOCK:
+        out = np.empty((m, d))
+        return out, _deviations_range(P, C, n, d, out, 0, m)
+    return _deviations_parallel(P, C, m, n, d)
+
+
+def _sdqm_batch(P, C, m, n, d, b):
+    if m <= BLOCK:
+        out = np.empty(m)
+        return out, _sdqm_range(P, C, n, d, b, out, 0, m)
+    return _sdqm_parallel(P, C, m, n, d, b)
+
+
+def principal_deviations(points):
+    """Principal standard deviations of a batch of contact sets.
+
+    Parameters
+    ----------
+    points : (m, n, d) float64
+        d in {2, 3}, n >= 2.
+
+    Returns
+    -------
+    deviations : (m, d) float64
+        Descending.
+    bad : int
+        Number of grasps with a non-finite coordinate (their row is NaN).
+    """
+    m, n, d = points.shape
+    flat = np.ascontiguousarray(points, dtype=np.float64).reshape(m * n, d)
+    return _deviations_batch(flat, _NO_INDEX, m, n, d)
+
+
+def sdqm(points, lengths):
+    """SDQM of a batch of contact sets.
+
+    Parameters
+    ----------
+    points : (m, n, d) float64
+        d in {2, 3}, n >= 2.
+    lengths : (d,) float64
+        Characteristic lengths, sorted descending.
+
+    Returns
+    -------
+    quality : (m,) float64
+    bad : int
+        Number of grasps with a non-finite coordinate (their value is NaN).
+    """
+    m, n, d = points.shape
+    flat = np.ascontiguousarray(points, dtype=np.float64).reshape(m * n, d)
+    return _sdqm_batch(flat, _NO_INDEX, m, n, d, np.ascontiguousarray(lengths, dtype=np.float64))
+
+
+def sdqm_indexed(candidates, combos, lengths):
+    """SDQM of grasps given as rows of indices into a candidate array.
+
+    Parameters
+    ----------
+    candidates : (c, d) float64
+        Candidate contact points (finite).
+    combos : (m, n) int64
+        Each row indexes n >= 2 candidates.
+    lengths : (d,) float64
+        Characteristic lengths, sorted descending.
+
+    Returns
+    -------
+    quality : (m,) float64
+        Equal to ``sdqm(candidates[combos], lengths)``.
+    """
+    combos = np.ascontiguousarray(combos, dtype=np.int64)
+    m, n = combos.shape
+    if m == 0:
+        return np.empty(0)
+    P = np.ascontiguousarray(candidates, dtype=np.float64)
+    return _sdqm_batch(P, combos, m, n, P.shape[1], np.ascontiguousarray(lengths, dtype=np.float64))[0]
