@@ -31,6 +31,7 @@ import numpy as np
 from numba import njit, prange
 
 _TWO_PI_3 = 2.0 * math.pi / 3.0
+_THIRD = 1.0 / 3.0
 
 
 @njit(cache=True)
@@ -65,9 +66,10 @@ def _center_scale(P, C, g, n, d):
         m1 += P[r, 1]
         if d == 3:
             m2 += P[r, 2]
-    m0 /= n
-    m1 /= n
-    m2 /= n
+    inv_n = 1.0 / n
+    m0 *= inv_n
+    m1 *= inv_n
+    m2 *= inv_n
     s = 0.0
     for i in range(n):
         r = _row(C, g, n, i)
@@ -159,12 +161,13 @@ def _variances3(P, C, g, n):
         a01 += x * y
         a02 += x * z
         a12 += y * z
-    a00 /= n
-    a11 /= n
-    a22 /= n
-    a01 /= n
-    a02 /= n
-    a12 /= n
+    inv_n = 1.0 / n
+    a00 *= inv_n
+    a11 *= inv_n
+    a22 *= inv_n
+    a01 *= inv_n
+    a02 *= inv_n
+    a12 *= inv_n
     # Smith's trigonometric eigenvalues
     q = (a00 + a11 + a22) / 3.0
     b00 = a00 - q
@@ -340,9 +343,9 @@ def _quality3(P, C, g, ib0, ib1):
         + (px2 - px2) + (py2 - py2) + (pz2 - pz2)
     if check != 0.0:
         return np.nan
-    m0 = (px0 + px1 + px2) / 3.0
-    m1 = (py0 + py1 + py2) / 3.0
-    m2 = (pz0 + pz1 + pz2) / 3.0
+    m0 = (px0 + px1 + px2) * _THIRD
+    m1 = (py0 + py1 + py2) * _THIRD
+    m2 = (pz0 + pz1 + pz2) * _THIRD
     x0, y0, z0 = px0 - m0, py0 - m1, pz0 - m2
     x1, y1, z1 = px1 - m0, py1 - m1, pz1 - m2
     x2, y2, z2 = px2 - m0, py2 - m1, pz2 - m2
@@ -357,13 +360,13 @@ def _quality3(P, C, g, ib0, ib1):
     q0 = x0 * x0 + y0 * y0 + z0 * z0
     q1 = x1 * x1 + y1 * y1 + z1 * z1
     q2 = x2 * x2 + y2 * y2 + z2 * z2
-    total = (q0 + q1 + q2) / 3.0
+    total = (q0 + q1 + q2) * _THIRD
     cx = y0 * z1 - z0 * y1
     cy = z0 * x1 - x0 * z1
     cz = x0 * y1 - y0 * x1
     cross_sq = cx * cx + cy * cy + cz * cz
     if not cross_sq > 0.0:
-        return math.sqrt(total) * s * ib0 / 3.0
+        return math.sqrt(total) * s * ib0 * _THIRD
     g01 = x0 * x1 + y0 * y1 + z0 * z1
     g02 = x0 * x2 + y0 * y2 + z0 * z2
     g12 = x1 * x2 + y1 * y2 + z1 * z2
@@ -376,8 +379,8 @@ def _quality3(P, C, g, ib0, ib1):
     half_a = 0.5 * (qa * qa + g1 * g1 + g2 * g2 - 2.0 * cross_sq)
     gap = g1 - g2
     largest = 0.5 * total + math.sqrt(half_a * half_a + cross_sq * gap * gap) / (3.0 * qa)
-    middle = cross_sq / 3.0 / largest
-    return (math.sqrt(largest) * s * ib0 + math.sqrt(middle) * s * ib1) / 3.0
+    middle = cross_sq * _THIRD / largest
+    return (math.sqrt(largest) * ib0 + math.sqrt(middle) * ib1) * s * _THIRD
 
 
 @njit(cache=True)
@@ -562,6 +565,29 @@ def sdqm_indexed(candidates, combos, lengths):
         return np.empty(0)
     P = np.ascontiguousarray(candidates, dtype=np.float64)
     return _sdqm_batch(P, combos, m, n, P.shape[1], np.ascontiguousarray(lengths, dtype=np.float64))[0]
+
+
+@njit(cache=True)
+def distinct_rows(combos):
+    """Which rows of an index array hold n distinct entries.
+
+    Parameters
+    ----------
+    combos : (m, n) int64
+
+    Returns
+    -------
+    distinct : (m,) bool
+    """
+    m, n = combos.shape
+    out = np.ones(m, dtype=np.bool_)
+    for g in range(m):
+        for i in range(1, n):
+            v = combos[g, i]
+            for j in range(i):
+                if combos[g, j] == v:
+                    out[g] = False
+    return out
 
 
 # ------------------------------------------------------------------ exhaustive search

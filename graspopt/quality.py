@@ -9,6 +9,7 @@ together. :func:`sdqm`, :func:`agp` and :func:`msv` are fully vectorised; :func:
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Callable
 
@@ -329,18 +330,7 @@ def sdqm(points, lengths, normalize="edges") -> np.ndarray | float:
     if normalize not in NORMALIZATIONS:
         raise ValueError(f"normalize: expected 'edges' or 'half-edges', got {normalize!r}")
     p = _points_array(points, finite=False)
-    d = p.shape[-1]
-    try:
-        b = np.asarray(lengths, dtype=float)
-    except (TypeError, ValueError):
-        raise ValueError(f"lengths: expected {d} positive characteristic lengths, got {lengths!r}") from None
-    if b.shape[-1:] != (d,):
-        raise ValueError(f"lengths: expected shape ({d},) to match {d}D points, got {b.shape}")
-    if not np.all(np.isfinite(b)) or np.any(b <= 0):
-        raise ValueError("lengths: characteristic lengths must be positive and finite")
-    b = -np.sort(-b, axis=-1)
-    if normalize == "half-edges":
-        b = 0.5 * b
+    b = sdqm_divisors(lengths, p.shape[-1], normalize)
     kernels = _kernels()
     if kernels is None or b.ndim != 1:
         quality = (principal_deviations(p) / b).mean(axis=-1)
@@ -351,6 +341,40 @@ def sdqm(points, lengths, normalize="edges") -> np.ndarray | float:
             raise ValueError("points: contains NaN or infinite values")
         quality = quality.reshape(batch)
     return float(quality) if quality.ndim == 0 else quality
+
+
+def sdqm_divisors(lengths, d, normalize="edges") -> np.ndarray:
+    """What :func:`sdqm` divides the sorted deviations by: the lengths sorted descending (halved
+    for ``normalize="half-edges"``), validated.
+
+    Parameters
+    ----------
+    lengths : (d,) or (..., d) float
+    d : int
+        Dimension of the points.
+    normalize : {"edges", "half-edges"}
+
+    Returns
+    -------
+    divisors : (d,) or (..., d) float
+    """
+    if normalize not in NORMALIZATIONS:
+        raise ValueError(f"normalize: expected 'edges' or 'half-edges', got {normalize!r}")
+    if isinstance(lengths, np.ndarray) and lengths.shape == (d,) and lengths.dtype == np.float64:
+        values = sorted(lengths.tolist(), reverse=True)  # the common case, without numpy overheads
+        if all(math.isfinite(v) and v > 0 for v in values):
+            half = 0.5 if normalize == "half-edges" else 1.0
+            return np.array([half * v for v in values])
+    try:
+        b = np.asarray(lengths, dtype=float)
+    except (TypeError, ValueError):
+        raise ValueError(f"lengths: expected {d} positive characteristic lengths, got {lengths!r}") from None
+    if b.shape[-1:] != (d,):
+        raise ValueError(f"lengths: expected shape ({d},) to match {d}D points, got {b.shape}")
+    if not np.all(np.isfinite(b)) or np.any(b <= 0):
+        raise ValueError("lengths: characteristic lengths must be positive and finite")
+    b = -np.sort(-b, axis=-1)
+    return 0.5 * b if normalize == "half-edges" else b
 
 
 def _sdqm_numpy(points, lengths, normalize="edges") -> np.ndarray | float:

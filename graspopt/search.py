@@ -21,7 +21,7 @@ import numpy as np
 
 from .grasp import Grasp, as_generator
 from .part import Part
-from .quality import MEASURES, evaluate, measure_names
+from .quality import MEASURES, evaluate, measure_names, sdqm_divisors
 
 __all__ = ["SearchResult", "sample", "exhaustive", "count_combinations", "combination_chunks"]
 
@@ -30,6 +30,44 @@ STREAM_CHUNK = 1024
 
 #: exhaustive() refuses candidate sets with more combinations unless max_combinations is raised.
 MAX_COMBINATIONS = 200_000_000
+
+#: The limit for the compiled, bound-pruned SDQM search (4 clamps on a 500-face part: 2.7e9).
+SDQM_MAX_COMBINATIONS = 20_000_000_000
+
+
+class _Deferred:
+    """A value computed on first access of a :class:`SearchResult` field (see :class:`_Lazy`)."""
+
+    __slots__ = ("build",)
+
+    def __init__(self, build):
+        self.build = build
+
+
+class _Lazy:
+    """Dataclass field descriptor whose value may be a :class:`_Deferred`, resolved once on access.
+
+    The searches score index arrays; the Grasp objects of the result are only built if read.
+    """
+
+    def __init__(self, default=None, required=False):
+        self.default, self.required = default, required
+
+    def __set_name__(self, owner, name):
+        self.slot = "_" + name
+
+    def __get__(self, obj, owner=None):
+        if obj is None:
+            if self.required:
+                raise AttributeError(self.slot)  # a dataclass field without default
+            return self.default
+        value = obj.__dict__[self.slot]
+        if isinstance(value, _Deferred):
+            value = obj.__dict__[self.slot] = value.build()
+        return value
+
+    def __set__(self, obj, value):
+        obj.__dict__[self.slot] = value
 
 
 @dataclass
@@ -62,17 +100,21 @@ class SearchResult:
         Per-iteration records of an optimizer run.
     """
 
-    grasp: Grasp | None
+    grasp: Grasp | None = _Lazy(required=True)
     quality: float
     qualities: np.ndarray
     feasible: bool
     measure: str
     method: str
-    grasps: Grasp | None = None
+    grasps: Grasp | None = _Lazy()
     drawn: int = 0
     evaluated: int = 0
     message: str = ""
     history: list = field(default_factory=list)
+
+    def __getstate__(self):
+        self.grasp, self.grasps  # resolve deferred grasps before pickling
+        return self.__dict__.copy()
 
     @property
     def acceptance(self) -> float:
@@ -151,8 +193,27 @@ class _Pool:
             return
         self.indices = self.indices[constraints.contact_feasible(self.part, self.indices)]
 
+    def scores_indices(self, measure, barycentric, options) -> bool:
+        """Whether :meth:`evaluate` scores ``combos`` directly in the compiled SDQM kernel."""
+        from .quality import _kernels
+
+        return (measure == "sdqm" and barycentric is None and not self.planar and set(options) <= {"normalize"}
+                and _kernels() is not None)
+
+    def candidate_points(self) -> np.ndarray:
+        """(c, 3) face centroids of the candidates, in pool order."""
+        if getattr(self, "_points_for", None) is not self.indices:
+            self._points = np.ascontiguousarray(self.part.face_centroids[self.indices])
+            self._points_for = self.indices
+        return self._points
+
     def evaluate(self, measure, combos, barycentric, options) -> np.ndarray:
         """Qualities of the grasps at ``combos``; point-only measures skip building grasps."""
+        if self.scores_indices(measure, barycentric, options):
+            from .quality import _kernels
+
+            divisors = sdqm_divisors(self.lengths, 3, options.get("normalize", "edges"))
+            return _kernels().sdqm_indexed(self.candidate_points(), combos, divisors)
         if MEASURES[measure].points_only and not self.planar:
             faces = self.indices[combos]
             if barycentric is None:
@@ -183,6 +244,10 @@ class _Pool:
             u, v = np.where(flip, 1.0 - u, u), np.where(flip, 1.0 - v, v)
             return np.minimum(faces, len(cumulative) - 1), np.stack([1.0 - u - v, u, v], axis=-1)
         combos = rng.integers(0, len(self.indices), size=(STREAM_CHUNK, n))
+        from .quality import _kernels
+
+        if _kernels() is not None:
+            return combos[_kernels().distinct_rows(combos)], None
         ordered = np.sort(combos, axis=1)
         return combos[np.all(ordered[:, 1:] != ordered[:, :-1], axis=1)], None
 
@@ -285,11 +350,17 @@ def sample(part, n_clamps, m=300, measure="sdqm", seed=None, candidates="faces",
     if len(combos) == 0:
         return SearchResult(None, float("nan"), np.empty(0), False, name, "sample", drawn=drawn,
                             message=f"no feasible grasp among {drawn} drawn")
-    grasps = pool.grasps(combos, barycentric)
-    qualities = pool.evaluate(name, combos, barycentric, measure_options or {})
+    options = measure_options or {}
+    qualities = pool.evaluate(name, combos, barycentric, options)
     best = int(np.argmax(qualities))
     message = "" if len(combos) == m else f"only {len(combos)} feasible grasps among {drawn} drawn"
-    return SearchResult(grasps[best], float(qualities[best]), qualities, True, name, "sample",
+    if MEASURES[name].points_only:  # scored without grasps: build them only if they are read
+        best_grasp = _Deferred(lambda: pool.grasps(combos[best], None if barycentric is None else barycentric[best]))
+        grasps = _Deferred(lambda: pool.grasps(combos, barycentric))
+    else:
+        grasps = pool.grasps(combos, barycentric)
+        best_grasp = grasps[best]
+    return SearchResult(best_grasp, float(qualities[best]), qualities, True, name, "sample",
                         grasps=grasps, drawn=drawn, evaluated=len(combos), message=message)
 
 
@@ -372,12 +443,20 @@ def _progress(total, progress):
 
 
 def exhaustive(part, n_clamps, measure="sdqm", candidates="faces", constraints=None, contact=None, mu=None,
-               cone_edges=None, top_k=100, chunk=1_000_000, progress=None, max_combinations=MAX_COMBINATIONS,
+               cone_edges=None, top_k=100, chunk=1_000_000, progress=None, max_combinations=None,
                measure_options=None) -> SearchResult:
     """The certified best grasp over every combination of the candidates.
 
     Combinations are streamed in chunks (memory bounded by ``chunk``) and evaluated in
     batch; ties go to the first combination in lexicographic order.
+
+    SDQM on face centroids without constraints runs in one compiled kernel instead
+    (:func:`graspopt._kernels.exhaustive_sdqm`): a depth-first enumeration with the moments of
+    each prefix reused, pruned by certified upper bounds (total variance and variance along
+    the part's thinnest axis bound every sorted deviation), so only combinations that could
+    enter the ``top_k`` are scored, with the same kernel as :func:`graspopt.sdqm`. The result
+    is the same as the full enumeration's (values, index sets and tie order); 4 clamps on a
+    500-face part (2.7e9 combinations) take seconds.
 
     Parameters
     ----------
@@ -397,15 +476,17 @@ def exhaustive(part, n_clamps, measure="sdqm", candidates="faces", constraints=N
         Combinations per batch.
     progress : bool, optional
         Show a tqdm bar (default: on a terminal for long runs).
-    max_combinations : int
-        Refuse larger enumerations (the count grows as C(c, n)).
+    max_combinations : int, optional
+        Refuse larger enumerations (the count grows as C(c, n)); default
+        :data:`MAX_COMBINATIONS`, or :data:`SDQM_MAX_COMBINATIONS` for the compiled SDQM search.
     measure_options : dict, optional
 
     Returns
     -------
     result : SearchResult
         ``qualities``/``grasps`` hold the ``top_k`` best, best first; ``evaluated`` counts
-        the combinations scored.
+        the combinations covered: scored, or (compiled SDQM search) certified by a bound
+        to score below the ``top_k``; ``message`` then says how many were scored.
 
     Examples
     --------
@@ -436,16 +517,26 @@ def exhaustive(part, n_clamps, measure="sdqm", candidates="faces", constraints=N
     if constraints is not None:
         pool.restrict(constraints)
         total = count_combinations(len(pool.indices), n)
+    options = measure_options or {}
+    fused = constraints is None and not pool.planar and pool.scores_indices(name, None, options)
+    if max_combinations is None:
+        max_combinations = SDQM_MAX_COMBINATIONS if fused else MAX_COMBINATIONS
     if total > max_combinations:
         raise ValueError(
             f"exhaustive: C({len(pool.indices)}, {n}) = {total:,} combinations exceeds max_combinations="
             f"{max_combinations:,}; pass a candidate subset or raise the limit"
         )
+    if fused:
+        best_values, best_combos, scored = _exhaustive_sdqm(pool, n, top_k, options)
+        grasps = _Deferred(lambda: pool.grasps(best_combos))
+        return SearchResult(_Deferred(lambda: pool.grasps(best_combos[0])), float(best_values[0]), best_values, True,
+                            name, "exhaustive", grasps=grasps, drawn=total, evaluated=total,
+                            message=f"{scored:,} of {total:,} combinations scored; the rest were certified by "
+                                    "a bound to score below the top_k")
     bar = _progress(total, progress)
     best_combos = np.empty((0, n), dtype=np.int64)
     best_values = np.empty(0)
     evaluated = 0
-    options = measure_options or {}
     for combos in combination_chunks(len(pool.indices), n, chunk):
         if constraints is not None:
             ok = np.asarray(constraints.feasible(part, pool.grasps(combos)), dtype=bool)
@@ -474,6 +565,46 @@ def exhaustive(part, n_clamps, measure="sdqm", candidates="faces", constraints=N
     grasps = pool.grasps(best_combos)
     return SearchResult(grasps[0], float(best_values[0]), best_values, True, name, "exhaustive",
                         grasps=grasps, drawn=total, evaluated=evaluated)
+
+
+def _exhaustive_sdqm(pool, n, top_k, options, sampled=20_000, seed=0):
+    """Top-k SDQM over all n-combinations of the pool's face centroids, by the pruned kernel.
+
+    Returns the values (descending), the combinations (pool positions, ascending in a row,
+    ties in lexicographic order) and how many combinations were scored exactly.
+    """
+    from .quality import _kernels
+
+    kernels = _kernels()
+    points = pool.candidate_points()
+    divisors = sdqm_divisors(pool.lengths, 3, options.get("normalize", "edges"))
+    c = len(points)
+    total = count_combinations(c, n)
+    # a starting threshold: the k-th best of sampled distinct combinations (a lower bound of the k-th best)
+    threshold = -np.inf
+    if total > 20 * top_k:
+        rng = np.random.default_rng(seed)
+        draws = np.sort(rng.integers(0, c, size=(sampled, n)), axis=1)
+        draws = np.unique(draws[np.all(draws[:, 1:] != draws[:, :-1], axis=1)], axis=0)
+        if len(draws) >= top_k:
+            values = kernels.sdqm_indexed(points, draws, divisors)
+            threshold = float(np.partition(values, len(values) - top_k)[len(values) - top_k])
+    center = points.mean(axis=0)
+    relative = points - center
+    radius_sq = (relative**2).sum(axis=1)
+    order = np.argsort(-radius_sq, kind="stable")
+    ordered = np.ascontiguousarray(relative[order])
+    thin_axis = np.linalg.eigh(relative.T @ relative)[1][:, 0]
+    margin = 1e-12 * np.sqrt(radius_sq.max()) * float(np.sum(1.0 / divisors)) + 1e-300
+    import numba
+
+    tasks = int(min(c, 8 * numba.get_num_threads()))
+    values, combos, filled, scored = kernels.exhaustive_sdqm(
+        points, order.astype(np.int64), ordered, ordered @ thin_axis, n, divisors, top_k, threshold, margin, tasks)
+    keep = np.arange(top_k)[None, :] < filled[:, None]
+    values, combos = values[keep], combos[keep]
+    ranked = np.lexsort(tuple(combos.T[::-1]) + (-values,))[:top_k]
+    return values[ranked], combos[ranked], int(scored.sum())
 
 
 def _is_planar(part):

@@ -152,3 +152,95 @@ def test_search_errors(sheet):
     for seed in ("a", -1, 1.5):
         with pytest.raises(ValueError, match="seed"):
             go.sample(sheet, 3, m=10, seed=seed)
+
+
+# ------------------------------------------------------- compiled SDQM search (index arrays)
+def brute_force_top(points, lengths, n, top_k, normalize="edges"):
+    """Every combination scored by go.sdqm, ranked like exhaustive(): value, then lexicographic."""
+    combos = np.array(list(itertools.combinations(range(len(points)), n)))
+    values = go.sdqm(points[combos], lengths, normalize=normalize)
+    order = np.lexsort((np.arange(len(values)), -values))[:top_k]
+    return values[order], combos[order]
+
+
+@pytest.mark.parametrize("problem, n, step", [("sheet", 2, 9), ("sheet", 3, 23), ("sheet", 4, 13), ("sheet", 5, 37),
+                                              ("tube", 3, 30), ("tube", 4, 25), ("bowl", 4, 40), ("ellipse", 3, 15)])
+def test_pruned_sdqm_exhaustive_equals_brute_force(problem, n, step):
+    part = go.load_problem(problem).part
+    subset = np.arange(0, len(part.mesh.faces), step)[:40]
+    result = go.exhaustive(part, n, candidates=subset, top_k=25)
+    values, combos = brute_force_top(part.face_centroids[subset], part.lengths, n, 25)
+    np.testing.assert_array_equal(result.qualities, values)
+    np.testing.assert_array_equal(np.sort(result.grasps.faces, axis=1), subset[combos])
+    np.testing.assert_array_equal(result.grasp.faces, result.grasps.faces[0])
+    assert result.quality == values[0]
+    assert result.evaluated == result.drawn == go.count_combinations(len(subset), n)
+
+
+def test_pruned_sdqm_exhaustive_breaks_exact_ties_lexicographically():
+    # a square grid of candidates: many combinations are congruent and score exactly alike
+    part = go.load_problem("sheet").part
+    grid = np.array([[x, y, 0.0] for x in range(5) for y in range(5)]) * 0.1
+    values = go.sdqm(grid[np.array(list(itertools.combinations(range(25), 3)))], part.lengths)
+    assert len(np.unique(values)) < len(values) / 2  # exact ties do occur
+    from graspopt import _kernels, search
+
+    class GridPool:  # the search's pool interface, on hand-made candidates
+        lengths = part.lengths
+
+        def candidate_points(self):
+            return grid
+
+    for n, top_k in [(3, 40), (4, 60)]:
+        values, combos, scored = search._exhaustive_sdqm(GridPool(), n, top_k, {})
+        expected_values, expected_combos = brute_force_top(grid, part.lengths, n, top_k)
+        np.testing.assert_array_equal(values, expected_values)
+        np.testing.assert_array_equal(combos, expected_combos)
+        assert 0 < scored <= go.count_combinations(25, n)
+    assert _kernels is not None
+
+
+def test_pruned_sdqm_exhaustive_matches_the_numpy_path(monkeypatch):
+    # today's chunked path on the numpy reference: the same optimum, values to 1e-12
+    from graspopt import quality
+
+    part = go.load_problem("sheet").part
+    subset = np.arange(0, 500, 11)
+    fast = go.exhaustive(part, 4, candidates=subset, top_k=10)
+    monkeypatch.setattr(quality, "_KERNELS", None)
+    slow = go.exhaustive(part, 4, candidates=subset, top_k=10)
+    assert "scored" not in slow.message
+    np.testing.assert_allclose(fast.qualities, slow.qualities, rtol=1e-12)
+    np.testing.assert_array_equal(np.sort(fast.grasp.faces), np.sort(slow.grasp.faces))
+
+
+def test_pruned_sdqm_exhaustive_options_and_limits():
+    part = go.load_problem("sheet").part
+    subset = np.arange(0, 500, 20)
+    edges = go.exhaustive(part, 3, candidates=subset, top_k=5)
+    half = go.exhaustive(part, 3, candidates=subset, top_k=5, measure_options={"normalize": "half-edges"})
+    np.testing.assert_array_equal(half.qualities, 2 * edges.qualities)
+    np.testing.assert_array_equal(half.grasps.faces, edges.grasps.faces)
+    # more combinations than top_k asks for, and fewer
+    everything = go.exhaustive(part, 3, candidates=subset[:6], top_k=100)
+    assert len(everything.qualities) == go.count_combinations(6, 3)
+    with pytest.raises(ValueError, match="max_combinations"):
+        go.exhaustive(part, 4, max_combinations=10**9)
+    with pytest.raises(ValueError, match="normalize"):
+        go.exhaustive(part, 3, candidates=subset, measure_options={"normalize": "half"})
+
+
+def test_sample_scores_index_arrays_and_builds_grasps_on_demand():
+    import pickle
+
+    part = go.load_problem("sheet").part
+    result = go.sample(part, 4, m=300, seed=11)
+    assert result.__dict__["_grasps"].__class__.__name__ == "_Deferred"  # not built yet
+    np.testing.assert_array_equal(result.qualities, go.sdqm(result.grasps.points, part.lengths))
+    best = int(np.argmax(result.qualities))
+    np.testing.assert_array_equal(result.grasp.points, result.grasps[best].points)
+    np.testing.assert_array_equal(result.grasp.normals, result.grasps[best].normals)
+    again = pickle.loads(pickle.dumps(go.sample(part, 4, m=300, seed=11)))
+    np.testing.assert_array_equal(again.grasps.faces, result.grasps.faces)
+    half = go.sample(part, 4, m=300, seed=11, measure_options={"normalize": "half-edges"})
+    np.testing.assert_array_equal(half.qualities, 2 * result.qualities)
