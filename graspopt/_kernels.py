@@ -66,10 +66,9 @@ def _center_scale(P, C, g, n, d):
         m1 += P[r, 1]
         if d == 3:
             m2 += P[r, 2]
-    inv_n = 1.0 / n
-    m0 *= inv_n
-    m1 *= inv_n
-    m2 *= inv_n
+    m0 /= n  # divided (not times 1/n) so that coincident contacts centre to 0 exactly
+    m1 /= n
+    m2 /= n
     s = 0.0
     for i in range(n):
         r = _row(C, g, n, i)
@@ -79,6 +78,18 @@ def _center_scale(P, C, g, n, d):
     if not s > 0.0:
         s = 1.0
     return m0, m1, m2, s
+
+
+@njit(cache=True)
+def _inverse(s):
+    """1 / s, or 0 when that overflows (subnormal s): :func:`_scaled` then divides."""
+    return 1.0 / s if s > 1e-300 else 0.0
+
+
+@njit(cache=True)
+def _scaled(v, s, inv):
+    """v / s, as a multiplication by inv = _inverse(s) where that is finite."""
+    return v * inv if inv != 0.0 else v / s
 
 
 @njit(cache=True)
@@ -102,14 +113,14 @@ def _rotation_2d(a, d, b):
 def _variances2(P, C, g, n):
     """Principal variances (descending, unit scale) and the scale of planar the contacts of grasp g."""
     m0, m1, _, s = _center_scale(P, C, g, n, 2)
-    inv = 1.0 / s
+    inv = _inverse(s)
     a = 0.0
     d = 0.0
     b = 0.0
     for i in range(n):
         r = _row(C, g, n, i)
-        u = (P[r, 0] - m0) * inv
-        v = (P[r, 1] - m1) * inv
+        u = _scaled(P[r, 0] - m0, s, inv)
+        v = _scaled(P[r, 1] - m1, s, inv)
         a += u * u
         d += v * v
         b += u * v
@@ -118,8 +129,8 @@ def _variances2(P, C, g, n):
     second = 0.0
     for i in range(n):
         r = _row(C, g, n, i)
-        u = (P[r, 0] - m0) * inv
-        v = (P[r, 1] - m1) * inv
+        u = _scaled(P[r, 0] - m0, s, inv)
+        v = _scaled(P[r, 1] - m1, s, inv)
         x = c * u + sn * v
         y = c * v - sn * u
         first += x * x
@@ -135,12 +146,12 @@ def _variances2(P, C, g, n):
 def _variances3(P, C, g, n):
     """Principal variances (descending, unit scale) and the scale of the contacts of grasp g in 3D."""
     m0, m1, m2, s = _center_scale(P, C, g, n, 3)
-    inv = 1.0 / s
+    inv = _inverse(s)
     if n == 2:
         r = _row(C, g, n, 0)
-        x = (P[r, 0] - m0) * inv
-        y = (P[r, 1] - m1) * inv
-        z = (P[r, 2] - m2) * inv
+        x = _scaled(P[r, 0] - m0, s, inv)
+        y = _scaled(P[r, 1] - m1, s, inv)
+        z = _scaled(P[r, 2] - m2, s, inv)
         return x * x + y * y + z * z, 0.0, 0.0, s
     if n == 3:
         return _triangle(P, C, g, n, m0, m1, m2, s)
@@ -152,9 +163,9 @@ def _variances3(P, C, g, n):
     a12 = 0.0
     for i in range(n):
         r = _row(C, g, n, i)
-        x = (P[r, 0] - m0) * inv
-        y = (P[r, 1] - m1) * inv
-        z = (P[r, 2] - m2) * inv
+        x = _scaled(P[r, 0] - m0, s, inv)
+        y = _scaled(P[r, 1] - m1, s, inv)
+        z = _scaled(P[r, 2] - m2, s, inv)
         a00 += x * x
         a11 += y * y
         a22 += z * z
@@ -200,17 +211,17 @@ def _triangle(P, C, g, n, m0, m1, m2, s):
     coincide (the classic T/2 + sqrt(T^2/4 - product) keeps only half the digits there).
     The middle variance is product / largest, accurate for needle triangles.
     """
-    inv = 1.0 / s
+    inv = _inverse(s)
     r0, r1, r2 = _row(C, g, n, 0), _row(C, g, n, 1), _row(C, g, n, 2)
-    x0 = (P[r0, 0] - m0) * inv
-    y0 = (P[r0, 1] - m1) * inv
-    z0 = (P[r0, 2] - m2) * inv
-    x1 = (P[r1, 0] - m0) * inv
-    y1 = (P[r1, 1] - m1) * inv
-    z1 = (P[r1, 2] - m2) * inv
-    x2 = (P[r2, 0] - m0) * inv
-    y2 = (P[r2, 1] - m1) * inv
-    z2 = (P[r2, 2] - m2) * inv
+    x0 = _scaled(P[r0, 0] - m0, s, inv)
+    y0 = _scaled(P[r0, 1] - m1, s, inv)
+    z0 = _scaled(P[r0, 2] - m2, s, inv)
+    x1 = _scaled(P[r1, 0] - m0, s, inv)
+    y1 = _scaled(P[r1, 1] - m1, s, inv)
+    z1 = _scaled(P[r1, 2] - m2, s, inv)
+    x2 = _scaled(P[r2, 0] - m0, s, inv)
+    y2 = _scaled(P[r2, 1] - m1, s, inv)
+    z2 = _scaled(P[r2, 2] - m2, s, inv)
     q0 = x0 * x0 + y0 * y0 + z0 * z0
     q1 = x1 * x1 + y1 * y1 + z1 * z1
     q2 = x2 * x2 + y2 * y2 + z2 * z2
@@ -239,7 +250,7 @@ def _triangle(P, C, g, n, m0, m1, m2, s):
 @njit(cache=True)
 def _refine(P, C, g, n, m0, m1, m2, s, a00, a11, a22, a01, a02, a12, largest, middle, smallest):
     """Variances measured on the data along closed-form principal axes (flat, collinear, symmetric sets)."""
-    inv = 1.0 / s
+    inv = _inverse(s)
     lam = smallest if (middle - smallest) >= (largest - middle) else largest
     b00 = a00 - lam
     b11 = a11 - lam
@@ -300,9 +311,9 @@ def _refine(P, C, g, n, m0, m1, m2, s, a00, a11, a22, a01, a02, a12, largest, mi
     b = 0.0
     for i in range(n):
         r = _row(C, g, n, i)
-        x = (P[r, 0] - m0) * inv
-        y = (P[r, 1] - m1) * inv
-        z = (P[r, 2] - m2) * inv
+        x = _scaled(P[r, 0] - m0, s, inv)
+        y = _scaled(P[r, 1] - m1, s, inv)
+        z = _scaled(P[r, 2] - m2, s, inv)
         t = x * ax + y * ay + z * az
         p1 = x * ux + y * uy + z * uz
         p2 = x * vx + y * vy + z * vz
@@ -315,9 +326,9 @@ def _refine(P, C, g, n, m0, m1, m2, s, a00, a11, a22, a01, a02, a12, largest, mi
     second = 0.0
     for i in range(n):
         r = _row(C, g, n, i)
-        x = (P[r, 0] - m0) * inv
-        y = (P[r, 1] - m1) * inv
-        z = (P[r, 2] - m2) * inv
+        x = _scaled(P[r, 0] - m0, s, inv)
+        y = _scaled(P[r, 1] - m1, s, inv)
+        z = _scaled(P[r, 2] - m2, s, inv)
         p1 = x * ux + y * uy + z * uz
         p2 = x * vx + y * vy + z * vz
         f1 = c * p1 + sn * p2
@@ -329,10 +340,10 @@ def _refine(P, C, g, n, m0, m1, m2, s, a00, a11, a22, a01, a02, a12, largest, mi
 
 
 @njit(cache=True)
-def _quality3(P, C, g, ib0, ib1):
+def _quality3(P, C, g, b0, b1):
     """SDQM of a grasp of three contacts in 3D, unrolled; NaN when a coordinate is not finite.
 
-    The same closed form as :func:`_triangle`, with the reciprocal lengths ``ib0``, ``ib1``
+    The same closed form as :func:`_triangle`, with the two largest lengths ``b0``, ``b1``
     (the third deviation of three contacts is 0).
     """
     r0, r1, r2 = _row(C, g, 3, 0), _row(C, g, 3, 1), _row(C, g, 3, 2)
@@ -343,9 +354,9 @@ def _quality3(P, C, g, ib0, ib1):
         + (px2 - px2) + (py2 - py2) + (pz2 - pz2)
     if check != 0.0:
         return np.nan
-    m0 = (px0 + px1 + px2) * _THIRD
-    m1 = (py0 + py1 + py2) * _THIRD
-    m2 = (pz0 + pz1 + pz2) * _THIRD
+    m0 = (px0 + px1 + px2) / 3.0  # divided (not times 1/3) so that coincident contacts centre to 0 exactly
+    m1 = (py0 + py1 + py2) / 3.0
+    m2 = (pz0 + pz1 + pz2) / 3.0
     x0, y0, z0 = px0 - m0, py0 - m1, pz0 - m2
     x1, y1, z1 = px1 - m0, py1 - m1, pz1 - m2
     x2, y2, z2 = px2 - m0, py2 - m1, pz2 - m2
@@ -353,10 +364,15 @@ def _quality3(P, C, g, ib0, ib1):
             max(max(abs(y1), abs(z1)), max(max(abs(x2), abs(y2)), abs(z2))))
     if not s > 0.0:
         return 0.0
-    inv = 1.0 / s
-    x0, y0, z0 = x0 * inv, y0 * inv, z0 * inv
-    x1, y1, z1 = x1 * inv, y1 * inv, z1 * inv
-    x2, y2, z2 = x2 * inv, y2 * inv, z2 * inv
+    if s > 1e-300:
+        inv = 1.0 / s
+        x0, y0, z0 = x0 * inv, y0 * inv, z0 * inv
+        x1, y1, z1 = x1 * inv, y1 * inv, z1 * inv
+        x2, y2, z2 = x2 * inv, y2 * inv, z2 * inv
+    else:  # subnormal scale: 1 / s overflows
+        x0, y0, z0 = x0 / s, y0 / s, z0 / s
+        x1, y1, z1 = x1 / s, y1 / s, z1 / s
+        x2, y2, z2 = x2 / s, y2 / s, z2 / s
     q0 = x0 * x0 + y0 * y0 + z0 * z0
     q1 = x1 * x1 + y1 * y1 + z1 * z1
     q2 = x2 * x2 + y2 * y2 + z2 * z2
@@ -366,7 +382,7 @@ def _quality3(P, C, g, ib0, ib1):
     cz = x0 * y1 - y0 * x1
     cross_sq = cx * cx + cy * cy + cz * cz
     if not cross_sq > 0.0:
-        return math.sqrt(total) * s * ib0 * _THIRD
+        return math.sqrt(total) * s / b0 * _THIRD
     g01 = x0 * x1 + y0 * y1 + z0 * z1
     g02 = x0 * x2 + y0 * y2 + z0 * z2
     g12 = x1 * x2 + y1 * y2 + z1 * z2
@@ -380,7 +396,7 @@ def _quality3(P, C, g, ib0, ib1):
     gap = g1 - g2
     largest = 0.5 * total + math.sqrt(half_a * half_a + cross_sq * gap * gap) / (3.0 * qa)
     middle = cross_sq * _THIRD / largest
-    return (math.sqrt(largest) * ib0 + math.sqrt(middle) * ib1) * s * _THIRD
+    return (math.sqrt(largest) * s / b0 + math.sqrt(middle) * s / b1) * _THIRD
 
 
 @njit(cache=True)
@@ -436,10 +452,10 @@ def _deviations_range(P, C, n, d, out, lo, hi):
 
 
 @njit(cache=True)
-def _score(P, C, g, n, d, b, ib0, ib1):
+def _score(P, C, g, n, d, b):
     """SDQM of grasp g: the unrolled 3-clamp kernel or the general core (one definition for all callers)."""
     if n == 3 and d == 3:
-        return _quality3(P, C, g, ib0, ib1)
+        return _quality3(P, C, g, b[0], b[1])
     return _quality(P, C, g, n, d, b)
 
 
@@ -448,10 +464,8 @@ def _sdqm_range(P, C, n, d, b, out, lo, hi):
     """SDQM of grasps lo..hi-1 into ``out``; the number of grasps with non-finite coordinates."""
     bad = 0
     if n == 3 and d == 3:
-        ib0 = 1.0 / b[0]
-        ib1 = 1.0 / b[1]
         for g in range(lo, hi):
-            value = _score(P, C, g, n, d, b, ib0, ib1)
+            value = _score(P, C, g, n, d, b)
             out[g] = value
             if value != value:
                 bad += 1
@@ -736,7 +750,7 @@ def exhaustive_sdqm(P, order, X, w, n, b, top_k, threshold, margin, tasks):
             # one-pass moments lose ~eps * (mean square) to cancellation: allow for it
             T += 1e-13 * sq[n] * inv_n
             D += 1e-13 * sww[n] * inv_n
-            if _bound(T, D, ib01, ib2) >= cut:
+            if not _bound(T, D, ib01, ib2) < cut:  # (a NaN bound never prunes)
                 # candidate indices in ascending order: the order go.sdqm sees them in
                 for j in range(n):
                     v = order[idx[j]]
@@ -745,7 +759,7 @@ def exhaustive_sdqm(P, order, X, w, n, b, top_k, threshold, margin, tasks):
                         rows[t, k] = rows[t, k - 1]
                         k -= 1
                     rows[t, k] = v
-                value = _score(P, rows, t, n, d, b, ib0, ib1)
+                value = _score(P, rows, t, n, d, b)
                 scored[t] += 1
                 f = filled[t]
                 if f < top_k or _before(value, rows, t, top_k - 1, vals, combos, n):

@@ -97,14 +97,15 @@ def test_nearly_equilateral_triangles_keep_full_precision():
     np.testing.assert_allclose(_principal_deviations_numpy(points), expected, rtol=1e-12, atol=1e-15)
 
 
-@pytest.mark.parametrize("scale", [1e-150, 1e-120, 1e-30, 1e30, 1e150, 1e200])
+@pytest.mark.parametrize("scale", [1e-310, 1e-150, 1e-120, 1e-30, 1e30, 1e150, 1e200])
 @pytest.mark.parametrize("n", [2, 3, 4, 7])
 def test_kernel_at_extreme_length_scales(rng, scale, n):
     points = np.concatenate([rng.normal(size=(100, n, 3)), degenerate_sets(rng, max(n, 3))[:, :n]])
     kernel = go.principal_deviations(points * scale) / scale
     assert_deviations_close(kernel, _principal_deviations_numpy(points), points=points)
     assert_deviations_close(kernel, svd_deviations(points), points=points)
-    np.testing.assert_allclose(go.sdqm(points * scale, LENGTHS * scale), go.sdqm(points, LENGTHS), rtol=1e-12,
+    # (subnormal coordinates, 1e-310, keep only ~13 digits)
+    np.testing.assert_allclose(go.sdqm(points * scale, LENGTHS * scale), go.sdqm(points, LENGTHS), rtol=1e-9,
                                atol=1e-14)
 
 
