@@ -1,8 +1,12 @@
 """Throughput of the quality measures, measured in one run on this machine.
 
-Prints batched SDQM throughput for n = 3, 5, 7, 20 clamps against a per-grasp loop over
-``numpy.linalg.svd`` (the textbook way to get the PCA deviations), and the per-grasp time
-of LBW, VGW, MSV and AGP. Run: ``python examples/benchmark_measures.py [--quick]``.
+Prints the compiled SDQM kernel (``go.sdqm``) against the vectorised numpy reference
+(``graspopt.quality._sdqm_numpy``) for 3, 5 and 7 clamps, on random contacts and on the
+face centroids of the flat ``sheet`` part (where numpy needs its slow refinement path), as
+min and median of 3 runs and their ratios; then batched SDQM for n = 3, 5, 7, 20 against a
+per-grasp loop over ``numpy.linalg.svd`` (the textbook way to get the PCA deviations), and
+the per-grasp time of LBW, VGW, MSV and AGP. The machine may be shared: only ratios
+measured in the same run mean much. Run: ``python examples/benchmark_measures.py [--quick]``.
 """
 
 import argparse
@@ -14,12 +18,44 @@ import graspopt as go
 
 
 def best_time(function, repeat):
+    return timings(function, repeat)[0]
+
+
+def timings(function, repeat=3):
+    """(min, median) seconds of ``repeat`` runs."""
     times = []
     for _ in range(repeat):
         start = time.perf_counter()
         function()
         times.append(time.perf_counter() - start)
-    return min(times)
+    return min(times), float(np.median(times))
+
+
+def kernel_vs_numpy(batch, rng):
+    """The compiled kernel against the numpy reference, in one run: M grasps/s and ratios."""
+    from graspopt.quality import _sdqm_numpy
+
+    sheet = go.load_problem("sheet").part
+    centroids = sheet.face_centroids
+    print("SDQM: compiled kernel vs numpy reference (M grasps/s, min | median of 3)")
+    print(f"{'contacts':>14} {'clamps':>6} {'kernel':>17} {'numpy':>15} {'ratio (min | median)':>22}")
+    for label in ("random", "flat sheet"):
+        for n in (3, 5, 7):
+            if label == "random":
+                points, lengths = rng.normal(size=(batch, n, 3)), np.array([4.0, 2.0, 0.5])
+            else:
+                faces = np.argsort(rng.random((batch, len(centroids))), axis=1)[:, :n] if batch <= 20_000 else \
+                    rng.integers(0, len(centroids), size=(batch, n))
+                points, lengths = centroids[faces], sheet.lengths
+            go.sdqm(points[:10], lengths)  # compile or load the kernel outside the timing
+            np.testing.assert_allclose(go.sdqm(points[:20_000], lengths), _sdqm_numpy(points[:20_000], lengths),
+                                       rtol=1e-9)
+            fast = timings(lambda: go.sdqm(points, lengths))
+            slow = timings(lambda: _sdqm_numpy(points, lengths))
+            rates = [batch / t / 1e6 for t in fast + slow]
+            print(f"{label:>14} {n:>6} {rates[0]:>8.2f} | {rates[1]:<6.2f} {rates[2]:>6.2f} | {rates[3]:<6.2f} "
+                  f"{slow[0] / fast[0]:>8.1f}x | {slow[1] / fast[1]:.1f}x")
+    print()
 
 
 def loop_sdqm(points, lengths):
@@ -40,6 +76,7 @@ def main(argv=None):
     batch = 20_000 if args.quick else 1_000_000
     loop_count = 2_000 if args.quick else 20_000
     repeat = 2 if args.quick else 5
+    kernel_vs_numpy(20_000 if args.quick else 1_000_000, rng)
 
     print("Batched SDQM throughput vs a per-grasp numpy.linalg.svd loop")
     print(f"{'clamps':>6} {'batched grasps/s':>18} {'loop grasps/s':>15} {'ratio':>8}")
@@ -52,14 +89,15 @@ def main(argv=None):
         rate, loop_rate = batch / batched, loop_count / looped
         print(f"{n:>6} {rate:>18,.0f} {loop_rate:>15,.0f} {rate / loop_rate:>7.1f}x")
 
-    print("\nPer-grasp time of every measure (300 random clamp grasps, batched call)")
+    count = 30 if args.quick else 300
+    print(f"\nPer-grasp time of every measure ({count} random clamp grasps, batched call)")
     print(f"{'clamps':>6} " + " ".join(f"{name:>10}" for name in ("sdqm", "agp", "msv", "lbw", "vgw")) + "   [us/grasp]")
     for n in (3, 5, 7):
-        g = go.Grasp(rng.normal(size=(300, n, 3)), rng.normal(size=(300, n, 3)), mu=0.5, cone_edges=8)
+        g = go.Grasp(rng.normal(size=(count, n, 3)), rng.normal(size=(count, n, 3)), mu=0.5, cone_edges=8)
         row = []
         for name in ("sdqm", "agp", "msv", "lbw", "vgw"):
             seconds = best_time(lambda: go.evaluate(name, g, lengths), 1 if name in ("lbw", "vgw") else repeat)
-            row.append(seconds / 300 * 1e6)
+            row.append(seconds / count * 1e6)
         print(f"{n:>6} " + " ".join(f"{t:>10.2f}" for t in row))
 
 

@@ -135,7 +135,8 @@ def test_scripts_explain_themselves(script):
     assert "--quick" in run(script, "--help")
 
 
-@pytest.mark.parametrize("script", ["benchmark_measures.py", "benchmark_forces.py", "benchmark_constraints.py"])
+@pytest.mark.parametrize("script", ["benchmark_measures.py", "benchmark_search.py", "benchmark_forces.py",
+                                    "benchmark_constraints.py"])
 def test_benchmarks_run_quick(script):
     output = run(script, "--quick")
     ratios = [float(a or b) for a, b in re.findall(r"\bx(\d+(?:\.\d+)?)|(\d+(?:\.\d+)?)x\b", output)]
