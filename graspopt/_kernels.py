@@ -30,8 +30,8 @@ import math
 import numpy as np
 from numba import njit, prange
 
-_TWO_PI_3 = 2.0 * math.pi / 3.0
 _THIRD = 1.0 / 3.0
+_SQRT3 = math.sqrt(3.0)
 
 
 @njit(cache=True)
@@ -56,7 +56,10 @@ def _sort3(a, b, c):
 
 @njit(cache=True)
 def _center_scale(P, C, g, n, d):
-    """Mean and unit scale (largest absolute centred coordinate, 1 if 0) of the rows of grasp g."""
+    """Mean and unit scale (largest absolute centred coordinate, 1 if 0) of the rows of grasp g.
+
+    The scale is NaN when the mean is not finite; the callers then return NaN variances.
+    """
     m0 = 0.0
     m1 = 0.0
     m2 = 0.0
@@ -69,6 +72,8 @@ def _center_scale(P, C, g, n, d):
     m0 /= n  # divided (not times 1/n) so that coincident contacts centre to 0 exactly
     m1 /= n
     m2 /= n
+    if not math.isfinite(m0 + m1 + m2):  # a NaN or infinite coordinate (or an overflowing sum)
+        return m0, m1, m2, np.nan
     s = 0.0
     for i in range(n):
         r = _row(C, g, n, i)
@@ -113,6 +118,8 @@ def _rotation_2d(a, d, b):
 def _variances2(P, C, g, n):
     """Principal variances (descending, unit scale) and the scale of planar the contacts of grasp g."""
     m0, m1, _, s = _center_scale(P, C, g, n, 2)
+    if s != s:
+        return np.nan, np.nan, s
     inv = _inverse(s)
     a = 0.0
     d = 0.0
@@ -146,6 +153,8 @@ def _variances2(P, C, g, n):
 def _variances3(P, C, g, n):
     """Principal variances (descending, unit scale) and the scale of the contacts of grasp g in 3D."""
     m0, m1, m2, s = _center_scale(P, C, g, n, 3)
+    if s != s:
+        return np.nan, np.nan, np.nan, s
     inv = _inverse(s)
     if n == 2:
         r = _row(C, g, n, 0)
@@ -190,8 +199,11 @@ def _variances3(P, C, g, n):
     rr = det / (2.0 * safe_p * safe_p * safe_p)
     rr = min(max(rr, -1.0), 1.0)
     phi = math.acos(rr) / 3.0
-    largest = q + 2.0 * p * math.cos(phi)
-    smallest = q + 2.0 * p * math.cos(phi + _TWO_PI_3)
+    c = math.cos(phi)
+    sn = math.sqrt(max(1.0 - c * c, 0.0))  # phi in [0, pi / 3]
+    largest = q + 2.0 * p * c
+    # cos(phi + 2 pi / 3) = -cos(phi) / 2 - sqrt(3) sin(phi) / 2
+    smallest = q - p * (c + _SQRT3 * sn)
     middle = 3.0 * q - largest - smallest
     near_repeated = abs(rr) > 1.0 - 1e-6 and p > 0.0
     if not (near_repeated or smallest < 1e-4 * largest):
@@ -438,16 +450,13 @@ def _deviations_range(P, C, n, d, out, lo, hi):
     """Deviations of grasps lo..hi-1 into ``out``; the number of grasps with non-finite coordinates."""
     bad = 0
     for g in range(lo, hi):
-        if not _finite_rows(P, C, g, n, d):
-            bad += 1
-            for k in range(d):
-                out[g, k] = np.nan
-            continue
         s0, s1, s2 = _deviations(P, C, g, n, d)
         out[g, 0] = s0
         out[g, 1] = s1
         if d == 3:
             out[g, 2] = s2
+        if s0 != s0 and not _finite_rows(P, C, g, n, d):
+            bad += 1
     return bad
 
 
@@ -467,15 +476,14 @@ def _sdqm_range(P, C, n, d, b, out, lo, hi):
         for g in range(lo, hi):
             value = _score(P, C, g, n, d, b)
             out[g] = value
-            if value != value:
+            if value != value and not _finite_rows(P, C, g, n, d):
                 bad += 1
         return bad
     for g in range(lo, hi):
-        if not _finite_rows(P, C, g, n, d):
+        value = _quality(P, C, g, n, d, b)
+        out[g] = value
+        if value != value and not _finite_rows(P, C, g, n, d):
             bad += 1
-            out[g] = np.nan
-            continue
-        out[g] = _quality(P, C, g, n, d, b)
     return bad
 
 

@@ -144,14 +144,17 @@ def test_indexed_kernel_equals_gathered_points(rng):
 def test_kernel_reports_non_finite_contacts(rng):
     points = rng.normal(size=(5000, 3, 3))
     for bad in (np.nan, np.inf, -np.inf):
-        for n in (3, 5):
-            p = rng.normal(size=(5000, n, 3))
-            p[1234, 1, 2] = bad
+        for n, d in [(3, 3), (5, 3), (4, 2), (3, 2), (2, 3)]:
+            p = rng.normal(size=(5000, n, d))
+            p[1234, 1, d - 1] = bad
             with pytest.raises(ValueError, match="points: contains NaN or infinite"):
-                go.sdqm(p, LENGTHS)
+                go.sdqm(p, LENGTHS[:d])
             with pytest.raises(ValueError, match="points: contains NaN or infinite"):
                 go.principal_deviations(p[1230:1240])
     assert np.all(np.isfinite(go.sdqm(points, LENGTHS)))
+    # finite coordinates whose sum overflows are not reported as non-finite
+    huge = np.array([[1e308, 0, 0], [1.7e308, 0, 0], [-1e308, 1, 0], [0, 0, 1]])
+    go.sdqm(huge, LENGTHS)
 
 
 def test_numpy_fallback_gives_the_same_values(rng, monkeypatch):
