@@ -713,7 +713,7 @@ def exhaustive_sdqm(P, order, X, w, n, b, top_k, threshold, margin, tasks):
     ib0 = 1.0 / b[0]
     ib1 = 1.0 / b[1]
     ib01 = ib0 + ib1
-    ib2 = 1.0 / b[2]
+    ib2 = 1.0 / b[2] if n > 3 else 0.0  # two or three contacts have no third deviation
     R = np.empty(c + 1)
     W = np.empty(c + 1)  # suffix maxima of w^2
     R[c] = 0.0
