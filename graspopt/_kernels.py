@@ -513,40 +513,50 @@ def _sdqm_range(P, C, n, d, b, out, lo, hi):
     return bad
 
 
-#: Grasps per task of the parallel kernels; smaller batches run on the calling thread.
+#: Grasps per task of the parallel kernels (at most).
 BLOCK = 2048
+
+#: Batches with fewer contacts in all (grasps x contacts) run on the calling thread.
+SERIAL_CONTACTS = 1500
+
+
+def _block(m, n):
+    """Grasps per parallel task: at most BLOCK, and at least two tasks per thread when that is more."""
+    import numba
+
+    return int(max(64, min(BLOCK, m // (2 * numba.get_num_threads()) + 1)))
 
 
 @njit(cache=True, parallel=True)
-def _deviations_parallel(P, C, m, n, d):
+def _deviations_parallel(P, C, m, n, d, block):
     out = np.empty((m, d))
     bad = 0
-    for block in prange((m + BLOCK - 1) // BLOCK):
-        bad += _deviations_range(P, C, n, d, out, block * BLOCK, min(m, (block + 1) * BLOCK))
+    for k in prange((m + block - 1) // block):
+        bad += _deviations_range(P, C, n, d, out, k * block, min(m, (k + 1) * block))
     return out, bad
 
 
 @njit(cache=True, parallel=True)
-def _sdqm_parallel(P, C, m, n, d, b):
+def _sdqm_parallel(P, C, m, n, d, b, block):
     out = np.empty(m)
     bad = 0
-    for block in prange((m + BLOCK - 1) // BLOCK):
-        bad += _sdqm_range(P, C, n, d, b, out, block * BLOCK, min(m, (block + 1) * BLOCK))
+    for k in prange((m + block - 1) // block):
+        bad += _sdqm_range(P, C, n, d, b, out, k * block, min(m, (k + 1) * block))
     return out, bad
 
 
 def _deviations_batch(P, C, m, n, d):
-    if m <= BLOCK:
+    if m * n < SERIAL_CONTACTS:
         out = np.empty((m, d))
         return out, _deviations_range(P, C, n, d, out, 0, m)
-    return _deviations_parallel(P, C, m, n, d)
+    return _deviations_parallel(P, C, m, n, d, _block(m, n))
 
 
 def _sdqm_batch(P, C, m, n, d, b):
-    if m <= BLOCK:
+    if m * n < SERIAL_CONTACTS:
         out = np.empty(m)
         return out, _sdqm_range(P, C, n, d, b, out, 0, m)
-    return _sdqm_parallel(P, C, m, n, d, b)
+    return _sdqm_parallel(P, C, m, n, d, b, _block(m, n))
 
 
 def principal_deviations(points):
