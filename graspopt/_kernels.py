@@ -32,6 +32,7 @@ from numba import njit, prange
 
 _THIRD = 1.0 / 3.0
 _SQRT3 = math.sqrt(3.0)
+_LIFT = 2.0**600
 
 
 @njit(cache=True)
@@ -379,38 +380,38 @@ def _refine(P, C, g, n, m0, m1, m2, s, a00, a11, a22, a01, a02, a12, largest, mi
 
 @njit(cache=True)
 def _quality3(P, C, g, b0, b1):
-    """SDQM of a grasp of three contacts in 3D, unrolled; NaN when a coordinate is not finite.
+    """SDQM of a grasp of three contacts in 3D; NaN when a coordinate is not finite."""
+    return _quality3_rows(P, _row(C, g, 3, 0), _row(C, g, 3, 1), _row(C, g, 3, 2), b0, b1)
+
+
+@njit(cache=True)
+def _quality3_rows(P, r0, r1, r2, b0, b1):
+    """SDQM of the three contacts in rows r0, r1, r2 of P, branch free (so that loops vectorise).
 
     The same closed form as :func:`_triangle`, with the two largest lengths ``b0``, ``b1``
-    (the third deviation of three contacts is 0).
+    (the third deviation of three contacts is 0); every special case (non-finite input,
+    coincident or collinear contacts, subnormal scale) is a select, not a branch.
     """
-    r0, r1, r2 = _row(C, g, 3, 0), _row(C, g, 3, 1), _row(C, g, 3, 2)
     px0, py0, pz0 = P[r0, 0], P[r0, 1], P[r0, 2]
     px1, py1, pz1 = P[r1, 0], P[r1, 1], P[r1, 2]
     px2, py2, pz2 = P[r2, 0], P[r2, 1], P[r2, 2]
     check = (px0 - px0) + (py0 - py0) + (pz0 - pz0) + (px1 - px1) + (py1 - py1) + (pz1 - pz1) \
         + (px2 - px2) + (py2 - py2) + (pz2 - pz2)
-    if check != 0.0:
-        return np.nan
     m0 = (px0 + px1 + px2) / 3.0  # divided (not times 1/3) so that coincident contacts centre to 0 exactly
     m1 = (py0 + py1 + py2) / 3.0
     m2 = (pz0 + pz1 + pz2) / 3.0
     x0, y0, z0 = px0 - m0, py0 - m1, pz0 - m2
     x1, y1, z1 = px1 - m0, py1 - m1, pz1 - m2
     x2, y2, z2 = px2 - m0, py2 - m1, pz2 - m2
-    s = max(max(max(abs(x0), abs(y0)), max(abs(z0), abs(x1))),
-            max(max(abs(y1), abs(z1)), max(max(abs(x2), abs(y2)), abs(z2))))
-    if not s > 0.0:
-        return 0.0
-    if s > 1e-300:
-        inv = 1.0 / s
-        x0, y0, z0 = x0 * inv, y0 * inv, z0 * inv
-        x1, y1, z1 = x1 * inv, y1 * inv, z1 * inv
-        x2, y2, z2 = x2 * inv, y2 * inv, z2 * inv
-    else:  # subnormal scale: 1 / s overflows
-        x0, y0, z0 = x0 / s, y0 / s, z0 / s
-        x1, y1, z1 = x1 / s, y1 / s, z1 / s
-        x2, y2, z2 = x2 / s, y2 / s, z2 / s
+    s = _fmax(_fmax(_fmax(abs(x0), abs(y0)), _fmax(abs(z0), abs(x1))),
+              _fmax(_fmax(abs(y1), abs(z1)), _fmax(_fmax(abs(x2), abs(y2)), abs(z2))))
+    # unit scale; a subnormal scale is first lifted by an exact power of two (1 / s would overflow)
+    lift = _LIFT if s < 1e-300 else 1.0
+    lifted = s * lift
+    inv = 1.0 / (lifted if lifted > 0.0 else 1.0)
+    x0, y0, z0 = x0 * lift * inv, y0 * lift * inv, z0 * lift * inv
+    x1, y1, z1 = x1 * lift * inv, y1 * lift * inv, z1 * lift * inv
+    x2, y2, z2 = x2 * lift * inv, y2 * lift * inv, z2 * lift * inv
     q0 = x0 * x0 + y0 * y0 + z0 * z0
     q1 = x1 * x1 + y1 * y1 + z1 * z1
     q2 = x2 * x2 + y2 * y2 + z2 * z2
@@ -419,22 +420,27 @@ def _quality3(P, C, g, b0, b1):
     cy = z0 * x1 - x0 * z1
     cz = x0 * y1 - y0 * x1
     cross_sq = cx * cx + cy * cy + cz * cz
-    if not cross_sq > 0.0:
-        return math.sqrt(total) * s / b0 * _THIRD
     g01 = x0 * x1 + y0 * y1 + z0 * z1
     g02 = x0 * x2 + y0 * y2 + z0 * z2
     g12 = x1 * x2 + y1 * y2 + z1 * z2
-    if q0 >= q1 and q0 >= q2:
-        qa, g1, g2 = q0, g01, g02
-    elif q1 >= q2:
-        qa, g1, g2 = q1, g01, g12
-    else:
-        qa, g1, g2 = q2, g02, g12
+    first = (q0 >= q1) & (q0 >= q2)
+    second = q1 >= q2
+    qa = q0 if first else (q1 if second else q2)
+    g1 = g01 if (first | second) else g02
+    g2 = g02 if first else g12
+    planar = cross_sq > 0.0  # else collinear or coincident: one deviation
     half_a = 0.5 * (qa * qa + g1 * g1 + g2 * g2 - 2.0 * cross_sq)
     gap = g1 - g2
-    largest = 0.5 * total + math.sqrt(half_a * half_a + cross_sq * gap * gap) / (3.0 * qa)
-    middle = cross_sq * _THIRD / largest
-    return (math.sqrt(largest) * s / b0 + math.sqrt(middle) * s / b1) * _THIRD
+    largest = 0.5 * total + math.sqrt(half_a * half_a + cross_sq * gap * gap) / (3.0 * (qa if planar else 1.0))
+    middle = cross_sq * _THIRD / (largest if planar else 1.0)
+    value = (math.sqrt(largest) * s / b0 + math.sqrt(middle) * s / b1) * _THIRD
+    value = value if planar else math.sqrt(total) * s / b0 * _THIRD
+    return value if check == 0.0 else np.nan
+
+
+@njit(cache=True)
+def _fmax(a, b):
+    return a if a > b else b
 
 
 @njit(cache=True)
@@ -499,10 +505,15 @@ def _sdqm_range(P, C, n, d, b, out, lo, hi):
     """SDQM of grasps lo..hi-1 into ``out``; the number of grasps with non-finite coordinates."""
     bad = 0
     if n == 3 and d == 3:
+        b0, b1 = b[0], b[1]
+        if C.shape[0] == 0:
+            for g in range(lo, hi):
+                out[g] = _quality3_rows(P, 3 * g, 3 * g + 1, 3 * g + 2, b0, b1)
+        else:
+            for g in range(lo, hi):
+                out[g] = _quality3_rows(P, C[g, 0], C[g, 1], C[g, 2], b0, b1)
         for g in range(lo, hi):
-            value = _score(P, C, g, n, d, b)
-            out[g] = value
-            if value != value and not _finite_rows(P, C, g, n, d):
+            if out[g] != out[g] and not _finite_rows(P, C, g, n, d):
                 bad += 1
         return bad
     for g in range(lo, hi):
