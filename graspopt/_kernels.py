@@ -527,8 +527,9 @@ def _sdqm_range(P, C, n, d, b, out, lo, hi):
 #: Grasps per task of the parallel kernels (at most).
 BLOCK = 2048
 
-#: Batches with fewer contacts in all (grasps x contacts) run on the calling thread.
-SERIAL_CONTACTS = 1500
+#: Batches with fewer contacts in all (grasps x contacts) run on the calling thread: waking
+#: the worker threads costs a scheduler time slice (milliseconds) when the cores are shared.
+SERIAL_CONTACTS = 100_000
 
 
 def _block(m, n):

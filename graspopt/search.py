@@ -89,11 +89,13 @@ class SearchResult:
     method : str
         ``"sample"``, ``"exhaustive"`` or ``"optimize"``.
     grasps : Grasp or None
-        The evaluated grasps matching ``qualities`` (a batch).
+        The evaluated grasps matching ``qualities`` (a batch). Searches that score index
+        arrays build ``grasp`` and ``grasps`` on first access.
     drawn : int
         Grasps drawn (before rejection) or combinations enumerated.
     evaluated : int
-        Grasps whose quality was computed.
+        Grasps whose quality was computed; for the compiled SDQM :func:`exhaustive`, the
+        combinations covered (scored, or certified by a bound to score below the ``top_k``).
     message : str
         Why nothing was found, or notes.
     history : list
@@ -475,7 +477,8 @@ def exhaustive(part, n_clamps, measure="sdqm", candidates="faces", constraints=N
     chunk : int
         Combinations per batch.
     progress : bool, optional
-        Show a tqdm bar (default: on a terminal for long runs).
+        Show a tqdm bar (default: on a terminal for long runs; not for the compiled SDQM
+        search, which takes seconds).
     max_combinations : int, optional
         Refuse larger enumerations (the count grows as C(c, n)); default
         :data:`MAX_COMBINATIONS`, or :data:`SDQM_MAX_COMBINATIONS` for the compiled SDQM search.
