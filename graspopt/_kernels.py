@@ -35,7 +35,7 @@ _SQRT3 = math.sqrt(3.0)
 _LIFT = 2.0**600
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _row(C, g, n, i):
     """Row of P holding contact i of grasp g: ``C[g, i]`` for index rows, ``g * n + i`` when C is empty."""
     if C.shape[0] == 0:
@@ -43,7 +43,7 @@ def _row(C, g, n, i):
     return C[g, i]
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _sort3(a, b, c):
     """(a, b, c) sorted descending."""
     if a < b:
@@ -55,7 +55,7 @@ def _sort3(a, b, c):
     return a, b, c
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _center_scale(P, C, g, n, d):
     """Mean and unit scale (largest absolute centred coordinate, 1 if 0) of the rows of grasp g.
 
@@ -86,19 +86,19 @@ def _center_scale(P, C, g, n, d):
     return m0, m1, m2, s
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _inverse(s):
     """1 / s, or 0 when that overflows (subnormal s): :func:`_scaled` then divides."""
     return 1.0 / s if s > 1e-300 else 0.0
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _scaled(v, s, inv):
     """v / s, as a multiplication by inv = _inverse(s) where that is finite."""
     return v * inv if inv != 0.0 else v / s
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _rotation_2d(a, d, b):
     """cos and sin of theta = atan2(2 b, a - d) / 2, without trigonometric calls."""
     h = math.sqrt((a - d) * (a - d) + 4.0 * b * b)  # unit scale: no overflow
@@ -115,7 +115,7 @@ def _rotation_2d(a, d, b):
     return s2 / (2.0 * s), s
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _variances2(P, C, g, n):
     """Principal variances (descending, unit scale) and the scale of planar the contacts of grasp g."""
     m0, m1, _, s = _center_scale(P, C, g, n, 2)
@@ -150,7 +150,7 @@ def _variances2(P, C, g, n):
     return first, second, s
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _variances3(P, C, g, n):
     """Principal variances (descending, unit scale) and the scale of the contacts of grasp g in 3D."""
     m0, m1, m2, s = _center_scale(P, C, g, n, 3)
@@ -189,6 +189,15 @@ def _variances3(P, C, g, n):
     a01 *= inv_n
     a02 *= inv_n
     a12 *= inv_n
+    # Flat sets (the usual case on sheet metal): det(C) <= 1e-13 trace e2 with e2 >= 2e-3 trace^2
+    # (e2 the sum of the principal 2x2 minors) puts the smallest eigenvalue below ~1e-12 trace and
+    # the middle one above ~1e-3 trace, so the null vector of C itself is the thin axis to ~1e-10
+    # relative accuracy of the variances measured along it: no trigonometric eigenvalues needed.
+    trace = a00 + a11 + a22
+    e2 = (a00 * a11 - a01 * a01) + (a00 * a22 - a02 * a02) + (a11 * a22 - a12 * a12)
+    det0 = a00 * (a11 * a22 - a12 * a12) - a01 * (a01 * a22 - a12 * a02) + a02 * (a01 * a12 - a11 * a02)
+    if trace > 0.0 and e2 >= 2e-3 * trace * trace and abs(det0) <= 1e-13 * trace * e2:
+        return _refine(P, C, g, n, m0, m1, m2, s, a00, a11, a22, a01, a02, a12, trace, e2 / trace, 0.0)
     # Smith's trigonometric eigenvalues
     q = (a00 + a11 + a22) / 3.0
     b00 = a00 - q
@@ -212,7 +221,7 @@ def _variances3(P, C, g, n):
     return _refine(P, C, g, n, m0, m1, m2, s, a00, a11, a22, a01, a02, a12, largest, middle, smallest)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _triangle(P, C, g, n, m0, m1, m2, s):
     """Variances of three contacts: (largest, middle, 0) from the triangle in its plane.
 
@@ -260,7 +269,7 @@ def _triangle(P, C, g, n, m0, m1, m2, s):
     return largest, cross_sq / 3.0 / largest, 0.0, s
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _refine(P, C, g, n, m0, m1, m2, s, a00, a11, a22, a01, a02, a12, largest, middle, smallest):
     """Variances measured on the data along closed-form principal axes (flat, collinear, symmetric sets)."""
     inv = _inverse(s)
@@ -378,13 +387,13 @@ def _refine(P, C, g, n, m0, m1, m2, s, a00, a11, a22, a01, a02, a12, largest, mi
     return v0, v1, v2, s
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _quality3(P, C, g, b0, b1):
     """SDQM of a grasp of three contacts in 3D; NaN when a coordinate is not finite."""
     return _quality3_rows(P, _row(C, g, 3, 0), _row(C, g, 3, 1), _row(C, g, 3, 2), b0, b1)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _quality3_rows(P, r0, r1, r2, b0, b1):
     """SDQM of the three contacts in rows r0, r1, r2 of P, branch free (so that loops vectorise).
 
@@ -438,12 +447,12 @@ def _quality3_rows(P, r0, r1, r2, b0, b1):
     return value if check == 0.0 else np.nan
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _fmax(a, b):
     return a if a > b else b
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _deviations(P, C, g, n, d):
     """Principal standard deviations (descending) of the contacts of grasp g; the third is 0 in 2D."""
     if d == 2:
@@ -454,7 +463,7 @@ def _deviations(P, C, g, n, d):
     return math.sqrt(max(v0, 0.0)) * s, math.sqrt(max(v1, 0.0)) * s, math.sqrt(max(v2, 0.0)) * s
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _quality(P, C, g, n, d, b):
     """SDQM of the contacts of grasp g with descending characteristic lengths ``b``."""
     s0, s1, s2 = _deviations(P, C, g, n, d)
@@ -466,7 +475,7 @@ def _quality(P, C, g, n, d, b):
 _NO_INDEX = np.empty((0, 0), dtype=np.int64)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _finite_rows(P, C, g, n, d):
     """Whether every coordinate of grasp g is finite (x - x is 0 for finite x, NaN otherwise)."""
     t = 0.0
@@ -477,7 +486,7 @@ def _finite_rows(P, C, g, n, d):
     return t == 0.0
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _deviations_range(P, C, n, d, out, lo, hi):
     """Deviations of grasps lo..hi-1 into ``out``; the number of grasps with non-finite coordinates."""
     bad = 0
@@ -492,7 +501,7 @@ def _deviations_range(P, C, n, d, out, lo, hi):
     return bad
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _score(P, C, g, n, d, b):
     """SDQM of grasp g: the unrolled 3-clamp kernel or the general core (one definition for all callers)."""
     if n == 3 and d == 3:
@@ -500,7 +509,7 @@ def _score(P, C, g, n, d, b):
     return _quality(P, C, g, n, d, b)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _sdqm_range(P, C, n, d, b, out, lo, hi):
     """SDQM of grasps lo..hi-1 into ``out``; the number of grasps with non-finite coordinates."""
     bad = 0
@@ -539,7 +548,7 @@ def _block(m, n):
     return int(max(64, min(BLOCK, m // (2 * numba.get_num_threads()) + 1)))
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True, error_model="numpy", parallel=True)
 def _deviations_parallel(P, C, m, n, d, block):
     out = np.empty((m, d))
     bad = 0
@@ -548,7 +557,7 @@ def _deviations_parallel(P, C, m, n, d, block):
     return out, bad
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True, error_model="numpy", parallel=True)
 def _sdqm_parallel(P, C, m, n, d, b, block):
     out = np.empty(m)
     bad = 0
@@ -637,7 +646,7 @@ def sdqm_indexed(candidates, combos, lengths):
     return _sdqm_batch(P, combos, m, n, P.shape[1], np.ascontiguousarray(lengths, dtype=np.float64))[0]
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def distinct_rows(combos):
     """Which rows of an index array hold n distinct entries.
 
@@ -661,7 +670,7 @@ def distinct_rows(combos):
 
 
 # ------------------------------------------------------------------ exhaustive search
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _bound(T, D, ib01, ib2):
     """Upper bound of the SDQM of a contact set with total variance <= T and variance <= D along one axis.
 
@@ -673,7 +682,7 @@ def _bound(T, D, ib01, ib2):
     return (math.sqrt(0.5 * T) * ib01 + math.sqrt(max(min(D, T / 3.0), 0.0)) * ib2) / 3.0
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _before(value, combo, t, k, vals, combos, n):
     """Whether (value, combo) ranks before entry k of task t: larger value, or equal and lexicographically first."""
     if value != vals[t, k]:
@@ -684,7 +693,7 @@ def _before(value, combo, t, k, vals, combos, n):
     return False
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True, error_model="numpy", parallel=True)
 def exhaustive_sdqm(P, order, X, w, n, b, top_k, threshold, margin, tasks):
     """Top-k SDQM over every n-combination of candidates, pruned by certified bounds.
 

@@ -81,7 +81,8 @@ def test_small_deviations_keep_their_relative_accuracy(rng):
     # axis-aligned thin sets are exact in floating point: every deviation to 1e-9 relative,
     # including the smallest (1e-6 of the largest) and the middle one of needles
     for n in (4, 5, 7, 20):
-        for shape in ([1.0, 0.5, 1e-6], [1.0, 0.03, 1e-6], [1.0, 0.01, 1e-7], [1e-6, 1.0, 0.02]):
+        for shape in ([1.0, 0.5, 1e-6], [1.0, 0.03, 1e-6], [1.0, 0.01, 1e-7], [1e-6, 1.0, 0.02], [1.0, 0.5, 3e-7],
+                      [1.0, 0.1, 1e-7], [1.0, 0.05, 3e-8]):
             thin = rng.normal(size=(500, n, 3)) * shape
             np.testing.assert_allclose(go.principal_deviations(thin), svd_deviations(thin), rtol=1e-9)
     needles = rng.normal(size=(500, 3, 3)) * [1.0, 1e-6, 0.0]
