@@ -216,3 +216,14 @@ def test_kernel_rotation_translation_permutation_invariance(points, seed):
     # the batch of both equals the two singles
     both = go.principal_deviations(np.stack([points, moved]))
     np.testing.assert_array_equal(both[0], go.principal_deviations(points))
+
+
+def test_importing_graspopt_does_not_import_numba():
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    code = "import sys, graspopt; assert 'numba' not in sys.modules, 'numba imported eagerly'"
+    root = Path(__file__).resolve().parent.parent
+    completed = subprocess.run([sys.executable, "-c", code], cwd=root, capture_output=True, text=True, timeout=120)
+    assert completed.returncode == 0, completed.stderr[-2000:]
