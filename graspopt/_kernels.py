@@ -395,15 +395,19 @@ def _quality3(P, C, g, b0, b1):
 
 @njit(cache=True, error_model="numpy")
 def _quality3_rows(P, r0, r1, r2, b0, b1):
-    """SDQM of the three contacts in rows r0, r1, r2 of P, branch free (so that loops vectorise).
+    """SDQM of the three contacts in rows r0, r1, r2 of P (see :func:`_quality3_values`)."""
+    return _quality3_values(P[r0, 0], P[r0, 1], P[r0, 2], P[r1, 0], P[r1, 1], P[r1, 2], P[r2, 0], P[r2, 1], P[r2, 2],
+                            b0, b1)
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _quality3_values(px0, py0, pz0, px1, py1, pz1, px2, py2, pz2, b0, b1):
+    """SDQM of three contacts given by their coordinates, branch free (loops over it vectorise).
 
     The same closed form as :func:`_triangle`, with the two largest lengths ``b0``, ``b1``
     (the third deviation of three contacts is 0); every special case (non-finite input,
     coincident or collinear contacts, subnormal scale) is a select, not a branch.
     """
-    px0, py0, pz0 = P[r0, 0], P[r0, 1], P[r0, 2]
-    px1, py1, pz1 = P[r1, 0], P[r1, 1], P[r1, 2]
-    px2, py2, pz2 = P[r2, 0], P[r2, 1], P[r2, 2]
     check = (px0 - px0) + (py0 - py0) + (pz0 - pz0) + (px1 - px1) + (py1 - py1) + (pz1 - pz1) \
         + (px2 - px2) + (py2 - py2) + (pz2 - pz2)
     m0 = (px0 + px1 + px2) / 3.0  # divided (not times 1/3) so that coincident contacts centre to 0 exactly
@@ -447,7 +451,19 @@ def _quality3_rows(P, r0, r1, r2, b0, b1):
     return value if check == 0.0 else np.nan
 
 
+#: Grasps per gathered block of the 3-clamp SIMD loop.
+_LANES_BLOCK = 256
+
+
 @njit(cache=True, error_model="numpy")
+def _quality3_lanes(X, k, b0, b1, out):
+    """:func:`_quality3_values` of the first k columns of X (9, block): a loop LLVM vectorises."""
+    for j in range(k):
+        out[j] = _quality3_values(X[0, j], X[1, j], X[2, j], X[3, j], X[4, j], X[5, j], X[6, j], X[7, j], X[8, j],
+                                  b0, b1)
+
+
+@njit(cache=True, error_model="numpy", inline="always")
 def _fmax(a, b):
     return a if a > b else b
 
@@ -514,13 +530,22 @@ def _sdqm_range(P, C, n, d, b, out, lo, hi):
     """SDQM of grasps lo..hi-1 into ``out``; the number of grasps with non-finite coordinates."""
     bad = 0
     if n == 3 and d == 3:
-        b0, b1 = b[0], b[1]
-        if C.shape[0] == 0:
-            for g in range(lo, hi):
-                out[g] = _quality3_rows(P, 3 * g, 3 * g + 1, 3 * g + 2, b0, b1)
-        else:
-            for g in range(lo, hi):
-                out[g] = _quality3_rows(P, C[g, 0], C[g, 1], C[g, 2], b0, b1)
+        # gather blocks of grasps into coordinate rows (structure of arrays), where the
+        # branch-free closed form runs in SIMD lanes; same operations, bit-identical values
+        X = np.empty((9, _LANES_BLOCK))
+        values = np.empty(_LANES_BLOCK)
+        for start in range(lo, hi, _LANES_BLOCK):
+            k = min(_LANES_BLOCK, hi - start)
+            for j in range(k):
+                g = start + j
+                for i in range(3):
+                    r = _row(C, g, 3, i)
+                    X[3 * i, j] = P[r, 0]
+                    X[3 * i + 1, j] = P[r, 1]
+                    X[3 * i + 2, j] = P[r, 2]
+            _quality3_lanes(X, k, b[0], b[1], values)
+            for j in range(k):
+                out[start + j] = values[j]
         for g in range(lo, hi):
             if out[g] != out[g] and not _finite_rows(P, C, g, n, d):
                 bad += 1
