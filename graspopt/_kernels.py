@@ -718,8 +718,7 @@ def _before(value, combo, t, k, vals, combos, n):
     return False
 
 
-@njit(cache=True, error_model="numpy", parallel=True)
-def exhaustive_sdqm(P, order, X, w, n, b, top_k, threshold, margin, tasks):
+def exhaustive_sdqm(P, order, X, w, n, b, top_k, threshold, margin, tasks, parallel=True):
     """Top-k SDQM over every n-combination of candidates, pruned by certified bounds.
 
     Combinations are enumerated depth first over the candidates in ``order`` (descending
@@ -753,6 +752,9 @@ def exhaustive_sdqm(P, order, X, w, n, b, top_k, threshold, margin, tasks):
         Absolute slack of the pruning tests.
     tasks : int
         Independent tasks (first indices interleaved among them).
+    parallel : bool
+        Run the tasks on the worker threads (else on the calling thread: small searches,
+        where waking the workers on shared cores would cost more).
 
     Returns
     -------
@@ -765,111 +767,142 @@ def exhaustive_sdqm(P, order, X, w, n, b, top_k, threshold, margin, tasks):
         Combinations scored exactly.
     """
     c = X.shape[0]
-    d = P.shape[1]
-    ib0 = 1.0 / b[0]
-    ib1 = 1.0 / b[1]
-    ib01 = ib0 + ib1
-    ib2 = 1.0 / b[2] if n > 3 else 0.0  # two or three contacts have no third deviation
-    R = np.empty(c + 1)
-    W = np.empty(c + 1)  # suffix maxima of w^2
-    R[c] = 0.0
-    W[c] = 0.0
-    for j in range(c - 1, -1, -1):
-        R[j] = X[j, 0] * X[j, 0] + X[j, 1] * X[j, 1] + X[j, 2] * X[j, 2]
-        W[j] = max(W[j + 1], w[j] * w[j])
+    R = np.empty(c + 1)  # squared distances from the centre, and suffix maxima of w^2
+    W = np.empty(c + 1)
+    _suffix_bounds(X, w, R, W)
     vals = np.full((tasks, top_k), -np.inf)
     combos = np.zeros((tasks, top_k, n), dtype=np.int64)
     filled = np.zeros(tasks, dtype=np.int64)
     scored = np.zeros(tasks, dtype=np.int64)
     rows = np.zeros((tasks, n), dtype=np.int64)
-    shared = np.full(1, threshold)
+    shared = np.full(1, float(threshold))
+    run = _exhaustive_parallel if parallel else _exhaustive_serial
+    run(P, order, X, w, R, W, n, b, top_k, float(threshold), float(margin), tasks, vals, combos, filled, scored,
+        rows, shared)
+    return vals, combos, filled, scored
+
+
+@njit(cache=True, error_model="numpy")
+def _suffix_bounds(X, w, R, W):
+    c = X.shape[0]
+    R[c] = 0.0
+    W[c] = 0.0
+    for j in range(c - 1, -1, -1):
+        R[j] = X[j, 0] * X[j, 0] + X[j, 1] * X[j, 1] + X[j, 2] * X[j, 2]
+        W[j] = max(W[j + 1], w[j] * w[j])
+
+
+@njit(cache=True, error_model="numpy", parallel=True)
+def _exhaustive_parallel(P, order, X, w, R, W, n, b, top_k, threshold, margin, tasks, vals, combos, filled, scored,
+                         rows, shared):
+    for t in prange(tasks):
+        _exhaustive_task(t, P, order, X, w, R, W, n, b, top_k, threshold, margin, tasks, vals, combos, filled,
+                         scored, rows, shared)
+
+
+@njit(cache=True, error_model="numpy")
+def _exhaustive_serial(P, order, X, w, R, W, n, b, top_k, threshold, margin, tasks, vals, combos, filled, scored,
+                       rows, shared):
+    for t in range(tasks):
+        _exhaustive_task(t, P, order, X, w, R, W, n, b, top_k, threshold, margin, tasks, vals, combos, filled,
+                         scored, rows, shared)
+
+
+@njit(cache=True, error_model="numpy")
+def _exhaustive_task(t, P, order, X, w, R, W, n, b, top_k, threshold, margin, tasks, vals, combos, filled, scored,
+                     rows, shared):
+    """Task t of :func:`exhaustive_sdqm`: the combinations whose first index is t, t + tasks, ..."""
+    c = X.shape[0]
+    d = P.shape[1]
+    ib0 = 1.0 / b[0]
+    ib1 = 1.0 / b[1]
+    ib01 = ib0 + ib1
+    ib2 = 1.0 / b[2] if n > 3 else 0.0  # two or three contacts have no third deviation
     inv_n = 1.0 / n
     relax = 1.0 - 1e-9
-    for t in prange(tasks):
-        idx = np.empty(n, dtype=np.int64)
-        sx = np.zeros(n + 1)
-        sy = np.zeros(n + 1)
-        sz = np.zeros(n + 1)
-        sq = np.zeros(n + 1)
-        sw = np.zeros(n + 1)
-        sww = np.zeros(n + 1)
-        thr = threshold
-        level = 0
-        idx[0] = t
-        while level >= 0:
-            i = idx[level]
-            step = tasks if level == 0 else 1
-            rest = n - level - 1
-            if i > c - 1 - rest:
-                level -= 1
-                if level >= 0:
-                    idx[level] += tasks if level == 0 else 1
-                continue
-            if level == 0:
-                thr = max(thr, shared[0])
-            cut = thr * relax - margin
-            # every combination continuing from here draws its remaining points from i.. on,
-            # all at most as far from the centre as point i: the loop at this level can end
-            if _bound((sq[level] + (rest + 1) * R[i]) * inv_n, (sww[level] + (rest + 1) * W[i]) * inv_n,
+    idx = np.empty(n, dtype=np.int64)
+    sx = np.zeros(n + 1)
+    sy = np.zeros(n + 1)
+    sz = np.zeros(n + 1)
+    sq = np.zeros(n + 1)
+    sw = np.zeros(n + 1)
+    sww = np.zeros(n + 1)
+    thr = threshold
+    level = 0
+    idx[0] = t
+    while level >= 0:
+        i = idx[level]
+        step = tasks if level == 0 else 1
+        rest = n - level - 1
+        if i > c - 1 - rest:
+            level -= 1
+            if level >= 0:
+                idx[level] += tasks if level == 0 else 1
+            continue
+        if level == 0:
+            thr = max(thr, shared[0])
+        cut = thr * relax - margin
+        # every combination continuing from here draws its remaining points from i.. on,
+        # all at most as far from the centre as point i: the loop at this level can end
+        if _bound((sq[level] + (rest + 1) * R[i]) * inv_n, (sww[level] + (rest + 1) * W[i]) * inv_n,
+                  ib01, ib2) < cut:
+            level -= 1
+            if level >= 0:
+                idx[level] += tasks if level == 0 else 1
+            continue
+        sx[level + 1] = sx[level] + X[i, 0]
+        sy[level + 1] = sy[level] + X[i, 1]
+        sz[level + 1] = sz[level] + X[i, 2]
+        sq[level + 1] = sq[level] + R[i]
+        sw[level + 1] = sw[level] + w[i]
+        sww[level + 1] = sww[level] + w[i] * w[i]
+        if rest > 0:
+            if _bound((sq[level + 1] + rest * R[i + 1]) * inv_n, (sww[level + 1] + rest * W[i + 1]) * inv_n,
                       ib01, ib2) < cut:
-                level -= 1
-                if level >= 0:
-                    idx[level] += tasks if level == 0 else 1
+                idx[level] += step
                 continue
-            sx[level + 1] = sx[level] + X[i, 0]
-            sy[level + 1] = sy[level] + X[i, 1]
-            sz[level + 1] = sz[level] + X[i, 2]
-            sq[level + 1] = sq[level] + R[i]
-            sw[level + 1] = sw[level] + w[i]
-            sww[level + 1] = sww[level] + w[i] * w[i]
-            if rest > 0:
-                if _bound((sq[level + 1] + rest * R[i + 1]) * inv_n, (sww[level + 1] + rest * W[i + 1]) * inv_n,
-                          ib01, ib2) < cut:
-                    idx[level] += step
-                    continue
-                level += 1
-                idx[level] = i + 1
-                continue
-            # a full combination: its own total variance and variance along the thin axis
-            mx = sx[n] * inv_n
-            my = sy[n] * inv_n
-            mz = sz[n] * inv_n
-            mw = sw[n] * inv_n
-            T = sq[n] * inv_n - (mx * mx + my * my + mz * mz)
-            D = sww[n] * inv_n - mw * mw
-            # one-pass moments lose ~eps * (mean square) to cancellation: allow for it
-            T += 1e-13 * sq[n] * inv_n
-            D += 1e-13 * sww[n] * inv_n
-            if not _bound(T, D, ib01, ib2) < cut:  # (a NaN bound never prunes)
-                # candidate indices in ascending order: the order go.sdqm sees them in
-                for j in range(n):
-                    v = order[idx[j]]
-                    k = j
-                    while k > 0 and rows[t, k - 1] > v:
-                        rows[t, k] = rows[t, k - 1]
-                        k -= 1
-                    rows[t, k] = v
-                value = _score(P, rows, t, n, d, b)
-                scored[t] += 1
-                f = filled[t]
-                if f < top_k or _before(value, rows, t, top_k - 1, vals, combos, n):
-                    k = f if f < top_k else top_k - 1
-                    while k > 0 and _before(value, rows, t, k - 1, vals, combos, n):
-                        vals[t, k] = vals[t, k - 1]
-                        for j in range(n):
-                            combos[t, k, j] = combos[t, k - 1, j]
-                        k -= 1
-                    vals[t, k] = value
+            level += 1
+            idx[level] = i + 1
+            continue
+        # a full combination: its own total variance and variance along the thin axis
+        mx = sx[n] * inv_n
+        my = sy[n] * inv_n
+        mz = sz[n] * inv_n
+        mw = sw[n] * inv_n
+        T = sq[n] * inv_n - (mx * mx + my * my + mz * mz)
+        D = sww[n] * inv_n - mw * mw
+        # one-pass moments lose ~eps * (mean square) to cancellation: allow for it
+        T += 1e-13 * sq[n] * inv_n
+        D += 1e-13 * sww[n] * inv_n
+        if not _bound(T, D, ib01, ib2) < cut:  # (a NaN bound never prunes)
+            # candidate indices in ascending order: the order go.sdqm sees them in
+            for j in range(n):
+                v = order[idx[j]]
+                k = j
+                while k > 0 and rows[t, k - 1] > v:
+                    rows[t, k] = rows[t, k - 1]
+                    k -= 1
+                rows[t, k] = v
+            value = _score(P, rows, t, n, d, b)
+            scored[t] += 1
+            f = filled[t]
+            if f < top_k or _before(value, rows, t, top_k - 1, vals, combos, n):
+                k = f if f < top_k else top_k - 1
+                while k > 0 and _before(value, rows, t, k - 1, vals, combos, n):
+                    vals[t, k] = vals[t, k - 1]
                     for j in range(n):
-                        combos[t, k, j] = rows[t, j]
-                    if f < top_k:
-                        filled[t] = f + 1
-                    if filled[t] == top_k:
-                        kth = vals[t, top_k - 1]
-                        if kth > thr:
-                            thr = kth
-                            cut = thr * relax - margin
-                        if kth > shared[0]:
-                            shared[0] = kth
-            idx[level] += step
-    return vals, combos, filled, scored
+                        combos[t, k, j] = combos[t, k - 1, j]
+                    k -= 1
+                vals[t, k] = value
+                for j in range(n):
+                    combos[t, k, j] = rows[t, j]
+                if f < top_k:
+                    filled[t] = f + 1
+                if filled[t] == top_k:
+                    kth = vals[t, top_k - 1]
+                    if kth > thr:
+                        thr = kth
+                        cut = thr * relax - margin
+                    if kth > shared[0]:
+                        shared[0] = kth
+        idx[level] += step

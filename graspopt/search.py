@@ -570,11 +570,12 @@ def exhaustive(part, n_clamps, measure="sdqm", candidates="faces", constraints=N
                         grasps=grasps, drawn=total, evaluated=evaluated)
 
 
-def _exhaustive_sdqm(pool, n, top_k, options, sampled=20_000, seed=0):
+def _exhaustive_sdqm(pool, n, top_k, options, sampled=20_000, seed=0, parallel=None):
     """Top-k SDQM over all n-combinations of the pool's face centroids, by the pruned kernel.
 
     Returns the values (descending), the combinations (pool positions, ascending in a row,
-    ties in lexicographic order) and how many combinations were scored exactly.
+    ties in lexicographic order) and how many combinations were scored exactly. ``parallel``
+    (default: for more than 5e6 combinations) runs the kernel's tasks on the worker threads.
     """
     from .quality import _kernels
 
@@ -585,10 +586,15 @@ def _exhaustive_sdqm(pool, n, top_k, options, sampled=20_000, seed=0):
     total = count_combinations(c, n)
     # a starting threshold: the k-th best of sampled distinct combinations (a lower bound of the k-th best)
     threshold = -np.inf
-    if total > 20 * top_k:
+    if total > max(20 * top_k, 2_000_000):
         rng = np.random.default_rng(seed)
         draws = np.sort(rng.integers(0, c, size=(sampled, n)), axis=1)
-        draws = np.unique(draws[np.all(draws[:, 1:] != draws[:, :-1], axis=1)], axis=0)
+        draws = draws[np.all(draws[:, 1:] != draws[:, :-1], axis=1)]
+        if float(c) ** n < 2.0**62:  # distinct rows through one integer key each (fast)
+            keys = draws @ (c ** np.arange(n - 1, -1, -1, dtype=np.int64))
+            draws = draws[np.unique(keys, return_index=True)[1]]
+        else:
+            draws = np.unique(draws, axis=0)
         if len(draws) >= top_k:
             values = kernels.sdqm_indexed(points, draws, divisors)
             threshold = float(np.partition(values, len(values) - top_k)[len(values) - top_k])
@@ -601,9 +607,12 @@ def _exhaustive_sdqm(pool, n, top_k, options, sampled=20_000, seed=0):
     margin = 1e-12 * np.sqrt(radius_sq.max()) * float(np.sum(1.0 / divisors)) + 1e-300
     import numba
 
-    tasks = int(min(c, 8 * numba.get_num_threads()))
+    if parallel is None:
+        parallel = total > 5_000_000  # smaller searches take milliseconds: not worth waking the workers
+    tasks = int(min(c, 8 * numba.get_num_threads())) if parallel else 1
     values, combos, filled, scored = kernels.exhaustive_sdqm(
-        points, order.astype(np.int64), ordered, ordered @ thin_axis, n, divisors, top_k, threshold, margin, tasks)
+        points, order.astype(np.int64), ordered, ordered @ thin_axis, n, divisors, top_k, threshold, margin, tasks,
+        parallel)
     keep = np.arange(top_k)[None, :] < filled[:, None]
     values, combos = values[keep], combos[keep]
     ranked = np.lexsort(tuple(combos.T[::-1]) + (-values,))[:top_k]

@@ -170,6 +170,13 @@ def test_pruned_sdqm_exhaustive_equals_brute_force(problem, n, step):
     subset = np.arange(0, len(part.mesh.faces), step)[:40]
     result = go.exhaustive(part, n, candidates=subset, top_k=25)
     values, combos = brute_force_top(part.face_centroids[subset], part.lengths, n, 25)
+    from graspopt import search
+
+    pool = search._Pool(part, "faces", "clamp", 0.5, 8)
+    pool.indices = subset
+    threaded = search._exhaustive_sdqm(pool, n, 25, {}, parallel=True, sampled=500)
+    np.testing.assert_array_equal(threaded[0], values)
+    np.testing.assert_array_equal(threaded[1], combos)
     np.testing.assert_array_equal(result.qualities, values)
     np.testing.assert_array_equal(np.sort(result.grasps.faces, axis=1), subset[combos])
     np.testing.assert_array_equal(result.grasp.faces, result.grasps.faces[0])
@@ -192,11 +199,12 @@ def test_pruned_sdqm_exhaustive_breaks_exact_ties_lexicographically():
             return grid
 
     for n, top_k in [(3, 40), (4, 60)]:
-        values, combos, scored = search._exhaustive_sdqm(GridPool(), n, top_k, {})
         expected_values, expected_combos = brute_force_top(grid, part.lengths, n, top_k)
-        np.testing.assert_array_equal(values, expected_values)
-        np.testing.assert_array_equal(combos, expected_combos)
-        assert 0 < scored <= go.count_combinations(25, n)
+        for parallel in (False, True):  # one task on this thread, or interleaved tasks on the workers
+            values, combos, scored = search._exhaustive_sdqm(GridPool(), n, top_k, {}, parallel=parallel)
+            np.testing.assert_array_equal(values, expected_values)
+            np.testing.assert_array_equal(combos, expected_combos)
+            assert 0 < scored <= go.count_combinations(25, n)
     assert _kernels is not None
 
 
@@ -244,3 +252,23 @@ def test_sample_scores_index_arrays_and_builds_grasps_on_demand():
     np.testing.assert_array_equal(again.grasps.faces, result.grasps.faces)
     half = go.sample(part, 4, m=300, seed=11, measure_options={"normalize": "half-edges"})
     np.testing.assert_array_equal(half.qualities, 2 * result.qualities)
+
+
+def test_pruned_sdqm_exhaustive_with_a_sampled_threshold_equals_brute_force():
+    # > 2e6 combinations: the search starts from the k-th best of sampled combinations
+    from graspopt import _kernels
+
+    part = go.load_problem("sheet").part
+    subset = np.arange(0, 500, 2)  # 250 faces, 2,573,000 triples
+    result = go.exhaustive(part, 3, candidates=subset, top_k=30)
+    points, divisors = part.face_centroids[subset], -np.sort(-part.lengths)
+    values, combos = [], []
+    for chunk in go.combination_chunks(len(subset), 3):
+        scores = _kernels.sdqm_indexed(points, chunk, divisors)
+        top = np.argsort(-scores, kind="stable")[:30]
+        values.append(scores[top])
+        combos.append(chunk[top])
+    values, combos = np.concatenate(values), np.concatenate(combos)
+    order = np.lexsort(tuple(combos.T[::-1]) + (-values,))[:30]
+    np.testing.assert_array_equal(result.qualities, values[order])
+    np.testing.assert_array_equal(np.sort(result.grasps.faces, axis=1), subset[combos[order]])
