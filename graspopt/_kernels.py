@@ -274,7 +274,7 @@ def _refine(P, C, g, n, m0, m1, m2, s, a00, a11, a22, a01, a02, a12, largest, mi
     """Variances measured on the data along closed-form principal axes (flat, collinear, symmetric sets)."""
     inv = _inverse(s)
     # flat sets: the thin axis is well separated (middle >= 1e-3 largest), so its eigenvector is
-    # accurate, and so are the in-plane moments taken from C: one pass over the data suffices
+    # accurate, and so are the in-plane variances taken from C: one short pass over the data
     flat = smallest < 1e-4 * largest and middle >= 1e-3 * largest
     lam = smallest if flat or (middle - smallest) >= (largest - middle) else largest
     b00 = a00 - lam
@@ -332,27 +332,20 @@ def _refine(P, C, g, n, m0, m1, m2, s, a00, a11, a22, a01, a02, a12, largest, mi
     vz = ax * uy - ay * ux
     along = 0.0
     if flat:
+        # in-plane variances from the 2x2 in-plane covariance in closed form: both are at least
+        # 1e-3 of the largest, so its absolute accuracy (eps times the largest) is enough; only
+        # the thin variance is measured on the data, along the axis
         a = a00 * ux * ux + a11 * uy * uy + a22 * uz * uz + 2.0 * (a01 * ux * uy + a02 * ux * uz + a12 * uy * uz)
         d = a00 * vx * vx + a11 * vy * vy + a22 * vz * vz + 2.0 * (a01 * vx * vy + a02 * vx * vz + a12 * vy * vz)
         b = (a00 * ux * vx + a11 * uy * vy + a22 * uz * vz + a01 * (ux * vy + uy * vx) + a02 * (ux * vz + uz * vx)
              + a12 * (uy * vz + uz * vy))
-        c, sn = _rotation_2d(a, d, b)
-        first = 0.0
-        second = 0.0
+        half_gap = math.sqrt(0.25 * (a - d) * (a - d) + b * b)
         for i in range(n):
             r = _row(C, g, n, i)
-            x = _scaled(P[r, 0] - m0, s, inv)
-            y = _scaled(P[r, 1] - m1, s, inv)
-            z = _scaled(P[r, 2] - m2, s, inv)
-            t = x * ax + y * ay + z * az
-            p1 = x * ux + y * uy + z * uz
-            p2 = x * vx + y * vy + z * vz
-            f1 = c * p1 + sn * p2
-            f2 = c * p2 - sn * p1
+            t = (_scaled(P[r, 0] - m0, s, inv) * ax + _scaled(P[r, 1] - m1, s, inv) * ay
+                 + _scaled(P[r, 2] - m2, s, inv) * az)
             along += t * t
-            first += f1 * f1
-            second += f2 * f2
-        v0, v1, v2 = _sort3(along / n, first / n, second / n)
+        v0, v1, v2 = _sort3(along / n, 0.5 * (a + d) + half_gap, 0.5 * (a + d) - half_gap)
         return v0, v1, v2, s
     a = 0.0
     d = 0.0
