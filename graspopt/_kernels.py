@@ -152,43 +152,32 @@ def _variances2(P, C, g, n):
 
 @njit(cache=True, error_model="numpy")
 def _variances3(P, C, g, n):
-    """Principal variances (descending, unit scale) and the scale of the contacts of grasp g in 3D."""
-    m0, m1, m2, s = _center_scale(P, C, g, n, 3)
-    if s != s:
-        return np.nan, np.nan, np.nan, s
-    inv = _inverse(s)
-    if n == 2:
+    """Principal variances (descending, in units of the returned scale squared) and that scale,
+    of the contacts of grasp g in 3D."""
+    if n <= 3:
+        m0, m1, m2, s = _center_scale(P, C, g, n, 3)
+        if s != s:
+            return np.nan, np.nan, np.nan, s
+        if n == 3:
+            return _triangle(P, C, g, n, m0, m1, m2, s)
+        inv = _inverse(s)
         r = _row(C, g, n, 0)
         x = _scaled(P[r, 0] - m0, s, inv)
         y = _scaled(P[r, 1] - m1, s, inv)
         z = _scaled(P[r, 2] - m2, s, inv)
         return x * x + y * y + z * z, 0.0, 0.0, s
-    if n == 3:
-        return _triangle(P, C, g, n, m0, m1, m2, s)
-    a00 = 0.0
-    a11 = 0.0
-    a22 = 0.0
-    a01 = 0.0
-    a02 = 0.0
-    a12 = 0.0
-    for i in range(n):
-        r = _row(C, g, n, i)
-        x = _scaled(P[r, 0] - m0, s, inv)
-        y = _scaled(P[r, 1] - m1, s, inv)
-        z = _scaled(P[r, 2] - m2, s, inv)
-        a00 += x * x
-        a11 += y * y
-        a22 += z * z
-        a01 += x * y
-        a02 += x * z
-        a12 += y * z
-    inv_n = 1.0 / n
-    a00 *= inv_n
-    a11 *= inv_n
-    a22 *= inv_n
-    a01 *= inv_n
-    a02 *= inv_n
-    a12 *= inv_n
+    # moments of the centred contacts as they are (scale 1) when their size is moderate, which
+    # saves a pass; sets of extreme size (second moments outside 1e-100..1e100, where fourth
+    # and sixth powers in the eigen solution would under- or overflow) work at unit scale
+    m0, m1, m2 = _mean3(P, C, g, n)
+    if not math.isfinite(m0 + m1 + m2):
+        return np.nan, np.nan, np.nan, np.nan
+    s = 1.0
+    a00, a11, a22, a01, a02, a12 = _moments3(P, C, g, n, m0, m1, m2, s, 1.0)
+    trace = a00 + a11 + a22
+    if not (1e-100 <= trace <= 1e100):  # (0 too: tiny sets underflow)
+        _, _, _, s = _center_scale(P, C, g, n, 3)
+        a00, a11, a22, a01, a02, a12 = _moments3(P, C, g, n, m0, m1, m2, s, _inverse(s))
     # Flat sets (the usual case on sheet metal): det(C) <= 1e-13 trace e2 with e2 >= 2e-3 trace^2
     # (e2 the sum of the principal 2x2 minors) puts the smallest eigenvalue below ~1e-12 trace and
     # the middle one above ~1e-3 trace, so the null vector of C itself is the thin axis to ~1e-10
@@ -219,6 +208,43 @@ def _variances3(P, C, g, n):
     if not (near_repeated or smallest < 1e-4 * largest):
         return largest, middle, smallest, s
     return _refine(P, C, g, n, m0, m1, m2, s, a00, a11, a22, a01, a02, a12, largest, middle, smallest)
+
+
+@njit(cache=True, error_model="numpy")
+def _mean3(P, C, g, n):
+    m0 = 0.0
+    m1 = 0.0
+    m2 = 0.0
+    for i in range(n):
+        r = _row(C, g, n, i)
+        m0 += P[r, 0]
+        m1 += P[r, 1]
+        m2 += P[r, 2]
+    return m0 / n, m1 / n, m2 / n  # divided (not times 1/n): coincident contacts centre to 0 exactly
+
+
+@njit(cache=True, error_model="numpy")
+def _moments3(P, C, g, n, m0, m1, m2, s, inv):
+    """The 1/n second moments (a00, a11, a22, a01, a02, a12) of the contacts centred at m, over s."""
+    a00 = 0.0
+    a11 = 0.0
+    a22 = 0.0
+    a01 = 0.0
+    a02 = 0.0
+    a12 = 0.0
+    for i in range(n):
+        r = _row(C, g, n, i)
+        x = _scaled(P[r, 0] - m0, s, inv)
+        y = _scaled(P[r, 1] - m1, s, inv)
+        z = _scaled(P[r, 2] - m2, s, inv)
+        a00 += x * x
+        a11 += y * y
+        a22 += z * z
+        a01 += x * y
+        a02 += x * z
+        a12 += y * z
+    inv_n = 1.0 / n
+    return a00 * inv_n, a11 * inv_n, a22 * inv_n, a01 * inv_n, a02 * inv_n, a12 * inv_n
 
 
 @njit(cache=True, error_model="numpy")
