@@ -2,25 +2,29 @@
 
 Importing this module imports numba, which costs a few tenths of a second; callers import it
 lazily, on the first batch they score. Every kernel is compiled with ``cache=True``, so only
-the first run on a machine pays the compile time.
+the first run on a machine pays the compile time (tens of seconds for all of them).
 
-The per-grasp core computes the principal variances of one contact set with the algorithm of
-the numpy reference :func:`graspopt.quality._principal_deviations_numpy` (which the tests
-hold it to, 1e-9 relative):
+The per-grasp core computes the principal variances of one contact set to the accuracy of the
+numpy reference :func:`graspopt.quality._principal_deviations_numpy` (the tests hold it to
+1e-9 relative, random and degenerate sets):
 
-* the contacts are centred and scaled to unit size first (second moments of 1e-120 m or
-  1e150 m sets would under- or overflow);
-* 2 contacts: one variance; 3 contacts: the triangle in its own plane (third deviation 0,
-  the largest from the in-plane 2x2 covariance, the middle one as product / largest, so
-  both keep full relative accuracy, also for equilateral and needle triangles);
-* 4 or more: Smith's trigonometric eigenvalues of the 3x3 covariance; where they are not
-  accurate (nearly repeated eigenvalues, or a smallest one under 1e-4 of the largest: flat
-  or collinear contacts) the variances are measured on the data along closed-form axes
-  (eigenvector of the best separated extreme eigenvalue, then a 2D rotation in the plane
-  orthogonal to it). In scalar compiled code this "refinement" costs about as much as the
-  fast path, so flat parts are no longer slow.
+* extreme sets are centred and scaled to unit size first (second moments of 1e-120 m or
+  1e150 m sets would under- or overflow; subnormal scales divide instead of multiplying);
+* 2 contacts: one variance; 3 contacts: the triangle in its own plane, in a branch-free
+  closed form (third deviation 0; largest from the in-plane 2x2 covariance without the
+  cancellation of T/2 + sqrt(T^2/4 - product), middle as product / largest), which the
+  batch kernel runs in SIMD lanes on blocks gathered into coordinate rows;
+* 4 or more, flat sets (the usual case on sheet metal, detected from det(C) and the 2x2
+  minors of the covariance): the null vector of C is the thin axis, the in-plane variances
+  come from the 2x2 in-plane covariance, and only the thin variance is measured on the data;
+* 4 or more otherwise: Smith's trigonometric eigenvalues of the 3x3 covariance; where they
+  are not accurate (nearly repeated eigenvalues, or a smallest one under 1e-4 of the
+  largest) the variances are measured on the data along closed-form axes (eigenvector of
+  the best separated extreme eigenvalue, then a 2D rotation in the plane orthogonal to it).
 
-Grasps are independent, so the batch kernels run in parallel over grasps (``prange``).
+No path is slow: the numpy reference's masked "refinement" of flat sets is scalar code here.
+Batches of 100,000 contacts or more run in parallel over grasps (``prange``); smaller ones on
+the calling thread. :func:`exhaustive_sdqm` is the pruned search over all combinations.
 """
 
 from __future__ import annotations
