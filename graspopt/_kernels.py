@@ -182,6 +182,12 @@ def _variances3(P, C, g, n):
     if not (1e-100 <= trace <= 1e100):  # (0 too: tiny sets underflow)
         _, _, _, s = _center_scale(P, C, g, n, 3)
         a00, a11, a22, a01, a02, a12 = _moments3(P, C, g, n, m0, m1, m2, s, _inverse(s))
+    return _eigen3(P, C, g, n, m0, m1, m2, s, a00, a11, a22, a01, a02, a12)
+
+
+@njit(cache=True, error_model="numpy")
+def _eigen3(P, C, g, n, m0, m1, m2, s, a00, a11, a22, a01, a02, a12):
+    """The variances of :func:`_variances3` from the mean, scale and 1/n second moments."""
     # Flat sets (the usual case on sheet metal): det(C) <= 1e-13 trace e2 with e2 >= 2e-3 trace^2
     # (e2 the sum of the principal 2x2 minors) puts the smallest eigenvalue below ~1e-12 trace and
     # the middle one above ~1e-3 trace, so the null vector of C itself is the thin axis to ~1e-10
@@ -573,12 +579,182 @@ def _sdqm_range(P, C, n, d, b, out, lo, hi):
             if out[g] != out[g] and not _finite_rows(P, C, g, n, d):
                 bad += 1
         return bad
+    if d == 3 and n >= 4:
+        # blocks in SIMD lanes: flat grasps take the lane code (the same operations as the
+        # scalar flat path, so the same bits); the others the scalar core
+        X = np.empty((3 * n, _LANES_BLOCK))
+        S = np.empty((_LANE_ROWS, _LANES_BLOCK))
+        for start in range(lo, hi, _LANES_BLOCK):
+            k = min(_LANES_BLOCK, hi - start)
+            for j in range(k):
+                g = start + j
+                for i in range(n):
+                    r = _row(C, g, n, i)
+                    X[3 * i, j] = P[r, 0]
+                    X[3 * i + 1, j] = P[r, 1]
+                    X[3 * i + 2, j] = P[r, 2]
+            _flat_lanes(X, n, k, b[0], b[1], b[2], S)
+            for j in range(k):
+                g = start + j
+                if S[_FLAT, j] != 0.0:
+                    out[g] = S[_VALUE, j]
+                    continue
+                trace = S[_A00, j] + S[_A11, j] + S[_A22, j]
+                if not (1e-100 <= trace <= 1e100):  # extreme size or not finite: the full scalar core
+                    out[g] = _quality(P, C, g, n, d, b)
+                    continue
+                # the scalar core from the lane's moments (the same values it would compute)
+                v0, v1, v2, s = _eigen3(P, C, g, n, S[_M0, j], S[_M1, j], S[_M2, j], 1.0, S[_A00, j], S[_A11, j],
+                                        S[_A22, j], S[_A01, j], S[_A02, j], S[_A12, j])
+                s0 = math.sqrt(max(v0, 0.0)) * s
+                s1 = math.sqrt(max(v1, 0.0)) * s
+                s2 = math.sqrt(max(v2, 0.0)) * s
+                out[g] = (s0 / b[0] + s1 / b[1] + s2 / b[2]) / 3.0
+    else:
+        for g in range(lo, hi):
+            out[g] = _quality(P, C, g, n, d, b)
     for g in range(lo, hi):
-        value = _quality(P, C, g, n, d, b)
-        out[g] = value
-        if value != value and not _finite_rows(P, C, g, n, d):
+        if out[g] != out[g] and not _finite_rows(P, C, g, n, d):
             bad += 1
     return bad
+
+
+# rows of the lane scratch of _flat_lanes
+_M0, _M1, _M2, _A00, _A11, _A22, _A01, _A02, _A12, _AX, _AY, _AZ, _ALONG, _FLAT, _VALUE = range(15)
+_LANE_ROWS = 15
+
+
+@njit(cache=True, error_model="numpy")
+def _flat_lanes(X, n, k, b0, b1, b2, S):
+    """SDQM of the flat grasps among the first k columns of X (3n, block), in SIMD lanes.
+
+    Mirrors, operation for operation, the scalar path of a flat set of moderate size in
+    :func:`_variances3` (moments at scale 1, null vector of C, in-plane closed form, thin
+    variance measured on the data) and :func:`_quality`, so the values are bit-identical.
+    ``S[_FLAT, j]`` is 1 where grasp j is such a set (its value in ``S[_VALUE, j]``), else 0.
+    Every loop runs over the lanes j innermost, with selects instead of branches.
+    """
+    for j in range(k):
+        S[_M0, j] = 0.0
+        S[_M1, j] = 0.0
+        S[_M2, j] = 0.0
+    for i in range(n):
+        for j in range(k):
+            S[_M0, j] += X[3 * i, j]
+            S[_M1, j] += X[3 * i + 1, j]
+            S[_M2, j] += X[3 * i + 2, j]
+    for j in range(k):
+        S[_M0, j] = S[_M0, j] / n
+        S[_M1, j] = S[_M1, j] / n
+        S[_M2, j] = S[_M2, j] / n
+        S[_A00, j] = 0.0
+        S[_A11, j] = 0.0
+        S[_A22, j] = 0.0
+        S[_A01, j] = 0.0
+        S[_A02, j] = 0.0
+        S[_A12, j] = 0.0
+    for i in range(n):
+        for j in range(k):
+            x = X[3 * i, j] - S[_M0, j]
+            y = X[3 * i + 1, j] - S[_M1, j]
+            z = X[3 * i + 2, j] - S[_M2, j]
+            S[_A00, j] += x * x
+            S[_A11, j] += y * y
+            S[_A22, j] += z * z
+            S[_A01, j] += x * y
+            S[_A02, j] += x * z
+            S[_A12, j] += y * z
+    inv_n = 1.0 / n
+    for j in range(k):
+        a00 = S[_A00, j] * inv_n
+        a11 = S[_A11, j] * inv_n
+        a22 = S[_A22, j] * inv_n
+        a01 = S[_A01, j] * inv_n
+        a02 = S[_A02, j] * inv_n
+        a12 = S[_A12, j] * inv_n
+        S[_A00, j] = a00
+        S[_A11, j] = a11
+        S[_A22, j] = a22
+        S[_A01, j] = a01
+        S[_A02, j] = a02
+        S[_A12, j] = a12
+        trace = a00 + a11 + a22
+        e2 = (a00 * a11 - a01 * a01) + (a00 * a22 - a02 * a02) + (a11 * a22 - a12 * a12)
+        det0 = a00 * (a11 * a22 - a12 * a12) - a01 * (a01 * a22 - a12 * a02) + a02 * (a01 * a12 - a11 * a02)
+        ok = (1e-100 <= trace) & (trace <= 1e100) & (e2 >= 2e-3 * trace * trace) & (abs(det0) <= 1e-13 * trace * e2)
+        # the thin axis: the largest cross product of two rows of C (first of equals), as in _refine
+        cx0, cy0, cz0 = a01 * a12 - a02 * a11, a02 * a01 - a00 * a12, a00 * a11 - a01 * a01
+        cx1, cy1, cz1 = a01 * a22 - a02 * a12, a02 * a02 - a00 * a22, a00 * a12 - a01 * a02
+        cx2, cy2, cz2 = a11 * a22 - a12 * a12, a12 * a02 - a01 * a22, a01 * a12 - a11 * a02
+        n0 = cx0 * cx0 + cy0 * cy0 + cz0 * cz0
+        n1 = cx1 * cx1 + cy1 * cy1 + cz1 * cz1
+        n2 = cx2 * cx2 + cy2 * cy2 + cz2 * cz2
+        take1 = n1 > n0
+        best = n1 if take1 else n0
+        ax = cx1 if take1 else cx0
+        ay = cy1 if take1 else cy0
+        az = cz1 if take1 else cz0
+        take2 = n2 > best
+        best = n2 if take2 else best
+        ax = cx2 if take2 else ax
+        ay = cy2 if take2 else ay
+        az = cz2 if take2 else az
+        ok = ok & (best > 0.0)
+        length = math.sqrt(ax * ax + ay * ay + az * az)
+        unit = 1.0 / (length if length > 1e-300 else 1e-300)
+        S[_AX, j] = ax * unit
+        S[_AY, j] = ay * unit
+        S[_AZ, j] = az * unit
+        S[_FLAT, j] = 1.0 if ok else 0.0
+        S[_ALONG, j] = 0.0
+    for i in range(n):
+        for j in range(k):
+            t = ((X[3 * i, j] - S[_M0, j]) * S[_AX, j] + (X[3 * i + 1, j] - S[_M1, j]) * S[_AY, j]
+                 + (X[3 * i + 2, j] - S[_M2, j]) * S[_AZ, j])
+            S[_ALONG, j] += t * t
+    for j in range(k):
+        a00 = S[_A00, j]
+        a11 = S[_A11, j]
+        a22 = S[_A22, j]
+        a01 = S[_A01, j]
+        a02 = S[_A02, j]
+        a12 = S[_A12, j]
+        ax = S[_AX, j]
+        ay = S[_AY, j]
+        az = S[_AZ, j]
+        # e1 = unit(axis x e_least), e_least the coordinate axis least aligned with the axis
+        pick_x = (abs(ax) <= abs(ay)) & (abs(ax) <= abs(az))
+        pick_y = abs(ay) <= abs(az)
+        ux = 0.0 if pick_x else (-az if pick_y else ay)
+        uy = az if pick_x else (0.0 if pick_y else -ax)
+        uz = -ay if pick_x else (ax if pick_y else 0.0)
+        length = math.sqrt(ux * ux + uy * uy + uz * uz)
+        unit = 1.0 / (length if length > 1e-300 else 1e-300)
+        ux *= unit
+        uy *= unit
+        uz *= unit
+        vx = ay * uz - az * uy
+        vy = az * ux - ax * uz
+        vz = ax * uy - ay * ux
+        a = a00 * ux * ux + a11 * uy * uy + a22 * uz * uz + 2.0 * (a01 * ux * uy + a02 * ux * uz + a12 * uy * uz)
+        d = a00 * vx * vx + a11 * vy * vy + a22 * vz * vz + 2.0 * (a01 * vx * vy + a02 * vx * vz + a12 * vy * vz)
+        b = (a00 * ux * vx + a11 * uy * vy + a22 * uz * vz + a01 * (ux * vy + uy * vx) + a02 * (ux * vz + uz * vx)
+             + a12 * (uy * vz + uz * vy))
+        half_gap = math.sqrt(0.25 * (a - d) * (a - d) + b * b)
+        v0 = S[_ALONG, j] / n
+        v1 = 0.5 * (a + d) + half_gap
+        v2 = 0.5 * (a + d) - half_gap
+        # _sort3 with selects
+        swap = v0 < v1
+        v0, v1 = (v1 if swap else v0), (v0 if swap else v1)
+        swap = v1 < v2
+        v1, v2 = (v2 if swap else v1), (v1 if swap else v2)
+        swap = v0 < v1
+        v0, v1 = (v1 if swap else v0), (v0 if swap else v1)
+        s0 = math.sqrt(v0 if v0 > 0.0 else 0.0) * 1.0
+        s1 = math.sqrt(v1 if v1 > 0.0 else 0.0) * 1.0
+        s2 = math.sqrt(v2 if v2 > 0.0 else 0.0) * 1.0
+        S[_VALUE, j] = (s0 / b0 + s1 / b1 + s2 / b2) / 3.0
 
 
 #: Grasps per task of the parallel kernels (at most).
