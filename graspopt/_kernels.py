@@ -185,6 +185,45 @@ def _variances3(P, C, g, n):
     return _eigen3(P, C, g, n, m0, m1, m2, s, a00, a11, a22, a01, a02, a12)
 
 
+@njit(cache=True, error_model="numpy", inline="always")
+def _cos_third_acos(r):
+    """cos(acos(r) / 3) for r in [-1, 1]: the root in [1/2, 1] of 4 c^3 - 3 c = r.
+
+    Newton from 1/2 + sqrt((1 + r) / 8) (exact at r = -1 and r = 1), four steps: within 3e-14
+    wherever |r| <= 1 - 1e-6 (closer to -1 the root itself is that ill-conditioned, and the
+    eigenvalues are refined anyway). No library call, so loops over it vectorise.
+    """
+    c = 0.5 + 0.5 * math.sqrt(0.5 * (1.0 + r))
+    for _ in range(4):
+        slope = 12.0 * c * c - 3.0
+        c -= ((4.0 * c * c - 3.0) * c - r) / (slope if slope != 0.0 else 1.0)
+    return c
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _smith(a00, a11, a22, a01, a02, a12):
+    """Smith's closed-form eigenvalues (largest, middle, smallest) of a symmetric 3x3 matrix,
+    with r = det(B) / 2 (B = (C - q I) / p) and p; branch free."""
+    q = (a00 + a11 + a22) / 3.0
+    b00 = a00 - q
+    b11 = a11 - q
+    b22 = a22 - q
+    p = math.sqrt((b00 * b00 + b11 * b11 + b22 * b22 + 2.0 * (a01 * a01 + a02 * a02 + a12 * a12)) / 6.0)
+    safe_p = p if p > 0.0 else 1.0
+    det = b00 * (b11 * b22 - a12 * a12) - a01 * (a01 * b22 - a12 * a02) + a02 * (a01 * a12 - b11 * a02)
+    rr = det / (2.0 * safe_p * safe_p * safe_p)
+    rr = -1.0 if rr < -1.0 else rr
+    rr = 1.0 if rr > 1.0 else rr
+    c = _cos_third_acos(rr)  # cos(phi), phi = acos(r) / 3 in [0, pi / 3]
+    one_minus = 1.0 - c * c
+    sn = math.sqrt(one_minus if one_minus > 0.0 else 0.0)
+    largest = q + 2.0 * p * c
+    # cos(phi + 2 pi / 3) = -cos(phi) / 2 - sqrt(3) sin(phi) / 2
+    smallest = q - p * (c + _SQRT3 * sn)
+    middle = 3.0 * q - largest - smallest
+    return largest, middle, smallest, rr, p
+
+
 @njit(cache=True, error_model="numpy")
 def _eigen3(P, C, g, n, m0, m1, m2, s, a00, a11, a22, a01, a02, a12):
     """The variances of :func:`_variances3` from the mean, scale and 1/n second moments."""
@@ -197,23 +236,7 @@ def _eigen3(P, C, g, n, m0, m1, m2, s, a00, a11, a22, a01, a02, a12):
     det0 = a00 * (a11 * a22 - a12 * a12) - a01 * (a01 * a22 - a12 * a02) + a02 * (a01 * a12 - a11 * a02)
     if trace > 0.0 and e2 >= 2e-3 * trace * trace and abs(det0) <= 1e-13 * trace * e2:
         return _refine(P, C, g, n, m0, m1, m2, s, a00, a11, a22, a01, a02, a12, trace, e2 / trace, 0.0)
-    # Smith's trigonometric eigenvalues
-    q = (a00 + a11 + a22) / 3.0
-    b00 = a00 - q
-    b11 = a11 - q
-    b22 = a22 - q
-    p = math.sqrt((b00 * b00 + b11 * b11 + b22 * b22 + 2.0 * (a01 * a01 + a02 * a02 + a12 * a12)) / 6.0)
-    safe_p = p if p > 0.0 else 1.0
-    det = b00 * (b11 * b22 - a12 * a12) - a01 * (a01 * b22 - a12 * a02) + a02 * (a01 * a12 - b11 * a02)
-    rr = det / (2.0 * safe_p * safe_p * safe_p)
-    rr = min(max(rr, -1.0), 1.0)
-    phi = math.acos(rr) / 3.0
-    c = math.cos(phi)
-    sn = math.sqrt(max(1.0 - c * c, 0.0))  # phi in [0, pi / 3]
-    largest = q + 2.0 * p * c
-    # cos(phi + 2 pi / 3) = -cos(phi) / 2 - sqrt(3) sin(phi) / 2
-    smallest = q - p * (c + _SQRT3 * sn)
-    middle = 3.0 * q - largest - smallest
+    largest, middle, smallest, rr, p = _smith(a00, a11, a22, a01, a02, a12)
     near_repeated = abs(rr) > 1.0 - 1e-6 and p > 0.0
     if not (near_repeated or smallest < 1e-4 * largest):
         return largest, middle, smallest, s
