@@ -616,11 +616,14 @@ def _sdqm_range(P, C, n, d, b, out, lo, hi):
                     X[3 * i, j] = P[r, 0]
                     X[3 * i + 1, j] = P[r, 1]
                     X[3 * i + 2, j] = P[r, 2]
-            _flat_lanes(X, n, k, b[0], b[1], b[2], S)
+            _lanes(X, n, k, b[0], b[1], b[2], S)
             for j in range(k):
                 g = start + j
                 if S[_FLAT, j] != 0.0:
                     out[g] = S[_VALUE, j]
+                    continue
+                if S[_TRIG, j] != 0.0:
+                    out[g] = S[_TRIG_VALUE, j]
                     continue
                 trace = S[_A00, j] + S[_A11, j] + S[_A22, j]
                 if not (1e-100 <= trace <= 1e100):  # extreme size or not finite: the full scalar core
@@ -642,19 +645,21 @@ def _sdqm_range(P, C, n, d, b, out, lo, hi):
     return bad
 
 
-# rows of the lane scratch of _flat_lanes
-_M0, _M1, _M2, _A00, _A11, _A22, _A01, _A02, _A12, _AX, _AY, _AZ, _ALONG, _FLAT, _VALUE = range(15)
-_LANE_ROWS = 15
+# rows of the lane scratch of _lanes
+_M0, _M1, _M2, _A00, _A11, _A22, _A01, _A02, _A12, _AX, _AY, _AZ, _ALONG, _FLAT, _VALUE, _TRIG, _TRIG_VALUE = range(17)
+_LANE_ROWS = 17
 
 
 @njit(cache=True, error_model="numpy")
-def _flat_lanes(X, n, k, b0, b1, b2, S):
-    """SDQM of the flat grasps among the first k columns of X (3n, block), in SIMD lanes.
+def _lanes(X, n, k, b0, b1, b2, S):
+    """SDQM of the grasps in the first k columns of X (3n, block) that need no refinement, in SIMD lanes.
 
     Mirrors, operation for operation, the scalar path of a flat set of moderate size in
     :func:`_variances3` (moments at scale 1, null vector of C, in-plane closed form, thin
     variance measured on the data) and :func:`_quality`, so the values are bit-identical.
-    ``S[_FLAT, j]`` is 1 where grasp j is such a set (its value in ``S[_VALUE, j]``), else 0.
+    ``S[_FLAT, j]`` is 1 where grasp j is such a set (its value in ``S[_VALUE, j]``), else 0;
+    likewise ``S[_TRIG, j]`` and ``S[_TRIG_VALUE, j]`` for the sets whose Smith eigenvalues
+    are accurate as they are. The rest (refinement, extreme sizes) go to the scalar core.
     Every loop runs over the lanes j innermost, with selects instead of branches.
     """
     for j in range(k):
@@ -778,6 +783,19 @@ def _flat_lanes(X, n, k, b0, b1, b2, S):
         s1 = math.sqrt(v1 if v1 > 0.0 else 0.0) * 1.0
         s2 = math.sqrt(v2 if v2 > 0.0 else 0.0) * 1.0
         S[_VALUE, j] = (s0 / b0 + s1 / b1 + s2 / b2) / 3.0
+    # the other sets of moderate size: Smith's eigenvalues where they are accurate (as _eigen3)
+    for j in range(k):
+        largest, middle, smallest, rr, p = _smith(S[_A00, j], S[_A11, j], S[_A22, j], S[_A01, j], S[_A02, j],
+                                                  S[_A12, j])
+        trace = S[_A00, j] + S[_A11, j] + S[_A22, j]
+        separated = (abs(rr) <= 1.0 - 1e-6) | (p <= 0.0)  # not near a repeated eigenvalue
+        ok = (S[_FLAT, j] == 0.0) & (1e-100 <= trace) & (trace <= 1e100) & separated \
+            & (smallest >= 1e-4 * largest)  # (NaN sets fail the trace test)
+        s0 = math.sqrt(largest if largest > 0.0 else 0.0) * 1.0
+        s1 = math.sqrt(middle if middle > 0.0 else 0.0) * 1.0
+        s2 = math.sqrt(smallest if smallest > 0.0 else 0.0) * 1.0
+        S[_TRIG, j] = 1.0 if ok else 0.0
+        S[_TRIG_VALUE, j] = (s0 / b0 + s1 / b1 + s2 / b2) / 3.0
 
 
 #: Grasps per task of the parallel kernels (at most).
