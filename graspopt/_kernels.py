@@ -578,30 +578,41 @@ def _score(P, C, g, n, d, b):
 
 
 @njit(cache=True, error_model="numpy")
-def _sdqm_range(P, C, n, d, b, out, lo, hi):
-    """SDQM of grasps lo..hi-1 into ``out``; the number of grasps with non-finite coordinates."""
+def _sdqm3_range(P, C, b, out, lo, hi):
+    """:func:`_sdqm_range` for three contacts in 3D (compiled on its own: a 3-clamp run compiles
+    only this)."""
     bad = 0
-    if n == 3 and d == 3:
-        # gather blocks of grasps into coordinate rows (structure of arrays), where the
-        # branch-free closed form runs in SIMD lanes; same operations, bit-identical values
-        X = np.empty((9, _LANES_BLOCK))
-        values = np.empty(_LANES_BLOCK)
-        for start in range(lo, hi, _LANES_BLOCK):
-            k = min(_LANES_BLOCK, hi - start)
-            for j in range(k):
-                g = start + j
-                for i in range(3):
-                    r = _row(C, g, 3, i)
-                    X[3 * i, j] = P[r, 0]
-                    X[3 * i + 1, j] = P[r, 1]
-                    X[3 * i + 2, j] = P[r, 2]
-            _quality3_lanes(X, k, b[0], b[1], values)
-            for j in range(k):
-                out[start + j] = values[j]
-        for g in range(lo, hi):
-            if out[g] != out[g] and not _finite_rows(P, C, g, n, d):
-                bad += 1
-        return bad
+    n = 3
+    d = 3
+    # gather blocks of grasps into coordinate rows (structure of arrays), where the
+    # branch-free closed form runs in SIMD lanes; same operations, bit-identical values
+    X = np.empty((9, _LANES_BLOCK))
+    values = np.empty(_LANES_BLOCK)
+    for start in range(lo, hi, _LANES_BLOCK):
+        k = min(_LANES_BLOCK, hi - start)
+        for j in range(k):
+            g = start + j
+            for i in range(3):
+                r = _row(C, g, 3, i)
+                X[3 * i, j] = P[r, 0]
+                X[3 * i + 1, j] = P[r, 1]
+                X[3 * i + 2, j] = P[r, 2]
+        _quality3_lanes(X, k, b[0], b[1], values)
+        for j in range(k):
+            out[start + j] = values[j]
+    for g in range(lo, hi):
+        if out[g] != out[g] and not _finite_rows(P, C, g, n, d):
+            bad += 1
+    return bad
+
+
+@njit(cache=True, error_model="numpy")
+def _sdqm_range(P, C, n, d, b, out, lo, hi):
+    """SDQM of grasps lo..hi-1 into ``out``; the number of grasps with non-finite coordinates.
+
+    Three contacts in 3D: see :func:`_sdqm3_range`.
+    """
+    bad = 0
     if d == 3 and n >= 4:
         # blocks in SIMD lanes: flat grasps take the lane code (the same operations as the
         # scalar flat path, so the same bits); the others the scalar core
@@ -831,6 +842,15 @@ def _sdqm_parallel(P, C, m, n, d, b, block):
     return out, bad
 
 
+@njit(cache=True, error_model="numpy", parallel=True)
+def _sdqm3_parallel(P, C, m, b, block):
+    out = np.empty(m)
+    bad = 0
+    for k in prange((m + block - 1) // block):
+        bad += _sdqm3_range(P, C, b, out, k * block, min(m, (k + 1) * block))
+    return out, bad
+
+
 def _deviations_batch(P, C, m, n, d):
     if m * n < SERIAL_CONTACTS:
         out = np.empty((m, d))
@@ -839,9 +859,13 @@ def _deviations_batch(P, C, m, n, d):
 
 
 def _sdqm_batch(P, C, m, n, d, b):
+    three = n == 3 and d == 3
     if m * n < SERIAL_CONTACTS:
         out = np.empty(m)
-        return out, _sdqm_range(P, C, n, d, b, out, 0, m)
+        bad = _sdqm3_range(P, C, b, out, 0, m) if three else _sdqm_range(P, C, n, d, b, out, 0, m)
+        return out, bad
+    if three:
+        return _sdqm3_parallel(P, C, m, b, _block(m, n))
     return _sdqm_parallel(P, C, m, n, d, b, _block(m, n))
 
 
