@@ -1,231 +1,1172 @@
-"""Compiled kernels (numba) for the hot loops that numpy cannot vectorise without huge temporaries.
+"""Compiled SDQM kernels (numba), private to :mod:`graspopt.quality` and :mod:`graspopt.search`.
 
-Importing this module imports numba; callers import it lazily. Every kernel is compiled with
-``cache=True``, so only the first run on a machine pays the compile time.
+Importing this module imports numba, which costs a few tenths of a second; callers import it
+lazily, on the first batch they score. Every kernel is compiled with ``cache=True``, so only
+the first run on a machine pays the compile time (tens of seconds for all of them).
+
+The per-grasp core computes the principal variances of one contact set to the accuracy of the
+numpy reference :func:`graspopt.quality._principal_deviations_numpy` (the tests hold it to
+1e-9 relative, random and degenerate sets):
+
+* extreme sets are centred and scaled to unit size first (second moments of 1e-120 m or
+  1e150 m sets would under- or overflow; subnormal scales divide instead of multiplying);
+* 2 contacts: one variance; 3 contacts: the triangle in its own plane, in a branch-free
+  closed form (third deviation 0; largest from the in-plane 2x2 covariance without the
+  cancellation of T/2 + sqrt(T^2/4 - product), middle as product / largest), which the
+  batch kernel runs in SIMD lanes on blocks gathered into coordinate rows;
+* 4 or more, flat sets (the usual case on sheet metal, detected from det(C) and the 2x2
+  minors of the covariance): the null vector of C is the thin axis, the in-plane variances
+  come from the 2x2 in-plane covariance, and only the thin variance is measured on the data;
+* 4 or more otherwise: Smith's trigonometric eigenvalues of the 3x3 covariance; where they
+  are not accurate (nearly repeated eigenvalues, or a smallest one under 1e-4 of the
+  largest) the variances are measured on the data along closed-form axes (eigenvector of
+  the best separated extreme eigenvalue, then a 2D rotation in the plane orthogonal to it).
+
+No path is slow: the numpy reference's masked "refinement" of flat sets is scalar code here.
+Batches of 100,000 contacts or more run in parallel over grasps (``prange``); smaller ones on
+the calling thread. :func:`exhaustive_sdqm` is the pruned search over all combinations.
 """
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numba import njit, prange
 
-__all__ = ["segment_distances", "box_pair_distances"]
+_THIRD = 1.0 / 3.0
+_SQRT3 = math.sqrt(3.0)
+_LIFT = 2.0**600
 
 
-@njit(cache=True, parallel=True)
-def _segment_distances(points, start, delta, length_sq, distance, offset):
-    for p in prange(points.shape[0]):
-        px, py, pz = points[p, 0], points[p, 1], points[p, 2]
-        best, bx, by, bz = np.inf, 0.0, 0.0, 0.0
-        for s in range(start.shape[0]):
-            rx, ry, rz = px - start[s, 0], py - start[s, 1], pz - start[s, 2]
-            t = (rx * delta[s, 0] + ry * delta[s, 1] + rz * delta[s, 2]) / length_sq[s]
-            t = min(max(t, 0.0), 1.0)
-            ox, oy, oz = rx - t * delta[s, 0], ry - t * delta[s, 1], rz - t * delta[s, 2]
-            d = ox * ox + oy * oy + oz * oz
-            if d < best:
-                best, bx, by, bz = d, ox, oy, oz
-        distance[p] = np.sqrt(best)
-        offset[p, 0], offset[p, 1], offset[p, 2] = bx, by, bz
+@njit(cache=True, error_model="numpy")
+def _row(C, g, n, i):
+    """Row of P holding contact i of grasp g: ``C[g, i]`` for index rows, ``g * n + i`` when C is empty."""
+    if C.shape[0] == 0:
+        return g * n + i
+    return C[g, i]
 
 
-def segment_distances(points, segments):
-    """Distance from every point to the nearest of a set of segments, and the offset to it.
+@njit(cache=True, error_model="numpy")
+def _sort3(a, b, c):
+    """(a, b, c) sorted descending."""
+    if a < b:
+        a, b = b, a
+    if b < c:
+        b, c = c, b
+    if a < b:
+        a, b = b, a
+    return a, b, c
+
+
+@njit(cache=True, error_model="numpy")
+def _center_scale(P, C, g, n, d):
+    """Mean and unit scale (largest absolute centred coordinate, 1 if 0) of the rows of grasp g.
+
+    The scale is NaN when the mean is not finite; the callers then return NaN variances.
+    """
+    m0 = 0.0
+    m1 = 0.0
+    m2 = 0.0
+    for i in range(n):
+        r = _row(C, g, n, i)
+        m0 += P[r, 0]
+        m1 += P[r, 1]
+        if d == 3:
+            m2 += P[r, 2]
+    m0 /= n  # divided (not times 1/n) so that coincident contacts centre to 0 exactly
+    m1 /= n
+    m2 /= n
+    if not math.isfinite(m0 + m1 + m2):  # a NaN or infinite coordinate (or an overflowing sum)
+        return m0, m1, m2, np.nan
+    s = 0.0
+    for i in range(n):
+        r = _row(C, g, n, i)
+        s = max(s, abs(P[r, 0] - m0), abs(P[r, 1] - m1))
+        if d == 3:
+            s = max(s, abs(P[r, 2] - m2))
+    if not s > 0.0:
+        s = 1.0
+    return m0, m1, m2, s
+
+
+@njit(cache=True, error_model="numpy")
+def _inverse(s):
+    """1 / s, or 0 when that overflows (subnormal s): :func:`_scaled` then divides."""
+    return 1.0 / s if s > 1e-300 else 0.0
+
+
+@njit(cache=True, error_model="numpy")
+def _scaled(v, s, inv):
+    """v / s, as a multiplication by inv = _inverse(s) where that is finite."""
+    return v * inv if inv != 0.0 else v / s
+
+
+@njit(cache=True, error_model="numpy")
+def _rotation_2d(a, d, b):
+    """cos and sin of theta = atan2(2 b, a - d) / 2, without trigonometric calls."""
+    h = math.sqrt((a - d) * (a - d) + 4.0 * b * b)  # unit scale: no overflow
+    if h == 0.0:
+        return 1.0, 0.0
+    c2 = (a - d) / h
+    s2 = 2.0 * b / h
+    if c2 >= 0.0:
+        c = math.sqrt(0.5 * (1.0 + c2))
+        return c, s2 / (2.0 * c)
+    s = math.sqrt(0.5 * (1.0 - c2))
+    if s2 < 0.0:
+        s = -s
+    return s2 / (2.0 * s), s
+
+
+@njit(cache=True, error_model="numpy")
+def _variances2(P, C, g, n):
+    """Principal variances (descending, unit scale) and the scale of planar the contacts of grasp g."""
+    m0, m1, _, s = _center_scale(P, C, g, n, 2)
+    if s != s:
+        return np.nan, np.nan, s
+    inv = _inverse(s)
+    a = 0.0
+    d = 0.0
+    b = 0.0
+    for i in range(n):
+        r = _row(C, g, n, i)
+        u = _scaled(P[r, 0] - m0, s, inv)
+        v = _scaled(P[r, 1] - m1, s, inv)
+        a += u * u
+        d += v * v
+        b += u * v
+    c, sn = _rotation_2d(a / n, d / n, b / n)
+    first = 0.0
+    second = 0.0
+    for i in range(n):
+        r = _row(C, g, n, i)
+        u = _scaled(P[r, 0] - m0, s, inv)
+        v = _scaled(P[r, 1] - m1, s, inv)
+        x = c * u + sn * v
+        y = c * v - sn * u
+        first += x * x
+        second += y * y
+    first /= n
+    second /= n
+    if first < second:
+        first, second = second, first
+    return first, second, s
+
+
+@njit(cache=True, error_model="numpy")
+def _variances3(P, C, g, n):
+    """Principal variances (descending, in units of the returned scale squared) and that scale,
+    of the contacts of grasp g in 3D."""
+    if n <= 3:
+        m0, m1, m2, s = _center_scale(P, C, g, n, 3)
+        if s != s:
+            return np.nan, np.nan, np.nan, s
+        if n == 3:
+            return _triangle(P, C, g, n, m0, m1, m2, s)
+        inv = _inverse(s)
+        r = _row(C, g, n, 0)
+        x = _scaled(P[r, 0] - m0, s, inv)
+        y = _scaled(P[r, 1] - m1, s, inv)
+        z = _scaled(P[r, 2] - m2, s, inv)
+        return x * x + y * y + z * z, 0.0, 0.0, s
+    # moments of the centred contacts as they are (scale 1) when their size is moderate, which
+    # saves a pass; sets of extreme size (second moments outside 1e-100..1e100, where fourth
+    # and sixth powers in the eigen solution would under- or overflow) work at unit scale
+    m0, m1, m2 = _mean3(P, C, g, n)
+    if not math.isfinite(m0 + m1 + m2):
+        return np.nan, np.nan, np.nan, np.nan
+    s = 1.0
+    a00, a11, a22, a01, a02, a12 = _moments3(P, C, g, n, m0, m1, m2, s, 1.0)
+    trace = a00 + a11 + a22
+    if not (1e-100 <= trace <= 1e100):  # (0 too: tiny sets underflow)
+        _, _, _, s = _center_scale(P, C, g, n, 3)
+        a00, a11, a22, a01, a02, a12 = _moments3(P, C, g, n, m0, m1, m2, s, _inverse(s))
+    return _eigen3(P, C, g, n, m0, m1, m2, s, a00, a11, a22, a01, a02, a12)
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _cos_third_acos(r):
+    """cos(acos(r) / 3) for r in [-1, 1]: the root in [1/2, 1] of 4 c^3 - 3 c = r.
+
+    Newton from 1/2 + sqrt((1 + r) / 8) (exact at r = -1 and r = 1), four steps: within 3e-14
+    wherever |r| <= 1 - 1e-6 (closer to -1 the root itself is that ill-conditioned, and the
+    eigenvalues are refined anyway). No library call, so loops over it vectorise.
+    """
+    c = 0.5 + 0.5 * math.sqrt(0.5 * (1.0 + r))
+    for _ in range(4):
+        slope = 12.0 * c * c - 3.0
+        c -= ((4.0 * c * c - 3.0) * c - r) / (slope if slope != 0.0 else 1.0)
+    return c
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _smith(a00, a11, a22, a01, a02, a12):
+    """Smith's closed-form eigenvalues (largest, middle, smallest) of a symmetric 3x3 matrix,
+    with r = det(B) / 2 (B = (C - q I) / p) and p; branch free."""
+    q = (a00 + a11 + a22) / 3.0
+    b00 = a00 - q
+    b11 = a11 - q
+    b22 = a22 - q
+    p = math.sqrt((b00 * b00 + b11 * b11 + b22 * b22 + 2.0 * (a01 * a01 + a02 * a02 + a12 * a12)) / 6.0)
+    safe_p = p if p > 0.0 else 1.0
+    det = b00 * (b11 * b22 - a12 * a12) - a01 * (a01 * b22 - a12 * a02) + a02 * (a01 * a12 - b11 * a02)
+    rr = det / (2.0 * safe_p * safe_p * safe_p)
+    rr = -1.0 if rr < -1.0 else rr
+    rr = 1.0 if rr > 1.0 else rr
+    c = _cos_third_acos(rr)  # cos(phi), phi = acos(r) / 3 in [0, pi / 3]
+    one_minus = 1.0 - c * c
+    sn = math.sqrt(one_minus if one_minus > 0.0 else 0.0)
+    largest = q + 2.0 * p * c
+    # cos(phi + 2 pi / 3) = -cos(phi) / 2 - sqrt(3) sin(phi) / 2
+    smallest = q - p * (c + _SQRT3 * sn)
+    middle = 3.0 * q - largest - smallest
+    return largest, middle, smallest, rr, p
+
+
+@njit(cache=True, error_model="numpy")
+def _eigen3(P, C, g, n, m0, m1, m2, s, a00, a11, a22, a01, a02, a12):
+    """The variances of :func:`_variances3` from the mean, scale and 1/n second moments."""
+    # Flat sets (the usual case on sheet metal): det(C) <= 1e-13 trace e2 with e2 >= 2e-3 trace^2
+    # (e2 the sum of the principal 2x2 minors) puts the smallest eigenvalue below ~1e-12 trace and
+    # the middle one above ~1e-3 trace, so the null vector of C itself is the thin axis to ~1e-10
+    # relative accuracy of the variances measured along it: no trigonometric eigenvalues needed.
+    trace = a00 + a11 + a22
+    e2 = (a00 * a11 - a01 * a01) + (a00 * a22 - a02 * a02) + (a11 * a22 - a12 * a12)
+    det0 = a00 * (a11 * a22 - a12 * a12) - a01 * (a01 * a22 - a12 * a02) + a02 * (a01 * a12 - a11 * a02)
+    if trace > 0.0 and e2 >= 2e-3 * trace * trace and abs(det0) <= 1e-13 * trace * e2:
+        return _refine(P, C, g, n, m0, m1, m2, s, a00, a11, a22, a01, a02, a12, trace, e2 / trace, 0.0)
+    largest, middle, smallest, rr, p = _smith(a00, a11, a22, a01, a02, a12)
+    near_repeated = abs(rr) > 1.0 - 1e-6 and p > 0.0
+    if not (near_repeated or smallest < 1e-4 * largest):
+        return largest, middle, smallest, s
+    return _refine(P, C, g, n, m0, m1, m2, s, a00, a11, a22, a01, a02, a12, largest, middle, smallest)
+
+
+@njit(cache=True, error_model="numpy")
+def _mean3(P, C, g, n):
+    m0 = 0.0
+    m1 = 0.0
+    m2 = 0.0
+    for i in range(n):
+        r = _row(C, g, n, i)
+        m0 += P[r, 0]
+        m1 += P[r, 1]
+        m2 += P[r, 2]
+    return m0 / n, m1 / n, m2 / n  # divided (not times 1/n): coincident contacts centre to 0 exactly
+
+
+@njit(cache=True, error_model="numpy")
+def _moments3(P, C, g, n, m0, m1, m2, s, inv):
+    """The 1/n second moments (a00, a11, a22, a01, a02, a12) of the contacts centred at m, over s."""
+    a00 = 0.0
+    a11 = 0.0
+    a22 = 0.0
+    a01 = 0.0
+    a02 = 0.0
+    a12 = 0.0
+    for i in range(n):
+        r = _row(C, g, n, i)
+        x = _scaled(P[r, 0] - m0, s, inv)
+        y = _scaled(P[r, 1] - m1, s, inv)
+        z = _scaled(P[r, 2] - m2, s, inv)
+        a00 += x * x
+        a11 += y * y
+        a22 += z * z
+        a01 += x * y
+        a02 += x * z
+        a12 += y * z
+    inv_n = 1.0 / n
+    return a00 * inv_n, a11 * inv_n, a22 * inv_n, a01 * inv_n, a02 * inv_n, a12 * inv_n
+
+
+@njit(cache=True, error_model="numpy")
+def _triangle(P, C, g, n, m0, m1, m2, s):
+    """Variances of three contacts: (largest, middle, 0) from the triangle in its plane.
+
+    Centred, the three contacts span a plane with all pairwise cross products equal to
+    c = x0 x x1. In the in-plane frame (e1 along the farthest contact x_a, e2 = unit(c) x e1)
+    the other two contacts have coordinates (g_i / |x_a|, +-|c| / |x_a|), g_i = x_a . x_i,
+    so the half gap of the 2x2 covariance is sqrt((A / 2)^2 + |c|^2 (g1 - g2)^2) / (3 q_a)
+    with A = q_a^2 + g1^2 + g2^2 - 2 |c|^2: no cancellation when the two variances nearly
+    coincide (the classic T/2 + sqrt(T^2/4 - product) keeps only half the digits there).
+    The middle variance is product / largest, accurate for needle triangles.
+    """
+    inv = _inverse(s)
+    r0, r1, r2 = _row(C, g, n, 0), _row(C, g, n, 1), _row(C, g, n, 2)
+    x0 = _scaled(P[r0, 0] - m0, s, inv)
+    y0 = _scaled(P[r0, 1] - m1, s, inv)
+    z0 = _scaled(P[r0, 2] - m2, s, inv)
+    x1 = _scaled(P[r1, 0] - m0, s, inv)
+    y1 = _scaled(P[r1, 1] - m1, s, inv)
+    z1 = _scaled(P[r1, 2] - m2, s, inv)
+    x2 = _scaled(P[r2, 0] - m0, s, inv)
+    y2 = _scaled(P[r2, 1] - m1, s, inv)
+    z2 = _scaled(P[r2, 2] - m2, s, inv)
+    q0 = x0 * x0 + y0 * y0 + z0 * z0
+    q1 = x1 * x1 + y1 * y1 + z1 * z1
+    q2 = x2 * x2 + y2 * y2 + z2 * z2
+    total = (q0 + q1 + q2) / 3.0
+    cx = y0 * z1 - z0 * y1
+    cy = z0 * x1 - x0 * z1
+    cz = x0 * y1 - y0 * x1
+    cross_sq = cx * cx + cy * cy + cz * cz
+    if not cross_sq > 0.0:
+        return total, 0.0, 0.0, s
+    g01 = x0 * x1 + y0 * y1 + z0 * z1
+    g02 = x0 * x2 + y0 * y2 + z0 * z2
+    g12 = x1 * x2 + y1 * y2 + z1 * z2
+    if q0 >= q1 and q0 >= q2:
+        qa, g1, g2 = q0, g01, g02
+    elif q1 >= q2:
+        qa, g1, g2 = q1, g01, g12
+    else:
+        qa, g1, g2 = q2, g02, g12
+    half_a = 0.5 * (qa * qa + g1 * g1 + g2 * g2 - 2.0 * cross_sq)
+    gap = g1 - g2
+    largest = 0.5 * total + math.sqrt(half_a * half_a + cross_sq * gap * gap) / (3.0 * qa)
+    return largest, cross_sq / 3.0 / largest, 0.0, s
+
+
+@njit(cache=True, error_model="numpy")
+def _refine(P, C, g, n, m0, m1, m2, s, a00, a11, a22, a01, a02, a12, largest, middle, smallest):
+    """Variances measured on the data along closed-form principal axes (flat, collinear, symmetric sets)."""
+    inv = _inverse(s)
+    # flat sets: the thin axis is well separated (middle >= 1e-3 largest), so its eigenvector is
+    # accurate, and so are the in-plane variances taken from C: one short pass over the data
+    flat = smallest < 1e-4 * largest and middle >= 1e-3 * largest
+    lam = smallest if flat or (middle - smallest) >= (largest - middle) else largest
+    b00 = a00 - lam
+    b11 = a11 - lam
+    b22 = a22 - lam
+    # eigenvector: the largest cross product of two rows of C - lambda I
+    best = -1.0
+    ax = ay = az = 0.0
+    for k in range(3):
+        if k == 0:  # row 0 x row 1
+            cx, cy, cz = a01 * a12 - a02 * b11, a02 * a01 - b00 * a12, b00 * b11 - a01 * a01
+        elif k == 1:  # row 0 x row 2
+            cx, cy, cz = a01 * b22 - a02 * a12, a02 * a02 - b00 * b22, b00 * a12 - a01 * a02
+        else:  # row 1 x row 2
+            cx, cy, cz = b11 * b22 - a12 * a12, a12 * a02 - a01 * b22, a01 * a12 - b11 * a02
+        norm = cx * cx + cy * cy + cz * cz
+        if norm > best:
+            best = norm
+            ax, ay, az = cx, cy, cz
+    if not best > 0.0:
+        # C - lambda I has rank <= 1: lambda is (numerically) a repeated eigenvalue and every
+        # vector orthogonal to the nonzero row (if any) is an eigenvector
+        rx, ry, rz = b00, a01, a02
+        if b11 * b11 + a01 * a01 + a12 * a12 > rx * rx + ry * ry + rz * rz:
+            rx, ry, rz = a01, b11, a12
+        if b22 * b22 + a02 * a02 + a12 * a12 > rx * rx + ry * ry + rz * rz:
+            rx, ry, rz = a02, a12, b22
+        if rx * rx + ry * ry + rz * rz > 0.0:
+            # r x (axis least aligned with r)
+            if abs(rx) <= abs(ry) and abs(rx) <= abs(rz):
+                ax, ay, az = 0.0, rz, -ry
+            elif abs(ry) <= abs(rz):
+                ax, ay, az = -rz, 0.0, rx
+            else:
+                ax, ay, az = ry, -rx, 0.0
+        else:
+            ax, ay, az = 1.0, 0.0, 0.0
+    unit = 1.0 / max(math.sqrt(ax * ax + ay * ay + az * az), 1e-300)
+    ax *= unit
+    ay *= unit
+    az *= unit
+    # e1 = unit(axis x e_least), e_least the coordinate axis least aligned with axis
+    if abs(ax) <= abs(ay) and abs(ax) <= abs(az):
+        ux, uy, uz = 0.0, az, -ay
+    elif abs(ay) <= abs(az):
+        ux, uy, uz = -az, 0.0, ax
+    else:
+        ux, uy, uz = ay, -ax, 0.0
+    unit = 1.0 / max(math.sqrt(ux * ux + uy * uy + uz * uz), 1e-300)
+    ux *= unit
+    uy *= unit
+    uz *= unit
+    vx = ay * uz - az * uy
+    vy = az * ux - ax * uz
+    vz = ax * uy - ay * ux
+    along = 0.0
+    if flat:
+        # in-plane variances from the 2x2 in-plane covariance in closed form: both are at least
+        # 1e-3 of the largest, so its absolute accuracy (eps times the largest) is enough; only
+        # the thin variance is measured on the data, along the axis
+        a = a00 * ux * ux + a11 * uy * uy + a22 * uz * uz + 2.0 * (a01 * ux * uy + a02 * ux * uz + a12 * uy * uz)
+        d = a00 * vx * vx + a11 * vy * vy + a22 * vz * vz + 2.0 * (a01 * vx * vy + a02 * vx * vz + a12 * vy * vz)
+        b = (a00 * ux * vx + a11 * uy * vy + a22 * uz * vz + a01 * (ux * vy + uy * vx) + a02 * (ux * vz + uz * vx)
+             + a12 * (uy * vz + uz * vy))
+        half_gap = math.sqrt(0.25 * (a - d) * (a - d) + b * b)
+        for i in range(n):
+            r = _row(C, g, n, i)
+            t = (_scaled(P[r, 0] - m0, s, inv) * ax + _scaled(P[r, 1] - m1, s, inv) * ay
+                 + _scaled(P[r, 2] - m2, s, inv) * az)
+            along += t * t
+        v0, v1, v2 = _sort3(along / n, 0.5 * (a + d) + half_gap, 0.5 * (a + d) - half_gap)
+        return v0, v1, v2, s
+    a = 0.0
+    d = 0.0
+    b = 0.0
+    for i in range(n):
+        r = _row(C, g, n, i)
+        x = _scaled(P[r, 0] - m0, s, inv)
+        y = _scaled(P[r, 1] - m1, s, inv)
+        z = _scaled(P[r, 2] - m2, s, inv)
+        t = x * ax + y * ay + z * az
+        p1 = x * ux + y * uy + z * uz
+        p2 = x * vx + y * vy + z * vz
+        along += t * t
+        a += p1 * p1
+        d += p2 * p2
+        b += p1 * p2
+    c, sn = _rotation_2d(a / n, d / n, b / n)
+    first = 0.0
+    second = 0.0
+    for i in range(n):
+        r = _row(C, g, n, i)
+        x = _scaled(P[r, 0] - m0, s, inv)
+        y = _scaled(P[r, 1] - m1, s, inv)
+        z = _scaled(P[r, 2] - m2, s, inv)
+        p1 = x * ux + y * uy + z * uz
+        p2 = x * vx + y * vy + z * vz
+        f1 = c * p1 + sn * p2
+        f2 = c * p2 - sn * p1
+        first += f1 * f1
+        second += f2 * f2
+    v0, v1, v2 = _sort3(along / n, first / n, second / n)
+    return v0, v1, v2, s
+
+
+@njit(cache=True, error_model="numpy")
+def _quality3(P, C, g, b0, b1):
+    """SDQM of a grasp of three contacts in 3D; NaN when a coordinate is not finite."""
+    return _quality3_rows(P, _row(C, g, 3, 0), _row(C, g, 3, 1), _row(C, g, 3, 2), b0, b1)
+
+
+@njit(cache=True, error_model="numpy")
+def _quality3_rows(P, r0, r1, r2, b0, b1):
+    """SDQM of the three contacts in rows r0, r1, r2 of P (see :func:`_quality3_values`)."""
+    return _quality3_values(P[r0, 0], P[r0, 1], P[r0, 2], P[r1, 0], P[r1, 1], P[r1, 2], P[r2, 0], P[r2, 1], P[r2, 2],
+                            b0, b1)
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _quality3_values(px0, py0, pz0, px1, py1, pz1, px2, py2, pz2, b0, b1):
+    """SDQM of three contacts given by their coordinates, branch free (loops over it vectorise).
+
+    The same closed form as :func:`_triangle`, with the two largest lengths ``b0``, ``b1``
+    (the third deviation of three contacts is 0); every special case (non-finite input,
+    coincident or collinear contacts, subnormal scale) is a select, not a branch.
+    """
+    check = (px0 - px0) + (py0 - py0) + (pz0 - pz0) + (px1 - px1) + (py1 - py1) + (pz1 - pz1) \
+        + (px2 - px2) + (py2 - py2) + (pz2 - pz2)
+    m0 = (px0 + px1 + px2) / 3.0  # divided (not times 1/3) so that coincident contacts centre to 0 exactly
+    m1 = (py0 + py1 + py2) / 3.0
+    m2 = (pz0 + pz1 + pz2) / 3.0
+    x0, y0, z0 = px0 - m0, py0 - m1, pz0 - m2
+    x1, y1, z1 = px1 - m0, py1 - m1, pz1 - m2
+    x2, y2, z2 = px2 - m0, py2 - m1, pz2 - m2
+    s = _fmax(_fmax(_fmax(abs(x0), abs(y0)), _fmax(abs(z0), abs(x1))),
+              _fmax(_fmax(abs(y1), abs(z1)), _fmax(_fmax(abs(x2), abs(y2)), abs(z2))))
+    # unit scale; a subnormal scale is first lifted by an exact power of two (1 / s would overflow)
+    lift = _LIFT if s < 1e-300 else 1.0
+    lifted = s * lift
+    inv = 1.0 / (lifted if lifted > 0.0 else 1.0)
+    x0, y0, z0 = x0 * lift * inv, y0 * lift * inv, z0 * lift * inv
+    x1, y1, z1 = x1 * lift * inv, y1 * lift * inv, z1 * lift * inv
+    x2, y2, z2 = x2 * lift * inv, y2 * lift * inv, z2 * lift * inv
+    q0 = x0 * x0 + y0 * y0 + z0 * z0
+    q1 = x1 * x1 + y1 * y1 + z1 * z1
+    q2 = x2 * x2 + y2 * y2 + z2 * z2
+    total = (q0 + q1 + q2) * _THIRD
+    cx = y0 * z1 - z0 * y1
+    cy = z0 * x1 - x0 * z1
+    cz = x0 * y1 - y0 * x1
+    cross_sq = cx * cx + cy * cy + cz * cz
+    g01 = x0 * x1 + y0 * y1 + z0 * z1
+    g02 = x0 * x2 + y0 * y2 + z0 * z2
+    g12 = x1 * x2 + y1 * y2 + z1 * z2
+    first = (q0 >= q1) & (q0 >= q2)
+    second = q1 >= q2
+    qa = q0 if first else (q1 if second else q2)
+    g1 = g01 if (first | second) else g02
+    g2 = g02 if first else g12
+    planar = cross_sq > 0.0  # else collinear or coincident: one deviation
+    half_a = 0.5 * (qa * qa + g1 * g1 + g2 * g2 - 2.0 * cross_sq)
+    gap = g1 - g2
+    largest = 0.5 * total + math.sqrt(half_a * half_a + cross_sq * gap * gap) / (3.0 * (qa if planar else 1.0))
+    middle = cross_sq * _THIRD / (largest if planar else 1.0)
+    value = (math.sqrt(largest) * s / b0 + math.sqrt(middle) * s / b1) * _THIRD
+    value = value if planar else math.sqrt(total) * s / b0 * _THIRD
+    return value if check == 0.0 else np.nan
+
+
+#: Grasps per gathered block of the 3-clamp SIMD loop.
+_LANES_BLOCK = 256
+
+
+@njit(cache=True, error_model="numpy")
+def _quality3_lanes(X, k, b0, b1, out):
+    """:func:`_quality3_values` of the first k columns of X (9, block): a loop LLVM vectorises."""
+    for j in range(k):
+        out[j] = _quality3_values(X[0, j], X[1, j], X[2, j], X[3, j], X[4, j], X[5, j], X[6, j], X[7, j], X[8, j],
+                                  b0, b1)
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _fmax(a, b):
+    return a if a > b else b
+
+
+@njit(cache=True, error_model="numpy")
+def _deviations(P, C, g, n, d):
+    """Principal standard deviations (descending) of the contacts of grasp g; the third is 0 in 2D."""
+    if d == 2:
+        v0, v1, s = _variances2(P, C, g, n)
+        v2 = 0.0
+    else:
+        v0, v1, v2, s = _variances3(P, C, g, n)
+    return math.sqrt(max(v0, 0.0)) * s, math.sqrt(max(v1, 0.0)) * s, math.sqrt(max(v2, 0.0)) * s
+
+
+@njit(cache=True, error_model="numpy")
+def _quality(P, C, g, n, d, b):
+    """SDQM of the contacts of grasp g with descending characteristic lengths ``b``."""
+    s0, s1, s2 = _deviations(P, C, g, n, d)
+    if d == 2:
+        return (s0 / b[0] + s1 / b[1]) / 2.0
+    return (s0 / b[0] + s1 / b[1] + s2 / b[2]) / 3.0
+
+
+_NO_INDEX = np.empty((0, 0), dtype=np.int64)
+
+
+@njit(cache=True, error_model="numpy")
+def _finite_rows(P, C, g, n, d):
+    """Whether every coordinate of grasp g is finite (x - x is 0 for finite x, NaN otherwise)."""
+    t = 0.0
+    for i in range(n):
+        r = _row(C, g, n, i)
+        for k in range(d):
+            t += P[r, k] - P[r, k]
+    return t == 0.0
+
+
+@njit(cache=True, error_model="numpy")
+def _deviations_range(P, C, n, d, out, lo, hi):
+    """Deviations of grasps lo..hi-1 into ``out``; the number of grasps with non-finite coordinates."""
+    bad = 0
+    for g in range(lo, hi):
+        s0, s1, s2 = _deviations(P, C, g, n, d)
+        out[g, 0] = s0
+        out[g, 1] = s1
+        if d == 3:
+            out[g, 2] = s2
+        if s0 != s0 and not _finite_rows(P, C, g, n, d):
+            bad += 1
+    return bad
+
+
+@njit(cache=True, error_model="numpy")
+def _score(P, C, g, n, d, b):
+    """SDQM of grasp g: the unrolled 3-clamp kernel or the general core (one definition for all callers)."""
+    if n == 3 and d == 3:
+        return _quality3(P, C, g, b[0], b[1])
+    return _quality(P, C, g, n, d, b)
+
+
+@njit(cache=True, error_model="numpy")
+def _sdqm3_range(P, C, b, out, lo, hi):
+    """:func:`_sdqm_range` for three contacts in 3D (compiled on its own: a 3-clamp run compiles
+    only this)."""
+    bad = 0
+    n = 3
+    d = 3
+    # gather blocks of grasps into coordinate rows (structure of arrays), where the
+    # branch-free closed form runs in SIMD lanes; same operations, bit-identical values
+    X = np.empty((9, _LANES_BLOCK))
+    values = np.empty(_LANES_BLOCK)
+    for start in range(lo, hi, _LANES_BLOCK):
+        k = min(_LANES_BLOCK, hi - start)
+        for j in range(k):
+            g = start + j
+            for i in range(3):
+                r = _row(C, g, 3, i)
+                X[3 * i, j] = P[r, 0]
+                X[3 * i + 1, j] = P[r, 1]
+                X[3 * i + 2, j] = P[r, 2]
+        _quality3_lanes(X, k, b[0], b[1], values)
+        for j in range(k):
+            out[start + j] = values[j]
+    for g in range(lo, hi):
+        if out[g] != out[g] and not _finite_rows(P, C, g, n, d):
+            bad += 1
+    return bad
+
+
+@njit(cache=True, error_model="numpy")
+def _sdqm_range(P, C, n, d, b, out, lo, hi):
+    """SDQM of grasps lo..hi-1 into ``out``; the number of grasps with non-finite coordinates.
+
+    Three contacts in 3D: see :func:`_sdqm3_range`.
+    """
+    bad = 0
+    if d == 3 and n >= 4:
+        # blocks in SIMD lanes: flat grasps take the lane code (the same operations as the
+        # scalar flat path, so the same bits); the others the scalar core
+        X = np.empty((3 * n, _LANES_BLOCK))
+        S = np.empty((_LANE_ROWS, _LANES_BLOCK))
+        for start in range(lo, hi, _LANES_BLOCK):
+            k = min(_LANES_BLOCK, hi - start)
+            for j in range(k):
+                g = start + j
+                for i in range(n):
+                    r = _row(C, g, n, i)
+                    X[3 * i, j] = P[r, 0]
+                    X[3 * i + 1, j] = P[r, 1]
+                    X[3 * i + 2, j] = P[r, 2]
+            _lanes(X, n, k, b[0], b[1], b[2], S)
+            for j in range(k):
+                g = start + j
+                if S[_FLAT, j] != 0.0:
+                    out[g] = S[_VALUE, j]
+                    continue
+                if S[_TRIG, j] != 0.0:
+                    out[g] = S[_TRIG_VALUE, j]
+                    continue
+                trace = S[_A00, j] + S[_A11, j] + S[_A22, j]
+                if not (1e-100 <= trace <= 1e100):  # extreme size or not finite: the full scalar core
+                    out[g] = _quality(P, C, g, n, d, b)
+                    continue
+                # the scalar core from the lane's moments (the same values it would compute)
+                v0, v1, v2, s = _eigen3(P, C, g, n, S[_M0, j], S[_M1, j], S[_M2, j], 1.0, S[_A00, j], S[_A11, j],
+                                        S[_A22, j], S[_A01, j], S[_A02, j], S[_A12, j])
+                s0 = math.sqrt(max(v0, 0.0)) * s
+                s1 = math.sqrt(max(v1, 0.0)) * s
+                s2 = math.sqrt(max(v2, 0.0)) * s
+                out[g] = (s0 / b[0] + s1 / b[1] + s2 / b[2]) / 3.0
+    else:
+        for g in range(lo, hi):
+            out[g] = _quality(P, C, g, n, d, b)
+    for g in range(lo, hi):
+        if out[g] != out[g] and not _finite_rows(P, C, g, n, d):
+            bad += 1
+    return bad
+
+
+# rows of the lane scratch of _lanes
+_M0, _M1, _M2, _A00, _A11, _A22, _A01, _A02, _A12, _AX, _AY, _AZ, _ALONG, _FLAT, _VALUE, _TRIG, _TRIG_VALUE = range(17)
+_LANE_ROWS = 17
+
+
+@njit(cache=True, error_model="numpy")
+def _lanes(X, n, k, b0, b1, b2, S):
+    """SDQM of the grasps in the first k columns of X (3n, block) that need no refinement, in SIMD lanes.
+
+    Mirrors, operation for operation, the scalar path of a flat set of moderate size in
+    :func:`_variances3` (moments at scale 1, null vector of C, in-plane closed form, thin
+    variance measured on the data) and :func:`_quality`, so the values are bit-identical.
+    ``S[_FLAT, j]`` is 1 where grasp j is such a set (its value in ``S[_VALUE, j]``), else 0;
+    likewise ``S[_TRIG, j]`` and ``S[_TRIG_VALUE, j]`` for the sets whose Smith eigenvalues
+    are accurate as they are. The rest (refinement, extreme sizes) go to the scalar core.
+    Every loop runs over the lanes j innermost, with selects instead of branches.
+    """
+    for j in range(k):
+        S[_M0, j] = 0.0
+        S[_M1, j] = 0.0
+        S[_M2, j] = 0.0
+    for i in range(n):
+        for j in range(k):
+            S[_M0, j] += X[3 * i, j]
+            S[_M1, j] += X[3 * i + 1, j]
+            S[_M2, j] += X[3 * i + 2, j]
+    for j in range(k):
+        S[_M0, j] = S[_M0, j] / n
+        S[_M1, j] = S[_M1, j] / n
+        S[_M2, j] = S[_M2, j] / n
+        S[_A00, j] = 0.0
+        S[_A11, j] = 0.0
+        S[_A22, j] = 0.0
+        S[_A01, j] = 0.0
+        S[_A02, j] = 0.0
+        S[_A12, j] = 0.0
+    for i in range(n):
+        for j in range(k):
+            x = X[3 * i, j] - S[_M0, j]
+            y = X[3 * i + 1, j] - S[_M1, j]
+            z = X[3 * i + 2, j] - S[_M2, j]
+            S[_A00, j] += x * x
+            S[_A11, j] += y * y
+            S[_A22, j] += z * z
+            S[_A01, j] += x * y
+            S[_A02, j] += x * z
+            S[_A12, j] += y * z
+    inv_n = 1.0 / n
+    for j in range(k):
+        a00 = S[_A00, j] * inv_n
+        a11 = S[_A11, j] * inv_n
+        a22 = S[_A22, j] * inv_n
+        a01 = S[_A01, j] * inv_n
+        a02 = S[_A02, j] * inv_n
+        a12 = S[_A12, j] * inv_n
+        S[_A00, j] = a00
+        S[_A11, j] = a11
+        S[_A22, j] = a22
+        S[_A01, j] = a01
+        S[_A02, j] = a02
+        S[_A12, j] = a12
+        trace = a00 + a11 + a22
+        e2 = (a00 * a11 - a01 * a01) + (a00 * a22 - a02 * a02) + (a11 * a22 - a12 * a12)
+        det0 = a00 * (a11 * a22 - a12 * a12) - a01 * (a01 * a22 - a12 * a02) + a02 * (a01 * a12 - a11 * a02)
+        ok = (1e-100 <= trace) & (trace <= 1e100) & (e2 >= 2e-3 * trace * trace) & (abs(det0) <= 1e-13 * trace * e2)
+        # the thin axis: the largest cross product of two rows of C (first of equals), as in _refine
+        cx0, cy0, cz0 = a01 * a12 - a02 * a11, a02 * a01 - a00 * a12, a00 * a11 - a01 * a01
+        cx1, cy1, cz1 = a01 * a22 - a02 * a12, a02 * a02 - a00 * a22, a00 * a12 - a01 * a02
+        cx2, cy2, cz2 = a11 * a22 - a12 * a12, a12 * a02 - a01 * a22, a01 * a12 - a11 * a02
+        n0 = cx0 * cx0 + cy0 * cy0 + cz0 * cz0
+        n1 = cx1 * cx1 + cy1 * cy1 + cz1 * cz1
+        n2 = cx2 * cx2 + cy2 * cy2 + cz2 * cz2
+        take1 = n1 > n0
+        best = n1 if take1 else n0
+        ax = cx1 if take1 else cx0
+        ay = cy1 if take1 else cy0
+        az = cz1 if take1 else cz0
+        take2 = n2 > best
+        best = n2 if take2 else best
+        ax = cx2 if take2 else ax
+        ay = cy2 if take2 else ay
+        az = cz2 if take2 else az
+        ok = ok & (best > 0.0)
+        length = math.sqrt(ax * ax + ay * ay + az * az)
+        unit = 1.0 / (length if length > 1e-300 else 1e-300)
+        S[_AX, j] = ax * unit
+        S[_AY, j] = ay * unit
+        S[_AZ, j] = az * unit
+        S[_FLAT, j] = 1.0 if ok else 0.0
+        S[_ALONG, j] = 0.0
+    for i in range(n):
+        for j in range(k):
+            t = ((X[3 * i, j] - S[_M0, j]) * S[_AX, j] + (X[3 * i + 1, j] - S[_M1, j]) * S[_AY, j]
+                 + (X[3 * i + 2, j] - S[_M2, j]) * S[_AZ, j])
+            S[_ALONG, j] += t * t
+    for j in range(k):
+        a00 = S[_A00, j]
+        a11 = S[_A11, j]
+        a22 = S[_A22, j]
+        a01 = S[_A01, j]
+        a02 = S[_A02, j]
+        a12 = S[_A12, j]
+        ax = S[_AX, j]
+        ay = S[_AY, j]
+        az = S[_AZ, j]
+        # e1 = unit(axis x e_least), e_least the coordinate axis least aligned with the axis
+        pick_x = (abs(ax) <= abs(ay)) & (abs(ax) <= abs(az))
+        pick_y = abs(ay) <= abs(az)
+        ux = 0.0 if pick_x else (-az if pick_y else ay)
+        uy = az if pick_x else (0.0 if pick_y else -ax)
+        uz = -ay if pick_x else (ax if pick_y else 0.0)
+        length = math.sqrt(ux * ux + uy * uy + uz * uz)
+        unit = 1.0 / (length if length > 1e-300 else 1e-300)
+        ux *= unit
+        uy *= unit
+        uz *= unit
+        vx = ay * uz - az * uy
+        vy = az * ux - ax * uz
+        vz = ax * uy - ay * ux
+        a = a00 * ux * ux + a11 * uy * uy + a22 * uz * uz + 2.0 * (a01 * ux * uy + a02 * ux * uz + a12 * uy * uz)
+        d = a00 * vx * vx + a11 * vy * vy + a22 * vz * vz + 2.0 * (a01 * vx * vy + a02 * vx * vz + a12 * vy * vz)
+        b = (a00 * ux * vx + a11 * uy * vy + a22 * uz * vz + a01 * (ux * vy + uy * vx) + a02 * (ux * vz + uz * vx)
+             + a12 * (uy * vz + uz * vy))
+        half_gap = math.sqrt(0.25 * (a - d) * (a - d) + b * b)
+        v0 = S[_ALONG, j] / n
+        v1 = 0.5 * (a + d) + half_gap
+        v2 = 0.5 * (a + d) - half_gap
+        # _sort3 with selects
+        swap = v0 < v1
+        v0, v1 = (v1 if swap else v0), (v0 if swap else v1)
+        swap = v1 < v2
+        v1, v2 = (v2 if swap else v1), (v1 if swap else v2)
+        swap = v0 < v1
+        v0, v1 = (v1 if swap else v0), (v0 if swap else v1)
+        s0 = math.sqrt(v0 if v0 > 0.0 else 0.0) * 1.0
+        s1 = math.sqrt(v1 if v1 > 0.0 else 0.0) * 1.0
+        s2 = math.sqrt(v2 if v2 > 0.0 else 0.0) * 1.0
+        S[_VALUE, j] = (s0 / b0 + s1 / b1 + s2 / b2) / 3.0
+    # the other sets of moderate size: Smith's eigenvalues where they are accurate (as _eigen3)
+    for j in range(k):
+        largest, middle, smallest, rr, p = _smith(S[_A00, j], S[_A11, j], S[_A22, j], S[_A01, j], S[_A02, j],
+                                                  S[_A12, j])
+        trace = S[_A00, j] + S[_A11, j] + S[_A22, j]
+        separated = (abs(rr) <= 1.0 - 1e-6) | (p <= 0.0)  # not near a repeated eigenvalue
+        ok = (S[_FLAT, j] == 0.0) & (1e-100 <= trace) & (trace <= 1e100) & separated \
+            & (smallest >= 1e-4 * largest)  # (NaN sets fail the trace test)
+        s0 = math.sqrt(largest if largest > 0.0 else 0.0) * 1.0
+        s1 = math.sqrt(middle if middle > 0.0 else 0.0) * 1.0
+        s2 = math.sqrt(smallest if smallest > 0.0 else 0.0) * 1.0
+        S[_TRIG, j] = 1.0 if ok else 0.0
+        S[_TRIG_VALUE, j] = (s0 / b0 + s1 / b1 + s2 / b2) / 3.0
+
+
+#: Grasps per task of the parallel kernels (at most).
+BLOCK = 2048
+
+#: Batches with fewer contacts in all (grasps x contacts) run on the calling thread: waking
+#: the worker threads costs a scheduler time slice (milliseconds) when the cores are shared.
+SERIAL_CONTACTS = 100_000
+
+
+def _block(m, n):
+    """Grasps per parallel task: at most BLOCK, and at least two tasks per thread when that is more."""
+    import numba
+
+    return int(max(64, min(BLOCK, m // (2 * numba.get_num_threads()) + 1)))
+
+
+@njit(cache=True, error_model="numpy", parallel=True)
+def _deviations_parallel(P, C, m, n, d, block):
+    out = np.empty((m, d))
+    bad = 0
+    for k in prange((m + block - 1) // block):
+        bad += _deviations_range(P, C, n, d, out, k * block, min(m, (k + 1) * block))
+    return out, bad
+
+
+@njit(cache=True, error_model="numpy", parallel=True)
+def _sdqm_parallel(P, C, m, n, d, b, block):
+    out = np.empty(m)
+    bad = 0
+    for k in prange((m + block - 1) // block):
+        bad += _sdqm_range(P, C, n, d, b, out, k * block, min(m, (k + 1) * block))
+    return out, bad
+
+
+@njit(cache=True, error_model="numpy", parallel=True)
+def _sdqm3_parallel(P, C, m, b, block):
+    out = np.empty(m)
+    bad = 0
+    for k in prange((m + block - 1) // block):
+        bad += _sdqm3_range(P, C, b, out, k * block, min(m, (k + 1) * block))
+    return out, bad
+
+
+def _deviations_batch(P, C, m, n, d):
+    if m * n < SERIAL_CONTACTS:
+        out = np.empty((m, d))
+        return out, _deviations_range(P, C, n, d, out, 0, m)
+    return _deviations_parallel(P, C, m, n, d, _block(m, n))
+
+
+def _sdqm_batch(P, C, m, n, d, b):
+    three = n == 3 and d == 3
+    if m * n < SERIAL_CONTACTS:
+        out = np.empty(m)
+        bad = _sdqm3_range(P, C, b, out, 0, m) if three else _sdqm_range(P, C, n, d, b, out, 0, m)
+        return out, bad
+    if three:
+        return _sdqm3_parallel(P, C, m, b, _block(m, n))
+    return _sdqm_parallel(P, C, m, n, d, b, _block(m, n))
+
+
+def principal_deviations(points):
+    """Principal standard deviations of a batch of contact sets.
 
     Parameters
     ----------
-    points : (p, 3) float
-    segments : (e, 2, 3) float
-        End points; e >= 1.
+    points : (m, n, d) float64
+        d in {2, 3}, n >= 2.
 
     Returns
     -------
-    distance : (p,) float
-    offset : (p, 3) float
-        From the nearest point of the nearest segment to the point (the first of equal ones).
-
-    Examples
-    --------
-    >>> d, o = segment_distances(np.array([[0.5, 2.0, 0.0]]), np.array([[[0.0, 0, 0], [1.0, 0, 0]]]))
-    >>> d, o
-    (array([2.]), array([[0., 2., 0.]]))
+    deviations : (m, d) float64
+        Descending.
+    bad : int
+        Number of grasps with a non-finite coordinate (their row is NaN).
     """
-    points = np.ascontiguousarray(points, dtype=float)
-    start = np.ascontiguousarray(segments[:, 0], dtype=float)
-    delta = np.ascontiguousarray(segments[:, 1] - segments[:, 0], dtype=float)
-    length_sq = np.maximum((delta**2).sum(axis=1), 1e-300)
-    distance = np.empty(len(points))
-    offset = np.empty((len(points), 3))
-    _segment_distances(points, start, delta, length_sq, distance, offset)
-    return distance, offset
+    m, n, d = points.shape
+    flat = np.ascontiguousarray(points, dtype=np.float64).reshape(m * n, d)
+    return _deviations_batch(flat, _NO_INDEX, m, n, d)
 
 
-_BOX_CORNERS = np.array([[x, y, z] for x in (-1.0, 1.0) for y in (-1.0, 1.0) for z in (-1.0, 1.0)])
-_BOX_EDGES = np.array(
-    [(i, j) for i in range(8) for j in range(i + 1, 8) if np.sum(_BOX_CORNERS[i] != _BOX_CORNERS[j]) == 1], dtype=np.int64
-)
+def sdqm(points, lengths):
+    """SDQM of a batch of contact sets.
+
+    Parameters
+    ----------
+    points : (m, n, d) float64
+        d in {2, 3}, n >= 2.
+    lengths : (d,) float64
+        Characteristic lengths, sorted descending.
+
+    Returns
+    -------
+    quality : (m,) float64
+    bad : int
+        Number of grasps with a non-finite coordinate (their value is NaN).
+    """
+    m, n, d = points.shape
+    flat = np.ascontiguousarray(points, dtype=np.float64).reshape(m * n, d)
+    return _sdqm_batch(flat, _NO_INDEX, m, n, d, np.ascontiguousarray(lengths, dtype=np.float64))
 
 
-@njit(cache=True)
-def _sign(x):
-    return 1.0 if x > 0 else (-1.0 if x < 0 else 0.0)
+def sdqm_indexed(candidates, combos, lengths):
+    """SDQM of grasps given as rows of indices into a candidate array.
+
+    Parameters
+    ----------
+    candidates : (c, d) float64
+        Candidate contact points (finite).
+    combos : (m, n) int64
+        Each row indexes n >= 2 candidates.
+    lengths : (d,) float64
+        Characteristic lengths, sorted descending.
+
+    Returns
+    -------
+    quality : (m,) float64
+        Equal to ``sdqm(candidates[combos], lengths)``.
+    """
+    combos = np.ascontiguousarray(combos, dtype=np.int64)
+    m, n = combos.shape
+    if m == 0:
+        return np.empty(0)
+    P = np.ascontiguousarray(candidates, dtype=np.float64)
+    return _sdqm_batch(P, combos, m, n, P.shape[1], np.ascontiguousarray(lengths, dtype=np.float64))[0]
 
 
-@njit(cache=True)
-def _onto_box(p, center, rotation, half, out):
-    """The point of the box nearest to p (clamped local coordinates), into out."""
-    for i in range(3):
-        out[i] = center[i]
-    for m in range(3):
-        local = 0.0
-        for i in range(3):
-            local += rotation[i, m] * (p[i] - center[i])
-        local = min(max(local, -half[m]), half[m])
-        for i in range(3):
-            out[i] += rotation[i, m] * local
+@njit(cache=True, error_model="numpy")
+def distinct_rows(combos):
+    """Which rows of an index array hold n distinct entries.
+
+    Parameters
+    ----------
+    combos : (m, n) int64
+
+    Returns
+    -------
+    distinct : (m,) bool
+    """
+    m, n = combos.shape
+    out = np.ones(m, dtype=np.bool_)
+    for g in range(m):
+        for i in range(1, n):
+            v = combos[g, i]
+            for j in range(i):
+                if combos[g, j] == v:
+                    out[g] = False
+    return out
 
 
-@njit(cache=True)
-def _segment_pair(p1, q1, p2, q2, out1, out2):
-    """Closest points of segments p1-q1 and p2-q2 (Ericson's method, as the numpy reference)."""
-    a = e = b = c = f = 0.0
-    for i in range(3):
-        d1, d2, r = q1[i] - p1[i], q2[i] - p2[i], p1[i] - p2[i]
-        a += d1 * d1
-        e += d2 * d2
-        b += d1 * d2
-        c += d1 * r
-        f += d2 * r
-    denom = a * e - b * b
-    if denom > 1e-14 * max(a * e, 1e-300):
-        s = min(max((b * f - c * e) / denom, 0.0), 1.0)
-    else:
-        s = 0.0
-    t = (b * s + f) / e
-    if t < 0:
-        s = min(max(-c / a, 0.0), 1.0)
-    elif t > 1:
-        s = min(max((b - c) / a, 0.0), 1.0)
-    t = min(max(t, 0.0), 1.0)
-    for i in range(3):
-        out1[i] = p1[i] + s * (q1[i] - p1[i])
-        out2[i] = p2[i] + t * (q2[i] - p2[i])
+# ------------------------------------------------------------------ exhaustive search
+@njit(cache=True, error_model="numpy")
+def _bound(T, D, ib01, ib2):
+    """Upper bound of the SDQM of a contact set with total variance <= T and variance <= D along one axis.
+
+    With sorted variances l1 >= l2 >= l3: l1 + l2 <= T and, for b1 >= b2, sqrt(l1) / b1 +
+    sqrt(l2) / b2 is largest at l1 = l2 (concave, decreasing on [s/2, s] for l1 + l2 = s),
+    so it is at most sqrt(T / 2) (1/b1 + 1/b2); l3 <= min(D, T / 3) (Rayleigh quotient).
+    """
+    T = max(T, 0.0)
+    return (math.sqrt(0.5 * T) * ib01 + math.sqrt(max(min(D, T / 3.0), 0.0)) * ib2) / 3.0
 
 
-@njit(cache=True, parallel=True)
-def _box_pairs(ca, ra, ha, cb, rb, hb, cutoff, corners, edges, distance, point_a, point_b, direction):
-    for k in prange(ca.shape[0]):
-        # separating axes: the 3 + 3 face normals and the 9 edge cross products
-        best, best_along = -np.inf, 0.0
-        best_axis = np.zeros(3)
-        axis = np.zeros(3)
-        for l in range(15):
-            if l < 3:
-                for i in range(3):
-                    axis[i] = ra[k, i, l]
-            elif l < 6:
-                for i in range(3):
-                    axis[i] = rb[k, i, l - 3]
-            else:
-                p, q = (l - 6) // 3, (l - 6) % 3
-                axis[0] = ra[k, 1, p] * rb[k, 2, q] - ra[k, 2, p] * rb[k, 1, q]
-                axis[1] = ra[k, 2, p] * rb[k, 0, q] - ra[k, 0, p] * rb[k, 2, q]
-                axis[2] = ra[k, 0, p] * rb[k, 1, q] - ra[k, 1, p] * rb[k, 0, q]
-            length = np.sqrt(axis[0] ** 2 + axis[1] ** 2 + axis[2] ** 2)
-            if length <= 1e-9:
+@njit(cache=True, error_model="numpy")
+def _before(value, combo, t, k, vals, combos, n):
+    """Whether (value, combo) ranks before entry k of task t: larger value, or equal and lexicographically first."""
+    if value != vals[t, k]:
+        return value > vals[t, k]
+    for j in range(n):
+        if combo[t, j] != combos[t, k, j]:
+            return combo[t, j] < combos[t, k, j]
+    return False
+
+
+def exhaustive_sdqm(P, order, X, w, n, b, top_k, threshold, margin, tasks, parallel=True):
+    """Top-k SDQM over every n-combination of candidates, pruned by certified bounds.
+
+    Combinations are enumerated depth first over the candidates in ``order`` (descending
+    distance from their centre, so that the bound of a prefix only falls as its last index
+    grows and whole loops end early). A prefix of k contacts bounds every completion: with
+    c the centre, T <= (sum_prefix |x - c|^2 + (n - k) max_rest |x - c|^2) / n and the
+    variance along the candidates' thinnest axis likewise, and :func:`_bound` turns those
+    into a bound of the SDQM. Full combinations are bounded by their own moments (from
+    running sums) and scored exactly, with the same kernel as :func:`sdqm`, only when the
+    bound reaches the current k-th best value (less ``margin``, which covers rounding).
+
+    Parameters
+    ----------
+    P : (c, d) float64
+        Candidate points, d = 3 (the scored coordinates).
+    order : (c,) int64
+        Enumeration order of the candidates (descending ``|X|``).
+    X : (c, 3) float64
+        Candidates in enumeration order, relative to their centre.
+    w : (c,) float64
+        ``X`` projected on the candidates' thinnest principal axis.
+    n : int
+        Contacts per grasp.
+    b : (d,) float64
+        Characteristic lengths, descending (already normalised).
+    top_k : int
+    threshold : float
+        A value at most the k-th best SDQM (e.g. the k-th best of sampled combinations);
+        -inf when unknown.
+    margin : float
+        Absolute slack of the pruning tests.
+    tasks : int
+        Independent tasks (first indices interleaved among them).
+    parallel : bool
+        Run the tasks on the worker threads (else on the calling thread: small searches,
+        where waking the workers on shared cores would cost more).
+
+    Returns
+    -------
+    values : (tasks, top_k) float64
+        Each task's best values, descending (``-inf`` past ``filled``).
+    combos : (tasks, top_k, n) int64
+        Their candidate indices (into P), ascending within a row.
+    filled : (tasks,) int64
+    scored : (tasks,) int64
+        Combinations scored exactly.
+    """
+    c = X.shape[0]
+    R = np.empty(c + 1)  # squared distances from the centre, and suffix maxima of w^2
+    W = np.empty(c + 1)
+    _suffix_bounds(X, w, R, W)
+    vals = np.full((tasks, top_k), -np.inf)
+    combos = np.zeros((tasks, top_k, n), dtype=np.int64)
+    filled = np.zeros(tasks, dtype=np.int64)
+    scored = np.zeros(tasks, dtype=np.int64)
+    rows = np.zeros((tasks, n), dtype=np.int64)
+    shared = np.full(1, float(threshold))
+    run = _exhaustive_parallel if parallel else _exhaustive_serial
+    run(P, order, X, w, R, W, n, b, top_k, float(threshold), float(margin), tasks, vals, combos, filled, scored,
+        rows, shared)
+    return vals, combos, filled, scored
+
+
+@njit(cache=True, error_model="numpy")
+def _suffix_bounds(X, w, R, W):
+    c = X.shape[0]
+    R[c] = 0.0
+    W[c] = 0.0
+    for j in range(c - 1, -1, -1):
+        R[j] = X[j, 0] * X[j, 0] + X[j, 1] * X[j, 1] + X[j, 2] * X[j, 2]
+        W[j] = max(W[j + 1], w[j] * w[j])
+
+
+@njit(cache=True, error_model="numpy", parallel=True)
+def _exhaustive_parallel(P, order, X, w, R, W, n, b, top_k, threshold, margin, tasks, vals, combos, filled, scored,
+                         rows, shared):
+    for t in prange(tasks):
+        _exhaustive_task(t, P, order, X, w, R, W, n, b, top_k, threshold, margin, tasks, vals, combos, filled,
+                         scored, rows, shared)
+
+
+@njit(cache=True, error_model="numpy")
+def _exhaustive_serial(P, order, X, w, R, W, n, b, top_k, threshold, margin, tasks, vals, combos, filled, scored,
+                       rows, shared):
+    for t in range(tasks):
+        _exhaustive_task(t, P, order, X, w, R, W, n, b, top_k, threshold, margin, tasks, vals, combos, filled,
+                         scored, rows, shared)
+
+
+@njit(cache=True, error_model="numpy")
+def _exhaustive_task(t, P, order, X, w, R, W, n, b, top_k, threshold, margin, tasks, vals, combos, filled, scored,
+                     rows, shared):
+    """Task t of :func:`exhaustive_sdqm`: the combinations whose first index is t, t + tasks, ..."""
+    c = X.shape[0]
+    d = P.shape[1]
+    ib0 = 1.0 / b[0]
+    ib1 = 1.0 / b[1]
+    ib01 = ib0 + ib1
+    ib2 = 1.0 / b[2] if n > 3 else 0.0  # two or three contacts have no third deviation
+    inv_n = 1.0 / n
+    relax = 1.0 - 1e-9
+    idx = np.empty(n, dtype=np.int64)
+    sx = np.zeros(n + 1)
+    sy = np.zeros(n + 1)
+    sz = np.zeros(n + 1)
+    sq = np.zeros(n + 1)
+    sw = np.zeros(n + 1)
+    sww = np.zeros(n + 1)
+    thr = threshold
+    level = 0
+    idx[0] = t
+    while level >= 0:
+        i = idx[level]
+        step = tasks if level == 0 else 1
+        rest = n - level - 1
+        if i > c - 1 - rest:
+            level -= 1
+            if level >= 0:
+                idx[level] += tasks if level == 0 else 1
+            continue
+        if level == 0:
+            thr = max(thr, shared[0])
+        cut = thr * relax - margin
+        # every combination continuing from here draws its remaining points from i.. on,
+        # all at most as far from the centre as point i: the loop at this level can end
+        if _bound((sq[level] + (rest + 1) * R[i]) * inv_n, (sww[level] + (rest + 1) * W[i]) * inv_n,
+                  ib01, ib2) < cut:
+            level -= 1
+            if level >= 0:
+                idx[level] += tasks if level == 0 else 1
+            continue
+        sx[level + 1] = sx[level] + X[i, 0]
+        sy[level + 1] = sy[level] + X[i, 1]
+        sz[level + 1] = sz[level] + X[i, 2]
+        sq[level + 1] = sq[level] + R[i]
+        sw[level + 1] = sw[level] + w[i]
+        sww[level + 1] = sww[level] + w[i] * w[i]
+        if rest > 0:
+            if _bound((sq[level + 1] + rest * R[i + 1]) * inv_n, (sww[level + 1] + rest * W[i + 1]) * inv_n,
+                      ib01, ib2) < cut:
+                idx[level] += step
                 continue
-            for i in range(3):
-                axis[i] /= length
-            radius_a = radius_b = along = 0.0
-            for m in range(3):
-                dot_a = dot_b = 0.0
-                for i in range(3):
-                    dot_a += axis[i] * ra[k, i, m]
-                    dot_b += axis[i] * rb[k, i, m]
-                radius_a += ha[k, m] * abs(dot_a)
-                radius_b += hb[k, m] * abs(dot_b)
-            for i in range(3):
-                along += axis[i] * (cb[k, i] - ca[k, i])
-            gap = abs(along) - radius_a - radius_b
-            if gap > best:
-                best, best_along = gap, along
-                for i in range(3):
-                    best_axis[i] = axis[i]
-        if best >= cutoff:
-            distance[k] = np.inf
+            level += 1
+            idx[level] = i + 1
             continue
-        if best <= 0:  # overlapping: minus the penetration depth along the best axis
-            flip = -_sign(best_along if best_along != 0 else 1.0)
-            for i in range(3):
-                best_axis[i] *= flip
-            for i in range(3):
-                support_a = ca[k, i]
-                support_b = cb[k, i]
-                for m in range(3):
-                    proj_a = proj_b = 0.0
-                    for j in range(3):
-                        proj_a += ra[k, j, m] * best_axis[j]
-                        proj_b += rb[k, j, m] * best_axis[j]
-                    support_a -= ra[k, i, m] * ha[k, m] * _sign(proj_a)
-                    support_b += rb[k, i, m] * hb[k, m] * _sign(proj_b)
-                point_a[k, i] = point_b[k, i] = 0.5 * (support_a + support_b)
-                direction[k, i] = best_axis[i]
-            distance[k] = best
-            continue
-        corner_a = np.empty((8, 3))
-        corner_b = np.empty((8, 3))
-        for v in range(8):
-            for i in range(3):
-                corner_a[v, i] = ca[k, i]
-                corner_b[v, i] = cb[k, i]
-                for m in range(3):
-                    corner_a[v, i] += ra[k, i, m] * corners[v, m] * ha[k, m]
-                    corner_b[v, i] += rb[k, i, m] * corners[v, m] * hb[k, m]
-        nearest = np.inf
-        pa, pb = np.empty(3), np.empty(3)
-        qa, qb = np.empty(3), np.empty(3)
-        for v in range(8):  # corners of a onto b
-            _onto_box(corner_a[v], cb[k], rb[k], hb[k], qb)
-            d = (corner_a[v, 0] - qb[0]) ** 2 + (corner_a[v, 1] - qb[1]) ** 2 + (corner_a[v, 2] - qb[2]) ** 2
-            if d < nearest:
-                nearest = d
-                pa[:] = corner_a[v]
-                pb[:] = qb
-        for v in range(8):  # corners of b onto a
-            _onto_box(corner_b[v], ca[k], ra[k], ha[k], qa)
-            d = (qa[0] - corner_b[v, 0]) ** 2 + (qa[1] - corner_b[v, 1]) ** 2 + (qa[2] - corner_b[v, 2]) ** 2
-            if d < nearest:
-                nearest = d
-                pa[:] = qa
-                pb[:] = corner_b[v]
-        for ea in range(12):
-            for eb in range(12):
-                _segment_pair(corner_a[edges[ea, 0]], corner_a[edges[ea, 1]], corner_b[edges[eb, 0]], corner_b[edges[eb, 1]], qa, qb)
-                d = (qa[0] - qb[0]) ** 2 + (qa[1] - qb[1]) ** 2 + (qa[2] - qb[2]) ** 2
-                if d < nearest:
-                    nearest = d
-                    pa[:] = qa
-                    pb[:] = qb
-        distance[k] = np.sqrt(nearest)
-        norm = distance[k]
-        for i in range(3):
-            point_a[k, i], point_b[k, i] = pa[i], pb[i]
-            direction[k, i] = (pa[i] - pb[i]) / norm if norm > 0 else 0.0
-
-
-def box_pair_distances(center_a, rotation_a, half_a, center_b, rotation_b, half_b, cutoff=np.inf):
-    """Exact signed distances between pairs of oriented boxes (see
-    :func:`graspopt.constraints.box_pair_distance`), compiled; pairs whose separating axis
-    shows them at least ``cutoff`` apart report ``inf`` without the exact distance.
-
-    Returns
-    -------
-    distance : (k,) float
-    point_a, point_b, direction : (k, 3) float
-    """
-    arrays = [np.ascontiguousarray(x, dtype=float) for x in (center_a, rotation_a, half_a, center_b, rotation_b, half_b)]
-    k = len(arrays[0])
-    distance = np.empty(k)
-    point_a, point_b, direction = np.zeros((k, 3)), np.zeros((k, 3)), np.zeros((k, 3))
-    _box_pairs(*arrays, float(cutoff), _BOX_CORNERS, _BOX_EDGES, distance, point_a, point_b, direction)
-    return distance, point_a, point_b, direction
+        # a full combination: its own total variance and variance along the thin axis
+        mx = sx[n] * inv_n
+        my = sy[n] * inv_n
+        mz = sz[n] * inv_n
+        mw = sw[n] * inv_n
+        T = sq[n] * inv_n - (mx * mx + my * my + mz * mz)
+        D = sww[n] * inv_n - mw * mw
+        # one-pass moments lose ~eps * (mean square) to cancellation: allow for it
+        T += 1e-13 * sq[n] * inv_n
+        D += 1e-13 * sww[n] * inv_n
+        if not _bound(T, D, ib01, ib2) < cut:  # (a NaN bound never prunes)
+            # candidate indices in ascending order: the order go.sdqm sees them in
+            for j in range(n):
+                v = order[idx[j]]
+                k = j
+                while k > 0 and rows[t, k - 1] > v:
+                    rows[t, k] = rows[t, k - 1]
+                    k -= 1
+                rows[t, k] = v
+            value = _score(P, rows, t, n, d, b)
+            scored[t] += 1
+            f = filled[t]
+            if f < top_k or _before(value, rows, t, top_k - 1, vals, combos, n):
+                k = f if f < top_k else top_k - 1
+                while k > 0 and _before(value, rows, t, k - 1, vals, combos, n):
+                    vals[t, k] = vals[t, k - 1]
+                    for j in range(n):
+                        combos[t, k, j] = combos[t, k - 1, j]
+                    k -= 1
+                vals[t, k] = value
+                for j in range(n):
+                    combos[t, k, j] = rows[t, j]
+                if f < top_k:
+                    filled[t] = f + 1
+                if filled[t] == top_k:
+                    kth = vals[t, top_k - 1]
+                    if kth > thr:
+                        thr = kth
+                        cut = thr * relax - margin
+                    if kth > shared[0]:
+                        shared[0] = kth
+        idx[level] += step

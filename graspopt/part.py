@@ -385,7 +385,7 @@ class Part:
             distance = np.full(len(flat), np.inf)
             direction = np.zeros_like(flat)
         else:
-            from ._kernels import segment_distances  # numba: imported on first use
+            from ._distances import segment_distances  # numba: imported on first use
 
             distance, best = segment_distances(flat, segments)
             norm = np.linalg.norm(best, axis=1, keepdims=True)

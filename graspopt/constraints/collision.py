@@ -159,7 +159,7 @@ def _separating_axes(center_a, rotation_a, half_a, center_b, rotation_b, half_b)
 def box_pair_distance(center_a, rotation_a, half_a, center_b, rotation_b, half_b):
     """Exact signed distances between pairs of oriented boxes, with nearest points.
 
-    A compiled kernel (:func:`graspopt._kernels.box_pair_distances`); the numpy formulation
+    A compiled kernel (:func:`graspopt._distances.box_pair_distances`); the numpy formulation
     :func:`_numpy_box_pair_distance` is its reference in the tests and benchmarks.
 
     Vectorised over pairs. A separating-axis test over the 15 axes decides overlap and gives
@@ -193,7 +193,7 @@ def box_pair_distance(center_a, rotation_a, half_a, center_b, rotation_b, half_b
     >>> d
     array([3.])
     """
-    from .._kernels import box_pair_distances  # numba: imported on first use
+    from .._distances import box_pair_distances  # numba: imported on first use
 
     return box_pair_distances(center_a, rotation_a, half_a, center_b, rotation_b, half_b)
 
@@ -297,7 +297,7 @@ def clamp_pair_distance(clamp, transforms_a, transforms_b, thickness=0.0, cutoff
     radius = np.linalg.norm(half, axis=1)
     gap = np.linalg.norm(world_a[:, :, None] - world_b[:, None, :], axis=-1)  # (k, 5, 5)
     pair, i, j = np.nonzero(gap < radius[:, None] + radius[None, :] + cutoff)
-    from .._kernels import box_pair_distances  # numba: imported on first use
+    from .._distances import box_pair_distances  # numba: imported on first use
 
     # a separating axis with a gap >= cutoff proves a box pair at least that far apart (inf)
     d, p_a, p_b, towards_a = box_pair_distances(world_a[pair, i], rot_a[pair], half[i], world_b[pair, j], rot_b[pair],
