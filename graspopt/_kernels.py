@@ -34,6 +34,8 @@ import math
 import numpy as np
 from numba import njit, prange
 
+__all__ = ["principal_deviations", "sdqm", "sdqm_indexed", "distinct_rows", "exhaustive_sdqm"]
+
 _THIRD = 1.0 / 3.0
 _SQRT3 = math.sqrt(3.0)
 _LIFT = 2.0**600

@@ -172,7 +172,7 @@ def test_pruned_sdqm_exhaustive_equals_brute_force(problem, n, step):
     values, combos = brute_force_top(part.face_centroids[subset], part.lengths, n, 25)
     from graspopt import search
 
-    pool = search._Pool(part, "faces", "clamp", 0.5, 8)
+    pool = search._Pool(part, "faces", go.DEFAULT_CONTACT)
     pool.indices = subset
     threaded = search._exhaustive_sdqm(pool, n, 25, {}, parallel=True, sampled=500)
     np.testing.assert_array_equal(threaded[0], values)
@@ -263,7 +263,7 @@ def test_pruned_sdqm_exhaustive_with_a_sampled_threshold_equals_brute_force():
     result = go.exhaustive(part, 3, candidates=subset, top_k=30)
     points, divisors = part.face_centroids[subset], -np.sort(-part.lengths)
     values, combos = [], []
-    for chunk in go.combination_chunks(len(subset), 3):
+    for chunk in go.search.combination_chunks(len(subset), 3):
         scores = _kernels.sdqm_indexed(points, chunk, divisors)
         top = np.argsort(-scores, kind="stable")[:30]
         values.append(scores[top])
