@@ -40,7 +40,7 @@ def timings(function, repeat=3):
 @contextlib.contextmanager
 def numpy_path():
     """The searches as they ran before the kernels: numpy SDQM, grasps built eagerly."""
-    saved = quality._kernels()
+    saved = quality.compiled_kernels()
     quality._KERNELS = None
     try:
         yield

@@ -262,7 +262,7 @@ def principal_deviations(points) -> np.ndarray:
     array([1., 0.])
     """
     p = _points_array(points, finite=False)
-    kernels = _kernels()
+    kernels = compiled_kernels()
     if kernels is None:
         return _principal_deviations_numpy(_checks.finite_array("points", p))
     batch, (n, d) = p.shape[:-2], p.shape[-2:]
@@ -276,7 +276,7 @@ def principal_deviations(points) -> np.ndarray:
 NORMALIZATIONS = ("edges", "half-edges")
 
 
-def _kernels():
+def compiled_kernels():
     """The compiled kernel module, imported on first use (None without numba, or when the
     environment variable GRASPOPT_KERNELS is 0)."""
     global _KERNELS
@@ -331,7 +331,7 @@ def sdqm(points, lengths, normalize="edges") -> np.ndarray | float:
         raise GraspoptError(f"normalize: expected 'edges' or 'half-edges', got {normalize!r}")
     p = _points_array(points, finite=False)
     b = sdqm_divisors(lengths, p.shape[-1], normalize)
-    kernels = _kernels()
+    kernels = compiled_kernels()
     if kernels is None or b.ndim != 1:
         quality = (principal_deviations(p) / b).mean(axis=-1)
     else:

@@ -24,7 +24,7 @@ from ._checks import GraspoptError
 from .grasp import ContactModel, Grasp
 from .part import Part
 from .planar import PlanarPart
-from .quality import MEASURES, evaluate, measure_names, sdqm_divisors
+from .quality import MEASURES, compiled_kernels, evaluate, measure_names, sdqm_divisors
 
 __all__ = ["SearchResult", "sample", "exhaustive", "count_combinations", "combination_chunks"]
 
@@ -188,10 +188,8 @@ class _Pool:
 
     def scores_indices(self, measure, barycentric, options) -> bool:
         """Whether :meth:`evaluate` scores ``combos`` directly in the compiled SDQM kernel."""
-        from .quality import _kernels
-
         return (measure == "sdqm" and barycentric is None and not self.planar and set(options) <= {"normalize"}
-                and _kernels() is not None)
+                and compiled_kernels() is not None)
 
     def candidate_points(self) -> np.ndarray:
         """(c, 3) face centroids of the candidates, in pool order."""
@@ -203,10 +201,8 @@ class _Pool:
     def evaluate(self, measure, combos, barycentric, options) -> np.ndarray:
         """Qualities of the grasps at ``combos``; point-only measures skip building grasps."""
         if self.scores_indices(measure, barycentric, options):
-            from .quality import _kernels
-
             divisors = sdqm_divisors(self.lengths, 3, options.get("normalize", "edges"))
-            return _kernels().sdqm_indexed(self.candidate_points(), combos, divisors)
+            return compiled_kernels().sdqm_indexed(self.candidate_points(), combos, divisors)
         if MEASURES[measure].points_only and not self.planar:
             faces = self.indices[combos]
             if barycentric is None:
@@ -237,10 +233,8 @@ class _Pool:
             u, v = np.where(flip, 1.0 - u, u), np.where(flip, 1.0 - v, v)
             return np.minimum(faces, len(cumulative) - 1), np.stack([1.0 - u - v, u, v], axis=-1)
         combos = rng.integers(0, len(self.indices), size=(STREAM_CHUNK, n))
-        from .quality import _kernels
-
-        if _kernels() is not None:
-            return combos[_kernels().distinct_rows(combos)], None
+        if compiled_kernels() is not None:
+            return combos[compiled_kernels().distinct_rows(combos)], None
         ordered = np.sort(combos, axis=1)
         return combos[np.all(ordered[:, 1:] != ordered[:, :-1], axis=1)], None
 
@@ -433,7 +427,7 @@ def exhaustive(part, n_clamps, measure="sdqm", candidates="faces", constraints=N
     batch; ties go to the first combination in lexicographic order.
 
     SDQM on face centroids without constraints runs in one compiled kernel instead
-    (:func:`graspopt._kernels.exhaustive_sdqm`): a depth-first enumeration with the moments of
+    (:func:`graspopt._search_kernels.exhaustive_sdqm`): a depth-first enumeration with the moments of
     each prefix reused, pruned by certified upper bounds (total variance and variance along
     the part's thinnest axis bound every sorted deviation), so only combinations that could
     enter the ``top_k`` are scored, with the same kernel as :func:`graspopt.sdqm`. The result
@@ -557,9 +551,9 @@ def _exhaustive_sdqm(pool, n, top_k, options, sampled=20_000, seed=0, parallel=N
     ties in lexicographic order) and how many combinations were scored exactly. ``parallel``
     (default: for more than 5e6 combinations) runs the kernel's tasks on the worker threads.
     """
-    from .quality import _kernels
+    from ._search_kernels import exhaustive_sdqm  # numba: imported on first use
 
-    kernels = _kernels()
+    kernels = compiled_kernels()
     points = pool.candidate_points()
     divisors = sdqm_divisors(pool.lengths, 3, options.get("normalize", "edges"))
     c = len(points)
@@ -590,7 +584,7 @@ def _exhaustive_sdqm(pool, n, top_k, options, sampled=20_000, seed=0, parallel=N
     if parallel is None:
         parallel = total > 5_000_000  # smaller searches take milliseconds: not worth waking the workers
     tasks = int(min(c, 8 * numba.get_num_threads())) if parallel else 1
-    values, combos, filled, scored = kernels.exhaustive_sdqm(
+    values, combos, filled, scored = exhaustive_sdqm(
         points, order.astype(np.int64), ordered, ordered @ thin_axis, n, divisors, top_k, threshold, margin, tasks,
         parallel)
     keep = np.arange(top_k)[None, :] < filled[:, None]

@@ -19,6 +19,7 @@ import graspopt
 LAYERS = [
     "_version",
     "_kernels",
+    "_search_kernels",
     "_distances",
     "_checks",
     "_files",
