@@ -10,7 +10,7 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from ._kernels import _score
+from ._sdqm_core import score
 
 __all__ = ["exhaustive_sdqm"]
 
@@ -203,7 +203,7 @@ def _exhaustive_task(t, P, order, X, w, R, W, n, b, top_k, threshold, margin, ta
                     rows[t, k] = rows[t, k - 1]
                     k -= 1
                 rows[t, k] = v
-            value = _score(P, rows, t, n, d, b)
+            value = score(P, rows, t, n, d, b)
             scored[t] += 1
             f = filled[t]
             if f < top_k or _before(value, rows, t, top_k - 1, vals, combos, n):

@@ -18,6 +18,7 @@ import graspopt
 #: The flow of DESIGN.md, lowest first. A module may import only modules of lower layers.
 LAYERS = [
     "_version",
+    "_sdqm_core",
     "_kernels",
     "_search_kernels",
     "_distances",
