@@ -62,11 +62,11 @@ def test_clamp_model_figure(tmp_path):
     assert len(figure.axes) == 2 and (tmp_path / "clamp.png").stat().st_size > 10_000
 
 
-def test_missing_matplotlib_names_the_viz_extra(monkeypatch):
-    monkeypatch.setitem(sys.modules, "matplotlib.figure", None)
-    with pytest.raises(ImportError, match=r"graspopt\[viz\]"):
+def test_missing_matplotlib_says_how_to_get_it(monkeypatch):
+    monkeypatch.setitem(sys.modules, "matplotlib.figure", None)  # a broken install: it is a dependency
+    with pytest.raises(ImportError, match=r"pip install matplotlib"):
         go.plot_scene(plate())
-    with pytest.raises(ImportError, match=r"graspopt\[viz\]"):
+    with pytest.raises(ImportError, match=r"pip install matplotlib"):
         go.plot_clamp_model()
 
 
