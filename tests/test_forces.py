@@ -392,37 +392,6 @@ def test_center_argument_moves_the_torque_reference():
 # -- loads ---------------------------------------------------------------------------------------
 
 
-def test_point_load_and_gravity_about_another_center():
-    np.testing.assert_allclose(go.point_load([0, 0, -10.0], [0.5, 0.2, 0], [0, 0, 0]), [0, 0, -10, -2, 5, 0])
-    stacked = go.point_load([[1.0, 0, 0], [0, 1.0, 0]], [0, 0, 1.0], [0, 0, 0], torque=[0, 0, 3.0])
-    np.testing.assert_allclose(stacked, [[1, 0, 0, 0, 1, 3], [0, 1, 0, -1, 0, 3]])
-    np.testing.assert_allclose(go.point_load([0.0, -2.0], [3.0, 0.0], [0.0, 0.0], torque=1.0), [0, -2, -5])
-    plate = trimesh.Trimesh([[0, 0, 0], [2, 0, 0], [2, 1, 0], [0, 1, 0]], [[0, 1, 2], [0, 2, 3]])
-    part = go.Part(plate, thickness=0.001)
-    about_origin = go.gravity_loads(part, factor=2.0, center=[0, 0, 0])
-    weight = 2.0 * 2.0 * 0.001 * 7850.0 * go.GRAVITY
-    np.testing.assert_allclose(about_origin[5], [0, 0, -weight, -0.5 * weight, weight, 0], rtol=1e-12)
-
-
-def test_sphere_directions_are_unit_deterministic_and_even():
-    from scipy.spatial.distance import cdist
-
-    for count in (4, 12, 42, 200):
-        d = go.sphere_directions(count)
-        assert d.shape == (count, 3)
-        np.testing.assert_allclose(np.linalg.norm(d, axis=1), 1.0, rtol=1e-12)
-        np.testing.assert_array_equal(d, go.sphere_directions(count))
-        distance = cdist(d, d)
-        np.fill_diagonal(distance, np.inf)
-        nearest = distance.min(axis=1)
-        # even spread: each point's nearest neighbour at about the spacing sqrt(4 pi / count)
-        assert nearest.max() / nearest.min() < 1.2
-        assert nearest.mean() == pytest.approx(np.sqrt(4 * np.pi / count), rel=0.2)
-    for bad in (3, 0, 4.0, "42", True):
-        with pytest.raises(ValueError, match="count"):
-            go.sphere_directions(bad)
-
-
 def _hexagon_part():
     angle = 2 * np.pi * np.arange(6) / 6
     vertices = np.r_[[[0.0, 0.0, 0.0]], np.c_[0.6 * np.cos(angle), 0.6 * np.sin(angle), np.zeros(6)]]

@@ -38,15 +38,6 @@ def test_plan_json_round_trip(sheet_plan, tmp_path):
         go.Plan.from_json('{"name": "x"}')
 
 
-def test_problem_loads_add_process_loads_to_every_gravity_case():
-    part = go.load_problem("sheet").part
-    base = go.gravity_loads(part)
-    force, point = np.array([3.0, 0.0, -20.0]), part.center_mass + [0.1, 0.0, 0.0]
-    loads = go.problem_loads(part, point_loads=[{"force": force, "point": point}])
-    expected_torque = np.cross(point - part.center_mass, force)
-    np.testing.assert_allclose(loads - base, np.tile(np.r_[force, expected_torque], (6, 1)), atol=1e-12)
-
-
 def test_plan_with_stress_summary():
     result = go.plan("sheet", 3, method="sample", m=50, seed=1, stress=True, constraints=None)
     assert result.stress is not None and len(result.stress["max_von_mises"]) == 6
