@@ -119,7 +119,11 @@ def _cmd_info(args):
         return EXIT_OK
     if not Path(args.mesh).exists():
         _part_or_problem(args.mesh, args.units, args.thickness, args.body, "steel", args.max_faces)  # names the problem
-    bodies = list_bodies(args.mesh, units=args.units, max_faces=args.max_faces)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        bodies = list_bodies(args.mesh, units=args.units, max_faces=args.max_faces)
+    for warning in caught:
+        print(f"warning: {args.mesh}: {warning.message}", file=sys.stderr)
     if len(bodies) > 1:
         print(describe_bodies(bodies))
         print()

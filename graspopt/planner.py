@@ -258,10 +258,10 @@ def _ranked_candidates(result, part, constraints):
     return candidates, qualities
 
 
-def _attempt(part, n, clamp, method, measure, seed, m, grasp_kwargs, loads, safety_factor, force_norm, max_force,
-             progress, layout=None):
-    """One search with one clamp and clamp count: the best grasp whose forces stay within the rating."""
-    constraints = None if clamp is None else Constraints(clamp=clamp)
+def _attempt(part, n, constraints, method, measure, seed, m, grasp_kwargs, loads, safety_factor, force_norm,
+             max_force, progress, layout=None):
+    """One search with one set of constraints and clamp count: the best grasp whose forces stay within the rating."""
+    clamp = None if constraints is None else constraints.clamp
     label = "no constraints" if clamp is None else clamp.name
     start = time.perf_counter()
     result = _search(part, n, method, measure, seed, m, constraints, grasp_kwargs)
@@ -287,11 +287,9 @@ def _attempt(part, n, clamp, method, measure, seed, m, grasp_kwargs, loads, safe
     chosen = int(held[0]) if len(held) else 0
     attempt["grasp"], attempt["quality"] = candidates[chosen], float(qualities[chosen])
     attempt["candidates"], attempt["candidate_qualities"], attempt["held"] = candidates, qualities, held
-    attempt["forces"] = ForceResult(*(np.asarray(getattr(batch, name))[chosen] for name in
-                                      ("status", "closing", "jaw_forces", "objective", "residual", "message")))
-    attempt["forces"] = ForceResult(str(attempt["forces"].status), attempt["forces"].closing, attempt["forces"].jaw_forces,
-                                    float(attempt["forces"].objective), float(attempt["forces"].residual),
-                                    str(attempt["forces"].message))
+    pick = {name: np.asarray(getattr(batch, name))[chosen] for name in ForceResult.__dataclass_fields__}
+    attempt["forces"] = ForceResult(str(pick["status"]), pick["closing"], pick["jaw_forces"], float(pick["objective"]),
+                                    float(pick["residual"]), str(pick["message"]))
     attempt["rank"] = chosen
     attempt["force_time"] = time.perf_counter() - start
     return attempt
@@ -389,7 +387,8 @@ def plan(problem_or_part, n_clamps=None, method=None, measure=None, constraints=
         The clamp (with ``constraints="default"``). ``"auto"``: the problem's ``[clamp]`` if
         it has one, else the largest preset whose jaws fit the part (pad at most a quarter,
         jaws at most half of the part's middle length), then the smaller presets in turn
-        when no plan passes. A path names a TOML file of :class:`ClampModel` keys.
+        when no feasible grasp exists with it (a clamp's size changes where it fits, not
+        the forces or the stress). A path names a TOML file of :class:`ClampModel` keys.
     seed : int, optional
         Seed of the search; default the problem's ``[search] seed`` (else 0).
     m : int, optional
@@ -486,6 +485,8 @@ def plan(problem_or_part, n_clamps=None, method=None, measure=None, constraints=
     say = _progress_printer(progress)
     layout = _layout_options(objective, max_deflection, max_stress, safety_factor, part, problem, stress_options)
     stress = True if stress is None else bool(stress)
+    if not stress and (max_deflection is not None or max_stress is not None):
+        raise GraspoptError("max_deflection / max_stress: the limits need the stress analysis (stress=True)")
     if stress_top_k is not None:
         stress_top_k = _checks.count("stress_top_k", stress_top_k, 1)
         if not stress:
@@ -503,13 +504,14 @@ def plan(problem_or_part, n_clamps=None, method=None, measure=None, constraints=
     if isinstance(constraints, Constraints):
         if clamp != "auto":
             raise GraspoptError("clamp: give either constraints=Constraints(clamp=...) or clamp=, not both")
-        clamps = [constraints.clamp]
+        choices = [constraints]  # the user's, obstacles, keep-out and workspace included
     elif constraints is None:
-        clamps = [None]
+        choices = [None]
     elif constraints == "default":
-        clamps = _clamp_choices(clamp, problem, part)
+        choices = [Constraints(clamp=model) for model in _clamp_choices(clamp, problem, part)]
     else:
         raise GraspoptError(f"constraints: expected a Constraints, 'default' or None, got {constraints!r}")
+    explicit_loads = loads
     loads, case_names = _load_cases(part, factor, point_loads, orientations, loads)
 
     attempts, timings = [], {"search": 0.0, "forces": 0.0}
@@ -583,11 +585,15 @@ def plan(problem_or_part, n_clamps=None, method=None, measure=None, constraints=
                            + (": try more clamps (n_clamps='auto', --clamps auto)" if n_clamps != "auto" else ""))
         elif margin < safety_factor * (1 - _VERDICT_TOLERANCE):
             reasons.append(f"load margin {margin:.4g} is below the safety factor {safety_factor:g}")
-        if forces.ok and orientations == "any" and orientation_margin < safety_factor * (1 - _VERDICT_TOLERANCE):
+        if (forces.ok and explicit_loads is None and orientations == "any"
+                and orientation_margin < safety_factor * (1 - _VERDICT_TOLERANCE)):
             reasons.append(f"the weight in its worst orientation leaves a margin of {orientation_margin:.4g}")
         material = part.material
         allowable = material.yield_strength / safety_factor
         if stress_summary is not None:
+            if not np.isfinite(stress_summary["worst"]):
+                reasons.append("the stress could not be evaluated outside the pad exclusion zones (they cover the "
+                               "sheet): pass a smaller stress_options exclusion")
             if np.isfinite(allowable) and stress_summary["worst"] > allowable:
                 reasons.append(f"max von Mises stress {stress_summary['worst'] / 1e6:.4g} MPa exceeds yield / "
                                f"{safety_factor:g} = {allowable / 1e6:.4g} MPa")
@@ -643,13 +649,11 @@ def plan(problem_or_part, n_clamps=None, method=None, measure=None, constraints=
     planned = None
     for n in counts:
         attempt = None
-        for index, clamp_model in enumerate(clamps):
+        for index, choice in enumerate(choices):
             if index in geometry_failed:
                 continue  # more clamps cannot make a clamp that fits nowhere fit
-            candidate = _attempt(part, n, clamp_model, method, measure, seed, m, grasp_kwargs, loads, safety_factor,
+            candidate = _attempt(part, n, choice, method, measure, seed, m, grasp_kwargs, loads, safety_factor,
                                  force_norm, max_force, say, layout=layout)
-            if isinstance(constraints, Constraints):
-                candidate["constraints"] = constraints
             timings["search"] += candidate["search_time"]
             timings["forces"] += candidate["force_time"]
             attempts.append(candidate)

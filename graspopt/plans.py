@@ -395,7 +395,7 @@ def verdict_line(verdict) -> str:
         tail.append(f"worst load case {verdict['governing_case_name']}")
     if verdict.get("governing_clamp") is not None:
         tail.append(f"governing clamp {verdict['governing_clamp']}")
-    sign = ">=" if verdict.get("status") == "PASS" else ("<" if margin < required else "vs")
+    sign = ">=" if margin >= required * (1 - 1e-6) else "<"
     text = f"{verdict.get('status', 'FAIL')}: load margin {margin:.4g} {sign} safety factor {required:g}"
     if tail:
         text += "; " + "; ".join(tail)

@@ -534,4 +534,4 @@ def load_clamp(path) -> ClampModel:
     if not isinstance(params, dict):
         raise GraspoptError(f"{path}: [clamp] must be a table of ClampModel keys")
     _reject_non_finite(params, str(path))
-    return _clamp_model(params, f"{path}:")
+    return _clamp_model(params, f"{path}")

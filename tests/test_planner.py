@@ -211,3 +211,26 @@ def test_each_clamp_has_its_pose_in_the_input_units(tmp_path):
     again = go.Plan.from_json(result.to_json(tmp_path / "plan.json"))
     assert again.units == "mm" and again.verdict["status"] == result.verdict["status"]
     assert again.verdict["margin"] == pytest.approx(result.verdict["margin"]) and again.passed == result.passed
+
+
+def test_the_users_constraints_guide_the_search_not_only_the_final_check():
+    part = go.load_problem("sheet").part
+    left = np.flatnonzero(part.face_centroids[:, 0] < 0.5 * part.face_centroids[:, 0].max())
+    constraints = go.Constraints(clamp=go.ClampModel.large(), keep_out=[left])
+    for method in ("sample", "optimize"):
+        result = go.plan(part, 3, method=method, m=100, constraints=constraints, stress=False)
+        assert result.passed, (method, result.verdict["reasons"])
+        assert not np.isin(result.grasp.faces, left).any()
+
+
+def test_explicit_loads_are_judged_as_given():
+    result = go.plan("sheet", 3, method="sample", m=50, stress=False, loads=[[0, 0, -10.0, 0, 0, 0]])
+    assert result.passed and result.margin == pytest.approx(2.0, rel=1e-4)
+    assert result.load_cases == ["case 0"]
+
+
+def test_limits_without_the_stress_analysis_are_refused():
+    with pytest.raises(ValueError, match="max_deflection"):
+        go.plan("sheet", 3, stress=False, max_deflection=0.001)
+    with pytest.raises(ValueError, match="max_stress"):
+        go.plan("sheet", 3, stress=False, max_stress=1e6)
