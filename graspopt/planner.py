@@ -139,7 +139,6 @@ def _stress_summary(result, factor, point_loads):
         "max_von_mises_sheet": result.max_von_mises_sheet,
         "max_deflection": result.max_deflection,
         "deflection_location": result.deflection_location,
-        "max_displacement": result.max_deflection,
         "worst": result.worst,
         "safety_factor": float(np.nanmin(result.safety_factor)),
         "yield_strength": result.yield_strength,

@@ -80,7 +80,7 @@ class Plan:
         The load cases (wrenches about the centre of mass), N and N m.
     stress : dict or None
         Summary of the stress analysis: ``max_von_mises`` (k,) Pa, ``location`` (k, 3),
-        ``max_displacement`` (k,) m, ``worst`` Pa, ``safety_factor``, and ``loads``, a
+        ``max_deflection`` (k,) m (the sag; ``max_von_mises_sheet`` over the whole sheet), ``worst`` Pa, ``safety_factor``, and ``loads``, a
         description: the self-weight in six directions (times the problem's gravity factor)
         plus the problem's process loads, each acting with every weight case.
     search : dict

@@ -327,5 +327,5 @@ def test_a_stress_plan_colours_the_part_with_its_own_fem_fields():
     assert len(data["tradeoff"]) == choice["candidates"] == 2
     assert [t["chosen"] for t in data["tradeoff"]].count(True) == 1
     chosen = next(t for t in data["tradeoff"] if t["chosen"])
-    assert chosen["max_deflection"] == pytest.approx(max(plan.stress["max_displacement"]))
+    assert chosen["max_deflection"] == pytest.approx(max(plan.stress["max_deflection"]))
     assert 'id="view-tradeoff"' in render_html(data)

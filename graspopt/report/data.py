@@ -462,7 +462,7 @@ def report_data(plan, part=None, constraints=None, fields=None, source=None, max
 
     cases = []
     max_vm = np.atleast_1d(stress.get("max_von_mises", [])) if stress else []
-    max_sag = np.atleast_1d(stress.get("max_displacement", stress.get("max_deflection", []))) if stress else []
+    max_sag = np.atleast_1d(stress.get("max_deflection", stress.get("max_displacement", []))) if stress else []
     locations = stress.get("location") if stress else None
     for i in range(k):
         von_mises = _map_face_field(at((fields or {}).get("von_mises"), i), mapping)
