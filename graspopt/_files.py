@@ -45,9 +45,12 @@ import tempfile
 import tomllib
 from pathlib import Path
 
+import numpy as np
+
 from ._checks import GraspoptError
 
 __all__ = [
+    "json_ready",
     "MAX_DEPTH",
     "MAX_READ_BYTES",
     "check_outputs",
@@ -537,3 +540,37 @@ def reading(source):
         raise GraspoptError(f"{source}: missing {error.args[0]!r}") from None
     except (TypeError, AttributeError, IndexError, ValueError, OverflowError, RecursionError) as error:
         raise GraspoptError(f"{source}: malformed data ({type(error).__name__}: {error})") from None
+
+
+def json_ready(value, non_finite="text"):
+    """``value`` with numpy scalars and arrays turned into Python numbers and lists, for JSON.
+
+    Parameters
+    ----------
+    value : object
+        Nested dicts, lists, tuples, numpy arrays and scalars.
+    non_finite : {"text", "null"}
+        How NaN and infinities are written: as the strings ``"nan"``, ``"inf"``, ``"-inf"``
+        (plan files: read back exactly), or as ``None`` (a page's JavaScript).
+
+    Examples
+    --------
+    >>> json_ready({"a": np.array([1.0, np.inf]), "b": np.int64(2)})
+    {'a': [1.0, 'inf'], 'b': 2}
+    """
+    if isinstance(value, dict):
+        return {str(k): json_ready(v, non_finite) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [json_ready(v, non_finite) for v in value]
+    if isinstance(value, np.ndarray):
+        return json_ready(value.tolist(), non_finite)
+    if isinstance(value, (bool, np.bool_)):
+        return bool(value)
+    if isinstance(value, (int, np.integer)):
+        return int(value)
+    if isinstance(value, (float, np.floating)):
+        value = float(value)
+        if np.isfinite(value):
+            return value
+        return str(value) if non_finite == "text" else None
+    return value

@@ -28,23 +28,6 @@ __all__ = ["Plan", "verdict_line", "ORIENTATION_SAMPLES"]
 ORIENTATION_SAMPLES = 200
 
 
-def _json_ready(value):
-    if isinstance(value, dict):
-        return {str(k): _json_ready(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [_json_ready(v) for v in value]
-    if isinstance(value, np.ndarray):
-        return _json_ready(value.tolist())
-    if isinstance(value, (np.floating, float)):
-        value = float(value)
-        return value if np.isfinite(value) else str(value)
-    if isinstance(value, np.integer):
-        return int(value)
-    if isinstance(value, np.bool_):
-        return bool(value)
-    return value
-
-
 def _float(value):
     return float(value) if not isinstance(value, str) else float(value.replace("Infinity", "inf"))
 
@@ -204,7 +187,7 @@ class Plan:
             "diagnosis": self.diagnosis,
             "tradeoff": self.tradeoff,
         }
-        return _json_ready(data)
+        return _files.json_ready(data)
 
     def to_json(self, path=None, indent=2) -> str:
         """Serialise to JSON; with ``path`` also write it (atomically).

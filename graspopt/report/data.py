@@ -15,6 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from .._checks import GraspoptError
+from .._files import json_ready
 from ..constraints import ClampModel, Constraints, approach_directions
 from ..figures import clamp_labels, clamp_scene
 from ..part import Part
@@ -75,23 +76,6 @@ def _round_significant(array, digits):
     with np.errstate(divide="ignore", invalid="ignore"):
         scale = np.where(np.isfinite(array) & (array != 0), 10.0 ** (digits - 1 - np.floor(np.log10(np.abs(array)))), 1.0)
         return np.where(np.isfinite(array), np.round(array * scale) / scale, array)
-
-
-def _clean(value):
-    """JSON-ready: numpy scalars and arrays to Python, non-finite floats to None."""
-    if isinstance(value, dict):
-        return {str(k): _clean(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [_clean(v) for v in value]
-    if isinstance(value, np.ndarray):
-        return _clean(value.tolist())
-    if isinstance(value, (bool, np.bool_)):
-        return bool(value)
-    if isinstance(value, (int, np.integer)):
-        return int(value)
-    if isinstance(value, (float, np.floating)):
-        return float(value) if np.isfinite(value) else None
-    return value
 
 
 def case_names(k, labels=None):
@@ -533,7 +517,7 @@ def report_data(plan, part=None, constraints=None, fields=None, source=None, max
         tradeoff = [t for t in tradeoff if t["sdqm"] is not None and t["max_deflection"] is not None] or None
 
     summary = dict(plan.part_summary or {})
-    return _clean({
+    return json_ready({
         "format": REPORT_FORMAT,
         "title": f"graspopt plan: {plan.name}",
         "name": plan.name,
@@ -553,4 +537,4 @@ def report_data(plan, part=None, constraints=None, fields=None, source=None, max
         "tradeoff": tradeoff,
         "search": {key: value for key, value in (plan.search or {}).items() if not isinstance(value, (dict, list))},
         "notes": notes,
-    })
+    }, non_finite="null")
