@@ -533,6 +533,8 @@ def plan(problem_or_part, n_clamps=None, method=None, measure=None, constraints=
         stress_summary = stress_result = None
         if stress and chosen["diagnosis"] is None:
             options = {"point_loads": point_loads, "load_exclusion": 0.0, **stress_options}
+            say(f"stress and sag of the held sheet: {len(part.mesh.faces)} faces, "
+                f"{1 if stress_top_k is None else min(stress_top_k, len(chosen['held']))} grasp(s)...")
             start = time.perf_counter()
             if stress_top_k is not None and len(chosen["held"]) > 1:
                 held = chosen["held"][:stress_top_k]
