@@ -112,7 +112,7 @@ def _numpy_rate(part, n, combinations):
     """Score the first ``combinations`` combinations the way the numpy exhaustive path does
     (chunks of 1,000,000, SDQM, the top 100 of each chunk)."""
     done = 0
-    for combos in go.combination_chunks(len(part.mesh.faces), n, chunk=1_000_000):
+    for combos in go.search.combination_chunks(len(part.mesh.faces), n, chunk=1_000_000):
         values = go.sdqm(part.face_centroids[combos], part.lengths)
         np.argpartition(-values, 99)[:100]
         done += len(combos)
