@@ -34,38 +34,62 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 import graspopt as go  # noqa: E402
 from _common import LABELS, atomic_write, markdown_table, parser, pyplot, save_figure  # noqa: E402
 from graspopt import shapes  # noqa: E402
-from graspopt.executor import run_resumable  # noqa: E402
+from graspopt.executor import read_results, run_resumable, settings_hash  # noqa: E402
 
 #: The paper's five criteria, in its Fig. 13 order.
 CRITERIA = ("sdqm", "agp", "lbw", "vgw", "msv")
 #: Our extra rows.
 EXTRA = {"optimized": "go.optimize", "stress_aware": "least stressed of top-k SDQM"}
 #: Section 5.3: SDQM best in 48 % of 550 parts; E_SDQM < 25 % in 60 %.
+#: What a record holds (the hash of these settings keys the JSON lines; version 2 adds the
+#: whole-sheet maximum and the sag to version 1's stress outside the pad exclusion).
+RECORD_SETTINGS = {"record": 2, "fields": ["stress", "stress_sheet", "sag"]}
 PAPER = {"parts": 550, "sdqm_best": 48.0, "sdqm_below_25": 60.0}
 
 
 def study_part(seed, m, faces, top_k, factor, optimize) -> dict:
-    """Largest von Mises stress (of six 5 g cases) of each criterion's best grasp on one part."""
-    part = go.Part(shapes.random_part(seed, n_faces=faces), thickness=0.002, material="steel")
-    record = {"lengths": part.lengths.tolist(), "faces": len(part.mesh.faces), "stress": {}, "dofs": {}}
+    """Stress and sag (worst of six 5 g cases) of each criterion's best grasp on one part.
 
-    def worst(grasp):
-        result = go.stress(part, grasp, factor=factor)
-        return result.worst, result.n_dofs
+    For every grasp it records three numbers, each the largest over the six load cases:
+    ``stress`` (von Mises outside the pad exclusion zones, ``StressResult.max_von_mises``),
+    ``stress_sheet`` (over the whole sheet, pads included, ``max_von_mises_sheet``: the
+    paper's "maximal von Mises stress of the part") and ``sag`` (``max_deflection``).
+    Criteria that choose the same grasp share one analysis.
+    """
+    part = go.Part(shapes.random_part(seed, n_faces=faces), thickness=0.002, material="steel")
+    record = {"lengths": part.lengths.tolist(), "faces": len(part.mesh.faces),
+              "stress": {}, "stress_sheet": {}, "sag": {}, "dofs": {}}
+    cache = {}
+
+    def analyse(grasp):
+        key = np.asarray(grasp.points).round(12).tobytes()
+        if key not in cache:
+            result = go.stress(part, grasp, factor=factor)
+            sheet = np.asarray(result.max_von_mises_sheet, dtype=float)
+            cache[key] = (result.worst, float(np.nanmax(sheet)) if np.isfinite(sheet).any() else float("nan"),
+                          float(np.max(result.max_deflection)), result.n_dofs)
+        return cache[key]
+
+    def put(name, values):
+        record["stress"][name], record["stress_sheet"][name], record["sag"][name] = values[:3]
+        return values
 
     best_sdqm = None
     for name in CRITERIA:
         search = go.sample(part, 4, m=m, measure=name, seed=seed)
-        record["stress"][name], record["dofs"][name] = worst(search.grasp)
+        record["dofs"][name] = put(name, analyse(search.grasp))[3]
         if name == "sdqm":
             best_sdqm = search
     top = np.argsort(-best_sdqm.qualities, kind="stable")[:top_k]
+    # the stress-aware choice: the least stressed (outside the pads) of the top-k SDQM grasps;
     # a grasp whose pads cover the whole part has no stress outside them (nan): not a choice
-    record["stress"]["stress_aware"] = float(
-        np.nanmin([record["stress"]["sdqm"]] + [worst(best_sdqm.grasps[int(i)])[0] for i in top[1:]])
-    )
+    candidates = [analyse(search_grasp) for search_grasp in
+                  [best_sdqm.grasp] + [best_sdqm.grasps[int(i)] for i in top[1:]]]
+    finite = [c for c in candidates if np.isfinite(c[0])]
+    put("stress_aware", min(finite, key=lambda c: c[0]) if finite else candidates[0])
     if optimize:
-        record["stress"]["optimized"] = worst(go.optimize(part, 4, seed=seed).grasp)[0]
+        put("optimized", analyse(go.optimize(part, 4, seed=seed).grasp))
+    record["analyses"] = len(cache)
     return record
 
 
@@ -145,11 +169,13 @@ def _histogram_rows(values):
 
 def main():
     arguments = parser(__doc__.splitlines()[0])
-    arguments.add_argument("--parts", type=int, default=50, help="number of random parts (paper: 550)")
+    arguments.add_argument("--parts", type=int, default=550, help="number of random parts (the paper's 550)")
     arguments.add_argument("--m", type=int, default=300, help="random grasps per part (paper: 300)")
     arguments.add_argument("--top-k", type=int, default=5, help="SDQM grasps the stress-aware choice considers")
     arguments.add_argument("--jobs", type=int, default=-1, help="joblib workers (-1: one per core)")
     arguments.add_argument("--scheduler", default=None, help="Dask scheduler address (default: joblib pool)")
+    arguments.add_argument("--report-only", action="store_true",
+                           help="write the report from the parts already in the JSON lines, compute nothing")
     arguments.add_argument("--no-optimize", action="store_true", help="skip the go.optimize row")
     args = arguments.parse_args()
     parts, m, faces, top_k = (2, 30, 150, 3) if args.quick else (args.parts, args.m, 500, args.top_k)
@@ -168,7 +194,11 @@ def main():
         print(f"part {record['key']}: {status}", flush=True)
 
     seeds = [args.seed + i for i in range(parts)]
-    done = run_resumable(task, seeds, path, scheduler=args.scheduler, n_jobs=args.jobs, progress=progress)
+    if args.report_only:
+        done = read_results(path, settings_hash(task, RECORD_SETTINGS))
+    else:
+        done = run_resumable(task, seeds, path, scheduler=args.scheduler, n_jobs=args.jobs, progress=progress,
+                             settings=RECORD_SETTINGS)
     records = [done[str(seed)] for seed in seeds if str(seed) in done]
     if records:
         report(records, out, args.quick)
