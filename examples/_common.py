@@ -186,3 +186,52 @@ def draw_part(axes, part, grasps=None, colors=None, labels=None, elev=35, azim=-
         axes.plot(*closed.T, color=color, linewidth=1.2, alpha=0.8)
         axes.scatter(*points.T, color=color, s=28, depthshade=False,
                      label=labels[index] if labels else None, edgecolor="black", linewidth=0.4)
+
+
+def time_per_grasp(grasps, lengths, measures, batch_counts, single_counts, repeats=3):
+    """Microseconds per grasp of each measure, batched and one grasp per call.
+
+    Parameters
+    ----------
+    grasps : Grasp
+        A batch of grasps (shape ``(m,)``).
+    lengths : (d,) float
+        Characteristic lengths for SDQM.
+    measures : sequence of str
+    batch_counts, single_counts : dict
+        Per measure, how many grasps go into one batched ``go.evaluate`` call, and how many
+        grasps are scored one ``go.evaluate`` call each (the paper's MATLAB loop).
+    repeats : int
+        Repeats of each timing; the per-grasp times of every repeat are returned.
+
+    Returns
+    -------
+    times : dict
+        ``{measure: {"batched_us": [...], "single_us": [...]}}``, one value per repeat.
+    """
+    import graspopt as go
+
+    times = {}
+    for name in measures:
+        batched, single = [], []
+        for _ in range(repeats):
+            count = min(batch_counts[name], len(grasps))
+            start = time.perf_counter()
+            go.evaluate(name, grasps[:count], lengths)
+            batched.append(1e6 * (time.perf_counter() - start) / count)
+            count = min(single_counts[name], len(grasps))
+            start = time.perf_counter()
+            for index in range(count):
+                go.evaluate(name, grasps[index], lengths)
+            single.append(1e6 * (time.perf_counter() - start) / count)
+        times[name] = {"batched_us": batched, "single_us": single}
+    return times
+
+
+def load_note() -> str:
+    """The machine's 1-minute load average and core count, for the header of a timing table."""
+    try:
+        load = os.getloadavg()[0]
+    except OSError:
+        return f"{os.cpu_count()} cores"
+    return f"load average {load:.1f} on {os.cpu_count()} cores"
