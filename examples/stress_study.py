@@ -93,54 +93,111 @@ def study_part(seed, m, faces, top_k, factor, optimize) -> dict:
     return record
 
 
-def relative_differences(records):
-    """(parts, criteria) E_j in percent, and the extra rows against the same sigma_min."""
-    stresses = np.array([[record["stress"][name] for name in CRITERIA] for record in records])
-    usable = np.isfinite(stresses).all(axis=1) & (stresses > 0).all(axis=1)
-    stresses = stresses[usable]
-    sigma_min = stresses.min(axis=1, keepdims=True)
+#: The three quantities of each record: key, label, unit scale and unit.
+QUANTITIES = (
+    ("stress", "max von Mises outside the pad exclusion (max_von_mises)", 1e-6, "MPa"),
+    ("stress_sheet", "max von Mises over the whole sheet (max_von_mises_sheet; the paper's reading)", 1e-6, "MPa"),
+    ("sag", "max sag (max_deflection)", 1e3, "mm"),
+)
+#: Bootstrap resamples of the parts for the confidence intervals.
+BOOTSTRAP = 2000
+
+
+def relative_differences(records, quantity="stress"):
+    """(parts, criteria) E_j in percent (eq. 27), the extra rows against the same minimum,
+    and how many parts were left out (a value missing, not finite or not positive)."""
+    values = np.array([[record.get(quantity, {}).get(name, np.nan) for name in CRITERIA] for record in records],
+                      dtype=float)
+    usable = np.isfinite(values).all(axis=1) & (values > 0).all(axis=1)
+    values = values[usable]
+    minimum = values.min(axis=1, keepdims=True)
     extra = {}
     for name in EXTRA:
-        values = np.array([record["stress"].get(name, np.nan) for record, ok in zip(records, usable) if ok])
-        if len(values) and np.isfinite(values).any():
-            extra[name] = 100.0 * (values - sigma_min[:, 0]) / sigma_min[:, 0]
-    return 100.0 * (stresses - sigma_min) / sigma_min, extra, int((~usable).sum())
+        column = np.array([record.get(quantity, {}).get(name, np.nan) for record, ok in zip(records, usable) if ok],
+                          dtype=float)
+        if len(column) and np.isfinite(column).all():
+            extra[name] = 100.0 * (column - minimum[:, 0]) / minimum[:, 0]
+    return 100.0 * (values - minimum) / minimum, extra, int((~usable).sum())
 
 
-def report(records, out, quick):
-    differences, extra, dropped = relative_differences(records)
+def bootstrap_interval(statistic, n, seed=0, resamples=BOOTSTRAP):
+    """95 % percentile interval of ``statistic(indices)`` over parts resampled with replacement."""
+    rng = np.random.default_rng(seed)
+    values = np.array([statistic(rng.integers(0, n, n)) for _ in range(resamples)])
+    return np.percentile(values, [2.5, 97.5], axis=0)
+
+
+def _ci(low, high, digits=0) -> str:
+    return f"[{low:.{digits}f}, {high:.{digits}f}]"
+
+
+def quantity_section(records, quantity, label):
+    differences, extra, dropped = relative_differences(records, quantity)
     n = len(differences)
-    best_share = 100.0 * (differences == 0).mean(axis=0)
+    if n == 0:
+        return f"### {label}\n\nNo usable part.\n", None
     sdqm = differences[:, CRITERIA.index("sdqm")]
+    best = differences == 0
+    share_ci = bootstrap_interval(lambda i: 100 * best[i].mean(axis=0), n, 1)
+    below_ci = bootstrap_interval(lambda i: 100 * (sdqm[i] < 25).mean(), n, 2)
+    mean_ci = bootstrap_interval(lambda i: differences[i].mean(axis=0), n, 3)
+    # paired: the same resampled parts for SDQM and each other criterion
+    paired_ci = bootstrap_interval(lambda i: differences[i].mean(axis=0) - sdqm[i].mean(), n, 4)
+    k = CRITERIA.index("sdqm")
     lines = [
-        "# Stress study (Section 5.3, Figs. 12-13)\n",
-        f"{n} random parts{' (quick run: not the study)' if quick else ''}"
-        + (f", {dropped} left out (no stress outside the pads)" if dropped else "")
-        + f"; the paper used {PAPER['parts']}. Made by `python examples/stress_study.py`.\n",
-        "## SDQM against the paper\n",
+        f"### {label}\n",
+        f"{n} parts" + (f" ({dropped} left out: no finite, positive value for every criterion)" if dropped else "")
+        + f"; 95 % intervals from {BOOTSTRAP} bootstrap resamples of the parts.\n",
         markdown_table(
-            ["", "this run", "paper"],
+            ["", "this run", "95 % interval", "paper (550 parts)"],
             [
-                ["SDQM grasp has the lowest stress", f"{100 * (sdqm == 0).mean():.0f} %", f"{PAPER['sdqm_best']:.0f} %"],
-                ["E_SDQM below 25 %", f"{100 * (sdqm < 25).mean():.0f} %", f"{PAPER['sdqm_below_25']:.0f} %"],
+                ["SDQM grasp has the lowest value", f"{100 * best[:, k].mean():.0f} %",
+                 _ci(*share_ci[:, k]), f"{PAPER['sdqm_best']:.0f} %"],
+                ["E_SDQM below 25 %", f"{100 * (sdqm < 25).mean():.0f} %", _ci(*below_ci), f"{PAPER['sdqm_below_25']:.0f} %"],
             ],
         ),
-        "## Relative difference to the least stressed of the five (Fig. 13)\n",
         markdown_table(
-            ["criterion", "mean E (%)", "std E (%)", "median E (%)", "best in (% of parts)"],
+            ["criterion", "mean E (%)", "95 % interval", "mean E minus SDQM's (paired), 95 % interval",
+             "std E (%)", "median E (%)", "lowest in (% of parts)"],
             [
-                [LABELS[name], f"{d.mean():.1f}", f"{d.std():.1f}", f"{np.median(d):.1f}", f"{share:.0f}"]
-                for name, d, share in zip(CRITERIA, differences.T, best_share)
+                [LABELS[name], f"{d.mean():.1f}", _ci(*mean_ci[:, j]),
+                 "" if name == "sdqm" else f"{d.mean() - sdqm.mean():+.1f} {_ci(*paired_ci[:, j])}",
+                 f"{d.std():.1f}", f"{np.median(d):.1f}", f"{100 * best[:, j].mean():.0f} {_ci(*share_ci[:, j])}"]
+                for j, (name, d) in enumerate(zip(CRITERIA, differences.T))
             ]
             + [
-                [f"{name} ({EXTRA[name]})", f"{d.mean():.1f}", f"{d.std():.1f}", f"{np.median(d):.1f}",
-                 f"{100 * (d <= 0).mean():.0f} (<= all five)"]
+                [f"{name} ({EXTRA[name]})", f"{d.mean():.1f}",
+                 _ci(*bootstrap_interval(lambda i, d=d: d[i].mean(), len(d), 5)), "", f"{d.std():.1f}",
+                 f"{np.median(d):.1f}", f"{100 * (d <= 0).mean():.0f} (<= all five)"]
                 for name, d in extra.items()
             ],
         ),
-        "## Histogram of E_SDQM (Fig. 12)\n",
+        "Histogram of E_SDQM (Fig. 12):\n",
         markdown_table(["E_SDQM (%)", "parts (%)"], _histogram_rows(sdqm)),
     ]
+    return "\n".join(lines), differences
+
+
+def report(records, out, quick, requested=None, command="python examples/stress_study.py"):
+    requested = requested or len(records)
+    status = ("complete" if len(records) >= requested else
+              f"PARTIAL: {len(records)} of {requested} parts done; resume with `{command}` (no --fresh)")
+    lines = [
+        "# Stress study (Section 5.3, Figs. 12-13)\n",
+        f"{len(records)} random parts (`go.shapes.random_part(seed)`, seeds {args_seeds(records)})"
+        f"{' (quick run: not the study)' if quick else ''}; the paper used {PAPER['parts']}. Status: {status}.\n",
+        "Each part: the best 4-clamp grasp of the same 300 random grasps by each criterion, 5 g in six "
+        "directions (shell model, 10 mm pads held rigidly), the largest value of the six cases. "
+        "E_j = (v_j - v_min) / v_min (eq. 27) with v_min the least of the five criteria, for three "
+        "quantities v: the von Mises stress outside the pad exclusion zones (3 pad radii around each "
+        "clamp centre: the pad plus 2 radii), over the whole sheet (pads included; the pad edge is a "
+        "singularity of the elastic solution, so this value depends on the mesh there), and the sag.\n",
+    ]
+    sections = {}
+    for quantity, label, _, _ in QUANTITIES:
+        text, differences = quantity_section(records, quantity, label)
+        sections[quantity] = differences
+        lines.append(text)
     text = "\n".join(lines)
     atomic_write(out / "stress_study.md", text)
     print(text)
@@ -148,21 +205,38 @@ def report(records, out, quick):
         plt = pyplot()
     except ImportError:
         return
-    figure, (left, right) = plt.subplots(1, 2, figsize=(10, 3.8))
-    left.hist(sdqm, bins=np.arange(0, max(100.0, sdqm.max()) + 12.5, 12.5), weights=np.full(n, 100.0 / n))
-    left.set(xlabel="E_SDQM (%)", ylabel="parts (%)", title="Fig. 12: SDQM against the least stress")
-    names = [LABELS[name] for name in CRITERIA] + list(extra)
-    values = list(differences.T) + list(extra.values())
-    right.bar(names, [v.mean() for v in values], yerr=[v.std() for v in values], capsize=4)
-    right.set(ylabel="mean E (%)", title="Fig. 13: average relative difference")
-    right.tick_params(axis="x", labelrotation=30)
+    figure, axes = plt.subplots(2, len(QUANTITIES), figsize=(4.2 * len(QUANTITIES), 7))
+    for column, (quantity, label, _, _) in enumerate(QUANTITIES):
+        differences = sections[quantity]
+        if differences is None:
+            continue
+        n = len(differences)
+        sdqm = differences[:, CRITERIA.index("sdqm")]
+        top, bottom = axes[0, column], axes[1, column]
+        top.hist(np.clip(sdqm, 0, 200), bins=np.arange(0, 212.5, 12.5), weights=np.full(n, 100.0 / n))
+        top.set(xlabel="E_SDQM (%) (> 200 in the last bin)", ylabel="parts (%)",
+                title=f"Fig. 12: {label.split(' (')[0]}")
+        top.title.set_fontsize(9)
+        means = differences.mean(axis=0)
+        interval = bootstrap_interval(lambda i: differences[i].mean(axis=0), n, 3)
+        bottom.bar([LABELS[x] for x in CRITERIA], means, yerr=[means - interval[0], interval[1] - means], capsize=4)
+        bottom.set(ylabel="mean E (%), 95 % bootstrap interval", title="Fig. 13: average relative difference")
+        bottom.title.set_fontsize(9)
+    figure.suptitle(f"Stress study: {len(records)} parts", fontsize=10)
     figure.tight_layout()
     save_figure(figure, out / "stress_study.png")
 
 
+def args_seeds(records):
+    keys = sorted(int(record["key"]) for record in records)
+    if not keys:
+        return "none"
+    return f"{keys[0]}-{keys[-1]}" if keys == list(range(keys[0], keys[-1] + 1)) else f"{len(keys)} of {keys[0]}-{keys[-1]}"
+
+
 def _histogram_rows(values):
     edges = [0, 1e-12, 25, 50, 75, 100, np.inf]
-    labels = ["0 (best)", "0-25", "25-50", "50-75", "75-100", "> 100"]
+    labels = ["0 (lowest)", "0-25", "25-50", "50-75", "75-100", "> 100"]
     counts, _ = np.histogram(values, bins=edges)
     return [[label, f"{100 * count / len(values):.0f}"] for label, count in zip(labels, counts)]
 
@@ -201,7 +275,9 @@ def main():
                              settings=RECORD_SETTINGS)
     records = [done[str(seed)] for seed in seeds if str(seed) in done]
     if records:
-        report(records, out, args.quick)
+        report(records, out, args.quick, requested=parts,
+               command="python examples/stress_study.py" + (f" --parts {parts}" if parts != 550 else "")
+               + " --jobs 2")
 
 
 if __name__ == "__main__":
