@@ -77,6 +77,9 @@ PAPER_BEST = {
     ]),
 }
 
+#: Row label of SDQM under the "half-edges" reading of eq. 20 (2x the "edges" value).
+HALF_EDGES_LABEL = "SDQM, half-edges reading (2 x SDQM)"
+
 COLORS = {"sdqm": "tab:blue", "agp": "tab:orange", "msv": "tab:green", "lbw": "tab:red", "vgw": "tab:purple"}
 
 
@@ -148,6 +151,10 @@ def best_table(values, best_index, paper):
     rows = []
     for name in MEASURE_ORDER:
         rows.append([LABELS[name]] + [_value(values[name][index]) for index, _ in columns])
+        if name == "sdqm":
+            # the other reading of eq. 20: each deviation over *half* its box edge, exactly twice
+            # the "edges" value (computed here as 2x; go.sdqm(normalize=...) is on its own branch)
+            rows.append([HALF_EDGES_LABEL] + [_value(2.0 * values[name][index]) for index, _ in columns])
     ours = markdown_table(headers, rows)
     if paper is None:
         return ours, columns
@@ -227,12 +234,23 @@ def run_problem(name, count, args, cache_dir, state):
     correlation_md = correlation_table(correlations, paper_matrix)
     best_md, columns = best_table(values, best_index, PAPER_BEST.get(name))
     kind = "3 point fingers" if problem.planar else "3 clamps at face centroids"
+    lengths = problem.part.lengths
+    if problem.planar:
+        measured = (f"Measured: {len(problem.part.points)} boundary points, PCA box "
+                    f"{lengths[0]:.3g} x {lengths[1]:.3g}. ")
+    else:
+        measured = (f"Measured: PCA box {' x '.join(f'{b:.3g}' for b in lengths)} m, "
+                    f"{len(problem.part.mesh.faces)} faces. ")
     text = (
-        f"# Measures compared on `{name}` ({paper_label})\n\n{problem.description}. {count:,} random grasps of "
+        f"# Measures compared on `{name}` ({paper_label})\n\n{problem.description}. {measured}{count:,} random grasps of "
         f"{kind}, seed {args.seed}{' (--quick run)' if args.quick else ''}. {closure_note}"
         f"Drawing took {draw_seconds:.2f} s; scoring per grasp: {timing}.\n\n"
         f"## Pearson correlation, ours (paper's {paper_label})\n\n{correlation_md}\n"
-        f"## The best grasp of each criterion, scored by every measure\n\n{best_md}"
+        f"## The best grasp of each criterion, scored by every measure\n\n"
+        "SDQM is shown under both readings of eq. 20: each principal deviation over its box edge "
+        "(\"edges\", `go.sdqm` today) and over half of it (\"half-edges\", exactly twice the value; "
+        "computed here as 2 x SDQM).\n\n"
+        f"{best_md}"
     )
     atomic_write(args.out / f"compare_{name}.md", text)
     print(text)
