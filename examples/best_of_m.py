@@ -126,18 +126,35 @@ def main(argv=None):
     save_json(json_path, state)
 
     rows, fractions = [], {}
+    # the paper's own reading of "the best": the average best at m = 300, where it says the
+    # curve reaches its plateau (it had no exhaustive optimum)
+    plateau = {n: float(np.mean(cells[f"{n}/300"]["best"])) for n in CLAMPS}
+    state["plateau"] = {str(n): value for n, value in plateau.items()}
+    save_json(json_path, state)
+    plateau_rows = []
     for m in m_values:
         row = [m]
+        plateau_row = [m]
         for n in CLAMPS:
-            fraction = np.asarray(cells[f"{n}/{m}"]["best"]) / reference[n]
+            best = np.asarray(cells[f"{n}/{m}"]["best"])
+            fraction = best / reference[n]
             fractions[n, m] = fraction
             row += [f"{100 * fraction.mean():.1f} ± {100 * fraction.std():.1f}", f"{100 * fraction.min():.1f}",
                     _ms(cells[f"{n}/{m}"]["sample_ms"])]
+            of_plateau = best / plateau[n]
+            plateau_row += [f"{best.mean():.4f} ± {best.std():.4f}",
+                            f"{100 * of_plateau.mean():.1f} ± {100 * of_plateau.std():.1f}"]
         row.append(PAPER_CLAIMS.get(m, ""))
+        plateau_row.append(PAPER_CLAIMS.get(m, ""))
         rows.append(row)
+        plateau_rows.append(plateau_row)
     headers = ["m", "3 clamps: % of optimum (mean ± std)", "3: worst trial %", "3: go.sample ms",
                "5 clamps: % of best seen (mean ± std)", "5: worst trial %", "5: go.sample ms", "paper (Fig. 14, Sec. 5.4)"]
     table = markdown_table(headers, rows)
+    plateau_table = markdown_table(
+        ["m", "3 clamps: best SDQM (mean ± std)", "3: % of the mean best at m = 300",
+         "5 clamps: best SDQM (mean ± std)", "5: % of the mean best at m = 300", "paper (Fig. 14, Sec. 5.4)"],
+        plateau_rows)
     notes = (
         f"Folded ellipse, {n_faces} faces, {len(centroids)} candidate face centroids, {trials} trials per m, "
         f"seed {args.seed}. 3-clamp reference: exhaustive optimum SDQM {reference[3]:.4f} over "
@@ -145,9 +162,21 @@ def main(argv=None):
         f"SDQM seen in the study, {reference[5]:.4f}. go.sample ms: one best-of-m call, sampling included, "
         "mean of repeated calls (blank in --quick runs, which sample a face subset).\n"
     )
-    text = "# Best of m random grasps (Fig. 14)\n\n" + notes + "\n" + table
+    setup = (
+        f"Setup: for every m, {trials} independent trials, each drawing m grasps afresh (so the "
+        "trials of one m share nothing and the spread over them is the spread of a best-of-m search). "
+        "The paper \"performed 300 grasp search trials and in each trial we generated m random grasps ... "
+        "in each trial we increased m\", which can also be read as one trial per m on a rising m; it does "
+        "not say which, nor what \"the best\" of its 77-84 % is. Two readings of that fraction follow.\n"
+    )
+    text = (
+        "# Best of m random grasps (Fig. 14)\n\n" + notes + "\n" + setup
+        + "\n## Reading 1: fraction of the optimum (3 clamps: exhaustive; 5 clamps: best seen)\n\n" + table
+        + "\n## Reading 2: fraction of the mean best at m = 300 (the paper's plateau)\n\n"
+        + f"Mean best at m = 300: {plateau[3]:.4f} (3 clamps), {plateau[5]:.4f} (5 clamps).\n\n" + plateau_table
+    )
     atomic_write(out / "best_of_m.md", text)
-    print("\n" + table)
+    print("\n" + table + "\n" + plateau_table)
 
     plt = pyplot()
     figure, axes = plt.subplots(figsize=(6.4, 4.0))
