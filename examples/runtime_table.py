@@ -14,6 +14,7 @@ machine and its load; the ratios measured in one run are the comparable numbers.
 
 from __future__ import annotations
 
+import os
 import sys
 import time
 from pathlib import Path
@@ -23,7 +24,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import graspopt as go  # noqa: E402
-from _common import LABELS, atomic_write, load_json, markdown_table, parser, save_json  # noqa: E402
+from _common import LABELS, atomic_write, load_json, load_note, markdown_table, parser, save_json  # noqa: E402
 
 PARTS = ("sheet", "ellipse", "bowl")
 CLAMPS = (3, 5, 7)
@@ -65,6 +66,21 @@ def time_cell(problem, n, m, repeats, seed) -> dict:
     return {"ms": times, "synthesis_ms": synthesis}
 
 
+def time_synthesis(problem, n, m, repeats, seed) -> dict:
+    """The paper's Table 7 setting for every measure: one ``go.sample`` call that draws m grasps
+    and scores them by that measure, keeping the best (generate and score), ms per call."""
+    times = {}
+    for name in MEASURES:
+        go.sample(problem, n, m=5, measure=name, seed=seed)  # warm-up: the measure's per-part caches
+        count = repeats["hull"] if name in HULL else repeats["fast"]
+        times[name] = []
+        for k in range(count):
+            start = time.perf_counter()
+            go.sample(problem, n, m=m, measure=name, seed=[seed, n, k])
+            times[name].append(1e3 * (time.perf_counter() - start))
+    return times
+
+
 def _ms(mean, std=None) -> str:
     text = f"{mean:,.3g}" if mean < 100 else f"{mean:,.0f}"
     if std is None:
@@ -90,10 +106,14 @@ def main(argv=None):
             if key not in cells:
                 cells[key] = time_cell(problem, n, m, repeats, args.seed)
                 save_json(json_path, state)
+            if "synthesis_all_ms" not in cells[key]:
+                cells[key]["synthesis_all_ms"] = time_synthesis(problem, n, m, repeats, args.seed)
+                cells[key]["synthesis_load"] = load_note()
+                save_json(json_path, state)
             ms = cells[key]["ms"]
             print(f"{part_name:>8} {n} clamps: " + ", ".join(f"{LABELS[x]} {np.mean(ms[x]):.3g} ms" for x in MEASURES))
 
-    time_rows, ratio_rows, synthesis_rows = [], [], []
+    time_rows, ratio_rows, synthesis_rows, whole_rows, whole_ratio_rows = [], [], [], [], []
     for part_name in PARTS:
         for n in clamps:
             cell, paper = cells[f"{part_name}/{n}"], PAPER_MS[part_name, n]
@@ -103,6 +123,11 @@ def main(argv=None):
             sdqm_mean = ours["sdqm"].mean()
             ratio_rows.append(label + [f"{ours[x].mean() / sdqm_mean:,.3g} ({paper[x][0] / paper['sdqm'][0]:,.3g})"
                                        for x in MEASURES[1:]])
+            whole = {x: np.asarray(cell["synthesis_all_ms"][x]) for x in MEASURES}
+            whole_rows.append(label + [f"{_ms(whole[x].mean(), whole[x].std())} ({_ms(*paper[x])})" for x in MEASURES])
+            whole_ratio_rows.append(label + [
+                f"{whole[x].mean() / whole['sdqm'].mean():,.3g} ({paper[x][0] / paper['sdqm'][0]:,.3g})"
+                for x in MEASURES[1:]])
             synthesis = np.asarray(cell["synthesis_ms"])
             synthesis_rows.append(label + [_ms(synthesis.mean(), synthesis.std()), f"{np.median(synthesis):.3g}",
                                            _ms(*paper["sdqm"]), f"{paper['sdqm'][0] / synthesis.mean():,.0f}x"])
@@ -120,8 +145,20 @@ def main(argv=None):
         "The paper's times are for its whole synthesis (generate and score 300 grasps); ours for "
         "`go.evaluate` on an already drawn batch, and the synthesis separately below.\n"
     )
+    whole_table = markdown_table(headers, whole_rows)
+    whole_ratio_table = markdown_table(
+        ["part", "clamps"] + [f"{LABELS[x]} / SDQM: ours (paper)" for x in MEASURES[1:]], whole_ratio_rows)
+    loads = [float(cells[f"{p}/{n}"]["synthesis_load"].split()[2]) for p in PARTS for n in clamps]
+    load_text = f"load average {min(loads):.1f}-{max(loads):.1f} on {os.cpu_count()} cores"
     text = (
-        "# Runtime of the measures (Table 7)\n\n" + header + "\n## Milliseconds for the batch\n\n" + time_table
+        "# Runtime of the measures (Table 7)\n\n" + header
+        + "\n## The paper's setting: the whole synthesis, every measure\n\n"
+        + f"One `go.sample(part, n, m={m}, measure=...)` call: draw {m} random grasps, score them by the "
+        + "measure, keep the best; mean ± std over the repeats above (ours) beside the paper's Table 7. "
+        + "Measured in a later run than the evaluation tables below, while other jobs shared the machine "
+        + f"({load_text}): absolute times are inflated by the load, ratios less so.\n\n"
+        + whole_table + "\n### Ratio to SDQM, whole synthesis, same run\n\n" + whole_ratio_table
+        + "\n## Evaluation only: milliseconds for a drawn batch\n\n" + time_table
         + "\n## Ratio to SDQM, measured in the same run\n\n" + ratio_table
         + "\n## Best-of-m SDQM synthesis, sampling included\n\n" + synthesis_table
     )
