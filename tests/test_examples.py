@@ -86,7 +86,11 @@ def test_best_of_m_resumes_from_its_json(best_of_m_run):
 def test_runtime_table_outputs(tmp_path):
     stdout = run("runtime_table.py", "--quick", "--out", tmp_path)
     text = (tmp_path / "runtime_table.md").read_text()
-    times, ratios, synthesis = tables(text)
+    whole, whole_ratios, times, ratios, synthesis = tables(text)
+    # the paper's setting: the whole synthesis (generate and score), for every measure
+    assert [row[:2] for row in whole[1:]] == [[p, n] for p in ("sheet", "ellipse", "bowl") for n in ("3", "5")]
+    assert all(number(cell.split(" (")[0].split("±")[0]) > 0 for row in whole[1:] for cell in row[2:])
+    assert all(number(cell.split(" (")[0]) > 0 for row in whole_ratios[1:] for cell in row[2:])
     assert [row[:2] for row in times[1:]] == [[p, n] for p in ("sheet", "ellipse", "bowl") for n in ("3", "5")]
     for row in times[1:]:
         for cell in row[2:]:
@@ -97,6 +101,7 @@ def test_runtime_table_outputs(tmp_path):
     assert all(number(row[2].split("±")[0]) > 0 for row in synthesis[1:])
     state = json.loads((tmp_path / "runtime_table.json").read_text())
     assert set(state["cells"]["bowl/5"]["ms"]) == {"sdqm", "agp", "lbw", "vgw", "msv"}
+    assert set(state["cells"]["bowl/5"]["synthesis_all_ms"]) == {"sdqm", "agp", "lbw", "vgw", "msv"}
     assert "31.7" in stdout  # the paper's numbers are printed beside ours
 
 
@@ -123,14 +128,61 @@ def test_compare_measures_outputs(tmp_path):
         for row in correlation[1:]:
             for cell in filter(None, row[1:]):
                 assert -1 <= number(cell.split(" (")[0]) <= 1
-        assert len(best_table) == 6
+        assert len(best_table) == 7
+        # SDQM under both readings of eq. 20: the half-edges row is exactly twice the edges row
+        sdqm_row, half_row = best_table[1], best_table[2]
+        assert sdqm_row[0] == "SDQM" and half_row[0].startswith("SDQM, half-edges")
+        for edges, half in zip(sdqm_row[1:], half_row[1:]):
+            assert number(half) == pytest.approx(2 * number(edges), rel=2e-3)
         assert_png(out / f"compare_{name}_best.png")
         assert_png(out / f"compare_{name}_scatter.png")
     assert state["planar"]["drawn"] >= state["planar"]["grasps"]
     assert "(0.86)" in (out / "compare_planar.md").read_text()  # the paper's Table 2 beside ours
 
 
-@pytest.mark.parametrize("script", ["best_of_m.py", "runtime_table.py", "compare_measures.py"])
+def test_fig4_planar_runtime_outputs(tmp_path):
+    run("fig4_planar_runtime.py", "--quick", "--out", tmp_path)
+    (table,) = tables((tmp_path / "fig4_planar_runtime.md").read_text())
+    assert [row[0] for row in table[1:]] == ["SDQM", "AGP", "MSV", "LBW", "VGW"]
+    assert all(number(cell.split(" (")[0]) > 0 for row in table[1:] for cell in row[1:])
+    state = json.loads((tmp_path / "fig4_planar_runtime.json").read_text())
+    assert sorted(state["cells"]) == ["3", "4", "5"]
+    assert_png(tmp_path / "fig4_planar_runtime.png")
+
+
+def test_fig9_runtime_vs_clamps_outputs(tmp_path):
+    stdout = run("fig9_runtime_vs_clamps.py", "--quick", "--out", tmp_path)
+    single, batched = tables((tmp_path / "fig9_runtime_vs_clamps.md").read_text())
+    assert single[0][1:] == ["3 clamps", "4 clamps", "5 clamps"]
+    assert all(number(cell.split(" (")[0]) > 0 for table in (single, batched) for row in table[1:] for cell in row[1:])
+    assert "121" in stdout  # the paper's SDQM time beside ours
+    assert_png(tmp_path / "fig9_runtime_vs_clamps.png")
+
+
+def test_fig11_stress_fields_outputs(tmp_path):
+    run("fig11_stress_fields.py", "--quick", "--out", tmp_path)
+    (table,) = tables((tmp_path / "fig11_stress_fields.md").read_text())
+    named = [name for row in table[1:] for name in row[0].split(" = ")]
+    assert sorted(named) == ["AGP", "LBW", "MSV", "SDQM", "VGW"]  # every criterion, each once
+    state = json.loads((tmp_path / "fig11_stress_fields.json").read_text())
+    for grasp in state["grasps"]:
+        outside, sheet = np.asarray(grasp["max_von_mises"]), np.asarray(grasp["max_von_mises_sheet"])
+        assert np.all(sheet >= outside - 1e-6)  # the whole sheet includes the region outside the pads
+    assert_png(tmp_path / "fig11_stress_fields.png")
+
+
+def test_correlation_gaps_outputs(tmp_path):
+    run("correlation_gaps.py", "--quick", "--out", tmp_path)
+    found = tables((tmp_path / "correlation_gaps.md").read_text())
+    assert len(found) == 3
+    for table in found:
+        assert table[-1][0] == "paper" and table[1][0].endswith("(ours)")
+        assert all(-1 <= number(cell) <= 1 for row in table[1:] for cell in row[1:])
+
+
+@pytest.mark.parametrize("script", ["best_of_m.py", "runtime_table.py", "compare_measures.py", "fig4_planar_runtime.py",
+                                    "fig9_runtime_vs_clamps.py", "fig11_stress_fields.py", "correlation_gaps.py",
+                                    "stress_study.py"])
 def test_scripts_explain_themselves(script):
     assert "--quick" in run(script, "--help")
 
@@ -162,6 +214,12 @@ def test_stress_study_runs_quick_and_resumes(tmp_path):
     lines = (out / "stress_study.jsonl").read_text().splitlines()
     records = [json.loads(line) for line in lines if line]
     assert len(records) == 2 and not any(record.get("error") for record in records)
+    for record in records:  # both maxima and the sag, for the five criteria and our two rows
+        for quantity in ("stress", "stress_sheet", "sag"):
+            assert set(record[quantity]) >= {"sdqm", "agp", "lbw", "vgw", "msv", "stress_aware"}
+        assert all(record["stress_sheet"][x] >= record["stress"][x] - 1e-6 for x in record["stress"])
+    report = (out / "stress_study.md").read_text()
+    assert "PARTIAL" not in report and "95 % interval" in report
     assert "part 0:" in first and "part 1:" in first
     second = run("stress_study.py", "--quick", "--out", tmp_path, "--jobs", "1")
     assert "part 0:" not in second  # finished parts are skipped, not recomputed
