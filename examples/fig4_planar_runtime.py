@@ -52,6 +52,14 @@ def _us(values) -> str:
     return f"{np.median(values):,.3g} ({values.min():,.3g})"
 
 
+def _loads(notes) -> str:
+    """The range of the load averages recorded with the cells."""
+    values = [float(note.split()[2]) for note in notes if note.startswith("load average")]
+    if not values:
+        return "; ".join(notes)
+    return f"load average {min(values):.1f}-{max(values):.1f} on {notes[0].split()[-2]} cores while timing"
+
+
 def main(argv=None):
     args = parser(__doc__.split("\n\n")[0]).parse_args(argv)
     m, repeats, single = (30, 2, 10) if args.quick else (300, 5, 100)
@@ -78,7 +86,7 @@ def main(argv=None):
         f"{problem.description}. Force-closure grasps of 3, 4 and 5 point fingers "
         f"({m} per finger count{', --quick run' if args.quick else ''}), seed {args.seed}; every measure timed "
         f"one `go.evaluate` call per grasp ({single} grasps) and batched over the {m}, {repeats} repeats "
-        f"(median of the per-grasp time, fastest repeat in brackets). Machine: {'; '.join(loads)}. "
+        f"(median of the per-grasp time, fastest repeat in brackets). Machine: {_loads(loads)}. "
         f"The paper (MATLAB, Intel i7-2620M): SDQM about {PAPER_SDQM_MS} ms = {1e3 * PAPER_SDQM_MS:.0f} µs per grasp "
         "for 3-5 fingers, AGP the fastest, the others growing with the fingers.\n\n"
         + markdown_table(headers, rows)

@@ -36,6 +36,14 @@ def _us(values) -> str:
     return f"{np.median(values):,.3g} ({values.min():,.3g})"
 
 
+def _loads(notes) -> str:
+    """The range of the load averages recorded with the cells."""
+    values = [float(note.split()[2]) for note in notes if note.startswith("load average")]
+    if not values:
+        return "; ".join(notes)
+    return f"load average {min(values):.1f}-{max(values):.1f} on {notes[0].split()[-2]} cores while timing"
+
+
 def main(argv=None):
     args = parser(__doc__.split("\n\n")[0]).parse_args(argv)
     clamps = (3, 4, 5) if args.quick else CLAMPS
@@ -73,10 +81,11 @@ def main(argv=None):
     loads = sorted({cells[str(n)]["load"] for n in clamps})
     text = (
         "# Runtime per grasp against the number of clamps (Fig. 9)\n\n"
-        f"{problem.description}. Random clamp grasps at face centroids, seed {args.seed}"
+        f"{problem.description}; measured: PCA box {lengths[0]:.3g} m x {lengths[1]:.3g} m, "
+        f"{len(problem.part.mesh.faces)} faces. Random clamp grasps at face centroids, seed {args.seed}"
         f"{' (--quick run)' if args.quick else ''}. One call per grasp: {single['fast']} grasps "
         f"({single['hull']} for LBW/VGW); batched: {batch['fast']} grasps per call ({batch['hull']} for LBW/VGW); "
-        f"{repeats} repeats. Machine: {'; '.join(loads)}. The paper (MATLAB, i7-2620M): SDQM flat at about "
+        f"{repeats} repeats. Machine: {_loads(loads)}. The paper (MATLAB, i7-2620M): SDQM flat at about "
         f"{PAPER_SDQM_US:.0f} µs; AGP below SDQM at 3 clamps and above it from 4 clamps on; LBW, VGW, MSV "
         "high and growing.\n\n"
         "## One `go.evaluate` call per grasp (the paper's setting), µs per grasp\n\n"
