@@ -144,6 +144,9 @@ def quantity_section(records, quantity, label):
     # paired: the same resampled parts for SDQM and each other criterion
     paired_ci = bootstrap_interval(lambda i: differences[i].mean(axis=0) - sdqm[i].mean(), n, 4)
     k = CRITERIA.index("sdqm")
+    stressed = quantity != "sag"  # the paper reports stress only
+    paper_best = f"{PAPER['sdqm_best']:.0f} %" if stressed else "– (stress only)"
+    paper_below = f"{PAPER['sdqm_below_25']:.0f} %" if stressed else "– (stress only)"
     lines = [
         f"### {label}\n",
         f"{n} parts" + (f" ({dropped} left out: no finite, positive value for every criterion)" if dropped else "")
@@ -152,8 +155,8 @@ def quantity_section(records, quantity, label):
             ["", "this run", "95 % interval", "paper (550 parts)"],
             [
                 ["SDQM grasp has the lowest value", f"{100 * best[:, k].mean():.0f} %",
-                 _ci(*share_ci[:, k]), f"{PAPER['sdqm_best']:.0f} %"],
-                ["E_SDQM below 25 %", f"{100 * (sdqm < 25).mean():.0f} %", _ci(*below_ci), f"{PAPER['sdqm_below_25']:.0f} %"],
+                 _ci(*share_ci[:, k]), paper_best],
+                ["E_SDQM below 25 %", f"{100 * (sdqm < 25).mean():.0f} %", _ci(*below_ci), paper_below],
             ],
         ),
         markdown_table(
@@ -231,7 +234,7 @@ def args_seeds(records):
     keys = sorted(int(record["key"]) for record in records)
     if not keys:
         return "none"
-    return f"{keys[0]}-{keys[-1]}" if keys == list(range(keys[0], keys[-1] + 1)) else f"{len(keys)} of {keys[0]}-{keys[-1]}"
+    return f"{keys[0]}-{keys[-1]}" if keys == list(range(keys[0], keys[-1] + 1)) else f"{len(keys)} seeds in {keys[0]}-{keys[-1]}"
 
 
 def _histogram_rows(values):
