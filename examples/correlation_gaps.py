@@ -73,6 +73,8 @@ def paper_r(name, a, b):
 def main(argv=None):
     arguments = parser(__doc__.split("\n\n")[0])
     arguments.add_argument("--grasps", type=int, help="grasps per 3D problem (default 1000; planar: 15,000)")
+    arguments.add_argument("--report-only", action="store_true",
+                           help="write the report from the finished cells, compute nothing")
     args = arguments.parse_args(argv)
     count_3d = args.grasps or (40 if args.quick else 1000)
     count_planar = 60 if args.quick else 15_000
@@ -80,7 +82,7 @@ def main(argv=None):
     json_path = args.out / "correlation_gaps.json"
     state = load_json(json_path, args.fresh, {"grasps_3d": count_3d, "grasps_planar": count_planar, "seed": args.seed})
     cells = state.setdefault("cells", {})
-    for name in GAPS:
+    for name in [] if args.report_only else GAPS:
         problem = go.load_problem(name)
         count = count_planar if problem.planar else count_3d
         grasps = draw_grasps(problem, count_planar if problem.planar else 15_000,
@@ -104,7 +106,12 @@ def main(argv=None):
     for name in GAPS:
         pairs = GAPS[name]
         rows = []
-        for label in variants:
+        done = [label for label in variants if f"{name}/{label}" in cells]
+        if next(iter(variants)) not in done:
+            sections.append(f"## {name}\n\nNot computed yet.\n")
+            continue
+        missing = len(variants) - len(done)
+        for label in done:
             r = np.asarray(cells[f"{name}/{label}"]["r"])
             rows.append([label] + [f"{r[MEASURE_ORDER.index(a), MEASURE_ORDER.index(b)]:.2f}" for a, b in pairs])
         rows.append(["paper"] + [f"{paper_r(name, a, b):.2f}" for a, b in pairs])
@@ -113,12 +120,14 @@ def main(argv=None):
         for k, (a, b) in enumerate(pairs):
             i, j = MEASURE_ORDER.index(a), MEASURE_ORDER.index(b)
             gap = base[i, j] - paper_r(name, a, b)
-            moves = [np.asarray(cells[f"{name}/{label}"]["r"])[i, j] - base[i, j] for label in variants]
+            moves = [np.asarray(cells[f"{name}/{label}"]["r"])[i, j] - base[i, j] for label in done]
             best = min(moves, key=lambda move: abs(base[i, j] + move - paper_r(name, a, b)))
             closed.append(f"{LABELS[a]}-{LABELS[b]}: gap {gap:+.2f}, the best variant moves it by {best:+.2f} "
-                          f"({100 * -best / gap:.0f} % of the gap closed)" if gap else f"{LABELS[a]}-{LABELS[b]}: no gap")
+                          f"(the distance to the paper's value shrinks by {100 * (abs(gap) - abs(gap + best)) / abs(gap):.0f} %)" if gap else f"{LABELS[a]}-{LABELS[b]}: no gap")
         count = cells[f"{name}/{next(iter(variants))}"]["grasps"]
         sections.append(f"## {name} ({count:,} grasps)\n\n"
+                        + (f"PARTIAL: {missing} of the {len(variants)} variants not computed yet "
+                           "(rerun the script to finish them).\n\n" if missing else "")
                         + markdown_table(["variant"] + [f"{LABELS[a]}-{LABELS[b]}" for a, b in pairs], rows)
                         + "\n" + "; ".join(closed) + ".\n")
     text = ("# Correlation gaps against the paper: the torque form\n\n"
