@@ -72,7 +72,8 @@ def time_synthesis(problem, n, m, repeats, seed) -> dict:
     times = {}
     for name in MEASURES:
         go.sample(problem, n, m=5, measure=name, seed=seed)  # warm-up: the measure's per-part caches
-        count = repeats["hull"] if name in HULL else repeats["fast"]
+        # the hull measures cost seconds per call: two calls give a mean and a spread
+        count = min(2, repeats["hull"]) if name in HULL else repeats["fast"]
         times[name] = []
         for k in range(count):
             start = time.perf_counter()
@@ -89,7 +90,10 @@ def _ms(mean, std=None) -> str:
 
 
 def main(argv=None):
-    args = parser(__doc__.split("\n\n")[0]).parse_args(argv)
+    arguments = parser(__doc__.split("\n\n")[0])
+    arguments.add_argument("--report-only", action="store_true",
+                           help="write the tables from the finished cells, measure nothing")
+    args = arguments.parse_args(argv)
     quick = args.quick
     m = 20 if quick else 300
     clamps = (3, 5) if quick else CLAMPS
@@ -103,6 +107,8 @@ def main(argv=None):
         problem = go.load_problem(part_name)
         for n in clamps:
             key = f"{part_name}/{n}"
+            if args.report_only:
+                continue
             if key not in cells:
                 cells[key] = time_cell(problem, n, m, repeats, args.seed)
                 save_json(json_path, state)
@@ -123,11 +129,16 @@ def main(argv=None):
             sdqm_mean = ours["sdqm"].mean()
             ratio_rows.append(label + [f"{ours[x].mean() / sdqm_mean:,.3g} ({paper[x][0] / paper['sdqm'][0]:,.3g})"
                                        for x in MEASURES[1:]])
-            whole = {x: np.asarray(cell["synthesis_all_ms"][x]) for x in MEASURES}
-            whole_rows.append(label + [f"{_ms(whole[x].mean(), whole[x].std())} ({_ms(*paper[x])})" for x in MEASURES])
-            whole_ratio_rows.append(label + [
-                f"{whole[x].mean() / whole['sdqm'].mean():,.3g} ({paper[x][0] / paper['sdqm'][0]:,.3g})"
-                for x in MEASURES[1:]])
+            if "synthesis_all_ms" in cell:
+                whole = {x: np.asarray(cell["synthesis_all_ms"][x]) for x in MEASURES}
+                whole_rows.append(label + [f"{_ms(whole[x].mean(), whole[x].std())} ({_ms(*paper[x])})"
+                                           for x in MEASURES])
+                whole_ratio_rows.append(label + [
+                    f"{whole[x].mean() / whole['sdqm'].mean():,.3g} ({paper[x][0] / paper['sdqm'][0]:,.3g})"
+                    for x in MEASURES[1:]])
+            else:
+                whole_rows.append(label + [f"not measured yet ({_ms(*paper[x])})" for x in MEASURES])
+                whole_ratio_rows.append(label + [f"– ({paper[x][0] / paper['sdqm'][0]:,.3g})" for x in MEASURES[1:]])
             synthesis = np.asarray(cell["synthesis_ms"])
             synthesis_rows.append(label + [_ms(synthesis.mean(), synthesis.std()), f"{np.median(synthesis):.3g}",
                                            _ms(*paper["sdqm"]), f"{paper['sdqm'][0] / synthesis.mean():,.0f}x"])
@@ -148,13 +159,16 @@ def main(argv=None):
     whole_table = markdown_table(headers, whole_rows)
     whole_ratio_table = markdown_table(
         ["part", "clamps"] + [f"{LABELS[x]} / SDQM: ours (paper)" for x in MEASURES[1:]], whole_ratio_rows)
-    loads = [float(cells[f"{p}/{n}"]["synthesis_load"].split()[2]) for p in PARTS for n in clamps]
-    load_text = f"load average {min(loads):.1f}-{max(loads):.1f} on {os.cpu_count()} cores"
+    loads = [float(cells[f"{p}/{n}"]["synthesis_load"].split()[2]) for p in PARTS for n in clamps
+             if "synthesis_load" in cells[f"{p}/{n}"]]
+    load_text = (f"load average {min(loads):.1f}-{max(loads):.1f} on {os.cpu_count()} cores" if loads
+                 else "not measured yet")
     text = (
         "# Runtime of the measures (Table 7)\n\n" + header
         + "\n## The paper's setting: the whole synthesis, every measure\n\n"
         + f"One `go.sample(part, n, m={m}, measure=...)` call: draw {m} random grasps, score them by the "
-        + "measure, keep the best; mean ± std over the repeats above (ours) beside the paper's Table 7. "
+        + "measure, keep the best; mean ± std over the repeats (ours: as above for SDQM/AGP/MSV, 2 calls for "
+        + "LBW/VGW) beside the paper's Table 7. "
         + "Measured in a later run than the evaluation tables below, while other jobs shared the machine "
         + f"({load_text}): absolute times are inflated by the load, ratios less so.\n\n"
         + whole_table + "\n### Ratio to SDQM, whole synthesis, same run\n\n" + whole_ratio_table
