@@ -3,10 +3,14 @@
 For N random sheet-metal parts (``go.shapes.random_part(seed)``, 2 mm steel), the best
 4-clamp grasp of the same 300 random grasps by each of SDQM, AGP, LBW, VGW and MSV
 (``go.sample``, one seed per part) is loaded by 5 g in the six directions +-x, +-y, +-z
-(``go.stress``, 10 mm pads); sigma_j is the largest von Mises stress of the six. With
-sigma_min the least of the five, ``E_j = (sigma_j - sigma_min) / sigma_min`` (eq. 27).
-Reported beside the paper's numbers: the histogram of E_SDQM (Fig. 12), the mean and spread
-of E_j per criterion (Fig. 13), and the share of parts where each criterion is best.
+(``go.stress``, shell model, 10 mm pads); sigma_j is the largest of the six, for three
+quantities: the von Mises stress outside the pad exclusion zones (``max_von_mises``), over
+the whole sheet (``max_von_mises_sheet``, the paper's "maximal von Mises stress on the SMP")
+and the sag (``max_deflection``). With sigma_min the least of the five,
+``E_j = (sigma_j - sigma_min) / sigma_min`` (eq. 27). Reported beside the paper's numbers,
+with bootstrap 95 % intervals over the parts: the histogram of E_SDQM (Fig. 12), the mean and
+spread of E_j per criterion (Fig. 13) with the paired difference to SDQM, and the share of
+parts where each criterion is best. A partial run says how many parts it holds.
 
 Our own rows (the paper's future work), relative to the same sigma_min, so negative means
 "better than all five": the grasp of ``go.optimize`` and a *stress-aware* choice, the least
@@ -16,7 +20,7 @@ The parts are mapped over a pluggable executor (:mod:`graspopt.executor`): a job
 by default, a Dask cluster with ``--scheduler ADDRESS``. Each part's result is appended to
 ``stress_study.jsonl`` as it finishes; a rerun skips the parts already there.
 
-Run: ``python examples/stress_study.py [--parts 50] [--jobs 2] [--scheduler tcp://host:8786]
+Run: ``python examples/stress_study.py [--parts 550] [--jobs 2] [--scheduler tcp://host:8786] [--report-only]
 [--quick] [--out DIR] [--fresh]``. Writes ``stress_study.md``, ``stress_study.png`` and
 ``stress_study.jsonl`` in ``--out`` (default ``docs/results``).
 """
