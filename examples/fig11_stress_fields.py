@@ -78,7 +78,7 @@ def main(argv=None):
     atomic_write(args.out / "fig11_stress_fields.md", text)
     save_json(args.out / "fig11_stress_fields.json", record)
     print(text)
-    plot(groups, results, worst_of, args.out / "fig11_stress_fields.png")
+    plot(groups, results, worst_of, grasps, args.out / "fig11_stress_fields.png")
 
 
 def _direction(acceleration) -> str:
@@ -86,7 +86,7 @@ def _direction(acceleration) -> str:
     return ("+" if acceleration[axis] > 0 else "-") + "xyz"[axis]
 
 
-def plot(groups, results, worst_of, path):
+def plot(groups, results, worst_of, grasps, path):
     from matplotlib import cm, colors
     from mpl_toolkits.mplot3d.art3d import Poly3DCollection
 
@@ -101,6 +101,8 @@ def plot(groups, results, worst_of, path):
         triangles = r.mesh.vertices[r.mesh.faces]
         values = np.clip(r.field[worst_of[key]], top / 1e3, None)
         ax.add_collection3d(Poly3DCollection(triangles, facecolors=cm.viridis(norm(values)), linewidth=0))
+        clamps = np.asarray(grasps[key].points)
+        ax.scatter(*clamps.T, color="red", s=30, edgecolor="black", linewidth=0.5, depthshade=False, zorder=5)
         lo, hi = r.mesh.bounds
         middle, half = (lo + hi) / 2, np.maximum((hi - lo) / 2, 0.1 * (hi - lo).max())
         ax.set(xlim=(middle[0] - half[0], middle[0] + half[0]), ylim=(middle[1] - half[1], middle[1] + half[1]),
@@ -111,7 +113,7 @@ def plot(groups, results, worst_of, path):
         names = " = ".join(LABELS[x] for x in groups[key])
         ax.set_title(f"{names}\nmax {r.worst / 1e6:.3g} MPa (outside pads)", fontsize=9)
     figure.colorbar(cm.ScalarMappable(norm=norm, cmap="viridis"), ax=figure.axes, shrink=0.6,
-                    label="von Mises, Pa (governing case)")
+                    label="von Mises, Pa (governing case; red: clamps)")
     save_figure(figure, path)
 
 
