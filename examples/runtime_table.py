@@ -167,8 +167,8 @@ def main(argv=None):
         "# Runtime of the measures (Table 7)\n\n" + header
         + "\n## The paper's setting: the whole synthesis, every measure\n\n"
         + f"One `go.sample(part, n, m={m}, measure=...)` call: draw {m} random grasps, score them by the "
-        + "measure, keep the best; mean ± std over the repeats (ours: as above for SDQM/AGP/MSV, 2 calls for "
-        + "LBW/VGW) beside the paper's Table 7. "
+        + f"measure, keep the best; mean ± std over {repeats['fast']} calls for SDQM/AGP/MSV and "
+        + f"{min(2, repeats['hull'])} for LBW/VGW (ours) beside the paper's Table 7. "
         + "Measured in a later run than the evaluation tables below, while other jobs shared the machine "
         + f"({load_text}): absolute times are inflated by the load, ratios less so.\n\n"
         + whole_table + "\n### Ratio to SDQM, whole synthesis, same run\n\n" + whole_ratio_table
