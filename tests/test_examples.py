@@ -64,7 +64,8 @@ def test_best_of_m_outputs(best_of_m_run):
         assert np.all((best > 0) & (best <= 1))
         if n == 3:  # no sample beats the certified optimum over the same candidates
             assert best.max() <= optimum + 1e-12
-    (table,) = tables((out / "best_of_m.md").read_text())
+    table, of_the_mean = tables((out / "best_of_m.md").read_text())  # the two readings of Fig. 14
+    assert [number(row[2].split("±")[0]) for row in of_the_mean[1:]][-1] == pytest.approx(100.0, abs=0.05)
     rows = {int(row[0]): row for row in table[1:]}
     assert sorted(rows) == [10, 30, 70, 100, 300]
     means = {m: [number(row[1].split("±")[0]), number(row[4].split("±")[0])] for m, row in rows.items()}
