@@ -235,3 +235,18 @@ def load_note() -> str:
     except OSError:
         return f"{os.cpu_count()} cores"
     return f"load average {load:.1f} on {os.cpu_count()} cores"
+
+
+def median_us(values) -> str:
+    """Median over the repeats, and the fastest repeat (a loaded machine only slows a timing down)."""
+    values = np.asarray(values)
+    return f"{np.median(values):,.3g} ({values.min():,.3g})"
+
+
+def load_range(notes) -> str:
+    """The range of the load averages recorded with the cells."""
+    values = [float(note.split()[2]) for note in notes if note.startswith("load average")]
+    if not values:
+        return "; ".join(notes)
+    return f"load average {min(values):.1f}-{max(values):.1f} on {notes[0].split()[-2]} cores while timing"
+

@@ -25,6 +25,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import graspopt as go  # noqa: E402
 from _common import (  # noqa: E402
+    load_range, median_us,
     LABELS, MEASURE_ORDER, atomic_write, load_json, load_note, markdown_table, parser, pyplot, save_figure,
     save_json, time_per_grasp,
 )
@@ -46,20 +47,6 @@ def time_fingers(problem, n, m, repeats, seed, single) -> dict:
     return cell
 
 
-def _us(values) -> str:
-    """Median over the repeats, and the fastest repeat (a loaded machine only slows a timing down)."""
-    values = np.asarray(values)
-    return f"{np.median(values):,.3g} ({values.min():,.3g})"
-
-
-def _loads(notes) -> str:
-    """The range of the load averages recorded with the cells."""
-    values = [float(note.split()[2]) for note in notes if note.startswith("load average")]
-    if not values:
-        return "; ".join(notes)
-    return f"load average {min(values):.1f}-{max(values):.1f} on {notes[0].split()[-2]} cores while timing"
-
-
 def main(argv=None):
     args = parser(__doc__.split("\n\n")[0]).parse_args(argv)
     m, repeats, single = (30, 2, 10) if args.quick else (300, 5, 100)
@@ -76,8 +63,8 @@ def main(argv=None):
     rows = []
     for name in MEASURE_ORDER:
         rows.append([LABELS[name]]
-                    + [_us(cells[str(n)][name]["single_us"]) for n in FINGERS]
-                    + [_us(cells[str(n)][name]["batched_us"]) for n in FINGERS])
+                    + [median_us(cells[str(n)][name]["single_us"]) for n in FINGERS]
+                    + [median_us(cells[str(n)][name]["batched_us"]) for n in FINGERS])
     headers = (["measure"] + [f"{n} fingers: one call per grasp, µs" for n in FINGERS]
                + [f"{n} fingers: batched, µs per grasp" for n in FINGERS])
     loads = sorted({cells[str(n)]["load"] for n in FINGERS})
@@ -86,7 +73,7 @@ def main(argv=None):
         f"{problem.description}. Force-closure grasps of 3, 4 and 5 point fingers "
         f"({m} per finger count{', --quick run' if args.quick else ''}), seed {args.seed}; every measure timed "
         f"one `go.evaluate` call per grasp ({single} grasps) and batched over the {m}, {repeats} repeats "
-        f"(median of the per-grasp time, fastest repeat in brackets). Machine: {_loads(loads)}. "
+        f"(median of the per-grasp time, fastest repeat in brackets). Machine: {load_range(loads)}. "
         f"The paper (MATLAB, Intel i7-2620M): SDQM about {PAPER_SDQM_MS} ms = {1e3 * PAPER_SDQM_MS:.0f} µs per grasp "
         "for 3-5 fingers, AGP the fastest, the others growing with the fingers.\n\n"
         + markdown_table(headers, rows)

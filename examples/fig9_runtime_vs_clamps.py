@@ -21,6 +21,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import graspopt as go  # noqa: E402
 from _common import (  # noqa: E402
+    load_range, median_us,
     LABELS, MEASURE_ORDER, atomic_write, load_json, load_note, markdown_table, parser, pyplot, save_figure,
     save_json, time_per_grasp,
 )
@@ -29,19 +30,6 @@ CLAMPS = (3, 4, 5, 6, 7, 8)
 HULL = ("lbw", "vgw")
 #: Section 5.2: SDQM about 121 µs per grasp whatever the number of clamps.
 PAPER_SDQM_US = 121.0
-
-
-def _us(values) -> str:
-    values = np.asarray(values)
-    return f"{np.median(values):,.3g} ({values.min():,.3g})"
-
-
-def _loads(notes) -> str:
-    """The range of the load averages recorded with the cells."""
-    values = [float(note.split()[2]) for note in notes if note.startswith("load average")]
-    if not values:
-        return "; ".join(notes)
-    return f"load average {min(values):.1f}-{max(values):.1f} on {notes[0].split()[-2]} cores while timing"
 
 
 def main(argv=None):
@@ -74,8 +62,8 @@ def main(argv=None):
         print(f"{n} clamps: " + ", ".join(f"{LABELS[x]} {np.median(cells[str(n)][x]['single_us']):.3g} µs"
                                           for x in MEASURE_ORDER), flush=True)
     headers = ["measure"] + [f"{n} clamps" for n in clamps]
-    single_rows = [[LABELS[x]] + [_us(cells[str(n)][x]["single_us"]) for n in clamps] for x in MEASURE_ORDER]
-    batched_rows = [[LABELS[x]] + [_us(cells[str(n)][x]["batched_us"]) for n in clamps] for x in MEASURE_ORDER]
+    single_rows = [[LABELS[x]] + [median_us(cells[str(n)][x]["single_us"]) for n in clamps] for x in MEASURE_ORDER]
+    batched_rows = [[LABELS[x]] + [median_us(cells[str(n)][x]["batched_us"]) for n in clamps] for x in MEASURE_ORDER]
     crossing = [n for n in clamps
                 if np.median(cells[str(n)]["agp"]["single_us"]) > np.median(cells[str(n)]["sdqm"]["single_us"])]
     loads = sorted({cells[str(n)]["load"] for n in clamps})
@@ -85,7 +73,7 @@ def main(argv=None):
         f"{len(problem.part.mesh.faces)} faces. Random clamp grasps at face centroids, seed {args.seed}"
         f"{' (--quick run)' if args.quick else ''}. One call per grasp: {single['fast']} grasps "
         f"({single['hull']} for LBW/VGW); batched: {batch['fast']} grasps per call ({batch['hull']} for LBW/VGW); "
-        f"{repeats} repeats. Machine: {_loads(loads)}. The paper (MATLAB, i7-2620M): SDQM flat at about "
+        f"{repeats} repeats. Machine: {load_range(loads)}. The paper (MATLAB, i7-2620M): SDQM flat at about "
         f"{PAPER_SDQM_US:.0f} µs; AGP below SDQM at 3 clamps and above it from 4 clamps on; LBW, VGW, MSV "
         "high and growing.\n\n"
         "## One `go.evaluate` call per grasp (the paper's setting), µs per grasp\n\n"
