@@ -185,8 +185,9 @@ def stress_fields(part, result, digits=4):
     """The stress and sag of a :class:`graspopt.fem.StressResult` on the part's own mesh.
 
     The FEM solves on a refined copy of the mid-surface; each face of the part gets the
-    largest von Mises stress of the FEM triangles lying on it, each vertex the displacement
-    magnitude of the nearest FEM vertex.
+    largest von Mises stress of the FEM triangles nearest to it (:func:`_nearest_faces`: every
+    FEM triangle counts for one face, so the field's maximum is kept), each vertex the
+    displacement magnitude of the nearest FEM vertex.
 
     Parameters
     ----------
@@ -203,7 +204,7 @@ def stress_fields(part, result, digits=4):
     from scipy.spatial import cKDTree
 
     fem = result.mesh
-    _, _, triangle = part.mesh.nearest.on_surface(fem.triangles_center)
+    triangle = _nearest_faces(part, fem.triangles_center)
     field = np.asarray(result.field, dtype=float)
     von_mises = np.full((field.shape[0], len(part.mesh.faces)), np.nan)
     for k in range(field.shape[0]):
@@ -217,6 +218,26 @@ def stress_fields(part, result, digits=4):
         names.append(f"weight {'+-'[int(unit[axis] < 0)]}{'xyz'[axis]}" if abs(unit[axis]) > 1 - 1e-9 else
                      "weight (" + ", ".join(f"{u:.2f}" for u in unit) + ")")
     return {"cases": names, "von_mises": _list(von_mises, digits), "sag": _list(sag, digits)}
+
+
+def _nearest_faces(part, points, candidates=8):
+    """For each point, the nearest of the part's faces whose centroids are closest to it.
+
+    Exact point-to-triangle distances on the candidates; the FEM mesh is the part's mesh refined
+    (near the pads) and oriented, so a point's own face is almost always a candidate, and every
+    point is given to some face (no FEM value is lost from the picture).
+    """
+    import trimesh
+    from scipy.spatial import cKDTree
+
+    points = np.asarray(points, dtype=float)
+    k = min(candidates, len(part.mesh.faces))
+    _, near = cKDTree(part.face_centroids).query(points, k=k)
+    near = near.reshape(len(points), k)
+    triangles = np.asarray(part.mesh.triangles)[near].reshape(-1, 3, 3)
+    closest = trimesh.triangles.closest_point(triangles, np.repeat(points, k, axis=0)).reshape(len(points), k, 3)
+    best = np.linalg.norm(closest - points[:, None], axis=2).argmin(axis=1)
+    return near[np.arange(len(points)), best]
 
 
 def _mesh_data(part, max_faces):
