@@ -4,7 +4,7 @@ import itertools
 
 import numpy as np
 import pytest
-from hypothesis import given, settings, strategies as st
+from hypothesis import example, given, settings, strategies as st
 from hypothesis.extra.numpy import arrays
 from scipy.spatial.transform import Rotation
 
@@ -196,10 +196,14 @@ scales = st.sampled_from([1e-100, 1e-3, 1.0, 1e4, 1e120])
 
 @settings(max_examples=150, deadline=None)
 @given(point_sets, scales)
+@example(np.full((6, 3), 1.4254866e-34), 1e4)  # found in CI: six coincident contacts
 def test_kernel_equals_numpy_reference_property(points, scale):
     points = points * scale
-    assert_deviations_close(go.principal_deviations(points), _principal_deviations_numpy(points))
-    assert go.sdqm(points, LENGTHS) == pytest.approx(_sdqm_numpy(points, LENGTHS), rel=1e-9, abs=1e-300)
+    # coincident contacts centre to rounding noise of eps times the coordinates (the mean of equal
+    # numbers is not always exactly them), which no deviation can resolve: allowed, as elsewhere
+    assert_deviations_close(go.principal_deviations(points), _principal_deviations_numpy(points), points=points)
+    noise = 1e-13 * np.abs(points).max() / np.min(LENGTHS)
+    assert go.sdqm(points, LENGTHS) == pytest.approx(_sdqm_numpy(points, LENGTHS), rel=1e-9, abs=max(noise, 1e-300))
 
 
 @settings(max_examples=150, deadline=None)
