@@ -13,8 +13,11 @@ spread of E_j per criterion (Fig. 13) with the paired difference to SDQM, and th
 parts where each criterion is best. A partial run says how many parts it holds.
 
 Our own rows (the paper's future work), relative to the same sigma_min, so negative means
-"better than all five": the grasp of ``go.optimize`` and a *stress-aware* choice, the least
-stressed of the top-k SDQM grasps of the same sample.
+"better than all five": the grasp of ``go.optimize``, a *stress-aware* choice (the least
+stressed of the top-k SDQM grasps of the same sample), and the deflection- and stress-optimal
+layouts of ``go.fem.choose_layout`` (the same 4 clamps, face-centroid sites, the same six
+5 g cases, ``m`` random layouts refined by local swaps), each analysed with ``go.stress`` as
+the criteria's grasps are. The layout rows are kept in ``stress_study_layouts.jsonl``.
 
 The parts are mapped over a pluggable executor (:mod:`graspopt.executor`): a joblib process pool
 by default, a Dask cluster with ``--scheduler ADDRESS``. Each part's result is appended to
@@ -43,7 +46,11 @@ from graspopt.executor import read_results, run_resumable, settings_hash  # noqa
 #: The paper's five criteria, in its Fig. 13 order.
 CRITERIA = ("sdqm", "agp", "lbw", "vgw", "msv")
 #: Our extra rows.
-EXTRA = {"optimized": "go.optimize", "stress_aware": "least stressed of top-k SDQM"}
+EXTRA = {"optimized": "go.optimize", "stress_aware": "least stressed of top-k SDQM",
+         "deflection_optimal": "go.fem.choose_layout, objective deflection",
+         "stress_optimal": "go.fem.choose_layout, objective stress"}
+#: The layout rows' records (their own JSON lines, so that adding them kept the criteria's records).
+LAYOUT_SETTINGS = {"record": 1, "fields": ["stress", "stress_sheet", "sag"], "objectives": ["deflection", "stress"]}
 #: Section 5.3: SDQM best in 48 % of 550 parts; E_SDQM < 25 % in 60 %.
 #: What a record holds (the hash of these settings keys the JSON lines; version 2 adds the
 #: whole-sheet maximum and the sag to version 1's stress outside the pad exclusion).
@@ -97,6 +104,22 @@ def study_part(seed, m, faces, top_k, factor, optimize) -> dict:
     return record
 
 
+def layout_part(seed, m, faces, factor) -> dict:
+    """The deflection- and stress-optimal 4-clamp layouts of one part, analysed as in :func:`study_part`."""
+    part = go.Part(shapes.random_part(seed, n_faces=faces), thickness=0.002, material="steel")
+    record = {"stress": {}, "stress_sheet": {}, "sag": {}, "evaluated": {}}
+    for objective in ("deflection", "stress"):
+        choice = go.fem.choose_layout(part, 4, objective, m=m, seed=seed, factor=factor)
+        result = go.stress(part, choice.grasps[0], factor=factor)
+        sheet = np.asarray(result.max_von_mises_sheet, dtype=float)
+        name = f"{objective}_optimal"
+        record["stress"][name] = result.worst
+        record["stress_sheet"][name] = float(np.nanmax(sheet)) if np.isfinite(sheet).any() else float("nan")
+        record["sag"][name] = float(np.max(result.max_deflection))
+        record["evaluated"][name] = int(choice.evaluated)
+    return record
+
+
 #: The three quantities of each record: key, label, unit scale and unit.
 QUANTITIES = (
     ("stress", "max von Mises outside the pad exclusion (max_von_mises)", 1e-6, "MPa"),
@@ -119,8 +142,9 @@ def relative_differences(records, quantity="stress"):
     for name in EXTRA:
         column = np.array([record.get(quantity, {}).get(name, np.nan) for record, ok in zip(records, usable) if ok],
                           dtype=float)
-        if len(column) and np.isfinite(column).all():
-            extra[name] = 100.0 * (column - minimum[:, 0]) / minimum[:, 0]
+        finite = np.isfinite(column)
+        if finite.any():  # the parts that have the row (a partial run of the layout rows has fewer)
+            extra[name] = 100.0 * (column[finite] - minimum[finite, 0]) / minimum[finite, 0]
     return 100.0 * (values - minimum) / minimum, extra, int((~usable).sum())
 
 
@@ -173,7 +197,7 @@ def quantity_section(records, quantity, label):
                 for j, (name, d) in enumerate(zip(CRITERIA, differences.T))
             ]
             + [
-                [f"{name} ({EXTRA[name]})", f"{d.mean():.1f}",
+                [f"{name} ({EXTRA[name]})" + ("" if len(d) == n else f", {len(d)} parts"), f"{d.mean():.1f}",
                  _ci(*bootstrap_interval(lambda i, d=d: d[i].mean(), len(d), 5)), "", f"{d.std():.1f}",
                  f"{np.median(d):.1f}", f"{100 * (d <= 0).mean():.0f} (<= all five)"]
                 for name, d in extra.items()
@@ -234,6 +258,16 @@ def report(records, out, quick, requested=None, command="python examples/stress_
     save_figure(figure, out / "stress_study.png")
 
 
+def merge_layouts(record, layout_record):
+    """The part's record with its layout rows added (when computed without error)."""
+    if not layout_record or layout_record.get("error"):
+        return record
+    merged = dict(record)
+    for quantity in ("stress", "stress_sheet", "sag"):
+        merged[quantity] = {**record.get(quantity, {}), **layout_record.get(quantity, {})}
+    return merged
+
+
 def args_seeds(records):
     keys = sorted(int(record["key"]) for record in records)
     if not keys:
@@ -258,6 +292,9 @@ def main():
     arguments.add_argument("--report-only", action="store_true",
                            help="write the report from the parts already in the JSON lines, compute nothing")
     arguments.add_argument("--no-optimize", action="store_true", help="skip the go.optimize row")
+    arguments.add_argument("--no-layouts", action="store_true",
+                           help="skip the deflection- and stress-optimal layout rows")
+    arguments.add_argument("--layout-m", type=int, default=2000, help="random layouts per part for the layout rows")
     args = arguments.parse_args()
     parts, m, faces, top_k = (2, 30, 150, 3) if args.quick else (args.parts, args.m, 500, args.top_k)
     out = args.out / "quick" if args.quick else args.out
@@ -275,12 +312,20 @@ def main():
         print(f"part {record['key']}: {status}", flush=True)
 
     seeds = [args.seed + i for i in range(parts)]
+    layout_path = out / "stress_study_layouts.jsonl"
+    if args.fresh and layout_path.exists():
+        layout_path.unlink()
+    layout_task = functools.partial(layout_part, m=200 if args.quick else args.layout_m, faces=faces, factor=5.0)
     if args.report_only:
         done = read_results(path, settings_hash(task, RECORD_SETTINGS))
+        layouts = read_results(layout_path, settings_hash(layout_task, LAYOUT_SETTINGS)) if layout_path.exists() else {}
     else:
         done = run_resumable(task, seeds, path, scheduler=args.scheduler, n_jobs=args.jobs, progress=progress,
                              settings=RECORD_SETTINGS)
-    records = [done[str(seed)] for seed in seeds if str(seed) in done]
+        layouts = {} if args.no_layouts else run_resumable(
+            layout_task, [seed for seed in seeds if str(seed) in done], layout_path, scheduler=args.scheduler,
+            n_jobs=args.jobs, progress=progress, settings=LAYOUT_SETTINGS)
+    records = [merge_layouts(done[str(seed)], layouts.get(str(seed))) for seed in seeds if str(seed) in done]
     if records:
         report(records, out, args.quick, requested=parts,
                command="python examples/stress_study.py" + (f" --parts {parts}" if parts != 550 else "")

@@ -2,14 +2,20 @@
 
 Every measure takes a leading batch axis: ``m`` grasps of ``n`` contacts are evaluated
 together. :func:`sdqm`, :func:`agp` and :func:`msv` are fully vectorised; :func:`lbw` and
-:func:`vgw` build all wrench sets at once and then need one Qhull call per grasp.
+:func:`vgw` build all wrench sets at once and then need one Qhull hull per grasp, built on a
+thread pool for large batches and shared by the two (:func:`hull_measures`).
 
 ``MEASURES`` names them for the search functions, e.g. ``evaluate("lbw", grasp, lengths)``.
 """
 
 from __future__ import annotations
 
+import hashlib
 import math
+import os
+import threading
+from collections import OrderedDict
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from typing import Callable
 
@@ -31,6 +37,7 @@ __all__ = [
     "hull_area_2d",
     "wrench_rank_full",
     "robust_hull",
+    "hull_measures",
     "Measure",
     "MEASURES",
     "evaluate",
@@ -655,31 +662,108 @@ def robust_hull(points):
     return None
 
 
-def _hull_quantities(wrenches: np.ndarray, what: str) -> np.ndarray:
+#: Wrench sets per batch above which the hulls are built on a thread pool (Qhull releases the GIL).
+THREADED_HULLS = 8
+#: How many recent batches of hull results are kept (see :func:`hull_measures`).
+_HULL_CACHE_SIZE = 8
+_hull_cache: OrderedDict = OrderedDict()
+_hull_cache_lock = threading.Lock()
+
+
+def _one_hull(wrenches: np.ndarray) -> tuple[float, float]:
+    """(distance from the origin to the nearest facet or 0, volume) of one full-rank wrench set."""
+    hull = robust_hull(wrenches)
+    if hull is None:
+        return 0.0, 0.0
+    offsets = hull.equations[:, -1]
+    scale = np.abs(wrenches).max()
+    inside = bool(np.all(offsets < -RANK_TOLERANCE * scale))
+    return (float(-offsets.max()) if inside else 0.0), float(hull.volume)
+
+
+def _cores() -> int:
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:  # not on Linux
+        return os.cpu_count() or 1
+
+
+def _hull_quantities(wrenches: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """LBW and VGW of a batch of wrench sets (..., h, w) from one Qhull hull each.
+
+    The two measures are two numbers of the same hull, so the batch's results are kept for
+    the next call on the same wrenches (``lbw`` then ``vgw`` of one sample builds each hull
+    once): a small cache keyed by the bytes of the wrench array, so equal input gives the
+    very same output.
+    """
+    wrenches = np.ascontiguousarray(wrenches, dtype=float)
+    key = (wrenches.shape, hashlib.blake2b(wrenches.tobytes(), digest_size=16).digest())
+    with _hull_cache_lock:
+        if key in _hull_cache:
+            _hull_cache.move_to_end(key)
+            distance, volume = _hull_cache[key]
+            return distance.copy(), volume.copy()
     batch = wrenches.shape[:-2]
     flat = wrenches.reshape((-1,) + wrenches.shape[-2:])
-    full = wrench_rank_full(flat)
-    out = np.zeros(len(flat))
-    for index in np.flatnonzero(full):
-        hull = robust_hull(flat[index])
-        if hull is None:
-            continue
-        if what == "volume":
-            out[index] = hull.volume
-        else:
-            offsets = hull.equations[:, -1]
-            scale = np.abs(flat[index]).max()
-            if np.all(offsets < -RANK_TOLERANCE * scale):
-                out[index] = -offsets.max()
-    return out.reshape(batch)
+    full = np.flatnonzero(wrench_rank_full(flat)) if len(flat) else np.zeros(0, dtype=int)
+    distance = np.zeros(len(flat))
+    volume = np.zeros(len(flat))
+    workers = min(_cores(), len(full) // THREADED_HULLS)
+    if workers > 1:
+        with ThreadPoolExecutor(workers) as pool:
+            results = list(pool.map(_one_hull, flat[full], chunksize=max(1, len(full) // (4 * workers))))
+    else:
+        results = [_one_hull(flat[index]) for index in full]
+    if results:
+        distance[full], volume[full] = np.array(results).T
+    distance, volume = distance.reshape(batch), volume.reshape(batch)
+    with _hull_cache_lock:
+        _hull_cache[key] = (distance, volume)
+        while len(_hull_cache) > _HULL_CACHE_SIZE:
+            _hull_cache.popitem(last=False)
+    return distance.copy(), volume.copy()
+
+
+def hull_measures(grasp, center=None, torque_scale="radius") -> tuple:
+    """LBW and VGW together, from one convex hull per grasp.
+
+    Parameters
+    ----------
+    grasp : Grasp
+        Single or batched.
+    center : (d,) float, optional
+    torque_scale : "radius" or float
+
+    Returns
+    -------
+    lbw : float or (...) float
+        As :func:`lbw`.
+    vgw : float or (...) float
+        As :func:`vgw`.
+
+    Examples
+    --------
+    >>> import graspopt as go
+    >>> from graspopt.quality import hull_measures
+    >>> g = go.Grasp([[1, 0, 0], [-0.5, 0.866, 0], [-0.5, -0.866, 0]], [[0, 0, 1]] * 3)
+    >>> ball, volume = hull_measures(g)
+    >>> ball == go.lbw(g) and volume == go.vgw(g)
+    True
+    """
+    g = as_grasp(grasp)
+    distance, volume = _hull_quantities(g.primitive_wrenches(center, torque_scale))
+    if distance.ndim == 0:
+        return float(distance), float(volume)
+    return distance, volume
 
 
 def lbw(grasp, center=None, torque_scale="radius") -> np.ndarray | float:
     """Largest ball in wrench space: the Ferrari-Canny epsilon quality (eq. 14).
 
     Radius of the largest origin-centred ball inside the convex hull of the primitive
-    wrenches (the L1 grasp wrench space), from one Qhull call per grasp: the smallest
-    distance from the origin to a facet.
+    wrenches (the L1 grasp wrench space), from one Qhull hull per grasp: the smallest
+    distance from the origin to a facet. The hulls are shared with :func:`vgw` (see
+    :func:`hull_measures`).
 
     Parameters
     ----------
@@ -703,7 +787,7 @@ def lbw(grasp, center=None, torque_scale="radius") -> np.ndarray | float:
     0.0
     """
     g = as_grasp(grasp)
-    value = _hull_quantities(g.primitive_wrenches(center, torque_scale), "distance")
+    value = _hull_quantities(g.primitive_wrenches(center, torque_scale))[0]
     return float(value) if value.ndim == 0 else value
 
 
@@ -730,7 +814,7 @@ def vgw(grasp, center=None, torque_scale="radius") -> np.ndarray | float:
     True
     """
     g = as_grasp(grasp)
-    value = _hull_quantities(g.primitive_wrenches(center, torque_scale), "volume")
+    value = _hull_quantities(g.primitive_wrenches(center, torque_scale))[1]
     return float(value) if value.ndim == 0 else value
 
 

@@ -292,6 +292,40 @@ def test_lbw_vgw_batch_equals_loop(rng):
     np.testing.assert_allclose(go.vgw(g), [go.vgw(g[i]) for i in range(8)], rtol=1e-12)
 
 
+def test_threaded_shared_hulls_equal_one_by_one(rng, monkeypatch):
+    from graspopt import quality
+
+    g = clamp_grasp(rng, 4, batch=(40,))
+    g = g.replace(points=np.where(np.arange(40)[:, None, None] % 7 == 0, 0.0, g.points))  # some flat sets
+    serial = [independent_hull_metrics(g[i].primitive_wrenches()) if go.lbw(g[i]) > 0 else (0.0, go.vgw(g[i]))
+              for i in range(40)]
+    quality._hull_cache.clear()
+    monkeypatch.setattr(quality, "THREADED_HULLS", 1)  # 40 sets on every core available
+    ball, volume = quality.hull_measures(g)
+    np.testing.assert_allclose(ball, [s[0] for s in serial], rtol=1e-7, atol=0)
+    np.testing.assert_allclose(volume, [s[1] for s in serial], rtol=1e-7, atol=0)
+    assert (ball == 0).sum() >= 6 and (ball > 0).sum() >= 20  # both outcomes occur
+    quality._hull_cache.clear()
+    monkeypatch.setattr(quality, "THREADED_HULLS", 10**9)  # one thread
+    np.testing.assert_array_equal(go.lbw(g), ball)
+    np.testing.assert_array_equal(go.vgw(g), volume)
+
+
+def test_hull_cache_returns_equal_copies_and_tells_batches_apart(rng):
+    from graspopt import quality
+
+    g = clamp_grasp(rng, 3, batch=(5,))
+    first = go.lbw(g)
+    first[:] = -1.0  # the caller's array is its own
+    again = go.lbw(g)
+    assert np.all(again >= 0)
+    np.testing.assert_allclose(again, [go.lbw(g[i]) for i in range(5)], rtol=1e-12)
+    moved = g.replace(points=g.points + rng.normal(scale=0.3, size=g.points.shape))  # not the cached results
+    np.testing.assert_allclose(go.vgw(moved), [go.vgw(moved[i]) for i in range(5)], rtol=1e-12)
+    assert not np.allclose(go.vgw(moved), go.vgw(g))
+    assert len(quality._hull_cache) <= quality._HULL_CACHE_SIZE
+
+
 # ------------------------------------------------------------------------------ registry
 def test_registry_evaluates_every_measure(rng):
     g = clamp_grasp(rng, 3, batch=(5,))
