@@ -5,7 +5,8 @@ Prints the compiled SDQM kernel (``go.sdqm``) against the vectorised numpy refer
 face centroids of the flat ``sheet`` part (where numpy needs its slow refinement path), as
 min and median of 3 runs and their ratios; then batched SDQM for n = 3, 5, 7, 20 against a
 per-grasp loop over ``numpy.linalg.svd`` (the textbook way to get the PCA deviations), and
-the per-grasp time of LBW, VGW, MSV and AGP. The machine may be shared: only ratios
+the per-grasp time of LBW, VGW, MSV and AGP, and LBW + VGW from shared, threaded hulls against
+one Qhull call per measure and grasp. The machine may be shared: only ratios
 measured in the same run mean much. Run: ``python examples/benchmark_measures.py [--quick]``.
 """
 
@@ -15,6 +16,7 @@ import time
 import numpy as np
 
 import graspopt as go
+from graspopt import quality
 
 
 def best_time(function, repeat):
@@ -96,9 +98,39 @@ def main(argv=None):
         g = go.Grasp(rng.normal(size=(count, n, 3)), rng.normal(size=(count, n, 3)), mu=0.5, cone_edges=8)
         row = []
         for name in ("sdqm", "agp", "msv", "lbw", "vgw"):
+            quality._hull_cache.clear()  # each measure pays for its own hulls here
             seconds = best_time(lambda: go.evaluate(name, g, lengths), 1 if name in ("lbw", "vgw") else repeat)
             row.append(seconds / count * 1e6)
         print(f"{n:>6} " + " ".join(f"{t:>10.2f}" for t in row))
+    hulls_vs_one_by_one(rng, count)
+
+
+def hulls_vs_one_by_one(rng, count):
+    """LBW and VGW of one sample: one hull per grasp, threaded, against 0.1.0's two serial passes."""
+    from scipy.spatial import ConvexHull
+
+    print(f"\nLBW + VGW of {count} 4-clamp grasps of the sheet: shared hulls on {quality._cores()} threads vs "
+          "one Qhull call per measure and grasp on one thread (ms/grasp, min | median of 3)")
+    sheet = go.load_problem("sheet").part
+    faces = np.stack([rng.choice(len(sheet.mesh.faces), 4, replace=False) for _ in range(count)])
+    g = sheet.grasp(faces)
+    wrenches = g.primitive_wrenches()
+
+    def shared():
+        quality._hull_cache.clear()
+        return go.lbw(g), go.vgw(g)
+
+    def one_by_one():
+        ball = [quality._one_hull(w)[0] if quality.wrench_rank_full(w) else 0.0 for w in wrenches]
+        volume = [ConvexHull(w).volume if quality.wrench_rank_full(w) else 0.0 for w in wrenches]
+        return np.array(ball), np.array(volume)
+
+    new, old = shared(), one_by_one()
+    np.testing.assert_allclose(new, old, rtol=1e-12)
+    fast, slow = timings(shared), timings(one_by_one)
+    print(f"shared+threads {fast[0] / count * 1e3:.2f} | {fast[1] / count * 1e3:.2f}   "
+          f"one by one {slow[0] / count * 1e3:.2f} | {slow[1] / count * 1e3:.2f}   "
+          f"ratio {slow[0] / fast[0]:.2f}x | {slow[1] / fast[1]:.2f}x")
 
 
 if __name__ == "__main__":

@@ -220,8 +220,15 @@ def test_stress_study_runs_quick_and_resumes(tmp_path):
         for quantity in ("stress", "stress_sheet", "sag"):
             assert set(record[quantity]) >= {"sdqm", "agp", "lbw", "vgw", "msv", "stress_aware"}
         assert all(record["stress_sheet"][x] >= record["stress"][x] - 1e-6 for x in record["stress"])
+    layouts = [json.loads(line) for line in (out / "stress_study_layouts.jsonl").read_text().splitlines() if line]
+    assert sorted(record["key"] for record in layouts) == [0, 1]
+    for record in layouts:  # the layout rows, analysed like the criteria's grasps
+        for quantity in ("stress", "stress_sheet", "sag"):
+            assert set(record[quantity]) == {"deflection_optimal", "stress_optimal"}
+            assert all(np.isfinite(value) and value > 0 for value in record[quantity].values())
     report = (out / "stress_study.md").read_text()
     assert "PARTIAL" not in report and "95 % interval" in report
+    assert "deflection_optimal" in report and "stress_optimal" in report
     assert "part 0:" in first and "part 1:" in first
     second = run("stress_study.py", "--quick", "--out", tmp_path, "--jobs", "1")
     assert "part 0:" not in second  # finished parts are skipped, not recomputed

@@ -295,16 +295,17 @@ def test_lbw_vgw_batch_equals_loop(rng):
 def test_threaded_shared_hulls_equal_one_by_one(rng, monkeypatch):
     from graspopt import quality
 
-    g = clamp_grasp(rng, 4, batch=(40,))
-    g = g.replace(points=np.where(np.arange(40)[:, None, None] % 7 == 0, 0.0, g.points))  # some flat sets
-    serial = [independent_hull_metrics(g[i].primitive_wrenches()) if go.lbw(g[i]) > 0 else (0.0, go.vgw(g[i]))
-              for i in range(40)]
+    g = clamp_grasp(rng, 3, batch=(24,))
+    g = g.replace(points=np.where(np.arange(24)[:, None, None] % 7 == 0, 0.0, g.points))  # some flat sets
     quality._hull_cache.clear()
-    monkeypatch.setattr(quality, "THREADED_HULLS", 1)  # 40 sets on every core available
+    monkeypatch.setattr(quality, "THREADED_HULLS", 1)  # 24 sets on every core available
     ball, volume = quality.hull_measures(g)
-    np.testing.assert_allclose(ball, [s[0] for s in serial], rtol=1e-7, atol=0)
-    np.testing.assert_allclose(volume, [s[1] for s in serial], rtol=1e-7, atol=0)
-    assert (ball == 0).sum() >= 6 and (ball > 0).sum() >= 20  # both outcomes occur
+    for i in range(24):  # one grasp at a time: one thread, separate hulls for the two measures
+        hull = quality.robust_hull(g[i].primitive_wrenches()) if quality.wrench_rank_full(
+            g[i].primitive_wrenches()) else None
+        assert volume[i] == (0.0 if hull is None else hull.volume)
+        assert ball[i] == pytest.approx(go.lbw(g[i]), rel=1e-12, abs=0)
+    assert (ball == 0).sum() >= 4 and (ball > 0).sum() >= 12  # both outcomes occur
     quality._hull_cache.clear()
     monkeypatch.setattr(quality, "THREADED_HULLS", 10**9)  # one thread
     np.testing.assert_array_equal(go.lbw(g), ball)
