@@ -31,6 +31,33 @@ refills the values. Loads and lengths are scaled internally so that the solver s
 of order one whatever the units and size of the part. ``backend="cvxpy"`` solves the same
 program written independently in cvxpy (world-frame jaw forces, the grasp matrix of
 :meth:`graspopt.Grasp.grasp_matrix`, the Clarabel solver): the reference formulation.
+
+The +-load symmetry
+-------------------
+For clamps (two jaws at one point ``p_i``, along ``+n_i`` and ``-n_i``) a load case ``L`` and
+its negative ``-L`` need the same closing forces. Let jaw forces ``(f_1, f_2)`` per clamp hold
+``L`` under ``c`` and set ``f_1' = -f_2``, ``f_2' = -f_1``. Then
+
+- normal parts: ``f_1' . n = f_2 . (-n)`` and ``f_2' . (-n) = f_1 . n``, so they are the
+  normal parts of the old jaws, swapped: still ``>= 0`` and ``<= c_i``;
+- cones: the tangential part ``f - (f . u) u`` is the same for ``u = n`` and ``u = -n``, so
+  ``f_1'`` has the tangential part of ``f_2`` negated (same norm) over the normal part of
+  ``f_2``: ``f_1'`` is in jaw 1's cone exactly when ``f_2`` is in jaw 2's, and vice versa;
+- equilibrium: ``f_1' + f_2' = -(f_1 + f_2)`` at the same point ``p_i``, so forces and
+  moments ``(p_i - center) x f`` are negated: ``sum' + (-L) = -(sum + L) = 0``.
+
+The map is an involution, so for every ``c`` the jaw forces holding ``-L`` are exactly the
+images of those holding ``L``. Load cases share only ``c`` and the objective depends only on
+``c``, so dropping ``-L`` from the program changes neither the feasible closing forces nor the
+optimum; its jaw forces are rebuilt by the swap, with the same equilibrium error (negated).
+The load-margin program is the same with ``t L`` in place of ``L`` (same ``t`` for ``-L``),
+so it drops ``-L`` too. The argument needs both jaws at one point and along ``+-n``: point
+contacts (one jaw) do not have it (a support that holds the weight up cannot hold it down),
+and there every case is solved. ``clamp_forces`` and ``load_margin`` pair a case with a later
+one when their forces and their torques are each negatives to :data:`_MIRROR_TOLERANCE`
+(relative); the returned residual is measured against the loads as given. The six gravity
+cases (+-x, +-y, +-z) become three programs' worth of cases. ``backend="cvxpy"`` solves every
+case (the reference).
 """
 
 from __future__ import annotations
@@ -68,6 +95,14 @@ ACCURATE = 1e-6
 #: Smallest norm of a nonzero load case: below it (near and in the denormals) the scaled program
 #: cannot tell the load from zero, and ``clamp_forces`` and ``load_margin`` would disagree.
 _SMALLEST_LOAD = 1e-250
+
+
+#: Relative tolerance to which two load cases must be negatives (forces and torques apart) for
+#: one to be rebuilt from the other by the +-load symmetry (see the module's docstring).
+_MIRROR_TOLERANCE = 1e-12
+
+#: Private switch: False solves every load case (the baseline of the tests and the benchmark).
+_LOAD_SYMMETRY = True
 
 
 @dataclass(frozen=True)
@@ -289,6 +324,55 @@ def _status_name(status):
     return str(status).split(".")[-1]
 
 
+# -- the +-load symmetry -----------------------------------------------------------------------
+
+
+def _mirror_pairs(grasp, loads):
+    """Which load cases to solve, and how to rebuild every case from them.
+
+    Returns ``(solved, source, mirrored)``: the indices of the cases to solve (in order),
+    and for every case ``k`` the position ``source[k]`` of its case among them and whether it
+    is that case's negative (``mirrored[k]``, rebuilt by :func:`_rebuild`). A case is paired with
+    the first later unpaired case whose force and torque are each its negative to
+    :data:`_MIRROR_TOLERANCE` relative to the larger of the two; only for clamps (two jaws at
+    one point along ``+-n``, the module's proof) and while :data:`_LOAD_SYMMETRY` is on.
+    """
+    k, d = len(loads), grasp.dim
+    everything = (np.arange(k), np.arange(k), np.zeros(k, dtype=bool))
+    if not _LOAD_SYMMETRY or grasp.contact != "clamp" or grasp.jaws != 2 or k < 2:
+        return everything
+    close = np.ones((k, k), dtype=bool)
+    for part in (loads[:, :d], loads[:, d:]):
+        size = np.abs(part).max(axis=1)
+        gap = np.abs(part[:, None, :] + part[None, :, :]).max(axis=-1)
+        close &= gap <= _MIRROR_TOLERANCE * np.maximum(size[:, None], size[None, :])
+    partner = np.full(k, -1)
+    for i in range(k):
+        if partner[i] >= 0:
+            continue
+        for j in np.flatnonzero(close[i, i + 1 :]) + i + 1:
+            if partner[j] < 0:
+                partner[i], partner[j] = j, i
+                break
+    mirrored = (partner >= 0) & (partner < np.arange(k))
+    if not mirrored.any():
+        return everything
+    solved = np.flatnonzero(~mirrored)
+    position = np.cumsum(~mirrored) - 1  # position of every solved case among the solved
+    source = np.where(mirrored, position[np.maximum(partner, 0)], position)
+    return solved, source, mirrored
+
+
+def _rebuild(jaw_forces, source, mirrored):
+    """(m, k, n, 2, d) jaw forces of every case from those of the solved cases (m, s, n, 2, d).
+
+    A mirrored case gets ``(f_1', f_2') = (-f_2, -f_1)`` of its partner (the module's proof).
+    """
+    every = jaw_forces[:, source]
+    every[:, mirrored] = -every[:, mirrored][..., ::-1, :]
+    return every
+
+
 # -- validation --------------------------------------------------------------------------------
 
 
@@ -417,14 +501,17 @@ def clamp_forces(grasp, loads, norm="l2", max_force=None, center=None, backend="
         solved = [_cvxpy_closing(flat[i], loads, norm, max_force, center) for i in range(m)]
         status, closing, jaw_forces, raw = (np.array(v) for v in zip(*solved))
     else:
-        status, closing, jaw_forces, raw = _clarabel_closing(flat, loads, norm, max_force, arm, length, force)
+        solved, source, mirrored = _mirror_pairs(grasp, loads)
+        status, closing, jaw_forces, raw = _clarabel_closing(flat, loads[solved], norm, max_force, arm, length, force)
+        jaw_forces = _rebuild(jaw_forces, source, mirrored)
     ok = np.char.startswith(status, "optimal")
     failed = np.flatnonzero(np.char.startswith(status, "infeasible"))
     held = np.ones((m, len(loads)), dtype=bool)
     if len(failed):
+        solved, source, _ = _mirror_pairs(grasp, loads)  # -L is held exactly when L is
         held[failed] = _held_cases(
-            flat[failed], loads, norm, max_force, arm[failed], length[failed], force[failed]
-        )
+            flat[failed], loads[solved], norm, max_force, arm[failed], length[failed], force[failed]
+        )[:, source]
     message = np.array([_message(status[g], raw[g], np.flatnonzero(~held[g]), max_force) for g in range(m)])
     if norm == "l2":
         value = (closing**2).sum(axis=-1)
@@ -622,7 +709,8 @@ def load_margin(grasp, closing, loads, center=None, backend="clarabel"):
     if backend == "cvxpy":
         margin = np.array([_cvxpy_margin(flat[i], closing[i], loads, center) for i in range(m)])
     else:
-        margin = _clarabel_margin(flat, closing, loads, arm, length, force)
+        solved, _, _ = _mirror_pairs(grasp, loads)  # t (-L) is held exactly when t L is
+        margin = _clarabel_margin(flat, closing, loads[solved], arm, length, force)
     margin = np.where(force > 0, margin, np.inf)
     # no closing force holds no load at all (a solver would stop near, not at, zero)
     margin = np.where((force > 0) & np.all(closing == 0, axis=-1), 0.0, margin)
