@@ -619,3 +619,293 @@ def test_optimal_promises_equilibrium_to_one_millionth():
     assert result.status != "optimal" or result.residual <= forces.ACCURATE
     if result.status == "optimal_inaccurate":
         assert "equilibrium only to" in result.message or "AlmostSolved" in result.message
+
+
+# -- the +-load symmetry of two-jaw clamps -----------------------------------------------------
+
+
+def _full_solve(monkeypatch, *args, **kwargs):
+    """clamp_forces with every load case in the program (the symmetry switched off)."""
+    with monkeypatch.context() as patch:
+        patch.setattr(forces, "_LOAD_SYMMETRY", False)
+        return go.clamp_forces(*args, **kwargs)
+
+
+def _count_cases(monkeypatch):
+    """Record how many load cases every Clarabel closing-force program is given."""
+    seen = []
+    solve = forces._clarabel_closing
+
+    def counting(grasp, loads, *rest):
+        seen.append(len(loads))
+        return solve(grasp, loads, *rest)
+
+    monkeypatch.setattr(forces, "_clarabel_closing", counting)
+    return seen
+
+
+def _random_clamps(seed, count, n, d=3, mu=None):
+    """Random clamps at random points with random normals (which span every wrench)."""
+    rng = np.random.default_rng(seed)
+    normals = rng.normal(size=(count, n, d))
+    normals /= np.linalg.norm(normals, axis=-1, keepdims=True)
+    mu = float(rng.uniform(0.2, 1.0)) if mu is None else mu
+    return go.Grasp(rng.uniform(-0.3, 0.3, size=(count, n, d)), normals, mu=mu, center=np.zeros(d))
+
+
+def _axis_pairs(d, weight, torque):
+    """+-x, +-y (, +-z) forces then +- a torque: the loads in pairs, each followed by its negative."""
+    w = 6 if d == 3 else 3
+    cases = []
+    for axis in range(w):
+        size = weight if axis < d else torque
+        cases += [size * np.eye(w)[axis], -size * np.eye(w)[axis]]
+    return np.array(cases)
+
+
+def _check_any_dim(grasp, result, loads, max_force=None):
+    """check_solution in 2D or 3D, moments written out (z of the cross product in 2D)."""
+    f = result.jaw_forces  # (k, n, J, d)
+    d = grasp.dim
+    arm = grasp.points - grasp.wrench_center()
+    contact = f.sum(axis=2)
+    if d == 3:
+        torque = np.cross(arm, contact).sum(axis=1)
+    else:
+        torque = (arm[:, 0] * contact[..., 1] - arm[:, 1] * contact[..., 0]).sum(axis=1)[:, None]
+    length = np.linalg.norm(arm, axis=1).max()
+    scale = np.abs(np.c_[loads[:, :d], loads[:, d:] / length]).max()
+    assert np.abs(f.sum(axis=(1, 2)) + loads[:, :d]).max() <= 1e-6 * scale
+    assert np.abs(torque + loads[:, d:]).max() <= 1e-6 * scale * length
+    normals = np.stack([grasp.normals, -grasp.normals], axis=1)  # jaw 0 along +n, jaw 1 along -n
+    normal = np.einsum("knjd,njd->knj", f, normals)
+    tangential = np.linalg.norm(f - normal[..., None] * normals, axis=-1)
+    tol = 1e-7 * max(scale, result.closing.max())
+    assert np.all(normal >= -tol) and np.all(normal <= result.closing[None, :, None] + tol)
+    assert np.all(tangential <= grasp.mu * normal + tol)
+    if max_force is not None:
+        assert np.all(result.closing <= max_force + tol)
+
+
+def _assert_same_result(symmetric, full, norm):
+    """What users see is the same to the solver's tolerance (the jaw forces are not unique)."""
+    np.testing.assert_array_equal(symmetric.status, full.status)
+    np.testing.assert_array_equal(symmetric.message, full.message)
+    ok = np.asarray(full.ok)
+    assert ok.any()
+    np.testing.assert_allclose(np.asarray(symmetric.objective)[ok], np.asarray(full.objective)[ok], rtol=1e-6)
+    np.testing.assert_array_equal(np.isinf(symmetric.objective), np.isinf(full.objective))
+    if norm == "l2":
+        # unique, but an objective within the solver's relative gap g of the optimum only pins
+        # them to sqrt(g): sum c^2 is 2-strongly convex, so ||c - c*||^2 <= sum c^2 - sum c*^2
+        gap = forces._settings().tol_gap_rel
+        distance = np.linalg.norm(symmetric.closing[ok] - full.closing[ok], axis=-1)
+        assert np.all(distance <= 2 * np.sqrt(gap) * np.linalg.norm(full.closing[ok], axis=-1))
+    elif norm == "max":  # the one common setting is the objective itself
+        np.testing.assert_allclose(symmetric.closing[ok], full.closing[ok], rtol=1e-6)
+    # "sum": only the total is unique
+    np.testing.assert_array_equal(np.isnan(symmetric.closing), np.isnan(full.closing))
+    np.testing.assert_array_equal(np.isnan(symmetric.jaw_forces), np.isnan(full.jaw_forces))
+    assert symmetric.jaw_forces.shape == full.jaw_forces.shape
+    assert np.all(np.asarray(symmetric.residual)[ok] <= forces.ACCURATE)
+
+
+def test_gravity_pairs_are_found_for_clamps_only():
+    part, grasps = random_grasps(2, 3, 4)
+    loads = go.gravity_loads(part)
+    solved, source, mirrored = forces._mirror_pairs(grasps, loads)
+    assert solved.tolist() == [0, 2, 4] and mirrored.tolist() == [False, True] * 3
+    np.testing.assert_array_equal(loads[solved][source] * np.where(mirrored, -1, 1)[:, None], loads)
+    for model in ("point",):
+        point = grasps.replace(contact=model)
+        assert point.jaws == 1
+        solved, source, mirrored = forces._mirror_pairs(point, loads)
+        assert solved.tolist() == list(range(6)) and not mirrored.any()
+    # pairs anywhere in the list, each case used once; nearly negative is not negative
+    load = np.array([3.0, -1.0, 2.0, 0.5, 0.0, -0.2])
+    other = np.array([0.0, 1.0, 0.0, 0.0, 0.3, 0.0])
+    cases = np.array([load, other, -load, -load, load * (1 + 1e-9), -other * (1 - 1e-9), -other])
+    solved, source, mirrored = forces._mirror_pairs(grasps, cases)
+    assert solved.tolist() == [0, 1, 3, 4, 5]
+    assert mirrored.tolist() == [False, False, True, False, False, False, True]
+    assert source.tolist() == [0, 1, 0, 2, 3, 4, 1]
+    # a torque that is not negated breaks a pair whose forces are
+    twisted = np.array([load, np.r_[-load[:3], load[3:]]])
+    assert not forces._mirror_pairs(grasps, twisted)[2].any()
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_symmetric_path_equals_the_full_solve(seed, monkeypatch):
+    norm = forces.FORCE_NORMS[seed % 3]
+    if seed < 3:  # a sheet-metal part's gravity cases
+        part, grasps = random_grasps(seed, 20, 3 + seed)
+        loads = go.gravity_loads(part, factor=1.0 + seed)
+    else:  # clamps anywhere, in 3D and 2D, every force and torque axis both ways
+        d = 3 if seed < 5 else 2
+        grasps = _random_clamps(seed, 20, 4 + seed % 3, d=d)
+        loads = _axis_pairs(d, 50.0, 4.0)
+    seen = _count_cases(monkeypatch)
+    symmetric = go.clamp_forces(grasps, loads, norm=norm)
+    assert seen[0] == len(loads) // 2  # the shortcut was taken
+    full = _full_solve(monkeypatch, grasps, loads, norm=norm)
+    assert seen[-1] == len(loads)
+    _assert_same_result(symmetric, full, norm)
+    ok = np.flatnonzero(symmetric.ok)
+    assert len(ok) >= 15
+    for g in ok:
+        _check_any_dim(grasps[g], _single(symmetric, g), loads)
+
+
+@pytest.mark.parametrize("mu", [0.0, 0.3])
+def test_symmetric_path_with_a_rating_frictionless_and_frictional(mu, monkeypatch):
+    grasps = _random_clamps(40 + int(10 * mu), 16, 7, mu=mu)
+    loads = _axis_pairs(3, 20.0, 2.0)
+    common = go.clamp_forces(grasps, loads, norm="max").closing[:, 0]
+    rating = np.median(common)  # about half the grasps cannot be held within it
+    for norm in forces.FORCE_NORMS:
+        symmetric = go.clamp_forces(grasps, loads, norm=norm, max_force=rating)
+        full = _full_solve(monkeypatch, grasps, loads, norm=norm, max_force=rating)
+        _assert_same_result(symmetric, full, norm)
+        assert 0 < symmetric.ok.sum() < len(common)
+        for g in np.flatnonzero(symmetric.ok):
+            _check_any_dim(grasps[g], _single(symmetric, g), loads, max_force=rating)
+
+
+def test_rebuilt_negative_cases_hold_their_own_loads():
+    """Independent of the solver: each -L jaw force set balances -L, in its cones, under c."""
+    part, grasps = random_grasps(7, 12, 4)
+    loads = go.gravity_loads(part)
+    result = go.clamp_forces(grasps, loads)
+    _, _, mirrored = forces._mirror_pairs(grasps, loads)
+    assert mirrored.sum() == 3
+    ok = np.flatnonzero(result.ok)
+    assert len(ok) >= 10
+    for g in ok:
+        f = result.jaw_forces[g]  # (k, n, 2, 3)
+        arm = grasps.points[g] - part.center_mass
+        force = f.sum(axis=(1, 2))
+        torque = np.cross(arm, f.sum(axis=2)).sum(axis=1)
+        weight = np.abs(loads).max()
+        np.testing.assert_allclose(force + loads[:, :3], 0, atol=1e-6 * weight)
+        np.testing.assert_allclose(torque + loads[:, 3:], 0, atol=1e-6 * weight * np.linalg.norm(arm, axis=1).max())
+        n = grasps.normals[g]
+        for jaw, sign in ((0, 1.0), (1, -1.0)):
+            normal = np.einsum("knd,nd->kn", f[:, :, jaw], sign * n)
+            tangential = np.linalg.norm(f[:, :, jaw] - normal[..., None] * sign * n, axis=-1)
+            tol = 1e-7 * max(weight, result.closing[g].max())
+            assert np.all(normal >= -tol)
+            assert np.all(normal <= result.closing[g] + tol)
+            assert np.all(tangential <= grasps.mu * normal + tol)
+
+
+@pytest.mark.parametrize("wrong", ["negate only", "swap only", "partner's forces", "jaw 0 twice"])
+def test_a_wrong_swap_is_caught(wrong, monkeypatch):
+    """The checks above fail for a wrong rebuild of the -L jaw forces."""
+    def rebuild(jaw_forces, source, mirrored):
+        every = jaw_forces[:, source]
+        if wrong == "negate only":
+            every[:, mirrored] = -every[:, mirrored]
+        elif wrong == "swap only":
+            every[:, mirrored] = every[:, mirrored][..., ::-1, :]
+        elif wrong == "jaw 0 twice":
+            every[:, mirrored] = -every[:, mirrored][..., [0, 0], :]
+        return every
+
+    part, grasps = random_grasps(7, 6, 4)
+    loads = go.gravity_loads(part)
+    monkeypatch.setattr(forces, "_rebuild", rebuild)
+    result = go.clamp_forces(grasps, loads)
+    caught = 0
+    for g in range(6):
+        try:
+            check_solution(grasps[g], _single(result, g), loads)
+        except AssertionError:
+            caught += 1
+    assert caught == 6
+
+
+def test_symmetric_path_matches_the_cvxpy_model():
+    part, grasps = random_grasps(9, 8, 4)
+    loads = go.gravity_loads(part, factor=2.0)
+    for norm in forces.FORCE_NORMS:
+        direct = go.clamp_forces(grasps, loads, norm=norm)
+        reference = go.clamp_forces(grasps, loads, norm=norm, backend="cvxpy")
+        np.testing.assert_array_equal(direct.status, reference.status)
+        both = direct.ok & reference.ok
+        assert both.sum() >= 6
+        np.testing.assert_allclose(direct.objective[both], reference.objective[both], rtol=1e-6)
+        if norm == "l2":
+            np.testing.assert_allclose(direct.closing[both], reference.closing[both], rtol=1e-5,
+                                       atol=1e-6 * reference.closing[both].max())
+        for g in np.flatnonzero(both):
+            check_solution(grasps[g], _single(reference, g), loads)
+
+
+def test_a_load_set_without_pairs_or_with_one_pair(monkeypatch):
+    part, grasps = random_grasps(4, 10, 5)
+    weight = go.gravity_loads(part)
+    process = go.point_load([3.0, -20.0, 7.0], part.mesh.vertices[0], part.center_mass)
+    seen = _count_cases(monkeypatch)
+    unpaired = np.array([weight[0], weight[2], weight[5], process])
+    result = go.clamp_forces(grasps, unpaired)
+    assert seen == [4]
+    _assert_same_result(result, _full_solve(monkeypatch, grasps, unpaired), "l2")
+    one_pair = np.array([process, weight[5], -process])  # the pair apart, not adjacent
+    seen.clear()
+    result = go.clamp_forces(grasps, one_pair)
+    assert seen == [2]
+    full = _full_solve(monkeypatch, grasps, one_pair)
+    _assert_same_result(result, full, "l2")
+    for g in np.flatnonzero(result.ok):
+        check_solution(grasps[g], _single(result, g), one_pair)
+
+
+def test_infeasible_pairs_are_named_in_the_original_order(monkeypatch):
+    rotation = Rotation.from_euler("xyz", [0.3, -0.7, 1.1]).as_matrix()
+    points = np.array([[-0.5, 0, 0], [0.5, 0, 0]]) @ rotation.T
+    grasp = go.Grasp(points, np.tile(rotation[:, 2], (2, 1)), mu=MU, center=[0, 0, 0])
+    torque = wrench(torque=[2.0, 0, 0], rotation=rotation)
+    weight = wrench([0, 0, -10.0], rotation=rotation)
+    loads = [weight, torque, -weight, -torque]  # about the clamps' axis: 1 and 3 cannot be held
+    result = go.clamp_forces(grasp, loads)
+    full = _full_solve(monkeypatch, grasp, loads)
+    for each in (result, full):  # (the solver may call either certificate "almost")
+        assert each.status.startswith("infeasible") and each.message.endswith("load case(s) [1, 3]")
+        assert np.all(np.isnan(each.jaw_forces)) and np.all(np.isnan(each.closing))
+        assert each.objective == np.inf
+
+
+def test_point_contacts_never_take_the_shortcut(monkeypatch):
+    weight = wrench([0, 0, -30.0])
+    loads = [weight, -weight]
+    for mu in (0.0, 0.4):
+        grasp = polygon_grasp(3, contact="point", mu=mu)  # supports from below: the weight, not its lift
+        seen = _count_cases(monkeypatch)
+        result = go.clamp_forces(grasp, loads)
+        assert seen[0] == 2
+        assert result.status == "infeasible" and "load case(s) [1]" in result.message
+        assert go.clamp_forces(grasp, loads[0]).status == "optimal"
+        assert go.load_margin(grasp, [10.0] * 3, loads) == pytest.approx(0.0, abs=1e-8)
+        assert go.load_margin(grasp, [10.0] * 3, loads[0]) == pytest.approx(1.0, rel=1e-6)
+        monkeypatch.undo()
+
+
+@pytest.mark.parametrize("seed", [0, 3])
+def test_load_margin_drops_the_negatives_and_keeps_its_value(seed, monkeypatch):
+    grasps = _random_clamps(seed, 12, 5)
+    loads = _axis_pairs(3, 30.0, 3.0)
+    closing = go.clamp_forces(grasps, loads[::2]).closing  # sized for the positive cases only
+    seen = []
+    margin_program = forces._clarabel_margin
+    monkeypatch.setattr(forces, "_clarabel_margin", lambda g, c, loads, *rest: seen.append(len(loads))
+                        or margin_program(g, c, loads, *rest))
+    margin = go.load_margin(grasps, closing, loads)
+    assert seen == [6]
+    with monkeypatch.context() as patch:
+        patch.setattr(forces, "_LOAD_SYMMETRY", False)
+        full = go.load_margin(grasps, closing, loads)
+    assert seen[-1] == 12
+    np.testing.assert_allclose(margin, full, rtol=1e-6)
+    np.testing.assert_allclose(margin, 1.0, rtol=1e-6)  # the negatives are held by the same c
+    reference = [go.load_margin(grasps[g], closing[g], loads, backend="cvxpy") for g in range(3)]
+    np.testing.assert_allclose(reference, margin[:3], rtol=1e-6)
