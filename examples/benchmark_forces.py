@@ -1,7 +1,15 @@
-"""Time per grasp of the minimal clamp closing forces: direct Clarabel against the cvxpy model.
+"""Time per grasp of the minimal clamp closing forces: the +-load symmetry, direct Clarabel, cvxpy.
 
-For 3, 4, 5 and 7 clamps on a random sheet-metal part with its six gravity load cases, solves
-the same random grasps with
+First, for 4 clamps and the six gravity cases (+-x, +-y, +-z), the direct path with the
++-load symmetry (three cases solved, their negatives rebuilt by the jaw swap) against the
+full-case baseline (all six cases in the program, ``forces._LOAD_SYMMETRY = False``),
+measured in the same run, interleaved: milliseconds per grasp for a batch (``--grasps``,
+one call for all) and for one call per grasp (``--calls`` of them), min and median of
+``--repeat`` runs, the ratio baseline / new, and the largest relative difference of the
+objectives. Goals (issue 16): <= 0.5 ms per grasp batched, <= 1 ms for one call.
+
+Then, for 3, 4, 5 and 7 clamps on a random sheet-metal part with its six gravity load
+cases, solves the same random grasps with
 
 - ``go.clamp_forces(batch, loads)``: the direct path, one call for the whole batch;
 - ``go.clamp_forces(grasp, loads)`` called once per grasp (what a batch saves);
@@ -9,9 +17,9 @@ the same random grasps with
 
 checks that the objectives agree (where both solved; "solved d/c" counts the grasps each
 path solved to full accuracy), and prints milliseconds per grasp and the speed-up, all
-measured in this run. Target: <= 2 ms per 4-clamp grasp direct, >= 5x faster than cvxpy.
+measured in this run.
 
-Run: ``python examples/benchmark_forces.py [--grasps 200] [--reference 20] [--quick]``
+Run: ``python examples/benchmark_forces.py [--grasps 300] [--calls 50] [--reference 20] [--quick]``
 """
 
 import argparse
@@ -21,7 +29,7 @@ import warnings
 import numpy as np
 
 import graspopt as go
-from graspopt import shapes
+from graspopt import forces, shapes
 
 
 def per_grasp(function, count, repeat=3):
@@ -34,20 +42,74 @@ def per_grasp(function, count, repeat=3):
     return best / count
 
 
+def timings(function, repeat):
+    """Wall times of ``repeat`` runs, seconds."""
+    times = []
+    for _ in range(repeat):
+        start = time.perf_counter()
+        function()
+        times.append(time.perf_counter() - start)
+    return np.array(times)
+
+
+def symmetry_table(part, loads, args):
+    """4 clamps, the six gravity cases: the +-load symmetry against every case solved."""
+    faces, barycentric = part.sample_surface((args.grasps, 4), seed=args.seed + 4)
+    grasps = part.grasp(faces, barycentric, mu=0.5)
+    calls = min(args.calls, args.grasps)
+    singles = [grasps[g] for g in range(calls)]  # indexed before the clock starts
+    paths = {"new (+-L symmetry)": True, "baseline (6 cases)": False}
+    measured = {name: {"batched": [], "one call": []} for name in paths}
+    results = {}
+    try:
+        for name, symmetric in paths.items():  # warm up imports and program caches
+            forces._LOAD_SYMMETRY = symmetric
+            results[name] = go.clamp_forces(grasps, loads)
+            go.clamp_forces(singles[0], loads)
+        for _ in range(args.repeat):  # interleaved, so that both see the same machine load
+            for name, symmetric in paths.items():
+                forces._LOAD_SYMMETRY = symmetric
+                measured[name]["batched"] += list(timings(lambda: go.clamp_forces(grasps, loads), 1) / args.grasps)
+                measured[name]["one call"] += list(
+                    timings(lambda: [go.clamp_forces(one, loads) for one in singles], 1) / calls
+                )
+    finally:
+        forces._LOAD_SYMMETRY = True
+    new, base = (results[name] for name in paths)
+    both = new.ok & base.ok
+    diff = np.max(np.abs(new.objective[both] / base.objective[both] - 1)) if both.any() else np.nan
+    print(f"4 clamps, {len(loads)} gravity cases: ms per grasp, min / median of {args.repeat} "
+          f"(batched: {args.grasps} grasps in one call; one call: {calls} calls of one grasp)")
+    print(f"{'path':>20} {'batched min':>12} {'median':>8} {'one call min':>13} {'median':>8}")
+    for name in paths:
+        row = [f(np.array(measured[name][kind])) * 1e3 for kind in ("batched", "one call") for f in (np.min, np.median)]
+        print(f"{name:>20} {row[0]:>12.3f} {row[1]:>8.3f} {row[2]:>13.3f} {row[3]:>8.3f}")
+    ratio = {kind: [f(np.array(measured["baseline (6 cases)"][kind])) / f(np.array(measured["new (+-L symmetry)"][kind]))
+                    for f in (np.min, np.median)] for kind in ("batched", "one call")}
+    print(f"{'baseline / new':>20} {ratio['batched'][0]:>11.2f}x {ratio['batched'][1]:>7.2f}x "
+          f"{ratio['one call'][0]:>12.2f}x {ratio['one call'][1]:>7.2f}x")
+    print(f"objectives: max rel. diff {diff:.1e} over {both.sum()} grasps solved by both; "
+          f"status equal on {(new.status == base.status).sum()}/{len(new.status)}")
+    print("goals (issue 16): <= 0.5 ms per grasp batched, <= 1 ms one call\n")
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--grasps", type=int, default=200, help="grasps per size on the direct path")
+    parser.add_argument("--grasps", type=int, default=300, help="grasps per size on the direct path")
+    parser.add_argument("--calls", type=int, default=50, help="one-grasp calls timed for the symmetry table")
+    parser.add_argument("--repeat", type=int, default=3, help="timed runs of the symmetry table")
     parser.add_argument("--reference", type=int, default=20, help="grasps per size through cvxpy")
     parser.add_argument("--seed", type=int, default=1)
     parser.add_argument("--quick", action="store_true", help="few grasps, for CI")
     args = parser.parse_args()
     if args.quick:
-        args.grasps, args.reference = 10, 2
+        args.grasps, args.calls, args.reference = 10, 5, 2
     warnings.filterwarnings("ignore", message="Solution may be inaccurate")  # counted below
 
     part = go.Part(shapes.random_part(args.seed), thickness=0.002)
     loads = go.gravity_loads(part)
     print(f"{part!r}\nload cases: {len(loads)} (weight along +-x, +-y, +-z)\n")
+    symmetry_table(part, loads, args)
     print(
         f"{'clamps':>6} {'direct ms':>10} {'per-call ms':>12} {'cvxpy ms':>9} {'cvxpy/direct':>13} "
         f"{'max rel. diff':>14} {'solved d/c':>11}"
