@@ -62,6 +62,7 @@ case (the reference).
 
 from __future__ import annotations
 
+import copy
 from dataclasses import dataclass
 from functools import lru_cache
 
@@ -149,14 +150,23 @@ class ForceResult:
 # -- geometry of the jaws ----------------------------------------------------------------------
 
 
+def _moment(arm, force):
+    """:func:`graspopt.loads.moment_of`, the 3D cross product written out (np.cross is slow on small arrays)."""
+    if arm.shape[-1] != 3:
+        return moment_of(arm, force)
+    a0, a1, a2 = arm[..., 0], arm[..., 1], arm[..., 2]
+    f0, f1, f2 = force[..., 0], force[..., 1], force[..., 2]
+    return np.stack([a1 * f2 - a2 * f1, a2 * f0 - a0 * f2, a0 * f1 - a1 * f0], axis=-1)
+
+
 def _tangents(normals):
     """(..., d - 1, d) orthonormal tangent basis of each normal (the cone rule of DESIGN.md)."""
     if normals.shape[-1] == 2:
         return np.stack([-normals[..., 1], normals[..., 0]], axis=-1)[..., None, :]
     axis = np.argmin(np.abs(normals), axis=-1)
-    t1 = np.cross(normals, np.eye(3)[axis])
+    t1 = _moment(normals, np.eye(3)[axis])
     t1 /= np.linalg.norm(t1, axis=-1, keepdims=True)
-    return np.stack([t1, np.cross(normals, t1)], axis=-2)
+    return np.stack([t1, _moment(normals, t1)], axis=-2)
 
 
 def _jaw_frames(grasp, frictional):
@@ -172,7 +182,7 @@ def _jaw_frames(grasp, frictional):
 def _jaw_wrenches(frames, arm):
     """(..., n, J, D, w): wrench of every unit jaw direction, arms (..., n, d)."""
     arm = np.broadcast_to(arm[..., :, None, None, :], frames.shape)
-    return np.concatenate([frames, moment_of(arm, frames)], axis=-1)
+    return np.concatenate([frames, _moment(arm, frames)], axis=-1)
 
 
 def _wrench_norm(wrenches, length):
@@ -280,6 +290,7 @@ class _Program:
             ] * nj
         else:
             self.cones = [clarabel.ZeroConeT(n_eq), clarabel.NonnegativeConeT(self.n_rows - n_eq)]
+        self._objectives = {}
         self.bound_rows = slice(n_eq, n_eq + nj)
         self.extra_rows = slice(n_eq + nj, n_eq + nj + extra)
 
@@ -296,6 +307,23 @@ class _Program:
 
     def matrix(self, data):
         return sp.csc_matrix((data, self.indices, self.indptr), shape=(self.n_rows, self.n_var))
+
+    def objective(self, norm):
+        """``(P, q)`` of ``norm`` (``"l2"``, ``"sum"``, ``"max"``, or ``"margin"``: maximise ``t``),
+        built once per program (Clarabel copies them)."""
+        if norm not in self._objectives:
+            nc, n_var = self.sizes[-1], self.n_var
+            q = np.zeros(n_var)
+            P = sp.csc_matrix((n_var, n_var))
+            if norm == "l2":  # (1/2) x' P x = sum c^2
+                indptr = np.r_[np.arange(nc + 1), np.full(n_var - nc, nc)]
+                P = sp.csc_matrix((np.full(nc, 2.0), np.arange(nc), indptr), shape=(n_var, n_var))
+            elif norm == "margin":
+                q[0] = -1.0
+            else:
+                q[:nc] = 1.0
+            self._objectives[norm] = (P, q)
+        return self._objectives[norm]
 
 
 @lru_cache(maxsize=64)
@@ -338,28 +366,42 @@ def _mirror_pairs(grasp, loads):
     one point along ``+-n``, the module's proof) and while :data:`_LOAD_SYMMETRY` is on.
     """
     k, d = len(loads), grasp.dim
-    everything = (np.arange(k), np.arange(k), np.zeros(k, dtype=bool))
     if not _LOAD_SYMMETRY or grasp.contact != "clamp" or grasp.jaws != 2 or k < 2:
-        return everything
+        return np.arange(k), np.arange(k), np.zeros(k, dtype=bool)
+    return _pairs_of_loads(np.asarray(loads, dtype=float).tobytes(), k, d)
+
+
+@lru_cache(maxsize=64)
+def _pairs_of_loads(data, k, d):
+    """:func:`_mirror_pairs` of the loads with bytes ``data`` (k cases, dimension d), cached."""
+    loads = np.frombuffer(data).reshape(k, -1)
+    everything = (np.arange(k), np.arange(k), np.zeros(k, dtype=bool))
+    for shared in everything:
+        shared.setflags(write=False)
     close = np.ones((k, k), dtype=bool)
     for part in (loads[:, :d], loads[:, d:]):
         size = np.abs(part).max(axis=1)
         gap = np.abs(part[:, None, :] + part[None, :, :]).max(axis=-1)
         close &= gap <= _MIRROR_TOLERANCE * np.maximum(size[:, None], size[None, :])
-    partner = np.full(k, -1)
+    if not close[np.triu_indices(k, 1)].any():
+        return everything
+    close = close.tolist()
+    partner = [-1] * k
     for i in range(k):
-        if partner[i] >= 0:
-            continue
-        for j in np.flatnonzero(close[i, i + 1 :]) + i + 1:
-            if partner[j] < 0:
-                partner[i], partner[j] = j, i
-                break
+        if partner[i] < 0:
+            for j in range(i + 1, k):
+                if close[i][j] and partner[j] < 0:
+                    partner[i], partner[j] = j, i
+                    break
+    partner = np.array(partner)
     mirrored = (partner >= 0) & (partner < np.arange(k))
     if not mirrored.any():
         return everything
     solved = np.flatnonzero(~mirrored)
     position = np.cumsum(~mirrored) - 1  # position of every solved case among the solved
     source = np.where(mirrored, position[np.maximum(partner, 0)], position)
+    for shared in (solved, source, mirrored):  # cached: read-only
+        shared.setflags(write=False)
     return solved, source, mirrored
 
 
@@ -418,10 +460,18 @@ def _scales(grasp, loads, center):
 
 
 def _flat_grasp(grasp, m):
+    """The grasp as a flat batch of ``m``: a shallow copy with reshaped points and normals.
+
+    Not through :meth:`Grasp.replace`, whose validation of the already valid fields costs about
+    60 us (a few percent of a one-grasp call); like ``replace``, it drops ``faces`` and ``barycentric``.
+    """
     if grasp.batch_shape == (m,):
         return grasp
     n, d = grasp.n_contacts, grasp.dim
-    return grasp.replace(points=grasp.points.reshape(m, n, d), normals=grasp.normals.reshape(m, n, d))
+    flat = copy.copy(grasp)
+    flat.points, flat.normals = grasp.points.reshape(m, n, d), grasp.normals.reshape(m, n, d)
+    flat.faces = flat.barycentric = None
+    return flat
 
 
 def _unflatten(value, batch_shape):
@@ -544,7 +594,7 @@ def clamp_forces(grasp, loads, norm="l2", max_force=None, center=None, backend="
 def _residual(grasp, jaw_forces, loads, arm, length, load_norm):
     """Relative equilibrium error of world-frame jaw forces (m, k, n, J, d)."""
     forces = jaw_forces.sum(axis=-2)  # per contact (m, k, n, d)
-    moments = moment_of(arm[:, None], forces)
+    moments = _moment(arm[:, None], forces)
     error = np.concatenate([forces.sum(axis=-2), moments.sum(axis=-2)], axis=-1) + loads
     worst = _wrench_norm(error, length).max(axis=-1)
     scale = load_norm.max(axis=-1)
@@ -567,7 +617,7 @@ def _solve_all(program, data, b, q, P):
     solver = None
     for g in range(m):
         if solver is not None:
-            solver.update(A=data[g], b=b[g])
+            solver.update(A=data[g].tolist(), b=b[g].tolist())  # lists convert ~3x faster than arrays
             solution = solver.solve()
         if solver is None or _status_name(solution.status) != "Solved":
             solver = clarabel.DefaultSolver(P, q, program.matrix(data[g]), b[g], program.cones, settings)
@@ -611,14 +661,7 @@ def _clarabel_closing(grasp, loads, norm, max_force, arm, length, force):
     b[:, : k * w] = -scaled.reshape(m, -1)
     if max_force is not None:
         b[:, program.extra_rows] = (max_force / force)[:, None]
-    q = np.zeros(program.n_var)
-    if norm != "l2":
-        q[:nc] = 1.0
-    diagonal = np.zeros(program.n_var)
-    if norm == "l2":
-        diagonal[:nc] = 2.0  # (1/2) x' P x = sum c^2
-    P = sp.diags(diagonal, format="csc")
-
+    P, q = program.objective(norm)
     names, x = _solve_all(program, data, b, q, P)
     status = np.array([_CLARABEL_STATUS.get(name, "solver_error") for name in names])
     ok = np.char.startswith(status, "optimal")
@@ -730,9 +773,7 @@ def _clarabel_margin(grasp, closing, loads, arm, length, force):
     b[:, program.bound_rows] = np.broadcast_to(
         (closing / force[:, None])[:, None, :, None], (m, k, n, J)
     ).reshape(m, -1)
-    q = np.zeros(program.n_var)
-    q[0] = -1.0
-    P = sp.csc_matrix((program.n_var, program.n_var))
+    P, q = program.objective("margin")
     names, x = _solve_all(program, data, b, q, P)
     solved = np.array([name in ("Solved", "AlmostSolved") for name in names])
     return np.where(solved, x[:, 0], np.nan)
