@@ -42,7 +42,8 @@ its negative ``-L`` need the same closing forces. Let jaw forces ``(f_1, f_2)`` 
   normal parts of the old jaws, swapped: still ``>= 0`` and ``<= c_i``;
 - cones: the tangential part ``f - (f . u) u`` is the same for ``u = n`` and ``u = -n``, so
   ``f_1'`` has the tangential part of ``f_2`` negated (same norm) over the normal part of
-  ``f_2``: ``f_1'`` is in jaw 1's cone exactly when ``f_2`` is in jaw 2's, and vice versa;
+  ``f_2``: ``f_1'`` is in jaw 1's cone exactly when ``f_2`` is in jaw 2's, and vice versa
+  (frictionless jaws included: a zero tangential part stays zero);
 - equilibrium: ``f_1' + f_2' = -(f_1 + f_2)`` at the same point ``p_i``, so forces and
   moments ``(p_i - center) x f`` are negated: ``sum' + (-L) = -(sum + L) = 0``.
 
@@ -56,8 +57,8 @@ contacts (one jaw) do not have it (a support that holds the weight up cannot hol
 and there every case is solved. ``clamp_forces`` and ``load_margin`` pair a case with a later
 one when their forces and their torques are each negatives to :data:`_MIRROR_TOLERANCE`
 (relative); the returned residual is measured against the loads as given. The six gravity
-cases (+-x, +-y, +-z) become three programs' worth of cases. ``backend="cvxpy"`` solves every
-case (the reference).
+cases (+-x, +-y, +-z) are solved as three. ``backend="cvxpy"`` solves every case (the
+reference).
 """
 
 from __future__ import annotations
@@ -121,8 +122,10 @@ class ForceResult:
     closing : (n,) float
         Closing force ``c_i`` of every clamp, N; NaN unless a solution was found.
     jaw_forces : (k, n, jaws, d) float
-        Force of every jaw for every load case, N, in world coordinates
-        (jaw 0 pushes along ``+normal``, jaw 1 along ``-normal``).
+        Force of every jaw for every load case (in the order of ``loads``), N, in world
+        coordinates (jaw 0 pushes along ``+normal``, jaw 1 along ``-normal``). Not unique in
+        general: any forces that balance the case in the cones under ``closing``; for a clamp
+        case whose negative comes earlier in ``loads`` they are that case's, swapped and negated.
     objective : float
         ``sum c^2`` (N^2) for ``"l2"``, ``sum c`` (N) for ``"sum"``, ``c`` (N) for ``"max"``;
         ``inf`` when infeasible.
@@ -515,6 +518,19 @@ def clamp_forces(grasp, loads, norm="l2", max_force=None, center=None, backend="
         ``status`` is ``"infeasible"`` (with NaN forces and a message naming the load cases)
         when no closing forces can hold the loads: two clamps against a torque about the
         line through them, ``max_force`` too low, point contacts pushing the wrong way.
+        Batch shape ``(...)`` of the grasp in front of every field; ``jaw_forces`` is
+        ``(..., k, n, jaws, d)`` with ``jaws = 2`` for clamps, 1 for point contacts.
+
+    Notes
+    -----
+    The +-load symmetry (proof in :mod:`graspopt.forces`): for clamps, a load case ``-L`` whose
+    negative ``L`` comes earlier in ``loads`` (forces and torques each negated to a relative
+    1e-12) needs the same closing forces, so the program holds only ``L`` and the jaw forces
+    of ``-L`` are ``(f_0', f_1') = (-f_1, -f_0)`` from ``L``'s ``(f_0, f_1)`` (swapped, negated). The six gravity cases are
+    solved as three: half the program, about half the solver's time. The result is the full
+    program's to the solver's tolerance (the objective, and the closing forces for ``"l2"`` and
+    ``"max"``; for ``"sum"`` only their total is unique); ``residual`` is measured against
+    ``loads`` as given. Point contacts (one jaw) and ``backend="cvxpy"`` solve every case.
 
     Examples
     --------
@@ -722,6 +738,13 @@ def load_margin(grasp, closing, loads, center=None, backend="clarabel"):
         is zero, exactly 0 when every closing force is zero (and some load is not), NaN if
         the solver failed. The problem is linear in ``(c, forces)``, so
         doubling ``closing`` doubles the margin.
+
+    Notes
+    -----
+    For clamps, ``t (-L)`` is held exactly when ``t L`` is (the +-load symmetry of
+    :mod:`graspopt.forces`, with ``t L`` for ``L``), so a case whose negative comes earlier in
+    ``loads`` is left out of the program: the same margin from half the cases for the six
+    gravity cases. Point contacts and ``backend="cvxpy"`` keep every case.
 
     Examples
     --------
