@@ -42,14 +42,12 @@ def per_grasp(function, count, repeat=3):
     return best / count
 
 
-def timings(function, repeat):
-    """Wall times of ``repeat`` runs, seconds."""
-    times = []
-    for _ in range(repeat):
-        start = time.perf_counter()
-        function()
-        times.append(time.perf_counter() - start)
-    return np.array(times)
+def timed(function):
+    """(wall, CPU) seconds of one run: on a machine shared with other jobs the process's CPU
+    time is what the code costs, the wall time what it took there."""
+    wall, cpu = time.perf_counter(), time.process_time()
+    function()
+    return np.array([time.perf_counter() - wall, time.process_time() - cpu])
 
 
 def symmetry_table(part, loads, args):
@@ -59,7 +57,9 @@ def symmetry_table(part, loads, args):
     calls = min(args.calls, args.grasps)
     singles = [grasps[g] for g in range(calls)]  # indexed before the clock starts
     paths = {"new (+-L symmetry)": True, "baseline (6 cases)": False}
-    measured = {name: {"batched": [], "one call": []} for name in paths}
+    kinds = {"batched": lambda: go.clamp_forces(grasps, loads), "one call": lambda: [go.clamp_forces(one, loads) for one in singles]}
+    count = {"batched": args.grasps, "one call": calls}
+    measured = {(name, kind): [] for name in paths for kind in kinds}
     results = {}
     try:
         for name, symmetric in paths.items():  # warm up imports and program caches
@@ -69,25 +69,27 @@ def symmetry_table(part, loads, args):
         for _ in range(args.repeat):  # interleaved, so that both see the same machine load
             for name, symmetric in paths.items():
                 forces._LOAD_SYMMETRY = symmetric
-                measured[name]["batched"] += list(timings(lambda: go.clamp_forces(grasps, loads), 1) / args.grasps)
-                measured[name]["one call"] += list(
-                    timings(lambda: [go.clamp_forces(one, loads) for one in singles], 1) / calls
-                )
+                for kind, run in kinds.items():
+                    measured[name, kind].append(timed(run) / count[kind])
     finally:
         forces._LOAD_SYMMETRY = True
     new, base = (results[name] for name in paths)
     both = new.ok & base.ok
     diff = np.max(np.abs(new.objective[both] / base.objective[both] - 1)) if both.any() else np.nan
-    print(f"4 clamps, {len(loads)} gravity cases: ms per grasp, min / median of {args.repeat} "
+    print(f"4 clamps, {len(loads)} gravity cases: ms per grasp, min / median of {args.repeat} runs, wall and CPU "
           f"(batched: {args.grasps} grasps in one call; one call: {calls} calls of one grasp)")
-    print(f"{'path':>20} {'batched min':>12} {'median':>8} {'one call min':>13} {'median':>8}")
+    print(f"{'':>20} {'batched wall':>17} {'batched CPU':>17} {'one call wall':>17} {'one call CPU':>17}")
+    stats = {}
     for name in paths:
-        row = [f(np.array(measured[name][kind])) * 1e3 for kind in ("batched", "one call") for f in (np.min, np.median)]
-        print(f"{name:>20} {row[0]:>12.3f} {row[1]:>8.3f} {row[2]:>13.3f} {row[3]:>8.3f}")
-    ratio = {kind: [f(np.array(measured["baseline (6 cases)"][kind])) / f(np.array(measured["new (+-L symmetry)"][kind]))
-                    for f in (np.min, np.median)] for kind in ("batched", "one call")}
-    print(f"{'baseline / new':>20} {ratio['batched'][0]:>11.2f}x {ratio['batched'][1]:>7.2f}x "
-          f"{ratio['one call'][0]:>12.2f}x {ratio['one call'][1]:>7.2f}x")
+        row = []
+        for kind in kinds:
+            times = np.array(measured[name, kind]) * 1e3  # (repeat, wall/CPU)
+            for clock in (0, 1):
+                row.append((times[:, clock].min(), np.median(times[:, clock])))
+        stats[name] = row
+        print(f"{name:>20} " + " ".join(f"{a:>8.3f} /{b:>7.3f}" for a, b in row))
+    ratio = [(b[0] / a[0], b[1] / a[1]) for a, b in zip(*stats.values())]
+    print(f"{'baseline / new':>20} " + " ".join(f"{a:>7.2f}x /{b:>6.2f}x" for a, b in ratio))
     print(f"objectives: max rel. diff {diff:.1e} over {both.sum()} grasps solved by both; "
           f"status equal on {(new.status == base.status).sum()}/{len(new.status)}")
     print("goals (issue 16): <= 0.5 ms per grasp batched, <= 1 ms one call\n")
