@@ -716,11 +716,10 @@ def test_gravity_pairs_are_found_for_clamps_only():
     solved, source, mirrored = forces._mirror_pairs(grasps, loads)
     assert solved.tolist() == [0, 2, 4] and mirrored.tolist() == [False, True] * 3
     np.testing.assert_array_equal(loads[solved][source] * np.where(mirrored, -1, 1)[:, None], loads)
-    for model in ("point",):
-        point = grasps.replace(contact=model)
-        assert point.jaws == 1
-        solved, source, mirrored = forces._mirror_pairs(point, loads)
-        assert solved.tolist() == list(range(6)) and not mirrored.any()
+    point = grasps.replace(contact="point")
+    assert point.jaws == 1
+    solved, source, mirrored = forces._mirror_pairs(point, loads)
+    assert solved.tolist() == list(range(6)) and not mirrored.any()
     # pairs anywhere in the list, each case used once; nearly negative is not negative
     load = np.array([3.0, -1.0, 2.0, 0.5, 0.0, -0.2])
     other = np.array([0.0, 1.0, 0.0, 0.0, 0.3, 0.0])
@@ -754,6 +753,11 @@ def test_symmetric_path_equals_the_full_solve(seed, monkeypatch):
     assert len(ok) >= 15
     for g in ok:
         _check_any_dim(grasps[g], _single(symmetric, g), loads)
+    few = grasps[:4]  # and the cvxpy reference (every case, its own formulation) on some of them
+    reference = go.clamp_forces(few, loads, norm=norm, backend="cvxpy")
+    np.testing.assert_array_equal(reference.status, symmetric.status[:4])
+    both = reference.ok
+    np.testing.assert_allclose(symmetric.objective[:4][both], reference.objective[both], rtol=1e-6)
 
 
 @pytest.mark.parametrize("mu", [0.0, 0.3])
