@@ -57,7 +57,10 @@ def symmetry_table(part, loads, args):
     calls = min(args.calls, args.grasps)
     singles = [grasps[g] for g in range(calls)]  # indexed before the clock starts
     paths = {"new (+-L symmetry)": True, "baseline (6 cases)": False}
-    kinds = {"batched": lambda: go.clamp_forces(grasps, loads), "one call": lambda: [go.clamp_forces(one, loads) for one in singles]}
+    kinds = {
+        "batched": lambda: go.clamp_forces(grasps, loads),
+        "one call": lambda: [go.clamp_forces(one, loads) for one in singles],
+    }
     count = {"batched": args.grasps, "one call": calls}
     measured = {(name, kind): [] for name in paths for kind in kinds}
     results = {}
