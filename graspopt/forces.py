@@ -528,10 +528,11 @@ def clamp_forces(grasp, loads, norm="l2", max_force=None, center=None, backend="
     1e-12) needs the same closing forces, so the program holds only ``L`` and the jaw forces
     of ``-L`` are ``(f_0', f_1') = (-f_1, -f_0)`` from ``L``'s ``(f_0, f_1)`` (swapped, negated).
     The six gravity cases are solved as three: half the program, about half the solver's
-    time. The result is the full program's to the solver's tolerance (the objective, and the
-    closing forces for ``"l2"`` and ``"max"``; for ``"sum"`` only their total is unique; the
-    jaw forces are not unique either way); ``residual`` is measured against ``loads`` as
-    given. Point contacts (one jaw) and ``backend="cvxpy"`` solve every case.
+    time. The result is the full program's to the solver's tolerance: the objective (and the
+    one ``"max"`` setting) to its relative gap (1e-8), the unique ``"l2"`` closing forces to
+    the square root of it (``sum c^2`` is 2-strongly convex); ``"sum"`` has a unique total
+    only, and the jaw forces are not unique either way. ``residual`` is measured against
+    ``loads`` as given. Point contacts (one jaw) and ``backend="cvxpy"`` solve every case.
 
     Examples
     --------
