@@ -31,10 +31,39 @@ refills the values. Loads and lengths are scaled internally so that the solver s
 of order one whatever the units and size of the part. ``backend="cvxpy"`` solves the same
 program written independently in cvxpy (world-frame jaw forces, the grasp matrix of
 :meth:`graspopt.Grasp.grasp_matrix`, the Clarabel solver): the reference formulation.
+
+The +-load symmetry
+-------------------
+For clamps (two jaws at one point ``p_i``, along ``+n_i`` and ``-n_i``) a load case ``L`` and
+its negative ``-L`` need the same closing forces. Let jaw forces ``(f_1, f_2)`` per clamp hold
+``L`` under ``c`` and set ``f_1' = -f_2``, ``f_2' = -f_1``. Then
+
+- normal parts: ``f_1' . n = f_2 . (-n)`` and ``f_2' . (-n) = f_1 . n``, so they are the
+  normal parts of the old jaws, swapped: still ``>= 0`` and ``<= c_i``;
+- cones: the tangential part ``f - (f . u) u`` is the same for ``u = n`` and ``u = -n``, so
+  ``f_1'`` has the tangential part of ``f_2`` negated (same norm) over the normal part of
+  ``f_2``: ``f_1'`` is in jaw 1's cone exactly when ``f_2`` is in jaw 2's, and vice versa
+  (frictionless jaws included: a zero tangential part stays zero);
+- equilibrium: ``f_1' + f_2' = -(f_1 + f_2)`` at the same point ``p_i``, so forces and
+  moments ``(p_i - center) x f`` are negated: ``sum' + (-L) = -(sum + L) = 0``.
+
+The map is an involution, so for every ``c`` the jaw forces holding ``-L`` are exactly the
+images of those holding ``L``. Load cases share only ``c`` and the objective depends only on
+``c``, so dropping ``-L`` from the program changes neither the feasible closing forces nor the
+optimum; its jaw forces are rebuilt by the swap, with the same equilibrium error (negated).
+The load-margin program is the same with ``t L`` in place of ``L`` (same ``t`` for ``-L``),
+so it drops ``-L`` too. The argument needs both jaws at one point and along ``+-n``: point
+contacts (one jaw) do not have it (a support that holds the weight up cannot hold it down),
+and there every case is solved. ``clamp_forces`` and ``load_margin`` pair a case with a later
+one when their forces and their torques are each negatives to :data:`_MIRROR_TOLERANCE`
+(relative); the returned residual is measured against the loads as given. The six gravity
+cases (+-x, +-y, +-z) are solved as three. ``backend="cvxpy"`` solves every case (the
+reference).
 """
 
 from __future__ import annotations
 
+import copy
 from dataclasses import dataclass
 from functools import lru_cache
 
@@ -70,6 +99,14 @@ ACCURATE = 1e-6
 _SMALLEST_LOAD = 1e-250
 
 
+#: Relative tolerance to which two load cases must be negatives (forces and torques apart) for
+#: one to be rebuilt from the other by the +-load symmetry (see the module's docstring).
+_MIRROR_TOLERANCE = 1e-12
+
+#: Private switch: False solves every load case (the baseline of the tests and the benchmark).
+_LOAD_SYMMETRY = True
+
+
 @dataclass(frozen=True)
 class ForceResult:
     """Closing forces of a grasp (or of a batch of grasps) and the jaw forces that hold it.
@@ -85,8 +122,10 @@ class ForceResult:
     closing : (n,) float
         Closing force ``c_i`` of every clamp, N; NaN unless a solution was found.
     jaw_forces : (k, n, jaws, d) float
-        Force of every jaw for every load case, N, in world coordinates
-        (jaw 0 pushes along ``+normal``, jaw 1 along ``-normal``).
+        Force of every jaw for every load case (in the order of ``loads``), N, in world
+        coordinates (jaw 0 pushes along ``+normal``, jaw 1 along ``-normal``). Not unique in
+        general: any forces that balance the case in the cones under ``closing``; for a clamp
+        case whose negative comes earlier in ``loads`` they are that case's, swapped and negated.
     objective : float
         ``sum c^2`` (N^2) for ``"l2"``, ``sum c`` (N) for ``"sum"``, ``c`` (N) for ``"max"``;
         ``inf`` when infeasible.
@@ -114,14 +153,23 @@ class ForceResult:
 # -- geometry of the jaws ----------------------------------------------------------------------
 
 
+def _moment(arm, force):
+    """:func:`graspopt.loads.moment_of`, the 3D cross product written out (np.cross is slow on small arrays)."""
+    if arm.shape[-1] != 3:
+        return moment_of(arm, force)
+    a0, a1, a2 = arm[..., 0], arm[..., 1], arm[..., 2]
+    f0, f1, f2 = force[..., 0], force[..., 1], force[..., 2]
+    return np.stack([a1 * f2 - a2 * f1, a2 * f0 - a0 * f2, a0 * f1 - a1 * f0], axis=-1)
+
+
 def _tangents(normals):
     """(..., d - 1, d) orthonormal tangent basis of each normal (the cone rule of DESIGN.md)."""
     if normals.shape[-1] == 2:
         return np.stack([-normals[..., 1], normals[..., 0]], axis=-1)[..., None, :]
     axis = np.argmin(np.abs(normals), axis=-1)
-    t1 = np.cross(normals, np.eye(3)[axis])
+    t1 = _moment(normals, np.eye(3)[axis])
     t1 /= np.linalg.norm(t1, axis=-1, keepdims=True)
-    return np.stack([t1, np.cross(normals, t1)], axis=-2)
+    return np.stack([t1, _moment(normals, t1)], axis=-2)
 
 
 def _jaw_frames(grasp, frictional):
@@ -137,7 +185,7 @@ def _jaw_frames(grasp, frictional):
 def _jaw_wrenches(frames, arm):
     """(..., n, J, D, w): wrench of every unit jaw direction, arms (..., n, d)."""
     arm = np.broadcast_to(arm[..., :, None, None, :], frames.shape)
-    return np.concatenate([frames, moment_of(arm, frames)], axis=-1)
+    return np.concatenate([frames, _moment(arm, frames)], axis=-1)
 
 
 def _wrench_norm(wrenches, length):
@@ -245,6 +293,7 @@ class _Program:
             ] * nj
         else:
             self.cones = [clarabel.ZeroConeT(n_eq), clarabel.NonnegativeConeT(self.n_rows - n_eq)]
+        self._objectives = {}
         self.bound_rows = slice(n_eq, n_eq + nj)
         self.extra_rows = slice(n_eq + nj, n_eq + nj + extra)
 
@@ -261,6 +310,23 @@ class _Program:
 
     def matrix(self, data):
         return sp.csc_matrix((data, self.indices, self.indptr), shape=(self.n_rows, self.n_var))
+
+    def objective(self, norm):
+        """``(P, q)`` of ``norm`` (``"l2"``, ``"sum"``, ``"max"``, or ``"margin"``: maximise ``t``),
+        built once per program (Clarabel copies them)."""
+        if norm not in self._objectives:
+            nc, n_var = self.sizes[-1], self.n_var
+            q = np.zeros(n_var)
+            P = sp.csc_matrix((n_var, n_var))
+            if norm == "l2":  # (1/2) x' P x = sum c^2
+                indptr = np.r_[np.arange(nc + 1), np.full(n_var - nc, nc)]
+                P = sp.csc_matrix((np.full(nc, 2.0), np.arange(nc), indptr), shape=(n_var, n_var))
+            elif norm == "margin":
+                q[0] = -1.0
+            else:
+                q[:nc] = 1.0
+            self._objectives[norm] = (P, q)
+        return self._objectives[norm]
 
 
 @lru_cache(maxsize=64)
@@ -287,6 +353,69 @@ _CLARABEL_STATUS = {
 
 def _status_name(status):
     return str(status).split(".")[-1]
+
+
+# -- the +-load symmetry -----------------------------------------------------------------------
+
+
+def _mirror_pairs(grasp, loads):
+    """Which load cases to solve, and how to rebuild every case from them.
+
+    Returns ``(solved, source, mirrored)``: the indices of the cases to solve (in order),
+    and for every case ``k`` the position ``source[k]`` of its case among them and whether it
+    is that case's negative (``mirrored[k]``, rebuilt by :func:`_rebuild`). A case is paired with
+    the first later unpaired case whose force and torque are each its negative to
+    :data:`_MIRROR_TOLERANCE` relative to the larger of the two; only for clamps (two jaws at
+    one point along ``+-n``, the module's proof) and while :data:`_LOAD_SYMMETRY` is on.
+    """
+    k, d = len(loads), grasp.dim
+    if not _LOAD_SYMMETRY or grasp.contact != "clamp" or grasp.jaws != 2 or k < 2:
+        return np.arange(k), np.arange(k), np.zeros(k, dtype=bool)
+    return _pairs_of_loads(np.asarray(loads, dtype=float).tobytes(), k, d)
+
+
+@lru_cache(maxsize=64)
+def _pairs_of_loads(data, k, d):
+    """:func:`_mirror_pairs` of the loads with bytes ``data`` (k cases, dimension d), cached."""
+    loads = np.frombuffer(data).reshape(k, -1)
+    everything = (np.arange(k), np.arange(k), np.zeros(k, dtype=bool))
+    for shared in everything:
+        shared.setflags(write=False)
+    close = np.ones((k, k), dtype=bool)
+    for part in (loads[:, :d], loads[:, d:]):
+        size = np.abs(part).max(axis=1)
+        gap = np.abs(part[:, None, :] + part[None, :, :]).max(axis=-1)
+        close &= gap <= _MIRROR_TOLERANCE * np.maximum(size[:, None], size[None, :])
+    if not close[np.triu_indices(k, 1)].any():
+        return everything
+    close = close.tolist()
+    partner = [-1] * k
+    for i in range(k):
+        if partner[i] < 0:
+            for j in range(i + 1, k):
+                if close[i][j] and partner[j] < 0:
+                    partner[i], partner[j] = j, i
+                    break
+    partner = np.array(partner)
+    mirrored = (partner >= 0) & (partner < np.arange(k))
+    if not mirrored.any():
+        return everything
+    solved = np.flatnonzero(~mirrored)
+    position = np.cumsum(~mirrored) - 1  # position of every solved case among the solved
+    source = np.where(mirrored, position[np.maximum(partner, 0)], position)
+    for shared in (solved, source, mirrored):  # cached: read-only
+        shared.setflags(write=False)
+    return solved, source, mirrored
+
+
+def _rebuild(jaw_forces, source, mirrored):
+    """(m, k, n, 2, d) jaw forces of every case from those of the solved cases (m, s, n, 2, d).
+
+    A mirrored case gets ``(f_1', f_2') = (-f_2, -f_1)`` of its partner (the module's proof).
+    """
+    every = jaw_forces[:, source]
+    every[:, mirrored] = -every[:, mirrored][..., ::-1, :]
+    return every
 
 
 # -- validation --------------------------------------------------------------------------------
@@ -334,10 +463,18 @@ def _scales(grasp, loads, center):
 
 
 def _flat_grasp(grasp, m):
+    """The grasp as a flat batch of ``m``: a shallow copy with reshaped points and normals.
+
+    Not through :meth:`Grasp.replace`, whose validation of the already valid fields costs about
+    60 us (a few percent of a one-grasp call); like ``replace``, it drops ``faces`` and ``barycentric``.
+    """
     if grasp.batch_shape == (m,):
         return grasp
     n, d = grasp.n_contacts, grasp.dim
-    return grasp.replace(points=grasp.points.reshape(m, n, d), normals=grasp.normals.reshape(m, n, d))
+    flat = copy.copy(grasp)
+    flat.points, flat.normals = grasp.points.reshape(m, n, d), grasp.normals.reshape(m, n, d)
+    flat.faces = flat.barycentric = None
+    return flat
 
 
 def _unflatten(value, batch_shape):
@@ -381,6 +518,21 @@ def clamp_forces(grasp, loads, norm="l2", max_force=None, center=None, backend="
         ``status`` is ``"infeasible"`` (with NaN forces and a message naming the load cases)
         when no closing forces can hold the loads: two clamps against a torque about the
         line through them, ``max_force`` too low, point contacts pushing the wrong way.
+        Batch shape ``(...)`` of the grasp in front of every field; ``jaw_forces`` is
+        ``(..., k, n, jaws, d)`` with ``jaws = 2`` for clamps, 1 for point contacts.
+
+    Notes
+    -----
+    The +-load symmetry (proof in :mod:`graspopt.forces`): for clamps, a load case ``-L`` whose
+    negative ``L`` comes earlier in ``loads`` (forces and torques each negated to a relative
+    1e-12) needs the same closing forces, so the program holds only ``L`` and the jaw forces
+    of ``-L`` are ``(f_0', f_1') = (-f_1, -f_0)`` from ``L``'s ``(f_0, f_1)`` (swapped, negated).
+    The six gravity cases are solved as three: half the program, about half the solver's
+    time. The result is the full program's to the solver's tolerance: the objective (and the
+    one ``"max"`` setting) to its relative gap (1e-8), the unique ``"l2"`` closing forces to
+    the square root of it (``sum c^2`` is 2-strongly convex); ``"sum"`` has a unique total
+    only, and the jaw forces are not unique either way. ``residual`` is measured against
+    ``loads`` as given. Point contacts (one jaw) and ``backend="cvxpy"`` solve every case.
 
     Examples
     --------
@@ -417,14 +569,17 @@ def clamp_forces(grasp, loads, norm="l2", max_force=None, center=None, backend="
         solved = [_cvxpy_closing(flat[i], loads, norm, max_force, center) for i in range(m)]
         status, closing, jaw_forces, raw = (np.array(v) for v in zip(*solved))
     else:
-        status, closing, jaw_forces, raw = _clarabel_closing(flat, loads, norm, max_force, arm, length, force)
+        solved, source, mirrored = _mirror_pairs(grasp, loads)
+        status, closing, jaw_forces, raw = _clarabel_closing(flat, loads[solved], norm, max_force, arm, length, force)
+        jaw_forces = _rebuild(jaw_forces, source, mirrored)
     ok = np.char.startswith(status, "optimal")
     failed = np.flatnonzero(np.char.startswith(status, "infeasible"))
     held = np.ones((m, len(loads)), dtype=bool)
     if len(failed):
+        solved, source, _ = _mirror_pairs(grasp, loads)  # -L is held exactly when L is
         held[failed] = _held_cases(
-            flat[failed], loads, norm, max_force, arm[failed], length[failed], force[failed]
-        )
+            flat[failed], loads[solved], norm, max_force, arm[failed], length[failed], force[failed]
+        )[:, source]
     message = np.array([_message(status[g], raw[g], np.flatnonzero(~held[g]), max_force) for g in range(m)])
     if norm == "l2":
         value = (closing**2).sum(axis=-1)
@@ -457,7 +612,7 @@ def clamp_forces(grasp, loads, norm="l2", max_force=None, center=None, backend="
 def _residual(grasp, jaw_forces, loads, arm, length, load_norm):
     """Relative equilibrium error of world-frame jaw forces (m, k, n, J, d)."""
     forces = jaw_forces.sum(axis=-2)  # per contact (m, k, n, d)
-    moments = moment_of(arm[:, None], forces)
+    moments = _moment(arm[:, None], forces)
     error = np.concatenate([forces.sum(axis=-2), moments.sum(axis=-2)], axis=-1) + loads
     worst = _wrench_norm(error, length).max(axis=-1)
     scale = load_norm.max(axis=-1)
@@ -480,7 +635,7 @@ def _solve_all(program, data, b, q, P):
     solver = None
     for g in range(m):
         if solver is not None:
-            solver.update(A=data[g], b=b[g])
+            solver.update(A=data[g].tolist(), b=b[g].tolist())  # lists convert ~3x faster than arrays
             solution = solver.solve()
         if solver is None or _status_name(solution.status) != "Solved":
             solver = clarabel.DefaultSolver(P, q, program.matrix(data[g]), b[g], program.cones, settings)
@@ -524,14 +679,7 @@ def _clarabel_closing(grasp, loads, norm, max_force, arm, length, force):
     b[:, : k * w] = -scaled.reshape(m, -1)
     if max_force is not None:
         b[:, program.extra_rows] = (max_force / force)[:, None]
-    q = np.zeros(program.n_var)
-    if norm != "l2":
-        q[:nc] = 1.0
-    diagonal = np.zeros(program.n_var)
-    if norm == "l2":
-        diagonal[:nc] = 2.0  # (1/2) x' P x = sum c^2
-    P = sp.diags(diagonal, format="csc")
-
+    P, q = program.objective(norm)
     names, x = _solve_all(program, data, b, q, P)
     status = np.array([_CLARABEL_STATUS.get(name, "solver_error") for name in names])
     ok = np.char.startswith(status, "optimal")
@@ -593,6 +741,13 @@ def load_margin(grasp, closing, loads, center=None, backend="clarabel"):
         the solver failed. The problem is linear in ``(c, forces)``, so
         doubling ``closing`` doubles the margin.
 
+    Notes
+    -----
+    For clamps, ``t (-L)`` is held exactly when ``t L`` is (the +-load symmetry of
+    :mod:`graspopt.forces`, with ``t L`` for ``L``), so a case whose negative comes earlier in
+    ``loads`` is left out of the program: the same margin from half the cases for the six
+    gravity cases. Point contacts and ``backend="cvxpy"`` keep every case.
+
     Examples
     --------
     >>> import numpy as np, graspopt as go
@@ -622,7 +777,8 @@ def load_margin(grasp, closing, loads, center=None, backend="clarabel"):
     if backend == "cvxpy":
         margin = np.array([_cvxpy_margin(flat[i], closing[i], loads, center) for i in range(m)])
     else:
-        margin = _clarabel_margin(flat, closing, loads, arm, length, force)
+        solved, _, _ = _mirror_pairs(grasp, loads)  # t (-L) is held exactly when t L is
+        margin = _clarabel_margin(flat, closing, loads[solved], arm, length, force)
     margin = np.where(force > 0, margin, np.inf)
     # no closing force holds no load at all (a solver would stop near, not at, zero)
     margin = np.where((force > 0) & np.all(closing == 0, axis=-1), 0.0, margin)
@@ -642,9 +798,7 @@ def _clarabel_margin(grasp, closing, loads, arm, length, force):
     b[:, program.bound_rows] = np.broadcast_to(
         (closing / force[:, None])[:, None, :, None], (m, k, n, J)
     ).reshape(m, -1)
-    q = np.zeros(program.n_var)
-    q[0] = -1.0
-    P = sp.csc_matrix((program.n_var, program.n_var))
+    P, q = program.objective("margin")
     names, x = _solve_all(program, data, b, q, P)
     solved = np.array([name in ("Solved", "AlmostSolved") for name in names])
     return np.where(solved, x[:, 0], np.nan)
