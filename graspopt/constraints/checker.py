@@ -50,7 +50,7 @@ from .._checks import GraspoptError
 from ..grasp import Grasp
 from ..part import Part
 from .clamp import CLAMP_BOXES, ClampModel
-from .collision import box_object, clamp_pair_distance, is_clear, mesh_object, part_object, signed_distance
+from .collision import _COLLISION_REQUEST, box_object, clamp_pair_distance, is_clear, mesh_object, part_object, signed_distance
 
 __all__ = ["VIOLATION_KINDS", "BoxRegion", "SphereRegion", "Violation", "Feasibility", "Clearances", "Constraints"]
 
@@ -308,6 +308,69 @@ class _PartState:
         self.face_transforms = np.zeros((faces, 4, 4))
         self.face_distance = np.zeros(faces)
         self.face_pairs = _PairVerdicts()
+        self._probes = None
+
+    def probes(self, constraints, thickness):
+        """The reusable fcl boxes of the fast contact checks (built on first use)."""
+        if self._probes is None:
+            self._probes = _Probes(constraints, thickness)
+        return self._probes
+
+
+class _Probes:
+    """One clamp's box geometry, cached, and one fcl box reused for every query.
+
+    The pose of a clamp at a contact does not depend on the grasp, and the boxes of the clamp
+    frame (:meth:`ClampModel.boxes`) not even on the contact; only the swept boxes' length
+    does. So a single :class:`fcl.Box` is resized through ``side`` and moved with
+    ``setTransform``: the same geometry and transform, bit for bit, as a new
+    ``fcl.CollisionObject(fcl.Box(*sides), fcl.Transform(rotation, center))`` of the
+    reference path, without building one (5 us) per query.
+
+    Parameters
+    ----------
+    constraints : Constraints
+    thickness : float
+        Sheet thickness, m.
+    """
+
+    def __init__(self, constraints, thickness):
+        self.centers, self.half = constraints.clamp.boxes(thickness)
+        self.part_threshold = constraints.min_clearance + 0.5 * thickness
+        self.transform = fcl.Transform()
+        self.box = fcl.Box(1.0, 1.0, 1.0)
+        self.object = fcl.CollisionObject(self.box, self.transform)
+        self.non_pads = tuple(int(b) for b in np.flatnonzero(~_PADS))
+        self.every_box = tuple(range(len(CLAMP_BOXES)))
+
+    def checks(self, part_object, obstacles, clearance):
+        """(target, threshold, boxes, violation kind) in the reference's order: the part, then each obstacle."""
+        yield part_object, self.part_threshold, self.non_pads, "collision_part"
+        for obstacle in obstacles:
+            yield obstacle, clearance, self.every_box, "collision_obstacle"
+
+    def rotate(self, rotation):
+        """Set the rotation of the following queries (the clamp's)."""
+        self.transform.setRotation(rotation)
+
+    def place(self, half_extents, center):
+        """The reused box, resized to ``half_extents`` and centred at ``center``."""
+        self.box.side = 2.0 * half_extents
+        self.box.computeLocalAABB()
+        self.transform.setTranslation(center)
+        self.object.setTransform(self.transform)
+        return self.object
+
+    def clear(self, target, half_extents, center, threshold):
+        """:func:`graspopt.constraints.collision.is_clear` on the reused box."""
+        inflated = self.place(half_extents + max(threshold, 0.0), center)
+        if not fcl.collide(target, inflated, _COLLISION_REQUEST, fcl.CollisionResult()):
+            return True
+        return signed_distance(target, self.place(half_extents, center))[0] >= threshold
+
+    def static_clear(self, target, box, center, threshold):
+        """:meth:`clear` for box ``box`` of the clamp in its pose (not swept)."""
+        return self.clear(target, self.half[box], center, threshold)
 
 
 class Constraints:
@@ -369,6 +432,9 @@ class Constraints:
         self.link_radius = _checks.positive("link_radius", link_radius)
         self.keep_out_faces.setflags(write=False)
         self._reset_caches()
+
+    #: False on a reference copy (:func:`_reference`): one new fcl object per query, as in 0.1.0.
+    _fast = True
 
     def _reset_caches(self):
         self._states = weakref.WeakKeyDictionary()
@@ -468,6 +534,67 @@ class Constraints:
         return fcl.CollisionObject(
             fcl.Capsule(self.link_radius, length), fcl.Transform(rotation, self.workspace.center + 0.5 * axis)
         )
+
+    def _contact_verdicts(self, state, thickness, transforms, distances):
+        """(k,) int: the first failing fcl check of each clamp (-1 when clear).
+
+        The fast path (:meth:`_fast_contact_verdicts`) unless this object is a reference
+        (:func:`_reference`), which checks one clamp at a time with new fcl objects
+        (:meth:`_contact_verdict`, the 0.1.0 way); both give the same verdicts.
+        """
+        if not self._fast:
+            return np.array([self._contact_verdict(state, thickness, t, d) for t, d in zip(transforms, distances)],
+                            dtype=np.int64)
+        return self._fast_contact_verdicts(state, thickness, transforms, distances)
+
+    def _fast_contact_verdicts(self, state, thickness, transforms, distances):
+        """:meth:`_contact_verdict` for many clamps with cached geometry and reused fcl objects.
+
+        The same fcl queries on the same boxes in the same order as the reference: the boxes'
+        sizes and centres are computed by the same floating-point expressions, and the fcl
+        objects of :class:`_Probes` are resized (``Box.side``) and moved (``setTransform``)
+        instead of rebuilt, so every verdict is bit-identical to :meth:`_contact_verdict`.
+        """
+        probes = state.probes(self, thickness)
+        k = len(transforms)
+        codes = np.full(k, -1, dtype=np.int64)
+        if k == 0:
+            return codes
+        # the swept boxes of every clamp (ClampModel.swept_boxes, vectorised elementwise)
+        travel = np.asarray(distances, dtype=float) + 0.5 * self.clamp.pad_size
+        swept_centers = np.broadcast_to(probes.centers, (k, 5, 3)).copy()
+        swept_half = np.broadcast_to(probes.half, (k, 5, 3)).copy()
+        swept_centers[:, :, 0] -= 0.5 * travel[:, None]
+        swept_half[:, :, 0] += 0.5 * travel[:, None]
+        part_threshold = probes.part_threshold
+        c = self.min_clearance
+        obstacles = self._obstacles_fcl()
+        for i in range(k):
+            rotation, point = transforms[i, :3, :3], transforms[i, :3, 3]
+            probes.rotate(rotation)
+            world = swept_centers[i] @ rotation.T + point  # the reference's expression, per clamp
+            static_world = None
+            code = -1
+            for target, threshold, boxes, failing in probes.checks(state.part_object, obstacles, c):
+                for b in boxes:
+                    if probes.clear(target, swept_half[i, b], world[b], threshold):
+                        continue
+                    if static_world is None:
+                        static_world = probes.centers @ rotation.T + point
+                    static_ok = probes.static_clear(target, b, static_world[b], threshold)
+                    code = VIOLATION_KINDS.index("approach" if static_ok else failing)
+                    break
+                if code >= 0:
+                    break
+            if code < 0 and isinstance(self.workspace, SphereRegion):
+                link = self._link(transforms[i, :3, :3] @ self.clamp.mount + point)
+                if link is not None:
+                    for other, threshold in [(state.part_object, part_threshold)] + [(o, c) for o in obstacles]:
+                        if signed_distance(other, link)[0] < threshold:
+                            code = VIOLATION_KINDS.index("workspace")
+                            break
+            codes[i] = code
+        return codes
 
     def _contact_verdict(self, state, thickness, transform, distance):
         """Index of the first failing fcl check of one clamp (-1 when clear)."""
@@ -575,9 +702,10 @@ class Constraints:
             state.face_code[fresh] = np.where(code < 0, _PENDING, code)
         inverse = faces.reshape(grasps.batch_shape + (-1,)).reshape(-1, grasps.n_contacts)
         pending = np.unique(inverse[_first_code(np.maximum(state.face_code[inverse], -1)) < 0])
-        for face in pending[state.face_code[pending] == _PENDING]:
-            state.face_code[face] = self._contact_verdict(state, part.thickness, state.face_transforms[face],
-                                                          state.face_distance[face])
+        todo = pending[state.face_code[pending] == _PENDING]
+        if len(todo):
+            state.face_code[todo] = self._contact_verdicts(state, part.thickness, state.face_transforms[todo],
+                                                           state.face_distance[todo])
         code = np.maximum(state.face_code, -1)  # a pending face lies only in grasps already rejected
         return faces, state.face_transforms, code, None
 
@@ -590,12 +718,18 @@ class Constraints:
         transforms, distance, code = self._cheap_codes(part, points, normals, faces)
         inverse = inverse.reshape(-1, grasps.n_contacts)
         keys = [unique[i].tobytes() for i in range(len(unique))]
+        missing = []
         for i in np.unique(inverse[_first_code(code[inverse]) < 0]):
             verdict = state.contacts.get(keys[i])
             if verdict is None:
-                verdict = self._contact_verdict(state, part.thickness, transforms[i], distance[i])
-                state.contacts[keys[i]] = verdict
-            code[i] = verdict
+                missing.append(i)
+            else:
+                code[i] = verdict
+        if missing:
+            missing = np.array(missing)
+            code[missing] = self._contact_verdicts(state, part.thickness, transforms[missing], distance[missing])
+            for i in missing:
+                state.contacts[keys[i]] = int(code[i])
         return inverse.reshape(-1), transforms, code, keys
 
     def feasible(self, part, grasps, return_kinds=False):
@@ -796,6 +930,17 @@ class Constraints:
                 violations.append(Violation(i, "collision_clamp", float(clear.clamps[i, j]), j))
         per_clamp = np.minimum(np.minimum(clear.part, clear.obstacles), clear.clamps.min(axis=1))
         return Feasibility(not violations, tuple(violations), per_clamp, float(per_clamp.min()))
+
+
+def _reference(constraints):
+    """A copy of ``constraints`` on the reference path (fresh caches, new fcl objects per query).
+
+    The tests and ``examples/benchmark_constraints.py`` compare the fast path with it.
+    """
+    copy = object.__new__(Constraints)
+    copy.__setstate__(constraints.__getstate__())
+    copy._fast = False
+    return copy
 
 
 def _first_code(codes):
