@@ -500,3 +500,151 @@ def test_obstacles_and_parts_beyond_the_scene_extent_are_refused():
     floor = trimesh.creation.box([1e5, 1e5, 1.0])
     floor.apply_translation([0, 0, -10.0])
     assert go.Constraints(obstacles=[floor]).check(part, grasp) is not None
+
+
+# -- the fast contact checks equal the reference path (issue 16, item 5) -----------------------
+
+
+def holed_sheet():
+    """The flat sheet with a 0.3 m square hole in the middle: free edges inside the part."""
+    mesh = sheet_mesh()
+    centroids = mesh.triangles_center
+    inside = np.all(np.abs(centroids[:, :2] - 0.5) < 0.15, axis=1)
+    return go.Part(trimesh.Trimesh(mesh.vertices, mesh.faces[~inside], process=False), thickness=T)
+
+
+FAST_PARTS = {
+    "flat": lambda: go.Part(sheet_mesh(nu=21, nv=21), thickness=T),
+    "folded": lambda: go.Part(sheet_mesh(nu=31, nv=21, u=(-0.5, 1.0), fold=True), thickness=T),
+    "holes": holed_sheet,
+}
+FAST_CLAMPS = {"small": go.ClampModel.small, "default": go.ClampModel, "large": go.ClampModel.large}
+
+
+def fast_and_reference(clamp, **options):
+    from graspopt.constraints.checker import _reference
+
+    table = box([0.6, -0.3, -0.8], [1.3, 0.4, -0.02])  # under one corner: some clamps hit it
+    cons = go.Constraints(clamp=clamp, obstacles=[table], **options)
+    return cons, _reference(cons)
+
+
+@pytest.mark.parametrize("part_name", sorted(FAST_PARTS))
+@pytest.mark.parametrize("clamp_name", sorted(FAST_CLAMPS))
+def test_fast_contact_verdicts_equal_the_reference(part_name, clamp_name):
+    """Per contact, the fast path (cached boxes, one fcl box resized and moved) returns the
+    reference's (new fcl objects per query) first failing check, on random surface contacts."""
+    part, clamp = FAST_PARTS[part_name](), FAST_CLAMPS[clamp_name]()
+    rng = np.random.default_rng(7)
+    fast, reference = fast_and_reference(clamp, min_clearance=0.004)
+    near = np.flatnonzero(part.edge_distance(part.face_centroids) < clamp.throat_depth)
+    faces = rng.choice(near, 300)
+    points = part.point_at(faces, rng.dirichlet(np.ones(3), 300))
+    transforms, distance = clamp.poses(part, points, part.face_normals[faces], faces)
+    state_fast, state_reference = fast._state(part), reference._state(part)
+    got = fast._contact_verdicts(state_fast, part.thickness, transforms, distance)
+    expected = reference._contact_verdicts(state_reference, part.thickness, transforms, distance)
+    np.testing.assert_array_equal(got, expected)
+    assert fast._fast and not reference._fast
+    # a batch checked in pieces (the reused box carries no state from one query to the next)
+    pieces = np.concatenate([fast._contact_verdicts(state_fast, part.thickness, transforms[i : i + 7], distance[i : i + 7])
+                             for i in range(0, len(faces), 7)])
+    np.testing.assert_array_equal(pieces, expected)
+
+
+@pytest.mark.parametrize("part_name", sorted(FAST_PARTS))
+def test_fast_feasible_equals_the_reference_on_random_grasps(part_name):
+    part = FAST_PARTS[part_name]()
+    rng = np.random.default_rng(11)
+    near = np.flatnonzero(part.edge_distance(part.face_centroids) < 0.1)
+    for clamp in (go.ClampModel.small(), go.ClampModel()):
+        fast, reference = fast_and_reference(clamp, min_clearance=0.003)
+        faces = rng.choice(near, size=(400, 3))
+        faces[:40, 1] = faces[:40, 0]  # clamps on one face: overlapping
+        bary = rng.dirichlet(np.ones(3), size=(400, 3))
+        for grasps in (part.grasp(faces), part.grasp(faces, bary)):  # face centroids, then any contacts
+            ok, kinds = fast.feasible(part, grasps, return_kinds=True)
+            ok_ref, kinds_ref = reference.feasible(part, grasps, return_kinds=True)
+            np.testing.assert_array_equal(ok, ok_ref)
+            np.testing.assert_array_equal(kinds, kinds_ref)
+            assert 0 < ok.sum() < len(ok)
+            assert "collision_clamp" in set(kinds)
+
+
+def test_fast_path_is_exercised_on_every_check_kind():
+    """The hostile case: overlapping clamps on a part with holes, a table in the way, a robot
+    link; the two paths agree and every collision kind occurs, so a wrong branch shows."""
+    part = holed_sheet()
+    rng = np.random.default_rng(5)
+    near = np.flatnonzero(part.edge_distance(part.face_centroids) < 0.25)
+    fast, reference = fast_and_reference(go.ClampModel.large(), min_clearance=0.01,
+                                         workspace=go.SphereRegion([0.5, 0.5, 0.9], 1.6))
+    faces = rng.choice(near, size=(600, 3))
+    faces[:100, 2] = faces[:100, 1]
+    grasps = part.grasp(faces, rng.dirichlet(np.ones(3), size=(600, 3)))
+    ok, kinds = fast.feasible(part, grasps, return_kinds=True)
+    ok_ref, kinds_ref = reference.feasible(part, grasps, return_kinds=True)
+    np.testing.assert_array_equal(kinds, kinds_ref)
+    np.testing.assert_array_equal(ok, ok_ref)
+    state = fast._state(part)
+    points, normals = grasps.points.reshape(-1, 3), grasps.normals.reshape(-1, 3)
+    transforms, distance = fast.clamp.poses(part, points, normals, faces.reshape(-1))
+    codes = fast._contact_verdicts(state, part.thickness, transforms, distance)
+    np.testing.assert_array_equal(codes, reference._contact_verdicts(reference._state(part), part.thickness,
+                                                                     transforms, distance))
+    seen = {go.constraints.VIOLATION_KINDS[c] for c in codes if c >= 0}
+    assert {"collision_part", "approach", "collision_obstacle"} <= seen
+
+
+def test_reused_fcl_box_gives_the_distances_of_new_objects(flat):
+    """Resizing (``Box.side``) and moving (``setTransform``) one fcl box gives the same signed
+    distances and nearest points, bit for bit, as a new object per query, hits and misses."""
+    from scipy.spatial.transform import Rotation
+
+    from graspopt.constraints.checker import _Probes
+    from graspopt.constraints.collision import box_object, is_clear, signed_distance
+
+    probes = _Probes(go.Constraints(), flat.thickness)
+    target = part_object(flat)
+    rng = np.random.default_rng(2)
+    rotations = Rotation.random(200, random_state=3).as_matrix()
+    centers = np.column_stack([rng.uniform(-0.1, 1.1, (200, 2)), rng.uniform(-0.05, 0.05, 200)])
+    halves = rng.uniform(0.002, 0.08, (200, 3))
+    signs = []
+    for rotation, center, half in zip(rotations, centers, halves):
+        probes.rotate(rotation)
+        got = signed_distance(target, probes.place(half, center))
+        expected = signed_distance(target, box_object(half, rotation, center))
+        assert got[0] == expected[0]
+        for a, b in zip(got[1:], expected[1:]):
+            np.testing.assert_array_equal(a, b)
+        assert probes.clear(target, half, center, 0.01) == is_clear(target, half, rotation, center, 0.01)
+        signs.append(np.sign(got[0]))
+    assert {-1.0, 1.0} <= set(signs)  # penetrating and separated boxes both occur
+
+
+def test_serial_and_parallel_kernels_return_the_same_bits(rng):
+    from scipy.spatial.transform import Rotation
+
+    from graspopt import _distances
+
+    k = 600
+    center_a, center_b = rng.normal(size=(k, 3)), 0.5 * rng.normal(size=(k, 3))
+    rotation_a = Rotation.random(k, random_state=4).as_matrix()
+    rotation_b = Rotation.random(k, random_state=5).as_matrix()
+    rotation_b[:60] = rotation_a[:60]
+    half_a, half_b = rng.uniform(0.05, 0.6, (k, 3)), rng.uniform(0.05, 0.6, (k, 3))
+    points, segments = rng.normal(size=(500, 3)), rng.normal(size=(40, 2, 3))
+    saved = _distances.SERIAL_BELOW
+    try:
+        results = []
+        for threshold in (0, 1 << 62):  # always parallel, always serial
+            _distances.SERIAL_BELOW = threshold
+            results.append(_distances.box_pair_distances(center_a, rotation_a, half_a, center_b, rotation_b, half_b, 0.2)
+                           + _distances.segment_distances(points, segments))
+    finally:
+        _distances.SERIAL_BELOW = saved
+    for parallel, serial in zip(*results):
+        np.testing.assert_array_equal(parallel, serial)
+    distance = results[0][0]
+    assert np.isinf(distance).any() and (distance < 0).any() and np.isfinite(distance[distance > 0]).any()
