@@ -342,6 +342,16 @@ class _Probes:
         self.object = fcl.CollisionObject(self.box, self.transform)
         self.non_pads = tuple(int(b) for b in np.flatnonzero(~_PADS))
         self.every_box = tuple(range(len(CLAMP_BOXES)))
+        #: (centre in the clamp frame, radius) of :meth:`ClampModel.bounding_sphere`
+        self.sphere = constraints.clamp.bounding_sphere(thickness)
+        self._index_pairs = {}
+
+    def index_pairs(self, n):
+        """(n (n - 1) / 2, 2) int: the clamp index pairs of an n-clamp grasp, in combinations order."""
+        pairs = self._index_pairs.get(n)
+        if pairs is None:
+            pairs = self._index_pairs[n] = np.array(list(combinations(range(n), 2)))
+        return pairs
 
     def checks(self, part_object, obstacles, clearance):
         """(target, threshold, boxes, violation kind) in the reference's order: the part, then each obstacle."""
@@ -514,7 +524,10 @@ class Constraints:
         keep_out = np.full(len(points), np.inf)
         for region in self.keep_out_regions:
             keep_out = np.minimum(keep_out, region.signed_distance(points))
-        on_keep_out_face = np.zeros(len(points), bool) if faces is None else np.isin(faces, self.keep_out_faces)
+        if faces is None or len(self.keep_out_faces) == 0:
+            on_keep_out_face = np.zeros(len(points), bool)
+        else:
+            on_keep_out_face = np.isin(faces, self.keep_out_faces)
         mounts = transforms[:, :3, :3] @ self.clamp.mount + points
         workspace = np.full(len(points), np.inf) if self.workspace is None else -self.workspace.signed_distance(mounts)
         return transforms, distance, reach, keep_out, on_keep_out_face, workspace, mounts
@@ -772,14 +785,19 @@ class Constraints:
 
         alive = np.flatnonzero(grasp_code < 0)
         if len(alive) and n > 1:
-            sphere_local, sphere_radius = self.clamp.bounding_sphere(part.thickness)
+            probes = state.probes(self, part.thickness)
+            sphere_local, sphere_radius = probes.sphere
             spheres = transforms[:, :3, :3] @ sphere_local + transforms[:, :3, 3]
-            index_pairs = np.array(list(combinations(range(n), 2)))
+            index_pairs = probes.index_pairs(n)
             a, b = inverse[alive][:, index_pairs[:, 0]], inverse[alive][:, index_pairs[:, 1]]
             near = np.linalg.norm(spheres[a] - spheres[b], axis=-1) < 2.0 * sphere_radius + self.min_clearance
             if near.any():
-                near_pairs = np.stack([np.minimum(a, b)[near], np.maximum(a, b)[near]], axis=1)
-                candidate, which = np.unique(near_pairs, axis=0, return_inverse=True)
+                # distinct (low, high) contact pairs in lexicographic order: one int64 key each
+                # (np.unique over rows sorts a structured view, several times slower)
+                count = np.int64(len(transforms))
+                near_keys = np.minimum(a, b)[near].astype(np.int64) * count + np.maximum(a, b)[near]
+                candidate_keys, which = np.unique(near_keys, return_inverse=True)
+                candidate = np.stack([candidate_keys // count, candidate_keys % count], axis=1)
                 if pair_key is None:  # face contacts: int64 keys, vectorised
                     keys = candidate[:, 0] * len(part.mesh.faces) + candidate[:, 1]
                     verdicts = state.face_pairs.get(keys)

@@ -283,7 +283,11 @@ class ClampModel:
             raise GraspoptError("approaches: an approach direction is parallel to its normal (or zero)")
         transforms = np.zeros(points.shape[:-1] + (4, 4))
         transforms[..., :3, 0] = x
-        transforms[..., :3, 1] = np.cross(z, x)
+        # y = z x x, written out (np.cross's own products and differences, without its
+        # broadcasting overhead: a third of this function's time on small batches)
+        transforms[..., 0, 1] = z[..., 1] * x[..., 2] - z[..., 2] * x[..., 1]
+        transforms[..., 1, 1] = z[..., 2] * x[..., 0] - z[..., 0] * x[..., 2]
+        transforms[..., 2, 1] = z[..., 0] * x[..., 1] - z[..., 1] * x[..., 0]
         transforms[..., :3, 2] = z
         transforms[..., :3, 3] = points
         transforms[..., 3, 3] = 1.0
