@@ -546,6 +546,11 @@ def test_fast_contact_verdicts_equal_the_reference(part_name, clamp_name):
     expected = reference._contact_verdicts(state_reference, part.thickness, transforms, distance)
     np.testing.assert_array_equal(got, expected)
     assert fast._fast and not reference._fast
+    # the fast path's one stacked matmul gives the reference's per-clamp products, bit for bit
+    centers, _ = clamp.swept_boxes(0.05, part.thickness)
+    stacked = np.matmul(np.broadcast_to(centers, (len(faces),) + centers.shape), transforms[:, :3, :3].transpose(0, 2, 1))
+    per_clamp = np.array([centers @ t[:3, :3].T for t in transforms])
+    np.testing.assert_array_equal(stacked + transforms[:, None, :3, 3], per_clamp + transforms[:, None, :3, 3])
     # a batch checked in pieces (the reused box carries no state from one query to the next)
     pieces = np.concatenate([fast._contact_verdicts(state_fast, part.thickness, transforms[i : i + 7], distance[i : i + 7])
                              for i in range(0, len(faces), 7)])

@@ -382,6 +382,43 @@ class _Probes:
         """:meth:`clear` for box ``box`` of the clamp in its pose (not swept)."""
         return self.clear(target, self.half[box], center, threshold)
 
+    def clamp_verdict(self, constraints, state, rotation, point, swept_half, world):
+        """The reference's sequence of checks for one clamp, on the reused box.
+
+        Parameters
+        ----------
+        constraints : Constraints
+        state : _PartState
+        rotation : (3, 3) float
+        point : (3,) float
+            The clamp's rotation and contact.
+        swept_half, world : (5, 3) float
+            Half extents and world centres of its swept boxes.
+
+        Returns
+        -------
+        int
+            Index into :data:`VIOLATION_KINDS`, -1 when clear.
+        """
+        self.rotate(rotation)
+        obstacles = constraints._obstacles_fcl()
+        static_world = None
+        for target, threshold, boxes, failing in self.checks(state.part_object, obstacles, constraints.min_clearance):
+            for b in boxes:
+                if self.clear(target, swept_half[b], world[b], threshold):
+                    continue
+                if static_world is None:
+                    static_world = self.centers @ rotation.T + point  # the reference's expression
+                static_ok = self.static_clear(target, b, static_world[b], threshold)
+                return VIOLATION_KINDS.index("approach" if static_ok else failing)
+        link = constraints._link(rotation @ constraints.clamp.mount + point)
+        if link is not None:
+            c = constraints.min_clearance
+            for other, threshold in [(state.part_object, self.part_threshold)] + [(o, c) for o in obstacles]:
+                if signed_distance(other, link)[0] < threshold:
+                    return VIOLATION_KINDS.index("workspace")
+        return -1
+
 
 class Constraints:
     """Collision, reachability, workspace and keep-out constraints for clamp grasps.
@@ -563,16 +600,70 @@ class Constraints:
     def _fast_contact_verdicts(self, state, thickness, transforms, distances):
         """:meth:`_contact_verdict` for many clamps with cached geometry and reused fcl objects.
 
-        The same fcl queries on the same boxes in the same order as the reference: the boxes'
-        sizes and centres are computed by the same floating-point expressions, and the fcl
-        objects of :class:`_Probes` are resized (``Box.side``) and moved (``setTransform``)
-        instead of rebuilt, so every verdict is bit-identical to :meth:`_contact_verdict`.
+        The same fcl queries on the same boxes in the same order as the reference, so the
+        verdicts are bit-identical: the swept boxes' sizes are the reference's elementwise
+        expressions evaluated for all clamps at once, their centres one stacked ``matmul``
+        (the same product per clamp as the reference's ``centers @ rotation.T``; a test
+        checks the bits), and one fcl box is resized (``Box.side``) and moved
+        (``setTransform``) per query instead of built. The first swept box of a clamp that
+        is not clear sends the clamp to the reference's own sequence of queries
+        (:meth:`_Probes.clamp_verdict`), which also covers obstacles and the robot link.
+
+        Parameters
+        ----------
+        state : _PartState
+        thickness : float
+            Sheet thickness, m.
+        transforms : (k, 4, 4) float
+            Clamp poses.
+        distances : (k,) float
+            Edge distances of the contacts, m.
+
+        Returns
+        -------
+        codes : (k,) int
+            Index into :data:`VIOLATION_KINDS` of the first failed check, -1 when clear.
         """
         probes = state.probes(self, thickness)
         k = len(transforms)
         codes = np.full(k, -1, dtype=np.int64)
         if k == 0:
             return codes
+        transforms = np.asarray(transforms, dtype=float)
+        # the swept boxes of every clamp (ClampModel.swept_boxes, elementwise as there)
+        travel = np.asarray(distances, dtype=float) + 0.5 * self.clamp.pad_size
+        swept_centers = np.broadcast_to(probes.centers, (k,) + probes.centers.shape).copy()
+        swept_half = np.broadcast_to(probes.half, (k,) + probes.half.shape).copy()
+        swept_centers[:, :, 0] -= 0.5 * travel[:, None]
+        swept_half[:, :, 0] += 0.5 * travel[:, None]
+        rotations = transforms[:, :3, :3]
+        world = np.matmul(swept_centers, rotations.transpose(0, 2, 1)) + transforms[:, None, :3, 3]
+        # the inflated swept boxes' sides of each check, as Python floats (fast to hand to fcl)
+        stages = [(target, list(boxes), (2.0 * (swept_half[:, list(boxes)] + max(threshold, 0.0))).tolist())
+                  for target, threshold, boxes, _ in probes.checks(state.part_object, self._obstacles_fcl(),
+                                                                   self.min_clearance)]
+        link = isinstance(self.workspace, SphereRegion)
+        box, obj, tf = probes.box, probes.object, probes.transform
+        result = fcl.CollisionResult()
+        for i in range(k):
+            tf.setRotation(rotations[i])
+            at = world[i]
+            hit = False
+            for target, boxes, sides in stages:
+                for j, b in enumerate(boxes):
+                    box.side = sides[i][j]
+                    box.computeLocalAABB()
+                    tf.setTranslation(at[b])
+                    obj.setTransform(tf)
+                    if fcl.collide(target, obj, _COLLISION_REQUEST, result):
+                        hit = True
+                        result.contacts.clear()
+                        break
+                if hit:
+                    break
+            if hit or link:  # a swept box to look at closely, or the robot link: the reference's sequence
+                codes[i] = probes.clamp_verdict(self, state, rotations[i], transforms[i, :3, 3], swept_half[i], at)
+        return codes
         # the swept boxes of every clamp (ClampModel.swept_boxes, vectorised elementwise)
         travel = np.asarray(distances, dtype=float) + 0.5 * self.clamp.pad_size
         swept_centers = np.broadcast_to(probes.centers, (k, 5, 3)).copy()
