@@ -583,7 +583,7 @@ def test_fast_path_is_exercised_on_every_check_kind():
     rng = np.random.default_rng(5)
     near = np.flatnonzero(part.edge_distance(part.face_centroids) < 0.25)
     fast, reference = fast_and_reference(go.ClampModel.large(), min_clearance=0.01,
-                                         workspace=go.SphereRegion([0.5, 0.5, 0.9], 1.6))
+                                         workspace=go.SphereRegion([-0.5, 0.5, -0.1], 2.0))  # links through the part
     faces = rng.choice(near, size=(600, 3))
     faces[:100, 2] = faces[:100, 1]
     grasps = part.grasp(faces, rng.dirichlet(np.ones(3), size=(600, 3)))
@@ -598,7 +598,8 @@ def test_fast_path_is_exercised_on_every_check_kind():
     np.testing.assert_array_equal(codes, reference._contact_verdicts(reference._state(part), part.thickness,
                                                                      transforms, distance))
     seen = {go.constraints.VIOLATION_KINDS[c] for c in codes if c >= 0}
-    assert {"collision_part", "approach", "collision_obstacle"} <= seen
+    assert {"collision_part", "approach", "collision_obstacle", "workspace"} <= seen
+    assert (codes < 0).any()
 
 
 def test_reused_fcl_box_gives_the_distances_of_new_objects(flat):
