@@ -14,12 +14,18 @@ folded ellipse (800 faces) on a table with a 5 mm minimum clearance. Two loads:
   (all faces), on a fresh ``Constraints`` (cold: every face that passes the cheap checks is
   checked with fcl once).
 
-Baseline, measured in the same run: the reference path
-(``graspopt.constraints.checker._reference``: one new fcl object per query, the clamp boxes
-recomputed per contact, as in 0.1.0) with the compiled distance kernels always parallel (as
-before ``graspopt._distances.SERIAL_BELOW``). Every figure is min and median of 3 repeats; the
-answers of the two paths are compared on every batch. Goals (issue 16): >= 20 k grasps/s on
-the fresh batch, >= 200 k/s on large batches.
+Measured in the same run, interleaved:
+
+- baseline: the reference path (``graspopt.constraints.checker._reference``: one new fcl
+  object per query, the clamp boxes recomputed per contact, as in 0.1.0) with the compiled
+  distance kernels always parallel (as before ``graspopt._distances.SERIAL_BELOW``);
+- the same reference path with the kernels serial on small inputs (what the kernels' dispatch
+  alone gives: a parallel launch costs milliseconds when the machine's cores are busy);
+- the fast path (the default).
+
+Every figure is min and median of 3 repeats, wall clock and, because this machine is shared,
+also per second of the process's CPU time; the answers of the paths are compared on every
+batch. Goals (issue 16): >= 20 k grasps/s on the fresh batch, >= 200 k/s on large batches.
 """
 
 import argparse
@@ -66,49 +72,54 @@ def large_batch(part, rng, m=10_000, n=3):
 
 
 @contextlib.contextmanager
-def baseline_kernels():
-    """The compiled kernels as before this change: parallel for any size."""
+def kernels(serial_below):
+    """The compiled kernels' dispatch for a path: 0 is always parallel, as before this change."""
     saved = _distances.SERIAL_BELOW
-    _distances.SERIAL_BELOW = 0
+    _distances.SERIAL_BELOW = serial_below
     try:
         yield
     finally:
         _distances.SERIAL_BELOW = saved
 
 
+#: label, reference path?, kernels' SERIAL_BELOW
+PATHS = (("baseline", True, 0), ("reference fcl, serial kernels", True, _distances.SERIAL_BELOW),
+         ("fast path", False, _distances.SERIAL_BELOW))
+
+
 def run_fresh(make, part, batches, reference):
-    """grasps/s of one pass over the fresh batches (one Constraints for all: no contact repeats) and the answers."""
+    """Wall and CPU seconds of one pass over the fresh batches (one Constraints: no contact repeats), answers."""
     cons = _reference(make()) if reference else make()
     cons.feasible(part, batches[0][:1])  # the part's BVH and the kernels' first call outside the timing
-    start = time.perf_counter()
+    wall, cpu = time.perf_counter(), time.process_time()
     answers = [cons.feasible(part, g, return_kinds=True) for g in batches]
-    seconds = time.perf_counter() - start
-    return sum(len(g.points) for g in batches) / seconds, answers
+    return time.perf_counter() - wall, time.process_time() - cpu, answers
 
 
 def run_large(make, part, grasps, reference):
-    """grasps/s of one cold check of the large batch and the answers."""
+    """Wall and CPU seconds of one cold check of the large batch, answers."""
     cons = _reference(make()) if reference else make()
     cons.feasible(part, grasps[:1])  # BVH and kernels warm; the verdict caches of the batch stay cold
     cons = _reference(make()) if reference else make()
-    start = time.perf_counter()
-    answers = cons.feasible(part, grasps, return_kinds=True)
-    return len(grasps.points) / (time.perf_counter() - start), answers
+    wall, cpu = time.perf_counter(), time.process_time()
+    answers = [cons.feasible(part, grasps, return_kinds=True)]
+    return time.perf_counter() - wall, time.process_time() - cpu, answers
 
 
 def same(a, b):
     return all(np.array_equal(x[0], y[0]) and np.array_equal(x[1], y[1]) for x, y in zip(a, b))
 
 
-def measure(run, repeats):
-    """min, median grasps/s (of the repeats' times) and the last answers, for the baseline and the fast path."""
-    rates = {False: [], True: []}
+def measure(run, count, repeats):
+    """Per path: wall and CPU grasps/s of each repeat, and the last answers."""
+    rates = {label: ([], []) for label, _, _ in PATHS}
     answers = {}
-    for _ in range(repeats):  # interleaved, so that a busy spell of the machine hits both
-        for reference in (True, False):
-            with baseline_kernels() if reference else contextlib.nullcontext():
-                rate, answers[reference] = run(reference)
-            rates[reference].append(rate)
+    for _ in range(repeats):  # interleaved, so that a busy spell of the machine hits every path
+        for label, reference, serial_below in PATHS:
+            with kernels(serial_below):
+                wall, cpu, answers[label] = run(reference)
+            rates[label][0].append(count / wall)
+            rates[label][1].append(count / cpu)
     return rates, answers
 
 
@@ -124,36 +135,38 @@ def main():
     if args.quick:
         args.calls, args.m = 20, 1000
     rng = np.random.default_rng(args.seed)
-    print("grasps/s, min | median of 3 repeats' rates (baseline: new fcl objects per query, parallel kernels)\n")
+    print(f"grasps/s, min | median of {args.repeats} repeats; wall clock, then per CPU second of the process\n")
     verdicts = []
     for label, part, make in settings():
         throat = make().clamp.throat_depth
         batches = fresh_batches(part, throat, rng, args.calls)
         grasps = large_batch(part, rng, args.m)
         print(f"{label}: {part}")
-        for name, run in (("fresh batch", lambda r: run_fresh(make, part, batches, r)),
-                          ("large batch", lambda r: run_large(make, part, grasps, r))):
-            rates, answers = measure(run, args.repeats)
-            agree = same(answers[True], answers[False]) if name == "fresh batch" else same([answers[True]], [answers[False]])
-            old, new = (np.array(rates[r]) for r in (True, False))
+        for name, run, count in (("fresh batch", lambda r: run_fresh(make, part, batches, r), 6 * len(batches)),
+                                 ("large batch", lambda r: run_large(make, part, grasps, r), args.m)):
+            rates, answers = measure(run, count, args.repeats)
+            agree = all(same(answers["baseline"], answers[other]) for other, _, _ in PATHS[1:])
+            size = "6 x 3 fresh contacts per call" if name == "fresh batch" else f"{args.m:,} x 3 face centroids, cold"
+            print(f"  {name} ({size}), same answers on every path: {agree}")
+            base_wall, base_cpu = (np.median(x) for x in rates["baseline"])
+            for path, _, _ in PATHS:
+                wall, cpu = (np.array(x) for x in rates[path])
+                print(f"    {path:<31} wall {wall.min():>9,.0f} | {np.median(wall):>9,.0f}  x{np.median(wall) / base_wall:<5.1f}"
+                      f"  cpu {cpu.min():>9,.0f} | {np.median(cpu):>9,.0f}  x{np.median(cpu) / base_cpu:.1f}")
+            fast = float(np.median(rates["fast path"][0]))
             goal = GOALS[name]
-            verdicts.append((label, name, float(np.median(new)), goal))
-            size = "6 x 3 fresh contacts" if name == "fresh batch" else f"{args.m:,} x 3 face centroids, cold"
-            print(f"  {name} ({size}):")
-            print(f"    baseline   {old.min():>10,.0f} | {np.median(old):>10,.0f}")
-            print(f"    fast path  {new.min():>10,.0f} | {np.median(new):>10,.0f}   "
-                  f"median ratio x{np.median(new) / np.median(old):.1f}, goal {goal:,.0f}: "
-                  f"{'met' if np.median(new) >= goal else 'NOT met'}; same answers: {agree}")
+            verdicts.append((label, name, fast, goal))
+            print(f"    goal {goal:,.0f} grasps/s (wall, median): {'met' if fast >= goal else 'NOT met'}")
         print()
     if args.profile:
         label, part, make = settings()[0]
         batches = fresh_batches(part, make().clamp.throat_depth, rng, args.calls)
-        for reference in (True, False):
+        for path, reference, serial_below in (PATHS[0], PATHS[-1]):
             profile = cProfile.Profile()
-            with baseline_kernels() if reference else contextlib.nullcontext():
+            with kernels(serial_below):
                 profile.runcall(run_fresh, make, part, batches, reference)
-            print(f"profile, fresh batches on {label}, {'baseline' if reference else 'fast path'}:")
-            pstats.Stats(profile).sort_stats("tottime").print_stats(12)
+            print(f"profile, fresh batches on {label}, {path}:")
+            pstats.Stats(profile).sort_stats("tottime").print_stats(15)
     missed = [f"{label} / {name}" for label, name, rate, goal in verdicts if rate < goal]
     print("goals met" if not missed else "goals NOT met: " + "; ".join(missed))
 
