@@ -33,6 +33,15 @@ pose depends only on its contact, so :meth:`Constraints.feasible` evaluates reac
 and workspace vectorised over all grasps, runs fcl only for the contacts of the surviving
 grasps, once per distinct contact (cached across calls), and checks clamp pairs only where
 bounding spheres overlap, each pair once.
+
+The fcl queries of new contacts reuse one :class:`fcl.Box` per part state, resized through
+``Box.side`` and moved with ``setTransform`` (:class:`_Probes`), with the clamp's boxes
+cached and the swept boxes of all new contacts computed at once: the same queries on the
+same geometry as building ``fcl.CollisionObject(fcl.Box(...), fcl.Transform(...))`` per
+query, which :func:`_reference` keeps as the reference path for the tests and the benchmark.
+A broad-phase manager (``fcl.DynamicAABBTreeCollisionManager``) does not help here: the
+part is one BVH whose bounding box holds every clamp, so the manager only adds a Python
+callback per box (measured 20 % slower than the direct queries for 54 boxes).
 """
 
 from __future__ import annotations
