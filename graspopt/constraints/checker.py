@@ -673,41 +673,6 @@ class Constraints:
             if hit or link:  # a swept box to look at closely, or the robot link: the reference's sequence
                 codes[i] = probes.clamp_verdict(self, state, rotations[i], transforms[i, :3, 3], swept_half[i], at)
         return codes
-        # the swept boxes of every clamp (ClampModel.swept_boxes, vectorised elementwise)
-        travel = np.asarray(distances, dtype=float) + 0.5 * self.clamp.pad_size
-        swept_centers = np.broadcast_to(probes.centers, (k, 5, 3)).copy()
-        swept_half = np.broadcast_to(probes.half, (k, 5, 3)).copy()
-        swept_centers[:, :, 0] -= 0.5 * travel[:, None]
-        swept_half[:, :, 0] += 0.5 * travel[:, None]
-        part_threshold = probes.part_threshold
-        c = self.min_clearance
-        obstacles = self._obstacles_fcl()
-        for i in range(k):
-            rotation, point = transforms[i, :3, :3], transforms[i, :3, 3]
-            probes.rotate(rotation)
-            world = swept_centers[i] @ rotation.T + point  # the reference's expression, per clamp
-            static_world = None
-            code = -1
-            for target, threshold, boxes, failing in probes.checks(state.part_object, obstacles, c):
-                for b in boxes:
-                    if probes.clear(target, swept_half[i, b], world[b], threshold):
-                        continue
-                    if static_world is None:
-                        static_world = probes.centers @ rotation.T + point
-                    static_ok = probes.static_clear(target, b, static_world[b], threshold)
-                    code = VIOLATION_KINDS.index("approach" if static_ok else failing)
-                    break
-                if code >= 0:
-                    break
-            if code < 0 and isinstance(self.workspace, SphereRegion):
-                link = self._link(transforms[i, :3, :3] @ self.clamp.mount + point)
-                if link is not None:
-                    for other, threshold in [(state.part_object, part_threshold)] + [(o, c) for o in obstacles]:
-                        if signed_distance(other, link)[0] < threshold:
-                            code = VIOLATION_KINDS.index("workspace")
-                            break
-            codes[i] = code
-        return codes
 
     def _contact_verdict(self, state, thickness, transform, distance):
         """Index of the first failing fcl check of one clamp (-1 when clear)."""
