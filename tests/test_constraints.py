@@ -607,10 +607,10 @@ def test_reused_fcl_box_gives_the_distances_of_new_objects(flat):
     distances and nearest points, bit for bit, as a new object per query, hits and misses."""
     from scipy.spatial.transform import Rotation
 
-    from graspopt.constraints.checker import _Probes
+    from graspopt.constraints.checker import _Probe
     from graspopt.constraints.collision import box_object, is_clear, signed_distance
 
-    probes = _Probes(go.Constraints(), flat.thickness)
+    probes = _Probe()
     target = part_object(flat)
     rng = np.random.default_rng(2)
     rotations = Rotation.random(200, random_state=3).as_matrix()

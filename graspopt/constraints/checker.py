@@ -34,11 +34,12 @@ and workspace vectorised over all grasps, runs fcl only for the contacts of the 
 grasps, once per distinct contact (cached across calls), and checks clamp pairs only where
 bounding spheres overlap, each pair once.
 
-The fcl queries of new contacts reuse one :class:`fcl.Box` per part state, resized through
-``Box.side`` and moved with ``setTransform`` (:class:`_Probes`), with the clamp's boxes
-cached and the swept boxes of all new contacts computed at once: the same queries on the
-same geometry as building ``fcl.CollisionObject(fcl.Box(...), fcl.Transform(...))`` per
-query, which :func:`_reference` keeps as the reference path for the tests and the benchmark.
+The fcl queries of new contacts reuse one :class:`fcl.Box` per call, resized through
+``Box.side`` and moved with ``setTransform`` (:class:`_Probe`), with the clamp's boxes
+cached per part (:class:`_Probes`) and the swept boxes of all new contacts computed at
+once: the same queries on the same geometry as building
+``fcl.CollisionObject(fcl.Box(...), fcl.Transform(...))`` per query, which
+:func:`_reference` keeps as the reference path for the tests and the benchmark.
 A broad-phase manager (``fcl.DynamicAABBTreeCollisionManager``) does not help here: the
 part is one BVH whose bounding box holds every clamp, so the manager only adds a Python
 callback per box (measured 20 % slower than the direct queries for 54 boxes).
@@ -320,21 +321,18 @@ class _PartState:
         self._probes = None
 
     def probes(self, constraints, thickness):
-        """The reusable fcl boxes of the fast contact checks (built on first use)."""
+        """The cached clamp geometry of the fast contact checks (built on first use)."""
         if self._probes is None:
             self._probes = _Probes(constraints, thickness)
         return self._probes
 
 
 class _Probes:
-    """One clamp's box geometry, cached, and one fcl box reused for every query.
+    """One clamp's box geometry in its frame, cached per part state (read-only once built).
 
     The pose of a clamp at a contact does not depend on the grasp, and the boxes of the clamp
     frame (:meth:`ClampModel.boxes`) not even on the contact; only the swept boxes' length
-    does. So a single :class:`fcl.Box` is resized through ``side`` and moved with
-    ``setTransform``: the same geometry and transform, bit for bit, as a new
-    ``fcl.CollisionObject(fcl.Box(*sides), fcl.Transform(rotation, center))`` of the
-    reference path, without building one (5 us) per query.
+    does. The fcl queries themselves go through a :class:`_Probe`, one per call.
 
     Parameters
     ----------
@@ -346,9 +344,6 @@ class _Probes:
     def __init__(self, constraints, thickness):
         self.centers, self.half = constraints.clamp.boxes(thickness)
         self.part_threshold = constraints.min_clearance + 0.5 * thickness
-        self.transform = fcl.Transform()
-        self.box = fcl.Box(1.0, 1.0, 1.0)
-        self.object = fcl.CollisionObject(self.box, self.transform)
         self.non_pads = tuple(int(b) for b in np.flatnonzero(~_PADS))
         self.every_box = tuple(range(len(CLAMP_BOXES)))
         #: (centre in the clamp frame, radius) of :meth:`ClampModel.bounding_sphere`
@@ -368,12 +363,27 @@ class _Probes:
         for obstacle in obstacles:
             yield obstacle, clearance, self.every_box, "collision_obstacle"
 
+
+class _Probe:
+    """One fcl box, resized (``Box.side``) and moved (``setTransform``) for query after query.
+
+    The same geometry and transform, bit for bit, as a new
+    ``fcl.CollisionObject(fcl.Box(*sides), fcl.Transform(rotation, center))`` of the
+    reference path, without building one (5 us) per query. A probe is made per call (a few
+    microseconds), so that no fcl object is shared between threads.
+    """
+
+    def __init__(self):
+        self.transform = fcl.Transform()
+        self.box = fcl.Box(1.0, 1.0, 1.0)
+        self.object = fcl.CollisionObject(self.box, self.transform)
+
     def rotate(self, rotation):
         """Set the rotation of the following queries (the clamp's)."""
         self.transform.setRotation(rotation)
 
     def place(self, half_extents, center):
-        """The reused box, resized to ``half_extents`` and centred at ``center``."""
+        """The box, resized to ``half_extents`` and centred at ``center``."""
         self.box.side = 2.0 * half_extents
         self.box.computeLocalAABB()
         self.transform.setTranslation(center)
@@ -387,17 +397,14 @@ class _Probes:
             return True
         return signed_distance(target, self.place(half_extents, center))[0] >= threshold
 
-    def static_clear(self, target, box, center, threshold):
-        """:meth:`clear` for box ``box`` of the clamp in its pose (not swept)."""
-        return self.clear(target, self.half[box], center, threshold)
-
-    def clamp_verdict(self, constraints, state, rotation, point, swept_half, world):
-        """The reference's sequence of checks for one clamp, on the reused box.
+    def clamp_verdict(self, constraints, state, geometry, rotation, point, swept_half, world):
+        """The reference's sequence of checks for one clamp (:meth:`Constraints._contact_verdict`).
 
         Parameters
         ----------
         constraints : Constraints
         state : _PartState
+        geometry : _Probes
         rotation : (3, 3) float
         point : (3,) float
             The clamp's rotation and contact.
@@ -412,18 +419,19 @@ class _Probes:
         self.rotate(rotation)
         obstacles = constraints._obstacles_fcl()
         static_world = None
-        for target, threshold, boxes, failing in self.checks(state.part_object, obstacles, constraints.min_clearance):
+        for target, threshold, boxes, failing in geometry.checks(state.part_object, obstacles,
+                                                                 constraints.min_clearance):
             for b in boxes:
                 if self.clear(target, swept_half[b], world[b], threshold):
                     continue
                 if static_world is None:
-                    static_world = self.centers @ rotation.T + point  # the reference's expression
-                static_ok = self.static_clear(target, b, static_world[b], threshold)
+                    static_world = geometry.centers @ rotation.T + point  # the reference's expression
+                static_ok = self.clear(target, geometry.half[b], static_world[b], threshold)
                 return VIOLATION_KINDS.index("approach" if static_ok else failing)
         link = constraints._link(rotation @ constraints.clamp.mount + point)
         if link is not None:
             c = constraints.min_clearance
-            for other, threshold in [(state.part_object, self.part_threshold)] + [(o, c) for o in obstacles]:
+            for other, threshold in [(state.part_object, geometry.part_threshold)] + [(o, c) for o in obstacles]:
                 if signed_distance(other, link)[0] < threshold:
                     return VIOLATION_KINDS.index("workspace")
         return -1
@@ -616,7 +624,7 @@ class Constraints:
         checks the bits), and one fcl box is resized (``Box.side``) and moved
         (``setTransform``) per query instead of built. The first swept box of a clamp that
         is not clear sends the clamp to the reference's own sequence of queries
-        (:meth:`_Probes.clamp_verdict`), which also covers obstacles and the robot link.
+        (:meth:`_Probe.clamp_verdict`), which also covers obstacles and the robot link.
 
         Parameters
         ----------
@@ -652,7 +660,8 @@ class Constraints:
                   for target, threshold, boxes, _ in probes.checks(state.part_object, self._obstacles_fcl(),
                                                                    self.min_clearance)]
         link = isinstance(self.workspace, SphereRegion)
-        box, obj, tf = probes.box, probes.object, probes.transform
+        probe = _Probe()
+        box, obj, tf = probe.box, probe.object, probe.transform
         result = fcl.CollisionResult()
         for i in range(k):
             tf.setRotation(rotations[i])
@@ -671,7 +680,7 @@ class Constraints:
                 if hit:
                     break
             if hit or link:  # a swept box to look at closely, or the robot link: the reference's sequence
-                codes[i] = probes.clamp_verdict(self, state, rotations[i], transforms[i, :3, 3], swept_half[i], at)
+                codes[i] = probe.clamp_verdict(self, state, probes, rotations[i], transforms[i, :3, 3], swept_half[i], at)
         return codes
 
     def _contact_verdict(self, state, thickness, transform, distance):
