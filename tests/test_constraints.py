@@ -654,3 +654,22 @@ def test_serial_and_parallel_kernels_return_the_same_bits(rng):
         np.testing.assert_array_equal(parallel, serial)
     distance = results[0][0]
     assert np.isinf(distance).any() and (distance < 0).any() and np.isfinite(distance[distance > 0]).any()
+
+
+def test_unique_rows_equals_numpy_unique_over_rows(rng):
+    """The contacts' dedupe gives np.unique's rows, first indices and inverse, signed zeros and all."""
+    from graspopt.constraints.checker import _unique_rows
+
+    for trial in range(300):
+        k = int(rng.integers(0, 30))
+        rows = rng.integers(-2, 3, size=(k, 6)) * rng.choice([1.0, 0.5, 1e-300], size=(1, 6))
+        if trial % 3 == 0:
+            rows[rng.integers(0, max(k, 1), size=k // 2)] *= -1.0  # -0.0 beside 0.0
+        if trial % 5 == 0:
+            rows = rng.normal(size=(k, 6))
+            rows[k // 2 :] = rows[: k - k // 2]
+        expected = np.unique(rows, axis=0, return_index=True, return_inverse=True)
+        got = _unique_rows(rows)
+        for a, b in zip(got, expected):
+            np.testing.assert_array_equal(a, b)
+        np.testing.assert_array_equal(got[0].view(np.int64), expected[0].view(np.int64))  # the same bits

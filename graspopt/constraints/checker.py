@@ -798,7 +798,7 @@ class Constraints:
 
     def _distinct_contacts(self, part, state, grasps, rows):
         """Any contacts: each distinct (point, normal) checked once per part across calls."""
-        unique, first, inverse = np.unique(rows, axis=0, return_index=True, return_inverse=True)
+        unique, first, inverse = _unique_rows(rows)
         points, normals = unique[:, :3], unique[:, 3:]
         faces = None if grasps.faces is None else grasps.faces.reshape(-1)[first]
         faces = self._contact_faces(part, faces, points)
@@ -806,7 +806,9 @@ class Constraints:
         inverse = inverse.reshape(-1, grasps.n_contacts)
         keys = [unique[i].tobytes() for i in range(len(unique))]
         missing = []
-        for i in np.unique(inverse[_first_code(code[inverse]) < 0]):
+        needed = np.zeros(len(unique), bool)  # the contacts of grasps that passed the cheap checks
+        needed[inverse[_first_code(code[inverse]) < 0]] = True
+        for i in np.flatnonzero(needed):
             verdict = state.contacts.get(keys[i])
             if verdict is None:
                 missing.append(i)
@@ -1033,6 +1035,26 @@ def _reference(constraints):
     copy.__setstate__(constraints.__getstate__())
     copy._fast = False
     return copy
+
+
+def _unique_rows(rows):
+    """``np.unique(rows, axis=0, return_index=True, return_inverse=True)`` of a 2-d float array.
+
+    The same rows, first indices and inverse: a stable lexicographic sort of the columns
+    (``np.lexsort``) and equality by value, as ``np.unique`` sorts and compares the rows'
+    structured view (stable merge sort, so the first of equal rows is the first seen), in a
+    fraction of the time on small batches.
+    """
+    if len(rows) == 0:
+        return np.unique(rows, axis=0, return_index=True, return_inverse=True)
+    perm = np.lexsort(rows.T[::-1])
+    ordered = rows[perm]
+    mask = np.empty(len(rows), dtype=bool)
+    mask[0] = True
+    mask[1:] = np.any(ordered[1:] != ordered[:-1], axis=1)
+    inverse = np.empty(len(rows), dtype=np.intp)
+    inverse[perm] = np.cumsum(mask) - 1
+    return ordered[mask], perm[mask], inverse
 
 
 def _first_code(codes):
