@@ -673,3 +673,15 @@ def test_unique_rows_equals_numpy_unique_over_rows(rng):
         for a, b in zip(got, expected):
             np.testing.assert_array_equal(a, b)
         np.testing.assert_array_equal(got[0].view(np.int64), expected[0].view(np.int64))  # the same bits
+
+
+def test_unique_faces_equals_numpy_unique(rng):
+    from graspopt.constraints.checker import _unique_faces
+
+    for _ in range(200):
+        count = int(rng.integers(1, 400))
+        faces = rng.integers(0, count, size=int(rng.integers(0, 2000)))
+        expected = np.unique(faces, return_index=True)
+        got = _unique_faces(faces, count)
+        np.testing.assert_array_equal(got[0], expected[0])
+        np.testing.assert_array_equal(got[1], expected[1])  # the first occurrence of each face

@@ -773,7 +773,7 @@ class Constraints:
         if grasps.faces is None or grasps.barycentric is not None:
             return None
         faces = grasps.faces.reshape(-1)
-        unique, first = np.unique(faces, return_index=True)
+        unique, first = _unique_faces(faces, len(state.face_code))
         fresh = unique[state.face_code[unique] == _UNKNOWN]
         fresh_rows = rows[first[state.face_code[unique] == _UNKNOWN]]
         if not np.array_equal(fresh_rows[:, :3], part.face_centroids[fresh]):
@@ -788,7 +788,9 @@ class Constraints:
             state.face_transforms[fresh], state.face_distance[fresh] = transforms, distance
             state.face_code[fresh] = np.where(code < 0, _PENDING, code)
         inverse = faces.reshape(grasps.batch_shape + (-1,)).reshape(-1, grasps.n_contacts)
-        pending = np.unique(inverse[_first_code(np.maximum(state.face_code[inverse], -1)) < 0])
+        seen = np.zeros(len(state.face_code), bool)  # the faces of grasps that passed the cheap checks
+        seen[inverse[_first_code(np.maximum(state.face_code[inverse], -1)) < 0]] = True
+        pending = np.flatnonzero(seen)
         todo = pending[state.face_code[pending] == _PENDING]
         if len(todo):
             state.face_code[todo] = self._contact_verdicts(state, part.thickness, state.face_transforms[todo],
@@ -1035,6 +1037,18 @@ def _reference(constraints):
     copy.__setstate__(constraints.__getstate__())
     copy._fast = False
     return copy
+
+
+def _unique_faces(faces, count):
+    """``np.unique(faces, return_index=True)`` of face indices in ``[0, count)``, without sorting.
+
+    The faces in increasing order and the index of each one's first occurrence: a scatter of
+    the positions in reverse order, so that the first occurrence is written last.
+    """
+    first = np.full(count, -1, dtype=np.intp)
+    first[faces[::-1]] = np.arange(len(faces) - 1, -1, -1, dtype=np.intp)
+    unique = np.flatnonzero(first >= 0)
+    return unique, first[unique]
 
 
 def _unique_rows(rows):
