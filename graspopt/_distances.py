@@ -2,7 +2,9 @@
 (clamp-clamp clearances), loops that numpy cannot vectorise without huge temporaries.
 
 Importing this module imports numba; callers import it lazily. Every kernel is compiled with
-``cache=True``, so only the first run on a machine pays the compile time.
+``cache=True``, so only the first run on a machine pays the compile time. Each parallel
+kernel has a serial twin running the same loop body (so the same bits); inputs smaller than
+:data:`SERIAL_BELOW` work items take the serial one.
 """
 
 from __future__ import annotations
