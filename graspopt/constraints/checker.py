@@ -33,6 +33,16 @@ pose depends only on its contact, so :meth:`Constraints.feasible` evaluates reac
 and workspace vectorised over all grasps, runs fcl only for the contacts of the surviving
 grasps, once per distinct contact (cached across calls), and checks clamp pairs only where
 bounding spheres overlap, each pair once.
+
+The fcl queries of new contacts reuse one :class:`fcl.Box` per call, resized through
+``Box.side`` and moved with ``setTransform`` (:class:`_Probe`), with the clamp's boxes
+cached per part (:class:`_Probes`) and the swept boxes of all new contacts computed at
+once: the same queries on the same geometry as building
+``fcl.CollisionObject(fcl.Box(...), fcl.Transform(...))`` per query, which
+:func:`_reference` keeps as the reference path for the tests and the benchmark.
+A broad-phase manager (``fcl.DynamicAABBTreeCollisionManager``) does not help here: the
+part is one BVH whose bounding box holds every clamp, so the manager only adds a Python
+callback per box (measured 20 % slower than the direct queries for 54 boxes).
 """
 
 from __future__ import annotations
@@ -50,7 +60,7 @@ from .._checks import GraspoptError
 from ..grasp import Grasp
 from ..part import Part
 from .clamp import CLAMP_BOXES, ClampModel
-from .collision import box_object, clamp_pair_distance, is_clear, mesh_object, part_object, signed_distance
+from .collision import _COLLISION_REQUEST, box_object, clamp_pair_distance, is_clear, mesh_object, part_object, signed_distance
 
 __all__ = ["VIOLATION_KINDS", "BoxRegion", "SphereRegion", "Violation", "Feasibility", "Clearances", "Constraints"]
 
@@ -308,6 +318,123 @@ class _PartState:
         self.face_transforms = np.zeros((faces, 4, 4))
         self.face_distance = np.zeros(faces)
         self.face_pairs = _PairVerdicts()
+        self._probes = None
+
+    def probes(self, constraints, thickness):
+        """The cached clamp geometry of the fast contact checks (built on first use)."""
+        if self._probes is None:
+            self._probes = _Probes(constraints, thickness)
+        return self._probes
+
+
+class _Probes:
+    """One clamp's box geometry in its frame, cached per part state (read-only once built).
+
+    The pose of a clamp at a contact does not depend on the grasp, and the boxes of the clamp
+    frame (:meth:`ClampModel.boxes`) not even on the contact; only the swept boxes' length
+    does. The fcl queries themselves go through a :class:`_Probe`, one per call.
+
+    Parameters
+    ----------
+    constraints : Constraints
+    thickness : float
+        Sheet thickness, m.
+    """
+
+    def __init__(self, constraints, thickness):
+        self.centers, self.half = constraints.clamp.boxes(thickness)
+        self.part_threshold = constraints.min_clearance + 0.5 * thickness
+        self.non_pads = tuple(int(b) for b in np.flatnonzero(~_PADS))
+        self.every_box = tuple(range(len(CLAMP_BOXES)))
+        #: (centre in the clamp frame, radius) of :meth:`ClampModel.bounding_sphere`
+        self.sphere = constraints.clamp.bounding_sphere(thickness)
+        self._index_pairs = {}
+
+    def index_pairs(self, n):
+        """(n (n - 1) / 2, 2) int: the clamp index pairs of an n-clamp grasp, in combinations order."""
+        pairs = self._index_pairs.get(n)
+        if pairs is None:
+            pairs = self._index_pairs[n] = np.array(list(combinations(range(n), 2)))
+        return pairs
+
+    def checks(self, part_object, obstacles, clearance):
+        """(target, threshold, boxes, violation kind) in the reference's order: the part, then each obstacle."""
+        yield part_object, self.part_threshold, self.non_pads, "collision_part"
+        for obstacle in obstacles:
+            yield obstacle, clearance, self.every_box, "collision_obstacle"
+
+
+class _Probe:
+    """One fcl box, resized (``Box.side``) and moved (``setTransform``) for query after query.
+
+    The same geometry and transform, bit for bit, as a new
+    ``fcl.CollisionObject(fcl.Box(*sides), fcl.Transform(rotation, center))`` of the
+    reference path, without building one (5 us) per query. A probe is made per call (a few
+    microseconds), so that no fcl object is shared between threads.
+    """
+
+    def __init__(self):
+        self.transform = fcl.Transform()
+        self.box = fcl.Box(1.0, 1.0, 1.0)
+        self.object = fcl.CollisionObject(self.box, self.transform)
+
+    def rotate(self, rotation):
+        """Set the rotation of the following queries (the clamp's)."""
+        self.transform.setRotation(rotation)
+
+    def place(self, half_extents, center):
+        """The box, resized to ``half_extents`` and centred at ``center``."""
+        self.box.side = 2.0 * half_extents
+        self.box.computeLocalAABB()
+        self.transform.setTranslation(center)
+        self.object.setTransform(self.transform)
+        return self.object
+
+    def clear(self, target, half_extents, center, threshold):
+        """:func:`graspopt.constraints.collision.is_clear` on the reused box."""
+        inflated = self.place(half_extents + max(threshold, 0.0), center)
+        if not fcl.collide(target, inflated, _COLLISION_REQUEST, fcl.CollisionResult()):
+            return True
+        return signed_distance(target, self.place(half_extents, center))[0] >= threshold
+
+    def clamp_verdict(self, constraints, state, geometry, rotation, point, swept_half, world):
+        """The reference's sequence of checks for one clamp (:meth:`Constraints._contact_verdict`).
+
+        Parameters
+        ----------
+        constraints : Constraints
+        state : _PartState
+        geometry : _Probes
+        rotation : (3, 3) float
+        point : (3,) float
+            The clamp's rotation and contact.
+        swept_half, world : (5, 3) float
+            Half extents and world centres of its swept boxes.
+
+        Returns
+        -------
+        int
+            Index into :data:`VIOLATION_KINDS`, -1 when clear.
+        """
+        self.rotate(rotation)
+        obstacles = constraints._obstacles_fcl()
+        static_world = None
+        for target, threshold, boxes, failing in geometry.checks(state.part_object, obstacles,
+                                                                 constraints.min_clearance):
+            for b in boxes:
+                if self.clear(target, swept_half[b], world[b], threshold):
+                    continue
+                if static_world is None:
+                    static_world = geometry.centers @ rotation.T + point  # the reference's expression
+                static_ok = self.clear(target, geometry.half[b], static_world[b], threshold)
+                return VIOLATION_KINDS.index("approach" if static_ok else failing)
+        link = constraints._link(rotation @ constraints.clamp.mount + point)
+        if link is not None:
+            c = constraints.min_clearance
+            for other, threshold in [(state.part_object, geometry.part_threshold)] + [(o, c) for o in obstacles]:
+                if signed_distance(other, link)[0] < threshold:
+                    return VIOLATION_KINDS.index("workspace")
+        return -1
 
 
 class Constraints:
@@ -369,6 +496,9 @@ class Constraints:
         self.link_radius = _checks.positive("link_radius", link_radius)
         self.keep_out_faces.setflags(write=False)
         self._reset_caches()
+
+    #: False on a reference copy (:func:`_reference`): one new fcl object per query, as in 0.1.0.
+    _fast = True
 
     def _reset_caches(self):
         self._states = weakref.WeakKeyDictionary()
@@ -448,7 +578,10 @@ class Constraints:
         keep_out = np.full(len(points), np.inf)
         for region in self.keep_out_regions:
             keep_out = np.minimum(keep_out, region.signed_distance(points))
-        on_keep_out_face = np.zeros(len(points), bool) if faces is None else np.isin(faces, self.keep_out_faces)
+        if faces is None or len(self.keep_out_faces) == 0:
+            on_keep_out_face = np.zeros(len(points), bool)
+        else:
+            on_keep_out_face = np.isin(faces, self.keep_out_faces)
         mounts = transforms[:, :3, :3] @ self.clamp.mount + points
         workspace = np.full(len(points), np.inf) if self.workspace is None else -self.workspace.signed_distance(mounts)
         return transforms, distance, reach, keep_out, on_keep_out_face, workspace, mounts
@@ -468,6 +601,87 @@ class Constraints:
         return fcl.CollisionObject(
             fcl.Capsule(self.link_radius, length), fcl.Transform(rotation, self.workspace.center + 0.5 * axis)
         )
+
+    def _contact_verdicts(self, state, thickness, transforms, distances):
+        """(k,) int: the first failing fcl check of each clamp (-1 when clear).
+
+        The fast path (:meth:`_fast_contact_verdicts`) unless this object is a reference
+        (:func:`_reference`), which checks one clamp at a time with new fcl objects
+        (:meth:`_contact_verdict`, the 0.1.0 way); both give the same verdicts.
+        """
+        if not self._fast:
+            return np.array([self._contact_verdict(state, thickness, t, d) for t, d in zip(transforms, distances)],
+                            dtype=np.int64)
+        return self._fast_contact_verdicts(state, thickness, transforms, distances)
+
+    def _fast_contact_verdicts(self, state, thickness, transforms, distances):
+        """:meth:`_contact_verdict` for many clamps with cached geometry and reused fcl objects.
+
+        The same fcl queries on the same boxes in the same order as the reference, so the
+        verdicts are bit-identical: the swept boxes' sizes are the reference's elementwise
+        expressions evaluated for all clamps at once, their centres one stacked ``matmul``
+        (the same product per clamp as the reference's ``centers @ rotation.T``; a test
+        checks the bits), and one fcl box is resized (``Box.side``) and moved
+        (``setTransform``) per query instead of built. The first swept box of a clamp that
+        is not clear sends the clamp to the reference's own sequence of queries
+        (:meth:`_Probe.clamp_verdict`), which also covers obstacles and the robot link.
+
+        Parameters
+        ----------
+        state : _PartState
+        thickness : float
+            Sheet thickness, m.
+        transforms : (k, 4, 4) float
+            Clamp poses.
+        distances : (k,) float
+            Edge distances of the contacts, m.
+
+        Returns
+        -------
+        codes : (k,) int
+            Index into :data:`VIOLATION_KINDS` of the first failed check, -1 when clear.
+        """
+        probes = state.probes(self, thickness)
+        k = len(transforms)
+        codes = np.full(k, -1, dtype=np.int64)
+        if k == 0:
+            return codes
+        transforms = np.asarray(transforms, dtype=float)
+        # the swept boxes of every clamp (ClampModel.swept_boxes, elementwise as there)
+        travel = np.asarray(distances, dtype=float) + 0.5 * self.clamp.pad_size
+        swept_centers = np.broadcast_to(probes.centers, (k,) + probes.centers.shape).copy()
+        swept_half = np.broadcast_to(probes.half, (k,) + probes.half.shape).copy()
+        swept_centers[:, :, 0] -= 0.5 * travel[:, None]
+        swept_half[:, :, 0] += 0.5 * travel[:, None]
+        rotations = transforms[:, :3, :3]
+        world = np.matmul(swept_centers, rotations.transpose(0, 2, 1)) + transforms[:, None, :3, 3]
+        # the inflated swept boxes' sides of each check, as Python floats (fast to hand to fcl)
+        stages = [(target, list(boxes), (2.0 * (swept_half[:, list(boxes)] + max(threshold, 0.0))).tolist())
+                  for target, threshold, boxes, _ in probes.checks(state.part_object, self._obstacles_fcl(),
+                                                                   self.min_clearance)]
+        link = isinstance(self.workspace, SphereRegion)
+        probe = _Probe()
+        box, obj, tf = probe.box, probe.object, probe.transform
+        result = fcl.CollisionResult()
+        for i in range(k):
+            tf.setRotation(rotations[i])
+            at = world[i]
+            hit = False
+            for target, boxes, sides in stages:
+                for j, b in enumerate(boxes):
+                    box.side = sides[i][j]
+                    box.computeLocalAABB()
+                    tf.setTranslation(at[b])
+                    obj.setTransform(tf)
+                    if fcl.collide(target, obj, _COLLISION_REQUEST, result):
+                        hit = True
+                        result.contacts.clear()
+                        break
+                if hit:
+                    break
+            if hit or link:  # a swept box to look at closely, or the robot link: the reference's sequence
+                codes[i] = probe.clamp_verdict(self, state, probes, rotations[i], transforms[i, :3, 3], swept_half[i], at)
+        return codes
 
     def _contact_verdict(self, state, thickness, transform, distance):
         """Index of the first failing fcl check of one clamp (-1 when clear)."""
@@ -559,7 +773,7 @@ class Constraints:
         if grasps.faces is None or grasps.barycentric is not None:
             return None
         faces = grasps.faces.reshape(-1)
-        unique, first = np.unique(faces, return_index=True)
+        unique, first = _unique_faces(faces, len(state.face_code))
         fresh = unique[state.face_code[unique] == _UNKNOWN]
         fresh_rows = rows[first[state.face_code[unique] == _UNKNOWN]]
         if not np.array_equal(fresh_rows[:, :3], part.face_centroids[fresh]):
@@ -574,28 +788,39 @@ class Constraints:
             state.face_transforms[fresh], state.face_distance[fresh] = transforms, distance
             state.face_code[fresh] = np.where(code < 0, _PENDING, code)
         inverse = faces.reshape(grasps.batch_shape + (-1,)).reshape(-1, grasps.n_contacts)
-        pending = np.unique(inverse[_first_code(np.maximum(state.face_code[inverse], -1)) < 0])
-        for face in pending[state.face_code[pending] == _PENDING]:
-            state.face_code[face] = self._contact_verdict(state, part.thickness, state.face_transforms[face],
-                                                          state.face_distance[face])
+        seen = np.zeros(len(state.face_code), bool)  # the faces of grasps that passed the cheap checks
+        seen[inverse[_first_code(np.maximum(state.face_code[inverse], -1)) < 0]] = True
+        pending = np.flatnonzero(seen)
+        todo = pending[state.face_code[pending] == _PENDING]
+        if len(todo):
+            state.face_code[todo] = self._contact_verdicts(state, part.thickness, state.face_transforms[todo],
+                                                           state.face_distance[todo])
         code = np.maximum(state.face_code, -1)  # a pending face lies only in grasps already rejected
         return faces, state.face_transforms, code, None
 
     def _distinct_contacts(self, part, state, grasps, rows):
         """Any contacts: each distinct (point, normal) checked once per part across calls."""
-        unique, first, inverse = np.unique(rows, axis=0, return_index=True, return_inverse=True)
+        unique, first, inverse = _unique_rows(rows)
         points, normals = unique[:, :3], unique[:, 3:]
         faces = None if grasps.faces is None else grasps.faces.reshape(-1)[first]
         faces = self._contact_faces(part, faces, points)
         transforms, distance, code = self._cheap_codes(part, points, normals, faces)
         inverse = inverse.reshape(-1, grasps.n_contacts)
         keys = [unique[i].tobytes() for i in range(len(unique))]
-        for i in np.unique(inverse[_first_code(code[inverse]) < 0]):
+        missing = []
+        needed = np.zeros(len(unique), bool)  # the contacts of grasps that passed the cheap checks
+        needed[inverse[_first_code(code[inverse]) < 0]] = True
+        for i in np.flatnonzero(needed):
             verdict = state.contacts.get(keys[i])
             if verdict is None:
-                verdict = self._contact_verdict(state, part.thickness, transforms[i], distance[i])
-                state.contacts[keys[i]] = verdict
-            code[i] = verdict
+                missing.append(i)
+            else:
+                code[i] = verdict
+        if missing:
+            missing = np.array(missing)
+            code[missing] = self._contact_verdicts(state, part.thickness, transforms[missing], distance[missing])
+            for i in missing:
+                state.contacts[keys[i]] = int(code[i])
         return inverse.reshape(-1), transforms, code, keys
 
     def feasible(self, part, grasps, return_kinds=False):
@@ -638,14 +863,19 @@ class Constraints:
 
         alive = np.flatnonzero(grasp_code < 0)
         if len(alive) and n > 1:
-            sphere_local, sphere_radius = self.clamp.bounding_sphere(part.thickness)
+            probes = state.probes(self, part.thickness)
+            sphere_local, sphere_radius = probes.sphere
             spheres = transforms[:, :3, :3] @ sphere_local + transforms[:, :3, 3]
-            index_pairs = np.array(list(combinations(range(n), 2)))
+            index_pairs = probes.index_pairs(n)
             a, b = inverse[alive][:, index_pairs[:, 0]], inverse[alive][:, index_pairs[:, 1]]
             near = np.linalg.norm(spheres[a] - spheres[b], axis=-1) < 2.0 * sphere_radius + self.min_clearance
             if near.any():
-                near_pairs = np.stack([np.minimum(a, b)[near], np.maximum(a, b)[near]], axis=1)
-                candidate, which = np.unique(near_pairs, axis=0, return_inverse=True)
+                # distinct (low, high) contact pairs in lexicographic order: one int64 key each
+                # (np.unique over rows sorts a structured view, several times slower)
+                count = np.int64(len(transforms))
+                near_keys = np.minimum(a, b)[near].astype(np.int64) * count + np.maximum(a, b)[near]
+                candidate_keys, which = np.unique(near_keys, return_inverse=True)
+                candidate = np.stack([candidate_keys // count, candidate_keys % count], axis=1)
                 if pair_key is None:  # face contacts: int64 keys, vectorised
                     keys = candidate[:, 0] * len(part.mesh.faces) + candidate[:, 1]
                     verdicts = state.face_pairs.get(keys)
@@ -796,6 +1026,49 @@ class Constraints:
                 violations.append(Violation(i, "collision_clamp", float(clear.clamps[i, j]), j))
         per_clamp = np.minimum(np.minimum(clear.part, clear.obstacles), clear.clamps.min(axis=1))
         return Feasibility(not violations, tuple(violations), per_clamp, float(per_clamp.min()))
+
+
+def _reference(constraints):
+    """A copy of ``constraints`` on the reference path (fresh caches, new fcl objects per query).
+
+    The tests and ``examples/benchmark_constraints.py`` compare the fast path with it.
+    """
+    copy = object.__new__(Constraints)
+    copy.__setstate__(constraints.__getstate__())
+    copy._fast = False
+    return copy
+
+
+def _unique_faces(faces, count):
+    """``np.unique(faces, return_index=True)`` of face indices in ``[0, count)``, without sorting.
+
+    The faces in increasing order and the index of each one's first occurrence: a scatter of
+    the positions in reverse order, so that the first occurrence is written last.
+    """
+    first = np.full(count, -1, dtype=np.intp)
+    first[faces[::-1]] = np.arange(len(faces) - 1, -1, -1, dtype=np.intp)
+    unique = np.flatnonzero(first >= 0)
+    return unique, first[unique]
+
+
+def _unique_rows(rows):
+    """``np.unique(rows, axis=0, return_index=True, return_inverse=True)`` of a 2-d float array.
+
+    The same rows, first indices and inverse: a stable lexicographic sort of the columns
+    (``np.lexsort``) and equality by value, as ``np.unique`` sorts and compares the rows'
+    structured view (stable merge sort, so the first of equal rows is the first seen), in a
+    fraction of the time on small batches.
+    """
+    if len(rows) == 0:
+        return np.unique(rows, axis=0, return_index=True, return_inverse=True)
+    perm = np.lexsort(rows.T[::-1])
+    ordered = rows[perm]
+    mask = np.empty(len(rows), dtype=bool)
+    mask[0] = True
+    mask[1:] = np.any(ordered[1:] != ordered[:-1], axis=1)
+    inverse = np.empty(len(rows), dtype=np.intp)
+    inverse[perm] = np.cumsum(mask) - 1
+    return ordered[mask], perm[mask], inverse
 
 
 def _first_code(codes):
