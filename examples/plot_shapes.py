@@ -6,7 +6,7 @@ Run from the repository root (needs matplotlib: ``pip install graspopt[viz]``)::
     python examples/plot_shapes.py out.png
 """
 
-import sys
+import argparse
 from pathlib import Path
 
 import numpy as np
@@ -66,4 +66,8 @@ def main(out):
 
 
 if __name__ == "__main__":
-    main(sys.argv[1] if len(sys.argv) > 1 else Path(__file__).resolve().parent.parent / "docs" / "_static" / "shapes.png")
+    arguments = argparse.ArgumentParser(description=__doc__.strip().splitlines()[0])
+    arguments.add_argument("out", nargs="?", type=Path,
+                           default=Path(__file__).resolve().parent.parent / "docs" / "_static" / "shapes.png",
+                           help="the PNG to write (default docs/_static/shapes.png)")
+    main(arguments.parse_args().out)

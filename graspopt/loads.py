@@ -25,6 +25,7 @@ __all__ = [
     "GRAVITY_ORIENTATIONS",
     "gravity_loads",
     "gravity_accelerations",
+    "acceleration_names",
     "point_load",
     "problem_loads",
     "sphere_directions",
@@ -239,24 +240,63 @@ def problem_loads(part, factor=1.0, point_loads=(), center=None, orientations="a
     return loads
 
 
-def gravity_accelerations(factor=1.0) -> np.ndarray:
-    """The six gravity load cases as accelerations.
+def gravity_accelerations(factor=1.0, axes=None) -> np.ndarray:
+    """Six gravity load cases as accelerations: the weight along + and - three axes.
 
     Parameters
     ----------
     factor : float
         Multiple of standard gravity (the paper loads by 5 g).
+    axes : (3, 3) float, optional
+        Orthonormal axes as rows (e.g. ``Part.frame``, the part's principal axes); default
+        the world axes x, y, z.
 
     Returns
     -------
     accelerations : (6, 3) float
-        ``factor * g`` along ``+x, -x, +y, -y, +z, -z``, m/s^2.
+        ``factor * g`` along ``+a0, -a0, +a1, -a1, +a2, -a2`` (``+x, -x, +y, -y, +z, -z`` by
+        default), m/s^2.
 
     Examples
     --------
     >>> gravity_accelerations(2.0)[5]
     array([  0.    ,   0.    , -19.6133])
+    >>> tilted = np.array([[0.6, 0.8, 0], [-0.8, 0.6, 0], [0, 0, 1.0]])
+    >>> gravity_accelerations(1.0, tilted)[1]
+    array([-5.88399, -7.84532,  0.     ])
     """
     factor = _checks.finite_number("factor", factor)
-    directions = np.repeat(np.eye(3), 2, axis=0) * np.tile([1.0, -1.0], 3)[:, None]
+    if axes is None:
+        axes = np.eye(3)
+    else:
+        axes = _checks.finite_array("axes", axes)
+        if axes.shape != (3, 3) or not np.allclose(axes @ axes.T, np.eye(3), atol=1e-9):
+            raise GraspoptError(f"axes: expected (3, 3) orthonormal rows, got shape {axes.shape}"
+                                + ("" if axes.shape != (3, 3) else " that are not orthonormal"))
+    directions = np.repeat(axes, 2, axis=0) * np.tile([1.0, -1.0], 3)[:, None]
     return factor * GRAVITY * directions + 0.0  # + 0.0 turns -0.0 into 0.0
+
+
+def acceleration_names(accelerations) -> list:
+    """A name for each acceleration load case: ``"weight +x"`` along an axis, else its direction.
+
+    Parameters
+    ----------
+    accelerations : (k, 3) float
+
+    Returns
+    -------
+    names : list of str
+
+    Examples
+    --------
+    >>> acceleration_names([[0, 0, -9.8], [6.93, 6.93, 0]])
+    ['weight -z', 'weight (0.71, 0.71, 0.00)']
+    """
+    names = []
+    for acceleration in np.atleast_2d(np.asarray(accelerations, dtype=float)):
+        axis = int(np.argmax(np.abs(acceleration)))
+        unit = acceleration / (np.linalg.norm(acceleration) or 1.0)
+        names.append(f"weight {'+-'[int(unit[axis] < 0)]}{'xyz'[axis]}" if abs(unit[axis]) > 1 - 1e-9 else
+                     "weight (" + ", ".join(f"{u:.2f}" for u in unit + 0.0) + ")")
+    return names

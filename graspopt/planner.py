@@ -26,7 +26,7 @@ from ._checks import GraspoptError
 from .closure import is_force_closure
 from .constraints import VIOLATION_KINDS, ClampModel, Constraints
 from .forces import FORCE_NORMS, ForceResult, clamp_forces, load_margin
-from .loads import point_load, problem_loads, sphere_directions
+from .loads import acceleration_names, gravity_accelerations, point_load, problem_loads, sphere_directions
 from .units import GRAVITY, METHODS, UNITS, unit_scale
 from .fem import stress as stress_analysis
 from .fem.layout import OBJECTIVES, choose_layout
@@ -132,8 +132,19 @@ def _load_cases(part, factor, point_loads, orientations, loads):
     return loads, names
 
 
+def _stress_accelerations(part, orientations):
+    """The stress and sag cases at 1 g: the weight along + and - the part's principal axes
+    (``"any"``: they turn with the part, so the result does not depend on how the file is
+    oriented, and the normal of a flat sheet, its worst bending case, is one of them) or along
+    the world axes (``"axes"``, the paper's six)."""
+    return gravity_accelerations(1.0, part.frame if orientations == "any" else None)
+
+
 def _stress_summary(result, factor, point_loads):
+    along = ("the world axes" if np.allclose(np.abs(result.accelerations[::2]) / np.abs(result.accelerations).max(),
+                                              np.eye(3), atol=1e-9) else "the part's principal axes")
     return {
+        "cases": acceleration_names(result.accelerations),
         "max_von_mises": result.max_von_mises,
         "location": result.location,
         "max_von_mises_sheet": result.max_von_mises_sheet,
@@ -144,7 +155,8 @@ def _stress_summary(result, factor, point_loads):
         "yield_strength": result.yield_strength,
         "model": result.model,
         "factor": factor,
-        "loads": "self-weight in six directions" + (f" plus {len(point_loads)} process load(s)" if point_loads else ""),
+        "loads": f"self-weight along + and - {along}" + (f" plus {len(point_loads)} process load(s)"
+                                                         if point_loads else ""),
     }
 
 
@@ -312,7 +324,8 @@ LAYOUT_DRAWS = 2000
 LAYOUT_VERIFIED = 10
 
 
-def _layout_options(objective, max_deflection, max_stress, safety_factor, part, problem, stress_options):
+def _layout_options(objective, max_deflection, max_stress, safety_factor, part, problem, stress_options,
+                    orientations="axes"):
     """None for ``objective="sdqm"`` without ``max_stress``, else the options of :func:`choose_layout`."""
     if objective not in OBJECTIVES:
         raise GraspoptError(f"objective: expected one of {OBJECTIVES}, got {objective!r}")
@@ -328,6 +341,7 @@ def _layout_options(objective, max_deflection, max_stress, safety_factor, part, 
     options = {key: value for key, value in (stress_options or {}).items()
                if key in ("pad_radius", "exclusion", "element_size", "load_radius", "max_unknowns")}
     options["factor"] = problem.loads.get("gravity", 1.0) if problem is not None else 1.0
+    options["accelerations"] = _stress_accelerations(part, orientations)  # the plan's stress cases
     options["point_loads"] = tuple(problem.loads.get("point", ())) if problem is not None else ()
     return {"objective": "constrained" if objective == "sdqm" else objective, "max_deflection": max_deflection,
             "max_stress": max_stress, "options": options}
@@ -399,7 +413,11 @@ def plan(problem_or_part, n_clamps=None, method=None, measure=None, constraints=
     orientations : {"any", "axes"}
         Default load cases: the weight in every orientation of the handled part (cases whose
         hull holds the weight in any direction, :func:`graspopt.gravity_loads`), or along the
-        six axes only (the paper's cases), each with the problem's process loads.
+        six axes only (the paper's cases), each with the problem's process loads. The stress
+        and sag are computed for the weight along + and - the part's principal axes
+        (``Part.frame``) with ``"any"``, so that they do not depend on how the CAD file is
+        oriented (a flat sheet's normal, its worst bending case, is one of them; orientations
+        between the axes are not searched), and along the world axes with ``"axes"``.
     loads : (k, 6) float, optional
         Explicit load cases about the centre of mass (N, N m) instead.
     max_force : float, optional
@@ -412,7 +430,8 @@ def plan(problem_or_part, n_clamps=None, method=None, measure=None, constraints=
     stress : bool, optional
         Run the FEM stress and sag analysis (default True).
     stress_options : dict, optional
-        Keyword arguments of :func:`graspopt.stress`.
+        Keyword arguments of :func:`graspopt.stress` (the load cases follow ``orientations``:
+        not ``accelerations`` or ``factor``).
     stress_top_k : int, optional
         Stress-aware choice: among the ``k`` best feasible grasps that hold the loads, keep the
         least stressed (one FEM solve each).
@@ -482,7 +501,8 @@ def plan(problem_or_part, n_clamps=None, method=None, measure=None, constraints=
     if force_norm not in FORCE_NORMS:
         raise GraspoptError(f"force_norm: expected one of {FORCE_NORMS}, got {force_norm!r}")
     say = _progress_printer(progress)
-    layout = _layout_options(objective, max_deflection, max_stress, safety_factor, part, problem, stress_options)
+    layout = _layout_options(objective, max_deflection, max_stress, safety_factor, part, problem, stress_options,
+                             orientations)
     stress = True if stress is None else bool(stress)
     if not stress and (max_deflection is not None or max_stress is not None):
         raise GraspoptError("max_deflection / max_stress: the limits need the stress analysis (stress=True)")
@@ -498,6 +518,10 @@ def plan(problem_or_part, n_clamps=None, method=None, measure=None, constraints=
             inspect.signature(stress_analysis).bind_partial(part, None, **stress_options)
         except TypeError as error:
             raise GraspoptError(f"stress_options: {error}") from None
+        owned = sorted(set(stress_options) & {"accelerations", "factor", "point_loads"})
+        if owned:
+            raise GraspoptError(f"stress_options: {', '.join(owned)} come from the plan's load cases (orientations, "
+                                "the problem's [loads]); not accepted here")
     _, model = ContactModel.of(problem if problem is not None else part, contact, mu, cone_edges)
     grasp_kwargs = model.kwargs()
     if isinstance(constraints, Constraints):
@@ -512,6 +536,7 @@ def plan(problem_or_part, n_clamps=None, method=None, measure=None, constraints=
         raise GraspoptError(f"constraints: expected a Constraints, 'default' or None, got {constraints!r}")
     explicit_loads = loads
     loads, case_names = _load_cases(part, factor, point_loads, orientations, loads)
+    stress_cases = _stress_accelerations(part, orientations)
 
     attempts, timings = [], {"search": 0.0, "forces": 0.0}
     geometry_failed = set()
@@ -538,7 +563,7 @@ def plan(problem_or_part, n_clamps=None, method=None, measure=None, constraints=
             start = time.perf_counter()
             if stress_top_k is not None and len(chosen["held"]) > 1:
                 held = chosen["held"][:stress_top_k]
-                results = [stress_analysis(part, chosen["candidates"][int(i)], accelerations="gravity", factor=factor,
+                results = [stress_analysis(part, chosen["candidates"][int(i)], accelerations=stress_cases, factor=factor,
                                            **options) for i in held]
                 worst = np.array([r.worst for r in results], dtype=float)
                 sag = np.array([np.nanmax(r.max_deflection) for r in results], dtype=float)
@@ -553,7 +578,7 @@ def plan(problem_or_part, n_clamps=None, method=None, measure=None, constraints=
                                                 "worst": worst, "quality": chosen["candidate_qualities"][held],
                                                 "max_deflection": sag}
             else:
-                stress_result = stress_analysis(part, grasp, accelerations="gravity", factor=factor, **options)
+                stress_result = stress_analysis(part, grasp, accelerations=stress_cases, factor=factor, **options)
             stress_summary = _stress_summary(stress_result, factor, point_loads)
             timings["stress"] = time.perf_counter() - start
             say(f"stress and sag ({stress_result.model} model): {timings['stress']:.1f} s")

@@ -42,6 +42,45 @@ def test_plan_with_stress_summary():
     result = go.plan("sheet", 3, method="sample", m=50, seed=1, stress=True, constraints=None)
     assert result.stress is not None and len(result.stress["max_von_mises"]) == 6
     assert result.stress["worst"] > 0 and result.feasibility is None
+    assert "principal axes" in result.stress["loads"] and len(result.stress["cases"]) == 6
+    paper = go.plan("sheet", 3, method="sample", m=50, seed=1, orientations="axes", constraints=None)
+    assert "world axes" in paper.stress["loads"] and paper.stress["cases"][:2] == ["weight +x", "weight -x"]
+
+
+def test_plan_stress_cases_turn_with_the_part():
+    """The weight along the principal axes: the same stresses whatever the file's orientation.
+
+    World axes miss the worst case of a tilted sheet: its normal lies between them.
+    """
+    import trimesh
+    from scipy.spatial.transform import Rotation
+
+    from graspopt.planner import _stress_accelerations
+
+    flat = go.load_problem("sheet").part
+    tilt = Rotation.align_vectors([[1.0, 1.0, 1.0]], [[0.0, 0.0, 1.0]])[0].as_matrix()
+    tilted = go.Part(trimesh.Trimesh(flat.mesh.vertices @ tilt.T, flat.mesh.faces, process=False),
+                     thickness=flat.thickness, material=flat.material)
+    faces = [10, 200, 420, 300]
+    results = {}
+    for name, part in (("flat", flat), ("tilted", tilted)):
+        for orientations in ("any", "axes"):
+            cases = _stress_accelerations(part, orientations)
+            np.testing.assert_allclose(np.abs(cases @ part.frame.T).max(axis=1) if orientations == "any" else
+                                       np.abs(cases).max(axis=1), go.GRAVITY, rtol=1e-12)
+            results[name, orientations] = go.stress(part, part.grasp(faces), accelerations=cases)
+    principal_flat, principal_tilted = results["flat", "any"], results["tilted", "any"]
+    # the same six cases up to order and sign of the axes: the same stresses and sags, to the
+    # discretisation (the shell mesh is generated anew for each orientation; 5 % is the mesh
+    # convergence tolerance of tests/test_fem.py)
+    np.testing.assert_allclose(np.sort(principal_tilted.max_von_mises), np.sort(principal_flat.max_von_mises),
+                               rtol=0.05)
+    np.testing.assert_allclose(np.sort(principal_tilted.max_deflection), np.sort(principal_flat.max_deflection),
+                               rtol=0.05)
+    # the flat sheet's normal is z: world axes and principal axes agree on its worst case
+    assert results["flat", "axes"].worst == pytest.approx(principal_flat.worst, rel=1e-6)
+    # tilted, each world axis carries 1/sqrt(3) of the normal weight: the axes case underestimates
+    assert results["tilted", "axes"].worst < 0.7 * principal_tilted.worst
 
 
 def test_plan_errors():
@@ -59,6 +98,8 @@ def test_plan_errors():
         go.plan("sheet", 2.5)
     with pytest.raises(ValueError, match="stress_options"):
         go.plan("sheet", 3, stress_options={"pad_radus": 0.01})
+    with pytest.raises(ValueError, match="accelerations come from the plan's load cases"):
+        go.plan("sheet", 3, stress_options={"accelerations": [[0, 0, -9.81]]})
 
 
 def test_plan_without_a_feasible_grasp_says_why_and_keeps_the_nearest_grasp():

@@ -18,6 +18,7 @@ from .._checks import GraspoptError
 from .._files import json_ready
 from ..constraints import ClampModel, Constraints, approach_directions
 from ..figures import clamp_labels, clamp_scene
+from ..loads import acceleration_names
 from ..part import Part
 from ..plans import Plan
 from ..problems import list_problems, load_problem
@@ -211,13 +212,8 @@ def stress_fields(part, result, digits=4):
         np.fmax.at(von_mises[k], triangle, field[k])
     _, nearest = cKDTree(fem.vertices).query(part.mesh.vertices)
     sag = np.linalg.norm(np.asarray(result.displacement, dtype=float), axis=-1)[:, nearest]
-    names = []
-    for acceleration in np.asarray(result.loads, dtype=float):
-        axis = int(np.argmax(np.abs(acceleration)))
-        unit = acceleration / (np.linalg.norm(acceleration) or 1.0)
-        names.append(f"weight {'+-'[int(unit[axis] < 0)]}{'xyz'[axis]}" if abs(unit[axis]) > 1 - 1e-9 else
-                     "weight (" + ", ".join(f"{u:.2f}" for u in unit) + ")")
-    return {"cases": names, "von_mises": _list(von_mises, digits), "sag": _list(sag, digits)}
+    return {"cases": acceleration_names(result.loads), "von_mises": _list(von_mises, digits),
+            "sag": _list(sag, digits)}
 
 
 def _nearest_faces(part, points, candidates=8):
