@@ -16,7 +16,8 @@ import pytest
 import graspopt as go
 from graspopt.cli import main
 from graspopt.constraints import Feasibility, Violation
-from graspopt.report import REPORT_FORMAT, case_names, render_html, report_data, resolve_part, stress_fields, write_report
+from graspopt.report import (PLOTLY_JS_VERSION, REPORT_FORMAT, case_names, plotly_js, render_html, report_data, resolve_part,
+                             stress_fields, write_report)
 
 CHROMIUM = "/usr/bin/chromium"
 CHROMIUM_FLAGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
@@ -206,12 +207,47 @@ def test_page_is_self_contained(planned):
 
     page = plan.to_html(part=part)
     assert page.startswith("<!DOCTYPE html>")
-    bundle = plotly.offline.get_plotlyjs()
+    bundle = plotly_js()  # the vendored gl3d partial bundle, not plotly.offline's full one
     assert page.count(bundle) == 1  # inlined once
+    assert plotly.offline.get_plotlyjs() not in page
     page = page.replace(bundle, "")
     for remote in ("cdn.plot.ly", "<script src=", "<link ", "https://cdn", "mathjax.org"):
         assert remote not in page
     assert "Plotly.newPlot" in page and 'id="verdict"' in page
+
+
+def test_vendored_plotly_js_is_the_gl3d_bundle_with_its_licence():
+    from graspopt.report import page as page_module
+
+    vendor = Path(page_module.__file__).parent / "vendor"
+    assert plotly_js().startswith(f"/**\n* plotly.js (gl3d - minified) v{PLOTLY_JS_VERSION}\n")
+    assert "MIT License" in (vendor / "LICENSE-plotly.js").read_text()
+    assert PLOTLY_JS_VERSION in (vendor / "README.md").read_text()
+    for trace in ("mesh3d", "scatter3d", "scatter"):  # every trace type the report draws
+        assert f'name:"{trace}"' in plotly_js()
+    assert "</script" not in plotly_js().lower()
+
+
+def test_page_carries_each_field_once_as_float32(planned):
+    """The menu's fields travel as base64 float32, one per entry, decoded by the page (not number lists)."""
+    import base64
+    import re
+
+    part = planned[1]
+    plan, fields = synthetic_stress(*planned)
+    data = report_data(plan, part=part, fields=fields)
+    page = render_html(data)
+    script = page[page.rindex("var fields = "):]
+    encoded = json.loads(re.match(r"var fields = (\[.*?\])\.map", script).group(1))
+    assert len(encoded) == 12  # von Mises and sag of six cases
+    decoded = [np.frombuffer(base64.b64decode(text), dtype="<f4") for text in encoded]
+    for i, case in enumerate(data["cases"]):
+        assert np.allclose(decoded[i], np.array(case["von_mises"]) / 1e6, rtol=1e-6)
+        assert np.allclose(decoded[6 + i], np.array(case["sag"]) * 1e3, rtol=1e-6)
+    spec = json.loads(re.search(r"var specs = (\{.*?\});\n", page).group(1))["view-3d"]
+    assert "intensity" not in spec["data"][0]
+    assert all("intensity" not in b["args"][0] for b in spec["layout"]["updatemenus"][0]["buttons"])
+    assert [a["text"].split(":")[0] for a in spec["layout"]["scene"]["annotations"][:3]] == ["0", "1", "2"]
 
 
 def test_cli_plan_report_and_report_subcommand(tmp_path):

@@ -7,8 +7,8 @@ A report is built in two steps, so that the page can also be made from a plan JS
    bodies (from :func:`graspopt.figures.clamp_scene`, the same geometry as the PNG figures),
    keep-out regions and obstacles, the verdict, the quality measures, the clamp table, the
    violations and, when the plan holds it, the SDQM-vs-sag trade-off.
-2. :func:`render_html` turns that data into one HTML file with plotly's offline bundle inlined:
-   it fetches nothing from the network.
+2. :func:`render_html` turns that data into one HTML file with plotly.js inlined (the
+   vendored gl3d partial bundle, :func:`plotly_js`): it fetches nothing from the network.
 
 *Where the data comes from.* A :class:`graspopt.Plan` stores no mesh, so the report needs
 the part: pass it, or let the report load it again from ``source`` (a problem name, a problem
@@ -31,11 +31,12 @@ whatever else it says; that verdict is marked "derived".
 Meshes with more than ``max_faces`` faces are decimated (vertex clustering, each merged face
 keeps the largest stress of the faces it replaces), so that the page stays small.
 
-plotly is imported only inside :func:`render_html` (``pip install graspopt[report]``).
+plotly (the Python package, which builds the figures) is imported only inside :func:`render_html`
+(``pip install graspopt[report]``).
 """
 
 from .data import MAX_FACES, REPORT_FORMAT, case_names, report_data, resolve_part, stress_fields
-from .page import render_html, write_report
+from .page import PLOTLY_JS_VERSION, plotly_js, render_html, write_report
 
-__all__ = ["REPORT_FORMAT", "MAX_FACES", "report_data", "render_html", "write_report", "stress_fields",
+__all__ = ["REPORT_FORMAT", "MAX_FACES", "PLOTLY_JS_VERSION", "report_data", "render_html", "write_report", "plotly_js", "stress_fields",
            "case_names", "resolve_part"]

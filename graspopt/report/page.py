@@ -1,7 +1,19 @@
-"""The page of a plan report: one self-contained HTML file with plotly's offline bundle inlined."""
+"""The page of a plan report: one self-contained HTML file with plotly.js inlined.
+
+The page inlines the vendored plotly.js *gl3d* partial bundle (``vendor/plotly-gl3d.min.js``,
+:data:`PLOTLY_JS_VERSION`, MIT, see ``vendor/README.md``): it holds every trace type the report
+draws (mesh3d, scatter3d, scatter) in 1.75 MB instead of the 4.8 MB of the full bundle, which
+headless Chromium takes about a second longer to parse and compile. The stress and sag fields
+travel as base64 float32 arrays that the page decodes before plotting (one array per menu
+entry, none repeated), and the clamp numbers are scene annotations (SVG text) rather than
+text in the WebGL scene, which plotly would vectorise glyph by glyph. How long the page takes
+to open in headless Chromium: ``examples/benchmark_report.py``.
+"""
 
 from __future__ import annotations
 
+import base64
+import functools
 import html
 import json
 from pathlib import Path
@@ -12,7 +24,12 @@ from .._checks import GraspoptError
 from .._files import write_atomic
 from .data import NA, REPORT_FORMAT, report_data
 
-__all__ = ["render_html", "write_report"]
+__all__ = ["render_html", "write_report", "plotly_js", "PLOTLY_JS_VERSION"]
+
+#: Version of the vendored plotly.js bundle the page inlines.
+PLOTLY_JS_VERSION = "4.1.1"
+
+_BUNDLE = Path(__file__).resolve().parent / "vendor" / "plotly-gl3d.min.js"
 
 
 def _plotly():
@@ -23,6 +40,28 @@ def _plotly():
     except ImportError as error:
         raise ImportError("the HTML report needs plotly: pip install graspopt[report]") from error
     return plotly
+
+
+@functools.lru_cache(maxsize=1)
+def plotly_js() -> str:
+    """The JavaScript the page inlines: plotly.js's gl3d partial bundle, vendored (no network).
+
+    Returns
+    -------
+    source : str
+
+    Examples
+    --------
+    >>> from graspopt.report import plotly_js, PLOTLY_JS_VERSION
+    >>> f"plotly.js (gl3d - minified) v{PLOTLY_JS_VERSION}" in plotly_js()[:200]
+    True
+    """
+    return _BUNDLE.read_text(encoding="utf-8")
+
+
+def _floats(values) -> str:
+    """Base64 of little-endian float32 (what the page decodes into a Float32Array)."""
+    return base64.b64encode(np.ascontiguousarray(values, dtype="<f4").tobytes()).decode("ascii")
 
 
 # -- the page -----------------------------------------------------------------------------------
@@ -53,9 +92,14 @@ def _clamp_hover(clamp):
 
 
 def _scene_figure(data):
+    """The 3D view: a plotly figure and the colour fields of its menu (base64 float32, in menu order).
+
+    The part's trace carries no intensity and the menu's buttons none either: the page puts the
+    decoded fields in (the first one on the part), so that each field is in the page once.
+    """
     import plotly.graph_objects as go
 
-    traces, buttons = [], []
+    traces, buttons, fields, annotations = [], [], [], []
     mesh = data["part"]["mesh"]
     cases = data["cases"]
     options = []  # (label, values, mode, colour bar title, top of the scale)
@@ -77,13 +121,12 @@ def _scene_figure(data):
                 finite = values[np.isfinite(values)]
                 top = top or (float(finite.max()) if len(finite) else 0.0) or 1.0
                 unit = "MPa" if mode == "cell" else "mm"
-                style = {"intensity": np.nan_to_num(values, nan=0.0).tolist(), "intensitymode": mode,
-                         "cmin": 0.0, "cmax": top, "colorbar.title.text": title, "hoverinfo": "all",
-                         "hovertemplate": f"{label}<br>%{{intensity:.4g}} {unit}<extra></extra>"}
-                buttons.append({"label": label, "method": "restyle",
-                                "args": [{**style, "intensity": [style["intensity"]]}, [0]]})
+                fields.append(_floats(np.nan_to_num(values, nan=0.0)))
+                style = {"intensitymode": mode, "cmin": 0.0, "cmax": top, "colorbar.title.text": title,
+                         "hoverinfo": "all", "hovertemplate": f"{label}<br>%{{intensity:.4g}} {unit}<extra></extra>"}
+                buttons.append({"label": label, "method": "restyle", "args": [style, [0]]})  # + "intensity" in the page
             first = buttons[0]["args"][0]
-            traces.append(_mesh3d(go, mesh, intensity=first["intensity"][0], intensitymode=first["intensitymode"],
+            traces.append(_mesh3d(go, mesh, intensitymode=first["intensitymode"],
                                   colorscale="Viridis", cmin=0.0, cmax=first["cmax"],
                                   colorbar={"title": {"text": first["colorbar.title.text"]}, "x": 1.0, "len": 0.7},
                                   **{**part_kwargs, "hoverinfo": "all", "hovertemplate": first["hovertemplate"]}))
@@ -117,13 +160,23 @@ def _scene_figure(data):
                 height = (np.asarray(clamp["body"]["vertices"], dtype=float) - points[i]) @ normals[i]
                 lift[i] = height.max() + 0.03 * extent
         labels = points + lift[:, None] * normals
-        traces.append(go.Scatter3d(
-            x=labels[:, 0], y=labels[:, 1], z=labels[:, 2], mode="markers+text", name="clamp labels",
-            text=[c["short_label"] for c in data["clamps"]], textposition="top center",
-            textfont={"size": 14, "color": "black"},
-            marker={"size": 5, "color": ["#d63031" if c["violations"] else "#2ea043" for c in data["clamps"]],
-                    "line": {"width": 1, "color": "black"}},
-            hovertemplate=[_clamp_hover(c) + "<extra></extra>" for c in data["clamps"]]))
+        colours = ["#d63031" if c["violations"] else "#2ea043" for c in data["clamps"]]
+        if mesh is not None:
+            # the numbers as scene annotations: SVG text that follows the view; text in the WebGL scene
+            # (a scatter3d trace) is vectorised glyph by glyph and compiles another set of shaders
+            for c, (x, y, z), colour in zip(data["clamps"], labels, colours):
+                annotations.append({"x": float(x), "y": float(y), "z": float(z), "text": html.escape(c["short_label"]),
+                                    "showarrow": True, "arrowhead": 6, "arrowcolor": colour, "arrowwidth": 1.5,
+                                    "ax": 0, "ay": -22, "font": {"size": 14, "color": "black"},
+                                    "bgcolor": "rgba(255,255,255,0.8)", "bordercolor": colour, "borderwidth": 1.5,
+                                    "borderpad": 2, "hovertext": _clamp_hover(c)})
+        else:  # no part: the clamps are the only 3D content
+            traces.append(go.Scatter3d(
+                x=labels[:, 0], y=labels[:, 1], z=labels[:, 2], mode="markers+text", name="clamp labels",
+                text=[c["short_label"] for c in data["clamps"]], textposition="top center",
+                textfont={"size": 14, "color": "black"},
+                marker={"size": 5, "color": colours, "line": {"width": 1, "color": "black"}},
+                hovertemplate=[_clamp_hover(c) + "<extra></extra>" for c in data["clamps"]]))
     for k, obstacle in enumerate(data["obstacles"]):
         traces.append(_mesh3d(go, obstacle, color=_rgba(obstacle["rgba"], 0.25), opacity=0.25, name=f"obstacle {k}", showlegend=True,
                               hovertemplate=f"obstacle {k}<extra></extra>"))
@@ -144,13 +197,17 @@ def _scene_figure(data):
     if hot:
         worst = max(hot, key=lambda c: c["max_von_mises"])
         x, y, z = worst["location"]
-        traces.append(go.Scatter3d(x=[x], y=[y], z=[z], mode="markers", name="max von Mises",
-                                   marker={"size": 6, "symbol": "diamond", "color": "#e17055"},
-                                   hovertemplate=f"max von Mises {_fmt(worst['max_von_mises'], 'MPa', 1e-6)}"
-                                                 f"<br>{worst['name']}<extra></extra>"))
+        text = f"max von Mises {_fmt(worst['max_von_mises'], 'MPa', 1e-6)}<br>{html.escape(worst['name'])}"
+        if mesh is not None:  # the worst spot: a diamond, as an annotation like the clamp numbers
+            annotations.append({"x": x, "y": y, "z": z, "text": "\u25c6", "showarrow": False,
+                                "font": {"size": 18, "color": "#e17055"}, "hovertext": text})
+        else:
+            traces.append(go.Scatter3d(x=[x], y=[y], z=[z], mode="markers", name="max von Mises",
+                                       marker={"size": 6, "symbol": "diamond", "color": "#e17055"},
+                                       hovertemplate=text + "<extra></extra>"))
     layout = {
         "scene": {"aspectmode": "data", "xaxis": {"title": {"text": "x [m]"}}, "yaxis": {"title": {"text": "y [m]"}},
-                  "zaxis": {"title": {"text": "z [m]"}}},
+                  "zaxis": {"title": {"text": "z [m]"}}, "annotations": annotations},
         "margin": {"l": 0, "r": 0, "t": 40, "b": 0},
         "legend": {"x": 0.0, "y": 1.0, "bgcolor": "rgba(255,255,255,0.7)"},
         "height": 600,
@@ -161,7 +218,7 @@ def _scene_figure(data):
         layout["updatemenus"] = [{"type": "dropdown", "buttons": buttons, "x": 0.0, "xanchor": "left", "y": 1.0,
                                   "yanchor": "top", "showactive": True, "active": 0, "name": "colour"}]
         layout["legend"]["y"] = 0.9
-    return go.Figure(data=traces, layout=layout)
+    return go.Figure(data=traces, layout=layout), fields
 
 
 def _tradeoff_figure(data):
@@ -219,7 +276,7 @@ def _json_script(value):
 def render_html(data) -> str:
     """The report page of :func:`report_data` output: one self-contained HTML document.
 
-    plotly's JavaScript bundle is inlined (about 4.6 MB), so the page works offline.
+    plotly.js is inlined (the vendored gl3d bundle, 1.75 MB), so the page works offline.
 
     Parameters
     ----------
@@ -244,11 +301,12 @@ def render_html(data) -> str:
     >>> page.startswith("<!DOCTYPE html>"), "clamp 2" in page, "<script src=" in page
     (True, True, False)
     """
-    plotly = _plotly()
+    _plotly()
     if not isinstance(data, dict) or data.get("format") != REPORT_FORMAT:
         raise GraspoptError(f"data: expected report_data() output (format {REPORT_FORMAT!r})")
     verdict = data["verdict"]
-    figures = {"view-3d": _scene_figure(data)}
+    scene, fields = _scene_figure(data)
+    figures = {"view-3d": scene}
     if data.get("tradeoff"):
         figures["view-tradeoff"] = _tradeoff_figure(data)
     config = {"displaylogo": False, "responsive": True, "modeBarButtonsToRemove": ["sendDataToCloud"]}
@@ -312,7 +370,7 @@ def render_html(data) -> str:
 <meta name="viewport" content="width=device-width, initial-scale=1">
 <meta name="generator" content="graspopt {REPORT_FORMAT}">
 <style>{_CSS}</style>
-<script>{plotly.offline.get_plotlyjs()}</script>
+<script>{plotly_js()}</script>
 </head><body>
 <header><h1>{title}</h1><span id="verdict" class="verdict {html.escape(status)}">{html.escape(status)}</span>
 <div class="facts">{fact_html}</div></header>
@@ -338,8 +396,19 @@ maximising {html.escape(data['measure'])}; clamp model {html.escape(str(data['pa
 <script id="report-data" type="application/json">{_json_script({k: v for k, v in data.items() if k not in ("part", "cases", "clamps", "obstacles", "keep_out", "keep_out_faces")})}</script>
 <script>
 (function() {{
+  function floats(text) {{  // base64 of little-endian float32 -> Float32Array
+    var bytes = atob(text), n = bytes.length, out = new Uint8Array(n);
+    for (var i = 0; i < n; i++) out[i] = bytes.charCodeAt(i);
+    return new Float32Array(out.buffer);
+  }}
   var specs = {_json_script(specs)};
   var config = {_json_script(config)};
+  var fields = {_json_script(fields)}.map(floats);
+  if (fields.length) {{  // the colour of the part: the menu's first entry, the others on its buttons
+    var scene = specs["view-3d"];
+    scene.data[0].intensity = fields[0];
+    scene.layout.updatemenus[0].buttons.forEach(function(button, n) {{ button.args[0].intensity = [fields[n]]; }});
+  }}
   var pending = Object.keys(specs).map(function(key) {{
     var spec = specs[key];
     return Plotly.newPlot(key, spec.data, spec.layout, config);
