@@ -92,7 +92,8 @@ def _clamp_hover(clamp):
 
 
 def _scene_figure(data):
-    """The 3D view: a plotly figure and the colour fields of its menu (base64 float32, in menu order).
+    """The 3D view: a plotly figure, the colour fields of its menu (base64 float32, in menu order) and
+    the relayouts that show and hide its axes.
 
     The part's trace carries no intensity and the menu's buttons none either: the page puts the
     decoded fields in (the first one on the part), so that each field is in the page once.
@@ -205,20 +206,72 @@ def _scene_figure(data):
             traces.append(go.Scatter3d(x=[x], y=[y], z=[z], mode="markers", name="max von Mises",
                                        marker={"size": 6, "symbol": "diamond", "color": "#e17055"},
                                        hovertemplate=text + "<extra></extra>"))
+    if mesh is not None:
+        triad, labels = _triad(np.asarray(mesh["vertices"], dtype=float))
+        traces.append(triad)
+        annotations += labels
+    # the axes (grid, ticks, titles) start hidden, a button of the page shows them: plotly draws their tick labels as
+    # WebGL text, each vectorised on a canvas read back from the GPU, and compiles their shaders under
+    # SwiftShader, ~0.5 s of the time the page takes to open (the triad shows the directions meanwhile)
+    shown, hidden = {}, {}
+    for axis in "xyz":  # shown: plotly's defaults (null resets an attribute) and the title
+        hidden |= {f"scene.{axis}axis.{key}": value for key, value in _HIDDEN_AXIS.items()}
+        shown |= {f"scene.{axis}axis.{key}": None for key in _HIDDEN_AXIS}
+        shown[f"scene.{axis}axis.title.text"] = f"{axis} [m]"
     layout = {
-        "scene": {"aspectmode": "data", "xaxis": {"title": {"text": "x [m]"}}, "yaxis": {"title": {"text": "y [m]"}},
-                  "zaxis": {"title": {"text": "z [m]"}}, "annotations": annotations},
+        "scene": {"aspectmode": "data", "annotations": annotations,
+                  **{f"{axis}axis": {**{k: v for k, v in _HIDDEN_AXIS.items() if k != "title.text"},
+                                     "title": {"text": _HIDDEN_AXIS["title.text"]}} for axis in "xyz"}},
         "margin": {"l": 0, "r": 0, "t": 40, "b": 0},
-        "legend": {"x": 0.0, "y": 1.0, "bgcolor": "rgba(255,255,255,0.7)"},
+        "legend": {"x": 0.0, "y": 0.9, "bgcolor": "rgba(255,255,255,0.7)"},
         "height": 600,
         "uirevision": "keep",
+        "updatemenus": [],
     }
-    if buttons:
-        # top left: plotly's tool bar takes the top right when the pointer is over the view
-        layout["updatemenus"] = [{"type": "dropdown", "buttons": buttons, "x": 0.0, "xanchor": "left", "y": 1.0,
-                                  "yanchor": "top", "showactive": True, "active": 0, "name": "colour"}]
-        layout["legend"]["y"] = 0.9
-    return go.Figure(data=traces, layout=layout), fields
+    if buttons:  # top left: plotly's tool bar takes the top right when the pointer is over the view
+        layout["updatemenus"].append({"type": "dropdown", "buttons": buttons, "x": 0.0, "xanchor": "left", "y": 1.0,
+                                      "yanchor": "top", "showactive": True, "active": 0, "name": "colour"})
+    return go.Figure(data=traces, layout=layout), fields, {"show": shown, "hide": hidden}
+
+
+#: A scene axis until the page's "show axes" button: nothing drawn, no ticks, a blank title (the one
+#: text vectorised; ``visible: False`` would still vectorise the default ticks and titles).
+_HIDDEN_AXIS = {"showgrid": False, "zeroline": False, "showline": False, "showticklabels": False,
+                "showbackground": False, "showaxeslabels": False, "ticks": "", "tickmode": "array", "tickvals": [],
+                "title.text": " "}
+
+
+def _triad(vertices):
+    """Three small arrows (boxes) along +x, +y, +z off a corner of the part, and their letters.
+
+    One mesh3d trace: it reuses the part's shaders, so it costs next to nothing when the page opens.
+    """
+    import plotly.graph_objects as go
+
+    extent = float(np.ptp(vertices, axis=0).max()) or 1.0
+    # off the corner of largest x and y: the corner nearest plotly's default camera, in front of the part
+    lo = np.array([*(vertices[:, :2].max(axis=0) + 0.04 * extent), vertices[:, 2].min()])
+    length, width = 0.12 * extent, 0.008 * extent
+    unit = np.array([[x, y, z] for x in (0, 1) for y in (0, 1) for z in (0, 1)], dtype=float)
+    cube = np.array([[0, 1, 3], [0, 3, 2], [4, 6, 7], [4, 7, 5], [0, 4, 5], [0, 5, 1],
+                     [2, 3, 7], [2, 7, 6], [0, 2, 6], [0, 6, 4], [1, 5, 7], [1, 7, 3]])
+    colours = ("#d62728", "#2ca02c", "#1f77b4")
+    points, faces, facecolor, labels = [], [], [], []
+    for axis, colour in enumerate(colours):
+        size = np.full(3, width)
+        size[axis] = length
+        points.append(lo - width / 2 + unit * size)
+        faces.append(cube + 8 * axis)
+        facecolor += [colour] * len(cube)
+        tip = lo.copy()
+        tip[axis] += 1.2 * length
+        labels.append({"x": float(tip[0]), "y": float(tip[1]), "z": float(tip[2]), "text": f"<b>{'xyz'[axis]}</b>",
+                       "showarrow": False, "font": {"size": 13, "color": colour}})
+    v, f = np.concatenate(points), np.concatenate(faces)
+    triad = go.Mesh3d(x=v[:, 0], y=v[:, 1], z=v[:, 2], i=f[:, 0], j=f[:, 1], k=f[:, 2], facecolor=facecolor,
+                      flatshading=True, name="x, y, z", showlegend=False, hoverinfo="skip",
+                      lighting={"facenormalsepsilon": 0.0, "vertexnormalsepsilon": 0.0})
+    return triad, labels
 
 
 def _tradeoff_figure(data):
@@ -305,7 +358,7 @@ def render_html(data) -> str:
     if not isinstance(data, dict) or data.get("format") != REPORT_FORMAT:
         raise GraspoptError(f"data: expected report_data() output (format {REPORT_FORMAT!r})")
     verdict = data["verdict"]
-    scene, fields = _scene_figure(data)
+    scene, fields, axes = _scene_figure(data)
     figures = {"view-3d": scene}
     if data.get("tradeoff"):
         figures["view-tradeoff"] = _tradeoff_figure(data)
@@ -365,6 +418,8 @@ def render_html(data) -> str:
                 '<p class="note">Each candidate the plan analysed; the star is the one it chose.</p></section>'
                 if "view-tradeoff" in specs else "")
     title = html.escape(data["title"])
+    triad_note = (" The arrows off the part's corner point along +x (red), +y (green) and +z (blue)."
+                  if data["part"]["mesh"] is not None else "")
     page = f"""<!DOCTYPE html>
 <html lang="en"><head><meta charset="utf-8"><title>{title}</title>
 <meta name="viewport" content="width=device-width, initial-scale=1">
@@ -379,7 +434,8 @@ def render_html(data) -> str:
 <section><div id="view-3d"></div>
 <p class="note">Drag to turn the part, scroll to zoom; hover a clamp or the part for its numbers. The menu at the top left
 switches the colour between load cases and between stress and sag. Clamps are numbered as in
-<code>plan.summary()</code>; red ones violate a constraint.</p></section>
+<code>plan.summary()</code>; red ones violate a constraint.{triad_note} <button type="button" id="axes-toggle">show axes</button>
+draws the axes with their ticks in metres.</p></section>
 {tradeoff}
 </div>
 <div>
@@ -412,6 +468,12 @@ maximising {html.escape(data['measure'])}; clamp model {html.escape(str(data['pa
   var pending = Object.keys(specs).map(function(key) {{
     var spec = specs[key];
     return Plotly.newPlot(key, spec.data, spec.layout, config);
+  }});
+  var axes = {_json_script(axes)}, toggle = document.getElementById("axes-toggle");
+  toggle.addEventListener("click", function() {{  // drawn on demand: their tick labels are slow to draw
+    var show = toggle.textContent === "show axes";
+    Plotly.relayout("view-3d", show ? axes.show : axes.hide);
+    toggle.textContent = show ? "hide axes" : "show axes";
   }});
   Promise.all(pending).then(function() {{ document.body.setAttribute("data-rendered", "1"); }});
 }})();
