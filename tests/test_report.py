@@ -324,6 +324,12 @@ def test_report_opens_in_a_real_browser(tmp_path):
             page.locator(".updatemenu-item-text", has_text="sag: weight -z").click()
             page.wait_for_timeout(300)
             mode = page.evaluate("document.getElementById('view-3d').data[0].intensitymode")
+            # the axes are drawn on demand: the button shows their ticks and titles
+            ticks_before = page.evaluate("document.getElementById('view-3d')._fullLayout.scene.xaxis.showticklabels")
+            page.click("#axes-toggle")
+            page.wait_for_timeout(300)
+            ticks_after = page.evaluate("document.getElementById('view-3d')._fullLayout.scene.xaxis.showticklabels")
+            axis_title = page.evaluate("document.getElementById('view-3d')._fullLayout.scene.xaxis.title.text")
         finally:
             browser.close()
 
@@ -341,6 +347,7 @@ def test_report_opens_in_a_real_browser(tmp_path):
     assert "Quality measures" in text and "weight -z" in text
     assert any("MPa" in h or "clamp" in h for h in hovered), hovered
     assert mode == "vertex"  # the sag is per vertex
+    assert (ticks_before, ticks_after, axis_title) == (False, True, "x [m]")
 
 
 def test_a_stress_plan_colours_the_part_with_its_own_fem_fields():
