@@ -35,8 +35,7 @@ _BUNDLE = Path(__file__).resolve().parent / "vendor" / "plotly-gl3d.min.js"
 def _plotly():
     try:
         import plotly
-        import plotly.graph_objects  # noqa: F401
-        import plotly.offline  # noqa: F401
+        import plotly.graph_objects  # noqa: F401  (builds the figures; the page inlines plotly_js())
     except ImportError as error:
         raise ImportError("the HTML report needs plotly: pip install graspopt[report]") from error
     return plotly
