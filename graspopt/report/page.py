@@ -312,6 +312,26 @@ th:first-child,td:first-child{text-align:left} tr.bad td{color:#b02a2a;font-weig
 """
 
 
+#: Before plotly.js: on software WebGL (SwiftShader, llvmpipe: headless browsers, machines without a GPU)
+#: the scene's WebGL context is made without multisample antialiasing, which the CPU would otherwise
+#: draw 4x over (about 0.3-0.5 s of the page's opening in headless Chromium); with a GPU nothing changes.
+_SOFTWARE_WEBGL = """(function() {
+  var probe = document.createElement("canvas").getContext("webgl");
+  if (!probe) return;
+  var info = probe.getExtension("WEBGL_debug_renderer_info");
+  var renderer = String(probe.getParameter(info ? info.UNMASKED_RENDERER_WEBGL : probe.RENDERER));
+  var lose = probe.getExtension("WEBGL_lose_context");
+  if (lose) lose.loseContext();
+  if (!/swiftshader|llvmpipe|softpipe|software/i.test(renderer)) return;
+  var getContext = HTMLCanvasElement.prototype.getContext;
+  HTMLCanvasElement.prototype.getContext = function(type, options) {
+    if (/webgl/.test(type)) options = Object.assign({}, options, {antialias: false});
+    return getContext.call(this, type, options);
+  };
+  document.documentElement.setAttribute("data-software-webgl", renderer);
+})();"""
+
+
 def _table(header, rows, classes=None):
     head = "".join(f"<th>{html.escape(str(h))}</th>" for h in header)
     body = []
@@ -424,6 +444,7 @@ def render_html(data) -> str:
 <meta name="viewport" content="width=device-width, initial-scale=1">
 <meta name="generator" content="graspopt {REPORT_FORMAT}">
 <style>{_CSS}</style>
+<script>{_SOFTWARE_WEBGL}</script>
 <script>{plotly_js()}</script>
 </head><body>
 <header><h1>{title}</h1><span id="verdict" class="verdict {html.escape(status)}">{html.escape(status)}</span>
