@@ -1,7 +1,19 @@
-"""The page of a plan report: one self-contained HTML file with plotly's offline bundle inlined."""
+"""The page of a plan report: one self-contained HTML file with plotly.js inlined.
+
+The page inlines the vendored plotly.js *gl3d* partial bundle (``vendor/plotly-gl3d.min.js``,
+:data:`PLOTLY_JS_VERSION`, MIT, see ``vendor/README.md``): it holds every trace type the report
+draws (mesh3d, scatter3d, scatter) in 1.75 MB instead of the 4.8 MB of the full bundle, which
+headless Chromium takes about a second longer to parse and compile. The stress and sag fields
+travel as base64 float32 arrays that the page decodes before plotting (one array per menu
+entry, none repeated), and the clamp numbers are scene annotations (SVG text) rather than
+text in the WebGL scene, which plotly would vectorise glyph by glyph. How long the page takes
+to open in headless Chromium: ``examples/benchmark_report.py``.
+"""
 
 from __future__ import annotations
 
+import base64
+import functools
 import html
 import json
 from pathlib import Path
@@ -12,17 +24,43 @@ from .._checks import GraspoptError
 from .._files import write_atomic
 from .data import NA, REPORT_FORMAT, report_data
 
-__all__ = ["render_html", "write_report"]
+__all__ = ["render_html", "write_report", "plotly_js", "PLOTLY_JS_VERSION"]
+
+#: Version of the vendored plotly.js bundle the page inlines.
+PLOTLY_JS_VERSION = "4.1.1"
+
+_BUNDLE = Path(__file__).resolve().parent / "vendor" / "plotly-gl3d.min.js"
 
 
 def _plotly():
     try:
         import plotly
-        import plotly.graph_objects  # noqa: F401
-        import plotly.offline  # noqa: F401
+        import plotly.graph_objects  # noqa: F401  (builds the figures; the page inlines plotly_js())
     except ImportError as error:
         raise ImportError("the HTML report needs plotly: pip install graspopt[report]") from error
     return plotly
+
+
+@functools.lru_cache(maxsize=1)
+def plotly_js() -> str:
+    """The JavaScript the page inlines: plotly.js's gl3d partial bundle, vendored (no network).
+
+    Returns
+    -------
+    source : str
+
+    Examples
+    --------
+    >>> from graspopt.report import plotly_js, PLOTLY_JS_VERSION
+    >>> f"plotly.js (gl3d - minified) v{PLOTLY_JS_VERSION}" in plotly_js()[:200]
+    True
+    """
+    return _BUNDLE.read_text(encoding="utf-8")
+
+
+def _floats(values) -> str:
+    """Base64 of little-endian float32 (what the page decodes into a Float32Array)."""
+    return base64.b64encode(np.ascontiguousarray(values, dtype="<f4").tobytes()).decode("ascii")
 
 
 # -- the page -----------------------------------------------------------------------------------
@@ -53,9 +91,15 @@ def _clamp_hover(clamp):
 
 
 def _scene_figure(data):
+    """The 3D view: a plotly figure, the colour fields of its menu (base64 float32, in menu order) and
+    the relayouts that show and hide its axes.
+
+    The part's trace carries no intensity and the menu's buttons none either: the page puts the
+    decoded fields in (the first one on the part), so that each field is in the page once.
+    """
     import plotly.graph_objects as go
 
-    traces, buttons = [], []
+    traces, buttons, fields, annotations = [], [], [], []
     mesh = data["part"]["mesh"]
     cases = data["cases"]
     options = []  # (label, values, mode, colour bar title, top of the scale)
@@ -77,13 +121,12 @@ def _scene_figure(data):
                 finite = values[np.isfinite(values)]
                 top = top or (float(finite.max()) if len(finite) else 0.0) or 1.0
                 unit = "MPa" if mode == "cell" else "mm"
-                style = {"intensity": np.nan_to_num(values, nan=0.0).tolist(), "intensitymode": mode,
-                         "cmin": 0.0, "cmax": top, "colorbar.title.text": title, "hoverinfo": "all",
-                         "hovertemplate": f"{label}<br>%{{intensity:.4g}} {unit}<extra></extra>"}
-                buttons.append({"label": label, "method": "restyle",
-                                "args": [{**style, "intensity": [style["intensity"]]}, [0]]})
+                fields.append(_floats(np.nan_to_num(values, nan=0.0)))
+                style = {"intensitymode": mode, "cmin": 0.0, "cmax": top, "colorbar.title.text": title,
+                         "hoverinfo": "all", "hovertemplate": f"{label}<br>%{{intensity:.4g}} {unit}<extra></extra>"}
+                buttons.append({"label": label, "method": "restyle", "args": [style, [0]]})  # + "intensity" in the page
             first = buttons[0]["args"][0]
-            traces.append(_mesh3d(go, mesh, intensity=first["intensity"][0], intensitymode=first["intensitymode"],
+            traces.append(_mesh3d(go, mesh, intensitymode=first["intensitymode"],
                                   colorscale="Viridis", cmin=0.0, cmax=first["cmax"],
                                   colorbar={"title": {"text": first["colorbar.title.text"]}, "x": 1.0, "len": 0.7},
                                   **{**part_kwargs, "hoverinfo": "all", "hovertemplate": first["hovertemplate"]}))
@@ -117,13 +160,23 @@ def _scene_figure(data):
                 height = (np.asarray(clamp["body"]["vertices"], dtype=float) - points[i]) @ normals[i]
                 lift[i] = height.max() + 0.03 * extent
         labels = points + lift[:, None] * normals
-        traces.append(go.Scatter3d(
-            x=labels[:, 0], y=labels[:, 1], z=labels[:, 2], mode="markers+text", name="clamp labels",
-            text=[c["short_label"] for c in data["clamps"]], textposition="top center",
-            textfont={"size": 14, "color": "black"},
-            marker={"size": 5, "color": ["#d63031" if c["violations"] else "#2ea043" for c in data["clamps"]],
-                    "line": {"width": 1, "color": "black"}},
-            hovertemplate=[_clamp_hover(c) + "<extra></extra>" for c in data["clamps"]]))
+        colours = ["#d63031" if c["violations"] else "#2ea043" for c in data["clamps"]]
+        if mesh is not None:
+            # the numbers as scene annotations: SVG text that follows the view; text in the WebGL scene
+            # (a scatter3d trace) is vectorised glyph by glyph and compiles another set of shaders
+            for c, (x, y, z), colour in zip(data["clamps"], labels, colours):
+                annotations.append({"x": float(x), "y": float(y), "z": float(z), "text": html.escape(c["short_label"]),
+                                    "showarrow": True, "arrowhead": 6, "arrowcolor": colour, "arrowwidth": 1.5,
+                                    "ax": 0, "ay": -22, "font": {"size": 14, "color": "black"},
+                                    "bgcolor": "rgba(255,255,255,0.8)", "bordercolor": colour, "borderwidth": 1.5,
+                                    "borderpad": 2, "hovertext": _clamp_hover(c)})
+        else:  # no part: the clamps are the only 3D content
+            traces.append(go.Scatter3d(
+                x=labels[:, 0], y=labels[:, 1], z=labels[:, 2], mode="markers+text", name="clamp labels",
+                text=[c["short_label"] for c in data["clamps"]], textposition="top center",
+                textfont={"size": 14, "color": "black"},
+                marker={"size": 5, "color": colours, "line": {"width": 1, "color": "black"}},
+                hovertemplate=[_clamp_hover(c) + "<extra></extra>" for c in data["clamps"]]))
     for k, obstacle in enumerate(data["obstacles"]):
         traces.append(_mesh3d(go, obstacle, color=_rgba(obstacle["rgba"], 0.25), opacity=0.25, name=f"obstacle {k}", showlegend=True,
                               hovertemplate=f"obstacle {k}<extra></extra>"))
@@ -144,24 +197,80 @@ def _scene_figure(data):
     if hot:
         worst = max(hot, key=lambda c: c["max_von_mises"])
         x, y, z = worst["location"]
-        traces.append(go.Scatter3d(x=[x], y=[y], z=[z], mode="markers", name="max von Mises",
-                                   marker={"size": 6, "symbol": "diamond", "color": "#e17055"},
-                                   hovertemplate=f"max von Mises {_fmt(worst['max_von_mises'], 'MPa', 1e-6)}"
-                                                 f"<br>{worst['name']}<extra></extra>"))
+        text = f"max von Mises {_fmt(worst['max_von_mises'], 'MPa', 1e-6)}<br>{html.escape(worst['name'])}"
+        if mesh is not None:  # the worst spot: a diamond, as an annotation like the clamp numbers
+            annotations.append({"x": x, "y": y, "z": z, "text": "\u25c6", "showarrow": False,
+                                "font": {"size": 18, "color": "#e17055"}, "hovertext": text})
+        else:
+            traces.append(go.Scatter3d(x=[x], y=[y], z=[z], mode="markers", name="max von Mises",
+                                       marker={"size": 6, "symbol": "diamond", "color": "#e17055"},
+                                       hovertemplate=text + "<extra></extra>"))
+    if mesh is not None:
+        triad, labels = _triad(np.asarray(mesh["vertices"], dtype=float))
+        traces.append(triad)
+        annotations += labels
+    # the axes (grid, ticks, titles) start hidden, a button of the page shows them: plotly draws their tick labels as
+    # WebGL text, each vectorised on a canvas read back from the GPU, and compiles their shaders under
+    # SwiftShader, ~0.5 s of the time the page takes to open (the triad shows the directions meanwhile)
+    shown, hidden = {}, {}
+    for axis in "xyz":  # shown: plotly's defaults (null resets an attribute) and the title
+        hidden |= {f"scene.{axis}axis.{key}": value for key, value in _HIDDEN_AXIS.items()}
+        shown |= {f"scene.{axis}axis.{key}": None for key in _HIDDEN_AXIS}
+        shown[f"scene.{axis}axis.title.text"] = f"{axis} [m]"
     layout = {
-        "scene": {"aspectmode": "data", "xaxis": {"title": {"text": "x [m]"}}, "yaxis": {"title": {"text": "y [m]"}},
-                  "zaxis": {"title": {"text": "z [m]"}}},
+        "scene": {"aspectmode": "data", "annotations": annotations,
+                  **{f"{axis}axis": {**{k: v for k, v in _HIDDEN_AXIS.items() if k != "title.text"},
+                                     "title": {"text": _HIDDEN_AXIS["title.text"]}} for axis in "xyz"}},
         "margin": {"l": 0, "r": 0, "t": 40, "b": 0},
-        "legend": {"x": 0.0, "y": 1.0, "bgcolor": "rgba(255,255,255,0.7)"},
+        "legend": {"x": 0.0, "y": 0.9, "bgcolor": "rgba(255,255,255,0.7)"},
         "height": 600,
         "uirevision": "keep",
+        "updatemenus": [],
     }
-    if buttons:
-        # top left: plotly's tool bar takes the top right when the pointer is over the view
-        layout["updatemenus"] = [{"type": "dropdown", "buttons": buttons, "x": 0.0, "xanchor": "left", "y": 1.0,
-                                  "yanchor": "top", "showactive": True, "active": 0, "name": "colour"}]
-        layout["legend"]["y"] = 0.9
-    return go.Figure(data=traces, layout=layout)
+    if buttons:  # top left: plotly's tool bar takes the top right when the pointer is over the view
+        layout["updatemenus"].append({"type": "dropdown", "buttons": buttons, "x": 0.0, "xanchor": "left", "y": 1.0,
+                                      "yanchor": "top", "showactive": True, "active": 0, "name": "colour"})
+    return go.Figure(data=traces, layout=layout), fields, {"show": shown, "hide": hidden}
+
+
+#: A scene axis until the page's "show axes" button: nothing drawn, no ticks, a blank title (the one
+#: text vectorised; ``visible: False`` would still vectorise the default ticks and titles).
+_HIDDEN_AXIS = {"showgrid": False, "zeroline": False, "showline": False, "showticklabels": False,
+                "showbackground": False, "showaxeslabels": False, "ticks": "", "tickmode": "array", "tickvals": [],
+                "title.text": " "}
+
+
+def _triad(vertices):
+    """Three small arrows (boxes) along +x, +y, +z off a corner of the part, and their letters.
+
+    One mesh3d trace: it reuses the part's shaders, so it costs next to nothing when the page opens.
+    """
+    import plotly.graph_objects as go
+
+    extent = float(np.ptp(vertices, axis=0).max()) or 1.0
+    # off the corner of largest x and y: the corner nearest plotly's default camera, in front of the part
+    lo = np.array([*(vertices[:, :2].max(axis=0) + 0.04 * extent), vertices[:, 2].min()])
+    length, width = 0.12 * extent, 0.008 * extent
+    unit = np.array([[x, y, z] for x in (0, 1) for y in (0, 1) for z in (0, 1)], dtype=float)
+    cube = np.array([[0, 1, 3], [0, 3, 2], [4, 6, 7], [4, 7, 5], [0, 4, 5], [0, 5, 1],
+                     [2, 3, 7], [2, 7, 6], [0, 2, 6], [0, 6, 4], [1, 5, 7], [1, 7, 3]])
+    colours = ("#d62728", "#2ca02c", "#1f77b4")
+    points, faces, facecolor, labels = [], [], [], []
+    for axis, colour in enumerate(colours):
+        size = np.full(3, width)
+        size[axis] = length
+        points.append(lo - width / 2 + unit * size)
+        faces.append(cube + 8 * axis)
+        facecolor += [colour] * len(cube)
+        tip = lo.copy()
+        tip[axis] += 1.2 * length
+        labels.append({"x": float(tip[0]), "y": float(tip[1]), "z": float(tip[2]), "text": f"<b>{'xyz'[axis]}</b>",
+                       "showarrow": False, "font": {"size": 13, "color": colour}})
+    v, f = np.concatenate(points), np.concatenate(faces)
+    triad = go.Mesh3d(x=v[:, 0], y=v[:, 1], z=v[:, 2], i=f[:, 0], j=f[:, 1], k=f[:, 2], facecolor=facecolor,
+                      flatshading=True, name="x, y, z", showlegend=False, hoverinfo="skip",
+                      lighting={"facenormalsepsilon": 0.0, "vertexnormalsepsilon": 0.0})
+    return triad, labels
 
 
 def _tradeoff_figure(data):
@@ -203,6 +312,26 @@ th:first-child,td:first-child{text-align:left} tr.bad td{color:#b02a2a;font-weig
 """
 
 
+#: Before plotly.js: on software WebGL (SwiftShader, llvmpipe: headless browsers, machines without a GPU)
+#: the scene's WebGL context is made without multisample antialiasing, which the CPU would otherwise
+#: draw 4x over (about 0.3-0.5 s of the page's opening in headless Chromium); with a GPU nothing changes.
+_SOFTWARE_WEBGL = """(function() {
+  var probe = document.createElement("canvas").getContext("webgl");
+  if (!probe) return;
+  var info = probe.getExtension("WEBGL_debug_renderer_info");
+  var renderer = String(probe.getParameter(info ? info.UNMASKED_RENDERER_WEBGL : probe.RENDERER));
+  var lose = probe.getExtension("WEBGL_lose_context");
+  if (lose) lose.loseContext();
+  if (!/swiftshader|llvmpipe|softpipe|software/i.test(renderer)) return;
+  var getContext = HTMLCanvasElement.prototype.getContext;
+  HTMLCanvasElement.prototype.getContext = function(type, options) {
+    if (/webgl/.test(type)) options = Object.assign({}, options, {antialias: false});
+    return getContext.call(this, type, options);
+  };
+  document.documentElement.setAttribute("data-software-webgl", renderer);
+})();"""
+
+
 def _table(header, rows, classes=None):
     head = "".join(f"<th>{html.escape(str(h))}</th>" for h in header)
     body = []
@@ -219,7 +348,7 @@ def _json_script(value):
 def render_html(data) -> str:
     """The report page of :func:`report_data` output: one self-contained HTML document.
 
-    plotly's JavaScript bundle is inlined (about 4.6 MB), so the page works offline.
+    plotly.js is inlined (the vendored gl3d bundle, 1.75 MB), so the page works offline.
 
     Parameters
     ----------
@@ -244,11 +373,12 @@ def render_html(data) -> str:
     >>> page.startswith("<!DOCTYPE html>"), "clamp 2" in page, "<script src=" in page
     (True, True, False)
     """
-    plotly = _plotly()
+    _plotly()
     if not isinstance(data, dict) or data.get("format") != REPORT_FORMAT:
         raise GraspoptError(f"data: expected report_data() output (format {REPORT_FORMAT!r})")
     verdict = data["verdict"]
-    figures = {"view-3d": _scene_figure(data)}
+    scene, fields, axes = _scene_figure(data)
+    figures = {"view-3d": scene}
     if data.get("tradeoff"):
         figures["view-tradeoff"] = _tradeoff_figure(data)
     config = {"displaylogo": False, "responsive": True, "modeBarButtonsToRemove": ["sendDataToCloud"]}
@@ -307,12 +437,15 @@ def render_html(data) -> str:
                 '<p class="note">Each candidate the plan analysed; the star is the one it chose.</p></section>'
                 if "view-tradeoff" in specs else "")
     title = html.escape(data["title"])
+    triad_note = (" The arrows off the part's corner point along +x (red), +y (green) and +z (blue)."
+                  if data["part"]["mesh"] is not None else "")
     page = f"""<!DOCTYPE html>
 <html lang="en"><head><meta charset="utf-8"><title>{title}</title>
 <meta name="viewport" content="width=device-width, initial-scale=1">
 <meta name="generator" content="graspopt {REPORT_FORMAT}">
 <style>{_CSS}</style>
-<script>{plotly.offline.get_plotlyjs()}</script>
+<script>{_SOFTWARE_WEBGL}</script>
+<script>{plotly_js()}</script>
 </head><body>
 <header><h1>{title}</h1><span id="verdict" class="verdict {html.escape(status)}">{html.escape(status)}</span>
 <div class="facts">{fact_html}</div></header>
@@ -321,7 +454,8 @@ def render_html(data) -> str:
 <section><div id="view-3d"></div>
 <p class="note">Drag to turn the part, scroll to zoom; hover a clamp or the part for its numbers. The menu at the top left
 switches the colour between load cases and between stress and sag. Clamps are numbered as in
-<code>plan.summary()</code>; red ones violate a constraint.</p></section>
+<code>plan.summary()</code>; red ones violate a constraint.{triad_note} <button type="button" id="axes-toggle">show axes</button>
+draws the axes with their ticks in metres.</p></section>
 {tradeoff}
 </div>
 <div>
@@ -338,11 +472,28 @@ maximising {html.escape(data['measure'])}; clamp model {html.escape(str(data['pa
 <script id="report-data" type="application/json">{_json_script({k: v for k, v in data.items() if k not in ("part", "cases", "clamps", "obstacles", "keep_out", "keep_out_faces")})}</script>
 <script>
 (function() {{
+  function floats(text) {{  // base64 of little-endian float32 -> Float32Array
+    var bytes = atob(text), n = bytes.length, out = new Uint8Array(n);
+    for (var i = 0; i < n; i++) out[i] = bytes.charCodeAt(i);
+    return new Float32Array(out.buffer);
+  }}
   var specs = {_json_script(specs)};
   var config = {_json_script(config)};
+  var fields = {_json_script(fields)}.map(floats);
+  if (fields.length) {{  // the colour of the part: the menu's first entry, the others on its buttons
+    var scene = specs["view-3d"];
+    scene.data[0].intensity = fields[0];
+    scene.layout.updatemenus[0].buttons.forEach(function(button, n) {{ button.args[0].intensity = [fields[n]]; }});
+  }}
   var pending = Object.keys(specs).map(function(key) {{
     var spec = specs[key];
     return Plotly.newPlot(key, spec.data, spec.layout, config);
+  }});
+  var axes = {_json_script(axes)}, toggle = document.getElementById("axes-toggle");
+  toggle.addEventListener("click", function() {{  // drawn on demand: their tick labels are slow to draw
+    var show = toggle.textContent === "show axes";
+    Plotly.relayout("view-3d", show ? axes.show : axes.hide);
+    toggle.textContent = show ? "hide axes" : "show axes";
   }});
   Promise.all(pending).then(function() {{ document.body.setAttribute("data-rendered", "1"); }});
 }})();
