@@ -10,7 +10,8 @@ from scipy.spatial.transform import Rotation
 
 import graspopt as go
 from graspopt import _kernels, quality
-from graspopt.quality import _principal_deviations_numpy, _sdqm_numpy
+from graspopt._deviations import _principal_deviations_numpy
+from graspopt.quality import _sdqm_numpy
 
 LENGTHS = np.array([4.0, 2.0, 0.5])
 

@@ -23,6 +23,7 @@ LAYERS = [
     "_search_kernels",
     "_distances",
     "_checks",
+    "_deviations",
     "_files",
     "units",
     "skins",
