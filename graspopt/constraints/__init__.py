@@ -4,7 +4,8 @@ A small package by layer:
 
 * :mod:`.clamp`: the clamp model, its presets and its pose on a part;
 * :mod:`.collision`: fcl objects and exact clamp-pair distances;
-* :mod:`.checker`: :class:`Constraints`, its results and regions.
+* :mod:`.regions`: workspace and keep-out regions, and the results of the checks;
+* :mod:`.checker`: :class:`Constraints`, the checks themselves.
 
 A grasp that scores well is worthless if the clamps cannot get there. This module models a
 sheet-metal clamp (:class:`ClampModel`) and checks every clamp of a grasp against the part,
@@ -24,7 +25,8 @@ The checks, the violation kinds they report and the performance notes are in
 :mod:`graspopt.constraints.checker`.
 """
 
-from .checker import VIOLATION_KINDS, BoxRegion, Clearances, Constraints, Feasibility, SphereRegion, Violation
+from .checker import Constraints
+from .regions import VIOLATION_KINDS, BoxRegion, Clearances, Feasibility, SphereRegion, Violation
 from .clamp import CLAMP_BOXES, ClampModel, approach_directions
 from .collision import box_pair_distance, clamp_pair_distance
 
