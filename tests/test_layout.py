@@ -123,3 +123,26 @@ def test_pareto_front():
     sdqm = np.array([0.5, 0.4, 0.3, 0.45, 0.2])
     cost = np.array([3.0, 2.0, 1.0, 2.5, 1.5])
     assert pareto_front(sdqm, cost).tolist() == [2, 1, 3, 0]
+
+
+def test_descent_ends_at_a_local_optimum_of_single_clamp_moves(sheet):
+    # a few random layouts only: the descent, not the draws, must reach the optimum
+    choice = choose_layout(sheet, 3, "deflection", m=20, seed=4, starts=3, global_rounds=100, keep=1)
+    best = np.sort(choice.layouts[0])
+    evaluator = choice.evaluator
+    sites = np.arange(len(evaluator.points))
+    moves = []
+    for i in range(len(best)):
+        for site in np.setdiff1d(sites, best):
+            moved = best.copy()
+            moved[i] = site
+            moves.append(moved)
+    around = evaluator.evaluate(np.array(moves), stress=False)
+    assert np.all(around.deflection >= choice.max_deflection[0] * (1 - 1e-9))
+    assert np.isclose(evaluator.evaluate(best, stress=False).deflection[0], choice.max_deflection[0], rtol=1e-12)
+
+
+def test_more_starts_never_end_worse(sheet):
+    one = choose_layout(sheet, 4, "deflection", m=200, seed=2, starts=1, global_rounds=0)
+    many = choose_layout(sheet, 4, "deflection", m=200, seed=2, starts=6, global_rounds=0, evaluator=one.evaluator)
+    assert many.max_deflection[0] <= one.max_deflection[0] * (1 + 1e-12)

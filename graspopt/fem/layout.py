@@ -587,7 +587,7 @@ def _score(objective, sdqm, deflection, worst, max_deflection, max_stress):
 
 
 def choose_layout(part, n_clamps, objective="deflection", constraints=None, m=2000, seed=0, max_deflection=None,
-                  max_stress=None, include=None, keep=20, exhaustive_limit=20_000, refine_rounds=6, neighbours=8,
+                  max_stress=None, include=None, keep=20, exhaustive_limit=20_000, refine_rounds=30, neighbours=8, starts=8, global_rounds=3,
                   grasp_kwargs=None, evaluator=None, verify=0, **evaluator_options) -> LayoutChoice:
     """The clamp layouts that keep the sheet flattest (or least stressed), among feasible ones.
 
@@ -597,9 +597,12 @@ def choose_layout(part, n_clamps, objective="deflection", constraints=None, m=20
     well-spread subset of the face sites (farthest-point sampling) is kept. Every combination of ``n_clamps`` sites is tried when there are at
     most ``exhaustive_limit`` of them, else ``m`` random ones; those the clamp constraints
     reject (:meth:`Constraints.feasible`) are dropped, the rest evaluated exactly with a
-    :class:`LayoutEvaluator`; then the best is refined by swapping one clamp at a time for a
-    nearby site while that improves it (``refine_rounds`` rounds, ``neighbours`` nearest
-    sites per clamp).
+    :class:`LayoutEvaluator`; then a multi-start descent: from each of the ``starts`` best
+    distinct layouts (differing in at least two sites), one clamp at a time moves to one of its
+    ``neighbours`` nearest sites while that improves the layout (at most ``refine_rounds``
+    steps), then from the best, one clamp moves to any site while that improves it (the whole
+    one-swap neighbourhood, at most ``global_rounds`` steps). The result is a local optimum for
+    single-clamp moves, not a certified global one.
 
     Parameters
     ----------
@@ -622,7 +625,9 @@ def choose_layout(part, n_clamps, objective="deflection", constraints=None, m=20
     keep : int
         Layouts returned, best first.
     exhaustive_limit : int
-    refine_rounds, neighbours : int
+    refine_rounds, neighbours, starts, global_rounds : int
+        Steps of the nearest-site descent, nearest sites per clamp, its starting layouts, and
+        steps of the any-site descent (0 skips it).
     grasp_kwargs : dict, optional
         Contact model of the grasps (``contact``, ``mu``, ``cone_edges``).
     evaluator : LayoutEvaluator, optional
@@ -678,9 +683,10 @@ def choose_layout(part, n_clamps, objective="deflection", constraints=None, m=20
             if "condensed" not in str(error) and "unknowns, more than" not in str(error) or len(points) - extra <= 2 * n:
                 raise
             # too many pads for the dense compliance: keep a well-spread subset of the sites
-            keep = _spread(points[:len(points) - extra], max(2 * n, int(0.6 * (len(points) - extra))))
-            keep = np.r_[keep, np.arange(len(points) - extra, len(points))]
-            site_faces, site_bary, points, normals = site_faces[keep], site_bary[keep], points[keep], normals[keep]
+            subset = _spread(points[:len(points) - extra], max(2 * n, int(0.6 * (len(points) - extra))))
+            subset = np.r_[subset, np.arange(len(points) - extra, len(points))]
+            site_faces, site_bary = site_faces[subset], site_bary[subset]
+            points, normals = points[subset], normals[subset]
     n_sites = len(site_faces)
     rng = np.random.default_rng(seed)
     if count_combinations(n_sites, n) <= exhaustive_limit:
@@ -733,20 +739,61 @@ def choose_layout(part, n_clamps, objective="deflection", constraints=None, m=20
     rows, values, meets = ranked()
     if len(rows) == 0:
         raise GraspoptError(f"constraints: none of the {len(layouts)} candidate {n}-clamp layouts is feasible")
-    # local refinement: swap one clamp for one of its nearest sites while that improves the best
+    # local refinement (multi-start descent): from each of the ``starts`` best layouts, move one
+    # clamp to one of its ``neighbours`` nearest sites while that improves the layout; then from
+    # the best, move one clamp to any site while that improves it (the whole one-swap neighbourhood)
     distances = np.linalg.norm(points[:, None] - points[None], axis=2)
     nearest = np.argsort(distances, axis=1)[:, 1:neighbours + 1]
-    for _ in range(refine_rounds):
-        best = rows[0]
-        trial = np.repeat(best[None], n * nearest.shape[1], axis=0).reshape(n, nearest.shape[1], n)
+
+    def order_key(rows_):
+        """(key, excess) of layouts in the table, as ranked() sorts them."""
+        values_ = np.array([table[tuple(r)][:3] if table[tuple(r)][3] else [np.nan, np.inf, np.nan] for r in rows_],
+                           dtype=float).reshape(-1, 3)
+        key, excess, _ = _score(objective, values_[:, 0], values_[:, 1], values_[:, 2], max_deflection, max_stress)
+        key = np.where([table[tuple(r)][3] for r in rows_], key, np.inf)
+        return key, excess
+
+    def better(a_key, a_excess, b_key, b_excess):
+        return (a_key < b_key) | ((a_key == b_key) & (a_excess < b_excess))
+
+    def swaps(layout, sites_of):
+        """(t, n) sorted layouts: one clamp of ``layout`` moved to each of ``sites_of[clamp]``."""
+        choices = sites_of(layout)  # (n, s)
+        trial = np.repeat(layout[None], n * choices.shape[1], axis=0).reshape(n, choices.shape[1], n)
         for i in range(n):
-            trial[i, :, i] = nearest[best[i]]
-        trial = trial.reshape(-1, n)
-        trial = trial[np.all(np.sort(trial, axis=1)[:, 1:] != np.sort(trial, axis=1)[:, :-1], axis=1)]
-        evaluate(trial, need_stress)
-        rows, values, meets = ranked()
-        if np.array_equal(rows[0], best):
+            trial[i, :, i] = choices[i]
+        trial = np.sort(trial.reshape(-1, n), axis=1)
+        return trial[np.all(trial[:, 1:] != trial[:, :-1], axis=1)]
+
+    def descend(current, sites_of, rounds):
+        current = np.array(current, dtype=np.int64).reshape(-1, n)
+        for _ in range(rounds):
+            trials = [swaps(c, sites_of) for c in current]
+            evaluate(np.concatenate(trials), need_stress)
+            moved = False
+            c_key, c_excess = order_key(current)
+            for j, trial in enumerate(trials):
+                if not len(trial):
+                    continue
+                key, excess = order_key(trial)
+                best_j = np.lexsort((excess, key))[0]
+                if better(key[best_j], excess[best_j], c_key[j], c_excess[j]):
+                    current[j], moved = trial[best_j], True
+            if not moved:
+                break
+        return current
+
+    starting = []
+    for r in rows:  # the ``starts`` best distinct layouts, not all neighbours of one another
+        if len(starting) == starts:
             break
+        if all(np.setdiff1d(r, s).size >= 2 for s in starting):
+            starting.append(r)
+    descend(starting, lambda layout: nearest[layout], refine_rounds)
+    rows, values, meets = ranked()
+    every_site = np.arange(n_sites)
+    descend(rows[:1], lambda layout: np.broadcast_to(every_site, (n, n_sites)), global_rounds)
+    rows, values, meets = ranked()
     top = rows[:keep]
     if not need_stress:  # stress of the kept ones and of the fronts, for the report
         evaluate(top, True)
