@@ -389,6 +389,8 @@ class LayoutEvaluator:
         vertices = self._site_vertices[layouts].reshape(batch, -1)  # (B, n h), -1 padded
         vertices = np.sort(vertices, axis=1)
         vertices[:, 1:][vertices[:, 1:] == vertices[:, :-1]] = -1  # drop repeats (overlapping pads)
+        vertices = -np.sort(-vertices, axis=1)  # held vertices first, padding last
+        vertices = vertices[:, :max(1, int((vertices >= 0).sum(axis=1).max(initial=0)))]  # pad to this batch's largest
         present = vertices >= 0
         covered = np.zeros((batch, self.n_pieces), dtype=bool)
         np.put_along_axis(covered, self.site_piece[layouts], True, axis=1)
@@ -465,14 +467,18 @@ class LayoutEvaluator:
         sheet = np.full((total, k), np.nan)
         valid = np.zeros(total, dtype=bool)
         n_vertices = len(self.mesh.vertices)
+        # layouts in order of how many vertices they hold, so that a batch pads its systems little
+        sizes = np.array([len(h) for h in self.held])[layouts].sum(axis=1) if total else np.zeros(0, dtype=np.int64)
+        by_size = np.argsort(sizes, kind="stable")
         for start in range(0, total, batch):
-            chunk = layouts[start:start + batch]
+            rows = by_size[start:start + batch]
+            chunk = layouts[rows]
             b = len(chunk)
             displacement, ok = self.displacements(chunk, None if stress else self._translations)
-            valid[start:start + b] = ok
+            valid[rows] = ok
             translation = displacement.reshape(n_vertices, 6, b, k)[:, :3] if stress else displacement.reshape(n_vertices, 3, b, k)
             magnitude = np.sqrt(np.einsum("vibk,vibk->vbk", translation, translation))
-            deflection[start:start + b] = np.where(ok[:, None], magnitude.max(axis=0), np.inf)
+            deflection[rows] = np.where(ok[:, None], magnitude.max(axis=0), np.inf)
             if not stress or not ok.any():
                 continue
             good = np.flatnonzero(ok)
@@ -481,8 +487,8 @@ class LayoutEvaluator:
             counted = ~self._near[chunk[good]].any(axis=1) & self._load_counted[None]  # (g, v)
             counted = np.concatenate([counted, counted], axis=1)[:, None]
             masked = np.where(counted, surface, -np.inf).max(axis=2)
-            von_mises[start + good] = np.where(np.isfinite(masked), masked, np.nan)
-            sheet[start + good] = surface.max(axis=2)
+            von_mises[rows[good]] = np.where(np.isfinite(masked), masked, np.nan)
+            sheet[rows[good]] = surface.max(axis=2)
         return LayoutResult(deflection, von_mises, sheet, valid)
 
 
