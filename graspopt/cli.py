@@ -329,7 +329,9 @@ def _parser():
     )
     planning.add_argument("target", metavar="PROBLEM_OR_MESH", help="bundled problem name, problem .toml, or mesh file")
     planning.add_argument("--clamps", type=_clamp_count, metavar="N|auto",
-                          help="number of clamps, or auto: the fewest from 3 that pass (default: the problem's, else 4)")
+                          help="number of clamps, or auto: the fewest from 3 that pass; with --max-deflection or "
+                               "--max-stress, the fewest whose best layout on the SDQM / sag / stress trade-off keeps "
+                               "within them (default: the problem's, else 4)")
     planning.add_argument("--clamp", default="auto", metavar="small|medium|large|auto|FILE.toml",
                           help="the clamp: a preset, a TOML file of ClampModel keys (m), or auto (default): the "
                                "problem's, else the largest preset whose jaws fit, smaller ones when none passes")

@@ -312,15 +312,22 @@ LAYOUT_DRAWS = 2000
 LAYOUT_VERIFIED = 10
 
 
-def _layout_options(objective, max_deflection, max_stress, safety_factor, part, problem, stress_options):
-    """None for ``objective="sdqm"`` without ``max_stress``, else the options of :func:`choose_layout`."""
+def _layout_options(objective, max_deflection, max_stress, safety_factor, part, problem, stress_options,
+                    auto=False):
+    """None for ``objective="sdqm"`` without ``max_stress``, else the options of :func:`choose_layout`.
+
+    ``auto`` (``n_clamps="auto"``): with a limit given, the clamp count is chosen from the layout
+    trade-off, so the layout choice runs (``"sdqm"`` becomes the best SDQM within the limits) and
+    the stress limit defaults to the verdict's yield / safety factor.
+    """
     if objective not in OBJECTIVES:
         raise GraspoptError(f"objective: expected one of {OBJECTIVES}, got {objective!r}")
     if max_stress is not None:
         max_stress = _checks.positive("max_stress", max_stress)
-    if objective == "sdqm" and max_stress is None:
+    limited = max_deflection is not None or max_stress is not None
+    if objective == "sdqm" and max_stress is None and not (auto and limited):
         return None
-    if objective == "constrained" and max_stress is None:
+    if (objective == "constrained" or (auto and limited)) and max_stress is None:
         max_stress = part.material.yield_strength / safety_factor
         max_stress = max_stress if np.isfinite(max_stress) else None
     if objective == "constrained" and max_stress is None and max_deflection is None:
@@ -330,7 +337,7 @@ def _layout_options(objective, max_deflection, max_stress, safety_factor, part, 
     options["factor"] = problem.loads.get("gravity", 1.0) if problem is not None else 1.0
     options["point_loads"] = tuple(problem.loads.get("point", ())) if problem is not None else ()
     return {"objective": "constrained" if objective == "sdqm" else objective, "max_deflection": max_deflection,
-            "max_stress": max_stress, "options": options}
+            "max_stress": max_stress, "options": options, "auto": bool(auto and limited)}
 
 
 def _layout_candidates(part, n, constraints, candidates, measure, seed, m, grasp_kwargs, layout, progress):
@@ -374,7 +381,14 @@ def plan(problem_or_part, n_clamps=None, method=None, measure=None, constraints=
         A problem, a part, or a bundled problem name / TOML path.
     n_clamps : int or "auto", optional
         Default the problem's ``[search] n_clamps`` (else 4). ``"auto"``: the fewest clamps
-        from 3 to ``max_clamps`` whose plan passes.
+        from 3 to ``max_clamps`` whose plan passes. With ``max_deflection`` or ``max_stress``
+        given, the count comes from the layout trade-off: for each count in turn the layouts
+        are chosen by :func:`graspopt.fem.choose_layout` (``objective="sdqm"`` becomes the best
+        SDQM within the limits, the stress limit defaulting to yield / ``safety_factor``), a
+        count whose best layout (re-checked by :func:`graspopt.stress`) exceeds a limit is
+        skipped, and the first whose plan passes is kept; each attempt's ``within_limits`` is
+        in ``plan.search["attempts"]``. Without limits, clamps are added until the verdict
+        passes.
     method : {"optimize", "sample", "exhaustive"}, optional
         Default the problem's ``[search] method`` (else ``"optimize"``).
     measure : str, optional
@@ -482,7 +496,8 @@ def plan(problem_or_part, n_clamps=None, method=None, measure=None, constraints=
     if force_norm not in FORCE_NORMS:
         raise GraspoptError(f"force_norm: expected one of {FORCE_NORMS}, got {force_norm!r}")
     say = _progress_printer(progress)
-    layout = _layout_options(objective, max_deflection, max_stress, safety_factor, part, problem, stress_options)
+    layout = _layout_options(objective, max_deflection, max_stress, safety_factor, part, problem, stress_options,
+                             auto=n_clamps == "auto")
     stress = True if stress is None else bool(stress)
     if not stress and (max_deflection is not None or max_stress is not None):
         raise GraspoptError("max_deflection / max_stress: the limits need the stress analysis (stress=True)")
@@ -525,7 +540,9 @@ def plan(problem_or_part, n_clamps=None, method=None, measure=None, constraints=
                        "feasible": chosen["diagnosis"] is None, "message": result.message, "rank": chosen.get("rank", 0),
                        "attempts": [{"n_clamps": a["n"], "clamp": None if a["clamp"] is None else a["clamp"].name,
                                      "feasible": a["diagnosis"] is None, "held": bool(a["diagnosis"] is None and len(a["held"])),
-                                     "seconds": a["search_time"] + a["force_time"]} for a in attempts]}
+                                     "seconds": a["search_time"] + a["force_time"],
+                                     **({"within_limits": a["within_limits"]} if "within_limits" in a else {})}
+                                    for a in attempts]}
         if max_force is not None and chosen.get("rank", 0) > 0:
             search_info["message"] = (f"the best grasp needs more than max_force={max_force:g} N; "
                                       f"kept the search's grasp of rank {chosen['rank']}")
@@ -662,6 +679,13 @@ def plan(problem_or_part, n_clamps=None, method=None, measure=None, constraints=
                 attempt = candidate
                 break
             geometry_failed.add(index)
+        if attempt is not None and layout is not None and layout["auto"] and "layout" in attempt:
+            # n_clamps="auto" with limits: the fewest clamps whose layout trade-off reaches them
+            attempt["within_limits"] = bool(attempt["layout"].meets_limits[attempt["rank"]])
+            say(f"{n} clamps: the best layout within the limits: " + ("found" if attempt["within_limits"] else
+                "none (sag / stress over the limits), trying more clamps"))
+            if not attempt["within_limits"] and n != counts[-1]:
+                continue
         if attempt is not None:
             planned = finish(attempt)
             if planned.passed:

@@ -234,3 +234,24 @@ def test_limits_without_the_stress_analysis_are_refused():
         go.plan("sheet", 3, stress=False, max_deflection=0.001)
     with pytest.raises(ValueError, match="max_stress"):
         go.plan("sheet", 3, stress=False, max_stress=1e6)
+
+
+def test_auto_clamp_count_from_the_layout_tradeoff_when_a_sag_limit_is_given():
+    options = {"method": "sample", "m": 50, "seed": 0}
+    part = go.load_problem("sheet").part
+    free = go.plan("sheet", "auto", **options)  # the verdict alone: the fewest clamps that hold
+    flattest = {n: go.plan("sheet", n, objective="deflection", **options) for n in (free.grasp.n_contacts,
+                                                                                    free.grasp.n_contacts + 1)}
+    sag = {n: float(np.max(p.stress["max_deflection"])) for n, p in flattest.items()}
+    fewest, more = sorted(sag)
+    assert free.passed and sag[more] < sag[fewest]
+    limit = float(np.sqrt(sag[fewest] * sag[more]))  # out of reach of `fewest` clamps, within reach of one more
+    limited = go.plan("sheet", "auto", max_deflection=limit, **options)
+    assert limited.passed and limited.grasp.n_contacts > free.grasp.n_contacts
+    attempts = limited.search["attempts"]
+    assert [a["within_limits"] for a in attempts] == [False] * (len(attempts) - 1) + [True]
+    assert attempts[-1]["n_clamps"] == limited.grasp.n_contacts
+    # independently: go.stress on the chosen grasp keeps the limit, on the verdict-only grasp it does not
+    assert np.max(go.stress(part, limited.grasp).max_deflection) <= limit
+    assert np.max(go.stress(part, free.grasp).max_deflection) > limit
+    assert limited.stress["worst"] <= part.material.yield_strength / 2.0
