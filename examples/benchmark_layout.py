@@ -12,6 +12,11 @@
    ``choose_layout`` evaluated layouts; both results re-checked with ``go.stress``.
 
 Run: ``python examples/benchmark_layout.py [--quick] [--seed 0] [--section 1 ...]`` (``--quick``: seconds, for CI).
+A full run writes each section's output to ``docs/results/benchmark_layout_<section>.md``.
+
+The real parts of section 2 are the two single-body SI-unit brackets of ``/work/shared/realparts``
+that plan with every default (no ``--units``, no ``--body``): ``l_bracket_m`` (one bend) and
+``u_bracket_m`` (two bends); the others need ``--units mm`` or ``--body``, or have 38 faces.
 """
 
 import argparse
@@ -22,6 +27,16 @@ import numpy as np
 
 import graspopt as go
 from graspopt.fem.layout import LayoutEvaluator, choose_layout
+
+from _common import RESULTS_DIR, atomic_write, load_note
+
+_LINES = []
+
+
+def say(line=""):
+    """Print a line and keep it for the section's results file."""
+    print(line, flush=True)
+    _LINES.append(line)
 
 REAL_PARTS = ["/work/shared/realparts/l_bracket_m.stl", "/work/shared/realparts/u_bracket_m.stl"]
 
@@ -50,17 +65,22 @@ def throughput(quick, seed):
     error = max(max(np.abs(result.max_deflection[i] / e.max_deflection - 1).max(),
                     np.abs(result.max_von_mises[i] / e.max_von_mises - 1).max()) for i, e in enumerate(exact))
     agree = error < 1e-6 and np.allclose(sag_only.max_deflection, result.max_deflection, rtol=1e-9)
-    print(f"## 1. evaluator throughput, 4 clamps on the {len(part.mesh.faces)}-face sheet "
+    say(f"## 1. evaluator throughput, 4 clamps on the {len(part.mesh.faces)}-face sheet "
           f"({len(evaluator.points)} sites, {len(evaluator.mesh.vertices)} mesh vertices, {evaluator.condensed} condensed unknowns)")
-    print(f"set-up (once)           : {setup:.2f} s")
-    print(f"go.stress one by one    : {1 / one_by_one:8.0f} layouts/s  (baseline, {loop} layouts)")
-    print(f"evaluator, sag + stress : {count / batched:8.0f} layouts/s  {one_by_one * count / batched:6.1f}x")
-    print(f"evaluator, sag only     : {count / batched_sag:8.0f} layouts/s  {one_by_one * count / batched_sag:6.1f}x")
-    print(f"results agree: {agree} (largest relative difference {error:.1e})")
+    say(f"set-up (once)           : {setup:.2f} s")
+    say(f"go.stress one by one    : {1 / one_by_one:8.0f} layouts/s  (baseline, {loop} layouts)")
+    say(f"evaluator, sag + stress : {count / batched:8.0f} layouts/s  {one_by_one * count / batched:6.1f}x")
+    say(f"evaluator, sag only     : {count / batched_sag:8.0f} layouts/s  {one_by_one * count / batched_sag:6.1f}x")
+    say(f"results agree: {agree} (largest relative difference {error:.1e})")
 
 
-def parts(quick):
-    names = ["sheet"] if quick else ["sheet", "ellipse", "bowl"] + REAL_PARTS
+PARTS = ["sheet", "ellipse", "bowl"] + REAL_PARTS
+
+
+def parts(quick, only=None):
+    names = ["sheet"] if quick else PARTS
+    if only:
+        names = [name for name in names if os.path.basename(name).removesuffix(".stl") in only]
     for name in names:
         if name.endswith(".stl"):
             if os.path.exists(name):
@@ -69,13 +89,13 @@ def parts(quick):
             yield name, go.load_problem(name)
 
 
-def plans(quick):
-    print("\n## 2. deflection-optimal vs SDQM-optimal plans, 4 clamps (sag by go.stress)")
-    print(f"{'part':14s} {'sag sdqm mm':>11s} {'sag defl mm':>11s} {'ratio':>6s} {'SDQM sdqm':>9s} {'SDQM defl':>9s} "
+def plans(quick, only=None):
+    say("\n## 2. deflection-optimal vs SDQM-optimal plans, 4 clamps (sag by go.stress)")
+    say(f"{'part':14s} {'sag sdqm mm':>11s} {'sag defl mm':>11s} {'ratio':>6s} {'SDQM sdqm':>9s} {'SDQM defl':>9s} "
           f"{'loss':>6s} {'feasible':>8s} {'verdict':>9s} {'s sdqm':>6s} {'s defl':>6s}")
     options = {"method": "sample", "m": 50} if quick else {}
     ratios = []
-    for name, problem in parts(quick):
+    for name, problem in parts(quick, only):
         row = {}
         for objective in ("sdqm", "deflection"):
             start = time.perf_counter()
@@ -85,10 +105,10 @@ def plans(quick):
         sag_a, sag_b = np.max(a.stress["max_deflection"]), np.max(b.stress["max_deflection"])
         qa, qb = a.qualities["sdqm"], b.qualities["sdqm"]
         ratios.append(sag_b / sag_a)
-        print(f"{name:14s} {sag_a * 1e3:11.4g} {sag_b * 1e3:11.4g} {sag_b / sag_a:6.3f} {qa:9.4f} {qb:9.4f} "
+        say(f"{name:14s} {sag_a * 1e3:11.4g} {sag_b * 1e3:11.4g} {sag_b / sag_a:6.3f} {qa:9.4f} {qb:9.4f} "
               f"{1 - qb / qa:6.1%} {str(a.feasible and b.feasible):>8s} {a.verdict['status'] + '/' + b.verdict['status']:>9s} "
               f"{a.seconds:6.1f} {b.seconds:6.1f}")
-    print(f"largest sag ratio: {max(ratios):.3f} (target <= 0.6)")
+    say(f"largest sag ratio: {max(ratios):.3f} (target <= 0.6)")
 
 
 def genetic(part, constraints, budget, seed, n=4):
@@ -127,13 +147,14 @@ def genetic(part, constraints, budget, seed, n=4):
 
 
 def metaheuristic(quick, seed):
-    print("\n## 3. against a genetic algorithm with the same number of full FEM solves (sheet, 4 clamps)")
+    say("\n## 3. against a genetic algorithm with the same number of full FEM solves (sheet, 4 clamps)")
     part = go.load_problem("sheet").part
     constraints = go.Constraints(clamp=go.ClampModel.large())
     m = 100 if quick else 2000
     constraints.feasible(part, part.grasp(np.arange(4)[None]))  # warm the collision caches for both
     start = time.perf_counter()
-    choice = choose_layout(part, 4, "deflection", constraints=constraints, m=m, seed=seed, refine_rounds=2 if quick else 6)
+    choice = choose_layout(part, 4, "deflection", constraints=constraints, m=m, seed=seed, verify=2 if quick else 10,
+                           refine_rounds=2 if quick else 30)
     ours = time.perf_counter() - start
     budget = 24 if quick else choice.evaluated
     start = time.perf_counter()
@@ -141,9 +162,9 @@ def metaheuristic(quick, seed):
     theirs = time.perf_counter() - start
     sag_ours = np.max(go.stress(part, choice.grasps[0]).max_deflection)
     sag_ga = np.max(go.stress(part, ga_grasp).max_deflection)
-    print(f"choose_layout : {choice.evaluated} layouts evaluated exactly, {ours:7.1f} s, sag {sag_ours * 1e3:.4g} mm")
-    print(f"GA (go.stress): {solves} full FEM solves, {theirs:7.1f} s, sag {sag_ga * 1e3:.4g} mm")
-    print(f"time ratio    : {theirs / ours:.1f}x faster; layout equal or better: {bool(sag_ours <= sag_ga * (1 + 1e-6))}")
+    say(f"choose_layout : {choice.evaluated} layouts evaluated exactly, {ours:7.1f} s, sag {sag_ours * 1e3:.4g} mm")
+    say(f"GA (go.stress): {solves} full FEM solves, {theirs:7.1f} s, sag {sag_ga * 1e3:.4g} mm")
+    say(f"time ratio    : {theirs / ours:.1f}x faster; layout equal or better: {bool(sag_ours <= sag_ga * (1 + 1e-6))}")
 
 
 def main():
@@ -152,14 +173,24 @@ def main():
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--section", type=int, choices=(1, 2, 3), action="append",
                         help="run only these sections (repeatable; default all)")
+    parser.add_argument("--parts", nargs="+", metavar="NAME",
+                        help="section 2 on these parts only (sheet, ellipse, bowl, l_bracket_m, u_bracket_m)")
     args = parser.parse_args()
     sections = args.section or (1, 2, 3)
-    if 1 in sections:
-        throughput(args.quick, args.seed)
-    if 2 in sections:
-        plans(args.quick)
-    if 3 in sections:
-        metaheuristic(args.quick, args.seed)
+    names = {1: ("throughput", lambda: throughput(args.quick, args.seed)), 2: ("plans", lambda: plans(args.quick, args.parts)),
+             3: ("metaheuristic", lambda: metaheuristic(args.quick, args.seed))}
+    for section in sections:
+        name, run = names[section]
+        _LINES.clear()
+        start = time.perf_counter()
+        run()
+        if not args.quick:
+            text = "\n".join([f"# benchmark_layout.py, section {section} ({name})", "",
+                               f"`python examples/benchmark_layout.py --section {section} --seed {args.seed}"
+                               + (f" --parts {' '.join(args.parts)}" if args.parts and section == 2 else "") + "`; "
+                               f"{time.perf_counter() - start:.0f} s, {load_note()} at the end", "", "```"]
+                              + [line.lstrip("\n") for line in _LINES] + ["```", ""])
+            atomic_write(RESULTS_DIR / f"benchmark_layout_{name}.md", text)
 
 
 if __name__ == "__main__":

@@ -2,7 +2,9 @@
 
 Plans the ``sheet`` problem with 4 clamps twice (``objective="sdqm"`` and
 ``objective="deflection"``), draws each layout on its sag field (the worst gravity case, by
-``go.stress``), and the Pareto front of SDQM against sag the deflection plan found.
+``go.stress``), and the Pareto fronts of SDQM against sag and against von Mises stress the
+deflection plan's layout search found (``plan.tradeoff`` and
+``plan.search["layout"]["stress_tradeoff"]``).
 
 Run: ``python examples/plot_layouts.py [OUT.png]`` (default ``docs/_static/keeping_the_sheet_flat.png``).
 """
@@ -45,7 +47,7 @@ def main():
     center = vertices.mean(axis=0)
     frame = (center, np.linalg.svd(vertices - center, full_matrices=False)[2])
     vmax = 1e3 * max(np.max(p.stress["max_deflection"]) for p in (sdqm_plan, flat_plan))
-    figure, axes = plt.subplots(1, 3, figsize=(15, 4.2), gridspec_kw={"width_ratios": [1.2, 1.2, 1]})
+    figure, axes = plt.subplots(1, 4, figsize=(20, 4.2), gridspec_kw={"width_ratios": [1.2, 1.2, 1, 1]})
     sag_panel(axes[0], sdqm_plan, "SDQM-optimal (go.optimize)", vmax, frame)
     shading = sag_panel(axes[1], flat_plan, "deflection-optimal", vmax, frame)
     figure.colorbar(shading, ax=axes[:2], label="sag under the worst gravity case, mm", shrink=0.8)
@@ -58,6 +60,17 @@ def main():
     axes[2].set_ylabel("SDQM")
     axes[2].legend()
     axes[2].set_title("SDQM vs sag, 4 clamps")
+    stress_front = flat_plan.search["layout"]["stress_tradeoff"]
+    axes[3].plot([t["max_von_mises"] / 1e6 for t in stress_front], [t["sdqm"] for t in stress_front], "o-",
+                 color="tab:orange", label="Pareto front (evaluator)")
+    chosen = [t for t in stress_front if t["chosen"]]
+    axes[3].plot([t["max_von_mises"] / 1e6 for t in chosen], [t["sdqm"] for t in chosen], "r*", ms=14,
+                 label="deflection-optimal layout")
+    axes[3].set_xscale("log")
+    axes[3].set_xlabel("max von Mises stress, MPa (base mesh, outside the pad zones)")
+    axes[3].set_ylabel("SDQM")
+    axes[3].legend()
+    axes[3].set_title("SDQM vs stress, 4 clamps")
     out.parent.mkdir(parents=True, exist_ok=True)
     figure.savefig(out, dpi=110, bbox_inches="tight")
     print(f"wrote {out}")
