@@ -22,6 +22,7 @@ that plan with every default (no ``--units``, no ``--body``): ``l_bracket_m`` (o
 import argparse
 import os
 import time
+from pathlib import Path
 
 import numpy as np
 
@@ -38,7 +39,10 @@ def say(line=""):
     print(line, flush=True)
     _LINES.append(line)
 
-REAL_PARTS = ["/work/shared/realparts/l_bracket_m.stl", "/work/shared/realparts/u_bracket_m.stl"]
+#: The two real parts: CAD exports in the ``shared/realparts`` folder beside the repository
+#: (not shipped with the package; left out, with a line saying so, where it is missing).
+REALPARTS = Path(__file__).resolve().parents[2] / "shared" / "realparts"
+REAL_PARTS = [str(REALPARTS / "l_bracket_m.stl"), str(REALPARTS / "u_bracket_m.stl")]
 
 
 def throughput(quick, seed):
@@ -85,6 +89,8 @@ def parts(quick, only=None):
         if name.endswith(".stl"):
             if os.path.exists(name):
                 yield os.path.basename(name)[:-4], go.Part.from_file(name)
+            else:
+                say(f"(left out: {name} is not there)")
         else:
             yield name, go.load_problem(name)
 
