@@ -292,7 +292,11 @@ def test_auto_clamp_count_from_the_layout_tradeoff_when_a_sag_limit_is_given():
     attempts = limited.search["attempts"]
     assert [a["within_limits"] for a in attempts] == [False] * (len(attempts) - 1) + [True]
     assert attempts[-1]["n_clamps"] == limited.grasp.n_contacts
-    # independently: go.stress on the chosen grasp keeps the limit, on the verdict-only grasp it does not
-    assert np.max(go.stress(part, limited.grasp).max_deflection) <= limit
-    assert np.max(go.stress(part, free.grasp).max_deflection) > limit
+    # independently: go.stress (the plan's load cases) on the chosen grasp keeps the limit, on the
+    # verdict-only grasp it does not
+    from graspopt.planner import _stress_accelerations
+
+    cases = _stress_accelerations(part, "any")
+    assert np.max(go.stress(part, limited.grasp, accelerations=cases).max_deflection) <= limit
+    assert np.max(go.stress(part, free.grasp, accelerations=cases).max_deflection) > limit
     assert limited.stress["worst"] <= part.material.yield_strength / 2.0
