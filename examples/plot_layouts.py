@@ -9,7 +9,7 @@ deflection plan's layout search found (``plan.tradeoff`` and
 Run: ``python examples/plot_layouts.py [OUT.png]`` (default ``docs/_static/keeping_the_sheet_flat.png``).
 """
 
-import sys
+import argparse
 from pathlib import Path
 
 import matplotlib
@@ -39,8 +39,11 @@ def sag_panel(ax, plan, title, vmax, frame):
     return shading
 
 
-def main():
-    out = Path(sys.argv[1]) if len(sys.argv) > 1 else OUT
+def main(argv=None):
+    arguments = argparse.ArgumentParser(description=__doc__.strip().splitlines()[0])
+    arguments.add_argument("out", nargs="?", type=Path, default=OUT,
+                           help="the PNG to write (default docs/_static/keeping_the_sheet_flat.png)")
+    out = arguments.parse_args(argv).out
     sdqm_plan = go.plan("sheet", n_clamps=4, objective="sdqm")
     flat_plan = go.plan("sheet", n_clamps=4, objective="deflection")
     vertices = np.asarray(sdqm_plan.stress_result.mesh.vertices)
@@ -54,7 +57,12 @@ def main():
     front = flat_plan.tradeoff
     axes[2].plot([t["max_deflection"] * 1e3 for t in front], [t["sdqm"] for t in front], "o-", label="Pareto front (evaluator)")
     chosen = [t for t in front if t["chosen"]]
-    axes[2].plot([t["max_deflection"] * 1e3 for t in chosen], [t["sdqm"] for t in chosen], "r*", ms=14, label="chosen")
+    if chosen:
+        axes[2].plot([t["max_deflection"] * 1e3 for t in chosen], [t["sdqm"] for t in chosen], "r*", ms=14,
+                     label="chosen")
+    else:  # the best layouts are re-ranked by go.stress on a pad-refined mesh: the winner may be off this front
+        axes[2].text(0.03, 0.97, "chosen layout re-ranked by go.stress:\nnot on the evaluator's front",
+                     transform=axes[2].transAxes, va="top", fontsize=8)
     axes[2].set_xscale("log")
     axes[2].set_xlabel("max sag, mm (base mesh)")
     axes[2].set_ylabel("SDQM")
@@ -67,6 +75,8 @@ def main():
     axes[3].plot([t["max_von_mises"] / 1e6 for t in chosen], [t["sdqm"] for t in chosen], "r*", ms=14,
                  label="deflection-optimal layout")
     axes[3].set_xscale("log")
+    for ax in axes[2:]:
+        ax.xaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())
     axes[3].set_xlabel("max von Mises stress, MPa (base mesh, outside the pad zones)")
     axes[3].set_ylabel("SDQM")
     axes[3].legend()
