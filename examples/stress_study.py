@@ -217,6 +217,10 @@ def report(records, out, quick, requested=None, command="python examples/stress_
     requested = requested or len(records)
     status = ("complete" if len(records) >= requested else
               f"PARTIAL: {len(records)} of {requested} parts done; resume with `{command}` (no --fresh)")
+    with_layouts = sum("deflection_optimal" in record.get("stress", {}) for record in records)
+    if with_layouts < len(records):
+        status += (f"; the layout rows (deflection_optimal, stress_optimal): PARTIAL, {with_layouts} of "
+                   f"{len(records)} parts, resume with `{command}`")
     lines = [
         "# Stress study (Section 5.3, Figs. 12-13)\n",
         f"{len(records)} random parts (`go.shapes.random_part(seed)`, seeds {args_seeds(records)})"
