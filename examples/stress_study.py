@@ -50,7 +50,12 @@ EXTRA = {"optimized": "go.optimize", "stress_aware": "least stressed of top-k SD
          "deflection_optimal": "go.fem.choose_layout, objective deflection",
          "stress_optimal": "go.fem.choose_layout, objective stress"}
 #: The layout rows' records (their own JSON lines, so that adding them kept the criteria's records).
-LAYOUT_SETTINGS = {"record": 1, "fields": ["stress", "stress_sheet", "sag"], "objectives": ["deflection", "stress"]}
+#: Record 2: choose_layout's multi-start descent; record 1 rows (best of m layouts and six rounds
+#: of nearest-site swaps, the search before it) are reported, marked, for parts without a record 2.
+LAYOUT_SETTINGS = {"record": 2, "fields": ["stress", "stress_sheet", "sag"], "objectives": ["deflection", "stress"],
+                   "search": "multi-start descent"}
+LAYOUT_SETTINGS_RECORD_1 = {"record": 1, "fields": ["stress", "stress_sheet", "sag"],
+                            "objectives": ["deflection", "stress"]}
 #: Section 5.3: SDQM best in 48 % of 550 parts; E_SDQM < 25 % in 60 %.
 #: What a record holds (the hash of these settings keys the JSON lines; version 2 adds the
 #: whole-sheet maximum and the sag to version 1's stress outside the pad exclusion).
@@ -218,9 +223,14 @@ def report(records, out, quick, requested=None, command="python examples/stress_
     status = ("complete" if len(records) >= requested else
               f"PARTIAL: {len(records)} of {requested} parts done; resume with `{command}` (no --fresh)")
     with_layouts = sum("deflection_optimal" in record.get("stress", {}) for record in records)
+    earlier = sum(record.get("layout_search") == "record 1" for record in records)
     if with_layouts < len(records):
         status += (f"; the layout rows (deflection_optimal, stress_optimal): PARTIAL, {with_layouts} of "
                    f"{len(records)} parts, resume with `{command}`")
+    if earlier:
+        status += (f"; {earlier} of the layout rows come from the earlier layout search (best of m layouts and "
+                   "six rounds of nearest-site swaps; record 1 in stress_study_layouts.jsonl), the rest from "
+                   "choose_layout's multi-start descent")
     lines = [
         "# Stress study (Section 5.3, Figs. 12-13)\n",
         f"{len(records)} random parts (`go.shapes.random_part(seed)`, seeds {args_seeds(records)})"
@@ -271,6 +281,8 @@ def merge_layouts(record, layout_record):
     if not layout_record or layout_record.get("error"):
         return record
     merged = dict(record)
+    if layout_record.get("search"):
+        merged["layout_search"] = layout_record["search"]
     for quantity in ("stress", "stress_sheet", "sag"):
         merged[quantity] = {**record.get(quantity, {}), **layout_record.get(quantity, {})}
     return merged
@@ -334,7 +346,10 @@ def main():
                              settings=RECORD_SETTINGS)
         layouts = {} if args.no_layouts else run_resumable(
             layout_task, [seed for seed in seeds if str(seed) in done], layout_path, scheduler=args.scheduler,
-            n_jobs=args.jobs, progress=progress, settings=LAYOUT_SETTINGS)
+            n_jobs=args.jobs, progress=progress, settings=LAYOUT_SETTINGS, on_mismatch="recompute")
+    earlier = (read_results(layout_path, settings_hash(layout_task, LAYOUT_SETTINGS_RECORD_1))
+               if layout_path.exists() else {})
+    layouts = {**{key: {**record, "search": "record 1"} for key, record in earlier.items()}, **layouts}
     records = [merge_layouts(done[str(seed)], layouts.get(str(seed))) for seed in seeds if str(seed) in done]
     if records:
         report(records, out, args.quick, requested=parts,
