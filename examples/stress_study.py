@@ -109,14 +109,18 @@ def study_part(seed, m, faces, top_k, factor, optimize) -> dict:
     return record
 
 
-def layout_part(seed, m, faces, factor, refine_rounds=6) -> dict:
-    """The deflection- and stress-optimal 4-clamp layouts of one part, analysed as in :func:`study_part`."""
+def layout_part(seed, m, faces, factor, refine_rounds=6, **search) -> dict:
+    """The deflection- and stress-optimal 4-clamp layouts of one part, analysed as in :func:`study_part`.
+
+    ``refine_rounds`` and ``search`` go to :func:`graspopt.fem.choose_layout` (the quick run
+    shortens its descent).
+    """
     part = go.Part(shapes.random_part(seed, n_faces=faces), thickness=0.002, material="steel")
     record = {"stress": {}, "stress_sheet": {}, "sag": {}, "evaluated": {}}
     evaluator = None
     for objective in ("deflection", "stress"):
         choice = go.fem.choose_layout(part, 4, objective, m=m, seed=seed, factor=factor, evaluator=evaluator,
-                                      refine_rounds=refine_rounds)
+                                      refine_rounds=refine_rounds, **search)
         if choice.sites == len(part.mesh.faces):  # every face a site: the same evaluator serves both objectives
             evaluator = choice.evaluator
         result = go.stress(part, choice.grasps[0], factor=factor)
@@ -335,7 +339,7 @@ def main():
     layout_path = out / "stress_study_layouts.jsonl"
     if args.fresh and layout_path.exists():
         layout_path.unlink()
-    quick_search = {"refine_rounds": 1} if args.quick else {}
+    quick_search = {"refine_rounds": 1, "starts": 1, "global_rounds": 0} if args.quick else {}
     layout_task = functools.partial(layout_part, m=50 if args.quick else args.layout_m, faces=faces, factor=5.0,
                                     **quick_search)
     if args.report_only:
