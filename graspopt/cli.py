@@ -404,9 +404,9 @@ def main(argv=None) -> int:
     if getattr(args, "run", None) is None:
         parser.print_help()
         return EXIT_BAD_INPUT
-    np.seterr(all="ignore")
     try:
-        return args.run(args)
+        with np.errstate(all="ignore"):
+            return args.run(args)
     except BrokenPipeError:  # the reader went away (graspopt info part.stl | head): not an error of ours
         sys.stderr.close()
         return EXIT_OK

@@ -1,4 +1,7 @@
+import contextlib
+import io
 import json
+import os
 import subprocess
 import sys
 
@@ -9,8 +12,27 @@ import graspopt as go
 from graspopt.cli import main
 
 
-def run(*args, cwd=None):
+def run_process(*args, cwd=None):
+    """The command line as a user starts it: a new interpreter running ``python -m graspopt.cli``."""
     return subprocess.run([sys.executable, "-m", "graspopt.cli", *args], capture_output=True, text=True, cwd=cwd)
+
+
+def run(*args, cwd=None):
+    """The command line's ``main`` in this process (the start-up of a new interpreter proves nothing
+    more than :func:`run_process` does once); the same fields as a finished subprocess."""
+    stdout, stderr = io.StringIO(), io.StringIO()
+    here = os.getcwd()
+    try:
+        if cwd is not None:
+            os.chdir(cwd)
+        with contextlib.redirect_stdout(stdout), contextlib.redirect_stderr(stderr):
+            try:
+                code = main(list(args))
+            except SystemExit as exit_:  # argparse's usage errors
+                code = exit_.code if isinstance(exit_.code, int) else 2
+    finally:
+        os.chdir(here)
+    return subprocess.CompletedProcess(["graspopt", *args], code, stdout.getvalue(), stderr.getvalue())
 
 
 def check_plan_json(path, part, n_clamps):
@@ -29,7 +51,7 @@ def check_plan_json(path, part, n_clamps):
 
 def test_plan_bundled_problem_end_to_end(tmp_path):
     out, figure = tmp_path / "plan.json", tmp_path / "plan.png"
-    done = run("plan", "sheet", "--clamps", "4", "--out", str(out), "--figure", str(figure), "--no-stress")
+    done = run_process("plan", "sheet", "--clamps", "4", "--out", str(out), "--figure", str(figure), "--no-stress")
     assert done.returncode == 0, done.stderr
     assert "closing force" in done.stdout
     check_plan_json(out, go.load_problem("sheet").part, 4)
@@ -214,3 +236,8 @@ def test_several_bodies_in_command_line_words(realparts):
     done = run("plan", str(realparts / "fender_3bodies_m.stl"), "--body", "all", "--clamps", "3", "--method",
                "sample", "--no-stress")
     assert done.returncode == 0, done.stderr
+
+
+def test_version_from_a_new_interpreter():
+    done = run_process("--version")
+    assert done.returncode == 0 and done.stdout.startswith("graspopt ") and done.stdout.split()[1][0].isdigit()
