@@ -1,11 +1,16 @@
 """The comparison scripts in examples/ run end to end (--quick) and write sensible outputs."""
 
+import contextlib
+import io
 import json
 import re
+import runpy
 import subprocess
 import sys
+import warnings
 from pathlib import Path
 
+import matplotlib
 import numpy as np
 import pytest
 
@@ -13,11 +18,33 @@ EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 
 
-def run(script, *args):
+def run_process(script, *args):
+    """A script as a user starts it, in a new interpreter; its standard output."""
     completed = subprocess.run([sys.executable, str(EXAMPLES / script), *map(str, args)],
                                capture_output=True, text=True, timeout=300)
     assert completed.returncode == 0, completed.stderr[-3000:]
     return completed.stdout
+
+
+def run(script, *args):
+    """A script run as ``__main__`` in this process (no new interpreter to start and import the
+    package into: that costs seconds a script and proves nothing :func:`run_process` does not);
+    its standard output. The interpreter-wide state a script may change is put back."""
+    argv, path = sys.argv, list(sys.path)
+    stdout, stderr = io.StringIO(), io.StringIO()
+    code = 0
+    try:
+        sys.argv = [str(EXAMPLES / script), *map(str, args)]
+        with contextlib.redirect_stdout(stdout), contextlib.redirect_stderr(stderr), warnings.catch_warnings(), \
+                np.errstate(), matplotlib.rc_context():
+            try:
+                runpy.run_path(sys.argv[0], run_name="__main__")
+            except SystemExit as exit_:
+                code = exit_.code if isinstance(exit_.code, int) or exit_.code is None else 1
+    finally:
+        sys.argv, sys.path[:] = argv, path
+    assert not code, f"{script} exited with {code}: {stderr.getvalue()[-3000:]}"
+    return stdout.getvalue()
 
 
 def tables(markdown):
@@ -186,6 +213,10 @@ def test_correlation_gaps_outputs(tmp_path):
                                     "stress_study.py"])
 def test_scripts_explain_themselves(script):
     assert "--quick" in run(script, "--help")
+
+
+def test_a_script_runs_from_a_new_interpreter():
+    assert "--quick" in run_process("runtime_table.py", "--help")
 
 
 @pytest.mark.parametrize("script", ["benchmark_measures.py", "benchmark_search.py", "benchmark_forces.py",
