@@ -93,6 +93,7 @@ from .. import _checks
 from .loading import as_accelerations, as_point_loads, check_grasp
 from .mesh import DEFAULT_PAD_RADIUS, farther_than, held_vertices, loaded_faces, orient_faces, refine_mid_surface, vertex_normals
 from .result import StressResult, masked_maximum
+from .shell import _factorize
 
 __all__ = ["solid_stress"]
 
@@ -236,13 +237,8 @@ def solid_stress(
     # interleaved (node-major) order: 3x3 nodal blocks make supernodes for the factorisation
     free = (free_nodes[:, None] + n_nodes * np.arange(3)[None]).ravel()
 
-    from scipy.sparse.linalg import splu
-
-    reduced = stiffness[free][:, free].tocsc()
     displacement = np.zeros((3 * n_nodes, len(accelerations)))
-    displacement[free] = splu(
-        reduced, permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0, options={"SymmetricMode": True}
-    ).solve(body_forces[free])
+    displacement[free] = _factorize(stiffness[free][:, free])(body_forces[free])
     if not np.all(np.isfinite(displacement)):
         raise GraspoptError("grasp: the clamped sheet is singular (rigid motion free); check the pads")
     held_unknowns = np.setdiff1d(np.arange(3 * n_nodes), free)
