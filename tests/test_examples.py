@@ -275,10 +275,10 @@ def test_benchmark_optimize_runs_quick():
 def test_a_quick_run_without_out_leaves_the_committed_results_alone():
     results = EXAMPLES.parent / "docs" / "results"
     before = {path.name: path.read_bytes() for path in results.iterdir()}
-    stdout = run("runtime_table.py", "--quick")
+    stdout = run("fig9_runtime_vs_clamps.py", "--quick")  # the cheapest script with results in docs/results
     where = re.search(r"--quick without --out: writing to (\S+)", stdout)
     assert where, stdout[:500]
-    assert (Path(where.group(1)) / "runtime_table.md").is_file()
+    assert (Path(where.group(1)) / "fig9_runtime_vs_clamps.md").is_file()
     assert {path.name: path.read_bytes() for path in results.iterdir()} == before
 
 
