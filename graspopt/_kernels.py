@@ -51,12 +51,14 @@ def _block(m, n):
     return int(max(64, min(BLOCK, m // (2 * numba.get_num_threads()) + 1)))
 
 
+# prange's index is unsigned: cast it, or every core function is compiled a second time for
+# uint64 indices (twice the first-use compile time, for the same machine code)
 @njit(cache=True, error_model="numpy", parallel=True)
 def _deviations_parallel(P, C, m, n, d, block):
     out = np.empty((m, d))
     bad = 0
     for k in prange((m + block - 1) // block):
-        bad += deviations_range(P, C, n, d, out, k * block, min(m, (k + 1) * block))
+        bad += deviations_range(P, C, n, d, out, np.int64(k) * block, min(m, (np.int64(k) + 1) * block))
     return out, bad
 
 
@@ -65,7 +67,7 @@ def _sdqm_parallel(P, C, m, n, d, b, block):
     out = np.empty(m)
     bad = 0
     for k in prange((m + block - 1) // block):
-        bad += sdqm_range(P, C, n, d, b, out, k * block, min(m, (k + 1) * block))
+        bad += sdqm_range(P, C, n, d, b, out, np.int64(k) * block, min(m, (np.int64(k) + 1) * block))
     return out, bad
 
 
@@ -74,7 +76,7 @@ def _sdqm3_parallel(P, C, m, b, block):
     out = np.empty(m)
     bad = 0
     for k in prange((m + block - 1) // block):
-        bad += sdqm3_range(P, C, b, out, k * block, min(m, (k + 1) * block))
+        bad += sdqm3_range(P, C, b, out, np.int64(k) * block, min(m, (np.int64(k) + 1) * block))
     return out, bad
 
 

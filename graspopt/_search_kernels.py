@@ -115,8 +115,8 @@ def _suffix_bounds(X, w, R, W):
 @njit(cache=True, error_model="numpy", parallel=True)
 def _exhaustive_parallel(P, order, X, w, R, W, n, b, top_k, threshold, margin, tasks, vals, combos, filled, scored,
                          rows, shared):
-    for t in prange(tasks):
-        _exhaustive_task(t, P, order, X, w, R, W, n, b, top_k, threshold, margin, tasks, vals, combos, filled,
+    for t in prange(tasks):  # prange's index is unsigned: cast it (one compiled task kernel, not two)
+        _exhaustive_task(np.int64(t), P, order, X, w, R, W, n, b, top_k, threshold, margin, tasks, vals, combos, filled,
                          scored, rows, shared)
 
 
