@@ -25,3 +25,35 @@ def realparts():
 @pytest.fixture
 def rng():
     return np.random.default_rng(12345)
+
+
+def _kernel_cache_is_cold():
+    """No numba cache index yet for the largest kernels (a clean clone, or their source changed)."""
+    if os.environ.get("GRASPOPT_KERNELS", "1") == "0":
+        return False
+    cache = Path(os.environ["NUMBA_CACHE_DIR"]) if os.environ.get("NUMBA_CACHE_DIR") else None
+    package = Path(__file__).resolve().parents[1] / "graspopt"
+    folders = [p for p in cache.glob("graspopt*")] if cache is not None and cache.is_dir() else [package / "__pycache__"]
+    wanted = ("_kernels._sdqm_parallel", "_search_kernels._exhaustive_parallel", "_distances._box_pairs")
+    return not all(any(folder.glob(f"{name}-*.nbi") for folder in folders) for name in wanted)
+
+
+def pytest_configure(config):
+    """With several xdist workers and a cold numba cache, compile the kernels once first.
+
+    Otherwise every worker compiles the same kernels at once (see ``tests/kernel_warmup.py``).
+    """
+    import subprocess
+    import sys
+
+    if hasattr(config, "workerinput") or not getattr(config.option, "numprocesses", None):
+        return  # an xdist worker, or one process: kernels compile on first use
+    if not _kernel_cache_is_cold():
+        return
+    from kernel_warmup import GROUPS
+
+    script = Path(__file__).with_name("kernel_warmup.py")
+    processes = [subprocess.Popen([sys.executable, str(script), str(group)]) for group in range(GROUPS)]
+    failed = [group for group, process in enumerate(processes) if process.wait() != 0]
+    if failed:
+        raise pytest.UsageError(f"tests/kernel_warmup.py failed for group(s) {failed}: the numba kernels do not compile")

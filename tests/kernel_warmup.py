@@ -1,0 +1,78 @@
+"""Compile the numba kernels once, before the test workers start (``conftest.py`` runs it).
+
+On a clean clone every pytest-xdist worker would otherwise compile the same kernels at the
+same time (tens of seconds of CPU each, for the same cached machine code). Two processes
+compile disjoint halves instead, each kernel once; the workers then load them from numba's
+cache. Run as ``python tests/kernel_warmup.py 0`` (or ``1``): tiny inputs of the very types
+the package passes (C-contiguous float64 points, int64 indices), serial and parallel twins.
+"""
+
+import sys
+
+import numpy as np
+
+GROUPS = 2
+
+
+def _sdqm_inputs(n, d=3, m=4):
+    rng = np.random.default_rng(0)
+    points = rng.random((m * n, d))
+    combos = np.arange(m * n, dtype=np.int64).reshape(m, n)
+    lengths = np.sort(rng.random(d) + 1.0)[::-1].copy()
+    return points, combos, lengths
+
+
+def _deviations():
+    from graspopt import _kernels
+
+    for n in (3, 5):
+        points, combos, _ = _sdqm_inputs(n)
+        _kernels._deviations_batch(points, combos, len(combos), n, 3)
+        _kernels._deviations_parallel(points, combos, len(combos), n, 3, 2)
+
+
+def _general_sdqm():
+    from graspopt import _kernels
+
+    points, combos, lengths = _sdqm_inputs(5)
+    _kernels._sdqm_batch(points, combos, len(combos), 5, 3, lengths)
+    _kernels._sdqm_parallel(points, combos, len(combos), 5, 3, lengths, 2)
+
+
+def _three_clamp_sdqm_and_search():
+    from graspopt import _kernels, _search_kernels
+
+    points, combos, lengths = _sdqm_inputs(3)
+    _kernels._sdqm_batch(points, combos, len(combos), 3, 3, lengths)
+    _kernels._sdqm3_parallel(points, combos, len(combos), lengths, 2)
+    _kernels.distinct_rows(combos)
+    centred = points - points.mean(axis=0)
+    order = np.argsort(-np.linalg.norm(centred, axis=1)).astype(np.int64)
+    X = np.ascontiguousarray(centred[order])
+    w = np.ascontiguousarray(X[:, 2])
+    for parallel in (False, True):
+        _search_kernels.exhaustive_sdqm(points[order], order, X, w, 3, lengths, 2, -np.inf, 0.0, 2, parallel=parallel)
+
+
+def _distances():
+    from graspopt import _distances
+
+    rng = np.random.default_rng(0)
+    for count in (4, 300):  # below and above the serial threshold
+        _distances.segment_distances(rng.random((count, 3)), rng.random((256, 2, 3)))
+        rotations = np.broadcast_to(np.eye(3), (count, 3, 3)).copy()
+        _distances.box_pair_distances(rng.random((count, 3)), rotations, np.full((count, 3), 0.1),
+                                      rng.random((count, 3)) + 1.0, rotations, np.full((count, 3), 0.1))
+
+
+#: Disjoint halves of about equal compile time (measured on a cold cache).
+PARTS = ((_deviations, _general_sdqm), (_three_clamp_sdqm_and_search, _distances))
+
+
+def main(group):
+    for compile_part in PARTS[group]:
+        compile_part()
+
+
+if __name__ == "__main__":
+    main(int(sys.argv[1]))
