@@ -68,9 +68,8 @@ from dataclasses import dataclass
 from functools import lru_cache
 
 import numpy as np
-import scipy.sparse as sp
 
-from . import _checks
+from . import _checks, _force_programs
 from ._checks import GraspoptError
 from .grasp import Grasp
 from .loads import moment_of
@@ -105,6 +104,10 @@ _MIRROR_TOLERANCE = 1e-12
 
 #: Private switch: False solves every load case (the baseline of the tests and the benchmark).
 _LOAD_SYMMETRY = True
+
+#: Private switch: False solves clamps with one block per jaw (the baseline of the tests and the
+#: benchmark) rather than one per clamp (see :mod:`graspopt._force_programs`).
+_CLAMP_BLOCKS = True
 
 
 @dataclass(frozen=True)
@@ -200,159 +203,6 @@ def _wrench_norm(wrenches, length):
     safe = np.where((largest > 0) & np.isfinite(largest), largest, 1.0)
     norm = np.linalg.norm(scaled / safe[..., None], axis=-1) * safe
     return np.where(np.isfinite(largest), norm, np.inf)
-
-
-# -- the conic program: structure built once, values per grasp ---------------------------------
-
-
-class _Program:
-    """Sparsity structure of the clamp-force (or load-margin) program for fixed sizes.
-
-    Variables: ``nc`` closing variables (``n`` clamps, one common setting for ``"max"``, the
-    margin ``t`` in margin mode), then ``D`` local coordinates ``(f_n, f_t...)`` for every
-    (load case, contact, jaw): ``(f_n, g)`` with the tangential force ``f_t = mu g``.
-    Rows, in Clarabel's cone order: ``w k`` equilibrium rows (zero cone), ``f_n <= c`` rows,
-    then ``c <= max_force`` or ``t >= 0`` rows, then ``f_n >= 0`` rows (nonnegative cone; the
-    jaws push, never pull, stated explicitly rather than left to the cone's tolerance), then
-    one friction cone ``||g|| <= f_n`` per jaw (second-order cones of size ``D``; a
-    frictionless jaw has ``D = 1`` and its cone is ``f_n >= 0``). Writing the cone in ``g``
-    keeps mu out of the cone rows: with ``(mu f_n, f_t)`` a cone met to the solver's
-    tolerance ``e`` let ``f_n`` go down to ``-e / mu``, i.e. a jaw pulled for small mu.
-    """
-
-    def __init__(self, n, jaws, k, d, frictional, mode, bounded):
-        import clarabel
-
-        w = 6 if d == 3 else 3
-        D = d if frictional else 1
-        J = jaws
-        nj = k * n * J
-        nc = n if mode == "closing" else 1
-        self.sizes = (n, J, k, d, D, w, nc)
-        self.n_var = nc + nj * D
-        jaw_col = nc + D * np.arange(nj).reshape(k, n, J)  # column of f_n of each jaw
-
-        # equilibrium: row k*w + r, column jaw_col[k,i,j] + a; values from the geometry
-        kk, rr, ii, jj, aa = np.meshgrid(*map(np.arange, (k, w, n, J, D)), indexing="ij")
-        rows = [(kk * w + rr).ravel()]
-        cols = [(jaw_col[kk, ii, jj] + aa).ravel()]
-        n_eq = k * w
-        if mode == "margin":
-            rows.append(np.arange(n_eq))
-            cols.append(np.zeros(n_eq, dtype=int))
-        self.n_geometry = sum(len(r) for r in rows)
-        # f_n - c <= 0 (closing) or f_n <= c (margin: c is data)
-        bound_row = n_eq + np.arange(nj)
-        fn_col = jaw_col.ravel()
-        rows.append(bound_row)
-        cols.append(fn_col)
-        constants = [np.ones(nj)]
-        if mode != "margin":
-            clamp = np.broadcast_to(np.arange(n)[None, :, None], (k, n, J)).ravel()
-            rows.append(bound_row)
-            cols.append(np.zeros(nj, dtype=int) if mode == "max" else clamp)
-            constants.append(-np.ones(nj))
-        row = n_eq + nj
-        extra = 0
-        if mode == "margin":  # t >= 0
-            rows.append(np.array([row]))
-            cols.append(np.array([0]))
-            constants.append(-np.ones(1))
-            extra = 1
-        elif bounded:  # c <= max_force
-            rows.append(row + np.arange(nc))
-            cols.append(np.arange(nc))
-            constants.append(np.ones(nc))
-            extra = nc
-        row += extra
-        n_sign = 0
-        if frictional:  # f_n >= 0, explicit (the cone implies it, but only up to the solver's tolerance)
-            rows.append(row + np.arange(nj))
-            cols.append(fn_col)
-            constants.append(-np.ones(nj))
-            n_sign = nj
-        row += n_sign
-        # friction cones: s = (f_n, g) = -A x with f_t = mu g, so ||g|| <= f_n is ||f_t|| <= mu f_n
-        # and mu sits in the equilibrium columns of g (see _scaled_data), not in the cone
-        rows.append(row + np.arange(nj * D))
-        cols.append((fn_col[:, None] + np.arange(D)).ravel())
-        self.n_rows = row + nj * D
-
-        rows = np.concatenate(rows)
-        cols = np.concatenate(cols)
-        order = np.lexsort((rows, cols))  # CSC order: by column, then row
-        self.perm = order
-        self.indices = rows[order].astype(np.int64)
-        self.indptr = np.searchsorted(cols[order], np.arange(self.n_var + 1)).astype(np.int64)
-        self.constants = np.concatenate(constants)
-        self.nnz = len(rows)
-        self.frictional = frictional
-        if frictional:
-            self.cones = [clarabel.ZeroConeT(n_eq), clarabel.NonnegativeConeT(nj + extra + n_sign)] + [
-                clarabel.SecondOrderConeT(D)
-            ] * nj
-        else:
-            self.cones = [clarabel.ZeroConeT(n_eq), clarabel.NonnegativeConeT(self.n_rows - n_eq)]
-        self._objectives = {}
-        self.bound_rows = slice(n_eq, n_eq + nj)
-        self.extra_rows = slice(n_eq + nj, n_eq + nj + extra)
-
-    def values(self, geometry):
-        """CSC data (m, nnz) from the geometry entries (m, n_geometry)."""
-        m = len(geometry)
-        data = np.empty((m, self.nnz))
-        data[:, : self.n_geometry] = geometry
-        n_const = len(self.constants)
-        data[:, self.n_geometry : self.n_geometry + n_const] = self.constants
-        n, J, k, d, D, w, nc = self.sizes
-        data[:, self.n_geometry + n_const :] = -1.0
-        return data[:, self.perm]
-
-    def matrix(self, data):
-        return sp.csc_matrix((data, self.indices, self.indptr), shape=(self.n_rows, self.n_var))
-
-    def objective(self, norm):
-        """``(P, q)`` of ``norm`` (``"l2"``, ``"sum"``, ``"max"``, or ``"margin"``: maximise ``t``),
-        built once per program (Clarabel copies them)."""
-        if norm not in self._objectives:
-            nc, n_var = self.sizes[-1], self.n_var
-            q = np.zeros(n_var)
-            P = sp.csc_matrix((n_var, n_var))
-            if norm == "l2":  # (1/2) x' P x = sum c^2
-                indptr = np.r_[np.arange(nc + 1), np.full(n_var - nc, nc)]
-                P = sp.csc_matrix((np.full(nc, 2.0), np.arange(nc), indptr), shape=(n_var, n_var))
-            elif norm == "margin":
-                q[0] = -1.0
-            else:
-                q[:nc] = 1.0
-            self._objectives[norm] = (P, q)
-        return self._objectives[norm]
-
-
-@lru_cache(maxsize=64)
-def _program(n, jaws, k, d, frictional, mode, bounded):
-    return _Program(n, jaws, k, d, frictional, mode, bounded)
-
-
-def _settings():
-    import clarabel
-
-    settings = clarabel.DefaultSettings()
-    settings.verbose = False
-    settings.presolve_enable = False
-    return settings
-
-
-_CLARABEL_STATUS = {
-    "Solved": "optimal",
-    "AlmostSolved": "optimal_inaccurate",
-    "PrimalInfeasible": "infeasible",
-    "AlmostPrimalInfeasible": "infeasible_inaccurate",
-}
-
-
-def _status_name(status):
-    return str(status).split(".")[-1]
 
 
 # -- the +-load symmetry -----------------------------------------------------------------------
@@ -619,75 +469,76 @@ def _residual(grasp, jaw_forces, loads, arm, length, load_norm):
     return worst / np.where(scale > 0, scale, 1.0)
 
 
-def _solve_all(program, data, b, q, P):
-    """Solve one Clarabel program per grasp: one solver, its data refilled for each grasp.
+def _program_data(grasp, loads, arm, length, force, mode, bounded, blocks):
+    """The program of these sizes, the directions of its columns and its CSC values (m, nnz).
 
-    Updating the values keeps the symbolic factorisation and the equilibration of the first
-    grasp; the problems are scaled to order one, and a grasp that does not solve that way is
-    solved again by a fresh solver of its own.
+    ``blocks``: the :class:`~graspopt._force_programs.ClampProgram` (one block per clamp,
+    directions ``(m, n, B, d)``: ``n, -n`` then the tangents), else the ``JawProgram`` (jaw
+    frames ``(m, n, J, D, d)``). Lengths are divided by each grasp's ``length`` and forces by
+    its ``force`` scale, so the solver sees numbers of order one.
     """
-    import clarabel
-
-    settings = _settings()
-    m = len(data)
-    x = np.full((m, program.n_var), np.nan)
-    names = []
-    solver = None
-    for g in range(m):
-        if solver is not None:
-            solver.update(A=data[g].tolist(), b=b[g].tolist())  # lists convert ~3x faster than arrays
-            solution = solver.solve()
-        if solver is None or _status_name(solution.status) != "Solved":
-            solver = clarabel.DefaultSolver(P, q, program.matrix(data[g]), b[g], program.cones, settings)
-            solution = solver.solve()
-        names.append(_status_name(solution.status))
-        x[g] = solution.x
-    return names, x
-
-
-def _scaled_data(grasp, loads, arm, length, force, frictional):
-    """Jaw frames (m, n, J, D, d), equilibrium entries (m, k w n J D) and loads (m, k, w), scaled.
-
-    Lengths are divided by each grasp's ``length`` and forces by its ``force`` scale, so the
-    solver sees numbers of order one.
-    """
-    m, k, d = len(arm), len(loads), grasp.dim
+    m, k, d, n = len(arm), len(loads), grasp.dim, grasp.n_contacts
+    frictional = grasp.mu > 0
     frames = _jaw_frames(grasp, frictional)
     if frictional:  # tangential variables are f_t / mu: the cone is ||g|| <= f_n whatever mu
         frames = frames * np.concatenate([[1.0], np.full(d - 1, grasp.mu)])[:, None]
-    unit = _jaw_wrenches(frames, arm / length[:, None, None])  # (m, n, J, D, w)
-    by_row = np.moveaxis(unit, -1, 1)  # (m, w, n, J, D): the order of the equilibrium entries
-    geometry = np.broadcast_to(by_row[:, None], (m, k) + by_row.shape[1:])
+    arm = arm / length[:, None, None]
+    if blocks:
+        program = _force_programs.clamp_program(n, k, d, frictional, mode, bounded)
+        directions = np.concatenate([frames[:, :, 0, :1], frames[:, :, 1]], axis=-2) if frictional else frames[:, :, 0]
+        unit = _jaw_wrenches(directions[:, :, None], arm)[:, :, 0]  # (m, n, B, w): order (k, n, B, w)
+        geometry = np.broadcast_to(unit[:, None], (m, k) + unit.shape[1:])
+    else:
+        program = _force_programs.jaw_program(n, grasp.jaws, k, d, frictional, mode, bounded)
+        directions = frames
+        by_row = np.moveaxis(_jaw_wrenches(frames, arm), -1, 1)  # (m, w, n, J, D): order (k, w, n, J, D)
+        geometry = np.broadcast_to(by_row[:, None], (m, k) + by_row.shape[1:])
     scaled = np.concatenate(
         [loads[None, :, :d] / force[:, None, None], loads[None, :, d:] / (force * length)[:, None, None]], axis=-1
-    )
-    return frames, geometry.reshape(m, -1), scaled
+    ).reshape(m, -1)
+    geometry = geometry.reshape(m, -1)
+    if mode == "margin":
+        return program, directions, program.values(np.concatenate([geometry, scaled], axis=1)), scaled
+    return program, directions, program.values(geometry), scaled
 
 
 def _clarabel_closing(grasp, loads, norm, max_force, arm, length, force):
-    m, n, d, J = len(arm), grasp.n_contacts, grasp.dim, grasp.jaws
-    k = len(loads)
-    frictional = grasp.mu > 0
+    """(status, closing, jaw forces, Clarabel's words) of every grasp, by the direct programs.
+
+    Clamps are solved with one block per clamp (while :data:`_CLAMP_BLOCKS` is on); a grasp
+    that program does not solve (Clarabel's ``Solved``) is decided by the jaw program as
+    before it, so that infeasible and inaccurate grasps keep the jaw program's certificate
+    and status (the clamp blocks can stop at a less clean one: "almost" infeasible).
+    """
+    blocks = _CLAMP_BLOCKS and grasp.jaws == 2
+    solved = _solve_closing(grasp, loads, norm, max_force, arm, length, force, blocks)
+    again = np.flatnonzero(solved[0] != "optimal") if blocks else []
+    if len(again) == 0:
+        return solved
+    status, closing, jaw_forces, raw = solved
+    status, raw = status.astype(object), raw.astype(object)
+    status[again], closing[again], jaw_forces[again], raw[again] = _solve_closing(
+        grasp[again], loads, norm, max_force, arm[again], length[again], force[again], False
+    )
+    return status.astype(str), closing, jaw_forces, raw.astype(str)
+
+
+def _solve_closing(grasp, loads, norm, max_force, arm, length, force, blocks):
+    m, n = len(arm), grasp.n_contacts
     mode = "max" if norm == "max" else "closing"
-    program = _program(n, J, k, d, frictional, mode, max_force is not None)
-    _, _, _, _, D, w, nc = program.sizes
     # friction carries loads at forces ~ load / mu: for large mu that is the force scale
     force = np.where(force > 0, force, 1.0) / max(1.0, grasp.mu)
-    frames, geometry, scaled = _scaled_data(grasp, loads, arm, length, force, frictional)
-    data = program.values(geometry)
+    program, directions, data, scaled = _program_data(grasp, loads, arm, length, force, mode, max_force is not None, blocks)
     b = np.zeros((m, program.n_rows))
-    b[:, : k * w] = -scaled.reshape(m, -1)
+    b[:, : scaled.shape[1]] = -scaled
     if max_force is not None:
         b[:, program.extra_rows] = (max_force / force)[:, None]
-    P, q = program.objective(norm)
-    names, x = _solve_all(program, data, b, q, P)
-    status = np.array([_CLARABEL_STATUS.get(name, "solver_error") for name in names])
+    names, x = _force_programs.solve_all(program, data, b, norm)
+    status = np.array([_force_programs.CLARABEL_STATUS.get(name, "solver_error") for name in names])
     ok = np.char.startswith(status, "optimal")
-    closing = np.broadcast_to(x[:, :nc], (m, n)) * force[:, None]
-    local = x[:, nc:].reshape(m, k, n, J, D) * force[:, None, None, None, None]
-    jaw_forces = np.einsum("mknja,mnjad->mknjd", local, frames)
-    closing = np.where(ok[:, None], closing, np.nan)
-    jaw_forces = np.where(ok[:, None, None, None, None], jaw_forces, np.nan)
+    x = x * force[:, None]
+    closing = np.where(ok[:, None], np.broadcast_to(x[:, : program.nc], (m, n)), np.nan)
+    jaw_forces = np.where(ok[:, None, None, None, None], program.jaw_forces(x, directions), np.nan)
     return status, closing, jaw_forces, np.array([f"Clarabel: {name}" for name in names])
 
 
@@ -786,22 +637,29 @@ def load_margin(grasp, closing, loads, center=None, backend="clarabel"):
 
 
 def _clarabel_margin(grasp, closing, loads, arm, length, force):
-    m, n, d, J = len(arm), grasp.n_contacts, grasp.dim, grasp.jaws
-    k = len(loads)
-    frictional = grasp.mu > 0
-    program = _program(n, J, k, d, frictional, "margin", False)
+    """Margins by the direct programs: clamp blocks first, the jaw program where they did not
+    solve (as :func:`_clarabel_closing`)."""
+    blocks = _CLAMP_BLOCKS and grasp.jaws == 2
+    margin, solved = _solve_margin(grasp, closing, loads, arm, length, force, blocks)
+    again = np.flatnonzero(~solved) if blocks else []
+    if len(again):
+        margin[again] = _solve_margin(grasp[again], closing[again], loads, arm[again], length[again], force[again], False)[0]
+    return margin
+
+
+def _solve_margin(grasp, closing, loads, arm, length, force, blocks):
+    """(margin, whether Clarabel said ``Solved``) of every grasp; NaN unless (almost) solved."""
+    m, n, k = len(arm), grasp.n_contacts, len(loads)
     # friction carries loads at forces ~ load / mu: for large mu that is the force scale
     force = np.where(force > 0, force, 1.0) / max(1.0, grasp.mu)
-    _, geometry, scaled = _scaled_data(grasp, loads, arm, length, force, frictional)
-    data = program.values(np.concatenate([geometry, scaled.reshape(m, -1)], axis=1))
+    program, _, data, _ = _program_data(grasp, loads, arm, length, force, "margin", False, blocks)
     b = np.zeros((m, program.n_rows))
-    b[:, program.bound_rows] = np.broadcast_to(
-        (closing / force[:, None])[:, None, :, None], (m, k, n, J)
-    ).reshape(m, -1)
-    P, q = program.objective("margin")
-    names, x = _solve_all(program, data, b, q, P)
-    solved = np.array([name in ("Solved", "AlmostSolved") for name in names])
-    return np.where(solved, x[:, 0], np.nan)
+    rows = program.bound_rows  # f_n <= c_i for every (load case, contact, jaw or jaw pair)
+    per_contact = (rows.stop - rows.start) // (k * n)
+    b[:, rows] = np.broadcast_to((closing / force[:, None])[:, None, :, None], (m, k, n, per_contact)).reshape(m, -1)
+    names, x = _force_programs.solve_all(program, data, b, "margin")
+    names = np.array(names)
+    return np.where(np.isin(names, ["Solved", "AlmostSolved"]), x[:, 0], np.nan), names == "Solved"
 
 
 # -- the cvxpy reference formulation ----------------------------------------------------------

@@ -7,7 +7,7 @@ from scipy.spatial import ConvexHull
 from scipy.spatial.transform import Rotation
 
 import graspopt as go
-from graspopt import forces
+from graspopt import _force_programs, forces
 
 from graspopt.shapes import random_part as _random_mesh
 
@@ -698,7 +698,7 @@ def _assert_same_result(symmetric, full, norm):
     if norm == "l2":
         # unique, but an objective within the solver's relative gap g of the optimum only pins
         # them to sqrt(g): sum c^2 is 2-strongly convex, so ||c - c*||^2 <= sum c^2 - sum c*^2
-        gap = forces._settings().tol_gap_rel
+        gap = _force_programs.settings().tol_gap_rel
         distance = np.linalg.norm(symmetric.closing[ok] - full.closing[ok], axis=-1)
         assert np.all(distance <= 2 * np.sqrt(gap) * np.linalg.norm(full.closing[ok], axis=-1))
     elif norm == "max":  # the one common setting is the objective itself

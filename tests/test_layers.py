@@ -39,6 +39,7 @@ LAYERS = [
     "search",
     "optimizer",
     "loads",
+    "_force_programs",
     "forces",
     "fem",
     "figures",
