@@ -29,11 +29,14 @@ frictionless block ``a = max(N, 0)``, ``b = max(-N, 0)``.
 Solvers
 -------
 :func:`solve_all` keeps one Clarabel solver per program and objective and refills its values
-for every grasp (:meth:`clarabel.DefaultSolver.update`): the symbolic factorisation and the
-equilibration of the first grasp it saw are kept, and a grasp not ``Solved`` that way is
-solved again by a fresh solver. For a :class:`ClampProgram` the solver is also kept from one
-call to the next (a one-grasp call then costs an update, not a new solver), taken out of its
-pool while it solves so that threads never share one.
+for every grasp (:meth:`clarabel.DefaultSolver.update`). The :class:`JawProgram` is solved as
+first landed: the symbolic factorisation and the equilibration of the first grasp are kept,
+and a grasp not ``Solved`` that way is solved again by a fresh solver. The
+:class:`ClampProgram` is solved without equilibration (and without iterative refinement, a
+third of its time), so that an updated solver gives the same bits as a fresh one: its solver
+is kept from one call to the next (a one-grasp call costs an update, not a new solver), taken
+out of its pool while it solves so that threads never share one, and a call's results do not
+depend on the calls before it.
 """
 
 from __future__ import annotations
@@ -54,13 +57,15 @@ CLARABEL_STATUS = {
 }
 
 
-def settings():
-    """Clarabel settings of every program: quiet, no presolve (data updates need its absence)."""
+def settings(**changes):
+    """Clarabel settings: quiet, no presolve (data updates need its absence), and ``changes``."""
     import clarabel
 
     chosen = clarabel.DefaultSettings()
     chosen.verbose = False
     chosen.presolve_enable = False
+    for name, value in changes.items():
+        setattr(chosen, name, value)
     return chosen
 
 
@@ -76,7 +81,10 @@ class _Program:
     Variables: ``nc`` closing variables (or the margin ``t``) first, then the blocks.
     """
 
+    #: Whether :func:`solve_all` keeps the solver for the next call.
     reuse = False
+    #: Clarabel settings changed from :func:`settings`.
+    options = {}
 
     def __init__(self, nc, n_var, n_rows, geometry, constant, cones):
         rows = np.concatenate([r for r, _ in geometry] + [r for r, _, _ in constant])
@@ -222,6 +230,19 @@ class ClampProgram(_Program):
     """
 
     reuse = True
+    #: Without equilibration a solver's result depends only on the values it is given, not on the
+    #: grasp it was built for, so a kept solver gives every call the same bits as a fresh one;
+    #: iterative refinement costs a third of the time of these small programs, and gap and
+    #: feasibility tolerances ten times tighter than the jaw program's (5 % of the time) keep the
+    #: objectives at least as close to the optimum as its own. A grasp that is not solved
+    #: accurately this way goes to the jaw program (see ``forces._clarabel_closing``).
+    options = {
+        "equilibrate_enable": False,
+        "iterative_refinement_enable": False,
+        "tol_gap_abs": 1e-9,
+        "tol_gap_rel": 1e-9,
+        "tol_feas": 1e-9,
+    }
 
     def __init__(self, n, k, d, frictional, mode, bounded):
         import clarabel
@@ -309,8 +330,8 @@ def solve_all(program, data, b, norm):
     Notes
     -----
     Updating the values keeps the symbolic factorisation and the equilibration of the first
-    grasp; the problems are scaled to order one, and a grasp that does not solve that way is
-    solved again by a fresh solver of its own, which serves the grasps after it.
+    grasp; the problems are scaled to order one, and (with equilibration) a grasp that does not
+    solve that way is solved again by a fresh solver of its own, which serves the grasps after it.
     """
     import clarabel
 
@@ -320,7 +341,8 @@ def solve_all(program, data, b, norm):
         solver = pool.pop()  # atomic: a solver in use is in no pool
     except IndexError:
         solver = None
-    chosen = settings()
+    chosen = settings(**program.options)
+    retry = chosen.equilibrate_enable  # else a fresh solver would give the same bits
     m = len(data)
     x = np.full((m, program.n_var), np.nan)
     names = []
@@ -328,7 +350,7 @@ def solve_all(program, data, b, norm):
         if solver is not None:
             solver.update(A=data[g].tolist(), b=b[g].tolist())  # lists convert ~3x faster than arrays
             solution = solver.solve()
-        if solver is None or _status_name(solution.status) != "Solved":
+        if solver is None or (retry and _status_name(solution.status) != "Solved"):
             solver = clarabel.DefaultSolver(P, q, program.matrix(data[g]), b[g], program.cones, chosen)
             solution = solver.solve()
         names.append(_status_name(solution.status))

@@ -312,17 +312,20 @@ def _scales(grasp, loads, center):
     return m, arm, length, force, load_norm
 
 
-def _flat_grasp(grasp, m):
-    """The grasp as a flat batch of ``m``: a shallow copy with reshaped points and normals.
+def _flat_grasp(grasp, m, index=None):
+    """The grasp as a flat batch of ``m`` (or grasps ``index`` of a flat batch): a shallow copy.
 
-    Not through :meth:`Grasp.replace`, whose validation of the already valid fields costs about
-    60 us (a few percent of a one-grasp call); like ``replace``, it drops ``faces`` and ``barycentric``.
+    Not through :meth:`Grasp.replace` or indexing, whose validation of the already valid fields
+    costs about 60 us (a few percent of a one-grasp call) and normalises the normals again (not
+    the same bits); like ``replace``, it drops ``faces`` and ``barycentric``.
     """
-    if grasp.batch_shape == (m,):
+    if index is None and grasp.batch_shape == (m,):
         return grasp
     n, d = grasp.n_contacts, grasp.dim
     flat = copy.copy(grasp)
     flat.points, flat.normals = grasp.points.reshape(m, n, d), grasp.normals.reshape(m, n, d)
+    if index is not None:
+        flat.points, flat.normals = flat.points[index], flat.normals[index]
     flat.faces = flat.barycentric = None
     return flat
 
@@ -438,7 +441,7 @@ def clamp_forces(grasp, loads, norm="l2", max_force=None, center=None, backend="
     else:
         value = closing.max(axis=-1)
     value = np.where(ok, value, np.inf)
-    residual = _residual(flat, jaw_forces, loads, arm, length, load_norm)
+    residual = _residual(jaw_forces, loads, arm, length, load_norm)
     # "optimal" promises equilibrium to ACCURATE of the load; a solution that met the solver's
     # own tolerances but not that (a load within 1e-6 of what the grasp cannot hold) says so
     loose = (status == "optimal") & (residual > ACCURATE)
@@ -459,7 +462,7 @@ def clamp_forces(grasp, loads, norm="l2", max_force=None, center=None, backend="
     )
 
 
-def _residual(grasp, jaw_forces, loads, arm, length, load_norm):
+def _residual(jaw_forces, loads, arm, length, load_norm):
     """Relative equilibrium error of world-frame jaw forces (m, k, n, J, d)."""
     forces = jaw_forces.sum(axis=-2)  # per contact (m, k, n, d)
     moments = _moment(arm[:, None], forces)
@@ -506,19 +509,26 @@ def _clarabel_closing(grasp, loads, norm, max_force, arm, length, force):
     """(status, closing, jaw forces, Clarabel's words) of every grasp, by the direct programs.
 
     Clamps are solved with one block per clamp (while :data:`_CLAMP_BLOCKS` is on); a grasp
-    that program does not solve (Clarabel's ``Solved``) is decided by the jaw program as
-    before it, so that infeasible and inaccurate grasps keep the jaw program's certificate
-    and status (the clamp blocks can stop at a less clean one: "almost" infeasible).
+    that program does not solve accurately (Clarabel's ``Solved`` and equilibrium to
+    :data:`ACCURATE`) is decided by the jaw program as before it, so that infeasible and
+    inaccurate grasps keep the jaw program's certificate and status (the clamp blocks can stop
+    at a less clean one: "almost" infeasible).
     """
     blocks = _CLAMP_BLOCKS and grasp.jaws == 2
     solved = _solve_closing(grasp, loads, norm, max_force, arm, length, force, blocks)
-    again = np.flatnonzero(solved[0] != "optimal") if blocks else []
-    if len(again) == 0:
+    if not blocks:
         return solved
     status, closing, jaw_forces, raw = solved
+    accurate = status == "optimal"
+    accurate[accurate] = (
+        _residual(jaw_forces[accurate], loads, arm[accurate], length[accurate], force[accurate, None]) <= ACCURATE
+    )
+    again = np.flatnonzero(~accurate)
+    if len(again) == 0:
+        return solved
     status, raw = status.astype(object), raw.astype(object)
     status[again], closing[again], jaw_forces[again], raw[again] = _solve_closing(
-        grasp[again], loads, norm, max_force, arm[again], length[again], force[again], False
+        _flat_grasp(grasp, len(arm), again), loads, norm, max_force, arm[again], length[again], force[again], False
     )
     return status.astype(str), closing, jaw_forces, raw.astype(str)
 
@@ -536,7 +546,7 @@ def _solve_closing(grasp, loads, norm, max_force, arm, length, force, blocks):
     names, x = _force_programs.solve_all(program, data, b, norm)
     status = np.array([_force_programs.CLARABEL_STATUS.get(name, "solver_error") for name in names])
     ok = np.char.startswith(status, "optimal")
-    x = x * force[:, None]
+    x = np.where(ok[:, None], x, 0.0) * force[:, None]  # no solution: no overflow warnings from its values
     closing = np.where(ok[:, None], np.broadcast_to(x[:, : program.nc], (m, n)), np.nan)
     jaw_forces = np.where(ok[:, None, None, None, None], program.jaw_forces(x, directions), np.nan)
     return status, closing, jaw_forces, np.array([f"Clarabel: {name}" for name in names])
@@ -643,7 +653,8 @@ def _clarabel_margin(grasp, closing, loads, arm, length, force):
     margin, solved = _solve_margin(grasp, closing, loads, arm, length, force, blocks)
     again = np.flatnonzero(~solved) if blocks else []
     if len(again):
-        margin[again] = _solve_margin(grasp[again], closing[again], loads, arm[again], length[again], force[again], False)[0]
+        subset = _flat_grasp(grasp, len(arm), again)
+        margin[again] = _solve_margin(subset, closing[again], loads, arm[again], length[again], force[again], False)[0]
     return margin
 
 
