@@ -1,12 +1,15 @@
-"""Time per grasp of the minimal clamp closing forces: the +-load symmetry, direct Clarabel, cvxpy.
+"""Time per grasp of the minimal clamp closing forces: clamp blocks, the +-load symmetry, direct Clarabel, cvxpy.
 
-First, for 4 clamps and the six gravity cases (+-x, +-y, +-z), the direct path with the
-+-load symmetry (three cases solved, their negatives rebuilt by the jaw swap) against the
-full-case baseline (all six cases in the program, ``forces._LOAD_SYMMETRY = False``),
-measured in the same run, interleaved: milliseconds per grasp for a batch (``--grasps``,
-one call for all) and for one call per grasp (``--calls`` of them), min and median of
-``--repeat`` runs, the ratio baseline / new, and the largest relative difference of the
-objectives. Goals (issue 16): <= 0.5 ms per grasp batched, <= 1 ms for one call.
+First, for 4 clamps and the six gravity cases (+-x, +-y, +-z), the direct path (one variable
+block per clamp, ``graspopt._force_programs.ClampProgram``, and the +-load symmetry) against
+the current path (one block per jaw, ``forces._CLAMP_BLOCKS = False``) and the path before
+the symmetry (every case solved, ``forces._LOAD_SYMMETRY = False`` too), measured in the same
+run, interleaved: milliseconds per grasp for a batch (``--grasps``, one call for all) and for
+one call per grasp (``--calls`` of them), min and median of ``--repeat`` runs, wall and CPU
+time, the ratio current / new, the largest relative difference of the objectives against the
+current path and how many statuses are equal. Goals (issue 16): <= 0.5 ms per grasp batched,
+<= 1 ms for one call. The same for a clamp rating that about half the grasps cannot meet
+(infeasible grasps are decided by the jaw program: they cost more), and for ``load_margin``.
 
 Then, for 3, 4, 5 and 7 clamps on a random sheet-metal part with its six gravity load
 cases, solves the same random grasps with
@@ -50,52 +53,82 @@ def timed(function):
     return np.array([time.perf_counter() - wall, time.process_time() - cpu])
 
 
-def symmetry_table(part, loads, args):
-    """4 clamps, the six gravity cases: the +-load symmetry against every case solved."""
-    faces, barycentric = part.sample_surface((args.grasps, 4), seed=args.seed + 4)
-    grasps = part.grasp(faces, barycentric, mu=0.5)
-    calls = min(args.calls, args.grasps)
-    singles = [grasps[g] for g in range(calls)]  # indexed before the clock starts
-    paths = {"new (+-L symmetry)": True, "baseline (6 cases)": False}
-    kinds = {
-        "batched": lambda: go.clamp_forces(grasps, loads),
-        "one call": lambda: [go.clamp_forces(one, loads) for one in singles],
-    }
-    count = {"batched": args.grasps, "one call": calls}
-    measured = {(name, kind): [] for name in paths for kind in kinds}
+#: The paths compared: the switches of graspopt.forces each one sets.
+PATHS = {
+    "new (clamp blocks)": {"_CLAMP_BLOCKS": True, "_LOAD_SYMMETRY": True},
+    "current (jaw blocks)": {"_CLAMP_BLOCKS": False, "_LOAD_SYMMETRY": True},
+    "jaws, all 6 cases": {"_CLAMP_BLOCKS": False, "_LOAD_SYMMETRY": False},
+}
+
+
+def set_path(switches):
+    for name, value in switches.items():
+        setattr(forces, name, value)
+
+
+def paths_table(title, grasps, singles, solve, value, args):
+    """Time ``solve(grasps)`` (batched) and ``solve(one)`` for every one of ``singles`` on every path.
+
+    ``value(result)`` gives (objectives, statuses) to compare against the current path.
+    """
+    kinds = {"batched": lambda: solve(grasps), "one call": lambda: [solve(one) for one in singles]}
+    count = {"batched": len(grasps), "one call": len(singles)}
+    measured = {(name, kind): [] for name in PATHS for kind in kinds}
     results = {}
     try:
-        for name, symmetric in paths.items():  # warm up imports and program caches
-            forces._LOAD_SYMMETRY = symmetric
-            results[name] = go.clamp_forces(grasps, loads)
-            go.clamp_forces(singles[0], loads)
-        for _ in range(args.repeat):  # interleaved, so that both see the same machine load
-            for name, symmetric in paths.items():
-                forces._LOAD_SYMMETRY = symmetric
+        for name, switches in PATHS.items():  # warm up imports and program caches
+            set_path(switches)
+            results[name] = value(solve(grasps))
+            solve(singles[0])
+        for _ in range(args.repeat):  # interleaved, so that every path sees the same machine load
+            for name, switches in PATHS.items():
+                set_path(switches)
                 for kind, run in kinds.items():
                     measured[name, kind].append(timed(run) / count[kind])
     finally:
-        forces._LOAD_SYMMETRY = True
-    new, base = (results[name] for name in paths)
-    both = new.ok & base.ok
-    diff = np.max(np.abs(new.objective[both] / base.objective[both] - 1)) if both.any() else np.nan
-    print(f"4 clamps, {len(loads)} gravity cases: ms per grasp, min / median of {args.repeat} runs, wall and CPU "
-          f"(batched: {args.grasps} grasps in one call; one call: {calls} calls of one grasp)")
-    print(f"{'':>20} {'batched wall':>17} {'batched CPU':>17} {'one call wall':>17} {'one call CPU':>17}")
+        set_path(PATHS["new (clamp blocks)"])
+    print(f"{title}: ms per grasp, min / median of {args.repeat} runs, wall and CPU "
+          f"(batched: {len(grasps)} grasps in one call; one call: {len(singles)} calls of one grasp)")
+    print(f"{'':>22} {'batched wall':>17} {'batched CPU':>17} {'one call wall':>17} {'one call CPU':>17}")
     stats = {}
-    for name in paths:
+    for name in PATHS:
         row = []
         for kind in kinds:
             times = np.array(measured[name, kind]) * 1e3  # (repeat, wall/CPU)
             for clock in (0, 1):
                 row.append((times[:, clock].min(), np.median(times[:, clock])))
         stats[name] = row
-        print(f"{name:>20} " + " ".join(f"{a:>8.3f} /{b:>7.3f}" for a, b in row))
-    ratio = [(b[0] / a[0], b[1] / a[1]) for a, b in zip(*stats.values())]
-    print(f"{'baseline / new':>20} " + " ".join(f"{a:>7.2f}x /{b:>6.2f}x" for a, b in ratio))
-    print(f"objectives: max rel. diff {diff:.1e} over {both.sum()} grasps solved by both; "
-          f"status equal on {(new.status == base.status).sum()}/{len(new.status)}")
-    print("goals (issue 16): <= 0.5 ms per grasp batched, <= 1 ms one call\n")
+        print(f"{name:>22} " + " ".join(f"{a:>8.3f} /{b:>7.3f}" for a, b in row))
+    new, current = stats["new (clamp blocks)"], stats["current (jaw blocks)"]
+    ratio = [(b[0] / a[0], b[1] / a[1]) for a, b in zip(new, current)]
+    print(f"{'current / new':>22} " + " ".join(f"{a:>7.2f}x /{b:>6.2f}x" for a, b in ratio))
+    (objective, status), (base, base_status) = results["new (clamp blocks)"], results["current (jaw blocks)"]
+    both = np.isfinite(objective) & np.isfinite(base) & (base != 0)
+    diff = np.max(np.abs(objective[both] / base[both] - 1)) if both.any() else np.nan
+    print(f"against the current path: objectives max rel. diff {diff:.1e} over {both.sum()} grasps solved by both; "
+          f"status equal on {(status == base_status).sum()}/{len(status)}")
+    for name in PATHS:
+        print(f"{name:>22}: " + ", ".join(f"{s} {c}" for s, c in zip(*np.unique(results[name][1], return_counts=True))))
+    print()
+
+
+def clamp_tables(part, loads, args):
+    """4 clamps, the six gravity cases: clamp forces without and with a rating, and load margins."""
+    faces, barycentric = part.sample_surface((args.grasps, 4), seed=args.seed + 4)
+    grasps = part.grasp(faces, barycentric, mu=0.5)
+    singles = [grasps[g] for g in range(min(args.calls, args.grasps))]  # indexed before the clock starts
+    closing = lambda result: (result.objective, result.status)  # noqa: E731
+    paths_table(f"4 clamps, {len(loads)} gravity cases", grasps, singles, lambda g: go.clamp_forces(g, loads),
+                closing, args)
+    set_path(PATHS["current (jaw blocks)"])
+    rating = float(np.median(go.clamp_forces(grasps, loads, norm="max").closing[:, 0]))
+    set_path(PATHS["new (clamp blocks)"])
+    paths_table(f"the same with max_force={rating:.0f} N (about half the grasps infeasible)", grasps, singles,
+                lambda g: go.clamp_forces(g, loads, max_force=rating), closing, args)
+    margin = lambda g: go.load_margin(g, np.full(g.batch_shape + (4,), rating), loads)  # noqa: E731
+    paths_table(f"load_margin at {rating:.0f} N per clamp", grasps, singles, margin,
+                lambda m: (np.atleast_1d(m), np.where(np.isnan(np.atleast_1d(m)), "nan", "solved")), args)
+    print("goals (issue 16): <= 0.5 ms per grasp batched, <= 1 ms one call (clamp forces, no rating)\n")
 
 
 def main():
@@ -114,7 +147,7 @@ def main():
     part = go.Part(shapes.random_part(args.seed), thickness=0.002)
     loads = go.gravity_loads(part)
     print(f"{part!r}\nload cases: {len(loads)} (weight along +-x, +-y, +-z)\n")
-    symmetry_table(part, loads, args)
+    clamp_tables(part, loads, args)
     print(
         f"{'clamps':>6} {'direct ms':>10} {'per-call ms':>12} {'cvxpy ms':>9} {'cvxpy/direct':>13} "
         f"{'max rel. diff':>14} {'solved d/c':>11}"

@@ -24,13 +24,17 @@ pressure).
 
 Solving
 -------
-The fast path assembles the conic program with numpy and :mod:`scipy.sparse` and calls
-``clarabel.DefaultSolver`` directly; the sparsity structure depends only on the number of
-contacts, jaws and load cases, so it is built once per call and a batch of grasps only
-refills the values. Loads and lengths are scaled internally so that the solver sees numbers
-of order one whatever the units and size of the part. ``backend="cvxpy"`` solves the same
-program written independently in cvxpy (world-frame jaw forces, the grasp matrix of
-:meth:`graspopt.Grasp.grasp_matrix`, the Clarabel solver): the reference formulation.
+The fast path assembles the conic program with numpy and calls ``clarabel.DefaultSolver``
+directly (:mod:`graspopt._force_programs`); the sparsity structure depends only on the number
+of contacts, jaws and load cases, so it is built once and a batch of grasps only refills the
+values. Clamps are solved with one variable block per clamp (its two jaws share one point, so
+only their sum matters: 4 variables and one cone per load case and clamp instead of 6 and
+two), point contacts with one block per jaw; a clamp grasp that the clamp blocks neither solve
+accurately nor prove infeasible is solved again per jaw, whose status it then reports. Loads
+and lengths are scaled internally so that the solver sees numbers of order one whatever the
+units and size of the part. ``backend="cvxpy"`` solves the same program written independently
+in cvxpy (world-frame jaw forces, the grasp matrix of :meth:`graspopt.Grasp.grasp_matrix`, the
+Clarabel solver): the reference formulation.
 
 The +-load symmetry
 -------------------
@@ -508,11 +512,11 @@ def _program_data(grasp, loads, arm, length, force, mode, bounded, blocks):
 def _clarabel_closing(grasp, loads, norm, max_force, arm, length, force):
     """(status, closing, jaw forces, Clarabel's words) of every grasp, by the direct programs.
 
-    Clamps are solved with one block per clamp (while :data:`_CLAMP_BLOCKS` is on); a grasp
-    that program does not solve accurately (Clarabel's ``Solved`` and equilibrium to
-    :data:`ACCURATE`) is decided by the jaw program as before it, so that infeasible and
-    inaccurate grasps keep the jaw program's certificate and status (the clamp blocks can stop
-    at a less clean one: "almost" infeasible).
+    Clamps are solved with one block per clamp (while :data:`_CLAMP_BLOCKS` is on). A grasp
+    that program neither solves accurately (Clarabel's ``Solved`` and equilibrium to
+    :data:`ACCURATE`) nor proves infeasible (``PrimalInfeasible``, a certificate to Clarabel's
+    full tolerances) is decided by the jaw program as before it: its status and its
+    certificate (the clamp blocks can stop at a less clean one, "almost" infeasible).
     """
     blocks = _CLAMP_BLOCKS and grasp.jaws == 2
     solved = _solve_closing(grasp, loads, norm, max_force, arm, length, force, blocks)
@@ -523,7 +527,7 @@ def _clarabel_closing(grasp, loads, norm, max_force, arm, length, force):
     accurate[accurate] = (
         _residual(jaw_forces[accurate], loads, arm[accurate], length[accurate], force[accurate, None]) <= ACCURATE
     )
-    again = np.flatnonzero(~accurate)
+    again = np.flatnonzero(~accurate & (status != "infeasible"))
     if len(again) == 0:
         return solved
     status, raw = status.astype(object), raw.astype(object)

@@ -913,3 +913,294 @@ def test_load_margin_drops_the_negatives_and_keeps_its_value(seed, monkeypatch):
     np.testing.assert_allclose(margin, 1.0, rtol=1e-6)  # the negatives are held by the same c
     reference = [go.load_margin(grasps[g], closing[g], loads, backend="cvxpy") for g in range(3)]
     np.testing.assert_allclose(reference, margin[:3], rtol=1e-6)
+
+
+# -- one variable block per clamp ----------------------------------------------------------------
+
+
+def _jaw_blocks(monkeypatch, function, *args, **kwargs):
+    """``function`` with clamps solved by the jaw program (the path before the clamp blocks)."""
+    with monkeypatch.context() as patch:
+        patch.setattr(forces, "_CLAMP_BLOCKS", False)
+        return function(*args, **kwargs)
+
+
+def _programs_used(monkeypatch):
+    """Record the class of every program handed to Clarabel."""
+    used = []
+    solve = _force_programs.solve_all
+
+    def recording(program, *rest):
+        used.append(type(program).__name__)
+        return solve(program, *rest)
+
+    monkeypatch.setattr(_force_programs, "solve_all", recording)
+    return used
+
+
+#: Statuses of the jaw program that the clamp blocks may improve on: they are decided to full
+#: accuracy by the clamp blocks (module docstring of graspopt._force_programs), not by the jaw
+#: program, where the jaw program stopped short ("almost") or failed.
+_IMPROVABLE = ("optimal_inaccurate", "infeasible_inaccurate", "solver_error")
+
+
+def _assert_same_or_better(blocks, jaws, loads, grasps, norm, max_force=None):
+    """Clamp blocks against the jaw program: the same statuses and objectives; where a status
+    differs, the jaw program's was inaccurate, the clamp blocks' is accurate, and the cvxpy
+    reference agrees on whether the grasp holds."""
+    status, base = np.atleast_1d(blocks.status), np.atleast_1d(jaws.status)
+    differ = np.flatnonzero(status != base)
+    for g in differ:
+        assert base[g] in _IMPROVABLE and status[g] in ("optimal", "infeasible"), (status[g], base[g])
+        reference = go.clamp_forces(grasps[g], loads, norm=norm, max_force=max_force, backend="cvxpy")
+        assert reference.ok == (status[g] == "optimal")
+    same = np.flatnonzero(status == base)
+    pick = (lambda r: forces.ForceResult(*(np.asarray(getattr(r, f))[same] for f in (
+        "status", "closing", "jaw_forces", "objective", "residual", "message")))) if grasps.batch_shape else None
+    if pick is not None and len(same) < len(status):
+        blocks, jaws = pick(blocks), pick(jaws)
+    if np.any(jaws.ok):
+        _assert_same_result(blocks, jaws, norm)
+    return differ
+
+
+def _flat_plate_clamps(seed, count, n):
+    """Frictionless clamps at random points of a flat plate, and the loads they can hold (its
+    normal forces and tilting torques, each both ways)."""
+    rng = np.random.default_rng(seed)
+    points = np.concatenate([rng.uniform(-0.4, 0.4, size=(count, n, 2)), np.zeros((count, n, 1))], axis=-1)
+    grasps = go.Grasp(points, np.broadcast_to([0.0, 0.0, 1.0], (count, n, 3)), mu=0.0, center=np.zeros(3))
+    return grasps, _axis_pairs(3, 30.0, 3.0)[[4, 5, 6, 7, 8, 9]]
+
+
+@pytest.mark.parametrize("seed", range(8))
+def test_clamp_blocks_equal_the_jaw_program(seed, monkeypatch):
+    """Random grasps, 2D and 3D, every objective, with friction from 1e-3 to 1000 and without,
+    with a rating that about half the grasps cannot meet (infeasible ones included)."""
+    norm = forces.FORCE_NORMS[seed % 3]
+    mu = [0.5, 0.0, 1e-3, 3.0, 1000.0, 0.3, 0.05, 0.8][seed]
+    if mu == 0:
+        grasps, loads = _flat_plate_clamps(seed, 24, 4)
+    elif seed < 5:
+        part, grasps = random_grasps(seed, 24, 3 + seed % 3)
+        grasps = grasps.replace(mu=mu)
+        loads = go.gravity_loads(part)
+    else:
+        d = 2 if seed == 7 else 3
+        grasps = _random_clamps(seed, 24, 3 + seed % 4, d=d, mu=mu)
+        loads = _axis_pairs(d, 40.0, 3.0)
+    used = _programs_used(monkeypatch)
+    blocks = go.clamp_forces(grasps, loads, norm=norm)
+    assert used[0] == "ClampProgram"
+    jaws = _jaw_blocks(monkeypatch, go.clamp_forces, grasps, loads, norm=norm)
+    assert set(used[len(used) - 1 :]) == {"JawProgram"}
+    _assert_same_or_better(blocks, jaws, loads, grasps, norm)
+    for g in np.flatnonzero(blocks.ok):
+        _check_any_dim(grasps[g], _single(blocks, g), loads)
+    feasible = np.isfinite(jaws.objective)
+    if feasible.sum() >= 2:  # a rating that about half the feasible grasps cannot meet
+        rating = float(np.median(go.clamp_forces(grasps[np.flatnonzero(feasible)], loads, norm="max").closing[:, 0]))
+        rated = go.clamp_forces(grasps, loads, norm=norm, max_force=rating)
+        base = _jaw_blocks(monkeypatch, go.clamp_forces, grasps, loads, norm=norm, max_force=rating)
+        assert np.any(rated.status == "infeasible") and np.any(rated.ok)
+        _assert_same_or_better(rated, base, loads, grasps, norm, max_force=rating)
+        for g in np.flatnonzero(rated.ok):
+            _check_any_dim(grasps[g], _single(rated, g), loads, max_force=rating)
+    for g in range(3):  # one call per grasp: the same as the batch
+        one = go.clamp_forces(grasps[g], loads, norm=norm)
+        assert one.status == blocks.status[g]
+        if one.ok:
+            np.testing.assert_allclose(one.objective, blocks.objective[g], rtol=1e-6)
+
+
+def test_clamp_blocks_hold_every_kind_of_demand_like_the_jaw_program(monkeypatch):
+    """The cases of the closed-form tests, one call at a time: infeasible torques about two
+    clamps' axis, a rating too low, frictionless clamps, an in-plane load."""
+    rotation = Rotation.from_euler("xyz", [0.3, -0.7, 1.1]).as_matrix()
+    two = go.Grasp(np.array([[-0.5, 0, 0], [0.5, 0, 0]]) @ rotation.T, np.tile(rotation[:, 2], (2, 1)), mu=MU,
+                   center=[0, 0, 0])
+    about_axis = [wrench([0, 0, -10.0], rotation=rotation), wrench(torque=[2.0, 0, 0], rotation=rotation)]
+    triangle = polygon_grasp(3, mu=MU)
+    needed = 100.0 / (2 * MU * 3)
+    demands = [
+        (two, about_axis, {}),
+        (triangle, wrench([100.0, 0, 0]), {"max_force": 0.95 * needed}),
+        (triangle, wrench([100.0, 0, 0]), {"max_force": 1.05 * needed, "norm": "max"}),
+        (polygon_grasp(4, mu=0.0), [wrench([0, 0, -30.0]), wrench([0, 0, 30.0])], {}),
+        (polygon_grasp(4, mu=0.0), wrench([5.0, 0, 0]), {}),
+        (triangle, [wrench([60.0, 0, 0]), wrench(torque=[0, 0, 9.0])], {"norm": "sum"}),
+    ]
+    for grasp, loads, options in demands:
+        blocks = go.clamp_forces(grasp, loads, **options)
+        jaws = _jaw_blocks(monkeypatch, go.clamp_forces, grasp, loads, **options)
+        assert blocks.status == jaws.status and blocks.message == jaws.message
+        if jaws.ok:
+            np.testing.assert_allclose(blocks.objective, jaws.objective, rtol=1e-6)
+            check_solution(grasp, blocks, loads, max_force=options.get("max_force"))
+        else:
+            assert np.all(np.isnan(blocks.jaw_forces)) and blocks.objective == np.inf
+    assert go.clamp_forces(two, about_axis).message.endswith("load case(s) [1]")
+
+
+def test_point_contacts_never_take_the_clamp_blocks(monkeypatch):
+    used = _programs_used(monkeypatch)
+    grasp = polygon_grasp(4, contact="point", mu=0.4)
+    loads = [wrench([0, 0, -30.0]), wrench([0, 0, 30.0])]
+    result = go.clamp_forces(grasp, loads)
+    assert result.status == "infeasible" and "load case(s) [1]" in result.message
+    assert go.load_margin(grasp, [10.0] * 4, loads[0]) == pytest.approx(4 * 10.0 / 30.0, rel=1e-6)
+    assert set(used) == {"JawProgram"}
+
+
+def test_the_clamp_block_rebuild_is_exact():
+    """Independent of the solver: any block (a, b, g) in its cone gives jaw forces in theirs
+    that sum to the block's net force, in 3D and 2D, frictional and frictionless."""
+    rng = np.random.default_rng(5)
+    for d, frictional in ((3, True), (2, True), (3, False)):
+        n, k, mu = 3, 2, 0.4
+        program = _force_programs.clamp_program(n, k, d, frictional, "closing", False)
+        normals = rng.normal(size=(50, n, d))
+        normals /= np.linalg.norm(normals, axis=-1, keepdims=True)
+        tangents = forces._tangents(normals)  # (m, n, d - 1, d)
+        c = rng.uniform(0.5, 2.0, size=(50, n))
+        if frictional:
+            a, b = (rng.uniform(0, 1, size=(50, k, n)) * c[:, None] for _ in range(2))
+            a[:, 0, 0] = 0.0  # a jaw that does not touch, and a block with no force at all
+            a[:, 1, 1] = b[:, 1, 1] = 0.0
+            g = rng.normal(size=(50, k, n, d - 1))
+            g *= ((a + b) * rng.uniform(0, 1, size=(50, k, n)) / np.linalg.norm(g, axis=-1))[..., None]
+            g[:, 0, 2] *= (a + b)[:, 0, 2, None] / np.linalg.norm(g[:, 0, 2], axis=-1, keepdims=True)  # on the cone
+            block = np.concatenate([a[..., None], b[..., None], g], axis=-1)
+            directions = np.concatenate([normals[:, :, None], -normals[:, :, None], mu * tangents], axis=2)
+            net = (a - b)[..., None] * normals[:, None] + mu * np.einsum("mkna,mnad->mknd", g, tangents)
+        else:
+            block = rng.uniform(-1, 1, size=(50, k, n, 1)) * c[:, None, :, None]
+            directions = normals[:, :, None]
+            net = block * normals[:, None]
+        x = np.concatenate([c, block.reshape(50, -1)], axis=1)
+        jaw = program.jaw_forces(x, directions)  # (m, k, n, 2, d)
+        np.testing.assert_allclose(jaw.sum(axis=-2), net, atol=1e-12)
+        sides = np.stack([normals, -normals], axis=-2)[:, None]  # (m, 1, n, 2, d)
+        normal = np.einsum("mknjd,mnjd->mknj", jaw, sides[:, 0])
+        tangential = np.linalg.norm(jaw - normal[..., None] * sides, axis=-1)
+        assert np.all(normal >= -1e-12) and np.all(normal <= c[:, None, :, None] + 1e-12)
+        assert np.all(tangential <= (mu if frictional else 0.0) * normal + 1e-12)
+
+
+@pytest.mark.parametrize("wrong", ["halves", "all on jaw 0", "shares swapped"])
+def test_a_wrong_clamp_block_rebuild_is_caught(wrong, monkeypatch):
+    """Splits of the tangential force that keep the equilibrium (so no residual check sees
+    them) but not the cones: the solution checks fail for every grasp."""
+    def rebuild(self, x, directions):
+        n, k, d, B, w = self.sizes
+        block = x[:, self.nc :].reshape(len(x), k, n, B)
+        normal = directions[:, None, :, 0]
+        a, b = block[..., :1], block[..., 1:2]
+        tangential = np.einsum("mkna,mnad->mknd", block[..., 2:], directions[:, :, 2:])
+        share = {"halves": 0.5 + 0 * a, "all on jaw 0": 1.0 + 0 * a, "shares swapped": b / (a + b)}[wrong]
+        return np.stack([a * normal + share * tangential, -b * normal + (1 - share) * tangential], axis=-2)
+
+    part, grasps = random_grasps(7, 6, 4)
+    loads = go.gravity_loads(part)
+    monkeypatch.setattr(_force_programs.ClampProgram, "jaw_forces", rebuild)
+    result = go.clamp_forces(grasps, loads)
+    assert np.all(result.status == "optimal")  # equilibrium holds: nothing was sent to the jaw program
+    caught = 0
+    for g in range(6):
+        try:
+            check_solution(grasps[g], _single(result, g), loads)
+        except AssertionError:
+            caught += 1
+    assert caught == 6
+
+
+def test_grasps_the_clamp_blocks_do_not_solve_go_to_the_jaw_program(monkeypatch):
+    """A rebuild that breaks the equilibrium, and a solver that stops short, on some grasps:
+    those grasps get the jaw program's answer, the others stay with the clamp blocks."""
+    part, grasps = random_grasps(8, 10, 4)
+    loads = go.gravity_loads(part)
+    jaws = _jaw_blocks(monkeypatch, go.clamp_forces, grasps, loads)
+    spoiled = [1, 4, 5]
+    rebuild = _force_programs.ClampProgram.jaw_forces
+
+    def unbalanced(self, x, directions):
+        forces_ = rebuild(self, x, directions)
+        if len(x) == 10:
+            forces_[spoiled] *= 1.01
+        return forces_
+
+    with monkeypatch.context() as patch:
+        patch.setattr(_force_programs.ClampProgram, "jaw_forces", unbalanced)
+        used = _programs_used(patch)
+        result = go.clamp_forces(grasps, loads)
+    assert used == ["ClampProgram", "JawProgram"]
+    _assert_same_result(result, jaws, "l2")
+    for g in range(10):
+        check_solution(grasps[g], _single(result, g), loads)
+    solve = _force_programs.solve_all
+
+    def short(program, data, b, norm):
+        names, x = solve(program, data, b, norm)
+        if isinstance(program, _force_programs.ClampProgram):
+            names = ["AlmostSolved" if g in spoiled else name for g, name in enumerate(names)]
+        return names, x
+
+    monkeypatch.setattr(_force_programs, "solve_all", short)
+    result = go.clamp_forces(grasps, loads)
+    _assert_same_result(result, jaws, "l2")
+    margin = go.load_margin(grasps, result.closing, loads)
+    np.testing.assert_allclose(margin, 1.0, rtol=1e-6)
+
+
+def test_clamp_block_results_do_not_depend_on_other_grasps_or_calls():
+    """Kept solvers without equilibration: the same bits for a grasp alone, in any batch, in
+    any call order."""
+    part, grasps = random_grasps(3, 12, 4)
+    loads = go.gravity_loads(part)
+    first = go.clamp_forces(grasps, loads)
+    assert np.all(first.status == "optimal")
+    go.clamp_forces(grasps, loads[:2] * 7.0)  # another program
+    go.clamp_forces(forces._flat_grasp(grasps, 12, [5]), loads * 3.0)  # the same program, other data
+    order = np.arange(12)[::-1]
+    reversed_ = go.clamp_forces(forces._flat_grasp(grasps, 12, order), loads)
+    alone = go.clamp_forces(forces._flat_grasp(grasps, 12, [7]), loads)
+    for field in ("closing", "jaw_forces", "objective", "residual"):
+        np.testing.assert_array_equal(getattr(reversed_, field), getattr(first, field)[order])
+        np.testing.assert_array_equal(getattr(alone, field)[0], getattr(first, field)[7])
+    margins = go.load_margin(grasps, first.closing * 1.5, loads)
+    np.testing.assert_array_equal(go.load_margin(forces._flat_grasp(grasps, 12, order), first.closing[order] * 1.5,
+                                                 loads), margins[order])
+
+
+def test_threads_share_no_solver():
+    """Calls in threads at once (one program structure) give the bits of the calls in turn."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    part, grasps = random_grasps(2, 16, 4)
+    loads = go.gravity_loads(part)
+    batches = [forces._flat_grasp(grasps, 16, np.arange(i, 16, 4)) for i in range(4)]
+    serial = [go.clamp_forces(batch, loads).closing for batch in batches]
+    with ThreadPoolExecutor(4) as pool:
+        for _ in range(3):
+            threaded = list(pool.map(lambda batch: go.clamp_forces(batch, loads).closing, batches * 2))
+            for got, expected in zip(threaded, serial * 2):
+                np.testing.assert_array_equal(got, expected)
+
+
+@pytest.mark.parametrize("mu", [0.0, 0.4])
+def test_load_margin_with_clamp_blocks_equals_the_jaw_program(mu, monkeypatch):
+    if mu == 0:
+        grasps, loads = _flat_plate_clamps(21, 16, 5)
+    else:
+        grasps, loads = _random_clamps(21, 16, 5, mu=mu), _axis_pairs(3, 30.0, 3.0)
+    solved = go.clamp_forces(grasps, loads)
+    assert solved.ok.sum() >= 8
+    closing = np.where(solved.ok[:, None], solved.closing, 1.0) * np.linspace(0.5, 2.0, 16)[:, None]
+    used = _programs_used(monkeypatch)
+    margin = go.load_margin(grasps, closing, loads)
+    assert used[0] == "ClampProgram"
+    jaws = _jaw_blocks(monkeypatch, go.load_margin, grasps, closing, loads)
+    np.testing.assert_allclose(margin, jaws, rtol=1e-6, atol=1e-9)
+    assert np.all(np.isfinite(margin))
+    one = go.load_margin(grasps[3], closing[3], loads)
+    np.testing.assert_allclose(one, margin[3], rtol=1e-6)
