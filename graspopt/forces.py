@@ -204,9 +204,10 @@ def _wrench_norm(wrenches, length):
     d = 3 if wrenches.shape[-1] == 6 else 2
     scaled = np.concatenate([wrenches[..., :d], wrenches[..., d:] / length[..., None, None]], axis=-1)
     largest = np.abs(scaled).max(axis=-1)
-    safe = np.where((largest > 0) & np.isfinite(largest), largest, 1.0)
+    finite = np.isfinite(largest)
+    safe = np.where((largest > 0) & finite, largest, 1.0)
     norm = np.linalg.norm(scaled / safe[..., None], axis=-1) * safe
-    return np.where(np.isfinite(largest), norm, np.inf)
+    return np.where(finite, norm, np.inf)
 
 
 # -- the +-load symmetry -----------------------------------------------------------------------
@@ -486,19 +487,21 @@ def _program_data(grasp, loads, arm, length, force, mode, bounded, blocks):
     """
     m, k, d, n = len(arm), len(loads), grasp.dim, grasp.n_contacts
     frictional = grasp.mu > 0
-    frames = _jaw_frames(grasp, frictional)
-    if frictional:  # tangential variables are f_t / mu: the cone is ||g|| <= f_n whatever mu
-        frames = frames * np.concatenate([[1.0], np.full(d - 1, grasp.mu)])[:, None]
     arm = arm / length[:, None, None]
+    # tangential variables are f_t / mu: the cone is ||g|| <= f_n whatever mu
     if blocks:
         program = _force_programs.clamp_program(n, k, d, frictional, mode, bounded)
-        directions = np.concatenate([frames[:, :, 0, :1], frames[:, :, 1]], axis=-2) if frictional else frames[:, :, 0]
-        unit = _jaw_wrenches(directions[:, :, None], arm)[:, :, 0]  # (m, n, B, w): order (k, n, B, w)
+        normal = grasp.normals[:, :, None]
+        directions = np.concatenate([normal, -normal, grasp.mu * _tangents(grasp.normals)], axis=2) if frictional else normal
+        arm = np.broadcast_to(arm[:, :, None], directions.shape)
+        unit = np.concatenate([directions, _moment(arm, directions)], axis=-1)  # (m, n, B, w): order (k, n, B, w)
         geometry = np.broadcast_to(unit[:, None], (m, k) + unit.shape[1:])
     else:
         program = _force_programs.jaw_program(n, grasp.jaws, k, d, frictional, mode, bounded)
-        directions = frames
-        by_row = np.moveaxis(_jaw_wrenches(frames, arm), -1, 1)  # (m, w, n, J, D): order (k, w, n, J, D)
+        directions = _jaw_frames(grasp, frictional)
+        if frictional:
+            directions = directions * np.concatenate([[1.0], np.full(d - 1, grasp.mu)])[:, None]
+        by_row = np.moveaxis(_jaw_wrenches(directions, arm), -1, 1)  # (m, w, n, J, D): order (k, w, n, J, D)
         geometry = np.broadcast_to(by_row[:, None], (m, k) + by_row.shape[1:])
     scaled = np.concatenate(
         [loads[None, :, :d] / force[:, None, None], loads[None, :, d:] / (force * length)[:, None, None]], axis=-1
