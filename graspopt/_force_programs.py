@@ -32,11 +32,14 @@ Solvers
 for every grasp (:meth:`clarabel.DefaultSolver.update`). The :class:`JawProgram` is solved as
 first landed: the symbolic factorisation and the equilibration of the first grasp are kept,
 and a grasp not ``Solved`` that way is solved again by a fresh solver. The
-:class:`ClampProgram` is solved without equilibration (and without iterative refinement, a
-third of its time), so that an updated solver gives the same bits as a fresh one: its solver
-is kept from one call to the next (a one-grasp call costs an update, not a new solver), taken
-out of its pool while it solves so that threads never share one, and a call's results do not
-depend on the calls before it.
+:class:`ClampProgram` is solved without equilibration, so that an updated solver gives the
+same bits as a fresh one: its solver is kept from one call to the next (a one-grasp call costs
+an update, not a new solver), taken out of its pool while it solves so that threads never
+share one, and a grasp's results depend neither on the other grasps of its batch nor on the
+calls before it. It also goes without iterative refinement (a third of its time) and with gap
+and feasibility tolerances of 1e-9 instead of 1e-8 (see :attr:`ClampProgram.options`);
+:func:`graspopt.clamp_forces` sends a grasp it does not solve accurately, or prove infeasible,
+to the jaw program.
 """
 
 from __future__ import annotations
@@ -234,8 +237,9 @@ class ClampProgram(_Program):
     #: grasp it was built for, so a kept solver gives every call the same bits as a fresh one;
     #: iterative refinement costs a third of the time of these small programs, and gap and
     #: feasibility tolerances ten times tighter than the jaw program's (5 % of the time) keep the
-    #: objectives at least as close to the optimum as its own. A grasp that is not solved
-    #: accurately this way goes to the jaw program (see ``forces._clarabel_closing``).
+    #: objectives about as close to the optimum as its own (against solves to 1e-12, friction
+    #: 1e-3 to 1000, every objective). A grasp that is not solved accurately this way goes to the
+    #: jaw program (see ``forces._clarabel_closing``).
     options = {
         "equilibrate_enable": False,
         "iterative_refinement_enable": False,

@@ -948,19 +948,15 @@ def _assert_same_or_better(blocks, jaws, loads, grasps, norm, max_force=None):
     """Clamp blocks against the jaw program: the same statuses and objectives; where a status
     differs, the jaw program's was inaccurate, the clamp blocks' is accurate, and the cvxpy
     reference agrees on whether the grasp holds."""
-    status, base = np.atleast_1d(blocks.status), np.atleast_1d(jaws.status)
+    status, base = blocks.status, jaws.status
     differ = np.flatnonzero(status != base)
     for g in differ:
         assert base[g] in _IMPROVABLE and status[g] in ("optimal", "infeasible"), (status[g], base[g])
         reference = go.clamp_forces(grasps[g], loads, norm=norm, max_force=max_force, backend="cvxpy")
         assert reference.ok == (status[g] == "optimal")
-    same = np.flatnonzero(status == base)
-    pick = (lambda r: forces.ForceResult(*(np.asarray(getattr(r, f))[same] for f in (
-        "status", "closing", "jaw_forces", "objective", "residual", "message")))) if grasps.batch_shape else None
-    if pick is not None and len(same) < len(status):
-        blocks, jaws = pick(blocks), pick(jaws)
-    if np.any(jaws.ok):
-        _assert_same_result(blocks, jaws, norm)
+    same = status == base
+    if np.any(jaws.ok[same]):
+        _assert_same_result(_single(blocks, same), _single(jaws, same), norm)
     return differ
 
 
