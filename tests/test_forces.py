@@ -1160,9 +1160,12 @@ def test_clamp_block_results_do_not_depend_on_other_grasps_or_calls():
     order = np.arange(12)[::-1]
     reversed_ = go.clamp_forces(forces._flat_grasp(grasps, 12, order), loads)
     alone = go.clamp_forces(forces._flat_grasp(grasps, 12, [7]), loads)
+    _force_programs.clamp_program.cache_clear()  # a fresh solver for the first grasp
+    fresh = go.clamp_forces(forces._flat_grasp(grasps, 12, [7, 2]), loads)
     for field in ("closing", "jaw_forces", "objective", "residual"):
         np.testing.assert_array_equal(getattr(reversed_, field), getattr(first, field)[order])
         np.testing.assert_array_equal(getattr(alone, field)[0], getattr(first, field)[7])
+        np.testing.assert_array_equal(getattr(fresh, field), getattr(first, field)[[7, 2]])
     margins = go.load_margin(grasps, first.closing * 1.5, loads)
     np.testing.assert_array_equal(go.load_margin(forces._flat_grasp(grasps, 12, order), first.closing[order] * 1.5,
                                                  loads), margins[order])
