@@ -1203,3 +1203,18 @@ def test_load_margin_with_clamp_blocks_equals_the_jaw_program(mu, monkeypatch):
     assert np.all(np.isfinite(margin))
     one = go.load_margin(grasps[3], closing[3], loads)
     np.testing.assert_allclose(one, margin[3], rtol=1e-6)
+
+
+def test_two_clamps_are_proved_infeasible_where_the_jaw_program_stops_short(monkeypatch):
+    """Two clamps cannot hold a part's six gravity cases (the weight's torque about their line):
+    the clamp blocks prove it for every grasp, to full accuracy; where the jaw program's
+    certificate stops at "almost" (or fails), the cvxpy reference agrees with the proof."""
+    part = go.Part(_random_mesh(1), thickness=0.002)
+    faces, barycentric = part.sample_surface((30, 2), seed=2)
+    grasps = part.grasp(faces, barycentric, mu=0.5)
+    loads = go.gravity_loads(part)
+    blocks = go.clamp_forces(grasps, loads)
+    jaws = _jaw_blocks(monkeypatch, go.clamp_forces, grasps, loads)
+    assert np.all(blocks.status == "infeasible") and np.all(np.isinf(blocks.objective))
+    differ = _assert_same_or_better(blocks, jaws, loads, grasps, "l2")
+    assert np.all(np.char.find(blocks.message[differ].astype(str), "PrimalInfeasible") >= 0)
