@@ -491,10 +491,11 @@ def _program_data(grasp, loads, arm, length, force, mode, bounded, blocks):
     # tangential variables are f_t / mu: the cone is ||g|| <= f_n whatever mu
     if blocks:
         program = _force_programs.clamp_program(n, k, d, frictional, mode, bounded)
-        normal = grasp.normals[:, :, None]
-        directions = np.concatenate([normal, -normal, grasp.mu * _tangents(grasp.normals)], axis=2) if frictional else normal
+        directions = grasp.normals[:, :, None]  # (m, n, B, d): n, -n, mu t_1, ...; frictionless n
+        if frictional:
+            directions = np.concatenate([directions, -directions, grasp.mu * _tangents(grasp.normals)], axis=2)
         arm = np.broadcast_to(arm[:, :, None], directions.shape)
-        unit = np.concatenate([directions, _moment(arm, directions)], axis=-1)  # (m, n, B, w): order (k, n, B, w)
+        unit = np.concatenate([directions, _moment(arm, directions)], axis=-1)  # (m, n, B, w): (k, n, B, w)
         geometry = np.broadcast_to(unit[:, None], (m, k) + unit.shape[1:])
     else:
         program = _force_programs.jaw_program(n, grasp.jaws, k, d, frictional, mode, bounded)
@@ -545,7 +546,8 @@ def _solve_closing(grasp, loads, norm, max_force, arm, length, force, blocks):
     mode = "max" if norm == "max" else "closing"
     # friction carries loads at forces ~ load / mu: for large mu that is the force scale
     force = np.where(force > 0, force, 1.0) / max(1.0, grasp.mu)
-    program, directions, data, scaled = _program_data(grasp, loads, arm, length, force, mode, max_force is not None, blocks)
+    bounded = max_force is not None
+    program, directions, data, scaled = _program_data(grasp, loads, arm, length, force, mode, bounded, blocks)
     b = np.zeros((m, program.n_rows))
     b[:, : scaled.shape[1]] = -scaled
     if max_force is not None:
