@@ -36,6 +36,17 @@ def random_grasps(seed, count, n):
     return part, part.grasp(faces, barycentric, mu=float(np.random.default_rng(seed).uniform(0.2, 1.0)))
 
 
+def solutions_caught(grasps, result, loads):
+    """How many of a batch's solutions :func:`check_solution` rejects."""
+    caught = 0
+    for g in range(len(grasps.points)):
+        try:
+            check_solution(grasps[g], _single(result, g), loads)
+        except AssertionError:
+            caught += 1
+    return caught
+
+
 def check_solution(grasp, result, loads, max_force=None, center=None):
     """Equilibrium, cones and bounds of a solution, checked from the raw jaw forces."""
     loads = np.atleast_2d(loads)
@@ -819,13 +830,7 @@ def test_a_wrong_swap_is_caught(wrong, monkeypatch):
     loads = go.gravity_loads(part)
     monkeypatch.setattr(forces, "_rebuild", rebuild)
     result = go.clamp_forces(grasps, loads)
-    caught = 0
-    for g in range(6):
-        try:
-            check_solution(grasps[g], _single(result, g), loads)
-        except AssertionError:
-            caught += 1
-    assert caught == 6
+    assert solutions_caught(grasps, result, loads) == 6
 
 
 def test_symmetric_path_matches_the_cvxpy_model():
@@ -1101,13 +1106,7 @@ def test_a_wrong_clamp_block_rebuild_is_caught(wrong, monkeypatch):
     monkeypatch.setattr(_force_programs.ClampProgram, "jaw_forces", rebuild)
     result = go.clamp_forces(grasps, loads)
     assert np.all(result.status == "optimal")  # equilibrium holds: nothing was sent to the jaw program
-    caught = 0
-    for g in range(6):
-        try:
-            check_solution(grasps[g], _single(result, g), loads)
-        except AssertionError:
-            caught += 1
-    assert caught == 6
+    assert solutions_caught(grasps, result, loads) == 6
 
 
 def test_grasps_the_clamp_blocks_do_not_solve_go_to_the_jaw_program(monkeypatch):
