@@ -12,7 +12,8 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
-__all__ = ["segment_distances", "box_pair_distances", "SERIAL_BELOW"]
+__all__ = ["segment_distances", "box_pair_distances", "clamp_pair_min_distances", "boxes_apart_from_mesh", "mesh_triangles",
+           "boxes_apart_from_box", "SERIAL_BELOW"]
 
 #: Work items (point-segment or box pairs x 256) below which a kernel runs on one thread: a
 #: parallel launch costs ~10 us on an idle machine and milliseconds when the other cores are
@@ -135,8 +136,9 @@ def _segment_pair(p1, q1, p2, q2, out1, out2):
 
 
 @njit(cache=True)
-def _box_pair_one(k, ca, ra, ha, cb, rb, hb, cutoff, corners, edges, distance, point_a, point_b, direction):
-    """Box pair k (the loop body of both box-pair kernels)."""
+def _box_pair_one(ca, ra, ha, cb, rb, hb, cutoff, corners, edges, k, distance, point_a, point_b, direction):
+    """One box pair (centres (3,), rotations (3, 3), half extents (3,)) into row k of the outputs
+    (the loop body of every box-pair kernel)."""
     # separating axes: the 3 + 3 face normals and the 9 edge cross products
     best, best_along = -np.inf, 0.0
     best_axis = np.zeros(3)
@@ -144,15 +146,15 @@ def _box_pair_one(k, ca, ra, ha, cb, rb, hb, cutoff, corners, edges, distance, p
     for l in range(15):
         if l < 3:
             for i in range(3):
-                axis[i] = ra[k, i, l]
+                axis[i] = ra[i, l]
         elif l < 6:
             for i in range(3):
-                axis[i] = rb[k, i, l - 3]
+                axis[i] = rb[i, l - 3]
         else:
             p, q = (l - 6) // 3, (l - 6) % 3
-            axis[0] = ra[k, 1, p] * rb[k, 2, q] - ra[k, 2, p] * rb[k, 1, q]
-            axis[1] = ra[k, 2, p] * rb[k, 0, q] - ra[k, 0, p] * rb[k, 2, q]
-            axis[2] = ra[k, 0, p] * rb[k, 1, q] - ra[k, 1, p] * rb[k, 0, q]
+            axis[0] = ra[1, p] * rb[2, q] - ra[2, p] * rb[1, q]
+            axis[1] = ra[2, p] * rb[0, q] - ra[0, p] * rb[2, q]
+            axis[2] = ra[0, p] * rb[1, q] - ra[1, p] * rb[0, q]
         length = np.sqrt(axis[0] ** 2 + axis[1] ** 2 + axis[2] ** 2)
         if length <= 1e-9:
             continue
@@ -162,12 +164,12 @@ def _box_pair_one(k, ca, ra, ha, cb, rb, hb, cutoff, corners, edges, distance, p
         for m in range(3):
             dot_a = dot_b = 0.0
             for i in range(3):
-                dot_a += axis[i] * ra[k, i, m]
-                dot_b += axis[i] * rb[k, i, m]
-            radius_a += ha[k, m] * abs(dot_a)
-            radius_b += hb[k, m] * abs(dot_b)
+                dot_a += axis[i] * ra[i, m]
+                dot_b += axis[i] * rb[i, m]
+            radius_a += ha[m] * abs(dot_a)
+            radius_b += hb[m] * abs(dot_b)
         for i in range(3):
-            along += axis[i] * (cb[k, i] - ca[k, i])
+            along += axis[i] * (cb[i] - ca[i])
         gap = abs(along) - radius_a - radius_b
         if gap > best:
             best, best_along = gap, along
@@ -181,15 +183,15 @@ def _box_pair_one(k, ca, ra, ha, cb, rb, hb, cutoff, corners, edges, distance, p
         for i in range(3):
             best_axis[i] *= flip
         for i in range(3):
-            support_a = ca[k, i]
-            support_b = cb[k, i]
+            support_a = ca[i]
+            support_b = cb[i]
             for m in range(3):
                 proj_a = proj_b = 0.0
                 for j in range(3):
-                    proj_a += ra[k, j, m] * best_axis[j]
-                    proj_b += rb[k, j, m] * best_axis[j]
-                support_a -= ra[k, i, m] * ha[k, m] * _sign(proj_a)
-                support_b += rb[k, i, m] * hb[k, m] * _sign(proj_b)
+                    proj_a += ra[j, m] * best_axis[j]
+                    proj_b += rb[j, m] * best_axis[j]
+                support_a -= ra[i, m] * ha[m] * _sign(proj_a)
+                support_b += rb[i, m] * hb[m] * _sign(proj_b)
             point_a[k, i] = point_b[k, i] = 0.5 * (support_a + support_b)
             direction[k, i] = best_axis[i]
         distance[k] = best
@@ -198,23 +200,23 @@ def _box_pair_one(k, ca, ra, ha, cb, rb, hb, cutoff, corners, edges, distance, p
     corner_b = np.empty((8, 3))
     for v in range(8):
         for i in range(3):
-            corner_a[v, i] = ca[k, i]
-            corner_b[v, i] = cb[k, i]
+            corner_a[v, i] = ca[i]
+            corner_b[v, i] = cb[i]
             for m in range(3):
-                corner_a[v, i] += ra[k, i, m] * corners[v, m] * ha[k, m]
-                corner_b[v, i] += rb[k, i, m] * corners[v, m] * hb[k, m]
+                corner_a[v, i] += ra[i, m] * corners[v, m] * ha[m]
+                corner_b[v, i] += rb[i, m] * corners[v, m] * hb[m]
     nearest = np.inf
     pa, pb = np.empty(3), np.empty(3)
     qa, qb = np.empty(3), np.empty(3)
     for v in range(8):  # corners of a onto b
-        _onto_box(corner_a[v], cb[k], rb[k], hb[k], qb)
+        _onto_box(corner_a[v], cb, rb, hb, qb)
         d = (corner_a[v, 0] - qb[0]) ** 2 + (corner_a[v, 1] - qb[1]) ** 2 + (corner_a[v, 2] - qb[2]) ** 2
         if d < nearest:
             nearest = d
             pa[:] = corner_a[v]
             pb[:] = qb
     for v in range(8):  # corners of b onto a
-        _onto_box(corner_b[v], ca[k], ra[k], ha[k], qa)
+        _onto_box(corner_b[v], ca, ra, ha, qa)
         d = (qa[0] - corner_b[v, 0]) ** 2 + (qa[1] - corner_b[v, 1]) ** 2 + (qa[2] - corner_b[v, 2]) ** 2
         if d < nearest:
             nearest = d
@@ -238,13 +240,13 @@ def _box_pair_one(k, ca, ra, ha, cb, rb, hb, cutoff, corners, edges, distance, p
 @njit(cache=True, parallel=True)
 def _box_pairs(ca, ra, ha, cb, rb, hb, cutoff, corners, edges, distance, point_a, point_b, direction):
     for k in prange(ca.shape[0]):
-        _box_pair_one(k, ca, ra, ha, cb, rb, hb, cutoff, corners, edges, distance, point_a, point_b, direction)
+        _box_pair_one(ca[k], ra[k], ha[k], cb[k], rb[k], hb[k], cutoff, corners, edges, k, distance, point_a, point_b, direction)
 
 
 @njit(cache=True)
 def _box_pairs_serial(ca, ra, ha, cb, rb, hb, cutoff, corners, edges, distance, point_a, point_b, direction):
     for k in range(ca.shape[0]):
-        _box_pair_one(k, ca, ra, ha, cb, rb, hb, cutoff, corners, edges, distance, point_a, point_b, direction)
+        _box_pair_one(ca[k], ra[k], ha[k], cb[k], rb[k], hb[k], cutoff, corners, edges, k, distance, point_a, point_b, direction)
 
 
 def box_pair_distances(center_a, rotation_a, half_a, center_b, rotation_b, half_b, cutoff=np.inf):
@@ -264,3 +266,247 @@ def box_pair_distances(center_a, rotation_a, half_a, center_b, rotation_b, half_
     kernel = _box_pairs if 256 * k >= SERIAL_BELOW else _box_pairs_serial
     kernel(*arrays, float(cutoff), _BOX_CORNERS, _BOX_EDGES, distance, point_a, point_b, direction)
     return distance, point_a, point_b, direction
+
+
+@njit(cache=True)
+def _clamp_pairs_min(world, rotations, half, radius, first, second, cutoff, corners, edges, out):
+    """The smallest box-pair distance of each clamp pair, over the box pairs whose bounding
+    spheres lie within ``cutoff`` (inf when none does or all are at least ``cutoff`` apart)."""
+    scratch = np.empty(1)
+    point_a, point_b, direction = np.empty((1, 3)), np.empty((1, 3)), np.empty((1, 3))
+    boxes = half.shape[0]
+    for p in range(first.shape[0]):
+        a, b = first[p], second[p]
+        best = np.inf
+        for i in range(boxes):
+            for j in range(boxes):
+                dx = world[a, i, 0] - world[b, j, 0]
+                dy = world[a, i, 1] - world[b, j, 1]
+                dz = world[a, i, 2] - world[b, j, 2]
+                if np.sqrt(dx * dx + dy * dy + dz * dz) < radius[i] + radius[j] + cutoff:
+                    _box_pair_one(world[a, i], rotations[a], half[i], world[b, j], rotations[b], half[j], cutoff,
+                                  corners, edges, 0, scratch, point_a, point_b, direction)
+                    best = min(best, scratch[0])
+        out[p] = best
+
+
+def clamp_pair_min_distances(world, rotations, half, first, second, cutoff=np.inf):
+    """The distance of clamp pairs as :func:`graspopt.constraints.clamp_pair_distance`
+    measures it (the same box pairs, the same kernel), for pairs of already posed clamps.
+
+    Parameters
+    ----------
+    world : (k, b, 3) float
+        World centres of each clamp's boxes (:meth:`ClampModel.world_boxes`).
+    rotations : (k, 3, 3) float
+    half : (b, 3) float
+        Half extents of the boxes.
+    first, second : (p,) int
+        The clamps of each pair (indices into ``world``).
+    cutoff : float
+        Box pairs at least this far apart are not measured (inf), m.
+
+    Returns
+    -------
+    distance : (p,) float
+        Negative: minus the penetration depth.
+
+    Examples
+    --------
+    >>> world = np.array([[[0.0, 0, 0]], [[0.0, 3.0, 0]]])
+    >>> clamp_pair_min_distances(world, np.stack([np.eye(3)] * 2), np.full((1, 3), 0.5), [0], [1])
+    array([2.])
+    """
+    world = np.ascontiguousarray(world, dtype=float)
+    rotations = np.ascontiguousarray(rotations, dtype=float)
+    half = np.ascontiguousarray(half, dtype=float)
+    first, second = np.asarray(first, dtype=np.int64), np.asarray(second, dtype=np.int64)
+    out = np.empty(len(first))
+    _clamp_pairs_min(world, rotations, half, np.linalg.norm(half, axis=1), first, second, float(cutoff),
+                     _BOX_CORNERS, _BOX_EDGES, out)
+    return out
+
+
+@njit(cache=True)
+def _axis_gap(ax, ay, az, p, h):
+    """Gap between a triangle (vertices p (3, 3), box frame) and the box of half extents h
+    along the axis (ax, ay, az); -inf on a degenerate axis (no proof from it)."""
+    length = np.sqrt(ax * ax + ay * ay + az * az)
+    if length <= 1e-9:  # (a shorter axis's direction would carry the rounding of its components)
+        return -np.inf
+    lo, hi = np.inf, -np.inf
+    for t in range(3):
+        s = (ax * p[t, 0] + ay * p[t, 1] + az * p[t, 2]) / length
+        lo, hi = min(lo, s), max(hi, s)
+    r = (h[0] * abs(ax) + h[1] * abs(ay) + h[2] * abs(az)) / length
+    return max(lo - r, -hi - r)
+
+
+@njit(cache=True)
+def _box_triangle_gap(center, rotation, h, triangle, p):
+    """The largest separating-axis gap between an oriented box and a triangle (13 axes):
+    a lower bound of their distance, so a positive gap proves them apart."""
+    for t in range(3):
+        for m in range(3):
+            s = 0.0
+            for i in range(3):
+                s += rotation[i, m] * (triangle[t, i] - center[i])
+            p[t, m] = s
+    best = -np.inf
+    for m in range(3):  # the box's faces
+        best = max(best, max(min(p[0, m], p[1, m], p[2, m]) - h[m], -max(p[0, m], p[1, m], p[2, m]) - h[m]))
+    e = np.empty((3, 3))
+    for t in range(3):
+        for i in range(3):
+            e[t, i] = p[(t + 1) % 3, i] - p[t, i]
+    # the triangle's plane
+    best = max(best, _axis_gap(e[0, 1] * e[1, 2] - e[0, 2] * e[1, 1], e[0, 2] * e[1, 0] - e[0, 0] * e[1, 2],
+                               e[0, 0] * e[1, 1] - e[0, 1] * e[1, 0], p, h))
+    for t in range(3):  # box axis x triangle edge
+        best = max(best, _axis_gap(0.0, -e[t, 2], e[t, 1], p, h))
+        best = max(best, _axis_gap(e[t, 2], 0.0, -e[t, 0], p, h))
+        best = max(best, _axis_gap(-e[t, 1], e[t, 0], 0.0, p, h))
+    return best
+
+
+@njit(cache=True)
+def _boxes_apart_from_mesh(world, rotations, half, boxes, inflate, triangles, lo, hi, axis, reach, margin, out):
+    p = np.empty((3, 3))
+    h = np.empty(3)
+    box_lo, box_hi = np.empty(3), np.empty(3)
+    starts = lo[:, axis]
+    for q in range(world.shape[0]):
+        rotation = rotations[q]
+        for jb in range(boxes.shape[0]):
+            b = boxes[jb]
+            for m in range(3):
+                h[m] = half[q, b, m] + inflate
+            for i in range(3):
+                extent = 0.0
+                for m in range(3):
+                    extent += abs(rotation[i, m]) * h[m]
+                box_lo[i] = world[q, b, i] - extent - margin
+                box_hi[i] = world[q, b, i] + extent + margin
+            apart = True
+            begin = np.searchsorted(starts, box_lo[axis] - reach)
+            end = np.searchsorted(starts, box_hi[axis], side="right")
+            for f in range(begin, end):
+                if (hi[f, 0] < box_lo[0] or lo[f, 0] > box_hi[0] or hi[f, 1] < box_lo[1] or lo[f, 1] > box_hi[1]
+                        or hi[f, 2] < box_lo[2] or lo[f, 2] > box_hi[2]):
+                    continue
+                if _box_triangle_gap(world[q, b], rotation, h, triangles[f], p) <= margin:
+                    apart = False
+                    break
+            out[q, jb] = apart
+
+
+def boxes_apart_from_mesh(world, rotations, half, boxes, inflate, mesh, margin):
+    """Which boxes are proven farther than ``margin`` from every triangle of a mesh.
+
+    A proof, not a distance: ``True`` means a separating axis (an axis-aligned one of the
+    triangle's bounding box, or one of the 13 box-triangle axes) shows a gap above ``margin``
+    to every triangle; ``False`` means no such proof (the box may still be clear).
+
+    Parameters
+    ----------
+    world : (k, b, 3) float
+        Box centres.
+    rotations : (k, 3, 3) float
+        Box axes as columns, one rotation for the b boxes of each row.
+    half : (k, b, 3) float
+        Half extents.
+    boxes : (j,) int
+        The boxes of each row to test.
+    inflate : float
+        Added to every half extent, m.
+    mesh : tuple
+        :func:`mesh_triangles` of the mesh.
+    margin : float
+        The gap the proof needs, m.
+
+    Returns
+    -------
+    apart : (k, j) bool
+
+    Examples
+    --------
+    >>> mesh = mesh_triangles(np.array([[0.0, 0, 0], [1, 0, 0], [0, 1, 0]]), np.array([[0, 1, 2]]))
+    >>> world = np.array([[[0.2, 0.2, 0.6], [0.2, 0.2, 0.2]]])   # 0.35 m above, and through the triangle
+    >>> boxes_apart_from_mesh(world, np.eye(3)[None], np.full((1, 2, 3), 0.25), [0, 1], 0.0, mesh, 1e-6)
+    array([[ True, False]])
+    """
+    world = np.ascontiguousarray(world, dtype=float)
+    out = np.empty((len(world), len(boxes)), dtype=np.bool_)
+    _boxes_apart_from_mesh(world, np.ascontiguousarray(rotations, dtype=float), np.ascontiguousarray(half, dtype=float),
+                           np.asarray(boxes, dtype=np.int64), float(inflate), *mesh, float(margin), out)
+    return out
+
+
+def mesh_triangles(vertices, faces):
+    """A mesh's triangles in the layout :func:`boxes_apart_from_mesh` searches: sorted by
+    their lower bound along the mesh's longest axis.
+
+    Returns
+    -------
+    triangles : (f, 3, 3) float
+    lo, hi : (f, 3) float
+        Their bounding boxes.
+    axis : int
+        The sorting axis.
+    reach : float
+        The largest extent of a triangle along it.
+    """
+    triangles = np.asarray(vertices, dtype=float)[np.asarray(faces, dtype=np.int64)]
+    lo, hi = triangles.min(axis=1), triangles.max(axis=1)
+    axis = int(np.argmax(hi.max(axis=0) - lo.min(axis=0))) if len(triangles) else 0
+    order = np.argsort(lo[:, axis], kind="stable")
+    triangles, lo, hi = (np.ascontiguousarray(x[order]) for x in (triangles, lo, hi))
+    reach = float((hi[:, axis] - lo[:, axis]).max()) if len(triangles) else 0.0
+    return triangles, lo, hi, axis, reach
+
+
+@njit(cache=True)
+def _boxes_apart_from_box(world, rotations, half, boxes, inflate, center, rotation, box_half, margin, corners, edges, out):
+    h = np.empty(3)
+    scratch = np.empty(1)
+    point_a, point_b, direction = np.empty((1, 3)), np.empty((1, 3)), np.empty((1, 3))
+    for q in range(world.shape[0]):
+        for jb in range(boxes.shape[0]):
+            for m in range(3):
+                h[m] = half[q, boxes[jb], m] + inflate
+            _box_pair_one(world[q, boxes[jb]], rotations[q], h, center, rotation, box_half, margin, corners, edges, 0,
+                          scratch, point_a, point_b, direction)
+            out[q, jb] = scratch[0] > margin
+
+
+def boxes_apart_from_box(world, rotations, half, boxes, inflate, lo, hi, margin):
+    """Which boxes are proven farther than ``margin`` from the axis-aligned box ``lo``-``hi``
+    (a solid: a box inside it is not apart), as :func:`boxes_apart_from_mesh` from a mesh.
+
+    A separating axis with a gap of at least ``margin``, or else the exact box-pair
+    distance (:func:`box_pair_distances`) above ``margin``, is the proof.
+
+    Parameters
+    ----------
+    world, rotations, half, boxes, inflate, margin
+        As :func:`boxes_apart_from_mesh`.
+    lo, hi : (3,) float
+        Corners of the axis-aligned box, m.
+
+    Returns
+    -------
+    apart : (k, j) bool
+
+    Examples
+    --------
+    >>> world = np.array([[[0.0, 0, 2.0], [0.0, 0, 1.1]]])
+    >>> boxes_apart_from_box(world, np.eye(3)[None], np.full((1, 2, 3), 0.5), [0, 1], 0.0, -np.ones(3), np.ones(3), 1e-6)
+    array([[ True, False]])
+    """
+    world = np.ascontiguousarray(world, dtype=float)
+    lo, hi = np.asarray(lo, dtype=float), np.asarray(hi, dtype=float)
+    out = np.empty((len(world), len(boxes)), dtype=np.bool_)
+    _boxes_apart_from_box(world, np.ascontiguousarray(rotations, dtype=float), np.ascontiguousarray(half, dtype=float),
+                          np.asarray(boxes, dtype=np.int64), float(inflate), 0.5 * (lo + hi), np.eye(3), 0.5 * (hi - lo),
+                          float(margin), _BOX_CORNERS, _BOX_EDGES, out)
+    return out

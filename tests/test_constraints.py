@@ -414,7 +414,7 @@ def test_bad_calls_raise_value_errors_naming_them(flat):
 
 
 def test_verdict_caches_stay_bounded(monkeypatch):
-    from graspopt.constraints import checker as module
+    from graspopt.constraints import _fast as module
 
     monkeypatch.setattr(module, "MAX_CACHED_VERDICTS", 50)
     part = go.load_problem("sheet").part
@@ -607,7 +607,7 @@ def test_reused_fcl_box_gives_the_distances_of_new_objects(flat):
     distances and nearest points, bit for bit, as a new object per query, hits and misses."""
     from scipy.spatial.transform import Rotation
 
-    from graspopt.constraints.checker import _Probe
+    from graspopt.constraints._fast import _Probe
     from graspopt.constraints.collision import box_object, is_clear, signed_distance
 
     probes = _Probe()

@@ -34,15 +34,10 @@ and workspace vectorised over all grasps, runs fcl only for the contacts of the 
 grasps, once per distinct contact (cached across calls), and checks clamp pairs only where
 bounding spheres overlap, each pair once.
 
-The fcl queries of new contacts reuse one :class:`fcl.Box` per call, resized through
-``Box.side`` and moved with ``setTransform`` (:class:`_Probe`), with the clamp's boxes
-cached per part (:class:`_Probes`) and the swept boxes of all new contacts computed at
-once: the same queries on the same geometry as building
-``fcl.CollisionObject(fcl.Box(...), fcl.Transform(...))`` per query, which
-:func:`_reference` keeps as the reference path for the tests and the benchmark.
-A broad-phase manager (``fcl.DynamicAABBTreeCollisionManager``) does not help here: the
-part is one BVH whose bounding box holds every clamp, so the manager only adds a Python
-callback per box (measured 20 % slower than the direct queries for 54 boxes).
+The fast path (:mod:`graspopt.constraints._fast`) proves most clamp boxes clear with
+compiled separating-axis tests, asks fcl only about the rest (on one reused box), and
+measures clamp pairs in one compiled call; :func:`_reference` keeps the 0.1.0 path (one new
+``fcl.CollisionObject`` per query) as the reference of the tests and the benchmark.
 """
 
 from __future__ import annotations
@@ -58,8 +53,10 @@ from .. import _checks
 from .._checks import GraspoptError
 from ..grasp import Grasp
 from ..part import Part
+from . import _fast
+from ._fast import _PADS, _PENDING, _UNKNOWN, _PartState
 from .clamp import CLAMP_BOXES, ClampModel
-from .collision import _COLLISION_REQUEST, box_object, clamp_pair_distance, is_clear, mesh_object, part_object, signed_distance
+from .collision import box_object, clamp_pair_distance, is_clear, mesh_object, signed_distance
 from .regions import (
     _REGIONS,
     VIOLATION_KINDS,
@@ -72,179 +69,6 @@ from .regions import (
 )
 
 __all__ = ["Constraints"]
-
-_PADS = np.array([True, True, False, False, False])  # pads touch the sheet: not part-checked
-_UNKNOWN, _PENDING = -2, -3  # face cache: not looked at yet; passed the cheap checks, fcl not run yet
-
-
-#: Verdicts a cache keeps before it starts over (bounds memory in long optimiser runs over
-#: surface points, whose contacts rarely repeat).
-MAX_CACHED_VERDICTS = 200_000
-
-
-class _BoundedCache(dict):
-    """A dict that empties itself when it reaches :data:`MAX_CACHED_VERDICTS` entries."""
-
-    def __setitem__(self, key, value):
-        if len(self) >= MAX_CACHED_VERDICTS:
-            self.clear()
-        super().__setitem__(key, value)
-
-
-class _PairVerdicts:
-    """Verdicts of face pairs under int64 keys, in sorted arrays (vectorised lookups)."""
-
-    def __init__(self):
-        self.keys = np.zeros(0, dtype=np.int64)
-        self.values = np.zeros(0, dtype=np.int8)
-
-    def get(self, keys):
-        """(k,) int: the stored verdict of each key, -1 where none is stored."""
-        at = np.minimum(np.searchsorted(self.keys, keys), max(len(self.keys) - 1, 0))
-        found = (len(self.keys) > 0) & (self.keys[at] == keys) if len(self.keys) else np.zeros(len(keys), bool)
-        return np.where(found, self.values[at] if len(self.keys) else -1, -1)
-
-    def put(self, keys, values):
-        if len(self.keys) + len(keys) > MAX_CACHED_VERDICTS:
-            self.keys, self.values = self.keys[:0], self.values[:0]
-        keys = np.concatenate([self.keys, keys])
-        values = np.concatenate([self.values, np.asarray(values, dtype=np.int8)])
-        order = np.argsort(keys, kind="stable")
-        self.keys, self.values = keys[order], values[order]
-
-
-class _PartState:
-    """Per-(constraints, part) caches: fcl verdicts per contact and per contact pair."""
-
-    def __init__(self, part):
-        self.part_object = part_object(part)
-        self.contacts = _BoundedCache()  # contact key -> first violation kind index, or -1 when clear
-        self.pairs = _BoundedCache()  # (key, key) -> clear?
-        # contacts at face centroids (the searches' candidates), by face: filled in lazily
-        faces = len(part.mesh.faces)
-        self.face_rows = np.full((faces, 6), np.nan)  # the contact (point, normal) each entry is for
-        self.face_code = np.full(faces, _UNKNOWN)
-        self.face_transforms = np.zeros((faces, 4, 4))
-        self.face_distance = np.zeros(faces)
-        self.face_pairs = _PairVerdicts()
-        self._probes = None
-
-    def probes(self, constraints, thickness):
-        """The cached clamp geometry of the fast contact checks (built on first use)."""
-        if self._probes is None:
-            self._probes = _Probes(constraints, thickness)
-        return self._probes
-
-
-class _Probes:
-    """One clamp's box geometry in its frame, cached per part state (read-only once built).
-
-    The pose of a clamp at a contact does not depend on the grasp, and the boxes of the clamp
-    frame (:meth:`ClampModel.boxes`) not even on the contact; only the swept boxes' length
-    does. The fcl queries themselves go through a :class:`_Probe`, one per call.
-
-    Parameters
-    ----------
-    constraints : Constraints
-    thickness : float
-        Sheet thickness, m.
-    """
-
-    def __init__(self, constraints, thickness):
-        self.centers, self.half = constraints.clamp.boxes(thickness)
-        self.part_threshold = constraints.min_clearance + 0.5 * thickness
-        self.non_pads = tuple(int(b) for b in np.flatnonzero(~_PADS))
-        self.every_box = tuple(range(len(CLAMP_BOXES)))
-        #: (centre in the clamp frame, radius) of :meth:`ClampModel.bounding_sphere`
-        self.sphere = constraints.clamp.bounding_sphere(thickness)
-        self._index_pairs = {}
-
-    def index_pairs(self, n):
-        """(n (n - 1) / 2, 2) int: the clamp index pairs of an n-clamp grasp, in combinations order."""
-        pairs = self._index_pairs.get(n)
-        if pairs is None:
-            pairs = self._index_pairs[n] = np.array(list(combinations(range(n), 2)))
-        return pairs
-
-    def checks(self, part_object, obstacles, clearance):
-        """(target, threshold, boxes, violation kind) in the reference's order: the part, then each obstacle."""
-        yield part_object, self.part_threshold, self.non_pads, "collision_part"
-        for obstacle in obstacles:
-            yield obstacle, clearance, self.every_box, "collision_obstacle"
-
-
-class _Probe:
-    """One fcl box, resized (``Box.side``) and moved (``setTransform``) for query after query.
-
-    The same geometry and transform, bit for bit, as a new
-    ``fcl.CollisionObject(fcl.Box(*sides), fcl.Transform(rotation, center))`` of the
-    reference path, without building one (5 us) per query. A probe is made per call (a few
-    microseconds), so that no fcl object is shared between threads.
-    """
-
-    def __init__(self):
-        self.transform = fcl.Transform()
-        self.box = fcl.Box(1.0, 1.0, 1.0)
-        self.object = fcl.CollisionObject(self.box, self.transform)
-
-    def rotate(self, rotation):
-        """Set the rotation of the following queries (the clamp's)."""
-        self.transform.setRotation(rotation)
-
-    def place(self, half_extents, center):
-        """The box, resized to ``half_extents`` and centred at ``center``."""
-        self.box.side = 2.0 * half_extents
-        self.box.computeLocalAABB()
-        self.transform.setTranslation(center)
-        self.object.setTransform(self.transform)
-        return self.object
-
-    def clear(self, target, half_extents, center, threshold):
-        """:func:`graspopt.constraints.collision.is_clear` on the reused box."""
-        inflated = self.place(half_extents + max(threshold, 0.0), center)
-        if not fcl.collide(target, inflated, _COLLISION_REQUEST, fcl.CollisionResult()):
-            return True
-        return signed_distance(target, self.place(half_extents, center))[0] >= threshold
-
-    def clamp_verdict(self, constraints, state, geometry, rotation, point, swept_half, world):
-        """The reference's sequence of checks for one clamp (:meth:`Constraints._contact_verdict`).
-
-        Parameters
-        ----------
-        constraints : Constraints
-        state : _PartState
-        geometry : _Probes
-        rotation : (3, 3) float
-        point : (3,) float
-            The clamp's rotation and contact.
-        swept_half, world : (5, 3) float
-            Half extents and world centres of its swept boxes.
-
-        Returns
-        -------
-        int
-            Index into :data:`VIOLATION_KINDS`, -1 when clear.
-        """
-        self.rotate(rotation)
-        obstacles = constraints._obstacles_fcl()
-        static_world = None
-        for target, threshold, boxes, failing in geometry.checks(state.part_object, obstacles,
-                                                                 constraints.min_clearance):
-            for b in boxes:
-                if self.clear(target, swept_half[b], world[b], threshold):
-                    continue
-                if static_world is None:
-                    static_world = geometry.centers @ rotation.T + point  # the reference's expression
-                static_ok = self.clear(target, geometry.half[b], static_world[b], threshold)
-                return VIOLATION_KINDS.index("approach" if static_ok else failing)
-        link = constraints._link(rotation @ constraints.clamp.mount + point)
-        if link is not None:
-            c = constraints.min_clearance
-            for other, threshold in [(state.part_object, geometry.part_threshold)] + [(o, c) for o in obstacles]:
-                if signed_distance(other, link)[0] < threshold:
-                    return VIOLATION_KINDS.index("workspace")
-        return -1
-
 
 class Constraints:
     """Collision, reachability, workspace and keep-out constraints for clamp grasps.
@@ -414,83 +238,14 @@ class Constraints:
     def _contact_verdicts(self, state, thickness, transforms, distances):
         """(k,) int: the first failing fcl check of each clamp (-1 when clear).
 
-        The fast path (:meth:`_fast_contact_verdicts`) unless this object is a reference
+        The fast path (:func:`._fast._contact_verdicts`) unless this object is a reference
         (:func:`_reference`), which checks one clamp at a time with new fcl objects
         (:meth:`_contact_verdict`, the 0.1.0 way); both give the same verdicts.
         """
         if not self._fast:
             return np.array([self._contact_verdict(state, thickness, t, d) for t, d in zip(transforms, distances)],
                             dtype=np.int64)
-        return self._fast_contact_verdicts(state, thickness, transforms, distances)
-
-    def _fast_contact_verdicts(self, state, thickness, transforms, distances):
-        """:meth:`_contact_verdict` for many clamps with cached geometry and reused fcl objects.
-
-        The same fcl queries on the same boxes in the same order as the reference, so the
-        verdicts are bit-identical: the swept boxes' sizes are the reference's elementwise
-        expressions evaluated for all clamps at once, their centres one stacked ``matmul``
-        (the same product per clamp as the reference's ``centers @ rotation.T``; a test
-        checks the bits), and one fcl box is resized (``Box.side``) and moved
-        (``setTransform``) per query instead of built. The first swept box of a clamp that
-        is not clear sends the clamp to the reference's own sequence of queries
-        (:meth:`_Probe.clamp_verdict`), which also covers obstacles and the robot link.
-
-        Parameters
-        ----------
-        state : _PartState
-        thickness : float
-            Sheet thickness, m.
-        transforms : (k, 4, 4) float
-            Clamp poses.
-        distances : (k,) float
-            Edge distances of the contacts, m.
-
-        Returns
-        -------
-        codes : (k,) int
-            Index into :data:`VIOLATION_KINDS` of the first failed check, -1 when clear.
-        """
-        probes = state.probes(self, thickness)
-        k = len(transforms)
-        codes = np.full(k, -1, dtype=np.int64)
-        if k == 0:
-            return codes
-        transforms = np.asarray(transforms, dtype=float)
-        # the swept boxes of every clamp (ClampModel.swept_boxes, elementwise as there)
-        travel = np.asarray(distances, dtype=float) + 0.5 * self.clamp.pad_size
-        swept_centers = np.broadcast_to(probes.centers, (k,) + probes.centers.shape).copy()
-        swept_half = np.broadcast_to(probes.half, (k,) + probes.half.shape).copy()
-        swept_centers[:, :, 0] -= 0.5 * travel[:, None]
-        swept_half[:, :, 0] += 0.5 * travel[:, None]
-        rotations = transforms[:, :3, :3]
-        world = np.matmul(swept_centers, rotations.transpose(0, 2, 1)) + transforms[:, None, :3, 3]
-        # the inflated swept boxes' sides of each check, as Python floats (fast to hand to fcl)
-        stages = [(target, list(boxes), (2.0 * (swept_half[:, list(boxes)] + max(threshold, 0.0))).tolist())
-                  for target, threshold, boxes, _ in probes.checks(state.part_object, self._obstacles_fcl(),
-                                                                   self.min_clearance)]
-        link = isinstance(self.workspace, SphereRegion)
-        probe = _Probe()
-        box, obj, tf = probe.box, probe.object, probe.transform
-        result = fcl.CollisionResult()
-        for i in range(k):
-            tf.setRotation(rotations[i])
-            at = world[i]
-            hit = False
-            for target, boxes, sides in stages:
-                for j, b in enumerate(boxes):
-                    box.side = sides[i][j]
-                    box.computeLocalAABB()
-                    tf.setTranslation(at[b])
-                    obj.setTransform(tf)
-                    if fcl.collide(target, obj, _COLLISION_REQUEST, result):
-                        hit = True
-                        result.contacts.clear()
-                        break
-                if hit:
-                    break
-            if hit or link:  # a swept box to look at closely, or the robot link: the reference's sequence
-                codes[i] = probe.clamp_verdict(self, state, probes, rotations[i], transforms[i, :3, 3], swept_half[i], at)
-        return codes
+        return _fast._contact_verdicts(self, state, thickness, transforms, distances)
 
     def _contact_verdict(self, state, thickness, transform, distance):
         """Index of the first failing fcl check of one clamp (-1 when clear)."""
@@ -517,8 +272,10 @@ class Constraints:
                     return VIOLATION_KINDS.index("workspace")
         return -1
 
-    def _pairs_clear(self, transforms, pairs, thickness):
+    def _pairs_clear(self, state, transforms, pairs, thickness):
         """(k,) bool: clamp pairs (index pairs into transforms) at least min_clearance apart."""
+        if self._fast:
+            return _fast._pairs_clear(self, state, transforms, pairs, thickness)
         c = self.min_clearance
         distance = clamp_pair_distance(self.clamp, transforms[pairs[:, 0]], transforms[pairs[:, 1]], thickness, cutoff=c)[0]
         return distance >= c
@@ -693,7 +450,7 @@ class Constraints:
                     verdicts = np.array([state.pairs.get(key, -1) for key in keys], dtype=int)
                 todo = np.flatnonzero(verdicts < 0)
                 if len(todo):
-                    verdicts[todo] = self._pairs_clear(transforms, candidate[todo], part.thickness)
+                    verdicts[todo] = self._pairs_clear(state, transforms, candidate[todo], part.thickness)
                     if pair_key is None:
                         state.face_pairs.put(keys[todo], verdicts[todo])
                     else:

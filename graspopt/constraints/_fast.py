@@ -1,0 +1,305 @@
+"""The fast path of :class:`graspopt.constraints.Constraints`: cached geometry, proofs of
+clearance, reused fcl objects (private; :mod:`.checker` uses it).
+
+Three levers, each giving the reference path's answers (``checker._reference``, tested):
+
+* what does not depend on the grasp is built once per (constraints, part): the part's fcl
+  BVH and its triangles sorted for a sweep (:meth:`_PartState.triangles`), the clamp's boxes,
+  bounding sphere and the obstacles' bounding boxes (:class:`_Probes`);
+* a clamp box that a separating axis proves farther than :data:`PROOF_MARGIN` (beyond its
+  clearance threshold) from every triangle of the part, or from an obstacle's bounding box,
+  cannot collide with it, so fcl is not asked (compiled kernels
+  :func:`graspopt._distances.boxes_apart_from_mesh` and ``boxes_apart_from_box``, all the
+  boxes of a batch in one call); the margin is far above fcl's own tolerance (1e-6), so a
+  proven box is one fcl also finds clear. Only the boxes without a proof go to fcl, through
+  the reference's own sequence of queries (:meth:`_Probe.clamp_verdict`), on one fcl box
+  resized (``Box.side``) and moved (``setTransform``) instead of built per query;
+* clamp pairs are measured by one compiled call
+  (:func:`graspopt._distances.clamp_pair_min_distances`: the box pairs and the kernel of
+  :func:`graspopt.constraints.clamp_pair_distance`).
+
+A broad-phase manager (``fcl.DynamicAABBTreeCollisionManager``) does not help here: the
+part is one BVH whose bounding box holds every clamp, so the manager only adds a Python
+callback per box (measured 20 % slower than the direct queries for 54 boxes).
+"""
+
+from __future__ import annotations
+
+from itertools import combinations
+
+import fcl
+import numpy as np
+
+from .clamp import CLAMP_BOXES
+from .collision import _COLLISION_REQUEST, part_object, signed_distance
+from .regions import VIOLATION_KINDS, SphereRegion
+
+__all__ = ["PROOF_MARGIN", "MAX_CACHED_VERDICTS"]
+
+#: Gap (m) a separating axis must show, beyond a box's clearance threshold, for the box to be
+#: proven clear without asking fcl: a hundred times fcl's GJK tolerance (1e-6 m, its
+#: default), so that fcl never finds a collision where the proof holds. It only decides
+#: which boxes go to fcl (a larger one sends more), never a verdict; it must be positive.
+PROOF_MARGIN = 1e-4
+
+_PADS = np.array([True, True, False, False, False])  # pads touch the sheet: not part-checked
+_UNKNOWN, _PENDING = -2, -3  # face cache: not looked at yet; passed the cheap checks, fcl not run yet
+
+
+#: Verdicts a cache keeps before it starts over (bounds memory in long optimiser runs over
+#: surface points, whose contacts rarely repeat).
+MAX_CACHED_VERDICTS = 200_000
+
+
+class _BoundedCache(dict):
+    """A dict that empties itself when it reaches :data:`MAX_CACHED_VERDICTS` entries."""
+
+    def __setitem__(self, key, value):
+        if len(self) >= MAX_CACHED_VERDICTS:
+            self.clear()
+        super().__setitem__(key, value)
+
+
+class _PairVerdicts:
+    """Verdicts of face pairs under int64 keys, in sorted arrays (vectorised lookups)."""
+
+    def __init__(self):
+        self.keys = np.zeros(0, dtype=np.int64)
+        self.values = np.zeros(0, dtype=np.int8)
+
+    def get(self, keys):
+        """(k,) int: the stored verdict of each key, -1 where none is stored."""
+        at = np.minimum(np.searchsorted(self.keys, keys), max(len(self.keys) - 1, 0))
+        found = (len(self.keys) > 0) & (self.keys[at] == keys) if len(self.keys) else np.zeros(len(keys), bool)
+        return np.where(found, self.values[at] if len(self.keys) else -1, -1)
+
+    def put(self, keys, values):
+        if len(self.keys) + len(keys) > MAX_CACHED_VERDICTS:
+            self.keys, self.values = self.keys[:0], self.values[:0]
+        keys = np.concatenate([self.keys, keys])
+        values = np.concatenate([self.values, np.asarray(values, dtype=np.int8)])
+        order = np.argsort(keys, kind="stable")
+        self.keys, self.values = keys[order], values[order]
+
+
+class _PartState:
+    """Per-(constraints, part) caches: fcl verdicts per contact and per contact pair."""
+
+    def __init__(self, part):
+        self.part_object = part_object(part)
+        self.contacts = _BoundedCache()  # contact key -> first violation kind index, or -1 when clear
+        self.pairs = _BoundedCache()  # (key, key) -> clear?
+        # contacts at face centroids (the searches' candidates), by face: filled in lazily
+        faces = len(part.mesh.faces)
+        self.face_rows = np.full((faces, 6), np.nan)  # the contact (point, normal) each entry is for
+        self.face_code = np.full(faces, _UNKNOWN)
+        self.face_transforms = np.zeros((faces, 4, 4))
+        self.face_distance = np.zeros(faces)
+        self.face_pairs = _PairVerdicts()
+        self._probes = None
+        self._mesh = part.mesh
+        self._triangles = None
+
+    def triangles(self):
+        """The part's triangles as :func:`graspopt._distances.boxes_apart_from_mesh` searches them."""
+        if self._triangles is None:
+            from .._distances import mesh_triangles  # numba: imported on first use
+
+            self._triangles = mesh_triangles(self._mesh.vertices, self._mesh.faces)
+        return self._triangles
+
+    def probes(self, constraints, thickness):
+        """The cached clamp geometry of the fast contact checks (built on first use)."""
+        if self._probes is None:
+            self._probes = _Probes(constraints, thickness)
+        return self._probes
+
+
+class _Probes:
+    """One clamp's box geometry in its frame, cached per part state (read-only once built).
+
+    The pose of a clamp at a contact does not depend on the grasp, and the boxes of the clamp
+    frame (:meth:`ClampModel.boxes`) not even on the contact; only the swept boxes' length
+    does. The fcl queries themselves go through a :class:`_Probe`, one per call.
+
+    Parameters
+    ----------
+    constraints : Constraints
+    thickness : float
+        Sheet thickness, m.
+    """
+
+    def __init__(self, constraints, thickness):
+        self.centers, self.half = constraints.clamp.boxes(thickness)
+        self.part_threshold = constraints.min_clearance + 0.5 * thickness
+        self.non_pads = tuple(int(b) for b in np.flatnonzero(~_PADS))
+        self.every_box = tuple(range(len(CLAMP_BOXES)))
+        #: (centre in the clamp frame, radius) of :meth:`ClampModel.bounding_sphere`
+        self.sphere = constraints.clamp.bounding_sphere(thickness)
+        self.radius = np.linalg.norm(self.half, axis=1)  # of each box, as clamp_pair_distance
+        self.obstacle_bounds = [np.asarray(mesh.bounds, dtype=float) for mesh in constraints.obstacles]
+        self._index_pairs = {}
+
+    def index_pairs(self, n):
+        """(n (n - 1) / 2, 2) int: the clamp index pairs of an n-clamp grasp, in combinations order."""
+        pairs = self._index_pairs.get(n)
+        if pairs is None:
+            pairs = self._index_pairs[n] = np.array(list(combinations(range(n), 2)))
+        return pairs
+
+    def checks(self, part_object, obstacles, clearance):
+        """(target, threshold, boxes, violation kind) in the reference's order: the part, then each obstacle."""
+        yield part_object, self.part_threshold, self.non_pads, "collision_part"
+        for obstacle in obstacles:
+            yield obstacle, clearance, self.every_box, "collision_obstacle"
+
+
+class _Probe:
+    """One fcl box, resized (``Box.side``) and moved (``setTransform``) for query after query.
+
+    The same geometry and transform, bit for bit, as a new
+    ``fcl.CollisionObject(fcl.Box(*sides), fcl.Transform(rotation, center))`` of the
+    reference path, without building one (5 us) per query. A probe is made per call (a few
+    microseconds), so that no fcl object is shared between threads.
+    """
+
+    def __init__(self):
+        self.transform = fcl.Transform()
+        self.box = fcl.Box(1.0, 1.0, 1.0)
+        self.object = fcl.CollisionObject(self.box, self.transform)
+
+    def rotate(self, rotation):
+        """Set the rotation of the following queries (the clamp's)."""
+        self.transform.setRotation(rotation)
+
+    def place(self, half_extents, center):
+        """The box, resized to ``half_extents`` and centred at ``center``."""
+        self.box.side = 2.0 * half_extents
+        self.box.computeLocalAABB()
+        self.transform.setTranslation(center)
+        self.object.setTransform(self.transform)
+        return self.object
+
+    def clear(self, target, half_extents, center, threshold):
+        """:func:`graspopt.constraints.collision.is_clear` on the reused box."""
+        inflated = self.place(half_extents + max(threshold, 0.0), center)
+        if not fcl.collide(target, inflated, _COLLISION_REQUEST, fcl.CollisionResult()):
+            return True
+        return signed_distance(target, self.place(half_extents, center))[0] >= threshold
+
+    def clamp_verdict(self, constraints, state, geometry, rotation, point, swept_half, world, proven):
+        """The reference's sequence of checks for one clamp (:meth:`Constraints._contact_verdict`).
+
+        Parameters
+        ----------
+        constraints : Constraints
+        state : _PartState
+        geometry : _Probes
+        rotation : (3, 3) float
+        point : (3,) float
+            The clamp's rotation and contact.
+        swept_half, world : (5, 3) float
+            Half extents and world centres of its swept boxes.
+        proven : list of (j,) bool
+            Per check of :meth:`_Probes.checks`, its boxes proven clear (fcl is not asked).
+
+        Returns
+        -------
+        int
+            Index into :data:`VIOLATION_KINDS`, -1 when clear.
+        """
+        self.rotate(rotation)
+        obstacles = constraints._obstacles_fcl()
+        static_world = None
+        checks = geometry.checks(state.part_object, obstacles, constraints.min_clearance)
+        for (target, threshold, boxes, failing), apart in zip(checks, proven):
+            for b, known in zip(boxes, apart):
+                if known or self.clear(target, swept_half[b], world[b], threshold):
+                    continue
+                if static_world is None:
+                    static_world = geometry.centers @ rotation.T + point  # the reference's expression
+                static_ok = self.clear(target, geometry.half[b], static_world[b], threshold)
+                return VIOLATION_KINDS.index("approach" if static_ok else failing)
+        link = constraints._link(rotation @ constraints.clamp.mount + point)
+        if link is not None:
+            c = constraints.min_clearance
+            for other, threshold in [(state.part_object, geometry.part_threshold)] + [(o, c) for o in obstacles]:
+                if signed_distance(other, link)[0] < threshold:
+                    return VIOLATION_KINDS.index("workspace")
+        return -1
+
+
+
+
+def _contact_verdicts(constraints, state, thickness, transforms, distances):
+    """:meth:`Constraints._contact_verdict` of many clamps: proofs first, fcl for the rest.
+
+    The swept boxes' sizes are the reference's elementwise expressions evaluated for all
+    clamps at once, their centres one stacked ``matmul`` (the same product per clamp as the
+    reference's ``centers @ rotation.T``; a test checks the bits). One kernel call per check
+    (the part, each obstacle) proves which swept boxes are clear; a clamp with a box left
+    unproven, or with a robot link to check, goes through the reference's sequence of fcl
+    queries (:meth:`_Probe.clamp_verdict`) for its unproven boxes. A box proven clear is one
+    whose fcl query would have found it clear, so the verdicts are the reference's.
+
+    Parameters
+    ----------
+    constraints : Constraints
+    state : _PartState
+    thickness : float
+        Sheet thickness, m.
+    transforms : (k, 4, 4) float
+        Clamp poses.
+    distances : (k,) float
+        Edge distances of the contacts, m.
+
+    Returns
+    -------
+    codes : (k,) int
+        Index into :data:`VIOLATION_KINDS` of the first failed check, -1 when clear.
+    """
+    from .._distances import boxes_apart_from_box, boxes_apart_from_mesh  # numba: imported on first use
+
+    probes = state.probes(constraints, thickness)
+    k = len(transforms)
+    codes = np.full(k, -1, dtype=np.int64)
+    if k == 0:
+        return codes
+    transforms = np.asarray(transforms, dtype=float)
+    # the swept boxes of every clamp (ClampModel.swept_boxes, elementwise as there)
+    travel = np.asarray(distances, dtype=float) + 0.5 * constraints.clamp.pad_size
+    swept_centers = np.repeat(probes.centers[None], k, axis=0)
+    swept_half = np.repeat(probes.half[None], k, axis=0)
+    swept_centers[:, :, 0] -= 0.5 * travel[:, None]
+    swept_half[:, :, 0] += 0.5 * travel[:, None]
+    rotations = transforms[:, :3, :3]
+    world = np.matmul(swept_centers, rotations.transpose(0, 2, 1)) + transforms[:, None, :3, 3]
+    proofs = [boxes_apart_from_mesh(world, rotations, swept_half, probes.non_pads, max(probes.part_threshold, 0.0),
+                                    state.triangles(), PROOF_MARGIN)]
+    inflate = max(constraints.min_clearance, 0.0)
+    for lo, hi in probes.obstacle_bounds:
+        proofs.append(boxes_apart_from_box(world, rotations, swept_half, probes.every_box, inflate, lo, hi, PROOF_MARGIN))
+    unsure = ~np.logical_and.reduce([proof.all(axis=1) for proof in proofs])
+    if isinstance(constraints.workspace, SphereRegion):  # a robot link to check: fcl for every clamp
+        unsure[:] = True
+    probe = _Probe()
+    for i in np.flatnonzero(unsure):
+        codes[i] = probe.clamp_verdict(constraints, state, probes, rotations[i], transforms[i, :3, 3], swept_half[i],
+                                       world[i], [proof[i] for proof in proofs])
+    return codes
+
+
+def _pairs_clear(constraints, state, transforms, pairs, thickness):
+    """(k,) bool: clamp pairs (index pairs into transforms) at least min_clearance apart.
+
+    The reference's ``clamp_pair_distance(...)[0] >= min_clearance`` on the same box pairs
+    with the same kernel, in one compiled call.
+    """
+    from .._distances import clamp_pair_min_distances  # numba: imported on first use
+
+    probes = state.probes(constraints, thickness)
+    c = constraints.min_clearance
+    involved, local = np.unique(pairs, return_inverse=True)
+    world, rotations, _ = constraints.clamp.world_boxes(transforms[involved], thickness)
+    local = local.reshape(pairs.shape)
+    return clamp_pair_min_distances(world, rotations, probes.half, local[:, 0], local[:, 1], c) >= c
