@@ -12,7 +12,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
-__all__ = ["segment_distances", "box_pair_distances", "clamp_pair_min_distances", "boxes_apart_from_mesh", "mesh_triangles",
+__all__ = ["segment_distances", "box_pair_distances", "clamp_pair_min_distances", "boxes_apart_from_mesh", "boxes_hit_mesh", "mesh_triangles",
            "boxes_apart_from_box", "SERIAL_BELOW"]
 
 #: Work items (point-segment or box pairs x 256) below which a kernel runs on one thread: a
@@ -330,7 +330,8 @@ def clamp_pair_min_distances(world, rotations, half, first, second, cutoff=np.in
 @njit(cache=True)
 def _axis_gap(ax, ay, az, p, h):
     """Gap between a triangle (vertices p (3, 3), box frame) and the box of half extents h
-    along the axis (ax, ay, az); -inf on a degenerate axis (no proof from it)."""
+    along the axis (ax, ay, az); -inf on a degenerate axis (a cross product of parallel
+    edges: no separation from it, and the face normals cover it)."""
     length = np.sqrt(ax * ax + ay * ay + az * az)
     if length <= 1e-9:  # (a shorter axis's direction would carry the rounding of its components)
         return -np.inf
@@ -344,8 +345,9 @@ def _axis_gap(ax, ay, az, p, h):
 
 @njit(cache=True)
 def _box_triangle_gap(center, rotation, h, triangle, p):
-    """The largest separating-axis gap between an oriented box and a triangle (13 axes):
-    a lower bound of their distance, so a positive gap proves them apart."""
+    """The largest separating-axis gap between an oriented box and a triangle (the 13 axes
+    of the box-triangle separating-axis theorem): a lower bound of their distance, so a
+    positive gap proves them apart, and a negative one that they intersect."""
     for t in range(3):
         for m in range(3):
             s = 0.0
@@ -398,6 +400,67 @@ def _boxes_apart_from_mesh(world, rotations, half, boxes, inflate, triangles, lo
                     apart = False
                     break
             out[q, jb] = apart
+
+
+@njit(cache=True)
+def _boxes_hit_mesh(world, rotations, half, boxes, triangles, lo, hi, axis, reach, margin, out):
+    p = np.empty((3, 3))
+    h = np.empty(3)
+    box_lo, box_hi = np.empty(3), np.empty(3)
+    starts = lo[:, axis]
+    for q in range(world.shape[0]):
+        rotation = rotations[q]
+        for jb in range(boxes.shape[0]):
+            b = boxes[jb]
+            for m in range(3):
+                h[m] = half[q, b, m]
+            for i in range(3):
+                extent = 0.0
+                for m in range(3):
+                    extent += abs(rotation[i, m]) * h[m]
+                box_lo[i] = world[q, b, i] - extent
+                box_hi[i] = world[q, b, i] + extent
+            hit = False
+            begin = np.searchsorted(starts, box_lo[axis] - reach)
+            end = np.searchsorted(starts, box_hi[axis], side="right")
+            for f in range(begin, end):
+                if (hi[f, 0] < box_lo[0] or lo[f, 0] > box_hi[0] or hi[f, 1] < box_lo[1] or lo[f, 1] > box_hi[1]
+                        or hi[f, 2] < box_lo[2] or lo[f, 2] > box_hi[2]):
+                    continue
+                if _box_triangle_gap(world[q, b], rotation, h, triangles[f], p) < -margin:
+                    hit = True
+                    break
+            out[q, jb] = hit
+
+
+def boxes_hit_mesh(world, rotations, half, boxes, mesh, margin):
+    """Which boxes are proven to cut a triangle of a mesh deeper than ``margin``.
+
+    The converse proof of :func:`boxes_apart_from_mesh`: ``True`` means every axis of the
+    box-triangle separating-axis test shows the box and some triangle overlapping by more
+    than ``margin``, so they intersect; ``False`` means no such proof.
+
+    Parameters
+    ----------
+    world, rotations, half, boxes, mesh, margin
+        As :func:`boxes_apart_from_mesh` (no inflation).
+
+    Returns
+    -------
+    hit : (k, j) bool
+
+    Examples
+    --------
+    >>> mesh = mesh_triangles(np.array([[0.0, 0, 0], [1, 0, 0], [0, 1, 0]]), np.array([[0, 1, 2]]))
+    >>> world = np.array([[[0.2, 0.2, 0.6], [0.2, 0.2, 0.2]]])   # 0.35 m above, and through the triangle
+    >>> boxes_hit_mesh(world, np.eye(3)[None], np.full((1, 2, 3), 0.25), [0, 1], mesh, 1e-6)
+    array([[False,  True]])
+    """
+    world = np.ascontiguousarray(world, dtype=float)
+    out = np.empty((len(world), len(boxes)), dtype=np.bool_)
+    _boxes_hit_mesh(world, np.ascontiguousarray(rotations, dtype=float), np.ascontiguousarray(half, dtype=float),
+                    np.asarray(boxes, dtype=np.int64), *mesh, float(margin), out)
+    return out
 
 
 def boxes_apart_from_mesh(world, rotations, half, boxes, inflate, mesh, margin):

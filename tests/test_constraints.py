@@ -685,3 +685,115 @@ def test_unique_faces_equals_numpy_unique(rng):
         got = _unique_faces(faces, count)
         np.testing.assert_array_equal(got[0], expected[0])
         np.testing.assert_array_equal(got[1], expected[1])  # the first occurrence of each face
+
+
+# -- proofs of clearance and of collision, and the adversarial batches ----------------------
+def test_box_proofs_agree_with_fcl_at_controlled_gaps(flat):
+    """A box at a set gap from the sheet (through its corner, edge or face first): proven
+    apart only beyond the margin, proven cutting it only deeper than the margin, and fcl
+    agrees with every proof; on random boxes both proofs and their absence all occur."""
+    from scipy.spatial.transform import Rotation
+
+    from graspopt import _distances
+    from graspopt.constraints._fast import PROOF_MARGIN
+    from graspopt.constraints.collision import _COLLISION_REQUEST, box_object
+
+    mesh = _distances.mesh_triangles(flat.mesh.vertices, flat.mesh.faces)
+    target = part_object(flat)
+    rng = np.random.default_rng(3)
+    rotations = Rotation.random(300, random_state=8).as_matrix()
+    rotations[:100] = np.eye(3)  # a face parallel to the sheet
+    half = rng.uniform(0.005, 0.05, (300, 3))
+    depth = (np.abs(rotations[:, 2, :]) * half).sum(axis=1)  # the box's half height along z
+    gaps = np.tile([-1e-2, -2 * PROOF_MARGIN, -PROOF_MARGIN / 2, 0.0, PROOF_MARGIN / 2, 2 * PROOF_MARGIN, 1e-2], 43)[:300]
+    centers = np.column_stack([rng.uniform(0.2, 0.8, (300, 2)), depth + gaps])
+    world, half3 = centers[:, None], half[:, None]
+    apart = _distances.boxes_apart_from_mesh(world, rotations, half3, [0], 0.0, mesh, PROOF_MARGIN)[:, 0]
+    hit = _distances.boxes_hit_mesh(world, rotations, half3, [0], mesh, PROOF_MARGIN)[:, 0]
+    collides = np.array([fcl_collide(target, box_object(h, r, c), _COLLISION_REQUEST)
+                         for h, r, c in zip(half, rotations, centers)])
+    assert not np.any(apart & collides) and np.all(collides[hit])
+    np.testing.assert_array_equal(apart, gaps > PROOF_MARGIN)  # the gap is the distance: exact proofs
+    assert np.all(hit[gaps < -PROOF_MARGIN]) and not np.any(hit[gaps >= -PROOF_MARGIN / 2])
+    # inflated: a box 1 mm away is not proven apart once inflated by 2 mm
+    assert not _distances.boxes_apart_from_mesh(world[gaps > 0], rotations[gaps > 0], half3[gaps > 0], [0], 0.02,
+                                                mesh, PROOF_MARGIN).any()
+
+
+def fcl_collide(target, obj, request):
+    import fcl
+
+    return fcl.collide(target, obj, request, fcl.CollisionResult())
+
+
+def adversarial_constraints(clamp, c, offset):
+    """Constraints whose table top lies ``offset`` below the clamp bodies' lowest point minus
+    the clearance on the flat sheet (0: touching at the clearance), plus keep-out regions."""
+    depth = 0.5 * clamp.body_size[2]
+    table = box([-1.0, -1.0, -1.0], [2.0, 2.0, -depth - c - offset])
+    keep_out = [go.SphereRegion([0.5, 0.02, 0.0], 0.03), go.BoxRegion([0.9, 0.4, -0.1], [1.1, 0.6, 0.1])]
+    return go.Constraints(clamp=clamp, obstacles=[table], keep_out=keep_out, min_clearance=c)
+
+
+@pytest.mark.parametrize("offset", [1e-3, 1e-5, 0.0, -1e-5, -1e-3])
+def test_fast_equals_the_reference_at_touching_and_just_penetrating_tables(flat, folded, offset):
+    """Clamps touching a table at the clearance, 10 um and 1 mm either side of it, on the flat
+    sheet and on the folded one (arms that just reach the flange), clamps on one face: the
+    fast path's verdicts and kinds are the reference's for a batch of 1 and of thousands."""
+    from graspopt.constraints.checker import _reference
+
+    rng = np.random.default_rng(int(1e6 * offset) % 97)
+    for part in (flat, folded):
+        cons = adversarial_constraints(go.ClampModel(), 0.002, offset)
+        reference = _reference(cons)
+        near = np.flatnonzero(part.edge_distance(part.face_centroids) < 0.1)
+        faces = rng.choice(near, size=(2000, 3))
+        faces[:300, 1] = faces[:300, 0]  # overlapping clamps
+        grasps = part.grasp(faces, rng.dirichlet(np.ones(3), size=(2000, 3)))
+        for batch in (grasps[:1], grasps[1:7], grasps):
+            ok, kinds_fast = cons.feasible(part, batch, return_kinds=True)
+            ok_ref, kinds_ref = reference.feasible(part, batch, return_kinds=True)
+            np.testing.assert_array_equal(kinds_fast, kinds_ref)
+            np.testing.assert_array_equal(ok, ok_ref)
+        seen = set(kinds_fast)
+        assert {"keep_out", "collision_part"} <= seen
+        assert ("collision_obstacle" in seen) == (offset < 0)  # the table is hit only when closer than c
+        if offset >= 0:
+            assert "collision_clamp" in seen and "" in seen
+
+
+def test_fast_clamp_pairs_equal_the_reference_side_by_side(flat):
+    """Clamps side by side at the edge, bodies exactly the clearance apart, a hair closer or
+    farther, and on top of each other: the compiled pair check gives the reference's verdicts."""
+    from graspopt.constraints.checker import _reference
+
+    clamp = go.ClampModel()
+    width = clamp.body_size[1]
+    for c in (0.0, 0.003):
+        cons = go.Constraints(clamp=clamp, min_clearance=c)
+        reference = _reference(cons)
+        spacing = np.array([0.0, 0.01, width + c - 1e-9, width + c, width + c + 1e-9, width + c + 0.01])
+        points = np.stack([np.column_stack([0.3 + 0 * spacing, np.full(6, 0.05), np.zeros(6)]),
+                           np.column_stack([0.3 + spacing, np.full(6, 0.05), np.zeros(6)])], axis=1)
+        grasps = go.Grasp(points, np.broadcast_to(UP, points.shape))
+        ok, kinds_fast = cons.feasible(flat, grasps, return_kinds=True)
+        ok_ref, kinds_ref = reference.feasible(flat, grasps, return_kinds=True)
+        np.testing.assert_array_equal(kinds_fast, kinds_ref)
+        assert list(ok_ref[:2]) == [False, False] and ok_ref[-1]
+
+
+def test_a_wrong_proof_margin_is_caught(flat, folded, monkeypatch):
+    """The equality tests can fail: with the margin's sign flipped (boxes up to 5 mm deep
+    'proven' clear, boxes up to 5 mm away 'proven' to collide) the fast path disagrees with
+    the reference on the adversarial batch."""
+    from graspopt.constraints import _fast
+    from graspopt.constraints.checker import _reference
+
+    monkeypatch.setattr(_fast, "PROOF_MARGIN", -0.005)
+    rng = np.random.default_rng(4)
+    cons = adversarial_constraints(go.ClampModel(), 0.002, -1e-3)
+    near = np.flatnonzero(folded.edge_distance(folded.face_centroids) < 0.1)
+    grasps = folded.grasp(rng.choice(near, size=(2000, 3)), rng.dirichlet(np.ones(3), size=(2000, 3)))
+    _, kinds_fast = cons.feasible(folded, grasps, return_kinds=True)
+    _, kinds_ref = _reference(cons).feasible(folded, grasps, return_kinds=True)
+    assert np.any(kinds_fast != kinds_ref)

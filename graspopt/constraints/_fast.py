@@ -187,7 +187,7 @@ class _Probe:
             return True
         return signed_distance(target, self.place(half_extents, center))[0] >= threshold
 
-    def clamp_verdict(self, constraints, state, geometry, rotation, point, swept_half, world, proven):
+    def clamp_verdict(self, constraints, state, geometry, rotation, point, swept_half, world, proven, hits):
         """The reference's sequence of checks for one clamp (:meth:`Constraints._contact_verdict`).
 
         Parameters
@@ -200,8 +200,9 @@ class _Probe:
             The clamp's rotation and contact.
         swept_half, world : (5, 3) float
             Half extents and world centres of its swept boxes.
-        proven : list of (j,) bool
-            Per check of :meth:`_Probes.checks`, its boxes proven clear (fcl is not asked).
+        proven, hits : list of (j,) bool
+            Per check of :meth:`_Probes.checks`, its swept boxes proven clear and its boxes
+            in the pose proven to collide (fcl is not asked about either).
 
         Returns
         -------
@@ -212,9 +213,13 @@ class _Probe:
         obstacles = constraints._obstacles_fcl()
         static_world = None
         checks = geometry.checks(state.part_object, obstacles, constraints.min_clearance)
-        for (target, threshold, boxes, failing), apart in zip(checks, proven):
-            for b, known in zip(boxes, apart):
-                if known or self.clear(target, swept_half[b], world[b], threshold):
+        for (target, threshold, boxes, failing), apart, hit in zip(checks, proven, hits):
+            for b, known, collides in zip(boxes, apart, hit):
+                if known:
+                    continue
+                if collides:  # so does its swept box, which holds it
+                    return VIOLATION_KINDS.index(failing)
+                if self.clear(target, swept_half[b], world[b], threshold):
                     continue
                 if static_world is None:
                     static_world = geometry.centers @ rotation.T + point  # the reference's expression
@@ -258,7 +263,7 @@ def _contact_verdicts(constraints, state, thickness, transforms, distances):
     codes : (k,) int
         Index into :data:`VIOLATION_KINDS` of the first failed check, -1 when clear.
     """
-    from .._distances import boxes_apart_from_box, boxes_apart_from_mesh  # numba: imported on first use
+    from .._distances import boxes_apart_from_box, boxes_apart_from_mesh, boxes_hit_mesh  # numba: imported on first use
 
     probes = state.probes(constraints, thickness)
     k = len(transforms)
@@ -282,10 +287,20 @@ def _contact_verdicts(constraints, state, thickness, transforms, distances):
     unsure = ~np.logical_and.reduce([proof.all(axis=1) for proof in proofs])
     if isinstance(constraints.workspace, SphereRegion):  # a robot link to check: fcl for every clamp
         unsure[:] = True
+    unsure = np.flatnonzero(unsure)
+    if len(unsure) == 0:
+        return codes
+    # a box in the pose cutting the sheet: not clear (its distance <= 0 < the part's threshold)
+    hits = [np.zeros((len(unsure), len(proof[0])), dtype=bool) for proof in proofs]
+    if probes.part_threshold > 0:
+        rotations_unsure = rotations[unsure]
+        static = np.matmul(probes.centers, rotations_unsure.transpose(0, 2, 1)) + transforms[unsure, None, :3, 3]
+        hits[0] = boxes_hit_mesh(static, rotations_unsure, np.broadcast_to(probes.half, static.shape), probes.non_pads,
+                                 state.triangles(), PROOF_MARGIN)
     probe = _Probe()
-    for i in np.flatnonzero(unsure):
+    for row, i in enumerate(unsure):
         codes[i] = probe.clamp_verdict(constraints, state, probes, rotations[i], transforms[i, :3, 3], swept_half[i],
-                                       world[i], [proof[i] for proof in proofs])
+                                       world[i], [proof[i] for proof in proofs], [hit[row] for hit in hits])
     return codes
 
 
