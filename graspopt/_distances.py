@@ -13,7 +13,7 @@ import numpy as np
 from numba import njit, prange
 
 __all__ = ["segment_distances", "box_pair_distances", "clamp_pair_min_distances", "boxes_apart_from_mesh", "boxes_hit_mesh", "mesh_triangles",
-           "boxes_apart_from_box", "SERIAL_BELOW"]
+           "boxes_apart_from_box", "contact_poses", "SERIAL_BELOW"]
 
 #: Work items (point-segment or box pairs x 256) below which a kernel runs on one thread: a
 #: parallel launch costs ~10 us on an idle machine and milliseconds when the other cores are
@@ -573,3 +573,77 @@ def boxes_apart_from_box(world, rotations, half, boxes, inflate, lo, hi, margin)
                           np.asarray(boxes, dtype=np.int64), float(inflate), 0.5 * (lo + hi), np.eye(3), 0.5 * (hi - lo),
                           float(margin), _BOX_CORNERS, _BOX_EDGES, out)
     return out
+
+
+@njit(cache=True)
+def _contact_poses(points, normals, start, delta, length_sq, transforms, distance):
+    offset = np.empty((points.shape[0], 3))
+    for p in range(points.shape[0]):
+        _segment_one(points, p, start, delta, length_sq, distance, offset)
+        nx, ny, nz = normals[p, 0], normals[p, 1], normals[p, 2]
+        norm = np.sqrt(nx * nx + ny * ny + nz * nz)
+        if norm < 1e-12:
+            return False
+        zx, zy, zz = nx / norm, ny / norm, nz / norm
+        ox, oy, oz = offset[p, 0], offset[p, 1], offset[p, 2]
+        norm = np.sqrt(ox * ox + oy * oy + oz * oz)
+        if norm <= 0:
+            return False
+        dx, dy, dz = ox / norm, oy / norm, oz / norm
+        along = dx * zx + dy * zy + dz * zz
+        wx, wy, wz = dx - along * zx, dy - along * zy, dz - along * zz
+        norm = np.sqrt(wx * wx + wy * wy + wz * wz)
+        if norm < 1e-9:
+            return False
+        ax, ay, az = wx / norm, wy / norm, wz / norm
+        along = ax * zx + ay * zy + az * zz
+        wx, wy, wz = ax - along * zx, ay - along * zy, az - along * zz
+        norm = np.sqrt(wx * wx + wy * wy + wz * wz)
+        if norm < 1e-9:
+            return False
+        xx, xy, xz = wx / norm, wy / norm, wz / norm
+        t = transforms[p]
+        t[0, 0], t[1, 0], t[2, 0] = xx, xy, xz
+        t[0, 1] = zy * xz - zz * xy
+        t[1, 1] = zz * xx - zx * xz
+        t[2, 1] = zx * xy - zy * xx
+        t[0, 2], t[1, 2], t[2, 2] = zx, zy, zz
+        t[0, 3], t[1, 3], t[2, 3] = points[p, 0], points[p, 1], points[p, 2]
+        t[3, 0] = t[3, 1] = t[3, 2] = 0.0
+        t[3, 3] = 1.0
+    return True
+
+
+def contact_poses(points, normals, segments):
+    """Clamp poses and free-edge distances of contacts, as :meth:`ClampModel.poses` computes
+    them (the same operations in the same order, so the same bits; a test checks them), in
+    one compiled loop; ``None`` where that needs its fallback approach or raises (a contact
+    on an edge, an edge straight above it, a zero normal), which the caller then runs.
+
+    Parameters
+    ----------
+    points, normals : (k, 3) float
+        Contacts and their surface normals.
+    segments : tuple
+        ``(start, delta, length_sq)`` of the free edges, as :func:`segment_distances` makes them.
+
+    Returns
+    -------
+    transforms : (k, 4, 4) float or None
+    distance : (k,) float or None
+
+    Examples
+    --------
+    >>> ends = np.array([[[0.0, 0, 0], [2.0, 0, 0]]])
+    >>> segments = ends[:, 0], ends[:, 1] - ends[:, 0], np.array([4.0])
+    >>> transforms, distance = contact_poses(np.array([[1.0, 0.1, 0.0]]), np.array([[0.0, 0.0, 1.0]]), segments)
+    >>> transforms[0, :3, 0], distance      # the approach runs from the edge inward
+    (array([0., 1., 0.]), array([0.1]))
+    """
+    points = np.ascontiguousarray(points, dtype=float)
+    normals = np.ascontiguousarray(normals, dtype=float)
+    transforms = np.empty((len(points), 4, 4))
+    distance = np.empty(len(points))
+    if not _contact_poses(points, normals, *segments, transforms, distance):
+        return None, None
+    return transforms, distance

@@ -797,3 +797,29 @@ def test_a_wrong_proof_margin_is_caught(flat, folded, monkeypatch):
     _, kinds_fast = cons.feasible(folded, grasps, return_kinds=True)
     _, kinds_ref = _reference(cons).feasible(folded, grasps, return_kinds=True)
     assert np.any(kinds_fast != kinds_ref)
+
+
+@pytest.mark.parametrize("part_name", sorted(FAST_PARTS))
+def test_compiled_poses_are_the_bits_of_clamp_poses(part_name, rng):
+    """The fast path's poses (one compiled loop) are ClampModel.poses' bits, on random surface
+    contacts, with unnormalised normals, on free edges and at vertices (the fallback runs)."""
+    from graspopt.constraints import _fast
+
+    part = FAST_PARTS[part_name]()
+    cons = go.Constraints()
+    faces = rng.integers(0, len(part.mesh.faces), 500)
+    points = part.point_at(faces, rng.dirichlet(np.ones(3), 500))
+    normals = part.face_normals[faces] * rng.uniform(0.5, 3.0, (500, 1))
+    for k in (1, 7, 500):
+        got = _fast._poses(cons, part, points[:k], normals[:k], faces[:k])
+        expected = cons.clamp.poses(part, points[:k], normals[:k], faces[:k])
+        for a, b in zip(got, expected):
+            np.testing.assert_array_equal(a.view(np.int64), b.view(np.int64))
+    on_edge = part.mesh.vertices[part.free_edges[:5, 0]]  # distance 0: the fallback approach
+    vertex_faces = part.mesh.vertex_faces[part.free_edges[:5, 0], 0]
+    got = _fast._poses(cons, part, on_edge, part.face_normals[vertex_faces], vertex_faces)
+    expected = cons.clamp.poses(part, on_edge, part.face_normals[vertex_faces], vertex_faces)
+    for a, b in zip(got, expected):
+        np.testing.assert_array_equal(a, b)
+    with pytest.raises(ValueError, match="normal"):
+        _fast._poses(cons, part, points[:2], np.zeros((2, 3)), faces[:2])

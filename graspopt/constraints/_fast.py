@@ -25,6 +25,7 @@ callback per box (measured 20 % slower than the direct queries for 54 boxes).
 
 from __future__ import annotations
 
+import weakref
 from itertools import combinations
 
 import fcl
@@ -99,6 +100,20 @@ class _PartState:
         self._probes = None
         self._mesh = part.mesh
         self._triangles = None
+        self._part = weakref.ref(part)
+        self._segments = None
+
+    def segments(self):
+        """The part's free edges as :func:`graspopt._distances.segment_distances` prepares them, or None."""
+        if self._segments is None:
+            ends = self._part().free_edge_segments
+            if len(ends) == 0:
+                self._segments = ()
+            else:
+                start = np.ascontiguousarray(ends[:, 0], dtype=float)
+                delta = np.ascontiguousarray(ends[:, 1] - ends[:, 0], dtype=float)
+                self._segments = (start, delta, np.maximum((delta**2).sum(axis=1), 1e-300))
+        return self._segments or None
 
     def triangles(self):
         """The part's triangles as :func:`graspopt._distances.boxes_apart_from_mesh` searches them."""
@@ -234,6 +249,19 @@ class _Probe:
         return -1
 
 
+
+
+def _poses(constraints, part, points, normals, faces):
+    """:meth:`ClampModel.poses` of contacts, the same bits from one compiled loop
+    (:func:`graspopt._distances.contact_poses`) when no contact needs the fallback approach."""
+    from .._distances import contact_poses  # numba: imported on first use
+
+    segments = constraints._state(part).segments()
+    if segments is not None and points.ndim == 2 and normals.shape == points.shape:
+        transforms, distance = contact_poses(points, normals, segments)
+        if transforms is not None:
+            return transforms, distance
+    return constraints.clamp.poses(part, points, normals, faces)
 
 
 def _contact_verdicts(constraints, state, thickness, transforms, distances):

@@ -206,7 +206,10 @@ class Constraints:
 
     def _contact_frames(self, part, points, normals, faces):
         """Vectorised per-contact quantities: transforms, edge distance, reach/keep-out/workspace margins."""
-        transforms, distance = self.clamp.poses(part, points, normals, faces)
+        if self._fast:
+            transforms, distance = _fast._poses(self, part, points, normals, faces)
+        else:
+            transforms, distance = self.clamp.poses(part, points, normals, faces)
         reach = self.clamp.throat_depth - distance
         keep_out = np.full(len(points), np.inf)
         for region in self.keep_out_regions:
