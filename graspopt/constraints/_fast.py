@@ -60,6 +60,12 @@ class _BoundedCache(dict):
             self.clear()
         super().__setitem__(key, value)
 
+    def put(self, keys, values):
+        """Store many verdicts at once (emptied first if they would not fit)."""
+        if len(self) + len(keys) > MAX_CACHED_VERDICTS:
+            self.clear()
+        self.update(zip(keys, values))
+
 
 class _PairVerdicts:
     """Verdicts of face pairs under int64 keys, in sorted arrays (vectorised lookups)."""
@@ -342,7 +348,10 @@ def _pairs_clear(constraints, state, transforms, pairs, thickness):
 
     probes = state.probes(constraints, thickness)
     c = constraints.min_clearance
-    involved, local = np.unique(pairs, return_inverse=True)
-    world, rotations, _ = constraints.clamp.world_boxes(transforms[involved], thickness)
-    local = local.reshape(pairs.shape)
-    return clamp_pair_min_distances(world, rotations, probes.half, local[:, 0], local[:, 1], c) >= c
+    if len(transforms) > 2 * len(pairs) + 64:  # (face contacts: all the part's faces) only the clamps involved
+        involved, local = np.unique(pairs, return_inverse=True)
+        transforms, pairs = transforms[involved], local.reshape(pairs.shape)
+    # ClampModel.world_boxes' expression on the cached boxes (the reference's bits)
+    rotations = transforms[:, :3, :3]
+    world = np.einsum("...ij,bj->...bi", rotations, probes.centers) + transforms[:, None, :3, 3]
+    return clamp_pair_min_distances(world, rotations, probes.half, pairs[:, 0], pairs[:, 1], c) >= c

@@ -70,6 +70,8 @@ from .regions import (
 
 __all__ = ["Constraints"]
 
+_KIND_NAMES = np.array(("",) + VIOLATION_KINDS, dtype=object)  # feasible's kinds: code + 1
+
 class Constraints:
     """Collision, reachability, workspace and keep-out constraints for clamp grasps.
 
@@ -388,8 +390,7 @@ class Constraints:
         if missing:
             missing = np.array(missing)
             code[missing] = self._contact_verdicts(state, part.thickness, transforms[missing], distance[missing])
-            for i in missing:
-                state.contacts[keys[i]] = int(code[i])
+            state.contacts.put([keys[i] for i in missing], code[missing].tolist())
         return inverse.reshape(-1), transforms, code, keys
 
     def feasible(self, part, grasps, return_kinds=False):
@@ -457,15 +458,13 @@ class Constraints:
                     if pair_key is None:
                         state.face_pairs.put(keys[todo], verdicts[todo])
                     else:
-                        for k in todo:
-                            state.pairs[keys[k]] = int(verdicts[k])
+                        state.pairs.put([keys[k] for k in todo], verdicts[todo].tolist())
                 blocked = alive[np.nonzero(near)[0][verdicts[which.reshape(-1)] == 0]]
                 grasp_code[blocked] = VIOLATION_KINDS.index("collision_clamp")
         ok = (grasp_code < 0).reshape(batch)
         if not return_kinds:
             return ok
-        names = np.array(("",) + VIOLATION_KINDS, dtype=object)
-        return ok, names[grasp_code + 1].reshape(batch)
+        return ok, _KIND_NAMES[grasp_code + 1].reshape(batch)
 
     def clearances(self, part, grasp) -> Clearances:
         """Per-clamp signed clearances and nearest points of one grasp (exact fcl distances).
