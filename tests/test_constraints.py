@@ -823,3 +823,29 @@ def test_compiled_poses_are_the_bits_of_clamp_poses(part_name, rng):
         np.testing.assert_array_equal(a, b)
     with pytest.raises(ValueError, match="normal"):
         _fast._poses(cons, part, points[:2], np.zeros((2, 3)), faces[:2])
+
+
+def test_check_and_clearances_on_the_reused_box_equal_the_reference():
+    """check() and clearances() through one reused fcl box give the reference's violations,
+    clearances, nearest points and directions exactly, on the hostile setting (holes, a table
+    in the way, a robot link), for clamps clear, touching and overlapping."""
+    from graspopt.constraints.checker import _reference
+
+    part = holed_sheet()
+    rng = np.random.default_rng(9)
+    near = np.flatnonzero(part.edge_distance(part.face_centroids) < 0.25)
+    fast, reference = fast_and_reference(go.ClampModel.large(), min_clearance=0.01,
+                                         workspace=go.SphereRegion([-0.5, 0.5, -0.1], 2.0))
+    faces = rng.choice(near, size=(60, 3))
+    faces[:10, 2] = faces[:10, 1]
+    grasps = part.grasp(faces, rng.dirichlet(np.ones(3), size=(60, 3)))
+    seen = set()
+    for i in range(len(faces)):
+        got, expected = fast.check(part, grasps[i]), reference.check(part, grasps[i])
+        assert got.violations == expected.violations and got.ok == expected.ok
+        np.testing.assert_array_equal(got.clearances, expected.clearances)
+        seen |= got.kinds
+        a, b = fast.clearances(part, grasps[i]), reference.clearances(part, grasps[i])
+        for field in ("part", "obstacles", "clamps", "minimum", "nearest", "direction"):
+            np.testing.assert_array_equal(getattr(a, field), getattr(b, field))
+    assert {"collision_part", "collision_obstacle", "collision_clamp"} <= seen

@@ -32,7 +32,7 @@ import fcl
 import numpy as np
 
 from .clamp import CLAMP_BOXES
-from .collision import _COLLISION_REQUEST, part_object, signed_distance
+from .collision import _COLLISION_REQUEST, box_object, part_object, signed_distance
 from .regions import VIOLATION_KINDS, SphereRegion
 
 __all__ = ["PROOF_MARGIN", "MAX_CACHED_VERDICTS"]
@@ -255,6 +255,37 @@ class _Probe:
         return -1
 
 
+
+
+class _BoxDistances:
+    """Signed distances (:func:`signed_distance`) from posed boxes to fcl objects, for
+    :meth:`Constraints.check` and :meth:`Constraints.clearances`: through one reused fcl box
+    (:class:`_Probe`), or on the reference path a new fcl object per query; the same
+    distances and nearest points, bit for bit (tested).
+
+    Parameters
+    ----------
+    reuse : bool
+        Reuse one fcl box (the fast path).
+    """
+
+    def __init__(self, reuse):
+        self._probe = _Probe() if reuse else None
+        self._rotation = None
+
+    def pose(self, centers, transform):
+        """(b, 3) world centres of boxes ``centers`` (b, 3) of the clamp frame ``transform`` (4, 4),
+        whose rotation the following queries take."""
+        self._rotation = rotation = transform[:3, :3]
+        if self._probe is not None:
+            self._probe.rotate(rotation)
+        return centers @ rotation.T + transform[:3, 3]
+
+    def distance(self, target, half_extents, center):
+        """``signed_distance(target, box)`` of the box ``half_extents`` (3,) centred at ``center`` (3,)."""
+        if self._probe is None:
+            return signed_distance(target, box_object(half_extents, self._rotation, center))
+        return signed_distance(target, self._probe.place(half_extents, center))
 
 
 def _poses(constraints, part, points, normals, faces):

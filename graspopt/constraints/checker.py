@@ -56,7 +56,7 @@ from ..part import Part
 from . import _fast
 from ._fast import _PADS, _PENDING, _UNKNOWN, _PartState
 from .clamp import CLAMP_BOXES, ClampModel
-from .collision import box_object, clamp_pair_distance, is_clear, mesh_object, signed_distance
+from .collision import clamp_pair_distance, is_clear, mesh_object, signed_distance
 from .regions import (
     _REGIONS,
     VIOLATION_KINDS,
@@ -487,17 +487,12 @@ class Constraints:
         transforms = self._contact_frames(part, grasp.points, grasp.normals, faces)[0]
         return self._clearances(part, transforms)
 
-    def _clamp_objects(self, transform, thickness):
-        centers, half = self.clamp.boxes(thickness)
-        rotation = transform[:3, :3]
-        world = centers @ rotation.T + transform[:3, 3]
-        return [box_object(h, rotation, w) for h, w in zip(half, world)]
-
     def _clearances(self, part, transforms):
         n = len(transforms)
         state = self._state(part)
         half_t = 0.5 * part.thickness
-        objects = [self._clamp_objects(t, part.thickness) for t in transforms]
+        centers, half = self.clamp.boxes(part.thickness)
+        boxes = _fast._BoxDistances(self._fast)
         best = [(np.inf, np.zeros(3), np.zeros(3), np.zeros(3)) for _ in range(n)]
 
         def keep(i, value):
@@ -507,14 +502,15 @@ class Constraints:
         part_clear = np.full(n, np.inf)
         obstacle_clear = np.full(n, np.inf)
         clamp_clear = np.full((n, n), np.inf)
-        for i, boxes in enumerate(objects):
+        for i, transform in enumerate(transforms):
+            world = boxes.pose(centers, transform)
             for k in np.flatnonzero(~_PADS):
-                d, p_obj, p_other, direction = signed_distance(state.part_object, boxes[k])
+                d, p_obj, p_other, direction = boxes.distance(state.part_object, half[k], world[k])
                 part_clear[i] = min(part_clear[i], d - half_t)
                 keep(i, (d - half_t, p_obj, p_other, direction))
             for obstacle in self._obstacles_fcl():
-                for box in boxes:
-                    value = signed_distance(obstacle, box)
+                for h, w in zip(half, world):
+                    value = boxes.distance(obstacle, h, w)
                     obstacle_clear[i] = min(obstacle_clear[i], value[0])
                     keep(i, value)
         if n > 1:
@@ -553,6 +549,8 @@ class Constraints:
         half_t = 0.5 * thickness
         c = self.min_clearance
         clear = self._clearances(part, transforms)
+        static_centers, static_half = self.clamp.boxes(thickness)
+        boxes = _fast._BoxDistances(self._fast)
         violations = []
         for i in range(n):
             if reach[i] < 0:
@@ -571,22 +569,21 @@ class Constraints:
                 )
                 if link_clear < c:
                     violations.append(Violation(i, "workspace", float(link_clear)))
-            rotation, point = transforms[i, :3, :3], transforms[i, :3, 3]
             centers, half = self.clamp.swept_boxes(distance[i] + 0.5 * self.clamp.pad_size, thickness)
-            swept = [box_object(h, rotation, w) for h, w in zip(half, centers @ rotation.T + point)]
+            swept = boxes.pose(centers, transforms[i])
             if clear.part[i] < c:
                 violations.append(Violation(i, "collision_part", float(clear.part[i])))
             else:
-                swept_clear = min(signed_distance(state.part_object, swept[k])[0] for k in np.flatnonzero(~_PADS))
+                swept_clear = min(boxes.distance(state.part_object, half[k], swept[k])[0] for k in np.flatnonzero(~_PADS))
                 if swept_clear - half_t < c:
                     violations.append(Violation(i, "approach", float(swept_clear - half_t)))
-            static = self._clamp_objects(transforms[i], thickness)
+            static = boxes.pose(static_centers, transforms[i])
             for o, obstacle in enumerate(self._obstacles_fcl()):
-                static_clear = min(signed_distance(obstacle, box)[0] for box in static)
+                static_clear = min(boxes.distance(obstacle, h, w)[0] for h, w in zip(static_half, static))
                 if static_clear < c:
                     violations.append(Violation(i, "collision_obstacle", float(static_clear), o))
                     continue
-                swept_clear = min(signed_distance(obstacle, box)[0] for box in swept)
+                swept_clear = min(boxes.distance(obstacle, h, w)[0] for h, w in zip(half, swept))
                 if swept_clear < c:
                     violations.append(Violation(i, "approach", float(swept_clear), o))
         for i, j in combinations(range(n), 2):
