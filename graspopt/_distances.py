@@ -13,7 +13,7 @@ import numpy as np
 from numba import njit, prange
 
 __all__ = ["segment_distances", "box_pair_distances", "clamp_pair_min_distances", "boxes_apart_from_mesh", "boxes_hit_mesh", "mesh_triangles",
-           "boxes_apart_from_box", "contact_poses", "SERIAL_BELOW"]
+           "boxes_apart_from_box", "contact_poses", "near_pairs", "SERIAL_BELOW"]
 
 #: Work items (point-segment or box pairs x 256) below which a kernel runs on one thread: a
 #: parallel launch costs ~10 us on an idle machine and milliseconds when the other cores are
@@ -647,3 +647,73 @@ def contact_poses(points, normals, segments):
     if not _contact_poses(points, normals, *segments, transforms, distance):
         return None, None
     return transforms, distance
+
+
+@njit(cache=True)
+def _near_pairs(spheres, rows, index_pairs, limit, count):
+    grasps, pairs = rows.shape[0], index_pairs.shape[0]
+    found = np.empty(grasps * pairs, dtype=np.int64)
+    keys = np.empty(grasps * pairs, dtype=np.int64)
+    q = 0
+    for g in range(grasps):
+        for p in range(pairs):
+            a, b = rows[g, index_pairs[p, 0]], rows[g, index_pairs[p, 1]]
+            dx = spheres[a, 0] - spheres[b, 0]
+            dy = spheres[a, 1] - spheres[b, 1]
+            dz = spheres[a, 2] - spheres[b, 2]
+            if np.sqrt(dx * dx + dy * dy + dz * dz) < limit:
+                found[q] = g
+                keys[q] = min(a, b) * count + max(a, b)
+                q += 1
+    found, keys = found[:q], keys[:q]
+    order = np.argsort(keys)
+    which = np.empty(q, dtype=np.int64)
+    unique = np.empty(q, dtype=np.int64)
+    u = -1
+    for r in range(q):
+        key = keys[order[r]]
+        if u < 0 or unique[u] != key:
+            u += 1
+            unique[u] = key
+        which[order[r]] = u
+    unique = unique[: u + 1]
+    candidate = np.empty((u + 1, 2), dtype=np.int64)
+    for r in range(u + 1):
+        candidate[r, 0], candidate[r, 1] = unique[r] // count, unique[r] % count
+    return found, candidate, which
+
+
+def near_pairs(spheres, rows, index_pairs, limit):
+    """The clamp pairs of grasps whose bounding spheres are closer than ``limit``, each
+    distinct contact pair once.
+
+    Parameters
+    ----------
+    spheres : (k, 3) float
+        Bounding-sphere centres of the k distinct contacts' clamps.
+    rows : (g, n) int
+        Each grasp's contacts (indices into ``spheres``).
+    index_pairs : (p, 2) int
+        The clamp pairs of a grasp to look at.
+    limit : float
+        Centre distance below which a pair is near, m.
+
+    Returns
+    -------
+    grasp : (q,) int
+        The grasp (row) of each near pair, in row-major (grasp, pair) order.
+    candidate : (u, 2) int
+        The distinct near contact pairs (low, high), in increasing order.
+    which : (q,) int
+        The candidate of each near pair.
+
+    Examples
+    --------
+    >>> spheres = np.array([[0.0, 0, 0], [0.5, 0, 0], [3.0, 0, 0]])
+    >>> near_pairs(spheres, np.array([[1, 0, 2], [0, 1, 1]]), np.array([[0, 1], [0, 2], [1, 2]]), 1.0)
+    (array([0, 1, 1, 1]), array([[0, 1],
+           [1, 1]]), array([0, 0, 0, 1]))
+    """
+    rows = np.ascontiguousarray(rows, dtype=np.int64)
+    return _near_pairs(np.ascontiguousarray(spheres, dtype=float), rows,
+                       np.ascontiguousarray(index_pairs, dtype=np.int64), float(limit), len(spheres))

@@ -377,7 +377,8 @@ class Constraints:
         faces = self._contact_faces(part, faces, points)
         transforms, distance, code = self._cheap_codes(part, points, normals, faces)
         inverse = inverse.reshape(-1, grasps.n_contacts)
-        keys = [unique[i].tobytes() for i in range(len(unique))]
+        raw, width = np.ascontiguousarray(unique).tobytes(), 8 * unique.shape[1]
+        keys = [raw[i : i + width] for i in range(0, len(raw), width)]  # each row's bytes
         missing = []
         needed = np.zeros(len(unique), bool)  # the contacts of grasps that passed the cheap checks
         needed[inverse[_first_code(code[inverse]) < 0]] = True
@@ -436,16 +437,12 @@ class Constraints:
             probes = state.probes(self, part.thickness)
             sphere_local, sphere_radius = probes.sphere
             spheres = transforms[:, :3, :3] @ sphere_local + transforms[:, :3, 3]
-            index_pairs = probes.index_pairs(n)
-            a, b = inverse[alive][:, index_pairs[:, 0]], inverse[alive][:, index_pairs[:, 1]]
-            near = np.linalg.norm(spheres[a] - spheres[b], axis=-1) < 2.0 * sphere_radius + self.min_clearance
-            if near.any():
-                # distinct (low, high) contact pairs in lexicographic order: one int64 key each
-                # (np.unique over rows sorts a structured view, several times slower)
-                count = np.int64(len(transforms))
-                near_keys = np.minimum(a, b)[near].astype(np.int64) * count + np.maximum(a, b)[near]
-                candidate_keys, which = np.unique(near_keys, return_inverse=True)
-                candidate = np.stack([candidate_keys // count, candidate_keys % count], axis=1)
+            from .._distances import near_pairs  # numba: imported on first use
+
+            # the distinct (low, high) contact pairs of near clamps, in lexicographic order
+            near, candidate, which = near_pairs(spheres, inverse[alive], probes.index_pairs(n),
+                                                2.0 * sphere_radius + self.min_clearance)
+            if len(near):
                 if pair_key is None:  # face contacts: int64 keys, vectorised
                     keys = candidate[:, 0] * len(part.mesh.faces) + candidate[:, 1]
                     verdicts = state.face_pairs.get(keys)
@@ -459,7 +456,7 @@ class Constraints:
                         state.face_pairs.put(keys[todo], verdicts[todo])
                     else:
                         state.pairs.put([keys[k] for k in todo], verdicts[todo].tolist())
-                blocked = alive[np.nonzero(near)[0][verdicts[which.reshape(-1)] == 0]]
+                blocked = alive[near[verdicts[which] == 0]]
                 grasp_code[blocked] = VIOLATION_KINDS.index("collision_clamp")
         ok = (grasp_code < 0).reshape(batch)
         if not return_kinds:
