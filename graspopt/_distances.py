@@ -13,7 +13,8 @@ import numpy as np
 from numba import njit, prange
 
 __all__ = ["segment_distances", "box_pair_distances", "clamp_pair_min_distances", "boxes_apart_from_mesh", "boxes_hit_mesh", "mesh_triangles",
-           "boxes_apart_from_box", "contact_poses", "near_pairs", "SERIAL_BELOW"]
+           "boxes_apart_from_box", "contact_poses", "near_pairs", "unique_rows",
+           "INSERTION_ROWS", "SERIAL_BELOW"]
 
 #: Work items (point-segment or box pairs x 256) below which a kernel runs on one thread: a
 #: parallel launch costs ~10 us on an idle machine and milliseconds when the other cores are
@@ -717,3 +718,75 @@ def near_pairs(spheres, rows, index_pairs, limit):
     rows = np.ascontiguousarray(rows, dtype=np.int64)
     return _near_pairs(np.ascontiguousarray(spheres, dtype=float), rows,
                        np.ascontiguousarray(index_pairs, dtype=np.int64), float(limit), len(spheres))
+
+
+#: Rows up to which :func:`unique_rows` sorts by insertion (beyond, np.lexsort is faster).
+INSERTION_ROWS = 64
+
+
+@njit(cache=True)
+def _row_less(rows, a, b):
+    for c in range(rows.shape[1]):
+        if rows[a, c] < rows[b, c]:
+            return True
+        if rows[a, c] > rows[b, c]:
+            return False
+    return False
+
+
+@njit(cache=True)
+def _unique_rows(rows, perm, first, inverse):
+    k = rows.shape[0]
+    for i in range(k):  # stable insertion sort of row indices, lexicographic by columns
+        j = i
+        while j > 0 and _row_less(rows, i, perm[j - 1]):
+            perm[j] = perm[j - 1]
+            j -= 1
+        perm[j] = i
+    u = 0
+    first[0] = perm[0]
+    inverse[perm[0]] = 0
+    for r in range(1, k):
+        a, b = perm[r], perm[r - 1]
+        differ = False
+        for c in range(rows.shape[1]):
+            if rows[a, c] != rows[b, c]:
+                differ = True
+                break
+        if differ:
+            u += 1
+            first[u] = a
+        inverse[a] = u
+    return u + 1
+
+
+def unique_rows(rows):
+    """``np.unique(rows, axis=0, return_index=True, return_inverse=True)`` of a few finite rows
+    (at most :data:`INSERTION_ROWS`), compiled: a stable insertion sort by columns, equal rows
+    by ``==`` (so ``-0.0`` joins ``0.0``, the first seen kept); ``None`` for other input.
+
+    Parameters
+    ----------
+    rows : (k, d) float
+
+    Returns
+    -------
+    unique : (u, d) float
+    first, inverse : (u,) and (k,) int
+        Or None (more than :data:`INSERTION_ROWS` rows, none, or not all finite).
+
+    Examples
+    --------
+    >>> unique_rows(np.array([[1.0, 2.0], [0.0, 5.0], [1.0, 2.0]]))
+    (array([[0., 5.],
+           [1., 2.]]), array([1, 0]), array([1, 0, 1]))
+    """
+    if not 0 < len(rows) <= INSERTION_ROWS or not np.isfinite(rows).all():
+        return None
+    rows = np.ascontiguousarray(rows, dtype=float)
+    perm = np.empty(len(rows), dtype=np.intp)
+    first = np.empty(len(rows), dtype=np.intp)
+    inverse = np.empty(len(rows), dtype=np.intp)
+    u = _unique_rows(rows, perm, first, inverse)
+    first = first[:u]
+    return rows[first], first, inverse

@@ -657,11 +657,12 @@ def test_serial_and_parallel_kernels_return_the_same_bits(rng):
 
 
 def test_unique_rows_equals_numpy_unique_over_rows(rng):
-    """The contacts' dedupe gives np.unique's rows, first indices and inverse, signed zeros and all."""
+    """The contacts' dedupe gives np.unique's rows, first indices and inverse, signed zeros and
+    all, on both of its paths (the compiled insertion sort of a few rows, np.lexsort beyond)."""
     from graspopt.constraints.checker import _unique_rows
 
     for trial in range(300):
-        k = int(rng.integers(0, 30))
+        k = int(rng.integers(0, 30) if trial % 2 else rng.integers(50, 150))  # insertion sort, then lexsort
         rows = rng.integers(-2, 3, size=(k, 6)) * rng.choice([1.0, 0.5, 1e-300], size=(1, 6))
         if trial % 3 == 0:
             rows[rng.integers(0, max(k, 1), size=k // 2)] *= -1.0  # -0.0 beside 0.0
@@ -849,3 +850,26 @@ def test_check_and_clearances_on_the_reused_box_equal_the_reference():
         for field in ("part", "obstacles", "clamps", "minimum", "nearest", "direction"):
             np.testing.assert_array_equal(getattr(a, field), getattr(b, field))
     assert {"collision_part", "collision_obstacle", "collision_clamp"} <= seen
+
+
+def test_near_pairs_equal_the_numpy_formulation(rng):
+    """The compiled near-pair pass gives the numpy code's near pairs, distinct keys in order
+    and inverse, with repeated contacts, touching spheres and no near pair at all."""
+    from graspopt._distances import near_pairs
+
+    index_pairs = np.array([[0, 1], [0, 2], [1, 2], [0, 3], [1, 3], [2, 3]])
+    for trial in range(200):
+        k = int(rng.integers(1, 40))
+        spheres = rng.normal(size=(k, 3)) * (0.01 if trial % 4 == 0 else 1.0)
+        rows = rng.integers(0, k, size=(int(rng.integers(1, 50)), 4))
+        limit = float(rng.uniform(0.0, 1.5))
+        if trial % 5 == 0:  # a pair exactly at the limit is not near
+            limit = float(np.linalg.norm(spheres[rows[0, 0]] - spheres[rows[0, 1]]))
+        a, b = rows[:, index_pairs[:, 0]], rows[:, index_pairs[:, 1]]
+        near = np.linalg.norm(spheres[a] - spheres[b], axis=-1) < limit
+        keys = np.minimum(a, b)[near].astype(np.int64) * k + np.maximum(a, b)[near]
+        unique, which = np.unique(keys, return_inverse=True)
+        got = near_pairs(spheres, rows, index_pairs, limit)
+        np.testing.assert_array_equal(got[0], np.nonzero(near)[0])
+        np.testing.assert_array_equal(got[1], np.stack([unique // k, unique % k], axis=1).reshape(-1, 2))
+        np.testing.assert_array_equal(got[2], which.reshape(-1))

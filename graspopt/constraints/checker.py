@@ -619,8 +619,14 @@ def _unique_rows(rows):
     The same rows, first indices and inverse: a stable lexicographic sort of the columns
     (``np.lexsort``) and equality by value, as ``np.unique`` sorts and compares the rows'
     structured view (stable merge sort, so the first of equal rows is the first seen), in a
-    fraction of the time on small batches.
+    fraction of the time on small batches; a few rows by a compiled insertion sort
+    (:func:`graspopt._distances.unique_rows`, the same output).
     """
+    from .._distances import unique_rows  # numba: imported on first use
+
+    small = unique_rows(rows)
+    if small is not None:
+        return small
     if len(rows) == 0:
         return np.unique(rows, axis=0, return_index=True, return_inverse=True)
     perm = np.lexsort(rows.T[::-1])
