@@ -13,7 +13,7 @@ import numpy as np
 from numba import njit, prange
 
 __all__ = ["segment_distances", "box_pair_distances", "clamp_pair_min_distances", "boxes_apart_from_mesh", "boxes_hit_mesh", "mesh_triangles",
-           "boxes_apart_from_box", "contact_poses", "near_pairs", "unique_rows",
+           "boxes_apart_from_box", "contact_poses", "near_pairs", "unique_rows", "swept_boxes_clear",
            "INSERTION_ROWS", "SERIAL_BELOW"]
 
 #: Work items (point-segment or box pairs x 256) below which a kernel runs on one thread: a
@@ -790,3 +790,86 @@ def unique_rows(rows):
     u = _unique_rows(rows, perm, first, inverse)
     first = first[:u]
     return rows[first], first, inverse
+
+
+@njit(cache=True)
+def _swept_clear(transforms, travel, centers, half, part_boxes, part_inflate, triangles, lo, hi, axis, reach,
+                 obstacle_center, obstacle_half, inflate, margin, corners, edges, out):
+    world = np.empty((1, centers.shape[0], 3))
+    swept = np.empty((1, centers.shape[0], 3))
+    rotation = np.empty((1, 3, 3))
+    proof = np.empty((1, max(part_boxes.shape[0], centers.shape[0])), dtype=np.bool_)
+    every = np.arange(centers.shape[0])
+    identity = np.eye(3)
+    for q in range(transforms.shape[0]):
+        for i in range(3):
+            for m in range(3):
+                rotation[0, i, m] = transforms[q, i, m]
+        for b in range(centers.shape[0]):
+            for m in range(3):
+                swept[0, b, m] = half[b, m]
+            swept[0, b, 0] += 0.5 * travel[q]
+            for i in range(3):
+                s = transforms[q, i, 3] + rotation[0, i, 0] * (centers[b, 0] - 0.5 * travel[q])
+                for m in range(1, 3):
+                    s += rotation[0, i, m] * centers[b, m]
+                world[0, b, i] = s
+        clear = True
+        _boxes_apart_from_mesh(world, rotation, swept, part_boxes, part_inflate, triangles, lo, hi, axis, reach, margin,
+                               proof)
+        for j in range(part_boxes.shape[0]):
+            clear = clear and proof[0, j]
+        for o in range(obstacle_center.shape[0]):
+            if not clear:
+                break
+            _boxes_apart_from_box(world, rotation, swept, every, inflate, obstacle_center[o], identity,
+                                  obstacle_half[o], margin, corners, edges, proof)
+            for j in range(centers.shape[0]):
+                clear = clear and proof[0, j]
+        out[q] = clear
+
+
+def swept_boxes_clear(transforms, travel, centers, half, part_boxes, part_inflate, mesh, obstacles, inflate, margin):
+    """Which clamps have every swept box proven clear of the part and of every obstacle box.
+
+    One compiled pass over the clamps: each clamp's boxes (``centers``, ``half`` in its frame)
+    lengthened backwards by its ``travel`` (:meth:`ClampModel.swept_boxes`), posed by its
+    transform, then :func:`boxes_apart_from_mesh` for the boxes ``part_boxes`` against the part
+    and :func:`boxes_apart_from_box` for every box against each obstacle's bounding box.
+
+    Parameters
+    ----------
+    transforms : (k, 4, 4) float
+    travel : (k,) float
+    centers, half : (b, 3) float
+    part_boxes : (j,) int
+    part_inflate, inflate : float
+        Added to the half extents for the part and for the obstacles, m.
+    mesh : tuple
+        :func:`mesh_triangles` of the part.
+    obstacles : (o, 2, 3) float
+        Lower and upper corners of the obstacles' bounding boxes.
+    margin : float
+
+    Returns
+    -------
+    clear : (k,) bool
+
+    Examples
+    --------
+    >>> mesh = mesh_triangles(np.array([[0.0, 0, 0], [1, 0, 0], [0, 1, 0]]), np.array([[0, 1, 2]]))
+    >>> transforms = np.stack([np.eye(4)] * 2)
+    >>> transforms[:, 2, 3] = [0.6, 0.2]                      # 0.35 m above, and through the triangle
+    >>> swept_boxes_clear(transforms, np.zeros(2), np.array([[0.2, 0.2, 0.0]]), np.full((1, 3), 0.25), [0], 0.0,
+    ...                   mesh, np.zeros((0, 2, 3)), 0.0, 1e-6)
+    array([ True, False])
+    """
+    transforms = np.ascontiguousarray(transforms, dtype=float)
+    obstacles = np.asarray(obstacles, dtype=float).reshape(-1, 2, 3)
+    out = np.empty(len(transforms), dtype=np.bool_)
+    _swept_clear(transforms, np.ascontiguousarray(travel, dtype=float), np.ascontiguousarray(centers, dtype=float),
+                 np.ascontiguousarray(half, dtype=float), np.asarray(part_boxes, dtype=np.int64), float(part_inflate),
+                 *mesh, np.ascontiguousarray(0.5 * (obstacles[:, 0] + obstacles[:, 1])),
+                 np.ascontiguousarray(0.5 * (obstacles[:, 1] - obstacles[:, 0])), float(inflate), float(margin),
+                 _BOX_CORNERS, _BOX_EDGES, out)
+    return out

@@ -158,7 +158,8 @@ class _Probes:
         #: (centre in the clamp frame, radius) of :meth:`ClampModel.bounding_sphere`
         self.sphere = constraints.clamp.bounding_sphere(thickness)
         self.radius = np.linalg.norm(self.half, axis=1)  # of each box, as clamp_pair_distance
-        self.obstacle_bounds = [np.asarray(mesh.bounds, dtype=float) for mesh in constraints.obstacles]
+        #: (o, 2, 3) lower and upper corners of the obstacles' bounding boxes
+        self.obstacle_boxes = np.array([mesh.bounds for mesh in constraints.obstacles], dtype=float).reshape(-1, 2, 3)
         self._index_pairs = {}
 
     def index_pairs(self, n):
@@ -304,13 +305,15 @@ def _poses(constraints, part, points, normals, faces):
 def _contact_verdicts(constraints, state, thickness, transforms, distances):
     """:meth:`Constraints._contact_verdict` of many clamps: proofs first, fcl for the rest.
 
-    The swept boxes' sizes are the reference's elementwise expressions evaluated for all
-    clamps at once, their centres one stacked ``matmul`` (the same product per clamp as the
-    reference's ``centers @ rotation.T``; a test checks the bits). One kernel call per check
-    (the part, each obstacle) proves which swept boxes are clear; a clamp with a box left
-    unproven, or with a robot link to check, goes through the reference's sequence of fcl
-    queries (:meth:`_Probe.clamp_verdict`) for its unproven boxes. A box proven clear is one
-    whose fcl query would have found it clear, so the verdicts are the reference's.
+    One compiled pass (:func:`graspopt._distances.swept_boxes_clear`) settles the clamps
+    whose swept boxes are all proven clear of the part and the obstacles. The others get
+    their swept boxes as the reference computes them (sizes by its elementwise expressions,
+    centres by one stacked ``matmul``, the same product per clamp as the reference's
+    ``centers @ rotation.T``; a test checks the bits), the proofs per box, the proofs of a
+    box in the pose cutting the sheet, and the reference's sequence of fcl queries
+    (:meth:`_Probe.clamp_verdict`) for the boxes without a proof; so do all clamps when a
+    robot link is to be checked. A box proven clear is one whose fcl query would have
+    found it clear, so the verdicts are the reference's.
 
     Parameters
     ----------
@@ -328,7 +331,7 @@ def _contact_verdicts(constraints, state, thickness, transforms, distances):
     codes : (k,) int
         Index into :data:`VIOLATION_KINDS` of the first failed check, -1 when clear.
     """
-    from .._distances import boxes_apart_from_box, boxes_apart_from_mesh, boxes_hit_mesh  # numba: imported on first use
+    from .._distances import boxes_apart_from_box, boxes_apart_from_mesh, boxes_hit_mesh, swept_boxes_clear  # numba
 
     probes = state.probes(constraints, thickness)
     k = len(transforms)
@@ -336,36 +339,41 @@ def _contact_verdicts(constraints, state, thickness, transforms, distances):
     if k == 0:
         return codes
     transforms = np.asarray(transforms, dtype=float)
-    # the swept boxes of every clamp (ClampModel.swept_boxes, elementwise as there)
     travel = np.asarray(distances, dtype=float) + 0.5 * constraints.clamp.pad_size
-    swept_centers = np.repeat(probes.centers[None], k, axis=0)
-    swept_half = np.repeat(probes.half[None], k, axis=0)
+    inflate = max(constraints.min_clearance, 0.0)
+    if isinstance(constraints.workspace, SphereRegion):  # a robot link to check: fcl for every clamp
+        unsure = np.arange(k)
+    else:  # one compiled pass: the clamps whose swept boxes are all proven clear are done
+        unsure = np.flatnonzero(~swept_boxes_clear(transforms, travel, probes.centers, probes.half, probes.non_pads,
+                                                   max(probes.part_threshold, 0.0), state.triangles(),
+                                                   probes.obstacle_boxes, inflate, PROOF_MARGIN))
+    if len(unsure) == 0:
+        return codes
+    # the others: their swept boxes as the reference computes them (ClampModel.swept_boxes,
+    # elementwise as there; the stacked matmul is the per-clamp product, bit for bit), the
+    # proofs per box, and fcl for the boxes without one
+    transforms, travel, j = transforms[unsure], travel[unsure], len(unsure)
+    swept_centers = np.repeat(probes.centers[None], j, axis=0)
+    swept_half = np.repeat(probes.half[None], j, axis=0)
     swept_centers[:, :, 0] -= 0.5 * travel[:, None]
     swept_half[:, :, 0] += 0.5 * travel[:, None]
     rotations = transforms[:, :3, :3]
     world = np.matmul(swept_centers, rotations.transpose(0, 2, 1)) + transforms[:, None, :3, 3]
     proofs = [boxes_apart_from_mesh(world, rotations, swept_half, probes.non_pads, max(probes.part_threshold, 0.0),
                                     state.triangles(), PROOF_MARGIN)]
-    inflate = max(constraints.min_clearance, 0.0)
-    for lo, hi in probes.obstacle_bounds:
+    for lo, hi in probes.obstacle_boxes:
         proofs.append(boxes_apart_from_box(world, rotations, swept_half, probes.every_box, inflate, lo, hi, PROOF_MARGIN))
-    unsure = ~np.logical_and.reduce([proof.all(axis=1) for proof in proofs])
-    if isinstance(constraints.workspace, SphereRegion):  # a robot link to check: fcl for every clamp
-        unsure[:] = True
-    unsure = np.flatnonzero(unsure)
-    if len(unsure) == 0:
-        return codes
     # a box in the pose cutting the sheet: not clear (its distance <= 0 < the part's threshold)
-    hits = [np.zeros((len(unsure), len(proof[0])), dtype=bool) for proof in proofs]
+    hits = [np.zeros(proof.shape, dtype=bool) for proof in proofs]
     if probes.part_threshold > 0:
-        rotations_unsure = rotations[unsure]
-        static = np.matmul(probes.centers, rotations_unsure.transpose(0, 2, 1)) + transforms[unsure, None, :3, 3]
-        hits[0] = boxes_hit_mesh(static, rotations_unsure, np.broadcast_to(probes.half, static.shape), probes.non_pads,
+        static = np.matmul(probes.centers, rotations.transpose(0, 2, 1)) + transforms[:, None, :3, 3]
+        hits[0] = boxes_hit_mesh(static, rotations, np.broadcast_to(probes.half, static.shape), probes.non_pads,
                                  state.triangles(), PROOF_MARGIN)
     probe = _Probe()
     for row, i in enumerate(unsure):
-        codes[i] = probe.clamp_verdict(constraints, state, probes, rotations[i], transforms[i, :3, 3], swept_half[i],
-                                       world[i], [proof[i] for proof in proofs], [hit[row] for hit in hits])
+        codes[i] = probe.clamp_verdict(constraints, state, probes, rotations[row], transforms[row, :3, 3],
+                                       swept_half[row], world[row], [proof[row] for proof in proofs],
+                                       [hit[row] for hit in hits])
     return codes
 
 
@@ -382,7 +390,5 @@ def _pairs_clear(constraints, state, transforms, pairs, thickness):
     if len(transforms) > 2 * len(pairs) + 64:  # (face contacts: all the part's faces) only the clamps involved
         involved, local = np.unique(pairs, return_inverse=True)
         transforms, pairs = transforms[involved], local.reshape(pairs.shape)
-    # ClampModel.world_boxes' expression on the cached boxes (the reference's bits)
-    rotations = transforms[:, :3, :3]
-    world = np.einsum("...ij,bj->...bi", rotations, probes.centers) + transforms[:, None, :3, 3]
+    world, rotations, _ = constraints.clamp.world_boxes(transforms, thickness)  # as the reference
     return clamp_pair_min_distances(world, rotations, probes.half, pairs[:, 0], pairs[:, 1], c) >= c

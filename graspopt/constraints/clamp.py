@@ -345,8 +345,9 @@ class ClampModel:
         half_extents : (5, 3) float
         """
         centers, half = self.boxes(thickness)
-        rotations = np.asarray(transforms)[..., :3, :3]
-        world = np.einsum("...ij,bj->...bi", rotations, centers) + np.asarray(transforms)[..., None, :3, 3]
+        transforms = np.asarray(transforms)
+        rotations = transforms[..., :3, :3]
+        world = np.matmul(centers, np.swapaxes(rotations, -1, -2)) + transforms[..., None, :3, 3]
         return world, rotations, half
 
     def meshes(self, transform=None, thickness=0.0) -> dict:
