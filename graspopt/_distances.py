@@ -13,7 +13,7 @@ import numpy as np
 from numba import njit, prange
 
 __all__ = ["segment_distances", "box_pair_distances", "clamp_pair_min_distances", "boxes_apart_from_mesh", "boxes_hit_mesh", "mesh_triangles",
-           "boxes_apart_from_box", "contact_poses", "near_pairs", "unique_rows", "swept_boxes_clear",
+           "boxes_apart_from_box", "contact_poses", "near_pairs", "unique_rows", "swept_box_verdicts", "UNSETTLED",
            "INSERTION_ROWS", "SERIAL_BELOW"]
 
 #: Work items (point-segment or box pairs x 256) below which a kernel runs on one thread: a
@@ -792,20 +792,28 @@ def unique_rows(rows):
     return rows[first], first, inverse
 
 
+#: :func:`swept_box_verdicts`' code of a clamp that the proofs do not settle.
+UNSETTLED = -9
+
+
 @njit(cache=True)
-def _swept_clear(transforms, travel, centers, half, part_boxes, part_inflate, triangles, lo, hi, axis, reach,
-                 obstacle_center, obstacle_half, inflate, margin, corners, edges, out):
-    world = np.empty((1, centers.shape[0], 3))
-    swept = np.empty((1, centers.shape[0], 3))
+def _swept_verdicts(transforms, travel, centers, half, part_boxes, part_inflate, part_hits, part_code, triangles, lo,
+                    hi, axis, reach, obstacle_center, obstacle_half, inflate, margin, corners, edges, out):
+    boxes = centers.shape[0]
+    world = np.empty((1, boxes, 3))
+    swept = np.empty((1, boxes, 3))
+    static = np.empty((1, 1, 3))
+    static_half = np.empty((1, 1, 3))
     rotation = np.empty((1, 3, 3))
-    proof = np.empty((1, max(part_boxes.shape[0], centers.shape[0])), dtype=np.bool_)
-    every = np.arange(centers.shape[0])
+    proof = np.empty((1, boxes), dtype=np.bool_)
+    one = np.zeros(1, dtype=np.int64)
+    every = np.arange(boxes)
     identity = np.eye(3)
     for q in range(transforms.shape[0]):
         for i in range(3):
             for m in range(3):
                 rotation[0, i, m] = transforms[q, i, m]
-        for b in range(centers.shape[0]):
+        for b in range(boxes):
             for m in range(3):
                 swept[0, b, m] = half[b, m]
             swept[0, b, 0] += 0.5 * travel[q]
@@ -814,28 +822,46 @@ def _swept_clear(transforms, travel, centers, half, part_boxes, part_inflate, tr
                 for m in range(1, 3):
                     s += rotation[0, i, m] * centers[b, m]
                 world[0, b, i] = s
-        clear = True
+        code = -1
         _boxes_apart_from_mesh(world, rotation, swept, part_boxes, part_inflate, triangles, lo, hi, axis, reach, margin,
                                proof)
-        for j in range(part_boxes.shape[0]):
-            clear = clear and proof[0, j]
+        for j in range(part_boxes.shape[0]):  # the reference's order: the first box not proven clear decides
+            if proof[0, j]:
+                continue
+            code = UNSETTLED
+            if part_hits:  # its box in the pose cutting the sheet: a part collision
+                b = part_boxes[j]
+                for i in range(3):
+                    s = transforms[q, i, 3]
+                    for m in range(3):
+                        s += rotation[0, i, m] * centers[b, m]
+                    static[0, 0, i] = s
+                    static_half[0, 0, i] = half[b, i]
+                _boxes_hit_mesh(static, rotation, static_half, one, triangles, lo, hi, axis, reach, margin, proof)
+                if proof[0, 0]:
+                    code = part_code
+            break
         for o in range(obstacle_center.shape[0]):
-            if not clear:
+            if code != -1:
                 break
             _boxes_apart_from_box(world, rotation, swept, every, inflate, obstacle_center[o], identity,
                                   obstacle_half[o], margin, corners, edges, proof)
-            for j in range(centers.shape[0]):
-                clear = clear and proof[0, j]
-        out[q] = clear
+            for j in range(boxes):
+                if not proof[0, j]:
+                    code = UNSETTLED
+        out[q] = code
 
 
-def swept_boxes_clear(transforms, travel, centers, half, part_boxes, part_inflate, mesh, obstacles, inflate, margin):
-    """Which clamps have every swept box proven clear of the part and of every obstacle box.
+def swept_box_verdicts(transforms, travel, centers, half, part_boxes, part_inflate, part_hits, part_code, mesh,
+                       obstacles, inflate, margin):
+    """The verdicts that the proofs settle, in one compiled pass over the clamps.
 
-    One compiled pass over the clamps: each clamp's boxes (``centers``, ``half`` in its frame)
-    lengthened backwards by its ``travel`` (:meth:`ClampModel.swept_boxes`), posed by its
-    transform, then :func:`boxes_apart_from_mesh` for the boxes ``part_boxes`` against the part
-    and :func:`boxes_apart_from_box` for every box against each obstacle's bounding box.
+    Each clamp's boxes (``centers``, ``half`` in its frame) lengthened backwards by its
+    ``travel`` (:meth:`ClampModel.swept_boxes`) and posed by its transform; then, in the
+    reference checker's order, the boxes ``part_boxes`` against the part
+    (:func:`boxes_apart_from_mesh`; the first one not proven clear is a part collision when
+    the same box in the pose provably cuts the sheet, :func:`boxes_hit_mesh`) and every box
+    against each obstacle's bounding box (:func:`boxes_apart_from_box`).
 
     Parameters
     ----------
@@ -843,33 +869,43 @@ def swept_boxes_clear(transforms, travel, centers, half, part_boxes, part_inflat
     travel : (k,) float
     centers, half : (b, 3) float
     part_boxes : (j,) int
-    part_inflate, inflate : float
-        Added to the half extents for the part and for the obstacles, m.
+    part_inflate : float
+        Added to the half extents for the part, m.
+    part_hits : bool
+        Whether a box cutting the sheet settles a clamp as a part collision (the caller's
+        threshold for the part must be positive for that).
+    part_code : int
+        The code of a part collision.
     mesh : tuple
         :func:`mesh_triangles` of the part.
     obstacles : (o, 2, 3) float
         Lower and upper corners of the obstacles' bounding boxes.
+    inflate : float
+        Added to the half extents for the obstacles, m.
     margin : float
 
     Returns
     -------
-    clear : (k,) bool
+    codes : (k,) int
+        -1: every swept box proven clear; ``part_code``: a proven part collision;
+        :data:`UNSETTLED`: for fcl.
 
     Examples
     --------
     >>> mesh = mesh_triangles(np.array([[0.0, 0, 0], [1, 0, 0], [0, 1, 0]]), np.array([[0, 1, 2]]))
-    >>> transforms = np.stack([np.eye(4)] * 2)
-    >>> transforms[:, 2, 3] = [0.6, 0.2]                      # 0.35 m above, and through the triangle
-    >>> swept_boxes_clear(transforms, np.zeros(2), np.array([[0.2, 0.2, 0.0]]), np.full((1, 3), 0.25), [0], 0.0,
-    ...                   mesh, np.zeros((0, 2, 3)), 0.0, 1e-6)
-    array([ True, False])
+    >>> transforms = np.stack([np.eye(4)] * 3)
+    >>> transforms[:, 2, 3] = [0.6, 0.2, 0.25 + 1e-5]   # above, through, and 10 um above (within the margin)
+    >>> swept_box_verdicts(transforms, np.zeros(3), np.array([[0.2, 0.2, 0.0]]), np.full((1, 3), 0.25), [0], 0.0, True,
+    ...                    3, mesh, np.zeros((0, 2, 3)), 0.0, 1e-4)
+    array([-1,  3, -9])
     """
     transforms = np.ascontiguousarray(transforms, dtype=float)
     obstacles = np.asarray(obstacles, dtype=float).reshape(-1, 2, 3)
-    out = np.empty(len(transforms), dtype=np.bool_)
-    _swept_clear(transforms, np.ascontiguousarray(travel, dtype=float), np.ascontiguousarray(centers, dtype=float),
-                 np.ascontiguousarray(half, dtype=float), np.asarray(part_boxes, dtype=np.int64), float(part_inflate),
-                 *mesh, np.ascontiguousarray(0.5 * (obstacles[:, 0] + obstacles[:, 1])),
-                 np.ascontiguousarray(0.5 * (obstacles[:, 1] - obstacles[:, 0])), float(inflate), float(margin),
-                 _BOX_CORNERS, _BOX_EDGES, out)
+    out = np.empty(len(transforms), dtype=np.int64)
+    _swept_verdicts(transforms, np.ascontiguousarray(travel, dtype=float), np.ascontiguousarray(centers, dtype=float),
+                    np.ascontiguousarray(half, dtype=float), np.asarray(part_boxes, dtype=np.int64),
+                    float(part_inflate), bool(part_hits), int(part_code), *mesh,
+                    np.ascontiguousarray(0.5 * (obstacles[:, 0] + obstacles[:, 1])),
+                    np.ascontiguousarray(0.5 * (obstacles[:, 1] - obstacles[:, 0])), float(inflate), float(margin),
+                    _BOX_CORNERS, _BOX_EDGES, out)
     return out

@@ -305,8 +305,10 @@ def _poses(constraints, part, points, normals, faces):
 def _contact_verdicts(constraints, state, thickness, transforms, distances):
     """:meth:`Constraints._contact_verdict` of many clamps: proofs first, fcl for the rest.
 
-    One compiled pass (:func:`graspopt._distances.swept_boxes_clear`) settles the clamps
-    whose swept boxes are all proven clear of the part and the obstacles. The others get
+    One compiled pass (:func:`graspopt._distances.swept_box_verdicts`) settles the clamps
+    whose swept boxes are all proven clear of the part and the obstacles, and those whose
+    first swept box not proven clear of the part is, in the pose, proven to cut the sheet
+    (a part collision, as the reference finds: the swept box holds it). The others get
     their swept boxes as the reference computes them (sizes by its elementwise expressions,
     centres by one stacked ``matmul``, the same product per clamp as the reference's
     ``centers @ rotation.T``; a test checks the bits), the proofs per box, the proofs of a
@@ -331,7 +333,8 @@ def _contact_verdicts(constraints, state, thickness, transforms, distances):
     codes : (k,) int
         Index into :data:`VIOLATION_KINDS` of the first failed check, -1 when clear.
     """
-    from .._distances import boxes_apart_from_box, boxes_apart_from_mesh, boxes_hit_mesh, swept_boxes_clear  # numba
+    from .._distances import (UNSETTLED, boxes_apart_from_box, boxes_apart_from_mesh, boxes_hit_mesh,  # numba
+                              swept_box_verdicts)
 
     probes = state.probes(constraints, thickness)
     k = len(transforms)
@@ -343,10 +346,12 @@ def _contact_verdicts(constraints, state, thickness, transforms, distances):
     inflate = max(constraints.min_clearance, 0.0)
     if isinstance(constraints.workspace, SphereRegion):  # a robot link to check: fcl for every clamp
         unsure = np.arange(k)
-    else:  # one compiled pass: the clamps whose swept boxes are all proven clear are done
-        unsure = np.flatnonzero(~swept_boxes_clear(transforms, travel, probes.centers, probes.half, probes.non_pads,
-                                                   max(probes.part_threshold, 0.0), state.triangles(),
-                                                   probes.obstacle_boxes, inflate, PROOF_MARGIN))
+    else:  # one compiled pass settles the clamps whose proofs decide (clear, or a part collision)
+        codes = swept_box_verdicts(transforms, travel, probes.centers, probes.half, probes.non_pads,
+                                   max(probes.part_threshold, 0.0), probes.part_threshold > 0,
+                                   VIOLATION_KINDS.index("collision_part"), state.triangles(), probes.obstacle_boxes,
+                                   inflate, PROOF_MARGIN)
+        unsure = np.flatnonzero(codes == UNSETTLED)
     if len(unsure) == 0:
         return codes
     # the others: their swept boxes as the reference computes them (ClampModel.swept_boxes,
