@@ -695,11 +695,11 @@ def test_box_proofs_agree_with_fcl_at_controlled_gaps(flat):
     agrees with every proof; on random boxes both proofs and their absence all occur."""
     from scipy.spatial.transform import Rotation
 
-    from graspopt import _distances
+    from graspopt.constraints import _proofs
     from graspopt.constraints._fast import PROOF_MARGIN
     from graspopt.constraints.collision import _COLLISION_REQUEST, box_object
 
-    mesh = _distances.mesh_triangles(flat.mesh.vertices, flat.mesh.faces)
+    mesh = _proofs.mesh_grid(flat.mesh.vertices, flat.mesh.faces)
     target = part_object(flat)
     rng = np.random.default_rng(3)
     rotations = Rotation.random(300, random_state=8).as_matrix()
@@ -709,15 +709,15 @@ def test_box_proofs_agree_with_fcl_at_controlled_gaps(flat):
     gaps = np.tile([-1e-2, -2 * PROOF_MARGIN, -PROOF_MARGIN / 2, 0.0, PROOF_MARGIN / 2, 2 * PROOF_MARGIN, 1e-2], 43)[:300]
     centers = np.column_stack([rng.uniform(0.2, 0.8, (300, 2)), depth + gaps])
     world, half3 = centers[:, None], half[:, None]
-    apart = _distances.boxes_apart_from_mesh(world, rotations, half3, [0], 0.0, mesh, PROOF_MARGIN)[:, 0]
-    hit = _distances.boxes_hit_mesh(world, rotations, half3, [0], mesh, PROOF_MARGIN)[:, 0]
+    apart = _proofs.boxes_apart_from_mesh(world, rotations, half3, [0], 0.0, mesh, PROOF_MARGIN)[:, 0]
+    hit = _proofs.boxes_hit_mesh(world, rotations, half3, [0], mesh, PROOF_MARGIN)[:, 0]
     collides = np.array([fcl_collide(target, box_object(h, r, c), _COLLISION_REQUEST)
                          for h, r, c in zip(half, rotations, centers)])
     assert not np.any(apart & collides) and np.all(collides[hit])
     np.testing.assert_array_equal(apart, gaps > PROOF_MARGIN)  # the gap is the distance: exact proofs
     assert np.all(hit[gaps < -PROOF_MARGIN]) and not np.any(hit[gaps >= -PROOF_MARGIN / 2])
     # inflated: a box 1 mm away is not proven apart once inflated by 2 mm
-    assert not _distances.boxes_apart_from_mesh(world[gaps > 0], rotations[gaps > 0], half3[gaps > 0], [0], 0.02,
+    assert not _proofs.boxes_apart_from_mesh(world[gaps > 0], rotations[gaps > 0], half3[gaps > 0], [0], 0.02,
                                                 mesh, PROOF_MARGIN).any()
 
 

@@ -1,27 +1,29 @@
 """The fast path of :class:`graspopt.constraints.Constraints`: cached geometry, proofs of
-clearance, reused fcl objects (private; :mod:`.checker` uses it).
-
-Three levers, each giving the reference path's answers (``checker._reference``, tested):
+clearance and of collision, reused fcl objects, compiled loops (private; :mod:`.checker`
+uses it). Every lever gives the reference path's answers (``checker._reference``, tested):
 
 * what does not depend on the grasp is built once per (constraints, part): the part's fcl
-  BVH and its triangles sorted for a sweep (:meth:`_PartState.triangles`), the clamp's boxes,
+  BVH, its triangles in a grid and its free edges (:class:`_PartState`), the clamp's boxes,
   bounding sphere and the obstacles' bounding boxes (:class:`_Probes`);
+* new contacts are posed in one compiled loop with :meth:`ClampModel.poses`' operations in
+  its order (:func:`_poses`: the same bits);
 * a clamp box that a separating axis proves farther than :data:`PROOF_MARGIN` (beyond its
   clearance threshold) from every triangle of the part, or from an obstacle's bounding box,
-  cannot collide with it, so fcl is not asked (compiled kernels
-  :func:`graspopt._distances.boxes_apart_from_mesh` and ``boxes_apart_from_box``, all the
-  boxes of a batch in one call); the margin is far above fcl's own tolerance (1e-6), so a
-  proven box is one fcl also finds clear. Only the boxes without a proof go to fcl, through
-  the reference's own sequence of queries (:meth:`_Probe.clamp_verdict`), on one fcl box
-  resized (``Box.side``) and moved (``setTransform``) instead of built per query;
+  cannot collide with it, and a box in the pose that provably cuts the sheet is a part
+  collision, so fcl is not asked (:mod:`graspopt.constraints._proofs`, one compiled pass
+  over the clamps of a batch); the margin is far above fcl's own tolerance, so a proof
+  never contradicts fcl. Only the clamps the proofs leave unsettled go to fcl, through the
+  reference's own sequence of queries (:meth:`_Probe.clamp_verdict`) on one fcl box resized
+  (``Box.side``) and moved (``setTransform``) instead of built per query; so does
+  :meth:`Constraints.check` (:class:`_BoxDistances`);
 * clamp pairs are measured by one compiled call
   (:func:`graspopt._distances.clamp_pair_min_distances`: the box pairs and the kernel of
   :func:`graspopt.constraints.clamp_pair_distance`).
 
 A broad-phase manager (``fcl.DynamicAABBTreeCollisionManager``) does not help here: the
 part is one BVH whose bounding box holds every clamp, so the manager only adds a Python
-callback per box (measured 20 % slower than the direct queries for 54 boxes).
-"""
+callback per box (measured 20 % slower than the direct queries for 54 boxes); the grid
+of the proofs is the broad phase, in compiled code."""
 
 from __future__ import annotations
 
@@ -42,6 +44,8 @@ __all__ = ["PROOF_MARGIN", "MAX_CACHED_VERDICTS"]
 #: default), so that fcl never finds a collision where the proof holds. It only decides
 #: which boxes go to fcl (a larger one sends more), never a verdict; it must be positive.
 PROOF_MARGIN = 1e-4
+
+_PART_CODE = VIOLATION_KINDS.index("collision_part")
 
 _PADS = np.array([True, True, False, False, False])  # pads touch the sheet: not part-checked
 _UNKNOWN, _PENDING = -2, -3  # face cache: not looked at yet; passed the cheap checks, fcl not run yet
@@ -122,11 +126,11 @@ class _PartState:
         return self._segments or None
 
     def triangles(self):
-        """The part's triangles as :func:`graspopt._distances.boxes_apart_from_mesh` searches them."""
+        """The part's triangles as :func:`graspopt.constraints._proofs.boxes_apart_from_mesh` searches them."""
         if self._triangles is None:
-            from .._distances import mesh_triangles  # numba: imported on first use
+            from ._proofs import mesh_grid  # numba: imported on first use
 
-            self._triangles = mesh_triangles(self._mesh.vertices, self._mesh.faces)
+            self._triangles = mesh_grid(self._mesh.vertices, self._mesh.faces)
         return self._triangles
 
     def probes(self, constraints, thickness):
@@ -158,8 +162,11 @@ class _Probes:
         #: (centre in the clamp frame, radius) of :meth:`ClampModel.bounding_sphere`
         self.sphere = constraints.clamp.bounding_sphere(thickness)
         self.radius = np.linalg.norm(self.half, axis=1)  # of each box, as clamp_pair_distance
-        #: (o, 2, 3) lower and upper corners of the obstacles' bounding boxes
+        #: (o, 2, 3) lower and upper corners of the obstacles' bounding boxes, and as (centres, half extents)
         self.obstacle_boxes = np.array([mesh.bounds for mesh in constraints.obstacles], dtype=float).reshape(-1, 2, 3)
+        self.obstacle_centered = (np.ascontiguousarray(0.5 * (self.obstacle_boxes[:, 0] + self.obstacle_boxes[:, 1])),
+                                  np.ascontiguousarray(0.5 * (self.obstacle_boxes[:, 1] - self.obstacle_boxes[:, 0])))
+        self.non_pad_array = np.array(self.non_pads, dtype=np.int64)
         self._index_pairs = {}
 
     def index_pairs(self, n):
@@ -305,7 +312,7 @@ def _poses(constraints, part, points, normals, faces):
 def _contact_verdicts(constraints, state, thickness, transforms, distances):
     """:meth:`Constraints._contact_verdict` of many clamps: proofs first, fcl for the rest.
 
-    One compiled pass (:func:`graspopt._distances.swept_box_verdicts`) settles the clamps
+    One compiled pass (:func:`graspopt.constraints._proofs.swept_box_verdicts`) settles the clamps
     whose swept boxes are all proven clear of the part and the obstacles, and those whose
     first swept box not proven clear of the part is, in the pose, proven to cut the sheet
     (a part collision, as the reference finds: the swept box holds it). The others get
@@ -333,8 +340,8 @@ def _contact_verdicts(constraints, state, thickness, transforms, distances):
     codes : (k,) int
         Index into :data:`VIOLATION_KINDS` of the first failed check, -1 when clear.
     """
-    from .._distances import (UNSETTLED, boxes_apart_from_box, boxes_apart_from_mesh, boxes_hit_mesh,  # numba
-                              swept_box_verdicts)
+    from ._proofs import (UNSETTLED, boxes_apart_from_box, boxes_apart_from_mesh, boxes_hit_mesh,  # numba
+                          swept_box_verdicts)
 
     probes = state.probes(constraints, thickness)
     k = len(transforms)
@@ -347,10 +354,9 @@ def _contact_verdicts(constraints, state, thickness, transforms, distances):
     if isinstance(constraints.workspace, SphereRegion):  # a robot link to check: fcl for every clamp
         unsure = np.arange(k)
     else:  # one compiled pass settles the clamps whose proofs decide (clear, or a part collision)
-        codes = swept_box_verdicts(transforms, travel, probes.centers, probes.half, probes.non_pads,
-                                   max(probes.part_threshold, 0.0), probes.part_threshold > 0,
-                                   VIOLATION_KINDS.index("collision_part"), state.triangles(), probes.obstacle_boxes,
-                                   inflate, PROOF_MARGIN)
+        codes = swept_box_verdicts(transforms, travel, probes.centers, probes.half, probes.non_pad_array,
+                                   max(probes.part_threshold, 0.0), probes.part_threshold > 0, _PART_CODE,
+                                   state.triangles(), probes.obstacle_centered, inflate, PROOF_MARGIN)
         unsure = np.flatnonzero(codes == UNSETTLED)
     if len(unsure) == 0:
         return codes
