@@ -290,7 +290,7 @@ def _clamp_pairs_min(world, rotations, half, radius, first, second, cutoff, corn
         out[p] = best
 
 
-def clamp_pair_min_distances(world, rotations, half, first, second, cutoff=np.inf):
+def clamp_pair_min_distances(world, rotations, half, first, second, cutoff=np.inf, radius=None):
     """The distance of clamp pairs as :func:`graspopt.constraints.clamp_pair_distance`
     measures it (the same box pairs, the same kernel), for pairs of already posed clamps.
 
@@ -305,6 +305,8 @@ def clamp_pair_min_distances(world, rotations, half, first, second, cutoff=np.in
         The clamps of each pair (indices into ``world``).
     cutoff : float
         Box pairs at least this far apart are not measured (inf), m.
+    radius : (b,) float, optional
+        ``np.linalg.norm(half, axis=1)``, the boxes' bounding radii, if the caller has it.
 
     Returns
     -------
@@ -322,7 +324,8 @@ def clamp_pair_min_distances(world, rotations, half, first, second, cutoff=np.in
     half = np.ascontiguousarray(half, dtype=float)
     first, second = np.asarray(first, dtype=np.int64), np.asarray(second, dtype=np.int64)
     out = np.empty(len(first))
-    _clamp_pairs_min(world, rotations, half, np.linalg.norm(half, axis=1), first, second, float(cutoff),
+    radius = np.linalg.norm(half, axis=1) if radius is None else radius
+    _clamp_pairs_min(world, rotations, half, radius, first, second, float(cutoff),
                      _BOX_CORNERS, _BOX_EDGES, out)
     return out
 

@@ -401,5 +401,6 @@ def _pairs_clear(constraints, state, transforms, pairs, thickness):
     if len(transforms) > 2 * len(pairs) + 64:  # (face contacts: all the part's faces) only the clamps involved
         involved, local = np.unique(pairs, return_inverse=True)
         transforms, pairs = transforms[involved], local.reshape(pairs.shape)
-    world, rotations, _ = constraints.clamp.world_boxes(transforms, thickness)  # as the reference
-    return clamp_pair_min_distances(world, rotations, probes.half, pairs[:, 0], pairs[:, 1], c) >= c
+    rotations = transforms[:, :3, :3]  # ClampModel.world_boxes' expression on the cached boxes (the reference's bits)
+    world = np.matmul(probes.centers, np.swapaxes(rotations, -1, -2)) + transforms[:, None, :3, 3]
+    return clamp_pair_min_distances(world, rotations, probes.half, pairs[:, 0], pairs[:, 1], c, probes.radius) >= c

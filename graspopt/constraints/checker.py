@@ -379,15 +379,14 @@ class Constraints:
         inverse = inverse.reshape(-1, grasps.n_contacts)
         raw, width = np.ascontiguousarray(unique).tobytes(), 8 * unique.shape[1]
         keys = [raw[i : i + width] for i in range(0, len(raw), width)]  # each row's bytes
-        missing = []
         needed = np.zeros(len(unique), bool)  # the contacts of grasps that passed the cheap checks
         needed[inverse[_first_code(code[inverse]) < 0]] = True
-        for i in np.flatnonzero(needed):
-            verdict = state.contacts.get(keys[i])
-            if verdict is None:
-                missing.append(i)
-            else:
-                code[i] = verdict
+        needed = np.flatnonzero(needed).tolist()
+        verdicts = [state.contacts.get(keys[i]) for i in needed]
+        missing = [i for i, verdict in zip(needed, verdicts) if verdict is None]
+        if len(missing) < len(needed):
+            known = [(i, verdict) for i, verdict in zip(needed, verdicts) if verdict is not None]
+            code[[i for i, _ in known]] = [verdict for _, verdict in known]
         if missing:
             missing = np.array(missing)
             code[missing] = self._contact_verdicts(state, part.thickness, transforms[missing], distance[missing])
@@ -447,7 +446,7 @@ class Constraints:
                     keys = candidate[:, 0] * len(part.mesh.faces) + candidate[:, 1]
                     verdicts = state.face_pairs.get(keys)
                 else:
-                    keys = [(pair_key[i], pair_key[j]) for i, j in candidate]
+                    keys = [(pair_key[i], pair_key[j]) for i, j in candidate.tolist()]
                     verdicts = np.array([state.pairs.get(key, -1) for key in keys], dtype=int)
                 todo = np.flatnonzero(verdicts < 0)
                 if len(todo):
