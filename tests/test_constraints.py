@@ -716,6 +716,9 @@ def test_box_proofs_agree_with_fcl_at_controlled_gaps(flat):
     assert not np.any(apart & collides) and np.all(collides[hit])
     np.testing.assert_array_equal(apart, gaps > PROOF_MARGIN)  # the gap is the distance: exact proofs
     assert np.all(hit[gaps < -PROOF_MARGIN]) and not np.any(hit[gaps >= -PROOF_MARGIN / 2])
+    # inflated: a box 1 mm away is not proven apart once inflated by 2 mm
+    assert not _proofs.boxes_apart_from_mesh(world[gaps > 0], rotations[gaps > 0], half3[gaps > 0], [0], 0.02,
+                                                mesh, PROOF_MARGIN).any()
     # anywhere, also beyond the grid of the sheet's triangles and across all of it: no proof contradicts fcl
     centers = np.column_stack([rng.uniform(-0.8, 1.8, (300, 2)), rng.uniform(-0.1, 0.1, 300)])
     half = rng.uniform(0.002, 0.8, (300, 3))
@@ -726,9 +729,6 @@ def test_box_proofs_agree_with_fcl_at_controlled_gaps(flat):
                          for h, r, c in zip(half, rotations, centers)])
     assert not np.any(apart & collides) and np.all(collides[hit])
     assert apart.any() and hit.any()
-    # inflated: a box 1 mm away is not proven apart once inflated by 2 mm
-    assert not _proofs.boxes_apart_from_mesh(world[gaps > 0], rotations[gaps > 0], half3[gaps > 0], [0], 0.02,
-                                                mesh, PROOF_MARGIN).any()
 
 
 def fcl_collide(target, obj, request):
