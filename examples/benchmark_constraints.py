@@ -21,7 +21,10 @@ Measured in the same run, interleaved:
   distance kernels always parallel (as before ``graspopt._distances.SERIAL_BELOW``);
 - the same reference path with the kernels serial on small inputs (what the kernels' dispatch
   alone gives: a parallel launch costs milliseconds when the machine's cores are busy);
-- the fast path (the default).
+- the fast path (the default, ``graspopt.constraints._fast``): clamp boxes proven clear, or
+  proven to cut the sheet, by compiled separating-axis tests over a grid of the part's
+  triangles, fcl only for the clamps the proofs leave unsettled, poses, contact dedupe and
+  clamp pairs in compiled loops.
 
 Every figure is min and median of 3 repeats, wall clock and, because this machine is shared,
 also per second of the process's CPU time; the answers of the paths are compared on every
