@@ -42,6 +42,7 @@ measures clamp pairs in one compiled call; :func:`_reference` keeps the 0.1.0 pa
 
 from __future__ import annotations
 
+import math
 import weakref
 from itertools import combinations
 
@@ -421,7 +422,7 @@ class Constraints:
         """
         self._validate(part, grasps, batched=True)
         batch, n = grasps.batch_shape, grasps.n_contacts
-        m = int(np.prod(batch))
+        m = math.prod(batch)
         state = self._state(part)
         rows = np.concatenate([grasps.points.reshape(-1, 3), grasps.normals.reshape(-1, 3)], axis=1)
         contacts = self._face_contacts(part, state, grasps, rows)
