@@ -74,7 +74,7 @@ def _box_triangle_gap(center, rotation, h, triangle, stop, p, e):
     return best
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")  # (array arguments of a call cost reference counting)
 def _box_meets_mesh(center, rotation, h, margin, hit, triangles, lo, hi, axes, origin, inverse_cell, shape, start,
                     items, stamp, query, p, e, box_lo, box_hi):
     """Apart proof (``hit`` False): True when every triangle is proven farther than the
