@@ -12,7 +12,8 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
-__all__ = ["segment_distances", "box_pair_distances", "SERIAL_BELOW"]
+__all__ = ["segment_distances", "box_pair_distances", "clamp_pair_min_distances", "contact_poses", "near_pairs",
+           "unique_rows", "INSERTION_ROWS", "SERIAL_BELOW"]
 
 #: Work items (point-segment or box pairs x 256) below which a kernel runs on one thread: a
 #: parallel launch costs ~10 us on an idle machine and milliseconds when the other cores are
@@ -135,8 +136,9 @@ def _segment_pair(p1, q1, p2, q2, out1, out2):
 
 
 @njit(cache=True)
-def _box_pair_one(k, ca, ra, ha, cb, rb, hb, cutoff, corners, edges, distance, point_a, point_b, direction):
-    """Box pair k (the loop body of both box-pair kernels)."""
+def _box_pair_one(ca, ra, ha, cb, rb, hb, cutoff, corners, edges, k, distance, point_a, point_b, direction):
+    """One box pair (centres (3,), rotations (3, 3), half extents (3,)) into row k of the outputs
+    (the loop body of every box-pair kernel)."""
     # separating axes: the 3 + 3 face normals and the 9 edge cross products
     best, best_along = -np.inf, 0.0
     best_axis = np.zeros(3)
@@ -144,15 +146,15 @@ def _box_pair_one(k, ca, ra, ha, cb, rb, hb, cutoff, corners, edges, distance, p
     for l in range(15):
         if l < 3:
             for i in range(3):
-                axis[i] = ra[k, i, l]
+                axis[i] = ra[i, l]
         elif l < 6:
             for i in range(3):
-                axis[i] = rb[k, i, l - 3]
+                axis[i] = rb[i, l - 3]
         else:
             p, q = (l - 6) // 3, (l - 6) % 3
-            axis[0] = ra[k, 1, p] * rb[k, 2, q] - ra[k, 2, p] * rb[k, 1, q]
-            axis[1] = ra[k, 2, p] * rb[k, 0, q] - ra[k, 0, p] * rb[k, 2, q]
-            axis[2] = ra[k, 0, p] * rb[k, 1, q] - ra[k, 1, p] * rb[k, 0, q]
+            axis[0] = ra[1, p] * rb[2, q] - ra[2, p] * rb[1, q]
+            axis[1] = ra[2, p] * rb[0, q] - ra[0, p] * rb[2, q]
+            axis[2] = ra[0, p] * rb[1, q] - ra[1, p] * rb[0, q]
         length = np.sqrt(axis[0] ** 2 + axis[1] ** 2 + axis[2] ** 2)
         if length <= 1e-9:
             continue
@@ -162,12 +164,12 @@ def _box_pair_one(k, ca, ra, ha, cb, rb, hb, cutoff, corners, edges, distance, p
         for m in range(3):
             dot_a = dot_b = 0.0
             for i in range(3):
-                dot_a += axis[i] * ra[k, i, m]
-                dot_b += axis[i] * rb[k, i, m]
-            radius_a += ha[k, m] * abs(dot_a)
-            radius_b += hb[k, m] * abs(dot_b)
+                dot_a += axis[i] * ra[i, m]
+                dot_b += axis[i] * rb[i, m]
+            radius_a += ha[m] * abs(dot_a)
+            radius_b += hb[m] * abs(dot_b)
         for i in range(3):
-            along += axis[i] * (cb[k, i] - ca[k, i])
+            along += axis[i] * (cb[i] - ca[i])
         gap = abs(along) - radius_a - radius_b
         if gap > best:
             best, best_along = gap, along
@@ -181,15 +183,15 @@ def _box_pair_one(k, ca, ra, ha, cb, rb, hb, cutoff, corners, edges, distance, p
         for i in range(3):
             best_axis[i] *= flip
         for i in range(3):
-            support_a = ca[k, i]
-            support_b = cb[k, i]
+            support_a = ca[i]
+            support_b = cb[i]
             for m in range(3):
                 proj_a = proj_b = 0.0
                 for j in range(3):
-                    proj_a += ra[k, j, m] * best_axis[j]
-                    proj_b += rb[k, j, m] * best_axis[j]
-                support_a -= ra[k, i, m] * ha[k, m] * _sign(proj_a)
-                support_b += rb[k, i, m] * hb[k, m] * _sign(proj_b)
+                    proj_a += ra[j, m] * best_axis[j]
+                    proj_b += rb[j, m] * best_axis[j]
+                support_a -= ra[i, m] * ha[m] * _sign(proj_a)
+                support_b += rb[i, m] * hb[m] * _sign(proj_b)
             point_a[k, i] = point_b[k, i] = 0.5 * (support_a + support_b)
             direction[k, i] = best_axis[i]
         distance[k] = best
@@ -198,23 +200,23 @@ def _box_pair_one(k, ca, ra, ha, cb, rb, hb, cutoff, corners, edges, distance, p
     corner_b = np.empty((8, 3))
     for v in range(8):
         for i in range(3):
-            corner_a[v, i] = ca[k, i]
-            corner_b[v, i] = cb[k, i]
+            corner_a[v, i] = ca[i]
+            corner_b[v, i] = cb[i]
             for m in range(3):
-                corner_a[v, i] += ra[k, i, m] * corners[v, m] * ha[k, m]
-                corner_b[v, i] += rb[k, i, m] * corners[v, m] * hb[k, m]
+                corner_a[v, i] += ra[i, m] * corners[v, m] * ha[m]
+                corner_b[v, i] += rb[i, m] * corners[v, m] * hb[m]
     nearest = np.inf
     pa, pb = np.empty(3), np.empty(3)
     qa, qb = np.empty(3), np.empty(3)
     for v in range(8):  # corners of a onto b
-        _onto_box(corner_a[v], cb[k], rb[k], hb[k], qb)
+        _onto_box(corner_a[v], cb, rb, hb, qb)
         d = (corner_a[v, 0] - qb[0]) ** 2 + (corner_a[v, 1] - qb[1]) ** 2 + (corner_a[v, 2] - qb[2]) ** 2
         if d < nearest:
             nearest = d
             pa[:] = corner_a[v]
             pb[:] = qb
     for v in range(8):  # corners of b onto a
-        _onto_box(corner_b[v], ca[k], ra[k], ha[k], qa)
+        _onto_box(corner_b[v], ca, ra, ha, qa)
         d = (qa[0] - corner_b[v, 0]) ** 2 + (qa[1] - corner_b[v, 1]) ** 2 + (qa[2] - corner_b[v, 2]) ** 2
         if d < nearest:
             nearest = d
@@ -238,13 +240,13 @@ def _box_pair_one(k, ca, ra, ha, cb, rb, hb, cutoff, corners, edges, distance, p
 @njit(cache=True, parallel=True)
 def _box_pairs(ca, ra, ha, cb, rb, hb, cutoff, corners, edges, distance, point_a, point_b, direction):
     for k in prange(ca.shape[0]):
-        _box_pair_one(k, ca, ra, ha, cb, rb, hb, cutoff, corners, edges, distance, point_a, point_b, direction)
+        _box_pair_one(ca[k], ra[k], ha[k], cb[k], rb[k], hb[k], cutoff, corners, edges, k, distance, point_a, point_b, direction)
 
 
 @njit(cache=True)
 def _box_pairs_serial(ca, ra, ha, cb, rb, hb, cutoff, corners, edges, distance, point_a, point_b, direction):
     for k in range(ca.shape[0]):
-        _box_pair_one(k, ca, ra, ha, cb, rb, hb, cutoff, corners, edges, distance, point_a, point_b, direction)
+        _box_pair_one(ca[k], ra[k], ha[k], cb[k], rb[k], hb[k], cutoff, corners, edges, k, distance, point_a, point_b, direction)
 
 
 def box_pair_distances(center_a, rotation_a, half_a, center_b, rotation_b, half_b, cutoff=np.inf):
@@ -264,3 +266,281 @@ def box_pair_distances(center_a, rotation_a, half_a, center_b, rotation_b, half_
     kernel = _box_pairs if 256 * k >= SERIAL_BELOW else _box_pairs_serial
     kernel(*arrays, float(cutoff), _BOX_CORNERS, _BOX_EDGES, distance, point_a, point_b, direction)
     return distance, point_a, point_b, direction
+
+
+@njit(cache=True)
+def _clamp_pairs_min(world, rotations, half, radius, first, second, cutoff, corners, edges, out):
+    """The smallest box-pair distance of each clamp pair, over the box pairs whose bounding
+    spheres lie within ``cutoff`` (inf when none does or all are at least ``cutoff`` apart)."""
+    scratch = np.empty(1)
+    point_a, point_b, direction = np.empty((1, 3)), np.empty((1, 3)), np.empty((1, 3))
+    boxes = half.shape[0]
+    for p in range(first.shape[0]):
+        a, b = first[p], second[p]
+        best = np.inf
+        for i in range(boxes):
+            for j in range(boxes):
+                dx = world[a, i, 0] - world[b, j, 0]
+                dy = world[a, i, 1] - world[b, j, 1]
+                dz = world[a, i, 2] - world[b, j, 2]
+                if np.sqrt(dx * dx + dy * dy + dz * dz) < radius[i] + radius[j] + cutoff:
+                    _box_pair_one(world[a, i], rotations[a], half[i], world[b, j], rotations[b], half[j], cutoff,
+                                  corners, edges, 0, scratch, point_a, point_b, direction)
+                    best = min(best, scratch[0])
+        out[p] = best
+
+
+def clamp_pair_min_distances(world, rotations, half, first, second, cutoff=np.inf, radius=None):
+    """The distance of clamp pairs as :func:`graspopt.constraints.clamp_pair_distance`
+    measures it (the same box pairs, the same kernel), for pairs of already posed clamps.
+
+    Parameters
+    ----------
+    world : (k, b, 3) float
+        World centres of each clamp's boxes (:meth:`ClampModel.world_boxes`).
+    rotations : (k, 3, 3) float
+    half : (b, 3) float
+        Half extents of the boxes.
+    first, second : (p,) int
+        The clamps of each pair (indices into ``world``).
+    cutoff : float
+        Box pairs at least this far apart are not measured (inf), m.
+    radius : (b,) float, optional
+        ``np.linalg.norm(half, axis=1)``, the boxes' bounding radii, if the caller has it.
+
+    Returns
+    -------
+    distance : (p,) float
+        Negative: minus the penetration depth.
+
+    Examples
+    --------
+    >>> world = np.array([[[0.0, 0, 0]], [[0.0, 3.0, 0]]])
+    >>> clamp_pair_min_distances(world, np.stack([np.eye(3)] * 2), np.full((1, 3), 0.5), [0], [1])
+    array([2.])
+    """
+    world = np.ascontiguousarray(world, dtype=float)
+    rotations = np.ascontiguousarray(rotations, dtype=float)
+    half = np.ascontiguousarray(half, dtype=float)
+    first, second = np.asarray(first, dtype=np.int64), np.asarray(second, dtype=np.int64)
+    out = np.empty(len(first))
+    radius = np.linalg.norm(half, axis=1) if radius is None else radius
+    _clamp_pairs_min(world, rotations, half, radius, first, second, float(cutoff),
+                     _BOX_CORNERS, _BOX_EDGES, out)
+    return out
+
+
+@njit(cache=True)
+def _contact_poses(points, normals, start, delta, length_sq, transforms, distance):
+    offset = np.empty((points.shape[0], 3))
+    for p in range(points.shape[0]):
+        _segment_one(points, p, start, delta, length_sq, distance, offset)
+        nx, ny, nz = normals[p, 0], normals[p, 1], normals[p, 2]
+        norm = np.sqrt(nx * nx + ny * ny + nz * nz)
+        if norm < 1e-12:
+            return False
+        zx, zy, zz = nx / norm, ny / norm, nz / norm
+        ox, oy, oz = offset[p, 0], offset[p, 1], offset[p, 2]
+        norm = np.sqrt(ox * ox + oy * oy + oz * oz)
+        if norm <= 0:
+            return False
+        dx, dy, dz = ox / norm, oy / norm, oz / norm
+        along = dx * zx + dy * zy + dz * zz
+        wx, wy, wz = dx - along * zx, dy - along * zy, dz - along * zz
+        norm = np.sqrt(wx * wx + wy * wy + wz * wz)
+        if norm < 1e-9:
+            return False
+        ax, ay, az = wx / norm, wy / norm, wz / norm
+        along = ax * zx + ay * zy + az * zz
+        wx, wy, wz = ax - along * zx, ay - along * zy, az - along * zz
+        norm = np.sqrt(wx * wx + wy * wy + wz * wz)
+        if norm < 1e-9:
+            return False
+        xx, xy, xz = wx / norm, wy / norm, wz / norm
+        t = transforms[p]
+        t[0, 0], t[1, 0], t[2, 0] = xx, xy, xz
+        t[0, 1] = zy * xz - zz * xy
+        t[1, 1] = zz * xx - zx * xz
+        t[2, 1] = zx * xy - zy * xx
+        t[0, 2], t[1, 2], t[2, 2] = zx, zy, zz
+        t[0, 3], t[1, 3], t[2, 3] = points[p, 0], points[p, 1], points[p, 2]
+        t[3, 0] = t[3, 1] = t[3, 2] = 0.0
+        t[3, 3] = 1.0
+    return True
+
+
+def contact_poses(points, normals, segments):
+    """Clamp poses and free-edge distances of contacts, as :meth:`ClampModel.poses` computes
+    them (the same operations in the same order, so the same bits; a test checks them), in
+    one compiled loop; ``None`` where that needs its fallback approach or raises (a contact
+    on an edge, an edge straight above it, a zero normal), which the caller then runs.
+
+    Parameters
+    ----------
+    points, normals : (k, 3) float
+        Contacts and their surface normals.
+    segments : tuple
+        ``(start, delta, length_sq)`` of the free edges, as :func:`segment_distances` makes them.
+
+    Returns
+    -------
+    transforms : (k, 4, 4) float or None
+    distance : (k,) float or None
+
+    Examples
+    --------
+    >>> ends = np.array([[[0.0, 0, 0], [2.0, 0, 0]]])
+    >>> segments = ends[:, 0], ends[:, 1] - ends[:, 0], np.array([4.0])
+    >>> transforms, distance = contact_poses(np.array([[1.0, 0.1, 0.0]]), np.array([[0.0, 0.0, 1.0]]), segments)
+    >>> transforms[0, :3, 0], distance      # the approach runs from the edge inward
+    (array([0., 1., 0.]), array([0.1]))
+    """
+    points = np.ascontiguousarray(points, dtype=float)
+    normals = np.ascontiguousarray(normals, dtype=float)
+    transforms = np.empty((len(points), 4, 4))
+    distance = np.empty(len(points))
+    if not _contact_poses(points, normals, *segments, transforms, distance):
+        return None, None
+    return transforms, distance
+
+
+@njit(cache=True)
+def _near_pairs(spheres, rows, index_pairs, limit, count):
+    grasps, pairs = rows.shape[0], index_pairs.shape[0]
+    found = np.empty(grasps * pairs, dtype=np.int64)
+    keys = np.empty(grasps * pairs, dtype=np.int64)
+    q = 0
+    for g in range(grasps):
+        for p in range(pairs):
+            a, b = rows[g, index_pairs[p, 0]], rows[g, index_pairs[p, 1]]
+            dx = spheres[a, 0] - spheres[b, 0]
+            dy = spheres[a, 1] - spheres[b, 1]
+            dz = spheres[a, 2] - spheres[b, 2]
+            if np.sqrt(dx * dx + dy * dy + dz * dz) < limit:
+                found[q] = g
+                keys[q] = min(a, b) * count + max(a, b)
+                q += 1
+    found, keys = found[:q], keys[:q]
+    order = np.argsort(keys)
+    which = np.empty(q, dtype=np.int64)
+    unique = np.empty(q, dtype=np.int64)
+    u = -1
+    for r in range(q):
+        key = keys[order[r]]
+        if u < 0 or unique[u] != key:
+            u += 1
+            unique[u] = key
+        which[order[r]] = u
+    unique = unique[: u + 1]
+    candidate = np.empty((u + 1, 2), dtype=np.int64)
+    for r in range(u + 1):
+        candidate[r, 0], candidate[r, 1] = unique[r] // count, unique[r] % count
+    return found, candidate, which
+
+
+def near_pairs(spheres, rows, index_pairs, limit):
+    """The clamp pairs of grasps whose bounding spheres are closer than ``limit``, each
+    distinct contact pair once.
+
+    Parameters
+    ----------
+    spheres : (k, 3) float
+        Bounding-sphere centres of the k distinct contacts' clamps.
+    rows : (g, n) int
+        Each grasp's contacts (indices into ``spheres``).
+    index_pairs : (p, 2) int
+        The clamp pairs of a grasp to look at.
+    limit : float
+        Centre distance below which a pair is near, m.
+
+    Returns
+    -------
+    grasp : (q,) int
+        The grasp (row) of each near pair, in row-major (grasp, pair) order.
+    candidate : (u, 2) int
+        The distinct near contact pairs (low, high), in increasing order.
+    which : (q,) int
+        The candidate of each near pair.
+
+    Examples
+    --------
+    >>> spheres = np.array([[0.0, 0, 0], [0.5, 0, 0], [3.0, 0, 0]])
+    >>> near_pairs(spheres, np.array([[1, 0, 2], [0, 1, 1]]), np.array([[0, 1], [0, 2], [1, 2]]), 1.0)
+    (array([0, 1, 1, 1]), array([[0, 1],
+           [1, 1]]), array([0, 0, 0, 1]))
+    """
+    rows = np.ascontiguousarray(rows, dtype=np.int64)
+    return _near_pairs(np.ascontiguousarray(spheres, dtype=float), rows,
+                       np.ascontiguousarray(index_pairs, dtype=np.int64), float(limit), len(spheres))
+
+
+#: Rows up to which :func:`unique_rows` sorts by insertion (beyond, np.lexsort is faster).
+INSERTION_ROWS = 64
+
+
+@njit(cache=True)
+def _row_less(rows, a, b):
+    for c in range(rows.shape[1]):
+        if rows[a, c] < rows[b, c]:
+            return True
+        if rows[a, c] > rows[b, c]:
+            return False
+    return False
+
+
+@njit(cache=True)
+def _unique_rows(rows, perm, first, inverse):
+    k = rows.shape[0]
+    for i in range(k):  # stable insertion sort of row indices, lexicographic by columns
+        j = i
+        while j > 0 and _row_less(rows, i, perm[j - 1]):
+            perm[j] = perm[j - 1]
+            j -= 1
+        perm[j] = i
+    u = 0
+    first[0] = perm[0]
+    inverse[perm[0]] = 0
+    for r in range(1, k):
+        a, b = perm[r], perm[r - 1]
+        differ = False
+        for c in range(rows.shape[1]):
+            if rows[a, c] != rows[b, c]:
+                differ = True
+                break
+        if differ:
+            u += 1
+            first[u] = a
+        inverse[a] = u
+    return u + 1
+
+
+def unique_rows(rows):
+    """``np.unique(rows, axis=0, return_index=True, return_inverse=True)`` of a few finite rows
+    (at most :data:`INSERTION_ROWS`), compiled: a stable insertion sort by columns, equal rows
+    by ``==`` (so ``-0.0`` joins ``0.0``, the first seen kept); ``None`` for other input.
+
+    Parameters
+    ----------
+    rows : (k, d) float
+
+    Returns
+    -------
+    unique : (u, d) float
+    first, inverse : (u,) and (k,) int
+        Or None (more than :data:`INSERTION_ROWS` rows, none, or not all finite).
+
+    Examples
+    --------
+    >>> unique_rows(np.array([[1.0, 2.0], [0.0, 5.0], [1.0, 2.0]]))
+    (array([[0., 5.],
+           [1., 2.]]), array([1, 0]), array([1, 0, 1]))
+    """
+    if not 0 < len(rows) <= INSERTION_ROWS or not np.isfinite(rows).all():
+        return None
+    rows = np.ascontiguousarray(rows, dtype=float)
+    perm = np.empty(len(rows), dtype=np.intp)
+    first = np.empty(len(rows), dtype=np.intp)
+    inverse = np.empty(len(rows), dtype=np.intp)
+    u = _unique_rows(rows, perm, first, inverse)
+    first = first[:u]
+    return rows[first], first, inverse

@@ -414,7 +414,7 @@ def test_bad_calls_raise_value_errors_naming_them(flat):
 
 
 def test_verdict_caches_stay_bounded(monkeypatch):
-    from graspopt.constraints import checker as module
+    from graspopt.constraints import _fast as module
 
     monkeypatch.setattr(module, "MAX_CACHED_VERDICTS", 50)
     part = go.load_problem("sheet").part
@@ -607,7 +607,7 @@ def test_reused_fcl_box_gives_the_distances_of_new_objects(flat):
     distances and nearest points, bit for bit, as a new object per query, hits and misses."""
     from scipy.spatial.transform import Rotation
 
-    from graspopt.constraints.checker import _Probe
+    from graspopt.constraints._fast import _Probe
     from graspopt.constraints.collision import box_object, is_clear, signed_distance
 
     probes = _Probe()
@@ -657,11 +657,12 @@ def test_serial_and_parallel_kernels_return_the_same_bits(rng):
 
 
 def test_unique_rows_equals_numpy_unique_over_rows(rng):
-    """The contacts' dedupe gives np.unique's rows, first indices and inverse, signed zeros and all."""
+    """The contacts' dedupe gives np.unique's rows, first indices and inverse, signed zeros and
+    all, on both of its paths (the compiled insertion sort of a few rows, np.lexsort beyond)."""
     from graspopt.constraints.checker import _unique_rows
 
     for trial in range(300):
-        k = int(rng.integers(0, 30))
+        k = int(rng.integers(0, 30) if trial % 2 else rng.integers(50, 150))  # insertion sort, then lexsort
         rows = rng.integers(-2, 3, size=(k, 6)) * rng.choice([1.0, 0.5, 1e-300], size=(1, 6))
         if trial % 3 == 0:
             rows[rng.integers(0, max(k, 1), size=k // 2)] *= -1.0  # -0.0 beside 0.0
@@ -685,3 +686,200 @@ def test_unique_faces_equals_numpy_unique(rng):
         got = _unique_faces(faces, count)
         np.testing.assert_array_equal(got[0], expected[0])
         np.testing.assert_array_equal(got[1], expected[1])  # the first occurrence of each face
+
+
+# -- proofs of clearance and of collision, and the adversarial batches ----------------------
+def test_box_proofs_agree_with_fcl_at_controlled_gaps(flat):
+    """A box at a set gap from the sheet (through its corner, edge or face first): proven
+    apart only beyond the margin, proven cutting it only deeper than the margin, and fcl
+    agrees with every proof; on random boxes both proofs and their absence all occur."""
+    from scipy.spatial.transform import Rotation
+
+    from graspopt.constraints import _proofs
+    from graspopt.constraints._fast import PROOF_MARGIN
+    from graspopt.constraints.collision import _COLLISION_REQUEST, box_object
+
+    mesh = _proofs.mesh_grid(flat.mesh.vertices, flat.mesh.faces)
+    target = part_object(flat)
+    rng = np.random.default_rng(3)
+    rotations = Rotation.random(300, random_state=8).as_matrix()
+    rotations[:100] = np.eye(3)  # a face parallel to the sheet
+    half = rng.uniform(0.005, 0.05, (300, 3))
+    depth = (np.abs(rotations[:, 2, :]) * half).sum(axis=1)  # the box's half height along z
+    gaps = np.tile([-1e-2, -2 * PROOF_MARGIN, -PROOF_MARGIN / 2, 0.0, PROOF_MARGIN / 2, 2 * PROOF_MARGIN, 1e-2], 43)[:300]
+    centers = np.column_stack([rng.uniform(0.2, 0.8, (300, 2)), depth + gaps])
+    world, half3 = centers[:, None], half[:, None]
+    apart = _proofs.boxes_apart_from_mesh(world, rotations, half3, [0], 0.0, mesh, PROOF_MARGIN)[:, 0]
+    hit = _proofs.boxes_hit_mesh(world, rotations, half3, [0], mesh, PROOF_MARGIN)[:, 0]
+    collides = np.array([fcl_collide(target, box_object(h, r, c), _COLLISION_REQUEST)
+                         for h, r, c in zip(half, rotations, centers)])
+    assert not np.any(apart & collides) and np.all(collides[hit])
+    np.testing.assert_array_equal(apart, gaps > PROOF_MARGIN)  # the gap is the distance: exact proofs
+    assert np.all(hit[gaps < -PROOF_MARGIN]) and not np.any(hit[gaps >= -PROOF_MARGIN / 2])
+    # inflated: a box 1 mm away is not proven apart once inflated by 2 mm
+    assert not _proofs.boxes_apart_from_mesh(world[gaps > 0], rotations[gaps > 0], half3[gaps > 0], [0], 0.02,
+                                                mesh, PROOF_MARGIN).any()
+    # anywhere, also beyond the grid of the sheet's triangles and across all of it: no proof contradicts fcl
+    centers = np.column_stack([rng.uniform(-0.8, 1.8, (300, 2)), rng.uniform(-0.1, 0.1, 300)])
+    half = rng.uniform(0.002, 0.8, (300, 3))
+    world, half3 = centers[:, None], half[:, None]
+    apart = _proofs.boxes_apart_from_mesh(world, rotations, half3, [0], 0.0, mesh, PROOF_MARGIN)[:, 0]
+    hit = _proofs.boxes_hit_mesh(world, rotations, half3, [0], mesh, PROOF_MARGIN)[:, 0]
+    collides = np.array([fcl_collide(target, box_object(h, r, c), _COLLISION_REQUEST)
+                         for h, r, c in zip(half, rotations, centers)])
+    assert not np.any(apart & collides) and np.all(collides[hit])
+    assert apart.any() and hit.any()
+
+
+def fcl_collide(target, obj, request):
+    import fcl
+
+    return fcl.collide(target, obj, request, fcl.CollisionResult())
+
+
+def adversarial_constraints(clamp, c, offset):
+    """Constraints whose table top lies ``offset`` below the clamp bodies' lowest point minus
+    the clearance on the flat sheet (0: touching at the clearance), plus keep-out regions."""
+    depth = 0.5 * clamp.body_size[2]
+    table = box([-1.0, -1.0, -1.0], [2.0, 2.0, -depth - c - offset])
+    keep_out = [go.SphereRegion([0.5, 0.02, 0.0], 0.03), go.BoxRegion([0.9, 0.4, -0.1], [1.1, 0.6, 0.1])]
+    return go.Constraints(clamp=clamp, obstacles=[table], keep_out=keep_out, min_clearance=c)
+
+
+@pytest.mark.parametrize("offset", [1e-3, 1e-5, 0.0, -1e-5, -1e-3])
+def test_fast_equals_the_reference_at_touching_and_just_penetrating_tables(flat, folded, offset):
+    """Clamps touching a table at the clearance, 10 um and 1 mm either side of it, on the flat
+    sheet and on the folded one (arms that just reach the flange), clamps on one face: the
+    fast path's verdicts and kinds are the reference's for a batch of 1 and of thousands."""
+    from graspopt.constraints.checker import _reference
+
+    rng = np.random.default_rng(int(1e6 * offset) % 97)
+    for part in (flat, folded):
+        cons = adversarial_constraints(go.ClampModel(), 0.002, offset)
+        reference = _reference(cons)
+        near = np.flatnonzero(part.edge_distance(part.face_centroids) < 0.1)
+        faces = rng.choice(near, size=(2000, 3))
+        faces[:300, 1] = faces[:300, 0]  # overlapping clamps
+        grasps = part.grasp(faces, rng.dirichlet(np.ones(3), size=(2000, 3)))
+        for batch in (grasps[:1], grasps[1:7], grasps):
+            ok, kinds_fast = cons.feasible(part, batch, return_kinds=True)
+            ok_ref, kinds_ref = reference.feasible(part, batch, return_kinds=True)
+            np.testing.assert_array_equal(kinds_fast, kinds_ref)
+            np.testing.assert_array_equal(ok, ok_ref)
+        seen = set(kinds_fast)
+        assert {"keep_out", "collision_part"} <= seen
+        assert ("collision_obstacle" in seen) == (offset < 0)  # the table is hit only when closer than c
+        if offset >= 0:
+            assert "collision_clamp" in seen and "" in seen
+
+
+def test_fast_clamp_pairs_equal_the_reference_side_by_side(flat):
+    """Clamps side by side at the edge, bodies exactly the clearance apart, a hair closer or
+    farther, and on top of each other: the compiled pair check gives the reference's verdicts."""
+    from graspopt.constraints.checker import _reference
+
+    clamp = go.ClampModel()
+    width = clamp.body_size[1]
+    for c in (0.0, 0.003):
+        cons = go.Constraints(clamp=clamp, min_clearance=c)
+        reference = _reference(cons)
+        spacing = np.array([0.0, 0.01, width + c - 1e-9, width + c, width + c + 1e-9, width + c + 0.01])
+        points = np.stack([np.column_stack([0.3 + 0 * spacing, np.full(6, 0.05), np.zeros(6)]),
+                           np.column_stack([0.3 + spacing, np.full(6, 0.05), np.zeros(6)])], axis=1)
+        grasps = go.Grasp(points, np.broadcast_to(UP, points.shape))
+        ok, kinds_fast = cons.feasible(flat, grasps, return_kinds=True)
+        ok_ref, kinds_ref = reference.feasible(flat, grasps, return_kinds=True)
+        np.testing.assert_array_equal(kinds_fast, kinds_ref)
+        assert list(ok_ref[:2]) == [False, False] and ok_ref[-1]
+
+
+def test_a_wrong_proof_margin_is_caught(flat, folded, monkeypatch):
+    """The equality tests can fail: with the margin's sign flipped (boxes up to 5 mm deep
+    'proven' clear, boxes up to 5 mm away 'proven' to collide) the fast path disagrees with
+    the reference on the adversarial batch."""
+    from graspopt.constraints import _fast
+    from graspopt.constraints.checker import _reference
+
+    monkeypatch.setattr(_fast, "PROOF_MARGIN", -0.005)
+    rng = np.random.default_rng(4)
+    cons = adversarial_constraints(go.ClampModel(), 0.002, -1e-3)
+    near = np.flatnonzero(folded.edge_distance(folded.face_centroids) < 0.1)
+    grasps = folded.grasp(rng.choice(near, size=(2000, 3)), rng.dirichlet(np.ones(3), size=(2000, 3)))
+    _, kinds_fast = cons.feasible(folded, grasps, return_kinds=True)
+    _, kinds_ref = _reference(cons).feasible(folded, grasps, return_kinds=True)
+    assert np.any(kinds_fast != kinds_ref)
+
+
+@pytest.mark.parametrize("part_name", sorted(FAST_PARTS))
+def test_compiled_poses_are_the_bits_of_clamp_poses(part_name, rng):
+    """The fast path's poses (one compiled loop) are ClampModel.poses' bits, on random surface
+    contacts, with unnormalised normals, on free edges and at vertices (the fallback runs)."""
+    from graspopt.constraints import _fast
+
+    part = FAST_PARTS[part_name]()
+    cons = go.Constraints()
+    faces = rng.integers(0, len(part.mesh.faces), 500)
+    points = part.point_at(faces, rng.dirichlet(np.ones(3), 500))
+    normals = part.face_normals[faces] * rng.uniform(0.5, 3.0, (500, 1))
+    for k in (1, 7, 500):
+        got = _fast._poses(cons, part, points[:k], normals[:k], faces[:k])
+        expected = cons.clamp.poses(part, points[:k], normals[:k], faces[:k])
+        for a, b in zip(got, expected):
+            np.testing.assert_array_equal(a.view(np.int64), b.view(np.int64))
+    on_edge = part.mesh.vertices[part.free_edges[:5, 0]]  # distance 0: the fallback approach
+    vertex_faces = part.mesh.vertex_faces[part.free_edges[:5, 0], 0]
+    got = _fast._poses(cons, part, on_edge, part.face_normals[vertex_faces], vertex_faces)
+    expected = cons.clamp.poses(part, on_edge, part.face_normals[vertex_faces], vertex_faces)
+    for a, b in zip(got, expected):
+        np.testing.assert_array_equal(a, b)
+    with pytest.raises(ValueError, match="normal"):
+        _fast._poses(cons, part, points[:2], np.zeros((2, 3)), faces[:2])
+
+
+def test_check_and_clearances_on_the_reused_box_equal_the_reference():
+    """check() and clearances() through one reused fcl box give the reference's violations,
+    clearances, nearest points and directions exactly, on the hostile setting (holes, a table
+    in the way, a robot link), for clamps clear, touching and overlapping."""
+    from graspopt.constraints.checker import _reference
+
+    part = holed_sheet()
+    rng = np.random.default_rng(9)
+    near = np.flatnonzero(part.edge_distance(part.face_centroids) < 0.25)
+    fast, reference = fast_and_reference(go.ClampModel.large(), min_clearance=0.01,
+                                         workspace=go.SphereRegion([-0.5, 0.5, -0.1], 2.0))
+    faces = rng.choice(near, size=(60, 3))
+    faces[:10, 2] = faces[:10, 1]
+    grasps = part.grasp(faces, rng.dirichlet(np.ones(3), size=(60, 3)))
+    seen = set()
+    for i in range(len(faces)):
+        got, expected = fast.check(part, grasps[i]), reference.check(part, grasps[i])
+        assert got.violations == expected.violations and got.ok == expected.ok
+        np.testing.assert_array_equal(got.clearances, expected.clearances)
+        seen |= got.kinds
+        a, b = fast.clearances(part, grasps[i]), reference.clearances(part, grasps[i])
+        for field in ("part", "obstacles", "clamps", "minimum", "nearest", "direction"):
+            np.testing.assert_array_equal(getattr(a, field), getattr(b, field))
+    assert {"collision_part", "collision_obstacle", "collision_clamp"} <= seen
+
+
+def test_near_pairs_equal_the_numpy_formulation(rng):
+    """The compiled near-pair pass gives the numpy code's near pairs, distinct keys in order
+    and inverse, with repeated contacts, touching spheres and no near pair at all."""
+    from graspopt._distances import near_pairs
+
+    index_pairs = np.array([[0, 1], [0, 2], [1, 2], [0, 3], [1, 3], [2, 3]])
+    for trial in range(200):
+        k = int(rng.integers(1, 40))
+        spheres = rng.normal(size=(k, 3)) * (0.01 if trial % 4 == 0 else 1.0)
+        rows = rng.integers(0, k, size=(int(rng.integers(1, 50)), 4))
+        limit = float(rng.uniform(0.0, 1.5))
+        if trial % 5 == 0:  # a pair exactly at the limit is not near
+            limit = float(np.linalg.norm(spheres[rows[0, 0]] - spheres[rows[0, 1]]))
+        a, b = rows[:, index_pairs[:, 0]], rows[:, index_pairs[:, 1]]
+        near = np.linalg.norm(spheres[a] - spheres[b], axis=-1) < limit
+        keys = np.minimum(a, b)[near].astype(np.int64) * k + np.maximum(a, b)[near]
+        unique, which = np.unique(keys, return_inverse=True)
+        got = near_pairs(spheres, rows, index_pairs, limit)
+        np.testing.assert_array_equal(got[0], np.nonzero(near)[0])
+        np.testing.assert_array_equal(got[1], np.stack([unique // k, unique % k], axis=1).reshape(-1, 2))
+        np.testing.assert_array_equal(got[2], which.reshape(-1))

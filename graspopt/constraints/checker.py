@@ -34,19 +34,15 @@ and workspace vectorised over all grasps, runs fcl only for the contacts of the 
 grasps, once per distinct contact (cached across calls), and checks clamp pairs only where
 bounding spheres overlap, each pair once.
 
-The fcl queries of new contacts reuse one :class:`fcl.Box` per call, resized through
-``Box.side`` and moved with ``setTransform`` (:class:`_Probe`), with the clamp's boxes
-cached per part (:class:`_Probes`) and the swept boxes of all new contacts computed at
-once: the same queries on the same geometry as building
-``fcl.CollisionObject(fcl.Box(...), fcl.Transform(...))`` per query, which
-:func:`_reference` keeps as the reference path for the tests and the benchmark.
-A broad-phase manager (``fcl.DynamicAABBTreeCollisionManager``) does not help here: the
-part is one BVH whose bounding box holds every clamp, so the manager only adds a Python
-callback per box (measured 20 % slower than the direct queries for 54 boxes).
+The fast path (:mod:`graspopt.constraints._fast`) proves most clamp boxes clear with
+compiled separating-axis tests, asks fcl only about the rest (on one reused box), and
+measures clamp pairs in one compiled call; :func:`_reference` keeps the 0.1.0 path (one new
+``fcl.CollisionObject`` per query) as the reference of the tests and the benchmark.
 """
 
 from __future__ import annotations
 
+import math
 import weakref
 from itertools import combinations
 
@@ -58,8 +54,10 @@ from .. import _checks
 from .._checks import GraspoptError
 from ..grasp import Grasp
 from ..part import Part
+from . import _fast
+from ._fast import _PADS, _PENDING, _UNKNOWN, _PartState
 from .clamp import CLAMP_BOXES, ClampModel
-from .collision import _COLLISION_REQUEST, box_object, clamp_pair_distance, is_clear, mesh_object, part_object, signed_distance
+from .collision import clamp_pair_distance, is_clear, mesh_object, signed_distance
 from .regions import (
     _REGIONS,
     VIOLATION_KINDS,
@@ -73,178 +71,7 @@ from .regions import (
 
 __all__ = ["Constraints"]
 
-_PADS = np.array([True, True, False, False, False])  # pads touch the sheet: not part-checked
-_UNKNOWN, _PENDING = -2, -3  # face cache: not looked at yet; passed the cheap checks, fcl not run yet
-
-
-#: Verdicts a cache keeps before it starts over (bounds memory in long optimiser runs over
-#: surface points, whose contacts rarely repeat).
-MAX_CACHED_VERDICTS = 200_000
-
-
-class _BoundedCache(dict):
-    """A dict that empties itself when it reaches :data:`MAX_CACHED_VERDICTS` entries."""
-
-    def __setitem__(self, key, value):
-        if len(self) >= MAX_CACHED_VERDICTS:
-            self.clear()
-        super().__setitem__(key, value)
-
-
-class _PairVerdicts:
-    """Verdicts of face pairs under int64 keys, in sorted arrays (vectorised lookups)."""
-
-    def __init__(self):
-        self.keys = np.zeros(0, dtype=np.int64)
-        self.values = np.zeros(0, dtype=np.int8)
-
-    def get(self, keys):
-        """(k,) int: the stored verdict of each key, -1 where none is stored."""
-        at = np.minimum(np.searchsorted(self.keys, keys), max(len(self.keys) - 1, 0))
-        found = (len(self.keys) > 0) & (self.keys[at] == keys) if len(self.keys) else np.zeros(len(keys), bool)
-        return np.where(found, self.values[at] if len(self.keys) else -1, -1)
-
-    def put(self, keys, values):
-        if len(self.keys) + len(keys) > MAX_CACHED_VERDICTS:
-            self.keys, self.values = self.keys[:0], self.values[:0]
-        keys = np.concatenate([self.keys, keys])
-        values = np.concatenate([self.values, np.asarray(values, dtype=np.int8)])
-        order = np.argsort(keys, kind="stable")
-        self.keys, self.values = keys[order], values[order]
-
-
-class _PartState:
-    """Per-(constraints, part) caches: fcl verdicts per contact and per contact pair."""
-
-    def __init__(self, part):
-        self.part_object = part_object(part)
-        self.contacts = _BoundedCache()  # contact key -> first violation kind index, or -1 when clear
-        self.pairs = _BoundedCache()  # (key, key) -> clear?
-        # contacts at face centroids (the searches' candidates), by face: filled in lazily
-        faces = len(part.mesh.faces)
-        self.face_rows = np.full((faces, 6), np.nan)  # the contact (point, normal) each entry is for
-        self.face_code = np.full(faces, _UNKNOWN)
-        self.face_transforms = np.zeros((faces, 4, 4))
-        self.face_distance = np.zeros(faces)
-        self.face_pairs = _PairVerdicts()
-        self._probes = None
-
-    def probes(self, constraints, thickness):
-        """The cached clamp geometry of the fast contact checks (built on first use)."""
-        if self._probes is None:
-            self._probes = _Probes(constraints, thickness)
-        return self._probes
-
-
-class _Probes:
-    """One clamp's box geometry in its frame, cached per part state (read-only once built).
-
-    The pose of a clamp at a contact does not depend on the grasp, and the boxes of the clamp
-    frame (:meth:`ClampModel.boxes`) not even on the contact; only the swept boxes' length
-    does. The fcl queries themselves go through a :class:`_Probe`, one per call.
-
-    Parameters
-    ----------
-    constraints : Constraints
-    thickness : float
-        Sheet thickness, m.
-    """
-
-    def __init__(self, constraints, thickness):
-        self.centers, self.half = constraints.clamp.boxes(thickness)
-        self.part_threshold = constraints.min_clearance + 0.5 * thickness
-        self.non_pads = tuple(int(b) for b in np.flatnonzero(~_PADS))
-        self.every_box = tuple(range(len(CLAMP_BOXES)))
-        #: (centre in the clamp frame, radius) of :meth:`ClampModel.bounding_sphere`
-        self.sphere = constraints.clamp.bounding_sphere(thickness)
-        self._index_pairs = {}
-
-    def index_pairs(self, n):
-        """(n (n - 1) / 2, 2) int: the clamp index pairs of an n-clamp grasp, in combinations order."""
-        pairs = self._index_pairs.get(n)
-        if pairs is None:
-            pairs = self._index_pairs[n] = np.array(list(combinations(range(n), 2)))
-        return pairs
-
-    def checks(self, part_object, obstacles, clearance):
-        """(target, threshold, boxes, violation kind) in the reference's order: the part, then each obstacle."""
-        yield part_object, self.part_threshold, self.non_pads, "collision_part"
-        for obstacle in obstacles:
-            yield obstacle, clearance, self.every_box, "collision_obstacle"
-
-
-class _Probe:
-    """One fcl box, resized (``Box.side``) and moved (``setTransform``) for query after query.
-
-    The same geometry and transform, bit for bit, as a new
-    ``fcl.CollisionObject(fcl.Box(*sides), fcl.Transform(rotation, center))`` of the
-    reference path, without building one (5 us) per query. A probe is made per call (a few
-    microseconds), so that no fcl object is shared between threads.
-    """
-
-    def __init__(self):
-        self.transform = fcl.Transform()
-        self.box = fcl.Box(1.0, 1.0, 1.0)
-        self.object = fcl.CollisionObject(self.box, self.transform)
-
-    def rotate(self, rotation):
-        """Set the rotation of the following queries (the clamp's)."""
-        self.transform.setRotation(rotation)
-
-    def place(self, half_extents, center):
-        """The box, resized to ``half_extents`` and centred at ``center``."""
-        self.box.side = 2.0 * half_extents
-        self.box.computeLocalAABB()
-        self.transform.setTranslation(center)
-        self.object.setTransform(self.transform)
-        return self.object
-
-    def clear(self, target, half_extents, center, threshold):
-        """:func:`graspopt.constraints.collision.is_clear` on the reused box."""
-        inflated = self.place(half_extents + max(threshold, 0.0), center)
-        if not fcl.collide(target, inflated, _COLLISION_REQUEST, fcl.CollisionResult()):
-            return True
-        return signed_distance(target, self.place(half_extents, center))[0] >= threshold
-
-    def clamp_verdict(self, constraints, state, geometry, rotation, point, swept_half, world):
-        """The reference's sequence of checks for one clamp (:meth:`Constraints._contact_verdict`).
-
-        Parameters
-        ----------
-        constraints : Constraints
-        state : _PartState
-        geometry : _Probes
-        rotation : (3, 3) float
-        point : (3,) float
-            The clamp's rotation and contact.
-        swept_half, world : (5, 3) float
-            Half extents and world centres of its swept boxes.
-
-        Returns
-        -------
-        int
-            Index into :data:`VIOLATION_KINDS`, -1 when clear.
-        """
-        self.rotate(rotation)
-        obstacles = constraints._obstacles_fcl()
-        static_world = None
-        for target, threshold, boxes, failing in geometry.checks(state.part_object, obstacles,
-                                                                 constraints.min_clearance):
-            for b in boxes:
-                if self.clear(target, swept_half[b], world[b], threshold):
-                    continue
-                if static_world is None:
-                    static_world = geometry.centers @ rotation.T + point  # the reference's expression
-                static_ok = self.clear(target, geometry.half[b], static_world[b], threshold)
-                return VIOLATION_KINDS.index("approach" if static_ok else failing)
-        link = constraints._link(rotation @ constraints.clamp.mount + point)
-        if link is not None:
-            c = constraints.min_clearance
-            for other, threshold in [(state.part_object, geometry.part_threshold)] + [(o, c) for o in obstacles]:
-                if signed_distance(other, link)[0] < threshold:
-                    return VIOLATION_KINDS.index("workspace")
-        return -1
-
+_KIND_NAMES = np.array(("",) + VIOLATION_KINDS, dtype=object)  # feasible's kinds: code + 1
 
 class Constraints:
     """Collision, reachability, workspace and keep-out constraints for clamp grasps.
@@ -382,7 +209,10 @@ class Constraints:
 
     def _contact_frames(self, part, points, normals, faces):
         """Vectorised per-contact quantities: transforms, edge distance, reach/keep-out/workspace margins."""
-        transforms, distance = self.clamp.poses(part, points, normals, faces)
+        if self._fast:
+            transforms, distance = _fast._poses(self, part, points, normals, faces)
+        else:
+            transforms, distance = self.clamp.poses(part, points, normals, faces)
         reach = self.clamp.throat_depth - distance
         keep_out = np.full(len(points), np.inf)
         for region in self.keep_out_regions:
@@ -414,83 +244,14 @@ class Constraints:
     def _contact_verdicts(self, state, thickness, transforms, distances):
         """(k,) int: the first failing fcl check of each clamp (-1 when clear).
 
-        The fast path (:meth:`_fast_contact_verdicts`) unless this object is a reference
+        The fast path (:func:`._fast._contact_verdicts`) unless this object is a reference
         (:func:`_reference`), which checks one clamp at a time with new fcl objects
         (:meth:`_contact_verdict`, the 0.1.0 way); both give the same verdicts.
         """
         if not self._fast:
             return np.array([self._contact_verdict(state, thickness, t, d) for t, d in zip(transforms, distances)],
                             dtype=np.int64)
-        return self._fast_contact_verdicts(state, thickness, transforms, distances)
-
-    def _fast_contact_verdicts(self, state, thickness, transforms, distances):
-        """:meth:`_contact_verdict` for many clamps with cached geometry and reused fcl objects.
-
-        The same fcl queries on the same boxes in the same order as the reference, so the
-        verdicts are bit-identical: the swept boxes' sizes are the reference's elementwise
-        expressions evaluated for all clamps at once, their centres one stacked ``matmul``
-        (the same product per clamp as the reference's ``centers @ rotation.T``; a test
-        checks the bits), and one fcl box is resized (``Box.side``) and moved
-        (``setTransform``) per query instead of built. The first swept box of a clamp that
-        is not clear sends the clamp to the reference's own sequence of queries
-        (:meth:`_Probe.clamp_verdict`), which also covers obstacles and the robot link.
-
-        Parameters
-        ----------
-        state : _PartState
-        thickness : float
-            Sheet thickness, m.
-        transforms : (k, 4, 4) float
-            Clamp poses.
-        distances : (k,) float
-            Edge distances of the contacts, m.
-
-        Returns
-        -------
-        codes : (k,) int
-            Index into :data:`VIOLATION_KINDS` of the first failed check, -1 when clear.
-        """
-        probes = state.probes(self, thickness)
-        k = len(transforms)
-        codes = np.full(k, -1, dtype=np.int64)
-        if k == 0:
-            return codes
-        transforms = np.asarray(transforms, dtype=float)
-        # the swept boxes of every clamp (ClampModel.swept_boxes, elementwise as there)
-        travel = np.asarray(distances, dtype=float) + 0.5 * self.clamp.pad_size
-        swept_centers = np.broadcast_to(probes.centers, (k,) + probes.centers.shape).copy()
-        swept_half = np.broadcast_to(probes.half, (k,) + probes.half.shape).copy()
-        swept_centers[:, :, 0] -= 0.5 * travel[:, None]
-        swept_half[:, :, 0] += 0.5 * travel[:, None]
-        rotations = transforms[:, :3, :3]
-        world = np.matmul(swept_centers, rotations.transpose(0, 2, 1)) + transforms[:, None, :3, 3]
-        # the inflated swept boxes' sides of each check, as Python floats (fast to hand to fcl)
-        stages = [(target, list(boxes), (2.0 * (swept_half[:, list(boxes)] + max(threshold, 0.0))).tolist())
-                  for target, threshold, boxes, _ in probes.checks(state.part_object, self._obstacles_fcl(),
-                                                                   self.min_clearance)]
-        link = isinstance(self.workspace, SphereRegion)
-        probe = _Probe()
-        box, obj, tf = probe.box, probe.object, probe.transform
-        result = fcl.CollisionResult()
-        for i in range(k):
-            tf.setRotation(rotations[i])
-            at = world[i]
-            hit = False
-            for target, boxes, sides in stages:
-                for j, b in enumerate(boxes):
-                    box.side = sides[i][j]
-                    box.computeLocalAABB()
-                    tf.setTranslation(at[b])
-                    obj.setTransform(tf)
-                    if fcl.collide(target, obj, _COLLISION_REQUEST, result):
-                        hit = True
-                        result.contacts.clear()
-                        break
-                if hit:
-                    break
-            if hit or link:  # a swept box to look at closely, or the robot link: the reference's sequence
-                codes[i] = probe.clamp_verdict(self, state, probes, rotations[i], transforms[i, :3, 3], swept_half[i], at)
-        return codes
+        return _fast._contact_verdicts(self, state, thickness, transforms, distances)
 
     def _contact_verdict(self, state, thickness, transform, distance):
         """Index of the first failing fcl check of one clamp (-1 when clear)."""
@@ -517,8 +278,10 @@ class Constraints:
                     return VIOLATION_KINDS.index("workspace")
         return -1
 
-    def _pairs_clear(self, transforms, pairs, thickness):
+    def _pairs_clear(self, state, transforms, pairs, thickness):
         """(k,) bool: clamp pairs (index pairs into transforms) at least min_clearance apart."""
+        if self._fast:
+            return _fast._pairs_clear(self, state, transforms, pairs, thickness)
         c = self.min_clearance
         distance = clamp_pair_distance(self.clamp, transforms[pairs[:, 0]], transforms[pairs[:, 1]], thickness, cutoff=c)[0]
         return distance >= c
@@ -615,21 +378,20 @@ class Constraints:
         faces = self._contact_faces(part, faces, points)
         transforms, distance, code = self._cheap_codes(part, points, normals, faces)
         inverse = inverse.reshape(-1, grasps.n_contacts)
-        keys = [unique[i].tobytes() for i in range(len(unique))]
-        missing = []
+        raw, width = np.ascontiguousarray(unique).tobytes(), 8 * unique.shape[1]
+        keys = [raw[i : i + width] for i in range(0, len(raw), width)]  # each row's bytes
         needed = np.zeros(len(unique), bool)  # the contacts of grasps that passed the cheap checks
         needed[inverse[_first_code(code[inverse]) < 0]] = True
-        for i in np.flatnonzero(needed):
-            verdict = state.contacts.get(keys[i])
-            if verdict is None:
-                missing.append(i)
-            else:
-                code[i] = verdict
+        needed = np.flatnonzero(needed).tolist()
+        verdicts = [state.contacts.get(keys[i]) for i in needed]
+        missing = [i for i, verdict in zip(needed, verdicts) if verdict is None]
+        if len(missing) < len(needed):
+            known = [(i, verdict) for i, verdict in zip(needed, verdicts) if verdict is not None]
+            code[[i for i, _ in known]] = [verdict for _, verdict in known]
         if missing:
             missing = np.array(missing)
             code[missing] = self._contact_verdicts(state, part.thickness, transforms[missing], distance[missing])
-            for i in missing:
-                state.contacts[keys[i]] = int(code[i])
+            state.contacts.put([keys[i] for i in missing], code[missing].tolist())
         return inverse.reshape(-1), transforms, code, keys
 
     def feasible(self, part, grasps, return_kinds=False):
@@ -660,7 +422,7 @@ class Constraints:
         """
         self._validate(part, grasps, batched=True)
         batch, n = grasps.batch_shape, grasps.n_contacts
-        m = int(np.prod(batch))
+        m = math.prod(batch)
         state = self._state(part)
         rows = np.concatenate([grasps.points.reshape(-1, 3), grasps.normals.reshape(-1, 3)], axis=1)
         contacts = self._face_contacts(part, state, grasps, rows)
@@ -675,37 +437,31 @@ class Constraints:
             probes = state.probes(self, part.thickness)
             sphere_local, sphere_radius = probes.sphere
             spheres = transforms[:, :3, :3] @ sphere_local + transforms[:, :3, 3]
-            index_pairs = probes.index_pairs(n)
-            a, b = inverse[alive][:, index_pairs[:, 0]], inverse[alive][:, index_pairs[:, 1]]
-            near = np.linalg.norm(spheres[a] - spheres[b], axis=-1) < 2.0 * sphere_radius + self.min_clearance
-            if near.any():
-                # distinct (low, high) contact pairs in lexicographic order: one int64 key each
-                # (np.unique over rows sorts a structured view, several times slower)
-                count = np.int64(len(transforms))
-                near_keys = np.minimum(a, b)[near].astype(np.int64) * count + np.maximum(a, b)[near]
-                candidate_keys, which = np.unique(near_keys, return_inverse=True)
-                candidate = np.stack([candidate_keys // count, candidate_keys % count], axis=1)
+            from .._distances import near_pairs  # numba: imported on first use
+
+            # the distinct (low, high) contact pairs of near clamps, in lexicographic order
+            near, candidate, which = near_pairs(spheres, inverse[alive], probes.index_pairs(n),
+                                                2.0 * sphere_radius + self.min_clearance)
+            if len(near):
                 if pair_key is None:  # face contacts: int64 keys, vectorised
                     keys = candidate[:, 0] * len(part.mesh.faces) + candidate[:, 1]
                     verdicts = state.face_pairs.get(keys)
                 else:
-                    keys = [(pair_key[i], pair_key[j]) for i, j in candidate]
+                    keys = [(pair_key[i], pair_key[j]) for i, j in candidate.tolist()]
                     verdicts = np.array([state.pairs.get(key, -1) for key in keys], dtype=int)
                 todo = np.flatnonzero(verdicts < 0)
                 if len(todo):
-                    verdicts[todo] = self._pairs_clear(transforms, candidate[todo], part.thickness)
+                    verdicts[todo] = self._pairs_clear(state, transforms, candidate[todo], part.thickness)
                     if pair_key is None:
                         state.face_pairs.put(keys[todo], verdicts[todo])
                     else:
-                        for k in todo:
-                            state.pairs[keys[k]] = int(verdicts[k])
-                blocked = alive[np.nonzero(near)[0][verdicts[which.reshape(-1)] == 0]]
+                        state.pairs.put([keys[k] for k in todo], verdicts[todo].tolist())
+                blocked = alive[near[verdicts[which] == 0]]
                 grasp_code[blocked] = VIOLATION_KINDS.index("collision_clamp")
         ok = (grasp_code < 0).reshape(batch)
         if not return_kinds:
             return ok
-        names = np.array(("",) + VIOLATION_KINDS, dtype=object)
-        return ok, names[grasp_code + 1].reshape(batch)
+        return ok, _KIND_NAMES[grasp_code + 1].reshape(batch)
 
     def clearances(self, part, grasp) -> Clearances:
         """Per-clamp signed clearances and nearest points of one grasp (exact fcl distances).
@@ -728,17 +484,12 @@ class Constraints:
         transforms = self._contact_frames(part, grasp.points, grasp.normals, faces)[0]
         return self._clearances(part, transforms)
 
-    def _clamp_objects(self, transform, thickness):
-        centers, half = self.clamp.boxes(thickness)
-        rotation = transform[:3, :3]
-        world = centers @ rotation.T + transform[:3, 3]
-        return [box_object(h, rotation, w) for h, w in zip(half, world)]
-
     def _clearances(self, part, transforms):
         n = len(transforms)
         state = self._state(part)
         half_t = 0.5 * part.thickness
-        objects = [self._clamp_objects(t, part.thickness) for t in transforms]
+        centers, half = self.clamp.boxes(part.thickness)
+        boxes = _fast._BoxDistances(self._fast)
         best = [(np.inf, np.zeros(3), np.zeros(3), np.zeros(3)) for _ in range(n)]
 
         def keep(i, value):
@@ -748,14 +499,15 @@ class Constraints:
         part_clear = np.full(n, np.inf)
         obstacle_clear = np.full(n, np.inf)
         clamp_clear = np.full((n, n), np.inf)
-        for i, boxes in enumerate(objects):
+        for i, transform in enumerate(transforms):
+            world = boxes.pose(centers, transform)
             for k in np.flatnonzero(~_PADS):
-                d, p_obj, p_other, direction = signed_distance(state.part_object, boxes[k])
+                d, p_obj, p_other, direction = boxes.distance(state.part_object, half[k], world[k])
                 part_clear[i] = min(part_clear[i], d - half_t)
                 keep(i, (d - half_t, p_obj, p_other, direction))
             for obstacle in self._obstacles_fcl():
-                for box in boxes:
-                    value = signed_distance(obstacle, box)
+                for h, w in zip(half, world):
+                    value = boxes.distance(obstacle, h, w)
                     obstacle_clear[i] = min(obstacle_clear[i], value[0])
                     keep(i, value)
         if n > 1:
@@ -794,6 +546,8 @@ class Constraints:
         half_t = 0.5 * thickness
         c = self.min_clearance
         clear = self._clearances(part, transforms)
+        static_centers, static_half = self.clamp.boxes(thickness)
+        boxes = _fast._BoxDistances(self._fast)
         violations = []
         for i in range(n):
             if reach[i] < 0:
@@ -812,22 +566,21 @@ class Constraints:
                 )
                 if link_clear < c:
                     violations.append(Violation(i, "workspace", float(link_clear)))
-            rotation, point = transforms[i, :3, :3], transforms[i, :3, 3]
             centers, half = self.clamp.swept_boxes(distance[i] + 0.5 * self.clamp.pad_size, thickness)
-            swept = [box_object(h, rotation, w) for h, w in zip(half, centers @ rotation.T + point)]
+            swept = boxes.pose(centers, transforms[i])
             if clear.part[i] < c:
                 violations.append(Violation(i, "collision_part", float(clear.part[i])))
             else:
-                swept_clear = min(signed_distance(state.part_object, swept[k])[0] for k in np.flatnonzero(~_PADS))
+                swept_clear = min(boxes.distance(state.part_object, half[k], swept[k])[0] for k in np.flatnonzero(~_PADS))
                 if swept_clear - half_t < c:
                     violations.append(Violation(i, "approach", float(swept_clear - half_t)))
-            static = self._clamp_objects(transforms[i], thickness)
+            static = boxes.pose(static_centers, transforms[i])
             for o, obstacle in enumerate(self._obstacles_fcl()):
-                static_clear = min(signed_distance(obstacle, box)[0] for box in static)
+                static_clear = min(boxes.distance(obstacle, h, w)[0] for h, w in zip(static_half, static))
                 if static_clear < c:
                     violations.append(Violation(i, "collision_obstacle", float(static_clear), o))
                     continue
-                swept_clear = min(signed_distance(obstacle, box)[0] for box in swept)
+                swept_clear = min(boxes.distance(obstacle, h, w)[0] for h, w in zip(half, swept))
                 if swept_clear < c:
                     violations.append(Violation(i, "approach", float(swept_clear), o))
         for i, j in combinations(range(n), 2):
@@ -866,8 +619,14 @@ def _unique_rows(rows):
     The same rows, first indices and inverse: a stable lexicographic sort of the columns
     (``np.lexsort``) and equality by value, as ``np.unique`` sorts and compares the rows'
     structured view (stable merge sort, so the first of equal rows is the first seen), in a
-    fraction of the time on small batches.
+    fraction of the time on small batches; a few rows by a compiled insertion sort
+    (:func:`graspopt._distances.unique_rows`, the same output).
     """
+    from .._distances import unique_rows  # numba: imported on first use
+
+    small = unique_rows(rows)
+    if small is not None:
+        return small
     if len(rows) == 0:
         return np.unique(rows, axis=0, return_index=True, return_inverse=True)
     perm = np.lexsort(rows.T[::-1])
