@@ -28,14 +28,13 @@ def rng():
 
 
 def _kernel_cache_is_cold():
-    """No numba cache index yet for the largest kernels (a clean clone, or their source changed)."""
+    """No numba cache index yet for some of the largest kernels (a clean clone, or their source changed)."""
     if os.environ.get("GRASPOPT_KERNELS", "1") == "0":
         return False
-    cache = Path(os.environ["NUMBA_CACHE_DIR"]) if os.environ.get("NUMBA_CACHE_DIR") else None
-    package = Path(__file__).resolve().parents[1] / "graspopt"
-    folders = [p for p in cache.glob("graspopt*")] if cache is not None and cache.is_dir() else [package / "__pycache__"]
-    wanted = ("_kernels._sdqm_parallel", "_search_kernels._exhaustive_parallel", "_distances._box_pairs")
-    return not all(any(folder.glob(f"{name}-*.nbi") for folder in folders) for name in wanted)
+    cache = Path(os.environ.get("NUMBA_CACHE_DIR") or Path(__file__).resolve().parents[1] / "graspopt")
+    wanted = ("_kernels._sdqm_parallel", "_search_kernels._exhaustive_parallel", "_distances._box_pairs",
+              "_proofs._swept_verdicts")
+    return not all(next(cache.rglob(f"{name}-*.nbi"), None) for name in wanted)
 
 
 def pytest_configure(config):

@@ -65,8 +65,29 @@ def _distances():
                                       rng.random((count, 3)) + 1.0, rotations, np.full((count, 3), 0.1))
 
 
+def _constraint_checks():
+    """The clamp checks' compiled proofs, poses and pair kernels: a flat sheet and a folded
+    sheet on a table (obstacle boxes), a few grasps and many, and one grasp's full report."""
+    import trimesh
+
+    import graspopt as go
+
+    rng = np.random.default_rng(0)
+    table = trimesh.creation.box(extents=(6.0, 4.0, 0.1), transform=trimesh.transformations.translation_matrix([0, 0, -0.1]))
+    settings = ((go.Part(go.shapes.sheet(n_faces=100), thickness=0.002), go.Constraints()),
+                (go.Part(go.shapes.ellipse(), thickness=0.002), go.Constraints(obstacles=[table], min_clearance=0.005)))
+    for part, constraints in settings:
+        faces = len(part.mesh.faces)
+        for m in (6, 2000):
+            keys = rng.random((m, faces))
+            grasps = part.grasp(np.argpartition(keys, 3, axis=1)[:, :3], rng.dirichlet(np.ones(3), size=(m, 3)))
+            constraints.feasible(part, grasps, return_kinds=True)
+        constraints.check(part, grasps[0])
+        constraints.clearances(part, grasps[0])
+
+
 #: Disjoint halves of about equal compile time (measured on a cold cache).
-PARTS = ((_deviations, _general_sdqm), (_three_clamp_sdqm_and_search, _distances))
+PARTS = ((_deviations, _general_sdqm, _three_clamp_sdqm_and_search), (_distances, _constraint_checks))
 
 
 def main(group):
