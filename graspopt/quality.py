@@ -2,8 +2,10 @@
 
 Every measure takes a leading batch axis: ``m`` grasps of ``n`` contacts are evaluated
 together. :func:`sdqm`, :func:`agp` and :func:`msv` are fully vectorised; :func:`lbw` and
-:func:`vgw` build all wrench sets at once and then need one Qhull hull per grasp, built on a
-thread pool for large batches and shared by the two (:func:`hull_measures`).
+:func:`vgw` build all wrench sets at once. :func:`lbw` then grows, per grasp in a compiled
+kernel, only the part of the wrench hull the origin's depth needs (exact: certified by the
+support function, :mod:`graspopt._wrench_depth`); :func:`vgw` needs the whole hull, one Qhull
+call per grasp, built on a thread pool for large batches and kept for the next call.
 
 ``MEASURES`` names them for the search functions, e.g. ``evaluate("lbw", grasp, lengths)``.
 """
@@ -560,12 +562,13 @@ def _cores() -> int:
 
 
 def _hull_quantities(wrenches: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """LBW and VGW of a batch of wrench sets (..., h, w) from one Qhull hull each.
+    """Depth of the origin (the full-hull LBW) and volume (VGW) of a batch of wrench sets
+    (..., h, w), from one Qhull hull each.
 
-    The two measures are two numbers of the same hull, so the batch's results are kept for
-    the next call on the same wrenches (``lbw`` then ``vgw`` of one sample builds each hull
-    once): a small cache keyed by the bytes of the wrench array, so equal input gives the
-    very same output.
+    :func:`vgw` uses the volume; the depth is the reference for :func:`lbw`'s expansion (tests
+    and benchmarks) and its fallback. The batch's results are kept for the next call on the
+    same wrenches: a small cache keyed by the bytes of the wrench array, so equal input gives
+    the very same output.
     """
     wrenches = np.ascontiguousarray(wrenches, dtype=float)
     key = (wrenches.shape, hashlib.blake2b(wrenches.tobytes(), digest_size=16).digest())
@@ -595,8 +598,41 @@ def _hull_quantities(wrenches: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return distance.copy(), volume.copy()
 
 
+def _depth_kernels():
+    """:mod:`graspopt._wrench_depth`, imported on first use (None when the compiled kernels are
+    off, see :func:`compiled_kernels`)."""
+    if compiled_kernels() is None:
+        return None
+    from . import _wrench_depth
+
+    return _wrench_depth
+
+
+def _lbw_values(wrenches: np.ndarray) -> np.ndarray:
+    """LBW of a batch of wrench sets (..., h, w): the expanding-polytope depth of the origin,
+    the full hull's (:func:`_one_hull`) for the sets the expansion cannot certify."""
+    wrenches = np.asarray(wrenches, dtype=float)
+    batch = wrenches.shape[:-2]
+    flat = wrenches.reshape((-1,) + wrenches.shape[-2:])
+    value = np.zeros(len(flat))
+    full = np.flatnonzero(wrench_rank_full(flat)) if len(flat) else np.zeros(0, dtype=int)
+    kernels = _depth_kernels()
+    if kernels is None:
+        failed = full
+    else:
+        value[full], missed = kernels.origin_depth(flat[full])
+        failed = full[missed]
+    for index in failed:
+        value[index] = _one_hull(flat[index])[0]
+    return value.reshape(batch)
+
+
 def hull_measures(grasp, center=None, torque_scale="radius") -> tuple:
-    """LBW and VGW together, from one convex hull per grasp.
+    """LBW and VGW together: :func:`lbw` and :func:`vgw` of one wrench computation.
+
+    LBW comes from its own exact expansion, not from the full hull VGW builds, so that its
+    value does not depend on which measure was asked for first; the expansion costs a few
+    per cent of the hull.
 
     Parameters
     ----------
@@ -622,7 +658,8 @@ def hull_measures(grasp, center=None, torque_scale="radius") -> tuple:
     True
     """
     g = as_grasp(grasp)
-    distance, volume = _hull_quantities(g.primitive_wrenches(center, torque_scale))
+    wrenches = g.primitive_wrenches(center, torque_scale)
+    distance, volume = _lbw_values(wrenches), _hull_quantities(wrenches)[1]
     if distance.ndim == 0:
         return float(distance), float(volume)
     return distance, volume
@@ -632,9 +669,14 @@ def lbw(grasp, center=None, torque_scale="radius") -> np.ndarray | float:
     """Largest ball in wrench space: the Ferrari-Canny epsilon quality (eq. 14).
 
     Radius of the largest origin-centred ball inside the convex hull of the primitive
-    wrenches (the L1 grasp wrench space), from one Qhull hull per grasp: the smallest
-    distance from the origin to a facet. The hulls are shared with :func:`vgw` (see
-    :func:`hull_measures`).
+    wrenches (the L1 grasp wrench space): the smallest distance from the origin to a facet,
+    ``min over unit u of max_i <w_i, u>``. Exact without the full hull: an inner polytope of
+    some of the wrenches grows at its facet nearest the origin until the support value of
+    all wrenches along that facet's normal equals the facet's offset (upper and lower bound
+    meet, to 1e-13 of the largest wrench coordinate), in a compiled kernel parallel over
+    grasps (:mod:`graspopt._wrench_depth`; equal to the full Qhull hull's value to 1e-12
+    relative in the tests). Wrench sets it cannot certify (nearly flat ones), and every set
+    when the compiled kernels are off (``GRASPOPT_KERNELS=0``), get the full hull.
 
     Parameters
     ----------
@@ -658,7 +700,7 @@ def lbw(grasp, center=None, torque_scale="radius") -> np.ndarray | float:
     0.0
     """
     g = as_grasp(grasp)
-    value = _hull_quantities(g.primitive_wrenches(center, torque_scale))[0]
+    value = _lbw_values(g.primitive_wrenches(center, torque_scale))
     return float(value) if value.ndim == 0 else value
 
 
@@ -699,7 +741,7 @@ class Measure:
     function : callable
         ``function(grasp, lengths, **options) -> (...) float``; larger is better.
     vectorised : bool
-        False when the measure needs one Qhull call per grasp.
+        False when the measure needs a hull per grasp (Qhull, or LBW's expansion).
     points_only : bool
         True when the measure depends on the contact points alone, so that ``function``
         also takes a ``(..., n, d)`` array in place of a grasp.

@@ -33,6 +33,7 @@ LAYERS = [
     "part",
     "planar",
     "shapes",
+    "_wrench_depth",
     "quality",
     "closure",
     "constraints",

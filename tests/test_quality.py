@@ -459,3 +459,113 @@ def test_fuzz_measures_on_degenerate_grasps_are_finite_and_consistent(grasp):
     assert closure == go.is_force_closure(grasp, method="hull") == (values["lbw"] > 0)
     if grasp.contact == "clamp" and grasp.mu > 0:
         assert go.is_force_closure(grasp) == closure
+
+
+# -- LBW by an expanding inner polytope (issue 16), checked against the full hull ---------------
+def full_hull_lbw(grasp):
+    """The reference: the nearest facet of the full Qhull hull of every wrench set."""
+    from graspopt import quality
+
+    return quality._hull_quantities(grasp.primitive_wrenches())[0]
+
+
+def assert_equals_full_hull(value, reference):
+    np.testing.assert_allclose(value, reference, rtol=1e-9, atol=0)  # so 0 exactly where the hull says 0
+
+
+def lbw_families(rng):
+    """(label, batched grasp): clamps on random and real parts, flat and ill-scaled wrench sets,
+    point contacts (most not force closure) in 3D and 2D."""
+    random = lambda n, m=30, **kw: go.Grasp(rng.normal(size=(m, n, 3)), rng.normal(size=(m, n, 3)), **kw)
+    flat = rng.normal(size=(30, 4, 3)) * [1.0, 0.6, 0.0]
+    planar = rng.normal(size=(40, 4, 2))
+    yield from ((f"{n} random clamps", random(n, mu=0.5, cone_edges=8)) for n in range(2, 8))
+    sheet = go.load_problem("sheet").part
+    for n in (3, 4, 6):
+        yield f"{n} clamps on the sheet", sheet.grasp(np.argsort(rng.random((30, len(sheet.mesh.faces))), axis=1)[:, :n])
+    yield "flat clamps, normals along z", go.Grasp(flat, np.broadcast_to([0.0, 0.0, 1.0], flat.shape), mu=0.3)
+    yield "flat clamps, random normals", go.Grasp(flat, rng.normal(size=flat.shape), mu=0.3)
+    yield "mu = 1e-3", random(3, mu=go.grasp.MU_MIN)
+    yield "mu = 1000", random(4, mu=go.grasp.MU_MAX)
+    yield "3 and 16 cone edges", random(3, cone_edges=3)
+    yield "16 cone edges", random(3, cone_edges=16)
+    for scale in (1e-150, 1e-6, 1e6, 1e150):  # with a unit torque length the forces and torques differ by 1/scale
+        grasp = random(3, mu=0.5)
+        yield f"torques at {scale:g} x forces", grasp.replace(points=grasp.points * scale)
+    yield "4 point contacts", random(4, contact="point", mu=0.7)
+    yield "7 point contacts", random(7, contact="point", mu=0.7)
+    yield "2D: 3 point contacts", go.Grasp(planar[:, :3], -planar[:, :3] + 0.5 * rng.normal(size=(40, 3, 2)),
+                                           contact="point", mu=0.5)
+    yield "2D: 4 clamps", go.Grasp(planar, rng.normal(size=planar.shape), mu=0.5)
+
+
+def test_lbw_equals_the_full_hulls_on_every_family(rng):
+    from graspopt import _wrench_depth, quality
+
+    outcomes = []
+    for label, grasp in lbw_families(rng):
+        options = {"torque_scale": 1.0} if label.startswith("torques") else {}
+        wrenches = grasp.primitive_wrenches(**options)
+        value = go.lbw(grasp, **options)
+        reference = quality._hull_quantities(wrenches)[0]
+        assert_equals_full_hull(value, reference)
+        full = quality.wrench_rank_full(wrenches)
+        assert not _wrench_depth.origin_depth(wrenches[full])[1].any(), label  # certified, not the fallback
+        assert go.lbw(grasp[0], **options) == pytest.approx(value[0], rel=1e-12, abs=0)  # one grasp alone
+        outcomes.append(((value > 0).sum(), (value == 0).sum()))
+    positive, zero = np.sum(outcomes, axis=0)
+    assert positive > 500 and zero > 100  # both force closure and not
+
+
+def test_a_wrong_stopping_rule_fails_the_full_hull_check(rng, monkeypatch):
+    # the kernel's Python twin, stopped after its first inner hull (the tolerance the size of the
+    # set), returns that hull's depth: not the LBW. The check above catches it; the true rule passes
+    from graspopt import _wrench_depth
+
+    grasp = clamp_grasp(rng, 3, batch=(6,))
+    wrenches, reference = grasp.primitive_wrenches(), full_hull_lbw(grasp)
+    twin = _wrench_depth.depth_one.py_func
+    assert_equals_full_hull([twin(w)[0] for w in wrenches], reference)
+    monkeypatch.setattr(_wrench_depth, "_TOLERANCE", 1.0)
+    with pytest.raises(AssertionError):
+        assert_equals_full_hull([twin(w)[0] for w in wrenches], reference)
+
+
+def test_lbw_falls_back_to_the_full_hull(rng, monkeypatch):
+    from graspopt import _wrench_depth, quality
+
+    # full linear rank on the affine hyperplane x0 = 1: the expansion has no simplex to start from
+    flat = np.hstack([np.ones((40, 1)), rng.normal(size=(40, 5))])
+    assert quality.wrench_rank_full(flat) and _wrench_depth.origin_depth(flat[None])[1][0]
+    assert quality._lbw_values(flat) == quality._hull_quantities(flat)[0] == 0.0
+    shifted = flat - [[0.98, 0, 0, 0, 0, 0]]  # a valid set, certified: the same value both ways
+    assert quality._lbw_values(shifted) == pytest.approx(quality._hull_quantities(shifted)[0], rel=1e-9)
+    grasp = clamp_grasp(rng, 4, batch=(5,))
+    fast = go.lbw(grasp)
+    monkeypatch.setattr(quality, "_KERNELS", None)  # GRASPOPT_KERNELS=0: every set gets the full hull
+    np.testing.assert_array_equal(go.lbw(grasp), full_hull_lbw(grasp))
+    assert_equals_full_hull(fast, go.lbw(grasp))
+
+
+@st.composite
+def wrench_grasps(draw):
+    d = draw(st.sampled_from([2, 3]))
+    n = draw(st.integers(2, 6))
+    points = draw(arrays(float, (n, d), elements=st.floats(-1, 1)))
+    normals = draw(arrays(float, (n, d), elements=st.floats(-1, 1)))
+    normals[np.linalg.norm(normals, axis=1) < 1e-3] = np.eye(d)[-1]
+    contact = draw(st.sampled_from(["clamp", "point"]))
+    return go.Grasp(points, normals, contact=contact, mu=draw(st.sampled_from([go.grasp.MU_MIN, 0.2, 0.5, 3.0])),
+                    cone_edges=draw(st.integers(3, 10)))
+
+
+@settings(max_examples=FUZZ_EXAMPLES, deadline=None)
+@given(grasp=st.one_of(wrench_grasps(), degenerate_grasps()))
+def test_fuzz_lbw_equals_the_full_hull_and_bounds_the_support_function(grasp):
+    value = go.lbw(grasp)
+    assert_equals_full_hull(value, full_hull_lbw(grasp))
+    wrenches = grasp.primitive_wrenches()
+    directions = np.random.default_rng(0).normal(size=(2000, wrenches.shape[1]))
+    directions /= np.linalg.norm(directions, axis=1, keepdims=True)
+    if value > 0:  # the ball lies inside the hull: no direction's support falls short of it
+        assert value <= (directions @ wrenches.T).max(axis=1).min() + 1e-12 * np.abs(wrenches).max()
