@@ -5,7 +5,9 @@ Prints the compiled SDQM kernel (``go.sdqm``) against the vectorised numpy refer
 face centroids of the flat ``sheet`` part (where numpy needs its slow refinement path), as
 min and median of 3 runs and their ratios; then batched SDQM for n = 3, 5, 7, 20 against a
 per-grasp loop over ``numpy.linalg.svd`` (the textbook way to get the PCA deviations), and
-the per-grasp time of LBW, VGW, MSV and AGP, and LBW + VGW from shared, threaded hulls against
+the per-grasp time of LBW, VGW, MSV and AGP; LBW by its exact expanding polytope (``go.lbw``)
+against the full Qhull hull of every wrench set (the path before it, and its reference), with
+their largest relative difference; and LBW + VGW (the expansion and one threaded hull) against
 one Qhull call per measure and grasp. The machine may be shared: only ratios
 measured in the same run mean much. Run: ``python examples/benchmark_measures.py [--quick]``.
 """
@@ -99,10 +101,35 @@ def main(argv=None):
         row = []
         for name in ("sdqm", "agp", "msv", "lbw", "vgw"):
             quality._hull_cache.clear()  # each measure pays for its own hulls here
-            seconds = best_time(lambda: go.evaluate(name, g, lengths), 1 if name in ("lbw", "vgw") else repeat)
+            go.evaluate(name, g[:2], lengths)  # compile or load a kernel outside the timing
+            seconds = best_time(lambda: go.evaluate(name, g, lengths), 1 if name == "vgw" else repeat)
             row.append(seconds / count * 1e6)
         print(f"{n:>6} " + " ".join(f"{t:>10.2f}" for t in row))
+    lbw_expansion_vs_full_hull(rng, 10 if args.quick else count)
     hulls_vs_one_by_one(rng, count)
+
+
+def lbw_expansion_vs_full_hull(rng, count):
+    """``go.lbw`` (the expansion) against the full hull of each wrench set, both from the grasp."""
+    print(f"\nLBW of {count} random clamp grasps, batched: exact expansion (go.lbw) vs the full Qhull hull "
+          "(ms/grasp, min | median of 3)")
+    print(f"{'clamps':>6} {'expansion':>17} {'full hull':>17} {'ratio (min | median)':>22} {'max rel. diff':>14}")
+    for n in (3, 5, 7):
+        g = go.Grasp(rng.normal(size=(count, n, 3)), rng.normal(size=(count, n, 3)), mu=0.5, cone_edges=8)
+
+        def full_hull():
+            quality._hull_cache.clear()
+            return quality._hull_quantities(g.primitive_wrenches())[0]
+
+        go.lbw(g[:2])  # compile or load the kernel outside the timing
+        new, old = go.lbw(g), full_hull()
+        closure = old > 0
+        difference = np.max(np.abs(new - old)[closure] / old[closure]) if closure.any() else 0.0
+        assert np.array_equal(new > 0, closure) and difference < 1e-9
+        fast, slow = timings(lambda: go.lbw(g)), timings(full_hull)
+        ms = [t / count * 1e3 for t in fast + slow]
+        print(f"{n:>6} {ms[0]:>8.3f} | {ms[1]:<6.3f} {ms[2]:>8.2f} | {ms[3]:<6.2f} "
+              f"{slow[0] / fast[0]:>8.1f}x | {slow[1] / fast[1]:.1f}x {difference:>14.1e}")
 
 
 def hulls_vs_one_by_one(rng, count):
