@@ -201,15 +201,18 @@ def _ridge_key(verts, skip_a, skip_b, rest):
 
 
 @njit(cache=True, error_model="numpy")
-def depth_one(W):
-    """(depth, status) of the origin in conv(W), W (h, w) full rank; status 0 ok, 1 failed."""
+def depth_one(W, interior):
+    """(depth, status) of the origin in conv(W), W (h, w) full rank; status 0 ok, 1 failed.
+
+    A depth not above ``interior`` times the largest |coordinate| is 0 (origin not interior).
+    """
     h, D = W.shape
     scale = 0.0
     for i in range(h):
         for a in range(D):
             scale = max(scale, abs(W[i, a]))
     tol = _TOLERANCE * scale
-    interior = 1e-9 * scale  # quality.RANK_TOLERANCE: a shallower origin is not interior
+    interior = interior * scale
     chosen = np.empty(D + 1, dtype=np.int64)
     if h > MAX_WRENCHES or not _initial_simplex(W, scale, chosen):
         return 0.0, _FAILED
@@ -349,30 +352,32 @@ def depth_one(W):
 
 
 @njit(cache=True, error_model="numpy")
-def _depth_serial(W, depth, status):
+def _depth_serial(W, interior, depth, status):
     for g in range(W.shape[0]):
-        depth[g], status[g] = depth_one(W[g])
+        depth[g], status[g] = depth_one(W[g], interior)
 
 
 @njit(cache=True, error_model="numpy", parallel=True)
-def _depth_parallel(W, depth, status):
+def _depth_parallel(W, interior, depth, status):
     for g in prange(W.shape[0]):
-        depth[g], status[g] = depth_one(W[g])
+        depth[g], status[g] = depth_one(W[g], interior)
 
 
-def origin_depth(wrenches):
+def origin_depth(wrenches, interior):
     """Depth of the origin in the convex hull of each of a batch of full-rank wrench sets.
 
     Parameters
     ----------
     wrenches : (m, h, w) float
         Full-rank sets (the caller tests the rank), ``w`` in {3, 6}.
+    interior : float
+        Depths up to this fraction of a set's largest |coordinate| count as 0: the origin is
+        not interior (:data:`graspopt.quality.RANK_TOLERANCE`).
 
     Returns
     -------
     depth : (m,) float
-        Distance from the origin to the nearest facet of the hull, 0 where the origin is not
-        deeper than 1e-9 of the largest |coordinate| (as :func:`graspopt.quality.lbw`).
+        Distance from the origin to the nearest facet of the hull, or 0.
     failed : (m,) bool
         Sets the expansion could not certify (flat or nearly degenerate); their depth is 0 and
         must come from the full hull.
@@ -381,7 +386,7 @@ def origin_depth(wrenches):
     --------
     >>> import numpy as np
     >>> cube = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-2, 2)], float)
-    >>> depth, failed = origin_depth(cube[None])
+    >>> depth, failed = origin_depth(cube[None], 1e-9)
     >>> float(depth[0]), bool(failed[0])
     (1.0, False)
     """
@@ -389,5 +394,5 @@ def origin_depth(wrenches):
     depth = np.zeros(len(W))
     status = np.zeros(len(W), dtype=np.int64)
     if len(W):
-        (_depth_parallel if len(W) >= PARALLEL_SETS else _depth_serial)(W, depth, status)
+        (_depth_parallel if len(W) >= PARALLEL_SETS else _depth_serial)(W, float(interior), depth, status)
     return depth, status != _OK

@@ -620,7 +620,7 @@ def _lbw_values(wrenches: np.ndarray) -> np.ndarray:
     if kernels is None:
         failed = full
     else:
-        value[full], missed = kernels.origin_depth(flat[full])
+        value[full], missed = kernels.origin_depth(flat[full], RANK_TOLERANCE)
         failed = full[missed]
     for index in failed:
         value[index] = _one_hull(flat[index])[0]

@@ -510,7 +510,7 @@ def test_lbw_equals_the_full_hulls_on_every_family(rng):
         reference = quality._hull_quantities(wrenches)[0]
         assert_equals_full_hull(value, reference)
         full = quality.wrench_rank_full(wrenches)
-        assert not _wrench_depth.origin_depth(wrenches[full])[1].any(), label  # certified, not the fallback
+        assert not _wrench_depth.origin_depth(wrenches[full], quality.RANK_TOLERANCE)[1].any(), label  # certified, not the fallback
         assert go.lbw(grasp[0], **options) == pytest.approx(value[0], rel=1e-12, abs=0)  # one grasp alone
         outcomes.append(((value > 0).sum(), (value == 0).sum()))
     positive, zero = np.sum(outcomes, axis=0)
@@ -525,10 +525,10 @@ def test_a_wrong_stopping_rule_fails_the_full_hull_check(rng, monkeypatch):
     grasp = clamp_grasp(rng, 3, batch=(6,))
     wrenches, reference = grasp.primitive_wrenches(), full_hull_lbw(grasp)
     twin = _wrench_depth.depth_one.py_func
-    assert_equals_full_hull([twin(w)[0] for w in wrenches], reference)
+    assert_equals_full_hull([twin(w, go.quality.RANK_TOLERANCE)[0] for w in wrenches], reference)
     monkeypatch.setattr(_wrench_depth, "_TOLERANCE", 1.0)
     with pytest.raises(AssertionError):
-        assert_equals_full_hull([twin(w)[0] for w in wrenches], reference)
+        assert_equals_full_hull([twin(w, go.quality.RANK_TOLERANCE)[0] for w in wrenches], reference)
 
 
 def test_lbw_falls_back_to_the_full_hull(rng, monkeypatch):
@@ -536,7 +536,7 @@ def test_lbw_falls_back_to_the_full_hull(rng, monkeypatch):
 
     # full linear rank on the affine hyperplane x0 = 1: the expansion has no simplex to start from
     flat = np.hstack([np.ones((40, 1)), rng.normal(size=(40, 5))])
-    assert quality.wrench_rank_full(flat) and _wrench_depth.origin_depth(flat[None])[1][0]
+    assert quality.wrench_rank_full(flat) and _wrench_depth.origin_depth(flat[None], quality.RANK_TOLERANCE)[1][0]
     assert quality._lbw_values(flat) == quality._hull_quantities(flat)[0] == 0.0
     shifted = flat - [[0.98, 0, 0, 0, 0, 0]]  # a valid set, certified: the same value both ways
     assert quality._lbw_values(shifted) == pytest.approx(quality._hull_quantities(shifted)[0], rel=1e-9)
@@ -569,3 +569,17 @@ def test_fuzz_lbw_equals_the_full_hull_and_bounds_the_support_function(grasp):
     directions /= np.linalg.norm(directions, axis=1, keepdims=True)
     if value > 0:  # the ball lies inside the hull: no direction's support falls short of it
         assert value <= (directions @ wrenches.T).max(axis=1).min() + 1e-12 * np.abs(wrenches).max()
+
+
+@pytest.mark.parametrize("depth", [1e-10, 1e-9, 1e-8, 1e-6])
+def test_lbw_interior_threshold_is_the_full_hulls(depth):
+    # the cross-polytope |x|_1 <= 1 moved along x0 until the origin is `depth` inside: the origin
+    # counts as interior when deeper than RANK_TOLERANCE times the largest coordinate (about 2)
+    from graspopt import quality
+
+    shift = 1.0 - depth * math.sqrt(6)
+    wrenches = np.vstack([np.eye(6), -np.eye(6)]) + shift * np.eye(6)[0]
+    value, reference = quality._lbw_values(wrenches), quality._hull_quantities(wrenches)[0]
+    expected = depth if depth > quality.RANK_TOLERANCE * (1 + shift) else 0.0
+    assert value == pytest.approx(expected, rel=1e-6, abs=0)
+    assert value == pytest.approx(reference, rel=1e-9, abs=0)
