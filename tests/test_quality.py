@@ -211,9 +211,9 @@ def test_msv_batch_equals_loop(rng):
 
 
 # ----------------------------------------------------------------------------- LBW / VGW
-def independent_hull_metrics(wrenches):
+def independent_hull_metrics(wrenches, qhull_options="Qt"):
     """Facet distances and volume from a triangulated hull, without Qhull's equations."""
-    hull = ConvexHull(wrenches, qhull_options="Qt")
+    hull = ConvexHull(wrenches, qhull_options=qhull_options)
     inside = wrenches.mean(axis=0)
     distances, volume = [], 0.0
     for simplex in hull.simplices:
@@ -583,3 +583,21 @@ def test_lbw_interior_threshold_is_the_full_hulls(depth):
     expected = depth if depth > quality.RANK_TOLERANCE * (1 + shift) else 0.0
     assert value == pytest.approx(expected, rel=1e-6, abs=0)
     assert value == pytest.approx(reference, rel=1e-9, abs=0)
+
+
+def test_lbw_where_qhull_must_joggle_is_the_unjoggled_hulls():
+    # 7 clamps on the folded ellipse on which only joggled Qhull ("QJ") succeeds: the joggle moves
+    # the full hull's nearest facet by 1e-11 to 1e-10 relative; the expansion keeps the exact
+    # wrenches, and equals the joggled hull's facets recomputed from the unjoggled wrenches
+    from scipy.spatial import QhullError
+
+    from graspopt import quality
+
+    part = go.load_problem("ellipse").part
+    grasps = part.grasp(np.array([[636, 260, 682, 543, 109, 229, 485], [641, 235, 753, 588, 774, 102, 682]]))
+    for wrenches, value in zip(grasps.primitive_wrenches(), go.lbw(grasps)):
+        for options in quality.HULL_OPTIONS[:-1]:
+            with pytest.raises(QhullError):
+                ConvexHull(wrenches, qhull_options=options)
+        distance, _ = independent_hull_metrics(wrenches, qhull_options="QJ")
+        assert value == pytest.approx(distance, rel=1e-13)
