@@ -482,7 +482,8 @@ def lbw_families(rng):
     yield from ((f"{n} random clamps", random(n, mu=0.5, cone_edges=8)) for n in range(2, 8))
     sheet = go.load_problem("sheet").part
     for n in (3, 4, 6):
-        yield f"{n} clamps on the sheet", sheet.grasp(np.argsort(rng.random((30, len(sheet.mesh.faces))), axis=1)[:, :n])
+        faces = np.argsort(rng.random((30, len(sheet.mesh.faces))), axis=1)[:, :n]
+        yield f"{n} clamps on the sheet", sheet.grasp(faces)
     yield "flat clamps, normals along z", go.Grasp(flat, np.broadcast_to([0.0, 0.0, 1.0], flat.shape), mu=0.3)
     yield "flat clamps, random normals", go.Grasp(flat, rng.normal(size=flat.shape), mu=0.3)
     yield "mu = 1e-3", random(3, mu=go.grasp.MU_MIN)
@@ -510,7 +511,8 @@ def test_lbw_equals_the_full_hulls_on_every_family(rng):
         reference = quality._hull_quantities(wrenches)[0]
         assert_equals_full_hull(value, reference)
         full = quality.wrench_rank_full(wrenches)
-        assert not _wrench_depth.origin_depth(wrenches[full], quality.RANK_TOLERANCE)[1].any(), label  # certified, not the fallback
+        failed = _wrench_depth.origin_depth(wrenches[full], quality.RANK_TOLERANCE)[1]
+        assert not failed.any(), label  # certified by the expansion, not the full-hull fallback
         assert go.lbw(grasp[0], **options) == pytest.approx(value[0], rel=1e-12, abs=0)  # one grasp alone
         outcomes.append(((value > 0).sum(), (value == 0).sum()))
     positive, zero = np.sum(outcomes, axis=0)
