@@ -674,9 +674,10 @@ def lbw(grasp, center=None, torque_scale="radius") -> np.ndarray | float:
     some of the wrenches grows at its facet nearest the origin until the support value of
     all wrenches along that facet's normal equals the facet's offset (upper and lower bound
     meet, to 1e-13 of the largest wrench coordinate), in a compiled kernel parallel over
-    grasps (:mod:`graspopt._wrench_depth`; equal to the full Qhull hull's value to 1e-12
-    relative in the tests). Wrench sets it cannot certify (nearly flat ones), and every set
-    when the compiled kernels are off (``GRASPOPT_KERNELS=0``), get the full hull.
+    grasps (:mod:`graspopt._wrench_depth`; the full Qhull hull's value to 1e-12 relative in
+    the tests, except where Qhull must joggle its input and is itself 1e-10 off). Wrench sets
+    it cannot certify (nearly flat ones), and every set when the compiled kernels are off
+    (``GRASPOPT_KERNELS=0``), get the full hull.
 
     Parameters
     ----------
