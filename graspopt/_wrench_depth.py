@@ -7,8 +7,8 @@ full hull (thousands of facets for 48 wrenches in 6D) is not needed for it: an i
 simplicial facets with neighbour links), always at its facet nearest the origin:
 
 * the facet nearest the origin, with outward unit normal ``n`` and offset ``b``, gives the
-  lower bound ``b`` (``conv(S)`` lies inside ``conv(W)``) and the support value ``h(n)`` an
-  upper bound on the depth;
+  lower bound ``b`` (the facets close a surface around the origin, inside ``conv(W)``, at
+  least ``b`` from it) and the support value ``h(n)`` an upper bound on the depth;
 * when ``h(n) <= b + tol`` the two bounds meet and ``b`` is the depth (when ``h(n)`` is below
   the interior threshold the origin is certified not interior: 0);
 * otherwise the support point of ``n`` lies beyond that facet: it joins ``S``, the facets it
@@ -37,8 +37,9 @@ MAX_WRENCHES = 1 << 15
 #: beyond a facet by less is on it (Qhull's own visibility margin is about 2e-14 for such sets).
 _TOLERANCE = 1e-13
 
-#: An edge of a new facet shorter than this, relative to its length, after projection on the
-#: other edges makes the facet degenerate (its plane is not defined to working accuracy).
+#: A pivot of a facet's edge elimination under this fraction of its largest edge coordinate
+#: makes the facet degenerate (its plane is not defined to working accuracy); so does an initial
+#: simplex whose next vertex lies this close (relative to the set's size) to the others' span.
 _DEGENERATE = 1e-9
 
 #: Sets per batch above which the kernel runs in parallel over sets.
