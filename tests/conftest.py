@@ -33,7 +33,7 @@ def _kernel_cache_is_cold():
         return False
     cache = Path(os.environ.get("NUMBA_CACHE_DIR") or Path(__file__).resolve().parents[1] / "graspopt")
     wanted = ("_kernels._sdqm_parallel", "_search_kernels._exhaustive_parallel", "_distances._box_pairs",
-              "_proofs._swept_verdicts")
+              "_proofs._swept_verdicts", "_wrench_depth._depth_parallel")
     return not all(next(cache.rglob(f"{name}-*.nbi"), None) for name in wanted)
 
 

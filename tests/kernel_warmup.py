@@ -1,17 +1,17 @@
 """Compile the numba kernels once, before the test workers start (``conftest.py`` runs it).
 
 On a clean clone every pytest-xdist worker would otherwise compile the same kernels at the
-same time (tens of seconds of CPU each, for the same cached machine code). Two processes
-compile disjoint halves instead, each kernel once; the workers then load them from numba's
-cache. Run as ``python tests/kernel_warmup.py 0`` (or ``1``): tiny inputs of the very types
-the package passes (C-contiguous float64 points, int64 indices), serial and parallel twins.
+same time (tens of seconds of CPU each, for the same cached machine code). A few processes
+compile disjoint groups instead, each kernel once; the workers then load them from numba's
+cache. Run as ``python tests/kernel_warmup.py G`` (G a group of :data:`PARTS`): tiny inputs
+of the very types the package passes (C-contiguous float64 points, int64 indices), serial and
+parallel twins.
 """
 
 import sys
 
 import numpy as np
 
-GROUPS = 2
 
 
 def _sdqm_inputs(n, d=3, m=4):
@@ -86,8 +86,23 @@ def _constraint_checks():
         constraints.clearances(part, grasps[0])
 
 
-#: Disjoint halves of about equal compile time (measured on a cold cache).
-PARTS = ((_deviations, _general_sdqm, _three_clamp_sdqm_and_search), (_distances, _constraint_checks))
+def _wrench_depth():
+    """LBW's expanding polytope, serial (small batches) and parallel."""
+    import graspopt as go
+
+    part = go.Part(go.shapes.sheet(n_faces=100), thickness=0.002)
+    rng = np.random.default_rng(0)
+    for m in (2, 64):
+        go.lbw(part.grasp(np.argpartition(rng.random((m, len(part.mesh.faces))), 3, axis=1)[:, :3]))
+
+
+#: Disjoint groups of about equal compile time on a cold cache (21, 24 and 16 s of CPU), one
+#: process each: about 30 s on 2 cores, where every worker compiling everything took about 60.
+PARTS = ((_deviations, _general_sdqm, _three_clamp_sdqm_and_search), (_distances, _constraint_checks),
+         (_wrench_depth,))
+
+
+GROUPS = len(PARTS)
 
 
 def main(group):
