@@ -93,7 +93,7 @@ def main(argv=None):
         rate, loop_rate = batch / batched, loop_count / looped
         print(f"{n:>6} {rate:>18,.0f} {loop_rate:>15,.0f} {rate / loop_rate:>7.1f}x")
 
-    count = 30 if args.quick else 300
+    count = 10 if args.quick else 300
     print(f"\nPer-grasp time of every measure ({count} random clamp grasps, batched call)")
     print(f"{'clamps':>6} " + " ".join(f"{name:>10}" for name in ("sdqm", "agp", "msv", "lbw", "vgw")) + "   [us/grasp]")
     for n in (3, 5, 7):
@@ -105,7 +105,7 @@ def main(argv=None):
             seconds = best_time(lambda: go.evaluate(name, g, lengths), 1 if name == "vgw" else repeat)
             row.append(seconds / count * 1e6)
         print(f"{n:>6} " + " ".join(f"{t:>10.2f}" for t in row))
-    lbw_expansion_vs_full_hull(rng, 10 if args.quick else count)
+    lbw_expansion_vs_full_hull(rng, count)
     hulls_vs_one_by_one(rng, count)
 
 
@@ -133,10 +133,11 @@ def lbw_expansion_vs_full_hull(rng, count):
 
 
 def hulls_vs_one_by_one(rng, count):
-    """LBW and VGW of one sample: one hull per grasp, threaded, against 0.1.0's two serial passes."""
+    """LBW and VGW of one sample (go.lbw's expansion, go.vgw's hulls on threads) against 0.1.0's
+    two serial passes of one Qhull hull per measure and grasp."""
     from scipy.spatial import ConvexHull
 
-    print(f"\nLBW + VGW of {count} 4-clamp grasps of the sheet: shared hulls on {quality._cores()} threads vs "
+    print(f"\nLBW + VGW of {count} 4-clamp grasps of the sheet: expansion + hulls on {quality._cores()} threads vs "
           "one Qhull call per measure and grasp on one thread (ms/grasp, min | median of 3)")
     sheet = go.load_problem("sheet").part
     faces = np.stack([rng.choice(len(sheet.mesh.faces), 4, replace=False) for _ in range(count)])
@@ -155,7 +156,7 @@ def hulls_vs_one_by_one(rng, count):
     new, old = shared(), one_by_one()
     np.testing.assert_allclose(new, old, rtol=1e-12)
     fast, slow = timings(shared), timings(one_by_one)
-    print(f"shared+threads {fast[0] / count * 1e3:.2f} | {fast[1] / count * 1e3:.2f}   "
+    print(f"expansion+threads {fast[0] / count * 1e3:.2f} | {fast[1] / count * 1e3:.2f}   "
           f"one by one {slow[0] / count * 1e3:.2f} | {slow[1] / count * 1e3:.2f}   "
           f"ratio {slow[0] / fast[0]:.2f}x | {slow[1] / fast[1]:.2f}x")
 
