@@ -706,18 +706,6 @@ def plan(problem_or_part, n_clamps=None, method=None, measure=None, constraints=
         if attempt is not None and layout is not None and layout["auto"] and "layout" in attempt:
             # n_clamps="auto" with limits: the fewest clamps whose layout trade-off reaches them
             attempt["within_limits"] = bool(attempt["layout"].meets_limits[attempt["rank"]])
-            if not attempt["within_limits"] and layout["objective"] == "constrained":
-                # the SDQM-first search can miss a region of layouts the flattest (or least stressed)
-                # search reaches: if that one keeps the limits, use it
-                target = "deflection" if layout["max_deflection"] is not None else "stress"
-                flattest = _attempt(part, n, attempt["constraints"], method, measure, seed, m, grasp_kwargs, loads,
-                                    safety_factor, force_norm, max_force, say, layout={**layout, "objective": target})
-                timings["search"] += flattest["search_time"]
-                timings["forces"] += flattest["force_time"]
-                if flattest["diagnosis"] is None and flattest["layout"].meets_limits[flattest["rank"]]:
-                    attempts.append(flattest)
-                    attempt = flattest
-                    attempt["within_limits"] = True
             say(f"{n} clamps: the best layout within the limits: " + ("found" if attempt["within_limits"] else
                 "none (sag / stress over the limits), trying more clamps"))
             if not attempt["within_limits"] and n != counts[-1]:

@@ -52,6 +52,7 @@ from .. import _checks
 from .loading import as_accelerations
 from .mesh import DEFAULT_PAD_RADIUS, PAD_NORMAL_COS, TIE
 from .shell import DEFAULT_MAX_UNKNOWNS, _factorize, _plane_stress, shell_model
+from ._layout_search import _LayoutSearch, _score, _site_table, _spread
 
 __all__ = ["LayoutEvaluator", "LayoutResult", "LayoutChoice", "choose_layout", "pareto_front", "OBJECTIVES"]
 
@@ -65,6 +66,8 @@ MAX_CONDENSED = 7000
 MAX_GREEN_BYTES = 2e9
 #: Right-hand sides per solve while the Green's functions are built.
 GREEN_BLOCK = 256
+#: Most re-searches of :func:`choose_layout` with limits calibrated by its verified layouts.
+CALIBRATION_ROUNDS = 3
 
 
 class LayoutResult:
@@ -549,7 +552,11 @@ class LayoutChoice:
     evaluated : int
         Layouts evaluated (sag; stress for the ones that needed it).
     verified : int
-        Of the best, how many were re-ranked by :func:`graspopt.stress` (``verify``).
+        How many layouts :func:`graspopt.stress` re-evaluated (``verify``, over the
+        calibration rounds); they come first, ranked by go.stress's values.
+    search_limits : dict
+        ``{"max_deflection", "max_stress"}`` the evaluator's values were ranked by: the limits
+        given, or tighter after the calibration (:func:`choose_layout`).
     seconds : float
     """
 
@@ -557,53 +564,10 @@ class LayoutChoice:
         self.__dict__.update(fields)
 
 
-def _site_table(part, faces, extra):
-    """Faces and barycentric coordinates of the sites: face centroids, then ``extra`` contacts."""
-    barycentric = np.full((len(faces), 3), 1.0 / 3.0)
-    if extra is not None and extra.faces is not None:
-        extra_faces = np.asarray(extra.faces).reshape(-1)
-        extra_bary = (np.full((len(extra_faces), 3), 1.0 / 3.0) if extra.barycentric is None
-                      else np.asarray(extra.barycentric, float).reshape(-1, 3))
-        faces = np.r_[faces, extra_faces]
-        barycentric = np.r_[barycentric, extra_bary]
-    return np.asarray(faces, dtype=np.int64), barycentric
-
-
-def _spread(points, count):
-    """Indices of ``count`` well-spread points (farthest-point sampling from the first)."""
-    chosen = [0]
-    distance = np.linalg.norm(points - points[0], axis=1)
-    for _ in range(count - 1):
-        chosen.append(int(np.argmax(distance)))
-        distance = np.minimum(distance, np.linalg.norm(points - points[chosen[-1]], axis=1))
-    return np.sort(np.unique(chosen))
-
-
-def _score(objective, sdqm, deflection, worst, max_deflection, max_stress):
-    """Sort keys (lower is better) of layouts and whether each meets the limits."""
-    meets = np.ones(len(sdqm), dtype=bool)
-    if max_deflection is not None:
-        meets &= deflection <= max_deflection
-    if max_stress is not None:
-        meets &= np.nan_to_num(worst, nan=np.inf) <= max_stress
-    if objective == "deflection":
-        key = deflection
-    elif objective == "stress":
-        key = np.nan_to_num(worst, nan=np.inf)
-    else:  # sdqm, constrained: the best SDQM among those within the limits
-        key = -sdqm
-    # layouts within the limits first; among the others, the least excess
-    excess = np.zeros(len(sdqm))
-    if max_deflection is not None:
-        excess += np.maximum(deflection / max_deflection - 1.0, 0.0)
-    if max_stress is not None:
-        excess += np.maximum(np.nan_to_num(worst, nan=np.inf) / max_stress - 1.0, 0.0)
-    return np.where(meets, key, np.inf), excess, meets
-
-
 def choose_layout(part, n_clamps, objective="deflection", constraints=None, m=2000, seed=0, max_deflection=None,
-                  max_stress=None, include=None, keep=20, exhaustive_limit=20_000, refine_rounds=30, neighbours=8, starts=8, global_rounds=3,
-                  grasp_kwargs=None, evaluator=None, verify=0, **evaluator_options) -> LayoutChoice:
+                  max_stress=None, include=None, keep=20, exhaustive_limit=20_000, refine_rounds=30, neighbours=8, starts=8,
+                  global_rounds=3, grasp_kwargs=None, evaluator=None, verify=0, calibration_rounds=CALIBRATION_ROUNDS,
+                  **evaluator_options) -> LayoutChoice:
     """The clamp layouts that keep the sheet flattest (or least stressed), among feasible ones.
 
     Candidate sites are the face centroids of ``part.mesh`` that can hold a clamp
@@ -617,7 +581,17 @@ def choose_layout(part, n_clamps, objective="deflection", constraints=None, m=20
     ``neighbours`` nearest sites while that improves the layout (at most ``refine_rounds``
     steps), then from the best, one clamp moves to any site while that improves it (the whole
     one-swap neighbourhood, at most ``global_rounds`` steps). The result is a local optimum for
-    single-clamp moves, not a certified global one.
+    single-clamp moves, not a certified global one. While no layout is within the limits the
+    descent minimises the excess over them (a feasibility phase), so a limit one clamp layout
+    can keep is reached from any start.
+
+    With ``verify`` and limits, the limits are on :func:`graspopt.stress`'s values: the
+    evaluator's mesh is coarser at the pads, its sag and stress differ from go.stress's (on
+    the sheet its sag is about 20 % lower), and the best SDQM within a limit sits on the limit,
+    so its verified value is over it. When none of the verified layouts keeps the limits, the
+    limits the search ranks by are divided by the largest ratio verified / evaluated seen so
+    far and the descent runs again from the best layouts within them, the new best verified
+    (at most ``calibration_rounds`` times).
 
     Parameters
     ----------
@@ -652,6 +626,9 @@ def choose_layout(part, n_clamps, objective="deflection", constraints=None, m=20
         (pad-refined) mesh and rank those by the verified values (their ``max_deflection``
         and ``max_von_mises`` are then go.stress's). Useful when the evaluator's mesh is
         coarse next to the pads (its pad is the patch of mesh vertices it holds).
+    calibration_rounds : int
+        Most re-searches with limits tightened by the verified / evaluated ratios (with
+        ``verify`` and limits; 0: none).
     **evaluator_options
         Passed to :class:`LayoutEvaluator` (``accelerations``, ``factor``, ``element_size``,
         ``pad_radius``, ``point_loads``, ...).
@@ -680,6 +657,7 @@ def choose_layout(part, n_clamps, objective="deflection", constraints=None, m=20
     n = _checks.count("n_clamps", n_clamps, 1)
     if objective == "constrained" and max_deflection is None and max_stress is None:
         raise GraspoptError("objective='constrained' needs max_deflection or max_stress")
+    calibration_rounds = _checks.count("calibration_rounds", calibration_rounds, 0)
     grasp_kwargs = dict(grasp_kwargs or {})
     faces = np.arange(len(part.mesh.faces))
     if constraints is not None and hasattr(constraints, "contact_feasible"):
@@ -695,7 +673,7 @@ def choose_layout(part, n_clamps, objective="deflection", constraints=None, m=20
         try:
             evaluator = LayoutEvaluator(part, points, normals=normals, **evaluator_options)
         except GraspoptError as error:
-            if "condensed" not in str(error) and "unknowns, more than" not in str(error) or len(points) - extra <= 2 * n:
+            if "unknowns, more than" not in str(error) or len(points) - extra <= 2 * n:
                 raise
             # too many pads for the dense compliance: keep a well-spread subset of the sites
             subset = _spread(points[:len(points) - extra], max(2 * n, int(0.6 * (len(points) - extra))))
@@ -723,124 +701,63 @@ def choose_layout(part, n_clamps, objective="deflection", constraints=None, m=20
         return np.asarray(constraints.feasible(part, grasps_of(rows)), dtype=bool).reshape(-1)
 
     need_stress = objective in ("stress", "constrained") or max_stress is not None
-    table = {}  # layout (sorted tuple) -> [sdqm, deflection, worst]
-
-    def evaluate(rows, stress):
-        rows = np.sort(rows, axis=1)
-        rows = np.unique(rows, axis=0) if len(rows) else rows
-        new = np.array([r for r in rows if tuple(r) not in table or (stress and np.isnan(table[tuple(r)][2]))],
-                       dtype=np.int64).reshape(-1, n)
-        if len(new):
-            ok = feasible(new)
-            for r in new[~ok]:
-                table[tuple(r)] = [np.nan, np.inf, np.nan, False]
-            good = new[ok]
-            if len(good):
-                result = evaluator.evaluate(good, stress=stress)
-                quality = np.asarray(sdqm_measure(evaluator.points[good], part.lengths), dtype=float)
-                for r, q, d, w in zip(good, quality, result.deflection, result.worst if stress else np.full(len(good), np.nan)):
-                    table[tuple(r)] = [float(q), float(d), float(w), True]
-        return rows
-
-    evaluate(layouts, need_stress)
-
-    def ranked():
-        rows = np.array([r for r, v in table.items() if v[3]], dtype=np.int64).reshape(-1, n)
-        values = np.array([table[tuple(r)][:3] for r in rows], dtype=float).reshape(-1, 3)
-        key, excess, meets = _score(objective, values[:, 0], values[:, 1], values[:, 2], max_deflection, max_stress)
-        order = np.lexsort((excess, key))  # within limits by key, then the least excess
-        return rows[order], values[order], meets[order]
-
-    rows, values, meets = ranked()
-    if len(rows) == 0:
+    search = _LayoutSearch(evaluator, lambda contacts: sdqm_measure(contacts, part.lengths), feasible, n, objective,
+                           max_deflection, max_stress, need_stress)
+    search.evaluate(layouts)
+    if len(search.feasible_rows()) == 0:
         raise GraspoptError(f"constraints: none of the {len(layouts)} candidate {n}-clamp layouts is feasible")
-    # local refinement (multi-start descent): from each of the ``starts`` best layouts, move one
-    # clamp to one of its ``neighbours`` nearest sites while that improves the layout; then from
-    # the best, move one clamp to any site while that improves it (the whole one-swap neighbourhood)
     distances = np.linalg.norm(points[:, None] - points[None], axis=2)
     nearest = np.argsort(distances, axis=1)[:, 1:neighbours + 1]
-
-    def order_key(rows_):
-        """(key, excess) of layouts in the table, as ranked() sorts them."""
-        values_ = np.array([table[tuple(r)][:3] if table[tuple(r)][3] else [np.nan, np.inf, np.nan] for r in rows_],
-                           dtype=float).reshape(-1, 3)
-        key, excess, _ = _score(objective, values_[:, 0], values_[:, 1], values_[:, 2], max_deflection, max_stress)
-        key = np.where([table[tuple(r)][3] for r in rows_], key, np.inf)
-        return key, excess
-
-    def better(a_key, a_excess, b_key, b_excess):
-        return (a_key < b_key) | ((a_key == b_key) & (a_excess < b_excess))
-
-    def swaps(layout, sites_of):
-        """(t, n) sorted layouts: one clamp of ``layout`` moved to each of ``sites_of[clamp]``."""
-        choices = sites_of(layout)  # (n, s)
-        trial = np.repeat(layout[None], n * choices.shape[1], axis=0).reshape(n, choices.shape[1], n)
-        for i in range(n):
-            trial[i, :, i] = choices[i]
-        trial = np.sort(trial.reshape(-1, n), axis=1)
-        return trial[np.all(trial[:, 1:] != trial[:, :-1], axis=1)]
-
-    def descend(current, sites_of, rounds):
-        current = np.array(current, dtype=np.int64).reshape(-1, n)
-        for _ in range(rounds):
-            trials = [swaps(c, sites_of) for c in current]
-            evaluate(np.concatenate(trials), need_stress)
-            moved = False
-            c_key, c_excess = order_key(current)
-            for j, trial in enumerate(trials):
-                if not len(trial):
-                    continue
-                key, excess = order_key(trial)
-                best_j = np.lexsort((excess, key))[0]
-                if better(key[best_j], excess[best_j], c_key[j], c_excess[j]):
-                    current[j], moved = trial[best_j], True
-            if not moved:
-                break
-        return current
-
-    starting = []
-    for r in rows:  # the ``starts`` best distinct layouts, not all neighbours of one another
-        if len(starting) == starts:
-            break
-        if all(np.setdiff1d(r, s).size >= 2 for s in starting):
-            starting.append(r)
-    descend(starting, lambda layout: nearest[layout], refine_rounds)
-    rows, values, meets = ranked()
-    every_site = np.arange(n_sites)
-    descend(rows[:1], lambda layout: np.broadcast_to(every_site, (n, n_sites)), global_rounds)
-    rows, values, meets = ranked()
-    top = rows[:keep]
-    if not need_stress:  # stress of the kept ones and of the fronts, for the report
-        evaluate(top, True)
-    # Pareto fronts over everything evaluated
-    every = np.array([r for r, v in table.items() if v[3]], dtype=np.int64).reshape(-1, n)
-    every_values = np.array([table[tuple(r)][:3] for r in every], dtype=float).reshape(-1, 3)
-    front = every[pareto_front(every_values[:, 0], every_values[:, 1])]
-    if not need_stress:
-        evaluate(front, True)
-    rows, values, meets = ranked()
-    top, top_values, top_meets = rows[:keep], values[:keep], meets[:keep]
-    verified = 0
+    search.descend(nearest, starts, refine_rounds, global_rounds)
+    checked = {}  # layout -> go.stress's [sdqm, deflection, worst]
     if verify:
         from .analysis import stress as full_stress
 
         options = {key: value for key, value in evaluator_options.items()
                    if key in ("accelerations", "factor", "pad_radius", "exclusion", "point_loads", "load_radius",
                               "load_exclusion", "max_unknowns")}
-        verified = min(int(verify), len(top))
-        checked = top_values[:verified].copy()
-        for i, grasp_rows in enumerate(top[:verified]):
-            result = full_stress(part, grasps_of(grasp_rows[None])[0], **options)
-            checked[i, 1], checked[i, 2] = float(np.max(result.max_deflection)), float(result.worst)
-        key, excess, meets_checked = _score(objective, checked[:, 0], checked[:, 1], checked[:, 2], max_deflection,
-                                            max_stress)
+        limited = max_deflection is not None or max_stress is not None
+        for round_ in range(calibration_rounds + 1 if limited else 1):
+            rows, values, _ = search.ranked()
+            fresh = [(r, v) for r, v in zip(rows[:verify], values[:verify]) if tuple(r) not in checked]
+            for r, v in fresh:
+                result = full_stress(part, grasps_of(r[None])[0], **options)
+                checked[tuple(r)] = [v[0], float(np.max(result.max_deflection)), float(result.worst)]
+            done = np.array(list(checked), dtype=np.int64).reshape(-1, n)
+            exact = np.array(list(checked.values()), dtype=float).reshape(-1, 3)
+            _, _, kept = _score(objective, exact[:, 0], exact[:, 1], exact[:, 2], max_deflection, max_stress)
+            _, _, believed = search.order_key(done)
+            if kept.any() or not believed.any() or not fresh or round_ == calibration_rounds:
+                break  # (nothing within the limits by the evaluator either: the descent minimised the excess)
+            # calibrate: the limits the verified layouts break, in the evaluator's terms
+            estimated = search.values(done)
+            if max_deflection is not None and np.any(exact[:, 1] > max_deflection):
+                search.max_deflection = max_deflection / max(1.0, float(np.max(exact[:, 1] / estimated[:, 1])))
+            if max_stress is not None and np.any(exact[:, 2] > max_stress):
+                ratio = np.nan_to_num(exact[:, 2] / estimated[:, 2], nan=1.0)
+                search.max_stress = max_stress / max(1.0, float(np.max(ratio)))
+            search.descend(nearest, starts, refine_rounds, global_rounds)
+    rows, values, meets = search.ranked()
+    if not need_stress:  # stress of the kept ones and of the fronts, for the report
+        search.evaluate(rows[:keep], True)
+        every = search.feasible_rows()
+        every_values = search.values(every)
+        search.evaluate(every[pareto_front(every_values[:, 0], every_values[:, 1])], True)
+        rows, values, meets = search.ranked()
+    top, top_values, top_meets = rows[:keep], values[:keep], meets[:keep]
+    verified = len(checked)
+    if verified:  # the verified first, ranked by go.stress's values against the limits given
+        done = np.array(list(checked), dtype=np.int64).reshape(-1, n)
+        exact = np.array(list(checked.values()), dtype=float).reshape(-1, 3)
+        key, excess, kept = _score(objective, exact[:, 0], exact[:, 1], exact[:, 2], max_deflection, max_stress)
         order = np.lexsort((excess, key))
-        top = np.r_[top[:verified][order], top[verified:]]
-        top_values = np.r_[checked[order], top_values[verified:]]
-        top_meets = np.r_[meets_checked[order], top_meets[verified:]]
+        others = np.array([tuple(r) not in checked for r in top], dtype=bool)
+        top = np.r_[done[order], top[others]][:max(keep, verified)]
+        top_values = np.r_[exact[order], top_values[others]][:len(top)]
+        top_meets = np.r_[kept[order], top_meets[others]][:len(top)]
     rank_of = {tuple(r): i for i, r in enumerate(top)}
-    every = np.array([r for r, v in table.items() if v[3]], dtype=np.int64).reshape(-1, n)
-    every_values = np.array([table[tuple(r)][:3] for r in every], dtype=float).reshape(-1, 3)
+    every = search.feasible_rows()
+    every_values = search.values(every)
 
     def front_list(cost_column):
         cost = np.nan_to_num(every_values[:, cost_column], nan=np.inf)
@@ -852,6 +769,7 @@ def choose_layout(part, n_clamps, objective="deflection", constraints=None, m=20
     return LayoutChoice(
         grasps=grasps_of(top), sdqm=top_values[:, 0], max_deflection=top_values[:, 1], max_von_mises=top_values[:, 2],
         meets_limits=top_meets, layouts=top, tradeoff=front_list(1), stress_front=front_list(2),
-        evaluated=len(table), seconds=time.perf_counter() - start, evaluator=evaluator, objective=objective,
+        evaluated=len(search.table), seconds=time.perf_counter() - start, evaluator=evaluator, objective=objective,
         sites=len(points), verified=verified,
+        search_limits={"max_deflection": search.max_deflection, "max_stress": search.max_stress},
     )
