@@ -323,16 +323,25 @@ LAYOUT_DRAWS = 2000
 #: The best layouts re-ranked by a full go.stress solve (the evaluator's mesh is coarse at the pads).
 LAYOUT_VERIFIED = 10
 
+#: The search options ``plan(layout_options=...)`` passes to :func:`choose_layout`.
+LAYOUT_SEARCH_OPTIONS = ("m", "verify", "starts", "refine_rounds", "global_rounds", "neighbours", "exhaustive_limit",
+                         "keep", "calibration_rounds")
+
 
 def _layout_options(objective, max_deflection, max_stress, safety_factor, part, problem, stress_options,
-                    auto=False, orientations="axes"):
+                    auto=False, orientations="axes", search=None):
     """None for ``objective="sdqm"`` without ``max_stress``, else the options of :func:`choose_layout`.
 
     ``auto`` (``n_clamps="auto"``): with a limit given, the clamp count is chosen from the layout
     trade-off, so the layout choice runs (``"sdqm"`` becomes the best SDQM within the limits) and
     the stress limit defaults to the verdict's yield / safety factor. ``orientations`` sets the
-    load cases as for the plan's stress (:func:`_stress_accelerations`).
+    load cases as for the plan's stress (:func:`_stress_accelerations`); ``search``, the
+    ``layout_options`` of :func:`plan`, are checked against :data:`LAYOUT_SEARCH_OPTIONS`.
     """
+    search = dict(search or {})
+    unknown = sorted(set(search) - set(LAYOUT_SEARCH_OPTIONS))
+    if unknown:
+        raise GraspoptError(f"layout_options: unknown {unknown}; expected any of {LAYOUT_SEARCH_OPTIONS}")
     if objective not in OBJECTIVES:
         raise GraspoptError(f"objective: expected one of {OBJECTIVES}, got {objective!r}")
     if max_stress is not None:
@@ -350,17 +359,21 @@ def _layout_options(objective, max_deflection, max_stress, safety_factor, part, 
     options["factor"] = problem.loads.get("gravity", 1.0) if problem is not None else 1.0
     options["accelerations"] = _stress_accelerations(part, orientations)  # the plan's stress cases
     options["point_loads"] = tuple(problem.loads.get("point", ())) if problem is not None else ()
+    # the layouts are verified by the plan's own stress analysis
+    search["stress_options"] = {"load_exclusion": 0.0, **(stress_options or {}),
+                                **{key: options[key] for key in ("factor", "accelerations", "point_loads")}}
     return {"objective": "constrained" if objective == "sdqm" else objective, "max_deflection": max_deflection,
-            "max_stress": max_stress, "options": options, "auto": bool(auto and limited)}
+            "max_stress": max_stress, "options": options, "auto": bool(auto and limited), "search": search}
 
 
 def _layout_candidates(part, n, constraints, candidates, measure, seed, m, grasp_kwargs, layout, progress):
     """The feasible layouts best for ``layout["objective"]``, best first, with the search's best among the sites."""
     start = time.perf_counter()
-    choice = choose_layout(part, n, layout["objective"], constraints=constraints, m=max(m, LAYOUT_DRAWS), seed=seed,
+    search = {"m": max(m, LAYOUT_DRAWS), "verify": LAYOUT_VERIFIED, **layout["search"]}
+    choice = choose_layout(part, n, layout["objective"], constraints=constraints, seed=seed,
                            max_deflection=layout["max_deflection"], max_stress=layout["max_stress"],
                            include=candidates[0] if candidates.faces is not None else None, grasp_kwargs=grasp_kwargs,
-                           verify=LAYOUT_VERIFIED, **layout["options"])
+                           **search, **layout["options"])
     progress(f"{n} clamps: {choice.evaluated} layouts by {layout['objective']} in {time.perf_counter() - start:.1f} s")
     return choice.grasps, np.asarray(evaluate(measure, choice.grasps, part.lengths), dtype=float), choice
 
@@ -386,7 +399,7 @@ def _with_tradeoff(chosen, search_info, planned):
 def plan(problem_or_part, n_clamps=None, method=None, measure=None, constraints="default", clamp="auto", seed=None,
          m=None, safety_factor=2.0, orientations="any", loads=None, max_force=None, force_norm="l2",
          max_deflection=None, stress=None, stress_options=None, stress_top_k=None, max_clamps=8, contact=None,
-         mu=None, cone_edges=None, progress=None, objective="sdqm", max_stress=None) -> Plan:
+         mu=None, cone_edges=None, progress=None, objective="sdqm", max_stress=None, layout_options=None) -> Plan:
     """Plan a fixture: place the clamps, prove the grasp holds with a safety reserve, size the forces.
 
     Parameters
@@ -467,6 +480,11 @@ def plan(problem_or_part, n_clamps=None, method=None, measure=None, constraints=
     max_stress : float, optional
         Largest allowed von Mises stress for the layout choice, Pa; with
         ``objective="constrained"`` the default is yield / ``safety_factor``.
+    layout_options : dict, optional
+        Search options of the layout choice, passed to :func:`graspopt.fem.choose_layout`:
+        any of ``m`` (default ``LAYOUT_DRAWS``), ``verify`` (default ``LAYOUT_VERIFIED``),
+        ``starts``, ``refine_rounds``, ``global_rounds``, ``neighbours``, ``exhaustive_limit``,
+        ``keep``, ``calibration_rounds``.
 
     Returns
     -------
@@ -516,7 +534,7 @@ def plan(problem_or_part, n_clamps=None, method=None, measure=None, constraints=
         raise GraspoptError(f"force_norm: expected one of {FORCE_NORMS}, got {force_norm!r}")
     say = _progress_printer(progress)
     layout = _layout_options(objective, max_deflection, max_stress, safety_factor, part, problem, stress_options,
-                             auto=n_clamps == "auto", orientations=orientations)
+                             auto=n_clamps == "auto", orientations=orientations, search=layout_options)
     stress = True if stress is None else bool(stress)
     if not stress and (max_deflection is not None or max_stress is not None):
         raise GraspoptError("max_deflection / max_stress: the limits need the stress analysis (stress=True)")

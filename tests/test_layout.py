@@ -14,6 +14,21 @@ def sheet():
 
 
 @pytest.fixture(scope="module")
+def plate():
+    """The sheet's size and material on a coarse mesh (80 triangles): layout searches in seconds."""
+    xs, ys = np.meshgrid(np.linspace(0, 1.0, 9), np.linspace(0, 0.64, 6), indexing="ij")
+    index = np.arange(xs.size).reshape(xs.shape)
+    a, b, c, d = index[:-1, :-1].ravel(), index[1:, :-1].ravel(), index[1:, 1:].ravel(), index[:-1, 1:].ravel()
+    mesh = trimesh.Trimesh(np.c_[xs.ravel(), ys.ravel(), np.zeros(xs.size)], np.r_[np.c_[a, b, c], np.c_[a, c, d]])
+    return go.Part(mesh, thickness=0.002, material=go.load_problem("sheet").part.material)
+
+
+#: A short layout search on the plate, its evaluator mesh and go.stress's (a cheap pad refinement).
+PLATE_SEARCH = {"m": 200, "seed": 0, "starts": 2, "refine_rounds": 8, "global_rounds": 1, "element_size": 0.1}
+PLATE_STRESS = {"element_size": 0.1, "pad_element_size": 0.02}
+
+
+@pytest.fixture(scope="module")
 def evaluator(sheet):
     return LayoutEvaluator(sheet, np.arange(0, len(sheet.mesh.faces), 7))
 
@@ -92,16 +107,16 @@ def test_a_layout_missing_a_piece_is_invalid_not_a_crash():
     del square
 
 
-def test_deflection_optimal_beats_sdqm_optimal_on_deflection(sheet):
+def test_deflection_optimal_beats_sdqm_optimal_on_deflection(plate):
     constraints = go.Constraints(clamp=go.ClampModel())
-    flat = choose_layout(sheet, 4, "deflection", constraints=constraints, m=400, seed=1, refine_rounds=2)
-    best = choose_layout(sheet, 4, "sdqm", constraints=constraints, m=400, seed=1, refine_rounds=2)
+    flat = choose_layout(plate, 4, "deflection", constraints=constraints, **PLATE_SEARCH)
+    best = choose_layout(plate, 4, "sdqm", constraints=constraints, evaluator=flat.evaluator, **PLATE_SEARCH)
     assert flat.max_deflection[0] < 0.8 * best.max_deflection.min()
     assert flat.sdqm[0] <= best.sdqm[0]
-    assert constraints.feasible(sheet, flat.grasps[0:1]).all()
+    assert constraints.feasible(plate, flat.grasps[0:1]).all()
     # the evaluator's sag is go.stress's on the same mesh
     size = flat.evaluator.element_size
-    exact = go.stress(sheet, flat.grasps[0], element_size=size, pad_element_size=size)
+    exact = go.stress(plate, flat.grasps[0], element_size=size, pad_element_size=size)
     assert np.isclose(exact.max_deflection.max(), flat.max_deflection[0], rtol=1e-6)
     # the trade-off is a Pareto front: sdqm and sag both increase along it
     sag = [t["max_deflection"] for t in flat.tradeoff]
@@ -109,14 +124,35 @@ def test_deflection_optimal_beats_sdqm_optimal_on_deflection(sheet):
     assert sag == sorted(sag) and quality == sorted(quality) and any(t["chosen"] for t in flat.tradeoff)
 
 
-def test_constrained_keeps_the_limit(sheet):
-    free = choose_layout(sheet, 3, "sdqm", m=300, seed=0, refine_rounds=1)
+def test_constrained_keeps_the_limit(plate):
+    free = choose_layout(plate, 3, "sdqm", **PLATE_SEARCH)
     limit = 0.5 * free.max_deflection[0]
-    bounded = choose_layout(sheet, 3, "constrained", m=300, seed=0, refine_rounds=1, max_deflection=limit)
+    bounded = choose_layout(plate, 3, "constrained", max_deflection=limit, evaluator=free.evaluator, **PLATE_SEARCH)
     assert bounded.meets_limits[0] and bounded.max_deflection[0] <= limit
     assert bounded.sdqm[0] <= free.sdqm[0]
+    # within the limit by the evaluator's values, the best SDQM of all evaluated
+    sag, quality = bounded.max_deflection, bounded.sdqm
+    assert quality[0] == max(t["sdqm"] for t in bounded.tradeoff if t["max_deflection"] <= limit)
+    assert np.all(quality[bounded.meets_limits] <= quality[0])
+    assert sag[0] == bounded.evaluator.evaluate(bounded.layouts[0], stress=False).deflection[0]
     with pytest.raises(ValueError, match="objective"):
-        choose_layout(sheet, 3, "flatness")
+        choose_layout(plate, 3, "flatness")
+
+
+def test_verified_limits_are_go_stress_limits(plate):
+    # the evaluator's pads (whole coarse triangles held) are stiffer than go.stress's refined ones, so
+    # the best SDQM at the limit by the evaluator breaks it once verified: the calibration re-searches
+    flat = choose_layout(plate, 4, "deflection", verify=1, stress_options=PLATE_STRESS, **PLATE_SEARCH)
+    limit = 1.2 * flat.max_deflection[0]  # go.stress's sag of the flattest layout, with a margin
+    options = dict(max_deflection=limit, verify=3, stress_options=PLATE_STRESS, evaluator=flat.evaluator, **PLATE_SEARCH)
+    uncalibrated = choose_layout(plate, 4, "constrained", calibration_rounds=0, **options)
+    assert not uncalibrated.meets_limits[:uncalibrated.verified].any()
+    calibrated = choose_layout(plate, 4, "constrained", **options)
+    assert calibrated.meets_limits[0] and calibrated.verified > uncalibrated.verified
+    assert calibrated.search_limits["max_deflection"] < limit
+    # independently: go.stress on the chosen layout keeps the limit
+    assert np.max(go.stress(plate, calibrated.grasps[0], **PLATE_STRESS).max_deflection) <= limit
+    assert calibrated.max_deflection[0] <= limit and calibrated.sdqm[0] >= flat.sdqm[0] * (1 - 1e-12)
 
 
 def test_pareto_front():
@@ -125,9 +161,10 @@ def test_pareto_front():
     assert pareto_front(sdqm, cost).tolist() == [2, 1, 3, 0]
 
 
-def test_descent_ends_at_a_local_optimum_of_single_clamp_moves(sheet):
+def test_descent_ends_at_a_local_optimum_of_single_clamp_moves(plate):
     # a few random layouts only: the descent, not the draws, must reach the optimum
-    choice = choose_layout(sheet, 3, "deflection", m=20, seed=4, starts=3, global_rounds=100, keep=1)
+    choice = choose_layout(plate, 3, "deflection", m=20, seed=4, starts=3, global_rounds=100, keep=1, exhaustive_limit=0,
+                           element_size=0.1)
     best = np.sort(choice.layouts[0])
     evaluator = choice.evaluator
     sites = np.arange(len(evaluator.points))
@@ -142,7 +179,7 @@ def test_descent_ends_at_a_local_optimum_of_single_clamp_moves(sheet):
     assert np.isclose(evaluator.evaluate(best, stress=False).deflection[0], choice.max_deflection[0], rtol=1e-12)
 
 
-def test_more_starts_never_end_worse(sheet):
-    one = choose_layout(sheet, 4, "deflection", m=200, seed=2, starts=1, global_rounds=0)
-    many = choose_layout(sheet, 4, "deflection", m=200, seed=2, starts=6, global_rounds=0, evaluator=one.evaluator)
+def test_more_starts_never_end_worse(plate):
+    one = choose_layout(plate, 4, "deflection", m=200, seed=2, starts=1, global_rounds=0, element_size=0.1)
+    many = choose_layout(plate, 4, "deflection", m=200, seed=2, starts=6, global_rounds=0, evaluator=one.evaluator)
     assert many.max_deflection[0] <= one.max_deflection[0] * (1 + 1e-12)

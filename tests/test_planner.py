@@ -277,26 +277,48 @@ def test_limits_without_the_stress_analysis_are_refused():
         go.plan("sheet", 3, stress=False, max_stress=1e6)
 
 
+def _steel_plate(nx=8, ny=5, length=1.0, width=0.64):
+    """A flat 2 mm steel plate of 2 nx ny triangles, the sheet's size on a coarser mesh."""
+    import trimesh
+
+    xs, ys = np.meshgrid(np.linspace(0, length, nx + 1), np.linspace(0, width, ny + 1), indexing="ij")
+    index = np.arange(xs.size).reshape(xs.shape)
+    a, b, c, d = index[:-1, :-1].ravel(), index[1:, :-1].ravel(), index[1:, 1:].ravel(), index[:-1, 1:].ravel()
+    mesh = trimesh.Trimesh(np.c_[xs.ravel(), ys.ravel(), np.zeros(xs.size)], np.r_[np.c_[a, b, c], np.c_[a, c, d]])
+    return go.Part(mesh, thickness=0.002, material=go.load_problem("sheet").part.material)
+
+
 def test_auto_clamp_count_from_the_layout_tradeoff_when_a_sag_limit_is_given():
-    options = {"method": "sample", "m": 50, "seed": 0}
-    part = go.load_problem("sheet").part
-    free = go.plan("sheet", "auto", **options)  # the verdict alone: the fewest clamps that hold
-    flattest = {n: go.plan("sheet", n, objective="deflection", **options) for n in (free.grasp.n_contacts,
-                                                                                    free.grasp.n_contacts + 1)}
+    # a coarse plate, a cheap stress mesh and a short layout search: the clamp-count logic is the same
+    part = _steel_plate()
+    stress_options = {"element_size": 0.1, "pad_element_size": 0.02}
+    options = {"method": "sample", "m": 50, "seed": 0, "stress_options": stress_options,
+               "layout_options": {"m": 200, "starts": 2, "refine_rounds": 8, "global_rounds": 1, "verify": 4}}
+    free = go.plan(part, "auto", **options)  # the verdict alone: the fewest clamps that hold
+    flattest = {n: go.plan(part, n, objective="deflection", **options) for n in (free.grasp.n_contacts,
+                                                                                 free.grasp.n_contacts + 1)}
     sag = {n: float(np.max(p.stress["max_deflection"])) for n, p in flattest.items()}
     fewest, more = sorted(sag)
     assert free.passed and sag[more] < sag[fewest]
     limit = float(np.sqrt(sag[fewest] * sag[more]))  # out of reach of `fewest` clamps, within reach of one more
-    limited = go.plan("sheet", "auto", max_deflection=limit, **options)
+    limited = go.plan(part, "auto", max_deflection=limit, **options)
     assert limited.passed and limited.grasp.n_contacts > free.grasp.n_contacts
     attempts = limited.search["attempts"]
     assert [a["within_limits"] for a in attempts] == [False] * (len(attempts) - 1) + [True]
     assert attempts[-1]["n_clamps"] == limited.grasp.n_contacts
+    # the constrained (SDQM-first) search itself reached the limit, with the SDQM no worse than the flattest's
+    assert limited.search["layout"]["objective"] == "constrained" and limited.search["layout"]["meets_limits"]
+    assert limited.qualities["sdqm"] >= flattest[more].qualities["sdqm"] * (1 - 1e-9)
     # independently: go.stress (the plan's load cases) on the chosen grasp keeps the limit, on the
     # verdict-only grasp it does not
     from graspopt.planner import _stress_accelerations
 
     cases = _stress_accelerations(part, "any")
-    assert np.max(go.stress(part, limited.grasp, accelerations=cases).max_deflection) <= limit
-    assert np.max(go.stress(part, free.grasp, accelerations=cases).max_deflection) > limit
+    assert np.max(go.stress(part, limited.grasp, accelerations=cases, **stress_options).max_deflection) <= limit
+    assert np.max(go.stress(part, free.grasp, accelerations=cases, **stress_options).max_deflection) > limit
     assert limited.stress["worst"] <= part.material.yield_strength / 2.0
+
+
+def test_layout_options_are_checked():
+    with pytest.raises(ValueError, match="layout_options"):
+        go.plan("sheet", 4, objective="deflection", layout_options={"draws": 10})

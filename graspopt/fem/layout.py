@@ -567,7 +567,7 @@ class LayoutChoice:
 def choose_layout(part, n_clamps, objective="deflection", constraints=None, m=2000, seed=0, max_deflection=None,
                   max_stress=None, include=None, keep=20, exhaustive_limit=20_000, refine_rounds=30, neighbours=8, starts=8,
                   global_rounds=3, grasp_kwargs=None, evaluator=None, verify=0, calibration_rounds=CALIBRATION_ROUNDS,
-                  **evaluator_options) -> LayoutChoice:
+                  stress_options=None, **evaluator_options) -> LayoutChoice:
     """The clamp layouts that keep the sheet flattest (or least stressed), among feasible ones.
 
     Candidate sites are the face centroids of ``part.mesh`` that can hold a clamp
@@ -629,6 +629,9 @@ def choose_layout(part, n_clamps, objective="deflection", constraints=None, m=20
     calibration_rounds : int
         Most re-searches with limits tightened by the verified / evaluated ratios (with
         ``verify`` and limits; 0: none).
+    stress_options : dict, optional
+        Keyword arguments of the verifying :func:`graspopt.stress` calls (default: those of
+        ``evaluator_options`` it takes, the evaluator's ``element_size`` included).
     **evaluator_options
         Passed to :class:`LayoutEvaluator` (``accelerations``, ``factor``, ``element_size``,
         ``pad_radius``, ``point_loads``, ...).
@@ -641,8 +644,8 @@ def choose_layout(part, n_clamps, objective="deflection", constraints=None, m=20
     --------
     >>> import graspopt as go
     >>> part = go.load_problem("sheet").part
-    >>> flat = go.fem.choose_layout(part, 4, "deflection", m=300, refine_rounds=1)
-    >>> best = go.fem.choose_layout(part, 4, "sdqm", m=300, refine_rounds=1)
+    >>> flat = go.fem.choose_layout(part, 4, "deflection", m=300, refine_rounds=1, global_rounds=0)
+    >>> best = go.fem.choose_layout(part, 4, "sdqm", m=300, refine_rounds=1, global_rounds=0, evaluator=flat.evaluator)
     >>> bool(flat.max_deflection[0] < best.max_deflection[0]), bool(flat.sdqm[0] <= best.sdqm[0])
     (True, True)
     """
@@ -713,9 +716,10 @@ def choose_layout(part, n_clamps, objective="deflection", constraints=None, m=20
     if verify:
         from .analysis import stress as full_stress
 
-        options = {key: value for key, value in evaluator_options.items()
-                   if key in ("accelerations", "factor", "pad_radius", "exclusion", "point_loads", "load_radius",
-                              "load_exclusion", "max_unknowns")}
+        options = dict(stress_options) if stress_options is not None else {
+            key: value for key, value in evaluator_options.items()
+            if key in ("accelerations", "factor", "pad_radius", "exclusion", "element_size", "point_loads", "load_radius",
+                       "load_exclusion", "max_unknowns")}
         limited = max_deflection is not None or max_stress is not None
         for round_ in range(calibration_rounds + 1 if limited else 1):
             rows, values, _ = search.ranked()
@@ -771,5 +775,6 @@ def choose_layout(part, n_clamps, objective="deflection", constraints=None, m=20
         meets_limits=top_meets, layouts=top, tradeoff=front_list(1), stress_front=front_list(2),
         evaluated=len(search.table), seconds=time.perf_counter() - start, evaluator=evaluator, objective=objective,
         sites=len(points), verified=verified,
-        search_limits={"max_deflection": search.max_deflection, "max_stress": search.max_stress},
+        search_limits={key: None if value is None else float(value)
+                       for key, value in (("max_deflection", search.max_deflection), ("max_stress", search.max_stress))},
     )
