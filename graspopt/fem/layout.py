@@ -64,10 +64,23 @@ MAX_CONDENSED = 7000
 #: Memory the Green's functions of the condensed unknowns may take, bytes: on a fine mesh
 #: this, not :data:`MAX_CONDENSED`, bounds the pads (and :func:`choose_layout` keeps fewer sites).
 MAX_GREEN_BYTES = 2e9
+#: ``pad_nodes="auto"`` bounds the pads when one holds more vertices than this (its layouts'
+#: dense systems grow as the cube of the held unknowns).
+MAX_PAD_VERTICES = 24
+#: ``pad_nodes="auto"``: about this many pad nodes per pad disc (the sample's density).
+PAD_NODES_PER_PAD = 6
 #: Right-hand sides per solve while the Green's functions are built.
 GREEN_BLOCK = 256
 #: Most re-searches of :func:`choose_layout` with limits calibrated by its verified layouts.
 CALIBRATION_ROUNDS = 3
+
+
+class _TooManyUnknowns(GraspoptError):
+    """The candidates' pads hold more unknowns than the dense compliance may take (``limit``)."""
+
+    def __init__(self, limit, message):
+        super().__init__(message)
+        self.limit = limit
 
 
 class LayoutResult:
@@ -182,6 +195,17 @@ class LayoutEvaluator:
         ``part.lengths[0] / 15``.
     max_unknowns : int
         As in :func:`graspopt.stress`.
+    pad_nodes : int or "auto", optional
+        Bound the held vertices of all pads together: the pads hold only vertices of a
+        farthest-point sample of this many mesh vertices (those within ``pad_radius`` of a
+        site, or the nearest one). An approximation for fine meshes, where a pad would hold
+        hundreds of vertices: each pad becomes a few point clamps (all six unknowns held)
+        spread over its disc, less stiff than the whole patch; verify the winners with
+        :func:`graspopt.stress` (:func:`choose_layout` ``verify``). ``"auto"``: bounded only
+        when the whole patches would hold more unknowns than the dense compliance may take
+        (:data:`MAX_CONDENSED`, :data:`MAX_GREEN_BYTES`) or a pad more than
+        :data:`MAX_PAD_VERTICES` vertices, then to about :data:`PAD_NODES_PER_PAD` per pad disc.
+        Default (None): every vertex of the patch (exact).
 
     Attributes
     ----------
@@ -211,7 +235,7 @@ class LayoutEvaluator:
 
     def __init__(self, part, candidates="faces", normals=None, accelerations="gravity", factor=1.0,
                  pad_radius=DEFAULT_PAD_RADIUS, exclusion=None, element_size=None, point_loads=(), load_radius=None,
-                 load_exclusion=None, max_unknowns=DEFAULT_MAX_UNKNOWNS):
+                 load_exclusion=None, max_unknowns=DEFAULT_MAX_UNKNOWNS, pad_nodes=None):
         pad_radius = _checks.positive("pad_radius", pad_radius)
         element_size = part.lengths[0] / 15.0 if element_size is None else _checks.positive("element_size", element_size)
         self.part = part
@@ -233,7 +257,29 @@ class LayoutEvaluator:
         vertex_piece[faces.ravel()] = np.repeat(mesh.labels, 3)
         self.n_pieces = n_pieces
         # the vertices each site holds (the rule of graspopt.fem.mesh.held_vertices, per clamp)
-        self.held, self.site_piece = self._held(mesh, vertex_piece)
+        contact_faces = self._contact_faces(mesh)
+        # the Green's functions of the condensed unknowns: (|C|, N) floats, one and a half copies
+        limit = min(MAX_CONDENSED, int(MAX_GREEN_BYTES / (1.5 * 8 * 6 * n_vertices)))
+        whole = None
+        if isinstance(pad_nodes, str):
+            if pad_nodes != "auto":
+                raise GraspoptError(f"pad_nodes: expected None, 'auto' or a positive int, got {pad_nodes!r}")
+            whole = self._held(mesh, vertex_piece, contact_faces)
+            union = np.unique(np.concatenate(whole[0]))
+            # bounded only where the whole patches do not fit, or would make each layout's system large
+            if 6 * len(union) > limit or max(len(h) for h in whole[0]) > MAX_PAD_VERTICES:
+                density = PAD_NODES_PER_PAD * mesh.elements.area.sum() / (np.pi * pad_radius**2)
+                pad_nodes = max(1, min(int(0.9 * limit / 6), int(np.ceil(density))))
+            else:
+                pad_nodes = None
+        elif pad_nodes is not None:
+            pad_nodes = _checks.count("pad_nodes", pad_nodes, 1)
+        self.pad_nodes = pad_nodes
+        if pad_nodes is None and whole is not None:
+            self.held, self.site_piece = whole
+        else:
+            anchors = None if pad_nodes is None else _spread(vertices, min(pad_nodes, n_vertices))
+            self.held, self.site_piece = self._held(mesh, vertex_piece, contact_faces, anchors)
         n_sites = len(self.points)
         width = max(len(h) for h in self.held)
         self._site_vertices = np.full((n_sites, width), -1, dtype=np.int64)
@@ -241,10 +287,8 @@ class LayoutEvaluator:
             self._site_vertices[i, :len(h)] = h
         union = np.unique(np.concatenate(self.held))
         self.condensed = 6 * len(union)
-        # the Green's functions of the condensed unknowns: (|C|, N) floats, one and a half copies
-        limit = min(MAX_CONDENSED, int(MAX_GREEN_BYTES / (1.5 * 8 * 6 * n_vertices)))
         if self.condensed > limit:
-            raise GraspoptError(
+            raise _TooManyUnknowns(limit,
                 f"candidates: the pads of the {n_sites} candidate sites hold {len(union)} mesh vertices "
                 f"({self.condensed} unknowns, more than {limit} for a mesh of {n_vertices} vertices); "
                 "pass fewer candidates or a larger element_size"
@@ -322,30 +366,50 @@ class LayoutEvaluator:
         site_normals = site_normals / np.linalg.norm(site_normals, axis=1, keepdims=True)
         return points, site_normals, faces
 
-    def _held(self, mesh, vertex_piece):
-        vertices, faces = mesh.vertices, mesh.faces
-        triangles = vertices[faces]
-        held, pieces = [], []
-        chunk = max(1, 200_000 // len(faces))
+    def _contact_faces(self, mesh):
+        """(c,) int: the triangle of the mesh under each site (checked within ``pad_radius``)."""
+        triangles = mesh.vertices[mesh.faces]
+        found = []
+        chunk = max(1, 200_000 // len(triangles))
         for start in range(0, len(self.points), chunk):
             points = self.points[start:start + chunk]
             nearest = trimesh.triangles.closest_point(np.tile(triangles, (len(points), 1, 1)),
-                                                      np.repeat(points, len(faces), axis=0))
-            gaps = np.linalg.norm(nearest - np.repeat(points, len(faces), axis=0), axis=1).reshape(len(points), -1)
-            for i, point in enumerate(points):
+                                                      np.repeat(points, len(triangles), axis=0))
+            gaps = np.linalg.norm(nearest - np.repeat(points, len(triangles), axis=0), axis=1).reshape(len(points), -1)
+            for i in range(len(points)):
                 face = int(np.argmin(gaps[i]))
                 if gaps[i, face] > self.pad_radius:
                     raise GraspoptError(f"candidates[{start + i}] lies {gaps[i, face]:.3g} m from the part's surface, "
                                         f"farther than pad_radius={self.pad_radius:.3g} m")
-                normal = self.normals[start + i]
-                piece = mesh.labels[face]
-                keep = (np.linalg.norm(vertices - point, axis=1) <= self.pad_radius * (1.0 + TIE)) & (
-                    np.abs(mesh.normals @ normal) >= PAD_NORMAL_COS) & (vertex_piece == piece)
-                # a vertex on two pieces (never: pieces share no vertex) is not an issue
+                found.append(face)
+        return np.array(found, dtype=np.int64)
+
+    def _held(self, mesh, vertex_piece, contact_faces, anchors=None):
+        """The vertices each site's pad holds (the whole patch, or only ``anchors``), and its piece.
+
+        The patch: the vertices within ``pad_radius`` facing the clamp on the contact's piece,
+        and the corners of the triangle under the contact. With ``anchors``: those of the patch
+        that are anchors, or else the nearest anchor facing the clamp on the piece.
+        """
+        vertices, faces = mesh.vertices, mesh.faces
+        allowed = np.ones(len(vertices), dtype=bool)
+        if anchors is not None:
+            allowed[:] = False
+            allowed[anchors] = True
+        held = []
+        pieces = mesh.labels[contact_faces]
+        for i, (point, normal, face, piece) in enumerate(zip(self.points, self.normals, contact_faces, pieces)):
+            distance = np.linalg.norm(vertices - point, axis=1)
+            compatible = (np.abs(mesh.normals @ normal) >= PAD_NORMAL_COS) & (vertex_piece == piece) & allowed
+            keep = (distance <= self.pad_radius * (1.0 + TIE)) & compatible
+            if anchors is None:
                 keep[faces[face]] = True
-                held.append(np.flatnonzero(keep))
-                pieces.append(piece)
-        return held, np.array(pieces, dtype=np.int64)
+            elif not keep.any():
+                if not compatible.any():
+                    raise GraspoptError(f"candidates[{i}]: no pad node on its piece faces its normal; raise pad_nodes")
+                keep[np.flatnonzero(compatible)[np.argmin(distance[compatible])]] = True
+            held.append(np.flatnonzero(keep))
+        return held, np.asarray(pieces, dtype=np.int64)
 
     def _pseudo_solve(self, right):
         """``K+ right`` for (N, m) right-hand sides."""
@@ -634,7 +698,9 @@ def choose_layout(part, n_clamps, objective="deflection", constraints=None, m=20
         ``evaluator_options`` it takes, the evaluator's ``element_size`` included).
     **evaluator_options
         Passed to :class:`LayoutEvaluator` (``accelerations``, ``factor``, ``element_size``,
-        ``pad_radius``, ``point_loads``, ...).
+        ``pad_radius``, ``point_loads``, ``pad_nodes``, ...); ``pad_nodes`` defaults to
+        ``"auto"``: on a fine mesh the pads are a bounded sample of held nodes (then verify
+        the winners, ``verify``).
 
     Returns
     -------
@@ -672,11 +738,12 @@ def choose_layout(part, n_clamps, objective="deflection", constraints=None, m=20
     points = np.asarray(part.point_at(site_faces, site_bary), dtype=float)
     normals = np.asarray(part.normal_at(site_faces), dtype=float)
     extra = 0 if include is None or include.faces is None else int(np.asarray(include.faces).size)
+    evaluator_options = {"pad_nodes": "auto", **evaluator_options}
     while evaluator is None:
         try:
             evaluator = LayoutEvaluator(part, points, normals=normals, **evaluator_options)
-        except GraspoptError as error:
-            if "unknowns, more than" not in str(error) or len(points) - extra <= 2 * n:
+        except _TooManyUnknowns:
+            if len(points) - extra <= 2 * n:
                 raise
             # too many pads for the dense compliance: keep a well-spread subset of the sites
             subset = _spread(points[:len(points) - extra], max(2 * n, int(0.6 * (len(points) - extra))))
