@@ -183,3 +183,36 @@ def test_more_starts_never_end_worse(plate):
     one = choose_layout(plate, 4, "deflection", m=200, seed=2, starts=1, global_rounds=0, element_size=0.1)
     many = choose_layout(plate, 4, "deflection", m=200, seed=2, starts=6, global_rounds=0, evaluator=one.evaluator)
     assert many.max_deflection[0] <= one.max_deflection[0] * (1 + 1e-12)
+
+
+def test_bounded_pads_are_exact_for_the_nodes_they_hold(sheet, evaluator):
+    bounded = LayoutEvaluator(sheet, evaluator.faces, pad_nodes=40)
+    union = np.unique(np.concatenate(bounded.held))
+    assert bounded.pad_nodes == 40 and len(union) <= 40
+    for few, whole, point in zip(bounded.held, evaluator.held, bounded.points):
+        near = np.linalg.norm(bounded.mesh.vertices[few] - point, axis=1) <= bounded.pad_radius * (1 + 1e-9)
+        assert len(few) >= 1 and (np.isin(few, whole).all() if near.all() else len(few) == 1)
+    # against a direct solve of the same mesh with those vertices held (all six unknowns each)
+    layouts = _random_layouts(3, len(bounded.points), 4, seed=7)
+    result = bounded.evaluate(layouts, stress=False)
+    mesh = bounded.mesh
+    for row, layout in enumerate(layouts):
+        held = np.zeros((len(mesh.vertices), 6), dtype=bool)
+        held[np.concatenate([bounded.held[i] for i in layout])] = True
+        displacement, _ = bounded.model.solve(mesh, held.ravel(), bounded._forces)
+        sag = np.linalg.norm(displacement.reshape(-1, 6, displacement.shape[1])[:, :3], axis=1).max(axis=0)
+        np.testing.assert_allclose(result.max_deflection[row], sag, rtol=1e-7)
+    # "auto" leaves pads that fit whole, and bounds them on a fine mesh
+    coarse = LayoutEvaluator(sheet, evaluator.faces[:20], pad_nodes="auto")
+    assert coarse.pad_nodes is None and all(np.array_equal(a, b) for a, b in zip(coarse.held, evaluator.held))
+    tile = go.Part(trimesh.Trimesh([[0, 0, 0], [0.08, 0, 0], [0.08, 0.08, 0], [0, 0.08, 0]], [[0, 1, 2], [0, 2, 3]]),
+                   thickness=0.002)
+    fine = LayoutEvaluator(tile, np.array([[0.02, 0.02, 0], [0.06, 0.05, 0]]), normals=[[0, 0, 1.0]] * 2,
+                           pad_nodes="auto", element_size=0.004)
+    # the whole patches, as go.stress holds them on the same mesh
+    whole = go.stress(tile, go.Grasp(fine.points, fine.normals), element_size=0.004, pad_element_size=0.004).held
+    assert whole.sum() > 2 * 24 and fine.pad_nodes is not None
+    union = np.unique(np.concatenate(fine.held))
+    assert len(union) <= fine.pad_nodes and len(union) < whole.sum() and whole[union].all()
+    with pytest.raises(ValueError, match="pad_nodes"):
+        LayoutEvaluator(sheet, evaluator.faces[:5], pad_nodes="some")
