@@ -37,7 +37,16 @@ pad edges to ``pad_element_size``. The two agree to solver precision when ``go.s
 given ``pad_element_size=element_size`` (the same mesh and the same held vertices); with its
 default pad refinement the stress near the pads differs by the discretisation of the pad
 edge (a pad is a patch of held mesh vertices: on a coarse base mesh, the corners of the
-triangle under the contact plus the vertices within ``pad_radius``).
+triangle under the contact plus the vertices within ``pad_radius``). On the sheet the
+evaluator's sag is about 20 % under go.stress's; :func:`choose_layout` with ``verify`` re-checks
+its best layouts with go.stress and, when limits are given, calibrates them by the measured
+ratio (see there).
+
+On a fine mesh (CAD tessellations: a 10 mm pad over 100-400 vertices) ``pad_nodes`` bounds the
+pads: each holds only the vertices of one farthest-point sample of the mesh within its disc
+(about six), a few point clamps instead of the whole patch. That is the one approximation of
+the model beyond the mesh (exact for those held nodes, less stiff than the patch), so the
+winners must be verified with :func:`graspopt.stress` on the real mesh.
 """
 
 from __future__ import annotations
