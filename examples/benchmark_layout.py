@@ -17,6 +17,10 @@ A full run writes each section's output to ``docs/results/benchmark_layout_<sect
 The real parts of section 2 are the two single-body SI-unit brackets of ``/work/shared/realparts``
 that plan with every default (no ``--units``, no ``--body``): ``l_bracket_m`` (one bend) and
 ``u_bracket_m`` (two bends); the others need ``--units mm`` or ``--body``, or have 38 faces.
+Their fine tessellation puts 100-400 mesh vertices under a pad, so the layout search holds
+each pad by a bounded sample of nodes (``pad_nodes="auto"``); the table's sag is go.stress's
+on the real mesh either way. ``--quick`` runs a short layout search (``QUICK_SEARCH``) on the
+sheet only.
 """
 
 import argparse
@@ -48,7 +52,7 @@ REAL_PARTS = [str(REALPARTS / "l_bracket_m.stl"), str(REALPARTS / "u_bracket_m.s
 def throughput(quick, seed):
     part = go.load_problem("sheet").part
     start = time.perf_counter()
-    evaluator = LayoutEvaluator(part)
+    evaluator = LayoutEvaluator(part, np.arange(0, len(part.mesh.faces), 4) if quick else "faces")
     setup = time.perf_counter() - start
     rng = np.random.default_rng(seed)
     count = 64 if quick else 1024
@@ -79,6 +83,8 @@ def throughput(quick, seed):
 
 
 PARTS = ["sheet", "ellipse", "bowl"] + REAL_PARTS
+#: ``--quick``: a short layout search (``go.plan(layout_options=...)``, ``choose_layout`` options).
+QUICK_SEARCH = {"m": 100, "verify": 2, "starts": 2, "refine_rounds": 4, "global_rounds": 0}
 
 
 def parts(quick, only=None):
@@ -99,7 +105,7 @@ def plans(quick, only=None):
     say("\n## 2. deflection-optimal vs SDQM-optimal plans, 4 clamps (sag by go.stress)")
     say(f"{'part':14s} {'sag sdqm mm':>11s} {'sag defl mm':>11s} {'ratio':>6s} {'SDQM sdqm':>9s} {'SDQM defl':>9s} "
           f"{'loss':>6s} {'feasible':>8s} {'verdict':>9s} {'s sdqm':>6s} {'s defl':>6s}")
-    options = {"method": "sample", "m": 50} if quick else {}
+    options = {"method": "sample", "m": 50, "layout_options": QUICK_SEARCH} if quick else {}
     ratios = []
     for name, problem in parts(quick, only):
         row = {}
@@ -159,10 +165,10 @@ def metaheuristic(quick, seed):
     m = 100 if quick else 2000
     constraints.feasible(part, part.grasp(np.arange(4)[None]))  # warm the collision caches for both
     start = time.perf_counter()
-    choice = choose_layout(part, 4, "deflection", constraints=constraints, m=m, seed=seed, verify=2 if quick else 10,
-                           refine_rounds=2 if quick else 30)
+    search = {**QUICK_SEARCH, "refine_rounds": 2} if quick else {"m": m, "verify": 10, "refine_rounds": 30}
+    choice = choose_layout(part, 4, "deflection", constraints=constraints, seed=seed, **search)
     ours = time.perf_counter() - start
-    budget = 24 if quick else choice.evaluated
+    budget = 8 if quick else choice.evaluated
     start = time.perf_counter()
     ga_grasp, solves = genetic(part, constraints, budget, seed)
     theirs = time.perf_counter() - start
