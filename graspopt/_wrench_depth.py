@@ -113,6 +113,21 @@ def _plane(W, verts, c, normal, edges, column):
 
 
 @njit(cache=True, error_model="numpy")
+def _residual(W, i, first, basis, k, residual):
+    """``W[i] - W[first]`` less its components along ``basis[:k]`` (twice: re-orthogonalised)."""
+    D = W.shape[1]
+    for a in range(D):
+        residual[a] = W[i, a] - W[first, a]
+    for _ in range(2):
+        for q in range(k):
+            dot = 0.0
+            for a in range(D):
+                dot += basis[q, a] * residual[a]
+            for a in range(D):
+                residual[a] -= dot * basis[q, a]
+
+
+@njit(cache=True, error_model="numpy")
 def _initial_simplex(W, scale, chosen):
     """Fill ``chosen`` with w + 1 affinely independent wrenches, greedily of largest spread.
 
@@ -133,15 +148,7 @@ def _initial_simplex(W, scale, chosen):
     for k in range(D):
         pick, best = -1, -1.0
         for i in range(h):
-            for a in range(D):
-                residual[a] = W[i, a] - W[first, a]
-            for _ in range(2):
-                for q in range(k):
-                    dot = 0.0
-                    for a in range(D):
-                        dot += basis[q, a] * residual[a]
-                    for a in range(D):
-                        residual[a] -= dot * basis[q, a]
+            _residual(W, i, first, basis, k, residual)
             s = 0.0
             for a in range(D):
                 s += residual[a] * residual[a]
@@ -150,15 +157,7 @@ def _initial_simplex(W, scale, chosen):
         if not np.sqrt(best) > _DEGENERATE * scale:
             return False
         chosen[k + 1] = pick
-        for a in range(D):
-            residual[a] = W[pick, a] - W[first, a]
-        for _ in range(2):
-            for q in range(k):
-                dot = 0.0
-                for a in range(D):
-                    dot += basis[q, a] * residual[a]
-                for a in range(D):
-                    residual[a] -= dot * basis[q, a]
+        _residual(W, pick, first, basis, k, residual)
         norm = np.sqrt((residual * residual).sum())
         for a in range(D):
             basis[k, a] = residual[a] / norm

@@ -688,6 +688,22 @@ def test_unique_faces_equals_numpy_unique(rng):
         np.testing.assert_array_equal(got[1], expected[1])  # the first occurrence of each face
 
 
+def proofs_agreeing_with_fcl(mesh, target, centers, rotations, half):
+    """(proven apart, proven cutting) of boxes against a mesh, after checking that fcl agrees
+    with every proof."""
+    from graspopt.constraints import _proofs
+    from graspopt.constraints._fast import PROOF_MARGIN
+    from graspopt.constraints.collision import _COLLISION_REQUEST, box_object
+
+    world, half3 = centers[:, None], half[:, None]
+    apart = _proofs.boxes_apart_from_mesh(world, rotations, half3, [0], 0.0, mesh, PROOF_MARGIN)[:, 0]
+    hit = _proofs.boxes_hit_mesh(world, rotations, half3, [0], mesh, PROOF_MARGIN)[:, 0]
+    collides = np.array([fcl_collide(target, box_object(h, r, c), _COLLISION_REQUEST)
+                         for h, r, c in zip(half, rotations, centers)])
+    assert not np.any(apart & collides) and np.all(collides[hit])
+    return apart, hit
+
+
 # -- proofs of clearance and of collision, and the adversarial batches ----------------------
 def test_box_proofs_agree_with_fcl_at_controlled_gaps(flat):
     """A box at a set gap from the sheet (through its corner, edge or face first): proven
@@ -697,7 +713,6 @@ def test_box_proofs_agree_with_fcl_at_controlled_gaps(flat):
 
     from graspopt.constraints import _proofs
     from graspopt.constraints._fast import PROOF_MARGIN
-    from graspopt.constraints.collision import _COLLISION_REQUEST, box_object
 
     mesh = _proofs.mesh_grid(flat.mesh.vertices, flat.mesh.faces)
     target = part_object(flat)
@@ -708,26 +723,17 @@ def test_box_proofs_agree_with_fcl_at_controlled_gaps(flat):
     depth = (np.abs(rotations[:, 2, :]) * half).sum(axis=1)  # the box's half height along z
     gaps = np.tile([-1e-2, -2 * PROOF_MARGIN, -PROOF_MARGIN / 2, 0.0, PROOF_MARGIN / 2, 2 * PROOF_MARGIN, 1e-2], 43)[:300]
     centers = np.column_stack([rng.uniform(0.2, 0.8, (300, 2)), depth + gaps])
-    world, half3 = centers[:, None], half[:, None]
-    apart = _proofs.boxes_apart_from_mesh(world, rotations, half3, [0], 0.0, mesh, PROOF_MARGIN)[:, 0]
-    hit = _proofs.boxes_hit_mesh(world, rotations, half3, [0], mesh, PROOF_MARGIN)[:, 0]
-    collides = np.array([fcl_collide(target, box_object(h, r, c), _COLLISION_REQUEST)
-                         for h, r, c in zip(half, rotations, centers)])
-    assert not np.any(apart & collides) and np.all(collides[hit])
+    apart, hit = proofs_agreeing_with_fcl(mesh, target, centers, rotations, half)
     np.testing.assert_array_equal(apart, gaps > PROOF_MARGIN)  # the gap is the distance: exact proofs
     assert np.all(hit[gaps < -PROOF_MARGIN]) and not np.any(hit[gaps >= -PROOF_MARGIN / 2])
     # inflated: a box 1 mm away is not proven apart once inflated by 2 mm
-    assert not _proofs.boxes_apart_from_mesh(world[gaps > 0], rotations[gaps > 0], half3[gaps > 0], [0], 0.02,
+    away = gaps > 0
+    assert not _proofs.boxes_apart_from_mesh(centers[away][:, None], rotations[away], half[away][:, None], [0], 0.02,
                                                 mesh, PROOF_MARGIN).any()
     # anywhere, also beyond the grid of the sheet's triangles and across all of it: no proof contradicts fcl
     centers = np.column_stack([rng.uniform(-0.8, 1.8, (300, 2)), rng.uniform(-0.1, 0.1, 300)])
     half = rng.uniform(0.002, 0.8, (300, 3))
-    world, half3 = centers[:, None], half[:, None]
-    apart = _proofs.boxes_apart_from_mesh(world, rotations, half3, [0], 0.0, mesh, PROOF_MARGIN)[:, 0]
-    hit = _proofs.boxes_hit_mesh(world, rotations, half3, [0], mesh, PROOF_MARGIN)[:, 0]
-    collides = np.array([fcl_collide(target, box_object(h, r, c), _COLLISION_REQUEST)
-                         for h, r, c in zip(half, rotations, centers)])
-    assert not np.any(apart & collides) and np.all(collides[hit])
+    apart, hit = proofs_agreeing_with_fcl(mesh, target, centers, rotations, half)
     assert apart.any() and hit.any()
 
 
@@ -840,8 +846,6 @@ def test_check_and_clearances_on_the_reused_box_equal_the_reference():
     """check() and clearances() through one reused fcl box give the reference's violations,
     clearances, nearest points and directions exactly, on the hostile setting (holes, a table
     in the way, a robot link), for clamps clear, touching and overlapping."""
-    from graspopt.constraints.checker import _reference
-
     part = holed_sheet()
     rng = np.random.default_rng(9)
     near = np.flatnonzero(part.edge_distance(part.face_centroids) < 0.25)

@@ -1,3 +1,5 @@
+import re
+
 import numpy as np
 import pytest
 import scipy.sparse
@@ -366,5 +368,6 @@ def test_planar_polygon_point_and_coordinate_limits():
     with pytest.raises(go.GraspoptError, match=f"n_points: 1000000000.0 is more than the limit of {MAX_POINTS}"):
         planar_polygon(n_points=1e9)  # was: MemoryError
     assert len(planar_polygon(n_points=MAX_POINTS).points) == MAX_POINTS
-    with pytest.raises(go.GraspoptError, match=f"vertices: a coordinate of 1e\\+300 is beyond the limit of 1e\\+06"):
+    message = f"vertices: a coordinate of 1e+300 is beyond the limit of {MAX_COORDINATE:g}"
+    with pytest.raises(go.GraspoptError, match=re.escape(message)):
         planar_polygon([[0, 0], [1e300, 0], [0, 1]])
