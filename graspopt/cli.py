@@ -93,18 +93,16 @@ def _part_or_problem(target, units, thickness, body, material, max_faces=None):
 
 
 def _cmd_problems(args):
-    from .problems import load_problem, list_problems
+    from .problems import list_problems
 
-    problems = list_problems()
-    width = max(map(len, problems))
-    planar = [name for name in problems if load_problem(name).planar]
-    for name, description in problems.items():
-        if name not in planar:
-            print(f"{name:<{width}}  {description}")
+    sheets, planar = list_problems(planar=False), list_problems(planar=True)
+    width = max(map(len, {**sheets, **planar}))
+    for name, description in sheets.items():
+        print(f"{name:<{width}}  {description}")
     if planar:
         print("\nplanar (point fingers, for the measure studies; 'graspopt measures' takes them, 'plan' does not):")
-        for name in planar:
-            print(f"{name:<{width}}  {problems[name]}")
+        for name, description in planar.items():
+            print(f"{name:<{width}}  {description}")
     return EXIT_OK
 
 

@@ -57,20 +57,24 @@ import tomllib
 import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from ._checks import MAX_CLAMPS, MAX_SAMPLES, GraspoptError
 from ._files import read_toml, reading
-from .constraints import ClampModel
 from .grasp import CONTACT_MODELS, DEFAULT_CONTACT, ContactModel
-from .part import MATERIALS, Material, Part
-from .quality import MEASURES
 from .units import METHODS, UNITS, unit_scale
-from .planar import PlanarPart
-from .shapes import GENERATORS
 
-__all__ = ["Problem", "load_problem", "list_problems", "load_clamp", "PROBLEMS_DIR"]
+# The part, clamp, shape and measure modules (trimesh, fcl, scipy) are imported by the functions
+# that build a problem, not here: listing the bundled problems (``graspopt problems``) reads
+# their TOML files only and starts in a fraction of a second.
+if TYPE_CHECKING:
+    from .constraints import ClampModel
+    from .part import Material, Part
+    from .planar import PlanarPart
+
+__all__ = ["Problem", "load_problem", "list_problems", "load_clamp", "PROBLEMS_DIR", "PLANAR_GENERATORS"]
 
 #: Directory of the bundled problem files: the repository's ``problems/``, which a
 #: wheel installs as ``graspopt/problems_data`` (see pyproject.toml).
@@ -137,6 +141,8 @@ class Problem:
     @property
     def planar(self) -> bool:
         """True for a planar problem (its part is a :class:`PlanarPart`)."""
+        from .planar import PlanarPart
+
         return isinstance(self.part, PlanarPart)
 
     def clamp_model(self):
@@ -157,6 +163,8 @@ class Problem:
 
 
 def _clamp_model(params, where):
+    from .constraints import ClampModel
+
     allowed = [p for p in inspect.signature(ClampModel).parameters]
     for key in params:
         if key not in allowed:
@@ -278,8 +286,18 @@ def _bundled():
     return sorted(PROBLEMS_DIR.glob("*.toml")) if PROBLEMS_DIR.is_dir() else []
 
 
-def list_problems() -> dict:
-    """The bundled problems.
+#: The generators whose part is planar (a :class:`graspopt.planar.PlanarPart`).
+PLANAR_GENERATORS = ("planar_polygon",)
+
+
+def list_problems(planar=None) -> dict:
+    """The bundled problems, read from their files without building them.
+
+    Parameters
+    ----------
+    planar : bool, optional
+        Only the planar problems (True: point fingers on a polygon, for the measure
+        studies) or only the sheet-metal ones (False); default all.
 
     Returns
     -------
@@ -292,12 +310,16 @@ def list_problems() -> dict:
     >>> problems = go.list_problems()
     >>> "ellipse" in problems and "planar" in problems
     True
+    >>> list(go.list_problems(planar=True))
+    ['planar']
     """
     out = {}
     for path in _bundled():
         with open(path, "rb") as handle:
             data = tomllib.load(handle)
-        out[str(data.get("name", path.stem))] = str(data.get("description", ""))
+        part = data.get("part") if isinstance(data.get("part"), dict) else {}
+        if planar is None or (part.get("generator") in PLANAR_GENERATORS) == bool(planar):
+            out[str(data.get("name", path.stem))] = str(data.get("description", ""))
     return dict(sorted(out.items()))
 
 
@@ -342,6 +364,8 @@ def load_problem(path_or_name) -> Problem:
 
 
 def _problem(data, path, source):
+    from .planar import PlanarPart
+
     _reject_non_finite(data, source)
     top = _Table(data, source, "")
     top.check_keys({"name", "description", "units", "part", "contact", "clamp", "loads", "search"})
@@ -370,6 +394,10 @@ def _problem(data, path, source):
 
 
 def _load_part(table, path, units, name):
+    from .part import Part
+    from .planar import PlanarPart
+    from .shapes import GENERATORS
+
     table.check_keys({"generator", "file", "params", "thickness", "material", "body"})
     generator = table.get("generator", "string")
     file = table.get("file", "string")
@@ -428,6 +456,8 @@ def _load_part(table, path, units, name):
 
 
 def _load_material(table):
+    from .part import MATERIALS, Material
+
     value = table.data.get("material", "steel")
     if isinstance(value, str):
         if value.lower() not in MATERIALS:
@@ -446,6 +476,8 @@ def _load_material(table):
 
 
 def _load_contact(table, part):
+    from .planar import PlanarPart
+
     table.check_keys({"model", "mu", "cone_edges"})
     planar = isinstance(part, PlanarPart)
     model = table.get("model", "string", default="point" if planar else DEFAULT_CONTACT.contact)
@@ -464,6 +496,8 @@ def _load_contact(table, part):
 
 
 def _load_loads(table, scale, part):
+    from .planar import PlanarPart
+
     table.check_keys({"gravity", "point"})
     gravity = table.get("gravity", "number", default=0.0 if isinstance(part, PlanarPart) else 1.0)
     if gravity < 0:
@@ -482,6 +516,8 @@ def _load_loads(table, scale, part):
 
 
 def _load_search(table):
+    from .quality import MEASURES
+
     table.check_keys(set(_DEFAULT_SEARCH))
     n_clamps = table.get("n_clamps", "integer", default=_DEFAULT_SEARCH["n_clamps"])
     if n_clamps < 2:

@@ -241,3 +241,13 @@ def test_several_bodies_in_command_line_words(realparts):
 def test_version_from_a_new_interpreter():
     done = run_process("--version")
     assert done.returncode == 0 and done.stdout.startswith("graspopt ") and done.stdout.split()[1][0].isdigit()
+
+
+def test_listing_the_problems_imports_no_mesh_or_collision_library():
+    """``graspopt problems`` reads the bundled files only: trimesh, fcl and scipy.spatial stay unloaded."""
+    code = ("import sys; from graspopt.cli import main; main(['problems']); "
+            "print(sorted(m for m in ('trimesh', 'fcl', 'scipy.spatial', 'numba') if m in sys.modules))")
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr
+    assert "planar (point fingers" in done.stdout and "sheet" in done.stdout
+    assert done.stdout.strip().splitlines()[-1] == "[]"

@@ -30,6 +30,14 @@ def test_bundled_directory_is_the_repository_problems_folder():
     assert {"sheet", "ellipse", "bowl", "tube", "planar", "bracket"} <= set(BUNDLED)
 
 
+def test_planar_generators_make_planar_parts():
+    from graspopt.planar import PlanarPart
+    from graspopt.shapes import GENERATORS
+
+    for name in problems.PLANAR_GENERATORS:
+        assert isinstance(GENERATORS[name](), PlanarPart)
+
+
 def test_list_names_every_bundled_file_with_a_one_line_description():
     listed = go.list_problems()
     assert sorted(listed) == BUNDLED
@@ -42,6 +50,8 @@ def test_every_bundled_problem_loads_with_sensible_values(name):
     problem = go.load_problem(name)
     assert isinstance(problem, go.Problem)
     assert problem.name == name and problem.description == go.list_problems()[name]
+    # the listing's planar flag, read from the file, is the loaded part's
+    assert (name in go.list_problems(planar=True)) == problem.planar != (name in go.list_problems(planar=False))
     assert problem.contact.contact in ("clamp", "point") and problem.contact.mu >= 0
     assert problem.search["n_clamps"] >= 2 and problem.search["m"] >= 1
     part = problem.part
