@@ -484,7 +484,9 @@ def plan(problem_or_part, n_clamps=None, method=None, measure=None, constraints=
         Search options of the layout choice, passed to :func:`graspopt.fem.choose_layout`:
         any of ``m`` (default ``LAYOUT_DRAWS``), ``verify`` (default ``LAYOUT_VERIFIED``),
         ``starts``, ``refine_rounds``, ``global_rounds``, ``neighbours``, ``exhaustive_limit``,
-        ``keep``, ``calibration_rounds``.
+        ``keep``, ``calibration_rounds``. Checked always, used only where a layout search runs
+        (not for the default ``objective="sdqm"`` without ``max_stress``, nor ``n_clamps="auto"``
+        without a limit), so one set of options can serve several plans.
 
     Returns
     -------

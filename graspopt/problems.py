@@ -313,12 +313,14 @@ def list_problems(planar=None) -> dict:
     >>> list(go.list_problems(planar=True))
     ['planar']
     """
+    if planar not in (None, True, False):
+        raise GraspoptError(f"planar: expected None, True or False, got {planar!r}")
     out = {}
     for path in _bundled():
         with open(path, "rb") as handle:
             data = tomllib.load(handle)
         part = data.get("part") if isinstance(data.get("part"), dict) else {}
-        if planar is None or (part.get("generator") in PLANAR_GENERATORS) == bool(planar):
+        if planar is None or (part.get("generator") in PLANAR_GENERATORS) == planar:
             out[str(data.get("name", path.stem))] = str(data.get("description", ""))
     return dict(sorted(out.items()))
 

@@ -622,8 +622,8 @@ def _lbw_values(wrenches: np.ndarray) -> np.ndarray:
     else:
         value[full], missed = kernels.origin_depth(flat[full], RANK_TOLERANCE)
         failed = full[missed]
-    for index in failed:
-        value[index] = _one_hull(flat[index])[0]
+    if len(failed):  # the threaded full hulls (and their cache)
+        value[failed] = _hull_quantities(flat[failed])[0]
     return value.reshape(batch)
 
 
@@ -659,7 +659,8 @@ def hull_measures(grasp, center=None, torque_scale="radius") -> tuple:
     """
     g = as_grasp(grasp)
     wrenches = g.primitive_wrenches(center, torque_scale)
-    distance, volume = _lbw_values(wrenches), _hull_quantities(wrenches)[1]
+    hull_distance, volume = _hull_quantities(wrenches)
+    distance = hull_distance if _depth_kernels() is None else _lbw_values(wrenches)
     if distance.ndim == 0:
         return float(distance), float(volume)
     return distance, volume

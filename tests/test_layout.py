@@ -216,3 +216,11 @@ def test_bounded_pads_are_exact_for_the_nodes_they_hold(sheet, evaluator):
     assert len(union) <= fine.pad_nodes and len(union) < whole.sum() and whole[union].all()
     with pytest.raises(ValueError, match="pad_nodes"):
         LayoutEvaluator(sheet, evaluator.faces[:5], pad_nodes="some")
+
+
+def test_calibration_ratio_leaves_out_zero_and_nan_estimates():
+    from graspopt.fem.layout import _underestimate
+
+    assert _underestimate([2.0, 3.0, 1.0], [1.0, 0.0, np.nan]) == 2.0  # 3 / 0 and 1 / nan left out
+    assert _underestimate([0.5], [1.0]) == 1.0  # an overestimate never loosens a limit
+    assert _underestimate([1.0], [0.0]) == 1.0

@@ -30,6 +30,11 @@ def test_bundled_directory_is_the_repository_problems_folder():
     assert {"sheet", "ellipse", "bowl", "tube", "planar", "bracket"} <= set(BUNDLED)
 
 
+def test_list_problems_refuses_a_planar_that_is_not_a_bool():
+    with pytest.raises(go.GraspoptError, match="planar: expected None, True or False"):
+        go.list_problems(planar="no")
+
+
 def test_planar_generators_make_planar_parts():
     from graspopt.planar import PlanarPart
     from graspopt.shapes import GENERATORS

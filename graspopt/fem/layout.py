@@ -637,6 +637,15 @@ class LayoutChoice:
         self.__dict__.update(fields)
 
 
+def _underestimate(verified, estimated):
+    """The largest verified / estimated ratio, at least 1; pairs without a finite positive
+    ratio (a zero or NaN estimate) are left out."""
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ratio = np.asarray(verified, dtype=float) / np.asarray(estimated, dtype=float)
+    ratio = ratio[np.isfinite(ratio) & (ratio > 0)]
+    return max(1.0, float(ratio.max())) if len(ratio) else 1.0
+
+
 def choose_layout(part, n_clamps, objective="deflection", constraints=None, m=2000, seed=0, max_deflection=None,
                   max_stress=None, include=None, keep=20, exhaustive_limit=20_000, refine_rounds=30, neighbours=8, starts=8,
                   global_rounds=3, grasp_kwargs=None, evaluator=None, verify=0, calibration_rounds=CALIBRATION_ROUNDS,
@@ -812,10 +821,9 @@ def choose_layout(part, n_clamps, objective="deflection", constraints=None, m=20
             # calibrate: the limits the verified layouts break, in the evaluator's terms
             estimated = search.values(done)
             if max_deflection is not None and np.any(exact[:, 1] > max_deflection):
-                search.max_deflection = max_deflection / max(1.0, float(np.max(exact[:, 1] / estimated[:, 1])))
+                search.max_deflection = max_deflection / _underestimate(exact[:, 1], estimated[:, 1])
             if max_stress is not None and np.any(exact[:, 2] > max_stress):
-                ratio = np.nan_to_num(exact[:, 2] / estimated[:, 2], nan=1.0)
-                search.max_stress = max_stress / max(1.0, float(np.max(ratio)))
+                search.max_stress = max_stress / _underestimate(exact[:, 2], estimated[:, 2])
             search.descend(nearest, starts, refine_rounds, global_rounds)
     rows, values, meets = search.ranked()
     if not need_stress:  # stress of the kept ones and of the fronts, for the report
