@@ -27,14 +27,20 @@ def rng():
     return np.random.default_rng(12345)
 
 
-def _kernel_cache_is_cold():
-    """No numba cache index yet for some of the largest kernels (a clean clone, or their source changed)."""
-    if os.environ.get("GRASPOPT_KERNELS", "1") == "0":
-        return False
-    cache = Path(os.environ.get("NUMBA_CACHE_DIR") or Path(__file__).resolve().parents[1] / "graspopt")
-    wanted = ("_kernels._sdqm_parallel", "_search_kernels._exhaustive_parallel", "_distances._box_pairs",
-              "_proofs._swept_verdicts", "_wrench_depth._depth_parallel")
-    return not all(next(cache.rglob(f"{name}-*.nbi"), None) for name in wanted)
+#: The modules with numba kernels (``cache=True``), relative to the package.
+KERNEL_SOURCES = ("_sdqm_core.py", "_kernels.py", "_search_kernels.py", "_distances.py", "_wrench_depth.py",
+                  "constraints/_proofs.py")
+
+
+def _kernel_stamp():
+    """(stamp file, hash of the kernel sources): numba's cache of them is warm when they match."""
+    import hashlib
+    import importlib.util
+
+    package = Path(importlib.util.find_spec("graspopt").origin).parent
+    digest = hashlib.blake2b(b"".join((package / name).read_bytes() for name in KERNEL_SOURCES)).hexdigest()
+    cache = Path(os.environ["NUMBA_CACHE_DIR"]) if os.environ.get("NUMBA_CACHE_DIR") else package / "__pycache__"
+    return cache / "graspopt-kernels.stamp", digest
 
 
 def pytest_configure(config):
@@ -47,8 +53,11 @@ def pytest_configure(config):
 
     if hasattr(config, "workerinput") or not getattr(config.option, "numprocesses", None):
         return  # an xdist worker, or one process: kernels compile on first use
-    if not _kernel_cache_is_cold():
+    if os.environ.get("GRASPOPT_KERNELS", "1") == "0":
         return
+    stamp, digest = _kernel_stamp()
+    if stamp.is_file() and stamp.read_text() == digest:
+        return  # compiled for these sources already
     from kernel_warmup import GROUPS
 
     script = Path(__file__).with_name("kernel_warmup.py")
@@ -56,3 +65,5 @@ def pytest_configure(config):
     failed = [group for group, process in enumerate(processes) if process.wait() != 0]
     if failed:
         raise pytest.UsageError(f"tests/kernel_warmup.py failed for group(s) {failed}: the numba kernels do not compile")
+    stamp.parent.mkdir(parents=True, exist_ok=True)
+    stamp.write_text(digest)
