@@ -329,7 +329,8 @@ def solve_all(program, data, b, norm):
     names : list of str
         Clarabel's status of every grasp.
     x : (m, n_var) float
-        The primal solutions (NaN where Clarabel returned none).
+        Clarabel's last primal iterate of every grasp (a solution only where the status says
+        so; callers read it by status).
 
     Notes
     -----

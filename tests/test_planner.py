@@ -319,6 +319,14 @@ def test_auto_clamp_count_from_the_layout_tradeoff_when_a_sag_limit_is_given():
     assert limited.stress["worst"] <= part.material.yield_strength / 2.0
 
 
+def test_layout_search_options_are_parameters_of_choose_layout():
+    import inspect
+
+    from graspopt.planner import LAYOUT_SEARCH_OPTIONS
+
+    assert set(LAYOUT_SEARCH_OPTIONS) <= set(inspect.signature(go.fem.choose_layout).parameters)
+
+
 def test_layout_options_are_checked():
     with pytest.raises(ValueError, match="layout_options"):
         go.plan("sheet", 4, objective="deflection", layout_options={"draws": 10})

@@ -80,9 +80,10 @@ class _PairVerdicts:
 
     def get(self, keys):
         """(k,) int: the stored verdict of each key, -1 where none is stored."""
-        at = np.minimum(np.searchsorted(self.keys, keys), max(len(self.keys) - 1, 0))
-        found = (len(self.keys) > 0) & (self.keys[at] == keys) if len(self.keys) else np.zeros(len(keys), bool)
-        return np.where(found, self.values[at] if len(self.keys) else -1, -1)
+        if not len(self.keys):
+            return np.full(len(keys), -1)
+        at = np.minimum(np.searchsorted(self.keys, keys), len(self.keys) - 1)
+        return np.where(self.keys[at] == keys, self.values[at], -1)
 
     def put(self, keys, values):
         if len(self.keys) + len(keys) > MAX_CACHED_VERDICTS:
@@ -261,8 +262,6 @@ class _Probe:
                 if signed_distance(other, link)[0] < threshold:
                     return VIOLATION_KINDS.index("workspace")
         return -1
-
-
 
 
 class _BoxDistances:
