@@ -325,7 +325,7 @@ LAYOUT_VERIFIED = 10
 
 #: The search options ``plan(layout_options=...)`` passes to :func:`choose_layout`.
 LAYOUT_SEARCH_OPTIONS = ("m", "verify", "starts", "refine_rounds", "global_rounds", "neighbours", "exhaustive_limit",
-                         "keep", "calibration_rounds")
+                         "keep", "calibration_rounds", "surface_samples")
 
 
 def _layout_options(objective, max_deflection, max_stress, safety_factor, part, problem, stress_options,
@@ -484,7 +484,8 @@ def plan(problem_or_part, n_clamps=None, method=None, measure=None, constraints=
         Search options of the layout choice, passed to :func:`graspopt.fem.choose_layout`:
         any of ``m`` (default ``LAYOUT_DRAWS``), ``verify`` (default ``LAYOUT_VERIFIED``),
         ``starts``, ``refine_rounds``, ``global_rounds``, ``neighbours``, ``exhaustive_limit``,
-        ``keep``, ``calibration_rounds``. Checked always, used only where a layout search runs
+        ``keep``, ``calibration_rounds``, ``surface_samples`` (continuous refinement off the
+        face centroids). Checked always, used only where a layout search runs
         (not for the default ``objective="sdqm"`` without ``max_stress``, nor ``n_clamps="auto"``
         without a limit), so one set of options can serve several plans.
 

@@ -224,3 +224,18 @@ def test_calibration_ratio_leaves_out_zero_and_nan_estimates():
     assert _underestimate([2.0, 3.0, 1.0], [1.0, 0.0, np.nan]) == 2.0  # 3 / 0 and 1 / nan left out
     assert _underestimate([0.5], [1.0]) == 1.0  # an overestimate never loosens a limit
     assert _underestimate([1.0], [0.0]) == 1.0
+
+
+def test_surface_refinement_never_ends_worse_and_stays_exact(plate):
+    """Random surface points around the best layout's clamps join the sites: the refined layout is
+    at least as flat as the sites' one, and exact (go.stress on the same mesh holds the same nodes)."""
+    options = {"m": 100, "refine_rounds": 4, "global_rounds": 0, "seed": 0, "element_size": 0.25}
+    plain = choose_layout(plate, 4, "deflection", **options)
+    refined = choose_layout(plate, 4, "deflection", surface_samples=8, **options)
+    assert refined.sites == plain.sites + 4 * 8
+    assert refined.max_deflection[0] <= plain.max_deflection[0] * (1 + 1e-9)
+    size = refined.evaluator.element_size
+    exact = go.stress(plate, refined.grasps[0], element_size=size, pad_element_size=size)
+    np.testing.assert_allclose(np.max(exact.max_deflection), refined.max_deflection[0], rtol=1e-6)
+    with pytest.raises(ValueError, match="surface_samples"):
+        choose_layout(plate, 4, "deflection", surface_samples=-1, **options)

@@ -26,6 +26,20 @@ def _site_table(part, faces, extra):
     return np.asarray(faces, dtype=np.int64), barycentric
 
 
+def _surface_samples(part, faces, centres, radius, count, rng):
+    """(faces, barycentric) of ``count`` random surface points (any barycentric position) on the
+    ``faces`` whose centroids lie within ``radius`` of each centre (one centre per clamp)."""
+    centroids = part.face_centroids[faces]
+    sampled = []
+    for centre, reach in zip(centres, radius):
+        near = faces[np.linalg.norm(centroids - centre, axis=1) <= reach]
+        if len(near):
+            sampled.append((rng.choice(near, count), rng.dirichlet(np.ones(3), count)))
+    if not sampled:
+        return np.zeros(0, dtype=np.int64), np.zeros((0, 3))
+    return np.concatenate([f for f, _ in sampled]).astype(np.int64), np.concatenate([b for _, b in sampled])
+
+
 def _spread(points, count):
     """Indices of ``count`` well-spread points (farthest-point sampling from the first)."""
     chosen = [0]

@@ -61,7 +61,7 @@ from .. import _checks
 from .loading import as_accelerations
 from .mesh import DEFAULT_PAD_RADIUS, PAD_NORMAL_COS, TIE
 from .shell import DEFAULT_MAX_UNKNOWNS, _factorize, _plane_stress, shell_model
-from ._layout_search import _LayoutSearch, _score, _site_table, _spread
+from ._layout_search import _LayoutSearch, _score, _site_table, _spread, _surface_samples
 
 __all__ = ["LayoutEvaluator", "LayoutResult", "LayoutChoice", "choose_layout", "pareto_front", "OBJECTIVES"]
 
@@ -649,7 +649,7 @@ def _underestimate(verified, estimated):
 def choose_layout(part, n_clamps, objective="deflection", constraints=None, m=2000, seed=0, max_deflection=None,
                   max_stress=None, include=None, keep=20, exhaustive_limit=20_000, refine_rounds=30, neighbours=8, starts=8,
                   global_rounds=3, grasp_kwargs=None, evaluator=None, verify=0, calibration_rounds=CALIBRATION_ROUNDS,
-                  stress_options=None, **evaluator_options) -> LayoutChoice:
+                  stress_options=None, surface_samples=0, **evaluator_options) -> LayoutChoice:
     """The clamp layouts that keep the sheet flattest (or least stressed), among feasible ones.
 
     Candidate sites are the face centroids of ``part.mesh`` that can hold a clamp
@@ -711,6 +711,12 @@ def choose_layout(part, n_clamps, objective="deflection", constraints=None, m=20
     calibration_rounds : int
         Most re-searches with limits tightened by the verified / evaluated ratios (with
         ``verify`` and limits; 0: none).
+    surface_samples : int
+        Continuous refinement on the surface (0: none): this many random surface points (any
+        barycentric position, on the faces within one site spacing of each clamp of the best
+        layout) per clamp join the sites, a new evaluator is built on all of them and the
+        nearest-site descent runs again from the best layouts, so clamps may leave the face
+        centroids. Not with a given ``evaluator``.
     stress_options : dict, optional
         Keyword arguments of the verifying :func:`graspopt.stress` calls (default: those of
         ``evaluator_options`` it takes, the evaluator's ``element_size`` included).
@@ -757,6 +763,7 @@ def choose_layout(part, n_clamps, objective="deflection", constraints=None, m=20
     normals = np.asarray(part.normal_at(site_faces), dtype=float)
     extra = 0 if include is None or include.faces is None else int(np.asarray(include.faces).size)
     evaluator_options = {"pad_nodes": "auto", **evaluator_options}
+    given_evaluator = evaluator
     while evaluator is None:
         try:
             evaluator = LayoutEvaluator(part, points, normals=normals, **evaluator_options)
@@ -797,6 +804,29 @@ def choose_layout(part, n_clamps, objective="deflection", constraints=None, m=20
     distances = np.linalg.norm(points[:, None] - points[None], axis=2)
     nearest = np.argsort(distances, axis=1)[:, 1:neighbours + 1]
     search.descend(nearest, starts, refine_rounds, global_rounds)
+    if _checks.count("surface_samples", surface_samples, 0) and given_evaluator is None:
+        ranked = search.ranked()[0]
+        clamps = ranked[0]
+        new_faces, new_bary = _surface_samples(part, faces, points[clamps], distances[clamps, nearest[clamps, 0]],
+                                               surface_samples, rng)
+        refined = np.r_[points, part.point_at(new_faces, new_bary)]
+        refined_normals = np.r_[normals, part.normal_at(new_faces)]
+        try:  # the sites so far keep their indices: the samples are appended
+            evaluator = LayoutEvaluator(part, refined, normals=refined_normals, **evaluator_options) if len(
+                new_faces) else None
+        except _TooManyUnknowns:
+            evaluator = None  # no room for more pads in the dense compliance: the site layouts stand
+        if evaluator is None:
+            evaluator = search.evaluator
+        else:
+            site_faces, site_bary = np.r_[site_faces, new_faces], np.r_[site_bary, new_bary]
+            points, normals = refined, refined_normals
+            search = _LayoutSearch(evaluator, search.sdqm, feasible, n, objective, max_deflection, max_stress,
+                                   need_stress)
+            search.evaluate(ranked[:max(keep, starts)])
+            distances = np.linalg.norm(points[:, None] - points[None], axis=2)
+            nearest = np.argsort(distances, axis=1)[:, 1:neighbours + 1]
+            search.descend(nearest, starts, refine_rounds, 0)
     checked = {}  # layout -> go.stress's [sdqm, deflection, worst]
     if verify:
         from .analysis import stress as full_stress
