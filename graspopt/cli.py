@@ -174,6 +174,10 @@ def _cmd_plan(args):
     inputs = _inputs_of(target, args)
     check_outputs(outputs, inputs)
     part = getattr(target, "part", target)
+    for option, value, unit, below in (("--max-deflection", args.max_deflection, "mm", 0.01),
+                                       ("--max-stress", args.max_stress, "MPa", 1.0)):
+        if value is not None and 0 < value < below:  # a limit given in m or Pa by mistake
+            print(f"warning: {option} {value:g} {unit} is tiny; the option is in {unit}", file=sys.stderr)
     result = plan(
         target, n_clamps=args.clamps, method=args.method, measure=args.measure, seed=args.seed, m=args.m,
         constraints=None if args.no_constraints else "default", clamp=args.clamp,

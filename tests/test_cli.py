@@ -251,3 +251,13 @@ def test_listing_the_problems_imports_no_mesh_or_collision_library():
     assert done.returncode == 0, done.stderr
     assert "planar (point fingers" in done.stdout and "sheet" in done.stdout
     assert done.stdout.strip().splitlines()[-1] == "[]"
+
+
+def test_a_limit_that_looks_like_si_units_is_warned_about():
+    # warned before any planning (here the plan then stops on m = 0, exit 2)
+    done = run("plan", "sheet", "--clamps", "3", "--method", "sample", "--m", "0", "--max-deflection", "0.001")
+    assert "warning: --max-deflection 0.001 mm is tiny; the option is in mm" in done.stderr
+    done = run("plan", "sheet", "--clamps", "3", "--method", "sample", "--m", "0", "--max-stress", "200e-6")
+    assert "warning: --max-stress 0.0002 MPa is tiny; the option is in MPa" in done.stderr
+    done = run("plan", "sheet", "--clamps", "3", "--method", "sample", "--m", "0", "--max-deflection", "2")
+    assert "warning" not in done.stderr and done.returncode == 2
