@@ -4,7 +4,7 @@ Plans the ``sheet`` problem with 4 clamps twice (``objective="sdqm"`` and
 ``objective="deflection"``), draws each layout on its sag field (the worst gravity case, by
 ``go.stress``), and the Pareto fronts of SDQM against sag and against von Mises stress the
 deflection plan's layout search found (``plan.tradeoff`` and
-``plan.search["layout"]["stress_tradeoff"]``).
+``plan.search.layout.stress_tradeoff``).
 
 Run: ``python examples/plot_layouts.py [OUT.png]`` (default ``docs/_static/keeping_the_sheet_flat.png``).
 """
@@ -49,16 +49,16 @@ def main(argv=None):
     vertices = np.asarray(sdqm_plan.stress_result.mesh.vertices)
     center = vertices.mean(axis=0)
     frame = (center, np.linalg.svd(vertices - center, full_matrices=False)[2])
-    vmax = 1e3 * max(np.max(p.stress["max_deflection"]) for p in (sdqm_plan, flat_plan))
+    vmax = 1e3 * max(np.max(p.stress.max_deflection) for p in (sdqm_plan, flat_plan))
     figure, axes = plt.subplots(1, 4, figsize=(20, 4.2), gridspec_kw={"width_ratios": [1.2, 1.2, 1, 1]})
     sag_panel(axes[0], sdqm_plan, "SDQM-optimal (go.optimize)", vmax, frame)
     shading = sag_panel(axes[1], flat_plan, "deflection-optimal", vmax, frame)
     figure.colorbar(shading, ax=axes[:2], label="sag under the worst gravity case, mm", shrink=0.8)
     front = flat_plan.tradeoff
-    axes[2].plot([t["max_deflection"] * 1e3 for t in front], [t["sdqm"] for t in front], "o-", label="Pareto front (evaluator)")
-    chosen = [t for t in front if t["chosen"]]
+    axes[2].plot([t.max_deflection * 1e3 for t in front], [t.sdqm for t in front], "o-", label="Pareto front (evaluator)")
+    chosen = [t for t in front if t.chosen]
     if chosen:
-        axes[2].plot([t["max_deflection"] * 1e3 for t in chosen], [t["sdqm"] for t in chosen], "r*", ms=14,
+        axes[2].plot([t.max_deflection * 1e3 for t in chosen], [t.sdqm for t in chosen], "r*", ms=14,
                      label="chosen")
     else:  # the best layouts are re-ranked by go.stress on a pad-refined mesh: the winner may be off this front
         axes[2].text(0.03, 0.97, "chosen layout re-ranked by go.stress:\nnot on the evaluator's front",
@@ -68,11 +68,11 @@ def main(argv=None):
     axes[2].set_ylabel("SDQM")
     axes[2].legend()
     axes[2].set_title("SDQM vs sag, 4 clamps")
-    stress_front = flat_plan.search["layout"]["stress_tradeoff"]
-    axes[3].plot([t["max_von_mises"] / 1e6 for t in stress_front], [t["sdqm"] for t in stress_front], "o-",
+    stress_front = flat_plan.search.layout.stress_tradeoff
+    axes[3].plot([t.max_von_mises / 1e6 for t in stress_front], [t.sdqm for t in stress_front], "o-",
                  color="tab:orange", label="Pareto front (evaluator)")
-    chosen = [t for t in stress_front if t["chosen"]]
-    axes[3].plot([t["max_von_mises"] / 1e6 for t in chosen], [t["sdqm"] for t in chosen], "r*", ms=14,
+    chosen = [t for t in stress_front if t.chosen]
+    axes[3].plot([t.max_von_mises / 1e6 for t in chosen], [t.sdqm for t in chosen], "r*", ms=14,
                  label="deflection-optimal layout")
     axes[3].set_xscale("log")
     for ax in axes[2:]:

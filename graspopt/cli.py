@@ -165,6 +165,7 @@ def _inputs_of(target, args):
 def _cmd_plan(args):
     from ._files import check_outputs, write_all
     from .planner import plan
+    from .units import unit_scale
 
     outputs = {"--out": args.out, "--figure": args.figure, "--scene": args.scene, "--report": args.report}
     check_outputs(outputs, _inputs_of(None, args))  # before any work
@@ -186,10 +187,12 @@ def _cmd_plan(args):
         max_deflection=None if args.max_deflection is None else args.max_deflection * 1e-3,
         objective=args.objective, max_stress=None if args.max_stress is None else args.max_stress * 1e6,
         stress_top_k=args.stress_top_k, stress=False if args.no_stress else None, progress=not args.quiet,
+        element_size=None if args.element_size is None else args.element_size * unit_scale(_length_unit(target, args)),
+        source=_source(args),
     )
     files = {}
     if args.out:
-        files["--out"] = (args.out, _plan_json(result, args, part))
+        files["--out"] = (args.out, result.to_json())
     if args.report:
         from .report import render_html, report_data
 
@@ -206,18 +209,17 @@ def _cmd_plan(args):
     return EXIT_OK if result.passed else EXIT_INFEASIBLE
 
 
-def _plan_json(result, args, part):
-    """The plan JSON plus what its report needs: where the part came from and its stress fields."""
-    data = result.to_dict()
+def _source(args):
+    """Where the planned part can be loaded again (``plan.part_summary.source``)."""
     path = Path(args.target)
     target = str(path.resolve()) if path.exists() else args.target
-    data["source"] = {"target": target, "units": args.units, "thickness": args.thickness, "body": args.body,
-                      "material": args.material}
-    if getattr(result, "stress_result", None) is not None:
-        from .report import stress_fields
+    return {"target": target, "units": args.units, "thickness": args.thickness, "body": args.body,
+            "material": args.material}
 
-        data["fields"] = stress_fields(part, result.stress_result)
-    return json.dumps(data, indent=2)
+
+def _length_unit(target, args):
+    """The run's length unit: a problem's own, a mesh file's ``--units``."""
+    return getattr(target, "units", None) or args.units
 
 
 def _cmd_report(args):
@@ -230,18 +232,26 @@ def _cmd_report(args):
     check_outputs({"--out": args.out}, [args.plan, args.part])
     if importlib.util.find_spec("plotly") is None:
         raise _BadInput("report: the HTML report needs plotly: pip install graspopt[report]")
+    from .plans import Plan
+    from .problems import load_source
+
     data = read_json(path, expect=dict)
     if "grasp" not in data:
         raise _BadInput(f"{args.plan}: not a plan written by 'graspopt plan --out'")
+    planned = Plan.from_dict(data, args.plan)
     part = constraints = None
     if args.part is not None:
         target = _part_or_problem(args.part, args.units, args.thickness, args.body, args.material, args.max_faces)
         part = getattr(target, "part", target)
         if hasattr(target, "clamp_model"):
             constraints = Constraints(clamp=target.clamp_model())
+    else:
+        part, _, note = load_source(planned.part_summary.source, planned.name)
+        if part is None and not args.quiet:
+            print(f"graspopt report: note: 3D part not shown: {note}", file=sys.stderr)
     from .report import render_html, report_data
 
-    write_atomic(args.out, render_html(report_data(data, part=part, constraints=constraints)), inputs=[args.plan])
+    write_atomic(args.out, render_html(report_data(planned, part=part, constraints=constraints)), inputs=[args.plan])
     if not args.quiet:
         print(f"wrote {args.out}")
     return EXIT_OK
@@ -281,8 +291,8 @@ def _grasp_from_json(data, source):
     if "grasp" in data and isinstance(data["grasp"], dict):  # a plan written by `graspopt plan`
         from .plans import Plan
 
-        written = Plan.from_json(json.dumps(data))
-        return written.grasp, written.part_summary.get("lengths")
+        written = Plan.from_dict(data, source)
+        return written.grasp, written.part_summary.lengths
     if "problem" in data:
         if not isinstance(data["problem"], str):
             raise _BadInput(f"{source}: 'problem' must be a problem name or TOML path")
@@ -358,6 +368,9 @@ def _parser():
     planning.add_argument("--material", default="steel", help="material of a mesh file's part (default steel)")
     planning.add_argument("--no-constraints", action="store_true", help="ignore the clamp model (reach, collisions)")
     planning.add_argument("--no-stress", action="store_true", help="skip the FEM stress analysis")
+    planning.add_argument("--element-size", type=float, metavar="LENGTH",
+                          help="target element size of the stress analysis, in the run's length unit (--units, "
+                               "or the problem's; default: chosen from the part)")
     planning.add_argument("--stress-top-k", type=int, metavar="K",
                           help="stress-aware choice: keep the least stressed of the K best grasps")
     planning.add_argument("--out", help="write the plan as JSON")

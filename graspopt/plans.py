@@ -1,38 +1,566 @@
-"""Plans as data: the :class:`Plan` record, its verdict line, JSON and pictures.
+"""Plans as data: the :class:`Plan` record, its :class:`Verdict`, JSON and pictures.
 
 A :class:`Plan` is what :func:`graspopt.plan` returns: the grasp, the evidence that it holds
 (feasibility, closing forces, margins, stress and sag), the verdict against the required
-safety factor, and each clamp's pose. It round-trips through JSON (:meth:`Plan.to_json`,
-:meth:`Plan.from_json`); a plan written by an older graspopt loads with the fields it has.
+safety factor, and each clamp's pose, all in small frozen records. The verdict is computed
+once, by the planner; the summary, the PASS/FAIL line, the JSON, the figure title and the
+HTML report render that :class:`Verdict` and never judge again.
+
+:meth:`Plan.to_dict` is the whole schema, versioned by ``format`` (:data:`PLAN_FORMAT`; the
+JSON Schema ships as ``graspopt/plan.schema.json``, :func:`plan_schema`); :meth:`Plan.from_json`
+rebuilds every field (arrays as arrays). The stress and sag fields on the part's mesh are
+written as base64 float32, so that a plan JSON stays small and fast to write.
 """
 
 from __future__ import annotations
 
+import dataclasses
+import io
 import json
+import os
+import typing
 from dataclasses import dataclass, field
+from importlib import resources
+from typing import Any
 
 import numpy as np
 
-from . import _files
-from ._files import read_json, reading, write_atomic
+from ._checks import GraspoptError
+from ._files import json_ready, read_json, reading, write_atomic
+from ._records import Float32Field, as_float, decode_value, encode_value
 from .constraints import ClampModel, Constraints, Feasibility, Violation
 from .figures import clamp_scene, plot_views
 from .forces import ForceResult
 from .grasp import Grasp
+from .problems import load_source
 from .units import unit_scale
 
-__all__ = ["Plan", "verdict_line", "ORIENTATION_SAMPLES"]
+__all__ = ["Plan", "Verdict", "Criterion", "Diagnosis", "ClampPlacement", "StressSummary", "StressFields",
+           "SearchSummary", "AttemptSummary", "LayoutSummary", "TradeoffPoint", "StressChoice", "PartSummary",
+           "verdict_line", "stress_fields", "plan_schema", "PLAN_FORMAT", "ORIENTATION_SAMPLES"]
 
+#: The ``format`` of :meth:`Plan.to_dict`: the schema's name and version.
+PLAN_FORMAT = "graspopt-plan/2"
 
-#: Weight orientations sampled for :attr:`Plan.orientation_margin`.
+#: Weight orientations sampled for :attr:`Verdict.orientation_margin`.
 ORIENTATION_SAMPLES = 200
 
-
-def _float(value):
-    return float(value) if not isinstance(value, str) else float(value.replace("Infinity", "inf"))
+_NOT_STORED = {"serialise": False}
 
 
-@dataclass
+# -- the verdict --------------------------------------------------------------------------------
+def _quantity_text(value: float | None, quantity: str) -> str:
+    if value is None:
+        return "n/a"
+    if quantity == "stress":
+        return f"{value / 1e6:.4g} MPa"
+    if quantity == "length":
+        return f"{value * 1e3:.4g} mm"
+    if quantity == "force":
+        return f"{value:.4g} N"
+    return f"{value:.4g}"
+
+
+@dataclass(frozen=True)
+class Criterion:
+    """One criterion of a verdict: a value against a limit, passed or not.
+
+    Attributes
+    ----------
+    name : str
+        What is judged: ``"feasibility"``, ``"forces"``, ``"load margin"``, ``"orientation
+        margin"``, ``"stress"``, ``"max stress"``, ``"sag"`` (other stages add their own).
+    value, limit : float or None
+        SI units (Pa, m, N; a factor for margins); None for a yes/no criterion.
+    passed : bool
+    quantity : {"factor", "stress", "length", "force", "check"}
+        How the numbers are printed (MPa, mm, N, plain).
+    relation : {">=", "<="}
+        A pass is ``value >= limit`` (margins) or ``value <= limit`` (stress, sag, force).
+    message : str
+        The reason when it fails, with what to change (the verdict's ``reasons``).
+
+    Examples
+    --------
+    >>> Criterion("sag", 2.1e-3, 1e-3, False, "length", "<=", "sag too large").text()
+    'sag 2.1 mm > limit 1 mm'
+    """
+
+    name: str
+    value: float | None
+    limit: float | None
+    passed: bool
+    quantity: str = "check"
+    relation: str = "<="
+    message: str = ""
+
+    def text(self) -> str:
+        """The criterion in a few words: ``"sag 2.1 mm > limit 1 mm"``, or the message of a check."""
+        if self.quantity == "check" or self.value is None or self.limit is None or not np.isfinite(self.value):
+            return self.message if not self.passed else f"{self.name}: ok"
+        holds = {"<=": "<=", ">=": ">="}[self.relation]
+        breaks = {"<=": ">", ">=": "<"}[self.relation]
+        sign = holds if self.passed else breaks
+        return (f"{self.name} {_quantity_text(self.value, self.quantity)} {sign} limit "
+                f"{_quantity_text(self.limit, self.quantity)}")
+
+
+@dataclass(frozen=True)
+class Diagnosis:
+    """Why a plan found no feasible grasp, and what to change.
+
+    Attributes
+    ----------
+    message : str
+        The whole story: what rejected the grasps, the binding constraint and the advice.
+    rejected : dict of str to int
+        Random grasps rejected by each constraint kind.
+    binding : str or None
+        The constraint rejecting most.
+    grasps_tried, feasible_grasps, faces_that_can_hold : int
+    clamp : str
+        The clamp model diagnosed.
+    advice : str or None
+        What to try, never a remedy the run already tried (:attr:`Verdict.tried`).
+    """
+
+    message: str
+    rejected: dict[str, int]
+    binding: str | None
+    grasps_tried: int
+    feasible_grasps: int
+    faces_that_can_hold: int
+    clamp: str
+    advice: str | None = None
+
+
+@dataclass(frozen=True)
+class Verdict:
+    """The plan's PASS/FAIL, computed once by the planner, with every criterion behind it.
+
+    Attributes
+    ----------
+    status : {"PASS", "FAIL"}
+    criteria : tuple of Criterion
+        Every criterion judged, in order; the verdict passes when all pass.
+    margin : float
+        Load margin of the closing forces on the design load cases (0 when they cannot hold).
+    required_safety_factor : float
+    orientation_margin : float
+        Margin against the weight in the worst of :data:`ORIENTATION_SAMPLES` orientations
+        (NaN when not evaluated).
+    governing_case, governing_case_name : int or None, str or None
+        The load case that needs the governing clamp's full closing force.
+    governing_clamp : int or None
+        The clamp closing hardest, the first to reach a rating.
+    governing_stress_case : int or None
+        The stress load case that governs the stress and sag criteria (the largest sag when a
+        sag criterion fails, else the largest stress): the report opens on it.
+    clamp_margins : (n,) float
+        Per clamp: its closing force over the largest normal force its jaws carry under the
+        unfactored design loads (in the force solution found); the governing clamp's is the
+        safety factor. NaN when the loads cannot be held.
+    stress_allowable : float
+        Yield / safety factor, Pa.
+    deflection_limit : float or None
+        The sag limit, m.
+    diagnosis : Diagnosis or None
+        Why no feasible grasp was found.
+    tried : tuple of str
+        What the planner tried before this verdict (clamp models and counts), in order.
+    """
+
+    status: str
+    criteria: tuple[Criterion, ...]
+    margin: float
+    required_safety_factor: float
+    orientation_margin: float = float("nan")
+    governing_case: int | None = None
+    governing_case_name: str | None = None
+    governing_clamp: int | None = None
+    governing_stress_case: int | None = None
+    clamp_margins: np.ndarray = field(default_factory=lambda: np.empty(0))
+    stress_allowable: float = float("nan")
+    deflection_limit: float | None = None
+    diagnosis: Diagnosis | None = None
+    tried: tuple[str, ...] = ()
+
+    @property
+    def passed(self) -> bool:
+        """True for a PASS."""
+        return self.status == "PASS"
+
+    @property
+    def failed(self) -> tuple[Criterion, ...]:
+        """The criteria that fail, in order."""
+        return tuple(c for c in self.criteria if not c.passed)
+
+    @property
+    def reasons(self) -> tuple[str, ...]:
+        """Why a FAIL: the message of every failing criterion, in order."""
+        return tuple(c.message for c in self.failed)
+
+    def criterion(self, name: str) -> Criterion | None:
+        """The criterion called ``name``, or None."""
+        return next((c for c in self.criteria if c.name == name), None)
+
+    def line(self) -> str:
+        """The one-line verdict: the failing criteria first (:func:`verdict_line`)."""
+        return verdict_line(self)
+
+
+def verdict_line(verdict: Verdict) -> str:
+    """The one-line PASS/FAIL verdict of a plan (the summary's last line).
+
+    A FAIL names its failing criteria first, then the reasons in full; a PASS the load margin
+    and the governing case and clamp.
+
+    Examples
+    --------
+    >>> margin = Criterion("load margin", 2.0, 2.0, True, "factor", ">=")
+    >>> verdict_line(Verdict("PASS", (margin,), 2.0, 2.0, governing_case_name="weight -z", governing_clamp=1))
+    'PASS: load margin 2 >= limit 2; worst load case weight -z; governing clamp 1'
+    >>> sag = Criterion("sag", 2.1e-3, 1e-3, False, "length", "<=", "max sag 2.1 mm exceeds max_deflection=1 mm")
+    >>> verdict_line(Verdict("FAIL", (margin, sag), 2.0, 2.0))
+    'FAIL: sag 2.1 mm > limit 1 mm; load margin 2 >= limit 2 -- max sag 2.1 mm exceeds max_deflection=1 mm'
+    """
+    failed = [c.text() for c in verdict.failed]
+    shown = [c.text() for c in verdict.criteria if c.passed and c.quantity != "check" and c.limit is not None]
+    tail = []
+    if verdict.governing_case_name is not None:
+        tail.append(f"worst load case {verdict.governing_case_name}")
+    if verdict.governing_clamp is not None:
+        tail.append(f"governing clamp {verdict.governing_clamp}")
+    text = f"{verdict.status}: " + "; ".join(dict.fromkeys(failed + shown + tail)) if failed or shown or tail \
+        else f"{verdict.status}"
+    reasons = [r for r in verdict.reasons if r not in failed]
+    if reasons:
+        text += " -- " + "; ".join(reasons)
+    return text
+
+
+# -- the clamps, the stress, the search, the part -----------------------------------------------
+@dataclass(frozen=True)
+class ClampPlacement:
+    """One clamp as placed: where, how it goes on, how hard it closes.
+
+    Attributes
+    ----------
+    index : int
+    point : (3,) float
+        The contact point, m.
+    point_in_units : (3,) float
+        The contact point in the unit of the input file.
+    approach : (3,) float
+        The direction the clamp slides in along.
+    jaw_axis : (3,) float
+        The direction the jaws close along.
+    rotation : (3, 3) float
+        Columns approach, side, jaw axis.
+    transform : (4, 4) float
+        The clamp frame (pose).
+    closing_force : float
+        N (NaN when the loads cannot be held).
+    margin : float
+        :attr:`Verdict.clamp_margins` of this clamp.
+    edge_distance : float
+        From the contact to the nearest free edge, m.
+    pad_overhang : float or None
+        How far the pad hangs over the sheet's edge, m (None until the pad check exists).
+    """
+
+    index: int
+    point: np.ndarray
+    point_in_units: np.ndarray
+    approach: np.ndarray
+    jaw_axis: np.ndarray
+    rotation: np.ndarray
+    transform: np.ndarray
+    closing_force: float
+    margin: float
+    edge_distance: float
+    pad_overhang: float | None = None
+
+
+@dataclass(frozen=True)
+class StressFields:
+    """The stress and sag of every stress load case on the part's own mesh (for the pictures).
+
+    Attributes
+    ----------
+    cases : tuple of str
+    von_mises : (k, faces) float32
+        Per face of the part, the largest von Mises stress of the FEM triangles nearest it, Pa.
+    sag : (k, vertices) float32
+        Per vertex of the part, the displacement magnitude of the nearest FEM vertex, m.
+    """
+
+    cases: tuple[str, ...]
+    von_mises: Float32Field
+    sag: Float32Field
+
+
+def stress_fields(part: Any, result: Any) -> StressFields:
+    """The stress and sag of a :class:`graspopt.fem.StressResult` on the part's own mesh.
+
+    The FEM solves on its own mesh of the mid-surface; each face of the part gets the largest
+    von Mises stress of the FEM triangles nearest to it (every FEM triangle counts for one
+    face, so the field's maximum is kept), each vertex the displacement magnitude of the
+    nearest FEM vertex.
+
+    Parameters
+    ----------
+    part : Part
+    result : graspopt.fem.StressResult
+
+    Returns
+    -------
+    fields : StressFields
+    """
+    from scipy.spatial import cKDTree
+
+    from .loads import acceleration_names
+
+    fem = result.mesh
+    triangle = _nearest_faces(part, fem.triangles_center)
+    values = np.asarray(result.field, dtype=float)
+    von_mises = np.full((values.shape[0], len(part.mesh.faces)), np.nan)
+    for k in range(values.shape[0]):
+        np.fmax.at(von_mises[k], triangle, values[k])
+    _, nearest = cKDTree(fem.vertices).query(part.mesh.vertices)
+    sag = np.linalg.norm(np.asarray(result.displacement, dtype=float), axis=-1)[:, nearest]
+    return StressFields(tuple(acceleration_names(result.loads)), von_mises.astype(np.float32), sag.astype(np.float32))
+
+
+def _nearest_faces(part: Any, points: np.ndarray, candidates: int = 8) -> np.ndarray:
+    """For each point, the nearest of the part's faces among those whose centroids are closest."""
+    import trimesh
+    from scipy.spatial import cKDTree
+
+    points = np.asarray(points, dtype=float)
+    k = min(candidates, len(part.mesh.faces))
+    _, near = cKDTree(part.face_centroids).query(points, k=k)
+    near = near.reshape(len(points), k)
+    triangles = np.asarray(part.mesh.triangles)[near].reshape(-1, 3, 3)
+    closest = trimesh.triangles.closest_point(triangles, np.repeat(points, k, axis=0)).reshape(len(points), k, 3)
+    best = np.linalg.norm(closest - points[:, None], axis=2).argmin(axis=1)
+    return near[np.arange(len(points)), best]
+
+
+@dataclass(frozen=True)
+class StressSummary:
+    """The stress and sag of the held sheet, per stress load case.
+
+    Attributes
+    ----------
+    cases : tuple of str
+        A name per stress load case (k).
+    max_von_mises : (k,) float
+        Pa, outside the pad exclusion zones.
+    location : (k, 3) float
+    max_von_mises_sheet : (k,) float
+        Pa, over the whole sheet.
+    max_deflection : (k,) float
+        The sag, m.
+    deflection_location : (k, 3) float
+    worst : float
+        The largest of ``max_von_mises``, Pa.
+    safety_factor : float
+        Yield over ``worst``.
+    yield_strength : float
+    model : str
+    factor : float
+        The problem's gravity factor.
+    loads : str
+        A description of the load cases.
+    fields : StressFields or None
+        The fields on the part's mesh.
+    """
+
+    cases: tuple[str, ...]
+    max_von_mises: np.ndarray
+    location: np.ndarray
+    max_von_mises_sheet: np.ndarray
+    max_deflection: np.ndarray
+    deflection_location: np.ndarray
+    worst: float
+    safety_factor: float
+    yield_strength: float
+    model: str
+    factor: float
+    loads: str
+    fields: StressFields | None = None
+
+    @property
+    def max_sag(self) -> float:
+        """The largest sag over the cases, m."""
+        return float(np.nanmax(self.max_deflection)) if len(self.max_deflection) else float("nan")
+
+
+@dataclass(frozen=True)
+class AttemptSummary:
+    """One search of the planner's retry loop (a clamp model and a clamp count)."""
+
+    n_clamps: int
+    clamp: str | None
+    feasible: bool
+    held: bool
+    seconds: float
+    within_limits: bool | None = None
+
+
+@dataclass(frozen=True)
+class TradeoffPoint:
+    """One layout of the Pareto front of SDQM against the sag (or the stress)."""
+
+    sdqm: float
+    max_deflection: float
+    max_von_mises: float | None
+    chosen: bool
+    rank: int | None
+
+
+@dataclass(frozen=True)
+class LayoutSummary:
+    """The sag- or stress-aware layout choice (:func:`graspopt.fem.choose_layout`)."""
+
+    objective: str
+    evaluated: int
+    sites: int
+    seconds: float
+    tradeoff: tuple[TradeoffPoint, ...]
+    stress_tradeoff: tuple[TradeoffPoint, ...]
+    max_deflection: float
+    max_von_mises: float
+    meets_limits: bool
+
+
+@dataclass(frozen=True)
+class StressChoice:
+    """The stress-aware choice among the best grasps (``stress_top_k``)."""
+
+    candidates: int
+    chosen_rank: int
+    ranks: tuple[int, ...]
+    worst: np.ndarray
+    quality: np.ndarray
+    max_deflection: np.ndarray
+
+
+_OBJECTIVE_WORDS = {"deflection": "the least sag", "stress": "the least stress",
+                    "constrained": "the best SDQM within the limits"}
+
+
+@dataclass(frozen=True)
+class SearchSummary:
+    """How the grasp was found.
+
+    Attributes
+    ----------
+    method : str
+        The search that drew the grasps: ``"optimize"``, ``"sample"`` or ``"exhaustive"``.
+    measure : str
+        The measure it maximised.
+    objective : str
+        What chose among them: ``"sdqm"`` (the search's measure), ``"deflection"``,
+        ``"stress"`` or ``"constrained"`` (the layout search, :attr:`layout`).
+    quality : float
+        The measure of the chosen grasp.
+    evaluated, drawn : int
+    feasible : bool
+    message : str
+    rank : int
+        Rank of the chosen grasp among the search's best.
+    attempts : tuple of AttemptSummary
+    layout : LayoutSummary or None
+    stress_choice : StressChoice or None
+    """
+
+    method: str
+    measure: str
+    objective: str
+    quality: float
+    evaluated: int
+    drawn: int
+    feasible: bool
+    message: str
+    rank: int
+    attempts: tuple[AttemptSummary, ...] = ()
+    layout: LayoutSummary | None = None
+    stress_choice: StressChoice | None = None
+
+    def describe(self) -> str:
+        """The method truly used, in words: ``"optimize (sdqm)"``, ``"layout search for the least sag ..."``."""
+        if self.layout is not None:
+            return (f"layout search for {_OBJECTIVE_WORDS.get(self.layout.objective, self.layout.objective)} "
+                    f"(sites with {self.method}, {self.measure})")
+        if self.stress_choice is not None:
+            return f"{self.method} ({self.measure}), the least stressed of {self.stress_choice.candidates}"
+        return f"{self.method} ({self.measure})"
+
+
+@dataclass(frozen=True)
+class PartSummary:
+    """The planned part in a few numbers, and where it came from.
+
+    Attributes
+    ----------
+    name : str
+    faces : int
+    lengths : (3,) float
+    thickness, mass : float
+    material : str
+    source : dict or None
+        ``{"target", "units", "thickness", "body", "material"}``: where the part can be loaded
+        again (a problem name, a problem TOML or a mesh file with its options).
+    """
+
+    name: str
+    faces: int
+    lengths: np.ndarray
+    thickness: float
+    mass: float
+    material: str
+    source: dict[str, Any] | None = None
+
+
+# -- the plan -----------------------------------------------------------------------------------
+def _feasibility_data(feasibility: Feasibility | None) -> dict | None:
+    if feasibility is None:
+        return None
+    return {"ok": bool(feasibility.ok), "violations": [dataclasses.asdict(v) for v in feasibility.violations],
+            "clearances": feasibility.clearances, "clearance": feasibility.clearance}
+
+
+def _feasibility_from(data: dict | None) -> Feasibility | None:
+    if data is None:
+        return None
+    violations = tuple(Violation(**v) for v in data["violations"])
+    return Feasibility(bool(data["ok"]), violations, np.array([as_float(c) for c in data["clearances"]]),
+                       as_float(data["clearance"]))
+
+
+def _forces_data(forces: ForceResult | None) -> dict | None:
+    if forces is None:
+        return None
+    return {"status": str(forces.status), "closing": forces.closing, "jaw_forces": forces.jaw_forces,
+            "objective": forces.objective, "residual": forces.residual, "message": str(forces.message)}
+
+
+def _forces_from(data: dict | None) -> ForceResult | None:
+    if data is None:
+        return None
+    closing, jaw_forces = (decode_value(data[k], np.ndarray, f"forces.{k}") for k in ("closing", "jaw_forces"))
+    return ForceResult(str(data["status"]), closing, jaw_forces, as_float(data["objective"]),
+                       as_float(data["residual"]), str(data["message"]))
+
+
+_CUSTOM = {"grasp": (lambda g: g.to_dict(), lambda d: Grasp.from_dict(d, "plan JSON: grasp")),
+           "feasibility": (_feasibility_data, _feasibility_from),
+           "forces": (_forces_data, _forces_from)}
+
+
+@dataclass(frozen=True)
 class Plan:
     """A fixture plan: the grasp and the evidence that it holds.
 
@@ -40,92 +568,63 @@ class Plan:
     ----------
     name : str
         Problem or part name.
-    method : str
-        Search used: ``"optimize"``, ``"sample"`` or ``"exhaustive"``.
-    measure : str
-        Measure the search maximised.
     grasp : Grasp
         The clamps: points (n, 3), normals, faces, barycentric coordinates.
-    qualities : dict
+    qualities : dict of str to float
         Every measure's value for the grasp.
     force_closure : bool
     feasibility : Feasibility or None
         Constraint report (None when planned without constraints).
     forces : ForceResult or None
-        Minimal closing forces for ``loads``.
-    margin : float
-        Safety factor of those closing forces against ``loads`` (1 at the optimum).
-    orientation_margin : float
-        Safety factor of those closing forces against the weight (with the process loads)
-        in the worst of :data:`ORIENTATION_SAMPLES` orientations: below 1 when the part
-        may slip in an orientation between the designed load cases.
+        Minimal closing forces for ``safety_factor`` x ``loads``.
     loads : (k, 6) float
-        The load cases (wrenches about the centre of mass), N and N m.
-    stress : dict or None
-        Summary of the stress analysis: ``max_von_mises`` (k,) Pa, ``location`` (k, 3),
-        ``max_deflection`` (k,) m (the sag; ``max_von_mises_sheet`` over the whole sheet), ``worst`` Pa, ``safety_factor``, and ``loads``, a
-        description: the self-weight in six directions (times the problem's gravity factor)
-        plus the problem's process loads, each acting with every weight case.
-    search : dict
-        Search statistics: quality, evaluated, drawn, acceptance, message.
-    timings : dict
-        Seconds spent in each stage.
-    part_summary : dict
-        Lengths, mass, thickness, faces of the part.
-    verdict : dict
-        ``status`` ("PASS" or "FAIL"), ``margin`` (the load margin reached), 
-        ``required_safety_factor``, ``governing_case`` and ``governing_case_name`` (the load
-        case that needs the governing clamp's full closing force), ``governing_clamp`` (the
-        clamp closing hardest, the first to reach a rating), ``reasons`` (why a FAIL),
-        ``stress_allowable`` (yield / safety factor, Pa) and ``deflection_limit`` (m).
-    clamps : list of dict
-        Each clamp's pose: ``point`` (m), ``point_in_units``, ``approach`` (the direction it
-        slides in along), ``jaw_axis`` (the direction the jaws close along), ``rotation``
-        (3x3, columns approach, side, jaw axis) and ``transform`` (4x4), ``closing_force``
-        (N) and ``edge_distance`` (m).
-    clamp_model : dict or None
-        The clamp used (its :class:`ClampModel` fields), None without constraints.
-    load_cases : list of str
+        The design load cases (wrenches about the centre of mass), N and N m.
+    load_cases : tuple of str
         A name for every row of ``loads``.
+    verdict : Verdict
+        PASS/FAIL with every criterion, margins, the governing case and clamp, the diagnosis.
+    search : SearchSummary
+    stress : StressSummary or None
+    clamps : tuple of ClampPlacement
+    clamp_model : ClampModel or None
+        The clamp used, None without constraints.
+    part_summary : PartSummary
     units : str
         The unit of the input part file: coordinates in the summary are printed in it.
-    tradeoff : list of dict or None
-        For a sag- or stress-aware plan (``objective=``): the Pareto front of SDQM against the
-        largest sag, ``{"sdqm", "max_deflection", "max_von_mises", "chosen", ...}`` per layout.
-    diagnosis : dict or None
-        For a plan with no feasible grasp: how many grasps each constraint rejected, the
-        binding one, and what to change.
+    timings : dict of str to float
+        Seconds spent in each stage of the planner (``part``, ``clamp``, ``loads``,
+        ``search``, ``forces``, ``stress``, ``evaluate``, ``verdict``, ``total``).
     constraints : Constraints or None
         The constraints planned with (not serialised; pictures pose their clamp model).
     stress_result : graspopt.fem.StressResult or None
-        The stress analysis of the grasp with its fields (not serialised; the report colours
-        the part with it).
+        The stress analysis of the grasp (not serialised).
     """
 
     name: str
-    method: str
-    measure: str
     grasp: Grasp
-    qualities: dict
+    qualities: dict[str, float]
     force_closure: bool
     feasibility: Feasibility | None
     forces: ForceResult | None
-    margin: float
-    orientation_margin: float
     loads: np.ndarray
-    stress: dict | None = None
-    search: dict = field(default_factory=dict)
-    timings: dict = field(default_factory=dict)
-    part_summary: dict = field(default_factory=dict)
-    verdict: dict = field(default_factory=dict)
-    clamps: list = field(default_factory=list)
-    clamp_model: dict | None = None
-    load_cases: list = field(default_factory=list)
+    load_cases: tuple[str, ...]
+    verdict: Verdict
+    search: SearchSummary
+    stress: StressSummary | None
+    clamps: tuple[ClampPlacement, ...]
+    clamp_model: ClampModel | None
+    part_summary: PartSummary
     units: str = "m"
-    diagnosis: dict | None = None
-    tradeoff: list | None = None
-    constraints: Constraints | None = field(default=None, repr=False)
-    stress_result: object = field(default=None, repr=False, compare=False)
+    timings: dict[str, float] = field(default_factory=dict)
+    constraints: Constraints | None = field(default=None, repr=False, compare=False, metadata=_NOT_STORED)
+    stress_result: Any = field(default=None, repr=False, compare=False, metadata=_NOT_STORED)
+
+    # -- what the plan says ---------------------------------------------------------------
+    @property
+    def passed(self) -> bool:
+        """True for a PASS verdict: feasible, held with the required safety factor, within the
+        allowable stress and sag."""
+        return self.verdict.passed
 
     @property
     def feasible(self) -> bool:
@@ -138,58 +637,51 @@ class Plan:
         return self.forces is not None and bool(np.all(self.forces.ok))
 
     @property
-    def passed(self) -> bool | None:
-        """True for a PASS verdict: feasible, held with the required safety factor, within the
-        allowable stress and sag; None for a plan without a verdict (an older plan JSON)."""
-        if not self.verdict:
-            return None
-        return self.verdict.get("status") == "PASS"
-
-    @property
     def closing(self) -> np.ndarray:
         """(n,) float: closing force of every clamp, N (NaN when the loads cannot be held)."""
         return np.full(self.grasp.n_contacts, np.nan) if self.forces is None else np.asarray(self.forces.closing)
 
-    def to_dict(self) -> dict:
-        """The plan as JSON-ready data."""
-        g = self.grasp
-        data = {
-            "name": self.name,
-            "method": self.method,
-            "measure": self.measure,
-            "grasp": g.to_dict(),
-            "qualities": self.qualities,
-            "force_closure": self.force_closure,
-            "feasible": self.feasible,
-            "feasibility": None if self.feasibility is None else {
-                "ok": self.feasibility.ok,
-                "violations": [vars(v) for v in self.feasibility.violations],
-                "clearances": self.feasibility.clearances,
-                "clearance": self.feasibility.clearance,
-            },
-            "forces": None if self.forces is None else {
-                "status": self.forces.status, "closing": self.forces.closing,
-                "jaw_forces": self.forces.jaw_forces, "objective": self.forces.objective,
-                "residual": self.forces.residual, "message": self.forces.message,
-            },
-            "margin": self.margin,
-            "orientation_margin": self.orientation_margin,
-            "loads": self.loads,
-            "stress": self.stress,
-            "search": self.search,
-            "timings": self.timings,
-            "part": self.part_summary,
-            "verdict": self.verdict,
-            "clamps": self.clamps,
-            "clamp_model": self.clamp_model,
-            "load_cases": self.load_cases,
-            "units": self.units,
-            "diagnosis": self.diagnosis,
-            "tradeoff": self.tradeoff,
-        }
-        return _files.json_ready(data)
+    @property
+    def margin(self) -> float:
+        """The verdict's load margin."""
+        return self.verdict.margin
 
-    def to_json(self, path=None, indent=2) -> str:
+    @property
+    def orientation_margin(self) -> float:
+        """The verdict's margin against the weight in its worst orientation."""
+        return self.verdict.orientation_margin
+
+    @property
+    def diagnosis(self) -> Diagnosis | None:
+        """The verdict's diagnosis of a plan with no feasible grasp."""
+        return self.verdict.diagnosis
+
+    @property
+    def method(self) -> str:
+        """The search that drew the grasps (:attr:`SearchSummary.method`)."""
+        return self.search.method
+
+    @property
+    def measure(self) -> str:
+        """The measure it maximised."""
+        return self.search.measure
+
+    @property
+    def tradeoff(self) -> tuple[TradeoffPoint, ...] | None:
+        """The Pareto front of SDQM against the sag of a layout choice, else None."""
+        return None if self.search.layout is None else self.search.layout.tradeoff
+
+    # -- JSON ---------------------------------------------------------------------------------
+    def to_dict(self) -> dict:
+        """The plan as JSON-ready data: the whole schema (:func:`plan_schema`), with ``format``."""
+        data: dict[str, Any] = {"format": PLAN_FORMAT}
+        hints = typing.get_type_hints(Plan)
+        for f in _stored_fields():
+            value = getattr(self, f.name)
+            data[f.name] = json_ready(_CUSTOM[f.name][0](value)) if f.name in _CUSTOM else encode_value(value, hints[f.name])
+        return data
+
+    def to_json(self, path: str | os.PathLike | None = None, indent: int = 2) -> str:
         """Serialise to JSON; with ``path`` also write it (atomically).
 
         Returns
@@ -202,7 +694,37 @@ class Plan:
         return text
 
     @classmethod
-    def from_json(cls, text_or_path) -> Plan:
+    def from_dict(cls, data: dict, source: str = "plan JSON") -> Plan:
+        """Rebuild a plan from :meth:`to_dict` output.
+
+        Raises
+        ------
+        GraspoptError
+            Another format, a missing or unknown key, a value of the wrong type (named).
+        """
+        if not isinstance(data, dict):
+            raise GraspoptError(f"{source}: expected an object")
+        if data.get("format") != PLAN_FORMAT:
+            raise GraspoptError(f"{source}: format {data.get('format')!r}, expected {PLAN_FORMAT!r} (a plan written "
+                                "by another graspopt version: plan again)")
+        unknown = sorted(set(data) - {"format"} - {f.name for f in _stored_fields()})
+        if unknown:
+            raise GraspoptError(f"{source}: unknown key(s) {unknown}")
+        hints = typing.get_type_hints(Plan)
+        values = {}
+        with reading(source):
+            for f in _stored_fields():
+                if f.name not in data:
+                    if f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING:
+                        raise GraspoptError(f"{source}: missing {f.name!r}")
+                    continue
+                value = data[f.name]
+                values[f.name] = (_CUSTOM[f.name][1](value) if f.name in _CUSTOM
+                                  else decode_value(value, hints[f.name], f"{source}: {f.name}"))
+        return cls(**values)
+
+    @classmethod
+    def from_json(cls, text_or_path: str | os.PathLike) -> Plan:
         """Rebuild a plan from :meth:`to_json` output (a JSON string or a file path).
 
         Returns
@@ -210,39 +732,17 @@ class Plan:
         plan : Plan
         """
         text = str(text_or_path)
-        source = "plan JSON" if text.lstrip().startswith("{") else str(text_or_path)
-        data = read_json(text_or_path, source=source, text=text.lstrip().startswith("{"), expect=dict)
-        with reading(source):
-            g = data["grasp"]
-            grasp = Grasp.from_dict({key: value for key, value in g.items() if value is not None}, "plan JSON: grasp")
-            feasibility = None
-            if data["feasibility"] is not None:
-                f = data["feasibility"]
-                feasibility = Feasibility(
-                    bool(f["ok"]), tuple(Violation(**v) for v in f["violations"]),
-                    np.array([_float(c) for c in f["clearances"]]), _float(f["clearance"]),
-                )
-            forces = None
-            if data["forces"] is not None:
-                f = data["forces"]
-                forces = ForceResult(
-                    f["status"], np.array(f["closing"], dtype=float), np.array(f["jaw_forces"], dtype=float),
-                    _float(f["objective"]), _float(f["residual"]), f["message"],
-                )
-            return cls(
-                name=data["name"], method=data["method"], measure=data["measure"], grasp=grasp,
-                qualities={k: _float(v) for k, v in _files.field(data, "qualities", dict, source).items()},
-                force_closure=bool(data["force_closure"]), feasibility=feasibility, forces=forces,
-                margin=_float(data["margin"]),
-                orientation_margin=_float(data.get("orientation_margin", float("nan"))),
-                loads=np.array(data["loads"], dtype=float),
-                stress=_files.field(data, "stress", dict, source, required=False), search=_files.field(data, "search", dict, source),
-                timings=_files.field(data, "timings", dict, source), part_summary=_files.field(data, "part", dict, source), verdict=data.get("verdict") or {}, clamps=data.get("clamps") or [],
-                clamp_model=data.get("clamp_model"), load_cases=data.get("load_cases") or [],
-                units=data.get("units", "m"), diagnosis=data.get("diagnosis"), tradeoff=data.get("tradeoff"),
-            )
+        is_text = text.lstrip().startswith("{")
+        source = "plan JSON" if is_text else text
+        return cls.from_dict(read_json(text_or_path, source=source, text=is_text, expect=dict), source)
 
-    def figure(self, part, path=None):
+    # -- pictures and pages ---------------------------------------------------------------
+    def title(self) -> str:
+        """The plan in one line for figures and pages: name, clamps, SDQM and the verdict's status."""
+        return (f"{self.name}: {self.grasp.n_contacts} clamps, SDQM {self.qualities.get('sdqm', float('nan')):.3f}, "
+                f"{self.verdict.status}")
+
+    def figure(self, part: Any, path: str | os.PathLike | None = None) -> Any:
         """A picture of the part with the posed clamps, numbered and labelled with their forces (matplotlib).
 
         Parameters
@@ -255,36 +755,34 @@ class Plan:
         Returns
         -------
         figure : matplotlib.figure.Figure
-            Three views (:data:`graspopt.figures.VIEWS`) with a legend.
+            Three views (:data:`graspopt.figures.VIEWS`) with a legend, titled :meth:`title`.
         """
-        import io
-
-        constraints = self.constraints
-        if constraints is None and self.clamp_model:
-            clamp = dict(self.clamp_model, body_size=tuple(self.clamp_model["body_size"]))
-            constraints = Constraints(clamp=ClampModel(**clamp))  # the clamp the plan was made with
-        figure = plot_views(part, self.grasp, constraints, closing=self.closing,
-                            title=f"{self.name}: {self.grasp.n_contacts} clamps, SDQM "
-                                  f"{self.qualities.get('sdqm', float('nan')):.3f}, {self.verdict.get('status', '')}")
+        figure = plot_views(part, self.grasp, self.posed_constraints(), closing=self.closing, title=self.title())
         if path is not None:
             buffer = io.BytesIO()
             figure.savefig(buffer, format="png", dpi=150, bbox_inches="tight")
             write_atomic(path, buffer.getvalue())
         return figure
 
-    def scene(self, part, path=None):
+    def posed_constraints(self) -> Constraints | None:
+        """The constraints planned with, else a :class:`Constraints` of the plan's clamp model."""
+        if self.constraints is not None or self.clamp_model is None:
+            return self.constraints
+        return Constraints(clamp=self.clamp_model)
+
+    def scene(self, part: Any, path: str | os.PathLike | None = None) -> Any:
         """The part and the posed clamps as a :class:`trimesh.Scene`; with ``path`` also GLB.
 
         Returns
         -------
         scene : trimesh.Scene
         """
-        scene = clamp_scene(part, self.grasp, self.constraints)
+        scene = clamp_scene(part, self.grasp, self.posed_constraints())
         if path is not None:
             write_atomic(path, scene.export(file_type="glb"))
         return scene
 
-    def to_html(self, path=None, part=None, **kwargs) -> str:
+    def to_html(self, path: str | os.PathLike | None = None, part: Any = None, **kwargs: Any) -> str:
         """The report a person opens: one offline HTML page with the plan in interactive 3D.
 
         A thin call into :mod:`graspopt.report` (extra ``report``: plotly).
@@ -294,7 +792,9 @@ class Plan:
         path : str or os.PathLike, optional
             Also write it there (atomically).
         part : Part, optional
-            The planned part; default loaded again when the plan names a bundled problem.
+            The planned part, for the 3D view; default loaded again from
+            ``part_summary.source`` (:func:`graspopt.problems.load_source`; without it the page
+            lists the clamps).
         **kwargs
             Passed to :func:`graspopt.report.report_data`.
 
@@ -311,6 +811,10 @@ class Plan:
         """
         from .report import render_html, report_data  # the report layer sits above the planner
 
+        if part is None:
+            part, _, _ = load_source(self.part_summary.source, self.name)
+            if part is not None and len(part.mesh.faces) != self.part_summary.faces:
+                part = None  # another mesh than the planned one: the page says so
         page = render_html(report_data(self, part=part, **kwargs))
         if path is not None:
             write_atomic(path, page)
@@ -318,70 +822,62 @@ class Plan:
 
     def summary(self) -> str:
         """A human-readable report ending with the PASS/FAIL verdict line."""
-        scale = unit_scale(self.units)
-        unit = self.units
-        lines = [f"plan {self.name}: {self.grasp.n_contacts} clamps by {self.method} ({self.measure})"]
-        if self.clamp_model is not None:
-            lines.append(f"  clamp: {self.clamp_model.get('name', 'clamp')} (throat {self.clamp_model['throat_depth'] * 1e3:.4g} mm, "
-                         f"jaws {self.clamp_model['jaw_width'] * 1e3:.4g} mm)")
-        lines.append("  feasible: " + ("yes" if self.feasible else "NO: " + ", ".join(
-            sorted(self.feasibility.kinds))) + f"   force closure: {'yes' if self.force_closure else 'no'}")
-        lines.append("  qualities: " + "  ".join(f"{k} {v:.4g}" for k, v in self.qualities.items()))
-        for i, point in enumerate(self.grasp.points):
-            where = ", ".join(f"{x / scale:.4g}" for x in point)
-            line = f"  clamp {i}: at ({where}) {unit}, closing force {self.closing[i]:.4g} N"
-            if i < len(self.clamps):
-                approach = ", ".join(f"{x:.3f}" for x in self.clamps[i]["approach"])
-                jaw = ", ".join(f"{x:.3f}" for x in self.clamps[i]["jaw_axis"])
-                line += f", approach ({approach}), jaw axis ({jaw})"
-            lines.append(line)
-        if self.forces is not None and not np.all(np.isfinite(self.closing)):
-            lines.append(f"  forces: {self.forces.message}")
-        lines.append(f"  load margin: {self.margin:.4g} on the {len(self.loads)} design load cases, "
-                     f"{self.orientation_margin:.4g} for the weight in its worst of {ORIENTATION_SAMPLES} orientations")
-        verdict = self.verdict
-        if self.stress is not None:
-            worst = self.stress["worst"]
-            allowable = verdict.get("stress_allowable", float("nan"))
-            sag = float(np.nanmax(self.stress.get("max_deflection", self.stress.get("max_displacement", [np.nan]))))
-            line = f"  max von Mises stress: {worst / 1e6:.4g} MPa (allowable {allowable / 1e6:.4g} MPa = yield / {verdict.get('required_safety_factor', float('nan')):g})"
-            lines.append(line)
-            limit = verdict.get("deflection_limit")
-            lines.append(f"  max sag: {sag * 1e3:.4g} mm" + ("" if limit is None else f" (limit {limit * 1e3:.4g} mm)")
-                         + f"   ({self.stress.get('loads', 'load cases')})")
-        layout = self.search.get("layout") if isinstance(self.search, dict) else None
-        if layout and self.tradeoff:
-            best = max(self.tradeoff, key=lambda point: point["sdqm"])
-            lines.append(f"  layout by {layout['objective']}: sag {layout['max_deflection'] * 1e3:.4g} mm, SDQM "
-                         f"{self.qualities.get('sdqm', float('nan')):.4g}; the best-SDQM layout of the front: sag "
-                         f"{best['max_deflection'] * 1e3:.4g} mm, SDQM {best['sdqm']:.4g} "
-                         f"({layout['evaluated']} layouts evaluated)")
-        if self.diagnosis is not None:
-            lines.append(f"  why: {self.diagnosis['message']}")
-        if verdict:
-            lines.append(verdict_line(verdict))
-        return "\n".join(lines)
+        return "\n".join(_summary_lines(self) + [self.verdict.line()])
 
 
-def verdict_line(verdict) -> str:
-    """The one-line PASS/FAIL verdict of a plan (the summary's last line).
+def _stored_fields() -> list[dataclasses.Field]:
+    return [f for f in dataclasses.fields(Plan) if f.metadata.get("serialise", True)]
+
+
+def _summary_lines(plan: Plan) -> list[str]:
+    scale, unit = unit_scale(plan.units), plan.units
+    lines = [f"plan {plan.name}: {plan.grasp.n_contacts} clamps by {plan.search.describe()}"]
+    if plan.clamp_model is not None:
+        lines.append(f"  clamp: {plan.clamp_model.name} (throat {plan.clamp_model.throat_depth * 1e3:.4g}"
+                     f" mm, jaws {plan.clamp_model.jaw_width * 1e3:.4g} mm)")
+    feasible = "yes" if plan.feasible else "NO: " + ", ".join(sorted(plan.feasibility.kinds))  # type: ignore[union-attr]
+    lines.append(f"  feasible: {feasible}   force closure: {'yes' if plan.force_closure else 'no'}")
+    lines.append("  qualities: " + "  ".join(f"{k} {v:.4g}" for k, v in plan.qualities.items()))
+    for i, point in enumerate(plan.grasp.points):
+        where = ", ".join(f"{x / scale:.4g}" for x in point)
+        line = f"  clamp {i}: at ({where}) {unit}, closing force {plan.closing[i]:.4g} N"
+        if i < len(plan.clamps):
+            placed = plan.clamps[i]
+            line += (f", margin {placed.margin:.4g}, approach ({', '.join(f'{x:.3f}' for x in placed.approach)}), "
+                     f"jaw axis ({', '.join(f'{x:.3f}' for x in placed.jaw_axis)})")
+        lines.append(line)
+    if plan.forces is not None and not np.all(np.isfinite(plan.closing)):
+        lines.append(f"  forces: {plan.forces.message}")
+    verdict = plan.verdict
+    lines.append(f"  load margin: {verdict.margin:.4g} on the {len(plan.loads)} design load cases, "
+                 f"{verdict.orientation_margin:.4g} for the weight in its worst of {ORIENTATION_SAMPLES} orientations")
+    if plan.stress is not None:
+        lines.append(f"  max von Mises stress: {plan.stress.worst / 1e6:.4g} MPa (allowable "
+                     f"{verdict.stress_allowable / 1e6:.4g} MPa = yield / {verdict.required_safety_factor:g})")
+        limit = verdict.deflection_limit
+        lines.append(f"  max sag: {plan.stress.max_sag * 1e3:.4g} mm" + ("" if limit is None else f" (limit {limit * 1e3:.4g} mm)")
+                     + f"   ({plan.stress.loads})")
+    layout = plan.search.layout
+    if layout is not None and layout.tradeoff:
+        best = max(layout.tradeoff, key=lambda point: point.sdqm)
+        lines.append(f"  layout by {layout.objective}: sag {layout.max_deflection * 1e3:.4g} mm, SDQM "
+                     f"{plan.qualities.get('sdqm', float('nan')):.4g}; the best-SDQM layout of the front: sag "
+                     f"{best.max_deflection * 1e3:.4g} mm, SDQM {best.sdqm:.4g} ({layout.evaluated} layouts evaluated)")
+    if verdict.tried:
+        lines.append("  tried: " + "; ".join(verdict.tried))
+    if verdict.diagnosis is not None:
+        lines.append(f"  why: {verdict.diagnosis.message}")
+    return lines
+
+
+def plan_schema() -> dict:
+    """The JSON Schema of :meth:`Plan.to_dict` (``graspopt/plan.schema.json``, format :data:`PLAN_FORMAT`).
 
     Examples
     --------
-    >>> verdict_line({"status": "PASS", "margin": 2.0, "required_safety_factor": 2.0,
-    ...               "governing_case_name": "weight -z", "governing_clamp": 1, "reasons": []})
-    'PASS: load margin 2 >= safety factor 2; worst load case weight -z; governing clamp 1'
+    >>> plan_schema()["properties"]["format"]["const"] == PLAN_FORMAT
+    True
     """
-    margin, required = verdict.get("margin", float("nan")), verdict.get("required_safety_factor", float("nan"))
-    tail = []
-    if verdict.get("governing_case_name") is not None:
-        tail.append(f"worst load case {verdict['governing_case_name']}")
-    if verdict.get("governing_clamp") is not None:
-        tail.append(f"governing clamp {verdict['governing_clamp']}")
-    sign = ">=" if margin >= required * (1 - 1e-6) else "<"
-    text = f"{verdict.get('status', 'FAIL')}: load margin {margin:.4g} {sign} safety factor {required:g}"
-    if tail:
-        text += "; " + "; ".join(tail)
-    if verdict.get("reasons"):
-        text += " -- " + "; ".join(verdict["reasons"])
-    return text
+    text = resources.files("graspopt").joinpath("plan.schema.json").read_text(encoding="utf-8")
+    return json.loads(text)
+

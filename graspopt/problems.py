@@ -74,7 +74,7 @@ if TYPE_CHECKING:
     from .part import Material, Part
     from .planar import PlanarPart
 
-__all__ = ["Problem", "load_problem", "list_problems", "load_clamp", "PROBLEMS_DIR", "PLANAR_GENERATORS"]
+__all__ = ["Problem", "load_problem", "list_problems", "load_clamp", "load_source", "PROBLEMS_DIR", "PLANAR_GENERATORS"]
 
 #: Directory of the bundled problem files: the repository's ``problems/``, which a
 #: wheel installs as ``graspopt/problems_data`` (see pyproject.toml).
@@ -573,3 +573,49 @@ def load_clamp(path) -> ClampModel:
         raise GraspoptError(f"{path}: [clamp] must be a table of ClampModel keys")
     _reject_non_finite(params, str(path))
     return _clamp_model(params, f"{path}")
+
+
+def load_source(source: object = None, name: str | None = None) -> tuple:
+    """The part (and the problem, if any) a plan was made on, loaded again.
+
+    Parameters
+    ----------
+    source : str or dict, optional
+        A bundled problem name, a problem TOML or a mesh file; as a dict ``{"target": ...,
+        "units", "thickness", "body", "material"}`` (``plan.part_summary.source``).
+    name : str, optional
+        The plan's name, tried as a bundled problem when ``source`` is None.
+
+    Returns
+    -------
+    part : Part or None
+    problem : Problem or None
+    note : str
+        Empty when found, else why not.
+
+    Examples
+    --------
+    >>> part, problem, note = load_source(name="sheet")
+    >>> problem.name, note
+    ('sheet', '')
+    """
+    if source is None:
+        if name is not None and name in list_problems():
+            source = name
+        else:
+            return None, None, "the plan names no part to load (pass part=, or --part)"
+    from .part import Part
+
+    options = dict(source) if isinstance(source, dict) else {"target": str(source)}
+    target = str(options.pop("target", ""))
+    path = Path(target)
+    try:
+        if path.suffix.lower() == ".toml" or (not path.exists() and target in list_problems()):
+            problem = load_problem(target)
+            return problem.part, problem, ""
+        if not path.exists():
+            return None, None, f"part {target!r} not found"
+        kwargs = {k: options[k] for k in ("units", "thickness", "material", "body") if options.get(k) is not None}
+        return Part.from_file(path, **kwargs), None, ""
+    except (ValueError, OSError) as error:
+        return None, None, f"part {target!r} could not be loaded: {error}"

@@ -37,14 +37,15 @@ def run(*args, cwd=None):
 
 def check_plan_json(path, part, n_clamps):
     data = json.loads(path.read_text())
-    assert data["feasible"] is True and data["force_closure"] is True
+    assert data["format"] == go.plans.PLAN_FORMAT
+    assert data["feasibility"]["ok"] is True and data["force_closure"] is True
     points = np.array(data["grasp"]["points"])
     assert points.shape == (n_clamps, 3)
     assert data["qualities"]["sdqm"] == pytest.approx(go.sdqm(points, part.lengths), rel=1e-9)
     closing = np.array(data["forces"]["closing"])
     assert data["forces"]["status"].startswith("optimal") and np.all(closing >= 0) and closing.max() > 0
     # the default verdict: forces sized for twice the weight in any orientation
-    assert data["margin"] == pytest.approx(2.0, rel=1e-4) and data["verdict"]["status"] == "PASS"
+    assert data["verdict"]["margin"] == pytest.approx(2.0, rel=1e-4) and data["verdict"]["status"] == "PASS"
     assert len(data["clamps"]) == n_clamps and data["clamp_model"]["name"]
     return data
 
@@ -64,6 +65,34 @@ def test_plan_real_mesh_end_to_end(tmp_path, realparts):
     done = run("plan", str(mesh), "--clamps", "3", "--method", "sample", "--out", str(out), "--no-stress")
     assert done.returncode == 0, done.stderr
     check_plan_json(out, go.Part.from_file(mesh), 3)
+
+
+def test_out_is_the_plans_own_json_byte_for_byte(tmp_path, monkeypatch):
+    import graspopt.planner
+
+    planned = []
+    plan = graspopt.planner.plan
+    monkeypatch.setattr(graspopt.planner, "plan", lambda *a, **k: planned.append(plan(*a, **k)) or planned[-1])
+    out = tmp_path / "plan.json"
+    done = run("plan", "sheet", "--clamps", "3", "--method", "sample", "--m", "30", "--out", str(out), "--quiet")
+    assert done.returncode == 0, done.stderr
+    assert out.read_text() == planned[0].to_json()
+    assert go.Plan.from_json(out).to_json() == out.read_text()
+    assert planned[0].part_summary.source["target"] == "sheet"
+
+
+def test_element_size_is_in_the_runs_units(tmp_path, monkeypatch):
+    import graspopt.planner
+
+    seen = {}
+    monkeypatch.setattr(graspopt.planner, "plan", lambda *a, **k: seen.update(k) or (_ for _ in ()).throw(KeyboardInterrupt))
+    mesh = tmp_path / "plate.stl"
+    go.shapes.sheet(width=200.0).export(mesh)
+    run("plan", str(mesh), "--units", "mm", "--thickness", "2", "--element-size", "5", "--quiet")
+    assert seen["element_size"] == pytest.approx(5e-3)
+    seen.clear()
+    run("plan", "sheet", "--element-size", "0.02", "--quiet")  # the bundled sheet is in m
+    assert seen["element_size"] == pytest.approx(0.02)
 
 
 def test_measures_of_a_written_plan(tmp_path):
@@ -146,8 +175,8 @@ def test_no_feasible_grasp_exits_1(tmp_path):
     assert last.startswith("FAIL") and "reach" in last
     assert "binding: reach" in done.stdout and "deeper throat" in done.stdout  # what to change
     written = json.loads(out.read_text())  # the nearest grasp, to look at, marked as failed
-    assert written["verdict"]["status"] == "FAIL" and written["feasible"] is False
-    assert written["diagnosis"]["binding"] == "reach"
+    assert written["verdict"]["status"] == "FAIL" and written["feasibility"]["ok"] is False
+    assert written["verdict"]["diagnosis"]["binding"] == "reach"
 
 
 def test_clamps_that_cannot_hold_the_loads_exit_1(tmp_path):

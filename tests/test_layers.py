@@ -25,6 +25,7 @@ LAYERS = [
     "_checks",
     "_deviations",
     "_files",
+    "_records",
     "units",
     "skins",
     "step",

@@ -38,13 +38,56 @@ def test_plan_json_round_trip(sheet_plan, tmp_path):
         go.Plan.from_json('{"name": "x"}')
 
 
+def assert_same(a, b, where="plan"):
+    """Two records equal field by field, arrays as arrays of the same shape, tuples as tuples."""
+    assert type(a) is type(b), (where, type(a), type(b))
+    if dataclasses.is_dataclass(a):
+        for f in dataclasses.fields(a):
+            if f.metadata.get("serialise", True):
+                assert_same(getattr(a, f.name), getattr(b, f.name), f"{where}.{f.name}")
+    elif isinstance(a, np.ndarray):
+        assert a.shape == b.shape and a.dtype.kind == b.dtype.kind, where
+        np.testing.assert_array_equal(a, b, err_msg=where)
+    elif isinstance(a, (tuple, list)):
+        assert len(a) == len(b), where
+        for i, (x, y) in enumerate(zip(a, b)):
+            assert_same(x, y, f"{where}[{i}]")
+    elif isinstance(a, dict):
+        assert a.keys() == b.keys(), where
+        for key in a:
+            assert_same(a[key], b[key], f"{where}.{key}")
+    elif isinstance(a, float) and np.isnan(a):
+        assert np.isnan(b), where
+    else:
+        assert a == b, where
+
+
+@pytest.fixture(scope="module")
+def stress_plan():
+    return go.plan("sheet", 3, method="sample", m=50, seed=1, max_deflection=0.05)
+
+
+def test_from_json_round_trips_every_field(stress_plan, sheet_plan):
+    for plan in (stress_plan, sheet_plan):
+        again = go.Plan.from_json(plan.to_json())
+        for name in ("verdict", "search", "stress", "clamps", "part_summary", "loads", "load_cases", "qualities",
+                     "timings", "clamp_model", "units", "name", "force_closure"):
+            assert_same(getattr(plan, name), getattr(again, name), name)
+        for name in ("closing", "jaw_forces", "objective", "residual", "status", "message"):
+            assert_same(np.asarray(getattr(plan.forces, name)), np.asarray(getattr(again.forces, name)), name)
+        assert again.to_json() == plan.to_json() and again.summary() == plan.summary()
+    fields = stress_plan.stress.fields
+    assert fields.von_mises.dtype == np.float32 and fields.von_mises.shape == (6, len(go.load_problem("sheet").part.mesh.faces))
+    assert isinstance(stress_plan.verdict.clamp_margins, np.ndarray) and isinstance(stress_plan.clamps, tuple)
+
+
 def test_plan_with_stress_summary():
     result = go.plan("sheet", 3, method="sample", m=50, seed=1, stress=True, constraints=None)
-    assert result.stress is not None and len(result.stress["max_von_mises"]) == 6
-    assert result.stress["worst"] > 0 and result.feasibility is None
-    assert "principal axes" in result.stress["loads"] and len(result.stress["cases"]) == 6
+    assert result.stress is not None and len(result.stress.max_von_mises) == 6
+    assert result.stress.worst > 0 and result.feasibility is None
+    assert "principal axes" in result.stress.loads and len(result.stress.cases) == 6
     paper = go.plan("sheet", 3, method="sample", m=50, seed=1, orientations="axes", constraints=None)
-    assert "world axes" in paper.stress["loads"] and paper.stress["cases"][:2] == ["weight +x", "weight -x"]
+    assert "world axes" in paper.stress.loads and paper.stress.cases[:2] == ("weight +x", "weight -x")
 
 
 def test_plan_stress_cases_turn_with_the_part():
@@ -105,9 +148,9 @@ def test_plan_errors():
 def test_plan_without_a_feasible_grasp_says_why_and_keeps_the_nearest_grasp():
     tiny_clamp = go.Constraints(clamp=go.ClampModel(throat_depth=0.001))
     result = go.plan("ellipse", 3, method="sample", constraints=tiny_clamp, stress=False)
-    assert not result.passed and not result.feasible and result.verdict["status"] == "FAIL"
-    assert result.diagnosis["binding"] == "reach" and "deeper throat" in result.diagnosis["message"]
-    assert result.diagnosis["feasible_grasps"] == 0 and result.diagnosis["rejected"]["reach"] > 0
+    assert not result.passed and not result.feasible and result.verdict.status == "FAIL"
+    assert result.diagnosis.binding == "reach" and "deeper throat" in result.diagnosis.message
+    assert result.diagnosis.feasible_grasps == 0 and result.diagnosis.rejected["reach"] > 0
     assert "reach" in result.feasibility.kinds  # the nearest grasp, with its violations
     assert result.summary().splitlines()[-1].startswith("FAIL")
 
@@ -123,7 +166,7 @@ def test_every_real_part_plans(realparts, filename, units, body):
     result = go.plan(part, 3, method="sample", m=100, stress=False)  # defaults: auto clamp, factor 2, any orientation
     assert result.passed and result.feasible and result.force_closure
     assert np.all(result.closing > 0) and result.margin == pytest.approx(2.0, rel=1e-4)
-    clamp = go.ClampModel(**result.clamp_model)
+    clamp = result.clamp_model
     assert go.Constraints(clamp=clamp).check(part, result.grasp).ok
 
 
@@ -134,9 +177,9 @@ def test_plan_stress_includes_the_process_loads():
     weight_only = go.stress(problem.part, result.grasp, "gravity", factor=problem.loads["gravity"],
                             point_loads=[{"force": [0.0, 0.0, 0.0], "point": problem.loads["point"][0]["point"]}],
                             load_exclusion=0.0)
-    assert "process load" in result.stress["loads"]
+    assert "process load" in result.stress.loads
     # the 200 N tool load on the lip dominates the bracket's 11 N weight
-    assert result.stress["worst"] > 1.2 * weight_only.worst
+    assert result.stress.worst > 1.2 * weight_only.worst
 
 
 def test_orientation_margin_reveals_and_any_orientation_fixes_slip_between_the_axes():
@@ -160,21 +203,26 @@ def test_orientation_margin_reveals_and_any_orientation_fixes_slip_between_the_a
 def test_stress_aware_choice_among_the_top_grasps():
     best_only = go.plan("sheet", 4, method="sample", m=100, seed=2, safety_factor=1.0)
     aware = go.plan("sheet", 4, method="sample", m=100, seed=2, stress_top_k=3, safety_factor=1.0)
-    choice = aware.search["stress_choice"]
-    assert choice["candidates"] == 3
-    assert aware.stress["worst"] == pytest.approx(min(choice["worst"]))
-    assert choice["worst"][0] == pytest.approx(best_only.stress["worst"], rel=1e-9)  # rank 0 is the best grasp
-    assert aware.stress["worst"] <= best_only.stress["worst"]
+    choice = aware.search.stress_choice
+    assert choice.candidates == 3
+    assert aware.stress.worst == pytest.approx(min(choice.worst))
+    assert choice.worst[0] == pytest.approx(best_only.stress.worst, rel=1e-9)  # rank 0 is the best grasp
+    assert aware.stress.worst <= best_only.stress.worst
     assert aware.feasible and aware.margin == pytest.approx(1.0, rel=1e-4)
     with pytest.raises(ValueError, match="stress_top_k"):
         go.plan("sheet", 4, method="sample", stress=False, stress_top_k=3)
 
 
-def test_plans_written_before_orientation_margins_still_load(sheet_plan):
+def test_plan_json_is_versioned_and_refuses_other_formats(sheet_plan):
     data = json.loads(sheet_plan.to_json())
-    del data["orientation_margin"]
-    old = go.Plan.from_json(json.dumps(data))
-    assert np.isnan(old.orientation_margin) and old.margin == pytest.approx(sheet_plan.margin)
+    assert data["format"] == go.plans.PLAN_FORMAT
+    with pytest.raises(go.GraspoptError, match="format"):
+        go.Plan.from_json(json.dumps({**data, "format": "graspopt-plan/1"}))
+    with pytest.raises(go.GraspoptError, match="unknown key"):
+        go.Plan.from_json(json.dumps({**data, "extra": 1}))
+    del data["verdict"]
+    with pytest.raises(go.GraspoptError, match="verdict"):
+        go.Plan.from_json(json.dumps(data))
 
 
 def test_forces_are_sized_for_the_safety_factor():
@@ -183,37 +231,37 @@ def test_forces_are_sized_for_the_safety_factor():
     np.testing.assert_allclose(thrice.grasp.points, once.grasp.points)
     np.testing.assert_allclose(thrice.closing, 3.0 * once.closing, rtol=1e-4)  # the programs are linear
     assert thrice.margin == pytest.approx(3.0, rel=1e-4) and thrice.passed
-    assert thrice.verdict["required_safety_factor"] == 3.0
+    assert thrice.verdict.required_safety_factor == 3.0
     with pytest.raises(ValueError, match="safety_factor"):
         go.plan("sheet", 3, safety_factor=0.5)
 
 
 def test_the_verdict_fails_a_sheet_stressed_beyond_yield_over_the_safety_factor():
     result = go.plan("ellipse", 3, method="sample", m=100, seed=0)
-    allowable = result.verdict["stress_allowable"]
+    allowable = result.verdict.stress_allowable
     assert allowable == pytest.approx(go.load_problem("ellipse").part.material.yield_strength / 2.0)
-    assert (result.stress["worst"] > allowable) == (not result.passed)
+    assert (result.stress.worst > allowable) == (not result.passed)
     relaxed = go.plan("ellipse", 3, method="sample", m=100, seed=0, safety_factor=1.0)
-    assert relaxed.verdict["stress_allowable"] == pytest.approx(2.0 * allowable)
+    assert relaxed.verdict.stress_allowable == pytest.approx(2.0 * allowable)
 
 
 def test_a_sag_limit_is_part_of_the_verdict():
     free = go.plan("sheet", 4, method="sample", seed=3)
-    sag = float(np.max(free.stress["max_deflection"]))
+    sag = float(np.max(free.stress.max_deflection))
     assert sag > 0 and free.passed
     strict = go.plan("sheet", 4, method="sample", seed=3, max_deflection=0.5 * sag)
-    assert not strict.passed and any("sag" in reason for reason in strict.verdict["reasons"])
+    assert not strict.passed and any("sag" in reason for reason in strict.verdict.reasons)
     assert go.plan("sheet", 4, method="sample", seed=3, max_deflection=2.0 * sag).passed
 
 
 def test_auto_clamp_fits_the_part_and_falls_back_to_smaller_ones():
     pan = go.Part(go.shapes.flat_pattern([[0, 0], [0.12, 0], [0.12, 0.085], [0, 0.085]], n_faces=300), thickness=0.001)
     chosen = go.plan(pan, 3, method="sample", m=100, stress=False)
-    assert chosen.passed and chosen.clamp_model["name"] != "large clamp"  # the large jaws do not fit
+    assert chosen.passed and chosen.clamp_model.name != "large clamp"  # the large jaws do not fit
     large = go.plan(pan, 3, method="sample", m=100, stress=False, clamp="large")
-    assert large.clamp_model["name"] == "large clamp"
+    assert large.clamp_model.name == "large clamp"
     small = go.plan(pan, 3, method="sample", m=100, stress=False, clamp="small")
-    assert small.clamp_model == dataclasses.asdict(go.ClampModel.small())
+    assert small.clamp_model == go.ClampModel.small()
     with pytest.raises(ValueError, match="clamp"):
         go.plan(pan, 3, clamp="huge")
 
@@ -222,7 +270,7 @@ def test_a_clamp_file(tmp_path):
     path = tmp_path / "vise.toml"
     path.write_text('[clamp]\nname = "vise"\nthroat_depth = 0.3\njaw_width = 0.02\n')
     result = go.plan("sheet", 3, method="sample", m=50, stress=False, clamp=path)
-    assert result.clamp_model["name"] == "vise" and result.clamp_model["throat_depth"] == 0.3
+    assert result.clamp_model.name == "vise" and result.clamp_model.throat_depth == 0.3
     path.write_text('[clamp]\nthroat = 0.3\n')
     with pytest.raises(ValueError, match="throat"):
         go.plan("sheet", 3, clamp=path)
@@ -234,7 +282,7 @@ def test_auto_clamp_count_adds_clamps_until_the_rating_holds():
     auto = go.plan("sheet", "auto", method="sample", seed=1, stress=False, max_force=rating)
     assert auto.passed and auto.grasp.n_contacts > 3
     assert np.all(auto.closing <= rating * (1 + 1e-6))
-    assert [a["n_clamps"] for a in auto.search["attempts"]][0] == 3
+    assert [a.n_clamps for a in auto.search.attempts][0] == 3
 
 
 def test_each_clamp_has_its_pose_in_the_input_units(tmp_path):
@@ -242,16 +290,16 @@ def test_each_clamp_has_its_pose_in_the_input_units(tmp_path):
     result = go.plan(part, 3, method="sample", m=50, stress=False)
     assert result.units == "mm"
     for clamp, point in zip(result.clamps, result.grasp.points):
-        rotation = np.asarray(clamp["rotation"])
+        rotation = clamp.rotation
         np.testing.assert_allclose(rotation.T @ rotation, np.eye(3), atol=1e-9)
-        np.testing.assert_allclose(rotation[:, 0], clamp["approach"])
-        np.testing.assert_allclose(rotation[:, 2], clamp["jaw_axis"])
-        np.testing.assert_allclose(np.asarray(clamp["transform"])[:3, 3], point)
-        np.testing.assert_allclose(clamp["point_in_units"], point * 1e3)
+        np.testing.assert_allclose(rotation[:, 0], clamp.approach)
+        np.testing.assert_allclose(rotation[:, 2], clamp.jaw_axis)
+        np.testing.assert_allclose(clamp.transform[:3, 3], point)
+        np.testing.assert_allclose(clamp.point_in_units, point * 1e3)
     assert f"{result.grasp.points[0, 0] * 1e3:.4g}" in result.summary() and " mm, closing force" in result.summary()
     again = go.Plan.from_json(result.to_json(tmp_path / "plan.json"))
-    assert again.units == "mm" and again.verdict["status"] == result.verdict["status"]
-    assert again.verdict["margin"] == pytest.approx(result.verdict["margin"]) and again.passed == result.passed
+    assert again.units == "mm" and again.verdict.status == result.verdict.status
+    assert again.verdict.margin == pytest.approx(result.verdict.margin) and again.passed == result.passed
 
 
 def test_the_users_constraints_guide_the_search_not_only_the_final_check():
@@ -260,14 +308,14 @@ def test_the_users_constraints_guide_the_search_not_only_the_final_check():
     constraints = go.Constraints(clamp=go.ClampModel.large(), keep_out=[left])
     for method in ("sample", "optimize"):
         result = go.plan(part, 3, method=method, m=100, constraints=constraints, stress=False)
-        assert result.passed, (method, result.verdict["reasons"])
+        assert result.passed, (method, result.verdict.reasons)
         assert not np.isin(result.grasp.faces, left).any()
 
 
 def test_explicit_loads_are_judged_as_given():
     result = go.plan("sheet", 3, method="sample", m=50, stress=False, loads=[[0, 0, -10.0, 0, 0, 0]])
     assert result.passed and result.margin == pytest.approx(2.0, rel=1e-4)
-    assert result.load_cases == ["case 0"]
+    assert result.load_cases == ("case 0",)
 
 
 def test_limits_without_the_stress_analysis_are_refused():
@@ -297,17 +345,17 @@ def test_auto_clamp_count_from_the_layout_tradeoff_when_a_sag_limit_is_given():
     free = go.plan(part, "auto", **options)  # the verdict alone: the fewest clamps that hold
     flattest = {n: go.plan(part, n, objective="deflection", **options) for n in (free.grasp.n_contacts,
                                                                                  free.grasp.n_contacts + 1)}
-    sag = {n: float(np.max(p.stress["max_deflection"])) for n, p in flattest.items()}
+    sag = {n: float(np.max(p.stress.max_deflection)) for n, p in flattest.items()}
     fewest, more = sorted(sag)
     assert free.passed and sag[more] < sag[fewest]
     limit = float(np.sqrt(sag[fewest] * sag[more]))  # out of reach of `fewest` clamps, within reach of one more
     limited = go.plan(part, "auto", max_deflection=limit, **options)
     assert limited.passed and limited.grasp.n_contacts > free.grasp.n_contacts
-    attempts = limited.search["attempts"]
-    assert [a["within_limits"] for a in attempts] == [False] * (len(attempts) - 1) + [True]
-    assert attempts[-1]["n_clamps"] == limited.grasp.n_contacts
+    attempts = limited.search.attempts
+    assert [a.within_limits for a in attempts] == [False] * (len(attempts) - 1) + [True]
+    assert attempts[-1].n_clamps == limited.grasp.n_contacts
     # the constrained (SDQM-first) search itself reached the limit, with the SDQM no worse than the flattest's
-    assert limited.search["layout"]["objective"] == "constrained" and limited.search["layout"]["meets_limits"]
+    assert limited.search.layout.objective == "constrained" and limited.search.layout.meets_limits
     assert limited.qualities["sdqm"] >= flattest[more].qualities["sdqm"] * (1 - 1e-9)
     # independently: go.stress (the plan's load cases) on the chosen grasp keeps the limit, on the
     # verdict-only grasp it does not
@@ -316,7 +364,7 @@ def test_auto_clamp_count_from_the_layout_tradeoff_when_a_sag_limit_is_given():
     cases = _stress_accelerations(part, "any")
     assert np.max(go.stress(part, limited.grasp, accelerations=cases, **stress_options).max_deflection) <= limit
     assert np.max(go.stress(part, free.grasp, accelerations=cases, **stress_options).max_deflection) > limit
-    assert limited.stress["worst"] <= part.material.yield_strength / 2.0
+    assert limited.stress.worst <= part.material.yield_strength / 2.0
 
 
 def test_layout_search_options_are_parameters_of_choose_layout():

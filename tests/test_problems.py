@@ -345,6 +345,17 @@ def test_planar_point_count_is_capped(tmp_path):
         go.load_problem(write(tmp_path, text, name="hostile.toml"))
 
 
+def test_load_source_loads_bundled_problems_and_mesh_files(tmp_path):
+    part, problem, note = problems.load_source("sheet")
+    assert problem.name == "sheet" and note == ""
+    path = tmp_path / "plate.stl"
+    go.shapes.sheet(width=100.0).export(path)
+    part, problem, note = problems.load_source({"target": str(path), "units": "mm", "thickness": 2.0})
+    assert problem is None and part.mesh.extents[0] == pytest.approx(0.1)
+    assert problems.load_source(str(tmp_path / "missing.stl"))[2].startswith("part")
+
+
+
 from hypothesis import given, settings  # noqa: E402
 from hypothesis import strategies as st  # noqa: E402
 

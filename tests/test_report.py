@@ -1,13 +1,11 @@
 """Tests of graspopt.report: the data of the HTML plan report, the page, and the page in a real browser."""
 
-import copy
 import dataclasses
 import io
 import json
 import shutil
 import sys
 import time
-import types
 from pathlib import Path
 
 import numpy as np
@@ -16,8 +14,8 @@ import pytest
 import graspopt as go
 from graspopt.cli import main
 from graspopt.constraints import Feasibility, Violation
-from graspopt.report import (PLOTLY_JS_VERSION, REPORT_FORMAT, case_names, plotly_js, render_html, report_data, resolve_part,
-                             stress_fields, write_report)
+from graspopt.plans import LayoutSummary, StressFields, StressSummary, TradeoffPoint
+from graspopt.report import PLOTLY_JS_VERSION, REPORT_FORMAT, case_names, plotly_js, render_html, report_data, write_report
 
 CHROMIUM = "/usr/bin/chromium"
 CHROMIUM_FLAGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
@@ -37,12 +35,13 @@ def planned():
 def synthetic_stress(plan, part, seed=0):
     """A plan with a stress summary and the per-face / per-vertex fields of six load cases."""
     rng = np.random.default_rng(seed)
-    von_mises = rng.uniform(1e5, 5e6, (6, len(part.mesh.faces)))
-    sag = rng.uniform(0, 1e-4, (6, len(part.mesh.vertices)))
-    stress = {"max_von_mises": von_mises.max(axis=1), "location": part.face_centroids[von_mises.argmax(axis=1)],
-              "max_displacement": sag.max(axis=1), "worst": float(von_mises.max()), "safety_factor": 50.0,
-              "loads": "self-weight in six directions"}
-    fields = {"cases": case_names(6), "von_mises": von_mises.tolist(), "sag": sag.tolist()}
+    von_mises = rng.uniform(1e5, 5e6, (6, len(part.mesh.faces))).astype(np.float32)
+    sag = rng.uniform(0, 1e-4, (6, len(part.mesh.vertices))).astype(np.float32)
+    fields = StressFields(tuple(case_names(6)), von_mises, sag)
+    top = von_mises.max(axis=1).astype(float)
+    stress = StressSummary(tuple(case_names(6)), top, part.face_centroids[von_mises.argmax(axis=1)], top,
+                           sag.max(axis=1).astype(float), part.face_centroids[:6], float(top.max()), 50.0, 250e6,
+                           "shell", 1.0, "self-weight in six directions", fields)
     return dataclasses.replace(plan, stress=stress), fields
 
 
@@ -75,48 +74,37 @@ def test_data_holds_every_load_case_and_its_fields(planned):
     data = report_data(plan, part=part, fields=fields)
     assert [c["name"] for c in data["cases"]] == ["weight +x", "weight -x", "weight +y", "weight -y", "weight +z", "weight -z"]
     for i, case in enumerate(data["cases"]):
-        assert case["max_von_mises"] == pytest.approx(plan.stress["max_von_mises"][i])
+        assert case["max_von_mises"] == pytest.approx(plan.stress.max_von_mises[i])
         assert len(case["von_mises"]) == len(part.mesh.faces)
         assert len(case["sag"]) == len(part.mesh.vertices)
-        assert np.allclose(case["von_mises"], fields["von_mises"][i], rtol=1e-3)
+        assert np.allclose(case["von_mises"], fields.von_mises[i], rtol=1e-3)
     page = render_html(data)
     for case in data["cases"]:  # one menu entry per case and field
         assert f"von Mises: {case['name']}" in page and f"sag: {case['name']}" in page
 
 
-def test_verdict_degrades_to_na_and_reads_fields_that_are_present(planned):
+def test_the_report_shows_the_plans_own_verdict(planned):
     plan, part = planned
-    assert report_data(plan, part=part)["verdict"]["status"] == plan.verdict["status"]  # the plan's own verdict
-    plan = dataclasses.replace(plan, verdict={})  # a plan written before verdicts
     verdict = report_data(plan, part=part)["verdict"]
-    assert verdict["status"] == "n/a" and verdict["safety_factor"] is None and verdict["governing_case"] is None
-    assert verdict["margin"] == pytest.approx(plan.margin) and verdict["feasible"] and verdict["holds"]
-
-    fields = {"passed": True, "safety_factor": 2.5, "required_safety_factor": 2.0, "governing_case": 3,
-              "governing_clamp": 1}
-    data = report_data(plan.to_dict() | {"verdict": fields}, part=part)  # as a JSON key
-    with_attribute = copy.copy(plan)
-    with_attribute.verdict = types.SimpleNamespace(**fields)  # as an attribute
-    assert report_data(with_attribute, part=part)["verdict"] == data["verdict"]
-    assert data["verdict"]["status"] == "PASS" and data["verdict"]["source"] == "plan"
-    assert data["verdict"]["safety_factor"] == 2.5 and data["verdict"]["governing_case"] == f"3 ({plan.load_cases[3]})"
-    assert data["verdict"]["governing_clamp"] == "1"
+    assert verdict["status"] == plan.verdict.status and verdict["line"] == plan.verdict.line()
+    assert verdict["margin"] == pytest.approx(plan.margin) and verdict["required_safety_factor"] == 2.0
+    assert [c["name"] for c in verdict["criteria"]] == [c.name for c in plan.verdict.criteria]
+    assert verdict["governing_clamp"] == str(plan.verdict.governing_clamp)
+    case = plan.verdict.governing_case
+    assert verdict["governing_case"] == f"{case} ({plan.load_cases[case]})"
 
 
-def test_failed_plan_is_fail_with_its_violations_marked(planned):
+def test_violations_are_marked_on_their_clamps(planned):
     plan, part = planned
     violation = Violation(clamp=1, kind="reach", clearance=0.004)
     failed = dataclasses.replace(plan, feasibility=Feasibility(False, (violation,), plan.feasibility.clearances, 0.0))
     data = report_data(failed, part=part)
-    assert data["verdict"]["status"] == "FAIL" and data["verdict"]["source"] == "derived"
-    assert data["verdict"]["reasons"] == ["violates reach"]
     assert data["violations"] == [{"clamp": 1, "kind": "reach", "clearance": 0.004, "other": None,
                                    "position": plan.grasp.points[1].tolist()}]
     assert data["clamps"][1]["violations"] == ["reach"] and data["clamps"][0]["violations"] == []
-    said_pass = report_data(failed.to_dict() | {"verdict": {"status": "PASS"}}, part=part)["verdict"]
-    assert said_pass["status"] == "FAIL" and said_pass["source"] == "derived"
+    assert data["verdict"]["status"] == plan.verdict.status  # the report never judges again
     page = render_html(data)
-    assert 'class="verdict FAIL"' in page and '"name":"violations"' in page
+    assert '"name":"violations"' in page
 
 
 def test_keep_out_and_obstacles_are_in_the_scene(planned):
@@ -134,20 +122,20 @@ def test_tradeoff_is_drawn_only_when_the_plan_holds_it(planned):
     plan, part = planned
     assert report_data(plan, part=part)["tradeoff"] is None
     assert 'id="view-tradeoff"' not in render_html(report_data(plan, part=part))
-    points = [{"sdqm": 0.3, "max_deflection": 2e-4}, {"sdqm": 0.28, "max_deflection": 1e-4, "chosen": True}]
-    data = report_data(plan.to_dict() | {"tradeoff": points}, part=part)
+    points = (TradeoffPoint(0.3, 2e-4, None, False, 1), TradeoffPoint(0.28, 1e-4, None, True, 0))
+    layout = LayoutSummary("deflection", 10, 50, 0.1, points, (), 1e-4, 1e6, True)
+    data = report_data(dataclasses.replace(plan, search=dataclasses.replace(plan.search, layout=layout)), part=part)
     assert data["tradeoff"] == [{"sdqm": 0.3, "max_deflection": 2e-4, "chosen": False},
                                 {"sdqm": 0.28, "max_deflection": 1e-4, "chosen": True}]
-    assert 'id="view-tradeoff"' in render_html(data)
+    assert 'id="view-tradeoff"' in render_html(data) and "layout search for the least sag" in data["header"]
 
 
 def test_report_from_json_matches_the_report_from_the_plan(tmp_path, planned):
     part = planned[1]
     plan, fields = synthetic_stress(*planned)
-    direct = report_data(plan, part=part, fields=fields)
-    raw = json.loads(plan.to_json()) | {"fields": fields}
+    direct = report_data(plan, part=part)
     path = tmp_path / "plan.json"
-    path.write_text(json.dumps(raw))
+    plan.to_json(path)
     loaded = report_data(str(path), part=part)
     for key in ("verdict", "qualities", "cases", "violations"):
         assert loaded[key] == direct[key]
@@ -155,25 +143,14 @@ def test_report_from_json_matches_the_report_from_the_plan(tmp_path, planned):
 
 
 def test_without_a_part_the_page_says_why_and_still_lists_the_clamps(planned):
-    plan, _ = planned
-    data = report_data(dataclasses.replace(plan, name="no-such-part"))
+    plan, part = planned
+    data = report_data(plan)
     assert data["part"]["mesh"] is None and data["clamps"][0]["body"] is None
     assert any("3D part not shown" in note for note in data["notes"])
     assert "clamp 2" in render_html(data)
-    # a plan named like a bundled problem but made on another mesh is not drawn on the wrong part
-    other = report_data(dataclasses.replace(plan, part_summary=plan.part_summary | {"faces": 12345}))
-    assert other["part"]["mesh"] is None and any("12345" in note for note in other["notes"])
-    assert report_data(dataclasses.replace(plan, name="sheet"))["part"]["mesh"] is not None  # the bundled sheet
-
-
-def test_resolve_part_loads_bundled_problems_and_mesh_files(tmp_path):
-    part, problem, note = resolve_part("sheet")
-    assert problem.name == "sheet" and note == ""
-    path = tmp_path / "plate.stl"
-    go.shapes.sheet(width=100.0).export(path)
-    part, problem, note = resolve_part({"target": str(path), "units": "mm", "thickness": 2.0})
-    assert problem is None and part.mesh.extents[0] == pytest.approx(0.1)
-    assert resolve_part(str(tmp_path / "missing.stl"))[2].startswith("part")
+    # a part with another mesh than the planned one is not drawn
+    other = report_data(plan, part=go.Part(go.shapes.sheet(n_faces=100), thickness=0.002))
+    assert other["part"]["mesh"] is None and any(str(len(part.mesh.faces)) in note for note in other["notes"])
 
 
 def test_large_meshes_are_decimated_and_their_fields_follow(planned):
@@ -182,8 +159,10 @@ def test_large_meshes_are_decimated_and_their_fields_follow(planned):
     rng = np.random.default_rng(1)
     fields = {"von_mises": rng.uniform(0, 1, (1, len(part.mesh.faces))).tolist(),
               "sag": rng.uniform(0, 1, (1, len(part.mesh.vertices))).tolist()}
-    stressed = dataclasses.replace(plan, stress={"max_von_mises": [1.0], "max_displacement": [1.0], "worst": 1.0},
-                                   constraints=None)
+    stress = StressSummary(("case 0",), np.ones(1), np.zeros((1, 3)), np.ones(1), np.ones(1), np.zeros((1, 3)), 1.0,
+                           1.0, 1.0, "shell", 1.0, "one case")
+    stressed = dataclasses.replace(plan, stress=stress, constraints=None,
+                                   part_summary=dataclasses.replace(plan.part_summary, faces=len(part.mesh.faces)))
     data = report_data(stressed, part=part, fields=fields, max_faces=800)
     mesh = data["part"]["mesh"]
     assert mesh["decimated_from"] == len(part.mesh.faces) and len(mesh["faces"]) <= 800
@@ -235,7 +214,7 @@ def test_page_carries_each_field_once_as_float32(planned):
 
     part = planned[1]
     plan, fields = synthetic_stress(*planned)
-    data = report_data(plan, part=part, fields=fields)
+    data = report_data(plan, part=part)
     page = render_html(data)
     script = page[page.rindex("var fields = "):]
     encoded = json.loads(re.match(r"var fields = (\[.*?\])\.map", script).group(1))
@@ -255,7 +234,7 @@ def test_cli_plan_report_and_report_subcommand(tmp_path):
     code = main(["plan", "sheet", "--clamps", "3", "--method", "sample", "--m", "20", "--no-stress", "--quiet",
                  "--out", str(out), "--report", str(html_path)])
     assert code == 0 and html_path.stat().st_size > 1e6
-    assert json.loads(out.read_text())["source"]["target"] == "sheet"
+    assert json.loads(out.read_text())["part_summary"]["source"]["target"] == "sheet"
     assert main(["report", str(out), "-o", str(again), "--quiet"]) == 0
     assert again.read_text() == html_path.read_text()
     assert main(["report", str(tmp_path / "missing.json"), "-o", str(again)]) == 2
@@ -354,7 +333,7 @@ def test_a_stress_plan_colours_the_part_with_its_own_fem_fields():
     plan = go.plan("sheet", 3, method="sample", m=30, seed=1, stress_top_k=2, constraints=None)
     part = go.load_problem("sheet").part
     # the kept StressResult is the chosen grasp's (the stress-aware choice may pick the second)
-    assert np.allclose(plan.stress_result.max_von_mises, plan.stress["max_von_mises"])
+    assert np.allclose(plan.stress_result.max_von_mises, plan.stress.max_von_mises)
     data = report_data(plan, part=part)
     assert len(data["cases"]) == 6 and not [note for note in data["notes"] if "stress" in note]
     for case in data["cases"]:
@@ -363,12 +342,11 @@ def test_a_stress_plan_colours_the_part_with_its_own_fem_fields():
         assert max(case["von_mises"]) >= 0.999 * case["max_von_mises"]
         assert max(case["sag"]) == pytest.approx(case["max_sag"], rel=0.05)
     # the JSON of `graspopt plan --out` carries the fields: the report needs no new FEM solve
-    raw = plan.to_dict() | {"fields": stress_fields(part, plan.stress_result)}
-    assert report_data(raw, part=part)["cases"] == data["cases"]
+    assert report_data(plan.to_dict(), part=part)["cases"] == data["cases"]
     # the stress-aware choice is a trade-off: each candidate's SDQM and sag, the chosen one marked
-    choice = plan.search["stress_choice"]
-    assert len(data["tradeoff"]) == choice["candidates"] == 2
+    choice = plan.search.stress_choice
+    assert len(data["tradeoff"]) == choice.candidates == 2
     assert [t["chosen"] for t in data["tradeoff"]].count(True) == 1
     chosen = next(t for t in data["tradeoff"] if t["chosen"])
-    assert chosen["max_deflection"] == pytest.approx(max(plan.stress["max_deflection"]))
+    assert chosen["max_deflection"] == pytest.approx(max(plan.stress.max_deflection))
     assert 'id="view-tradeoff"' in render_html(data)

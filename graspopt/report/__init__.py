@@ -10,23 +10,18 @@ A report is built in two steps, so that the page can also be made from a plan JS
 2. :func:`render_html` turns that data into one HTML file with plotly.js inlined (the
    vendored gl3d partial bundle, :func:`plotly_js`): it fetches nothing from the network.
 
-*Where the data comes from.* A :class:`graspopt.Plan` stores no mesh, so the report needs
-the part: pass it, or let the report load it again from ``source`` (a problem name, a problem
-TOML or a mesh file with its options; ``graspopt plan --out`` records it in the plan JSON), or
-from the plan's name when that is a bundled problem. Without a part the page still shows the verdict, the measures and
-the clamps (as points), and says why the 3D part is missing.
+*Where the data comes from.* Everything comes from the :class:`graspopt.Plan` and the part:
+a plan stores no mesh, so pass the part for the 3D view
+(:func:`graspopt.problems.load_source` loads it again from ``plan.part_summary.source``, as
+``graspopt report plan.json`` does). Without a part the page still shows the verdict, the
+measures and the clamps (as points), and says why the 3D part is missing. The stress and sag
+*fields* on the part's faces and vertices are the plan's (``plan.stress.fields``, written by
+the planner, base64 float32 in the plan JSON), or ``fields=``.
 
-The stress and sag *fields* come, in this order, from ``fields=`` (the output of
-:func:`stress_fields`), from a ``fields`` entry of the plan (attribute or JSON key: the data
-hook, ``{"cases": [names], "von_mises": (k, faces) Pa, "sag": (k, vertices) m}`` on the part's
-own mesh), or from the plan's ``stress_result`` (the :class:`graspopt.fem.StressResult` of the
-planned grasp, kept in memory by :func:`graspopt.plan`). ``graspopt plan --out`` writes the
-fields into the JSON, so ``graspopt report plan.json`` colours the part without a new FEM solve.
-
-Verdict fields that a plan may or may not carry (``verdict``, ``safety_factor``, ``passed``,
-``governing_case``, ``governing_clamp``; as attributes or JSON keys) are read when present and
-shown as ``n/a`` otherwise. A plan that is infeasible or cannot hold its loads is a FAIL
-whatever else it says; that verdict is marked "derived".
+*The verdict* is the plan's :class:`graspopt.plans.Verdict`, computed once by the planner: the
+page shows its status, its line, every criterion with value and limit, the reasons, the
+diagnosis of a FAIL, the margins (the real safety factor) and every clamp's margin, and opens
+the colour map on the stress case that governs. It never judges again.
 
 Meshes with more than ``max_faces`` faces are decimated (vertex clustering, each merged face
 keeps the largest stress of the faces it replaces), so that the page stays small.
@@ -35,8 +30,8 @@ plotly (the Python package, which builds the figures) is imported only inside :f
 (``pip install graspopt[report]``).
 """
 
-from .data import MAX_FACES, REPORT_FORMAT, case_names, report_data, resolve_part, stress_fields
+from .data import MAX_FACES, REPORT_FORMAT, case_names, report_data, stress_fields
 from .page import PLOTLY_JS_VERSION, plotly_js, render_html, write_report
 
 __all__ = ["REPORT_FORMAT", "MAX_FACES", "PLOTLY_JS_VERSION", "report_data", "render_html", "write_report", "plotly_js", "stress_fields",
-           "case_names", "resolve_part"]
+           "case_names"]

@@ -1,32 +1,27 @@
 """The data of a plan report: everything the page shows, as plain JSON-ready data.
 
-:func:`report_data` gathers the part's mesh, its stress and sag fields per load case, the posed
-clamp bodies, keep-out regions and obstacles, the verdict, the measures, the clamp table and
-the trade-off; :func:`stress_fields` maps a stress result onto the part's own mesh;
-:func:`resolve_part` loads the planned part again from a plan's source.
+:func:`report_data` gathers from a :class:`graspopt.Plan` and its part the part's mesh, its
+stress and sag fields per load case, the posed clamp bodies, keep-out regions and obstacles,
+the plan's own verdict, the measures, the clamp table and the trade-off. It judges nothing
+and loads nothing.
 """
 
 from __future__ import annotations
 
-import json
 import os
-from pathlib import Path
 
 import numpy as np
 
 from .._checks import GraspoptError
 from .._files import json_ready
-from ..constraints import ClampModel, Constraints, approach_directions
+from ..constraints import ClampModel, Constraints
 from ..figures import clamp_labels, clamp_scene
-from ..loads import acceleration_names
-from ..part import Part
-from ..plans import Plan
-from ..problems import list_problems, load_problem
+from ..plans import Plan, StressFields, stress_fields
 
-__all__ = ["REPORT_FORMAT", "MAX_FACES", "NA", "report_data", "stress_fields", "case_names", "resolve_part"]
+__all__ = ["REPORT_FORMAT", "MAX_FACES", "NA", "report_data", "stress_fields", "case_names"]
 
 #: Value of the ``format`` key of :func:`report_data` output.
-REPORT_FORMAT = "graspopt-report/1"
+REPORT_FORMAT = "graspopt-report/2"
 
 #: Faces above which the part's mesh is decimated for the page.
 MAX_FACES = 50_000
@@ -38,15 +33,6 @@ _AXES = ("+x", "-x", "+y", "-y", "+z", "-z")
 
 
 # -- small helpers ------------------------------------------------------------------------------
-def _get(obj, key, default=None):
-    """``obj.key`` or ``obj[key]``, else ``default``."""
-    if obj is None:
-        return default
-    if isinstance(obj, dict):
-        return obj.get(key, default)
-    return getattr(obj, key, default)
-
-
 def _num(value):
     """A finite float, else None (JSON null, shown as n/a)."""
     try:
@@ -104,52 +90,6 @@ def case_names(k, labels=None):
 
 
 # -- the part -----------------------------------------------------------------------------------
-def resolve_part(source=None, name=None):
-    """The part (and the problem, if any) a plan was made on, loaded again.
-
-    Parameters
-    ----------
-    source : str or dict, optional
-        A bundled problem name, a problem TOML or a mesh file; as a dict ``{"target": ...,
-        "units", "thickness", "body", "material"}`` (what ``graspopt plan --out`` records).
-    name : str, optional
-        The plan's name, tried as a bundled problem when ``source`` is None.
-
-    Returns
-    -------
-    part : Part or None
-    problem : Problem or None
-    note : str
-        Empty when found, else why not.
-
-    Examples
-    --------
-    >>> from graspopt.report import resolve_part
-    >>> part, problem, note = resolve_part(name="sheet")
-    >>> problem.name, note
-    ('sheet', '')
-    """
-
-    if source is None:
-        if name is not None and name in list_problems():
-            source = name
-        else:
-            return None, None, "the plan names no part to load (pass part=, or --part)"
-    options = dict(source) if isinstance(source, dict) else {"target": str(source)}
-    target = str(options.pop("target", ""))
-    path = Path(target)
-    try:
-        if path.suffix.lower() == ".toml" or (not path.exists() and target in list_problems()):
-            problem = load_problem(target)
-            return problem.part, problem, ""
-        if not path.exists():
-            return None, None, f"part {target!r} not found"
-        kwargs = {k: options[k] for k in ("units", "thickness", "material", "body") if options.get(k) is not None}
-        return Part.from_file(path, **kwargs), None, ""
-    except (ValueError, OSError) as error:
-        return None, None, f"part {target!r} could not be loaded: {error}"
-
-
 def _decimate(vertices, faces, max_faces):
     """Vertex clustering to about ``max_faces`` faces.
 
@@ -180,60 +120,6 @@ def _decimate(vertices, faces, max_faces):
     source = np.full(len(faces), -1)
     source[good] = inverse.ravel()
     return new_vertices, new_faces[first], source, cluster
-
-
-def stress_fields(part, result, digits=4):
-    """The stress and sag of a :class:`graspopt.fem.StressResult` on the part's own mesh.
-
-    The FEM solves on a refined copy of the mid-surface; each face of the part gets the
-    largest von Mises stress of the FEM triangles nearest to it (:func:`_nearest_faces`: every
-    FEM triangle counts for one face, so the field's maximum is kept), each vertex the
-    displacement magnitude of the nearest FEM vertex.
-
-    Parameters
-    ----------
-    part : Part
-    result : graspopt.fem.StressResult
-    digits : int
-        Significant digits kept (the fields are for the eye).
-
-    Returns
-    -------
-    fields : dict
-        ``cases`` (k names), ``von_mises`` (k, faces) Pa, ``sag`` (k, vertices) m, as lists.
-    """
-    from scipy.spatial import cKDTree
-
-    fem = result.mesh
-    triangle = _nearest_faces(part, fem.triangles_center)
-    field = np.asarray(result.field, dtype=float)
-    von_mises = np.full((field.shape[0], len(part.mesh.faces)), np.nan)
-    for k in range(field.shape[0]):
-        np.fmax.at(von_mises[k], triangle, field[k])
-    _, nearest = cKDTree(fem.vertices).query(part.mesh.vertices)
-    sag = np.linalg.norm(np.asarray(result.displacement, dtype=float), axis=-1)[:, nearest]
-    return {"cases": acceleration_names(result.loads), "von_mises": _list(von_mises, digits),
-            "sag": _list(sag, digits)}
-
-
-def _nearest_faces(part, points, candidates=8):
-    """For each point, the nearest of the part's faces whose centroids are closest to it.
-
-    Exact point-to-triangle distances on the candidates; the FEM mesh is the part's mesh refined
-    (near the pads) and oriented, so a point's own face is almost always a candidate, and every
-    point is given to some face (no FEM value is lost from the picture).
-    """
-    import trimesh
-    from scipy.spatial import cKDTree
-
-    points = np.asarray(points, dtype=float)
-    k = min(candidates, len(part.mesh.faces))
-    _, near = cKDTree(part.face_centroids).query(points, k=k)
-    near = near.reshape(len(points), k)
-    triangles = np.asarray(part.mesh.triangles)[near].reshape(-1, 3, 3)
-    closest = trimesh.triangles.closest_point(triangles, np.repeat(points, k, axis=0)).reshape(len(points), k, 3)
-    best = np.linalg.norm(closest - points[:, None], axis=2).argmin(axis=1)
-    return near[np.arange(len(points)), best]
 
 
 def _mesh_data(part, max_faces):
@@ -269,83 +155,50 @@ def _map_vertex_field(values, mapping):
 
 
 # -- the data of the page ------------------------------------------------------------------------
-def _numpy_default(value):
-    if isinstance(value, (np.ndarray, np.generic)):
-        return value.tolist()
-    raise TypeError(f"not JSON serialisable: {type(value).__name__}")
-
-
 def _as_plan(plan):
-    """A Plan and the raw dict it came from (JSON text, path or dict), or the Plan itself."""
+    """A Plan from a Plan, its :meth:`~graspopt.Plan.to_dict` data, or a plan JSON text or path."""
     if isinstance(plan, Plan):
-        return plan, {}
+        return plan
     if isinstance(plan, dict):
-        return Plan.from_json(json.dumps(plan, default=_numpy_default)), plan
+        return Plan.from_dict(plan)
     if isinstance(plan, (str, os.PathLike)):
-        text = str(plan)
-        if not text.lstrip().startswith("{"):
-            text = Path(plan).read_text()
-        raw = json.loads(text)
-        if not isinstance(raw, dict):
-            raise GraspoptError("plan JSON: expected an object")
-        return Plan.from_json(text), raw
+        return Plan.from_json(plan)
     raise GraspoptError(f"plan: expected a graspopt.Plan, a plan dict or a plan JSON path, got {type(plan).__name__}")
 
 
-def _extra(plan, raw, key, default=None):
-    value = getattr(plan, key, None)
-    if value is None:
-        value = raw.get(key)
-    return default if value is None else value
+def _criterion_data(criterion):
+    return {"name": criterion.name, "value": _num(criterion.value), "limit": _num(criterion.limit),
+            "passed": bool(criterion.passed), "quantity": criterion.quantity, "text": criterion.text(),
+            "message": criterion.message}
 
 
-def _verdict(plan, raw, load_cases):
-    verdict = _extra(plan, raw, "verdict", {}) or {}
-    if isinstance(verdict, str):
-        verdict = {"status": verdict}
-
-    def pick(*keys):
-        for key in keys:
-            for holder in (verdict, plan, raw):
-                value = _get(holder, key)
-                if value is not None and not callable(value):
-                    return value
-        return None
-
-    status = pick("status", "result")
-    passed = pick("passed", "ok", "pass_")
-    if status is None and isinstance(passed, bool):
-        status = "PASS" if passed else "FAIL"
-    source = "plan" if status is not None else None
-    reasons = []
-    if not plan.feasible:
-        reasons.append("violates " + ", ".join(sorted(plan.feasibility.kinds)))
-    if not plan.holds:
-        reasons.append("the clamps cannot hold the loads" + (f" ({plan.forces.message})" if plan.forces is not None and plan.forces.message else ""))
-    status = None if status is None else str(status).upper()
-    if status in ("TRUE", "FALSE"):
-        status = "PASS" if status == "TRUE" else "FAIL"
-    if reasons and status != "FAIL":  # infeasible or not held: a FAIL whatever the plan says
-        status, source = "FAIL", "derived"
-    status = NA if status is None else status
-    governing_case = pick("governing_case", "governing_load_case")
-    if isinstance(governing_case, (int, np.integer)) and 0 <= governing_case < len(load_cases):
-        governing_case = f"{int(governing_case)} ({load_cases[int(governing_case)]})"
+def _verdict(plan):
+    """The plan's own :class:`~graspopt.plans.Verdict`, as data: nothing is judged again here."""
+    verdict = plan.verdict
+    case = verdict.governing_case
+    stress = plan.stress
+    diagnosis = verdict.diagnosis
     return {
-        "status": status,
-        "source": source,
-        "reasons": reasons,
-        "margin": _num(pick("margin")),
-        "orientation_margin": _num(plan.orientation_margin),
-        "safety_factor": _num(pick("safety_factor")),
-        "required_safety_factor": _num(pick("required_safety_factor", "required")),
-        "stress_safety_factor": _num(_get(plan.stress, "safety_factor")),
-        "governing_case": None if governing_case is None else str(governing_case),
-        "governing_clamp": None if pick("governing_clamp") is None else str(pick("governing_clamp")),
+        "status": verdict.status,
+        "line": verdict.line(),
+        "criteria": [_criterion_data(c) for c in verdict.criteria],
+        "reasons": list(verdict.reasons),
+        "margin": _num(verdict.margin),
+        "orientation_margin": _num(verdict.orientation_margin),
+        "required_safety_factor": _num(verdict.required_safety_factor),
+        "stress_safety_factor": None if stress is None else _num(stress.safety_factor),
+        "stress_allowable": _num(verdict.stress_allowable),
+        "deflection_limit": _num(verdict.deflection_limit),
+        "governing_case": None if case is None else f"{case} ({verdict.governing_case_name})",
+        "governing_clamp": None if verdict.governing_clamp is None else str(verdict.governing_clamp),
+        "governing_stress_case": verdict.governing_stress_case,
+        "diagnosis": None if diagnosis is None else diagnosis.message,
+        "tried": list(verdict.tried),
         "feasible": bool(plan.feasible),
         "holds": bool(plan.holds),
         "force_closure": bool(plan.force_closure),
-        "max_von_mises": _num(_get(plan.stress, "worst")),
+        "max_von_mises": None if stress is None else _num(stress.worst),
+        "max_sag": None if stress is None else _num(stress.max_sag),
     }
 
 
@@ -353,7 +206,6 @@ def _scene_geometry(part, grasp, constraints):
     """Posed clamps, obstacles and keep-out regions from :func:`graspopt.figures.clamp_scene`."""
 
     scene = clamp_scene(part, grasp, constraints)
-    approach, edge = approach_directions(part, grasp.points, grasp.normals, grasp.faces)
 
     def mesh(name):
         m = scene.geometry[name]
@@ -363,36 +215,40 @@ def _scene_geometry(part, grasp, constraints):
     clamps = [mesh(f"clamp_{i}") for i in range(grasp.n_contacts)]
     obstacles = [mesh(n) for n in sorted(scene.geometry) if n.startswith("obstacle_")]
     keep_out = [mesh(n) for n in sorted(scene.geometry) if n.startswith("keep_out_")]
-    return clamps, approach, edge, obstacles, keep_out
+    return clamps, obstacles, keep_out
 
 
-def report_data(plan, part=None, constraints=None, fields=None, source=None, max_faces=MAX_FACES) -> dict:
+def report_data(plan, part=None, constraints=None, fields=None, max_faces=MAX_FACES) -> dict:
     """Everything the report page shows, as JSON-ready data.
+
+    The verdict is the plan's own (:class:`graspopt.plans.Verdict`): the page renders it and
+    never judges again. Nothing is loaded here: without ``part`` the page shows the verdict,
+    the measures and the clamps (as points) and says why the 3D part is missing.
 
     Parameters
     ----------
     plan : Plan, dict or str
-        A plan, its :meth:`~graspopt.Plan.to_dict` data (or a plan JSON dict with the extra
-        ``source``/``fields``/``tradeoff`` keys), or a plan JSON path or text.
+        A plan, its :meth:`~graspopt.Plan.to_dict` data, or a plan JSON path or text.
     part : Part, optional
-        The planned part; default loaded again from ``source`` (else the plan's name).
+        The planned part, for the 3D view (:func:`graspopt.problems.load_source` loads it
+        again from ``plan.part_summary.source``).
     constraints : Constraints, optional
-        Clamp model, obstacles, keep-out regions; default the plan's, else the problem's clamp.
-    fields : dict, optional
-        Stress and sag per face / vertex of the part (:func:`stress_fields`); default the
-        plan's (module docstring).
-    source : str or dict, optional
-        Where to load the part from (:func:`resolve_part`); default the plan's ``source``.
+        Clamp model, obstacles, keep-out regions; default the plan's (its clamp model).
+    fields : StressFields or dict, optional
+        Stress and sag per face / vertex of the part; default the plan's
+        (``plan.stress.fields``).
     max_faces : int
         Decimate larger meshes to about this many faces.
 
     Returns
     -------
     data : dict
-        ``format``, ``title``, ``verdict``, ``qualities``, ``part`` (summary and ``mesh`` or
-        None), ``cases`` (one per stress load case: name, maxima, and ``von_mises`` per face /
-        ``sag`` per vertex or None), ``clamps`` (one per clamp: ``label``, ``position``,
-        ``approach``, ``closing_force``, ``clearance``, ``violations``, ``body``), ``violations``,
+        ``format``, ``title``, ``header`` (the method truly used), ``verdict`` (status, line,
+        criteria, reasons, margins, governing case and clamp, the stress case the page opens
+        on, diagnosis, what was tried), ``qualities``, ``part`` (summary and ``mesh`` or None),
+        ``cases`` (one per stress load case: name, maxima, and ``von_mises`` per face / ``sag``
+        per vertex or None), ``clamps`` (one per clamp: ``label``, ``position``, ``approach``,
+        ``closing_force``, ``margin``, ``clearance``, ``violations``, ``body``), ``violations``,
         ``obstacles``, ``keep_out``, ``tradeoff`` (or None), ``notes``.
 
     Examples
@@ -401,79 +257,61 @@ def report_data(plan, part=None, constraints=None, fields=None, source=None, max
     >>> from graspopt.report import report_data
     >>> plan = go.plan("sheet", n_clamps=3, method="sample", m=20, stress=False)
     >>> data = report_data(plan)
-    >>> [c["label"] for c in data["clamps"]], data["verdict"]["status"] in ("PASS", "FAIL", "n/a")
+    >>> [c["label"] for c in data["clamps"]], data["verdict"]["status"] == plan.verdict.status
     (['clamp 0', 'clamp 1', 'clamp 2'], True)
     """
-    plan, raw = _as_plan(plan)
+    plan = _as_plan(plan)
     notes = []
-    problem = None
-    if part is None:
-        part, problem, note = resolve_part(source if source is not None else _extra(plan, raw, "source"), plan.name)
-        planned_faces = (plan.part_summary or {}).get("faces")
-        if part is not None and planned_faces is not None and len(part.mesh.faces) != int(planned_faces):
-            note = (f"the part loaded again has {len(part.mesh.faces)} faces, the planned part had "
-                    f"{int(planned_faces)} (pass part=, or --part)")
-            part = problem = None
-        if note:
-            notes.append(f"3D part not shown: {note}")
+    if part is not None and len(part.mesh.faces) != plan.part_summary.faces:
+        notes.append(f"3D part not shown: the part given has {len(part.mesh.faces)} faces, the planned part had "
+                     f"{plan.part_summary.faces}")
+        part = None
+    elif part is None:
+        notes.append("3D part not shown: no part given (pass part=, or --part)")
     if constraints is None:
-        constraints = plan.constraints
-    if constraints is None and part is not None and getattr(plan, "clamp_model", None):
-        clamp = dict(plan.clamp_model)
-        clamp["body_size"] = tuple(clamp.get("body_size", ClampModel().body_size))
-        constraints = Constraints(clamp=ClampModel(**clamp))  # the clamp the plan was made with
+        constraints = plan.posed_constraints()
     if constraints is None and part is not None:
-        if problem is not None:
-            constraints = Constraints(clamp=problem.clamp_model())
-        else:
-            constraints = Constraints(clamp=ClampModel())
-            notes.append("clamp bodies drawn with the default clamp model (the plan holds none)")
+        constraints = Constraints(clamp=ClampModel())
+        notes.append("clamp bodies drawn with the default clamp model (the plan holds none)")
 
-    # stress and sag fields
-    if fields is None:
-        fields = _extra(plan, raw, "fields")
-    if fields is None and part is not None and getattr(plan, "stress_result", None) is not None:
-        fields = stress_fields(part, plan.stress_result)
-    stress = plan.stress or {}
-    k_stress = len(np.atleast_1d(stress.get("max_von_mises", []))) if stress else 0
-    k_fields = len(fields["von_mises"]) if fields is not None and fields.get("von_mises") is not None else 0
-    k = max(k_stress, k_fields)
-    names = case_names(k, (fields or {}).get("cases") or stress.get("cases"))
+    stress = plan.stress
+    if fields is None and stress is not None:
+        fields = stress.fields
+    if isinstance(fields, StressFields):
+        fields = {"cases": list(fields.cases), "von_mises": fields.von_mises, "sag": fields.sag}
+    k = 0 if stress is None else len(stress.max_von_mises)
+    if fields is not None and fields.get("von_mises") is not None:
+        k = max(k, len(fields["von_mises"]))
+    names = case_names(k, (fields or {}).get("cases") or (None if stress is None else list(stress.cases)))
 
     mesh, mapping = (None, None)
     if part is not None:
         mesh, mapping = _mesh_data(part, max_faces)
         if mesh["decimated_from"]:
             notes.append(f"part mesh decimated from {mesh['decimated_from']} to {len(mesh['faces'])} faces for the page")
-    n_faces = None if part is None else len(part.mesh.faces)
-    n_vertices = None if part is None else len(part.mesh.vertices)
     if fields is not None and part is not None:
-        vm = fields.get("von_mises")
-        sg = fields.get("sag")
-        if vm is not None and np.shape(vm)[-1] != n_faces or sg is not None and np.shape(sg)[-1] != n_vertices:
+        vm, sg = fields.get("von_mises"), fields.get("sag")
+        if vm is not None and np.shape(vm)[-1] != len(part.mesh.faces) or sg is not None and np.shape(sg)[-1] != len(part.mesh.vertices):
             notes.append("stress field not shown: it does not match the part's mesh")
             fields = None
     elif fields is not None:
         fields = None
-    if fields is None and k_stress:
+    if fields is None and k:
         notes.append("stress field per face n/a (maxima only): the plan holds no field")
 
     def at(array, i):
         return None if array is None else np.asarray(array, dtype=float)[i]
 
     cases = []
-    max_vm = np.atleast_1d(stress.get("max_von_mises", [])) if stress else []
-    max_sag = np.atleast_1d(stress.get("max_deflection", stress.get("max_displacement", []))) if stress else []
-    locations = stress.get("location") if stress else None
     for i in range(k):
         von_mises = _map_face_field(at((fields or {}).get("von_mises"), i), mapping)
         sag = _map_vertex_field(at((fields or {}).get("sag"), i), mapping)
         cases.append({
             "index": i,
             "name": names[i],
-            "max_von_mises": _num(max_vm[i]) if i < len(max_vm) else None,
-            "max_sag": _num(max_sag[i]) if i < len(max_sag) else None,
-            "location": _list(locations[i]) if locations is not None and i < len(locations) else None,
+            "max_von_mises": None if stress is None or i >= len(stress.max_von_mises) else _num(stress.max_von_mises[i]),
+            "max_sag": None if stress is None or i >= len(stress.max_deflection) else _num(stress.max_deflection[i]),
+            "location": None if stress is None or i >= len(stress.location) else _list(stress.location[i]),
             "von_mises": None if von_mises is None else _list(von_mises, 4),
             "sag": None if sag is None else _list(sag, 4),
         })
@@ -485,25 +323,25 @@ def report_data(plan, part=None, constraints=None, fields=None, source=None, max
     violations_by_clamp = {}
     for v in (plan.feasibility.violations if plan.feasibility is not None else ()):
         violations_by_clamp.setdefault(int(v.clamp), []).append(v.kind)
-    bodies, approach, edge, obstacles, keep_out = [None] * grasp.n_contacts, None, None, [], []
+    bodies, obstacles, keep_out = [None] * grasp.n_contacts, [], []
     if part is not None:
-        bodies, approach, edge, obstacles, keep_out = _scene_geometry(part, grasp, constraints)
-    clamp_margins = _get(_extra(plan, raw, "verdict", {}), "clamp_margins")
+        bodies, obstacles, keep_out = _scene_geometry(part, grasp, constraints)
     short = clamp_labels(closing)
     clamps = []
     for i in range(grasp.n_contacts):
+        placed = plan.clamps[i] if i < len(plan.clamps) else None
         clamps.append({
             "index": i,
             "label": f"clamp {i}",
             "short_label": short[i],
             "position": _list(grasp.points[i]),
             "normal": _list(grasp.normals[i]),
-            "approach": None if approach is None else _list(approach[i], 6),
-            "edge_distance": None if edge is None else _num(edge[i]),
+            "approach": None if placed is None else _list(placed.approach, 6),
+            "edge_distance": None if placed is None else _num(placed.edge_distance),
             "face": None if grasp.faces is None else int(np.asarray(grasp.faces)[i]),
             "closing_force": _num(closing[i]),
             "clearance": _num(clearances[i]),
-            "margin": None if clamp_margins is None else _num(clamp_margins[i]),
+            "margin": None if placed is None else _num(placed.margin),
             "violations": violations_by_clamp.get(i, []),
             "body": bodies[i],
         })
@@ -521,37 +359,44 @@ def report_data(plan, part=None, constraints=None, fields=None, source=None, max
         vertices = part.mesh.vertices + lift * part.mesh.vertex_normals
         keep_out_faces = {"vertices": _list(vertices, 7), "faces": part.mesh.faces[faces].tolist()}
 
-    tradeoff = _extra(plan, raw, "tradeoff")
-    choice = (plan.search or {}).get("stress_choice") or {}
-    if tradeoff is None and choice.get("quality") is not None and choice.get("max_deflection") is not None:
-        # the stress-aware choice: the measure and the sag of each candidate it solved
-        ranks = list(choice.get("ranks", range(len(choice["quality"]))))
-        tradeoff = [{"sdqm": q, "max_deflection": d, "chosen": rank == choice.get("chosen_rank")}
-                    for q, d, rank in zip(choice["quality"], choice["max_deflection"], ranks)]
-    if tradeoff is not None:
-        tradeoff = [{"sdqm": _num(_get(t, "sdqm", _get(t, "quality"))), "max_deflection": _num(_get(t, "max_deflection")),
-                     "chosen": bool(_get(t, "chosen", False))} for t in tradeoff]
-        tradeoff = [t for t in tradeoff if t["sdqm"] is not None and t["max_deflection"] is not None] or None
-
-    summary = dict(plan.part_summary or {})
+    summary = plan.part_summary
     return json_ready({
         "format": REPORT_FORMAT,
         "title": f"graspopt plan: {plan.name}",
+        "header": f"{grasp.n_contacts} clamps by {plan.search.describe()}",
         "name": plan.name,
         "method": plan.method,
         "measure": plan.measure,
         "contact": {"model": grasp.contact, "mu": _num(grasp.mu), "cone_edges": int(grasp.cone_edges)},
-        "verdict": _verdict(plan, raw, case_names(len(plan.loads), getattr(plan, "load_cases", None) or None)),
+        "verdict": _verdict(plan),
         "qualities": {name: _num(value) for name, value in plan.qualities.items()},
-        "part": {"summary": summary, "mesh": mesh, "clamp_model": None if constraints is None else constraints.clamp.name},
+        "part": {"summary": {"name": summary.name, "faces": summary.faces, "lengths": summary.lengths,
+                             "thickness": summary.thickness, "mass": summary.mass, "material": summary.material},
+                 "mesh": mesh, "clamp_model": None if constraints is None else constraints.clamp.name},
         "cases": cases,
-        "stress_loads": stress.get("loads") if stress else None,
+        "stress_loads": None if stress is None else stress.loads,
         "clamps": clamps,
         "violations": violations,
         "obstacles": obstacles,
         "keep_out": keep_out,
         "keep_out_faces": keep_out_faces or None,
-        "tradeoff": tradeoff,
-        "search": {key: value for key, value in (plan.search or {}).items() if not isinstance(value, (dict, list))},
+        "tradeoff": _tradeoff(plan),
+        "search": {"method": plan.search.method, "measure": plan.search.measure, "objective": plan.search.objective,
+                   "quality": plan.search.quality, "evaluated": plan.search.evaluated, "drawn": plan.search.drawn,
+                   "feasible": plan.search.feasible, "message": plan.search.message, "rank": plan.search.rank},
         "notes": notes,
     }, non_finite="null")
+
+
+def _tradeoff(plan):
+    """The SDQM-vs-sag points the page draws: the layout front, or the stress-aware choice's candidates."""
+    if plan.tradeoff:
+        points = [{"sdqm": _num(t.sdqm), "max_deflection": _num(t.max_deflection), "chosen": bool(t.chosen)}
+                  for t in plan.tradeoff]
+    elif plan.search.stress_choice is not None:
+        choice = plan.search.stress_choice
+        points = [{"sdqm": _num(q), "max_deflection": _num(d), "chosen": rank == choice.chosen_rank}
+                  for q, d, rank in zip(choice.quality, choice.max_deflection, choice.ranks)]
+    else:
+        return None
+    return [t for t in points if t["sdqm"] is not None and t["max_deflection"] is not None] or None

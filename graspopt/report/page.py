@@ -113,6 +113,11 @@ def _scene_figure(data):
         if case["sag"] is not None:
             values = np.array([np.nan if x is None else x * 1e3 for x in case["sag"]], dtype=float)
             options.append((f"sag: {case['name']}", values, "vertex", "sag<br>[mm]", None))
+    opening = data["verdict"].get("governing_stress_case")
+    if opening is not None and opening < len(cases):  # the menu opens on the field that governs the verdict
+        sag_fails = any(c["name"] == "sag" and not c["passed"] for c in data["verdict"]["criteria"])
+        label = f"{'sag' if sag_fails else 'von Mises'}: {cases[opening]['name']}"
+        options.sort(key=lambda option: option[0] != label)
     if mesh is not None:
         part_kwargs = dict(name="part", flatshading=True, hoverinfo="skip", showlegend=True,
                            lighting={"ambient": 0.55, "diffuse": 0.7, "specular": 0.1})
@@ -386,8 +391,7 @@ def render_html(data) -> str:
 
     status = verdict["status"]
     facts = [
-        ("margin", _fmt(verdict["margin"])),
-        ("safety factor", _fmt(verdict["safety_factor"])),
+        ("safety factor reached", _fmt(verdict["margin"])),
         ("required", _fmt(verdict["required_safety_factor"])),
         ("governing case", verdict["governing_case"] or NA),
         ("governing clamp", verdict["governing_clamp"] or NA),
@@ -399,11 +403,12 @@ def render_html(data) -> str:
         ("force closure", "yes" if verdict["force_closure"] else "no"),
     ]
     fact_html = "".join(f'<span>{html.escape(k)}: <b>{html.escape(v)}</b></span>' for k, v in facts)
+    criteria = "".join(f'<li class="{"" if c["passed"] else "bad"}">{html.escape(c["text"])}</li>'
+                       for c in verdict["criteria"])
     reasons = "".join(f"<li>{html.escape(r)}</li>" for r in verdict["reasons"])
-    ok_text = "<li>no violation; the clamps hold every load case</li>" if verdict["feasible"] and verdict["holds"] else ""
-    if status == NA:
-        ok_text += "<li>PASS/FAIL n/a: the plan carries no verdict against a required safety factor</li>"
-    source_note = " (derived: the plan carries no verdict)" if verdict["source"] == "derived" else ""
+    diagnosis = (f'<p id="diagnosis"><b>why:</b> {html.escape(verdict["diagnosis"])}</p>'
+                 if verdict["diagnosis"] else "")
+    tried = (f'<p class="note">tried: {html.escape("; ".join(verdict["tried"]))}</p>' if verdict["tried"] else "")
 
     clamp_rows, clamp_classes = [], []
     for c in data["clamps"]:
@@ -459,11 +464,12 @@ draws the axes with their ticks in metres.</p></section>
 {tradeoff}
 </div>
 <div>
-<section><h2>Verdict: {html.escape(status)}{html.escape(source_note)}</h2><ul>{reasons or ok_text}</ul></section>
+<section><h2>Verdict: {html.escape(status)}</h2><p id="verdict-line">{html.escape(verdict["line"])}</p>
+<ul>{criteria}</ul>{f"<p><b>reasons:</b></p><ul>{reasons}</ul>" if reasons else ""}{diagnosis}{tried}</section>
 <section><h2>Quality measures</h2>{quality_table}</section>
 <section><h2>Load cases</h2>{case_table}<p class="note">{html.escape(data.get('stress_loads') or '')}</p></section>
-<section><h2>Part</h2><p class="note">{html.escape(data['name'])}: {html.escape(part_facts)}; {data['method']} search
-maximising {html.escape(data['measure'])}; clamp model {html.escape(str(data['part']['clamp_model']))}.</p>
+<section><h2>Part</h2><p class="note">{html.escape(data['name'])}: {html.escape(part_facts)}; {html.escape(data['header'])};
+clamp model {html.escape(str(data['part']['clamp_model']))}.</p>
 <ul class="note">{notes}</ul></section>
 </div>
 <section class="wide"><h2>Clamps</h2>{clamp_table}</section>
