@@ -22,6 +22,9 @@ from ._version import __version__  # noqa: F401
 #: ``graspopt --version`` and the commands that plan nothing start fast.
 _API = {
     "GraspoptError": "_checks",
+    "BadInputError": "_checks",
+    "InfeasibleDemandError": "_checks",
+    "ResourceLimitError": "_checks",
     "clamp_theorem": "closure",
     "is_force_closure": "closure",
     "BoxRegion": "constraints",
@@ -55,7 +58,9 @@ _API = {
     "describe_mesh": "part",
     "PlanarPart": "planar",
     "plan": "planner",
+    "PlanOptions": "planner",
     "Plan": "plans",
+    "Verdict": "plans",
     "Problem": "problems",
     "list_problems": "problems",
     "load_problem": "problems",
@@ -112,7 +117,8 @@ __all__ = [
     "gravity_loads", "gravity_accelerations", "point_load", "problem_loads", "sphere_directions",
     "clamp_forces", "load_margin", "ForceResult", "stress", "StressResult",
     # plans and pictures
-    "plan", "Plan", "clamp_scene", "plot_scene", "save_scene", "plot_clamp_model",
+    "plan", "Plan", "PlanOptions", "Verdict", "clamp_scene", "plot_scene", "save_scene", "plot_clamp_model",
     # units and errors
-    "GRAVITY", "DEFAULT_THICKNESS", "unit_scale", "GraspoptError",
+    "GRAVITY", "DEFAULT_THICKNESS", "unit_scale", "GraspoptError", "BadInputError", "InfeasibleDemandError",
+    "ResourceLimitError",
 ]

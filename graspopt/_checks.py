@@ -13,6 +13,9 @@ import numpy as np
 
 __all__ = [
     "GraspoptError",
+    "BadInputError",
+    "InfeasibleDemandError",
+    "ResourceLimitError",
     "finite_array",
     "finite_number",
     "positive",
@@ -60,10 +63,24 @@ MAX_CLAMPS = 100
 
 
 class GraspoptError(ValueError):
-    """Base of graspopt's own errors: bad input, or a problem with no solution.
+    """Base of graspopt's own errors; raised as itself, it means bad input, named.
 
-    Subclasses ``ValueError`` so existing ``except ValueError`` code keeps working.
+    Subclasses ``ValueError`` so existing ``except ValueError`` code keeps working. The command
+    line exits 2 for it (and :class:`BadInputError`), 1 for :class:`InfeasibleDemandError` and
+    :class:`ResourceLimitError`, and 3 for any other exception (an internal error).
     """
+
+
+class BadInputError(GraspoptError):
+    """An argument, file or value the user can fix (the message names it)."""
+
+
+class InfeasibleDemandError(GraspoptError):
+    """A well-formed demand that no plan can meet (the physical reason named)."""
+
+
+class ResourceLimitError(GraspoptError):
+    """A computation refused for its size (unknowns, faces, bytes): the limit and how to change it named."""
 
 
 def _real(name, value, expected):

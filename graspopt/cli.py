@@ -1,8 +1,11 @@
 """The ``graspopt`` command line.
 
 Exit codes: 0 success (a plan: PASS), 1 a FAIL verdict (no feasible grasp, clamps that cannot
-hold the loads with the safety factor, stress or sag over the allowable), 2 bad input (the
-message names it). Output files are written atomically; a FAIL plan is still written to
+hold the loads with the safety factor, stress or sag over the allowable) or a demand refused
+for its size (:class:`graspopt.ResourceLimitError`, :class:`graspopt.InfeasibleDemandError`),
+2 bad input (:class:`graspopt.GraspoptError`, a file that cannot be read, a bad option: the
+message names it), 3 an internal error (any other exception: one line on stderr, the
+traceback written to a file it names). Output files are written atomically; a FAIL plan is still written to
 ``--out`` (its verdict and diagnosis say why) so there is something to look at.
 """
 
@@ -12,6 +15,7 @@ import argparse
 import io
 import importlib.util
 import json
+import os
 import sys
 import warnings
 from pathlib import Path
@@ -20,7 +24,7 @@ import numpy as np
 
 __all__ = ["main"]
 
-EXIT_OK, EXIT_INFEASIBLE, EXIT_BAD_INPUT = 0, 1, 2
+EXIT_OK, EXIT_INFEASIBLE, EXIT_BAD_INPUT, EXIT_INTERNAL = 0, 1, 2, 3
 
 _DESCRIPTION = """\
 Plan clamp grasps for sheet-metal parts and prove that they hold.
@@ -40,8 +44,10 @@ part's weight in any orientation, computes the stress and sag of the held sheet 
 scikit-fem), and ends with a PASS/FAIL verdict line."""
 
 
-class _BadInput(Exception):
-    pass
+def _bad_input(message):
+    from ._checks import BadInputError
+
+    return BadInputError(message)
 
 
 _MESH_OPTION_DEFAULTS = {"units": "m", "thickness": None, "body": "single", "material": "steel", "max_faces": None}
@@ -72,22 +78,22 @@ def _part_or_problem(target, units, thickness, body, material, max_faces=None):
         given = {"units": units, "thickness": thickness, "body": body, "material": material, "max_faces": max_faces}
         for option, value in given.items():
             if value != _MESH_OPTION_DEFAULTS[option]:
-                raise _BadInput(f"--{option.replace('_', '-')} applies to mesh files; the problem {target!r} states its own")
+                raise _bad_input(f"--{option.replace('_', '-')} applies to mesh files; the problem {target!r} states its own")
         return load_problem(target)
     if not path.exists():
         known = ", ".join(list_problems())
-        raise _BadInput(f"{target}: no such file, and not a bundled problem (bundled: {known})")
+        raise _bad_input(f"{target}: no such file, and not a bundled problem (bundled: {known})")
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", MeshWarning)
         try:
             part = Part.from_file(path, thickness=thickness, units=units, material=material, body=body,
                                   max_faces=max_faces)
         except BodySelectionError as error:
-            raise _BadInput(error.advice(lambda value: f"--body {value}")) from None
+            raise _bad_input(error.advice(lambda value: f"--body {value}")) from None
     for warning in caught:
         text = str(warning.message)
         if "implausible" in text:
-            raise _BadInput(f"{target}: {text} (check --units)")
+            raise _bad_input(f"{target}: {text} (check --units)")
         print(f"warning: {target}: {text}", file=sys.stderr)
     return part
 
@@ -107,6 +113,7 @@ def _cmd_problems(args):
 
 
 def _cmd_info(args):
+    from ._checks import BadInputError
     from .meshfile import list_bodies
     from .part import describe_bodies, describe_mesh
 
@@ -127,7 +134,7 @@ def _cmd_info(args):
         print()
     try:
         part = _part_or_problem(args.mesh, args.units, args.thickness, args.body, "steel", args.max_faces)
-    except _BadInput as error:
+    except BadInputError as error:
         if len(bodies) > 1 and args.body == "single":
             print(f"{error}")
             return EXIT_OK
@@ -170,7 +177,7 @@ def _cmd_plan(args):
     outputs = {"--out": args.out, "--figure": args.figure, "--scene": args.scene, "--report": args.report}
     check_outputs(outputs, _inputs_of(None, args))  # before any work
     if args.report is not None and importlib.util.find_spec("plotly") is None:
-        raise _BadInput("--report: the HTML report needs plotly: pip install graspopt[report]")
+        raise _bad_input("--report: the HTML report needs plotly: pip install graspopt[report]")
     target = _part_or_problem(args.target, args.units, args.thickness, args.body, args.material, args.max_faces)
     inputs = _inputs_of(target, args)
     check_outputs(outputs, inputs)
@@ -228,16 +235,16 @@ def _cmd_report(args):
 
     path = Path(args.plan)
     if not path.exists():
-        raise _BadInput(f"{args.plan}: no such file")
+        raise _bad_input(f"{args.plan}: no such file")
     check_outputs({"--out": args.out}, [args.plan, args.part])
     if importlib.util.find_spec("plotly") is None:
-        raise _BadInput("report: the HTML report needs plotly: pip install graspopt[report]")
+        raise _bad_input("report: the HTML report needs plotly: pip install graspopt[report]")
     from .plans import Plan
     from .problems import load_source
 
     data = read_json(path, expect=dict)
     if "grasp" not in data:
-        raise _BadInput(f"{args.plan}: not a plan written by 'graspopt plan --out'")
+        raise _bad_input(f"{args.plan}: not a plan written by 'graspopt plan --out'")
     planned = Plan.from_dict(data, args.plan)
     part = constraints = None
     if args.part is not None:
@@ -265,12 +272,12 @@ def _cmd_measures(args):
 
     path = Path(args.grasp)
     if not path.exists():
-        raise _BadInput(f"{args.grasp}: no such file")
+        raise _bad_input(f"{args.grasp}: no such file")
     data = read_json(path, expect=dict)
     with reading(args.grasp):
         grasp, lengths = _grasp_from_json(data, args.grasp)
     if grasp.batch_shape:
-        raise _BadInput(f"{args.grasp}: points: expected one grasp, shape (n, d), got {grasp.points.shape}")
+        raise _bad_input(f"{args.grasp}: points: expected one grasp, shape (n, d), got {grasp.points.shape}")
     names = measure_names() if lengths is not None else [n for n in measure_names() if n != "sdqm"]
     values = {name: float(evaluate(name, grasp, lengths)) for name in names}
     values["force_closure"] = bool(is_force_closure(grasp))
@@ -295,17 +302,17 @@ def _grasp_from_json(data, source):
         return written.grasp, written.part_summary.lengths
     if "problem" in data:
         if not isinstance(data["problem"], str):
-            raise _BadInput(f"{source}: 'problem' must be a problem name or TOML path")
+            raise _bad_input(f"{source}: 'problem' must be a problem name or TOML path")
         problem = load_problem(data["problem"])
         if "faces" not in data:
-            raise _BadInput(f"{source}: 'faces' is required with 'problem'")
+            raise _bad_input(f"{source}: 'faces' is required with 'problem'")
         if problem.planar:
             return problem.part.grasp(data["faces"], mu=problem.contact.mu), problem.part.lengths
         grasp = problem.part.grasp(data["faces"], data.get("barycentric"), **problem.contact.kwargs())
         return grasp, problem.part.lengths
     missing = [key for key in ("points", "normals") if key not in data]
     if missing:
-        raise _BadInput(f"{source}: missing field(s) {missing}; give points and normals, or problem and faces")
+        raise _bad_input(f"{source}: missing field(s) {missing}; give points and normals, or problem and faces")
     fields = {key: value for key, value in data.items() if key != "lengths"}
     return Grasp.from_dict(fields, source), data.get("lengths")
 
@@ -419,17 +426,38 @@ def main(argv=None) -> int:
     if getattr(args, "run", None) is None:
         parser.print_help()
         return EXIT_BAD_INPUT
+    from ._checks import GraspoptError, InfeasibleDemandError, ResourceLimitError
+
     try:
         with np.errstate(all="ignore"):
             return args.run(args)
     except BrokenPipeError:  # the reader went away (graspopt info part.stl | head): not an error of ours
         sys.stderr.close()
         return EXIT_OK
-    except (_BadInput, ValueError, OSError) as error:
+    except (InfeasibleDemandError, ResourceLimitError) as error:
+        print(f"graspopt {args.command}: FAIL: {error}", file=sys.stderr)
+        return EXIT_INFEASIBLE
+    except (GraspoptError, OSError) as error:
         print(f"graspopt {args.command}: error: {error}", file=sys.stderr)
         return EXIT_BAD_INPUT
     except KeyboardInterrupt:
         return 130
+    except Exception as error:  # noqa: BLE001 - a bug of ours: say so in one line, keep the traceback
+        print(f"graspopt {args.command}: internal error: {type(error).__name__}: {error} (the traceback is in "
+              f"{_write_traceback()}; please report it)", file=sys.stderr)
+        return EXIT_INTERNAL
+
+
+def _write_traceback():
+    """Write the current exception's traceback to a new file in the temporary folder; its path."""
+    import tempfile
+    import traceback
+
+    handle, path = tempfile.mkstemp(prefix="graspopt-internal-error-", suffix=".txt")
+    with os.fdopen(handle, "w") as file:
+        file.write(f"graspopt {_version()} {' '.join(sys.argv)}\n")
+        traceback.print_exc(file=file)
+    return path
 
 
 if __name__ == "__main__":

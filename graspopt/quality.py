@@ -13,6 +13,7 @@ call per grasp, built on a thread pool for large batches and kept for the next c
 from __future__ import annotations
 
 import hashlib
+import inspect
 import math
 import os
 import threading
@@ -758,7 +759,7 @@ class Measure:
 
 
 MEASURES = {
-    "sdqm": Measure("sdqm", lambda g, lengths, normalize="edges", **kw: sdqm(g, lengths, normalize), True, True,
+    "sdqm": Measure("sdqm", lambda g, lengths, normalize="edges": sdqm(g, lengths, normalize), True, True,
                     "standard deviation based quality (distribution of the contacts)"),
     "agp": Measure("agp", lambda g, lengths, **kw: agp(g, **kw), True, True,
                    "area of the grasp polygon"),
@@ -816,4 +817,11 @@ def evaluate(measure, grasp, lengths=None, **options) -> np.ndarray:
         grasp = as_grasp(grasp)
     if entry.name == "sdqm" and lengths is None:
         raise GraspoptError("lengths: the sdqm measure needs the characteristic lengths (Part.lengths)")
+    if options:
+        function = {"sdqm": sdqm, "agp": agp, "msv": msv, "lbw": lbw, "vgw": vgw}.get(entry.name)
+        accepted = ({"normalize"} if entry.name == "sdqm" else
+                    None if function is None else set(inspect.signature(function).parameters) - {"grasp", "points"})
+        unknown = sorted(set(options) - accepted) if accepted is not None else []
+        if unknown:
+            raise GraspoptError(f"{entry.name}: unknown option(s) {unknown}; expected some of {sorted(accepted)}")
     return np.asarray(entry.function(grasp, lengths, **options), dtype=float)

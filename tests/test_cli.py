@@ -95,6 +95,39 @@ def test_element_size_is_in_the_runs_units(tmp_path, monkeypatch):
     assert seen["element_size"] == pytest.approx(0.02)
 
 
+def test_an_internal_error_exits_3_in_one_line_with_the_traceback_in_a_file(monkeypatch):
+    import graspopt.planner
+
+    def broken(*args, **kwargs):
+        return 1 / 0
+
+    monkeypatch.setattr(graspopt.planner, "plan", broken)
+    done = run("plan", "sheet", "--clamps", "3")
+    assert done.returncode == 3 and "Traceback" not in done.stderr
+    (line,) = done.stderr.strip().splitlines()
+    assert "internal error: ZeroDivisionError" in line
+    path = line.split("the traceback is in ")[1].split(";")[0]
+    text = open(path).read()
+    os.remove(path)
+    assert "Traceback" in text and "in broken" in text
+
+
+@pytest.mark.parametrize("error, code", [(go.GraspoptError("bad"), 2), (go.BadInputError("bad"), 2),
+                                         (go.ResourceLimitError("too big"), 1), (go.InfeasibleDemandError("no"), 1),
+                                         (ValueError("a bug"), 3)])
+def test_exit_codes_follow_the_error_hierarchy(monkeypatch, error, code):
+    import graspopt.planner
+
+    def failing(*args, **kwargs):
+        raise error
+
+    monkeypatch.setattr(graspopt.planner, "plan", failing)
+    done = run("plan", "sheet", "--clamps", "3")
+    assert done.returncode == code and str(error) in done.stderr
+    if code == 3:
+        os.remove(done.stderr.split("the traceback is in ")[1].split(";")[0])
+
+
 def test_measures_of_a_written_plan(tmp_path):
     out = tmp_path / "plan.json"
     assert main(["plan", "sheet", "--clamps", "3", "--method", "sample", "--out", str(out), "--no-stress", "--quiet"]) == 0

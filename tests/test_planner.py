@@ -378,3 +378,68 @@ def test_layout_search_options_are_parameters_of_choose_layout():
 def test_layout_options_are_checked():
     with pytest.raises(ValueError, match="layout_options"):
         go.plan("sheet", 4, objective="deflection", layout_options={"draws": 10})
+
+
+def test_unknown_options_are_errors_and_options_records_are_the_keywords():
+    with pytest.raises(go.GraspoptError, match=r"unknown option\(s\) \['metod'\]"):
+        go.plan("sheet", 3, metod="sample")
+    options = go.PlanOptions(method="sample", m=30, stress=False)
+    by_record = go.plan("sheet", 3, options=options)
+    by_keywords = go.plan("sheet", 3, method="sample", m=30, stress=False)
+    np.testing.assert_array_equal(by_record.grasp.points, by_keywords.grasp.points)
+    with pytest.raises(go.GraspoptError, match="element_size"):
+        go.plan("sheet", 3, element_size=-1.0)
+
+
+def test_element_size_reaches_the_stress_analysis():
+    coarse = go.plan("sheet", 3, method="sample", m=30, element_size=0.2)
+    fine = go.plan("sheet", 3, method="sample", m=30, element_size=0.05)
+    np.testing.assert_array_equal(coarse.grasp.points, fine.grasp.points)
+    assert coarse.stress_result.mesh.vertices.shape[0] < fine.stress_result.mesh.vertices.shape[0]
+
+
+def test_every_stage_is_timed():
+    result = go.plan("sheet", 3, method="sample", m=30)
+    for stage in ("part", "clamps", "loads", "search", "forces", "stress", "evaluate", "margins", "verdict", "total"):
+        assert result.timings[stage] >= 0.0, stage
+    assert result.timings["total"] >= result.timings["search"] + result.timings["stress"]
+
+
+def test_advice_never_repeats_what_the_run_tried():
+    from graspopt.planner import _advise, _remedies
+    from graspopt.plans import Diagnosis
+
+    large = go.ClampModel.large()
+    diagnosis = Diagnosis("of 10 grasps, 0 feasible", {"collision_clamp": 10}, "collision_clamp", 10, 0, 500, "large clamp")
+    untried = _advise(diagnosis, large, 3, set())
+    assert "2 clamps (--clamps 2)" in untried.advice and "the medium clamp" in untried.advice
+    tried = _advise(diagnosis, large, 3, {("count", 2), ("clamp", "medium"), ("clamp", "small")})
+    assert "--clamps 2" not in tried.advice and "--clamp medium" not in tried.advice
+    assert "narrower jaws" in tried.advice
+    # a small clamp that collides with the part: no smaller preset to suggest
+    small = go.ClampModel.small()
+    part_hit = Diagnosis("x", {"collision_part": 5}, "collision_part", 5, 0, 500, "small clamp")
+    assert "--clamp small" not in _advise(part_hit, small, 3, {("clamp", "small"), ("count", 3)}).advice
+    # a reach failure where no face can hold the clamp: fewer clamps cannot help
+    assert _remedies("reach", large, 3, holding=0) == []
+
+
+def test_auto_clamp_and_count_walk_the_remedies_before_the_fail():
+    """Tiny squares where 3 small clamps collide: the planner itself tries 2 clamps before the FAIL,
+    lists what it tried, and suggests none of it again."""
+    def square(size):
+        return go.Part(go.shapes.flat_pattern([[0, 0], [size, 0], [size, size], [0, size]], n_faces=80),
+                       thickness=0.001)
+
+    crowded = go.plan(square(0.012), "auto", method="sample", m=60, stress=False, max_clamps=4)
+    assert crowded.verdict.tried == ("3 clamps, small clamp: no feasible grasp (collision_clamp)",
+                                     "2 clamps, small clamp: no feasible grasp (collision_clamp)")
+    advice = crowded.diagnosis.advice
+    assert "--clamps 2" not in advice and "--clamp small" not in advice and "narrower jaws" in advice
+    assert "tried: 3 clamps, small clamp" in crowded.summary()
+    weak = go.plan(square(0.02), "auto", method="sample", m=60, stress=False, max_clamps=4)
+    assert weak.verdict.tried[-1] == "2 clamps, small clamp: cannot hold the loads" and weak.grasp.n_contacts == 2
+    assert weak.verdict.failed[0].name == "forces" and "more clamps" not in weak.verdict.line()
+    # a fixed count does not walk: it says what to try
+    fixed = go.plan(square(0.012), 3, method="sample", m=60, stress=False)
+    assert len(fixed.verdict.tried) == 1 and "2 clamps (--clamps 2)" in fixed.diagnosis.advice

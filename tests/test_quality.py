@@ -603,3 +603,11 @@ def test_lbw_where_qhull_must_joggle_is_the_unjoggled_hulls():
                 ConvexHull(wrenches, qhull_options=options)
         distance, _ = independent_hull_metrics(wrenches, qhull_options="QJ")
         assert value == pytest.approx(distance, rel=1e-13)
+
+
+@pytest.mark.parametrize("measure", ["sdqm", "agp", "msv", "lbw", "vgw"])
+def test_evaluate_refuses_unknown_options(measure):
+    grasp = go.Grasp([[0, 0, 0], [1, 0, 0], [0, 1, 0]], [[0, 0, 1]] * 3)
+    with pytest.raises(go.GraspoptError, match=r"unknown option\(s\) \['typo_option'\]"):
+        go.evaluate(measure, grasp, [1.0, 1.0, 1.0], typo_option=3)
+

@@ -88,7 +88,7 @@ from __future__ import annotations
 import numpy as np
 import trimesh
 
-from .._checks import GraspoptError
+from .._checks import GraspoptError, ResourceLimitError
 from .. import _checks
 from .loading import as_accelerations, as_point_loads, check_grasp
 from .mesh import DEFAULT_PAD_RADIUS, farther_than, held_vertices, loaded_faces, orient_faces, refine_mid_surface, vertex_normals
@@ -207,7 +207,7 @@ def solid_stress(
     )
     # P2 tetrahedra of the prism layer: 2 v vertex nodes and about 7 v edge nodes, 3 unknowns each
     if 27 * len(vertices) > max_unknowns:
-        raise GraspoptError(
+        raise ResourceLimitError(
             f"the solid model of this part would have about {27 * len(vertices)} unknowns, more than "
             f"max_unknowns={max_unknowns}; pass a larger element_size or pad_element_size, raise "
             "max_unknowns, or use model='shell'"
