@@ -13,7 +13,7 @@ import base64
 import dataclasses
 import types
 import typing
-from typing import Any, Union
+from typing import Annotated, Any, Union
 
 import numpy as np
 
@@ -23,7 +23,11 @@ from ._files import json_ready
 __all__ = ["Float32Field", "record_data", "record_from_data", "encode_value", "decode_value", "as_float"]
 
 #: The annotation of an array written compactly: base64 of little-endian float32 with its shape.
-Float32Field = typing.NewType("Float32Field", np.ndarray)
+Float32Field = Annotated[np.ndarray, "float32 base64"]
+
+
+def _is_float32(annotation: object) -> bool:
+    return typing.get_origin(annotation) is Annotated and "float32 base64" in getattr(annotation, "__metadata__", ())
 
 _NON_FINITE = {"nan": float("nan"), "inf": float("inf"), "-inf": float("-inf"),
                "NaN": float("nan"), "Infinity": float("inf"), "-Infinity": float("-inf")}
@@ -48,7 +52,7 @@ def as_float(value: object) -> float:
 
 def encode_value(value: object, annotation: object = Any) -> object:
     """``value`` as JSON-ready data, written as its annotation says (records, arrays, float32 fields)."""
-    if annotation is Float32Field and value is not None:
+    if _is_float32(annotation) and value is not None:
         array = np.ascontiguousarray(value, dtype="<f4")
         return {"shape": list(array.shape), "float32_base64": base64.b64encode(array.tobytes()).decode("ascii")}
     if dataclasses.is_dataclass(value) and not isinstance(value, type):
@@ -74,9 +78,9 @@ def record_data(record: object) -> dict:
     >>> record_data(Point(np.array([1.0, np.inf, 0.0])))
     {'xyz': [1.0, 'inf', 0.0], 'label': None}
     """
-    hints = typing.get_type_hints(type(record))
+    hints = typing.get_type_hints(type(record), include_extras=True)
     return {f.name: encode_value(getattr(record, f.name), hints[f.name])
-            for f in dataclasses.fields(record) if f.metadata.get("serialise", True)}
+            for f in dataclasses.fields(record) if f.metadata.get("serialise", True)}  # type: ignore[arg-type]
 
 
 def _item_annotation(annotation: object) -> object:
@@ -101,7 +105,7 @@ def decode_value(value: object, annotation: object, where: str) -> object:
         if optional or annotation is Any:
             return None
         raise GraspoptError(f"{where}: null where a value is required")
-    if annotation is Float32Field:
+    if _is_float32(annotation):
         if not isinstance(value, dict) or set(value) != {"shape", "float32_base64"}:
             raise GraspoptError(f"{where}: expected {{'shape', 'float32_base64'}}")
         raw = base64.b64decode(value["float32_base64"].encode("ascii"), validate=True)
@@ -168,7 +172,7 @@ def record_from_data(cls: type, data: object, where: str = "record") -> Any:
     """
     if not isinstance(data, dict):
         raise GraspoptError(f"{where}: expected an object, got {type(data).__name__}")
-    hints = typing.get_type_hints(cls)
+    hints = typing.get_type_hints(cls, include_extras=True)
     stored = [f for f in dataclasses.fields(cls) if f.metadata.get("serialise", True)]
     unknown = sorted(set(data) - {f.name for f in stored})
     if unknown:

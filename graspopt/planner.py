@@ -237,7 +237,9 @@ def _resolve_part(problem_or_part: Any) -> tuple[Part, Problem | None]:
     if isinstance(problem_or_part, Problem):
         if problem_or_part.planar:
             raise GraspoptError("problem: plan() needs a 3D sheet-metal part; planar problems are for the measure studies")
-        return problem_or_part.part, problem_or_part
+        part = problem_or_part.part
+        assert isinstance(part, Part)  # a 3D problem's part
+        return part, problem_or_part
     if isinstance(problem_or_part, Part):
         return problem_or_part, None
     raise GraspoptError(f"problem_or_part: expected a Problem, a Part or a problem name/path, got {type(problem_or_part).__name__}")
@@ -445,6 +447,7 @@ def _ranked_candidates(result: SearchResult, part: Part, constraints: Constraint
         candidates, qualities = result.top(FORCE_CANDIDATES)
     else:
         g = result.grasp
+        assert g is not None  # a found grasp
         candidates = g.replace(points=g.points[None], normals=g.normals[None],
                                faces=None if g.faces is None else g.faces[None],
                                barycentric=None if g.barycentric is None else g.barycentric[None])
@@ -497,7 +500,7 @@ def _attempt(settings: Settings, cases: LoadCases, n: int, constraints: Constrai
     batch = _forces(settings, cases, candidates)
     held = np.flatnonzero(np.atleast_1d(batch.ok))
     chosen = int(held[0]) if len(held) else 0
-    within = None if layout is None or not settings.layout["auto"] else bool(layout.meets_limits[chosen])
+    within = None if layout is None or not (settings.layout or {})["auto"] else bool(layout.meets_limits[chosen])
     return Attempt(n, constraints, result, candidates[chosen], float(qualities[chosen]), _pick(batch, chosen),
                    search_time, time.perf_counter() - start - (0.0 if layout is None else layout.seconds),
                    candidates=candidates, candidate_qualities=qualities, held=held, rank=chosen, layout=layout,
@@ -523,6 +526,7 @@ def _diagnose(settings: Settings, constraints: Constraints, n: int) -> tuple[Dia
         rejected = ", ".join(f"{kind} {count}" for kind, count in sorted(counts.items(), key=lambda kv: -kv[1]))
         message = (f"of {len(kinds)} random {n}-clamp grasps with the {clamp.name}, {int(ok.sum())} are feasible; "
                    f"rejected by {rejected}")
+    assert draws.grasps is not None  # unconstrained draws
     nearest = draws.grasps[int(np.argsort(-draws.qualities, kind="stable")[0])]
     return Diagnosis(message, counts, binding, int(len(kinds)), int(ok.sum()), holding, clamp.name), nearest
 
@@ -635,6 +639,7 @@ def _walk_remedies(settings: Settings, cases: LoadCases, attempts: list[Attempt]
         base = attempts[0]
         n = value if kind == "count" else base.n
         clamp = clamp_preset(value) if kind == "clamp" else base.clamp
+        assert clamp is not None  # the walk runs with clamp="auto": every attempt has a clamp
         settings.say(f"remedy: {n} clamps with the {clamp.name}")
         candidate = _attempt(settings, cases, n, Constraints(clamp=clamp))
         attempts.append(candidate)
@@ -688,12 +693,12 @@ def _layout_candidates(settings: Settings, n: int, constraints: Constraints | No
     layout = settings.layout
     assert layout is not None
     search = {"m": max(settings.m, LAYOUT_DRAWS), "verify": LAYOUT_VERIFIED, **layout["search"]}
-    choice = choose_layout(settings.part, n, layout["objective"], constraints=constraints, seed=settings.seed,
+    choice: Any = choose_layout(settings.part, n, layout["objective"], constraints=constraints, seed=settings.seed,
                            max_deflection=layout["max_deflection"], max_stress=layout["max_stress"],
                            include=candidates[0] if candidates.faces is not None else None,
                            grasp_kwargs=settings.grasp_kwargs, **search, **layout["options"])
     settings.say(f"{n} clamps: {choice.evaluated} layouts by {layout['objective']} in {choice.seconds:.1f} s")
-    qualities = np.asarray(evaluate(settings.measure, choice.grasps, settings.part.lengths), dtype=float)
+    qualities = np.asarray(evaluate(settings.measure, choice.grasps, settings.part.lengths), dtype=np.float64)
     return choice.grasps, qualities, choice
 
 

@@ -550,7 +550,8 @@ def _forces_data(forces: ForceResult | None) -> dict | None:
 def _forces_from(data: dict | None) -> ForceResult | None:
     if data is None:
         return None
-    closing, jaw_forces = (decode_value(data[k], np.ndarray, f"forces.{k}") for k in ("closing", "jaw_forces"))
+    closing, jaw_forces = (np.asarray(decode_value(data[k], np.ndarray, f"forces.{k}"), dtype=float)
+                           for k in ("closing", "jaw_forces"))
     return ForceResult(str(data["status"]), closing, jaw_forces, as_float(data["objective"]),
                        as_float(data["residual"]), str(data["message"]))
 
@@ -675,7 +676,7 @@ class Plan:
     def to_dict(self) -> dict:
         """The plan as JSON-ready data: the whole schema (:func:`plan_schema`), with ``format``."""
         data: dict[str, Any] = {"format": PLAN_FORMAT}
-        hints = typing.get_type_hints(Plan)
+        hints = typing.get_type_hints(Plan, include_extras=True)
         for f in _stored_fields():
             value = getattr(self, f.name)
             data[f.name] = json_ready(_CUSTOM[f.name][0](value)) if f.name in _CUSTOM else encode_value(value, hints[f.name])
@@ -710,8 +711,8 @@ class Plan:
         unknown = sorted(set(data) - {"format"} - {f.name for f in _stored_fields()})
         if unknown:
             raise GraspoptError(f"{source}: unknown key(s) {unknown}")
-        hints = typing.get_type_hints(Plan)
-        values = {}
+        hints = typing.get_type_hints(Plan, include_extras=True)
+        values: dict[str, Any] = {}
         with reading(source):
             for f in _stored_fields():
                 if f.name not in data:

@@ -319,7 +319,8 @@ def list_problems(planar=None) -> dict:
     for path in _bundled():
         with open(path, "rb") as handle:
             data = tomllib.load(handle)
-        part = data.get("part") if isinstance(data.get("part"), dict) else {}
+        table = data.get("part")
+        part = table if isinstance(table, dict) else {}
         if planar is None or (part.get("generator") in PLANAR_GENERATORS) == planar:
             out[str(data.get("name", path.stem))] = str(data.get("description", ""))
     return dict(sorted(out.items()))

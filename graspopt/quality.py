@@ -297,8 +297,8 @@ def hull_area_2d(points) -> np.ndarray | float:
     chunk = max(1, 4_000_000 // max(n**3, 1))
     for lo in range(0, len(flat), chunk):
         area[lo : lo + chunk] = _hull_area_block(flat[lo : lo + chunk])
-    area = area.reshape(batch)
-    return float(area) if area.ndim == 0 else area
+    shaped = area.reshape(batch)
+    return float(shaped) if shaped.ndim == 0 else shaped
 
 
 def _hull_area_block(p: np.ndarray) -> np.ndarray:
@@ -821,7 +821,7 @@ def evaluate(measure, grasp, lengths=None, **options) -> np.ndarray:
         function = {"sdqm": sdqm, "agp": agp, "msv": msv, "lbw": lbw, "vgw": vgw}.get(entry.name)
         accepted = ({"normalize"} if entry.name == "sdqm" else
                     None if function is None else set(inspect.signature(function).parameters) - {"grasp", "points"})
-        unknown = sorted(set(options) - accepted) if accepted is not None else []
-        if unknown:
-            raise GraspoptError(f"{entry.name}: unknown option(s) {unknown}; expected some of {sorted(accepted)}")
+        if accepted is not None and set(options) - accepted:
+            raise GraspoptError(f"{entry.name}: unknown option(s) {sorted(set(options) - accepted)}; "
+                                f"expected some of {sorted(accepted)}")
     return np.asarray(entry.function(grasp, lengths, **options), dtype=float)

@@ -153,3 +153,21 @@ def test_records_are_frozen_and_annotated():
     assert "verdict" in plan_fields and plan_fields["verdict"] is plans.Verdict
     with pytest.raises(dataclasses.FrozenInstanceError):
         plans.Criterion("sag", 1.0, 2.0, True).passed = False
+
+
+#: The modules the type check covers (strict for the first three, see pyproject.toml [tool.mypy]).
+TYPED_MODULES = ["graspopt/plans.py", "graspopt/planner.py", "graspopt/_records.py", "graspopt/_checks.py",
+                 "graspopt/report/data.py", "graspopt/problems.py", "graspopt/quality.py", "graspopt/cli.py"]
+
+
+def test_the_public_plan_modules_type_check():
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    root = Path(go.__file__).parent.parent
+    assert (root / "graspopt" / "py.typed").exists()
+    done = subprocess.run([sys.executable, "-m", "mypy", "--config-file", str(root / "pyproject.toml"),
+                           *TYPED_MODULES], capture_output=True, text=True, cwd=root)
+    assert done.returncode == 0, done.stdout + done.stderr
+    assert "Success: no issues found" in done.stdout

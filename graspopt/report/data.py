@@ -320,7 +320,7 @@ def report_data(plan, part=None, constraints=None, fields=None, max_faces=MAX_FA
     closing = plan.closing
     clearances = (np.full(grasp.n_contacts, np.nan) if plan.feasibility is None
                   else np.asarray(plan.feasibility.clearances, dtype=float))
-    violations_by_clamp = {}
+    violations_by_clamp: dict[int, list[str]] = {}
     for v in (plan.feasibility.violations if plan.feasibility is not None else ()):
         violations_by_clamp.setdefault(int(v.clamp), []).append(v.kind)
     bodies, obstacles, keep_out = [None] * grasp.n_contacts, [], []
@@ -350,7 +350,7 @@ def report_data(plan, part=None, constraints=None, fields=None, max_faces=MAX_FA
          "other": None if v.other is None else int(v.other), "position": _list(grasp.points[int(v.clamp)])}
         for v in (plan.feasibility.violations if plan.feasibility is not None else ())
     ]
-    keep_out_faces = []
+    keep_out_faces: dict | None = None
     if constraints is not None and part is not None and len(constraints.keep_out_faces):
         faces = np.asarray(constraints.keep_out_faces)
         faces = faces[faces < len(part.mesh.faces)]
@@ -379,7 +379,7 @@ def report_data(plan, part=None, constraints=None, fields=None, max_faces=MAX_FA
         "violations": violations,
         "obstacles": obstacles,
         "keep_out": keep_out,
-        "keep_out_faces": keep_out_faces or None,
+        "keep_out_faces": keep_out_faces,
         "tradeoff": _tradeoff(plan),
         "search": {"method": plan.search.method, "measure": plan.search.measure, "objective": plan.search.objective,
                    "quality": plan.search.quality, "evaluated": plan.search.evaluated, "drawn": plan.search.drawn,
