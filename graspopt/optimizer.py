@@ -37,7 +37,9 @@ Constraints: a feasible-direction (gradient projection) method
 
 from __future__ import annotations
 
+import dataclasses
 import weakref
+from dataclasses import dataclass
 from typing import Callable
 
 import numpy as np
@@ -57,6 +59,7 @@ __all__ = [
     "GRADIENTS",
     "register_gradient",
     "optimize",
+    "OptimizeOptions",
 ]
 
 #: Relative size under which a principal deviation counts as zero (its gradient term is 0).
@@ -496,8 +499,241 @@ def _as_starts(part, start, n):
     return faces.copy(), np.clip(bary, 0.0, None)
 
 
-def optimize(part, n_clamps, constraints=None, start=None, seed=None, measure="sdqm", starts=6, m=300,
-             max_iter=60, step=None, tol=None, inset=None, contact=None, mu=None, cone_edges=None) -> SearchResult:
+@dataclass(frozen=True)
+class OptimizeOptions:
+    """The tuning options of :func:`optimize` (its keyword arguments), with their defaults.
+
+    Examples
+    --------
+    >>> OptimizeOptions(max_iter=10).starts
+    6
+    """
+
+    starts: int = 6
+    m: int = 300
+    max_iter: int = 60
+    step: float | None = None
+    tol: float | None = None
+    inset: float | None = None
+    contact: str | None = None
+    mu: float | None = None
+    cone_edges: int | None = None
+
+
+@dataclass(frozen=True)
+class _Run:
+    """What one optimisation works with: the part, the measure, the constraints and the lengths."""
+
+    part: Part
+    n: int
+    name: str
+    constraints: Constraints | None
+    kwargs: dict
+    step: float
+    tol: float
+    inset: float
+    scale: float
+    walker: SurfaceWalker
+
+    def grasps(self, faces: np.ndarray, bary: np.ndarray) -> Grasp:
+        return self.part.grasp(faces, bary, **self.kwargs)
+
+    def feasibility(self, faces: np.ndarray, bary: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        if self.constraints is None:
+            return np.ones(len(faces), bool), np.full(len(faces), "", dtype=object)
+        return self.constraints.feasible(self.part, self.grasps(faces, bary), return_kinds=True)
+
+    def quality(self, points: np.ndarray) -> np.ndarray:
+        return np.asarray(evaluate(self.name, points, self.part.lengths), dtype=float)
+
+
+@dataclass
+class _State:
+    """The iterates of every start (arrays updated in place by :func:`_iterate`)."""
+
+    faces: np.ndarray
+    bary: np.ndarray
+    points: np.ndarray
+    quality: np.ndarray
+    feasible: np.ndarray
+    alpha: np.ndarray
+    live: np.ndarray
+    fresh: np.ndarray  # fcl directions computed at the current iterate
+    fcl_normals: np.ndarray  # clearance constraints: slot 0 the nearest other clamp, slot 1 the part or an obstacle
+    fcl_active: np.ndarray
+    evaluated: int
+
+    @classmethod
+    def start(cls, run: _Run, faces: np.ndarray, bary: np.ndarray) -> _State:
+        s, n = len(faces), run.n
+        points = run.part.point_at(faces, bary)
+        feasible, _ = run.feasibility(faces, bary)
+        return cls(faces, bary, points, run.quality(points), feasible, np.full(s, run.step), np.ones(s, bool),
+                   np.zeros(s, bool), np.zeros((s, n, 2, 3)), np.zeros((s, n, 2), bool), s)
+
+    def copy(self) -> _State:
+        return _State(**{key: value.copy() if isinstance(value, np.ndarray) else value
+                         for key, value in vars(self).items()})
+
+
+def _run_of(part: object, n_clamps: int, constraints: Constraints | None, measure: str,
+            options: OptimizeOptions) -> _Run:
+    """The checked arguments of :func:`optimize`."""
+    part, model = ContactModel.of(part, options.contact, options.mu, options.cone_edges)
+    if not isinstance(part, Part):
+        raise GraspoptError(f"part: expected a graspopt.Part or a 3D Problem, got {type(part).__name__}")
+    _checks.count("n_clamps", n_clamps, 2, _checks.MAX_CLAMPS)
+    name = str(measure).lower()
+    if name not in GRADIENTS:
+        raise GraspoptError(f"measure: {measure!r} has no registered gradient; expected one of {sorted(GRADIENTS)}")
+    if constraints is not None and not isinstance(constraints, Constraints):
+        raise GraspoptError(f"constraints: expected a graspopt.Constraints or None, got {type(constraints).__name__}")
+    for label, value in (("starts", options.starts), ("m", options.m), ("max_iter", options.max_iter)):
+        if isinstance(value, bool) or int(value) != value or value < 1:
+            raise GraspoptError(f"{label}: expected an integer >= 1, got {value!r}")
+    scale = float(part.lengths[0])
+    step = 0.05 * scale if options.step is None else float(options.step)
+    tol = 1e-4 * scale if options.tol is None else float(options.tol)
+    inset = 1e-3 * scale if options.inset is None else float(options.inset)
+    if not (np.isfinite(inset) and inset >= 0):
+        raise GraspoptError(f"inset: expected a length >= 0, got {inset!r}")
+    if not (np.isfinite(step) and step > 0):
+        raise GraspoptError(f"step: expected a positive length, got {step!r}")
+    if not (np.isfinite(tol) and 0 < tol <= step):
+        raise GraspoptError(f"tol: expected a positive length <= step, got {tol!r}")
+    blocked = () if constraints is None else constraints.keep_out_faces
+    return _Run(part, int(n_clamps), name, constraints, model.kwargs(), step, tol, inset, scale, _walker(part, blocked))
+
+
+def _directions(run: _Run, state: _State, rows: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The projected ascent direction of each live start (gradient, barrier cones, margins); the
+    starts that cannot move are retired. Returns the moving rows, their directions and largest norms."""
+    n, constraints = run.n, run.constraints
+    f, b, p = state.faces[rows], state.bary[rows], state.points[rows]
+    _, grad = GRADIENTS[run.name](p, run.part.lengths)
+    flat_f, flat_b = f.reshape(-1), b.reshape(-1, 3)
+    direction = grad.reshape(-1, 3)
+    cone_normals, cone_mask = run.walker.barrier_cones(flat_f, flat_b, run.inset)
+    extra_normals, extra_mask = [cone_normals], [cone_mask]
+    reach_radius = np.repeat(state.alpha[rows], n)
+    if constraints is not None:
+        margin, away, regions, region_grad = _cheap_margins(constraints, run.part, p.reshape(-1, 3), 1e-6 * run.scale)
+        extra_normals.append(away[:, None, :])  # moving along `away` shrinks the margin
+        extra_mask.append((margin < reach_radius)[:, None])
+        extra_normals.append(-region_grad)
+        extra_mask.append(regions < reach_radius[:, None])
+        # restoration: in an infeasible grasp, a clamp out of reach or inside a keep-out
+        # region heads for the edge or out of the region first
+        restoring = (~state.feasible[rows]).repeat(n) & (_violation(margin, regions) > 0)
+        repair = -away * (margin < 0)[:, None] + (region_grad * (regions <= 0)[..., None]).sum(1)
+        direction = np.where(restoring[:, None], repair, direction)
+        extra_normals.append(-state.fcl_normals[rows].reshape(-1, 2, 3))
+        extra_mask.append(state.fcl_active[rows].reshape(-1, 2))
+    normals = run.walker.tangent(flat_f[:, None], np.concatenate(extra_normals, axis=1))
+    mask = np.concatenate(extra_mask, axis=1) & (np.linalg.norm(normals, axis=-1) > 1e-12)
+    direction = run.walker.tangent(flat_f, direction)
+    size = np.linalg.norm(direction, axis=-1).reshape(len(rows), n).max(-1)
+    direction = _project_cone(direction, normals, mask).reshape(len(rows), n, 3)
+    largest = np.linalg.norm(direction, axis=-1).max(-1)
+    stuck = largest <= 1e-12 * size
+    state.live[rows[stuck]] = False
+    moving = np.flatnonzero(~stuck)
+    return rows[moving], direction[moving], largest[moving]
+
+
+def _step(run: _Run, state: _State, rows: np.ndarray, direction: np.ndarray, largest: np.ndarray) -> int:
+    """Walk each moving start one step and keep the steps that improve it (or repair it); the
+    step lengths grow on success, shrink on failure. Returns the number of steps accepted."""
+    n, constraints = run.n, run.constraints
+    steps = direction * (state.alpha[rows] / largest)[:, None, None]
+    new_f, new_b, _, _ = run.walker.walk(state.faces[rows].reshape(-1), state.bary[rows].reshape(-1, 3),
+                                         steps.reshape(-1, 3), run.inset)
+    new_f, new_b = new_f.reshape(-1, n), new_b.reshape(-1, n, 3)
+    new_p = run.part.point_at(new_f, new_b)
+    new_q = run.quality(new_p)
+    new_ok, kinds = run.feasibility(new_f, new_b)
+    state.evaluated += len(rows)
+    # a feasible grasp must stay feasible and improve; an infeasible one (a user's start) takes a
+    # step that makes it feasible, reduces its violation, or improves it without increasing the violation
+    improves = new_q > state.quality[rows]
+    accept = improves & new_ok
+    if constraints is not None and not state.feasible[rows].all():
+        h = 1e-6 * run.scale
+        before = _violation(*_cheap_margins(constraints, run.part, state.points[rows].reshape(-1, 3), h)[::2])
+        after = _violation(*_cheap_margins(constraints, run.part, new_p.reshape(-1, 3), h)[::2])
+        before, after = before.reshape(-1, n).sum(1), after.reshape(-1, n).sum(1)
+        repaired = new_ok | (after < before) | (improves & (after <= before))
+        accept = np.where(state.feasible[rows], accept, repaired)
+    acc = rows[accept]
+    state.faces[acc], state.bary[acc] = new_f[accept], new_b[accept]
+    state.points[acc], state.quality[acc] = new_p[accept], new_q[accept]
+    state.feasible[acc] |= new_ok[accept]
+    state.alpha[acc] = np.minimum(state.alpha[acc] * 1.5, run.step * 4.0)
+    state.fresh[acc], state.fcl_active[acc] = False, False
+    blocked = ~accept & ~new_ok & ~state.fresh[rows] & state.feasible[rows]
+    refreshed = _refresh_clearances(run, state, rows[blocked], kinds[blocked])
+    shrink = rows[~accept & ~np.isin(rows, refreshed)]
+    state.alpha[shrink] *= 0.5
+    state.live[rows[state.alpha[rows] < run.tol]] = False
+    return int(accept.sum())
+
+
+def _refresh_clearances(run: _Run, state: _State, rows: np.ndarray, kinds: np.ndarray) -> np.ndarray:
+    """A step blocked by a collision: measure the clearances at the current grasp once, so that the
+    next direction slides along them instead of into them. Returns the rows refreshed."""
+    constraints = run.constraints
+    by_clamp = rows[kinds == "collision_clamp"]
+    if len(by_clamp):
+        assert constraints is not None
+        cutoff = constraints.min_clearance + 2.0 * float(state.alpha[by_clamp].max())
+        minimum, away = _clamp_pair_clearances(constraints, run.part, state.faces[by_clamp], state.bary[by_clamp], cutoff)
+        state.fcl_normals[by_clamp, :, 0] = away
+        state.fcl_active[by_clamp, :, 0] = minimum - constraints.min_clearance < 2.0 * state.alpha[by_clamp, None]
+    by_body = rows[np.isin(kinds, ("collision_part", "collision_obstacle"))]
+    for r in by_body:  # fcl distance queries, one grasp at a time
+        assert constraints is not None
+        clear = constraints.clearances(run.part, run.grasps(state.faces[r], state.bary[r]))
+        state.fcl_normals[r, :, 1] = clear.direction
+        state.fcl_active[r, :, 1] = clear.minimum - constraints.min_clearance < 2.0 * state.alpha[r]
+    refreshed = np.concatenate([by_clamp, by_body])
+    state.fresh[refreshed] = True
+    return refreshed
+
+
+def _result(run: _Run, state: _State, first: _State, drawn: int, notes: list[str], history: list[dict],
+            starts: int, given_start: bool) -> SearchResult:
+    """The best final grasp that passes :meth:`Constraints.check` (else the best feasible start)."""
+    s = len(state.faces)
+    final = run.grasps(state.faces, state.bary)
+    order = np.lexsort((np.arange(s), -state.quality, ~state.feasible))  # feasible first, then by quality
+    chosen_state, best, chosen_ok = state, int(order[0]), True
+    if run.constraints is not None:
+        passing = (int(r) for r in order[state.feasible[order]] if run.constraints.check(run.part, final[r]).ok)
+        chosen = next(passing, None)
+        if chosen is None:
+            good = np.flatnonzero(first.feasible)
+            good = good[np.argsort(-first.quality[good], kind="stable")]
+            chosen = next((int(r) for r in good
+                           if run.constraints.check(run.part, run.grasps(first.faces[r], first.bary[r])).ok), None)
+            if chosen is not None:
+                chosen_state = first
+                notes.append("the optimised grasps failed Constraints.check; returning the best feasible start")
+            else:
+                chosen_ok = False
+                notes.append("no optimised grasp or start passes Constraints.check: the result is infeasible")
+        best = best if chosen is None else chosen
+    if not given_start and s < starts:
+        notes.append(f"only {s} feasible starts")
+    grasps = run.grasps(chosen_state.faces, chosen_state.bary)
+    quality = chosen_state.quality
+    return SearchResult(grasps[best], float(quality[best]), quality.copy(), bool(chosen_ok), run.name,
+                        "optimize", grasps=grasps, drawn=drawn, evaluated=state.evaluated, message="; ".join(notes),
+                        history=history)
+
+
+def optimize(part: object, n_clamps: int, constraints: Constraints | None = None, start: Grasp | None = None,
+             seed: object = None, measure: str = "sdqm", options: OptimizeOptions | None = None,
+             **settings: object) -> SearchResult:
     """Slide the clamps over the surface to a local optimum of a measure, keeping the grasp feasible.
 
     Starts are the ``starts`` best feasible grasps of a best-of-``m`` random run
@@ -541,6 +777,9 @@ def optimize(part, n_clamps, constraints=None, start=None, seed=None, measure="s
         nearest edge) is undefined and the clamp model falls back to an arbitrary one.
     contact, mu, cone_edges : optional
         Contact model; defaults from a Problem, else ``"clamp"``, 0.5, 8.
+    options : OptimizeOptions, optional
+        ``starts`` ... ``cone_edges`` as one record; keyword arguments override its fields (an
+        unknown name is an error).
 
     Returns
     -------
@@ -560,175 +799,37 @@ def optimize(part, n_clamps, constraints=None, start=None, seed=None, measure="s
     >>> result.method, bool(result.quality > best_of_300), result.feasible
     ('optimize', True, True)
     """
-    part, model = ContactModel.of(part, contact, mu, cone_edges)
-    if not isinstance(part, Part):
-        raise GraspoptError(f"part: expected a graspopt.Part or a 3D Problem, got {type(part).__name__}")
-    kwargs = model.kwargs()
-    _checks.count("n_clamps", n_clamps, 2, _checks.MAX_CLAMPS)
-    n = int(n_clamps)
-    name = str(measure).lower()
-    if name not in GRADIENTS:
-        raise GraspoptError(f"measure: {measure!r} has no registered gradient; expected one of {sorted(GRADIENTS)}")
-    if constraints is not None and not isinstance(constraints, Constraints):
-        raise GraspoptError(f"constraints: expected a graspopt.Constraints or None, got {type(constraints).__name__}")
-    for label, value in (("starts", starts), ("m", m), ("max_iter", max_iter)):
-        if isinstance(value, bool) or int(value) != value or value < 1:
-            raise GraspoptError(f"{label}: expected an integer >= 1, got {value!r}")
-    scale = float(part.lengths[0])
-    step = 0.05 * scale if step is None else float(step)
-    tol = 1e-4 * scale if tol is None else float(tol)
-    inset = 1e-3 * scale if inset is None else float(inset)
-    if not (np.isfinite(inset) and inset >= 0):
-        raise GraspoptError(f"inset: expected a length >= 0, got {inset!r}")
-    if not (np.isfinite(step) and step > 0):
-        raise GraspoptError(f"step: expected a positive length, got {step!r}")
-    if not (np.isfinite(tol) and 0 < tol <= step):
-        raise GraspoptError(f"tol: expected a positive length <= step, got {tol!r}")
-
-    drawn, notes = 0, []
+    try:
+        chosen = dataclasses.replace(options or OptimizeOptions(), **settings)
+    except TypeError:
+        unknown = sorted(set(settings) - {f.name for f in dataclasses.fields(OptimizeOptions)})
+        raise GraspoptError(f"optimize: unknown option(s) {unknown}; expected some of "
+                            f"{[f.name for f in dataclasses.fields(OptimizeOptions)]}") from None
+    run = _run_of(part, n_clamps, constraints, measure, chosen)
+    drawn = 0
     if start is not None:
-        faces, bary = _as_starts(part, start, n)
+        faces, bary = _as_starts(run.part, start, run.n)
     else:
-        pool = sample(part, n, m=m, constraints=constraints, measure=name, seed=seed, **kwargs)
+        pool = sample(run.part, run.n, m=chosen.m, constraints=constraints, measure=run.name, seed=seed, **run.kwargs)
         drawn = pool.drawn
         if pool.grasps is None:
-            return SearchResult(None, float("nan"), np.empty(0), False, name, "optimize", drawn=drawn,
+            return SearchResult(None, float("nan"), np.empty(0), False, run.name, "optimize", drawn=drawn,
                                 message=f"no feasible start: {pool.message}")
-        chosen, _ = pool.top(starts)
-        faces = chosen.faces.copy()
+        top, _ = pool.top(chosen.starts)
+        faces = top.faces.copy()
         bary = np.full(faces.shape + (3,), 1.0 / 3.0)
-    blocked = () if constraints is None else constraints.keep_out_faces
-    walker = _walker(part, blocked)
-    gradient_of = GRADIENTS[name]
-    lengths = part.lengths
-    s = len(faces)
-
-    def grasps_of(f, b):
-        return part.grasp(f, b, **kwargs)
-
-    def feasibility(f, b):
-        if constraints is None:
-            return np.ones(len(f), bool), np.full(len(f), "", dtype=object)
-        return constraints.feasible(part, grasps_of(f, b), return_kinds=True)
-
-    points = part.point_at(faces, bary)
-    quality = np.asarray(evaluate(name, points, lengths), dtype=float)
-    feasible, _ = feasibility(faces, bary)
-    start_faces, start_bary, start_quality, start_feasible = faces.copy(), bary.copy(), quality.copy(), feasible.copy()
-    alpha = np.full(s, step)
-    live = np.ones(s, bool)
-    fresh = np.zeros(s, bool)  # fcl directions computed at the current iterate
-    # clearance constraints: slot 0 the nearest other clamp, slot 1 the part or an obstacle
-    fcl_normals = np.zeros((s, n, 2, 3))
-    fcl_active = np.zeros((s, n, 2), bool)
-    evaluated = s
+    state = _State.start(run, faces, bary)
+    first = state.copy()
     history = []
-    for iteration in range(int(max_iter)):
-        rows = np.flatnonzero(live)
+    for iteration in range(int(chosen.max_iter)):
+        rows = np.flatnonzero(state.live)
         if len(rows) == 0:
             break
-        f, b = faces[rows], bary[rows]
-        p = points[rows]
-        _, grad = gradient_of(p, lengths)
-        flat_f, flat_b = f.reshape(-1), b.reshape(-1, 3)
-        direction = grad.reshape(-1, 3)
-        cone_normals, cone_mask = walker.barrier_cones(flat_f, flat_b, inset)
-        extra_normals, extra_mask = [cone_normals], [cone_mask]
-        reach_radius = np.repeat(alpha[rows], n)
-        if constraints is not None:
-            margin, away, regions, region_grad = _cheap_margins(constraints, part, p.reshape(-1, 3), 1e-6 * scale)
-            extra_normals.append(away[:, None, :])  # moving along `away` shrinks the margin
-            extra_mask.append((margin < reach_radius)[:, None])
-            extra_normals.append(-region_grad)
-            extra_mask.append(regions < reach_radius[:, None])
-            # restoration: in an infeasible grasp, a clamp out of reach or inside a keep-out
-            # region heads for the edge or out of the region first
-            restoring = (~feasible[rows]).repeat(n) & (_violation(margin, regions) > 0)
-            repair = -away * (margin < 0)[:, None] + (region_grad * (regions <= 0)[..., None]).sum(1)
-            direction = np.where(restoring[:, None], repair, direction)
-            extra_normals.append(-fcl_normals[rows].reshape(-1, 2, 3))
-            extra_mask.append(fcl_active[rows].reshape(-1, 2))
-        normals = walker.tangent(flat_f[:, None], np.concatenate(extra_normals, axis=1))
-        mask = np.concatenate(extra_mask, axis=1) & (np.linalg.norm(normals, axis=-1) > 1e-12)
-        direction = walker.tangent(flat_f, direction)
-        size = np.linalg.norm(direction, axis=-1).reshape(len(rows), n).max(-1)
-        direction = _project_cone(direction, normals, mask).reshape(len(rows), n, 3)
-        largest = np.linalg.norm(direction, axis=-1).max(-1)
-        stuck = largest <= 1e-12 * size
-        moving = np.flatnonzero(~stuck)
-        live[rows[stuck]] = False
-        rows, direction, largest = rows[moving], direction[moving], largest[moving]
+        rows, direction, largest = _directions(run, state, rows)
         if len(rows) == 0:
             break
-        steps = direction * (alpha[rows] / largest)[:, None, None]
-        new_f, new_b, _, _ = walker.walk(faces[rows].reshape(-1), bary[rows].reshape(-1, 3),
-                                         steps.reshape(-1, 3), inset)
-        new_f, new_b = new_f.reshape(-1, n), new_b.reshape(-1, n, 3)
-        new_p = part.point_at(new_f, new_b)
-        new_q = np.asarray(evaluate(name, new_p, lengths), dtype=float)
-        new_ok, kinds = feasibility(new_f, new_b)
-        evaluated += len(rows)
-        # a feasible grasp must stay feasible and improve; an infeasible one (a user's start)
-        # takes a step that makes it feasible, reduces its violation, or improves it without
-        # increasing the violation
-        improves = new_q > quality[rows]
-        accept = improves & new_ok
-        if constraints is not None and not feasible[rows].all():
-            before = _violation(*_cheap_margins(constraints, part, points[rows].reshape(-1, 3), 1e-6 * scale)[::2])
-            after = _violation(*_cheap_margins(constraints, part, new_p.reshape(-1, 3), 1e-6 * scale)[::2])
-            before, after = before.reshape(-1, n).sum(1), after.reshape(-1, n).sum(1)
-            repaired = new_ok | (after < before) | (improves & (after <= before))
-            accept = np.where(feasible[rows], accept, repaired)
-        acc = rows[accept]
-        faces[acc], bary[acc], points[acc], quality[acc] = new_f[accept], new_b[accept], new_p[accept], new_q[accept]
-        feasible[acc] |= new_ok[accept]
-        alpha[acc] = np.minimum(alpha[acc] * 1.5, step * 4.0)
-        fresh[acc], fcl_active[acc] = False, False
-        # a step blocked by a collision: measure the clearances at the current grasp once, so
-        # that the next direction slides along them instead of into them
-        refresh = ~accept & ~new_ok & ~fresh[rows] & feasible[rows]
-        by_clamp = rows[refresh & (kinds == "collision_clamp")]
-        if len(by_clamp):
-            cutoff = constraints.min_clearance + 2.0 * float(alpha[by_clamp].max())
-            minimum, away = _clamp_pair_clearances(constraints, part, faces[by_clamp], bary[by_clamp], cutoff)
-            fcl_normals[by_clamp, :, 0] = away
-            fcl_active[by_clamp, :, 0] = minimum - constraints.min_clearance < 2.0 * alpha[by_clamp, None]
-        by_body = rows[refresh & np.isin(kinds, ("collision_part", "collision_obstacle"))]
-        for r in by_body:  # fcl distance queries, one grasp at a time
-            clear = constraints.clearances(part, grasps_of(faces[r], bary[r]))
-            fcl_normals[r, :, 1] = clear.direction
-            fcl_active[r, :, 1] = clear.minimum - constraints.min_clearance < 2.0 * alpha[r]
-        refresh = np.concatenate([by_clamp, by_body])
-        fresh[refresh] = True
-        shrink = rows[~accept & ~np.isin(rows, refresh)]
-        alpha[shrink] *= 0.5
-        live[rows[alpha[rows] < tol]] = False
-        history.append({"iteration": iteration, "quality": float(np.max(np.where(feasible, quality, -np.inf))),
-                        "qualities": quality.copy(), "step": alpha.copy(), "accepted": int(accept.sum())})
-
-    final = part.grasp(faces, bary, **kwargs)
-    order = np.lexsort((np.arange(s), -quality, ~feasible))  # feasible first, then by quality
-    result_faces, result_bary, result_quality = faces, bary, quality
-    best, chosen_ok = int(order[0]), True
-    if constraints is not None:
-        passing = (int(r) for r in order[feasible[order]] if constraints.check(part, final[r]).ok)
-        chosen = next(passing, None)
-        if chosen is None:
-            good = np.flatnonzero(start_feasible)
-            good = good[np.argsort(-start_quality[good], kind="stable")]
-            chosen = next((int(r) for r in good
-                           if constraints.check(part, part.grasp(start_faces[r], start_bary[r], **kwargs)).ok), None)
-            if chosen is not None:
-                result_faces, result_bary, result_quality = start_faces, start_bary, start_quality
-                notes.append("the optimised grasps failed Constraints.check; returning the best feasible start")
-            else:
-                chosen_ok = False
-                notes.append("no optimised grasp or start passes Constraints.check: the result is infeasible")
-        best = best if chosen is None else chosen
-    if start is None and len(faces) < starts:
-        notes.append(f"only {len(faces)} feasible starts")
-    message = "; ".join(notes)
-    grasps = part.grasp(result_faces, result_bary, **kwargs)
-    return SearchResult(grasps[best], float(result_quality[best]), result_quality.copy(), bool(chosen_ok), name,
-                        "optimize", grasps=grasps, drawn=drawn, evaluated=evaluated, message=message,
-                        history=history)
+        accepted = _step(run, state, rows, direction, largest)
+        history.append({"iteration": iteration,
+                        "quality": float(np.max(np.where(state.feasible, state.quality, -np.inf))),
+                        "qualities": state.quality.copy(), "step": state.alpha.copy(), "accepted": accepted})
+    return _result(run, state, first, drawn, [], history, chosen.starts, start is not None)
