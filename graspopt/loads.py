@@ -10,9 +10,15 @@ One vocabulary across the package:
   how a load is spread over the sheet.
 * ``factor`` is the multiple of the weight (or of g) everywhere: ``factor=5`` is the paper's
   5 g.
+* :class:`LoadCases` is the one record of a set of named load cases: the wrenches, a name for
+  each, and, when they come from accelerations, the accelerations and process loads the FEM
+  takes. The forces take it as an array (its wrenches), the stress its accelerations, the
+  plan and the report its names.
 """
 
 from __future__ import annotations
+
+from dataclasses import dataclass, field
 
 import numpy as np
 from scipy.spatial import ConvexHull
@@ -22,6 +28,7 @@ from ._checks import GraspoptError
 from .units import GRAVITY
 
 __all__ = [
+    "LoadCases",
     "GRAVITY_ORIENTATIONS",
     "gravity_loads",
     "gravity_accelerations",
@@ -300,3 +307,86 @@ def acceleration_names(accelerations) -> list:
         names.append(f"weight {'+-'[int(unit[axis] < 0)]}{'xyz'[axis]}" if abs(unit[axis]) > 1 - 1e-9 else
                      "weight (" + ", ".join(f"{u:.2f}" for u in unit + 0.0) + ")")
     return names
+
+
+@dataclass(frozen=True)
+class LoadCases:
+    """Named load cases: wrenches about the centre of mass, and what they were built from.
+
+    Attributes
+    ----------
+    wrenches : (k, 6) float
+        N and N m about the part's centre of mass (``np.asarray(cases)`` gives them, so a
+        ``LoadCases`` goes wherever loads go: :func:`graspopt.clamp_forces`,
+        :func:`graspopt.load_margin`).
+    names : tuple of str
+        One per case.
+    accelerations : (k, 3) float or None
+        The uniform accelerations of the cases at 1 g (times ``factor``), m/s^2, when they
+        come from accelerations: what :func:`graspopt.stress` takes.
+    factor : float
+        The multiple of the weight.
+    point_loads : tuple of dict
+        The process loads ``{"force", "point"}`` acting with every case.
+    explicit : bool
+        Given as wrenches by the user, judged as given.
+
+    Examples
+    --------
+    >>> import graspopt as go
+    >>> part = go.load_problem("sheet").part
+    >>> cases = LoadCases.from_weight(part, orientations="axes")
+    >>> cases.names[:2], np.asarray(cases).shape
+    (('weight +x', 'weight -x'), (6, 6))
+    >>> LoadCases.from_accelerations(part, gravity_accelerations()).names[5]
+    'weight -z'
+    """
+
+    wrenches: np.ndarray
+    names: tuple[str, ...]
+    accelerations: np.ndarray | None = None
+    factor: float = 1.0
+    point_loads: tuple = field(default=())
+    explicit: bool = False
+
+    def __array__(self, dtype=None, copy=None) -> np.ndarray:
+        return np.asarray(self.wrenches, dtype=dtype)
+
+    def __len__(self) -> int:
+        return len(self.wrenches)
+
+    @classmethod
+    def given(cls, wrenches) -> LoadCases:
+        """Explicit (k, 6) wrenches about the centre of mass, named ``"case i"``."""
+        wrenches = np.atleast_2d(_checks.finite_array("loads", wrenches))
+        if wrenches.ndim != 2 or wrenches.shape[1] != 6:
+            raise GraspoptError(f"loads: expected (k, 6) wrenches about the centre of mass, got shape {wrenches.shape}")
+        return cls(wrenches, tuple(f"case {i}" for i in range(len(wrenches))), explicit=True)
+
+    @classmethod
+    def from_weight(cls, part, factor=1.0, point_loads=(), orientations="any") -> LoadCases:
+        """The weight in six directions or in any orientation (:func:`gravity_loads`), each with
+        the process loads (:func:`problem_loads`), named by the weight's direction."""
+        point_loads = tuple(point_loads)
+        wrenches = problem_loads(part, factor, point_loads=point_loads, orientations=orientations)
+        if orientations == "axes":
+            names = [f"weight {sign}{axis}" for axis in "xyz" for sign in "+-"]
+        else:
+            directions = wrenches[:, :3] - sum((np.asarray(p["force"], dtype=float) for p in point_loads), np.zeros(3))
+            unit = directions / np.linalg.norm(directions, axis=1, keepdims=True)
+            names = [f"weight along ({u[0]:.2f}, {u[1]:.2f}, {u[2]:.2f})" for u in unit]
+        if point_loads:
+            names = [f"{name} + {len(point_loads)} process load(s)" for name in names]
+        return cls(wrenches, tuple(names), None, float(factor), point_loads)
+
+    @classmethod
+    def from_accelerations(cls, part, accelerations, factor=1.0, point_loads=()) -> LoadCases:
+        """Uniform accelerations (k, 3) at 1 g, times ``factor``, each with the process loads."""
+        accelerations = np.atleast_2d(_checks.finite_array("accelerations", accelerations))
+        weight = part.mass * factor * accelerations
+        wrenches = np.hstack([weight, np.zeros_like(weight)])
+        for load in point_loads:
+            wrenches = wrenches + point_load(load["force"], load["point"], part.center_mass)
+        return cls(wrenches, tuple(acceleration_names(accelerations)), accelerations, float(factor),
+                   tuple(point_loads))
+

@@ -35,7 +35,7 @@ from .fem import stress as stress_analysis
 from .fem.layout import OBJECTIVES, choose_layout
 from .forces import FORCE_NORMS, ForceResult, clamp_forces, load_margin
 from .grasp import ContactModel, Grasp
-from .loads import acceleration_names, gravity_accelerations, point_load, problem_loads, sphere_directions
+from .loads import LoadCases, acceleration_names, gravity_accelerations, point_load, sphere_directions
 from .optimizer import optimize
 from .part import Part
 from .plans import (ORIENTATION_SAMPLES, AttemptSummary, ClampPlacement, Criterion, Diagnosis, LayoutSummary,
@@ -157,33 +157,6 @@ class Settings:
     objective: str
     source: dict | None
     say: Callable[[str], None] = field(repr=False)
-
-
-@dataclass(frozen=True)
-class LoadCases:
-    """The design load cases of a plan and the stress cases.
-
-    Attributes
-    ----------
-    wrenches : (k, 6) float
-        Wrenches about the centre of mass, N and N m.
-    names : tuple of str
-    explicit : bool
-        Given by the user (``loads=``), judged as given.
-    factor : float
-        The problem's gravity factor.
-    point_loads : tuple of dict
-        The problem's process loads.
-    accelerations : (s, 3) float
-        The stress and sag cases at 1 g (times ``factor`` in the analysis).
-    """
-
-    wrenches: np.ndarray
-    names: tuple[str, ...]
-    explicit: bool
-    factor: float
-    point_loads: tuple
-    accelerations: np.ndarray
 
 
 @dataclass(frozen=True)
@@ -405,28 +378,28 @@ def _stress_accelerations(part: Part, orientations: str) -> np.ndarray:
     return gravity_accelerations(1.0, part.frame if orientations == "any" else None)
 
 
+def _problem_loads(settings: Settings) -> tuple[float, tuple]:
+    """The problem's gravity factor and process loads (1 and none for a bare part)."""
+    problem = settings.problem
+    if problem is None:
+        return 1.0, ()
+    return float(problem.loads.get("gravity", 1.0)), tuple(problem.loads.get("point", ()))
+
+
 def _load_cases(settings: Settings, loads: Any) -> LoadCases:
-    """Stage 3: the (k, 6) design load cases about the centre of mass with a name each, and the stress cases."""
-    part, problem = settings.part, settings.problem
-    factor = problem.loads.get("gravity", 1.0) if problem is not None else 1.0
-    point_loads = tuple(problem.loads.get("point", ())) if problem is not None else ()
-    accelerations = _stress_accelerations(part, settings.orientations)
+    """Stage 3: the design load cases, named: the user's wrenches, or the weight (in any
+    orientation or along the axes) with the problem's process loads."""
     if loads is not None:
-        wrenches = np.atleast_2d(_checks.finite_array("loads", loads))
-        if wrenches.ndim != 2 or wrenches.shape[1] != 6:
-            raise GraspoptError(f"loads: expected (k, 6) wrenches about the centre of mass, got shape {wrenches.shape}")
-        return LoadCases(wrenches, tuple(f"case {i}" for i in range(len(wrenches))), True, factor, point_loads,
-                         accelerations)
-    wrenches = problem_loads(part, factor, point_loads=point_loads, orientations=settings.orientations)
-    if settings.orientations == "axes":
-        names = [f"weight {sign}{axis}" for axis in "xyz" for sign in "+-"]
-    else:
-        directions = wrenches[:, :3] - sum((np.asarray(p["force"], dtype=float) for p in point_loads), np.zeros(3))
-        unit = directions / np.linalg.norm(directions, axis=1, keepdims=True)
-        names = [f"weight along ({u[0]:.2f}, {u[1]:.2f}, {u[2]:.2f})" for u in unit]
-    if point_loads:
-        names = [f"{name} + {len(point_loads)} process load(s)" for name in names]
-    return LoadCases(wrenches, tuple(names), False, factor, point_loads, accelerations)
+        return LoadCases.given(loads)
+    factor, point_loads = _problem_loads(settings)
+    return LoadCases.from_weight(settings.part, factor, point_loads, orientations=settings.orientations)
+
+
+def _stress_cases(settings: Settings) -> LoadCases:
+    """The stress and sag cases: the weight along the principal (or world) axes with the process loads."""
+    factor, point_loads = _problem_loads(settings)
+    return LoadCases.from_accelerations(settings.part, _stress_accelerations(settings.part, settings.orientations),
+                                        factor, point_loads)
 
 
 # -- stage 4: the search ------------------------------------------------------------------------
@@ -715,6 +688,7 @@ def _layout_summary(choice: Any, rank: int) -> LayoutSummary:
 
 # -- stage 6: stress and sag --------------------------------------------------------------------
 def _stress_summary(part: Part, result: Any, cases: LoadCases) -> StressSummary:
+    """The stress and sag of the held sheet under the stress cases ``cases``."""
     along = ("the world axes" if np.allclose(np.abs(result.accelerations[::2]) / np.abs(result.accelerations).max(),
                                               np.eye(3), atol=1e-9) else "the part's principal axes")
     loads = f"self-weight along + and - {along}" + (f" plus {len(cases.point_loads)} process load(s)"
@@ -730,14 +704,15 @@ def _stress_summary(part: Part, result: Any, cases: LoadCases) -> StressSummary:
 
 def _stress_stage(settings: Settings, cases: LoadCases, attempt: Attempt) -> tuple[Attempt, Any, StressChoice | None]:
     """Stage 6: the stress and sag of the chosen grasp (or the least stressed of ``stress_top_k``)."""
-    part = settings.part
-    options = {"point_loads": cases.point_loads, "load_exclusion": 0.0, **settings.stress_options}
+    part, stress_cases = settings.part, _stress_cases(settings)
+    options = {"point_loads": stress_cases.point_loads, "load_exclusion": 0.0, **settings.stress_options}
     top_k = settings.stress_top_k
     settings.say(f"stress and sag of the held sheet: {len(part.mesh.faces)} faces, "
                  f"{1 if top_k is None else min(top_k, len(attempt.held))} grasp(s)...")
 
     def solve(grasp: Grasp) -> Any:
-        return stress_analysis(part, grasp, accelerations=cases.accelerations, factor=cases.factor, **options)
+        return stress_analysis(part, grasp, accelerations=stress_cases.accelerations, factor=stress_cases.factor,
+                               **options)
 
     if top_k is None or len(attempt.held) <= 1 or attempt.candidates is None:
         return attempt, solve(attempt.grasp), None
@@ -911,7 +886,7 @@ def _finish(settings: Settings, cases: LoadCases, attempt: Attempt, attempts: li
     stress_result = choice = stress = None
     if settings.stress and attempt.diagnosis is None:
         attempt, stress_result, choice = _stress_stage(settings, cases, attempt)
-        stress = _stress_summary(part, stress_result, cases)
+        stress = _stress_summary(part, stress_result, _stress_cases(settings))
         settings.say(f"stress and sag ({stress_result.model} model): {time.perf_counter() - clock:.1f} s")
     timings["stress"] = timings.get("stress", 0.0) + time.perf_counter() - clock
     clock = time.perf_counter()
@@ -931,8 +906,8 @@ def _finish(settings: Settings, cases: LoadCases, attempt: Attempt, attempts: li
     clamp = attempt.clamp
     planned = Plan(
         name=settings.problem.name if settings.problem is not None else part.name, grasp=grasp, qualities=qualities,
-        force_closure=closure, feasibility=feasibility, forces=attempt.forces, loads=cases.wrenches,
-        load_cases=cases.names, verdict=verdict, search=_search_summary(settings, attempt, attempts, choice),
+        force_closure=closure, feasibility=feasibility, forces=attempt.forces,
+        load_cases=cases, verdict=verdict, search=_search_summary(settings, attempt, attempts, choice),
         stress=stress, clamps=_clamp_placements(part, grasp, clamp, np.asarray(attempt.forces.closing, dtype=float),
                                                 margins.clamp_margins),
         clamp_model=clamp,

@@ -32,6 +32,7 @@ from .constraints import ClampModel, Constraints, Feasibility, Violation
 from .figures import clamp_scene, plot_views
 from .forces import ForceResult
 from .grasp import Grasp
+from .loads import LoadCases
 from .problems import load_source
 from .units import unit_scale
 
@@ -578,10 +579,9 @@ class Plan:
         Constraint report (None when planned without constraints).
     forces : ForceResult or None
         Minimal closing forces for ``safety_factor`` x ``loads``.
-    loads : (k, 6) float
-        The design load cases (wrenches about the centre of mass), N and N m.
-    load_cases : tuple of str
-        A name for every row of ``loads``.
+    load_cases : LoadCases
+        The design load cases: wrenches about the centre of mass (N, N m, :attr:`loads`) and
+        their names.
     verdict : Verdict
         PASS/FAIL with every criterion, margins, the governing case and clamp, the diagnosis.
     search : SearchSummary
@@ -607,8 +607,7 @@ class Plan:
     force_closure: bool
     feasibility: Feasibility | None
     forces: ForceResult | None
-    loads: np.ndarray
-    load_cases: tuple[str, ...]
+    load_cases: LoadCases
     verdict: Verdict
     search: SearchSummary
     stress: StressSummary | None
@@ -641,6 +640,11 @@ class Plan:
     def closing(self) -> np.ndarray:
         """(n,) float: closing force of every clamp, N (NaN when the loads cannot be held)."""
         return np.full(self.grasp.n_contacts, np.nan) if self.forces is None else np.asarray(self.forces.closing)
+
+    @property
+    def loads(self) -> np.ndarray:
+        """(k, 6) float: the design load cases' wrenches about the centre of mass, N and N m."""
+        return self.load_cases.wrenches
 
     @property
     def margin(self) -> float:

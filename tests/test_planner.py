@@ -70,7 +70,7 @@ def stress_plan():
 def test_from_json_round_trips_every_field(stress_plan, sheet_plan):
     for plan in (stress_plan, sheet_plan):
         again = go.Plan.from_json(plan.to_json())
-        for name in ("verdict", "search", "stress", "clamps", "part_summary", "loads", "load_cases", "qualities",
+        for name in ("verdict", "search", "stress", "clamps", "part_summary", "load_cases", "loads", "qualities",
                      "timings", "clamp_model", "units", "name", "force_closure"):
             assert_same(getattr(plan, name), getattr(again, name), name)
         for name in ("closing", "jaw_forces", "objective", "residual", "status", "message"):
@@ -315,7 +315,7 @@ def test_the_users_constraints_guide_the_search_not_only_the_final_check():
 def test_explicit_loads_are_judged_as_given():
     result = go.plan("sheet", 3, method="sample", m=50, stress=False, loads=[[0, 0, -10.0, 0, 0, 0]])
     assert result.passed and result.margin == pytest.approx(2.0, rel=1e-4)
-    assert result.load_cases == ("case 0",)
+    assert result.load_cases.names == ("case 0",)
 
 
 def test_limits_without_the_stress_analysis_are_refused():

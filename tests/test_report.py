@@ -91,7 +91,7 @@ def test_the_report_shows_the_plans_own_verdict(planned):
     assert [c["name"] for c in verdict["criteria"]] == [c.name for c in plan.verdict.criteria]
     assert verdict["governing_clamp"] == str(plan.verdict.governing_clamp)
     case = plan.verdict.governing_case
-    assert verdict["governing_case"] == f"{case} ({plan.load_cases[case]})"
+    assert verdict["governing_case"] == f"{case} ({plan.load_cases.names[case]})"
 
 
 def test_violations_are_marked_on_their_clamps(planned):
