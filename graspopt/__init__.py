@@ -45,6 +45,7 @@ _API = {
     "DEFAULT_CONTACT": "grasp",
     "ContactModel": "grasp",
     "Grasp": "grasp",
+    "LoadCases": "loads",
     "gravity_accelerations": "loads",
     "gravity_loads": "loads",
     "point_load": "loads",
@@ -114,7 +115,7 @@ __all__ = [
     "sample", "exhaustive", "optimize", "SearchResult", "count_combinations",
     "ClampModel", "Constraints", "Feasibility", "Violation", "BoxRegion", "SphereRegion",
     # loads, forces, stress
-    "gravity_loads", "gravity_accelerations", "point_load", "problem_loads", "sphere_directions",
+    "LoadCases", "gravity_loads", "gravity_accelerations", "point_load", "problem_loads", "sphere_directions",
     "clamp_forces", "load_margin", "ForceResult", "stress", "StressResult",
     # plans and pictures
     "plan", "Plan", "PlanOptions", "Verdict", "clamp_scene", "plot_scene", "save_scene", "plot_clamp_model",

@@ -11,10 +11,10 @@ import numpy as np
 
 from . import _checks
 
-__all__ = ["_principal_deviations_numpy", "_trig_eigenvalues"]
+__all__ = ["principal_deviations_numpy", "trig_eigenvalues"]
 
 
-def _trig_eigenvalues(a00, a11, a22, a01, a02, a12):
+def trig_eigenvalues(a00, a11, a22, a01, a02, a12):
     """Smith's closed-form eigenvalues of symmetric 3x3 matrices given by their entries.
 
     Returns the eigenvalues (descending, stacked on the last axis) and a mask of the
@@ -106,7 +106,7 @@ def _triangle_variances(centered):
     return np.stack([largest, middle, np.zeros_like(largest)], axis=-1)
 
 
-def _principal_deviations_numpy(points) -> np.ndarray:
+def principal_deviations_numpy(points) -> np.ndarray:
     """Reference implementation of :func:`graspopt.principal_deviations` in vectorised numpy.
 
     The compiled kernels (:mod:`graspopt._kernels`) follow the same algorithm and are held
@@ -132,7 +132,7 @@ def _principal_deviations_numpy(points) -> np.ndarray:
         x, y, z = centered[..., 0], centered[..., 1], centered[..., 2]
         entries = ((x * x).mean(-1), (y * y).mean(-1), (z * z).mean(-1),
                    (x * y).mean(-1), (x * z).mean(-1), (y * z).mean(-1))
-        variances, near_repeated = _trig_eigenvalues(*entries)
+        variances, near_repeated = trig_eigenvalues(*entries)
         refine = near_repeated | (variances[..., 2] < 1e-4 * variances[..., 0])
         if np.any(refine):
             variances[refine] = _accurate_variances_3d(

@@ -5,7 +5,7 @@ lazily, on the first batch they score. Every kernel is compiled with ``cache=Tru
 the first run on a machine pays the compile time (tens of seconds for all of them).
 
 The per-grasp core computes the principal variances of one contact set to the accuracy of the
-numpy reference :func:`graspopt._deviations._principal_deviations_numpy` (the tests hold it to
+numpy reference :func:`graspopt._deviations.principal_deviations_numpy` (the tests hold it to
 1e-9 relative, random and degenerate sets):
 
 * extreme sets are centred and scaled to unit size first (second moments of 1e-120 m or

@@ -27,7 +27,7 @@ from scipy.spatial import ConvexHull, QhullError
 
 from . import _checks
 from ._checks import GraspoptError
-from ._deviations import _principal_deviations_numpy, _trig_eigenvalues
+from ._deviations import principal_deviations_numpy, trig_eigenvalues
 from .grasp import Grasp
 
 __all__ = [
@@ -104,7 +104,7 @@ def symmetric_eigenvalues(matrices) -> np.ndarray:
         return np.stack([mean + half_gap, mean - half_gap], axis=-1)
     if d != 3:
         raise GraspoptError(f"matrices: expected 2x2 or 3x3 matrices, got {a.shape}")
-    eigenvalues, near_repeated = _trig_eigenvalues(
+    eigenvalues, near_repeated = trig_eigenvalues(
         a[..., 0, 0], a[..., 1, 1], a[..., 2, 2], a[..., 0, 1], a[..., 0, 2], a[..., 1, 2]
     )
     if np.any(near_repeated):
@@ -145,7 +145,7 @@ def principal_deviations(points) -> np.ndarray:
     p = _points_array(points, finite=False)
     kernels = compiled_kernels()
     if kernels is None:
-        return _principal_deviations_numpy(_checks.finite_array("points", p))
+        return principal_deviations_numpy(_checks.finite_array("points", p))
     batch, (n, d) = p.shape[:-2], p.shape[-2:]
     deviations, bad = kernels.principal_deviations(p.reshape((-1, n, d)))
     if bad:
@@ -259,11 +259,11 @@ def sdqm_divisors(lengths, d, normalize="edges") -> np.ndarray:
 
 
 def _sdqm_numpy(points, lengths, normalize="edges") -> np.ndarray | float:
-    """Reference :func:`sdqm` on :func:`_principal_deviations_numpy` (tests and benchmarks)."""
+    """Reference :func:`sdqm` on :func:`principal_deviations_numpy` (tests and benchmarks)."""
     b = -np.sort(-np.asarray(lengths, dtype=float), axis=-1)
     if normalize == "half-edges":
         b = 0.5 * b
-    quality = (_principal_deviations_numpy(_points_array(points)) / b).mean(axis=-1)
+    quality = (principal_deviations_numpy(_points_array(points)) / b).mean(axis=-1)
     return float(quality) if quality.ndim == 0 else quality
 
 

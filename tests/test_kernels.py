@@ -10,7 +10,7 @@ from scipy.spatial.transform import Rotation
 
 import graspopt as go
 from graspopt import _kernels, quality
-from graspopt._deviations import _principal_deviations_numpy
+from graspopt._deviations import principal_deviations_numpy
 from graspopt.quality import _sdqm_numpy
 
 LENGTHS = np.array([4.0, 2.0, 0.5])
@@ -64,7 +64,7 @@ def degenerate_sets(rng, n):
 @pytest.mark.parametrize("n", [2, 3, 4, 5, 6, 7, 8, 20])
 def test_kernel_equals_numpy_reference_on_random_sets(rng, n):
     points = rng.normal(size=(3000, n, 3)) * rng.uniform(0.1, 10, size=(3000, 1, 3))
-    assert_deviations_close(go.principal_deviations(points), _principal_deviations_numpy(points))
+    assert_deviations_close(go.principal_deviations(points), principal_deviations_numpy(points))
     np.testing.assert_allclose(go.sdqm(points, LENGTHS), _sdqm_numpy(points, LENGTHS), rtol=1e-9)
     assert_deviations_close(go.principal_deviations(points), svd_deviations(points))
 
@@ -73,7 +73,7 @@ def test_kernel_equals_numpy_reference_on_random_sets(rng, n):
 def test_kernel_equals_numpy_reference_on_degenerate_sets(rng, n):
     points = degenerate_sets(rng, n)
     kernel = go.principal_deviations(points)
-    assert_deviations_close(kernel, _principal_deviations_numpy(points))
+    assert_deviations_close(kernel, principal_deviations_numpy(points))
     assert_deviations_close(kernel, svd_deviations(points))
     np.testing.assert_allclose(go.sdqm(points, LENGTHS), _sdqm_numpy(points, LENGTHS), rtol=1e-9, atol=1e-300)
 
@@ -97,7 +97,7 @@ def test_nearly_equilateral_triangles_keep_full_precision():
     points = np.stack([rotated(triangle * (1 + 1e-9 * k * np.eye(3)[0]), k) for k in range(50)])
     expected = svd_deviations(points)
     np.testing.assert_allclose(go.principal_deviations(points), expected, rtol=1e-12, atol=1e-15)
-    np.testing.assert_allclose(_principal_deviations_numpy(points), expected, rtol=1e-12, atol=1e-15)
+    np.testing.assert_allclose(principal_deviations_numpy(points), expected, rtol=1e-12, atol=1e-15)
 
 
 @pytest.mark.parametrize("scale", [1e-310, 1e-150, 1e-120, 1e-30, 1e30, 1e150, 1e200])
@@ -105,7 +105,7 @@ def test_nearly_equilateral_triangles_keep_full_precision():
 def test_kernel_at_extreme_length_scales(rng, scale, n):
     points = np.concatenate([rng.normal(size=(100, n, 3)), degenerate_sets(rng, max(n, 3))[:, :n]])
     kernel = go.principal_deviations(points * scale) / scale
-    assert_deviations_close(kernel, _principal_deviations_numpy(points), points=points)
+    assert_deviations_close(kernel, principal_deviations_numpy(points), points=points)
     assert_deviations_close(kernel, svd_deviations(points), points=points)
     # (subnormal coordinates, 1e-310, keep only ~13 digits)
     np.testing.assert_allclose(go.sdqm(points * scale, LENGTHS * scale), go.sdqm(points, LENGTHS), rtol=1e-9,
@@ -116,7 +116,7 @@ def test_kernel_at_extreme_length_scales(rng, scale, n):
 def test_planar_kernel_equals_numpy_reference(rng, n):
     points = rng.normal(size=(2000, n, 2)) * rng.uniform(0.1, 10, size=(2000, 1, 2))
     points = np.concatenate([points, points * [1.0, 0.0], points * [1.0, 1e-7], np.zeros((5, n, 2))])
-    assert_deviations_close(go.principal_deviations(points), _principal_deviations_numpy(points))
+    assert_deviations_close(go.principal_deviations(points), principal_deviations_numpy(points))
     np.testing.assert_allclose(go.sdqm(points, [3.0, 1.0]), _sdqm_numpy(points, [3.0, 1.0]), rtol=1e-9, atol=1e-300)
 
 
@@ -202,7 +202,7 @@ def test_kernel_equals_numpy_reference_property(points, scale):
     points = points * scale
     # coincident contacts centre to rounding noise of eps times the coordinates (the mean of equal
     # numbers is not always exactly them), which no deviation can resolve: allowed, as elsewhere
-    assert_deviations_close(go.principal_deviations(points), _principal_deviations_numpy(points), points=points)
+    assert_deviations_close(go.principal_deviations(points), principal_deviations_numpy(points), points=points)
     noise = 1e-13 * np.abs(points).max() / np.min(LENGTHS)
     assert go.sdqm(points, LENGTHS) == pytest.approx(_sdqm_numpy(points, LENGTHS), rel=1e-9, abs=max(noise, 1e-300))
 
