@@ -218,6 +218,94 @@ def _scene_geometry(part, grasp, constraints):
     return clamps, obstacles, keep_out
 
 
+def _cases_data(plan, part, fields, max_faces):
+    """One entry per stress load case (name, maxima, the fields on the page's mesh), the mesh, notes."""
+    notes = []
+    stress = plan.stress
+    if fields is None and stress is not None:
+        fields = stress.fields
+    if isinstance(fields, StressFields):
+        fields = {"cases": list(fields.cases), "von_mises": fields.von_mises, "sag": fields.sag}
+    k = 0 if stress is None else len(stress.max_von_mises)
+    if fields is not None and fields.get("von_mises") is not None:
+        k = max(k, len(fields["von_mises"]))
+    names = case_names(k, (fields or {}).get("cases") or (None if stress is None else list(stress.cases)))
+
+    mesh, mapping = (None, None)
+    if part is not None:
+        mesh, mapping = _mesh_data(part, max_faces)
+        if mesh["decimated_from"]:
+            notes.append(f"part mesh decimated from {mesh['decimated_from']} to {len(mesh['faces'])} faces for the page")
+    if fields is not None and part is not None:
+        vm, sg = fields.get("von_mises"), fields.get("sag")
+        if vm is not None and np.shape(vm)[-1] != len(part.mesh.faces) or sg is not None and np.shape(sg)[-1] != len(part.mesh.vertices):
+            notes.append("stress field not shown: it does not match the part's mesh")
+            fields = None
+    elif fields is not None:
+        fields = None
+    if fields is None and k:
+        notes.append("stress field per face n/a (maxima only): the plan holds no field")
+
+    def at(array, i):
+        return None if array is None else np.asarray(array, dtype=float)[i]
+
+    cases = []
+    for i in range(k):
+        von_mises = _map_face_field(at((fields or {}).get("von_mises"), i), mapping)
+        sag = _map_vertex_field(at((fields or {}).get("sag"), i), mapping)
+        cases.append({
+            "index": i,
+            "name": names[i],
+            "max_von_mises": None if stress is None or i >= len(stress.max_von_mises) else _num(stress.max_von_mises[i]),
+            "max_sag": None if stress is None or i >= len(stress.max_deflection) else _num(stress.max_deflection[i]),
+            "location": None if stress is None or i >= len(stress.location) else _list(stress.location[i]),
+            "von_mises": None if von_mises is None else _list(von_mises, 4),
+            "sag": None if sag is None else _list(sag, 4),
+        })
+
+    return cases, mesh, notes
+
+
+def _clamps_data(plan, part, constraints):
+    """One entry per clamp (position, forces, margin, clearance, violations, posed body), the
+    violations, obstacles and keep-out regions."""
+    grasp = plan.grasp
+    closing = plan.closing
+    clearances = (np.full(grasp.n_contacts, np.nan) if plan.feasibility is None
+                  else np.asarray(plan.feasibility.clearances, dtype=float))
+    violations_by_clamp: dict[int, list[str]] = {}
+    for v in (plan.feasibility.violations if plan.feasibility is not None else ()):
+        violations_by_clamp.setdefault(int(v.clamp), []).append(v.kind)
+    bodies, obstacles, keep_out = [None] * grasp.n_contacts, [], []
+    if part is not None:
+        bodies, obstacles, keep_out = _scene_geometry(part, grasp, constraints)
+    short = clamp_labels(closing)
+    clamps = []
+    for i in range(grasp.n_contacts):
+        placed = plan.clamps[i] if i < len(plan.clamps) else None
+        clamps.append({
+            "index": i,
+            "label": f"clamp {i}",
+            "short_label": short[i],
+            "position": _list(grasp.points[i]),
+            "normal": _list(grasp.normals[i]),
+            "approach": None if placed is None else _list(placed.approach, 6),
+            "edge_distance": None if placed is None else _num(placed.edge_distance),
+            "face": None if grasp.faces is None else int(np.asarray(grasp.faces)[i]),
+            "closing_force": _num(closing[i]),
+            "clearance": _num(clearances[i]),
+            "margin": None if placed is None else _num(placed.margin),
+            "violations": violations_by_clamp.get(i, []),
+            "body": bodies[i],
+        })
+    violations = [
+        {"clamp": int(v.clamp), "kind": v.kind, "clearance": _num(v.clearance),
+         "other": None if v.other is None else int(v.other), "position": _list(grasp.points[int(v.clamp)])}
+        for v in (plan.feasibility.violations if plan.feasibility is not None else ())
+    ]
+    return clamps, violations, obstacles, keep_out
+
+
 def report_data(plan, part=None, constraints=None, fields=None, max_faces=MAX_FACES) -> dict:
     """Everything the report page shows, as JSON-ready data.
 
@@ -274,82 +362,12 @@ def report_data(plan, part=None, constraints=None, fields=None, max_faces=MAX_FA
         constraints = Constraints(clamp=ClampModel())
         notes.append("clamp bodies drawn with the default clamp model (the plan holds none)")
 
+    cases, mesh, field_notes = _cases_data(plan, part, fields, max_faces)
+    notes += field_notes
     stress = plan.stress
-    if fields is None and stress is not None:
-        fields = stress.fields
-    if isinstance(fields, StressFields):
-        fields = {"cases": list(fields.cases), "von_mises": fields.von_mises, "sag": fields.sag}
-    k = 0 if stress is None else len(stress.max_von_mises)
-    if fields is not None and fields.get("von_mises") is not None:
-        k = max(k, len(fields["von_mises"]))
-    names = case_names(k, (fields or {}).get("cases") or (None if stress is None else list(stress.cases)))
-
-    mesh, mapping = (None, None)
-    if part is not None:
-        mesh, mapping = _mesh_data(part, max_faces)
-        if mesh["decimated_from"]:
-            notes.append(f"part mesh decimated from {mesh['decimated_from']} to {len(mesh['faces'])} faces for the page")
-    if fields is not None and part is not None:
-        vm, sg = fields.get("von_mises"), fields.get("sag")
-        if vm is not None and np.shape(vm)[-1] != len(part.mesh.faces) or sg is not None and np.shape(sg)[-1] != len(part.mesh.vertices):
-            notes.append("stress field not shown: it does not match the part's mesh")
-            fields = None
-    elif fields is not None:
-        fields = None
-    if fields is None and k:
-        notes.append("stress field per face n/a (maxima only): the plan holds no field")
-
-    def at(array, i):
-        return None if array is None else np.asarray(array, dtype=float)[i]
-
-    cases = []
-    for i in range(k):
-        von_mises = _map_face_field(at((fields or {}).get("von_mises"), i), mapping)
-        sag = _map_vertex_field(at((fields or {}).get("sag"), i), mapping)
-        cases.append({
-            "index": i,
-            "name": names[i],
-            "max_von_mises": None if stress is None or i >= len(stress.max_von_mises) else _num(stress.max_von_mises[i]),
-            "max_sag": None if stress is None or i >= len(stress.max_deflection) else _num(stress.max_deflection[i]),
-            "location": None if stress is None or i >= len(stress.location) else _list(stress.location[i]),
-            "von_mises": None if von_mises is None else _list(von_mises, 4),
-            "sag": None if sag is None else _list(sag, 4),
-        })
 
     grasp = plan.grasp
-    closing = plan.closing
-    clearances = (np.full(grasp.n_contacts, np.nan) if plan.feasibility is None
-                  else np.asarray(plan.feasibility.clearances, dtype=float))
-    violations_by_clamp: dict[int, list[str]] = {}
-    for v in (plan.feasibility.violations if plan.feasibility is not None else ()):
-        violations_by_clamp.setdefault(int(v.clamp), []).append(v.kind)
-    bodies, obstacles, keep_out = [None] * grasp.n_contacts, [], []
-    if part is not None:
-        bodies, obstacles, keep_out = _scene_geometry(part, grasp, constraints)
-    short = clamp_labels(closing)
-    clamps = []
-    for i in range(grasp.n_contacts):
-        placed = plan.clamps[i] if i < len(plan.clamps) else None
-        clamps.append({
-            "index": i,
-            "label": f"clamp {i}",
-            "short_label": short[i],
-            "position": _list(grasp.points[i]),
-            "normal": _list(grasp.normals[i]),
-            "approach": None if placed is None else _list(placed.approach, 6),
-            "edge_distance": None if placed is None else _num(placed.edge_distance),
-            "face": None if grasp.faces is None else int(np.asarray(grasp.faces)[i]),
-            "closing_force": _num(closing[i]),
-            "clearance": _num(clearances[i]),
-            "margin": None if placed is None else _num(placed.margin),
-            "violations": violations_by_clamp.get(i, []),
-            "body": bodies[i],
-        })
-    violations = [
-        {"clamp": int(v.clamp), "kind": v.kind, "clearance": _num(v.clearance),
-         "other": None if v.other is None else int(v.other), "position": _list(grasp.points[int(v.clamp)])}
-        for v in (plan.feasibility.violations if plan.feasibility is not None else ())
-    ]
+    clamps, violations, obstacles, keep_out = _clamps_data(plan, part, constraints)
     keep_out_faces: dict | None = None
     if constraints is not None and part is not None and len(constraints.keep_out_faces):
         faces = np.asarray(constraints.keep_out_faces)
