@@ -42,6 +42,11 @@ _API = {
     "DEFAULT_CONTACT": "grasp",
     "ContactModel": "grasp",
     "Grasp": "grasp",
+    "AT_REST": "loads",
+    "HandlingEnvelope": "loads",
+    "ROBOT_HANDLING": "loads",
+    "handling_envelope": "loads",
+    "WorstCase": "fem",
     "gravity_accelerations": "loads",
     "gravity_loads": "loads",
     "point_load": "loads",
@@ -110,6 +115,7 @@ __all__ = [
     "ClampModel", "Constraints", "Feasibility", "Violation", "BoxRegion", "SphereRegion",
     # loads, forces, stress
     "gravity_loads", "gravity_accelerations", "point_load", "problem_loads", "sphere_directions",
+    "HandlingEnvelope", "handling_envelope", "AT_REST", "ROBOT_HANDLING", "WorstCase",
     "clamp_forces", "load_margin", "ForceResult", "stress", "StressResult",
     # plans and pictures
     "plan", "Plan", "clamp_scene", "plot_scene", "save_scene", "plot_clamp_model",

@@ -14,6 +14,9 @@ One vocabulary across the package:
 
 from __future__ import annotations
 
+import re
+from dataclasses import dataclass
+
 import numpy as np
 from scipy.spatial import ConvexHull
 
@@ -30,6 +33,10 @@ __all__ = [
     "problem_loads",
     "sphere_directions",
     "moment_of",
+    "HandlingEnvelope",
+    "AT_REST",
+    "ROBOT_HANDLING",
+    "handling_envelope",
 ]
 
 
@@ -300,3 +307,209 @@ def acceleration_names(accelerations) -> list:
         names.append(f"weight {'+-'[int(unit[axis] < 0)]}{'xyz'[axis]}" if abs(unit[axis]) > 1 - 1e-9 else
                      "weight (" + ", ".join(f"{u:.2f}" for u in unit + 0.0) + ")")
     return names
+
+
+# -- handling accelerations --------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class HandlingEnvelope:
+    """Gravity plus the accelerations of handling: every acceleration the held part may feel.
+
+    The part feels ``g d + b``: its weight along the direction ``d`` of gravity (in the part's
+    frame; any unit vector for a part turned in every orientation) plus a handling
+    acceleration ``b`` (a robot's transfer move, a press line's shuttle) with ``|b| <= a_max``
+    in any direction (``axes=None``) or ``b`` along + or - one of the given ``axes``, up to
+    ``a_max``. Forces, stresses and sag are linear in the acceleration and the measures are
+    convex in it (a norm of a linear map), so the worst case over the envelope lies on its
+    outer boundary: for ``axes=None`` and every orientation, the sphere of radius
+    ``g + a_max``; for a fixed orientation ``d0``, the sphere of radius ``a_max`` about
+    ``g d0``; for given axes, the points ``g d0 +- a_max axis`` (spheres of radius g about
+    ``+- a_max axis`` in every orientation). :meth:`spheres` lists them.
+
+    Parameters
+    ----------
+    a_max : float
+        Largest handling acceleration, m/s^2 (>= 0; ``0``: :data:`AT_REST`).
+    axes : (m, 3) float, optional
+        Directions (normalised) of the handling accelerations in the part's frame; default
+        any direction (a ball).
+
+    Examples
+    --------
+    >>> robot = HandlingEnvelope(2 * GRAVITY)
+    >>> centres, radii = robot.spheres("any")   # |a| up to 3 g, in every direction
+    >>> centres.tolist(), (radii / GRAVITY).round(6).tolist()
+    ([[0.0, 0.0, 0.0]], [3.0])
+    >>> centres, radii = robot.spheres([0, 0, -1])   # held level: a ball of 2 g about g down
+    >>> (centres / GRAVITY).round(6).tolist(), (radii / GRAVITY).round(6).tolist()
+    ([[0.0, 0.0, -1.0]], [2.0])
+    """
+
+    a_max: float = 0.0
+    axes: tuple | None = None
+
+    def __post_init__(self):
+        object.__setattr__(self, "a_max", _checks.nonnegative("a_max", self.a_max))
+        if self.axes is not None:
+            axes = _checks.finite_array("axes", self.axes)
+            axes = axes.reshape(1, 3) if axes.shape == (3,) else axes
+            if axes.ndim != 2 or axes.shape[1] != 3 or len(axes) == 0:
+                raise GraspoptError(f"axes: expected (m, 3) directions, got shape {axes.shape}")
+            length = np.linalg.norm(axes, axis=1)
+            if np.any(length < 1e-12):
+                raise GraspoptError("axes: contains a zero vector")
+            object.__setattr__(self, "axes", tuple(map(tuple, axes / length[:, None])))
+
+    @property
+    def at_rest(self) -> bool:
+        """True when there is no handling acceleration (``a_max == 0``)."""
+        return self.a_max == 0.0
+
+    def handling_points(self) -> np.ndarray:
+        """(m, 3) float: the extreme handling accelerations ``b`` of an ``axes`` envelope (with 0).
+
+        Examples
+        --------
+        >>> HandlingEnvelope(2.0, axes=[[0, 0, 1.0]]).handling_points().tolist()
+        [[0.0, 0.0, 0.0], [0.0, 0.0, 2.0], [0.0, 0.0, -2.0]]
+        """
+        if self.axes is None:
+            raise GraspoptError("handling_points: the envelope is a ball (axes=None), not a set of points")
+        axes = np.asarray(self.axes, dtype=float)
+        signed = np.stack([axes, -axes], axis=1).reshape(-1, 3)
+        return np.vstack([np.zeros(3), self.a_max * signed]) + 0.0
+
+    def spheres(self, orientations="any", factor=1.0):
+        """The outer boundary of the envelope as spheres ``{c + R e : |e| = 1}`` of accelerations.
+
+        Parameters
+        ----------
+        orientations : "any", "axes" or (3,) float
+            Gravity in every orientation of the part; along + and - the world axes (the
+            paper's six cases); or one direction (the part held still in one orientation).
+        factor : float
+            Multiple of g of the weight (the paper's 5 g is ``factor=5``); the handling
+            accelerations are not scaled.
+
+        Returns
+        -------
+        centres : (s, 3) float
+            m/s^2.
+        radii : (s,) float
+            m/s^2 (0 for a single acceleration).
+        """
+        gravity = GRAVITY * _checks.nonnegative("factor", factor)
+        if isinstance(orientations, str):
+            if orientations == "any":
+                if self.axes is None:
+                    return np.zeros((1, 3)), np.array([gravity + self.a_max])
+                points = self.handling_points()
+                return points, np.full(len(points), gravity)
+            if orientations != "axes":
+                raise GraspoptError(f"orientations: expected 'any', 'axes' or a (3,) direction, got {orientations!r}")
+            downs = gravity_accelerations(1.0) / GRAVITY
+        else:
+            down = _checks.vector3("orientations", orientations)
+            if np.linalg.norm(down) < 1e-12:
+                raise GraspoptError("orientations: the direction of gravity is a zero vector")
+            downs = (down / np.linalg.norm(down))[None]
+        if self.axes is None:
+            return gravity * downs, np.full(len(downs), self.a_max)
+        points = (gravity * downs[:, None] + self.handling_points()[None]).reshape(-1, 3)
+        return points, np.zeros(len(points))
+
+    def loads(self, part, factor=1.0, center=None, directions=42) -> np.ndarray:
+        """Wrench cases whose convex hull holds every weight-plus-handling load (any orientation).
+
+        The loads of the envelope in every orientation are ``m a`` for ``|a| <= g factor +
+        a_max`` (a ball; ``axes=None``), or the balls of radius ``m g factor`` about ``m b``
+        for the extreme handling accelerations ``b`` (given ``axes``); each ball is covered by
+        the ``directions`` cases of :func:`gravity_loads` scaled to it, so closing forces sized
+        for these cases hold the part in the whole envelope.
+
+        Returns
+        -------
+        loads : (k, 6) float
+            Wrenches about ``center`` (default ``part.center_mass``), N and N m.
+
+        Examples
+        --------
+        >>> import trimesh
+        >>> plate = trimesh.Trimesh([[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0]], [[0, 1, 2], [0, 2, 3]])
+        >>> from graspopt import Part
+        >>> part = Part(plate, thickness=0.001)
+        >>> cases = HandlingEnvelope(GRAVITY).loads(part)
+        >>> bool(np.allclose(cases, gravity_loads(part, 2.0, orientations="any")))   # 1 g + 1 g
+        True
+        """
+        gravity_factor = _checks.nonnegative("factor", factor)
+        if self.axes is None:
+            return gravity_loads(part, gravity_factor + self.a_max / GRAVITY, center, "any", directions)
+        cm = np.asarray(part.center_mass, dtype=float)
+        reference = cm if center is None else _checks.vector3("center", center)
+        weight = gravity_loads(part, gravity_factor, center, "any", directions)
+        shifts = [point_load(part.mass * b, cm, reference) for b in self.handling_points()]
+        return np.concatenate([weight + shift for shift in shifts])
+
+    def describe(self) -> str:
+        """A short name: ``"at rest"`` or ``"handling up to 2 g"`` (``" along 1 axis"``).
+
+        Examples
+        --------
+        >>> HandlingEnvelope(2 * GRAVITY).describe(), AT_REST.describe()
+        ('handling up to 2 g in any direction', 'at rest')
+        """
+        if self.at_rest:
+            return "at rest"
+        along = "in any direction" if self.axes is None else f"along {len(self.axes)} axis(es)"
+        return f"handling up to {self.a_max / GRAVITY:.3g} g {along}"
+
+
+#: The part held still (gravity only): the default of :func:`graspopt.stress` and plans.
+AT_REST = HandlingEnvelope(0.0)
+
+#: A documented default for a part moved by a robot or a press-line transfer: 2 g in any
+#: direction on top of gravity (pick-and-place and press-line transfers reach 1-3 g).
+ROBOT_HANDLING = HandlingEnvelope(2.0 * GRAVITY)
+
+
+def handling_envelope(value) -> HandlingEnvelope:
+    """A :class:`HandlingEnvelope` from a user's value: ``"2g"``, ``"15 m/s2"``, ``"robot"``, a number.
+
+    Parameters
+    ----------
+    value : HandlingEnvelope, str, float or None
+        ``None``, ``"rest"`` or ``0``: at rest; ``"robot"``: :data:`ROBOT_HANDLING` (2 g); a
+        number: ``a_max`` in m/s^2; a string ``"<number>g"`` (multiples of standard gravity)
+        or ``"<number> m/s2"`` (also ``m/s^2``).
+
+    Returns
+    -------
+    envelope : HandlingEnvelope
+
+    Examples
+    --------
+    >>> handling_envelope("2g").a_max == 2 * GRAVITY, handling_envelope("3 m/s^2").a_max
+    (True, 3.0)
+    >>> handling_envelope("robot") == ROBOT_HANDLING, handling_envelope(None).at_rest
+    (True, True)
+    """
+    if value is None:
+        return AT_REST
+    if isinstance(value, HandlingEnvelope):
+        return value
+    if isinstance(value, str):
+        text = value.strip().lower()
+        if text in ("rest", "at rest", "none", "0"):
+            return AT_REST
+        if text == "robot":
+            return ROBOT_HANDLING
+        match = re.fullmatch(r"([0-9]*\.?[0-9]+(?:e[-+]?[0-9]+)?)\s*(g|m/s2|m/s\^2|m/s\*\*2)", text)
+        if match is None:
+            raise GraspoptError(f"handling: expected 'rest', 'robot', '<number>g' or '<number> m/s2', got {value!r}")
+        number = float(match.group(1))
+        return HandlingEnvelope(number * GRAVITY if match.group(2) == "g" else number)
+    if isinstance(value, bool):
+        raise GraspoptError(f"handling: expected an acceleration, got {value!r}")
+    return HandlingEnvelope(_checks.nonnegative("handling", value))

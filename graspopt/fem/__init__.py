@@ -9,8 +9,9 @@ the default) or a solid reference (:mod:`graspopt.fem.solid`); the mid-surface m
 from .analysis import stress
 from .layout import LayoutEvaluator, LayoutResult, choose_layout, pareto_front
 from .mesh import DEFAULT_PAD_RADIUS
+from .orientation import WorstCase
 from .result import StressResult
 from .shell import ShellModel
 
-__all__ = ["stress", "StressResult", "DEFAULT_PAD_RADIUS", "ShellModel", "LayoutEvaluator", "LayoutResult", "choose_layout",
+__all__ = ["stress", "StressResult", "WorstCase", "DEFAULT_PAD_RADIUS", "ShellModel", "LayoutEvaluator", "LayoutResult", "choose_layout",
            "pareto_front"]

@@ -35,7 +35,9 @@ from __future__ import annotations
 from .._checks import GraspoptError
 from .. import _checks
 from .loading import as_accelerations, as_point_loads, check_grasp
+from ..loads import HandlingEnvelope, handling_envelope
 from .mesh import DEFAULT_PAD_RADIUS
+from .orientation import ORIENTATIONS, worst_case_stress
 from .result import StressResult
 from .shell import DEFAULT_MAX_UNKNOWNS, shell_model
 from .solid import solid_stress
@@ -60,6 +62,8 @@ def stress(
     load_radius=None,
     load_exclusion=None,
     max_unknowns=None,
+    orientations="axes",
+    handling=None,
 ) -> StressResult:
     """Von Mises stress and sag of a sheet held by clamps, under body-force and point loads.
 
@@ -73,11 +77,14 @@ def stress(
         The sheet.
     grasp : Grasp
         One grasp (no batch shape) of ``contact="clamp"`` contacts on the part.
-    accelerations : "gravity" or (k, 3) float, optional
+    accelerations : "gravity", (k, 3) float or HandlingEnvelope, optional
         Uniform accelerations of the load cases, m/s^2 (body force ``density * a``).
-        Default ``"gravity"``: the six cases ``g`` along +x, -x, +y, -y, +z, -z.
+        Default ``"gravity"``: the six cases ``g`` along +x, -x, +y, -y, +z, -z (or every
+        orientation, see ``orientations``). A :class:`graspopt.HandlingEnvelope` is the same
+        as ``handling=`` it.
     factor : float
-        Multiplies the accelerations (``factor=5`` is the paper's 5 g), not the point loads.
+        Multiplies the accelerations (``factor=5`` is the paper's 5 g), not the point loads
+        (with an envelope: the weight, not the handling accelerations).
     model : {"shell", "solid"}
         The shell model (default; fast) or the solid reference (quadratic tetrahedra).
     pad_radius : float
@@ -103,6 +110,18 @@ def stress(
     max_unknowns : int, optional
         Refuse a model with more unknowns than this (``ValueError``); default 400 000 for the
         shell, 300 000 for the solid.
+    orientations : {"axes", "any"} or (3,) float
+        With ``accelerations="gravity"``: ``"axes"`` (default), the six axis cases; ``"any"``,
+        the exact worst over *every* orientation of the part (:mod:`graspopt.fem.orientation`:
+        the clamps as fixed supports make the fields linear in the acceleration); a (3,)
+        direction of gravity: the part held in that one orientation (with ``handling``).
+        With "any" (or an envelope) the result has three load cases, the governing
+        accelerations of ``max_von_mises``, ``max_von_mises_sheet`` and ``max_deflection``,
+        and ``result.worst_case`` names them. Shell model only.
+    handling : HandlingEnvelope, str or float, optional
+        Handling accelerations on top of gravity (:func:`graspopt.handling_envelope`: ``"2g"``,
+        ``"robot"``, m/s^2); the stress and sag are then the worst over the whole envelope.
+        Default: at rest (gravity only).
 
     Returns
     -------
@@ -143,9 +162,32 @@ def stress(
     >>> solid = go.stress(part, grasp, accelerations=[0, 0, -go.GRAVITY], model="solid", element_size=0.05)
     >>> bool(abs(solid.max_von_mises[0] / result.max_von_mises[5] - 1) < 0.1)
     True
+
+    The worst orientation (a flat plate: about its normal; the membrane stresses of the
+    in-plane weight tilt the von Mises worst by a hair) and a robot's 2 g on top of gravity:
+
+    >>> worst = go.stress(part, grasp, orientations="any")
+    >>> round(worst.worst / result.worst, 3), worst.worst_case.governing("deflection")
+    (1.0, '1 g along (0.00, 0.00, 1.00)')
+    >>> moved = go.stress(part, grasp, orientations="any", handling="2g")
+    >>> round(moved.worst / worst.worst, 6)   # 3 g instead of 1 g: linear
+    3.0
     """
     if model not in MODELS:
         raise GraspoptError(f"model: expected one of {MODELS}, got {model!r}")
+    if isinstance(accelerations, HandlingEnvelope):
+        if handling is not None:
+            raise GraspoptError("handling: given twice (as accelerations= and handling=)")
+        accelerations, handling = "gravity", accelerations
+    envelope = None if handling is None else handling_envelope(handling)
+    if isinstance(orientations, str) and orientations not in ORIENTATIONS:
+        raise GraspoptError(f"orientations: expected one of {ORIENTATIONS} or a (3,) direction, got {orientations!r}")
+    worst_case = envelope is not None or not (isinstance(orientations, str) and orientations == "axes")
+    if worst_case and not (accelerations is None or (isinstance(accelerations, str) and accelerations == "gravity")):
+        raise GraspoptError("accelerations: explicit accelerations are their own load cases; the worst "
+                            "orientation and handling envelope need accelerations='gravity'")
+    if worst_case and model != "shell":
+        raise GraspoptError("orientations / handling: the worst case over orientations needs model='shell'")
     if model == "solid":
         return solid_stress(
             part, grasp, accelerations=accelerations, factor=factor, pad_radius=pad_radius, exclusion=exclusion,
@@ -168,4 +210,8 @@ def stress(
         point_loads=point_loads, load_radius=load_radius,
         max_unknowns=DEFAULT_MAX_UNKNOWNS if max_unknowns is None else max_unknowns,
     )  # fmt: skip
+    if worst_case:
+        envelope = handling_envelope(envelope)
+        return worst_case_stress(shell, grasp, orientations, envelope, _checks.nonnegative("factor", factor),
+                                 exclusion=exclusion, load_exclusion=load_exclusion)
     return shell.stress(grasp, accelerations, factor, exclusion=exclusion, load_exclusion=load_exclusion)

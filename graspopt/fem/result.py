@@ -66,6 +66,10 @@ class StressResult:
         ``"shell"`` or ``"solid"``.
     held : (v,) bool
         Vertices of ``mesh`` the pads hold.
+    worst_case : WorstCase or None
+        With ``orientations="any"`` or a handling envelope (:mod:`graspopt.fem.orientation`):
+        the worst orientation and acceleration, with the direction attaining each maximum; the
+        three load cases are then those governing accelerations.
     """
 
     max_von_mises: np.ndarray
@@ -90,6 +94,7 @@ class StressResult:
     n_dofs: int = 0
     yield_strength: float = float("nan")
     model: str = "shell"
+    worst_case: object = field(repr=False, default=None)
 
     @property
     def max_displacement(self) -> np.ndarray:
