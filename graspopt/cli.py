@@ -178,9 +178,16 @@ def _cmd_plan(args):
                                        ("--max-stress", args.max_stress, "MPa", 1.0)):
         if value is not None and 0 < value < below:  # a limit given in m or Pa by mistake
             print(f"warning: {option} {value:g} {unit} is tiny; the option is in {unit}", file=sys.stderr)
+    # the cell from the command line (issue 26): keep-outs and obstacles in the part's units
+    from .cell import cell_constraints
+
+    cell = cell_constraints(args.keep_out, args.obstacle, part, getattr(target, "units", args.units))
+    if cell is not None and args.no_constraints:
+        raise _BadInput("--keep-out / --obstacle: they are constraints; drop --no-constraints")
     result = plan(
         target, n_clamps=args.clamps, method=args.method, measure=args.measure, seed=args.seed, m=args.m,
-        constraints=None if args.no_constraints else "default", clamp=args.clamp,
+        constraints=None if args.no_constraints else (cell if cell is not None else "default"), clamp=args.clamp,
+        handling=args.handling,
         safety_factor=args.safety_factor, orientations=args.orientations, max_force=args.max_force,
         force_norm=args.force_norm,
         max_deflection=None if args.max_deflection is None else args.max_deflection * 1e-3,
@@ -341,6 +348,14 @@ def _parser():
                           help="forces sized for S x the loads; PASS needs margin >= S and stress <= yield / S (default 2)")
     planning.add_argument("--orientations", choices=("any", "axes"), default="any",
                           help="load cases: the weight in any orientation (default) or along the six axes only")
+    planning.add_argument("--handling", metavar="ACCEL",
+                          help="handling accelerations on top of gravity, in any direction: '2g', '15 m/s2', "
+                               "'robot' (= 2g) or 'rest' (default: held at rest, or the problem's [loads] handling)")
+    planning.add_argument("--keep-out", action="append", default=[], metavar="SPEC",
+                          help="where no clamp may go (repeatable): box:X0,Y0,Z0,X1,Y1,Z1, sphere:X,Y,Z,R or a closed "
+                               "mesh file, in the part's units")
+    planning.add_argument("--obstacle", action="append", default=[], metavar="FILE",
+                          help="a mesh of the cell (fixture base, robot flange) in the part's frame and units (repeatable)")
     planning.add_argument("--max-force", type=float, metavar="N", help="clamp rating in N (bounds every closing force)")
     planning.add_argument("--max-deflection", type=float, metavar="MM", help="largest allowed sag of the sheet, mm")
     planning.add_argument("--objective", choices=("sdqm", "deflection", "stress", "constrained"), default="sdqm",

@@ -419,14 +419,16 @@ class HandlingEnvelope:
         points = (gravity * downs[:, None] + self.handling_points()[None]).reshape(-1, 3)
         return points, np.zeros(len(points))
 
-    def loads(self, part, factor=1.0, center=None, directions=42) -> np.ndarray:
-        """Wrench cases whose convex hull holds every weight-plus-handling load (any orientation).
+    def loads(self, part, factor=1.0, center=None, directions=42, orientations="any") -> np.ndarray:
+        """Wrench cases whose convex hull holds every weight-plus-handling load.
 
-        The loads of the envelope in every orientation are ``m a`` for ``|a| <= g factor +
-        a_max`` (a ball; ``axes=None``), or the balls of radius ``m g factor`` about ``m b``
-        for the extreme handling accelerations ``b`` (given ``axes``); each ball is covered by
-        the ``directions`` cases of :func:`gravity_loads` scaled to it, so closing forces sized
-        for these cases hold the part in the whole envelope.
+        In every orientation (``orientations="any"``) the loads of the envelope are ``m a``
+        for ``|a| <= g factor + a_max`` (a ball; ``axes=None``), or the balls of radius
+        ``m g factor`` about ``m b`` for the extreme handling accelerations ``b`` (given
+        ``axes``). Along the six axes (``"axes"``) they are the balls of radius ``m a_max``
+        about the six weights (or the weights plus each ``m b``). Each ball is covered by the
+        ``directions`` cases of :func:`gravity_loads` scaled to it (their hull holds the
+        ball), so closing forces sized for these cases hold the part in the whole envelope.
 
         Returns
         -------
@@ -442,15 +444,26 @@ class HandlingEnvelope:
         >>> cases = HandlingEnvelope(GRAVITY).loads(part)
         >>> bool(np.allclose(cases, gravity_loads(part, 2.0, orientations="any")))   # 1 g + 1 g
         True
+        >>> HandlingEnvelope(GRAVITY).loads(part, orientations="axes").shape   # 6 balls of 42
+        (252, 6)
         """
         gravity_factor = _checks.nonnegative("factor", factor)
-        if self.axes is None:
-            return gravity_loads(part, gravity_factor + self.a_max / GRAVITY, center, "any", directions)
+        if orientations not in GRAVITY_ORIENTATIONS:
+            raise GraspoptError(f"orientations: expected one of {GRAVITY_ORIENTATIONS}, got {orientations!r}")
         cm = np.asarray(part.center_mass, dtype=float)
         reference = cm if center is None else _checks.vector3("center", center)
-        weight = gravity_loads(part, gravity_factor, center, "any", directions)
-        shifts = [point_load(part.mass * b, cm, reference) for b in self.handling_points()]
-        return np.concatenate([weight + shift for shift in shifts])
+        if orientations == "any":
+            if self.axes is None:
+                return gravity_loads(part, gravity_factor + self.a_max / GRAVITY, center, "any", directions)
+            weight = gravity_loads(part, gravity_factor, center, "any", directions)
+            shifts = [point_load(part.mass * b, cm, reference) for b in self.handling_points()]
+            return np.concatenate([weight + shift for shift in shifts])
+        weights = gravity_loads(part, gravity_factor, center, "axes")
+        if self.axes is None:
+            ball = gravity_loads(part, self.a_max / GRAVITY, center, "any", directions)
+            return np.concatenate([weight + ball for weight in weights])
+        shifts = np.array([point_load(part.mass * b, cm, reference) for b in self.handling_points()])
+        return (weights[:, None] + shifts[None]).reshape(-1, 6)
 
     def describe(self) -> str:
         """A short name: ``"at rest"`` or ``"handling up to 2 g"`` (``" along 1 axis"``).

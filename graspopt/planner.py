@@ -24,9 +24,11 @@ import numpy as np
 from . import _checks
 from ._checks import GraspoptError
 from .closure import is_force_closure
+from .cell import cell_constraints
 from .constraints import VIOLATION_KINDS, ClampModel, Constraints
 from .forces import FORCE_NORMS, ForceResult, clamp_forces, load_margin
-from .loads import acceleration_names, gravity_accelerations, point_load, problem_loads, sphere_directions
+from .loads import (acceleration_names, gravity_accelerations, handling_envelope, point_load, problem_loads,
+                    sphere_directions)
 from .units import GRAVITY, METHODS, UNITS, unit_scale
 from .fem import stress as stress_analysis
 from .fem.layout import OBJECTIVES, choose_layout
@@ -140,9 +142,73 @@ def _stress_accelerations(part, orientations):
     return gravity_accelerations(1.0, part.frame if orientations == "any" else None)
 
 
+# -- worst orientation and handling envelope (issue 26) -----------------------------------------
+def _envelope_load_cases(part, factor, point_loads, orientations, envelope, explicit, loads, case_names):
+    """The load cases of a handling envelope (its hull holds every weight + handling load)."""
+    if explicit is not None or envelope.at_rest:
+        return loads, case_names
+    cases = envelope.loads(part, factor, orientations=orientations)
+    for load in point_loads:
+        cases = cases + point_load(load["force"], load["point"], part.center_mass)
+    return cases, [f"weight + {envelope.describe()}, case {i}" for i in range(len(cases))]
+
+
+def _plan_stress(part, grasp, orientations, envelope, stress_cases, factor, options):
+    """The plan's stress and sag: the exact worst orientation ("any"), over the envelope."""
+    if orientations == "any" or not envelope.at_rest:
+        return stress_analysis(part, grasp, orientations=orientations, handling=envelope, factor=factor, **options)
+    return stress_analysis(part, grasp, accelerations=stress_cases, factor=factor, **options)
+
+
+def _worst_case_summary(result, envelope):
+    """What the verdict says of the worst case: the envelope, and what governs each measure."""
+    case = result.worst_case
+    if case is None:
+        return {"handling": envelope.describe()}
+    return {"handling": envelope.describe(), "stress_governing": case.governing("von_mises"),
+            "stress_bound": case.von_mises_bound, "deflection_governing": case.governing("deflection"),
+            "stress_acceleration": case.von_mises_acceleration, "deflection_acceleration": case.deflection_acceleration}
+def _cell_choices(constraints, clamp, problem, part):
+    """The user's cell (obstacles, keep-out, workspace) with each clamp the planner may use.
+
+    A ``Constraints`` with its own clamp (not the default ``ClampModel()``) keeps it;
+    otherwise the clamp is chosen as without a cell (``clamp=``, the problem's, the presets).
+    """
+    if clamp == "auto" and constraints.clamp != ClampModel():
+        return [constraints]
+    keep_out = [*constraints.keep_out_regions, *([constraints.keep_out_faces] if len(constraints.keep_out_faces) else [])]
+    return [Constraints(clamp=model, obstacles=constraints.obstacles, keep_out=keep_out, workspace=constraints.workspace,
+                        min_clearance=constraints.min_clearance, link_radius=constraints.link_radius)
+            for model in _clamp_choices(clamp, problem, part)]
+
+
+def _plan_envelope(handling, problem):
+    """``handling=``, else the problem's ``[loads] handling``, else at rest."""
+    if handling is None and problem is not None:
+        handling = problem.loads.get("handling")
+    return handling_envelope(handling)
+
+
+def _problem_cell(problem):
+    """The ``[constraints]`` table of a problem file as :class:`Constraints`."""
+    base = None if problem.path is None else Path(problem.path).parent
+    return cell_constraints(problem.cell.get("keep_out", ()), problem.cell.get("obstacles", ()), problem.part,
+                            problem.units, base)
+
+
+# -- end of the worst-case block ------------------------------------------------------------------
+
+
 def _stress_summary(result, factor, point_loads):
+    if result.worst_case is not None:  # the exact worst orientation (issue 26)
+        return {**_stress_summary_cases(result, factor, point_loads, "every orientation (exact worst case)"),
+                "worst_case": _worst_case_summary(result, result.worst_case.envelope)}
     along = ("the world axes" if np.allclose(np.abs(result.accelerations[::2]) / np.abs(result.accelerations).max(),
                                               np.eye(3), atol=1e-9) else "the part's principal axes")
+    return _stress_summary_cases(result, factor, point_loads, f"+ and - {along}")
+
+
+def _stress_summary_cases(result, factor, point_loads, along):
     return {
         "cases": acceleration_names(result.accelerations),
         "max_von_mises": result.max_von_mises,
@@ -155,7 +221,7 @@ def _stress_summary(result, factor, point_loads):
         "yield_strength": result.yield_strength,
         "model": result.model,
         "factor": factor,
-        "loads": f"self-weight along + and - {along}" + (f" plus {len(point_loads)} process load(s)"
+        "loads": f"self-weight along {along}" + (f" plus {len(point_loads)} process load(s)"
                                                          if point_loads else ""),
     }
 
@@ -399,7 +465,8 @@ def _with_tradeoff(chosen, search_info, planned):
 def plan(problem_or_part, n_clamps=None, method=None, measure=None, constraints="default", clamp="auto", seed=None,
          m=None, safety_factor=2.0, orientations="any", loads=None, max_force=None, force_norm="l2",
          max_deflection=None, stress=None, stress_options=None, stress_top_k=None, max_clamps=8, contact=None,
-         mu=None, cone_edges=None, progress=None, objective="sdqm", max_stress=None, layout_options=None) -> Plan:
+         mu=None, cone_edges=None, progress=None, objective="sdqm", max_stress=None, layout_options=None,
+         handling=None) -> Plan:
     """Plan a fixture: place the clamps, prove the grasp holds with a safety reserve, size the forces.
 
     Parameters
@@ -447,6 +514,11 @@ def plan(problem_or_part, n_clamps=None, method=None, measure=None, constraints=
         between the axes are not searched), and along the world axes with ``"axes"``.
     loads : (k, 6) float, optional
         Explicit load cases about the centre of mass (N, N m) instead.
+    handling : HandlingEnvelope, str or float, optional
+        Handling accelerations on top of gravity (:func:`graspopt.handling_envelope`:
+        ``"2g"``, ``"robot"`` = 2 g in any direction, m/s^2). Default: held at rest. The
+        closing forces hold, and the stress and sag are the worst over, the whole envelope;
+        the verdict names it and the governing acceleration.
     max_force : float, optional
         Clamp rating, N: no closing force above it. When the best grasp needs more, the next
         best feasible grasps of the search are tried, then (``n_clamps="auto"``) more clamps.
@@ -533,6 +605,7 @@ def plan(problem_or_part, n_clamps=None, method=None, measure=None, constraints=
         max_deflection = _checks.positive("max_deflection", max_deflection)
     if orientations not in ("any", "axes"):
         raise GraspoptError(f"orientations: expected 'any' or 'axes', got {orientations!r}")
+    envelope = _plan_envelope(handling, problem)  # issue 26: gravity plus handling accelerations
     if force_norm not in FORCE_NORMS:
         raise GraspoptError(f"force_norm: expected one of {FORCE_NORMS}, got {force_norm!r}")
     say = _progress_printer(progress)
@@ -559,18 +632,20 @@ def plan(problem_or_part, n_clamps=None, method=None, measure=None, constraints=
                                 "the problem's [loads]); not accepted here")
     _, model = ContactModel.of(problem if problem is not None else part, contact, mu, cone_edges)
     grasp_kwargs = model.kwargs()
-    if isinstance(constraints, Constraints):
-        if clamp != "auto":
-            raise GraspoptError("clamp: give either constraints=Constraints(clamp=...) or clamp=, not both")
-        choices = [constraints]  # the user's, obstacles, keep-out and workspace included
+    if isinstance(constraints, Constraints):  # the user's cell (issue 26): the clamp chosen as without it
+        choices = _cell_choices(constraints, clamp, problem, part)
     elif constraints is None:
         choices = [None]
+    elif constraints == "default" and problem is not None and any(problem.cell.values()):  # the TOML's cell
+        choices = _cell_choices(_problem_cell(problem), clamp, problem, part)
     elif constraints == "default":
         choices = [Constraints(clamp=model) for model in _clamp_choices(clamp, problem, part)]
     else:
         raise GraspoptError(f"constraints: expected a Constraints, 'default' or None, got {constraints!r}")
     explicit_loads = loads
     loads, case_names = _load_cases(part, factor, point_loads, orientations, loads)
+    loads, case_names = _envelope_load_cases(part, factor, point_loads, orientations, envelope, explicit_loads, loads,
+                                             case_names)
     stress_cases = _stress_accelerations(part, orientations)
 
     attempts, timings = [], {"search": 0.0, "forces": 0.0}
@@ -600,8 +675,8 @@ def plan(problem_or_part, n_clamps=None, method=None, measure=None, constraints=
             start = time.perf_counter()
             if stress_top_k is not None and len(chosen["held"]) > 1:
                 held = chosen["held"][:stress_top_k]
-                results = [stress_analysis(part, chosen["candidates"][int(i)], accelerations=stress_cases, factor=factor,
-                                           **options) for i in held]
+                results = [_plan_stress(part, chosen["candidates"][int(i)], orientations, envelope, stress_cases, factor,
+                                        options) for i in held]
                 worst = np.array([r.worst for r in results], dtype=float)
                 sag = np.array([np.nanmax(r.max_deflection) for r in results], dtype=float)
                 pick = int(np.nanargmin(worst)) if np.isfinite(worst).any() else 0
@@ -615,7 +690,7 @@ def plan(problem_or_part, n_clamps=None, method=None, measure=None, constraints=
                                                 "worst": worst, "quality": chosen["candidate_qualities"][held],
                                                 "max_deflection": sag}
             else:
-                stress_result = stress_analysis(part, grasp, accelerations=stress_cases, factor=factor, **options)
+                stress_result = _plan_stress(part, grasp, orientations, envelope, stress_cases, factor, options)
             stress_summary = _stress_summary(stress_result, factor, point_loads)
             timings["stress"] = time.perf_counter() - start
             say(f"stress and sag ({stress_result.model} model): {timings['stress']:.1f} s")
@@ -631,7 +706,7 @@ def plan(problem_or_part, n_clamps=None, method=None, measure=None, constraints=
         margin = orientation_margin = 0.0
         if forces.ok:
             margin = float(load_margin(grasp, closing, loads, center=part.center_mass))
-            weight = part.mass * GRAVITY * factor * sphere_directions(ORIENTATION_SAMPLES)
+            weight = part.mass * (GRAVITY * factor + envelope.a_max) * sphere_directions(ORIENTATION_SAMPLES)
             every_orientation = np.hstack([weight, np.zeros_like(weight)])
             for load in point_loads:
                 every_orientation = every_orientation + point_load(load["force"], load["point"], part.center_mass)
@@ -679,6 +754,8 @@ def plan(problem_or_part, n_clamps=None, method=None, measure=None, constraints=
             "reasons": reasons,
             "stress_allowable": allowable,
             "deflection_limit": max_deflection,
+            "handling": envelope.describe(),
+            **{key: value for key, value in (stress_summary or {}).get("worst_case", {}).items()},
         }
         say(verdict_line(verdict))
         clamp_used = None if constraints is None else constraints.clamp

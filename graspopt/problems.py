@@ -33,9 +33,16 @@ File format (every table but ``[part]`` is optional; lengths in ``units``)::
     [loads]
     gravity = 1.0               # weight as a multiple of g
 
+    handling = "2g"             # optional: handling accelerations on top of gravity
+                                # (graspopt.handling_envelope: "2g", "robot", m/s^2)
+
     [[loads.point]]             # extra point loads, any number
     force = [0.0, 0.0, -50.0]   # N
     point = [1.0, 0.0, 0.0]     # in units
+
+    [constraints]               # optional: the cell (graspopt.cell), in units
+    keep_out = ["box:0,0,0,1,0.5,0.1", "sphere:2,0,0,0.2", "zone.stl"]
+    obstacles = ["fixture_base.stl"]   # mesh files relative to this file
 
     [search]
     n_clamps = 3
@@ -110,11 +117,15 @@ class Problem:
         Keyword arguments of :class:`graspopt.ClampModel`; see :meth:`clamp_model`.
     loads : dict
         ``gravity`` (multiple of g) and ``point``: a tuple of ``{"force": (3,) N,
-        "point": (3,) m}`` dicts.
+        "point": (3,) m}`` dicts; ``handling``: the handling envelope's text (or None).
     search : dict
         ``n_clamps``, ``method``, ``measure``, ``m``, ``seed``.
     path : Path or None
         The file it was loaded from.
+    cell : dict
+        ``keep_out`` and ``obstacles``: the ``[constraints]`` table's strings
+        (:func:`graspopt.cell.cell_constraints` reads them in ``units``, paths from the file's
+        directory).
 
     Examples
     --------
@@ -137,6 +148,7 @@ class Problem:
     loads: dict = field(default_factory=lambda: {"gravity": 1.0, "point": ()})
     search: dict = field(default_factory=lambda: dict(_DEFAULT_SEARCH))
     path: Path | None = None
+    cell: dict = field(default_factory=dict)
 
     @property
     def planar(self) -> bool:
@@ -370,7 +382,7 @@ def _problem(data, path, source):
 
     _reject_non_finite(data, source)
     top = _Table(data, source, "")
-    top.check_keys({"name", "description", "units", "part", "contact", "clamp", "loads", "search"})
+    top.check_keys({"name", "description", "units", "part", "contact", "clamp", "loads", "search", "constraints"})
     name = top.get("name", "string", default=path.stem)
     description = top.get("description", "string", required=True)
     units = top.get("units", "string", default="m")
@@ -392,7 +404,20 @@ def _problem(data, path, source):
             )
     loads = _load_loads(top.get("loads", "table", default=_Table({}, source, "loads")), scale, part)
     search = _load_search(top.get("search", "table", default=_Table({}, source, "search")))
-    return Problem(name, description, part, thickness, units, material, contact, clamp, loads, search, path)
+    cell = _load_cell(top.get("constraints", "table", default=_Table({}, source, "constraints")))
+    return Problem(name, description, part, thickness, units, material, contact, clamp, loads, search, path, cell)
+
+
+def _load_cell(table):
+    """The ``[constraints]`` table: lists of strings ``keep_out`` and ``obstacles``."""
+    table.check_keys({"keep_out", "obstacles"})
+    cell = {}
+    for key in ("keep_out", "obstacles"):
+        value = table.data.get(key, [])
+        if not isinstance(value, list) or not all(isinstance(v, str) for v in value):
+            raise table.error(key, f"expected a list of strings, got {_describe(value)}")
+        cell[key] = tuple(value)
+    return cell
 
 
 def _load_part(table, path, units, name):
@@ -500,7 +525,7 @@ def _load_contact(table, part):
 def _load_loads(table, scale, part):
     from .planar import PlanarPart
 
-    table.check_keys({"gravity", "point"})
+    table.check_keys({"gravity", "point", "handling"})
     gravity = table.get("gravity", "number", default=0.0 if isinstance(part, PlanarPart) else 1.0)
     if gravity < 0:
         raise table.error("gravity", f"must be >= 0, got {gravity!r}")
@@ -514,7 +539,17 @@ def _load_loads(table, scale, part):
         force = load.get("force", "vector3", required=True)
         point = load.get("point", "vector3", required=True)
         points.append({"force": force, "point": point * scale})
-    return {"gravity": gravity, "point": tuple(points)}
+    handling = table.data.get("handling")
+    if handling is not None:
+        from .loads import handling_envelope
+
+        if isinstance(handling, bool) or not isinstance(handling, (str, int, float)):
+            raise table.error("handling", f"expected a string such as '2g' or a number in m/s^2, got {_describe(handling)}")
+        try:
+            handling_envelope(handling)
+        except ValueError as error:
+            raise table.error("handling", str(error)) from None
+    return {"gravity": gravity, "point": tuple(points), "handling": handling}
 
 
 def _load_search(table):

@@ -37,6 +37,7 @@ LAYERS = [
     "quality",
     "closure",
     "constraints",
+    "cell",
     "search",
     "optimizer",
     "loads",

@@ -200,54 +200,70 @@ def maximize_on_sphere(quadratic, linear, constant=None):
 
 def _averaging_quadratic(averaging, offsets, maps):
     """Coefficients of ``sum_j w_j |p_j + M_j e|^2`` per row of ``averaging``: (r, 3, 3), (r, 3), (r,)."""
-    quadratic = averaging @ np.einsum("nki,nkj->nij", maps, maps).reshape(-1, 9)
-    linear = averaging @ np.einsum("nki,nk->ni", maps, offsets)
+    transposed = np.swapaxes(maps, 1, 2)
+    quadratic = averaging @ (transposed @ maps).reshape(-1, 9)
+    linear = averaging @ (transposed @ offsets[:, :, None])[:, :, 0]
     constant = averaging @ (offsets**2).sum(axis=1)
     return quadratic.reshape(-1, 3, 3), linear, constant
 
 
-def _ascend(averaging, offsets, maps, start):
-    """Ascent of ``f_r(e) = sum_j w_rj |p_j + M_j e|`` on the sphere from ``start``: (r,), (r, 3)."""
+def _ascend(averaging, offsets, maps, start, iterations=_ASCENT_ITERATIONS):
+    """Ascent of ``f_r(e) = sum_j w_rj |p_j + M_j e|`` on the sphere from ``start``: (r,), (r, 3).
+
+    ``iterations=0`` evaluates ``f`` at ``start``.
+    """
     entries = averaging.tocoo()
     rows, columns, weights = entries.row, entries.col, entries.data
     p, m = offsets[columns], maps[columns]
+    transposed = np.swapaxes(m, 1, 2)
     direction = start.copy()
-    for _ in range(_ASCENT_ITERATIONS):
-        residual = p + np.einsum("kij,kj->ki", m, direction[rows])
-        length = np.linalg.norm(residual, axis=1)
-        pull = np.einsum("kij,ki->kj", m, residual / np.maximum(length, 1e-300)[:, None]) * weights[:, None]
+    for _ in range(iterations):
+        residual = p + (m @ direction[rows][:, :, None])[:, :, 0]
+        length = np.sqrt((residual**2).sum(axis=1))
+        scaled = residual * (weights / np.maximum(length, 1e-300))[:, None]
+        pull = (transposed @ scaled[:, :, None])[:, :, 0]
         gradient = np.stack([np.bincount(rows, pull[:, i], len(direction)) for i in range(3)], axis=1)
-        size = np.linalg.norm(gradient, axis=1, keepdims=True)
+        size = np.sqrt((gradient**2).sum(axis=1))[:, None]
         step = np.where(size > 0, gradient / np.where(size > 0, size, 1.0), direction)
         moved = np.abs(step - direction).max()
         direction = step
-        if moved < 1e-12:
+        if moved < 1e-10:
             break
-    residual = p + np.einsum("kij,kj->ki", m, direction[rows])
-    return np.bincount(rows, weights * np.linalg.norm(residual, axis=1), len(direction)), direction
+    residual = p + (m @ direction[rows][:, :, None])[:, :, 0]
+    return np.bincount(rows, weights * np.sqrt((residual**2).sum(axis=1)), len(direction)), direction
 
 
 def _von_mises_worst(averaging, offsets, maps, centre, radius, counted):
-    """Best attained value and bound per (face, vertex) row for one sphere of accelerations."""
+    """Best attained value and bound per (face, vertex) row for one sphere of accelerations.
+
+    Rows whose bound does not exceed the best value found (outside the exclusion zones, and
+    over the whole sheet) cannot hold the maximum and are not searched further.
+    """
     value_offsets = offsets[..., 0] + maps @ centre  # (c, 6)
     value_maps = radius * maps  # (c, 6, 3)
     quadratic, linear, constant = _averaging_quadratic(averaging, value_offsets, value_maps)
-    squared, start = maximize_on_sphere(quadratic, linear, constant)
+    squared, direction = maximize_on_sphere(quadratic, linear, constant)
     bound = np.sqrt(np.clip(squared, 0.0, None))
-    value, direction = _ascend(averaging, value_offsets, value_maps, start)
+    value, _ = _ascend(averaging, value_offsets, value_maps, direction, iterations=0)
     for mask in (counted, np.ones_like(counted)):
-        best = value[mask].max() if mask.any() else np.inf
-        open_rows = np.flatnonzero(mask & (bound > best * (1 + 1e-9)))
-        if len(open_rows) == 0:
-            continue
-        starts = sphere_directions(_EXTRA_STARTS)
-        repeated = np.repeat(open_rows, len(starts))
-        tried, where = _ascend(averaging[repeated], value_offsets, value_maps, np.tile(starts, (len(open_rows), 1)))
-        tried, where = tried.reshape(len(open_rows), -1), where.reshape(len(open_rows), -1, 3)
-        pick = tried.argmax(axis=1)
-        better = tried[np.arange(len(open_rows)), pick] > value[open_rows]
-        value[open_rows[better]] = tried[np.arange(len(open_rows)), pick][better]
-        direction[open_rows[better]] = where[np.arange(len(open_rows)), pick][better]
+        for starts in (None, sphere_directions(_EXTRA_STARTS)):
+            best = value[mask].max() if mask.any() else np.inf
+            open_rows = np.flatnonzero(mask & (bound > best * (1 + 1e-9)))
+            if len(open_rows) == 0:
+                break
+            if starts is None:  # ascend from the bound's maximiser
+                tried, where = _ascend(averaging[open_rows], value_offsets, value_maps, direction[open_rows])
+                tried, where = tried[:, None], where[:, None]
+            else:  # and from a dozen more directions where the bound still leaves room
+                repeated = np.repeat(open_rows, len(starts))
+                tried, where = _ascend(averaging[repeated], value_offsets, value_maps,
+                                       np.tile(starts, (len(open_rows), 1)))
+                tried, where = tried.reshape(len(open_rows), -1), where.reshape(len(open_rows), -1, 3)
+            pick = tried.argmax(axis=1)
+            picked = tried[np.arange(len(open_rows)), pick]
+            better = picked > value[open_rows]
+            value[open_rows[better]] = picked[better]
+            direction[open_rows[better]] = where[np.arange(len(open_rows)), pick][better]
     return value, bound, centre + radius * direction
 
 
@@ -317,7 +333,7 @@ def worst_case_stress(shell, grasp, orientations="any", envelope=AT_REST, factor
 
     # von Mises: corners of both faces (2 * 3 e rows), averaged onto (face, vertex) rows
     corner = shell.corner_stresses(mesh, displacement)  # (2, e, 3, 6, 4)
-    corner = np.einsum("ij,scjk->scik", _form_root(), corner.reshape(2, -1, 6, 4)).reshape(-1, 6, 4)
+    corner = _form_root() @ corner.reshape(-1, 6, 4)  # rows: face, triangle, corner
     averaging = sparse.block_diag([mesh.averaging, mesh.averaging], format="csr")  # (2 v, 2 * 3 e)
     counted_vertices = farther_than(vertices, grasp.points, shell.pad_radius + exclusion) & farther_than(
         vertices, shell._load_points, shell.load_radius + load_exclusion)
