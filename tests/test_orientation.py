@@ -5,7 +5,9 @@ import pytest
 import trimesh
 
 import graspopt as go
+from graspopt.fem.mesh import farther_than, held_vertices
 from graspopt.fem.orientation import maximize_on_sphere
+from graspopt.fem.shell import shell_model
 
 #: Directions of the dense searches: the issue asks for at least 2 000.
 DENSE = 2000
@@ -21,12 +23,47 @@ def _plate_grasp(rotation=np.eye(3), offset=np.zeros(3)):
     return go.Grasp(points, np.tile(rotation @ [0, 0, 1.0], (3, 1)))
 
 
-def _dense(part, grasp, accelerations, chunk=250, **options):
-    """Full solves for many accelerations, a few hundred right-hand sides at a time."""
-    results = [go.stress(part, grasp, accelerations=accelerations[i:i + chunk], **options)
-               for i in range(0, len(accelerations), chunk)]
-    return {name: np.concatenate([getattr(r, name) for r in results])
-            for name in ("max_von_mises", "max_von_mises_sheet", "max_deflection")}
+def _dense(part, grasp, accelerations, element_size, point_loads=(), chunk=200):
+    """The measures of :class:`StressResult` for many accelerations, from one solve.
+
+    The shell's own pieces: the displacements of the unit accelerations and of the point
+    loads alone are superposed (linearity, checked against full solves in
+    ``test_superposition_equals_full_solves``) and the shell's vertex von Mises
+    (``surface_von_mises``) and sag are evaluated for every acceleration.
+    """
+    shell = shell_model(part, element_size=element_size, point_loads=point_loads)
+    mesh = shell.mesh_for(grasp)
+    held = held_vertices(mesh.vertices, mesh.faces, mesh.normals, mesh.labels, grasp.points, grasp.normals,
+                         shell.pad_radius)
+    forces = shell.load_vectors(mesh, np.vstack([np.eye(3), np.zeros((1, 3))]))
+    forces[:, :3] -= forces[:, 3:]
+    displacement, _ = shell.solve(mesh, np.repeat(held, 6), forces)
+    counted = farther_than(mesh.vertices, grasp.points, 3 * shell.pad_radius) & farther_than(
+        mesh.vertices, shell._load_points, 3 * shell.load_radius)
+    out = {"max_von_mises": [], "max_von_mises_sheet": [], "max_deflection": []}
+    for start in range(0, len(accelerations), chunk):
+        cases = displacement[:, 3:] + displacement[:, :3] @ accelerations[start:start + chunk].T
+        von_mises = shell.surface_von_mises(mesh, cases)  # (k, 2, v)
+        out["max_von_mises"].append(np.where(counted, von_mises, -np.inf).max(axis=(1, 2)))
+        out["max_von_mises_sheet"].append(von_mises.max(axis=(1, 2)))
+        translation = cases.reshape(len(mesh.vertices), 6, -1)[:, :3]
+        out["max_deflection"].append(np.linalg.norm(translation, axis=1).max(axis=0))
+    return {name: np.concatenate(values) for name, values in out.items()}
+
+
+def test_superposition_equals_full_solves():
+    """The model's premise: with the pads as fixed supports the response is linear in the load."""
+    part, grasp = _plate_part(), _plate_grasp()
+    tool = [{"force": [3.0, 0, -20.0], "point": [0.15, 0.1, 0]}]
+    options = {"element_size": 0.02, "point_loads": tool}
+    basis = go.stress(part, grasp, accelerations=np.vstack([np.eye(3), np.zeros((1, 3))]), **options)
+    directions = np.random.default_rng(5).normal(size=(5, 3)) * go.GRAVITY
+    full = go.stress(part, grasp, accelerations=directions, **options)
+    unit = basis.displacement[:3] - basis.displacement[3:]
+    superposed = basis.displacement[3] + np.einsum("kd,dvi->kvi", directions, unit)
+    assert np.allclose(full.displacement, superposed, rtol=1e-9, atol=1e-9 * np.abs(full.displacement).max())
+    reactions = basis.reaction_force[3] + directions @ (basis.reaction_force[:3] - basis.reaction_force[3:])
+    assert np.allclose(full.reaction_force, reactions, rtol=1e-9, atol=1e-9)
 
 
 def _rotation(seed):
@@ -73,7 +110,7 @@ def test_worst_orientation_equals_a_dense_search(name):
     part = problem.part
     grasp = go.sample(part, 4, m=60, seed=3).grasp
     options = {"element_size": part.lengths[0] / 25, "point_loads": problem.loads.get("point", ())}
-    worst = go.stress(part, grasp, orientations="any", **options)
+    worst = go.stress(part, grasp, orientations="any", load_exclusion=2 * go.fem.DEFAULT_PAD_RADIUS, **options)
     case = worst.worst_case
     dense = _dense(part, grasp, go.GRAVITY * go.sphere_directions(DENSE), **options)
     for measure, attained, bound in [("max_von_mises", case.von_mises, case.von_mises_bound),
@@ -83,7 +120,7 @@ def test_worst_orientation_equals_a_dense_search(name):
         assert attained >= searched * (1 - 1e-9), measure  # nothing the search finds is worse
         assert attained <= searched * 1.005, measure  # and the search comes within 0.5 %
         assert searched <= bound * (1 + 1e-9), measure
-    axes = go.stress(part, grasp, **options)  # the paper's six cases never exceed it
+    axes = go.stress(part, grasp, load_exclusion=2 * go.fem.DEFAULT_PAD_RADIUS, **options)  # never above it
     assert axes.worst <= worst.worst * (1 + 1e-9)
     assert axes.max_deflection.max() <= worst.max_deflection.max() * (1 + 1e-9)
 
@@ -140,6 +177,7 @@ def test_fixed_orientation_envelope_equals_a_dense_search():
     worst = go.stress(part, grasp, orientations=down, handling="1g", **options)
     case = worst.worst_case
     dense = _dense(part, grasp, go.GRAVITY * (down + go.sphere_directions(DENSE)), **options)
+    assert len(dense["max_von_mises"]) == DENSE
     assert case.deflection >= dense["max_deflection"].max() * (1 - 1e-9)
     assert case.deflection <= dense["max_deflection"].max() * 1.005
     assert dense["max_von_mises"].max() * (1 - 1e-9) <= case.von_mises <= dense["max_von_mises"].max() * 1.005
