@@ -13,6 +13,7 @@ call per grasp, built on a thread pool for large batches and kept for the next c
 from __future__ import annotations
 
 import hashlib
+import inspect
 import math
 import os
 import threading
@@ -296,8 +297,8 @@ def hull_area_2d(points) -> np.ndarray | float:
     chunk = max(1, 4_000_000 // max(n**3, 1))
     for lo in range(0, len(flat), chunk):
         area[lo : lo + chunk] = _hull_area_block(flat[lo : lo + chunk])
-    area = area.reshape(batch)
-    return float(area) if area.ndim == 0 else area
+    shaped = area.reshape(batch)
+    return float(shaped) if shaped.ndim == 0 else shaped
 
 
 def _hull_area_block(p: np.ndarray) -> np.ndarray:
@@ -758,7 +759,7 @@ class Measure:
 
 
 MEASURES = {
-    "sdqm": Measure("sdqm", lambda g, lengths, normalize="edges", **kw: sdqm(g, lengths, normalize), True, True,
+    "sdqm": Measure("sdqm", lambda g, lengths, normalize="edges": sdqm(g, lengths, normalize), True, True,
                     "standard deviation based quality (distribution of the contacts)"),
     "agp": Measure("agp", lambda g, lengths, **kw: agp(g, **kw), True, True,
                    "area of the grasp polygon"),
@@ -816,4 +817,11 @@ def evaluate(measure, grasp, lengths=None, **options) -> np.ndarray:
         grasp = as_grasp(grasp)
     if entry.name == "sdqm" and lengths is None:
         raise GraspoptError("lengths: the sdqm measure needs the characteristic lengths (Part.lengths)")
+    if options:
+        function = {"sdqm": sdqm, "agp": agp, "msv": msv, "lbw": lbw, "vgw": vgw}.get(entry.name)
+        accepted = ({"normalize"} if entry.name == "sdqm" else
+                    None if function is None else set(inspect.signature(function).parameters) - {"grasp", "points"})
+        if accepted is not None and set(options) - accepted:
+            raise GraspoptError(f"{entry.name}: unknown option(s) {sorted(set(options) - accepted)}; "
+                                f"expected some of {sorted(accepted)}")
     return np.asarray(entry.function(grasp, lengths, **options), dtype=float)
