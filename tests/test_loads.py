@@ -53,3 +53,56 @@ def test_gravity_accelerations_are_the_six_axis_cases():
     assert not np.signbit(cases[cases == 0]).any()  # exact zeros print as 0, not -0
     with pytest.raises(ValueError, match="factor"):
         go.gravity_accelerations(float("nan"))
+
+
+def _plate_part():
+    import trimesh
+
+    plate = trimesh.Trimesh([[0, 0, 0], [0.4, 0, 0], [0.4, 0.3, 0], [0, 0.3, 0]], [[0, 1, 2], [0, 2, 3]])
+    return go.Part(plate, thickness=0.002)
+
+
+@pytest.mark.parametrize("orientations", ["any", "axes"])
+@pytest.mark.parametrize("axes", [None, [[0, 0, 1.0], [1, 1, 0]]])
+def test_handling_envelope_loads_hold_every_load_of_the_envelope(orientations, axes):
+    """The hull of the force cases contains m (g d + b) for every d of the orientations and |b| <= a_max."""
+    from scipy.spatial import ConvexHull
+
+    part = _plate_part()
+    envelope = go.HandlingEnvelope(1.5 * go.GRAVITY, axes=axes)
+    cases = envelope.loads(part, orientations=orientations)
+    assert np.allclose(cases[:, 3:], 0.0)  # about the centre of mass
+    hull = ConvexHull(cases[:, :3])
+    rng = np.random.default_rng(0)
+    downs = go.sphere_directions(300) if orientations == "any" else go.gravity_accelerations(1.0) / go.GRAVITY
+    if axes is None:
+        b = rng.normal(size=(300, 3))
+        b *= envelope.a_max * rng.uniform(0, 1, (300, 1)) ** (1 / 3) / np.linalg.norm(b, axis=1, keepdims=True)
+    else:
+        b = envelope.handling_points()[rng.integers(0, 5, 300)] * rng.uniform(0, 1, (300, 1))
+    loads = part.mass * (go.GRAVITY * downs[rng.integers(0, len(downs), 300)] + b)
+    assert np.all(hull.equations[:, :3] @ loads.T + hull.equations[:, 3:] <= 1e-9 * part.mass * go.GRAVITY)
+    # and the envelope's outer boundary in accelerations contains those accelerations too
+    centres, radii = envelope.spheres(orientations)
+    if axes is None:
+        distance = np.linalg.norm(loads[:, None] / part.mass - centres[None], axis=2) - radii[None]
+        assert np.all(distance.min(axis=1) <= 1e-9)
+
+
+def test_handling_envelope_reads_text_and_refuses_nonsense():
+    assert go.handling_envelope("2g").a_max == pytest.approx(2 * go.GRAVITY)
+    assert go.handling_envelope(" 1.5 G ").a_max == pytest.approx(1.5 * go.GRAVITY)
+    assert go.handling_envelope("12 m/s2").a_max == 12.0
+    assert go.handling_envelope(3.0).a_max == 3.0
+    assert go.handling_envelope("robot") == go.ROBOT_HANDLING and go.ROBOT_HANDLING.a_max == 2 * go.GRAVITY
+    assert go.handling_envelope(None) is go.AT_REST and go.handling_envelope("rest").at_rest
+    for bad in ("fast", "2 kg", "-1g", True, -3.0, float("nan")):
+        with pytest.raises(ValueError, match="handling|a_max"):
+            go.handling_envelope(bad)
+    with pytest.raises(ValueError, match="zero vector"):
+        go.HandlingEnvelope(1.0, axes=[[0, 0, 0]])
+    with pytest.raises(ValueError, match="orientations"):
+        go.HandlingEnvelope(1.0).spheres("diagonal")
+    # at rest along the axes: the six weights, radius 0
+    centres, radii = go.AT_REST.spheres("axes")
+    assert np.allclose(centres, go.gravity_accelerations(1.0)) and np.all(radii == 0)
