@@ -323,3 +323,22 @@ def test_a_limit_that_looks_like_si_units_is_warned_about():
     assert "warning: --max-stress 0.0002 MPa is tiny; the option is in MPa" in done.stderr
     done = run("plan", "sheet", "--clamps", "3", "--method", "sample", "--m", "0", "--max-deflection", "2")
     assert "warning" not in done.stderr and done.returncode == 2
+
+
+def test_plan_with_handling_keep_out_and_obstacle(tmp_path):
+    """--handling sizes the forces for the envelope; --keep-out and --obstacle reach the constraints."""
+    import trimesh
+
+    base = trimesh.creation.box(extents=[3.0, 3.0, 0.05])
+    base.apply_translation([0.5, 0.5, -0.5])  # well below the sheet
+    base.export(tmp_path / "base.stl")
+    out = tmp_path / "plan.json"
+    code = main(["plan", "sheet", "--clamps", "3", "--method", "sample", "--m", "30", "--no-stress", "--quiet",
+                 "--handling", "1g", "--keep-out", "box:-1,-1,-1,0.3,2,1", "--obstacle", str(tmp_path / "base.stl"),
+                 "--out", str(out)])
+    assert code in (0, 1)
+    plan = go.Plan.from_json(out)
+    assert all("handling up to 1 g" in name for name in plan.load_cases)
+    assert np.all(plan.grasp.points[:, 0] > 0.3)  # the keep-out
+    assert main(["plan", "sheet", "--handling", "fast", "--no-stress", "--quiet"]) == 2
+    assert main(["plan", "sheet", "--keep-out", "box:1,2", "--no-stress", "--quiet"]) == 2

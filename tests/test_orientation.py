@@ -199,3 +199,29 @@ def test_stress_refuses_bad_orientation_options():
         go.stress(part, grasp, orientations=[0, 0, 0])
     with pytest.raises(ValueError, match="measure"):
         go.stress(part, grasp, orientations="any", element_size=0.05).worst_case.governing("sag")
+
+
+def test_fixed_supports_are_within_what_the_planners_forces_hold():
+    """The model's clamps are fixed supports; that holds while the jaws can supply the elastic
+    reactions. With the closing forces the planner sizes (clamp_forces for 2 x the weight in
+    every orientation), each clamp's elastic reaction for sampled directions of the weight lies
+    within its jaws' capacity: normal |R_n| <= c, tangential |R_t| <= mu (2 c - |R_n|)."""
+    part, grasp = _plate_part(), _plate_grasp()
+    forces = go.clamp_forces(grasp, 2.0 * go.gravity_loads(part, orientations="any"), center=part.center_mass)
+    assert forces.ok
+    closing = np.asarray(forces.closing)
+    shell = shell_model(part, element_size=0.02)
+    mesh = shell.mesh_for(grasp)
+    held = held_vertices(mesh.vertices, mesh.faces, mesh.normals, mesh.labels, grasp.points, grasp.normals,
+                         shell.pad_radius)
+    directions = go.GRAVITY * go.sphere_directions(40)
+    _, reactions = shell.solve(mesh, np.repeat(held, 6), shell.load_vectors(mesh, directions))
+    held_index = np.flatnonzero(held)
+    owner = np.linalg.norm(mesh.vertices[held_index, None] - grasp.points[None], axis=2).argmin(axis=1)
+    per_vertex = reactions.reshape(len(mesh.vertices), 6, -1)[held_index, :3]  # (h, 3, k)
+    resultant = np.stack([per_vertex[owner == i].sum(axis=0) for i in range(grasp.n_contacts)])  # (n, 3, k)
+    assert np.allclose(resultant.sum(axis=0).T, -part.mass * directions, rtol=1e-6)  # equilibrium
+    normal = np.einsum("nik,ni->nk", resultant, grasp.normals)
+    tangential = np.linalg.norm(resultant - normal[:, None] * grasp.normals[:, :, None], axis=1)
+    assert np.all(np.abs(normal) <= closing[:, None])
+    assert np.all(tangential <= grasp.mu * (2 * closing[:, None] - np.abs(normal)))

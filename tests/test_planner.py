@@ -77,17 +77,20 @@ def test_from_json_round_trips_every_field(stress_plan, sheet_plan):
             assert_same(np.asarray(getattr(plan.forces, name)), np.asarray(getattr(again.forces, name)), name)
         assert again.to_json() == plan.to_json() and again.summary() == plan.summary()
     fields = stress_plan.stress.fields
-    assert fields.von_mises.dtype == np.float32 and fields.von_mises.shape == (6, len(go.load_problem("sheet").part.mesh.faces))
+    # orientations="any": the three governing cases of the exact worst orientation
+    assert fields.von_mises.dtype == np.float32 and fields.von_mises.shape == (3, len(go.load_problem("sheet").part.mesh.faces))
     assert isinstance(stress_plan.verdict.clamp_margins, np.ndarray) and isinstance(stress_plan.clamps, tuple)
 
 
 def test_plan_with_stress_summary():
     result = go.plan("sheet", 3, method="sample", m=50, seed=1, stress=True, constraints=None)
-    assert result.stress is not None and len(result.stress.max_von_mises) == 6
+    assert result.stress is not None and len(result.stress.max_von_mises) == 3  # the governing cases
     assert result.stress.worst > 0 and result.feasibility is None
-    assert "principal axes" in result.stress.loads and len(result.stress.cases) == 6
+    assert "every orientation" in result.stress.loads and result.stress.cases[0].startswith("worst von Mises: 1 g along")
+    assert any(c.name == "worst case" and c.passed for c in result.verdict.criteria)
     paper = go.plan("sheet", 3, method="sample", m=50, seed=1, orientations="axes", constraints=None)
     assert "world axes" in paper.stress.loads and paper.stress.cases[:2] == ("weight +x", "weight -x")
+    assert paper.stress.worst <= result.stress.worst * (1 + 1e-9)  # the six axis cases never exceed the worst
 
 
 def test_plan_stress_cases_turn_with_the_part():
