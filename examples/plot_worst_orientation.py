@@ -1,6 +1,6 @@
 """Figure of the stress tutorial: von Mises stress over every direction of the weight.
 
-The Z-bracket problem (its tool load included), one 4-clamp grasp: the largest von Mises
+The Z-bracket problem under its own weight only (its 200 N tool load would dominate), one 4-clamp grasp: the largest von Mises
 stress outside the exclusion zones for 2 000 directions of gravity (superposed unit solves,
 drawn on a Mollweide map of the sphere), the six axis cases (circles) and the exact worst
 direction of :func:`graspopt.stress` with ``orientations="any"`` (star).
@@ -31,7 +31,7 @@ def main():
     parser.add_argument("--directions", type=int, default=2000, help="directions drawn (default 2000)")
     args = parser.parse_args()
     problem = go.load_problem("bracket")
-    part, tool = problem.part, problem.loads["point"]
+    part, tool = problem.part, ()
     grasp = go.sample(part, 4, m=40, seed=3).grasp
     element_size = 0.01
     worst = go.stress(part, grasp, orientations="any", point_loads=tool, element_size=element_size)
@@ -57,13 +57,13 @@ def main():
     dots = axes.scatter(longitude, latitude, c=stress, s=9, cmap="viridis")
     six = go.gravity_accelerations(1.0)
     longitude, latitude = _longitude_latitude(six)
-    axes.scatter(longitude, latitude, s=70, facecolors="none", edgecolors="white", linewidths=1.5,
+    axes.scatter(longitude, latitude, s=70, facecolors="none", edgecolors="red", linewidths=1.5,
                  label=f"six axis cases (worst {go.stress(part, grasp, point_loads=tool, element_size=element_size).worst / 1e6:.2f} MPa)")
     longitude, latitude = _longitude_latitude(worst.worst_case.von_mises_acceleration[None])
-    axes.scatter(longitude, latitude, s=160, marker="*", color="red",
+    axes.scatter(longitude, latitude, s=220, marker="*", color="red", edgecolors="black",
                  label=f"exact worst {worst.worst_case.von_mises / 1e6:.2f} MPa")
     axes.grid(True, alpha=0.3)
-    axes.set_title("Z-bracket, 4 clamps: von Mises (MPa) for the weight along each direction", fontsize=10)
+    axes.set_title("Z-bracket, 4 clamps, 1 g: von Mises (MPa) for the weight along each direction", fontsize=10)
     figure.colorbar(dots, ax=axes, shrink=0.7, label="max von Mises outside the pad zones, MPa")
     axes.legend(loc="lower center", bbox_to_anchor=(0.5, -0.28), ncol=2, fontsize=8)
     _common.save_figure(figure, Path(args.out) / "worst_orientation.png")
