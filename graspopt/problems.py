@@ -550,7 +550,8 @@ def _load_loads(table, scale, part):
             handling_envelope(handling)
         except ValueError as error:
             raise table.error("handling", str(error)) from None
-    return {"gravity": gravity, "point": tuple(points), "handling": handling}
+    loads = {"gravity": gravity, "point": tuple(points)}
+    return loads if handling is None else {**loads, "handling": handling}
 
 
 def _load_search(table):

@@ -26,12 +26,13 @@ def test_box_and_sphere_specs_in_units():
 
 def test_mesh_keep_out_is_the_faces_inside_a_closed_volume(tmp_path):
     part = _plate()
-    zone = trimesh.creation.box(extents=[0.2, 0.2, 0.1])
-    zone.apply_translation([0.1, 0.1, 0])  # covers x, y in [0, 0.2]
+    zone = trimesh.creation.box(extents=[0.21, 0.21, 0.1])
+    zone.apply_translation([0.1, 0.1, 0])  # covers x, y in [-0.005, 0.205] (no centroid on its faces)
     zone.export(tmp_path / "zone.stl")
     faces = keep_out_region("zone.stl", part, base=tmp_path)
     centres = part.mesh.triangles_center
-    inside = (centres[:, 0] < 0.2) & (centres[:, 1] < 0.2)
+    inside = (centres[:, 0] < 0.205) & (centres[:, 1] < 0.205)
+    assert 0 < inside.sum() < len(centres)
     assert set(faces.tolist()) == set(np.flatnonzero(inside).tolist())
     open_mesh = trimesh.Trimesh(zone.vertices, zone.faces[:-2])
     open_mesh.export(tmp_path / "open.stl")
