@@ -46,6 +46,11 @@ _API = {
     "ContactModel": "grasp",
     "Grasp": "grasp",
     "LoadCases": "loads",
+    "AT_REST": "loads",
+    "HandlingEnvelope": "loads",
+    "ROBOT_HANDLING": "loads",
+    "handling_envelope": "loads",
+    "WorstCase": "fem",
     "gravity_accelerations": "loads",
     "gravity_loads": "loads",
     "point_load": "loads",
@@ -116,6 +121,7 @@ __all__ = [
     "ClampModel", "Constraints", "Feasibility", "Violation", "BoxRegion", "SphereRegion",
     # loads, forces, stress
     "LoadCases", "gravity_loads", "gravity_accelerations", "point_load", "problem_loads", "sphere_directions",
+    "HandlingEnvelope", "handling_envelope", "AT_REST", "ROBOT_HANDLING", "WorstCase",
     "clamp_forces", "load_margin", "ForceResult", "stress", "StressResult",
     # plans and pictures
     "plan", "Plan", "PlanOptions", "Verdict", "clamp_scene", "plot_scene", "save_scene", "plot_clamp_model",

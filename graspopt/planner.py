@@ -30,12 +30,14 @@ import numpy as np
 from . import _checks
 from ._checks import GraspoptError
 from .closure import is_force_closure
+from .cell import cell_constraints
 from .constraints import VIOLATION_KINDS, ClampModel, Constraints
 from .fem import stress as stress_analysis
 from .fem.layout import OBJECTIVES, choose_layout
 from .forces import FORCE_NORMS, ForceResult, clamp_forces, load_margin
 from .grasp import ContactModel, Grasp
-from .loads import LoadCases, acceleration_names, gravity_accelerations, point_load, sphere_directions
+from .loads import (HandlingEnvelope, LoadCases, acceleration_names, gravity_accelerations, handling_envelope,
+                    point_load, sphere_directions)
 from .optimizer import optimize
 from .part import Part
 from .plans import (ORIENTATION_SAMPLES, AttemptSummary, ClampPlacement, Criterion, Diagnosis, LayoutSummary,
@@ -113,6 +115,7 @@ class PlanOptions:
     layout_options: dict | None = None
     element_size: float | None = None
     source: dict | None = None
+    handling: Any = None
 
     def replace(self, **changes: Any) -> PlanOptions:
         """A copy with ``changes``; an unknown name is a :class:`GraspoptError`."""
@@ -157,6 +160,7 @@ class Settings:
     objective: str
     source: dict | None
     say: Callable[[str], None] = field(repr=False)
+    envelope: HandlingEnvelope = field(default_factory=HandlingEnvelope)
 
 
 @dataclass(frozen=True)
@@ -295,7 +299,8 @@ def _settings(problem_or_part: Any, n_clamps: Any, options: PlanOptions) -> Sett
         force_norm=options.force_norm, max_deflection=max_deflection, max_stress=max_stress,
         orientations=options.orientations, stress=stress, stress_options=stress_options, stress_top_k=top_k,
         grasp_kwargs=model.kwargs(), layout=layout, objective=options.objective,
-        source=_source(options.source, problem, part), say=_progress_printer(options.progress))
+        source=_source(options.source, problem, part), say=_progress_printer(options.progress),
+        envelope=_plan_envelope(options.handling, problem))
 
 
 def _source(source: dict | None, problem: Problem | None, part: Part) -> dict | None:
@@ -358,12 +363,13 @@ def _clamp_models(clamp: Any, problem: Problem | None, part: Part) -> list[Clamp
 def _clamp_choices(options: PlanOptions, settings: Settings) -> tuple[Constraints | None, ...]:
     """Stage 2: the constraints to plan with, one per clamp model to try, in order."""
     constraints = options.constraints
-    if isinstance(constraints, Constraints):
-        if not (isinstance(options.clamp, str) and options.clamp == "auto"):
-            raise GraspoptError("clamp: give either constraints=Constraints(clamp=...) or clamp=, not both")
-        return (constraints,)  # the user's, obstacles, keep-out and workspace included
+    if isinstance(constraints, Constraints):  # the user's cell; the clamp chosen as without it (issue 26)
+        return _cell_choices(constraints, options.clamp, settings.problem, settings.part)
     if constraints is None:
         return (None,)
+    problem = settings.problem
+    if isinstance(constraints, str) and constraints == "default" and problem is not None and any(problem.cell.values()):
+        return _cell_choices(_problem_cell(problem), options.clamp, problem, settings.part)  # the TOML's cell
     if isinstance(constraints, str) and constraints == "default":
         return tuple(Constraints(clamp=model) for model in _clamp_models(options.clamp, settings.problem, settings.part))
     raise GraspoptError(f"constraints: expected a Constraints, 'default' or None, got {constraints!r}")
@@ -392,6 +398,10 @@ def _load_cases(settings: Settings, loads: Any) -> LoadCases:
     if loads is not None:
         return LoadCases.given(loads)
     factor, point_loads = _problem_loads(settings)
+    if not settings.envelope.at_rest:  # issue 26: the hull of these cases holds the whole envelope
+        wrenches, names = _envelope_load_cases(settings.part, factor, point_loads, settings.orientations,
+                                               settings.envelope)
+        return LoadCases(wrenches, tuple(names), factor=factor, point_loads=point_loads)
     return LoadCases.from_weight(settings.part, factor, point_loads, orientations=settings.orientations)
 
 
@@ -689,6 +699,8 @@ def _layout_summary(choice: Any, rank: int) -> LayoutSummary:
 # -- stage 6: stress and sag --------------------------------------------------------------------
 def _stress_summary(part: Part, result: Any, cases: LoadCases) -> StressSummary:
     """The stress and sag of the held sheet under the stress cases ``cases``."""
+    if result.worst_case is not None:  # issue 26: the three governing cases of the exact worst case
+        return _worst_case_summary(part, result, cases)
     along = ("the world axes" if np.allclose(np.abs(result.accelerations[::2]) / np.abs(result.accelerations).max(),
                                               np.eye(3), atol=1e-9) else "the part's principal axes")
     loads = f"self-weight along + and - {along}" + (f" plus {len(cases.point_loads)} process load(s)"
@@ -711,8 +723,8 @@ def _stress_stage(settings: Settings, cases: LoadCases, attempt: Attempt) -> tup
                  f"{1 if top_k is None else min(top_k, len(attempt.held))} grasp(s)...")
 
     def solve(grasp: Grasp) -> Any:
-        return stress_analysis(part, grasp, accelerations=stress_cases.accelerations, factor=stress_cases.factor,
-                               **options)
+        return _plan_stress(part, grasp, settings.orientations, settings.envelope, stress_cases.accelerations,
+                            stress_cases.factor, options)
 
     if top_k is None or len(attempt.held) <= 1 or attempt.candidates is None:
         return attempt, solve(attempt.grasp), None
@@ -751,7 +763,7 @@ def _margins(settings: Settings, cases: LoadCases, grasp: Grasp, forces: ForceRe
     if not forces.ok or not np.all(np.isfinite(closing)) or n == 0:
         return Margins(0.0, 0.0, None, None, np.full(n, np.nan))
     margin = float(load_margin(grasp, closing, cases.wrenches, center=part.center_mass))
-    weight = part.mass * GRAVITY * cases.factor * sphere_directions(ORIENTATION_SAMPLES)
+    weight = part.mass * (GRAVITY * cases.factor + settings.envelope.a_max) * sphere_directions(ORIENTATION_SAMPLES)
     every_orientation = np.hstack([weight, np.zeros_like(weight)])
     for load in cases.point_loads:
         every_orientation = every_orientation + point_load(load["force"], load["point"], part.center_mass)
@@ -764,6 +776,88 @@ def _margins(settings: Settings, cases: LoadCases, grasp: Grasp, forces: ForceRe
     with np.errstate(divide="ignore", invalid="ignore"):
         clamp_margins = np.where(carried > 0, closing / carried, np.inf)
     return Margins(margin, orientation_margin, governing_clamp, governing_case, clamp_margins)
+
+
+# -- worst orientation and handling envelope (issue 26) -----------------------------------------
+def _plan_envelope(handling: Any, problem: Problem | None) -> HandlingEnvelope:
+    """``handling=``, else the problem's ``[loads] handling``, else held at rest."""
+    if handling is None and problem is not None:
+        handling = problem.loads.get("handling")
+    return handling_envelope(handling)
+
+
+def _problem_cell(problem: Problem) -> Constraints:
+    """The ``[constraints]`` table of a problem file as :class:`Constraints` (in its units)."""
+    base = None if problem.path is None else Path(problem.path).parent
+    cell = cell_constraints(problem.cell.get("keep_out", ()), problem.cell.get("obstacles", ()), problem.part,
+                            problem.units, base)
+    assert cell is not None
+    return cell
+
+
+def _cell_choices(constraints: Constraints, clamp: Any, problem: Problem | None, part: Part) -> tuple[Constraints, ...]:
+    """The user's cell (obstacles, keep-out, workspace) with each clamp the planner may use.
+
+    A ``Constraints`` with its own clamp (not the default ``ClampModel()``) and ``clamp="auto"``
+    keeps it; otherwise the clamp is chosen as without a cell (``clamp=``, the problem's, the
+    presets that fit).
+    """
+    if isinstance(clamp, str) and clamp == "auto" and constraints.clamp != ClampModel():
+        return (constraints,)
+    faces = [constraints.keep_out_faces] if len(constraints.keep_out_faces) else []
+    return tuple(Constraints(clamp=model, obstacles=constraints.obstacles, keep_out=[*constraints.keep_out_regions, *faces],
+                             workspace=constraints.workspace, min_clearance=constraints.min_clearance,
+                             link_radius=constraints.link_radius)
+                 for model in _clamp_models(clamp, problem, part))
+
+
+def _envelope_load_cases(part: Part, factor: float, point_loads: tuple, orientations: str,
+                         envelope: HandlingEnvelope) -> tuple[np.ndarray, list[str]]:
+    """Wrench cases whose hull holds the weight plus every handling load of the envelope."""
+    wrenches = envelope.loads(part, factor, orientations=orientations)
+    for load in point_loads:
+        wrenches = wrenches + point_load(load["force"], load["point"], part.center_mass)
+    extra = f" + {len(point_loads)} process load(s)" if point_loads else ""
+    return wrenches, [f"weight + {envelope.describe()} (case {i}){extra}" for i in range(len(wrenches))]
+
+
+def _plan_stress(part: Part, grasp: Grasp, orientations: str, envelope: HandlingEnvelope, accelerations: np.ndarray,
+                 factor: float, options: dict) -> Any:
+    """The plan's stress and sag: the exact worst orientation for ``"any"``, over the envelope."""
+    if orientations == "any" or not envelope.at_rest:
+        return stress_analysis(part, grasp, orientations=orientations, handling=envelope, factor=factor, **options)
+    return stress_analysis(part, grasp, accelerations=accelerations, factor=factor, **options)
+
+
+#: The names of the three governing cases of a worst-case stress result.
+_WORST_CASE_NAMES = ("worst von Mises", "worst von Mises over the sheet", "worst sag")
+
+
+def _worst_case_summary(part: Part, result: Any, cases: LoadCases) -> StressSummary:
+    worst = result.worst_case
+    governing = [worst.governing(measure) for measure in ("von_mises", "von_mises_sheet", "deflection")]
+    loads = (f"self-weight in {'every orientation' if worst.orientations == 'any' else 'the six axis orientations'}"
+             f", {worst.envelope.describe()} (exact worst case; no orientation exceeds "
+             f"{worst.von_mises_bound / 1e6:.4g} MPa outside the exclusion zones)"
+             + (f" plus {len(cases.point_loads)} process load(s)" if cases.point_loads else ""))
+    return StressSummary(
+        cases=tuple(f"{name}: {text}" for name, text in zip(_WORST_CASE_NAMES, governing)),
+        max_von_mises=np.asarray(result.max_von_mises), location=np.asarray(result.location),
+        max_von_mises_sheet=np.asarray(result.max_von_mises_sheet), max_deflection=np.asarray(result.max_deflection),
+        deflection_location=np.asarray(result.deflection_location), worst=float(result.worst),
+        safety_factor=float(np.nanmin(result.safety_factor)), yield_strength=float(result.yield_strength),
+        model=str(result.model), factor=float(cases.factor), loads=loads, fields=stress_fields(part, result))
+
+
+def _worst_case_criteria(settings: Settings, stress: StressSummary) -> list[Criterion]:
+    """The handling envelope as a criterion: what the stress and sag were certified over, what governs."""
+    if not stress.cases or not stress.cases[0].startswith(_WORST_CASE_NAMES[0]):
+        return []
+    return [Criterion("worst case", None, None, True, "check", "<=",
+                      f"stress and sag certified over {settings.envelope.describe()}, "
+                      f"{'every orientation' if settings.orientations == 'any' else 'the six axis orientations'}; "
+                      + "; ".join(stress.cases))]
+# -- end of the worst-case block ------------------------------------------------------------------
 
 
 # -- stage 7: the verdict -----------------------------------------------------------------------
@@ -798,6 +892,7 @@ def _stress_criteria(settings: Settings, stress: StressSummary) -> list[Criterio
         criteria.append(Criterion("stress", worst, allowable, worst <= allowable, "stress", "<=",
                                   f"max von Mises stress {worst / 1e6:.4g} MPa exceeds yield / {sf:g} = "
                                   f"{allowable / 1e6:.4g} MPa"))
+    criteria += _worst_case_criteria(settings, stress)
     if settings.max_stress is not None and np.isfinite(worst):
         criteria.append(Criterion("max stress", worst, settings.max_stress, worst <= settings.max_stress, "stress",
                                   "<=", f"max von Mises stress {worst / 1e6:.4g} MPa exceeds max_stress="
@@ -968,10 +1063,17 @@ def plan(problem_or_part: Any, n_clamps: int | str | None = None, options: PlanO
         Default load cases: the weight in every orientation of the handled part (cases whose
         hull holds the weight in any direction, :func:`graspopt.gravity_loads`), or along the
         six axes only (the paper's cases), each with the problem's process loads. The stress
-        and sag are computed for the weight along + and - the part's principal axes
-        (``Part.frame``) with ``"any"`` and along the world axes with ``"axes"``.
+        and sag are the exact worst over every orientation with ``"any"``
+        (:mod:`graspopt.fem.orientation`) and along the world axes with ``"axes"``.
     loads : (k, 6) float, optional
         Explicit load cases about the centre of mass (N, N m) instead.
+    handling : HandlingEnvelope, str or float, optional
+        Handling accelerations on top of gravity (:func:`graspopt.handling_envelope`:
+        ``"2g"``, ``"robot"`` = :data:`graspopt.ROBOT_HANDLING`, 2 g in any direction, or
+        m/s^2); default the problem's ``[loads] handling``, else held at rest
+        (:data:`graspopt.AT_REST`). The closing forces hold, and the stress and sag are the
+        worst over, the whole envelope; the verdict's ``"worst case"`` criterion names it and
+        the governing acceleration of each measure.
     max_force : float, optional
         Clamp rating, N: no closing force above it. When the best grasp needs more, the next
         best feasible grasps of the search are tried, then (``n_clamps="auto"``) more clamps.

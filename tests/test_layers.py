@@ -38,6 +38,7 @@ LAYERS = [
     "quality",
     "closure",
     "constraints",
+    "cell",
     "search",
     "optimizer",
     "loads",
