@@ -14,7 +14,7 @@
 Run: ``python examples/benchmark_layout.py [--quick] [--seed 0] [--section 1 ...]`` (``--quick``: seconds, for CI).
 A full run writes each section's output to ``docs/results/benchmark_layout_<section>.md``.
 
-The real parts of section 2 are the two single-body SI-unit brackets of ``/work/shared/realparts``
+The real parts of section 2 are the two single-body SI-unit brackets of ``benchmarks/realparts``
 that plan with every default (no ``--units``, no ``--body``): ``l_bracket_m`` (one bend) and
 ``u_bracket_m`` (two bends); the others need ``--units mm`` or ``--body``, or have 38 faces.
 Their fine tessellation puts 100-400 mesh vertices under a pad, so the layout search holds
@@ -43,9 +43,9 @@ def say(line=""):
     print(line, flush=True)
     _LINES.append(line)
 
-#: The two real parts: CAD exports in the ``shared/realparts`` folder beside the repository
+#: The two real parts: CAD exports of the corpus in ``benchmarks/realparts`` of the repository
 #: (not shipped with the package; left out, with a line saying so, where it is missing).
-REALPARTS = Path(__file__).resolve().parents[2] / "shared" / "realparts"
+REALPARTS = Path(__file__).resolve().parents[1] / "benchmarks" / "realparts" / "files"
 REAL_PARTS = [str(REALPARTS / "l_bracket_m.stl"), str(REALPARTS / "u_bracket_m.stl")]
 
 

@@ -195,7 +195,7 @@ def category(record):
     text = record["reason"]
     if " -- " in text:  # a FAIL verdict: what failed comes after the margins
         text = text.split(" -- ", 1)[1]
-    text = re.sub(r"^error:\s*", "", text)
+    text = re.sub(r"^(?:graspopt \w+: )?error:\s*", "", text)
     text = re.sub(r"\S*\.(?:stl|step|stp|obj|ply|glb)\b:?", "FILE", text, flags=re.IGNORECASE)
     text = re.sub(r"[-+]?\d[\d.,e+-]*", "#", text)
     text = re.sub(r"\(.*?\)", "", text)
@@ -288,6 +288,7 @@ def main(argv=None):
     parser.add_argument("--out", type=Path, help="directory of realparts.jsonl and realparts.md "
                                                  "(default docs/results; a temporary folder with --quick)")
     parser.add_argument("--fresh", action="store_true", help="run every file again, ignoring recorded results")
+    parser.add_argument("--render", action="store_true", help="only render realparts.md from the recorded results")
     args = parser.parse_args(argv)
     if args.jobs < 1 or args.timeout <= 0:
         parser.error("--jobs must be at least 1 and --timeout positive")
@@ -306,6 +307,12 @@ def main(argv=None):
         chosen = [part for part in parts if part["file"] in args.only]
     commit = git_commit()
     jsonl = out / "realparts.jsonl"
+    if args.render:
+        records = read_records(jsonl)
+        commits = sorted({record["commit"] for record in records})
+        render(records, parts, out / "realparts.md", args.timeout, ", ".join(commits) or commit)
+        print(f"wrote {out / 'realparts.md'} from {len(records)} recorded files")
+        return
     records = [] if args.fresh else read_records(jsonl)
     done = {(record["file"], record["sha256"]) for record in records if record["commit"] == commit}
     records = [record for record in records if (record["file"], record["sha256"]) in done

@@ -7,7 +7,7 @@ Cases (5 g in the six directions +x, -x, +y, -y, +z, -z, one factorisation for a
    grasp again and a second grasp on the cached :class:`~graspopt.fem.ShellModel`, and
    ``model="solid"``, the baseline. Targets: shell <= 0.2 s and >= 8x faster than the solid.
 2. a random ~5,000-triangle part: shell <= 2 s.
-3. a real part, ``/work/shared/realparts/l_bracket_m.stl`` when present: shell <= 1 s.
+3. a real part, ``benchmarks/realparts/files/l_bracket_m.stl`` of the corpus: shell <= 1 s.
 
 Also the sparse solvers on the case-1 system: CHOLMOD (scikit-sparse, when installed),
 SuperLU in symmetric mode (the fallback) and ``scipy.sparse.linalg.spsolve``.
@@ -19,13 +19,14 @@ a 150-triangle part, one timing each, no large or real part, for CI).
 import argparse
 import os
 import time
+from pathlib import Path
 
 import numpy as np
 
 import graspopt as go
 from graspopt import shapes
 
-REAL_PART = "/work/shared/realparts/l_bracket_m.stl"
+REAL_PART = str(Path(__file__).resolve().parents[1] / "benchmarks" / "realparts" / "files" / "l_bracket_m.stl")
 
 
 def best_time(function, repeat):

@@ -11,15 +11,60 @@ settings.register_profile("reproducible", derandomize=True)
 settings.register_profile("random", derandomize=False)
 settings.load_profile("random" if os.environ.get("GRASPOPT_HYPOTHESIS") == "random" else "reproducible")
 
-#: The real CAD exports of ../shared/realparts (CI lays shared/ beside the clone).
-REALPARTS = Path(os.environ.get("GRASPOPT_REALPARTS", Path(__file__).parents[2] / "shared" / "realparts"))
+#: The public real-part corpus committed with the repository (sources, licences and units in
+#: benchmarks/realparts/MANIFEST.toml): the real-part tests need nothing beside the clone.
+CORPUS = Path(__file__).resolve().parents[1] / "benchmarks" / "realparts" / "files"
+#: More real CAD exports where present: GRASPOPT_REALPARTS, else ../shared/realparts beside the clone.
+SHARED_REALPARTS = Path(os.environ.get("GRASPOPT_REALPARTS", Path(__file__).parents[2] / "shared" / "realparts"))
+MESH_SUFFIXES = (".stl", ".obj", ".ply", ".off", ".glb")
+
+
+class RealParts:
+    """The real parts by file name: ``realparts / "l_bracket_m.stl"`` is the committed corpus's
+    file, else the shared folder's; a name in neither fails the test that asked for it."""
+
+    def __init__(self, *folders):
+        self.folders = folders
+
+    def __truediv__(self, name):
+        for folder in self.folders:
+            if (folder / name).is_file():
+                return folder / name
+        pytest.fail(f"real part {name!r} is neither in {CORPUS} nor in {SHARED_REALPARTS}")
+
+
+def shared_only_realparts():
+    """(path, units) of each mesh file of the shared folder that the committed corpus does not
+    have (none when the folder is absent): extra cases for ``extra_realpart`` tests. The units
+    are the folder's SOURCES.md table's (its column ``units``), else metres."""
+    if not SHARED_REALPARTS.is_dir():
+        return []
+    units = {}
+    sources = SHARED_REALPARTS / "SOURCES.md"
+    rows = [line.strip().strip("|").split("|") for line in sources.read_text().splitlines()
+            if line.startswith("|")] if sources.is_file() else []
+    if rows:
+        header = [cell.strip() for cell in rows[0]]
+        if "file" in header and "units" in header:
+            for cells in rows[1:]:
+                cells = [cell.strip() for cell in cells]
+                if len(cells) == len(header):
+                    units[cells[header.index("file")]] = cells[header.index("units")]
+    return [(path, units.get(path.name, "m")) for path in sorted(SHARED_REALPARTS.iterdir())
+            if path.suffix.lower() in MESH_SUFFIXES and not (CORPUS / path.name).is_file()]
 
 
 @pytest.fixture
 def realparts():
-    if not (REALPARTS / "SOURCES.md").is_file():
-        pytest.fail(f"real CAD parts not found at {REALPARTS} (set GRASPOPT_REALPARTS or put shared/ beside the repo)")
-    return REALPARTS
+    return RealParts(CORPUS, SHARED_REALPARTS)
+
+
+def pytest_generate_tests(metafunc):
+    """A test taking ``extra_realpart`` runs once for each shared-only real part (where present),
+    given (path, units)."""
+    if "extra_realpart" in metafunc.fixturenames:
+        extras = shared_only_realparts()
+        metafunc.parametrize("extra_realpart", extras, ids=[path.name for path, _ in extras])
 
 
 @pytest.fixture

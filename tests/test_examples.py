@@ -289,3 +289,84 @@ def test_benchmark_layout_runs_quick():
     ratios = [float(r) for r in re.findall(r"(\d+(?:\.\d+)?)x\b", output)]
     assert ratios and all(r > 0 for r in ratios)
     assert "largest sag ratio" in output
+
+
+def realparts_benchmark():
+    """examples/benchmark_realparts.py as a module (its helpers, not its run)."""
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("benchmark_realparts", EXAMPLES / "benchmark_realparts.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_the_realparts_corpus_is_kept_as_its_manifest_says():
+    import collections
+    import hashlib
+
+    bench = realparts_benchmark()
+    parts = bench.load_manifest()
+    corpus = bench.CORPUS
+    # every file listed, nothing unlisted, each byte for byte as recorded (no decimation, no edit)
+    assert sorted(path.name for path in (corpus / "files").iterdir()) == sorted(part["file"] for part in parts)
+    for part in parts:
+        data = part["path_on_disk"].read_bytes()
+        assert hashlib.sha256(data).hexdigest() == part["sha256"] and len(data) == part["bytes"], part["file"]
+        assert re.fullmatch(r"[0-9a-f]{40}", part["commit"]) and part["repository"].count("/") == 1
+        assert (corpus / part["licence_file"]).is_file() and part["units"] in ("m", "mm", "in")
+        assert part["units_evidence"] and part["description"] and isinstance(part["sheet"], bool)
+    # the issue's shape of the corpus: 60+ files, 15+ STEP, 12+ repositories, at most 8 a repository
+    by_repository = collections.Counter(part["repository"] for part in parts)
+    assert len(parts) >= 60 and sum(part["format"] == "step" for part in parts) >= 15
+    assert len(by_repository) >= 12 and max(by_repository.values()) <= 8
+    assert sum(part["bytes"] for part in parts) < 40e6
+    # a STEP file's units are the ones it declares
+    for part in parts:
+        if part["format"] == "step":
+            text = part["path_on_disk"].read_text(errors="replace")
+            declared = "in" if "'INCH'" in text else "mm" if re.search(r"\.MILLI\.\s*,\s*\.METRE\.", text) else "m"
+            assert part["units"] == declared, part["file"]
+
+
+def test_realparts_benchmark_commands_and_results():
+    bench = realparts_benchmark()
+    parts = {part["file"]: part for part in bench.load_manifest()}
+    plan_json = Path("plan.json")
+    # the command line's defaults: nothing but --units, and that only for a mesh not in metres
+    assert bench.command(parts["l_bracket_m.stl"], plan_json)[len(bench.CLI):] == [
+        "plan", str(parts["l_bracket_m.stl"]["path_on_disk"]), "--out", "plan.json"]
+    assert bench.command(parts["tray_bottom_plate_mm.stl"], plan_json)[-2:] == ["--units", "mm"]
+    assert "--units" not in bench.command(parts["trimesh_featuretype.step"], plan_json)  # an inch STEP
+    # faces and bodies read without graspopt
+    assert bench.file_counts(parts["ender3_hot_bed.step"]["path_on_disk"]) == (30, 1)
+    assert bench.file_counts(parts["husky_top_plate.stl"]["path_on_disk"]) == (28, 1)
+    assert bench.file_counts(parts["camera_bracket_2bodies_mm.stl"]["path_on_disk"]) == (1768, 2)
+    # results
+    assert bench.classify(0, "summary\nPASS: load margin 2", "", False) == ("PASS", "PASS: load margin 2")
+    assert bench.classify(1, "FAIL: a\nFAIL: b -- stress", "", False) == ("FAIL", "FAIL: b -- stress")
+    assert bench.classify(2, "", "warning: w\ngraspopt plan: error: x.stl: 2 bodies\n  more", False) == (
+        "refused", "graspopt plan: error: x.stl: 2 bodies")
+    crash = bench.classify(1, "", "Traceback (most recent call last):\n  File ...\nKeyError: 'thickness'\n", False)
+    assert crash == ("crash", "KeyError: 'thickness'")
+    assert bench.classify(-9, "", "", False) == ("crash", "signal SIGKILL")
+    assert bench.classify(-9, "", "", True)[0] == "timeout"
+    assert bench.category({"reason": "FAIL: load margin 1.2 < 2 -- stress 130 MPa over 125 MPa"}) == "stress # MPa over # MPa"
+
+
+def test_realparts_benchmark_plans_a_file_and_resumes(tmp_path):
+    first = run_process("benchmark_realparts.py", "--only", "husky_top_plate.stl", "--out", tmp_path, "--timeout", "300")
+    records = [json.loads(line) for line in (tmp_path / "realparts.jsonl").read_text().splitlines()]
+    assert len(records) == 1 and "1 of 1 files to plan" in first
+    record = records[0]
+    assert record["file_faces"] == 28 and record["command"] == "graspopt plan husky_top_plate.stl --out plan.json"
+    assert record["result"] in ("PASS", "FAIL", "refused", "crash", "timeout") and record["wall_s"] > 0
+    assert record["peak_mb"] > 10 and record["cpu_s"] > 0
+    if record["result"] in ("PASS", "FAIL"):  # a plan JSON was written: its thickness (6.35 mm plate)
+        assert record["thickness_mm"] == pytest.approx(6.35, rel=0.05)
+    page = (tmp_path / "realparts.md").read_text()
+    assert "## Totals" in page and "`husky_top_plate.stl`" in page
+    totals = tables(page)[0]
+    assert totals[-1][:2] == ["all", "1"] and sum(int(row[1]) for row in totals[1:-1]) == 1
+    second = run_process("benchmark_realparts.py", "--only", "husky_top_plate.stl", "--out", tmp_path)
+    assert "0 of 1 files to plan (1 recorded already)" in second

@@ -674,6 +674,21 @@ def test_real_assembly_splits_touching_bodies(realparts):
     assert part.info["bodies"] == len(bodies) and part.area == pytest.approx(sum(areas))
 
 
+
+def test_more_real_parts_load_or_are_refused_clearly(extra_realpart):
+    """Each real export of ../shared/realparts that the committed corpus lacks (where present):
+    a part with a positive thickness and finite size, or a GraspoptError with a message; never
+    another exception."""
+    path, units = extra_realpart
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", MeshWarning)
+        try:
+            part = go.Part.from_file(path, units=units)
+        except go.GraspoptError as error:
+            assert str(error).strip()
+            return
+    assert part.thickness > 0 and np.all(np.isfinite(part.lengths)) and part.lengths.min() > 0
+
 # -- hostile mesh files (issue 18): messages that name the file and the fix ---------------
 
 
