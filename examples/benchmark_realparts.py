@@ -110,7 +110,7 @@ def classify(returncode, stdout, stderr, timed_out):
     if returncode == 1:
         verdicts = [line for line in stdout.splitlines() if line.startswith("FAIL")]
         return "FAIL", verdicts[-1] if verdicts else _first_line(stderr)
-    errors = [line for line in stderr.splitlines() if line.startswith("error")]
+    errors = [line for line in stderr.splitlines() if re.match(r"(?:graspopt[\w ]*: )?error:", line)]
     return "refused", errors[0] if errors else _first_line(stderr)
 
 
@@ -171,8 +171,11 @@ def _mm(thickness, plan):
 
 
 def git_commit():
+    """The version of graspopt measured: the git tree of the package folder (unchanged by commits
+    that touch only docs, examples or the corpus), ``+dirty`` with uncommitted changes in it."""
     try:
-        done = subprocess.run(["git", "-C", str(REPO), "rev-parse", "--short", "HEAD"], capture_output=True, text=True)
+        done = subprocess.run(["git", "-C", str(REPO), "rev-parse", "--short", "HEAD:graspopt"], capture_output=True,
+                              text=True)
         dirty = subprocess.run(["git", "-C", str(REPO), "status", "--porcelain", "graspopt"], capture_output=True,
                                text=True).stdout.strip()
         return done.stdout.strip() + ("+dirty" if dirty else "") if done.returncode == 0 else "unknown"
@@ -216,7 +219,7 @@ def render(records, parts, path, timeout, commit):
         f"{len(records)} files of `benchmarks/realparts/` (see its `MANIFEST.toml` for sources, licences and units),",
         "each planned by `graspopt plan FILE` in a new process with no option but `--units` for a mesh",
         "file not in metres (STEP files declare their own units), a time limit of "
-        f"{timeout:g} s a file; graspopt commit `{commit}`.",
+        f"{timeout:g} s a file; graspopt package tree `{commit}` (`git rev-parse HEAD:graspopt`).",
         "Made by `nice -n 10 python examples/benchmark_realparts.py`; times are of a machine shared with",
         "other work at the time, so compare them only with a run on the same machine and load.",
         "",

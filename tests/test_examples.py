@@ -347,6 +347,8 @@ def test_realparts_benchmark_commands_and_results():
     assert bench.classify(1, "FAIL: a\nFAIL: b -- stress", "", False) == ("FAIL", "FAIL: b -- stress")
     assert bench.classify(2, "", "warning: w\ngraspopt plan: error: x.stl: 2 bodies\n  more", False) == (
         "refused", "graspopt plan: error: x.stl: 2 bodies")
+    progress = "graspopt: 4 clamps, search 6.4 s\ngraspopt plan: error: grasp: 1 of 2 pieces held by no pad\n"
+    assert bench.classify(2, "", progress, False) == ("refused", "graspopt plan: error: grasp: 1 of 2 pieces held by no pad")
     crash = bench.classify(1, "", "Traceback (most recent call last):\n  File ...\nKeyError: 'thickness'\n", False)
     assert crash == ("crash", "KeyError: 'thickness'")
     assert bench.classify(-9, "", "", False) == ("crash", "signal SIGKILL")
