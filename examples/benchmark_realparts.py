@@ -152,7 +152,7 @@ def run_one(part, timeout, commit):
         "file_faces": faces, "file_bodies": bodies, "result": result, "reason": reason,
         "exit_code": returncode, "wall_s": round(wall, 3),
         "cpu_s": round(usage.ru_utime + usage.ru_stime, 3), "peak_mb": round(usage.ru_maxrss / 1024, 1),
-        "stderr_tail": stderr.strip().splitlines()[-3:] if result in ("crash", "refused") else [],
+        "stderr_tail": stderr.strip().splitlines()[-3:] if result in ("crash", "refused", "timeout") else [],
     }
     if plan is not None:
         planned_part = plan.get("part", {})
