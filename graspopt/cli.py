@@ -44,14 +44,16 @@ class _BadInput(Exception):
     pass
 
 
-_MESH_OPTION_DEFAULTS = {"units": "m", "thickness": None, "body": "single", "material": "steel", "max_faces": None}
+_MESH_OPTION_DEFAULTS = {"units": None, "thickness": None, "body": "auto", "material": "steel", "max_faces": None,
+                         "trust_units": False}
 
 
 def _body(text):
-    """``--body``: single, largest, all, or a body number."""
-    if text in ("single", "largest", "all") or text.isdigit():
+    """``--body``: auto, single, largest, all, or a body number."""
+    if text in ("auto", "single", "largest", "all") or text.isdigit():
         return text
-    raise argparse.ArgumentTypeError(f"expected single, largest, all or a body number (0 = the largest), got {text!r}")
+    raise argparse.ArgumentTypeError(
+        f"expected auto, single, largest, all or a body number (0 = the largest), got {text!r}")
 
 
 def _is_problem(target):
@@ -61,15 +63,16 @@ def _is_problem(target):
     return path.suffix.lower() == ".toml" or (not path.suffix and target in list_problems())
 
 
-def _part_or_problem(target, units, thickness, body, material, max_faces=None):
+def _part_or_problem(target, units, thickness, body, material, max_faces=None, trust_units=False):
     """A bundled problem name (a bare name wins over a file of that name), a problem TOML, or a mesh file."""
-    from .meshfile import BodySelectionError, MeshWarning
+    from .meshfile import BodySelectionError, MeshWarning, UnitsError
     from .part import Part
     from .problems import list_problems, load_problem
 
     path = Path(target)
     if _is_problem(target):
-        given = {"units": units, "thickness": thickness, "body": body, "material": material, "max_faces": max_faces}
+        given = {"units": units, "thickness": thickness, "body": body, "material": material, "max_faces": max_faces,
+                 "trust_units": trust_units}
         for option, value in given.items():
             if value != _MESH_OPTION_DEFAULTS[option]:
                 raise _BadInput(f"--{option.replace('_', '-')} applies to mesh files; the problem {target!r} states its own")
@@ -81,14 +84,14 @@ def _part_or_problem(target, units, thickness, body, material, max_faces=None):
         warnings.simplefilter("always", MeshWarning)
         try:
             part = Part.from_file(path, thickness=thickness, units=units, material=material, body=body,
-                                  max_faces=max_faces)
+                                  max_faces=max_faces, trust_units=trust_units)
         except BodySelectionError as error:
             raise _BadInput(error.advice(lambda value: f"--body {value}")) from None
+        except UnitsError as error:
+            raise _BadInput(error.advice(lambda unit: f"--units {unit}", lambda unit: "--trust-units" if unit is None
+                                         else f"--units {unit} --trust-units")) from None
     for warning in caught:
-        text = str(warning.message)
-        if "implausible" in text:
-            raise _BadInput(f"{target}: {text} (check --units)")
-        print(f"warning: {target}: {text}", file=sys.stderr)
+        print(f"warning: {target}: {warning.message}", file=sys.stderr)
     return part
 
 
@@ -111,12 +114,14 @@ def _cmd_info(args):
     from .part import describe_bodies, describe_mesh
 
     if _is_problem(args.mesh):
-        target = _part_or_problem(args.mesh, args.units, args.thickness, args.body, "steel", args.max_faces)
+        target = _part_or_problem(args.mesh, args.units, args.thickness, args.body, "steel", args.max_faces,
+                                  args.trust_units)
         part = target.part
         print(describe_mesh(part) if hasattr(part, "mesh") else repr(part))
         return EXIT_OK
     if not Path(args.mesh).exists():
-        _part_or_problem(args.mesh, args.units, args.thickness, args.body, "steel", args.max_faces)  # names the problem
+        _part_or_problem(args.mesh, args.units, args.thickness, args.body, "steel", args.max_faces,
+                         args.trust_units)  # names the problem
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         bodies = list_bodies(args.mesh, units=args.units, max_faces=args.max_faces)
@@ -124,11 +129,12 @@ def _cmd_info(args):
         print(f"warning: {args.mesh}: {warning.message}", file=sys.stderr)
     if len(bodies) > 1:
         print(describe_bodies(bodies))
-        print()
+        print("(areas of the surface planned: the mid-surface of a thin solid)\n")
     try:
-        part = _part_or_problem(args.mesh, args.units, args.thickness, args.body, "steel", args.max_faces)
+        part = _part_or_problem(args.mesh, args.units, args.thickness, args.body, "steel", args.max_faces,
+                                args.trust_units)
     except _BadInput as error:
-        if len(bodies) > 1 and args.body == "single":
+        if len(bodies) > 1 and args.body in ("single", "auto") and "bodies" in str(error):
             print(f"{error}")
             return EXIT_OK
         raise
@@ -170,7 +176,8 @@ def _cmd_plan(args):
     check_outputs(outputs, _inputs_of(None, args))  # before any work
     if args.report is not None and importlib.util.find_spec("plotly") is None:
         raise _BadInput("--report: the HTML report needs plotly: pip install graspopt[report]")
-    target = _part_or_problem(args.target, args.units, args.thickness, args.body, args.material, args.max_faces)
+    target = _part_or_problem(args.target, args.units, args.thickness, args.body, args.material, args.max_faces,
+                              args.trust_units)
     inputs = _inputs_of(target, args)
     check_outputs(outputs, inputs)
     part = getattr(target, "part", target)
@@ -212,7 +219,7 @@ def _plan_json(result, args, part):
     path = Path(args.target)
     target = str(path.resolve()) if path.exists() else args.target
     data["source"] = {"target": target, "units": args.units, "thickness": args.thickness, "body": args.body,
-                      "material": args.material}
+                      "material": args.material, "trust_units": args.trust_units}
     if getattr(result, "stress_result", None) is not None:
         from .report import stress_fields
 
@@ -235,7 +242,8 @@ def _cmd_report(args):
         raise _BadInput(f"{args.plan}: not a plan written by 'graspopt plan --out'")
     part = constraints = None
     if args.part is not None:
-        target = _part_or_problem(args.part, args.units, args.thickness, args.body, args.material, args.max_faces)
+        target = _part_or_problem(args.part, args.units, args.thickness, args.body, args.material, args.max_faces,
+                                  args.trust_units)
         part = getattr(target, "part", target)
         if hasattr(target, "clamp_model"):
             constraints = Constraints(clamp=target.clamp_model())
@@ -312,11 +320,16 @@ def _parser():
     listing.set_defaults(run=_cmd_problems)
 
     def mesh_options(sub):
-        sub.add_argument("--units", default="m", help="length unit of a mesh file: m, cm, mm, in (default m)")
+        sub.add_argument("--units", help="length unit of a mesh file: m, cm, mm, in, ft (default m; a STEP file "
+                                         "states its own, and another --units is an error)")
+        sub.add_argument("--trust-units", action="store_true",
+                         help="plan a part implausible for sheet metal in --units (thicker than 25 mm, larger than "
+                              "10 m, lighter than a gram), refused otherwise; needs --units (or a STEP file)")
         sub.add_argument("--thickness", type=float, help="sheet thickness in --units (default: detected, else 2 mm)")
-        sub.add_argument("--body", type=_body, default="single", metavar="single|largest|all|N",
-                         help="a file with several bodies: refuse (single, default), keep the largest, body N "
-                              "(0 = the largest; 'graspopt info' lists them), or all as one rigid part")
+        sub.add_argument("--body", type=_body, default="auto", metavar="auto|single|largest|all|N",
+                         help="a file with several bodies: auto (default: touching bodies as one rigid part, one of "
+                              "identical copies, else the largest), refuse (single), the largest, body N (0 = the "
+                              "largest; 'graspopt info' lists them), or all as one rigid part")
         sub.add_argument("--max-faces", type=int, metavar="N",
                          help="refuse mesh files with more faces (default 200000)")
 

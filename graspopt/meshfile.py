@@ -21,13 +21,15 @@ coincident vertices                         merged
 degenerate (zero-area) or duplicate faces   dropped, :class:`MeshWarning`; a face together
                                             with its reversed copy (a zero-thickness
                                             membrane) is dropped as a pair
-several bodies                              :class:`BodySelectionError` naming them, unless
-                                            ``body=`` says which (``"largest"``, an index
-                                            or ``"all"``)
+several bodies                              the body rules below (``body="auto"``); a
+                                            :class:`BodySelectionError` only when none
+                                            applies, or for ``body="single"``
 non-manifold edges (> 2 faces)              :class:`MeshWarning`
 inconsistent winding                        fixed, :class:`MeshWarning`
 closed mesh with inward normals             inverted (recorded in ``info["repairs"]``)
-size implausible for ``units``              :class:`MeshWarning` with the likely unit
+thickness, size or mass implausible for      :class:`UnitsError` naming the likely unit,
+sheet metal in ``units``                    unless ``trust_units=True`` confirms ``units``
+a STEP file with ``units`` not its own      ``GraspoptError`` (a STEP file states its unit)
 ==========================================  ================================================
 
 **Bodies.** A body is a set of faces connected through manifold edges (edges shared by
@@ -36,7 +38,34 @@ an edge or at a vertex, are two bodies (a rail assembly exported with its bracke
 the rails); an open piece joined to another piece along a non-manifold edge (a T-junction of
 a mid-surface model) stays part of it. The two skins and the rim of a thin solid are one
 body. Bodies are numbered 0, 1, ... by decreasing surface area; bodies of equal area (within
-one part in 10^6) are ordered by their centroids (x, then y, then z).
+one part in 10^6) are ordered by their centroids (x, then y, then z). A body's *area* is that
+of the surface kept for planning (the mid-surface of a thin solid), everywhere: in
+:class:`Body`, in errors and in ``graspopt info``.
+
+**Which bodies are planned** (``body="auto"``, the default), the first rule that applies:
+
+1. bodies that touch or overlap (their surfaces meet within 10^-4 of the file's diagonal, or
+   one lies inside another: a welded or bolted assembly) are one rigid part; when they all do,
+   the whole file is planned as one;
+2. when the groups so formed are all copies of one another, congruent or mirrored (the same
+   areas, free-edge length, exact principal second moments and convex hull, within 0.2 %: two
+   brackets side by side, a left and a right one, six equal plates), one copy is planned, and
+   a :class:`MeshWarning` says how many there are (the plan holds for each);
+3. otherwise the largest group is planned, and a :class:`MeshWarning` names the others;
+4. when the two largest groups are within 1 % in area but differ in shape, no rule applies:
+   :class:`BodySelectionError` with one suggestion, ``body="largest"``.
+
+``body="largest"`` always picks one body, the one of largest area; of bodies within 1 % in
+area, the first in body order (the warning says so). ``body="single"`` refuses files with
+several bodies, ``body=N`` keeps body ``N`` and ``body="all"`` every body as one rigid part.
+
+**Units.** A part whose thickness, size or mass is implausible for sheet metal in the units
+it was read in (thicker than 25 mm or thinner than 0.05 mm, larger than 10 m or smaller than
+5 mm, lighter than a gram as steel) is refused with a :class:`UnitsError` that names the unit
+it is probably in, e.g. "read as metres this is a 118 mm thick, 29 t part ...; it is probably
+in inches". ``trust_units=True`` together with an explicit ``units`` (or a STEP file's own
+unit) plans it anyway. A STEP file states its unit (:func:`graspopt.step.step_length_unit`):
+``units`` may repeat it, and any other ``units`` is an error.
 
 **Thin solids.** CAD exports of sheet metal are usually *closed thin solids*: two skins a
 thickness apart, joined by a narrow rim. A body is recognised as one when, over most of its
@@ -64,7 +93,7 @@ free edges along the outline and the holes, where clamps slide on.
 from __future__ import annotations
 
 import warnings
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
@@ -83,6 +112,7 @@ __all__ = [
     "LoadedMesh",
     "MeshFileNotFoundError",
     "MeshWarning",
+    "UnitsError",
     "list_bodies",
     "load_mesh",
 ]
@@ -98,15 +128,24 @@ CAD_FORMATS = ("step", "stp")
 #: cores); decimate larger meshes (or pass ``max_faces``).
 MAX_FACES = 200_000
 
-#: Plausible range of a part's largest extent, metres; outside it the units are suspect.
-PLAUSIBLE_SIZE = (5.0e-3, 50.0)
+#: Plausible ranges for sheet metal, SI: sheet thickness (m), largest extent (m) and mass
+#: (kg, as steel); a part outside any is refused with the unit it is probably in.
+PLAUSIBLE_THICKNESS = (5.0e-5, 0.025)
+PLAUSIBLE_SIZE = (5.0e-3, 10.0)
+PLAUSIBLE_MASS = 1.0e-3
+#: Density the mass check assumes (steel), kg/m^3.
+_NOMINAL_DENSITY = 7850.0
 
 #: A user thickness this far (relative) from the estimate gets a warning.
 _THICKNESS_DISAGREEMENT = 0.25
-#: "largest" is ambiguous when the two largest bodies' areas are within this fraction.
+#: Bodies whose areas are within this fraction are "equally large".
 _LARGEST_MARGIN = 0.01
+#: Bodies whose surfaces come this close (a fraction of the file's diagonal) touch.
+_TOUCH_TOLERANCE = 1.0e-4
+#: Relative tolerance of the congruence signature (area, edge length, moments, distances).
+_CONGRUENT_TOLERANCE = 2.0e-3
 
-BODY_CHOICES = ("single", "largest", "all")
+BODY_CHOICES = ("auto", "single", "largest", "all")
 SURFACES = ("mid", "skin")
 
 KINDS = {
@@ -175,14 +214,15 @@ class Body:
 
 
 class BodySelectionError(GraspoptError):
-    """The file's bodies do not fit ``body=``: several for ``"single"``, a tie for ``"largest"``,
-    or an index out of range.
+    """The file's bodies do not fit ``body=``: several for ``"single"``, no rule that picks
+    one for ``"auto"``, or an index out of range.
 
     The error carries the data, so an interface can word its own advice: ``reason``
     (``"several"``, ``"tie"``, ``"index"``), ``file``, ``areas`` (m^2 per body, in body
-    order), ``candidates`` (the bodies in question), and ``suggestions`` (values of ``body``
-    that would work, e.g. ``["largest", 0, "all"]``). ``str(error)`` uses the Python
-    spelling; :meth:`advice` rewrites the suggestions in another one, e.g. the command line's:
+    order: the area kept for planning, the mid-surface of a thin solid, as everywhere),
+    ``candidates`` (the bodies in question), and ``suggestions`` (values of ``body`` that
+    would work, e.g. ``["largest", 0, "all"]``). ``str(error)`` uses the Python spelling;
+    :meth:`advice` rewrites the suggestions in another one, e.g. the command line's:
 
     >>> error = BodySelectionError("several", "two.stl", [0.06, 0.005], [0, 1], ["largest", 0, "all"])
     >>> print(error.advice(lambda value: f"--body {value}"))
@@ -205,8 +245,9 @@ class BodySelectionError(GraspoptError):
         if self.reason == "tie":
             a, b = self.candidates[:2]
             return (
-                f"{self.file}: 'largest' is ambiguous: bodies {a} and {b} have areas "
-                f"{self.areas[a]:.4g} and {self.areas[b]:.4g} m^2 (within {_LARGEST_MARGIN:.0%})"
+                f"{self.file}: no rule picks the part among {count} bodies: bodies {a} and {b} are equally large "
+                f"({self.areas[a]:.4g} and {self.areas[b]:.4g} m^2, within {_LARGEST_MARGIN:.0%}) but differ in "
+                "shape and do not touch"
             )
         if self.reason == "index":
             return f"{self.file}: body {self.index} does not exist; the file has {count} bodies (0 to {count - 1})"
@@ -234,7 +275,78 @@ class BodySelectionError(GraspoptError):
             advice = ", ".join(words[:-1]) + " or " + words[-1]
         else:
             advice = words[0] if words else ""
+        if self.reason == "tie" and advice:
+            advice += f" (keeps body {self.candidates[0]})"
         return self.cause() + (f"; pass {advice}" if advice else "")
+
+
+#: Words for the units in messages.
+_UNIT_WORDS = {"m": "metres", "cm": "centimetres", "mm": "millimetres", "in": "inches", "inch": "inches",
+               "ft": "feet"}
+
+
+def _mass_text(kg):
+    if kg >= 1000:
+        return f"{kg / 1000:.3g} t"
+    return f"{kg:.3g} kg" if kg >= 1 else f"{kg * 1000:.3g} g"
+
+
+class UnitsError(GraspoptError):
+    """A part implausible for sheet metal in the units it was read in.
+
+    Attributes carry the data: ``file``, ``units`` (as read), ``problems`` (what is
+    implausible, e.g. ``"thicker than 25 mm"``), ``read`` and ``likely`` (dicts of
+    ``size`` m, ``thickness`` m or None, ``mass`` kg as read and in the ``suggestion``),
+    ``suggestion`` (the unit the part is probably in, or None), ``step`` (the unit is a STEP
+    file's own). :meth:`advice` words it for an interface:
+
+    >>> error = UnitsError("p.stl", "m", ["thicker than 25 mm"], {"size": 3.6, "thickness": 0.118, "mass": 2.9e4},
+    ...                    "in", {"size": 0.0914, "thickness": 0.003, "mass": 0.47})
+    >>> print(error.advice(lambda u: f"--units {u}", lambda u: f"--units {u} --trust-units"))
+    p.stl: read as metres this is a 118 mm thick, 29 t part 3.6 m across (thicker than 25 mm); it is probably in inches: pass --units in (then 3 mm thick, 470 g, 0.0914 m across); if the units are right, pass --units m --trust-units
+    """
+
+    def __init__(self, file, units, problems, read, suggestion=None, likely=None, step=False):
+        self.file, self.units, self.problems = file, units, list(problems)
+        self.read, self.suggestion, self.likely, self.step = dict(read), suggestion, likely, step
+        super().__init__(self.advice(
+            lambda u: f"units={u!r} (command line: --units {u})",
+            lambda u: "trust_units=True (command line: --trust-units)" if u is None
+            else f"units={u!r} and trust_units=True (command line: --units {u} --trust-units)"))
+
+    @staticmethod
+    def _describe(values):
+        thick = "" if values.get("thickness") is None else f"{values['thickness'] * 1e3:.4g} mm thick, "
+        return f"{thick}{_mass_text(values['mass'])}", f"{values['size']:.3g} m across"
+
+    def advice(self, spell_units, spell_trust) -> str:
+        """The message, its remedies worded by the interface.
+
+        Parameters
+        ----------
+        spell_units : callable
+            ``spell_units(unit)``: how to pass ``units``.
+        spell_trust : callable
+            ``spell_trust(unit)``: how to confirm the units (``unit`` is None for a STEP
+            file's own unit, which needs no ``units``).
+
+        Returns
+        -------
+        message : str
+        """
+        what, across = self._describe(self.read)
+        word = _UNIT_WORDS.get(self.units, self.units)
+        source = f"the STEP file states {word}: read so" if self.step else f"read as {word}"
+        message = f"{self.file}: {source} this is a {what} part {across} ({', '.join(self.problems)})"
+        if self.suggestion is not None:
+            likely, likely_across = self._describe(self.likely)
+            unit_word = _UNIT_WORDS.get(self.suggestion, self.suggestion)
+            if self.step:
+                message += f"; it is probably in {unit_word} ({likely}, {likely_across}): fix the export's unit"
+            else:
+                message += (f"; it is probably in {unit_word}: pass {spell_units(self.suggestion)} "
+                            f"(then {likely}, {likely_across})")
+        return message + f"; if the units are right, pass {spell_trust(None if self.step else self.units)}"
 
 
 @dataclass(frozen=True)
@@ -267,7 +379,8 @@ class LoadedMesh:
     info: dict = field(default_factory=dict)
 
 
-def load_mesh(path, units="m", thickness=None, body="single", max_faces=None, surface="mid") -> LoadedMesh:
+def load_mesh(path, units=None, thickness=None, body="auto", max_faces=None, surface="mid",
+              trust_units=False) -> LoadedMesh:
     """Read, validate and repair a part file; keep the mid-surface of each closed thin solid.
 
     Parameters
@@ -276,22 +389,28 @@ def load_mesh(path, units="m", thickness=None, body="single", max_faces=None, su
         An STL, OBJ, PLY, OFF or GLB file, or a STEP file (``.step``, ``.stp``; needs the
         ``graspopt[cad]`` extra). Scenes (GLB, multi-object OBJ) are flattened with their
         transforms applied.
-    units : str
-        Length unit of the file: ``"mm"``, ``"cm"``, ``"m"``, ``"in"``. A STEP file states
-        its own unit, so ``units`` then only applies to ``thickness``.
+    units : str, optional
+        Length unit of the file: ``"mm"``, ``"cm"``, ``"m"``, ``"in"``, ``"ft"``. Default
+        ``"m"``, or a STEP file's own unit (a STEP file states it; ``units`` may repeat it,
+        any other is an error).
     thickness : float, optional
         Sheet thickness in ``units``. Overrides the estimate of a thin solid (with a
         :class:`MeshWarning` if they disagree by more than 25 %).
-    body : {"single", "largest", "all"} or int
-        Which bodies to keep (see the module notes for what a body is): ``"single"``
-        refuses a file with several; ``"largest"`` keeps the one of largest area (refused
-        when the two largest are within 1 % of each other); an int ``N`` keeps body ``N``
-        (0-based, by decreasing area, see :func:`list_bodies`); ``"all"`` keeps every body
-        as one rigid part (a welded assembly), each thin solid reduced to its mid-surface.
+    body : {"auto", "single", "largest", "all"} or int
+        Which bodies to keep (see the module notes for what a body is and for the rules of
+        ``"auto"``, the default: touching bodies as one rigid part, one of identical copies,
+        else the largest); ``"single"`` refuses a file with several; ``"largest"`` keeps the
+        one of largest area (of equal ones, the first in body order); an int ``N`` keeps
+        body ``N`` (0-based, by decreasing area, see :func:`list_bodies`); ``"all"`` keeps
+        every body as one rigid part (a welded assembly), each thin solid reduced to its
+        mid-surface.
     max_faces : int, optional
         Refuse files with more faces. Default :data:`MAX_FACES`.
     surface : {"mid", "skin"}
         What to keep of a thin solid: its mid-surface (default) or its outer skin.
+    trust_units : bool
+        Plan a part implausible for sheet metal in its units (see the module notes): only
+        with ``units`` given (or a STEP file's own unit), to confirm them.
 
     Returns
     -------
@@ -303,11 +422,14 @@ def load_mesh(path, units="m", thickness=None, body="single", max_faces=None, su
     MeshFileNotFoundError
         The file does not exist (a ``FileNotFoundError`` and a ``ValueError``).
     BodySelectionError
-        Several bodies with ``body="single"``, two largest bodies of equal area with
-        ``body="largest"``, or an index ``body`` out of range (a ``ValueError``).
+        Several bodies that no rule resolves (or any several with ``body="single"``), or an
+        index ``body`` out of range (a ``ValueError``).
+    UnitsError
+        The part is implausible for sheet metal in its units (a ``ValueError``; the message
+        names the unit it is probably in).
     GraspoptError
-        (a ``ValueError``) for an unreadable or empty mesh, NaN vertices, too many faces or
-        a bad argument.
+        (a ``ValueError``) for an unreadable or empty mesh, NaN vertices, too many faces, a
+        STEP file given other ``units`` than its own, or a bad argument.
     ImportError
         A STEP file without gmsh installed (the message names ``graspopt[cad]``).
 
@@ -323,7 +445,6 @@ def load_mesh(path, units="m", thickness=None, body="single", max_faces=None, su
     >>> float(loaded.mesh.vertices[:, 2].max())   # the mid-plane of the 3 mm plate
     0.0015
     """
-    scale = unit_scale(units)
     body = _body_choice(body)
     if surface not in SURFACES:
         raise GraspoptError(f"surface: expected 'mid' or 'skin', got {surface!r}")
@@ -331,20 +452,28 @@ def load_mesh(path, units="m", thickness=None, body="single", max_faces=None, su
         thickness = float(thickness)
         if not np.isfinite(thickness) or thickness <= 0:
             raise GraspoptError(f"thickness: expected a positive finite number, got {thickness!r}")
+    if not isinstance(trust_units, (bool, np.bool_)):
+        raise GraspoptError(f"trust_units: expected True or False, got {trust_units!r}")
     path = Path(path)
     notes = _Notes()
-    mesh, info = _prepare(path, units, scale, max_faces, notes)
-    groups = _split_bodies(mesh)
-    info["bodies"] = len(groups)
-    chosen = _select_bodies(mesh, groups, body, path.name, notes)
-    label = len(groups) > 1
-    results = [
-        _analyse_body(mesh, groups[i], i, surface, notes, f"body {i}: " if label else "") for i in chosen
-    ]
+    mesh, info = _prepare(path, units, max_faces, notes)
+    scale = info["_scale"]  # metres per unit of the file (and of ``thickness``)
+    if trust_units and units is None and not info["step"]:
+        raise GraspoptError("trust_units: confirms the units given: pass units= too (command line: --units)")
+    records = _bodies(mesh, surface)
+    info["bodies"] = len(records)
+    chosen = _select_bodies(mesh, records, body, path.name, notes)
+    results = [records[i] for i in chosen]
+    for r in results:
+        label = f"body {r['body'].index}: " if len(records) > 1 else ""
+        for message in r["notes"].warnings:
+            notes.warn(label + message, repair=message in r["notes"].repairs)
+        for message in r["notes"].repairs:
+            if message not in r["notes"].warnings:
+                notes.repair(label + message)
     out = results[0]["surface"] if len(results) == 1 else trimesh.util.concatenate([r["surface"] for r in results])
     out = trimesh.Trimesh(out.vertices, out.faces, process=False)
     size = float(out.extents.max())
-    _check_size(size, size / info.pop("_scale"), units, notes)
 
     kinds = {r["body"].kind for r in results}
     thin = [r["body"] for r in results if r["body"].kind == "thin_solid"]
@@ -367,17 +496,23 @@ def load_mesh(path, units="m", thickness=None, body="single", max_faces=None, su
         thickness_m, source = thickness * scale, "given"
         if estimate is not None and abs(thickness_m - estimate) > _THICKNESS_DISAGREEMENT * estimate:
             notes.warn(
-                f"given thickness {thickness:g} {units} differs from the estimated "
-                f"{estimate / scale:.4g} {units}; using the given one"
+                f"given thickness {thickness:g} {info['units']} differs from the estimated "
+                f"{estimate / scale:.4g} {info['units']}; using the given one"
             )
         if thickness_m >= size:
             raise GraspoptError(
-                f"thickness: {thickness:g} {units} is not smaller than the part ({size / scale:.4g} {units})"
+                f"thickness: {thickness:g} {info['units']} is not smaller than the part ({size / scale:.4g} "
+                f"{info['units']})"
             )
     elif estimate is not None:
         thickness_m, source = estimate, "estimated"
     else:
         thickness_m, source = None, "default"
+    if not trust_units:
+        _check_units(path.name, info, size, float(out.area), thickness_m)
+    elif not info["step"]:
+        notes.repair(f"units {info['units']} confirmed (trust_units)")
+    del info["_scale"]
 
     edges, counts = np.unique(out.edges_sorted, axis=0, return_counts=True)
     free = edges[counts == 1]
@@ -394,15 +529,15 @@ def load_mesh(path, units="m", thickness=None, body="single", max_faces=None, su
     return LoadedMesh(out, thickness_m, path.stem, info)
 
 
-def list_bodies(path, units="m", max_faces=None) -> list[Body]:
+def list_bodies(path, units=None, max_faces=None) -> list[Body]:
     """Every body of a part file, analysed as :func:`load_mesh` would keep it.
 
     Parameters
     ----------
     path : str or os.PathLike
         A mesh or STEP file, as for :func:`load_mesh`.
-    units : str
-        Length unit of the file.
+    units : str, optional
+        Length unit of the file (default ``"m"``, or a STEP file's own).
     max_faces : int, optional
         Refuse files with more faces. Default :data:`MAX_FACES`.
 
@@ -410,7 +545,8 @@ def list_bodies(path, units="m", max_faces=None) -> list[Body]:
     -------
     bodies : list of Body
         In body order (decreasing area, ties by centroid): ``bodies[i].index == i``, the
-        value of ``body=`` that keeps it. Areas, lengths and thicknesses in SI units.
+        value of ``body=`` that keeps it. Areas, lengths and thicknesses in SI units; the
+        area is that of the surface kept for planning (the mid-surface of a thin solid).
 
     Raises
     ------
@@ -427,12 +563,8 @@ def list_bodies(path, units="m", max_faces=None) -> list[Body]:
     >>> [(b.index, b.kind, round(b.area, 4), round(b.thickness, 4)) for b in list_bodies(path, units="mm")]
     [(0, 'thin_solid', 0.06, 0.002), (1, 'thin_solid', 0.005, 0.002)]
     """
-    scale = unit_scale(units)
-    path = Path(path)
-    notes = _Notes()
-    mesh, _ = _prepare(path, units, scale, max_faces, notes)
-    groups = _split_bodies(mesh)
-    return [_analyse_body(mesh, g, i, "mid", _Notes(quiet=True), "")["body"] for i, g in enumerate(groups)]
+    mesh, _ = _prepare(Path(path), units, max_faces, _Notes())
+    return [r["body"] for r in _bodies(mesh, "mid")]
 
 
 # -- steps -------------------------------------------------------------------------------
@@ -474,15 +606,38 @@ def _body_choice(body):
     return body
 
 
-def _prepare(path, units, scale, max_faces, notes):
-    """The file's surface in metres, checked, vertices merged, bad faces dropped; and ``info``."""
+def _prepare(path, units, max_faces, notes):
+    """The file's surface in metres, checked, vertices merged, bad faces dropped; and ``info``.
+
+    ``info["_scale"]`` is the metres per unit of the file's numbers and of a given thickness;
+    ``info["units"]`` names that unit, ``info["units_source"]`` says where it came from
+    (``"given"``, ``"default"`` or ``"the STEP file"``).
+    """
     if max_faces is None:
         max_faces = MAX_FACES
     elif isinstance(max_faces, bool) or not isinstance(max_faces, (int, np.integer)) or max_faces < 1:
         raise GraspoptError(f"max_faces: expected a positive integer, got {max_faces!r}")
+    scale = unit_scale("m" if units is None else units)
+    source = "default" if units is None else "given"
     vertices, faces, native = _read(path, max_faces)
-    if native is not None:  # a STEP file states its unit: read in metres
-        scale, units = native, "m (from the STEP file)"
+    step = native is not None
+    if step:  # read in metres; the file states its unit
+        own, own_scale = native
+        if own_scale is None:  # no unit stated: OpenCASCADE took millimetres
+            own, own_scale, source = ("mm", 1e-3, "default") if units is None else (units, scale, "given")
+            vertices = vertices * (own_scale / 1e-3)
+        elif units is not None and not np.isclose(scale, own_scale, rtol=1e-9):
+            raise GraspoptError(
+                f"units: {units!r} conflicts with the unit {path.name} states ({own}: a STEP file carries its "
+                f"unit); leave units out (command line: no --units) or pass units={own!r}"
+            )
+        else:
+            source = "the STEP file"
+        units, scale = own, 1.0
+        info_scale = own_scale
+    else:
+        units = "m" if units is None else units
+        info_scale = scale
     faces_read = len(faces)
     if faces_read == 0:
         raise GraspoptError(f"{path.name}: the mesh is empty (no faces)")
@@ -510,8 +665,10 @@ def _prepare(path, units, scale, max_faces, notes):
         "path": str(path),
         "format": path.suffix.lower().lstrip("."),
         "units": str(units),
+        "units_source": source,
+        "step": step,
         "faces_read": faces_read,
-        "_scale": scale,
+        "_scale": info_scale,
     }
     return mesh, info
 
@@ -572,8 +729,9 @@ def _sniff(path, suffix, max_faces):
 def _read(path: Path, max_faces=None):
     """Vertices and faces of a mesh file, scenes flattened with their transforms.
 
-    Returns ``(vertices, faces, native)``: ``native`` is the file's own metres per unit
-    (1.0 for a STEP file, read in metres), or ``None`` when ``units=`` applies.
+    Returns ``(vertices, faces, native)``: for a STEP file (read in metres) ``native`` is
+    the unit it states, ``(name, metres per unit)`` (both None when it states none); ``None``
+    for a mesh file, whose numbers are in ``units``.
     """
     if not path.is_file():
         raise MeshFileNotFoundError(f"path: no such mesh file: {str(path)!r}")
@@ -581,8 +739,8 @@ def _read(path: Path, max_faces=None):
     if suffix in CAD_FORMATS:
         from . import step
 
-        vertices, faces = step.read_step(path)
-        return vertices, faces, 1.0
+        vertices, faces = step.read_step(path, max_faces=max_faces)
+        return vertices, faces, step.step_length_unit(path)
     if suffix not in MESH_FORMATS:
         raise GraspoptError(
             f"{path.name}: unsupported format {suffix!r}; expected one of {', '.join(MESH_FORMATS + CAD_FORMATS)}"
@@ -759,10 +917,113 @@ def _split_bodies(mesh):
     return [groups[i] for i in order]
 
 
-def _select_bodies(mesh, groups, body, name, notes):
-    """Indices of the bodies ``body`` asks for, or a :class:`BodySelectionError`."""
-    count = len(groups)
-    areas = [float(mesh.area_faces[g].sum()) for g in groups]
+def _bodies(mesh, surface):
+    """Every body of the file analysed (:func:`_analyse_body`), in body order: decreasing kept
+    area, bodies within one part in 10^6 ordered by centroid (x, y, z); indices set to match."""
+    groups = _split_bodies(mesh)
+    records = [_analyse_body(mesh, g, i, surface) for i, g in enumerate(groups)]
+    areas = np.array([r["body"].area for r in records])
+    centroids = np.array([r["body"].centroid for r in records])
+    rounded = np.round(areas / areas.max() * 1e6)
+    order = np.lexsort((centroids[:, 2], centroids[:, 1], centroids[:, 0], -rounded))
+    ordered = [records[i] for i in order]
+    for index, r in enumerate(ordered):
+        r["body"] = replace(r["body"], index=index)
+    return ordered
+
+
+def _touch_groups(records):
+    """Labels (b,) int: bodies that touch or overlap share a label (components of contact).
+
+    Two bodies touch when their file surfaces come within :data:`_TOUCH_TOLERANCE` of the
+    file's diagonal (fcl's exact mesh distance, 0 for intersecting triangles), or overlap when
+    a vertex of one lies inside the other, closed one.
+    """
+    import fcl
+
+    count = len(records)
+    solids = [r["solid"] for r in records]
+    lows = np.array([m.bounds[0] for m in solids])
+    highs = np.array([m.bounds[1] for m in solids])
+    tolerance = _TOUCH_TOLERANCE * float(np.linalg.norm(highs.max(axis=0) - lows.min(axis=0)))
+    near = np.all((lows[:, None] <= highs[None] + tolerance) & (lows[None] <= highs[:, None] + tolerance), axis=2)
+    pairs = [(i, j) for i in range(count) for j in range(i + 1, count) if near[i, j]]
+    if not pairs:
+        return np.arange(count)
+    objects = {}
+
+    def collision_object(i):
+        if i not in objects:
+            model = fcl.BVHModel()
+            model.beginModel(len(solids[i].vertices), len(solids[i].faces))
+            model.addSubModel(np.asarray(solids[i].vertices, dtype=float), np.asarray(solids[i].faces, dtype=np.int32))
+            model.endModel()
+            objects[i] = fcl.CollisionObject(model, fcl.Transform())
+        return objects[i]
+
+    links = []
+    for i, j in pairs:
+        distance = fcl.distance(collision_object(i), collision_object(j), fcl.DistanceRequest(), fcl.DistanceResult())
+        touching = distance <= tolerance
+        for inner, outer in ((i, j), (j, i)):
+            if not touching and records[outer]["closed"]:
+                touching = bool(solids[outer].contains(solids[inner].vertices[:1])[0])
+        if touching:
+            links.append((i, j))
+    return components(np.array(links, dtype=np.int64).reshape(-1, 2), count)
+
+
+def _signature(record):
+    """Numbers of a body's shape invariant under rigid motions and mirroring, and its size:
+    kept area and free-edge length, the exact principal second moments of the kept surface and
+    of the file's surface, the volume and area of the convex hull of its vertices."""
+    surface, solid = record["surface"], record["solid"]
+    values = [surface.area, record["body"].free_edge_length, solid.area]
+    for mesh in (surface, solid):
+        triangles = np.asarray(mesh.triangles)
+        areas = mesh.area_faces
+        centroid = (mesh.triangles_center * areas[:, None]).sum(axis=0) / areas.sum()
+        values += list(np.sqrt(np.maximum(np.linalg.eigvalsh(
+            _triangle_moments(triangles - centroid, areas).sum(axis=0) / areas.sum()), 0)))
+    try:
+        hull = solid.convex_hull
+        values += [hull.volume ** (1 / 3), np.sqrt(hull.area)]
+    except Exception:  # a flat or degenerate hull: left out of the comparison
+        values += [0.0, 0.0]
+    size = float(np.sqrt(surface.area))
+    values = np.asarray(values, dtype=float)
+    values[:3] /= [size**2, size, size**2]
+    values[3:] /= size
+    return values, size
+
+
+def _triangle_moments(triangles, areas):
+    """(f, 3, 3) float: exact integral of x x^T over each triangle."""
+    vertex_sum = triangles.sum(axis=1)
+    outer = np.einsum("fvi,fvj->fij", triangles, triangles) + np.einsum("fi,fj->fij", vertex_sum, vertex_sum)
+    return outer * (areas / 12.0)[:, None, None]
+
+
+def _congruent(first, second):
+    """Whether two bodies (or groups) are copies, congruent or mirrored (:func:`_signature`)."""
+    (a, size_a), (b, size_b) = _signature(first), _signature(second)
+    return bool(abs(size_a - size_b) <= _CONGRUENT_TOLERANCE * size_a
+                and np.all(np.abs(a - b) <= _CONGRUENT_TOLERANCE * np.maximum(np.abs(a), 1e-2)))
+
+
+def _listing(indices):
+    indices = list(indices)
+    if len(indices) > 2 and indices == list(range(indices[0], indices[-1] + 1)):
+        return f"{indices[0]}-{indices[-1]}"
+    return ", ".join(map(str, indices[:8])) + (", ..." if len(indices) > 8 else "")
+
+
+def _select_bodies(mesh, records, body, name, notes):
+    """Indices of the bodies ``body`` asks for (the rules of ``"auto"``), or a
+    :class:`BodySelectionError`."""
+    count = len(records)
+    areas = [r["body"].area for r in records]
+    total = sum(areas)
     if body == "all":
         if count > 1:
             notes.repair(f"kept all {count} bodies as one rigid part")
@@ -771,27 +1032,67 @@ def _select_bodies(mesh, groups, body, name, notes):
         if body >= count:
             raise BodySelectionError("index", name, areas, [], ["all", "largest"] if count > 1 else [0], index=body)
         if count > 1:
-            notes.repair(f"kept body {body} of {count} ({areas[body] / sum(areas):.0%} of the area)")
+            notes.repair(f"kept body {body} of {count} ({areas[body] / total:.0%} of the area)")
         return [body]
     if count == 1:
         return [0]
     if body == "single":
-        raise BodySelectionError("several", name, areas, list(range(count)), ["largest", 0, "all"])
-    if areas[1] >= (1 - _LARGEST_MARGIN) * areas[0]:
-        raise BodySelectionError("tie", name, areas, [0, 1], [0, 1, "all"])
-    notes.warn(f"kept the largest of {count} bodies ({areas[0] / sum(areas):.0%} of the area)", repair=True)
-    return [0]
+        raise BodySelectionError("several", name, areas, list(range(count)), ["auto", "largest", "all"])
+    if body == "largest":
+        tied = [i for i in range(1, count) if areas[i] >= (1 - _LARGEST_MARGIN) * areas[0]]
+        message = f"kept the largest of {count} bodies, body 0 ({areas[0]:.4g} m^2, {areas[0] / total:.0%} of the area)"
+        if tied:
+            message += (f"; bodies 0 and {_listing(tied)} are equally large (within {_LARGEST_MARGIN:.0%}): body 0 is "
+                        "the first by centroid (x, then y, then z)")
+        notes.warn(message, repair=True)
+        return [0]
+    # "auto": touching bodies are one part; then copies; then the largest
+    labels = _touch_groups(records)
+    groups = {}
+    for index, label in enumerate(labels):
+        groups.setdefault(int(label), []).append(index)
+    groups = sorted(groups.values(), key=lambda g: (-round(sum(areas[i] for i in g) / areas[0] * 1e6), g[0]))
+    if len(groups) == 1:
+        notes.warn(f"the {count} bodies touch or overlap: planned as one rigid part (a welded or bolted assembly)",
+                   repair=True)
+        return list(range(count))
+    def merged(group):
+        if len(group) == 1:
+            return records[group[0]]
+        surface = trimesh.util.concatenate([records[i]["surface"] for i in group])
+        return {"surface": surface, "solid": trimesh.util.concatenate([records[i]["solid"] for i in group]),
+                "body": replace(records[group[0]]["body"],
+                                free_edge_length=sum(records[i]["body"].free_edge_length for i in group))}
+
+    group_areas = [sum(areas[i] for i in g) for g in groups]
+    reference = merged(groups[0])
+    copies = [k for k in range(1, len(groups)) if abs(group_areas[k] - group_areas[0]) <= 1e-3 * group_areas[0]
+              and _congruent(reference, merged(groups[k]))]
+    first = groups[0]
+    what = f"body {first[0]}" if len(first) == 1 else f"bodies {_listing(first)} (touching: one rigid part)"
+    if len(copies) == len(groups) - 1:
+        notes.warn(f"{len(groups)} identical bodies (congruent or mirrored copies): planned one copy, {what}; the "
+                   "plan holds for each copy (mirrored for a mirrored one)", repair=True)
+        return first
+    if not copies and group_areas[1] >= (1 - _LARGEST_MARGIN) * group_areas[0]:
+        raise BodySelectionError("tie", name, areas, [first[0], groups[1][0]], ["largest"])
+    others = [i for k, g in enumerate(groups) if k > 0 for i in g]
+    message = (f"kept the largest of {len(groups)} separate bodies, {what} ({group_areas[0]:.4g} m^2, "
+               f"{group_areas[0] / total:.0%} of the area); left out: "
+               + ", ".join(f"body {i} ({areas[i]:.3g} m^2)" for i in others[:6]) + (", ..." if len(others) > 6 else ""))
+    if copies:
+        message += f" ({len(copies)} of them congruent copies of it)"
+    notes.warn(message, repair=True)
+    return first
 
 
-def _analyse_body(mesh, faces, index, surface, notes, label):
-    """Repair the winding of one body, classify it and keep its surface (metres)."""
+def _analyse_body(mesh, faces, index, surface):
+    """Repair the winding of one body, classify it and keep its surface (metres); what was
+    noticed is in the returned ``notes`` (quiet: the caller reports the bodies it keeps)."""
     sub = trimesh.Trimesh(mesh.vertices, mesh.faces[faces], process=False)
     sub.remove_unreferenced_vertices()
     own = _Notes(quiet=True)
-
-    def warn(message, repair=False):
-        own.warn(message, repair)
-        notes.warn(label + message, repair)
+    warn = own.warn
 
     edge_id, counts = _edge_table(sub.faces)
     non_manifold = int((counts > 2).sum())
@@ -813,7 +1114,7 @@ def _analyse_body(mesh, faces, index, surface, notes, label):
     closed = bool(sub.is_winding_consistent and free <= 0.05 * np.sqrt(area))
     if closed and sub.volume < 0:
         sub.invert()
-        notes.repair(label + "inverted inward-pointing normals of the closed mesh")
+        own.repair("inverted inward-pointing normals of the closed mesh")
     sheet = thin_solid(sub)
     rim_area = thickness = spread = None
     if sheet is not None:
@@ -852,7 +1153,8 @@ def _analyse_body(mesh, faces, index, surface, notes, label):
         centroid=tuple(float(x) for x in centroid),
         warnings=tuple(own.warnings),
     )
-    return {"surface": surface_mesh, "body": record, "closed": closed, "non_manifold": non_manifold}
+    return {"surface": surface_mesh, "body": record, "closed": closed, "non_manifold": non_manifold, "notes": own,
+            "solid": sub}
 
 
 def _common_thickness(thin, notes):
@@ -871,14 +1173,45 @@ def _common_thickness(thin, notes):
     return estimate, [float(low), float(high)]
 
 
-def _check_size(size_m, size_raw, units, notes):
-    low, high = PLAUSIBLE_SIZE
-    if low <= size_m <= high:
+def _implausible(size, thickness, mass):
+    """What is implausible for sheet metal about a part of this size (m), thickness (m or
+    None) and mass (kg as steel)."""
+    problems = []
+    if thickness is not None and thickness > PLAUSIBLE_THICKNESS[1]:
+        problems.append(f"thicker than {PLAUSIBLE_THICKNESS[1] * 1e3:g} mm")
+    if thickness is not None and thickness < PLAUSIBLE_THICKNESS[0]:
+        problems.append(f"thinner than {PLAUSIBLE_THICKNESS[0] * 1e3:g} mm")
+    if size > PLAUSIBLE_SIZE[1]:
+        problems.append(f"larger than {PLAUSIBLE_SIZE[1]:g} m")
+    if size < PLAUSIBLE_SIZE[0]:
+        problems.append(f"smaller than {PLAUSIBLE_SIZE[0] * 1e3:g} mm")
+    if mass < PLAUSIBLE_MASS:
+        problems.append("lighter than a gram (as steel)")
+    return problems
+
+
+def _check_units(name, info, size, area, thickness):
+    """Refuse (:class:`UnitsError`) a part implausible for sheet metal in its units, naming
+    the unit it is probably in: the one that makes it plausible, closest to a 0.5 m, 2 mm part."""
+
+    def measures(factor):
+        t = None if thickness is None else thickness * factor
+        return {"size": size * factor, "thickness": t,
+                "mass": area * factor**2 * (DEFAULT_THICKNESS if t is None else t) * _NOMINAL_DENSITY}
+
+    read = measures(1.0)
+    problems = _implausible(**read)
+    if not problems:
         return
-    hint = next(
-        (u for u in ("mm", "m", "in", "cm") if u != units and low * 4 <= size_raw * unit_scale(u) <= high / 5), None
-    )
-    message = f"the part is {size_raw:.4g} {units} = {size_m:.4g} m across, implausible for a sheet-metal part"
-    if hint is not None:
-        message += f"; if the file is in {hint} pass units={hint!r} ({size_raw * unit_scale(hint):.4g} m)"
-    notes.warn(message)
+    best = likely = None
+    score = np.inf
+    for unit in ("mm", "in", "m", "cm", "ft"):
+        factor = unit_scale(unit) / info["_scale"]
+        values = measures(factor)
+        if np.isclose(factor, 1.0) or _implausible(**values):
+            continue
+        distance = abs(np.log(values["size"] / 0.5)) + (0 if values["thickness"] is None
+                                                         else abs(np.log(values["thickness"] / 2e-3)))
+        if distance < score:
+            best, likely, score = unit, values, distance
+    raise UnitsError(name, info["units"], problems, read, best, likely, step=info["step"])

@@ -153,8 +153,8 @@ class Part:
 
     # -- construction -------------------------------------------------------------------
     @classmethod
-    def from_file(cls, path, thickness=None, units="m", material="steel", body="single", max_faces=None, name=None,
-                  surface="mid"):
+    def from_file(cls, path, thickness=None, units=None, material="steel", body="auto", max_faces=None, name=None,
+                  surface="mid", trust_units=False):
         """Load a part from a mesh file (STL, OBJ, PLY, OFF, GLB) or a STEP file.
 
         Closed thin solids (two skins and a rim, as CAD exports of sheet metal are) are
@@ -167,22 +167,29 @@ class Part:
             The mesh file; ``.step`` / ``.stp`` need the ``graspopt[cad]`` extra (gmsh).
         thickness : float, optional
             Sheet thickness in ``units``; overrides the estimate of a thin solid.
-        units : str
-            Length unit of the file (``"m"``, ``"mm"``, ``"cm"``, ``"in"``); a STEP file
-            states its own, and ``units`` then only applies to ``thickness``.
+        units : str, optional
+            Length unit of the file (``"m"``, ``"mm"``, ``"cm"``, ``"in"``, ``"ft"``). Default
+            ``"m"``, or a STEP file's own unit (a STEP file states it: ``units`` may repeat it,
+            any other is an error).
         material : str or Material
             Material preset or object.
-        body : {"single", "largest", "all"} or int
-            ``"single"`` refuses files with several bodies; ``"largest"`` keeps the largest
-            (refused when the two largest are within 1 % in area); ``N`` keeps body ``N``
-            (0-based, by decreasing area, as :func:`graspopt.meshfile.list_bodies` numbers
-            them); ``"all"`` keeps every body as one rigid part.
+        body : {"auto", "single", "largest", "all"} or int
+            ``"auto"`` (default): bodies that touch are one rigid part, of identical copies
+            one is planned, else the largest (with a warning naming the others; see
+            :mod:`graspopt.meshfile`); ``"single"`` refuses files with several bodies;
+            ``"largest"`` keeps the largest (of equal ones, the first by centroid); ``N``
+            keeps body ``N`` (0-based, by decreasing area, as
+            :func:`graspopt.meshfile.list_bodies` numbers them); ``"all"`` keeps every body
+            as one rigid part.
         max_faces : int, optional
             Refuse meshes with more faces (default :data:`graspopt.meshfile.MAX_FACES`).
         name : str, optional
             Defaults to the file's stem.
         surface : {"mid", "skin"}
             Keep a thin solid's mid-surface (default) or its outer skin.
+        trust_units : bool
+            Confirm ``units`` for a part implausible for sheet metal in them (thicker than
+            25 mm, larger than 10 m, lighter than a gram...), which is otherwise refused.
 
         Returns
         -------
@@ -192,9 +199,13 @@ class Part:
         ------
         graspopt.meshfile.BodySelectionError
             When ``body`` does not pick out the bodies of the file (a ``ValueError``).
+        graspopt.meshfile.UnitsError
+            When the part is implausible for sheet metal in its units (a ``ValueError``
+            naming the unit it is probably in).
         """
         loaded = meshfile.load_mesh(
-            path, units=units, thickness=thickness, body=body, max_faces=max_faces, surface=surface
+            path, units=units, thickness=thickness, body=body, max_faces=max_faces, surface=surface,
+            trust_units=trust_units,
         )
         return cls(
             loaded.mesh,
@@ -527,7 +538,8 @@ def describe_mesh(loaded) -> str:
         ("warnings", warned),
     ]
     source_file = Path(info["path"]).name if "path" in info else "in memory"
-    header = f"{loaded.name}  ({source_file}, units {info.get('units', 'm')})"
+    units = info.get("units", "m") + (" from the STEP file" if info.get("units_source") == "the STEP file" else "")
+    header = f"{loaded.name}  ({source_file}, units {units})"
     return "\n".join([header] + [f"{key:<11} {value}" for key, value in rows])
 
 
@@ -543,7 +555,8 @@ def describe_bodies(bodies) -> str:
     -------
     text : str
         One row per body: its index (the value of ``body=`` / ``--body`` that keeps it),
-        kind, kept area, thickness, free-edge length and face count.
+        kind, area (of the surface kept for planning: the mid-surface of a thin solid, the
+        same area as in every message), thickness, free-edge length and face count.
 
     Examples
     --------

@@ -17,7 +17,8 @@ File format (every table but ``[part]`` is optional; lengths in ``units``)::
     file = "bracket.stl"        # or a mesh file, relative to this TOML
     thickness = 0.002           # default: a thin solid's estimate, else 2 mm
     material = "steel"          # a preset name, or a table like [part.material]
-    body = "single"             # files only: "single" or "largest"
+    body = "auto"               # files only: "auto", "single", "largest" or "all" (as --body)
+    trust_units = false         # files only: plan a part implausible in units (units required)
 
     [part.params]               # keyword arguments of the generator (lengths in units)
     length = 4.0
@@ -270,6 +271,10 @@ class _Table:
             ):
                 raise self.error(key, f"expected a list of 3 finite numbers, got {_describe(value)}")
             return np.array(value, dtype=float)
+        if kind == "boolean":
+            if not isinstance(value, bool):
+                raise self.error(key, f"expected true or false, got {_describe(value)}")
+            return value
         if kind == "table":
             return _Table(value, self.source, f"{self.name}.{key}" if self.name else key)
         raise AssertionError(kind)  # pragma: no cover
@@ -377,7 +382,8 @@ def _problem(data, path, source):
     if units.lower() not in UNITS:
         raise top.error("units", f"unknown unit {units!r}; expected one of {sorted(UNITS)}")
     scale = unit_scale(units)
-    part, thickness, material = _load_part(top.get("part", "table", required=True), path, units, name)
+    part, thickness, material = _load_part(top.get("part", "table", required=True), path, units, name,
+                                           units_given="units" in top.data)
     contact = _load_contact(top.get("contact", "table", default=_Table({}, source, "contact")), part)
     clamp = dict(top.get("clamp", "table", default=_Table({}, source, "clamp")).data)
     if not isinstance(part, PlanarPart):
@@ -395,12 +401,13 @@ def _problem(data, path, source):
     return Problem(name, description, part, thickness, units, material, contact, clamp, loads, search, path)
 
 
-def _load_part(table, path, units, name):
+def _load_part(table, path, units, name, units_given=True):
+    from .meshfile import UnitsError
     from .part import Part
     from .planar import PlanarPart
     from .shapes import GENERATORS
 
-    table.check_keys({"generator", "file", "params", "thickness", "material", "body"})
+    table.check_keys({"generator", "file", "params", "thickness", "material", "body", "trust_units"})
     generator = table.get("generator", "string")
     file = table.get("file", "string")
     if (generator is None) == (file is None):
@@ -412,17 +419,28 @@ def _load_part(table, path, units, name):
     if file is not None:
         if "params" in table.data:
             raise table.error("params", "only for a generator, not a file")
-        body = _choice(table, "body", table.get("body", "string", default="single"), ("single", "largest"))
+        body = _choice(table, "body", table.get("body", "string", default="auto"), ("auto", "single", "largest", "all"))
+        trust = table.get("trust_units", "boolean", default=False)
+        if trust and not units_given:
+            raise table.error("trust_units", "confirms the file's units: state them with units = ... at the top")
         mesh_path = path.parent / file
         if not mesh_path.is_file():
             raise table.error("file", f"no such mesh file {str(mesh_path)!r}")
-        try:
-            part = Part.from_file(mesh_path, thickness=thickness, units=units, material=material, body=body, name=name)
+        try:  # the same checks as the mesh given directly, units included
+            part = Part.from_file(mesh_path, thickness=thickness, units=units if units_given else None,
+                                  material=material, body=body, name=name, trust_units=trust)
+        except UnitsError as error:
+            raise table.error("file", error.advice(
+                lambda unit: f'units = "{unit}" (at the top of the TOML)',
+                lambda unit: f"{table.name}.trust_units = true" + ("" if unit is None else f' with units = "{unit}"'),
+            )) from None
         except ValueError as error:
             raise table.error("file", str(error)) from None
+
         return part, part.thickness, part.material
-    if "body" in table.data:
-        raise table.error("body", "only for a mesh file, not a generator")
+    for key in ("body", "trust_units"):
+        if key in table.data:
+            raise table.error(key, "only for a mesh file, not a generator")
     if generator not in GENERATORS:
         raise table.error("generator", f"unknown generator {generator!r}; known: {sorted(GENERATORS)}")
     function = GENERATORS[generator]

@@ -111,7 +111,8 @@ def resolve_part(source=None, name=None):
     ----------
     source : str or dict, optional
         A bundled problem name, a problem TOML or a mesh file; as a dict ``{"target": ...,
-        "units", "thickness", "body", "material"}`` (what ``graspopt plan --out`` records).
+        "units", "thickness", "body", "material", "trust_units"}`` (what ``graspopt plan --out``
+        records).
     name : str, optional
         The plan's name, tried as a bundled problem when ``source`` is None.
 
@@ -144,7 +145,8 @@ def resolve_part(source=None, name=None):
             return problem.part, problem, ""
         if not path.exists():
             return None, None, f"part {target!r} not found"
-        kwargs = {k: options[k] for k in ("units", "thickness", "material", "body") if options.get(k) is not None}
+        kwargs = {k: options[k] for k in ("units", "thickness", "material", "body", "trust_units")
+                  if options.get(k) is not None}
         return Part.from_file(path, **kwargs), None, ""
     except (ValueError, OSError) as error:
         return None, None, f"part {target!r} could not be loaded: {error}"
