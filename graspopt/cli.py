@@ -324,7 +324,7 @@ def _parser():
                                          "states its own, and another --units is an error)")
         sub.add_argument("--trust-units", action="store_true",
                          help="plan a part implausible for sheet metal in --units (thicker than 25 mm, larger than "
-                              "10 m, lighter than a gram), refused otherwise; needs --units (or a STEP file)")
+                              "10 m, lighter than 0.1 g), refused otherwise; needs --units (or a STEP file)")
         sub.add_argument("--thickness", type=float, help="sheet thickness in --units (default: detected, else 2 mm)")
         sub.add_argument("--body", type=_body, default="auto", metavar="auto|single|largest|all|N",
                          help="a file with several bodies: auto (default: touching bodies as one rigid part, one of "

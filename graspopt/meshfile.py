@@ -61,7 +61,7 @@ several bodies, ``body=N`` keeps body ``N`` and ``body="all"`` every body as one
 
 **Units.** A part whose thickness, size or mass is implausible for sheet metal in the units
 it was read in (thicker than 25 mm or thinner than 0.05 mm, larger than 10 m or smaller than
-5 mm, lighter than a gram as steel) is refused with a :class:`UnitsError` that names the unit
+5 mm, lighter than 0.1 g as steel: a 50 x 5 mm strip of 0.5 mm sheet is 1 g) is refused with a :class:`UnitsError` that names the unit
 it is probably in, e.g. "read as metres this is a 118 mm thick, 29 t part ...; it is probably
 in inches". ``trust_units=True`` together with an explicit ``units`` (or a STEP file's own
 unit) plans it anyway. A STEP file states its unit (:func:`graspopt.step.step_length_unit`):
@@ -132,7 +132,7 @@ MAX_FACES = 200_000
 #: (kg, as steel); a part outside any is refused with the unit it is probably in.
 PLAUSIBLE_THICKNESS = (5.0e-5, 0.025)
 PLAUSIBLE_SIZE = (5.0e-3, 10.0)
-PLAUSIBLE_MASS = 1.0e-3
+PLAUSIBLE_MASS = 1.0e-4
 #: Density the mass check assumes (steel), kg/m^3.
 _NOMINAL_DENSITY = 7850.0
 
@@ -1186,7 +1186,7 @@ def _implausible(size, thickness, mass):
     if size < PLAUSIBLE_SIZE[0]:
         problems.append(f"smaller than {PLAUSIBLE_SIZE[0] * 1e3:g} mm")
     if mass < PLAUSIBLE_MASS:
-        problems.append("lighter than a gram (as steel)")
+        problems.append(f"lighter than {PLAUSIBLE_MASS * 1e3:g} g (as steel)")
     return problems
 
 

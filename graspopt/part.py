@@ -189,7 +189,7 @@ class Part:
             Keep a thin solid's mid-surface (default) or its outer skin.
         trust_units : bool
             Confirm ``units`` for a part implausible for sheet metal in them (thicker than
-            25 mm, larger than 10 m, lighter than a gram...), which is otherwise refused.
+            25 mm, larger than 10 m, lighter than 0.1 g...), which is otherwise refused.
 
         Returns
         -------

@@ -213,12 +213,15 @@ def test_several_bodies(tmp_path):
     large = trimesh.creation.box([300, 200, 2])
     large.apply_translation([0, 0, 100])
     trimesh.util.concatenate([small, large]).export(tmp_path / "two.stl")
-    with pytest.raises(meshfile.BodySelectionError, match="2 separate bodies.*body='largest'"):
-        load_mesh(tmp_path / "two.stl", units="mm")
-    with pytest.warns(MeshWarning, match="largest of 2 bodies"):
-        loaded = load_mesh(tmp_path / "two.stl", units="mm", body="largest")
-    assert loaded.info["bodies"] == 2
+    with pytest.raises(meshfile.BodySelectionError, match="2 separate bodies.*body='auto'"):
+        load_mesh(tmp_path / "two.stl", units="mm", body="single")
+    # by default the largest, the other named
+    with pytest.warns(MeshWarning, match=r"largest of 2 separate bodies, body 0 \(0.06 m\^2.*left out: body 1 \(0.005 m\^2\)"):
+        loaded = load_mesh(tmp_path / "two.stl", units="mm")
+    assert loaded.info["bodies"] == 2 and loaded.info["body_indices"] == [0]
     assert loaded.mesh.area == pytest.approx(0.06)
+    with pytest.warns(MeshWarning, match="largest of 2 bodies, body 0"):
+        assert load_mesh(tmp_path / "two.stl", units="mm", body="largest").mesh.area == pytest.approx(0.06)
 
 
 def test_degenerate_and_duplicate_faces_are_dropped(tmp_path):
@@ -275,13 +278,16 @@ def test_inward_normals_of_a_closed_mesh_are_inverted(tmp_path):
 
 
 @pytest.mark.parametrize(
-    "size, units, hint",
-    [(355.6, "m", "units='mm'"), (0.3, "mm", "units='m'")],
+    "size, units, problem, hint",
+    [(355.6, "m", "larger than 10 m", "mm"), (0.3, "mm", "smaller than 5 mm", "m")],
 )
-def test_absurd_size_for_the_units_warns_with_a_hint(tmp_path, size, units, hint):
+def test_absurd_size_for_the_units_is_refused_with_a_hint(tmp_path, size, units, problem, hint):
     path = write_obj(tmp_path / "plate.obj", *grid_plate(size=(size, size * 0.6)))
-    with pytest.warns(MeshWarning, match=f"implausible.*{hint}"):
+    with pytest.raises(meshfile.UnitsError, match=f"{problem}.*probably in .*: pass units='{hint}'") as caught:
         load_mesh(path, units=units)
+    assert caught.value.suggestion == hint and caught.value.likely["size"] == pytest.approx(size * go.unit_scale(hint))
+    assert load_mesh(path, units=units, trust_units=True).info["units"] == units
+    assert load_mesh(path, units=hint).mesh.extents.max() == pytest.approx(size * go.unit_scale(hint))
 
 
 def test_too_many_faces(tmp_path, monkeypatch):
@@ -340,7 +346,7 @@ def test_scene_transforms_are_applied(tmp_path):
     scene.add_geometry(trimesh.creation.box([300, 200, 2]), transform=shift([0, 0, 500]))
     scene.export(tmp_path / "two.glb")
     with pytest.raises(ValueError, match="2 separate bodies"):
-        load_mesh(tmp_path / "two.glb", units="mm")
+        load_mesh(tmp_path / "two.glb", units="mm", body="single")
 
 
 @pytest.mark.parametrize("units", ["m", "cm", "in"])
@@ -421,14 +427,18 @@ def test_real_plate_geometry(realparts):
     assert part.mass == pytest.approx(part.area * 3.175e-3 * 7850)
 
 
-def test_real_fender_refuses_several_bodies_by_default(realparts):
+def test_real_fender_is_one_rigid_part_of_touching_bodies(realparts):
     with pytest.raises(ValueError, match="3 separate bodies"):
-        go.Part.from_file(realparts / "fender_3bodies_m.stl")
+        go.Part.from_file(realparts / "fender_3bodies_m.stl", body="single")
+    with pytest.warns(MeshWarning, match="the 3 bodies touch or overlap: planned as one rigid part"):
+        part = go.Part.from_file(realparts / "fender_3bodies_m.stl")
+    assert part.info["body_indices"] == [0, 1, 2]
+    assert part.area == pytest.approx(sum(b.area for b in meshfile.list_bodies(realparts / "fender_3bodies_m.stl")))
 
 
-def test_real_part_in_wrong_units_warns(realparts):
-    with pytest.warns(MeshWarning, match="units='mm'"):
-        load_mesh(realparts / "tray_bottom_plate_mm.stl", units="m", thickness=3.175)
+def test_real_part_in_wrong_units_is_refused(realparts):
+    with pytest.raises(meshfile.UnitsError, match="3175 mm thick.*probably in millimetres: pass units='mm'"):
+        load_mesh(realparts / "tray_bottom_plate_mm.stl", thickness=3.175)
 
 
 # -- reporting ----------------------------------------------------------------------------
@@ -439,10 +449,9 @@ def test_describe_mesh_reports_what_was_detected(realparts, tmp_path):
     assert "thin solid" in text and "3.175 mm (estimated" in text
     assert "4520 read" in text and "0.3556 x 0.3556 x 0.003175 m" in text
     path = write_obj(tmp_path / "sheet.obj", *grid_plate())
-    with pytest.warns(MeshWarning):
-        part = go.Part.from_file(path, units="m")  # 300 m: implausible
+    part = go.Part.from_file(path, units="m", trust_units=True)  # 300 m: implausible, confirmed
     text = go.describe_mesh(part)
-    assert "open surface" in text and "2 mm (default" in text and "implausible" in text
+    assert "open surface" in text and "2 mm (default" in text and "units m confirmed (trust_units)" in text
 
 
 # -- robust thin solids, bodies (issue 13) ------------------------------------------------
@@ -555,14 +564,14 @@ def two_plates(tmp_path, shift=(0, 0, 100), size=(300, 200, 2), other=(300, 200,
     return _export(trimesh.util.concatenate([second, first]), tmp_path / "two.stl")
 
 
-def test_identical_bodies_make_largest_ambiguous(tmp_path):
+def test_identical_bodies_plan_one_copy_and_largest_breaks_the_tie(tmp_path):
     path = two_plates(tmp_path, shift=(400, 0, 0))
-    with pytest.raises(meshfile.BodySelectionError, match="'largest' is ambiguous: bodies 0 and 1") as caught:
-        load_mesh(path, units="mm", body="largest")
-    error = caught.value
-    assert error.reason == "tie" and error.candidates == [0, 1] and error.suggestions == [0, 1, "all"]
-    assert "body=0 (command line: --body 0)" in str(error)
-    assert error.advice(lambda v: f"--body {v}").endswith("pass --body 0, --body 1 or --body all")
+    with pytest.warns(MeshWarning, match="2 identical bodies .*planned one copy, body 0"):
+        loaded = load_mesh(path, units="mm")
+    assert loaded.info["body_indices"] == [0] and loaded.mesh.area == pytest.approx(0.06)
+    with pytest.warns(MeshWarning, match="bodies 0 and 1 are equally large .*body 0 is the first by centroid"):
+        largest = load_mesh(path, units="mm", body="largest")
+    assert np.allclose(largest.mesh.vertices, loaded.mesh.vertices)
     # ties are ordered by centroid: body 0 is the one at smaller x
     first = load_quietly(path, units="mm", body=0)
     second = load_quietly(path, units="mm", body=1)
@@ -577,10 +586,12 @@ def test_identical_bodies_make_largest_ambiguous(tmp_path):
 def test_body_index_and_errors_carry_data(tmp_path):
     path = two_plates(tmp_path, other=(100, 50, 2))
     with pytest.raises(meshfile.BodySelectionError) as caught:
-        load_mesh(path, units="mm")
+        load_mesh(path, units="mm", body="single")
     error = caught.value
-    assert error.reason == "several" and error.areas == pytest.approx([0.1212, 0.0106], rel=0.01)
-    assert str(error).endswith("pass body='largest' (command line: --body largest), body=0 or body='all'")
+    # one area per body: the kept (mid-surface) area, as list_bodies and info give it
+    assert error.reason == "several" and error.areas == pytest.approx([0.06, 0.005], rel=1e-9)
+    assert error.areas == pytest.approx([b.area for b in meshfile.list_bodies(path, units="mm")], rel=1e-12)
+    assert str(error).endswith("pass body='auto' (command line: --body auto), body='largest' or body='all'")
     with pytest.raises(meshfile.BodySelectionError, match="body 2 does not exist; the file has 2 bodies") as caught:
         load_mesh(path, units="mm", body=2)
     assert caught.value.reason == "index"
@@ -588,6 +599,7 @@ def test_body_index_and_errors_carry_data(tmp_path):
     assert load_quietly(path, units="mm", body="1").mesh.area == pytest.approx(0.005)
     with pytest.warns(MeshWarning, match="largest of 2"):
         assert load_mesh(path, units="mm", body="largest").mesh.area == pytest.approx(0.06)
+        assert load_mesh(path, units="mm").mesh.area == pytest.approx(0.06)
 
 
 def test_touching_solids_are_separate_bodies(tmp_path):
@@ -601,6 +613,133 @@ def test_touching_solids_are_separate_bodies(tmp_path):
     assert [b.index for b in bodies] == [0, 1] and all(b.kind == "thin_solid" for b in bodies)
     assert [b.area for b in bodies] == pytest.approx([0.005, 0.005])
     assert bodies[0].centroid[0] < bodies[1].centroid[0]
+    # ... that the default plans as one rigid part
+    with pytest.warns(MeshWarning, match="the 2 bodies touch or overlap: planned as one rigid part"):
+        loaded = load_mesh(path, units="mm")
+    assert loaded.info["body_indices"] == [0, 1] and loaded.mesh.area == pytest.approx(0.01)
+
+
+def test_congruent_copies_in_any_pose_plan_one_copy(tmp_path):
+    # six equal L-brackets (a bent strip with holes), each turned and moved anyhow
+    bracket, _ = bent_strip_with_holes(2.0, cell=4.0)
+    copies = []
+    for k in range(6):
+        copy = bracket.copy()
+        transform = np.eye(4)
+        transform[:3, :3] = Rotation.random(random_state=k).as_matrix()
+        transform[:3, 3] = [300.0 * k, 0, 0]
+        copies.append(copy.apply_transform(transform))
+    path = _export(trimesh.util.concatenate(copies), tmp_path / "six.stl")
+    with pytest.warns(MeshWarning, match="6 identical bodies .*planned one copy, body 0; the plan holds for each"):
+        loaded = load_mesh(path, units="mm")
+    single = load_quietly(_export(bracket, tmp_path / "one.stl"), units="mm")
+    assert loaded.info["bodies"] == 6 and loaded.info["body_indices"] == [0]
+    assert loaded.mesh.area == pytest.approx(single.mesh.area, rel=1e-6)  # STL stores float32
+    assert loaded.thickness == pytest.approx(single.thickness, rel=1e-6)
+    # a mirrored copy is a copy too; a copy of another size is not
+    mirrored = bracket.copy().apply_transform(np.diag([-1.0, 1, 1, 1]))
+    mirrored.invert()
+    mirrored.apply_translation([400, 0, 0])
+    pair = _export(trimesh.util.concatenate([bracket, mirrored]), tmp_path / "pair.stl")
+    with pytest.warns(MeshWarning, match="2 identical bodies"):
+        load_mesh(pair, units="mm")
+    larger = bracket.copy().apply_scale(1.01).apply_translation([400, 0, 0])
+    with pytest.warns(MeshWarning, match="largest of 2 separate bodies") as record:
+        load_mesh(_export(trimesh.util.concatenate([bracket, larger]), tmp_path / "scaled.stl"), units="mm")
+    assert not any("identical" in str(w.message) for w in record)
+
+
+def test_overlapping_bodies_are_one_rigid_part(tmp_path):
+    # a stiffener crossing through a plate (no vertex of either near the other's surface
+    # except where they intersect), and a block lying wholly inside a closed box
+    plate = trimesh.creation.box([300, 200, 2])
+    rib = trimesh.creation.box([250, 3, 40])
+    path = _export(trimesh.util.concatenate([plate, rib]), tmp_path / "ribbed.stl")
+    with pytest.warns(MeshWarning, match="the 2 bodies touch or overlap"):
+        assert load_mesh(path, units="mm").info["body_indices"] == [0, 1]
+    box = trimesh.creation.box([100, 100, 100])
+    inside = trimesh.creation.box([10, 10, 10])
+    path = _export(trimesh.util.concatenate([box, inside]), tmp_path / "inside.stl")
+    with pytest.warns(MeshWarning, match="touch or overlap"):
+        assert load_mesh(path, units="mm").info["body_indices"] == [0, 1]
+    # a gap of 1 mm is not a touch: the largest, the other named
+    apart = trimesh.creation.box([300, 200, 2]).apply_translation([0, 0, 3.0])
+    small = trimesh.creation.box([100, 50, 2])
+    with pytest.warns(MeshWarning, match="left out: body 1"):
+        load_mesh(_export(trimesh.util.concatenate([apart, small]), tmp_path / "gap.stl"), units="mm")
+
+
+def test_equal_areas_of_different_shapes_need_a_choice(tmp_path):
+    # 300 x 200 and 400 x 150 plates: the same area, different shapes, apart: no rule applies
+    path = two_plates(tmp_path, shift=(0, 0, 100), size=(300, 200, 2), other=(400, 150, 2))
+    with pytest.raises(meshfile.BodySelectionError, match="no rule picks the part among 2 bodies") as caught:
+        load_mesh(path, units="mm")
+    error = caught.value
+    assert error.reason == "tie" and error.suggestions == ["largest"]
+    assert error.advice(lambda v: f"--body {v}").endswith("pass --body largest (keeps body 0)")
+    # the one suggestion works, and says which it kept
+    with pytest.warns(MeshWarning, match="equally large"):
+        kept = load_mesh(path, units="mm", body="largest")
+    assert kept.info["body_indices"] == [0]
+
+
+def test_one_area_per_body_in_the_list_the_table_and_the_warning(tmp_path):
+    path = two_plates(tmp_path, other=(100, 50, 2))
+    bodies = meshfile.list_bodies(path, units="mm")
+    assert [b.area for b in bodies] == pytest.approx([0.06, 0.005])
+    table = go.part.describe_bodies(bodies)
+    assert "0.06 " in table and "0.005 " in table
+    with pytest.warns(MeshWarning, match=r"body 0 \(0.06 m\^2.*body 1 \(0.005 m\^2\)"):
+        load_mesh(path, units="mm")
+
+
+# -- units: refused when implausible for sheet metal ------------------------------------------
+
+
+def inch_plate(tmp_path):
+    """A 14 x 10 in plate of 1/8 in sheet with a hole, written in inches."""
+    outline = shapely.box(0, 0, 14, 10).difference(shapely.Point(4, 5).buffer(1.0))
+    plate = trimesh.creation.extrude_polygon(outline, height=0.125)
+    return _export(plate, tmp_path / "plate_in.stl"), outline.area * 0.0254**2
+
+
+def test_an_inch_file_read_as_metres_is_refused_with_the_likely_unit(tmp_path):
+    path, area = inch_plate(tmp_path)
+    with pytest.raises(meshfile.UnitsError) as caught:
+        load_mesh(path)  # units default to metres
+    error = caught.value
+    message = str(error)
+    assert message.startswith("plate_in.stl: read as metres this is a 125 mm thick, ")
+    assert "thicker than 25 mm" in message and error.suggestion == "in"
+    assert "it is probably in inches: pass units='in' (command line: --units in) (then 3.175 mm thick" in message
+    assert error.read["mass"] == pytest.approx(area / 0.0254**2 * 0.125 * 7850, rel=1e-6)
+    assert error.likely["mass"] == pytest.approx(area * 0.125 * 0.0254 * 7850, rel=1e-6)
+    cli = error.advice(lambda u: f"--units {u}", lambda u: f"--units {u} --trust-units")
+    assert "pass --units in (then" in cli and cli.endswith("pass --units m --trust-units")
+    loaded = load_quietly(path, units="in")
+    assert loaded.thickness == pytest.approx(3.175e-3) and loaded.mesh.area == pytest.approx(area, rel=1e-9)
+    # explicit units, confirmed: planned as read
+    trusted = load_mesh(path, units="m", trust_units=True)
+    assert trusted.thickness == pytest.approx(0.125) and "units m confirmed (trust_units)" in trusted.info["repairs"]
+    with pytest.raises(ValueError, match="trust_units: confirms the units given: pass units= too"):
+        load_mesh(path, trust_units=True)
+    with pytest.raises(ValueError, match="trust_units: expected True or False"):
+        load_mesh(path, units="in", trust_units="yes")
+
+
+@pytest.mark.parametrize(
+    "thickness_mm, size_mm, problem",
+    [(30.0, 1500.0, "thicker than 25 mm"), (2.0, 12000.0, "larger than 10 m"), (0.04, 300.0, "thinner than 0.05 mm")],
+)
+def test_each_plausibility_bound(tmp_path, thickness_mm, size_mm, problem):
+    plate = trimesh.creation.box([size_mm, size_mm / 2, thickness_mm])
+    path = _export(plate, tmp_path / "plate.stl")
+    with pytest.raises(meshfile.UnitsError, match=problem):
+        load_mesh(path, units="mm")
+    assert load_mesh(path, units="mm", trust_units=True).thickness == pytest.approx(thickness_mm * 1e-3)
+    # just inside the bounds: accepted
+    inside = trimesh.creation.box([min(size_mm, 9000.0), min(size_mm, 9000.0) / 2, min(max(thickness_mm, 0.06), 24.0)])
+    load_quietly(_export(inside, tmp_path / "inside.stl"), units="mm")
 
 
 def test_list_bodies_reports_kind_thickness_and_edges(tmp_path):
@@ -651,9 +790,12 @@ def test_real_fine_plate_is_a_thin_solid(realparts):
 
 def test_real_identical_bodies(realparts):
     path = realparts / "camera_bracket_2bodies_mm.stl"
-    with pytest.raises(meshfile.BodySelectionError, match="ambiguous"):
-        load_mesh(path, units="mm", body="largest")
+    with pytest.warns(MeshWarning, match="2 identical bodies"):
+        one = load_mesh(path, units="mm")
+    with pytest.warns(MeshWarning, match="equally large"):
+        assert np.allclose(load_mesh(path, units="mm", body="largest").mesh.vertices, one.mesh.vertices)
     bodies = meshfile.list_bodies(path, units="mm")
+    assert one.mesh.area == pytest.approx(bodies[0].area)
     assert len(bodies) == 2 and bodies[0].area == pytest.approx(bodies[1].area, rel=1e-6)
     assert all(b.kind == "thin_solid" and b.free_edges > 0 for b in bodies)
     both = load_quietly(path, units="mm", body="all")
