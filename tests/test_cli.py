@@ -227,15 +227,63 @@ def test_auto_clamps_small_clamp_and_quiet(tmp_path, realparts):
 
 
 def test_several_bodies_in_command_line_words(realparts):
-    done = run("plan", str(realparts / "camera_bracket_2bodies_mm.stl"), "--units", "mm", "--clamps", "3")
-    assert done.returncode == 2 and "--body" in done.stderr and "body=" not in done.stderr
-    done = run("plan", str(realparts / "camera_bracket_2bodies_mm.stl"), "--units", "mm", "--body", "largest")
-    assert done.returncode == 2 and "ambiguous" in done.stderr
+    bracket = str(realparts / "camera_bracket_2bodies_mm.stl")
+    done = run("plan", bracket, "--units", "mm", "--clamps", "3", "--method", "sample", "--m", "30", "--no-stress")
+    assert done.returncode in (0, 1), done.stderr  # planned: one of the two identical brackets
+    assert "2 identical bodies (congruent or mirrored copies): planned one copy, body 0" in done.stderr
+    done = run("plan", bracket, "--units", "mm", "--body", "single")
+    assert done.returncode == 2 and "--body auto" in done.stderr and "body=" not in done.stderr
     listed = run("info", str(realparts / "fender_3bodies_m.stl"))
     assert listed.returncode == 0 and all(f"   {i}  " in listed.stdout for i in range(3))
+    assert "(areas of the surface planned: the mid-surface of a thin solid)" in listed.stdout
     done = run("plan", str(realparts / "fender_3bodies_m.stl"), "--body", "all", "--clamps", "3", "--method",
                "sample", "--no-stress")
     assert done.returncode == 0, done.stderr
+
+
+def test_bodies_no_rule_resolves_get_one_suggestion_that_works(tmp_path):
+    import trimesh
+
+    first, second = trimesh.creation.box([300, 200, 2]), trimesh.creation.box([400, 150, 2])
+    second.apply_translation([0, 0, 100])  # the same area, another shape, apart
+    path = tmp_path / "two.stl"
+    trimesh.util.concatenate([first, second]).export(path)
+    done = run("info", str(path), "--units", "mm")
+    assert done.returncode == 0 and "no rule picks the part among 2 bodies" in done.stdout
+    done = run("plan", str(path), "--units", "mm", "--clamps", "3")
+    assert done.returncode == 2 and done.stderr.rstrip().endswith("pass --body largest (keeps body 0)")
+    done = run("info", str(path), "--units", "mm", "--body", "largest")
+    assert done.returncode == 0 and "equally large" in done.stderr
+
+
+def test_units_refused_with_the_likely_unit_and_confirmed_by_trust_units(tmp_path):
+    import shapely
+    import trimesh
+
+    plate = trimesh.creation.extrude_polygon(shapely.box(0, 0, 14, 10), height=0.125)  # inches
+    path = tmp_path / "plate.stl"
+    plate.export(path)
+    for command in ("plan", "info"):
+        done = run(command, str(path))
+        assert done.returncode == 2, done.stderr
+        assert "read as metres this is a 125 mm thick" in done.stderr and "pass --units in (then 3.175 mm" in done.stderr
+        assert done.stderr.rstrip().endswith("if the units are right, pass --units m --trust-units")
+    done = run("info", str(path), "--units", "in")
+    assert done.returncode == 0 and "3.175 mm (estimated" in done.stdout
+    done = run("info", str(path), "--units", "m", "--trust-units")
+    assert done.returncode == 0 and "125 mm (estimated" in done.stdout
+    done = run("info", str(path), "--trust-units")
+    assert done.returncode == 2 and "--units" in done.stderr
+
+
+def test_step_units_conflict_is_an_error(tmp_path):
+    from graspopt import step
+
+    step.sheet_metal_step(tmp_path / "part.step")
+    done = run("info", str(tmp_path / "part.step"), "--units", "in")
+    assert done.returncode == 2 and "'in' conflicts with the unit part.step states (mm" in done.stderr
+    done = run("info", str(tmp_path / "part.step"))
+    assert done.returncode == 0 and "units mm from the STEP file" in done.stdout and "2 mm (estimated" in done.stdout
 
 
 def test_version_from_a_new_interpreter():

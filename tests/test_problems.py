@@ -166,6 +166,34 @@ def test_a_mesh_file_next_to_the_toml(tmp_path):
     assert problem.part.mass == pytest.approx(0.06 * 0.0015 * 2700.0)
 
 
+def test_a_toml_naming_a_mesh_gets_the_same_units_checks_as_the_mesh(tmp_path):
+    # a 300 x 200 x 2 mm plate in millimetres; the TOML does not say so (default m): a 300 m part
+    trimesh.creation.box([300, 200, 2]).export(tmp_path / "plate.stl")
+    with pytest.raises(go.meshfile.UnitsError) as direct:
+        go.Part.from_file(tmp_path / "plate.stl")
+    path = write(tmp_path, "description = 'd'\n[part]\nfile = 'plate.stl'\n")
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # refused, not warned
+        with pytest.raises(ValueError) as caught:
+            go.load_problem(path)
+    message = str(caught.value)
+    assert message.startswith(f"{path}: [part] file: plate.stl: read as metres this is a 2000 mm thick")
+    assert direct.value.problems == ["thicker than 25 mm", "larger than 10 m"] and "larger than 10 m" in message
+    assert 'probably in millimetres: pass units = "mm" (at the top of the TOML)' in message
+    assert message.endswith('pass part.trust_units = true with units = "m"')
+    problem = go.load_problem(write(tmp_path, "description = 'd'\nunits = 'mm'\n[part]\nfile = 'plate.stl'\n"))
+    assert problem.part.thickness == pytest.approx(2e-3) and problem.part.area == pytest.approx(0.06)
+    trusted = go.load_problem(write(tmp_path, "description = 'd'\nunits = 'm'\n[part]\nfile = 'plate.stl'\n"
+                                              "trust_units = true\n"))
+    assert trusted.part.thickness == pytest.approx(2.0)
+    with pytest.raises(ValueError, match=r"\[part\] trust_units: confirms the file's units: state them"):
+        go.load_problem(write(tmp_path, "description = 'd'\n[part]\nfile = 'plate.stl'\ntrust_units = true\n"))
+    with pytest.raises(ValueError, match=r"\[part\] trust_units: expected true or false, got"):
+        go.load_problem(write(tmp_path, "description = 'd'\nunits = 'm'\n[part]\nfile = 'plate.stl'\ntrust_units = 1\n"))
+    with pytest.raises(ValueError, match=r"\[part\] trust_units: only for a mesh file"):
+        go.load_problem(write(tmp_path, MINIMAL + "trust_units = true\n"))
+
+
 # -- every validation path ------------------------------------------------------------------
 BAD = {
     "unknown top-level key": ("colour = 'red'\n" + MINIMAL, r"x.toml: colour: unknown key"),

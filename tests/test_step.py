@@ -4,6 +4,7 @@ gmsh is in the ``test`` extra: these tests fail (not skip) without it.
 """
 
 import math
+import re
 import sys
 
 import numpy as np
@@ -91,10 +92,13 @@ def test_the_same_step_in_other_units_is_the_same_part(tmp_path, units):
     step.sheet_metal_step(tmp_path / f"{units}.step", units=units)
     assert step.step_length_unit(tmp_path / "mm.step") == ("mm", 1e-3)
     assert step.step_length_unit(tmp_path / f"{units}.step") == (units, go.unit_scale(units))
-    # the numbers in the files differ by the unit (the channel's 300 mm length)
-    length = {"in": "11.811023622047)", "m": ",0.3)"}[units]
-    assert length in (tmp_path / f"{units}.step").read_text() and length not in (tmp_path / "mm.step").read_text()
-    assert ",300.)" in (tmp_path / "mm.step").read_text()
+    # the numbers in the files differ by the unit (the channel's 300 mm length along z)
+    def longest(path):
+        points = re.findall(r"CARTESIAN_POINT\('',\(([^,)]+),([^,)]+),([^,)]+)\)\)", path.read_text())
+        return max(float(z) for _, _, z in points)
+
+    assert longest(tmp_path / "mm.step") == pytest.approx(300.0)
+    assert longest(tmp_path / f"{units}.step") == pytest.approx(0.3 / go.unit_scale(units))
     reference = load_mesh(tmp_path / "mm.step")
     other = load_mesh(tmp_path / f"{units}.step")
     assert other.info["units"] == units
