@@ -44,6 +44,10 @@ class _BadInput(Exception):
     pass
 
 
+class _BodyChoice(_BadInput):
+    """The file's bodies need a --body (what ``info`` prints after its table of bodies)."""
+
+
 _MESH_OPTION_DEFAULTS = {"units": None, "thickness": None, "body": "auto", "material": "steel", "max_faces": None,
                          "trust_units": False}
 
@@ -86,7 +90,7 @@ def _part_or_problem(target, units, thickness, body, material, max_faces=None, t
             part = Part.from_file(path, thickness=thickness, units=units, material=material, body=body,
                                   max_faces=max_faces, trust_units=trust_units)
         except BodySelectionError as error:
-            raise _BadInput(error.advice(lambda value: f"--body {value}")) from None
+            raise _BodyChoice(error.advice(lambda value: f"--body {value}")) from None
         except UnitsError as error:
             raise _BadInput(error.advice(lambda unit: f"--units {unit}", lambda unit: "--trust-units" if unit is None
                                          else f"--units {unit} --trust-units")) from None
@@ -133,8 +137,8 @@ def _cmd_info(args):
     try:
         part = _part_or_problem(args.mesh, args.units, args.thickness, args.body, "steel", args.max_faces,
                                 args.trust_units)
-    except _BadInput as error:
-        if len(bodies) > 1 and args.body in ("single", "auto") and "bodies" in str(error):
+    except _BodyChoice as error:
+        if len(bodies) > 1 and args.body in ("single", "auto"):
             print(f"{error}")
             return EXIT_OK
         raise
