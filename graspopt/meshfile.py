@@ -629,7 +629,7 @@ def _prepare(path, units, max_faces, notes):
         elif units is not None and not np.isclose(scale, own_scale, rtol=1e-9):
             raise GraspoptError(
                 f"units: {units!r} conflicts with the unit {path.name} states ({own}: a STEP file carries its "
-                f"unit); leave units out (command line: no --units) or pass units={own!r}"
+                f"unit); leave units out or pass units={own!r} (command line: drop --units, or --units {own})"
             )
         else:
             source = "the STEP file"

@@ -111,7 +111,7 @@ def test_the_same_step_in_other_units_is_the_same_part(tmp_path, units):
 def test_units_other_than_the_step_files_own_are_an_error(tmp_path):
     step.sheet_metal_step(tmp_path / "part.step")
     with pytest.raises(ValueError, match=r"units: 'in' conflicts with the unit part.step states \(mm: a STEP file "
-                                         r"carries its unit\); leave units out .* or pass units='mm'"):
+                                         r"carries its unit\); leave units out or pass units='mm' \(command line: drop --units, or --units mm\)"):
         load_mesh(tmp_path / "part.step", units="in")
     with pytest.raises(ValueError, match="conflicts"):
         go.Part.from_file(tmp_path / "part.step", units="m")
