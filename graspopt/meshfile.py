@@ -726,6 +726,10 @@ def _sniff(path, suffix, max_faces):
     raise GraspoptError(f"{path.name}: not a readable STL mesh ({size} bytes: too short for binary STL, not ASCII STL)")
 
 
+#: The last STEP file meshed, by (path, modification time, size, max_faces): its mesh and unit.
+_LAST_STEP: dict = {}
+
+
 def _read(path: Path, max_faces=None):
     """Vertices and faces of a mesh file, scenes flattened with their transforms.
 
@@ -739,8 +743,14 @@ def _read(path: Path, max_faces=None):
     if suffix in CAD_FORMATS:
         from . import step
 
-        vertices, faces = step.read_step(path, max_faces=max_faces)
-        return vertices, faces, step.step_length_unit(path)
+        stat = path.stat()
+        key = (str(path.resolve()), stat.st_mtime_ns, stat.st_size, max_faces)
+        if key not in _LAST_STEP:  # graspopt info lists the bodies, then loads: one meshing
+            _LAST_STEP.clear()
+            vertices, faces = step.read_step(path, max_faces=max_faces)
+            _LAST_STEP[key] = (vertices, faces, step.step_length_unit(path))
+        vertices, faces, unit = _LAST_STEP[key]
+        return vertices.copy(), faces.copy(), unit
     if suffix not in MESH_FORMATS:
         raise GraspoptError(
             f"{path.name}: unsupported format {suffix!r}; expected one of {', '.join(MESH_FORMATS + CAD_FORMATS)}"

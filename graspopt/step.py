@@ -15,7 +15,8 @@ sheet-metal export into 4.6 million triangles). The curves are meshed first, the
 count is estimated from them and the B-rep's area, and the sizes are coarsened until the
 estimate is within :data:`STEP_MAX_TRIANGLES`, before any surface is meshed. The generated
 channel of :func:`sheet_metal_step` (44 B-rep faces) meshes into about 9,000 triangles in
-0.3 s (``examples/benchmark_step.py``).
+about half a second of CPU, where the old settings (curvature sizing, 24 per turn) made over
+200,000 (``examples/benchmark_step.py``).
 
 gmsh is the optional extra ``graspopt[cad]`` (``pip install graspopt[cad]``); it is imported
 only when a STEP file is read.

@@ -220,7 +220,7 @@ def test_a_script_runs_from_a_new_interpreter():
 
 
 @pytest.mark.parametrize("script", ["benchmark_measures.py", "benchmark_search.py", "benchmark_forces.py",
-                                    "benchmark_constraints.py"])
+                                    "benchmark_constraints.py", "benchmark_step.py"])
 def test_benchmarks_run_quick(script):
     output = run(script, "--quick")
     ratios = [float(a or b) for a, b in re.findall(r"\bx(\d+(?:\.\d+)?)|(\d+(?:\.\d+)?)x\b", output)]
