@@ -61,11 +61,14 @@ several bodies, ``body=N`` keeps body ``N`` and ``body="all"`` every body as one
 
 **Units.** A part whose thickness, size or mass is implausible for sheet metal in the units
 it was read in (thicker than 25 mm or thinner than 0.05 mm, larger than 10 m or smaller than
-5 mm, lighter than 0.1 g as steel: a 50 x 5 mm strip of 0.5 mm sheet is 1 g) is refused with a :class:`UnitsError` that names the unit
-it is probably in, e.g. "read as metres this is a 118 mm thick, 29 t part ...; it is probably
-in inches". ``trust_units=True`` together with an explicit ``units`` (or a STEP file's own
-unit) plans it anyway. A STEP file states its unit (:func:`graspopt.step.step_length_unit`):
-``units`` may repeat it, and any other ``units`` is an error.
+5 mm, lighter than 0.1 g as steel: a 50 x 5 mm strip of 0.5 mm sheet is 1 g) is refused with
+a :class:`UnitsError` that names the unit it is probably in (of mm, in, m and cm, the one that
+makes it plausible and closest to a 0.5 m part of 2 mm sheet), e.g. "read as metres this is a
+125 mm thick, 134 t part 14 m across ...; it is probably in inches". When its size fits the
+units (20 mm to 5 m) and only the thickness does not, no other unit is suggested: the part is
+probably not sheet metal. ``trust_units=True`` together with an explicit ``units`` (or a STEP
+file's own unit) plans it anyway. A STEP file states its unit
+(:func:`graspopt.step.step_length_unit`): ``units`` may repeat it, and any other ``units`` is an error.
 
 **Thin solids.** CAD exports of sheet metal are usually *closed thin solids*: two skins a
 thickness apart, joined by a narrow rim. A body is recognised as one when, over most of its
@@ -133,6 +136,9 @@ MAX_FACES = 200_000
 PLAUSIBLE_THICKNESS = (5.0e-5, 0.025)
 PLAUSIBLE_SIZE = (5.0e-3, 10.0)
 PLAUSIBLE_MASS = 1.0e-4
+#: A part of a size in this range (m) is read in the right units even when its thickness is
+#: implausible (then it is not sheet metal): no other unit is suggested.
+_TYPICAL_SIZE = (0.02, 5.0)
 #: Density the mass check assumes (steel), kg/m^3.
 _NOMINAL_DENSITY = 7850.0
 
@@ -338,6 +344,8 @@ class UnitsError(GraspoptError):
         word = _UNIT_WORDS.get(self.units, self.units)
         source = f"the STEP file states {word}: read so" if self.step else f"read as {word}"
         message = f"{self.file}: {source} this is a {what} part {across} ({', '.join(self.problems)})"
+        if self.suggestion is None and _TYPICAL_SIZE[0] <= self.read["size"] <= _TYPICAL_SIZE[1]:
+            message += "; its size fits the units: it is probably not a sheet-metal part"
         if self.suggestion is not None:
             likely, likely_across = self._describe(self.likely)
             unit_word = _UNIT_WORDS.get(self.suggestion, self.suggestion)
@@ -1215,7 +1223,8 @@ def _check_units(name, info, size, area, thickness):
         return
     best = likely = None
     score = np.inf
-    for unit in ("mm", "in", "m", "cm", "ft"):
+    typical = _TYPICAL_SIZE[0] <= size <= _TYPICAL_SIZE[1]  # then the units fit; the part does not
+    for unit in () if typical else ("mm", "in", "m", "cm"):
         factor = unit_scale(unit) / info["_scale"]
         values = measures(factor)
         if np.isclose(factor, 1.0) or _implausible(**values):

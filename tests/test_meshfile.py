@@ -734,8 +734,11 @@ def test_an_inch_file_read_as_metres_is_refused_with_the_likely_unit(tmp_path):
 def test_each_plausibility_bound(tmp_path, thickness_mm, size_mm, problem):
     plate = trimesh.creation.box([size_mm, size_mm / 2, thickness_mm])
     path = _export(plate, tmp_path / "plate.stl")
-    with pytest.raises(meshfile.UnitsError, match=problem):
+    with pytest.raises(meshfile.UnitsError, match=problem) as caught:
         load_mesh(path, units="mm")
+    # a size that fits the units: not sheet metal; 12 m: no unit makes it plausible either
+    assert caught.value.suggestion is None and "probably in" not in str(caught.value)
+    assert ("it is probably not a sheet-metal part" in str(caught.value)) == (20 <= size_mm <= 5000)
     assert load_mesh(path, units="mm", trust_units=True).thickness == pytest.approx(thickness_mm * 1e-3)
     # just inside the bounds: accepted
     inside = trimesh.creation.box([min(size_mm, 9000.0), min(size_mm, 9000.0) / 2, min(max(thickness_mm, 0.06), 24.0)])
