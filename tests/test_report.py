@@ -335,7 +335,8 @@ def test_a_stress_plan_colours_the_part_with_its_own_fem_fields():
     # the kept StressResult is the chosen grasp's (the stress-aware choice may pick the second)
     assert np.allclose(plan.stress_result.max_von_mises, plan.stress.max_von_mises)
     data = report_data(plan, part=part)
-    assert len(data["cases"]) == 6 and not [note for note in data["notes"] if "stress" in note]
+    # the exact worst orientation (the default): three governing cases (von Mises, over the sheet, sag)
+    assert len(data["cases"]) == len(plan.stress.cases) == 3 and not [note for note in data["notes"] if "stress" in note]
     for case in data["cases"]:
         assert len(case["von_mises"]) == len(part.mesh.faces) and len(case["sag"]) == len(part.mesh.vertices)
         # each face holds the largest stress of the FEM triangles on it: pads included, so above the maximum outside
