@@ -16,7 +16,7 @@ import pytest
 import graspopt as go
 from graspopt.cli import main
 from graspopt.constraints import Feasibility, Violation
-from graspopt.report import (PLOTLY_JS_VERSION, REPORT_FORMAT, case_names, plotly_js, render_html, report_data, resolve_part,
+from graspopt.report import (PLOTLY_JS_VERSION, REPORT_FORMAT, case_names, escape, plotly_js, render_html, report_data, resolve_part,
                              stress_fields, write_report)
 
 CHROMIUM = "/usr/bin/chromium"
@@ -372,3 +372,114 @@ def test_a_stress_plan_colours_the_part_with_its_own_fem_fields():
     chosen = next(t for t in data["tradeoff"] if t["chosen"])
     assert chosen["max_deflection"] == pytest.approx(max(plan.stress["max_deflection"]))
     assert 'id="view-tradeoff"' in render_html(data)
+
+
+# -- untrusted strings: a shared plan JSON cannot inject markup or script -------------------------
+PAYLOAD = ('</script><script>window.__injected = 1</script><!--<script><img src=x onerror="window.__injected = 2">'
+           "\u2028\u2029&amp;'\"")
+
+
+def _string_leaves(value, path=()):
+    """Paths of every string in a JSON value (values and the keys of objects), each key before what it holds."""
+    if isinstance(value, dict):
+        for key, item in value.items():
+            yield path + (("key", key),)
+            yield from _string_leaves(item, path + (key,))
+    elif isinstance(value, list):
+        for i, item in enumerate(value):
+            yield from _string_leaves(item, path + (i,))
+    elif isinstance(value, str):
+        yield path
+
+
+def _inject(raw, path, text):
+    """A copy of ``raw`` with the string at ``path`` (or the key ``("key", k)``) replaced by ``text``."""
+    raw = copy.deepcopy(raw)
+    holder = raw
+    for step in path[:-1]:
+        holder = holder[step]
+    last = path[-1]
+    if isinstance(last, tuple):  # rename a key, keeping the order
+        items = [(text if key == last[1] else key, value) for key, value in holder.items()]
+        holder.clear()
+        holder.update(items)
+    else:
+        holder[last] = text
+    return raw
+
+
+@pytest.fixture(scope="module")
+def injected(planned):
+    """A plan JSON with markup and script in every string (value or key) that the plan reader accepts.
+
+    Returns the JSON, the part, and the paths accepted and refused (a refused string is an
+    enumeration the reader checks: the report refuses the plan rather than showing it).
+    """
+    plan, part = planned
+    plan, fields = synthetic_stress(plan, part)
+    raw = json.loads(json.dumps(go.plans.Plan.to_dict(plan), default=str)) | {"fields": fields}
+    accepted, refused = [], []
+    for path in reversed(list(_string_leaves(raw))):  # children before their key is renamed
+        trial = _inject(raw, path, PAYLOAD + f" #{len(accepted)}")
+        try:
+            report_data(trial, part=part)
+        except go.GraspoptError:
+            refused.append(path)
+            continue
+        accepted.append(path)
+        raw = trial
+    return raw, part, accepted, refused
+
+
+def test_markup_in_every_string_of_a_plan_is_shown_as_text(injected):
+    """Every string of a plan JSON (values and keys) carries markup and script; the page escapes all of it."""
+    raw, part, accepted, refused = injected
+    names = {p[0] if not isinstance(p[0], tuple) else p[0][1] for p in accepted}
+    # the plan's own free text is accepted (and escaped): name, method, the case names of its fields
+    assert {"name", "method", "fields"} <= names, names
+    assert len(accepted) >= 20, (len(accepted), len(refused))
+    page = render_html(report_data(raw, part=part))
+    assert page.count("<script") == 4  # the page's own four: WebGL probe, plotly.js, the data, the view
+    assert "<img" not in page and "<!--<script" not in page and "window.__injected = 1</script>" not in page
+    assert escape(PAYLOAD) in page  # shown, not dropped
+
+
+def test_injected_plan_opens_in_a_real_browser_runs_no_script_and_still_draws(tmp_path, injected):
+    """The plan with markup in every string it accepts, opened in headless Chromium (issue 32)."""
+    assert Path(CHROMIUM).exists() or shutil.which("chromium"), \
+        "chromium is missing: apt-get install -y chromium (.ci/run does this)"
+    from PIL import Image
+    from playwright.sync_api import sync_playwright
+
+    raw, part, _, _ = injected
+    assert raw["name"].startswith(PAYLOAD) and raw["method"].startswith(PAYLOAD)
+    path = tmp_path / "injected.html"
+    path.write_text(render_html(report_data(raw, part=part)), encoding="utf-8")
+    messages, dialogs = [], []
+    with sync_playwright() as playwright:
+        browser = playwright.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_FLAGS, headless=True)
+        try:
+            context = browser.new_context(offline=True, viewport={"width": 1400, "height": 900})
+            page = context.new_page()
+            page.on("pageerror", lambda error: messages.append(str(error)))
+            page.on("dialog", lambda dialog: (dialogs.append(dialog.message), dialog.dismiss()))
+            page.goto(path.as_uri())
+            page.wait_for_selector("body[data-rendered='1']", timeout=60_000)
+            page.wait_for_selector("#view-3d canvas", timeout=10_000)
+            page.wait_for_timeout(500)
+            injected = page.evaluate("window.__injected === undefined ? null : window.__injected")
+            images = page.evaluate("document.images.length")
+            scripts = page.evaluate("document.scripts.length")
+            title = page.title()
+            heading = page.inner_text("h1")
+            text = page.inner_text("body")
+            shot = page.locator("#view-3d").screenshot()
+        finally:
+            browser.close()
+    assert injected is None and dialogs == [] and messages == []
+    assert images == 0 and scripts == 4
+    # the markup is shown as the text it is, in the title, the heading and the part's paragraph
+    assert title.startswith("graspopt plan: " + PAYLOAD[:40]) and PAYLOAD[:40] in heading
+    assert "onerror=" in text and "</script>" in text
+    pixels = np.asarray(Image.open(io.BytesIO(shot)).convert("L"), dtype=float)
+    assert pixels.std() > 10.0, "the 3D view is blank"

@@ -28,6 +28,9 @@ Verdict fields that a plan may or may not carry (``verdict``, ``safety_factor``,
 shown as ``n/a`` otherwise. A plan that is infeasible or cannot hold its loads is a FAIL
 whatever else it says; that verdict is marked "derived".
 
+Every string of a plan reaches the page through :func:`escape` (HTML text, attributes, and
+JSON inside ``<script>``): a shared plan JSON cannot put markup or script into the page.
+
 Meshes with more than ``max_faces`` faces are decimated (vertex clustering, each merged face
 keeps the largest stress of the faces it replaces), so that the page stays small.
 
@@ -36,7 +39,7 @@ plotly (the Python package, which builds the figures) is imported only inside :f
 """
 
 from .data import MAX_FACES, REPORT_FORMAT, case_names, report_data, resolve_part, stress_fields
-from .page import PLOTLY_JS_VERSION, plotly_js, render_html, write_report
+from .page import PLOTLY_JS_VERSION, escape, plotly_js, render_html, write_report
 
 __all__ = ["REPORT_FORMAT", "MAX_FACES", "PLOTLY_JS_VERSION", "report_data", "render_html", "write_report", "plotly_js", "stress_fields",
-           "case_names", "resolve_part"]
+           "case_names", "resolve_part", "escape"]

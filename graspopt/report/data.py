@@ -8,6 +8,7 @@ the trade-off; :func:`stress_fields` maps a stress result onto the part's own me
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import os
 from pathlib import Path
@@ -420,6 +421,9 @@ def report_data(plan, part=None, constraints=None, fields=None, source=None, max
         constraints = plan.constraints
     if constraints is None and part is not None and getattr(plan, "clamp_model", None):
         clamp = dict(plan.clamp_model)
+        unknown = sorted(set(clamp) - {f.name for f in dataclasses.fields(ClampModel)})
+        if unknown:
+            raise GraspoptError(f"plan: clamp_model: unknown key {unknown[0]!r}; expected keys of graspopt.ClampModel")
         clamp["body_size"] = tuple(clamp.get("body_size", ClampModel().body_size))
         constraints = Constraints(clamp=ClampModel(**clamp))  # the clamp the plan was made with
     if constraints is None and part is not None:

@@ -16,6 +16,7 @@ import base64
 import functools
 import html
 import json
+import re
 from pathlib import Path
 
 import numpy as np
@@ -24,7 +25,7 @@ from .._checks import GraspoptError
 from .._files import write_atomic
 from .data import NA, REPORT_FORMAT, report_data
 
-__all__ = ["render_html", "write_report", "plotly_js", "PLOTLY_JS_VERSION"]
+__all__ = ["render_html", "write_report", "plotly_js", "escape", "PLOTLY_JS_VERSION"]
 
 #: Version of the vendored plotly.js bundle the page inlines.
 PLOTLY_JS_VERSION = "4.1.1"
@@ -63,6 +64,47 @@ def _floats(values) -> str:
     return base64.b64encode(np.ascontiguousarray(values, dtype="<f4").tobytes()).decode("ascii")
 
 
+# -- escaping ---------------------------------------------------------------------------------
+_SCRIPT_ESCAPES = {"<": "\\u003c", ">": "\\u003e", "&": "\\u0026", "\u2028": "\\u2028", "\u2029": "\\u2029"}
+
+
+def escape(value, into="text") -> str:
+    """Every string of a plan on its way into the page: the one escaping function of the report.
+
+    A plan JSON is a file people share, so each of its strings is untrusted text.
+
+    Parameters
+    ----------
+    value : object
+        For ``"text"`` and ``"attribute"``: shown as ``str(value)``. For ``"script"``: any
+        JSON-ready value (dicts, lists, strings, numbers).
+    into : {"text", "attribute", "script"}
+        Where it goes: HTML text (also plotly's labels, which read HTML entities), an HTML
+        attribute value (quoted with ``"``), or JSON inside a ``<script>`` element. In a script
+        ``<``, ``>``, ``&``, U+2028 and U+2029 become ``\\u003c``, ``\\u003e``, ``\\u0026``,
+        ``\\u2028``, ``\\u2029``: the JSON means the same, and no ``</script>`` or ``<!--``
+        (which puts the HTML parser in the double-escaped script state) is left in the page.
+
+    Returns
+    -------
+    text : str
+
+    Examples
+    --------
+    >>> from graspopt.report import escape
+    >>> escape('<b x="1">&')
+    '&lt;b x=&quot;1&quot;&gt;&amp;'
+    >>> escape({"name": "<!--<script>"}, into="script")
+    '{"name":"\\\\u003c!--\\\\u003cscript\\\\u003e"}'
+    """
+    if into in ("text", "attribute"):
+        return html.escape(str(value), quote=True)
+    if into == "script":
+        text = json.dumps(value, separators=(",", ":"))
+        return re.sub("[<>&\u2028\u2029]", lambda match: _SCRIPT_ESCAPES[match.group()], text)
+    raise GraspoptError(f"into: expected 'text', 'attribute' or 'script', got {into!r}")
+
+
 # -- the page -----------------------------------------------------------------------------------
 def _fmt(value, unit="", scale=1.0, digits=4):
     if value is None or (isinstance(value, float) and not np.isfinite(value)):
@@ -84,10 +126,10 @@ def _rgba(rgba, alpha=None):
 
 
 def _clamp_hover(clamp):
-    return (f"<b>{clamp['label']}</b><br>position {_xyz(clamp['position'], 1e3)} mm<br>"
+    return (f"<b>{escape(clamp['label'])}</b><br>position {_xyz(clamp['position'], 1e3)} mm<br>"
             f"approach {_xyz(clamp['approach'])}<br>closing force {_fmt(clamp['closing_force'], 'N')}<br>"
             f"clearance {_fmt(clamp['clearance'], 'mm', 1e3)}<br>margin {_fmt(clamp['margin'])}"
-            + (f"<br>violates {', '.join(clamp['violations'])}" if clamp["violations"] else ""))
+            + (f"<br>violates {escape(', '.join(clamp['violations']))}" if clamp["violations"] else ""))
 
 
 def _scene_figure(data):
@@ -108,11 +150,11 @@ def _scene_figure(data):
             values = np.array([np.nan if x is None else x / 1e6 for x in case["von_mises"]], dtype=float)
             # the pads hold stress singularities: scale to the maximum outside them (values above saturate)
             top = case["max_von_mises"] / 1e6 if case["max_von_mises"] else None
-            options.append((f"von Mises: {case['name']}", values, "cell", "von Mises<br>[MPa]", top))
+            options.append((f"von Mises: {escape(case['name'])}", values, "cell", "von Mises<br>[MPa]", top))
     for case in cases:
         if case["sag"] is not None:
             values = np.array([np.nan if x is None else x * 1e3 for x in case["sag"]], dtype=float)
-            options.append((f"sag: {case['name']}", values, "vertex", "sag<br>[mm]", None))
+            options.append((f"sag: {escape(case['name'])}", values, "vertex", "sag<br>[mm]", None))
     if mesh is not None:
         part_kwargs = dict(name="part", flatshading=True, hoverinfo="skip", showlegend=True,
                            lighting={"ambient": 0.55, "diffuse": 0.7, "specular": 0.1})
@@ -165,7 +207,7 @@ def _scene_figure(data):
             # the numbers as scene annotations: SVG text that follows the view; text in the WebGL scene
             # (a scatter3d trace) is vectorised glyph by glyph and compiles another set of shaders
             for c, (x, y, z), colour in zip(data["clamps"], labels, colours):
-                annotations.append({"x": float(x), "y": float(y), "z": float(z), "text": html.escape(c["short_label"]),
+                annotations.append({"x": float(x), "y": float(y), "z": float(z), "text": escape(c["short_label"]),
                                     "showarrow": True, "arrowhead": 6, "arrowcolor": colour, "arrowwidth": 1.5,
                                     "ax": 0, "ay": -22, "font": {"size": 14, "color": "black"},
                                     "bgcolor": "rgba(255,255,255,0.8)", "bordercolor": colour, "borderwidth": 1.5,
@@ -173,7 +215,7 @@ def _scene_figure(data):
         else:  # no part: the clamps are the only 3D content
             traces.append(go.Scatter3d(
                 x=labels[:, 0], y=labels[:, 1], z=labels[:, 2], mode="markers+text", name="clamp labels",
-                text=[c["short_label"] for c in data["clamps"]], textposition="top center",
+                text=[escape(c["short_label"]) for c in data["clamps"]], textposition="top center",
                 textfont={"size": 14, "color": "black"},
                 marker={"size": 5, "color": colours, "line": {"width": 1, "color": "black"}},
                 hovertemplate=[_clamp_hover(c) + "<extra></extra>" for c in data["clamps"]]))
@@ -191,13 +233,13 @@ def _scene_figure(data):
         traces.append(go.Scatter3d(
             x=points[:, 0], y=points[:, 1], z=points[:, 2], mode="markers", name="violations",
             marker={"size": 12, "symbol": "x", "color": "#d63031"},
-            hovertemplate=[f"<b>clamp {v['clamp']}: {v['kind']}</b><br>clearance {_fmt(v['clearance'], 'mm', 1e3)}"
+            hovertemplate=[f"<b>clamp {v['clamp']}: {escape(v['kind'])}</b><br>clearance {_fmt(v['clearance'], 'mm', 1e3)}"
                            "<extra></extra>" for v in data["violations"]]))
     hot = [c for c in data["cases"] if c["location"] is not None and c["max_von_mises"] is not None]
     if hot:
         worst = max(hot, key=lambda c: c["max_von_mises"])
         x, y, z = worst["location"]
-        text = f"max von Mises {_fmt(worst['max_von_mises'], 'MPa', 1e-6)}<br>{html.escape(worst['name'])}"
+        text = f"max von Mises {_fmt(worst['max_von_mises'], 'MPa', 1e-6)}<br>{escape(worst['name'])}"
         if mesh is not None:  # the worst spot: a diamond, as an annotation like the clamp numbers
             annotations.append({"x": x, "y": y, "z": z, "text": "\u25c6", "showarrow": False,
                                 "font": {"size": 18, "color": "#e17055"}, "hovertext": text})
@@ -285,7 +327,7 @@ def _tradeoff_figure(data):
     if chosen:
         traces.append(go.Scatter(x=[p["sdqm"] for p in chosen], y=[p["max_deflection"] * 1e3 for p in chosen],
                                  mode="markers", name="chosen", marker={"size": 14, "symbol": "star", "color": "#d63031"}))
-    measure = "SDQM" if data.get("measure") == "sdqm" else str(data.get("measure", "quality")).upper()
+    measure = "SDQM" if data.get("measure") == "sdqm" else escape(str(data.get("measure", "quality")).upper())
     return go.Figure(data=traces, layout={"xaxis": {"title": {"text": measure}}, "yaxis": {"title": {"text": "max sag [mm]"}},
                                           "height": 380, "margin": {"l": 60, "r": 20, "t": 20, "b": 50}})
 
@@ -333,16 +375,12 @@ _SOFTWARE_WEBGL = """(function() {
 
 
 def _table(header, rows, classes=None):
-    head = "".join(f"<th>{html.escape(str(h))}</th>" for h in header)
+    head = "".join(f"<th>{escape(str(h))}</th>" for h in header)
     body = []
     for r, row in enumerate(rows):
         cls = f' class="{classes[r]}"' if classes and classes[r] else ""
-        body.append(f"<tr{cls}>" + "".join(f"<td>{html.escape(str(c))}</td>" for c in row) + "</tr>")
+        body.append(f"<tr{cls}>" + "".join(f"<td>{escape(str(c))}</td>" for c in row) + "</tr>")
     return f"<table><thead><tr>{head}</tr></thead><tbody>{''.join(body)}</tbody></table>"
-
-
-def _json_script(value):
-    return json.dumps(value, separators=(",", ":")).replace("</", "<\\/")
 
 
 def render_html(data) -> str:
@@ -398,8 +436,8 @@ def render_html(data) -> str:
         ("holds the loads", "yes" if verdict["holds"] else "NO"),
         ("force closure", "yes" if verdict["force_closure"] else "no"),
     ]
-    fact_html = "".join(f'<span>{html.escape(k)}: <b>{html.escape(v)}</b></span>' for k, v in facts)
-    reasons = "".join(f"<li>{html.escape(r)}</li>" for r in verdict["reasons"])
+    fact_html = "".join(f'<span>{escape(k)}: <b>{escape(v)}</b></span>' for k, v in facts)
+    reasons = "".join(f"<li>{escape(r)}</li>" for r in verdict["reasons"])
     ok_text = "<li>no violation; the clamps hold every load case</li>" if verdict["feasible"] and verdict["holds"] else ""
     if status == NA:
         ok_text += "<li>PASS/FAIL n/a: the plan carries no verdict against a required safety factor</li>"
@@ -431,12 +469,12 @@ def render_html(data) -> str:
         f"thickness {_fmt(summary.get('thickness'), 'mm', 1e3)}" if summary.get("thickness") is not None else "",
         f"mass {_fmt(summary.get('mass'), 'kg')}" if summary.get("mass") is not None else "",
         str(summary.get("material") or "")) if x)
-    notes = "".join(f"<li>{html.escape(n)}</li>" for n in data["notes"])
-    measure_name = "SDQM" if data["measure"] == "sdqm" else html.escape(str(data["measure"]).upper())
+    notes = "".join(f"<li>{escape(n)}</li>" for n in data["notes"])
+    measure_name = "SDQM" if data["measure"] == "sdqm" else escape(str(data["measure"]).upper())
     tradeoff = (f'<section><h2>Trade-off: {measure_name} vs sag</h2><div id="view-tradeoff"></div>'
                 '<p class="note">Each candidate the plan analysed; the star is the one it chose.</p></section>'
                 if "view-tradeoff" in specs else "")
-    title = html.escape(data["title"])
+    title = escape(data["title"])
     triad_note = (" The arrows off the part's corner point along +x (red), +y (green) and +z (blue)."
                   if data["part"]["mesh"] is not None else "")
     page = f"""<!DOCTYPE html>
@@ -447,7 +485,7 @@ def render_html(data) -> str:
 <script>{_SOFTWARE_WEBGL}</script>
 <script>{plotly_js()}</script>
 </head><body>
-<header><h1>{title}</h1><span id="verdict" class="verdict {html.escape(status)}">{html.escape(status)}</span>
+<header><h1>{title}</h1><span id="verdict" class="verdict {escape(status, into="attribute")}">{escape(status)}</span>
 <div class="facts">{fact_html}</div></header>
 <main>
 <div>
@@ -459,17 +497,17 @@ draws the axes with their ticks in metres.</p></section>
 {tradeoff}
 </div>
 <div>
-<section><h2>Verdict: {html.escape(status)}{html.escape(source_note)}</h2><ul>{reasons or ok_text}</ul></section>
+<section><h2>Verdict: {escape(status)}{escape(source_note)}</h2><ul>{reasons or ok_text}</ul></section>
 <section><h2>Quality measures</h2>{quality_table}</section>
-<section><h2>Load cases</h2>{case_table}<p class="note">{html.escape(data.get('stress_loads') or '')}</p></section>
-<section><h2>Part</h2><p class="note">{html.escape(data['name'])}: {html.escape(part_facts)}; {data['method']} search
-maximising {html.escape(data['measure'])}; clamp model {html.escape(str(data['part']['clamp_model']))}.</p>
+<section><h2>Load cases</h2>{case_table}<p class="note">{escape(data.get('stress_loads') or '')}</p></section>
+<section><h2>Part</h2><p class="note">{escape(data['name'])}: {escape(part_facts)}; {escape(data['method'])} search
+maximising {escape(data['measure'])}; clamp model {escape(str(data['part']['clamp_model']))}.</p>
 <ul class="note">{notes}</ul></section>
 </div>
 <section class="wide"><h2>Clamps</h2>{clamp_table}</section>
 <section class="wide"><h2>Violations</h2>{violation_table}</section>
 </main>
-<script id="report-data" type="application/json">{_json_script({k: v for k, v in data.items() if k not in ("part", "cases", "clamps", "obstacles", "keep_out", "keep_out_faces")})}</script>
+<script id="report-data" type="application/json">{escape({k: v for k, v in data.items() if k not in ("part", "cases", "clamps", "obstacles", "keep_out", "keep_out_faces")}, into="script")}</script>
 <script>
 (function() {{
   function floats(text) {{  // base64 of little-endian float32 -> Float32Array
@@ -477,9 +515,9 @@ maximising {html.escape(data['measure'])}; clamp model {html.escape(str(data['pa
     for (var i = 0; i < n; i++) out[i] = bytes.charCodeAt(i);
     return new Float32Array(out.buffer);
   }}
-  var specs = {_json_script(specs)};
-  var config = {_json_script(config)};
-  var fields = {_json_script(fields)}.map(floats);
+  var specs = {escape(specs, into="script")};
+  var config = {escape(config, into="script")};
+  var fields = {escape(fields, into="script")}.map(floats);
   if (fields.length) {{  // the colour of the part: the menu's first entry, the others on its buttons
     var scene = specs["view-3d"];
     scene.data[0].intensity = fields[0];
@@ -489,7 +527,7 @@ maximising {html.escape(data['measure'])}; clamp model {html.escape(str(data['pa
     var spec = specs[key];
     return Plotly.newPlot(key, spec.data, spec.layout, config);
   }});
-  var axes = {_json_script(axes)}, toggle = document.getElementById("axes-toggle");
+  var axes = {escape(axes, into="script")}, toggle = document.getElementById("axes-toggle");
   toggle.addEventListener("click", function() {{  // drawn on demand: their tick labels are slow to draw
     var show = toggle.textContent === "show axes";
     Plotly.relayout("view-3d", show ? axes.show : axes.hide);
