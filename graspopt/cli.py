@@ -149,9 +149,37 @@ def _clamp_count(text):
     return value
 
 
+def _problem_files(target):
+    """The files a target names, read before any work: the file itself and, for a problem (a TOML
+    or a bundled name), its TOML and the mesh file the TOML names. Unreadable TOMLs add nothing
+    (loading them reports the error)."""
+    from ._files import read_toml
+    from .problems import PROBLEMS_DIR
+
+    if target is None:
+        return []
+    target = str(target)
+    path = Path(target)
+    files = [path] if path.is_file() else []
+    if path.suffix.lower() != ".toml" and not path.exists() and (PROBLEMS_DIR / f"{target}.toml").is_file():
+        path = PROBLEMS_DIR / f"{target}.toml"
+        files.append(path)
+    if path.suffix.lower() == ".toml" and path.is_file():
+        try:
+            mesh = read_toml(path).get("part", {}).get("file")
+        except (ValueError, AttributeError):
+            mesh = None
+        if isinstance(mesh, str) and mesh:
+            files.append(path.parent / mesh)
+    return files
+
+
 def _inputs_of(target, args):
-    """The files a run reads: the target, a problem's TOML and the mesh file it names."""
-    inputs = [args.target] if Path(args.target).exists() else []
+    """The files a run reads: the target, a problem's TOML and the mesh file it names, a clamp TOML."""
+    inputs = _problem_files(args.target)
+    clamp = getattr(args, "clamp", None)
+    if clamp is not None and Path(clamp).is_file():
+        inputs.append(Path(clamp))
     if target is not None:
         if getattr(target, "path", None) is not None:
             inputs.append(target.path)
@@ -160,6 +188,19 @@ def _inputs_of(target, args):
         if source:
             inputs.append(source)
     return inputs
+
+
+def _plan_inputs(data, plan_path, part_target):
+    """Every file ``graspopt report`` reads: the plan, the source it records (with its problem's
+    mesh) or the plan's name as a bundled problem, and ``--part`` (with its problem's mesh)."""
+    inputs = [Path(plan_path)]
+    if part_target is not None:
+        return inputs + _problem_files(part_target)
+    source = data.get("source")
+    target = source.get("target") if isinstance(source, dict) else source
+    if target is None:
+        target = data.get("name")
+    return inputs + (_problem_files(target) if isinstance(target, str) and target else [])
 
 
 def _cmd_plan(args):
@@ -221,18 +262,18 @@ def _plan_json(result, args, part):
 
 
 def _cmd_report(args):
-    from ._files import check_outputs, read_json, write_atomic
+    from ._files import check_outputs, read_json, reading, write_atomic
     from .constraints import Constraints
 
     path = Path(args.plan)
-    if not path.exists():
-        raise _BadInput(f"{args.plan}: no such file")
-    check_outputs({"--out": args.out}, [args.plan, args.part])
+    check_outputs({"--out": args.out}, [args.plan, *_problem_files(args.part)])
     if importlib.util.find_spec("plotly") is None:
         raise _BadInput("report: the HTML report needs plotly: pip install graspopt[report]")
-    data = read_json(path, expect=dict)
+    data = read_json(path, expect=dict)  # names the plan: missing, a folder, not JSON, ...
     if "grasp" not in data:
-        raise _BadInput(f"{args.plan}: not a plan written by 'graspopt plan --out'")
+        raise _BadInput(f"{args.plan}: not a plan written by 'graspopt plan --out' (it has no 'grasp')")
+    inputs = _plan_inputs(data, args.plan, args.part)
+    check_outputs({"--out": args.out}, inputs)  # the part's source too: before it is read
     part = constraints = None
     if args.part is not None:
         target = _part_or_problem(args.part, args.units, args.thickness, args.body, args.material, args.max_faces)
@@ -241,7 +282,9 @@ def _cmd_report(args):
             constraints = Constraints(clamp=target.clamp_model())
     from .report import render_html, report_data
 
-    write_atomic(args.out, render_html(report_data(data, part=part, constraints=constraints)), inputs=[args.plan])
+    with reading(args.plan):  # a malformed plan is bad input (exit 2), whatever field is wrong
+        page = render_html(report_data(data, part=part, constraints=constraints))
+    write_atomic(args.out, page, inputs=inputs)
     if not args.quiet:
         print(f"wrote {args.out}")
     return EXIT_OK

@@ -261,3 +261,43 @@ def test_a_limit_that_looks_like_si_units_is_warned_about():
     assert "warning: --max-stress 0.0002 MPa is tiny; the option is in MPa" in done.stderr
     done = run("plan", "sheet", "--clamps", "3", "--method", "sample", "--m", "0", "--max-deflection", "2")
     assert "warning" not in done.stderr and done.returncode == 2
+
+
+def test_report_never_overwrites_the_plan_or_the_source_it_records(tmp_path):
+    """``graspopt report plan.json -o part.stl`` wrote HTML over the mesh the plan came from (issue 32)."""
+    mesh = tmp_path / "part.stl"
+    go.shapes.sheet(width=0.4, n_faces=120).export(mesh)
+    problem = tmp_path / "problem.toml"
+    problem.write_text('description = "a sheet"\n[part]\nfile = "part.stl"\nthickness = 0.002\n')
+    other = tmp_path / "other.stl"
+    go.shapes.sheet(width=0.4, n_faces=120).export(other)
+    link = tmp_path / "link.stl"
+    link.symlink_to(mesh)
+    for target, plan in ((mesh, tmp_path / "from_mesh.json"), (problem, tmp_path / "from_toml.json")):
+        result = run("plan", str(target), "--clamps", "3", "--method", "sample", "--m", "10", "--no-stress", "--quiet",
+                     "--out", str(plan))
+        assert result.returncode in (0, 1), result.stderr
+        before = {path: path.read_bytes() for path in (mesh, problem, plan, other)}
+        outputs = [mesh, link, plan] + ([problem] if target == problem else [])
+        for output in outputs:
+            result = run("report", str(plan), "-o", str(output))
+            assert result.returncode == 2, (output, result.stderr)
+            assert "is the input" in result.stderr and str(output.name) in result.stderr, result.stderr
+        # --part names the part read instead: its files are protected, and so is the plan
+        result = run("report", str(plan), "-o", str(other), "--part", str(other))
+        assert result.returncode == 2 and "other.stl" in result.stderr
+        assert {path: path.read_bytes() for path in before} == before  # nothing written
+    assert run("report", str(tmp_path / "from_toml.json"), "-o", str(tmp_path / "ok.html"), "--quiet").returncode == 0
+
+
+def test_report_refuses_to_write_over_a_bundled_problem_or_its_mesh(tmp_path):
+    from graspopt.problems import PROBLEMS_DIR
+
+    plan = tmp_path / "plan.json"
+    data = {"name": "l_bracket", "grasp": {}, "source": {"target": "l_bracket"}}
+    plan.write_text(json.dumps(data))
+    for output in (PROBLEMS_DIR / "l_bracket.toml", PROBLEMS_DIR / "l_bracket.stl"):
+        before = output.read_bytes()
+        result = run("report", str(plan), "-o", str(output))
+        assert result.returncode == 2 and str(output) in result.stderr, result.stderr
+        assert output.read_bytes() == before
