@@ -28,6 +28,11 @@ __all__ = [
     "MAX_SAMPLES",
     "MAX_EXTENT",
     "MAX_CLAMPS",
+    "in_range",
+    "MATERIAL_RANGES",
+    "MIN_PART_EXTENT",
+    "MAX_COORDINATE",
+    "MIN_SPREAD",
 ]
 
 #: Smallest nonzero Coulomb friction coefficient accepted (0 itself is the frictionless
@@ -59,6 +64,31 @@ MAX_SAMPLES = 10_000_000
 MAX_CLAMPS = 100
 
 
+#: Physical ranges of a material's constants, ``{key: (low, high, unit)}``, inclusive. Density:
+#: from foams (~10 kg/m^3) to osmium (22,600) with margins. Young's modulus: from soft rubber
+#: (~1 MPa) to diamond (1.2 TPa). Yield strength: from lead (~5 MPa) to the strongest steels and
+#: ceramics (a few GPa), with margins; NaN means unknown. Outside them the number is a typing or
+#: unit error (``yield_strength = -1``, ``youngs_modulus = 1e-300``), not a material.
+MATERIAL_RANGES = {
+    "density": (1.0, 1.0e5, "kg/m^3"),
+    "youngs_modulus": (1.0e5, 1.0e13, "Pa"),
+    "yield_strength": (1.0e4, 1.0e11, "Pa"),
+}
+
+#: Smallest largest extent of a part, m (a micrometre; the shape generators' MIN_LENGTH).
+MIN_PART_EXTENT = 1.0e-6
+
+#: Largest magnitude of a contact coordinate of a grasp, and smallest nonzero spread of its
+#: contacts about their centroid (either unit): the arithmetic guards of the measures. The
+#: torque length is computed on coordinates divided by their largest one, so the measures are
+#: scale invariant between them. Measured on random 4-clamp grasps scaled by 1e-300 ... 1e300:
+#: LBW, MSV and VGW equal those of scale 1 to 1e-15 and closure agrees (before, at 1e-200 or
+#: 1e200 the torque length's squares underflowed or overflowed and LBW = MSV = VGW = 0 while
+#: the grasp was force closure); beyond them coordinates are subnormal or their sums overflow.
+MAX_COORDINATE = 1.0e300
+MIN_SPREAD = 1.0e-300
+
+
 class GraspoptError(ValueError):
     """Base of graspopt's own errors: bad input, or a problem with no solution.
 
@@ -76,8 +106,26 @@ def _real(name, value, expected):
         raise GraspoptError(f"{name}: expected {expected}, got a number too large for a float") from None
 
 
+def _has_bool(value) -> bool:
+    """Whether a nested list/tuple holds a bool (JSON ``true``/``false``): not a number."""
+    stack = [value]
+    while stack:
+        item = stack.pop()
+        if isinstance(item, (bool, np.bool_)):
+            return True
+        if isinstance(item, (list, tuple)):
+            stack.extend(item)
+    return False
+
+
 def finite_array(name, value) -> np.ndarray:
-    """``value`` as a float array, or an error naming ``name`` if it is not numbers or not finite."""
+    """``value`` as a float array, or an error naming ``name`` if it is not numbers or not finite.
+
+    Booleans (``True``, JSON ``true``) are not numbers: an array holding one is refused.
+    """
+    if (isinstance(value, np.ndarray) and value.dtype == bool) or (
+            isinstance(value, (list, tuple, bool, np.bool_)) and _has_bool(value)):
+        raise GraspoptError(f"{name}: expected numbers, got a boolean (true/false)")
     try:
         array = np.asarray(value, dtype=float)
     except (TypeError, ValueError, OverflowError):
@@ -129,6 +177,25 @@ def count(name, value, minimum, maximum=None) -> int:
     return int(value)
 
 
+def in_range(name, value, low, high, unit="") -> float:
+    """``value`` as a float, or an error naming ``name`` and the limits unless ``low <= value <= high``.
+
+    Examples
+    --------
+    >>> in_range("material.density", 7850, 1.0, 1e5, "kg/m^3")
+    7850.0
+    >>> in_range("material.yield_strength", -1, 1e4, 1e11, "Pa")
+    Traceback (most recent call last):
+    ...
+    graspopt._checks.GraspoptError: material.yield_strength: -1 Pa is outside the physical range [10000, 1e+11] Pa
+    """
+    unit_text = f" {unit}" if unit else ""
+    number = _real(name, value, f"a number in [{low:g}, {high:g}]{unit_text}")
+    if not (low <= number <= high):  # NaN fails too
+        raise GraspoptError(f"{name}: {value!r}{unit_text} is outside the physical range [{low:g}, {high:g}]{unit_text}")
+    return number
+
+
 def friction(name, value) -> float:
     """``value`` as a float, or an error naming ``name`` unless it is 0 or in [MU_MIN, MU_MAX].
 
@@ -156,8 +223,10 @@ def friction(name, value) -> float:
 def index_array(name, value) -> np.ndarray:
     """``value`` as an int64 array, or an error naming ``name`` unless every entry is an integer.
 
-    Integral floats (``2.0``) are accepted; ``1.7`` is refused rather than truncated.
+    Integral floats (``2.0``) are accepted; ``1.7`` and booleans are refused rather than converted.
     """
+    if isinstance(value, (list, tuple, bool, np.bool_)) and _has_bool(value):
+        raise GraspoptError(f"{name}: expected integer indices, got a boolean (true/false)")
     try:
         array = np.asarray(value)
     except (TypeError, ValueError):

@@ -199,6 +199,27 @@ def cone_forces(normals, mu, cone_edges=8) -> np.ndarray:
     return edges / np.linalg.norm(edges, axis=-1, keepdims=True)
 
 
+def _check_scale(points):
+    """Refuse contacts whose coordinates or spread leave the range the measures' arithmetic holds.
+
+    See :data:`graspopt._checks.MAX_COORDINATE` and :data:`~graspopt._checks.MIN_SPREAD`:
+    beyond them norms overflow or underflow, and closure and the measures would disagree.
+    """
+    if points.size == 0:
+        return
+    largest = float(np.abs(points).max())
+    if largest > _checks.MAX_COORDINATE:
+        raise GraspoptError(
+            f"points: a coordinate of {largest:.3g} is beyond the limit of {_checks.MAX_COORDINATE:g} "
+            "(graspopt._checks.MAX_COORDINATE); give the points in other units")
+    spread = np.abs(points - points.mean(axis=-2, keepdims=True)).max(axis=(-2, -1))
+    if np.any((spread > 0) & (spread < _checks.MIN_SPREAD)):
+        tiny = float(spread[(spread > 0) & (spread < _checks.MIN_SPREAD)].ravel()[0])
+        raise GraspoptError(
+            f"points: the contacts are {tiny:.3g} apart, below the limit of {_checks.MIN_SPREAD:g} "
+            "(graspopt._checks.MIN_SPREAD) where the measures' arithmetic underflows; give the points in other units")
+
+
 class Grasp:
     """Contacts of a grasp (or of a batch of grasps) with their contact model.
 
@@ -255,6 +276,7 @@ class Grasp:
             raise GraspoptError(f"normals: expected shape {points.shape} to match points, got {normals.shape}")
         if points.shape[-2] < 2:
             raise GraspoptError(f"points: a grasp needs at least 2 contacts, got {points.shape[-2]}")
+        _check_scale(points)
         # divided by the largest component first, so that 1e308 neither overflows the norm
         # (which made the normal silently zero) nor 1e-200 underflows it
         largest = np.abs(normals).max(axis=-1, keepdims=True)
@@ -440,7 +462,12 @@ class Grasp:
                 rel = self.reference_points - c[..., None, :]
             else:
                 rel = self.points - c[..., None, :]
-            length = np.linalg.norm(rel, axis=-1).max(axis=-1)
+            # scaled by the largest component first: the squares of tiny or huge coordinates
+            # neither underflow nor overflow (see graspopt._checks.MIN_SPREAD)
+            # only for extreme scales: ordinary coordinates keep their exact rounding
+            largest = np.abs(rel).max(axis=(-2, -1))
+            unit = np.where((largest > 1e150) | ((largest < 1e-150) & (largest > 0)), largest, 1.0)
+            length = unit * np.linalg.norm(rel / unit[..., None, None], axis=-1).max(axis=-1)
             return np.where(length > 0, length, 1.0)
         value = float(torque_scale)
         if not np.isfinite(value) or value <= 0:

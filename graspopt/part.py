@@ -57,12 +57,17 @@ class Material:
     yield_strength: float = float("nan")
 
     def __post_init__(self):
-        for field in ("density", "youngs_modulus"):
-            value = getattr(self, field)
-            if not np.isfinite(value) or value <= 0:
-                raise GraspoptError(f"material.{field} must be a positive finite number, got {value!r}")
-        if not -1.0 < self.poisson_ratio < 0.5:
-            raise GraspoptError(f"material.poisson_ratio must lie in (-1, 0.5), got {self.poisson_ratio!r}")
+        for field in ("density", "youngs_modulus"):  # within graspopt._checks.MATERIAL_RANGES
+            low, high, unit = _checks.MATERIAL_RANGES[field]
+            object.__setattr__(self, field, _checks.in_range(f"material.{field}", getattr(self, field), low, high, unit))
+        poisson = _checks.finite_number("material.poisson_ratio", self.poisson_ratio)
+        if not -1.0 < poisson < 0.5:
+            raise GraspoptError(f"material.poisson_ratio: {self.poisson_ratio!r} is outside the physical range (-1, 0.5)")
+        object.__setattr__(self, "poisson_ratio", poisson)
+        value = self.yield_strength
+        if not (isinstance(value, float) and np.isnan(value)):  # NaN: unknown
+            low, high, unit = _checks.MATERIAL_RANGES["yield_strength"]
+            object.__setattr__(self, "yield_strength", _checks.in_range("material.yield_strength", value, low, high, unit))
 
 
 #: Material presets by name.
@@ -143,6 +148,16 @@ class Part:
             if not np.isfinite(thickness) or thickness <= 0:
                 raise GraspoptError(f"thickness must be a positive finite number, got {thickness!r}")
             thickness_m = thickness * scale
+        largest = float(np.abs(vertices * scale).max())
+        if largest > _checks.MAX_EXTENT:
+            raise GraspoptError(
+                f"mesh: a coordinate of {largest:.3g} m is beyond the limit of {_checks.MAX_EXTENT:g} m "
+                "(graspopt._checks.MAX_EXTENT); check the units or move the part near the origin")
+        extent = float(np.ptp(vertices * scale, axis=0).max())
+        if extent < _checks.MIN_PART_EXTENT:
+            raise GraspoptError(
+                f"mesh: the part is {extent:.3g} m across, below the limit of {_checks.MIN_PART_EXTENT:g} m "
+                "(graspopt._checks.MIN_PART_EXTENT); check the units")
         self.mesh = trimesh.Trimesh(vertices * scale, faces, process=False)
         if np.any(self.mesh.area_faces <= 0):
             raise GraspoptError("mesh: contains zero-area (degenerate) faces; load it with Part.from_file to repair")

@@ -471,9 +471,14 @@ def test_clamp_dimensions_beyond_the_limit_are_refused_with_the_limit(name):
     for size in (1e15, 1e300, MAX_CLAMP_SIZE * 1.01):
         with pytest.raises(go.GraspoptError, match=f"{name}: .* limit of 10 m .*MAX_CLAMP_SIZE"):
             go.ClampModel(**{name: size, "body_size": (0.06, 0.05, 0.1)})
+    for size in (1e-100, 1e-300, 5e-5):  # 1e-100 m divided by zero in Constraints.check (issue 32)
+        with pytest.raises(go.GraspoptError, match=f"{name}: .* less than the limit of 0.0001 m .*MIN_CLAMP_SIZE"):
+            go.ClampModel(**{name: size, "body_size": (0.06, 0.05, 0.1)})
     for body in ((1e15, 0.05, 0.1), (0.06, 1e300, 0.1), (0.06, 0.05, 20.0)):
         with pytest.raises(go.GraspoptError, match=r"body_size\[\d\]: .* limit of 10 m"):
             go.ClampModel(body_size=body)
+    with pytest.raises(go.GraspoptError, match=r"body_size\[0\]: .* less than the limit of 0.0001 m"):
+        go.ClampModel(body_size=(1e-100, 0.05, 0.1))
     for bad in ("abc", (0.1, 0.1), (0.1, "x", 0.1), (0.1, True, 0.1), 5):
         with pytest.raises(go.GraspoptError, match="body_size"):
             go.ClampModel(body_size=bad)
@@ -494,7 +499,10 @@ def test_obstacles_and_parts_beyond_the_scene_extent_are_refused():
     box = trimesh.creation.box([1e15] * 3)
     with pytest.raises(go.GraspoptError, match=r"obstacles\[0\]: a coordinate of 5e\+14 m is beyond .* 1e\+06 m"):
         go.Constraints(obstacles=[box])  # refused when the constraints are built, before any check
-    far = go.Part(trimesh.Trimesh(part.mesh.vertices * 1e9, part.mesh.faces))
+    with pytest.raises(go.GraspoptError, match=r"mesh: a coordinate of .* beyond the limit of 1e\+06 m"):
+        go.Part(trimesh.Trimesh(part.mesh.vertices * 1e9, part.mesh.faces))  # refused as a part (issue 32)
+    far = go.Part(part.mesh.copy())
+    far.mesh.vertices = far.mesh.vertices * 1e9  # moved after the check: the scene refuses it too
     with pytest.raises(go.GraspoptError, match="part: a coordinate"):
         collision.part_object(far)
     floor = trimesh.creation.box([1e5, 1e5, 1.0])

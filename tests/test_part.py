@@ -1,3 +1,5 @@
+import re
+
 import numpy as np
 import pytest
 import trimesh
@@ -131,3 +133,27 @@ def test_part_errors():
         go.Part("not a mesh")
     with pytest.raises(ValueError, match="poisson"):
         go.Material("x", 1000.0, 1e9, 0.7)
+
+
+def test_material_constants_outside_their_physical_range_are_refused_with_the_limits():
+    """yield_strength = -1 gave "exceeds yield / 2 = -5e-07 MPa"; youngs_modulus = 1e-300 a traceback (issue 32)."""
+    from graspopt._checks import MATERIAL_RANGES
+
+    good = {"name": "x", "density": 7850.0, "youngs_modulus": 2e11, "poisson_ratio": 0.3, "yield_strength": 2.5e8}
+    for key, bad in (("yield_strength", -1.0), ("yield_strength", 0.0), ("youngs_modulus", 1e-300),
+                     ("youngs_modulus", 1e30), ("density", 1e-9), ("density", 1e9), ("density", True)):
+        low, high, unit = MATERIAL_RANGES[key]
+        with pytest.raises(go.GraspoptError, match=fr"material\.{key}: .*" + re.escape(f"[{low:g}, {high:g}] {unit}")):
+            go.Material(**{**good, key: bad})
+    assert np.isnan(go.Material(**{**good, "yield_strength": float("nan")}).yield_strength)  # unknown
+    for material in ("steel", "stainless", "aluminium"):  # the presets are inside
+        go.Material(**vars(go.part.MATERIALS[material]))
+
+
+def test_parts_beyond_the_coordinate_range_are_refused():
+    mesh = go.shapes.sheet(width=1.0, n_faces=50)
+    for scale, message in ((1e-9, r"below the limit of 1e-06 m"), (1e7, r"beyond the limit of 1e\+06 m")):
+        moved = mesh.copy()
+        moved.vertices *= scale
+        with pytest.raises(go.GraspoptError, match=message):
+            go.Part(moved, thickness=0.002 * min(scale, 1.0))

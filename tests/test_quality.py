@@ -603,3 +603,35 @@ def test_lbw_where_qhull_must_joggle_is_the_unjoggled_hulls():
                 ConvexHull(wrenches, qhull_options=options)
         distance, _ = independent_hull_metrics(wrenches, qhull_options="QJ")
         assert value == pytest.approx(distance, rel=1e-13)
+
+
+def test_measures_are_scale_invariant_over_the_float_range_and_agree_with_closure():
+    """Coordinates of 1e-200 gave LBW = MSV = VGW = 0 while is_force_closure was True (issue 32)."""
+    from graspopt._checks import MAX_COORDINATE, MIN_SPREAD
+
+    rng = np.random.default_rng(3)
+    points, normals = rng.normal(size=(4, 3)), rng.normal(size=(4, 3))
+    unit = go.Grasp(points, normals, mu=0.5)
+    reference = [go.lbw(unit), go.msv(unit), go.vgw(unit)]
+    assert go.is_force_closure(unit) and min(reference) > 0
+    for scale in (1e-290, 1e-200, 1e-160, 1e-50, 1e50, 1e160, 1e200, 1e290):  # the same values, closure agrees
+        grasp = go.Grasp(points * scale, normals, mu=0.5)
+        assert go.is_force_closure(grasp) and go.is_force_closure(grasp, method="lp")
+        np.testing.assert_allclose([go.lbw(grasp), go.msv(grasp), go.vgw(grasp)], reference, rtol=1e-9)
+    with pytest.raises(go.GraspoptError, match=f"points: .* below the limit of {MIN_SPREAD:g}"):
+        go.Grasp(points * 1e-305, normals, mu=0.5)  # subnormal differences
+    with pytest.raises(go.GraspoptError, match="points: .* beyond the limit of 1e.300"):
+        go.Grasp(points * 1e305, normals, mu=0.5)
+    assert MAX_COORDINATE == 1e300
+    coincident = go.Grasp(np.ones((3, 3)) * 1e-200, normals[:3])  # no spread at all: degenerate data, no error
+    assert go.lbw(coincident) == 0 and not go.is_force_closure(coincident)
+
+
+def test_booleans_are_not_coordinates_or_faces():
+    with pytest.raises(go.GraspoptError, match="points: expected numbers, got a boolean"):
+        go.Grasp([[True, 0, 0], [1, 0, 0]], [[0, 0, 1]] * 2)
+    with pytest.raises(go.GraspoptError, match="normals: expected numbers, got a boolean"):
+        go.Grasp([[0, 0, 0], [1, 0, 0]], [[0, 0, True], [0, 0, 1]])
+    part = go.load_problem("sheet").part
+    with pytest.raises(go.GraspoptError, match="faces: expected integer indices, got a boolean"):
+        part.grasp([True, 5, 9])

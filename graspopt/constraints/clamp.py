@@ -18,12 +18,17 @@ import trimesh
 from .. import _checks
 from .._checks import GraspoptError
 
-__all__ = ["CLAMP_BOXES", "MAX_CLAMP_SIZE", "ClampModel", "approach_directions"]
+__all__ = ["CLAMP_BOXES", "MIN_CLAMP_SIZE", "MAX_CLAMP_SIZE", "ClampModel", "approach_directions"]
 
 #: Largest dimension of a clamp, m (throat depth, jaw width, pad, arms, body). The largest
 #: fixture clamps have throats under 1 m; the limit keeps every box far inside what the
 #: collision library handles (it crashes near 1e14 m, see ``_checks.MAX_EXTENT``).
 MAX_CLAMP_SIZE = 10.0
+
+#: Smallest dimension of a clamp, m (0.1 mm): below it a "clamp" is a unit error (a size typed
+#: in mm where m are meant is 1000 times too large, one in m read as km 1000 times too small),
+#: and sizes of 1e-100 m divided by zero in the collision scene.
+MIN_CLAMP_SIZE = 1.0e-4
 
 #: Names of the boxes of a clamp, in the order of :meth:`ClampModel.boxes`.
 CLAMP_BOXES = ("pad_upper", "pad_lower", "arm_upper", "arm_lower", "body")
@@ -87,6 +92,11 @@ def _size(name, value):
         raise GraspoptError(
             f"{name}: {value!r} m is more than the limit of {MAX_CLAMP_SIZE:g} m for a clamp dimension "
             "(graspopt.constraints.clamp.MAX_CLAMP_SIZE); check the units (the clamp is in metres)"
+        )
+    if size < MIN_CLAMP_SIZE:
+        raise GraspoptError(
+            f"{name}: {value!r} m is less than the limit of {MIN_CLAMP_SIZE:g} m for a clamp dimension "
+            "(graspopt.constraints.clamp.MIN_CLAMP_SIZE); check the units (the clamp is in metres)"
         )
     return size
 
