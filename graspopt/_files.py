@@ -343,9 +343,10 @@ def write_atomic(path, data, inputs=()):
 def _read_bytes(path, source):
     path = Path(os.fspath(path))
     try:
-        size = os.stat(path).st_size
-        if not path.is_file():
-            raise GraspoptError(f"{source}: not a regular file")
+        status = os.stat(path)
+        size = status.st_size
+        if not stat.S_ISREG(status.st_mode):
+            raise GraspoptError(f"{source}: is {_kind(status.st_mode)}, not a file to read")
         if size > MAX_READ_BYTES:
             raise GraspoptError(f"{source}: {size} bytes is more than the limit of {MAX_READ_BYTES} bytes")
         with open(path, "rb") as handle:
@@ -360,6 +361,9 @@ def _read_bytes(path, source):
 
 
 def _decode(data, source):
+    """UTF-8 text; a byte-order mark (which Windows editors write) is dropped."""
+    if data.startswith(b"\xef\xbb\xbf"):
+        data = data[3:]
     try:
         return data.decode("utf-8")
     except UnicodeDecodeError as error:

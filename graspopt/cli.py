@@ -77,6 +77,7 @@ def _part_or_problem(target, units, thickness, body, material, max_faces=None):
     if not path.exists():
         known = ", ".join(list_problems())
         raise _BadInput(f"{target}: no such file, and not a bundled problem (bundled: {known})")
+    _regular_file(target)
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", MeshWarning)
         try:
@@ -90,6 +91,17 @@ def _part_or_problem(target, units, thickness, body, material, max_faces=None):
             raise _BadInput(f"{target}: {text} (check --units)")
         print(f"warning: {target}: {text}", file=sys.stderr)
     return part
+
+
+def _regular_file(target):
+    """Refuse a directory, FIFO, device or socket given as an input file, naming what it is."""
+    import stat
+
+    from ._files import _kind
+
+    mode = Path(target).stat().st_mode
+    if not stat.S_ISREG(mode):
+        raise _BadInput(f"{target}: is {_kind(mode)}, not a file to read")
 
 
 def _cmd_problems(args):
@@ -117,6 +129,7 @@ def _cmd_info(args):
         return EXIT_OK
     if not Path(args.mesh).exists():
         _part_or_problem(args.mesh, args.units, args.thickness, args.body, "steel", args.max_faces)  # names the problem
+    _regular_file(args.mesh)
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         bodies = list_bodies(args.mesh, units=args.units, max_faces=args.max_faces)

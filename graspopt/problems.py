@@ -74,7 +74,8 @@ if TYPE_CHECKING:
     from .part import Material, Part
     from .planar import PlanarPart
 
-__all__ = ["Problem", "load_problem", "list_problems", "load_clamp", "PROBLEMS_DIR", "PLANAR_GENERATORS"]
+__all__ = ["Problem", "load_problem", "list_problems", "load_clamp", "PROBLEMS_DIR", "PLANAR_GENERATORS", "MAX_GRAVITY",
+           "MAX_POINT_FORCE"]
 
 #: Directory of the bundled problem files: the repository's ``problems/``, which a
 #: wheel installs as ``graspopt/problems_data`` (see pyproject.toml).
@@ -358,7 +359,8 @@ def load_problem(path_or_name) -> Problem:
             raise GraspoptError(f"problem {str(path_or_name)!r}: no such file or bundled problem; bundled: {names}")
         path = candidate
     if not path.is_file():
-        raise GraspoptError(f"{path}: no such problem file")
+        raise GraspoptError(f"{path}: " + ("not a regular file (a directory, FIFO or device)" if path.exists()
+                                           else "no such problem file"))
     source = str(path)
     data = read_toml(path, source)  # not UTF-8, too deep, huge integers: errors naming the file
     with reading(source):  # and nothing interpreting it escapes as a traceback
@@ -497,13 +499,22 @@ def _load_contact(table, part):
         raise table.error(key, str(error).split(": ", 1)[1]) from None
 
 
+#: Largest ``[loads] gravity``, a factor of g: 1000 g is beyond any handling (crash tests peak
+#: near 100 g); 1e300 overflowed the force program's squares.
+MAX_GRAVITY = 1.0e3
+
+#: Largest component of a ``[[loads.point]]`` force, N (the weight of 100,000 t).
+MAX_POINT_FORCE = 1.0e9
+
+
 def _load_loads(table, scale, part):
     from .planar import PlanarPart
 
     table.check_keys({"gravity", "point"})
     gravity = table.get("gravity", "number", default=0.0 if isinstance(part, PlanarPart) else 1.0)
-    if gravity < 0:
-        raise table.error("gravity", f"must be >= 0, got {gravity!r}")
+    if not 0 <= gravity <= MAX_GRAVITY:
+        raise table.error("gravity", f"{gravity!r} is outside the range [0, {MAX_GRAVITY:g}] (a factor of g; "
+                                     "graspopt.problems.MAX_GRAVITY)")
     entries = table.data.get("point", [])
     if not isinstance(entries, list):
         raise table.error("point", f"expected an array of tables [[loads.point]], got {_describe(entries)}")
@@ -512,6 +523,9 @@ def _load_loads(table, scale, part):
         load = _Table(entry, table.source, f"loads.point[{i}]")
         load.check_keys({"force", "point"})
         force = load.get("force", "vector3", required=True)
+        if np.abs(force).max() > MAX_POINT_FORCE:
+            raise load.error("force", f"{force.tolist()} has a component beyond the limit of {MAX_POINT_FORCE:g} N "
+                                      "(graspopt.problems.MAX_POINT_FORCE)")
         point = load.get("point", "vector3", required=True)
         points.append({"force": force, "point": point * scale})
     return {"gravity": gravity, "point": tuple(points)}

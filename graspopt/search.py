@@ -299,6 +299,15 @@ def sample(part, n_clamps, m=300, measure="sdqm", seed=None, candidates="faces",
         if n > len(pool.indices):
             return SearchResult(None, float("nan"), np.empty(0), False, name, "sample",
                                 message=f"only {len(pool.indices)} faces can hold a clamp; {n} are needed")
+    if not pool.surface:  # rows with a repeated face are dropped: refuse when nearly all would be
+        candidates_n = len(pool.indices)
+        chance = np.cumprod(1.0 - np.arange(max(n, 1)) / candidates_n)  # chance[k-1]: k distinct faces
+        if chance[n - 1] < 1e-3:
+            most = int(np.flatnonzero(chance >= 1e-3)[-1]) + 1
+            raise GraspoptError(
+                f"n_clamps: {n} clamps need {n} distinct faces among the part's {candidates_n} candidate faces, "
+                f"and only {chance[n - 1]:.1e} of random draws have no repeated face; at most {most} clamps "
+                "can be placed on this part (or refine its mesh)")
     rng = _checks.generator(seed)
     kept_combos, kept_bary, kept = [], [], 0
     drawn = 0
