@@ -103,9 +103,9 @@ def _target(path, label):
         Absolute, symbolic links resolved.
     existing : os.stat_result or None
     """
-    path = Path(os.fspath(path))
-    if str(path) == "":
+    if os.fspath(path) == "":
         raise GraspoptError(f"{label}: an empty file name")
+    path = Path(os.fspath(path))
     try:
         target = Path(os.path.realpath(path))
     except (OSError, RuntimeError) as error:  # a symbolic-link loop
@@ -123,7 +123,8 @@ def _target(path, label):
                 f"{_label(label, path)}: is {kind}, not a regular file; graspopt writes only regular files "
                 "(give a file name)"
             )
-        if not os.access(target, os.W_OK):
+        # no write bit for anyone is read-only for root too (os.access grants root everything)
+        if not os.access(target, os.W_OK) or not existing.st_mode & (stat.S_IWUSR | stat.S_IWGRP | stat.S_IWOTH):
             raise GraspoptError(f"{_label(label, path)}: the file is read-only; make it writable or choose another name")
     folder = target.parent
     if not folder.is_dir():

@@ -9,6 +9,7 @@ message names it). Output files are written atomically; a FAIL plan is still wri
 from __future__ import annotations
 
 import argparse
+import contextlib
 import io
 import importlib.util
 import json
@@ -91,6 +92,21 @@ def _part_or_problem(target, units, thickness, body, material, max_faces=None):
             raise _BadInput(f"{target}: {text} (check --units)")
         print(f"warning: {target}: {text}", file=sys.stderr)
     return part
+
+
+@contextlib.contextmanager
+def _naming(source):
+    """Errors while interpreting the data of file ``source``: bad input naming the file."""
+    from ._checks import GraspoptError
+    from ._files import reading
+
+    try:
+        with reading(source):
+            yield
+    except GraspoptError as error:
+        if str(source) in str(error):
+            raise
+        raise _BadInput(f"{source}: {error}") from None
 
 
 def _regular_file(target):
@@ -275,7 +291,7 @@ def _plan_json(result, args, part):
 
 
 def _cmd_report(args):
-    from ._files import check_outputs, read_json, reading, write_atomic
+    from ._files import check_outputs, read_json, write_atomic
     from .constraints import Constraints
 
     path = Path(args.plan)
@@ -295,7 +311,7 @@ def _cmd_report(args):
             constraints = Constraints(clamp=target.clamp_model())
     from .report import render_html, report_data
 
-    with reading(args.plan):  # a malformed plan is bad input (exit 2), whatever field is wrong
+    with _naming(args.plan):  # a malformed plan is bad input (exit 2), whatever field is wrong
         page = render_html(report_data(data, part=part, constraints=constraints))
     write_atomic(args.out, page, inputs=inputs)
     if not args.quiet:
@@ -307,19 +323,19 @@ def _cmd_measures(args):
     from .closure import is_force_closure
     from .quality import evaluate, measure_names
 
-    from ._files import read_json, reading
+    from ._files import read_json
 
     path = Path(args.grasp)
     if not path.exists():
         raise _BadInput(f"{args.grasp}: no such file")
     data = read_json(path, expect=dict)
-    with reading(args.grasp):
+    with _naming(args.grasp):
         grasp, lengths = _grasp_from_json(data, args.grasp)
-    if grasp.batch_shape:
-        raise _BadInput(f"{args.grasp}: points: expected one grasp, shape (n, d), got {grasp.points.shape}")
-    names = measure_names() if lengths is not None else [n for n in measure_names() if n != "sdqm"]
-    values = {name: float(evaluate(name, grasp, lengths)) for name in names}
-    values["force_closure"] = bool(is_force_closure(grasp))
+        if grasp.batch_shape:
+            raise _BadInput(f"{args.grasp}: points: expected one grasp, shape (n, d), got {grasp.points.shape}")
+        names = measure_names() if lengths is not None else [n for n in measure_names() if n != "sdqm"]
+        values = {name: float(evaluate(name, grasp, lengths)) for name in names}
+        values["force_closure"] = bool(is_force_closure(grasp))
     if args.json:
         print(json.dumps(values, indent=2))
     else:
