@@ -56,6 +56,34 @@ def parser(description) -> argparse.ArgumentParser:
     return parser
 
 
+def refuse_with_report_only(arguments, args, computing):
+    """``--report-only`` computes nothing: refuse the options that only change the computation.
+
+    ``--fresh --report-only`` would delete the finished cells and then report nothing; ``--jobs``
+    or ``--scheduler`` would silently do nothing. ``computing`` names them (argparse dests).
+    """
+    if not getattr(args, "report_only", False):
+        return
+    given = ["--" + name.replace("_", "-") for name in computing if getattr(args, name) != arguments.get_default(name)]
+    if given:
+        arguments.error(f"--report-only computes nothing, so {', '.join(given)} would have no effect "
+                        "(--fresh would delete the finished results); drop them, or drop --report-only")
+
+
+def run_main(main):
+    """Run a script's ``main``; graspopt's own errors (a study's lock, other settings in its file,
+    bad input) are printed as one line and exit 2, without a traceback."""
+    import sys
+
+    from graspopt import GraspoptError
+
+    try:
+        main()
+    except GraspoptError as error:
+        print(f"{Path(sys.argv[0]).name}: error: {error}", file=sys.stderr)
+        raise SystemExit(2) from None
+
+
 def atomic_write(path, data):
     """Write text or bytes to ``path`` through a temporary file and a rename."""
     path = Path(path)

@@ -29,7 +29,10 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import graspopt as go  # noqa: E402
-from _common import LABELS, MEASURE_ORDER, atomic_write, load_json, markdown_table, parser, save_json  # noqa: E402
+from _common import (  # noqa: E402
+    LABELS, MEASURE_ORDER, atomic_write, load_json, markdown_table, parser, refuse_with_report_only,
+    run_main, save_json,
+)
 from compare_measures import PAPER_CORRELATIONS, PROBLEMS, draw_grasps  # noqa: E402
 
 #: The gaps > 0.1 of the issue: problem -> pairs.
@@ -76,6 +79,7 @@ def main(argv=None):
     arguments.add_argument("--report-only", action="store_true",
                            help="write the report from the finished cells, compute nothing")
     args = arguments.parse_args(argv)
+    refuse_with_report_only(arguments, args, ("fresh",))
     count_3d = args.grasps or (40 if args.quick else 1000)
     count_planar = 60 if args.quick else 15_000
     variants = dict(list(VARIANTS.items())[:3]) if args.quick else VARIANTS
@@ -140,4 +144,4 @@ def main(argv=None):
 
 
 if __name__ == "__main__":
-    main()
+    run_main(main)

@@ -24,7 +24,10 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import graspopt as go  # noqa: E402
-from _common import LABELS, atomic_write, load_json, load_note, markdown_table, parser, save_json  # noqa: E402
+from _common import (  # noqa: E402
+    LABELS, atomic_write, load_json, load_note, markdown_table, parser, refuse_with_report_only,
+    run_main, save_json,
+)
 
 PARTS = ("sheet", "ellipse", "bowl")
 CLAMPS = (3, 5, 7)
@@ -94,6 +97,7 @@ def main(argv=None):
     arguments.add_argument("--report-only", action="store_true",
                            help="write the tables from the finished cells, measure nothing")
     args = arguments.parse_args(argv)
+    refuse_with_report_only(arguments, args, ("fresh",))
     quick = args.quick
     m = 20 if quick else 300
     clamps = (3, 5) if quick else CLAMPS
@@ -182,4 +186,4 @@ def main(argv=None):
 
 
 if __name__ == "__main__":
-    main()
+    run_main(main)

@@ -39,7 +39,10 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import graspopt as go  # noqa: E402
-from _common import LABELS, atomic_write, markdown_table, parser, pyplot, save_figure  # noqa: E402
+from _common import (  # noqa: E402
+    LABELS, atomic_write, markdown_table, parser, pyplot, refuse_with_report_only, run_main,
+    save_figure,
+)
 from graspopt import shapes  # noqa: E402
 from graspopt.executor import read_results, run_resumable, settings_hash  # noqa: E402
 
@@ -320,6 +323,7 @@ def main():
                            help="skip the deflection- and stress-optimal layout rows")
     arguments.add_argument("--layout-m", type=int, default=2000, help="random layouts per part for the layout rows")
     args = arguments.parse_args()
+    refuse_with_report_only(arguments, args, ("jobs", "scheduler", "fresh"))
     parts, m, faces, top_k = (2, 30, 150, 3) if args.quick else (args.parts, args.m, 500, args.top_k)
     out = args.out / "quick" if args.quick else args.out
     path = out / "stress_study.jsonl"
@@ -362,4 +366,4 @@ def main():
 
 
 if __name__ == "__main__":
-    main()
+    run_main(main)

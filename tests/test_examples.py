@@ -289,3 +289,34 @@ def test_benchmark_layout_runs_quick():
     ratios = [float(r) for r in re.findall(r"(\d+(?:\.\d+)?)x\b", output)]
     assert ratios and all(r > 0 for r in ratios)
     assert "largest sag ratio" in output
+
+
+def run_refused(script, *args):
+    """A script as a user starts it, expected to refuse: (exit code, standard error)."""
+    completed = subprocess.run([sys.executable, str(EXAMPLES / script), *map(str, args)],
+                               capture_output=True, text=True, timeout=300)
+    return completed.returncode, completed.stderr
+
+
+@pytest.mark.parametrize("script, option", [("runtime_table.py", "--fresh"), ("correlation_gaps.py", "--fresh"),
+                                            ("stress_study.py", "--fresh"), ("stress_study.py", "--jobs=3")])
+def test_report_only_with_settings_that_would_do_nothing_is_refused(tmp_path, script, option):
+    """--report-only --fresh deleted the finished results and reported nothing; --jobs did nothing (issue 32)."""
+    (tmp_path / "keep.json").write_text("{}")
+    code, stderr = run_refused(script, "--quick", "--report-only", option, "--out", tmp_path)
+    assert code == 2 and "--report-only computes nothing" in stderr and option.split("=")[0] in stderr, stderr
+    assert "Traceback" not in stderr
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["keep.json"]
+
+
+def test_a_study_whose_file_is_locked_is_refused_in_one_line(tmp_path):
+    """A second study on the same JSON lines printed a traceback (issue 32)."""
+    import fcntl
+
+    path = tmp_path / "quick" / "stress_study.jsonl"
+    path.parent.mkdir()
+    with open(path, "a") as holder:
+        fcntl.flock(holder.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
+        code, stderr = run_refused("stress_study.py", "--quick", "--no-layouts", "--out", tmp_path)
+    assert code == 2 and "Traceback" not in stderr, stderr
+    assert "stress_study.jsonl" in stderr and "another study is running" in stderr, stderr
