@@ -72,7 +72,8 @@ def refuse_with_report_only(arguments, args, computing):
 
 def run_main(main):
     """Run a script's ``main``; graspopt's own errors (a study's lock, other settings in its file,
-    bad input) are printed as one line and exit 2, without a traceback."""
+    bad input) and operating-system errors (a full disk) are printed as one line and exit 2,
+    without a traceback."""
     import sys
 
     from graspopt import GraspoptError
@@ -81,6 +82,10 @@ def run_main(main):
         main()
     except GraspoptError as error:
         print(f"{Path(sys.argv[0]).name}: error: {error}", file=sys.stderr)
+        raise SystemExit(2) from None
+    except OSError as error:  # a full disk, a folder that went away: the file and the reason, no traceback
+        where = f"{error.filename}: " if error.filename else ""
+        print(f"{Path(sys.argv[0]).name}: error: {where}{error.strerror or error}", file=sys.stderr)
         raise SystemExit(2) from None
 
 

@@ -37,6 +37,7 @@ from a ragged array, ...), and :func:`field` checks one key's type.
 from __future__ import annotations
 
 import contextlib
+import errno
 import json
 import math
 import os
@@ -258,6 +259,10 @@ def _stage(target, existing, data, label):
                 os.chown(temporary, existing.st_uid, existing.st_gid)
     except BaseException as error:
         Path(temporary).unlink(missing_ok=True)
+        if isinstance(error, OSError) and error.errno in (errno.ENOSPC, errno.EDQUOT):
+            raise GraspoptError(
+                f"{_label(label, target)}: the disk is full ({error.strerror}) in {str(target.parent)!r}; "
+                "nothing was written: free some space or choose another folder") from None
         if isinstance(error, OSError):
             raise GraspoptError(f"{_label(label, target)}: writing failed ({error.strerror or error})") from None
         raise

@@ -147,7 +147,7 @@ def test_failure_leaves_the_old_file_and_no_temporary(tmp_path, monkeypatch):
         raise OSError(28, "No space left on device")
 
     monkeypatch.setattr(os, "fsync", broken)
-    with pytest.raises(GraspoptError, match="x.json.*writing failed.*No space left"):
+    with pytest.raises(GraspoptError, match="x.json.*the disk is full .No space left on device.*nothing was written"):
         _files.write_atomic(path, "new")
     assert path.read_text() == "old" and leftovers(tmp_path) == []
 
@@ -207,7 +207,7 @@ def test_read_json_names_the_file_for_every_failure(tmp_path):
         _files.read_json(path, expect=dict)
     with pytest.raises(GraspoptError, match="missing.json: no such file"):
         _files.read_json(tmp_path / "missing.json")
-    with pytest.raises(GraspoptError, match="not a regular file"):
+    with pytest.raises(GraspoptError, match="is a directory, not a file to read"):
         _files.read_json(tmp_path)
 
 
@@ -279,3 +279,42 @@ def test_fuzz_read_toml_raises_only_graspopt_errors(content, tmp_path_factory):
         _files.read_toml(path)
     except GraspoptError as error:
         assert str(error).startswith(str(path))
+
+
+def test_a_full_disk_is_named_and_leaves_the_old_file(tmp_path, monkeypatch):
+    """A full disk was a bare OSError (issue 32): simulated by an fsync that fails with ENOSPC."""
+    import errno
+
+    from graspopt._files import write_all
+
+    target = tmp_path / "plan.json"
+    target.write_text("old")
+
+    def full(fd):
+        raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
+
+    monkeypatch.setattr(os, "fsync", full)
+    with pytest.raises(GraspoptError, match=r"--out '.*plan.json': the disk is full \(No space left on device\)"):
+        write_all({"--out": (target, "new" * 1000)})
+    assert target.read_text() == "old" and sorted(p.name for p in tmp_path.iterdir()) == ["plan.json"]
+
+
+def test_writing_to_dev_full_is_refused_before_any_work(tmp_path):
+    from graspopt._files import check_outputs
+
+    with pytest.raises(GraspoptError, match="'/dev/full': is a character device"):
+        check_outputs({"--out": "/dev/full"})
+
+
+def test_a_file_without_write_bits_is_read_only_even_for_root(tmp_path):
+    """As root, os.access says every file is writable: read-only outputs were overwritten (issue 32)."""
+    from graspopt._files import check_outputs, write_atomic
+
+    target = tmp_path / "kept.html"
+    target.write_text("old")
+    target.chmod(0o444)
+    with pytest.raises(GraspoptError, match="read-only"):
+        check_outputs({"--out": target})
+    with pytest.raises(GraspoptError, match="read-only"):
+        write_atomic(target, "new")
+    assert target.read_text() == "old"
