@@ -13,6 +13,7 @@ import contextlib
 import io
 import importlib.util
 import json
+import re
 import sys
 import warnings
 from pathlib import Path
@@ -88,6 +89,7 @@ def _part_or_problem(target, units, thickness, body, material, max_faces=None):
             raise _BadInput(error.advice(lambda value: f"--body {value}")) from None
     for warning in caught:
         text = str(warning.message)
+        text = re.sub(r"pass units='([^']+)'", r"pass --units \1", text)  # the command line's spelling
         if "implausible" in text:
             raise _BadInput(f"{target}: {text} (check --units)")
         print(f"warning: {target}: {text}", file=sys.stderr)
@@ -238,6 +240,11 @@ def _cmd_plan(args):
 
     outputs = {"--out": args.out, "--figure": args.figure, "--scene": args.scene, "--report": args.report}
     check_outputs(outputs, _inputs_of(None, args))  # before any work
+    if args.no_stress:
+        for option, value in (("--max-deflection", args.max_deflection), ("--max-stress", args.max_stress),
+                              ("--objective", None if args.objective in ("sdqm",) else args.objective)):
+            if value is not None:
+                raise _BadInput(f"{option} needs the stress analysis that --no-stress turns off; drop one of them")
     if args.report is not None and importlib.util.find_spec("plotly") is None:
         raise _BadInput("--report: the HTML report needs plotly: pip install graspopt[report]")
     target = _part_or_problem(args.target, args.units, args.thickness, args.body, args.material, args.max_faces)

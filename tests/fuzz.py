@@ -91,6 +91,9 @@ def _mesh_cases():
     for name, content in (("adir.stl", None), ("pipe.stl", "fifo")):
         yield Case("mesh", name, {name: content}, ["info", "{dir}/" + name], "error", (name,))
     yield Case("mesh", "missing", {}, ["info", "{dir}/missing.stl"], "error", ("missing.stl",))
+    # a part of 300 mm read as metres: the advice in the command line's words, not Python's units=
+    yield Case("mesh", "mm read as m", {"mm.obj": _obj(_scaled(1000), _SQUARE_FACES)}, ["info", "{dir}/mm.obj"],
+               "error", ("mm.obj", "--units mm"))
     yield Case("mesh", "good.obj", {"good.obj": good}, ["info", "{dir}/good.obj"], "result")
     yield Case("mesh", "latin-1 comment", {"l.obj": "# caf\xe9\n".encode("latin-1") + good}, ["info", "{dir}/l.obj"],
                "result")  # a comment's bytes are not read
@@ -294,6 +297,9 @@ def _output_cases(plan):
         yield Case("output", label, {**files, **extra}, report + [target], "error", names)
     yield Case("output", "plan --out over its mesh", {"m.obj": _obj(_SQUARE, _SQUARE_FACES)},
                ["plan", "{dir}/m.obj", "--out", "{dir}/m.obj"], "error", ("--out", "m.obj", "input"))
+    for option in (["--max-deflection", "1"], ["--max-stress", "100"], ["--objective", "deflection"]):
+        yield Case("output", f"--no-stress {option[0]}", {}, ["plan", "sheet", "--no-stress", *option,
+                   "--out", "{dir}/p.json"], "error", (option[0], "--no-stress"))
     yield Case("output", "plan: two outputs one file", {},
                ["plan", "sheet", "--out", "{dir}/x", "--figure", "{dir}/x"], "error", ("--figure",))
 
