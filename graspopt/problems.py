@@ -512,8 +512,10 @@ def _load_loads(table, scale, part):
 
     table.check_keys({"gravity", "point"})
     gravity = table.get("gravity", "number", default=0.0 if isinstance(part, PlanarPart) else 1.0)
-    if not 0 <= gravity <= MAX_GRAVITY:
-        raise table.error("gravity", f"{gravity!r} is outside the range [0, {MAX_GRAVITY:g}] (a factor of g; "
+    if gravity < 0:
+        raise table.error("gravity", f"must be >= 0, got {gravity!r}")
+    if gravity > MAX_GRAVITY:
+        raise table.error("gravity", f"{gravity!r} is more than the limit of {MAX_GRAVITY:g} (a factor of g; "
                                      "graspopt.problems.MAX_GRAVITY)")
     entries = table.data.get("point", [])
     if not isinstance(entries, list):

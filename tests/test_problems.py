@@ -383,3 +383,18 @@ def test_fuzz_problem_files_raise_only_graspopt_errors(tmp_path_factory, lines, 
             assert "fuzz.toml" in str(error), error
             return
     assert problem.part is not None
+
+
+def test_loads_beyond_their_physical_range_name_the_key(tmp_path):
+    """gravity or a force of 1e300 was "use larger units", naming no key (issue 32)."""
+    from graspopt.problems import MAX_GRAVITY, MAX_POINT_FORCE
+
+    for table, message in (("[loads]\ngravity = 1e300\n",
+                            rf"\[loads\] gravity: 1e\+300 is more than the limit of {MAX_GRAVITY:g}"),
+                           ("[[loads.point]]\nforce = [0, 2e9, 0]\npoint = [0, 0, 0]\n",
+                            r"\[loads.point\[0\]\] force: .* beyond the limit of 1e\+09 N")):
+        path = tmp_path / "loads.toml"
+        path.write_text(MINIMAL + table)
+        with pytest.raises(go.GraspoptError, match=message):
+            go.load_problem(path)
+    assert MAX_POINT_FORCE == 1e9

@@ -1,4 +1,5 @@
 import itertools
+import re
 
 import numpy as np
 import pytest
@@ -272,3 +273,13 @@ def test_pruned_sdqm_exhaustive_with_a_sampled_threshold_equals_brute_force():
     order = np.lexsort(tuple(combos.T[::-1]) + (-values,))[:30]
     np.testing.assert_array_equal(result.qualities, values[order])
     np.testing.assert_array_equal(np.sort(result.grasps.faces, axis=1), subset[combos[order]])
+
+
+def test_more_clamps_than_random_draws_of_distinct_faces_can_give_are_refused():
+    """100 clamps on the sheet was a numpy reshape error, and a hang without constraints (issue 32)."""
+    part = go.load_problem("sheet").part
+    for constraints in (None, go.Constraints()):
+        with pytest.raises(go.GraspoptError, match=r"n_clamps: 100 clamps need 100 distinct faces .* at most \d+ clamps"):
+            go.sample(part, 100, m=5, seed=0, constraints=constraints)
+    most = int(re.search(r"at most (\d+)", str(pytest.raises(go.GraspoptError, go.sample, part, 100, m=5).value)).group(1))
+    assert go.sample(part, most, m=2, seed=0).qualities.shape == (2,)  # the most it names can be drawn
