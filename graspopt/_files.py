@@ -37,6 +37,7 @@ from a ragged array, ...), and :func:`field` checks one key's type.
 from __future__ import annotations
 
 import contextlib
+import errno
 import json
 import math
 import os
@@ -103,9 +104,9 @@ def _target(path, label):
         Absolute, symbolic links resolved.
     existing : os.stat_result or None
     """
-    path = Path(os.fspath(path))
-    if str(path) == "":
+    if os.fspath(path) == "":
         raise GraspoptError(f"{label}: an empty file name")
+    path = Path(os.fspath(path))
     try:
         target = Path(os.path.realpath(path))
     except (OSError, RuntimeError) as error:  # a symbolic-link loop
@@ -123,7 +124,8 @@ def _target(path, label):
                 f"{_label(label, path)}: is {kind}, not a regular file; graspopt writes only regular files "
                 "(give a file name)"
             )
-        if not os.access(target, os.W_OK):
+        # no write bit for anyone is read-only for root too (os.access grants root everything)
+        if not os.access(target, os.W_OK) or not existing.st_mode & (stat.S_IWUSR | stat.S_IWGRP | stat.S_IWOTH):
             raise GraspoptError(f"{_label(label, path)}: the file is read-only; make it writable or choose another name")
     folder = target.parent
     if not folder.is_dir():
@@ -257,6 +259,10 @@ def _stage(target, existing, data, label):
                 os.chown(temporary, existing.st_uid, existing.st_gid)
     except BaseException as error:
         Path(temporary).unlink(missing_ok=True)
+        if isinstance(error, OSError) and error.errno in (errno.ENOSPC, errno.EDQUOT):
+            raise GraspoptError(
+                f"{_label(label, target)}: the disk is full ({error.strerror}) in {str(target.parent)!r}; "
+                "nothing was written: free some space or choose another folder") from None
         if isinstance(error, OSError):
             raise GraspoptError(f"{_label(label, target)}: writing failed ({error.strerror or error})") from None
         raise
@@ -343,9 +349,10 @@ def write_atomic(path, data, inputs=()):
 def _read_bytes(path, source):
     path = Path(os.fspath(path))
     try:
-        size = os.stat(path).st_size
-        if not path.is_file():
-            raise GraspoptError(f"{source}: not a regular file")
+        status = os.stat(path)
+        size = status.st_size
+        if not stat.S_ISREG(status.st_mode):
+            raise GraspoptError(f"{source}: is {_kind(status.st_mode)}, not a file to read")
         if size > MAX_READ_BYTES:
             raise GraspoptError(f"{source}: {size} bytes is more than the limit of {MAX_READ_BYTES} bytes")
         with open(path, "rb") as handle:
@@ -360,6 +367,9 @@ def _read_bytes(path, source):
 
 
 def _decode(data, source):
+    """UTF-8 text; a byte-order mark (which Windows editors write) is dropped."""
+    if data.startswith(b"\xef\xbb\xbf"):
+        data = data[3:]
     try:
         return data.decode("utf-8")
     except UnicodeDecodeError as error:

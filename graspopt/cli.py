@@ -12,10 +12,12 @@ traceback written to a file it names). Output files are written atomically; a FA
 from __future__ import annotations
 
 import argparse
+import contextlib
 import io
 import importlib.util
 import json
 import os
+import re
 import sys
 import warnings
 from pathlib import Path
@@ -93,6 +95,7 @@ def _part_or_problem(target, units, thickness, body, material, max_faces=None, t
     if not path.exists():
         known = ", ".join(list_problems())
         raise _bad_input(f"{target}: no such file, and not a bundled problem (bundled: {known})")
+    _regular_file(target)
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", MeshWarning)
         try:
@@ -104,8 +107,38 @@ def _part_or_problem(target, units, thickness, body, material, max_faces=None, t
             raise _bad_input(error.advice(lambda unit: f"--units {unit}", lambda unit: "--trust-units" if unit is None
                                           else f"--units {unit} --trust-units")) from None
     for warning in caught:
-        print(f"warning: {target}: {warning.message}", file=sys.stderr)
+        text = str(warning.message)
+        text = re.sub(r"pass units='([^']+)'", r"pass --units \1", text)  # the command line's spelling
+        if "implausible" in text:
+            raise _bad_input(f"{target}: {text} (check --units)")
+        print(f"warning: {target}: {text}", file=sys.stderr)
     return part
+
+
+@contextlib.contextmanager
+def _naming(source):
+    """Errors while interpreting the data of file ``source``: bad input naming the file."""
+    from ._checks import GraspoptError
+    from ._files import reading
+
+    try:
+        with reading(source):
+            yield
+    except GraspoptError as error:
+        if str(source) in str(error):
+            raise
+        raise _bad_input(f"{source}: {error}") from None
+
+
+def _regular_file(target):
+    """Refuse a directory, FIFO, device or socket given as an input file, naming what it is."""
+    import stat
+
+    from ._files import _kind
+
+    mode = Path(target).stat().st_mode
+    if not stat.S_ISREG(mode):
+        raise _bad_input(f"{target}: is {_kind(mode)}, not a file to read")
 
 
 def _cmd_problems(args):
@@ -136,6 +169,7 @@ def _cmd_info(args):
     if not Path(args.mesh).exists():
         _part_or_problem(args.mesh, args.units, args.thickness, args.body, "steel", args.max_faces,
                          args.trust_units)  # names the problem
+    _regular_file(args.mesh)
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         bodies = list_bodies(args.mesh, units=args.units, max_faces=args.max_faces)
@@ -169,9 +203,37 @@ def _clamp_count(text):
     return value
 
 
+def _problem_files(target):
+    """The files a target names, read before any work: the file itself and, for a problem (a TOML
+    or a bundled name), its TOML and the mesh file the TOML names. Unreadable TOMLs add nothing
+    (loading them reports the error)."""
+    from ._files import read_toml
+    from .problems import PROBLEMS_DIR
+
+    if target is None:
+        return []
+    target = str(target)
+    path = Path(target)
+    files = [path] if path.is_file() else []
+    if path.suffix.lower() != ".toml" and not path.exists() and (PROBLEMS_DIR / f"{target}.toml").is_file():
+        path = PROBLEMS_DIR / f"{target}.toml"
+        files.append(path)
+    if path.suffix.lower() == ".toml" and path.is_file():
+        try:
+            mesh = read_toml(path).get("part", {}).get("file")
+        except (ValueError, AttributeError):
+            mesh = None
+        if isinstance(mesh, str) and mesh:
+            files.append(path.parent / mesh)
+    return files
+
+
 def _inputs_of(target, args):
-    """The files a run reads: the target, a problem's TOML and the mesh file it names."""
-    inputs = [args.target] if Path(args.target).exists() else []
+    """The files a run reads: the target, a problem's TOML and the mesh file it names, a clamp TOML."""
+    inputs = _problem_files(args.target)
+    clamp = getattr(args, "clamp", None)
+    if clamp is not None and Path(clamp).is_file():
+        inputs.append(Path(clamp))
     if target is not None:
         if getattr(target, "path", None) is not None:
             inputs.append(target.path)
@@ -182,6 +244,20 @@ def _inputs_of(target, args):
     return inputs
 
 
+def _plan_inputs(data, plan_path, part_target):
+    """Every file ``graspopt report`` reads: the plan, the source it records (with its problem's
+    mesh) or the plan's name as a bundled problem, and ``--part`` (with its problem's mesh)."""
+    inputs = [Path(plan_path)]
+    if part_target is not None:
+        return inputs + _problem_files(part_target)
+    summary = data.get("part_summary")
+    source = summary.get("source") if isinstance(summary, dict) else None
+    target = source.get("target") if isinstance(source, dict) else source
+    if target is None:
+        target = data.get("name")
+    return inputs + (_problem_files(target) if isinstance(target, str) and target else [])
+
+
 def _cmd_plan(args):
     from ._files import check_outputs, write_all
     from .planner import plan
@@ -189,6 +265,11 @@ def _cmd_plan(args):
 
     outputs = {"--out": args.out, "--figure": args.figure, "--scene": args.scene, "--report": args.report}
     check_outputs(outputs, _inputs_of(None, args))  # before any work
+    if args.no_stress:
+        for option, value in (("--max-deflection", args.max_deflection), ("--max-stress", args.max_stress),
+                              ("--objective", None if args.objective in ("sdqm",) else args.objective)):
+            if value is not None:
+                raise _bad_input(f"{option} needs the stress analysis that --no-stress turns off; drop one of them")
     if args.report is not None and importlib.util.find_spec("plotly") is None:
         raise _bad_input("--report: the HTML report needs plotly: pip install graspopt[report]")
     target = _part_or_problem(args.target, args.units, args.thickness, args.body, args.material, args.max_faces,
@@ -255,18 +336,19 @@ def _cmd_report(args):
     from .constraints import Constraints
 
     path = Path(args.plan)
-    if not path.exists():
-        raise _bad_input(f"{args.plan}: no such file")
-    check_outputs({"--out": args.out}, [args.plan, args.part])
+    check_outputs({"--out": args.out}, [args.plan, *_problem_files(args.part)])
     if importlib.util.find_spec("plotly") is None:
         raise _bad_input("report: the HTML report needs plotly: pip install graspopt[report]")
     from .plans import Plan
     from .problems import load_source
 
-    data = read_json(path, expect=dict)
+    data = read_json(path, expect=dict)  # names the plan: missing, a folder, not JSON, ...
     if "grasp" not in data:
-        raise _bad_input(f"{args.plan}: not a plan written by 'graspopt plan --out'")
-    planned = Plan.from_dict(data, args.plan)
+        raise _bad_input(f"{args.plan}: not a plan written by 'graspopt plan --out' (it has no 'grasp')")
+    inputs = _plan_inputs(data, args.plan, args.part)
+    check_outputs({"--out": args.out}, inputs)  # the part's source too: before it is read
+    with _naming(args.plan):
+        planned = Plan.from_dict(data, args.plan)
     part = constraints = None
     if args.part is not None:
         target = _part_or_problem(args.part, args.units, args.thickness, args.body, args.material, args.max_faces,
@@ -280,7 +362,9 @@ def _cmd_report(args):
             print(f"graspopt report: note: 3D part not shown: {note}", file=sys.stderr)
     from .report import render_html, report_data
 
-    write_atomic(args.out, render_html(report_data(planned, part=part, constraints=constraints)), inputs=[args.plan])
+    with _naming(args.plan):  # a malformed plan is bad input (exit 2), whatever field is wrong
+        page = render_html(report_data(planned, part=part, constraints=constraints))
+    write_atomic(args.out, page, inputs=inputs)
     if not args.quiet:
         print(f"wrote {args.out}")
     return EXIT_OK
@@ -290,19 +374,19 @@ def _cmd_measures(args):
     from .closure import is_force_closure
     from .quality import evaluate, measure_names
 
-    from ._files import read_json, reading
+    from ._files import read_json
 
     path = Path(args.grasp)
     if not path.exists():
         raise _bad_input(f"{args.grasp}: no such file")
     data = read_json(path, expect=dict)
-    with reading(args.grasp):
+    with _naming(args.grasp):
         grasp, lengths = _grasp_from_json(data, args.grasp)
-    if grasp.batch_shape:
-        raise _bad_input(f"{args.grasp}: points: expected one grasp, shape (n, d), got {grasp.points.shape}")
-    names = measure_names() if lengths is not None else [n for n in measure_names() if n != "sdqm"]
-    values = {name: float(evaluate(name, grasp, lengths)) for name in names}
-    values["force_closure"] = bool(is_force_closure(grasp))
+        if grasp.batch_shape:
+            raise _bad_input(f"{args.grasp}: points: expected one grasp, shape (n, d), got {grasp.points.shape}")
+        names = measure_names() if lengths is not None else [n for n in measure_names() if n != "sdqm"]
+        values = {name: float(evaluate(name, grasp, lengths)) for name in names}
+        values["force_closure"] = bool(is_force_closure(grasp))
     if args.json:
         print(json.dumps(values, indent=2))
     else:

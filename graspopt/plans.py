@@ -62,6 +62,10 @@ def _quantity_text(value: float | None, quantity: str) -> str:
     return f"{value:.4g}"
 
 
+#: How a criterion's numbers are printed (:attr:`Criterion.quantity`).
+CRITERION_QUANTITIES = ("factor", "stress", "length", "force", "check")
+
+
 @dataclass(frozen=True)
 class Criterion:
     """One criterion of a verdict: a value against a limit, passed or not.
@@ -94,6 +98,14 @@ class Criterion:
     quantity: str = "check"
     relation: str = "<="
     message: str = ""
+
+    def __post_init__(self) -> None:
+        # a plan JSON is shared and read back: an unknown enumeration is bad input, not a KeyError later
+        if self.quantity not in CRITERION_QUANTITIES:
+            raise GraspoptError(f"criterion {self.name!r}: quantity {self.quantity!r}, expected one of "
+                                f"{CRITERION_QUANTITIES}")
+        if self.relation not in ("<=", ">="):
+            raise GraspoptError(f"criterion {self.name!r}: relation {self.relation!r}, expected '<=' or '>='")
 
     def text(self) -> str:
         """The criterion in a few words: ``"sag 2.1 mm > limit 1 mm"``, or the message of a check."""

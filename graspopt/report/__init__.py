@@ -23,6 +23,9 @@ page shows its status, its line, every criterion with value and limit, the reaso
 diagnosis of a FAIL, the margins (the real safety factor) and every clamp's margin, and opens
 the colour map on the stress case that governs. It never judges again.
 
+Every string of a plan reaches the page through :func:`escape` (HTML text, attributes, and
+JSON inside ``<script>``): a shared plan JSON cannot put markup or script into the page.
+
 Meshes with more than ``max_faces`` faces are decimated (vertex clustering, each merged face
 keeps the largest stress of the faces it replaces), so that the page stays small.
 
@@ -31,7 +34,7 @@ plotly (the Python package, which builds the figures) is imported only inside :f
 """
 
 from .data import MAX_FACES, REPORT_FORMAT, case_names, report_data, stress_fields
-from .page import PLOTLY_JS_VERSION, plotly_js, render_html, write_report
+from .page import PLOTLY_JS_VERSION, escape, plotly_js, render_html, write_report
 
-__all__ = ["REPORT_FORMAT", "MAX_FACES", "PLOTLY_JS_VERSION", "report_data", "render_html", "write_report", "plotly_js", "stress_fields",
-           "case_names"]
+__all__ = ["REPORT_FORMAT", "MAX_FACES", "PLOTLY_JS_VERSION", "report_data", "render_html", "write_report", "plotly_js",
+           "stress_fields", "case_names", "escape"]
