@@ -9,7 +9,6 @@ from geometry alone: at least three non-collinear clamps.
 from __future__ import annotations
 
 import numpy as np
-from scipy.optimize import linprog
 
 from ._checks import GraspoptError
 from .quality import RANK_TOLERANCE, as_grasp, robust_hull, wrench_rank_full
@@ -71,6 +70,8 @@ def closure_margin(wrenches) -> float:
     margin : float
         ``-inf`` when the origin is outside the hull.
     """
+    from scipy.optimize import linprog  # here, not at the top: scipy.optimize is most of a cold import
+
     w = np.asarray(wrenches, dtype=float)
     h, dim = w.shape
     scale = np.abs(w).max() or 1.0

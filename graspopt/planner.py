@@ -23,20 +23,11 @@ import numpy as np
 
 from . import _checks
 from ._checks import GraspoptError
-from .closure import is_force_closure
-from .constraints import VIOLATION_KINDS, ClampModel, Constraints
-from .forces import FORCE_NORMS, ForceResult, clamp_forces, load_margin
-from .loads import acceleration_names, gravity_accelerations, point_load, problem_loads, sphere_directions
 from .units import GRAVITY, METHODS, UNITS, unit_scale
-from .fem import stress as stress_analysis
-from .fem.layout import OBJECTIVES, choose_layout
-from .grasp import ContactModel
-from .plans import ORIENTATION_SAMPLES, Plan, verdict_line
-from .part import Part
-from .optimizer import optimize
-from .problems import Problem, load_clamp, load_problem
-from .quality import evaluate, measure_names
-from .search import exhaustive, sample
+
+# The planning stack (trimesh, fcl, scipy's solvers, the kernels) is imported by the functions
+# that use it, so that ``import graspopt.planner`` (and the CLI's start) costs little more than
+# numpy: tests/test_planner.py checks that it loads no scipy.optimize, trimesh or numba.
 
 __all__ = ["plan", "CLAMP_PRESETS", "clamp_preset"]
 
@@ -73,6 +64,7 @@ def clamp_preset(name) -> ClampModel:
     >>> clamp_preset("small").throat_depth
     0.05
     """
+    from .constraints import ClampModel
     if name == "small":
         return ClampModel.small()
     if name == "medium":
@@ -91,6 +83,8 @@ def _jaws_fit(clamp, part) -> bool:
 
 def _clamp_choices(clamp, problem, part):
     """The clamp models to try, in order."""
+    from .constraints import ClampModel
+    from .problems import load_clamp
     if isinstance(clamp, ClampModel):
         return [clamp]
     if isinstance(clamp, (str, os.PathLike)) and str(clamp) != "auto":
@@ -114,6 +108,7 @@ def _axis_names(prefix=""):
 
 def _load_cases(part, factor, point_loads, orientations, loads):
     """(k, 6) load cases about the centre of mass and a name for each."""
+    from .loads import problem_loads
     if loads is not None:
         loads = _checks.finite_array("loads", loads)
         loads = np.atleast_2d(loads)
@@ -137,10 +132,12 @@ def _stress_accelerations(part, orientations):
     (``"any"``: they turn with the part, so the result does not depend on how the file is
     oriented, and the normal of a flat sheet, its worst bending case, is one of them) or along
     the world axes (``"axes"``, the paper's six)."""
+    from .loads import gravity_accelerations
     return gravity_accelerations(1.0, part.frame if orientations == "any" else None)
 
 
 def _stress_summary(result, factor, point_loads):
+    from .loads import acceleration_names
     along = ("the world axes" if np.allclose(np.abs(result.accelerations[::2]) / np.abs(result.accelerations).max(),
                                               np.eye(3), atol=1e-9) else "the part's principal axes")
     return {
@@ -161,6 +158,8 @@ def _stress_summary(result, factor, point_loads):
 
 
 def _resolve_part(problem_or_part):
+    from .part import Part
+    from .problems import Problem, load_problem
     if isinstance(problem_or_part, (str, os.PathLike)):
         problem_or_part = load_problem(problem_or_part)
     if isinstance(problem_or_part, Problem):
@@ -175,6 +174,7 @@ def _resolve_part(problem_or_part):
 
 def _clamp_poses(part, grasp, clamp, closing):
     """Per clamp: contact, approach, jaw axis, rotation and transform (the clamp frame)."""
+    from .constraints import ClampModel
     model = clamp if clamp is not None else ClampModel()
     transforms, edge = model.poses(part, grasp.points, grasp.normals, grasp.faces)
     scale = unit_scale(_units_of(part))
@@ -212,6 +212,8 @@ def _governing(forces, grasp, closing):
 
 def _diagnose(part, constraints, n, seed, grasp_kwargs):
     """Which constraint rejects the grasps, over random grasps, and the best near-feasible one."""
+    from .constraints import ClampModel, VIOLATION_KINDS
+    from .search import sample
     draws = sample(part, n, m=DIAGNOSIS_GRASPS, seed=seed, **grasp_kwargs)
     ok, kinds = constraints.feasible(part, draws.grasps, return_kinds=True)
     counts = {kind: int(np.sum(kinds == kind)) for kind in VIOLATION_KINDS}
@@ -241,6 +243,8 @@ def _diagnose(part, constraints, n, seed, grasp_kwargs):
 
 
 def _search(part, n, method, measure, seed, m, constraints, grasp_kwargs):
+    from .optimizer import optimize
+    from .search import exhaustive, sample
     if method == "optimize":
         return optimize(part, n, constraints=constraints, seed=seed, measure=measure, m=m, **grasp_kwargs)
     if method == "sample":
@@ -272,6 +276,8 @@ def _ranked_candidates(result, part, constraints):
 def _attempt(part, n, constraints, method, measure, seed, m, grasp_kwargs, loads, safety_factor, force_norm,
              max_force, progress, layout=None):
     """One search with one set of constraints and clamp count: the best grasp whose forces stay within the rating."""
+    from .forces import ForceResult, clamp_forces
+    from .quality import evaluate
     clamp = None if constraints is None else constraints.clamp
     label = "no constraints" if clamp is None else clamp.name
     start = time.perf_counter()
@@ -338,6 +344,7 @@ def _layout_options(objective, max_deflection, max_stress, safety_factor, part, 
     load cases as for the plan's stress (:func:`_stress_accelerations`); ``search``, the
     ``layout_options`` of :func:`plan`, are checked against :data:`LAYOUT_SEARCH_OPTIONS`.
     """
+    from .fem.layout import OBJECTIVES
     search = dict(search or {})
     unknown = sorted(set(search) - set(LAYOUT_SEARCH_OPTIONS))
     if unknown:
@@ -368,6 +375,8 @@ def _layout_options(objective, max_deflection, max_stress, safety_factor, part, 
 
 def _layout_candidates(part, n, constraints, candidates, measure, seed, m, grasp_kwargs, layout, progress):
     """The feasible layouts best for ``layout["objective"]``, best first, with the search's best among the sites."""
+    from .fem.layout import choose_layout
+    from .quality import evaluate
     start = time.perf_counter()
     search = {"m": max(m, LAYOUT_DRAWS), "verify": LAYOUT_VERIFIED, **layout["search"]}
     choice = choose_layout(part, n, layout["objective"], constraints=constraints, seed=seed,
@@ -508,6 +517,14 @@ def plan(problem_or_part, n_clamps=None, method=None, measure=None, constraints=
     >>> result.verdict["status"], result.margin >= 2.0 * (1 - 1e-6)
     ('PASS', True)
     """
+    from .closure import is_force_closure
+    from .constraints import Constraints
+    from .fem import stress as stress_analysis
+    from .forces import FORCE_NORMS, clamp_forces, load_margin
+    from .grasp import ContactModel
+    from .loads import point_load, sphere_directions
+    from .plans import ORIENTATION_SAMPLES, Plan, verdict_line
+    from .quality import evaluate, measure_names
     part, problem = _resolve_part(problem_or_part)
     defaults = {key: value for key, value in (problem.search if problem is not None else {}).items() if value is not None}
     method = defaults.get("method", "optimize") if method is None else method

@@ -330,3 +330,19 @@ def test_layout_search_options_are_parameters_of_choose_layout():
 def test_layout_options_are_checked():
     with pytest.raises(ValueError, match="layout_options"):
         go.plan("sheet", 4, objective="deflection", layout_options={"draws": 10})
+
+
+def test_importing_the_planner_loads_no_heavy_library():
+    """``import graspopt.planner`` (the CLI's start) costs little more than numpy: scipy.optimize,
+    trimesh (which imports scipy.optimize and networkx), fcl and numba load when a plan runs."""
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    heavy = ["scipy.optimize", "trimesh", "networkx", "fcl", "numba", "plotly", "gmsh", "skfem"]
+    code = ("import sys, graspopt.planner; before = [m for m in HEAVY if m in sys.modules]; "
+            "import scipy.optimize; print(before, 'scipy.optimize' in sys.modules)").replace("HEAVY", repr(heavy))
+    root = str(Path(go.__file__).parent.parent)
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True,
+                          env={**__import__("os").environ, "PYTHONPATH": root})
+    assert done.stdout.split() == ["[]", "True"], done.stdout + done.stderr
