@@ -32,6 +32,8 @@ _API = {
     "Violation": "constraints",
     "StressResult": "fem",
     "stress": "fem",
+    "LayoutOptions": "layouts",
+    "choose_layout": "layouts",
     "clamp_scene": "figures",
     "plot_clamp_model": "figures",
     "plot_scene": "figures",
@@ -78,7 +80,7 @@ _API = {
 }
 
 #: The modules reachable as attributes (``go.shapes``, ``go.constraints``, ...).
-_MODULES = ("closure", "constraints", "executor", "fem", "figures", "forces", "grasp", "loads", "meshfile", "optimizer", "part", "planar", "planner", "plans", "problems", "quality", "report", "search", "shapes", "units")
+_MODULES = ("closure", "constraints", "executor", "fem", "figures", "forces", "grasp", "layouts", "loads", "meshfile", "optimizer", "part", "planar", "planner", "plans", "problems", "quality", "report", "search", "shapes", "units")
 
 
 
@@ -111,6 +113,8 @@ __all__ = [
     # loads, forces, stress
     "gravity_loads", "gravity_accelerations", "point_load", "problem_loads", "sphere_directions",
     "clamp_forces", "load_margin", "ForceResult", "stress", "StressResult",
+    # layouts that keep the sheet flat
+    "choose_layout", "LayoutOptions",
     # plans and pictures
     "plan", "Plan", "clamp_scene", "plot_scene", "save_scene", "plot_clamp_model",
     # units and errors

@@ -12,7 +12,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
-__all__ = ["segment_distances", "box_pair_distances", "clamp_pair_min_distances", "contact_poses", "near_pairs",
+__all__ = ["SegmentIndex", "segment_distances", "box_pair_distances", "clamp_pair_min_distances", "contact_poses", "near_pairs",
            "unique_rows", "INSERTION_ROWS", "SERIAL_BELOW"]
 
 #: Work items (point-segment or box pairs x 256) below which a kernel runs on one thread: a
@@ -23,32 +23,143 @@ SERIAL_BELOW = 1 << 16
 
 
 @njit(cache=True)
-def _segment_one(points, p, start, delta, length_sq, distance, offset):
-    """The nearest segment to point p (the loop body of both segment kernels)."""
-    px, py, pz = points[p, 0], points[p, 1], points[p, 2]
-    best, bx, by, bz = np.inf, 0.0, 0.0, 0.0
-    for s in range(start.shape[0]):
-        rx, ry, rz = px - start[s, 0], py - start[s, 1], pz - start[s, 2]
-        t = (rx * delta[s, 0] + ry * delta[s, 1] + rz * delta[s, 2]) / length_sq[s]
-        t = min(max(t, 0.0), 1.0)
-        ox, oy, oz = rx - t * delta[s, 0], ry - t * delta[s, 1], rz - t * delta[s, 2]
-        d = ox * ox + oy * oy + oz * oz
-        if d < best:
-            best, bx, by, bz = d, ox, oy, oz
-    distance[p] = np.sqrt(best)
-    offset[p, 0], offset[p, 1], offset[p, 2] = bx, by, bz
-
-
-@njit(cache=True, parallel=True)
-def _segment_distances(points, start, delta, length_sq, distance, offset):
-    for p in prange(points.shape[0]):
-        _segment_one(points, p, start, delta, length_sq, distance, offset)
+def _segment_try(px, py, pz, s, start, delta, length_sq, best, best_s, out):
+    """Distance^2 from a point to segment s; (best, best_s) updated when it is nearer, or as
+    near and of a lower index (the first of equal ones, as a scan in index order finds it)."""
+    rx, ry, rz = px - start[s, 0], py - start[s, 1], pz - start[s, 2]
+    t = (rx * delta[s, 0] + ry * delta[s, 1] + rz * delta[s, 2]) / length_sq[s]
+    t = min(max(t, 0.0), 1.0)
+    ox, oy, oz = rx - t * delta[s, 0], ry - t * delta[s, 1], rz - t * delta[s, 2]
+    d = ox * ox + oy * oy + oz * oz
+    if d < best or (d == best and s < best_s):
+        out[0], out[1], out[2] = ox, oy, oz
+        return d, s
+    return best, best_s
 
 
 @njit(cache=True)
-def _segment_distances_serial(points, start, delta, length_sq, distance, offset):
+def _segment_one(points, p, start, delta, length_sq, lo, step, shape, cell_start, items, reach, distance, offset):
+    """The nearest segment to point p (the loop body of both segment kernels).
+
+    The segments are binned in a uniform grid (:class:`SegmentIndex`): the cells are visited in
+    rings of growing Chebyshev index distance around the point's cell, and the search stops
+    once the nearest distance found is at most ``ring * reach``, a lower bound on the distance
+    of any segment in a farther ring (exact: the same segment, distance and offset as a scan of
+    every segment)."""
+    px, py, pz = points[p, 0], points[p, 1], points[p, 2]
+    best, best_s = np.inf, -1
+    out = np.zeros(3)
+    nx, ny, nz = shape[0], shape[1], shape[2]
+    cx = min(max(int(np.floor((px - lo[0]) / step[0])), 0), nx - 1) if np.isfinite(px) else 0
+    cy = min(max(int(np.floor((py - lo[1]) / step[1])), 0), ny - 1) if np.isfinite(py) else 0
+    cz = min(max(int(np.floor((pz - lo[2]) / step[2])), 0), nz - 1) if np.isfinite(pz) else 0
+    rings = max(cx, nx - 1 - cx, cy, ny - 1 - cy, cz, nz - 1 - cz)
+    for r in range(rings + 1):
+        for ix in range(max(cx - r, 0), min(cx + r, nx - 1) + 1):
+            for iy in range(max(cy - r, 0), min(cy + r, ny - 1) + 1):
+                shell = abs(ix - cx) == r or abs(iy - cy) == r
+                iz = max(cz - r, 0)
+                while iz <= min(cz + r, nz - 1):
+                    if shell or abs(iz - cz) == r:
+                        cell = (ix * ny + iy) * nz + iz
+                        for k in range(cell_start[cell], cell_start[cell + 1]):
+                            best, best_s = _segment_try(px, py, pz, items[k], start, delta, length_sq, best, best_s, out)
+                        iz += 1
+                    else:  # inside the shell: jump to its far face
+                        iz = cz + r
+        if best_s >= 0 and np.sqrt(best) < r * reach:
+            break
+    if best_s < 0:  # no segment (NaN coordinates): the scan's answer
+        best = np.inf
+        out[:] = 0.0
+    distance[p] = np.sqrt(best)
+    offset[p, 0], offset[p, 1], offset[p, 2] = out[0], out[1], out[2]
+
+
+@njit(cache=True, parallel=True)
+def _segment_distances(points, start, delta, length_sq, lo, step, shape, cell_start, items, reach, distance, offset):
+    for p in prange(points.shape[0]):
+        _segment_one(points, p, start, delta, length_sq, lo, step, shape, cell_start, items, reach, distance, offset)
+
+
+@njit(cache=True)
+def _segment_distances_serial(points, start, delta, length_sq, lo, step, shape, cell_start, items, reach, distance,
+                              offset):
     for p in range(points.shape[0]):
-        _segment_one(points, p, start, delta, length_sq, distance, offset)
+        _segment_one(points, p, start, delta, length_sq, lo, step, shape, cell_start, items, reach, distance, offset)
+
+
+@njit(cache=True)
+def _bin_segments(start, delta, lo, step, shape, count_only, cell_start, items):
+    """Count (``count_only``) or list the segments of each grid cell their bounding box meets."""
+    nx, ny, nz = shape[0], shape[1], shape[2]
+    fill = cell_start[:-1].copy()
+    for s in range(start.shape[0]):
+        low = np.empty(3, dtype=np.int64)
+        high = np.empty(3, dtype=np.int64)
+        for a in range(3):
+            u, v = start[s, a], start[s, a] + delta[s, a]
+            low[a] = min(max(int(np.floor((min(u, v) - lo[a]) / step[a])), 0), shape[a] - 1)
+            high[a] = min(max(int(np.floor((max(u, v) - lo[a]) / step[a])), 0), shape[a] - 1)
+        for ix in range(low[0], high[0] + 1):
+            for iy in range(low[1], high[1] + 1):
+                for iz in range(low[2], high[2] + 1):
+                    cell = (ix * ny + iy) * nz + iz
+                    if count_only:
+                        cell_start[cell + 1] += 1
+                    else:
+                        items[fill[cell]] = s
+                        fill[cell] += 1
+
+
+class SegmentIndex:
+    """Segments prepared for :func:`segment_distances` and :func:`contact_poses`: their starts,
+    deltas and squared lengths, binned in a uniform grid of about one cell per segment.
+
+    Parameters
+    ----------
+    segments : (e, 2, 3) float
+        End points; e >= 1, finite.
+
+    Examples
+    --------
+    >>> index = SegmentIndex(np.array([[[0.0, 0, 0], [1.0, 0, 0]], [[0.0, 1, 0], [1.0, 1, 0]]]))
+    >>> index.shape.tolist(), len(index.start)
+    ([2, 2, 1], 2)
+    """
+
+    def __init__(self, segments):
+        segments = np.asarray(segments, dtype=float)
+        self.start = np.ascontiguousarray(segments[:, 0])
+        self.delta = np.ascontiguousarray(segments[:, 1] - segments[:, 0])
+        self.length_sq = np.maximum((self.delta**2).sum(axis=1), 1e-300)
+        ends = segments.reshape(-1, 3)
+        self.lo = ends.min(axis=0)
+        extent = ends.max(axis=0) - self.lo
+        span = max(float(extent.max()), 1e-300)
+        # cells of side h, about one per segment, over the axes the segments span more than h
+        active, h = extent > 0, span
+        for _ in range(3):
+            if not active.any():
+                break
+            h = (np.prod(extent[active]) / len(segments)) ** (1.0 / int(active.sum()))
+            if np.all(extent[active] >= h):
+                break
+            active &= extent >= h
+        self.shape = np.where(active, np.clip(np.ceil(extent / max(h, 1e-300)), 1, 512), 1).astype(np.int64)
+        self.step = np.where(self.shape > 1, extent / self.shape, span) * (1.0 + 1e-12)
+        # a segment r rings away lies more than r steps away along an axis of several cells
+        self.reach = float(self.step[self.shape > 1].min()) * (1.0 - 1e-9) if np.any(self.shape > 1) else np.inf
+        self.cell_start = np.zeros(int(np.prod(self.shape)) + 1, dtype=np.int64)
+        _bin_segments(self.start, self.delta, self.lo, self.step, self.shape, True, self.cell_start, self.cell_start)
+        np.cumsum(self.cell_start, out=self.cell_start)
+        self.items = np.empty(int(self.cell_start[-1]), dtype=np.int64)
+        _bin_segments(self.start, self.delta, self.lo, self.step, self.shape, False, self.cell_start, self.items)
+
+    def arrays(self):
+        """The kernels' arguments, in their order."""
+        return (self.start, self.delta, self.length_sq, self.lo, self.step, self.shape, self.cell_start, self.items,
+                self.reach)
 
 
 def segment_distances(points, segments):
@@ -57,8 +168,8 @@ def segment_distances(points, segments):
     Parameters
     ----------
     points : (p, 3) float
-    segments : (e, 2, 3) float
-        End points; e >= 1.
+    segments : (e, 2, 3) float or SegmentIndex
+        End points (e >= 1), or their :class:`SegmentIndex` (built once, reused).
 
     Returns
     -------
@@ -72,14 +183,13 @@ def segment_distances(points, segments):
     >>> d, o
     (array([2.]), array([[0., 2., 0.]]))
     """
+    index = segments if isinstance(segments, SegmentIndex) else SegmentIndex(segments)
     points = np.ascontiguousarray(points, dtype=float)
-    start = np.ascontiguousarray(segments[:, 0], dtype=float)
-    delta = np.ascontiguousarray(segments[:, 1] - segments[:, 0], dtype=float)
-    length_sq = np.maximum((delta**2).sum(axis=1), 1e-300)
     distance = np.empty(len(points))
     offset = np.empty((len(points), 3))
-    kernel = _segment_distances if len(points) * len(start) >= SERIAL_BELOW else _segment_distances_serial
-    kernel(points, start, delta, length_sq, distance, offset)
+    work = len(points) * max(len(index.items) // max(len(index.cell_start) - 1, 1), 1) * 27
+    kernel = _segment_distances if work >= SERIAL_BELOW else _segment_distances_serial
+    kernel(points, *index.arrays(), distance, offset)
     return distance, offset
 
 
@@ -331,10 +441,11 @@ def clamp_pair_min_distances(world, rotations, half, first, second, cutoff=np.in
 
 
 @njit(cache=True)
-def _contact_poses(points, normals, start, delta, length_sq, transforms, distance):
+def _contact_poses(points, normals, start, delta, length_sq, lo, step, shape, cell_start, items, reach, transforms,
+                   distance):
     offset = np.empty((points.shape[0], 3))
     for p in range(points.shape[0]):
-        _segment_one(points, p, start, delta, length_sq, distance, offset)
+        _segment_one(points, p, start, delta, length_sq, lo, step, shape, cell_start, items, reach, distance, offset)
         nx, ny, nz = normals[p, 0], normals[p, 1], normals[p, 2]
         norm = np.sqrt(nx * nx + ny * ny + nz * nz)
         if norm < 1e-12:
@@ -379,8 +490,8 @@ def contact_poses(points, normals, segments):
     ----------
     points, normals : (k, 3) float
         Contacts and their surface normals.
-    segments : tuple
-        ``(start, delta, length_sq)`` of the free edges, as :func:`segment_distances` makes them.
+    segments : SegmentIndex
+        The free edges.
 
     Returns
     -------
@@ -389,8 +500,7 @@ def contact_poses(points, normals, segments):
 
     Examples
     --------
-    >>> ends = np.array([[[0.0, 0, 0], [2.0, 0, 0]]])
-    >>> segments = ends[:, 0], ends[:, 1] - ends[:, 0], np.array([4.0])
+    >>> segments = SegmentIndex(np.array([[[0.0, 0, 0], [2.0, 0, 0]]]))
     >>> transforms, distance = contact_poses(np.array([[1.0, 0.1, 0.0]]), np.array([[0.0, 0.0, 1.0]]), segments)
     >>> transforms[0, :3, 0], distance      # the approach runs from the edge inward
     (array([0., 1., 0.]), array([0.1]))
@@ -399,7 +509,7 @@ def contact_poses(points, normals, segments):
     normals = np.ascontiguousarray(normals, dtype=float)
     transforms = np.empty((len(points), 4, 4))
     distance = np.empty(len(points))
-    if not _contact_poses(points, normals, *segments, transforms, distance):
+    if not _contact_poses(points, normals, *segments.arrays(), transforms, distance):
         return None, None
     return transforms, distance
 

@@ -457,16 +457,19 @@ def _region_margins(constraints, points, h):
 
 
 def _cheap_margins(constraints, part, points, h):
-    """Reach and keep-out region margins of contacts (k, 3), with their gradients.
+    """Reach, pad and keep-out region margins of contacts (k, 3), with their gradients.
 
     Returns the reach margin ``throat_depth - edge distance`` (k,), the direction along which
-    it shrinks (k, 3), and the keep-out margins (k, r) with their gradients (k, r, 3).
+    it shrinks (k, 3), and the other margins (k, r) with their gradients (k, r, 3): first the
+    pad's on the sheet, ``edge distance - (pad_size / 2 - max_pad_overhang)``, which grows
+    away from the edge, then the keep-out regions'.
     """
     distance, away = part.edge_distance(points, return_direction=True)
+    pad = distance - (0.5 * constraints.clamp.pad_size - constraints.max_pad_overhang)
+    regions, region_grad = pad[:, None], away[:, None, :]
     if constraints.keep_out_regions:
-        regions, region_grad = _region_margins(constraints, points, h)
-    else:
-        regions, region_grad = np.zeros((len(points), 0)), np.zeros((len(points), 0, 3))
+        margins, gradient = _region_margins(constraints, points, h)
+        regions, region_grad = np.concatenate([regions, margins], 1), np.concatenate([region_grad, gradient], 1)
     return constraints.clamp.throat_depth - distance, away, regions, region_grad
 
 
@@ -537,8 +540,10 @@ def optimize(part, n_clamps, constraints=None, start=None, seed=None, measure="s
         Smallest step length, m (default 1e-4 of the largest characteristic length).
     inset : float, optional
         How far clamps stay from free edges (and keep-out faces), m; default 1e-3 of the largest
-        characteristic length. On the edge itself a clamp's approach direction (from the
-        nearest edge) is undefined and the clamp model falls back to an arbitrary one.
+        characteristic length, and with ``constraints`` at least the distance that keeps a
+        pad on the sheet (``pad_size / 2 - max_pad_overhang``). On the edge itself a clamp's
+        approach direction (from the nearest edge) is undefined and the clamp model falls back
+        to an arbitrary one.
     contact, mu, cone_edges : optional
         Contact model; defaults from a Problem, else ``"clamp"``, 0.5, 8.
 
@@ -580,6 +585,8 @@ def optimize(part, n_clamps, constraints=None, start=None, seed=None, measure="s
     inset = 1e-3 * scale if inset is None else float(inset)
     if not (np.isfinite(inset) and inset >= 0):
         raise GraspoptError(f"inset: expected a length >= 0, got {inset!r}")
+    if constraints is not None:  # the walker keeps the pads on the sheet (Constraints' "pad_overhang")
+        inset = max(inset, 0.5 * constraints.clamp.pad_size - constraints.max_pad_overhang)
     if not (np.isfinite(step) and step > 0):
         raise GraspoptError(f"step: expected a positive length, got {step!r}")
     if not (np.isfinite(tol) and 0 < tol <= step):

@@ -247,11 +247,23 @@ class Part:
 
     @cached_property
     def hull_vertices(self) -> np.ndarray:
-        """(h, 3) float: vertices of the part's convex hull (enough to find radii about any centre)."""
+        """(h, 3) float: vertices of the part's convex hull (enough to find radii about any centre).
+
+        qhull's extreme points (``scipy.spatial.ConvexHull``), without the hull mesh that
+        ``trimesh``'s ``convex_hull`` builds and re-winds (seconds on a 10,000-face part).
+        """
+        from scipy.spatial import ConvexHull, QhullError
+
+        vertices = np.asarray(self.mesh.vertices)
         try:
-            return np.asarray(self.mesh.convex_hull.vertices)
-        except Exception:  # flat or degenerate hull: every vertex is still a valid support point
-            return np.asarray(self.mesh.vertices)
+            return vertices[np.sort(ConvexHull(vertices).vertices)]
+        except (QhullError, ValueError):  # a flat part: the hull of the vertices in their plane
+            centred = vertices - vertices.mean(axis=0)
+            try:
+                plane = np.linalg.svd(centred, full_matrices=False)[2][:2]
+                return vertices[np.sort(ConvexHull(centred @ plane.T).vertices)]
+            except (QhullError, ValueError, np.linalg.LinAlgError):  # degenerate: every vertex is a support point
+                return vertices
 
     # -- surface helpers ----------------------------------------------------------------
     @cached_property
@@ -352,6 +364,14 @@ class Part:
         """(e, 2, 3) float: end points of the boundary edges, m."""
         return self.mesh.vertices[self.free_edges]
 
+    @cached_property
+    def free_edge_index(self):
+        """The free edges binned for nearest-edge queries (:class:`graspopt._distances.SegmentIndex`;
+        needs at least one free edge)."""
+        from ._distances import SegmentIndex  # numba: imported on first use
+
+        return SegmentIndex(self.free_edge_segments)
+
     def edge_distance(self, points, return_direction=False):
         """Distance from points to the nearest free (boundary) edge.
 
@@ -380,14 +400,13 @@ class Part:
         if points.shape[-1:] != (3,):
             raise GraspoptError(f"points: expected shape (..., 3), got {points.shape}")
         flat = points.reshape(-1, 3)
-        segments = self.free_edge_segments
-        if len(segments) == 0:
+        if len(self.free_edge_segments) == 0:
             distance = np.full(len(flat), np.inf)
             direction = np.zeros_like(flat)
         else:
             from ._distances import segment_distances  # numba: imported on first use
 
-            distance, best = segment_distances(flat, segments)
+            distance, best = segment_distances(flat, self.free_edge_index)
             norm = np.linalg.norm(best, axis=1, keepdims=True)
             direction = np.where(norm > 0, best / np.where(norm > 0, norm, 1.0), 0.0)
         distance = distance.reshape(points.shape[:-1])

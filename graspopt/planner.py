@@ -46,6 +46,7 @@ _VERDICT_TOLERANCE = 1e-6
 
 _ADVICE = {
     "reach": "a clamp with a deeper throat (clamp='large', --clamp large) or fewer clamps",
+    "pad_overhang": "a clamp with smaller pads (clamp='small', --clamp small, or a FILE.toml with a smaller pad_size)",
     "keep_out": "a smaller keep-out region",
     "workspace": "a larger workspace or a robot base closer to the part",
     "collision_part": "a smaller clamp (clamp='small', --clamp small)",
@@ -232,6 +233,8 @@ def _diagnose(part, constraints, n, seed, grasp_kwargs):
         advice = _ADVICE[binding]
         if "clamp='small'" in advice and clamp.jaw_width <= ClampModel.small().jaw_width:
             advice = "fewer clamps (n_clamps, --clamps) or a clamp smaller than the presets (--clamp FILE.toml)"
+        if binding == "pad_overhang" and clamp.pad_size <= ClampModel.small().pad_size:
+            advice = "a clamp with pads smaller than the presets' (--clamp FILE.toml with a smaller pad_size)"
         if binding == "reach" and clamp.throat_depth >= ClampModel.large().throat_depth:
             advice = ("a clamp with a deeper throat than the presets (clamp='FILE.toml', --clamp FILE.toml), "
                       "fewer clamps, or a part with free edges (a closed solid has none)")
@@ -329,7 +332,7 @@ LAYOUT_DRAWS = 2000
 #: The best layouts re-ranked by a full go.stress solve (the evaluator's mesh is coarse at the pads).
 LAYOUT_VERIFIED = 10
 
-#: The search options ``plan(layout_options=...)`` passes to :func:`choose_layout`.
+#: The search options ``plan(layout_options=...)`` passes to :func:`choose_layout` (:class:`LayoutOptions` fields).
 LAYOUT_SEARCH_OPTIONS = ("m", "verify", "starts", "refine_rounds", "global_rounds", "neighbours", "exhaustive_limit",
                          "keep", "calibration_rounds", "surface_samples")
 
@@ -344,7 +347,7 @@ def _layout_options(objective, max_deflection, max_stress, safety_factor, part, 
     load cases as for the plan's stress (:func:`_stress_accelerations`); ``search``, the
     ``layout_options`` of :func:`plan`, are checked against :data:`LAYOUT_SEARCH_OPTIONS`.
     """
-    from .fem.layout import OBJECTIVES
+    from .layouts import OBJECTIVES
     search = dict(search or {})
     unknown = sorted(set(search) - set(LAYOUT_SEARCH_OPTIONS))
     if unknown:
@@ -375,7 +378,7 @@ def _layout_options(objective, max_deflection, max_stress, safety_factor, part, 
 
 def _layout_candidates(part, n, constraints, candidates, measure, seed, m, grasp_kwargs, layout, progress):
     """The feasible layouts best for ``layout["objective"]``, best first, with the search's best among the sites."""
-    from .fem.layout import choose_layout
+    from .layouts import choose_layout
     from .quality import evaluate
     start = time.perf_counter()
     search = {"m": max(m, LAYOUT_DRAWS), "verify": LAYOUT_VERIFIED, **layout["search"]}
@@ -419,7 +422,7 @@ def plan(problem_or_part, n_clamps=None, method=None, measure=None, constraints=
         Default the problem's ``[search] n_clamps`` (else 4). ``"auto"``: the fewest clamps
         from 3 to ``max_clamps`` whose plan passes. With ``max_deflection`` or ``max_stress``
         given, the count comes from the layout trade-off: for each count in turn the layouts
-        are chosen by :func:`graspopt.fem.choose_layout` (``objective="sdqm"`` becomes the best
+        are chosen by :func:`graspopt.choose_layout` (``objective="sdqm"`` becomes the best
         SDQM within the limits, the stress limit defaulting to yield / ``safety_factor``), a
         count whose best layout (re-checked by :func:`graspopt.stress`) exceeds a limit is
         skipped, and the first whose plan passes is kept; each attempt's ``within_limits`` is
@@ -483,14 +486,14 @@ def plan(problem_or_part, n_clamps=None, method=None, measure=None, constraints=
         at most ``max_deflection`` and stress at most ``max_stress``. The last three evaluate
         every (or ``LAYOUT_DRAWS`` random) feasible layout of face-centroid sites plus the
         search's best grasp exactly with :class:`graspopt.fem.LayoutEvaluator`
-        (:func:`graspopt.fem.choose_layout`), re-rank the best ``LAYOUT_VERIFIED`` with a full
+        (:func:`graspopt.choose_layout`), re-rank the best ``LAYOUT_VERIFIED`` with a full
         :func:`graspopt.stress` solve each, and put the Pareto front of SDQM against sag in
         ``plan.tradeoff`` (and ``plan.search["layout"]``).
     max_stress : float, optional
         Largest allowed von Mises stress for the layout choice, Pa; with
         ``objective="constrained"`` the default is yield / ``safety_factor``.
     layout_options : dict, optional
-        Search options of the layout choice, passed to :func:`graspopt.fem.choose_layout`:
+        Search options of the layout choice, passed to :func:`graspopt.choose_layout`:
         any of ``m`` (default ``LAYOUT_DRAWS``), ``verify`` (default ``LAYOUT_VERIFIED``),
         ``starts``, ``refine_rounds``, ``global_rounds``, ``neighbours``, ``exhaustive_limit``,
         ``keep``, ``calibration_rounds``, ``surface_samples`` (continuous refinement off the

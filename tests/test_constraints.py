@@ -887,3 +887,92 @@ def test_near_pairs_equal_the_numpy_formulation(rng):
         np.testing.assert_array_equal(got[0], np.nonzero(near)[0])
         np.testing.assert_array_equal(got[1], np.stack([unique // k, unique % k], axis=1).reshape(-1, 2))
         np.testing.assert_array_equal(got[2], which.reshape(-1))
+
+
+# -- pads on the sheet (issue 24, item 6) -------------------------------------------------------
+
+
+def disc_off_the_plate(centres, radius, lo=0.0, hi=1.0, samples=20000):
+    """Independent measure: the share of each pad disc (z = 0) outside the square [lo, hi]^2, by sampling."""
+    rng = np.random.default_rng(3)
+    r, angle = radius * np.sqrt(rng.random(samples)), 2 * np.pi * rng.random(samples)
+    offsets = np.column_stack([r * np.cos(angle), r * np.sin(angle)])
+    xy = np.asarray(centres)[:, None, :2] + offsets
+    return np.mean(np.any((xy < lo) | (xy > hi), axis=-1), axis=1)
+
+
+@pytest.mark.parametrize("clamp_name", sorted(FAST_CLAMPS))
+def test_pads_centred_a_fraction_of_a_millimetre_from_a_free_edge_are_refused(flat, clamp_name):
+    """Contacts 0.1-0.5 mm from the free edge (half the pad in the air) are refused by every
+    check; contacts whose pad lies on the sheet, within the throat, are accepted."""
+    clamp = FAST_CLAMPS[clamp_name]()
+    cons = go.Constraints(clamp=clamp)
+    edge = np.array([[0.5, d, 0.0] for d in (1e-4, 2.5e-4, 5e-4)] + [[d, 0.3, 0.0] for d in (1e-4, 5e-4)])
+    inside = np.array([[0.5, 0.5 * clamp.pad_size + 1e-3, 0.0], [0.6, 0.5 * clamp.throat_depth, 0.0],
+                       [0.5 * clamp.pad_size - 0.5 * cons.max_pad_overhang, 0.7, 0.0]])  # the last within tolerance
+    overhang = go.constraints.pad_overhang(flat, np.r_[edge, inside], clamp)
+    np.testing.assert_allclose(overhang[:5], 0.5 * clamp.pad_size - np.r_[edge[:3, 1], edge[3:, 0]], atol=1e-12)
+    np.testing.assert_allclose(overhang[5:], [0.0, 0.0, 0.5 * cons.max_pad_overhang], atol=1e-12)
+    assert np.all(disc_off_the_plate(edge, 0.5 * clamp.pad_size) > 0.4)  # ~half of each pad off the sheet
+    assert np.all(disc_off_the_plate(inside[:2], 0.5 * clamp.pad_size) == 0)
+    for point in edge:
+        report = cons.check(flat, grasp(point, [1.0 - 0.5 * clamp.throat_depth, 0.8, 0.0]))
+        assert not report.ok and kinds(report, 0) == {"pad_overhang"} and kinds(report, 1) == set()
+        (violation,) = report.violations
+        assert violation.clearance == pytest.approx(cons.max_pad_overhang - (0.5 * clamp.pad_size - min(point[:2])))
+    faces = flat.mesh.nearest.on_surface(np.r_[edge, inside])[2]
+    assert not cons.contact_feasible(flat, faces[:5], _barycentric(flat, faces[:5], edge)).any()
+    assert cons.contact_feasible(flat, faces[5:], _barycentric(flat, faces[5:], inside)).all()
+    far = np.broadcast_to([1.0 - 0.5 * clamp.throat_depth, 0.8, 0.0], (8, 3))
+    pairs = go.Grasp(np.stack([np.r_[edge, inside], far], axis=1), np.broadcast_to(UP, (8, 2, 3)))
+    ok, found = cons.feasible(flat, pairs, return_kinds=True)
+    assert list(ok) == [False] * 5 + [True] * 3 and set(found[:5]) == {"pad_overhang"}
+    loose = go.Constraints(clamp=clamp, max_pad_overhang=clamp.pad_size)  # the tolerance is the user's
+    assert loose.feasible(flat, pairs).all()
+
+
+def _barycentric(part, faces, points):
+    return trimesh.triangles.points_to_barycentric(part.mesh.triangles[faces], points)
+
+
+def test_every_search_keeps_the_pads_on_the_sheet(flat):
+    """sample, exhaustive and optimize place no pad over a free edge (beyond the tolerance),
+    though without the check the best grasps sit on the edges."""
+    clamp = go.ClampModel()
+    cons = go.Constraints(clamp=clamp)
+    limit = 0.5 * clamp.pad_size - cons.max_pad_overhang
+    coarse = go.Part(sheet_mesh(nu=11, nv=11), thickness=T)
+    for result, part in [(go.sample(flat, 3, m=3000, seed=1, constraints=cons), flat),
+                         (go.exhaustive(coarse, 3, constraints=cons), coarse),
+                         (go.optimize(flat, 3, seed=1, m=500, constraints=cons), flat)]:
+        assert result.feasible
+        assert np.all(part.edge_distance(result.grasp.points) >= limit - 1e-12)
+        assert np.all(go.constraints.pad_overhang(part, result.grasp.points, clamp) <= cons.max_pad_overhang + 1e-12)
+    free = go.optimize(flat, 3, seed=1, m=500, constraints=go.Constraints(clamp=clamp, max_pad_overhang=1.0))
+    assert np.min(flat.edge_distance(free.grasp.points)) < limit  # the check is what keeps them in
+
+
+@pytest.mark.parametrize("part_name", sorted(FAST_PARTS))
+def test_pad_verdicts_of_the_fast_path_equal_the_reference_near_edges(part_name):
+    """Contacts straddling the pad limit (holes included): the fast path's kinds are the reference's."""
+    part = FAST_PARTS[part_name]()
+    rng = np.random.default_rng(23)
+    for clamp in (go.ClampModel.small(), go.ClampModel.large()):
+        fast, reference = fast_and_reference(clamp)
+        near = np.flatnonzero(part.edge_distance(part.face_centroids) < 2 * clamp.pad_size)
+        grasps = part.grasp(rng.choice(near, size=(300, 2)), rng.dirichlet(np.ones(3), size=(300, 2)))
+        ok, found = fast.feasible(part, grasps, return_kinds=True)
+        ok_ref, found_ref = reference.feasible(part, grasps, return_kinds=True)
+        np.testing.assert_array_equal(found, found_ref)
+        np.testing.assert_array_equal(ok, ok_ref)
+        assert "pad_overhang" in set(found)
+        overhang = go.constraints.pad_overhang(part, grasps.points, clamp).max(axis=1)
+        assert np.all(~ok[overhang > fast.max_pad_overhang])
+        assert [fast.check(part, grasps[i]).ok for i in range(40)] == list(ok[:40])
+
+
+def test_max_pad_overhang_is_checked():
+    with pytest.raises(go.GraspoptError, match="max_pad_overhang"):
+        go.Constraints(max_pad_overhang=-1e-3)
+    with pytest.raises(go.GraspoptError, match="clamp"):
+        go.constraints.pad_overhang(go.load_problem("sheet").part, [[0, 0, 0]], clamp="large")

@@ -43,6 +43,7 @@ LAYERS = [
     "_force_programs",
     "forces",
     "fem",
+    "layouts",
     "figures",
     "problems",
     "plans",
@@ -55,6 +56,8 @@ LAYERS = [
 #: Upward imports allowed on purpose, each with its reason (a lazy import inside a function).
 ALLOWED_UPWARD = {
     ("graspopt.plans", "graspopt.report"): "Plan.to_html, the contract's shortcut to the report layer above",
+    ("graspopt.fem", "graspopt.layouts"): "graspopt.fem.choose_layout, the old name of the layout search (lazy)",
+    ("graspopt.fem.layout", "graspopt.layouts"): "graspopt.fem.layout.choose_layout, the old name (lazy)",
 }
 
 PACKAGE = Path(graspopt.__file__).parent

@@ -243,8 +243,9 @@ def test_a_keep_out_corner_is_avoided():
     result = go.optimize(part, 4, constraints=constraints, seed=0)
     assert result.feasible and constraints.check(part, result.grasp).ok
     assert np.all(keep_out.signed_distance(result.grasp.points) > 0)
+    inset = 0.5 * constraints.clamp.pad_size - constraints.max_pad_overhang  # the pads stay on the sheet
     assert corners_found(result.grasp.points[np.argsort(-keep_out.signed_distance(result.grasp.points))[:3]],
-                         [[0, 0], [1, 0], [0, 1]], 0.01)
+                         [[inset, inset], [1 - inset, inset], [inset, 1 - inset]], 0.01)
     assert result.quality < 1 / 3
     # faces as keep-out: the walker cannot enter them
     faces = np.flatnonzero(np.linalg.norm(part.face_centroids - [1.0, 1.0, 0.0], axis=1) < 0.3)

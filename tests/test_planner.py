@@ -320,11 +320,10 @@ def test_auto_clamp_count_from_the_layout_tradeoff_when_a_sag_limit_is_given():
 
 
 def test_layout_search_options_are_parameters_of_choose_layout():
-    import inspect
 
     from graspopt.planner import LAYOUT_SEARCH_OPTIONS
 
-    assert set(LAYOUT_SEARCH_OPTIONS) <= set(inspect.signature(go.fem.choose_layout).parameters)
+    assert set(LAYOUT_SEARCH_OPTIONS) <= set(go.LayoutOptions.names())
 
 
 def test_layout_options_are_checked():

@@ -27,11 +27,12 @@ The checks, the violation kinds they report and the performance notes are in
 
 from .checker import Constraints
 from .regions import VIOLATION_KINDS, BoxRegion, Clearances, Feasibility, SphereRegion, Violation
-from .clamp import CLAMP_BOXES, ClampModel, approach_directions
+from .clamp import CLAMP_BOXES, PAD_OVERHANG_SHARE, ClampModel, approach_directions, pad_overhang
 from .collision import box_pair_distance, clamp_pair_distance
 
 __all__ = [
     "CLAMP_BOXES",
+    "PAD_OVERHANG_SHARE",
     "VIOLATION_KINDS",
     "ClampModel",
     "BoxRegion",
@@ -41,6 +42,7 @@ __all__ = [
     "Clearances",
     "Constraints",
     "approach_directions",
+    "pad_overhang",
     "box_pair_distance",
     "clamp_pair_distance",
 ]

@@ -112,19 +112,11 @@ class _PartState:
         self._mesh = part.mesh
         self._triangles = None
         self._part = weakref.ref(part)
-        self._segments = None
 
     def segments(self):
-        """The part's free edges as :func:`graspopt._distances.segment_distances` prepares them, or None."""
-        if self._segments is None:
-            ends = self._part().free_edge_segments
-            if len(ends) == 0:
-                self._segments = ()
-            else:
-                start = np.ascontiguousarray(ends[:, 0], dtype=float)
-                delta = np.ascontiguousarray(ends[:, 1] - ends[:, 0], dtype=float)
-                self._segments = (start, delta, np.maximum((delta**2).sum(axis=1), 1e-300))
-        return self._segments or None
+        """The part's free edges as a :class:`graspopt._distances.SegmentIndex`, or None."""
+        part = self._part()
+        return part.free_edge_index if len(part.free_edge_segments) else None
 
     def triangles(self):
         """The part's triangles as :func:`graspopt.constraints._proofs.boxes_apart_from_mesh` searches them."""

@@ -4,6 +4,10 @@ Checks, and the violation kinds they report (:data:`VIOLATION_KINDS`):
 
 ``"reach"``
     The contact is farther than ``throat_depth`` from a free edge (``Part.edge_distance``).
+``"pad_overhang"``
+    The pad hangs over a free edge by more than ``max_pad_overhang``: its footprint, the disc
+    of radius ``pad_size / 2`` about the contact, must lie on the sheet
+    (:func:`graspopt.constraints.pad_overhang`).
 ``"keep_out"``
     The contact lies on a keep-out face or inside a keep-out region.
 ``"workspace"``
@@ -56,7 +60,7 @@ from ..grasp import Grasp
 from ..part import Part
 from . import _fast
 from ._fast import _PADS, _PENDING, _UNKNOWN, _PartState
-from .clamp import CLAMP_BOXES, ClampModel
+from .clamp import CLAMP_BOXES, PAD_OVERHANG_SHARE, ClampModel
 from .collision import clamp_pair_distance, is_clear, mesh_object, signed_distance
 from .regions import (
     _REGIONS,
@@ -94,6 +98,11 @@ class Constraints:
         clamps, between clamps and obstacles, and of the link.
     link_radius : float
         Radius of the capsule modelling the robot link to a sphere workspace's base, m.
+    max_pad_overhang : float, optional
+        How far a pad may hang over a free edge, m (:func:`graspopt.constraints.pad_overhang`):
+        a contact closer than ``pad_size / 2 - max_pad_overhang`` to a free edge is a
+        ``"pad_overhang"`` violation. Default ``PAD_OVERHANG_SHARE * clamp.pad_size`` (a tenth
+        of the pad).
 
     Notes
     -----
@@ -116,7 +125,8 @@ class Constraints:
     array([ True])
     """
 
-    def __init__(self, clamp=None, obstacles=(), keep_out=(), workspace=None, min_clearance=0.0, link_radius=0.02):
+    def __init__(self, clamp=None, obstacles=(), keep_out=(), workspace=None, min_clearance=0.0, link_radius=0.02,
+                 max_pad_overhang=None):
         if clamp is None:
             clamp = ClampModel()
         if not isinstance(clamp, ClampModel):
@@ -130,6 +140,8 @@ class Constraints:
         self.workspace = workspace
         self.min_clearance = min_clearance
         self.link_radius = _checks.positive("link_radius", link_radius)
+        self.max_pad_overhang = (PAD_OVERHANG_SHARE * clamp.pad_size if max_pad_overhang is None
+                                 else _checks.nonnegative("max_pad_overhang", max_pad_overhang))
         self.keep_out_faces.setflags(write=False)
         self._reset_caches()
 
@@ -167,7 +179,7 @@ class Constraints:
             f"<Constraints {self.clamp.name} throat={self.clamp.throat_depth:g} m, "
             f"{len(self.obstacles)} obstacles, {len(self.keep_out_regions)} keep-out regions, "
             f"{len(self.keep_out_faces)} keep-out faces, workspace={type(self.workspace).__name__}, "
-            f"min_clearance={self.min_clearance:g} m>"
+            f"min_clearance={self.min_clearance:g} m, max_pad_overhang={self.max_pad_overhang:g} m>"
         )
 
     # -- plumbing ---------------------------------------------------------------------------
@@ -208,12 +220,17 @@ class Constraints:
         return np.asarray(faces, dtype=np.int64)
 
     def _contact_frames(self, part, points, normals, faces):
-        """Vectorised per-contact quantities: transforms, edge distance, reach/keep-out/workspace margins."""
+        """Vectorised per-contact quantities: transforms, edge distance, reach/pad/keep-out/workspace margins.
+
+        The pad margin is ``max_pad_overhang - overhang`` wherever the pad overhangs (and
+        positive elsewhere): ``edge distance - (pad_size / 2 - max_pad_overhang)``.
+        """
         if self._fast:
             transforms, distance = _fast._poses(self, part, points, normals, faces)
         else:
             transforms, distance = self.clamp.poses(part, points, normals, faces)
         reach = self.clamp.throat_depth - distance
+        pad = distance - (0.5 * self.clamp.pad_size - self.max_pad_overhang)
         keep_out = np.full(len(points), np.inf)
         for region in self.keep_out_regions:
             keep_out = np.minimum(keep_out, region.signed_distance(points))
@@ -223,7 +240,7 @@ class Constraints:
             on_keep_out_face = np.isin(faces, self.keep_out_faces)
         mounts = transforms[:, :3, :3] @ self.clamp.mount + points
         workspace = np.full(len(points), np.inf) if self.workspace is None else -self.workspace.signed_distance(mounts)
-        return transforms, distance, reach, keep_out, on_keep_out_face, workspace, mounts
+        return transforms, distance, reach, pad, keep_out, on_keep_out_face, workspace, mounts
 
     def _link(self, mount):
         """The capsule from the workspace's base to ``mount``, or None."""
@@ -290,7 +307,8 @@ class Constraints:
     def contact_feasible(self, part, faces, barycentric=None) -> np.ndarray:
         """Which single contacts pass the checks that need no collision query.
 
-        Reach, keep-out (faces and regions) and workspace, vectorised over contacts. These
+        Reach, the pad on the sheet, keep-out (faces and regions) and workspace, vectorised
+        over contacts. These
         are necessary conditions: a contact failing them is in no feasible grasp, so a search
         may draw from the others without changing which grasps it accepts.
 
@@ -324,15 +342,17 @@ class Constraints:
         else:
             points = part.point_at(faces, np.asarray(barycentric, dtype=float).reshape(-1, 3))
         normals = part.face_normals[faces]
-        _, _, reach, keep_out, on_face, workspace, _ = self._contact_frames(part, points, normals, faces)
-        return (reach >= 0) & (keep_out > 0) & ~on_face & (workspace >= 0)
+        _, _, reach, pad, keep_out, on_face, workspace, _ = self._contact_frames(part, points, normals, faces)
+        return (reach >= 0) & (pad >= 0) & (keep_out > 0) & ~on_face & (workspace >= 0)
 
     def _cheap_codes(self, part, points, normals, faces):
-        """Frames, edge distances and the reach/keep-out/workspace verdict of contacts."""
-        transforms, distance, reach, keep_out, on_face, workspace, _ = self._contact_frames(part, points, normals, faces)
+        """Frames, edge distances and the reach/pad/keep-out/workspace verdict of contacts."""
+        transforms, distance, reach, pad, keep_out, on_face, workspace, _ = self._contact_frames(part, points, normals,
+                                                                                                faces)
         code = np.full(len(points), -1)
         code[workspace < 0] = VIOLATION_KINDS.index("workspace")
         code[(keep_out <= 0) | on_face] = VIOLATION_KINDS.index("keep_out")
+        code[pad < 0] = VIOLATION_KINDS.index("pad_overhang")
         code[reach < 0] = VIOLATION_KINDS.index("reach")
         return transforms, distance, code
 
@@ -538,7 +558,7 @@ class Constraints:
         self._validate(part, grasp, batched=False)
         n = grasp.n_contacts
         faces = self._contact_faces(part, grasp.faces, grasp.points)
-        transforms, distance, reach, keep_out, on_face, workspace, mounts = self._contact_frames(
+        transforms, distance, reach, pad, keep_out, on_face, workspace, mounts = self._contact_frames(
             part, grasp.points, grasp.normals, faces
         )
         state = self._state(part)
@@ -552,6 +572,8 @@ class Constraints:
         for i in range(n):
             if reach[i] < 0:
                 violations.append(Violation(i, "reach", float(reach[i])))
+            if pad[i] < 0:
+                violations.append(Violation(i, "pad_overhang", float(pad[i])))
             if on_face[i]:
                 violations.append(Violation(i, "keep_out", float("nan")))
             if keep_out[i] <= 0:

@@ -18,7 +18,7 @@ import trimesh
 from .. import _checks
 from .._checks import GraspoptError
 
-__all__ = ["CLAMP_BOXES", "MAX_CLAMP_SIZE", "ClampModel", "approach_directions"]
+__all__ = ["CLAMP_BOXES", "MAX_CLAMP_SIZE", "PAD_OVERHANG_SHARE", "ClampModel", "approach_directions", "pad_overhang"]
 
 #: Largest dimension of a clamp, m (throat depth, jaw width, pad, arms, body). The largest
 #: fixture clamps have throats under 1 m; the limit keeps every box far inside what the
@@ -27,6 +27,46 @@ MAX_CLAMP_SIZE = 10.0
 
 #: Names of the boxes of a clamp, in the order of :meth:`ClampModel.boxes`.
 CLAMP_BOXES = ("pad_upper", "pad_lower", "arm_upper", "arm_lower", "body")
+
+#: How far a pad may hang over a free edge by default, as a share of its size: the tolerance
+#: of ``Constraints(max_pad_overhang=None)`` (2 mm for the default 20 mm pad).
+PAD_OVERHANG_SHARE = 0.1
+
+
+def pad_overhang(part, points, clamp=None):
+    """How far the pad of a clamp at each contact hangs over the part's nearest free edge, m.
+
+    A pad's footprint is the disc of radius ``pad_size / 2`` centred on the contact; on the
+    sheet it lies within the surface when the contact is at least that far from every free
+    edge (holes included). The overhang is ``max(0, pad_size / 2 - edge distance)``: the
+    length of the disc's radius toward the nearest free edge (the direction the clamp comes
+    from) that is off the sheet. :class:`graspopt.Constraints` refuses contacts whose
+    overhang exceeds its ``max_pad_overhang`` (the ``"pad_overhang"`` violation).
+
+    Parameters
+    ----------
+    part : Part
+    points : (..., 3) float
+        Contacts on the part, m.
+    clamp : ClampModel, optional
+        Default ``ClampModel()``.
+
+    Returns
+    -------
+    overhang : (...) float
+        0 for a pad wholly on the sheet (and on a closed surface, which has no free edge).
+
+    Examples
+    --------
+    >>> import trimesh, graspopt as go
+    >>> plate = trimesh.Trimesh([[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0]], [[0, 1, 2], [0, 2, 3]])
+    >>> go.constraints.pad_overhang(go.Part(plate), [[0.5, 0.004, 0], [0.5, 0.5, 0]]).round(6)   # 20 mm pads
+    array([0.006, 0.   ])
+    """
+    clamp = ClampModel() if clamp is None else clamp
+    if not isinstance(clamp, ClampModel):
+        raise GraspoptError(f"clamp: expected a graspopt.ClampModel, got {type(clamp).__name__}")
+    return np.maximum(0.5 * clamp.pad_size - part.edge_distance(points), 0.0)
 
 
 def approach_directions(part, points, normals, faces=None):

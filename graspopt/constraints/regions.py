@@ -21,6 +21,7 @@ __all__ = ["VIOLATION_KINDS", "BoxRegion", "SphereRegion", "Violation", "Feasibi
 #: Violation kinds, in the order :meth:`Constraints.feasible` tests them.
 VIOLATION_KINDS = (
     "reach",
+    "pad_overhang",
     "keep_out",
     "workspace",
     "collision_part",
@@ -99,7 +100,8 @@ class Violation:
         One of :data:`VIOLATION_KINDS`.
     clearance : float
         The measured signed margin in m: the clearance for collisions (negative when
-        penetrating), ``throat_depth - edge distance`` for reach, the contact's signed distance
+        penetrating), ``throat_depth - edge distance`` for reach, ``max_pad_overhang - overhang``
+        (:func:`graspopt.constraints.pad_overhang`) for pad_overhang, the contact's signed distance
         to a keep-out region (``nan`` for a keep-out face), the mount's depth inside the
         workspace or the link's clearance for workspace.
     other : int or None

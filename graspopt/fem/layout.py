@@ -1,4 +1,5 @@
-"""Fast exact stress and sag of many clamp layouts: :class:`LayoutEvaluator`, :func:`choose_layout`.
+"""Fast exact stress and sag of many clamp layouts: :class:`LayoutEvaluator` (the search that
+chooses among them is :func:`graspopt.layouts.choose_layout`).
 
 A layout's sag and stress under the load cases depend only on which vertices the pads hold,
 so everything that does not depend on the layout is computed once per part and candidate set,
@@ -38,7 +39,7 @@ given ``pad_element_size=element_size`` (the same mesh and the same held vertice
 default pad refinement the stress near the pads differs by the discretisation of the pad
 edge (a pad is a patch of held mesh vertices: on a coarse base mesh, the corners of the
 triangle under the contact plus the vertices within ``pad_radius``). On the sheet the
-evaluator's sag is about 20 % under go.stress's; :func:`choose_layout` with ``verify`` re-checks
+evaluator's sag is about 20 % under go.stress's; :func:`graspopt.layouts.choose_layout` with ``verify`` re-checks
 its best layouts with go.stress and, when limits are given, calibrates them by the measured
 ratio (see there).
 
@@ -61,17 +62,16 @@ from .. import _checks
 from .loading import as_accelerations
 from .mesh import DEFAULT_PAD_RADIUS, PAD_NORMAL_COS, TIE
 from .shell import DEFAULT_MAX_UNKNOWNS, _factorize, _plane_stress, shell_model
-from ._layout_search import _LayoutSearch, _score, _site_table, _spread, _surface_samples
 
-__all__ = ["LayoutEvaluator", "LayoutResult", "LayoutChoice", "choose_layout", "pareto_front", "OBJECTIVES"]
+__all__ = ["LayoutEvaluator", "LayoutResult", "TooManyUnknowns", "farthest_points"]
 
-#: The objectives of :func:`choose_layout` (and ``go.plan(objective=...)``).
-OBJECTIVES = ("sdqm", "deflection", "stress", "constrained")
+#: Names of the layout search, moved to :mod:`graspopt.layouts` (still resolved here).
+_MOVED = ("choose_layout", "LayoutChoice", "LayoutOptions", "pareto_front", "OBJECTIVES", "CALIBRATION_ROUNDS")
 
 #: Largest number of condensed unknowns (the dense compliance ``W`` is its square, 8 bytes each).
 MAX_CONDENSED = 7000
 #: Memory the Green's functions of the condensed unknowns may take, bytes: on a fine mesh
-#: this, not :data:`MAX_CONDENSED`, bounds the pads (and :func:`choose_layout` keeps fewer sites).
+#: this, not :data:`MAX_CONDENSED`, bounds the pads (and :func:`graspopt.layouts.choose_layout` keeps fewer sites).
 MAX_GREEN_BYTES = 2e9
 #: ``pad_nodes="auto"`` bounds the pads when one holds more vertices than this (its layouts'
 #: dense systems grow as the cube of the held unknowns).
@@ -80,11 +80,34 @@ MAX_PAD_VERTICES = 24
 PAD_NODES_PER_PAD = 6
 #: Right-hand sides per solve while the Green's functions are built.
 GREEN_BLOCK = 256
-#: Most re-searches of :func:`choose_layout` with limits calibrated by its verified layouts.
-CALIBRATION_ROUNDS = 3
+
+def farthest_points(points, count):
+    """Indices of ``count`` well-spread points (farthest-point sampling from the first), sorted.
+
+    Parameters
+    ----------
+    points : (k, 3) float
+    count : int
+
+    Returns
+    -------
+    chosen : (c,) int
+        At most ``count`` distinct indices.
+
+    Examples
+    --------
+    >>> farthest_points(np.array([[0.0, 0, 0], [0.1, 0, 0], [1.0, 0, 0]]), 2).tolist()
+    [0, 2]
+    """
+    chosen = [0]
+    distance = np.linalg.norm(points - points[0], axis=1)
+    for _ in range(count - 1):
+        chosen.append(int(np.argmax(distance)))
+        distance = np.minimum(distance, np.linalg.norm(points - points[chosen[-1]], axis=1))
+    return np.sort(np.unique(chosen))
 
 
-class _TooManyUnknowns(GraspoptError):
+class TooManyUnknowns(GraspoptError):
     """The candidates' pads hold more unknowns than the dense compliance may take (``limit``)."""
 
     def __init__(self, limit, message):
@@ -210,7 +233,7 @@ class LayoutEvaluator:
         site, or the nearest one). An approximation for fine meshes, where a pad would hold
         hundreds of vertices: each pad becomes a few point clamps (all six unknowns held)
         spread over its disc, less stiff than the whole patch; verify the winners with
-        :func:`graspopt.stress` (:func:`choose_layout` ``verify``). ``"auto"``: bounded only
+        :func:`graspopt.stress` (:func:`graspopt.layouts.choose_layout` ``verify``). ``"auto"``: bounded only
         when the whole patches would hold more unknowns than the dense compliance may take
         (:data:`MAX_CONDENSED`, :data:`MAX_GREEN_BYTES`) or a pad more than
         :data:`MAX_PAD_VERTICES` vertices, then to about :data:`PAD_NODES_PER_PAD` per pad disc.
@@ -287,7 +310,7 @@ class LayoutEvaluator:
         if pad_nodes is None and whole is not None:
             self.held, self.site_piece = whole
         else:
-            anchors = None if pad_nodes is None else _spread(vertices, min(pad_nodes, n_vertices))
+            anchors = None if pad_nodes is None else farthest_points(vertices, min(pad_nodes, n_vertices))
             self.held, self.site_piece = self._held(mesh, vertex_piece, contact_faces, anchors)
         n_sites = len(self.points)
         width = max(len(h) for h in self.held)
@@ -297,7 +320,7 @@ class LayoutEvaluator:
         union = np.unique(np.concatenate(self.held))
         self.condensed = 6 * len(union)
         if self.condensed > limit:
-            raise _TooManyUnknowns(limit,
+            raise TooManyUnknowns(limit,
                 f"candidates: the pads of the {n_sites} candidate sites hold {len(union)} mesh vertices "
                 f"({self.condensed} unknowns, more than {limit} for a mesh of {n_vertices} vertices); "
                 "pass fewer candidates or a larger element_size"
@@ -577,318 +600,10 @@ class LayoutEvaluator:
         return LayoutResult(deflection, von_mises, sheet, valid)
 
 
-def pareto_front(sdqm, cost):
-    """Indices of the layouts no other beats on both SDQM (higher) and cost (lower).
+def __getattr__(name):
+    """The layout search's names that lived here (:mod:`graspopt.layouts` now)."""
+    if name in _MOVED:
+        from .. import layouts
 
-    Parameters
-    ----------
-    sdqm, cost : (m,) float
-
-    Returns
-    -------
-    front : (f,) int
-        Sorted by increasing cost.
-
-    Examples
-    --------
-    >>> pareto_front(np.array([0.5, 0.4, 0.3, 0.45]), np.array([3.0, 2.0, 1.0, 2.5])).tolist()
-    [2, 1, 3, 0]
-    """
-    sdqm, cost = np.asarray(sdqm, float), np.asarray(cost, float)
-    order = np.lexsort((-sdqm, cost))
-    front, best = [], -np.inf
-    for i in order:
-        if np.isfinite(cost[i]) and sdqm[i] > best:
-            front.append(int(i))
-            best = sdqm[i]
-    return np.array(front, dtype=np.int64)
-
-
-class LayoutChoice:
-    """The layouts :func:`choose_layout` ranks, best first, with the evidence.
-
-    Attributes
-    ----------
-    grasps : Grasp
-        Batch of the ``r`` best layouts that satisfy the clamp constraints, best first.
-    sdqm, max_deflection, max_von_mises : (r,) float
-        Their SDQM, largest sag over the load cases (m) and largest von Mises stress (Pa,
-        outside the pad exclusion zones; ``nan`` where not computed), on the evaluator's mesh.
-    meets_limits : (r,) bool
-        Within ``max_deflection`` and ``max_stress`` (all True without limits).
-    tradeoff : list of dict
-        The Pareto front of SDQM against the largest sag over every feasible layout
-        evaluated: ``{"sdqm", "max_deflection", "max_von_mises", "chosen", "rank"}``, by
-        increasing sag; ``rank`` is the layout's place in ``grasps`` (None if not kept).
-    stress_front : list of dict
-        The Pareto front of SDQM against the largest stress, likewise.
-    evaluated : int
-        Layouts evaluated (sag; stress for the ones that needed it).
-    verified : int
-        How many layouts :func:`graspopt.stress` re-evaluated (``verify``, over the
-        calibration rounds); they come first, ranked by go.stress's values.
-    search_limits : dict
-        ``{"max_deflection", "max_stress"}`` the evaluator's values were ranked by: the limits
-        given, or tighter after the calibration (:func:`choose_layout`).
-    seconds : float
-    """
-
-    def __init__(self, **fields):
-        self.__dict__.update(fields)
-
-
-def _underestimate(verified, estimated):
-    """The largest verified / estimated ratio, at least 1; pairs without a finite positive
-    ratio (a zero or NaN estimate) are left out."""
-    with np.errstate(divide="ignore", invalid="ignore"):
-        ratio = np.asarray(verified, dtype=float) / np.asarray(estimated, dtype=float)
-    ratio = ratio[np.isfinite(ratio) & (ratio > 0)]
-    return max(1.0, float(ratio.max())) if len(ratio) else 1.0
-
-
-def choose_layout(part, n_clamps, objective="deflection", constraints=None, m=2000, seed=0, max_deflection=None,
-                  max_stress=None, include=None, keep=20, exhaustive_limit=20_000, refine_rounds=30, neighbours=8, starts=8,
-                  global_rounds=3, grasp_kwargs=None, evaluator=None, verify=0, calibration_rounds=CALIBRATION_ROUNDS,
-                  stress_options=None, surface_samples=0, **evaluator_options) -> LayoutChoice:
-    """The clamp layouts that keep the sheet flattest (or least stressed), among feasible ones.
-
-    Candidate sites are the face centroids of ``part.mesh`` that can hold a clamp
-    (:meth:`Constraints.contact_feasible`), plus the contacts of ``include`` (e.g. the SDQM
-    search's best grasp); when their pads hold more than :data:`MAX_CONDENSED` unknowns, a
-    well-spread subset of the face sites (farthest-point sampling) is kept. Every combination of ``n_clamps`` sites is tried when there are at
-    most ``exhaustive_limit`` of them, else ``m`` random ones; those the clamp constraints
-    reject (:meth:`Constraints.feasible`) are dropped, the rest evaluated exactly with a
-    :class:`LayoutEvaluator`; then a multi-start descent: from each of the ``starts`` best
-    distinct layouts (differing in at least two sites), one clamp at a time moves to one of its
-    ``neighbours`` nearest sites while that improves the layout (at most ``refine_rounds``
-    steps), then from the best, one clamp moves to any site while that improves it (the whole
-    one-swap neighbourhood, at most ``global_rounds`` steps). The result is a local optimum for
-    single-clamp moves, not a certified global one. While no layout is within the limits the
-    descent minimises the excess over them (a feasibility phase), so a limit one clamp layout
-    can keep is reached from any start.
-
-    With ``verify`` and limits, the limits are on :func:`graspopt.stress`'s values: the
-    evaluator's mesh is coarser at the pads, its sag and stress differ from go.stress's (on
-    the sheet its sag is about 20 % lower), and the best SDQM within a limit sits on the limit,
-    so its verified value is over it. When none of the verified layouts keeps the limits, the
-    limits the search ranks by are divided by the largest ratio verified / evaluated seen so
-    far and the descent runs again from the best layouts within them, the new best verified
-    (at most ``calibration_rounds`` times).
-
-    Parameters
-    ----------
-    part : Part
-    n_clamps : int
-    objective : {"deflection", "stress", "constrained", "sdqm"}
-        Minimise the largest sag, minimise the largest von Mises stress, or maximise the
-        SDQM (``"constrained"``: subject to ``max_deflection`` and ``max_stress``; ``"sdqm"``
-        ranks by SDQM alone, within any limits given).
-    constraints : Constraints, optional
-    m : int
-        Random layouts drawn when exhaustive enumeration is too large.
-    seed : int
-    max_deflection : float, optional
-        Largest allowed sag, m.
-    max_stress : float, optional
-        Largest allowed von Mises stress, Pa (e.g. yield / safety factor).
-    include : Grasp, optional
-        Contacts added to the sites (with ``faces``), and their layout to the evaluated ones.
-    keep : int
-        Layouts returned, best first.
-    exhaustive_limit : int
-    refine_rounds, neighbours, starts, global_rounds : int
-        Steps of the nearest-site descent, nearest sites per clamp, its starting layouts, and
-        steps of the any-site descent (0 skips it).
-    grasp_kwargs : dict, optional
-        Contact model of the grasps (``contact``, ``mu``, ``cone_edges``).
-    evaluator : LayoutEvaluator, optional
-        Reuse one built on the same sites.
-    verify : int
-        Re-evaluate this many of the best layouts with :func:`graspopt.stress` on its own
-        (pad-refined) mesh and rank those by the verified values (their ``max_deflection``
-        and ``max_von_mises`` are then go.stress's). Useful when the evaluator's mesh is
-        coarse next to the pads (its pad is the patch of mesh vertices it holds).
-    calibration_rounds : int
-        Most re-searches with limits tightened by the verified / evaluated ratios (with
-        ``verify`` and limits; 0: none).
-    surface_samples : int
-        Continuous refinement on the surface (0: none): this many random surface points (any
-        barycentric position, on the faces within one site spacing of each clamp of the best
-        layout) per clamp join the sites, a new evaluator is built on all of them and the
-        nearest-site descent runs again from the best layouts, so clamps may leave the face
-        centroids. Not with a given ``evaluator``.
-    stress_options : dict, optional
-        Keyword arguments of the verifying :func:`graspopt.stress` calls (default: those of
-        ``evaluator_options`` it takes, the evaluator's ``element_size`` included).
-    **evaluator_options
-        Passed to :class:`LayoutEvaluator` (``accelerations``, ``factor``, ``element_size``,
-        ``pad_radius``, ``point_loads``, ``pad_nodes``, ...); ``pad_nodes`` defaults to
-        ``"auto"``: on a fine mesh the pads are a bounded sample of held nodes (then verify
-        the winners, ``verify``).
-
-    Returns
-    -------
-    choice : LayoutChoice
-
-    Examples
-    --------
-    >>> import graspopt as go
-    >>> part = go.load_problem("sheet").part
-    >>> flat = go.fem.choose_layout(part, 4, "deflection", m=300, refine_rounds=1, global_rounds=0)
-    >>> best = go.fem.choose_layout(part, 4, "sdqm", m=300, refine_rounds=1, global_rounds=0, evaluator=flat.evaluator)
-    >>> bool(flat.max_deflection[0] < best.max_deflection[0]), bool(flat.sdqm[0] <= best.sdqm[0])
-    (True, True)
-    """
-    import time
-
-    from ..quality import sdqm as sdqm_measure
-    from ..search import combination_chunks, count_combinations
-
-    start = time.perf_counter()
-    if objective not in OBJECTIVES:
-        raise GraspoptError(f"objective: expected one of {OBJECTIVES}, got {objective!r}")
-    n = _checks.count("n_clamps", n_clamps, 1)
-    if objective == "constrained" and max_deflection is None and max_stress is None:
-        raise GraspoptError("objective='constrained' needs max_deflection or max_stress")
-    calibration_rounds = _checks.count("calibration_rounds", calibration_rounds, 0)
-    grasp_kwargs = dict(grasp_kwargs or {})
-    faces = np.arange(len(part.mesh.faces))
-    if constraints is not None and hasattr(constraints, "contact_feasible"):
-        faces = faces[np.asarray(constraints.contact_feasible(part, faces), dtype=bool)]
-    site_faces, site_bary = _site_table(part, faces, include)
-    n_sites = len(site_faces)
-    if n_sites < n:
-        raise GraspoptError(f"n_clamps: {n} clamps but only {n_sites} candidate sites can hold a clamp")
-    points = np.asarray(part.point_at(site_faces, site_bary), dtype=float)
-    normals = np.asarray(part.normal_at(site_faces), dtype=float)
-    extra = 0 if include is None or include.faces is None else int(np.asarray(include.faces).size)
-    evaluator_options = {"pad_nodes": "auto", **evaluator_options}
-    given_evaluator = evaluator
-    while evaluator is None:
-        try:
-            evaluator = LayoutEvaluator(part, points, normals=normals, **evaluator_options)
-        except _TooManyUnknowns:
-            if len(points) - extra <= 2 * n:
-                raise
-            # too many pads for the dense compliance: keep a well-spread subset of the sites
-            subset = _spread(points[:len(points) - extra], max(2 * n, int(0.6 * (len(points) - extra))))
-            subset = np.r_[subset, np.arange(len(points) - extra, len(points))]
-            site_faces, site_bary = site_faces[subset], site_bary[subset]
-            points, normals = points[subset], normals[subset]
-    n_sites = len(site_faces)
-    rng = np.random.default_rng(seed)
-    if count_combinations(n_sites, n) <= exhaustive_limit:
-        layouts = np.concatenate(list(combination_chunks(n_sites, n)))
-    else:
-        layouts = np.sort(np.stack([rng.choice(n_sites, n, replace=False) for _ in range(m)]), axis=1)
-    if include is not None and include.faces is not None:
-        included = n_sites - np.asarray(include.faces).reshape(-1, n).shape[0] * n + np.arange(
-            np.asarray(include.faces).size).reshape(-1, n)
-        layouts = np.r_[included, layouts]
-    layouts = np.unique(layouts, axis=0)
-
-    def grasps_of(rows):
-        return part.grasp(site_faces[rows], site_bary[rows], **grasp_kwargs)
-
-    def feasible(rows):
-        if constraints is None or len(rows) == 0:
-            return np.ones(len(rows), dtype=bool)
-        return np.asarray(constraints.feasible(part, grasps_of(rows)), dtype=bool).reshape(-1)
-
-    need_stress = objective in ("stress", "constrained") or max_stress is not None
-    search = _LayoutSearch(evaluator, lambda contacts: sdqm_measure(contacts, part.lengths), feasible, n, objective,
-                           max_deflection, max_stress, need_stress)
-    search.evaluate(layouts)
-    if len(search.feasible_rows()) == 0:
-        raise GraspoptError(f"constraints: none of the {len(layouts)} candidate {n}-clamp layouts is feasible")
-    distances = np.linalg.norm(points[:, None] - points[None], axis=2)
-    nearest = np.argsort(distances, axis=1)[:, 1:neighbours + 1]
-    search.descend(nearest, starts, refine_rounds, global_rounds)
-    if _checks.count("surface_samples", surface_samples, 0) and given_evaluator is None:
-        ranked = search.ranked()[0]
-        clamps = ranked[0]
-        new_faces, new_bary = _surface_samples(part, faces, points[clamps], distances[clamps, nearest[clamps, 0]],
-                                               surface_samples, rng)
-        refined = np.r_[points, part.point_at(new_faces, new_bary)]
-        refined_normals = np.r_[normals, part.normal_at(new_faces)]
-        try:  # the sites so far keep their indices: the samples are appended
-            evaluator = LayoutEvaluator(part, refined, normals=refined_normals, **evaluator_options) if len(
-                new_faces) else None
-        except _TooManyUnknowns:
-            evaluator = None  # no room for more pads in the dense compliance: the site layouts stand
-        if evaluator is None:
-            evaluator = search.evaluator
-        else:
-            site_faces, site_bary = np.r_[site_faces, new_faces], np.r_[site_bary, new_bary]
-            points, normals = refined, refined_normals
-            search = _LayoutSearch(evaluator, search.sdqm, feasible, n, objective, max_deflection, max_stress,
-                                   need_stress)
-            search.evaluate(ranked[:max(keep, starts)])
-            distances = np.linalg.norm(points[:, None] - points[None], axis=2)
-            nearest = np.argsort(distances, axis=1)[:, 1:neighbours + 1]
-            search.descend(nearest, starts, refine_rounds, 0)
-    checked = {}  # layout -> go.stress's [sdqm, deflection, worst]
-    if verify:
-        from .analysis import stress as full_stress
-
-        options = dict(stress_options) if stress_options is not None else {
-            key: value for key, value in evaluator_options.items()
-            if key in ("accelerations", "factor", "pad_radius", "exclusion", "element_size", "point_loads", "load_radius",
-                       "load_exclusion", "max_unknowns")}
-        limited = max_deflection is not None or max_stress is not None
-        for round_ in range(calibration_rounds + 1 if limited else 1):
-            rows, values, _ = search.ranked()
-            fresh = [(r, v) for r, v in zip(rows[:verify], values[:verify]) if tuple(r) not in checked]
-            for r, v in fresh:
-                result = full_stress(part, grasps_of(r[None])[0], **options)
-                checked[tuple(r)] = [v[0], float(np.max(result.max_deflection)), float(result.worst)]
-            done = np.array(list(checked), dtype=np.int64).reshape(-1, n)
-            exact = np.array(list(checked.values()), dtype=float).reshape(-1, 3)
-            _, _, kept = _score(objective, exact[:, 0], exact[:, 1], exact[:, 2], max_deflection, max_stress)
-            _, _, believed = search.order_key(done)
-            if kept.any() or not believed.any() or not fresh or round_ == calibration_rounds:
-                break  # (nothing within the limits by the evaluator either: the descent minimised the excess)
-            # calibrate: the limits the verified layouts break, in the evaluator's terms
-            estimated = search.values(done)
-            if max_deflection is not None and np.any(exact[:, 1] > max_deflection):
-                search.max_deflection = max_deflection / _underestimate(exact[:, 1], estimated[:, 1])
-            if max_stress is not None and np.any(exact[:, 2] > max_stress):
-                search.max_stress = max_stress / _underestimate(exact[:, 2], estimated[:, 2])
-            search.descend(nearest, starts, refine_rounds, global_rounds)
-    rows, values, meets = search.ranked()
-    if not need_stress:  # stress of the kept ones and of the fronts, for the report
-        search.evaluate(rows[:keep], True)
-        every = search.feasible_rows()
-        every_values = search.values(every)
-        search.evaluate(every[pareto_front(every_values[:, 0], every_values[:, 1])], True)
-        rows, values, meets = search.ranked()
-    top, top_values, top_meets = rows[:keep], values[:keep], meets[:keep]
-    verified = len(checked)
-    if verified:  # the verified first, ranked by go.stress's values against the limits given
-        done = np.array(list(checked), dtype=np.int64).reshape(-1, n)
-        exact = np.array(list(checked.values()), dtype=float).reshape(-1, 3)
-        key, excess, kept = _score(objective, exact[:, 0], exact[:, 1], exact[:, 2], max_deflection, max_stress)
-        order = np.lexsort((excess, key))
-        others = np.array([tuple(r) not in checked for r in top], dtype=bool)
-        top = np.r_[done[order], top[others]][:max(keep, verified)]
-        top_values = np.r_[exact[order], top_values[others]][:len(top)]
-        top_meets = np.r_[kept[order], top_meets[others]][:len(top)]
-    rank_of = {tuple(r): i for i, r in enumerate(top)}
-    every = search.feasible_rows()
-    every_values = search.values(every)
-
-    def front_list(cost_column):
-        cost = np.nan_to_num(every_values[:, cost_column], nan=np.inf)
-        return [{"sdqm": float(every_values[i, 0]), "max_deflection": float(every_values[i, 1]),
-                 "max_von_mises": None if np.isnan(every_values[i, 2]) else float(every_values[i, 2]),
-                 "chosen": rank_of.get(tuple(every[i])) == 0, "rank": rank_of.get(tuple(every[i]))}
-                for i in pareto_front(every_values[:, 0], cost)]
-
-    return LayoutChoice(
-        grasps=grasps_of(top), sdqm=top_values[:, 0], max_deflection=top_values[:, 1], max_von_mises=top_values[:, 2],
-        meets_limits=top_meets, layouts=top, tradeoff=front_list(1), stress_front=front_list(2),
-        evaluated=len(search.table), seconds=time.perf_counter() - start, evaluator=evaluator, objective=objective,
-        sites=len(points), verified=verified,
-        search_limits={key: None if value is None else float(value)
-                       for key, value in (("max_deflection", search.max_deflection), ("max_stress", search.max_stress))},
-    )
+        return getattr(layouts, name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
