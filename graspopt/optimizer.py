@@ -646,11 +646,13 @@ def optimize(part, n_clamps, constraints=None, start=None, seed=None, measure="s
             margin, away, regions, region_grad = _cheap_margins(constraints, part, p.reshape(-1, 3), 1e-6 * scale)
             extra_normals.append(away[:, None, :])  # moving along `away` shrinks the margin
             extra_mask.append((margin < reach_radius)[:, None])
-            extra_normals.append(-region_grad)
-            extra_mask.append(regions < reach_radius[:, None])
             # restoration: in an infeasible grasp, a clamp out of reach or inside a keep-out
             # region heads for the edge or out of the region first
             restoring = (~feasible[rows]).repeat(n) & (_violation(margin, regions) > 0)
+            active = regions < reach_radius[:, None]
+            active[:, 0] &= ~restoring  # (the pad's margin, column 0, must not stop a clamp heading for its edge)
+            extra_normals.append(-region_grad)
+            extra_mask.append(active)
             repair = -away * (margin < 0)[:, None] + (region_grad * (regions <= 0)[..., None]).sum(1)
             direction = np.where(restoring[:, None], repair, direction)
             extra_normals.append(-fcl_normals[rows].reshape(-1, 2, 3))

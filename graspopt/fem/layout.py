@@ -81,6 +81,21 @@ PAD_NODES_PER_PAD = 6
 #: Right-hand sides per solve while the Green's functions are built.
 GREEN_BLOCK = 256
 
+def _load_pairs(forces):
+    """(cases, case_of, sign): the load cases to solve, and for every case the solved one whose
+    field it is times ``sign`` (a case whose load vector is bit for bit minus an earlier one's)."""
+    k = forces.shape[1]
+    case_of, sign, cases = np.arange(k), np.ones(k), []
+    for j in range(k):
+        match = next((i for i in cases if np.array_equal(forces[:, j], -forces[:, i])), None)
+        if match is None:
+            cases.append(j)
+        else:
+            case_of[j], sign[j] = match, -1.0
+    position = {case: p for p, case in enumerate(cases)}
+    return np.array(cases, dtype=np.int64), np.array([position[c] for c in case_of], dtype=np.int64), sign
+
+
 def farthest_points(points, count):
     """Indices of ``count`` well-spread points (farthest-point sampling from the first), sorted.
 
@@ -343,18 +358,28 @@ class LayoutEvaluator:
         self._free, self._solve, self._modes = free, solve, modes
         forces = model.load_vectors(mesh, self.accelerations)  # (N, k)
         self._forces = forces
-        self._base = self._pseudo_solve(forces)  # K+ f, (N, k)
-        # K+ E_C by blocks of columns, stored transposed, (|C|, N): K+ is symmetric
-        self._green = np.empty((len(condensed_dofs), size))
-        for start in range(0, len(condensed_dofs), GREEN_BLOCK):
+        # a case whose load is exactly minus another's has exactly minus its field (the solve is
+        # linear and rounding is symmetric): only the first of each pair is solved (_cases)
+        self._cases, self._case_of, self._case_sign = _load_pairs(forces)
+        forces = forces[:, self._cases]
+        self._base = self._pseudo_solve(forces)  # K+ f, (N, k') of the solved cases
+        # K+ E_C by blocks of columns, stored transposed, (|C|, N): K+ is symmetric; below it the
+        # rigid modes R^T (6p, N) and K+ f transposed (k, N), so that one sparse product of the
+        # reactions, the modes' amplitudes and the cases gives every field (_fields)
+        n_condensed, n_modes = len(condensed_dofs), modes.shape[1]
+        stacked = np.empty((n_condensed + n_modes + forces.shape[1], size))
+        for start in range(0, n_condensed, GREEN_BLOCK):
             columns = condensed_dofs[start:start + GREEN_BLOCK]
             unit = np.zeros((size, len(columns)))
             unit[columns, np.arange(len(columns))] = 1.0
-            self._green[start:start + len(columns)] = self._pseudo_solve(unit).T
+            stacked[start:start + len(columns)] = self._pseudo_solve(unit).T
+        stacked[n_condensed:n_condensed + n_modes] = modes.T
+        stacked[n_condensed + n_modes:] = self._base.T  # (k', N)
+        self._stacked, self._green = stacked, stacked[:n_condensed]
         compliance = self._green[:, condensed_dofs]  # W transposed, (|C|, |C|)
         self._compliance = 0.5 * (compliance + compliance.T)
         self._translations = (6 * np.arange(n_vertices)[:, None] + np.arange(3)).ravel()
-        self._green_translations = np.ascontiguousarray(self._green[:, self._translations])
+        self._stacked_translations = np.ascontiguousarray(stacked[:, self._translations])
         self._stress_operator = _stress_operator(model, mesh)  # (e, 36, 18)
         self._modes_c = modes[condensed_dofs]  # (|C|, 6p)
         self._base_c = self._base[condensed_dofs]  # (|C|, k)
@@ -450,17 +475,14 @@ class LayoutEvaluator:
             out[self._free] = self._solve(np.ascontiguousarray(right[self._free]))
         return out
 
-    def _surface_von_mises(self, displacement):
+    def _surface_von_mises(self, fields):
         """(2, v, m) von Mises stress on the bottom and top faces at the vertices (as
-        :meth:`ShellModel.surface_von_mises`) of (N, m) displacement fields."""
-        mesh = self.mesh
-        n_faces, m = len(mesh.faces), displacement.shape[1]
-        on_elements = displacement[mesh.dofs]  # (e, 18, m)
-        tensors = np.matmul(self._stress_operator, on_elements).reshape(n_faces, 6, 6, m)  # (e, component, surface x corner, m)
-        xx, yy, zz, xy, yz, zx = (tensors[:, i] for i in range(6))
-        corner = np.sqrt(0.5 * ((xx - yy) ** 2 + (yy - zz) ** 2 + (zz - xx) ** 2) + 3.0 * (xy**2 + yz**2 + zx**2))
-        corner = corner.reshape(n_faces, 2, 3, m).transpose(0, 2, 1, 3).reshape(3 * n_faces, 2 * m)
-        return np.asarray(mesh.averaging @ corner).reshape(-1, 2, m).transpose(1, 0, 2)
+        :meth:`ShellModel.surface_von_mises`) of (m, N) displacement fields (one per row)."""
+        from ._von_mises import corner_von_mises  # numba: imported on first use
+
+        m = fields.shape[0]
+        corner = corner_von_mises(self._stress_operator, self.mesh.dofs, fields)  # (3 e, 2 m)
+        return np.asarray(self.mesh.averaging @ corner).reshape(-1, 2, m).transpose(1, 0, 2)
 
     # -- evaluation --------------------------------------------------------------------------
 
@@ -492,7 +514,17 @@ class LayoutEvaluator:
             Layouts holding every connected piece (the others' fields are ``nan``).
         """
         layouts = self._layouts(layouts)
-        batch, k = len(layouts), self.accelerations.shape[0]
+        fields, valid = self._fields(layouts, outputs)
+        fields = fields.reshape(len(layouts), len(self._cases), -1)[:, self._case_of] * self._case_sign[None, :, None]
+        displacement = fields.transpose(2, 0, 1)
+        displacement[:, ~valid] = np.nan
+        return displacement, valid
+
+    def _fields(self, layouts, outputs=None):
+        """((B k', o) fields, row ``b k' + case`` of the solved cases (``_cases``), and (B,)
+        valid) of checked layouts: the displacements before the invalid layouts are marked and
+        the opposite cases added (:meth:`displacements`)."""
+        batch, k = len(layouts), len(self._cases)
         n_modes = 6 * self.n_pieces
         vertices = self._site_vertices[layouts].reshape(batch, -1)  # (B, n h), -1 padded
         vertices = np.sort(vertices, axis=1)
@@ -522,21 +554,27 @@ class LayoutEvaluator:
         right[~valid] = 0.0
         solution = np.linalg.solve(system, right)
         reactions, alpha = solution[:, :size], solution[:, size:]
-        # the field: u = K+ f + K+ E_D lambda + R alpha, with K+ E_C precomputed (rows C of K+)
+        # the field: u = K+ f + K+ E_D lambda + R alpha, one sparse product with the stacked rows
+        # [K+ E_C; R^T; (K+ f)^T]: the reactions, the modes' amplitudes and a 1 for the case
+        n_condensed = len(self._green)
         rows = np.broadcast_to(np.arange(batch)[:, None, None] * k + np.arange(k)[None, None], reactions.shape)
         columns = np.broadcast_to(index[:, :, None], reactions.shape)
         full = np.broadcast_to(mask[:, :, None], reactions.shape)
-        scattered = sparse.csr_matrix((reactions[full], (rows[full], columns[full])), shape=(batch * k, len(self._green)))
+        mode_rows = np.broadcast_to(np.arange(batch)[:, None, None] * k + np.arange(k)[None, None], alpha.shape)
+        mode_columns = np.broadcast_to(n_condensed + np.arange(n_modes)[None, :, None], alpha.shape)
+        case_rows = np.arange(batch * k)
+        case_columns = n_condensed + n_modes + np.tile(np.arange(k), batch)
+        scattered = sparse.csr_matrix(
+            (np.r_[reactions[full], alpha.ravel(), np.ones(batch * k)],
+             (np.r_[rows[full], mode_rows.ravel(), case_rows], np.r_[columns[full], mode_columns.ravel(), case_columns])),
+            shape=(batch * k, len(self._stacked)))
         if outputs is None:
-            green, base, modes = self._green, self._base, self._modes
+            stacked = self._stacked
         elif outputs is self._translations:
-            green, base, modes = self._green_translations, self._base[outputs], self._modes[outputs]
+            stacked = self._stacked_translations
         else:
-            green, base, modes = self._green[:, outputs], self._base[outputs], self._modes[outputs]
-        displacement = np.asarray(scattered @ green).reshape(batch, k, -1).transpose(2, 0, 1)
-        displacement += base[:, None, :] + np.einsum("nm,bmk->nbk", modes, alpha)
-        displacement[:, ~valid] = np.nan
-        return displacement, valid
+            stacked = self._stacked[:, outputs]
+        return np.asarray(scattered @ stacked), valid
 
     def evaluate(self, layouts, stress=True, batch=32):
         """Largest sag and von Mises stress of each layout under every load case.
@@ -569,7 +607,7 @@ class LayoutEvaluator:
         """
         layouts = self._layouts(layouts)
         batch = _checks.count("batch", batch, 1)
-        total, k = len(layouts), self.accelerations.shape[0]
+        total, k = len(layouts), len(self._cases)
         deflection = np.full((total, k), np.inf)
         von_mises = np.full((total, k), np.nan)
         sheet = np.full((total, k), np.nan)
@@ -582,22 +620,23 @@ class LayoutEvaluator:
             rows = by_size[start:start + batch]
             chunk = layouts[rows]
             b = len(chunk)
-            displacement, ok = self.displacements(chunk, None if stress else self._translations)
+            fields, ok = self._fields(chunk, None if stress else self._translations)  # (b k, o)
             valid[rows] = ok
-            translation = displacement.reshape(n_vertices, 6, b, k)[:, :3] if stress else displacement.reshape(n_vertices, 3, b, k)
-            magnitude = np.sqrt(np.einsum("vibk,vibk->vbk", translation, translation))
-            deflection[rows] = np.where(ok[:, None], magnitude.max(axis=0), np.inf)
+            translation = fields.reshape(b, k, n_vertices, -1)[..., :3]
+            magnitude = np.sqrt(np.einsum("bkvi,bkvi->bkv", translation, translation))
+            deflection[rows] = np.where(ok[:, None], magnitude.max(axis=2), np.inf)
             if not stress or not ok.any():
                 continue
             good = np.flatnonzero(ok)
-            surface = self._surface_von_mises(displacement[:, good].reshape(len(displacement), -1))
+            surface = self._surface_von_mises(fields.reshape(b, k, -1)[good].reshape(len(good) * k, -1))
             surface = surface.reshape(2, n_vertices, len(good), k).transpose(2, 3, 0, 1).reshape(len(good), k, -1)
             counted = ~self._near[chunk[good]].any(axis=1) & self._load_counted[None]  # (g, v)
             counted = np.concatenate([counted, counted], axis=1)[:, None]
             masked = np.where(counted, surface, -np.inf).max(axis=2)
             von_mises[rows[good]] = np.where(np.isfinite(masked), masked, np.nan)
             sheet[rows[good]] = surface.max(axis=2)
-        return LayoutResult(deflection, von_mises, sheet, valid)
+        expand = self._case_of  # the opposite cases: the same sag and stress (the field negated)
+        return LayoutResult(deflection[:, expand], von_mises[:, expand], sheet[:, expand], valid)
 
 
 def __getattr__(name):
