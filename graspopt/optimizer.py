@@ -504,7 +504,9 @@ def optimize(part, n_clamps, constraints=None, start=None, seed=None, measure="s
     """Slide the clamps over the surface to a local optimum of a measure, keeping the grasp feasible.
 
     Starts are the ``starts`` best feasible grasps of a best-of-``m`` random run
-    (:func:`graspopt.sample`, face centroids) or the ``start`` grasp(s). All starts are
+    (:func:`graspopt.sample`, face centroids; random surface points when no face centroid
+    grasp is feasible, as on a coarse tessellation whose centroids all sit too near an edge for
+    the pads) or the ``start`` grasp(s). All starts are
     optimised together, vectorised: each iteration computes the measure's gradient
     (:data:`GRADIENTS`), projects it per clamp onto the tangent directions that keep every
     nearly active constraint margin from decreasing (gradient projection, see the module
@@ -598,12 +600,18 @@ def optimize(part, n_clamps, constraints=None, start=None, seed=None, measure="s
     else:
         pool = sample(part, n, m=m, constraints=constraints, measure=name, seed=seed, **kwargs)
         drawn = pool.drawn
+        if pool.grasps is None and constraints is not None:
+            # a coarse tessellation: no face centroid may hold a pad on the sheet while points
+            # inside the faces can; start from random surface points instead
+            pool = sample(part, n, m=m, constraints=constraints, measure=name, seed=seed, candidates="surface", **kwargs)
+            drawn += pool.drawn
         if pool.grasps is None:
             return SearchResult(None, float("nan"), np.empty(0), False, name, "optimize", drawn=drawn,
                                 message=f"no feasible start: {pool.message}")
         chosen, _ = pool.top(starts)
         faces = chosen.faces.copy()
-        bary = np.full(faces.shape + (3,), 1.0 / 3.0)
+        bary = (np.full(faces.shape + (3,), 1.0 / 3.0) if chosen.barycentric is None
+                else np.asarray(chosen.barycentric, dtype=float).copy())
     blocked = () if constraints is None else constraints.keep_out_faces
     walker = _walker(part, blocked)
     gradient_of = GRADIENTS[name]

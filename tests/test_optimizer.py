@@ -342,3 +342,23 @@ def test_a_start_far_out_of_reach_is_repaired():
     result = go.optimize(part, 4, constraints=constraints, start=start, max_iter=200)
     assert result.feasible and constraints.check(part, result.grasp).ok
     assert np.all(part.edge_distance(result.grasp.points) <= constraints.clamp.throat_depth)
+
+
+def test_a_coarse_mesh_whose_centroids_cannot_hold_the_pads_starts_from_surface_points():
+    """A fan of triangles (a 0.2 m square, one centre vertex): every centroid lies L/6 = 33 mm
+    from the edge, too near for 90 mm pads (36 mm at least), while points inside the faces can
+    hold them; the optimizer starts from random surface points and keeps the pads on the sheet."""
+    corners = np.array([[0, 0], [1, 0], [1, 1], [0, 1]], float) * 0.2
+    boundary = np.concatenate([corners[i] + np.linspace(0, 1, 4, endpoint=False)[:, None] * (corners[(i + 1) % 4] - corners[i])
+                               for i in range(4)])
+    vertices = np.c_[np.r_[[[0.1, 0.1]], boundary], np.zeros(len(boundary) + 1)]
+    faces = np.array([[0, 1 + i, 1 + (i + 1) % len(boundary)] for i in range(len(boundary))])
+    part = go.Part(trimesh.Trimesh(vertices, faces, process=False), thickness=0.002)
+    constraints = go.Constraints(clamp=go.ClampModel(pad_size=0.09, jaw_width=0.03))
+    assert not constraints.contact_feasible(part, np.arange(len(faces))).any()
+    assert go.sample(part, 2, m=50, seed=0, constraints=constraints).grasp is None
+    result = go.optimize(part, 2, constraints=constraints, seed=0, m=50)
+    assert result.feasible and constraints.check(part, result.grasp).ok
+    assert result.grasp.barycentric is not None
+    overhang = go.constraints.pad_overhang(part, result.grasp.points, constraints.clamp)
+    assert np.all(overhang <= constraints.max_pad_overhang + 1e-12)
