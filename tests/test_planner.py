@@ -22,7 +22,9 @@ def test_plan_reports_a_feasible_held_grasp(sheet_plan):
     assert sheet_plan.margin == pytest.approx(1.0, rel=1e-4)
     weaker = go.load_margin(sheet_plan.grasp, 0.9 * sheet_plan.closing, sheet_plan.loads)
     assert weaker == pytest.approx(0.9, rel=1e-3)
-    assert np.all(go.Constraints(clamp=problem.clamp_model()).feasible(problem.part, sheet_plan.grasp))
+    # feasible for the clamp the plan chose (clamp="auto": the largest preset that fits the sheet)
+    clamp = go.ClampModel(**dict(sheet_plan.clamp_model, body_size=tuple(sheet_plan.clamp_model["body_size"])))
+    assert np.all(go.Constraints(clamp=clamp).feasible(problem.part, sheet_plan.grasp))
 
 
 def test_plan_json_round_trip(sheet_plan, tmp_path):
