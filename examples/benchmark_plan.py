@@ -146,6 +146,7 @@ def import_table(trees, repeat):
     """Markdown rows: CPU s of importing numpy and graspopt.planner per tree, and the top importtime entries."""
     rows = ["| tree | numpy (floor) | graspopt.planner | graspopt.cli | largest cumulative imports of graspopt.planner |",
             "|---|---|---|---|---|"]
+    scratch = tempfile.mkdtemp(prefix="graspopt-imports-")  # not a tree: ``python -c`` puts the cwd first on sys.path
     for label, tree in trees:
         env = {**os.environ, "PYTHONPATH": str(tree)}
         cpu = {}
@@ -153,9 +154,9 @@ def import_table(trees, repeat):
             code = (f"import time; c = time.process_time(); import {module}; "
                     "import resource; u = resource.getrusage(resource.RUSAGE_SELF); print(u.ru_utime + u.ru_stime)")
             cpu[module] = [float(subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env,
-                                                check=True).stdout) for _ in range(repeat)]
+                                                cwd=scratch, check=True).stdout) for _ in range(repeat)]
         profile = subprocess.run([sys.executable, "-X", "importtime", "-c", "import graspopt.planner"],
-                                 capture_output=True, text=True, env=env).stderr.splitlines()
+                                 capture_output=True, text=True, env=env, cwd=scratch).stderr.splitlines()
         entries = []
         for line in profile:
             parts = line.split("|")
@@ -182,7 +183,8 @@ def main():
     parser.add_argument("--baseline", default="4fe4e83", help="git revision of the baseline tree (default 4fe4e83)")
     parser.add_argument("--no-baseline", action="store_true", help="measure this tree only")
     parser.add_argument("--targets", nargs="*", help="only the targets whose label contains one of these")
-    parser.add_argument("--timeout", type=float, default=600.0, help="seconds per plan")
+    parser.add_argument("--timeout", type=float, default=1800.0, help="seconds per plan")
+    parser.add_argument("--imports-only", action="store_true", help="the import-time table only")
     args = parser.parse_args()
     repeat = 1 if args.quick else args.repeat
     realparts = os.environ.get("GRASPOPT_REALPARTS", str(ROOT.parent / "shared" / "realparts"))
@@ -194,6 +196,9 @@ def main():
         base = baseline_tree(args.baseline)
         trees.append((f"baseline {args.baseline}", base))
     try:
+        if args.imports_only:
+            print("\n".join(import_table(trees, max(repeat, 2))))
+            return
         plans = targets(ROOT, realparts, args.quick)
         if args.targets:
             plans = [(label, a) for label, a in plans if any(t in label for t in args.targets)]
