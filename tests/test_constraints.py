@@ -976,3 +976,38 @@ def test_max_pad_overhang_is_checked():
         go.Constraints(max_pad_overhang=-1e-3)
     with pytest.raises(go.GraspoptError, match="clamp"):
         go.constraints.pad_overhang(go.load_problem("sheet").part, [[0, 0, 0]], clamp="large")
+
+
+def scan_segment_distances(points, segments):
+    """Independent: every point against every segment (numpy), the first nearest one."""
+    start, delta = segments[:, 0], segments[:, 1] - segments[:, 0]
+    length_sq = np.maximum((delta**2).sum(axis=1), 1e-300)
+    r = points[:, None, :] - start[None]
+    t = np.clip((r[..., 0] * delta[:, 0] + r[..., 1] * delta[:, 1] + r[..., 2] * delta[:, 2]) / length_sq, 0.0, 1.0)
+    offset = np.stack([r[..., i] - t * delta[:, i] for i in range(3)], axis=-1)
+    d = offset[..., 0] * offset[..., 0] + offset[..., 1] * offset[..., 1] + offset[..., 2] * offset[..., 2]
+    best = np.argmin(d, axis=1)  # the first of equal ones
+    rows = np.arange(len(points))
+    return np.sqrt(d[rows, best]), offset[rows, best]
+
+
+@pytest.mark.parametrize("shape", ["3d", "flat", "line", "one"])
+def test_the_segment_grid_gives_the_bits_of_a_scan(rng, shape):
+    """SegmentIndex (the free edges binned in a grid, searched ring by ring) returns the
+    distance and offset of a scan over every segment, bit for bit: points on, near and far
+    from the segments, outside their box, and on segment ends (ties)."""
+    from graspopt import _distances
+
+    count = {"3d": 400, "flat": 300, "line": 50, "one": 1}[shape]
+    segments = rng.normal(size=(count, 2, 3))
+    if shape == "flat":
+        segments[..., 2] = 0.0
+    if shape == "line":
+        segments[..., 1:] = 0.0
+    points = np.r_[rng.normal(size=(300, 3)), 10 * rng.normal(size=(30, 3)), segments[:20, 0], segments[:20, 1]]
+    index = _distances.SegmentIndex(segments)
+    got = _distances.segment_distances(points, index)
+    expected = scan_segment_distances(points, segments)
+    for a, b in zip(got, expected):
+        np.testing.assert_array_equal(a, b)
+    assert np.prod(index.shape) >= (1 if shape == "one" else 8)
