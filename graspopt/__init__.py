@@ -35,6 +35,8 @@ _API = {
     "Violation": "constraints",
     "StressResult": "fem",
     "stress": "fem",
+    "LayoutOptions": "layouts",
+    "choose_layout": "layouts",
     "clamp_scene": "figures",
     "plot_clamp_model": "figures",
     "plot_scene": "figures",
@@ -89,7 +91,7 @@ _API = {
 }
 
 #: The modules reachable as attributes (``go.shapes``, ``go.constraints``, ...).
-_MODULES = ("closure", "constraints", "executor", "fem", "figures", "forces", "grasp", "loads", "meshfile", "optimizer", "part", "planar", "planner", "plans", "problems", "quality", "report", "search", "shapes", "units")
+_MODULES = ("closure", "constraints", "executor", "fem", "figures", "forces", "grasp", "layouts", "loads", "meshfile", "optimizer", "part", "planar", "planner", "plans", "problems", "quality", "report", "search", "shapes", "units")
 
 
 
@@ -123,6 +125,8 @@ __all__ = [
     "LoadCases", "gravity_loads", "gravity_accelerations", "point_load", "problem_loads", "sphere_directions",
     "HandlingEnvelope", "handling_envelope", "AT_REST", "ROBOT_HANDLING", "WorstCase",
     "clamp_forces", "load_margin", "ForceResult", "stress", "StressResult",
+    # layouts that keep the sheet flat
+    "choose_layout", "LayoutOptions",
     # plans and pictures
     "plan", "Plan", "PlanOptions", "Verdict", "clamp_scene", "plot_scene", "save_scene", "plot_clamp_model",
     # units and errors

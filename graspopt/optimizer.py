@@ -460,16 +460,19 @@ def _region_margins(constraints, points, h):
 
 
 def _cheap_margins(constraints, part, points, h):
-    """Reach and keep-out region margins of contacts (k, 3), with their gradients.
+    """Reach, pad and keep-out region margins of contacts (k, 3), with their gradients.
 
     Returns the reach margin ``throat_depth - edge distance`` (k,), the direction along which
-    it shrinks (k, 3), and the keep-out margins (k, r) with their gradients (k, r, 3).
+    it shrinks (k, 3), and the other margins (k, r) with their gradients (k, r, 3): first the
+    pad's on the sheet, ``edge distance - (pad_size / 2 - max_pad_overhang)``, which grows
+    away from the edge, then the keep-out regions'.
     """
     distance, away = part.edge_distance(points, return_direction=True)
+    pad = distance - (0.5 * constraints.clamp.pad_size - constraints.max_pad_overhang)
+    regions, region_grad = pad[:, None], away[:, None, :]
     if constraints.keep_out_regions:
-        regions, region_grad = _region_margins(constraints, points, h)
-    else:
-        regions, region_grad = np.zeros((len(points), 0)), np.zeros((len(points), 0, 3))
+        margins, gradient = _region_margins(constraints, points, h)
+        regions, region_grad = np.concatenate([regions, margins], 1), np.concatenate([region_grad, gradient], 1)
     return constraints.clamp.throat_depth - distance, away, regions, region_grad
 
 
@@ -597,6 +600,8 @@ def _run_of(part: object, n_clamps: int, constraints: Constraints | None, measur
     inset = 1e-3 * scale if options.inset is None else float(options.inset)
     if not (np.isfinite(inset) and inset >= 0):
         raise GraspoptError(f"inset: expected a length >= 0, got {inset!r}")
+    if constraints is not None:  # the walker keeps the pads on the sheet (Constraints' "pad_overhang")
+        inset = max(inset, 0.5 * constraints.clamp.pad_size - constraints.max_pad_overhang)
     if not (np.isfinite(step) and step > 0):
         raise GraspoptError(f"step: expected a positive length, got {step!r}")
     if not (np.isfinite(tol) and 0 < tol <= step):
@@ -620,11 +625,13 @@ def _directions(run: _Run, state: _State, rows: np.ndarray) -> tuple[np.ndarray,
         margin, away, regions, region_grad = _cheap_margins(constraints, run.part, p.reshape(-1, 3), 1e-6 * run.scale)
         extra_normals.append(away[:, None, :])  # moving along `away` shrinks the margin
         extra_mask.append((margin < reach_radius)[:, None])
-        extra_normals.append(-region_grad)
-        extra_mask.append(regions < reach_radius[:, None])
         # restoration: in an infeasible grasp, a clamp out of reach or inside a keep-out
         # region heads for the edge or out of the region first
         restoring = (~state.feasible[rows]).repeat(n) & (_violation(margin, regions) > 0)
+        active = regions < reach_radius[:, None]
+        active[:, 0] &= ~restoring  # (the pad's margin, column 0, must not stop a clamp heading for its edge)
+        extra_normals.append(-region_grad)
+        extra_mask.append(active)
         repair = -away * (margin < 0)[:, None] + (region_grad * (regions <= 0)[..., None]).sum(1)
         direction = np.where(restoring[:, None], repair, direction)
         extra_normals.append(-state.fcl_normals[rows].reshape(-1, 2, 3))
@@ -812,12 +819,19 @@ def optimize(part: object, n_clamps: int, constraints: Constraints | None = None
     else:
         pool = sample(run.part, run.n, m=chosen.m, constraints=constraints, measure=run.name, seed=seed, **run.kwargs)
         drawn = pool.drawn
+        if pool.grasps is None and constraints is not None:
+            # a coarse tessellation: no face centroid may hold a pad on the sheet while points
+            # inside the faces can; start from random surface points instead
+            pool = sample(run.part, run.n, m=chosen.m, constraints=constraints, measure=run.name, seed=seed,
+                          candidates="surface", **run.kwargs)
+            drawn += pool.drawn
         if pool.grasps is None:
             return SearchResult(None, float("nan"), np.empty(0), False, run.name, "optimize", drawn=drawn,
                                 message=f"no feasible start: {pool.message}")
         top, _ = pool.top(chosen.starts)
         faces = top.faces.copy()
-        bary = np.full(faces.shape + (3,), 1.0 / 3.0)
+        bary = (np.full(faces.shape + (3,), 1.0 / 3.0) if top.barycentric is None
+                else np.asarray(top.barycentric, dtype=float).copy())
     state = _State.start(run, faces, bary)
     first = state.copy()
     history = []

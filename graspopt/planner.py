@@ -31,9 +31,9 @@ from . import _checks
 from ._checks import GraspoptError
 from .closure import is_force_closure
 from .cell import cell_constraints
-from .constraints import VIOLATION_KINDS, ClampModel, Constraints
+from .constraints import VIOLATION_KINDS, ClampModel, Constraints, pad_overhang
 from .fem import stress as stress_analysis
-from .fem.layout import OBJECTIVES, choose_layout
+from .layouts import OBJECTIVES, choose_layout
 from .forces import FORCE_NORMS, ForceResult, clamp_forces, load_margin
 from .grasp import ContactModel, Grasp
 from .loads import (HandlingEnvelope, LoadCases, acceleration_names, gravity_accelerations, handling_envelope,
@@ -531,7 +531,7 @@ def _remedies(binding: str | None, clamp: ClampModel, n: int, holding: int | Non
     fewer = [("count", n - 1)] if n > 2 and (holding is None or holding >= n - 1) else []
     if binding == "reach":
         return larger + fewer
-    if binding in ("collision_part", "approach", "collision_obstacle"):
+    if binding in ("collision_part", "approach", "collision_obstacle", "pad_overhang"):
         return smaller
     if binding == "collision_clamp":
         return fewer + smaller
@@ -543,6 +543,7 @@ _REMEDY_WORDS = {"clamp": lambda p: f"the {p} clamp (--clamp {p})", "count": lam
 _BEYOND = {
     "reach": "a clamp of your own with a deeper throat (--clamp FILE.toml), or a part with free edges "
              "(a closed solid has none)",
+    "pad_overhang": "a clamp of your own with smaller pads (--clamp FILE.toml with a smaller pad_size)",
     "keep_out": "a smaller keep-out region",
     "workspace": "a larger workspace or a robot base closer to the part",
     "collision_part": "a clamp of your own with a smaller body (--clamp FILE.toml)",
@@ -948,11 +949,12 @@ def _clamp_placements(part: Part, grasp: Grasp, clamp: ClampModel | None, closin
     model = clamp if clamp is not None else ClampModel()
     transforms, edge = model.poses(part, grasp.points, grasp.normals, grasp.faces)
     scale = unit_scale(_units_of(part))
+    overhang = pad_overhang(part, grasp.points, model)
     return tuple(ClampPlacement(
         index=i, point=transforms[i, :3, 3], point_in_units=transforms[i, :3, 3] / scale,
         approach=transforms[i, :3, 0], jaw_axis=transforms[i, :3, 2], rotation=transforms[i, :3, :3],
         transform=transforms[i], closing_force=float(closing[i]), margin=float(margins[i]),
-        edge_distance=float(edge[i])) for i in range(grasp.n_contacts))
+        pad_overhang=float(overhang[i]), edge_distance=float(edge[i])) for i in range(grasp.n_contacts))
 
 
 def _search_summary(settings: Settings, attempt: Attempt, attempts: list[Attempt],
