@@ -148,13 +148,68 @@ def _estimate_triangles(gmsh, area, size):
     return area / (_TRIANGLE_AREA * size**2) + 3 * segments
 
 
+class _MeshingFailed(Exception):
+    """gmsh could not mesh the surfaces (its message in ``args[0]``)."""
+
+
+#: OpenCASCADE's shape healing, for a second try at a file gmsh cannot mesh as given.
+_HEALING = ("OCCFixDegenerated", "OCCFixSmallEdges", "OCCFixSmallFaces", "OCCSewFaces")
+
+
+def _import_and_mesh(gmsh, path, mesh_size, heal):
+    """Import the STEP file into a new model and mesh its surfaces; the largest size used."""
+    for option in _HEALING:
+        gmsh.option.setNumber(f"Geometry.{option}", int(heal))
+    gmsh.model.add(f"graspopt-{path.stem}")
+    try:
+        gmsh.model.occ.importShapes(str(path))
+        gmsh.model.occ.synchronize()
+    except Exception as error:  # gmsh raises a bare Exception carrying OCC's message
+        raise GraspoptError(f"{path.name}: not a readable STEP file ({error})") from None
+    if not gmsh.model.getEntities(2):
+        raise GraspoptError(f"{path.name}: the STEP file holds no surfaces")
+    box = np.array(gmsh.model.getBoundingBox(-1, -1), dtype=float)
+    size = STEP_SIZE_RATIO * float(np.linalg.norm(box[3:] - box[:3])) if mesh_size is None else float(mesh_size)
+    area = sum(gmsh.model.occ.getMass(2, tag) for _, tag in gmsh.model.getEntities(2))
+    circle_points = STEP_ELEMENTS_PER_CIRCLE
+    gmsh.option.setNumber("Mesh.MeshSizeFromCurvature", 0)
+    gmsh.option.setNumber("Mesh.MeshSizeExtendFromBoundary", 0)  # small holes stay local
+    gmsh.option.setNumber("Mesh.MeshSizeFromPoints", 0)  # a STEP's point sizes are the CAD's
+    gmsh.option.setNumber("Mesh.MeshSizeMin", 0.0)
+    gmsh.option.setNumber("Mesh.Algorithm", 5)  # Delaunay: the fastest here, well-shaped
+    try:
+        for _ in range(6):
+            gmsh.option.setNumber("Mesh.MeshSizeMax", size)
+            gmsh.option.setNumber("Mesh.MinimumCirclePoints", circle_points)
+            gmsh.model.mesh.generate(1)
+            estimate = _estimate_triangles(gmsh, area, size)
+            if estimate <= STEP_MAX_TRIANGLES:
+                break
+            gmsh.model.mesh.clear()
+            size *= max(1.5, math.sqrt(estimate / STEP_MAX_TRIANGLES))
+            circle_points = max(6, circle_points - 2)
+        else:
+            raise GraspoptError(
+                f"{path.name}: the STEP file's {len(gmsh.model.getEntities(1))} curves would mesh into about "
+                f"{estimate:.0f} triangles even with {size * 1e3:.3g} mm edges (limit STEP_MAX_TRIANGLES = "
+                f"{STEP_MAX_TRIANGLES}); export the part without its small features, or as a mesh"
+            )
+        gmsh.model.mesh.generate(2)
+    except GraspoptError:
+        raise
+    except Exception as error:
+        raise _MeshingFailed(str(error)) from None
+    return size
+
+
 def read_step(path, mesh_size=None, max_faces=None):
     """Surface triangulation of the solids of a STEP file, in metres.
 
     The sizes come from the part (the module notes say how); the curves are meshed first, the
     triangle count is estimated from them and the B-rep's area, and the sizes are coarsened
     until the estimate is within :data:`STEP_MAX_TRIANGLES`, all before the surfaces are
-    meshed: no tessellation runs away.
+    meshed: no tessellation runs away. A file gmsh cannot mesh as given is imported again with
+    OpenCASCADE's shape healing and meshed again.
 
     Parameters
     ----------
@@ -201,48 +256,21 @@ def read_step(path, mesh_size=None, max_faces=None):
         gmsh.initialize(readConfigFiles=False, interruptible=False)
     try:
         gmsh.option.setNumber("General.Terminal", 0)
-        gmsh.model.add(f"graspopt-{path.stem}")
         # OpenCASCADE converts to metres; the unit is process-wide in OCC (gmsh 4.15 applies it
         # once), so other gmsh sessions of the process then read and write in metres too
         gmsh.option.setString("Geometry.OCCTargetUnit", "M")
         try:
-            gmsh.model.occ.importShapes(str(path))
-            gmsh.model.occ.synchronize()
-        except Exception as error:  # gmsh raises a bare Exception carrying OCC's message
-            raise GraspoptError(f"{path.name}: not a readable STEP file ({error})") from None
-        if not gmsh.model.getEntities(2):
-            raise GraspoptError(f"{path.name}: the STEP file holds no surfaces")
-        box = np.array(gmsh.model.getBoundingBox(-1, -1), dtype=float)
-        size = STEP_SIZE_RATIO * float(np.linalg.norm(box[3:] - box[:3])) if mesh_size is None else float(mesh_size)
-        area = sum(gmsh.model.occ.getMass(2, tag) for _, tag in gmsh.model.getEntities(2))
-        circle_points = STEP_ELEMENTS_PER_CIRCLE
-        gmsh.option.setNumber("Mesh.MeshSizeFromCurvature", 0)
-        gmsh.option.setNumber("Mesh.MeshSizeExtendFromBoundary", 0)  # small holes stay local
-        gmsh.option.setNumber("Mesh.MeshSizeFromPoints", 0)  # a STEP's point sizes are the CAD's
-        gmsh.option.setNumber("Mesh.MeshSizeMin", 0.0)
-        gmsh.option.setNumber("Mesh.Algorithm", 5)  # Delaunay: the fastest here, well-shaped
-        try:
-            for _ in range(6):
-                gmsh.option.setNumber("Mesh.MeshSizeMax", size)
-                gmsh.option.setNumber("Mesh.MinimumCirclePoints", circle_points)
-                gmsh.model.mesh.generate(1)
-                estimate = _estimate_triangles(gmsh, area, size)
-                if estimate <= STEP_MAX_TRIANGLES:
-                    break
-                gmsh.model.mesh.clear()
-                size *= max(1.5, math.sqrt(estimate / STEP_MAX_TRIANGLES))
-                circle_points = max(6, circle_points - 2)
-            else:
-                raise GraspoptError(
-                    f"{path.name}: the STEP file's {len(gmsh.model.getEntities(1))} curves would mesh into about "
-                    f"{estimate:.0f} triangles even with {size * 1e3:.3g} mm edges (limit STEP_MAX_TRIANGLES = "
-                    f"{STEP_MAX_TRIANGLES}); export the part without its small features, or as a mesh"
-                )
-            gmsh.model.mesh.generate(2)
-        except GraspoptError:
-            raise
-        except Exception as error:
-            raise GraspoptError(f"{path.name}: gmsh could not mesh the STEP surfaces ({error})") from None
+            size = _import_and_mesh(gmsh, path, mesh_size, heal=False)
+        except _MeshingFailed:
+            # some real exports have faces gmsh cannot mesh as given ("Impossible to mesh periodic
+            # surface"); OpenCASCADE's shape healing (degenerate and small edges and faces, sewing)
+            # repairs them: imported again, healed
+            gmsh.model.remove()
+            try:
+                size = _import_and_mesh(gmsh, path, mesh_size, heal=True)
+            except _MeshingFailed as error:
+                raise GraspoptError(f"{path.name}: gmsh could not mesh the STEP surfaces, even healed "
+                                    f"({error.args[0]})") from None
         tags, coordinates, _ = gmsh.model.mesh.getNodes()
         types, _, nodes = gmsh.model.mesh.getElements(2)
         triangles = [np.asarray(n, dtype=np.int64).reshape(-1, 3) for t, n in zip(types, nodes) if t == 2]
@@ -263,6 +291,8 @@ def read_step(path, mesh_size=None, max_faces=None):
         if started:
             gmsh.finalize()
         else:
+            for option in _HEALING:
+                gmsh.option.setNumber(f"Geometry.{option}", 0)
             gmsh.model.remove()
 
 

@@ -137,3 +137,25 @@ def test_an_implausible_step_is_refused_naming_its_own_unit(tmp_path):
         load_mesh(tmp_path / "big.step")
     assert "probably in millimetres" in str(caught.value) and "fix the export's unit" in str(caught.value)
     assert load_mesh(tmp_path / "big.step", trust_units=True).thickness == pytest.approx(2.0, rel=1e-3)
+
+
+def test_a_file_gmsh_cannot_mesh_is_healed_and_meshed_again(tmp_path, monkeypatch):
+    step.sheet_metal_step(tmp_path / "part.step")
+    calls = []
+    original = step._import_and_mesh
+
+    def failing_unhealed(gmsh, path, mesh_size, heal):
+        calls.append(heal)
+        if not heal:
+            gmsh.model.add("unhealed")
+            raise step._MeshingFailed("Impossible to mesh periodic surface 24")
+        return original(gmsh, path, mesh_size, heal)
+
+    monkeypatch.setattr(step, "_import_and_mesh", failing_unhealed)
+    vertices, faces = step.read_step(tmp_path / "part.step")
+    assert calls == [False, True] and len(faces) > 1000
+    monkeypatch.setattr(step, "_import_and_mesh", lambda *args, **kwargs: (_ for _ in ()).throw(
+        step._MeshingFailed("Impossible to mesh periodic surface 7")))
+    with pytest.raises(ValueError, match=r"part.step: gmsh could not mesh the STEP surfaces, even healed "
+                                         r"\(Impossible to mesh periodic surface 7\)"):
+        step.read_step(tmp_path / "part.step")
