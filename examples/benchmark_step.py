@@ -46,7 +46,11 @@ def baseline_triangles(path, queue, cpu_limit):
     gmsh.option.setNumber("Mesh.MeshSizeMin", 0.0)
     gmsh.option.setNumber("Mesh.MeshSizeFromCurvature", 24)
     gmsh.option.setNumber("Mesh.Algorithm", 6)
-    gmsh.model.mesh.generate(2)
+    try:
+        gmsh.model.mesh.generate(2)
+    except Exception:  # gmsh could not mesh it: no count, the time it took to fail
+        queue.put(("failed", time.process_time() - started))
+        return
     count = sum(len(nodes) // 3 for nodes in gmsh.model.mesh.getElements(2)[2])
     queue.put((count, time.process_time() - started))
     gmsh.finalize()
@@ -130,7 +134,8 @@ def main(argv=None):
         brep, count, seconds, load_seconds, old_count, old_seconds, found = measure(path, timeout)
         stopped = old_count is None
         ratio = old_seconds / seconds
-        ratios.append(ratio)
+        if old_count != "failed":
+            ratios.append(ratio)
         if expected is not None:
             found += f" (expected t 2 mm, area {expected['area']:.4g} m^2)"
         print(f"{path.name[:44]:<44} {brep:>5} {count:>9} {seconds:>7.2f} {load_seconds:>7.2f} "
