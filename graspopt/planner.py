@@ -854,6 +854,9 @@ def _plan_stress(part: Part, grasp: Grasp, orientations: str, envelope: Handling
     return stress_analysis(part, grasp, accelerations=accelerations, factor=factor, **options)
 
 
+#: How a stress summary of the exact worst case says so in its ``loads``.
+_EXACT = "exact worst case"
+
 #: The names of the three governing cases of a worst-case stress result.
 _WORST_CASE_NAMES = ("worst von Mises", "worst von Mises over the sheet", "worst sag")
 
@@ -862,11 +865,12 @@ def _worst_case_summary(part: Part, result: Any, cases: LoadCases) -> StressSumm
     worst = result.worst_case
     governing = [worst.governing(measure) for measure in ("von_mises", "von_mises_sheet", "deflection")]
     loads = (f"self-weight in {'every orientation' if worst.orientations == 'any' else 'the six axis orientations'}"
-             f", {worst.envelope.describe()} (exact worst case; no orientation exceeds "
-             f"{worst.von_mises_bound / 1e6:.4g} MPa outside the exclusion zones)"
+             f", {worst.envelope.describe()} ({_EXACT}: " + "; ".join(f"{name}: {text}" for name, text in
+                                                                  zip(_WORST_CASE_NAMES, governing))
+             + f"; no orientation exceeds {worst.von_mises_bound / 1e6:.4g} MPa outside the exclusion zones)"
              + (f" plus {len(cases.point_loads)} process load(s)" if cases.point_loads else ""))
     return StressSummary(
-        cases=tuple(f"{name}: {text}" for name, text in zip(_WORST_CASE_NAMES, governing)),
+        cases=tuple(acceleration_names(result.accelerations)),  # the names the report gives the cases
         max_von_mises=np.asarray(result.max_von_mises), location=np.asarray(result.location),
         max_von_mises_sheet=np.asarray(result.max_von_mises_sheet), max_deflection=np.asarray(result.max_deflection),
         deflection_location=np.asarray(result.deflection_location), worst=float(result.worst),
@@ -876,12 +880,11 @@ def _worst_case_summary(part: Part, result: Any, cases: LoadCases) -> StressSumm
 
 def _worst_case_criteria(settings: Settings, stress: StressSummary) -> list[Criterion]:
     """The handling envelope as a criterion: what the stress and sag were certified over, what governs."""
-    if not stress.cases or not stress.cases[0].startswith(_WORST_CASE_NAMES[0]):
+    if _EXACT not in stress.loads:
         return []
     return [Criterion("worst case", None, None, True, "check", "<=",
-                      f"stress and sag certified over {settings.envelope.describe()}, "
-                      f"{'every orientation' if settings.orientations == 'any' else 'the six axis orientations'}; "
-                      + "; ".join(stress.cases))]
+                      f"stress and sag certified over {stress.loads.split(f'({_EXACT}: ')[0].strip(', ')} "
+                      f"({stress.loads.split(f'({_EXACT}: ')[1]}")]
 # -- end of the worst-case block ------------------------------------------------------------------
 
 

@@ -86,8 +86,9 @@ def test_plan_with_stress_summary():
     result = go.plan("sheet", 3, method="sample", m=50, seed=1, stress=True, constraints=None)
     assert result.stress is not None and len(result.stress.max_von_mises) == 3  # the governing cases
     assert result.stress.worst > 0 and result.feasibility is None
-    assert "every orientation" in result.stress.loads and result.stress.cases[0].startswith("worst von Mises: 1 g along")
-    assert any(c.name == "worst case" and c.passed for c in result.verdict.criteria)
+    assert "every orientation" in result.stress.loads and "worst von Mises: 1 g along" in result.stress.loads
+    assert any(c.name == "worst case" and c.passed and "worst sag: 1 g along" in c.message
+               for c in result.verdict.criteria)
     paper = go.plan("sheet", 3, method="sample", m=50, seed=1, orientations="axes", constraints=None)
     assert "world axes" in paper.stress.loads and paper.stress.cases[:2] == ("weight +x", "weight -x")
     assert paper.stress.worst <= result.stress.worst * (1 + 1e-9)  # the six axis cases never exceed the worst
