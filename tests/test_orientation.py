@@ -109,7 +109,7 @@ def test_worst_orientation_equals_a_dense_search(name):
     problem = go.load_problem(name)
     part = problem.part
     grasp = go.sample(part, 4, m=60, seed=3).grasp
-    options = {"element_size": part.lengths[0] / 25, "point_loads": problem.loads.get("point", ())}
+    options = {"element_size": part.lengths[0] / 15, "point_loads": problem.loads.get("point", ())}
     worst = go.stress(part, grasp, orientations="any", load_exclusion=2 * go.fem.DEFAULT_PAD_RADIUS, **options)
     case = worst.worst_case
     dense = _dense(part, grasp, go.GRAVITY * go.sphere_directions(DENSE), **options)
