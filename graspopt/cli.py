@@ -33,6 +33,7 @@ Plan clamp grasps for sheet-metal parts and prove that they hold.
   graspopt report plan.json -o plan.html    the report of a plan written with --out
   graspopt info part.stl --units mm         what was detected in a mesh file
   graspopt measures grasp.json              every quality measure of a grasp
+  graspopt warmup                           compile the numba kernels once, now
 
 A plan chooses a clamp that fits, places the clamps (continuous optimizer by default), checks
 reach and collisions, sizes the closing force of every clamp for the safety factor times the
@@ -178,6 +179,9 @@ def _cmd_plan(args):
                                        ("--max-stress", args.max_stress, "MPa", 1.0)):
         if value is not None and 0 < value < below:  # a limit given in m or Pa by mistake
             print(f"warning: {option} {value:g} {unit} is tiny; the option is in {unit}", file=sys.stderr)
+    from ._compile import prepare_kernels
+
+    prepare_kernels(echo=(lambda line: None) if args.quiet else None)  # a cold numba cache: say so, compile
     result = plan(
         target, n_clamps=args.clamps, method=args.method, measure=args.measure, seed=args.seed, m=args.m,
         constraints=None if args.no_constraints else "default", clamp=args.clamp,
@@ -218,6 +222,16 @@ def _plan_json(result, args, part):
 
         data["fields"] = stress_fields(part, result.stress_result)
     return json.dumps(data, indent=2)
+
+
+def _cmd_warmup(args):
+    from ._compile import kernels_warm, warm_up
+
+    seconds = warm_up(echo=(lambda line: None) if args.quiet else (lambda line: print(line, file=sys.stderr, flush=True)))
+    if not args.quiet:
+        print(f"graspopt: the compiled kernels are ready ({seconds:.0f} s)" if seconds else
+              "graspopt: the compiled kernels were ready (numba's cache is warm)")
+    return EXIT_OK if kernels_warm() else EXIT_BAD_INPUT
 
 
 def _cmd_report(args):
@@ -381,6 +395,13 @@ def _parser():
     reporting.add_argument("--quiet", action="store_true", help="print nothing on success")
     mesh_options(reporting)
     reporting.set_defaults(run=_cmd_report)
+
+    warmup = commands.add_parser(
+        "warmup", help="compile the numba kernels now (once per install; a first plan otherwise does it)",
+        description="Compile graspopt's numba kernels into numba's on-disk cache, in parallel processes "
+                    "(about a minute of CPU, once per install and numba version).")
+    warmup.add_argument("--quiet", action="store_true", help="print nothing on success")
+    warmup.set_defaults(run=_cmd_warmup)
 
     measures = commands.add_parser(
         "measures", help="evaluate every quality measure of a grasp given as JSON",

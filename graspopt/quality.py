@@ -25,6 +25,7 @@ import numpy as np
 from scipy.spatial import ConvexHull, QhullError
 
 from . import _checks
+from ._compile import kernel_mode, numpy_until_warm, prepare_kernels
 from ._checks import GraspoptError
 from ._deviations import _principal_deviations_numpy, _trig_eigenvalues
 from .grasp import Grasp
@@ -157,19 +158,22 @@ NORMALIZATIONS = ("edges", "half-edges")
 
 
 def compiled_kernels():
-    """The compiled kernel module, imported on first use (None without numba, or when the
-    environment variable GRASPOPT_KERNELS is 0)."""
+    """The compiled kernel module, imported on first use, or None: without numba, when the
+    environment variable GRASPOPT_KERNELS is 0, or while a first run on a cold numba cache
+    compiles them in the background (:mod:`graspopt._compile`: the numpy paths give the same
+    values meanwhile)."""
     global _KERNELS
     if _KERNELS is False:
-        import os
-
         _KERNELS = None
-        if os.environ.get("GRASPOPT_KERNELS", "1") != "0":
+        if kernel_mode() != "0":
+            prepare_kernels()
             try:
                 from . import _kernels as module
             except ImportError:  # pragma: no cover - numba is a dependency
                 module = None
             _KERNELS = module
+    if _KERNELS is not None and numpy_until_warm():
+        return None
     return _KERNELS
 
 

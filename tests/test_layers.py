@@ -18,6 +18,7 @@ import graspopt
 #: The flow of DESIGN.md, lowest first. A module may import only modules of lower layers.
 LAYERS = [
     "_version",
+    "_compile",
     "_sdqm_core",
     "_kernels",
     "_search_kernels",
@@ -50,6 +51,7 @@ LAYERS = [
     "report",
     "executor",
     "cli",
+    "_warmup",
 ]
 
 #: Upward imports allowed on purpose, each with its reason (a lazy import inside a function).
