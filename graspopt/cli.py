@@ -200,7 +200,7 @@ def _cmd_plan(args):
         files["--report"] = (args.report, render_html(report_data(result, part=part)))
     if args.figure:
         buffer = io.BytesIO()
-        result.figure(part).savefig(buffer, format="png", dpi=150, bbox_inches="tight")
+        result.figure(part, field=args.figure_field, units=getattr(target, "units", args.units)).savefig(buffer, format="png", dpi=150, bbox_inches="tight")
         files["--figure"] = (args.figure, buffer.getvalue())
     if args.scene:
         files["--scene"] = (args.scene, result.scene(part).export(file_type="glb"))
@@ -376,6 +376,8 @@ def _parser():
                           help="stress-aware choice: keep the least stressed of the K best grasps")
     planning.add_argument("--out", help="write the plan as JSON")
     planning.add_argument("--figure", help="write a PNG picture of the plan")
+    planning.add_argument("--figure-field", choices=("stress", "sag"), default=None,
+                          help="colour the part in --figure by the von Mises stress or the sag (worst load case)")
     planning.add_argument("--scene", help="write a GLB scene of the part and the clamps")
     planning.add_argument("--report", metavar="PATH", help="write the HTML report (interactive 3D, offline)")
     planning.add_argument("--quiet", action="store_true", help="print nothing but errors (no progress, no summary)")

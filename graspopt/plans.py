@@ -242,7 +242,7 @@ class Plan:
                 units=data.get("units", "m"), diagnosis=data.get("diagnosis"), tradeoff=data.get("tradeoff"),
             )
 
-    def figure(self, part, path=None):
+    def figure(self, part, path=None, field=None, units="m"):
         """A picture of the part with the posed clamps, numbered and labelled with their forces (matplotlib).
 
         Parameters
@@ -251,6 +251,10 @@ class Plan:
             The planned part (a plan stores no mesh).
         path : str or os.PathLike, optional
             Also write it as PNG (atomically).
+        field : {"stress", "sag"}, optional
+            Colour the part by the plan's von Mises stress or sag (:func:`graspopt.figures.plot_views`).
+        units : str
+            Length unit of the axes and the scale bar.
 
         Returns
         -------
@@ -263,7 +267,8 @@ class Plan:
         if constraints is None and self.clamp_model:
             clamp = dict(self.clamp_model, body_size=tuple(self.clamp_model["body_size"]))
             constraints = Constraints(clamp=ClampModel(**clamp))  # the clamp the plan was made with
-        figure = plot_views(part, self.grasp, constraints, closing=self.closing,
+        figure = plot_views(part, self.grasp, constraints, closing=self.closing, field=field,
+                            stress_result=self.stress_result, units=units,
                             title=f"{self.name}: {self.grasp.n_contacts} clamps, SDQM "
                                   f"{self.qualities.get('sdqm', float('nan')):.3f}, {self.verdict.get('status', '')}")
         if path is not None:

@@ -82,3 +82,55 @@ def test_bad_input(tmp_path):
         go.clamp_scene(part, constraints=go.ClampModel())
     with pytest.raises(ValueError, match="clamp"):
         go.plot_clamp_model(clamp="large")
+
+
+def tilted_plate():
+    """A 2 m x 1 m plate lying in the x-z plane (its normal along y), turned 30 degrees about y."""
+    c, s = np.cos(np.pi / 6), np.sin(np.pi / 6)
+    corners = np.array([[0, 0, 0], [2, 0, 0], [2, 0, 1], [0, 0, 1]], float) @ np.array([[c, 0, -s], [0, 1, 0], [s, 0, c]]).T
+    return go.Part(trimesh.Trimesh(corners, [[0, 1, 2], [0, 2, 3]]).subdivide().subdivide(), thickness=0.002)
+
+
+def test_principal_axes_put_the_top_view_along_the_sheet_normal():
+    part = tilted_plate()
+    axes, center = go.figures.principal_axes(part)
+    assert np.allclose(axes @ axes.T, np.eye(3), atol=1e-12) and np.isclose(np.linalg.det(axes), 1.0)
+    assert np.isclose(abs(axes[2] @ [0, 1, 0]), 1.0)  # the normal of the x-z plate
+    assert np.isclose(abs(axes[0] @ [np.cos(np.pi / 6), 0, np.sin(np.pi / 6)]), 1.0)  # its 2 m side
+    assert np.allclose(center, part.mesh.area_faces @ part.mesh.triangles_center / part.area)
+
+
+def _label_boxes(figure):
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    canvas = FigureCanvasAgg(figure)
+    canvas.draw()
+    renderer = canvas.get_renderer()
+    # the label boxes themselves (an annotation's own extent includes its leader line)
+    return [text.get_bbox_patch().get_window_extent(renderer) for ax in figure.axes for text in ax.texts
+            if ":" in text.get_text()]
+
+
+def test_plan_views_label_every_clamp_outside_the_part_without_overlaps():
+    part = tilted_plate()
+    points = np.array([[0.2, 0, 0.1], [0.25, 0, 0.12], [0.3, 0, 0.1], [1.0, 0, 0.5]]) @ np.array(
+        [[np.cos(np.pi / 6), 0, -np.sin(np.pi / 6)], [0, 1, 0], [np.sin(np.pi / 6), 0, np.cos(np.pi / 6)]]).T
+    g = go.Grasp(points, [[0, 1, 0]] * 4)
+    figure = go.figures.plot_views(part, g, closing=[1.0, 2.0, 3.0, 4.0], units="mm")
+    boxes = _label_boxes(figure)
+    assert len(boxes) == 4 * len(go.figures.VIEWS)  # four labels in every view
+    for i, a in enumerate(boxes):
+        for b in boxes[i + 1:]:
+            assert not a.overlaps(b), "two clamp labels overlap"
+    top = figure.axes[0]
+    assert top.get_xlabel() == "axis 1 [mm]" and top.get_ylabel() == "axis 2 [mm]"
+    assert top.get_xlim()[1] - top.get_xlim()[0] > 2000  # the plate is 2000 mm long in the top view
+
+
+def test_a_field_needs_the_stress_result():
+    with pytest.raises(ValueError, match="stress result"):
+        go.figures.plot_views(plate(), field="stress")
+    with pytest.raises(ValueError, match="field"):
+        go.figures.plot_views(plate(), field="temperature")
+    with pytest.raises(ValueError, match="views"):
+        go.figures.plot_views(plate(), views=("from above",))

@@ -5,7 +5,7 @@ so everything that does not depend on the layout is computed once per part and c
 and a layout costs a small dense solve plus one batched back-substitution.
 
 Formulation (the FETI form of a floating structure; exact for the shell model)
------------------------------------------------------------------------------
+------------------------------------------------------------------------------
 The free sheet's stiffness ``K`` (``N = 6 v`` unknowns, mesh independent of the layout) is
 singular: its null space is spanned by the rigid motions ``R`` (``N x 6`` per connected
 piece, known in closed form). Fixing six well-spread translation unknowns per piece (chosen
