@@ -199,6 +199,7 @@ def prepare_kernels(echo=None):
              f"~{_estimate(BACKGROUND, 1):.0f} s more in the background (numba; this run uses the numpy paths of "
              "SDQM and LBW meanwhile; `graspopt warmup` does it all up front)")
         _wait(compile_groups(FOREGROUND), FOREGROUND)
+        echo(f"graspopt: compiled the kernels this run needs in {time.perf_counter() - start:.0f} s")
         env = dict(os.environ, GRASPOPT_KERNELS="1")
         env["PYTHONPATH"] = os.pathsep.join(filter(None, (str(_PACKAGE.parent), env.get("PYTHONPATH"))))
         subprocess.Popen([sys.executable, "-m", "graspopt._warmup", "--background", str(lock)], env=env,

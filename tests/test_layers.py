@@ -19,6 +19,7 @@ import graspopt
 LAYERS = [
     "_version",
     "_compile",
+    "_progress",
     "_sdqm_core",
     "_kernels",
     "_search_kernels",

@@ -54,3 +54,45 @@ def test_tutorial_runs(path, tmp_path, monkeypatch):
     matplotlib.use("Agg")
     monkeypatch.chdir(tmp_path)
     run_fences(path)
+
+
+#: What the plain install (``pip install .``) brings, by import name: the dependencies of pyproject.toml.
+CORE_IMPORTS = {"graspopt", "numpy", "scipy", "trimesh", "networkx", "cvxpy", "clarabel", "fcl", "triangle", "rtree",
+                "numba", "matplotlib", "mpl_toolkits", "skfem", "tqdm"}
+#: Imports of an extra, and the extra (a page using one must name ``graspopt[extra]``).
+EXTRA_IMPORTS = {"plotly": "report", "graspopt.report": "report", "gmsh": "cad", "graspopt.step": "cad",
+                 "sksparse": "fast", "joblib": "distributed", "dask": "distributed", "distributed": "distributed"}
+
+
+def imported_modules(code):
+    """Dotted names of the modules a piece of Python imports."""
+    import ast
+
+    names = set()
+    for node in ast.walk(ast.parse(code)):
+        if isinstance(node, ast.Import):
+            names.update(alias.name for alias in node.names)
+        elif isinstance(node, ast.ImportFrom) and node.module and not node.level:
+            names.add(node.module)
+    return names
+
+
+@pytest.mark.parametrize("path", TUTORIALS + [ROOT / "README.md"], ids=lambda p: p.name)
+def test_tutorials_import_only_the_plain_install_or_name_the_extra(path):
+    import sys
+
+    text = path.read_text()
+    for line, _, code in fences(path):
+        for name in imported_modules(code):
+            extra = next((EXTRA_IMPORTS[key] for key in EXTRA_IMPORTS if name == key or name.startswith(key + ".")), None)
+            if extra is not None:
+                assert f"graspopt[{extra}]" in text, f"{path.name}:{line} imports {name}: the page must name graspopt[{extra}]"
+                continue
+            top = name.split(".")[0]
+            assert top in sys.stdlib_module_names or top in CORE_IMPORTS, (
+                f"{path.name}:{line} imports {name}, which the plain install does not bring (a test extra?)")
+
+
+def test_the_import_check_catches_a_test_extra():
+    assert imported_modules("import shapely\nfrom graspopt.report import render_html\nfrom . import x") == {
+        "shapely", "graspopt.report"}
