@@ -38,3 +38,6 @@ templates_path = ["_templates"]
 html_theme = "furo"
 html_static_path = ["_static"]
 exclude_patterns = ["_build", "_ext", "_templates", "jupyter_execute"]
+# the user's API (graspopt.Part) and its modules (graspopt.part.Part) document the same objects under
+# two names: a short name in a docstring's types ("part : Part") finds both pages of one object
+suppress_warnings = ["ref.python"]

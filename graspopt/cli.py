@@ -169,6 +169,8 @@ def _cmd_plan(args):
 
     outputs = {"--out": args.out, "--figure": args.figure, "--scene": args.scene, "--report": args.report}
     check_outputs(outputs, _inputs_of(None, args))  # before any work
+    if args.figure_field and (args.figure is None or args.no_stress):
+        raise _BadInput("--figure-field colours the --figure by the plan's stress or sag: give --figure, not --no-stress")
     if args.report is not None and importlib.util.find_spec("plotly") is None:
         raise _BadInput("--report: the HTML report needs plotly: pip install graspopt[report]")
     target = _part_or_problem(args.target, args.units, args.thickness, args.body, args.material, args.max_faces)

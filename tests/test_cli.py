@@ -261,3 +261,12 @@ def test_a_limit_that_looks_like_si_units_is_warned_about():
     assert "warning: --max-stress 0.0002 MPa is tiny; the option is in MPa" in done.stderr
     done = run("plan", "sheet", "--clamps", "3", "--method", "sample", "--m", "0", "--max-deflection", "2")
     assert "warning" not in done.stderr and done.returncode == 2
+
+
+def test_figure_coloured_by_stress(tmp_path):
+    figure = tmp_path / "plan.png"
+    done = run("plan", "sheet", "--clamps", "3", "--figure", str(figure), "--figure-field", "stress", "--quiet")
+    assert done.returncode == 0, done.stderr
+    assert figure.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    done = run("plan", "sheet", "--clamps", "3", "--figure", str(figure), "--figure-field", "sag", "--no-stress")
+    assert done.returncode == 2 and "--figure-field" in done.stderr
