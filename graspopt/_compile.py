@@ -144,11 +144,14 @@ def warm_up(echo=print):
     """
     if kernels_warm():
         return 0.0
-    groups = FOREGROUND + BACKGROUND
-    echo(f"graspopt: compiling the SDQM kernels once, ~{_estimate(groups, len(groups)):.0f} s "
-         "(numba; later runs load them from its cache)")
+    seconds = _estimate(FOREGROUND, len(FOREGROUND)) + _estimate(BACKGROUND, len(BACKGROUND))
+    echo(f"graspopt: compiling the SDQM kernels once, ~{seconds:.0f} s (numba; later runs load them from its cache)")
     start = time.perf_counter()
-    _wait(compile_groups(groups), groups)
+    # the clamp checks' kernels first: the background groups call them too and then load them
+    # from the cache (all five at once compiled the shared ones in several processes: 143 s of
+    # CPU in all, measured under load, for about 95 s of distinct work)
+    _wait(compile_groups(FOREGROUND), FOREGROUND)
+    _wait(compile_groups(BACKGROUND), BACKGROUND)
     write_stamp()
     return time.perf_counter() - start
 
