@@ -149,7 +149,7 @@ def warm_up(echo=print):
     start = time.perf_counter()
     # the clamp checks' kernels first: the background groups call them too and then load them
     # from the cache (all five at once compiled the shared ones in several processes: 143 s of
-    # CPU in all, measured under load, for about 95 s of distinct work)
+    # CPU in all, measured on a loaded machine)
     _wait(compile_groups(FOREGROUND), FOREGROUND)
     _wait(compile_groups(BACKGROUND), BACKGROUND)
     write_stamp()
