@@ -39,6 +39,7 @@ Plan clamp grasps for sheet-metal parts and prove that they hold.
   graspopt report plan.json -o plan.html    the report of a plan written with --out
   graspopt info part.stl --units mm         what was detected in a mesh file
   graspopt measures grasp.json              every quality measure of a grasp
+  graspopt warmup                           compile the numba kernels once, now
 
 A plan chooses a clamp that fits, places the clamps (continuous optimizer by default), checks
 reach and collisions, sizes the closing force of every clamp for the safety factor times the
@@ -270,6 +271,8 @@ def _cmd_plan(args):
                               ("--objective", None if args.objective in ("sdqm",) else args.objective)):
             if value is not None:
                 raise _bad_input(f"{option} needs the stress analysis that --no-stress turns off; drop one of them")
+    if args.figure_field and (args.figure is None or args.no_stress):
+        raise _bad_input("--figure-field colours the --figure by the plan's stress or sag: give --figure, not --no-stress")
     if args.report is not None and importlib.util.find_spec("plotly") is None:
         raise _bad_input("--report: the HTML report needs plotly: pip install graspopt[report]")
     target = _part_or_problem(args.target, args.units, args.thickness, args.body, args.material, args.max_faces,
@@ -287,6 +290,10 @@ def _cmd_plan(args):
     cell = cell_constraints(args.keep_out, args.obstacle, part, _length_unit(target, args))
     if cell is not None and args.no_constraints:
         raise _bad_input("--keep-out / --obstacle: they are constraints; drop --no-constraints")
+
+    from ._compile import prepare_kernels
+
+    prepare_kernels(echo=(lambda line: None) if args.quiet else None)  # a cold numba cache: say so, compile
     result = plan(
         target, n_clamps=args.clamps, method=args.method, measure=args.measure, seed=args.seed, m=args.m,
         constraints=None if args.no_constraints else (cell if cell is not None else "default"), clamp=args.clamp,
@@ -308,7 +315,7 @@ def _cmd_plan(args):
         files["--report"] = (args.report, render_html(report_data(result, part=part)))
     if args.figure:
         buffer = io.BytesIO()
-        result.figure(part).savefig(buffer, format="png", dpi=150, bbox_inches="tight")
+        result.figure(part, field=args.figure_field, units=getattr(target, "units", args.units)).savefig(buffer, format="png", dpi=150, bbox_inches="tight")
         files["--figure"] = (args.figure, buffer.getvalue())
     if args.scene:
         files["--scene"] = (args.scene, result.scene(part).export(file_type="glb"))
@@ -329,6 +336,16 @@ def _source(args):
 def _length_unit(target, args):
     """The run's length unit: a problem's own, a mesh file's ``--units``."""
     return getattr(target, "units", None) or args.units
+
+
+def _cmd_warmup(args):
+    from ._compile import kernels_warm, warm_up
+
+    seconds = warm_up(echo=(lambda line: None) if args.quiet else (lambda line: print(line, file=sys.stderr, flush=True)))
+    if not args.quiet:
+        print(f"graspopt: the compiled kernels are ready ({seconds:.0f} s)" if seconds else
+              "graspopt: the compiled kernels were ready (numba's cache is warm)")
+    return EXIT_OK if kernels_warm() else EXIT_BAD_INPUT
 
 
 def _cmd_report(args):
@@ -501,6 +518,8 @@ def _parser():
                           help="stress-aware choice: keep the least stressed of the K best grasps")
     planning.add_argument("--out", help="write the plan as JSON")
     planning.add_argument("--figure", help="write a PNG picture of the plan")
+    planning.add_argument("--figure-field", choices=("stress", "sag"), default=None,
+                          help="colour the part in --figure by the von Mises stress or the sag (worst load case)")
     planning.add_argument("--scene", help="write a GLB scene of the part and the clamps")
     planning.add_argument("--report", metavar="PATH", help="write the HTML report (interactive 3D, offline)")
     planning.add_argument("--quiet", action="store_true", help="print nothing but errors (no progress, no summary)")
@@ -520,6 +539,13 @@ def _parser():
     reporting.add_argument("--quiet", action="store_true", help="print nothing on success")
     mesh_options(reporting)
     reporting.set_defaults(run=_cmd_report)
+
+    warmup = commands.add_parser(
+        "warmup", help="compile the numba kernels now (once per install; a first plan otherwise does it)",
+        description="Compile graspopt's numba kernels into numba's on-disk cache, in parallel processes "
+                    "(about a minute of CPU, once per install and numba version).")
+    warmup.add_argument("--quiet", action="store_true", help="print nothing on success")
+    warmup.set_defaults(run=_cmd_warmup)
 
     measures = commands.add_parser(
         "measures", help="evaluate every quality measure of a grasp given as JSON",

@@ -759,7 +759,8 @@ class Plan:
         return (f"{self.name}: {self.grasp.n_contacts} clamps, SDQM {self.qualities.get('sdqm', float('nan')):.3f}, "
                 f"{self.verdict.status}")
 
-    def figure(self, part: Any, path: str | os.PathLike | None = None) -> Any:
+    def figure(self, part: Any, path: str | os.PathLike | None = None, field: str | None = None,
+               units: str = "m") -> Any:
         """A picture of the part with the posed clamps, numbered and labelled with their forces (matplotlib).
 
         Parameters
@@ -768,13 +769,18 @@ class Plan:
             The planned part (a plan stores no mesh).
         path : str or os.PathLike, optional
             Also write it as PNG (atomically).
+        field : {"stress", "sag"}, optional
+            Colour the part by the plan's von Mises stress or sag (:func:`graspopt.figures.plot_views`).
+        units : str
+            Length unit of the axes and the scale bar.
 
         Returns
         -------
         figure : matplotlib.figure.Figure
             Three views (:data:`graspopt.figures.VIEWS`) with a legend, titled :meth:`title`.
         """
-        figure = plot_views(part, self.grasp, self.posed_constraints(), closing=self.closing, title=self.title())
+        figure = plot_views(part, self.grasp, self.posed_constraints(), closing=self.closing, field=field,
+                            stress_result=self.stress_result, units=units, title=self.title())
         if path is not None:
             buffer = io.BytesIO()
             figure.savefig(buffer, format="png", dpi=150, bbox_inches="tight")

@@ -115,6 +115,8 @@ def test_an_internal_error_exits_3_in_one_line_with_the_traceback_in_a_file(monk
 @pytest.mark.parametrize("error, code", [(go.GraspoptError("bad"), 2), (go.BadInputError("bad"), 2),
                                          (go.ResourceLimitError("too big"), 1), (go.InfeasibleDemandError("no"), 1),
                                          (ValueError("a bug"), 3)])
+
+
 def test_exit_codes_follow_the_error_hierarchy(monkeypatch, error, code):
     import graspopt.planner
 
@@ -223,6 +225,8 @@ def test_clamps_that_cannot_hold_the_loads_exit_1(tmp_path):
 
 @pytest.mark.parametrize("option", [["--units", "mm"], ["--thickness", "1"], ["--material", "unobtainium"],
                                     ["--body", "largest"]])
+
+
 def test_mesh_options_are_refused_for_problems(option):
     done = run("plan", "sheet", "--clamps", "3", *option)
     assert done.returncode == 2 and option[0] in done.stderr
@@ -390,6 +394,8 @@ def test_plan_with_handling_keep_out_and_obstacle(tmp_path):
     assert np.all(plan.grasp.points[:, 0] > 0.3)  # the keep-out
     assert main(["plan", "sheet", "--handling", "fast", "--no-stress", "--quiet"]) == 2
     assert main(["plan", "sheet", "--keep-out", "box:1,2", "--no-stress", "--quiet"]) == 2
+
+
 def test_report_never_overwrites_the_plan_or_the_source_it_records(tmp_path):
     """``graspopt report plan.json -o part.stl`` wrote HTML over the mesh the plan came from (issue 32)."""
     mesh = tmp_path / "part.stl"
@@ -428,3 +434,12 @@ def test_report_refuses_to_write_over_a_bundled_problem_or_its_mesh(tmp_path):
         result = run("report", str(plan), "-o", str(output))
         assert result.returncode == 2 and str(output) in result.stderr, result.stderr
         assert output.read_bytes() == before
+
+
+def test_figure_coloured_by_stress(tmp_path):
+    figure = tmp_path / "plan.png"
+    done = run("plan", "sheet", "--clamps", "3", "--figure", str(figure), "--figure-field", "stress", "--quiet")
+    assert done.returncode == 0, done.stderr
+    assert figure.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    done = run("plan", "sheet", "--clamps", "3", "--figure", str(figure), "--figure-field", "sag", "--no-stress")
+    assert done.returncode == 2 and "--figure-field" in done.stderr

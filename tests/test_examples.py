@@ -211,6 +211,8 @@ def test_correlation_gaps_outputs(tmp_path):
 @pytest.mark.parametrize("script", ["best_of_m.py", "runtime_table.py", "compare_measures.py", "fig4_planar_runtime.py",
                                     "fig9_runtime_vs_clamps.py", "fig11_stress_fields.py", "correlation_gaps.py",
                                     "stress_study.py"])
+
+
 def test_scripts_explain_themselves(script):
     assert "--quick" in run(script, "--help")
 
@@ -221,6 +223,8 @@ def test_a_script_runs_from_a_new_interpreter():
 
 @pytest.mark.parametrize("script", ["benchmark_measures.py", "benchmark_search.py", "benchmark_forces.py",
                                     "benchmark_constraints.py", "benchmark_step.py"])
+
+
 def test_benchmarks_run_quick(script):
     output = run(script, "--quick")
     ratios = [float(a or b) for a, b in re.findall(r"\bx(\d+(?:\.\d+)?)|(\d+(?:\.\d+)?)x\b", output)]
@@ -381,6 +385,8 @@ def run_refused(script, *args):
 
 @pytest.mark.parametrize("script, option", [("runtime_table.py", "--fresh"), ("correlation_gaps.py", "--fresh"),
                                             ("stress_study.py", "--fresh"), ("stress_study.py", "--jobs=3")])
+
+
 def test_report_only_with_settings_that_would_do_nothing_is_refused(tmp_path, script, option):
     """--report-only --fresh deleted the finished results and reported nothing; --jobs did nothing (issue 32)."""
     (tmp_path / "keep.json").write_text("{}")

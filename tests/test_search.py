@@ -166,6 +166,8 @@ def brute_force_top(points, lengths, n, top_k, normalize="edges"):
 
 @pytest.mark.parametrize("problem, n, step", [("sheet", 2, 9), ("sheet", 3, 23), ("sheet", 4, 13), ("sheet", 5, 37),
                                               ("tube", 3, 30), ("tube", 4, 25), ("bowl", 4, 40), ("ellipse", 3, 15)])
+
+
 def test_pruned_sdqm_exhaustive_equals_brute_force(problem, n, step):
     part = go.load_problem(problem).part
     subset = np.arange(0, len(part.mesh.faces), step)[:40]
