@@ -110,16 +110,14 @@ def plans(quick, only=None):
     for name, problem in parts(quick, only):
         row = {}
         for objective in ("sdqm", "deflection"):
-            start = time.perf_counter()
             row[objective] = go.plan(problem, n_clamps=4, objective=objective, **options)
-            row[objective].seconds = time.perf_counter() - start
         a, b = row["sdqm"], row["deflection"]
         sag_a, sag_b = np.max(a.stress.max_deflection), np.max(b.stress.max_deflection)
         qa, qb = a.qualities["sdqm"], b.qualities["sdqm"]
         ratios.append(sag_b / sag_a)
         say(f"{name:14s} {sag_a * 1e3:11.4g} {sag_b * 1e3:11.4g} {sag_b / sag_a:6.3f} {qa:9.4f} {qb:9.4f} "
               f"{1 - qb / qa:6.1%} {str(a.feasible and b.feasible):>8s} {a.verdict.status + '/' + b.verdict.status:>9s} "
-              f"{a.seconds:6.1f} {b.seconds:6.1f}")
+              f"{a.timings['total']:6.1f} {b.timings['total']:6.1f}")
     say(f"largest sag ratio: {max(ratios):.3f} (target <= 0.6)")
 
 
