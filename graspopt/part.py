@@ -32,6 +32,9 @@ __all__ = [
 #: Slack allowed on barycentric coordinates: each >= -tolerance, their sum 1 +- tolerance.
 BARYCENTRIC_TOLERANCE = 1e-9
 
+#: Analysis meshes (of different element sizes) a part keeps.
+_ANALYSIS_MESHES_KEPT = 4
+
 @dataclass(frozen=True)
 class Material:
     """Isotropic linear-elastic material of the sheet.
@@ -252,6 +255,48 @@ class Part:
             return np.asarray(self.mesh.convex_hull.vertices)
         except Exception:  # flat or degenerate hull: every vertex is still a valid support point
             return np.asarray(self.mesh.vertices)
+
+    # -- the analysis mesh --------------------------------------------------------------
+    def analysis_mesh(self, element_size=None):
+        """The mid-surface re-triangulated for analysis, at a target element size (cached).
+
+        Independent of how the file was tessellated: see :mod:`graspopt.remesh`. The search,
+        the constraint checks and the FEM work on it; results are mapped back to this part's
+        own mesh (``source_faces`` / ``source_barycentric``, :meth:`AnalysisMesh.interpolate`).
+
+        Parameters
+        ----------
+        element_size : float, optional
+            Target triangle edge, m; default :func:`graspopt.remesh.default_element_size`
+            (the largest length / 20, at least the thickness).
+
+        Returns
+        -------
+        mesh : graspopt.remesh.AnalysisMesh
+            Built once per size and kept by the part (the last few sizes).
+
+        Examples
+        --------
+        >>> import trimesh, graspopt as go
+        >>> plate = trimesh.Trimesh([[0, 0, 0], [0.2, 0, 0], [0.2, 0.1, 0], [0, 0.1, 0]], [[0, 1, 2], [0, 2, 3]])
+        >>> part = go.Part(plate, thickness=0.002)
+        >>> mesh = part.analysis_mesh()
+        >>> mesh.element_size, part.analysis_mesh() is mesh
+        (0.01, True)
+        """
+        from .remesh import build_analysis_mesh, default_element_size
+
+        if element_size is None:
+            size = default_element_size(self.lengths, self.thickness)
+        else:
+            size = _checks.positive("element_size", element_size)
+        cache = self.__dict__.setdefault("_analysis_meshes", {})
+        key = float(size)
+        if key not in cache:
+            if len(cache) >= _ANALYSIS_MESHES_KEPT:
+                cache.pop(next(iter(cache)))
+            cache[key] = build_analysis_mesh(self.mesh.vertices, self.mesh.faces, size)
+        return cache[key]
 
     # -- surface helpers ----------------------------------------------------------------
     @cached_property

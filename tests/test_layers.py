@@ -29,6 +29,7 @@ LAYERS = [
     "skins",
     "step",
     "meshfile",
+    "remesh",
     "grasp",
     "part",
     "planar",
