@@ -34,8 +34,9 @@ and Triangle use what the package already depends on, are exact on the flat regi
 sheet metal is made of, and take 0.1-0.5 s on the shared parts.
 
 Each chart's size is ``element_size``, reduced for charts narrower than it (a bend strip) to
-their width ``2 area / perimeter``, but not below ``min_size``; a small hole keeps at least
-six segments.
+their width ``2 area / perimeter``, and on curved charts (a cylinder, a dish) to
+``FACET_ANGLE / curvature`` (the chart's mean curvature, its total turning over its area, so
+that neighbouring elements turn by about 5.7 degrees at most), but not below ``min_size``; a small hole keeps at least six segments.
 
 Examples
 --------
@@ -60,6 +61,7 @@ __all__ = [
     "build_analysis_mesh",
     "default_element_size",
     "ELEMENTS_PER_LENGTH",
+    "FACET_ANGLE",
     "MAX_ANALYSIS_FACES",
 ]
 
@@ -78,6 +80,10 @@ _EQUILATERAL = np.sqrt(3.0) / 4.0
 #: Triangle's area bound, in units of the size squared: 1.5 equilateral triangles, so that the
 #: median edge (Triangle's triangles are mostly smaller than the bound) is about the size.
 _AREA_BOUND = 1.5 * _EQUILATERAL
+
+#: Largest angle between the normals of neighbouring elements on a curved chart, radians
+#: (5.7 degrees): a chart of mean curvature k gets elements no larger than FACET_ANGLE / k.
+FACET_ANGLE = 0.1
 
 #: A chart narrower than half the element size (a bend strip between two creases) joins the
 #: neighbouring chart if its faces stay within this angle of that chart's mean normal, degrees.
@@ -228,11 +234,15 @@ class AnalysisMesh:
 
 # -- helpers ---------------------------------------------------------------------------------
 def _merge_vertices(vertices, faces):
-    """Coincident vertices merged (to 1e-9 of the size): (unique vertices, faces on them)."""
+    """Coincident vertices merged (to 1e-9 of the size): (unique vertices, faces on them), the
+    vertices kept in their order (so that the result does not depend on where the part lies)."""
     scale = max(float(np.ptp(vertices, axis=0).max()), np.finfo(float).tiny)
     keys = np.round((vertices - vertices.min(axis=0)) / (scale * 1e-9)).astype(np.int64)
     _, first, inverse = np.unique(keys, axis=0, return_index=True, return_inverse=True)
-    return vertices[first], inverse.reshape(-1)[faces]
+    order = np.argsort(first)  # in the order of the vertices, not of their coordinates
+    rank = np.empty_like(order)
+    rank[order] = np.arange(len(order))
+    return vertices[first[order]], rank[inverse.reshape(-1)][faces]
 
 
 def _edges(faces):
@@ -273,7 +283,8 @@ def _charts(normals, areas, edge_faces, edge_forward, starts, counts, feature_co
     label_list = [-1] * n_faces
     orientation_list = [1.0] * n_faces
     chart = 0
-    for seed in np.argsort(-areas, kind="stable").tolist():
+    # largest first; areas equal to 9 digits (a regular grid) in the order of the faces
+    for seed in np.argsort(-np.round(areas / areas.max(), 9), kind="stable").tolist():
         if label_list[seed] >= 0:
             continue
         sx, sy, sz = normals_list[seed]
@@ -311,6 +322,19 @@ def _chart_widths(labels, areas, edge_faces, starts, counts, edge_length):
     perimeter = np.bincount(incident[on_boundary], edge_length[edge_of_incidence[on_boundary]], n_charts)
     area = np.bincount(labels, areas, n_charts)
     return np.where(perimeter > 0, 2.0 * area / np.maximum(perimeter, np.finfo(float).tiny), np.inf)
+
+
+def _chart_curvature(labels, normals, areas, edge_faces, starts, counts, edge_length, n_charts):
+    """(c,) the mean curvature of every chart, 1/m: the total turning of its inner edges
+    (angle between the faces' normals times the edge's length) over its area (1/R on a
+    cylinder of radius R, whatever its tessellation)."""
+    two = np.flatnonzero(counts == 2)
+    a, b = edge_faces[starts[two]], edge_faces[starts[two] + 1]
+    inner = labels[a] == labels[b]
+    a, b, edge = a[inner], b[inner], two[inner]
+    angle = np.arccos(np.clip(np.abs(np.einsum("ij,ij->i", normals[a], normals[b])), 0.0, 1.0))
+    turning = np.bincount(labels[a], angle * edge_length[edge], n_charts)
+    return turning / np.bincount(labels, areas, n_charts)
 
 
 def _merge_narrow(labels, orientation, normals, areas, edge_faces, edge_forward, starts, counts, edge_length,
@@ -611,6 +635,10 @@ def _charted(vertices, faces, requested, min_size, max_faces, feature_angle, cha
     perimeter = np.bincount(pairs[:, 1], edge_length[pairs[:, 0]], n_charts)
     width = np.where(perimeter > 0, 2.0 * chart_area / np.maximum(perimeter, np.finfo(float).tiny), size)
     chart_size = np.clip(width, min_size, size)
+    # curved charts (a cylinder, a dish): elements turning by at most FACET_ANGLE each
+    curvature = _chart_curvature(labels, normals, areas, edge_faces, starts, counts, edge_length, n_charts)
+    with np.errstate(divide="ignore"):
+        chart_size = np.maximum(np.minimum(chart_size, FACET_ANGLE / curvature), min_size)
 
     # chains, resampled at the smaller size of their charts
     local_edges = edges[boundary_edges]
@@ -676,8 +704,11 @@ def _charted(vertices, faces, requested, min_size, max_faces, feature_angle, cha
             raise _ChartError(f"chart {c} of {n_charts} is a closed region without boundary")
         normal = (normals[members] * (orientation[members] * areas[members])[:, None]).sum(axis=0)
         normal /= np.linalg.norm(normal)
-        axis = np.eye(3)[int(np.argmin(np.abs(normal)))]
-        u = np.cross(normal, axis)
+        # an in-plane axis fixed by the chart's own geometry (its longest chain segment), so
+        # that the mesh turns and scales with the part
+        ends = point_xyz[segments[:, 1]] - point_xyz[segments[:, 0]]
+        ends = ends - np.outer(ends @ normal, normal)
+        u = ends[int(np.argmax(np.round(np.linalg.norm(ends, axis=1) / np.linalg.norm(ends, axis=1).max(), 9)))]
         u /= np.linalg.norm(u)
         v = np.cross(normal, u)
         frame = np.stack([u, v])  # (2, 3)
@@ -687,7 +718,9 @@ def _charted(vertices, faces, requested, min_size, max_faces, feature_angle, cha
         s = float(chart_size[c])
         origin = boundary_2d.min(axis=0)
         # in units of the chart's size (Triangle reads no exponent in its area switch)
-        data = {"vertices": (boundary_2d - origin) / s, "segments": local}
+        # snapped to 1e-9 of the size, so that a moved, turned or rescaled part gives Triangle
+        # the same input (its Delaunay ties would otherwise fall by round-off)
+        data = {"vertices": np.round((boundary_2d - origin) / s, 9), "segments": local}
         try:
             result = _quiet_triangulate(triangle, data, f"pq{MIN_ANGLE:g}a{_AREA_BOUND:.6f}YYQ")
         except RuntimeError as error:

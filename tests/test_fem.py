@@ -83,7 +83,7 @@ def test_single_clamp_holds_sheet_as_cantilever():
 def refinement_change(part, grasp, coarse_size=None):
     """Relative change of the worst case when every element is halved (pads quartered)."""
     coarse = go.stress(part, grasp, element_size=coarse_size)
-    fine = go.stress(part, grasp, element_size=(coarse_size or part.lengths[0] / 15) / 2, pad_element_size=0.0025)
+    fine = go.stress(part, grasp, element_size=(coarse_size or part.lengths[0] / 15) / 2, pad_element_size=0.00125)
     assert fine.n_dofs > 2 * coarse.n_dofs
     return abs(fine.worst - coarse.worst) / fine.worst
 
@@ -450,8 +450,8 @@ def test_shell_agrees_with_solid_and_converges(case):
     part, grasp = case()
     shell = go.stress(part, grasp)
     solid = go.stress(part, grasp, model="solid")
-    fine = go.stress(part, grasp, element_size=part.lengths[0] / 30, pad_element_size=0.0025)
-    assert len(fine.mesh.faces) > 3 * len(shell.mesh.faces)
+    fine = go.stress(part, grasp, element_size=part.lengths[0] / 40, pad_element_size=0.00125)
+    assert fine.n_dofs > 2 * shell.n_dofs
     assert abs(fine.worst - shell.worst) / fine.worst < 0.05
     np.testing.assert_allclose(shell.max_deflection, solid.max_deflection, rtol=0.10)
     if case is cylinder_case:
@@ -504,14 +504,24 @@ def test_one_shell_model_serves_many_grasps(plate_case):
     assert shell_model(part) is shell_model(part)
 
 
-def test_size_guard_names_the_limit_and_the_knob(plate_case):
+def test_a_model_over_the_budget_is_coarsened_not_refused(plate_case):
     part, grasp = plate_case
-    with pytest.raises(ValueError, match=r"max_unknowns=1000.*element_size"):
-        go.stress(part, grasp, max_unknowns=1000)
+    budget = go.stress(part, grasp, max_unknowns=3000)
+    assert 6 * len(budget.mesh.vertices) <= 3000 and budget.notes
+    assert any("max_unknowns=3000" in note for note in budget.notes)
+    assert np.all(np.isfinite(budget.max_deflection))
+    tiny = go.stress(part, grasp, element_size=1e-5, max_unknowns=20_000)  # 0.01 mm asked for
+    assert tiny.element_size > 1e-3 and "element size raised" in tiny.notes[0]
+    assert 6 * len(tiny.mesh.vertices) <= 20_000
+    default = go.stress(part, grasp)
+    assert default.notes == () and default.element_size == pytest.approx(go.fem.shell.shell_element_size(part))
+    # the coarsened answers are still answers: within the discretisation error of the default
+    np.testing.assert_allclose(tiny.max_deflection[4:], default.max_deflection[4:], rtol=0.1)
+    # the solid reference keeps its refusal
     with pytest.raises(ValueError, match=r"max_unknowns=1000.*element_size"):
         go.stress(part, grasp, max_unknowns=1000, model="solid")
-    with pytest.raises(ValueError, match=r"max_unknowns"):
-        go.stress(part, grasp, element_size=1e-5)  # refused before meshing
+    with pytest.raises(ValueError, match="max_unknowns"):
+        go.stress(part, grasp, max_unknowns=10)
 
 
 def test_result_reports_whole_sheet_and_surfaces(plate_case):
@@ -525,3 +535,43 @@ def test_result_reports_whole_sheet_and_surfaces(plate_case):
         assert result.location_sheet.shape == result.deflection_location.shape == (k, 3)
         np.testing.assert_array_equal(result.max_displacement, result.max_deflection)
         assert result.held.shape == (v,) and result.held.any()
+
+
+# -- the analysis mesh: the same part exported coarse (slivers) and fine ------------------------
+def test_coarse_and_fine_exports_give_the_same_stress_and_sag():
+    from exports import bent_plate_with_hole
+
+    parts = {r: go.Part(bent_plate_with_hole(r), thickness=0.002) for r in ("coarse", "fine")}
+    assert len(parts["fine"].mesh.faces) > 20 * len(parts["coarse"].mesh.faces)
+    grasps = [
+        go.Grasp([[0.03, 0.03, 0], [0.03, 0.17, 0], [0.17, 0.1, 0]], [[0, 0, 1]] * 3),
+        go.Grasp([[0.03, 0.03, 0], [0.17, 0.17, 0], [0.201, 0.1, 0.06]], [[0, 0, 1], [0, 0, 1], [-1, 0, 0]]),
+    ]
+    cases = gravity_accelerations(1.0)
+    for grasp in grasps:
+        coarse, fine = (go.stress(parts[r], grasp, accelerations=cases) for r in ("coarse", "fine"))
+        # the documented discretisation error: worst stress within 5 %, sag within 2 %
+        assert coarse.worst == pytest.approx(fine.worst, rel=0.05)
+        np.testing.assert_allclose(coarse.max_deflection, fine.max_deflection, rtol=0.02)
+        assert abs(coarse.n_dofs / fine.n_dofs - 1) < 0.1  # the model's size follows the part, not the file
+        fields = coarse.on_part(parts["coarse"])  # reported on the part as loaded
+        assert fields["von_mises"].shape == (6, len(parts["coarse"].mesh.vertices))
+        assert np.nanmax(fields["displacement"]) <= coarse.max_deflection.max() * (1 + 1e-9)
+
+
+def test_the_error_target_holds_under_refinement():
+    """The default sizes against a twice finer solution: worst stress within 5 %, sag within 2 %."""
+    from exports import bent_plate_with_hole
+
+    plate = go.Part(grid_sheet(0.3, 0.2, 1, 1), thickness=0.002)
+    bent = go.Part(bent_plate_with_hole("fine"), thickness=0.002)
+    cases = [
+        (plate, go.Grasp([[0.03, 0.03, 0], [0.27, 0.03, 0], [0.27, 0.17, 0], [0.03, 0.17, 0]], [[0, 0, 1]] * 4)),
+        (bent, go.Grasp([[0.03, 0.03, 0], [0.17, 0.03, 0], [0.17, 0.17, 0], [0.03, 0.17, 0]], [[0, 0, 1]] * 4)),
+    ]
+    for part, grasp in cases:
+        default = go.stress(part, grasp)
+        reference = go.stress(part, grasp, element_size=default.element_size / 2, pad_element_size=0.0025 / 2)
+        assert reference.n_dofs > 3 * default.n_dofs
+        assert default.worst == pytest.approx(reference.worst, rel=0.05)
+        assert default.max_deflection.max() == pytest.approx(reference.max_deflection.max(), rel=0.02)

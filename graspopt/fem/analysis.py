@@ -8,10 +8,15 @@ the largest over the whole sheet, the largest deflection, and the fields for fig
 Two models of the sheet:
 
 * ``model="shell"`` (default, :mod:`graspopt.fem.shell`): flat triangular facet shell, six
-  unknowns per vertex (OPT membrane with drilling rotations + DKT plate bending). The mesh
-  does not depend on the grasp (refined uniformly to ``element_size``), so a
-  :class:`~graspopt.fem.shell.ShellModel` is assembled once per part and reused for every
-  grasp: a grasp costs the held-vertex reduction and one sparse Cholesky factorisation.
+  unknowns per vertex (OPT membrane with drilling rotations + DKT plate bending), on the
+  part's *analysis mesh* (:mod:`graspopt.remesh`: the mid-surface re-triangulated at
+  ``element_size``, independent of the file's tessellation), refined at the pad edges of
+  each grasp. The element size is chosen from the part and the pads
+  (:func:`~graspopt.fem.shell.shell_element_size`) for a documented accuracy: the worst
+  stress within 5 % and the sag within 2 % of the converged solution on the refinement
+  tests of ``tests/test_fem.py``. A :class:`~graspopt.fem.shell.ShellModel` is assembled
+  once per part and reused for every grasp. The budget ``max_unknowns`` is met by raising
+  the sizes (the result's ``notes`` say so), never by refusing the part.
 * ``model="solid"`` (:mod:`graspopt.fem.solid`): one layer of quadratic tetrahedra through
   the thickness, refined at the pad edges for each grasp; about five times the unknowns and
   thirty times the time. It is the reference the shell is validated against.
@@ -86,11 +91,13 @@ def stress(
         Distance beyond the pad edge left out of ``max_von_mises``, m; default
         ``2 * pad_radius``.
     element_size : float, optional
-        Largest triangle edge, m. Shell: everywhere, default ``min(pad_radius,
-        part.lengths[0] / 20)`` floored at ``part.lengths[0] / 60``; solid: away from the
-        clamps, default ``part.lengths[0] / 15``.
+        Shell: the target element size of the analysis mesh away from the pads, m; default
+        automatic (:func:`graspopt.fem.shell.shell_element_size`: ``part.lengths[0] / 20``,
+        at most four pad radii, at least the thickness). Solid: the largest triangle edge
+        away from the clamps, default ``part.lengths[0] / 15``.
     pad_element_size : float, optional
-        Solid only: largest triangle edge at the pad edges, m; default ``pad_radius / 2``.
+        Largest triangle edge at the pad edges, m; default ``pad_radius / 4`` (shell),
+        ``pad_radius / 2`` (solid).
     point_loads : sequence of dict
         Process loads ``{"force": (3,) N, "point": (3,) m}`` (as ``Problem.loads["point"]``),
         added to every case and not scaled by ``factor``; each spread uniformly over the
@@ -101,8 +108,9 @@ def stress(
         Distance beyond ``load_radius`` left out of ``max_von_mises`` around every load
         point, m; default ``exclusion`` (``0``: only the loaded patch).
     max_unknowns : int, optional
-        Refuse a model with more unknowns than this (``ValueError``); default 400 000 for the
-        shell, 300 000 for the solid.
+        Shell: the budget of unknowns, default 400 000; a finer mesh is not refused, its
+        sizes are raised to fit (``result.notes``). Solid: refuse a model with more unknowns
+        than this (``ValueError``), default 300 000.
 
     Returns
     -------
@@ -112,8 +120,8 @@ def stress(
     ------
     ValueError
         For a batch of grasps, point contacts, a clamp off the part, a piece of the sheet
-        held by no clamp, bad accelerations or point loads, an unknown model, or a mesh
-        larger than ``max_unknowns``.
+        held by no clamp, bad accelerations or point loads, an unknown model, or a solid
+        model larger than ``max_unknowns``.
 
     Examples
     --------

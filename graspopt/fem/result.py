@@ -66,6 +66,11 @@ class StressResult:
         ``"shell"`` or ``"solid"``.
     held : (v,) bool
         Vertices of ``mesh`` the pads hold.
+    element_size : float
+        Target edge of the analysis mesh the model used away from the pads, m (``nan`` for
+        the solid model).
+    notes : tuple of str
+        What the model chose by itself, e.g. a size raised to stay within ``max_unknowns``.
     """
 
     max_von_mises: np.ndarray
@@ -90,6 +95,8 @@ class StressResult:
     n_dofs: int = 0
     yield_strength: float = float("nan")
     model: str = "shell"
+    element_size: float = float("nan")
+    notes: tuple = ()
 
     @property
     def max_displacement(self) -> np.ndarray:
@@ -106,6 +113,42 @@ class StressResult:
         """Largest ``max_von_mises`` over the load cases, Pa (``nan`` if all are)."""
         finite = self.max_von_mises[np.isfinite(self.max_von_mises)]
         return float(finite.max()) if len(finite) else float("nan")
+
+    def on_part(self, part):
+        """The fields at the vertices of the part as loaded (its own mesh), for figures and reports.
+
+        Linear interpolation on ``mesh`` at the point of it nearest each of the part's vertices.
+
+        Parameters
+        ----------
+        part : Part
+            The part the result was computed for.
+
+        Returns
+        -------
+        fields : dict
+            ``von_mises`` (k, v) Pa: the larger of the two faces' values; ``displacement``
+            (k, v, 3) m; v is ``len(part.mesh.vertices)``.
+
+        Examples
+        --------
+        >>> import trimesh, graspopt as go
+        >>> plate = trimesh.Trimesh([[0, 0, 0], [0.3, 0, 0], [0.3, 0.2, 0], [0, 0.2, 0]], [[0, 1, 2], [0, 2, 3]])
+        >>> part = go.Part(plate, thickness=0.002)
+        >>> grasp = go.Grasp([[0.03, 0.03, 0], [0.27, 0.03, 0], [0.27, 0.17, 0], [0.03, 0.17, 0]], [[0, 0, 1]] * 4)
+        >>> fields = go.stress(part, grasp).on_part(part)
+        >>> fields["von_mises"].shape, fields["displacement"].shape
+        ((6, 4), (6, 4, 3))
+        """
+        from ..remesh import AnalysisMesh
+
+        vertices = np.asarray(self.mesh.vertices, dtype=float)
+        faces = np.asarray(self.mesh.faces)
+        located = AnalysisMesh(vertices, faces, 0.0, 0.0, False, np.zeros(0, int), np.zeros((0, 3)), np.zeros(0, int))
+        points = np.asarray(part.mesh.vertices, dtype=float)
+        per_vertex = self.surface_von_mises.max(axis=1)  # (k, v)
+        return {"von_mises": located.interpolate(per_vertex, points),
+                "displacement": located.interpolate(self.displacement, points)}
 
     @property
     def safety_factor(self) -> np.ndarray:

@@ -50,6 +50,9 @@ from .result import StressResult, masked_maximum
 __all__ = [
     "ShellModel",
     "shell_model",
+    "shell_element_size",
+    "ELEMENTS_ALONG",
+    "PAD_ELEMENTS",
     "DEFAULT_MAX_UNKNOWNS",
     "element_frames",
     "membrane_stiffness",
@@ -363,18 +366,59 @@ def _global_stiffness(rotation, local):
     return np.swapaxes(transform, 1, 2) @ local @ transform
 
 
-#: Default limit of the unknowns of one model (memory: ~3 kB per unknown with the factor).
+#: Default budget of the unknowns of one grasp's model (memory: ~3 kB per unknown with the
+#: factor): a finer mesh is never refused, its sizes are raised to fit.
 DEFAULT_MAX_UNKNOWNS = 400_000
+
+#: Share of the budget the base mesh may take (the rest is for the pads' refinement).
+_BASE_SHARE = 0.5
+
+#: Attempts at raising the element size to fit the budget.
+_BUDGET_STEPS = 8
+
+#: Elements along the part's largest length in :func:`shell_element_size`, and pad radii per
+#: element at the pad edges. From the refinement study (``examples/benchmark_stress.py
+#: --refinement``, checked by ``tests/test_fem.py``): on a 300 x 200 mm plate and a bent plate
+#: with a hole, four clamps, against a solution with three times finer elements and pads,
+#: the worst von Mises stress is within 1 % and the largest sag within 1.4 %; with pads at
+#: ``pad_radius / 2`` the sag was off by up to 3.4 %, with 10 elements along the part the
+#: bent plate's stress by 10 %.
+ELEMENTS_ALONG = 20.0
+PAD_ELEMENTS = 4.0
+
+
+def shell_element_size(part, pad_radius=DEFAULT_PAD_RADIUS):
+    """The element size the shell model chooses for a part: from its size, thickness and pads.
+
+    ``part.lengths[0] / ELEMENTS_ALONG`` (the sag and the stress away from the pads vary over
+    the spans between clamps, a fraction of the part), at most four pad radii (a pad spans a
+    few elements, whatever the part's size) and at least the thickness (thinner elements add
+    nothing to a Kirchhoff shell). The pad edges are refined further, to
+    ``pad_radius / PAD_ELEMENTS``. Curved regions get smaller elements from the analysis mesh
+    itself (:data:`graspopt.remesh.FACET_ANGLE`).
+
+    Parameters
+    ----------
+    part : Part
+    pad_radius : float
+
+    Returns
+    -------
+    size : float
+        m.
+
+    Examples
+    --------
+    >>> import trimesh, graspopt as go
+    >>> plate = trimesh.Trimesh([[0, 0, 0], [0.3, 0, 0], [0.3, 0.2, 0], [0, 0.2, 0]], [[0, 1, 2], [0, 2, 3]])
+    >>> round(shell_element_size(go.Part(plate, thickness=0.002)), 4)
+    0.015
+    """
+    size = min(float(part.lengths[0]) / ELEMENTS_ALONG, 4.0 * float(pad_radius))
+    return max(size, float(part.thickness))
 
 #: Elements per chunk of the element-matrix computation (bounds its memory to ~60 MB).
 _CHUNK = 20_000
-
-
-def _estimated_faces(vertices, faces, element_size):
-    """About how many triangles refining to ``element_size`` makes (an upper estimate)."""
-    corners = vertices[faces]
-    longest = np.linalg.norm(corners - np.roll(corners, 1, axis=1), axis=2).max(axis=1)
-    return float(np.sum(4.0 ** np.ceil(np.log2(np.maximum(longest / element_size, 1.0)))))
 
 
 def _factorize(matrix):
@@ -466,30 +510,37 @@ class _Mesh:
 class ShellModel:
     """The shell model of one part, ready for many grasps.
 
-    The part's triangles are refined once to ``element_size`` (and finer around the point
-    loads) and the element matrices of that *base* mesh computed. A grasp then refines the
-    base mesh only around its pads (to ``pad_element_size`` in a band at each pad's edge,
-    graded away from it, as the solid model does: the stress near a pad depends on the pad's
-    effective size, which the mesh sets), reuses the element matrices of every triangle the
-    pads left alone, assembles, fixes the held vertices, factorises once and solves all load
-    cases. With ``pad_element_size >= element_size`` the mesh does not depend on the grasp
-    at all and the assembled stiffness is reused too.
+    The model works on the part's *analysis mesh* (:meth:`graspopt.Part.analysis_mesh`, the
+    mid-surface re-triangulated at ``element_size``, whatever the file's tessellation),
+    refined around the point loads: the *base* mesh, whose element matrices are computed
+    once. A grasp then refines the base mesh only around its pads (to ``pad_element_size``
+    in a band at each pad's edge, graded away from it, as the solid model does: the stress
+    near a pad depends on the pad's effective size, which the mesh sets), reuses the element
+    matrices of every triangle the pads left alone, assembles, fixes the held vertices,
+    factorises once and solves all load cases. With ``pad_element_size >= element_size``
+    the mesh does not depend on the grasp at all and the assembled stiffness is reused too.
+
+    The sizes are chosen from the physics (:func:`shell_element_size`) unless given, and
+    kept within ``max_unknowns``: a size that would need more unknowns is raised until the
+    model fits (``coarsened`` and ``notes`` say so); nothing is refused for its size.
 
     Parameters
     ----------
     part : Part
     element_size : float, optional
-        Largest triangle edge away from the clamps, m; default ``part.lengths[0] / 15``.
+        Target edge of the analysis mesh away from the clamps, m; default
+        :func:`shell_element_size`.
     pad_radius : float
         Radius of the clamp pads, m.
     pad_element_size : float, optional
-        Largest triangle edge at the pad edges, m; default ``pad_radius / 2``.
+        Largest triangle edge at the pad edges, m; default ``pad_radius / PAD_ELEMENTS``
+        (``pad_radius / 4``).
     point_loads : sequence of dict
         Process loads ``{"force": (3,) N, "point": (3,) m}``, added to every load case.
     load_radius : float, optional
         Radius over which each point load is spread, m; default ``pad_radius``.
     max_unknowns : int
-        Refuse a mesh with more unknowns (6 per vertex) than this, with a ``ValueError``.
+        Budget of unknowns (6 per vertex) of one grasp's model: sizes are raised to fit it.
 
     Examples
     --------
@@ -507,59 +558,75 @@ class ShellModel:
     def __init__(self, part, element_size=None, pad_radius=DEFAULT_PAD_RADIUS, pad_element_size=None, point_loads=(),
                  load_radius=None, max_unknowns=DEFAULT_MAX_UNKNOWNS):
         pad_radius = _checks.positive("pad_radius", pad_radius)
-        element_size = part.lengths[0] / 15.0 if element_size is None else _checks.positive("element_size", element_size)
-        pad_element_size = pad_radius / 2.0 if pad_element_size is None else _checks.positive("pad_element_size", pad_element_size)
+        requested = shell_element_size(part, pad_radius) if element_size is None else _checks.positive("element_size", element_size)
+        pad_element_size = (pad_radius / PAD_ELEMENTS if pad_element_size is None
+                            else _checks.positive("pad_element_size", pad_element_size))
         load_radius = pad_radius if load_radius is None else _checks.positive("load_radius", load_radius)
+        self.max_unknowns = _checks.count("max_unknowns", max_unknowns, 600)
         self.part = part
-        self.element_size = element_size
+        self.requested_size = requested
         self.pad_radius = pad_radius
-        self.pad_element_size = min(pad_element_size, element_size)
         self.load_radius = load_radius
         self.point_loads = as_point_loads(point_loads, part.mesh, load_radius)
-        self.max_unknowns = int(max_unknowns)
+        self.notes = []
         self._load_points = np.array([load["point"] for load in self.point_loads]).reshape(-1, 3)
-        vertices = np.asarray(part.mesh.vertices, dtype=float)
-        faces = np.asarray(part.mesh.faces, dtype=np.int64)
-        estimate = 3 * _estimated_faces(vertices, faces, element_size)  # 6 per vertex, ~2 faces per vertex
-        if estimate > 4 * self.max_unknowns:  # the estimate is an upper bound, up to ~4x
-            raise GraspoptError(self._too_big(int(estimate), "about "))
-        load_size = min(self.pad_element_size, load_radius / 2.0)
-        self._load_zone = (self._load_points, (0.0, load_radius + load_size), load_size)
-        vertices, faces = refine_mid_surface(vertices, faces, [self._load_zone], element_size)
-        self._check_size(len(vertices))
+        # the analysis mesh and the load refinement within the budget (the pads' share kept free)
+        element_size = requested
+        for _ in range(_BUDGET_STEPS):
+            self.analysis = part.analysis_mesh(element_size)
+            element_size = self.analysis.element_size
+            self.pad_element_size = min(pad_element_size, element_size)
+            load_size = min(self.pad_element_size, load_radius / 2.0)
+            self._load_zone = (self._load_points, (0.0, load_radius + load_size), load_size)
+            vertices, faces = refine_mid_surface(self.analysis.vertices, self.analysis.faces, [self._load_zone], element_size)
+            unknowns = 6 * len(vertices)
+            if unknowns <= _BASE_SHARE * self.max_unknowns:
+                break
+            element_size *= 1.1 * np.sqrt(unknowns / (_BASE_SHARE * self.max_unknowns))
+        self.element_size = element_size
+        if element_size > requested * (1 + 1e-9):
+            self.notes.append(
+                f"element size raised from {requested * 1e3:.3g} mm to {element_size * 1e3:.3g} mm to stay within "
+                f"max_unknowns={self.max_unknowns}"
+            )
         faces, labels = orient_faces(vertices, faces)
         faces = _canonical(faces)
         self.base = _Mesh(self, vertices, faces, labels, _Elements(vertices, faces, part))
         order = np.argsort(_face_keys(faces))
         self._base_order, self._base_keys = order, _face_keys(faces)[order]
 
-    def _check_size(self, n_vertices):
-        if 6 * n_vertices > self.max_unknowns:
-            raise GraspoptError(self._too_big(6 * n_vertices, ""))
-
-    def _too_big(self, unknowns, about):
-        return (
-            f"the shell model of this part would have {about}{unknowns} unknowns, more than "
-            f"max_unknowns={self.max_unknowns}; pass a larger element_size (now {self.element_size:.3g} m) "
-            "or pad_element_size, or raise max_unknowns"
-        )
+    @property
+    def coarsened(self) -> bool:
+        """True when a size was raised to stay within ``max_unknowns``."""
+        return bool(self.notes)
 
     def mesh_for(self, grasp):
         """The mesh a grasp is analysed on: the base mesh, refined around the pads.
+
+        The pad size is doubled (up to the element size) while the refined mesh would exceed
+        ``max_unknowns``; ``notes`` records it.
 
         Returns
         -------
         mesh : _Mesh
         """
         base = self.base
-        if self.pad_element_size >= self.element_size:
+        size = self.pad_element_size
+        while size < self.element_size:
+            radius = self.pad_radius
+            zones = [(np.asarray(grasp.points, float), (radius - size, radius + size), size), self._load_zone]
+            vertices, faces = refine_mid_surface(base.vertices, base.faces, zones, self.element_size)
+            if 6 * len(vertices) <= self.max_unknowns:
+                break
+            size = min(2.0 * size, self.element_size)
+            note = (f"pad element size raised to {size * 1e3:.3g} mm for a grasp to stay within "
+                    f"max_unknowns={self.max_unknowns}")
+            if note not in self.notes:
+                self.notes.append(note)
+        else:
             return base
-        radius, size = self.pad_radius, self.pad_element_size
-        zones = [(np.asarray(grasp.points, float), (radius - size, radius + size), size), self._load_zone]
-        vertices, faces = refine_mid_surface(base.vertices, base.faces, zones, self.element_size)
         if len(faces) == len(base.faces):
             return base
-        self._check_size(len(vertices))
         faces, labels = orient_faces(vertices, faces)
         faces = _canonical(faces)
         keys = _face_keys(faces)
@@ -741,6 +808,8 @@ class ShellModel:
             n_dofs=int(6 * (n_vertices - held.sum())),
             yield_strength=self.part.material.yield_strength,
             model="shell",
+            element_size=self.element_size,
+            notes=tuple(self.notes),
         )
 
 
