@@ -85,7 +85,7 @@ def main(argv=None):
         try:
             if base is not None:
                 raise LookupError
-            run = subprocess.run([sys.executable, "-c", BASELINE, spec], capture_output=True, text=True, env=env,
+            run = subprocess.run([sys.executable, "-c", BASELINE, spec], capture_output=True, text=True, env=env, cwd=args.baseline,
                                  timeout=args.timeout)
             base = json.loads(run.stdout.strip().splitlines()[-1])
         except LookupError:

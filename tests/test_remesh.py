@@ -149,3 +149,15 @@ def test_real_parts_are_remeshed_independently_of_their_tessellation(realparts):
     assert min_angles(mesh.vertices, mesh.faces).min() > 15.0
     assert len(free_edges(mesh.faces)) < len(part.free_edges) / 5
     assert isinstance(mesh.to_trimesh(), trimesh.Trimesh)
+
+
+def test_the_analysis_mesh_moves_turns_and_scales_with_the_part(exports):
+    from scipy.spatial.transform import Rotation
+
+    part = exports["coarse"]
+    rotation = Rotation.random(random_state=3).as_matrix()
+    moved = go.Part(trimesh.Trimesh(part.mesh.vertices @ rotation.T * 1000 + 5.0, part.mesh.faces, process=False),
+                    thickness=2.0, units="mm")
+    a, b = part.analysis_mesh(0.01), moved.analysis_mesh(0.01)
+    assert np.array_equal(a.faces, b.faces)
+    np.testing.assert_allclose(a.vertices @ rotation.T + 0.005, b.vertices, atol=1e-12)

@@ -92,7 +92,7 @@ def stress(
         ``2 * pad_radius``.
     element_size : float, optional
         Shell: the target element size of the analysis mesh away from the pads, m; default
-        automatic (:func:`graspopt.fem.shell.shell_element_size`: ``part.lengths[0] / 20``,
+        automatic (:func:`graspopt.fem.shell.shell_element_size`: ``part.lengths[0] / 30``,
         at most four pad radii, at least the thickness). Solid: the largest triangle edge
         away from the clamps, default ``part.lengths[0] / 15``.
     pad_element_size : float, optional

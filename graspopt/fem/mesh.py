@@ -50,7 +50,7 @@ def refine_mid_surface(vertices, faces, zones, element_size):
         Each ``(centers, (lo, hi), size)`` asks for triangles no longer than ``size`` at
         distances in ``[lo, hi]`` from one of its centers, graded (slope 1) away from that band.
     element_size : float
-        Largest edge anywhere, m.
+        Largest edge anywhere, m (``numpy.inf``: only the zones are refined).
 
     Returns
     -------

@@ -377,13 +377,13 @@ _BASE_SHARE = 0.5
 _BUDGET_STEPS = 8
 
 #: Elements along the part's largest length in :func:`shell_element_size`, and pad radii per
-#: element at the pad edges. From the refinement study (``examples/benchmark_stress.py
-#: --refinement``, checked by ``tests/test_fem.py``): on a 300 x 200 mm plate and a bent plate
-#: with a hole, four clamps, against a solution with three times finer elements and pads,
-#: the worst von Mises stress is within 1 % and the largest sag within 1.4 %; with pads at
-#: ``pad_radius / 2`` the sag was off by up to 3.4 %, with 10 elements along the part the
-#: bent plate's stress by 10 %.
-ELEMENTS_ALONG = 20.0
+#: element at the pad edges. From the refinement study (rerun it with the sizes of
+#: ``tests/test_fem.py::test_the_error_target_holds_under_refinement``): on a 300 x
+#: 200 mm plate and a bent plate with a hole, four clamps, against a solution with twice finer
+#: elements and pads (L / 60, 2.5 mm pads), 30 elements and pads of r / 4 put the worst von
+#: Mises stress within 3.7 % / 4.5 % and the sag within 0.3 % / 0.6 %; 20 elements gave 6.4 %
+#: and 2.2 % on the bent plate, pads of r / 2 up to 3.9 % of sag.
+ELEMENTS_ALONG = 30.0
 PAD_ELEMENTS = 4.0
 
 
@@ -412,7 +412,7 @@ def shell_element_size(part, pad_radius=DEFAULT_PAD_RADIUS):
     >>> import trimesh, graspopt as go
     >>> plate = trimesh.Trimesh([[0, 0, 0], [0.3, 0, 0], [0.3, 0.2, 0], [0, 0.2, 0]], [[0, 1, 2], [0, 2, 3]])
     >>> round(shell_element_size(go.Part(plate, thickness=0.002)), 4)
-    0.015
+    0.01
     """
     size = min(float(part.lengths[0]) / ELEMENTS_ALONG, 4.0 * float(pad_radius))
     return max(size, float(part.thickness))
@@ -578,7 +578,8 @@ class ShellModel:
             self.pad_element_size = min(pad_element_size, element_size)
             load_size = min(self.pad_element_size, load_radius / 2.0)
             self._load_zone = (self._load_points, (0.0, load_radius + load_size), load_size)
-            vertices, faces = refine_mid_surface(self.analysis.vertices, self.analysis.faces, [self._load_zone], element_size)
+            # the analysis mesh is the size away from the loads (np.inf: no refinement there)
+            vertices, faces = refine_mid_surface(self.analysis.vertices, self.analysis.faces, [self._load_zone], np.inf)
             unknowns = 6 * len(vertices)
             if unknowns <= _BASE_SHARE * self.max_unknowns:
                 break
@@ -615,7 +616,7 @@ class ShellModel:
         while size < self.element_size:
             radius = self.pad_radius
             zones = [(np.asarray(grasp.points, float), (radius - size, radius + size), size), self._load_zone]
-            vertices, faces = refine_mid_surface(base.vertices, base.faces, zones, self.element_size)
+            vertices, faces = refine_mid_surface(base.vertices, base.faces, zones, np.inf)
             if 6 * len(vertices) <= self.max_unknowns:
                 break
             size = min(2.0 * size, self.element_size)
