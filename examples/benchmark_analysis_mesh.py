@@ -73,7 +73,11 @@ def main(argv=None):
         wall, cpu = time.perf_counter(), time.process_time()
         mesh = part.analysis_mesh()
         mesh_time = time.perf_counter() - wall
-        result = go.stress(part, grasp, accelerations=gravity_accelerations(1.0, part.frame))
+        try:
+            result = go.stress(part, grasp, accelerations=gravity_accelerations(1.0, part.frame))
+        except ValueError as error:  # e.g. a grasp leaving pieces of a multi-body file unheld
+            print(f"{name:34} {len(part.mesh.faces):6d} {len(mesh.faces):6d}  skipped: {str(error)[:90]}", flush=True)
+            continue
         wall, cpu = time.perf_counter() - wall, time.process_time() - cpu
         spec = json.dumps({"path": path, "problem": problem, "units": units, "points": grasp.points.tolist(),
                            "normals": grasp.normals.tolist()})

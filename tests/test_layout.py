@@ -208,9 +208,9 @@ def test_bounded_pads_are_exact_for_the_nodes_they_hold(sheet, evaluator):
     tile = go.Part(trimesh.Trimesh([[0, 0, 0], [0.08, 0, 0], [0.08, 0.08, 0], [0, 0.08, 0]], [[0, 1, 2], [0, 2, 3]]),
                    thickness=0.002)
     fine = LayoutEvaluator(tile, np.array([[0.02, 0.02, 0], [0.06, 0.05, 0]]), normals=[[0, 0, 1.0]] * 2,
-                           pad_nodes="auto", element_size=0.004)
+                           pad_nodes="auto", element_size=0.003)
     # the whole patches, as go.stress holds them on the same mesh
-    whole = go.stress(tile, go.Grasp(fine.points, fine.normals), element_size=0.004, pad_element_size=0.004).held
+    whole = go.stress(tile, go.Grasp(fine.points, fine.normals), element_size=0.003, pad_element_size=0.003).held
     assert whole.sum() > 2 * 24 and fine.pad_nodes is not None
     union = np.unique(np.concatenate(fine.held))
     assert len(union) <= fine.pad_nodes and len(union) < whole.sum() and whole[union].all()
