@@ -32,6 +32,7 @@ LAYERS = [
     "skins",
     "step",
     "meshfile",
+    "remesh",
     "grasp",
     "part",
     "planar",
