@@ -61,16 +61,12 @@ def _best_time(call, repeats):
 
 def _dense(part, grasp, point_loads, count=2000):
     """Largest von Mises (outside the zones) and sag over ``count`` directions, superposed."""
-    from graspopt.fem.mesh import farther_than, held_vertices
+    from graspopt.fem.mesh import farther_than
+    from graspopt.fem.orientation import unit_solutions
     from graspopt.fem.shell import shell_model
 
     shell = shell_model(part, point_loads=point_loads)
-    mesh = shell.mesh_for(grasp)
-    held = held_vertices(mesh.vertices, mesh.faces, mesh.normals, mesh.labels, grasp.points, grasp.normals,
-                         shell.pad_radius)
-    forces = shell.load_vectors(mesh, np.vstack([np.eye(3), np.zeros((1, 3))]))
-    forces[:, :3] -= forces[:, 3:]
-    displacement, _ = shell.solve(mesh, np.repeat(held, 6), forces)
+    mesh, _, displacement, _ = unit_solutions(shell, grasp)
     counted = farther_than(mesh.vertices, grasp.points, 3 * shell.pad_radius) & farther_than(
         mesh.vertices, shell._load_points, shell.load_radius)
     directions = go.GRAVITY * go.sphere_directions(count)

@@ -15,7 +15,8 @@ from pathlib import Path
 import numpy as np
 
 import graspopt as go
-from graspopt.fem.mesh import farther_than, held_vertices
+from graspopt.fem.mesh import farther_than
+from graspopt.fem.orientation import unit_solutions
 from graspopt.fem.shell import shell_model
 
 import _common
@@ -36,12 +37,7 @@ def main():
     element_size = 0.01
     worst = go.stress(part, grasp, orientations="any", point_loads=tool, element_size=element_size)
     shell = shell_model(part, element_size=element_size, point_loads=tool)
-    mesh = shell.mesh_for(grasp)
-    held = held_vertices(mesh.vertices, mesh.faces, mesh.normals, mesh.labels, grasp.points, grasp.normals,
-                         shell.pad_radius)
-    forces = shell.load_vectors(mesh, np.vstack([np.eye(3), np.zeros((1, 3))]))
-    forces[:, :3] -= forces[:, 3:]
-    displacement, _ = shell.solve(mesh, np.repeat(held, 6), forces)
+    mesh, _, displacement, _ = unit_solutions(shell, grasp)
     counted = farther_than(mesh.vertices, grasp.points, 3 * shell.pad_radius) & farther_than(
         mesh.vertices, shell._load_points, 3 * shell.load_radius)
     directions = go.sphere_directions(args.directions)

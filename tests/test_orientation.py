@@ -6,7 +6,7 @@ import trimesh
 
 import graspopt as go
 from graspopt.fem.mesh import farther_than, held_vertices
-from graspopt.fem.orientation import maximize_on_sphere
+from graspopt.fem.orientation import maximize_on_sphere, unit_solutions
 from graspopt.fem.shell import shell_model
 
 #: Directions of the dense searches: the issue asks for at least 2 000.
@@ -32,12 +32,7 @@ def _dense(part, grasp, accelerations, element_size, point_loads=(), chunk=200):
     (``surface_von_mises``) and sag are evaluated for every acceleration.
     """
     shell = shell_model(part, element_size=element_size, point_loads=point_loads)
-    mesh = shell.mesh_for(grasp)
-    held = held_vertices(mesh.vertices, mesh.faces, mesh.normals, mesh.labels, grasp.points, grasp.normals,
-                         shell.pad_radius)
-    forces = shell.load_vectors(mesh, np.vstack([np.eye(3), np.zeros((1, 3))]))
-    forces[:, :3] -= forces[:, 3:]
-    displacement, _ = shell.solve(mesh, np.repeat(held, 6), forces)
+    mesh, _, displacement, _ = unit_solutions(shell, grasp)
     counted = farther_than(mesh.vertices, grasp.points, 3 * shell.pad_radius) & farther_than(
         mesh.vertices, shell._load_points, 3 * shell.load_radius)
     out = {"max_von_mises": [], "max_von_mises_sheet": [], "max_deflection": []}

@@ -55,7 +55,7 @@ from ..units import GRAVITY
 from .loading import check_grasp
 from .mesh import farther_than, held_vertices
 
-__all__ = ["WorstCase", "maximize_on_sphere", "worst_case_stress", "VON_MISES_FORM", "ORIENTATIONS"]
+__all__ = ["WorstCase", "maximize_on_sphere", "unit_solutions", "worst_case_stress", "VON_MISES_FORM", "ORIENTATIONS"]
 
 #: The named orientations of :func:`graspopt.stress`: the paper's six axis cases, every orientation.
 ORIENTATIONS = ("axes", "any")
@@ -267,6 +267,48 @@ def _von_mises_worst(averaging, offsets, maps, centre, radius, counted):
     return value, bound, centre + radius * direction
 
 
+
+def unit_solutions(shell, grasp):
+    """The shell's response to each unit acceleration alone and to the point loads alone.
+
+    The clamps are fixed supports, so every field under an acceleration ``a`` is
+    ``F_0 + F_x a_x + F_y a_y + F_z a_z``: one factorisation, four right-hand sides.
+
+    Parameters
+    ----------
+    shell : ShellModel
+    grasp : Grasp
+        One grasp of clamp contacts.
+
+    Returns
+    -------
+    mesh : the shell's mesh for the grasp (pads refined)
+    held : (v,) bool
+        The vertices the pads hold.
+    displacement : (6 v, 4) float
+        Columns: unit acceleration along x, y, z (1 m/s^2, without the point loads), then the
+        point loads alone.
+    reactions : (6 v, 4) float
+        The support reactions of the same four cases.
+
+    Examples
+    --------
+    >>> import trimesh, graspopt as go
+    >>> from graspopt.fem.shell import shell_model
+    >>> plate = trimesh.Trimesh([[0, 0, 0], [0.3, 0, 0], [0.3, 0.2, 0], [0, 0.2, 0]], [[0, 1, 2], [0, 2, 3]])
+    >>> grasp = go.Grasp([[0.03, 0.03, 0], [0.27, 0.03, 0], [0.27, 0.17, 0]], [[0, 0, 1]] * 3)
+    >>> mesh, held, displacement, _ = unit_solutions(shell_model(go.Part(plate, thickness=0.002)), grasp)
+    >>> displacement.shape == (6 * len(mesh.vertices), 4), bool(held.any())
+    (True, True)
+    """
+    mesh = shell.mesh_for(grasp)
+    held = held_vertices(mesh.vertices, mesh.faces, mesh.normals, mesh.labels, grasp.points, grasp.normals,
+                         shell.pad_radius)
+    forces = shell.load_vectors(mesh, np.vstack([np.eye(3), np.zeros((1, 3))]))
+    forces[:, :3] -= forces[:, 3:]  # unit accelerations alone; the point loads alone in column 3
+    displacement, reactions = shell.solve(mesh, np.repeat(held, 6), forces)
+    return mesh, held, displacement, reactions
+
 def worst_case_stress(shell, grasp, orientations="any", envelope=AT_REST, factor=1.0, exclusion=None,
                       load_exclusion=None):
     """Worst von Mises stress and sag over every orientation and handling acceleration.
@@ -310,12 +352,8 @@ def worst_case_stress(shell, grasp, orientations="any", envelope=AT_REST, factor
     exclusion = 2.0 * shell.pad_radius if exclusion is None else _checks.nonnegative("exclusion", exclusion)
     load_exclusion = exclusion if load_exclusion is None else _checks.nonnegative("load_exclusion", load_exclusion)
     centres, radii = envelope.spheres(orientations, factor)
-    mesh = shell.mesh_for(grasp)
+    mesh, held, displacement, reactions = unit_solutions(shell, grasp)
     vertices, n_vertices = mesh.vertices, len(mesh.vertices)
-    held = held_vertices(vertices, mesh.faces, mesh.normals, mesh.labels, grasp.points, grasp.normals, shell.pad_radius)
-    forces = shell.load_vectors(mesh, np.vstack([np.eye(3), np.zeros((1, 3))]))
-    forces[:, :3] -= forces[:, 3:]  # unit accelerations alone; the point loads alone in column 3
-    displacement, reactions = shell.solve(mesh, np.repeat(held, 6), forces)
     unit, constant = displacement[:, :3], displacement[:, 3:]
 
     # sag: |u0 + U c + R U e| per vertex, exact
