@@ -1019,3 +1019,19 @@ def test_the_segment_grid_gives_the_bits_of_a_scan(rng, shape):
     for a, b in zip(got, expected):
         np.testing.assert_array_equal(a, b)
     assert np.prod(index.shape) >= (1 if shape == "one" else 8)
+
+
+def test_check_on_a_closed_surface_reports_reach_without_querying_an_undefined_path():
+    """A closed solid has no free edge to approach from: the swept path is undefined (its length
+    was infinite, the fcl box NaN, and fcl crashed the process on a real STEP part); check()
+    reports every clamp as out of reach and agrees with feasible()."""
+    import trimesh
+
+    box = go.Part(trimesh.creation.box(extents=[0.2, 0.1, 0.05]), thickness=0.002)
+    grasp = box.grasp([0, 4, 8])
+    constraints = go.Constraints(clamp=go.ClampModel.small(), obstacles=[trimesh.creation.box(extents=[0.05] * 3)])
+    result = constraints.check(box, grasp)
+    assert not result.ok
+    assert {v.clamp for v in result.violations if v.kind == "reach"} == {0, 1, 2}
+    assert all(v.kind != "approach" for v in result.violations)
+    assert not constraints.feasible(box, grasp)

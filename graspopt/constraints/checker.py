@@ -588,11 +588,14 @@ class Constraints:
                 )
                 if link_clear < c:
                     violations.append(Violation(i, "workspace", float(link_clear)))
-            centers, half = self.clamp.swept_boxes(distance[i] + 0.5 * self.clamp.pad_size, thickness)
+            # no free edge to come in from (a closed surface): the path in is undefined, "reach" says so
+            approach_known = bool(np.isfinite(distance[i]))
+            centers, half = self.clamp.swept_boxes(distance[i] + 0.5 * self.clamp.pad_size if approach_known else 0.0,
+                                                   thickness)
             swept = boxes.pose(centers, transforms[i])
             if clear.part[i] < c:
                 violations.append(Violation(i, "collision_part", float(clear.part[i])))
-            else:
+            elif approach_known:
                 swept_clear = min(boxes.distance(state.part_object, half[k], swept[k])[0] for k in np.flatnonzero(~_PADS))
                 if swept_clear - half_t < c:
                     violations.append(Violation(i, "approach", float(swept_clear - half_t)))
@@ -601,6 +604,8 @@ class Constraints:
                 static_clear = min(boxes.distance(obstacle, h, w)[0] for h, w in zip(static_half, static))
                 if static_clear < c:
                     violations.append(Violation(i, "collision_obstacle", float(static_clear), o))
+                    continue
+                if not approach_known:
                     continue
                 swept_clear = min(boxes.distance(obstacle, h, w)[0] for h, w in zip(half, swept))
                 if swept_clear < c:
