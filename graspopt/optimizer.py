@@ -110,7 +110,8 @@ class SurfaceWalker:
         e1, e2 = tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]
         gram = np.stack([np.stack([(e1 * e1).sum(1), (e1 * e2).sum(1)], -1),
                          np.stack([(e1 * e2).sum(1), (e2 * e2).sum(1)], -1)], -2)
-        rows = np.linalg.solve(gram, np.stack([e1, e2], 1))  # (f, 2, 3)
+        # pseudo-inverse: a sliver of a CAD export has a numerically singular Gram matrix
+        rows = np.linalg.pinv(gram) @ np.stack([e1, e2], 1)  # (f, 2, 3)
         self.dual = np.concatenate([-(rows[:, :1] + rows[:, 1:]), rows], axis=1)
         self.dual_norm = np.linalg.norm(self.dual, axis=2)
         # edges: local k joins vertices (k+1)%3 and (k+2)%3

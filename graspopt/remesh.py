@@ -723,8 +723,10 @@ def _charted(vertices, faces, requested, min_size, max_faces, feature_angle, cha
         data = {"vertices": np.round((boundary_2d - origin) / s, 9), "segments": local}
         try:
             result = _quiet_triangulate(triangle, data, f"pq{MIN_ANGLE:g}a{_AREA_BOUND:.6f}YYQ")
-        except RuntimeError as error:
+        except (RuntimeError, ValueError) as error:  # Triangle refuses a degenerate chart with either
             raise _ChartError(f"chart {c} of {n_charts} could not be triangulated: {error}") from None
+        if "triangles" not in result:  # Triangle found no region inside the chart's boundary
+            raise _ChartError(f"chart {c} of {n_charts} gave no triangles")
         tri_vertices = result["vertices"] * s + origin
         tri_faces = result["triangles"]
         if len(tri_faces) == 0:

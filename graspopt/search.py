@@ -168,7 +168,8 @@ class _Pool:
         elif isinstance(part, Part):
             if candidates not in ("faces", "surface"):
                 raise GraspoptError(f"candidates: expected 'faces' or 'surface', got {candidates!r}")
-            self.indices = np.arange(len(part.mesh.faces))
+            # a degenerate face of a CAD export (no normal) holds no contact
+            self.indices = np.flatnonzero(np.linalg.norm(part.face_normals, axis=1) > 0.5)
         else:
             raise GraspoptError(f"part: expected a graspopt.Part or PlanarPart, got {type(part).__name__}")
         self.surface = candidates == "surface"

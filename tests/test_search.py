@@ -285,3 +285,16 @@ def test_more_clamps_than_random_draws_of_distinct_faces_can_give_are_refused():
             go.sample(part, 100, m=5, seed=0, constraints=constraints)
     most = int(re.search(r"at most (\d+)", str(pytest.raises(go.GraspoptError, go.sample, part, 100, m=5).value)).group(1))
     assert go.sample(part, most, m=2, seed=0).qualities.shape == (2,)  # the most it names can be drawn
+
+
+def test_a_face_without_a_normal_is_no_candidate():
+    """A degenerate face of a CAD export (its normal zero) holds no contact: the search leaves it
+    out instead of failing on it (a corpus STEP file ended in 'contains a zero-length normal')."""
+    import trimesh
+
+    vertices = [[0, 0, 0], [0.3, 0, 0], [0.3, 0.2, 0], [0, 0.2, 0], [0.15, 0.2 + 1e-13, 0]]
+    faces = [[0, 1, 2], [0, 2, 3], [2, 4, 3]]  # the last one a sliver of 1e-14 m^2: trimesh gives it no normal
+    part = go.Part(trimesh.Trimesh(vertices, faces, process=False), thickness=0.002)
+    assert np.linalg.norm(part.face_normals, axis=1).tolist() == [1.0, 1.0, 0.0]
+    result = go.sample(part, 2, m=20, seed=0, constraints=None)
+    assert result.grasp is not None and not np.isin(result.grasps.faces, [2]).any()
