@@ -65,6 +65,7 @@ _API = {
     "PlanarPart": "planar",
     "plan": "planner",
     "PlanOptions": "planner",
+    "plan_many": "batch",
     "Plan": "plans",
     "Verdict": "plans",
     "Problem": "problems",
@@ -89,7 +90,7 @@ _API = {
 }
 
 #: The modules reachable as attributes (``go.shapes``, ``go.constraints``, ...).
-_MODULES = ("closure", "constraints", "executor", "fem", "figures", "forces", "grasp", "loads", "meshfile", "optimizer", "part", "planar", "planner", "plans", "problems", "quality", "report", "search", "shapes", "units")
+_MODULES = ("batch", "closure", "constraints", "executor", "fem", "figures", "forces", "grasp", "loads", "meshfile", "optimizer", "part", "planar", "planner", "plans", "problems", "quality", "report", "search", "shapes", "units")
 
 
 

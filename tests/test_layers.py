@@ -51,6 +51,7 @@ LAYERS = [
     "planner",
     "report",
     "executor",
+    "batch",
     "cli",
 ]
 
