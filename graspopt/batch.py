@@ -441,9 +441,7 @@ def _tasks(files, out, timeout, max_memory, units, plan_options):
     tasks = []
     for path in files:
         options = dict(plan_options)
-        unit = _units_for(path, units)
-        if unit is not None:
-            options["units"] = unit
+        options["units"] = _units_for(path, units) or options.get("units", "m")
         sha, opts = _sha256(path), options_hash(options)
         tasks.append({"path": str(path), "id": f"{path.stem}-{sha[:8]}-{opts[:6]}", "out": str(out), "options": options,
                       "sha256": sha, "options_hash": opts, "key": f"{sha}:{opts}", "timeout": timeout,
@@ -477,8 +475,8 @@ def _run(files, out, scheduler, jobs, timeout, max_memory, retry_failed, progres
                     records[record["key"]] = {**record, "cached": False}
                     failed += record["status"] == "error"
                     if bar is not None:
+                        bar.set_postfix(failed=failed, remaining=bar.total - bar.n - 1, refresh=False)
                         bar.update(1)
-                        bar.set_postfix(failed=failed, remaining=bar.total - bar.n, refresh=False)
         finally:
             if bar is not None:
                 bar.close()

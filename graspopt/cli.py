@@ -37,6 +37,8 @@ Plan clamp grasps for sheet-metal parts and prove that they hold.
   graspopt report plan.json -o plan.html    the report of a plan written with --out
   graspopt info part.stl --units mm         what was detected in a mesh file
   graspopt measures grasp.json              every quality measure of a grasp
+  graspopt batch parts/ '*.step' --out catalogue --units mm --clamps auto
+                                            plan a catalogue: summary.csv, index.html
 
 A plan chooses a clamp that fits, places the clamps (continuous optimizer by default), checks
 reach and collisions, sizes the closing force of every clamp for the safety factor times the
@@ -324,6 +326,32 @@ def _grasp_from_json(data, source):
     return Grasp.from_dict(fields, source), data.get("lengths")
 
 
+def _cmd_batch(args):
+    from .batch import plan_many
+
+    options = {"thickness": args.thickness, "body": args.body, "material": args.material,
+               "max_faces": args.max_faces, "n_clamps": args.clamps, "clamp": args.clamp,
+               "safety_factor": args.safety_factor, "orientations": args.orientations, "method": args.method,
+               "m": args.m, "seed": args.seed, "max_force": args.max_force,
+               "max_deflection": None if args.max_deflection is None else args.max_deflection * 1e-3,
+               "max_stress": None if args.max_stress is None else args.max_stress * 1e6,
+               "stress": False if args.no_stress else None}
+    defaults = {"body": "single", "material": "steel", "clamp": "auto", "safety_factor": 2.0, "orientations": "any"}
+    options = {k: v for k, v in options.items() if v is not None and defaults.get(k, None) != v}
+    for name, value in (("--jobs", args.jobs), ("--timeout", args.timeout), ("--max-memory", args.max_memory)):
+        if value is not None and value <= 0:
+            raise _bad_input(f"{name}: expected a positive number, got {value:g}")
+    records = plan_many(args.inputs, args.out, scheduler=args.scheduler, jobs=args.jobs, timeout=args.timeout,
+                        max_memory=args.max_memory, retry_failed=args.retry_failed, progress=not args.quiet,
+                        units=args.units, **options)
+    counts = {status: sum(r["status"] == status for r in records) for status in ("PASS", "FAIL", "error")}
+    if not args.quiet:
+        cached = sum(r["cached"] for r in records)
+        print(f"{len(records)} parts: " + ", ".join(f"{k} {v}" for k, v in counts.items())
+              + f" ({cached} from earlier runs); {Path(args.out) / 'index.html'}")
+    return EXIT_OK if counts["PASS"] == len(records) else EXIT_INFEASIBLE
+
+
 def _parser():
     from .units import METHODS
 
@@ -416,6 +444,38 @@ def _parser():
     reporting.add_argument("--quiet", action="store_true", help="print nothing on success")
     mesh_options(reporting)
     reporting.set_defaults(run=_cmd_report)
+
+    batching = commands.add_parser(
+        "batch", help="plan a catalogue of part files, each in its own process, resumable",
+        description="Plan every part file (files, folders, globs; STEP/STL/OBJ/PLY/GLB) with the same options, "
+                    "one process per part with a time and memory limit, into DIR: parts/ (JSON, PNG, HTML per "
+                    "part), manifest.jsonl, summary.csv, index.html. A rerun skips the parts done (same file "
+                    "bytes and options) and recomputes what changed. Exit 0 when every part PASSes, else 1.",
+    )
+    batching.add_argument("inputs", nargs="+", metavar="INPUT", help="part file, folder or glob")
+    batching.add_argument("--out", required=True, metavar="DIR", help="the batch folder (created; locked while running)")
+    batching.add_argument("--scheduler", metavar="ADDRESS", help="a Dask scheduler address (default: a local pool)")
+    batching.add_argument("--jobs", type=int, metavar="N", help="parts at a time on the local pool (default all cores)")
+    batching.add_argument("--timeout", type=float, metavar="S", help="seconds a part may take before it is killed")
+    batching.add_argument("--max-memory", type=float, metavar="MB", help="memory (address space) a part may use, MB")
+    batching.add_argument("--retry-failed", action="store_true", help="plan again the error rows of earlier runs")
+    batching.add_argument("--clamps", type=_clamp_count, metavar="N|auto", help="number of clamps, or auto (default 4)")
+    batching.add_argument("--clamp", default="auto", metavar="small|medium|large|auto|FILE.toml",
+                          help="the clamp: a preset, a TOML file of ClampModel keys (m), or auto (default)")
+    batching.add_argument("--safety-factor", type=float, default=2.0, metavar="S", help="safety factor (default 2)")
+    batching.add_argument("--orientations", choices=("any", "axes"), default="any",
+                          help="load cases: the weight in any orientation (default) or along the six axes")
+    batching.add_argument("--max-force", type=float, metavar="N", help="clamp rating in N")
+    batching.add_argument("--max-deflection", type=float, metavar="MM", help="largest allowed sag, mm")
+    batching.add_argument("--max-stress", type=float, metavar="MPA", help="largest allowed von Mises stress, MPa")
+    batching.add_argument("--method", choices=METHODS, help="search method (default optimize)")
+    batching.add_argument("--m", type=int, help="random grasps drawn (default 300)")
+    batching.add_argument("--seed", type=int, help="random seed (default 0)")
+    batching.add_argument("--material", default="steel", help="material of the parts (default steel)")
+    batching.add_argument("--no-stress", action="store_true", help="skip the FEM stress analysis")
+    batching.add_argument("--quiet", action="store_true", help="no progress bar, no summary line")
+    mesh_options(batching)
+    batching.set_defaults(run=_cmd_batch)
 
     measures = commands.add_parser(
         "measures", help="evaluate every quality measure of a grasp given as JSON",
