@@ -527,10 +527,14 @@ document.querySelectorAll('#parts th').forEach((th, column) => th.addEventListen
   const ascending = th.dataset.order !== 'asc';
   document.querySelectorAll('#parts th').forEach(h => delete h.dataset.order);
   th.dataset.order = ascending ? 'asc' : 'desc';
-  const key = row => row.cells[column].dataset.value ?? row.cells[column].textContent;
+  const numeric = th.dataset.type === 'number';
+  const key = row => {
+    const text = row.cells[column].dataset.value ?? row.cells[column].textContent;
+    return numeric ? (text === '' ? -Infinity : parseFloat(text)) : text.toLowerCase();
+  };
   const rows = Array.from(body.rows).sort((a, b) => {
-    const x = key(a), y = key(b), nx = parseFloat(x), ny = parseFloat(y);
-    const order = (!isNaN(nx) && !isNaN(ny)) ? nx - ny : x.localeCompare(y);
+    const x = key(a), y = key(b);
+    const order = numeric ? (x === y ? 0 : (x < y ? -1 : 1)) : x.localeCompare(y);
     return ascending ? order : -order;
   });
   rows.forEach(row => body.appendChild(row));
@@ -571,8 +575,10 @@ def index_html(rows, out) -> str:
              "<p>" + ", ".join(f"{_escape(k)}: {v}" for k, v in counts.items()) + f", all: {len(rows)}</p>",
              "<p><input id='filter' placeholder='filter rows' size='40'></p>",
              "<table id='parts'><thead><tr>" + "".join(
-                 f"<th>{h}</th>" for h in ("figure", "file", "status", "reason", "clamps", "margin", "stress MPa",
-                                           "sag mm", "time s")) + "</tr></thead><tbody>"]
+                 f"<th data-type='{kind}'>{heading}</th>" for heading, kind in (
+                     ("figure", "text"), ("file", "text"), ("status", "text"), ("reason", "text"), ("clamps", "number"),
+                     ("margin", "number"), ("stress MPa", "number"), ("sag mm", "number"), ("time s", "number")))
+             + "</tr></thead><tbody>"]
     for row in rows:
         files = row.get("files") or {}
         name = Path(row["file"]).name
