@@ -226,7 +226,7 @@ def _child_main() -> int:
     try:
         result = _plan_part(task)
     except MemoryError:
-        result = {"status": "error", "reason": f"out of memory (limit {task.get('max_memory')} MB)"}
+        result = {"status": "error", "reason": f"out of memory: MemoryError under a memory limit of {task.get('max_memory')} MB"}
     except Exception as error:  # noqa: BLE001 - every failure of one part is that part's error row
         result = {"status": "error", "reason": f"{type(error).__name__}: {error}"}
     sys.stdout.write("\n" + json.dumps(result) + "\n")
@@ -272,8 +272,8 @@ def run_task(task: dict) -> dict:
             code = finished.returncode
             how = f"signal {signal.Signals(-code).name}" if code < 0 else f"exit code {code}"
             tail = [line for line in finished.stderr.strip().splitlines() if line.strip()][-1:]
-            if task.get("max_memory") is not None and any("MemoryError" in l or "memory" in l.lower() for l in tail):
-                how += f" (memory limit {task['max_memory']:g} MB)"
+            if task.get("max_memory") is not None:
+                how += f" under a memory limit of {task['max_memory']:g} MB"
             result = {"status": "error", "reason": f"crashed: {how}" + (f": {tail[0][:300]}" if tail else "")}
     return {"format": BATCH_FORMAT, "id": task["id"], "file": task["path"], "sha256": task["sha256"],
             "options_hash": task["options_hash"], "key": task["key"], "clamps": None, "margin": None,
@@ -413,7 +413,7 @@ def plan_many(paths, out, scheduler=None, jobs=None, timeout=None, max_memory=No
     --------
     >>> import tempfile, graspopt as go
     >>> folder = Path(tempfile.mkdtemp())
-    >>> _ = go.Part.plate(0.2, 0.1, 0.002).mesh.export(folder / "plate.stl")
+    >>> _ = go.shapes.sheet(width=0.2, n_faces=200).export(folder / "plate.stl")
     >>> records = go.plan_many(folder, folder / "batch", n_clamps=3, method="sample", m=40, stress=False,
     ...                        progress=False)
     >>> [(r["status"], r["clamps"]) for r in records]

@@ -119,7 +119,7 @@ def test_timeout_and_memory_limit_are_error_rows_and_the_batch_goes_on(tmp_path)
     starved = plan_many([folder / "plate_small.stl", folder / "broken.stl"], tmp_path / "m", max_memory=64,
                         progress=False, **OPTIONS)
     assert [r["status"] for r in starved] == ["error", "error"]
-    assert all(r["reason"] for r in starved)
+    assert all("memory limit of 64 MB" in r["reason"] for r in starved)
 
 
 def test_resume_after_kill_9_of_the_driver_loses_no_part_and_plans_none_twice(tmp_path):
