@@ -92,9 +92,9 @@ def test_rerun_skips_what_is_done_and_recomputes_what_changed(batch, tmp_path):
 def test_local_cluster_gives_the_local_pool_results(batch, tmp_path):
     distributed = pytest.importorskip("distributed")
     folder, out, records = batch
-    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster, \
-            distributed.Client(cluster) as client:
-        on_dask = plan_many(folder, tmp_path / "dask", scheduler=client, progress=False, **OPTIONS)
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster:
+        # the address, as --scheduler passes it: plan_many opens (and closes) its own client
+        on_dask = plan_many(folder, tmp_path / "dask", scheduler=cluster.scheduler_address, progress=False, **OPTIONS)
     fields = ("file", "key", "status", "reason", "clamps", "margin", "stress_mpa", "sag_mm")
     assert [[r[f] for f in fields] for r in on_dask] == [[r[f] for f in fields] for r in records]
     assert {Path(r["files"]["json"]).name for r in on_dask if r["files"]} == \
