@@ -35,6 +35,8 @@ _API = {
     "Violation": "constraints",
     "StressResult": "fem",
     "stress": "fem",
+    "LayoutOptions": "layouts",
+    "choose_layout": "layouts",
     "clamp_scene": "figures",
     "plot_clamp_model": "figures",
     "plot_scene": "figures",
@@ -90,7 +92,7 @@ _API = {
 }
 
 #: The modules reachable as attributes (``go.shapes``, ``go.constraints``, ...).
-_MODULES = ("batch", "closure", "constraints", "executor", "fem", "figures", "forces", "grasp", "loads", "meshfile", "optimizer", "part", "planar", "planner", "plans", "problems", "quality", "report", "search", "shapes", "units")
+_MODULES = ("batch", "closure", "constraints", "executor", "fem", "figures", "forces", "grasp", "layouts", "loads", "meshfile", "optimizer", "part", "planar", "planner", "plans", "problems", "quality", "report", "search", "shapes", "units")
 
 
 
@@ -124,8 +126,10 @@ __all__ = [
     "LoadCases", "gravity_loads", "gravity_accelerations", "point_load", "problem_loads", "sphere_directions",
     "HandlingEnvelope", "handling_envelope", "AT_REST", "ROBOT_HANDLING", "WorstCase",
     "clamp_forces", "load_margin", "ForceResult", "stress", "StressResult",
+    # layouts that keep the sheet flat
+    "choose_layout", "LayoutOptions",
     # plans and pictures
-    "plan", "Plan", "PlanOptions", "Verdict", "clamp_scene", "plot_scene", "save_scene", "plot_clamp_model",
+    "plan", "Plan", "PlanOptions", "Verdict", "plan_many", "clamp_scene", "plot_scene", "save_scene", "plot_clamp_model",
     # units and errors
     "GRAVITY", "DEFAULT_THICKNESS", "unit_scale", "GraspoptError", "BadInputError", "InfeasibleDemandError",
     "ResourceLimitError",

@@ -32,7 +32,6 @@ import ctypes
 import fcntl
 import glob
 import hashlib
-import html
 import io
 import json
 import os
@@ -513,12 +512,16 @@ def _cell(value):
     return value
 
 
-def _escape(text) -> str:
-    try:
-        from .report import escape
-    except ImportError:
-        return html.escape(str(text), quote=True)
-    return escape(str(text))
+def _text(value) -> str:
+    from .report import escape
+
+    return escape(value)
+
+
+def _attribute(value) -> str:
+    from .report import escape
+
+    return escape(value, "attribute")
 
 
 _INDEX_SCRIPT = """
@@ -570,27 +573,28 @@ def index_html(rows, out) -> str:
     True
     """
     counts = {status: sum(row.get("status") == status for row in rows) for status in _STATUSES}
-    lines = ["<!DOCTYPE html>", "<html><head><meta charset='utf-8'><title>graspopt batch</title>",
+    lines = ["<!DOCTYPE html>", '<html><head><meta charset="utf-8"><title>graspopt batch</title>',
              f"<style>{_INDEX_STYLE}</style></head><body>", "<h1>graspopt batch</h1>",
-             "<p>" + ", ".join(f"{_escape(k)}: {v}" for k, v in counts.items()) + f", all: {len(rows)}</p>",
-             "<p><input id='filter' placeholder='filter rows' size='40'></p>",
-             "<table id='parts'><thead><tr>" + "".join(
-                 f"<th data-type='{kind}'>{heading}</th>" for heading, kind in (
+             "<p>" + ", ".join(f"{_text(k)}: {v}" for k, v in counts.items()) + f", all: {len(rows)}</p>",
+             '<p><input id="filter" placeholder="filter rows" size="40"></p>',
+             '<table id="parts"><thead><tr>' + "".join(
+                 f'<th data-type="{kind}">{heading}</th>' for heading, kind in (
                      ("figure", "text"), ("file", "text"), ("status", "text"), ("reason", "text"), ("clamps", "number"),
                      ("margin", "number"), ("stress MPa", "number"), ("sag mm", "number"), ("time s", "number")))
              + "</tr></thead><tbody>"]
     for row in rows:
         files = row.get("files") or {}
         name = Path(row["file"]).name
-        figure = (f"<a href='{_escape(files.get('html', files['png']))}'><img src='{_escape(files['png'])}' "
-                  f"alt='{_escape(name)}' loading='lazy'></a>") if "png" in files else ""
-        link = f"<a href='{_escape(files['json'])}'>{_escape(name)}</a>" if "json" in files else _escape(name)
-        cells = [f"<td data-value=''>{figure}</td>", f"<td data-value='{_escape(name)}'>{link}</td>",
-                 f"<td class='{_escape(row.get('status', ''))}'>{_escape(row.get('status', ''))}</td>",
-                 f"<td class='reason'>{_escape(row.get('reason') or '')}</td>"]
+        figure = (f'<a href="{_attribute(files.get("html", files["png"]))}"><img src="{_attribute(files["png"])}" '
+                  f'alt="{_attribute(name)}" loading="lazy"></a>') if "png" in files else ""
+        link = f'<a href="{_attribute(files["json"])}">{_text(name)}</a>' if "json" in files else _text(name)
+        status = row.get("status", "")
+        cells = ['<td data-value="">' + figure + "</td>", f'<td data-value="{_attribute(name)}">{link}</td>',
+                 f'<td class="{_attribute(status)}">{_text(status)}</td>',
+                 f'<td class="reason">{_text(row.get("reason") or "")}</td>']
         for column in ("clamps", "margin", "stress_mpa", "sag_mm", "seconds"):
             value = row.get(column)
-            cells.append(f"<td data-value='{'' if value is None else _escape(value)}'>{_escape(_cell(value))}</td>")
+            cells.append(f'<td data-value="{"" if value is None else _attribute(value)}">{_text(_cell(value))}</td>')
         lines.append("<tr>" + "".join(cells) + "</tr>")
     lines += ["</tbody></table>", f"<script>{_INDEX_SCRIPT}</script>", "</body></html>"]
     return "\n".join(lines) + "\n"

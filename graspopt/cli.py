@@ -12,10 +12,12 @@ traceback written to a file it names). Output files are written atomically; a FA
 from __future__ import annotations
 
 import argparse
+import contextlib
 import io
 import importlib.util
 import json
 import os
+import re
 import sys
 import warnings
 from pathlib import Path
@@ -37,6 +39,7 @@ Plan clamp grasps for sheet-metal parts and prove that they hold.
   graspopt report plan.json -o plan.html    the report of a plan written with --out
   graspopt info part.stl --units mm         what was detected in a mesh file
   graspopt measures grasp.json              every quality measure of a grasp
+  graspopt warmup                           compile the numba kernels once, now
   graspopt batch parts/ '*.step' --out catalogue --units mm --clamps auto
                                             plan a catalogue: summary.csv, index.html
 
@@ -52,14 +55,23 @@ def _bad_input(message):
     return BadInputError(message)
 
 
-_MESH_OPTION_DEFAULTS = {"units": "m", "thickness": None, "body": "single", "material": "steel", "max_faces": None}
+def _body_choice(message):
+    """The file's bodies need a --body (what ``info`` prints after its table of bodies)."""
+    error = _bad_input(message)
+    error.body_choice = True
+    return error
+
+
+_MESH_OPTION_DEFAULTS = {"units": None, "thickness": None, "body": "auto", "material": "steel", "max_faces": None,
+                         "trust_units": False}
 
 
 def _body(text):
-    """``--body``: single, largest, all, or a body number."""
-    if text in ("single", "largest", "all") or text.isdigit():
+    """``--body``: auto, single, largest, all, or a body number."""
+    if text in ("auto", "single", "largest", "all") or text.isdigit():
         return text
-    raise argparse.ArgumentTypeError(f"expected single, largest, all or a body number (0 = the largest), got {text!r}")
+    raise argparse.ArgumentTypeError(
+        f"expected auto, single, largest, all or a body number (0 = the largest), got {text!r}")
 
 
 def _is_problem(target):
@@ -69,15 +81,16 @@ def _is_problem(target):
     return path.suffix.lower() == ".toml" or (not path.suffix and target in list_problems())
 
 
-def _part_or_problem(target, units, thickness, body, material, max_faces=None):
+def _part_or_problem(target, units, thickness, body, material, max_faces=None, trust_units=False):
     """A bundled problem name (a bare name wins over a file of that name), a problem TOML, or a mesh file."""
-    from .meshfile import BodySelectionError, MeshWarning
+    from .meshfile import BodySelectionError, MeshWarning, UnitsError
     from .part import Part
     from .problems import list_problems, load_problem
 
     path = Path(target)
     if _is_problem(target):
-        given = {"units": units, "thickness": thickness, "body": body, "material": material, "max_faces": max_faces}
+        given = {"units": units, "thickness": thickness, "body": body, "material": material, "max_faces": max_faces,
+                 "trust_units": trust_units}
         for option, value in given.items():
             if value != _MESH_OPTION_DEFAULTS[option]:
                 raise _bad_input(f"--{option.replace('_', '-')} applies to mesh files; the problem {target!r} states its own")
@@ -85,19 +98,50 @@ def _part_or_problem(target, units, thickness, body, material, max_faces=None):
     if not path.exists():
         known = ", ".join(list_problems())
         raise _bad_input(f"{target}: no such file, and not a bundled problem (bundled: {known})")
+    _regular_file(target)
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", MeshWarning)
         try:
             part = Part.from_file(path, thickness=thickness, units=units, material=material, body=body,
-                                  max_faces=max_faces)
+                                  max_faces=max_faces, trust_units=trust_units)
         except BodySelectionError as error:
-            raise _bad_input(error.advice(lambda value: f"--body {value}")) from None
+            raise _body_choice(error.advice(lambda value: f"--body {value}")) from None
+        except UnitsError as error:
+            raise _bad_input(error.advice(lambda unit: f"--units {unit}", lambda unit: "--trust-units" if unit is None
+                                          else f"--units {unit} --trust-units")) from None
     for warning in caught:
         text = str(warning.message)
+        text = re.sub(r"pass units='([^']+)'", r"pass --units \1", text)  # the command line's spelling
         if "implausible" in text:
             raise _bad_input(f"{target}: {text} (check --units)")
         print(f"warning: {target}: {text}", file=sys.stderr)
     return part
+
+
+@contextlib.contextmanager
+def _naming(source):
+    """Errors while interpreting the data of file ``source``: bad input naming the file."""
+    from ._checks import GraspoptError
+    from ._files import reading
+
+    try:
+        with reading(source):
+            yield
+    except GraspoptError as error:
+        if str(source) in str(error):
+            raise
+        raise _bad_input(f"{source}: {error}") from None
+
+
+def _regular_file(target):
+    """Refuse a directory, FIFO, device or socket given as an input file, naming what it is."""
+    import stat
+
+    from ._files import _kind
+
+    mode = Path(target).stat().st_mode
+    if not stat.S_ISREG(mode):
+        raise _bad_input(f"{target}: is {_kind(mode)}, not a file to read")
 
 
 def _cmd_problems(args):
@@ -120,12 +164,15 @@ def _cmd_info(args):
     from .part import describe_bodies, describe_mesh
 
     if _is_problem(args.mesh):
-        target = _part_or_problem(args.mesh, args.units, args.thickness, args.body, "steel", args.max_faces)
+        target = _part_or_problem(args.mesh, args.units, args.thickness, args.body, "steel", args.max_faces,
+                                  args.trust_units)
         part = target.part
         print(describe_mesh(part) if hasattr(part, "mesh") else repr(part))
         return EXIT_OK
     if not Path(args.mesh).exists():
-        _part_or_problem(args.mesh, args.units, args.thickness, args.body, "steel", args.max_faces)  # names the problem
+        _part_or_problem(args.mesh, args.units, args.thickness, args.body, "steel", args.max_faces,
+                         args.trust_units)  # names the problem
+    _regular_file(args.mesh)
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         bodies = list_bodies(args.mesh, units=args.units, max_faces=args.max_faces)
@@ -133,11 +180,12 @@ def _cmd_info(args):
         print(f"warning: {args.mesh}: {warning.message}", file=sys.stderr)
     if len(bodies) > 1:
         print(describe_bodies(bodies))
-        print()
+        print("(areas of the surface planned: the mid-surface of a thin solid)\n")
     try:
-        part = _part_or_problem(args.mesh, args.units, args.thickness, args.body, "steel", args.max_faces)
+        part = _part_or_problem(args.mesh, args.units, args.thickness, args.body, "steel", args.max_faces,
+                                args.trust_units)
     except BadInputError as error:
-        if len(bodies) > 1 and args.body == "single":
+        if getattr(error, "body_choice", False) and len(bodies) > 1 and args.body in ("single", "auto"):
             print(f"{error}")
             return EXIT_OK
         raise
@@ -158,9 +206,37 @@ def _clamp_count(text):
     return value
 
 
+def _problem_files(target):
+    """The files a target names, read before any work: the file itself and, for a problem (a TOML
+    or a bundled name), its TOML and the mesh file the TOML names. Unreadable TOMLs add nothing
+    (loading them reports the error)."""
+    from ._files import read_toml
+    from .problems import PROBLEMS_DIR
+
+    if target is None:
+        return []
+    target = str(target)
+    path = Path(target)
+    files = [path] if path.is_file() else []
+    if path.suffix.lower() != ".toml" and not path.exists() and (PROBLEMS_DIR / f"{target}.toml").is_file():
+        path = PROBLEMS_DIR / f"{target}.toml"
+        files.append(path)
+    if path.suffix.lower() == ".toml" and path.is_file():
+        try:
+            mesh = read_toml(path).get("part", {}).get("file")
+        except (ValueError, AttributeError):
+            mesh = None
+        if isinstance(mesh, str) and mesh:
+            files.append(path.parent / mesh)
+    return files
+
+
 def _inputs_of(target, args):
-    """The files a run reads: the target, a problem's TOML and the mesh file it names."""
-    inputs = [args.target] if Path(args.target).exists() else []
+    """The files a run reads: the target, a problem's TOML and the mesh file it names, a clamp TOML."""
+    inputs = _problem_files(args.target)
+    clamp = getattr(args, "clamp", None)
+    if clamp is not None and Path(clamp).is_file():
+        inputs.append(Path(clamp))
     if target is not None:
         if getattr(target, "path", None) is not None:
             inputs.append(target.path)
@@ -171,6 +247,20 @@ def _inputs_of(target, args):
     return inputs
 
 
+def _plan_inputs(data, plan_path, part_target):
+    """Every file ``graspopt report`` reads: the plan, the source it records (with its problem's
+    mesh) or the plan's name as a bundled problem, and ``--part`` (with its problem's mesh)."""
+    inputs = [Path(plan_path)]
+    if part_target is not None:
+        return inputs + _problem_files(part_target)
+    summary = data.get("part_summary")
+    source = summary.get("source") if isinstance(summary, dict) else None
+    target = source.get("target") if isinstance(source, dict) else source
+    if target is None:
+        target = data.get("name")
+    return inputs + (_problem_files(target) if isinstance(target, str) and target else [])
+
+
 def _cmd_plan(args):
     from ._files import check_outputs, write_all
     from .planner import plan
@@ -178,9 +268,17 @@ def _cmd_plan(args):
 
     outputs = {"--out": args.out, "--figure": args.figure, "--scene": args.scene, "--report": args.report}
     check_outputs(outputs, _inputs_of(None, args))  # before any work
+    if args.no_stress:
+        for option, value in (("--max-deflection", args.max_deflection), ("--max-stress", args.max_stress),
+                              ("--objective", None if args.objective in ("sdqm",) else args.objective)):
+            if value is not None:
+                raise _bad_input(f"{option} needs the stress analysis that --no-stress turns off; drop one of them")
+    if args.figure_field and (args.figure is None or args.no_stress):
+        raise _bad_input("--figure-field colours the --figure by the plan's stress or sag: give --figure, not --no-stress")
     if args.report is not None and importlib.util.find_spec("plotly") is None:
         raise _bad_input("--report: the HTML report needs plotly: pip install graspopt[report]")
-    target = _part_or_problem(args.target, args.units, args.thickness, args.body, args.material, args.max_faces)
+    target = _part_or_problem(args.target, args.units, args.thickness, args.body, args.material, args.max_faces,
+                              args.trust_units)
     inputs = _inputs_of(target, args)
     check_outputs(outputs, inputs)
     part = getattr(target, "part", target)
@@ -194,6 +292,10 @@ def _cmd_plan(args):
     cell = cell_constraints(args.keep_out, args.obstacle, part, _length_unit(target, args))
     if cell is not None and args.no_constraints:
         raise _bad_input("--keep-out / --obstacle: they are constraints; drop --no-constraints")
+
+    from ._compile import prepare_kernels
+
+    prepare_kernels(echo=(lambda line: None) if args.quiet else None)  # a cold numba cache: say so, compile
     result = plan(
         target, n_clamps=args.clamps, method=args.method, measure=args.measure, seed=args.seed, m=args.m,
         constraints=None if args.no_constraints else (cell if cell is not None else "default"), clamp=args.clamp,
@@ -215,7 +317,7 @@ def _cmd_plan(args):
         files["--report"] = (args.report, render_html(report_data(result, part=part)))
     if args.figure:
         buffer = io.BytesIO()
-        result.figure(part).savefig(buffer, format="png", dpi=150, bbox_inches="tight")
+        result.figure(part, field=args.figure_field, units=getattr(target, "units", args.units)).savefig(buffer, format="png", dpi=150, bbox_inches="tight")
         files["--figure"] = (args.figure, buffer.getvalue())
     if args.scene:
         files["--scene"] = (args.scene, result.scene(part).export(file_type="glb"))
@@ -230,7 +332,7 @@ def _source(args):
     path = Path(args.target)
     target = str(path.resolve()) if path.exists() else args.target
     return {"target": target, "units": args.units, "thickness": args.thickness, "body": args.body,
-            "material": args.material}
+            "material": args.material, "trust_units": args.trust_units}
 
 
 def _length_unit(target, args):
@@ -238,26 +340,38 @@ def _length_unit(target, args):
     return getattr(target, "units", None) or args.units
 
 
+def _cmd_warmup(args):
+    from ._compile import kernels_warm, warm_up
+
+    seconds = warm_up(echo=(lambda line: None) if args.quiet else (lambda line: print(line, file=sys.stderr, flush=True)))
+    if not args.quiet:
+        print(f"graspopt: the compiled kernels are ready ({seconds:.0f} s)" if seconds else
+              "graspopt: the compiled kernels were ready (numba's cache is warm)")
+    return EXIT_OK if kernels_warm() else EXIT_BAD_INPUT
+
+
 def _cmd_report(args):
     from ._files import check_outputs, read_json, write_atomic
     from .constraints import Constraints
 
     path = Path(args.plan)
-    if not path.exists():
-        raise _bad_input(f"{args.plan}: no such file")
-    check_outputs({"--out": args.out}, [args.plan, args.part])
+    check_outputs({"--out": args.out}, [args.plan, *_problem_files(args.part)])
     if importlib.util.find_spec("plotly") is None:
         raise _bad_input("report: the HTML report needs plotly: pip install graspopt[report]")
     from .plans import Plan
     from .problems import load_source
 
-    data = read_json(path, expect=dict)
+    data = read_json(path, expect=dict)  # names the plan: missing, a folder, not JSON, ...
     if "grasp" not in data:
-        raise _bad_input(f"{args.plan}: not a plan written by 'graspopt plan --out'")
-    planned = Plan.from_dict(data, args.plan)
+        raise _bad_input(f"{args.plan}: not a plan written by 'graspopt plan --out' (it has no 'grasp')")
+    inputs = _plan_inputs(data, args.plan, args.part)
+    check_outputs({"--out": args.out}, inputs)  # the part's source too: before it is read
+    with _naming(args.plan):
+        planned = Plan.from_dict(data, args.plan)
     part = constraints = None
     if args.part is not None:
-        target = _part_or_problem(args.part, args.units, args.thickness, args.body, args.material, args.max_faces)
+        target = _part_or_problem(args.part, args.units, args.thickness, args.body, args.material, args.max_faces,
+                                  args.trust_units)
         part = getattr(target, "part", target)
         if hasattr(target, "clamp_model"):
             constraints = Constraints(clamp=target.clamp_model())
@@ -267,7 +381,9 @@ def _cmd_report(args):
             print(f"graspopt report: note: 3D part not shown: {note}", file=sys.stderr)
     from .report import render_html, report_data
 
-    write_atomic(args.out, render_html(report_data(planned, part=part, constraints=constraints)), inputs=[args.plan])
+    with _naming(args.plan):  # a malformed plan is bad input (exit 2), whatever field is wrong
+        page = render_html(report_data(planned, part=part, constraints=constraints))
+    write_atomic(args.out, page, inputs=inputs)
     if not args.quiet:
         print(f"wrote {args.out}")
     return EXIT_OK
@@ -277,19 +393,19 @@ def _cmd_measures(args):
     from .closure import is_force_closure
     from .quality import evaluate, measure_names
 
-    from ._files import read_json, reading
+    from ._files import read_json
 
     path = Path(args.grasp)
     if not path.exists():
         raise _bad_input(f"{args.grasp}: no such file")
     data = read_json(path, expect=dict)
-    with reading(args.grasp):
+    with _naming(args.grasp):
         grasp, lengths = _grasp_from_json(data, args.grasp)
-    if grasp.batch_shape:
-        raise _bad_input(f"{args.grasp}: points: expected one grasp, shape (n, d), got {grasp.points.shape}")
-    names = measure_names() if lengths is not None else [n for n in measure_names() if n != "sdqm"]
-    values = {name: float(evaluate(name, grasp, lengths)) for name in names}
-    values["force_closure"] = bool(is_force_closure(grasp))
+        if grasp.batch_shape:
+            raise _bad_input(f"{args.grasp}: points: expected one grasp, shape (n, d), got {grasp.points.shape}")
+        names = measure_names() if lengths is not None else [n for n in measure_names() if n != "sdqm"]
+        values = {name: float(evaluate(name, grasp, lengths)) for name in names}
+        values["force_closure"] = bool(is_force_closure(grasp))
     if args.json:
         print(json.dumps(values, indent=2))
     else:
@@ -364,11 +480,16 @@ def _parser():
     listing.set_defaults(run=_cmd_problems)
 
     def mesh_options(sub):
-        sub.add_argument("--units", default="m", help="length unit of a mesh file: m, cm, mm, in (default m)")
+        sub.add_argument("--units", help="length unit of a mesh file: m, cm, mm, in, ft (default m; a STEP file "
+                                         "states its own, and another --units is an error)")
+        sub.add_argument("--trust-units", action="store_true",
+                         help="plan a part implausible for sheet metal in --units (thicker than 25 mm, larger than "
+                              "10 m, lighter than 0.1 g), refused otherwise; needs --units (or a STEP file)")
         sub.add_argument("--thickness", type=float, help="sheet thickness in --units (default: detected, else 2 mm)")
-        sub.add_argument("--body", type=_body, default="single", metavar="single|largest|all|N",
-                         help="a file with several bodies: refuse (single, default), keep the largest, body N "
-                              "(0 = the largest; 'graspopt info' lists them), or all as one rigid part")
+        sub.add_argument("--body", type=_body, default="auto", metavar="auto|single|largest|all|N",
+                         help="a file with several bodies: auto (default: touching bodies as one rigid part, one of "
+                              "identical copies, else the largest), refuse (single), the largest, body N (0 = the "
+                              "largest; 'graspopt info' lists them), or all as one rigid part")
         sub.add_argument("--max-faces", type=int, metavar="N",
                          help="refuse mesh files with more faces (default 200000)")
 
@@ -425,6 +546,8 @@ def _parser():
                           help="stress-aware choice: keep the least stressed of the K best grasps")
     planning.add_argument("--out", help="write the plan as JSON")
     planning.add_argument("--figure", help="write a PNG picture of the plan")
+    planning.add_argument("--figure-field", choices=("stress", "sag"), default=None,
+                          help="colour the part in --figure by the von Mises stress or the sag (worst load case)")
     planning.add_argument("--scene", help="write a GLB scene of the part and the clamps")
     planning.add_argument("--report", metavar="PATH", help="write the HTML report (interactive 3D, offline)")
     planning.add_argument("--quiet", action="store_true", help="print nothing but errors (no progress, no summary)")
@@ -445,6 +568,12 @@ def _parser():
     mesh_options(reporting)
     reporting.set_defaults(run=_cmd_report)
 
+    warmup = commands.add_parser(
+        "warmup", help="compile the numba kernels now (once per install; a first plan otherwise does it)",
+        description="Compile graspopt's numba kernels into numba's on-disk cache, in parallel processes "
+                    "(about a minute of CPU, once per install and numba version).")
+    warmup.add_argument("--quiet", action="store_true", help="print nothing on success")
+    warmup.set_defaults(run=_cmd_warmup)
     batching = commands.add_parser(
         "batch", help="plan a catalogue of part files, each in its own process, resumable",
         description="Plan every part file (files, folders, globs; STEP/STL/OBJ/PLY/GLB) with the same options, "

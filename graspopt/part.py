@@ -57,12 +57,17 @@ class Material:
     yield_strength: float = float("nan")
 
     def __post_init__(self):
-        for field in ("density", "youngs_modulus"):
-            value = getattr(self, field)
-            if not np.isfinite(value) or value <= 0:
-                raise GraspoptError(f"material.{field} must be a positive finite number, got {value!r}")
-        if not -1.0 < self.poisson_ratio < 0.5:
-            raise GraspoptError(f"material.poisson_ratio must lie in (-1, 0.5), got {self.poisson_ratio!r}")
+        for field in ("density", "youngs_modulus"):  # within graspopt._checks.MATERIAL_RANGES
+            low, high, unit = _checks.MATERIAL_RANGES[field]
+            object.__setattr__(self, field, _checks.in_range(f"material.{field}", getattr(self, field), low, high, unit))
+        poisson = _checks.finite_number("material.poisson_ratio", self.poisson_ratio)
+        if not -1.0 < poisson < 0.5:
+            raise GraspoptError(f"material.poisson_ratio: {self.poisson_ratio!r} is outside the physical range (-1, 0.5)")
+        object.__setattr__(self, "poisson_ratio", poisson)
+        value = self.yield_strength
+        if not (isinstance(value, float) and np.isnan(value)):  # NaN: unknown
+            low, high, unit = _checks.MATERIAL_RANGES["yield_strength"]
+            object.__setattr__(self, "yield_strength", _checks.in_range("material.yield_strength", value, low, high, unit))
 
 
 #: Material presets by name.
@@ -143,6 +148,16 @@ class Part:
             if not np.isfinite(thickness) or thickness <= 0:
                 raise GraspoptError(f"thickness must be a positive finite number, got {thickness!r}")
             thickness_m = thickness * scale
+        largest = float(np.abs(vertices * scale).max())
+        if largest > _checks.MAX_EXTENT:
+            raise GraspoptError(
+                f"mesh: a coordinate of {largest:.3g} m is beyond the limit of {_checks.MAX_EXTENT:g} m "
+                "(graspopt._checks.MAX_EXTENT); check the units or move the part near the origin")
+        extent = float(np.ptp(vertices * scale, axis=0).max())
+        if extent < _checks.MIN_PART_EXTENT:
+            raise GraspoptError(
+                f"mesh: the part is {extent:.3g} m across, below the limit of {_checks.MIN_PART_EXTENT:g} m "
+                "(graspopt._checks.MIN_PART_EXTENT); check the units")
         self.mesh = trimesh.Trimesh(vertices * scale, faces, process=False)
         if np.any(self.mesh.area_faces <= 0):
             raise GraspoptError("mesh: contains zero-area (degenerate) faces; load it with Part.from_file to repair")
@@ -153,8 +168,8 @@ class Part:
 
     # -- construction -------------------------------------------------------------------
     @classmethod
-    def from_file(cls, path, thickness=None, units="m", material="steel", body="single", max_faces=None, name=None,
-                  surface="mid"):
+    def from_file(cls, path, thickness=None, units=None, material="steel", body="auto", max_faces=None, name=None,
+                  surface="mid", trust_units=False):
         """Load a part from a mesh file (STL, OBJ, PLY, OFF, GLB) or a STEP file.
 
         Closed thin solids (two skins and a rim, as CAD exports of sheet metal are) are
@@ -167,22 +182,29 @@ class Part:
             The mesh file; ``.step`` / ``.stp`` need the ``graspopt[cad]`` extra (gmsh).
         thickness : float, optional
             Sheet thickness in ``units``; overrides the estimate of a thin solid.
-        units : str
-            Length unit of the file (``"m"``, ``"mm"``, ``"cm"``, ``"in"``); a STEP file
-            states its own, and ``units`` then only applies to ``thickness``.
+        units : str, optional
+            Length unit of the file (``"m"``, ``"mm"``, ``"cm"``, ``"in"``, ``"ft"``). Default
+            ``"m"``, or a STEP file's own unit (a STEP file states it: ``units`` may repeat it,
+            any other is an error).
         material : str or Material
             Material preset or object.
-        body : {"single", "largest", "all"} or int
-            ``"single"`` refuses files with several bodies; ``"largest"`` keeps the largest
-            (refused when the two largest are within 1 % in area); ``N`` keeps body ``N``
-            (0-based, by decreasing area, as :func:`graspopt.meshfile.list_bodies` numbers
-            them); ``"all"`` keeps every body as one rigid part.
+        body : {"auto", "single", "largest", "all"} or int
+            ``"auto"`` (default): bodies that touch are one rigid part, of identical copies
+            one is planned, else the largest (with a warning naming the others; see
+            :mod:`graspopt.meshfile`); ``"single"`` refuses files with several bodies;
+            ``"largest"`` keeps the largest (of equal ones, the first by centroid); ``N``
+            keeps body ``N`` (0-based, by decreasing area, as
+            :func:`graspopt.meshfile.list_bodies` numbers them); ``"all"`` keeps every body
+            as one rigid part.
         max_faces : int, optional
             Refuse meshes with more faces (default :data:`graspopt.meshfile.MAX_FACES`).
         name : str, optional
             Defaults to the file's stem.
         surface : {"mid", "skin"}
             Keep a thin solid's mid-surface (default) or its outer skin.
+        trust_units : bool
+            Confirm ``units`` for a part implausible for sheet metal in them (thicker than
+            25 mm, larger than 10 m, lighter than 0.1 g...), which is otherwise refused.
 
         Returns
         -------
@@ -192,9 +214,13 @@ class Part:
         ------
         graspopt.meshfile.BodySelectionError
             When ``body`` does not pick out the bodies of the file (a ``ValueError``).
+        graspopt.meshfile.UnitsError
+            When the part is implausible for sheet metal in its units (a ``ValueError``
+            naming the unit it is probably in).
         """
         loaded = meshfile.load_mesh(
-            path, units=units, thickness=thickness, body=body, max_faces=max_faces, surface=surface
+            path, units=units, thickness=thickness, body=body, max_faces=max_faces, surface=surface,
+            trust_units=trust_units,
         )
         return cls(
             loaded.mesh,
@@ -247,11 +273,23 @@ class Part:
 
     @cached_property
     def hull_vertices(self) -> np.ndarray:
-        """(h, 3) float: vertices of the part's convex hull (enough to find radii about any centre)."""
+        """(h, 3) float: vertices of the part's convex hull (enough to find radii about any centre).
+
+        qhull's extreme points (``scipy.spatial.ConvexHull``), without the hull mesh that
+        ``trimesh``'s ``convex_hull`` builds and re-winds (seconds on a 10,000-face part).
+        """
+        from scipy.spatial import ConvexHull, QhullError
+
+        vertices = np.asarray(self.mesh.vertices)
         try:
-            return np.asarray(self.mesh.convex_hull.vertices)
-        except Exception:  # flat or degenerate hull: every vertex is still a valid support point
-            return np.asarray(self.mesh.vertices)
+            return vertices[np.sort(ConvexHull(vertices).vertices)]
+        except (QhullError, ValueError):  # a flat part: the hull of the vertices in their plane
+            centred = vertices - vertices.mean(axis=0)
+            try:
+                plane = np.linalg.svd(centred, full_matrices=False)[2][:2]
+                return vertices[np.sort(ConvexHull(centred @ plane.T).vertices)]
+            except (QhullError, ValueError, np.linalg.LinAlgError):  # degenerate: every vertex is a support point
+                return vertices
 
     # -- surface helpers ----------------------------------------------------------------
     @cached_property
@@ -352,6 +390,14 @@ class Part:
         """(e, 2, 3) float: end points of the boundary edges, m."""
         return self.mesh.vertices[self.free_edges]
 
+    @cached_property
+    def free_edge_index(self):
+        """The free edges binned for nearest-edge queries (:class:`graspopt._distances.SegmentIndex`;
+        needs at least one free edge)."""
+        from ._distances import SegmentIndex  # numba: imported on first use
+
+        return SegmentIndex(self.free_edge_segments)
+
     def edge_distance(self, points, return_direction=False):
         """Distance from points to the nearest free (boundary) edge.
 
@@ -380,14 +426,13 @@ class Part:
         if points.shape[-1:] != (3,):
             raise GraspoptError(f"points: expected shape (..., 3), got {points.shape}")
         flat = points.reshape(-1, 3)
-        segments = self.free_edge_segments
-        if len(segments) == 0:
+        if len(self.free_edge_segments) == 0:
             distance = np.full(len(flat), np.inf)
             direction = np.zeros_like(flat)
         else:
             from ._distances import segment_distances  # numba: imported on first use
 
-            distance, best = segment_distances(flat, segments)
+            distance, best = segment_distances(flat, self.free_edge_index)
             norm = np.linalg.norm(best, axis=1, keepdims=True)
             direction = np.where(norm > 0, best / np.where(norm > 0, norm, 1.0), 0.0)
         distance = distance.reshape(points.shape[:-1])
@@ -527,7 +572,8 @@ def describe_mesh(loaded) -> str:
         ("warnings", warned),
     ]
     source_file = Path(info["path"]).name if "path" in info else "in memory"
-    header = f"{loaded.name}  ({source_file}, units {info.get('units', 'm')})"
+    units = info.get("units", "m") + (" from the STEP file" if info.get("units_source") == "the STEP file" else "")
+    header = f"{loaded.name}  ({source_file}, units {units})"
     return "\n".join([header] + [f"{key:<11} {value}" for key, value in rows])
 
 
@@ -543,7 +589,8 @@ def describe_bodies(bodies) -> str:
     -------
     text : str
         One row per body: its index (the value of ``body=`` / ``--body`` that keeps it),
-        kind, kept area, thickness, free-edge length and face count.
+        kind, area (of the surface kept for planning: the mid-surface of a thin solid, the
+        same area as in every message), thickness, free-edge length and face count.
 
     Examples
     --------

@@ -31,9 +31,9 @@ from . import _checks
 from ._checks import GraspoptError
 from .closure import is_force_closure
 from .cell import cell_constraints
-from .constraints import VIOLATION_KINDS, ClampModel, Constraints
+from .constraints import VIOLATION_KINDS, ClampModel, Constraints, pad_overhang
 from .fem import stress as stress_analysis
-from .fem.layout import OBJECTIVES, choose_layout
+from .layouts import OBJECTIVES, choose_layout
 from .forces import FORCE_NORMS, ForceResult, clamp_forces, load_margin
 from .grasp import ContactModel, Grasp
 from .loads import (HandlingEnvelope, LoadCases, acceleration_names, gravity_accelerations, handling_envelope,
@@ -531,7 +531,7 @@ def _remedies(binding: str | None, clamp: ClampModel, n: int, holding: int | Non
     fewer = [("count", n - 1)] if n > 2 and (holding is None or holding >= n - 1) else []
     if binding == "reach":
         return larger + fewer
-    if binding in ("collision_part", "approach", "collision_obstacle"):
+    if binding in ("collision_part", "approach", "collision_obstacle", "pad_overhang"):
         return smaller
     if binding == "collision_clamp":
         return fewer + smaller
@@ -543,6 +543,7 @@ _REMEDY_WORDS = {"clamp": lambda p: f"the {p} clamp (--clamp {p})", "count": lam
 _BEYOND = {
     "reach": "a clamp of your own with a deeper throat (--clamp FILE.toml), or a part with free edges "
              "(a closed solid has none)",
+    "pad_overhang": "a clamp of your own with smaller pads (--clamp FILE.toml with a smaller pad_size)",
     "keep_out": "a smaller keep-out region",
     "workspace": "a larger workspace or a robot base closer to the part",
     "collision_part": "a clamp of your own with a smaller body (--clamp FILE.toml)",
@@ -829,6 +830,9 @@ def _plan_stress(part: Part, grasp: Grasp, orientations: str, envelope: Handling
     return stress_analysis(part, grasp, accelerations=accelerations, factor=factor, **options)
 
 
+#: How a stress summary of the exact worst case says so in its ``loads``.
+_EXACT = "exact worst case"
+
 #: The names of the three governing cases of a worst-case stress result.
 _WORST_CASE_NAMES = ("worst von Mises", "worst von Mises over the sheet", "worst sag")
 
@@ -837,11 +841,12 @@ def _worst_case_summary(part: Part, result: Any, cases: LoadCases) -> StressSumm
     worst = result.worst_case
     governing = [worst.governing(measure) for measure in ("von_mises", "von_mises_sheet", "deflection")]
     loads = (f"self-weight in {'every orientation' if worst.orientations == 'any' else 'the six axis orientations'}"
-             f", {worst.envelope.describe()} (exact worst case; no orientation exceeds "
-             f"{worst.von_mises_bound / 1e6:.4g} MPa outside the exclusion zones)"
+             f", {worst.envelope.describe()} ({_EXACT}: " + "; ".join(f"{name}: {text}" for name, text in
+                                                                  zip(_WORST_CASE_NAMES, governing))
+             + f"; no orientation exceeds {worst.von_mises_bound / 1e6:.4g} MPa outside the exclusion zones)"
              + (f" plus {len(cases.point_loads)} process load(s)" if cases.point_loads else ""))
     return StressSummary(
-        cases=tuple(f"{name}: {text}" for name, text in zip(_WORST_CASE_NAMES, governing)),
+        cases=tuple(acceleration_names(result.accelerations)),  # the names the report gives the cases
         max_von_mises=np.asarray(result.max_von_mises), location=np.asarray(result.location),
         max_von_mises_sheet=np.asarray(result.max_von_mises_sheet), max_deflection=np.asarray(result.max_deflection),
         deflection_location=np.asarray(result.deflection_location), worst=float(result.worst),
@@ -851,12 +856,11 @@ def _worst_case_summary(part: Part, result: Any, cases: LoadCases) -> StressSumm
 
 def _worst_case_criteria(settings: Settings, stress: StressSummary) -> list[Criterion]:
     """The handling envelope as a criterion: what the stress and sag were certified over, what governs."""
-    if not stress.cases or not stress.cases[0].startswith(_WORST_CASE_NAMES[0]):
+    if _EXACT not in stress.loads:
         return []
     return [Criterion("worst case", None, None, True, "check", "<=",
-                      f"stress and sag certified over {settings.envelope.describe()}, "
-                      f"{'every orientation' if settings.orientations == 'any' else 'the six axis orientations'}; "
-                      + "; ".join(stress.cases))]
+                      f"stress and sag certified over {stress.loads.split(f'({_EXACT}: ')[0].strip(', ')} "
+                      f"({stress.loads.split(f'({_EXACT}: ')[1]}")]
 # -- end of the worst-case block ------------------------------------------------------------------
 
 
@@ -948,11 +952,12 @@ def _clamp_placements(part: Part, grasp: Grasp, clamp: ClampModel | None, closin
     model = clamp if clamp is not None else ClampModel()
     transforms, edge = model.poses(part, grasp.points, grasp.normals, grasp.faces)
     scale = unit_scale(_units_of(part))
+    overhang = pad_overhang(part, grasp.points, model)
     return tuple(ClampPlacement(
         index=i, point=transforms[i, :3, 3], point_in_units=transforms[i, :3, 3] / scale,
         approach=transforms[i, :3, 0], jaw_axis=transforms[i, :3, 2], rotation=transforms[i, :3, :3],
         transform=transforms[i], closing_force=float(closing[i]), margin=float(margins[i]),
-        edge_distance=float(edge[i])) for i in range(grasp.n_contacts))
+        pad_overhang=float(overhang[i]), edge_distance=float(edge[i])) for i in range(grasp.n_contacts))
 
 
 def _search_summary(settings: Settings, attempt: Attempt, attempts: list[Attempt],

@@ -62,6 +62,10 @@ def _quantity_text(value: float | None, quantity: str) -> str:
     return f"{value:.4g}"
 
 
+#: How a criterion's numbers are printed (:attr:`Criterion.quantity`).
+CRITERION_QUANTITIES = ("factor", "stress", "length", "force", "check")
+
+
 @dataclass(frozen=True)
 class Criterion:
     """One criterion of a verdict: a value against a limit, passed or not.
@@ -94,6 +98,14 @@ class Criterion:
     quantity: str = "check"
     relation: str = "<="
     message: str = ""
+
+    def __post_init__(self) -> None:
+        # a plan JSON is shared and read back: an unknown enumeration is bad input, not a KeyError later
+        if self.quantity not in CRITERION_QUANTITIES:
+            raise GraspoptError(f"criterion {self.name!r}: quantity {self.quantity!r}, expected one of "
+                                f"{CRITERION_QUANTITIES}")
+        if self.relation not in ("<=", ">="):
+            raise GraspoptError(f"criterion {self.name!r}: relation {self.relation!r}, expected '<=' or '>='")
 
     def text(self) -> str:
         """The criterion in a few words: ``"sag 2.1 mm > limit 1 mm"``, or the message of a check."""
@@ -747,7 +759,8 @@ class Plan:
         return (f"{self.name}: {self.grasp.n_contacts} clamps, SDQM {self.qualities.get('sdqm', float('nan')):.3f}, "
                 f"{self.verdict.status}")
 
-    def figure(self, part: Any, path: str | os.PathLike | None = None) -> Any:
+    def figure(self, part: Any, path: str | os.PathLike | None = None, field: str | None = None,
+               units: str = "m") -> Any:
         """A picture of the part with the posed clamps, numbered and labelled with their forces (matplotlib).
 
         Parameters
@@ -756,13 +769,18 @@ class Plan:
             The planned part (a plan stores no mesh).
         path : str or os.PathLike, optional
             Also write it as PNG (atomically).
+        field : {"stress", "sag"}, optional
+            Colour the part by the plan's von Mises stress or sag (:func:`graspopt.figures.plot_views`).
+        units : str
+            Length unit of the axes and the scale bar.
 
         Returns
         -------
         figure : matplotlib.figure.Figure
             Three views (:data:`graspopt.figures.VIEWS`) with a legend, titled :meth:`title`.
         """
-        figure = plot_views(part, self.grasp, self.posed_constraints(), closing=self.closing, title=self.title())
+        figure = plot_views(part, self.grasp, self.posed_constraints(), closing=self.closing, field=field,
+                            stress_result=self.stress_result, units=units, title=self.title())
         if path is not None:
             buffer = io.BytesIO()
             figure.savefig(buffer, format="png", dpi=150, bbox_inches="tight")

@@ -201,3 +201,13 @@ def test_index_page_in_a_real_browser(batch):
         finally:
             browser.close()
     assert not [m for m in messages if m[0] in ("error", "pageerror")], messages
+
+
+def test_index_page_escapes_every_string():
+    from graspopt.batch import index_html
+
+    hostile = '"><script>alert(1)</script><b x=\''
+    page = index_html([{"file": f"/tmp/{hostile}.stl", "status": "error", "reason": hostile, "clamps": None,
+                        "files": {"png": f"parts/{hostile}.png", "json": f"parts/{hostile}.json"}}], Path("."))
+    assert "<script>alert" not in page and page.count("<script>") == 1
+    assert '"><' not in page.replace('"><img', "").replace('"><a', "")

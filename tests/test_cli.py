@@ -115,6 +115,8 @@ def test_an_internal_error_exits_3_in_one_line_with_the_traceback_in_a_file(monk
 @pytest.mark.parametrize("error, code", [(go.GraspoptError("bad"), 2), (go.BadInputError("bad"), 2),
                                          (go.ResourceLimitError("too big"), 1), (go.InfeasibleDemandError("no"), 1),
                                          (ValueError("a bug"), 3)])
+
+
 def test_exit_codes_follow_the_error_hierarchy(monkeypatch, error, code):
     import graspopt.planner
 
@@ -223,6 +225,8 @@ def test_clamps_that_cannot_hold_the_loads_exit_1(tmp_path):
 
 @pytest.mark.parametrize("option", [["--units", "mm"], ["--thickness", "1"], ["--material", "unobtainium"],
                                     ["--body", "largest"]])
+
+
 def test_mesh_options_are_refused_for_problems(option):
     done = run("plan", "sheet", "--clamps", "3", *option)
     assert done.returncode == 2 and option[0] in done.stderr
@@ -289,15 +293,63 @@ def test_auto_clamps_small_clamp_and_quiet(tmp_path, realparts):
 
 
 def test_several_bodies_in_command_line_words(realparts):
-    done = run("plan", str(realparts / "camera_bracket_2bodies_mm.stl"), "--units", "mm", "--clamps", "3")
-    assert done.returncode == 2 and "--body" in done.stderr and "body=" not in done.stderr
-    done = run("plan", str(realparts / "camera_bracket_2bodies_mm.stl"), "--units", "mm", "--body", "largest")
-    assert done.returncode == 2 and "ambiguous" in done.stderr
+    bracket = str(realparts / "camera_bracket_2bodies_mm.stl")
+    done = run("plan", bracket, "--units", "mm", "--clamps", "3", "--method", "sample", "--m", "30", "--no-stress")
+    assert done.returncode in (0, 1), done.stderr  # planned: one of the two identical brackets
+    assert "2 identical bodies (congruent or mirrored copies): planned one copy, body 0" in done.stderr
+    done = run("plan", bracket, "--units", "mm", "--body", "single")
+    assert done.returncode == 2 and "--body auto" in done.stderr and "body=" not in done.stderr
     listed = run("info", str(realparts / "fender_3bodies_m.stl"))
     assert listed.returncode == 0 and all(f"   {i}  " in listed.stdout for i in range(3))
+    assert "(areas of the surface planned: the mid-surface of a thin solid)" in listed.stdout
     done = run("plan", str(realparts / "fender_3bodies_m.stl"), "--body", "all", "--clamps", "3", "--method",
                "sample", "--no-stress")
     assert done.returncode == 0, done.stderr
+
+
+def test_bodies_no_rule_resolves_get_one_suggestion_that_works(tmp_path):
+    import trimesh
+
+    first, second = trimesh.creation.box([300, 200, 2]), trimesh.creation.box([400, 150, 2])
+    second.apply_translation([0, 0, 100])  # the same area, another shape, apart
+    path = tmp_path / "two.stl"
+    trimesh.util.concatenate([first, second]).export(path)
+    done = run("info", str(path), "--units", "mm")
+    assert done.returncode == 0 and "no rule picks the part among 2 bodies" in done.stdout
+    done = run("plan", str(path), "--units", "mm", "--clamps", "3")
+    assert done.returncode == 2 and done.stderr.rstrip().endswith("pass --body largest (keeps body 0)")
+    done = run("info", str(path), "--units", "mm", "--body", "largest")
+    assert done.returncode == 0 and "equally large" in done.stderr
+
+
+def test_units_refused_with_the_likely_unit_and_confirmed_by_trust_units(tmp_path):
+    import shapely
+    import trimesh
+
+    plate = trimesh.creation.extrude_polygon(shapely.box(0, 0, 14, 10), height=0.125)  # inches
+    path = tmp_path / "plate.stl"
+    plate.export(path)
+    for command in ("plan", "info"):
+        done = run(command, str(path))
+        assert done.returncode == 2, done.stderr
+        assert "read as metres this is a 125 mm thick" in done.stderr and "pass --units in (then 3.175 mm" in done.stderr
+        assert done.stderr.rstrip().endswith("if the units are right, pass --units m --trust-units")
+    done = run("info", str(path), "--units", "in")
+    assert done.returncode == 0 and "3.175 mm (estimated" in done.stdout
+    done = run("info", str(path), "--units", "m", "--trust-units")
+    assert done.returncode == 0 and "125 mm (estimated" in done.stdout
+    done = run("info", str(path), "--trust-units")
+    assert done.returncode == 2 and "--units" in done.stderr
+
+
+def test_step_units_conflict_is_an_error(tmp_path):
+    from graspopt import step
+
+    step.sheet_metal_step(tmp_path / "part.step")
+    done = run("info", str(tmp_path / "part.step"), "--units", "in")
+    assert done.returncode == 2 and "'in' conflicts with the unit part.step states (mm" in done.stderr
+    done = run("info", str(tmp_path / "part.step"))
+    assert done.returncode == 0 and "units mm from the STEP file" in done.stdout and "2 mm (estimated" in done.stdout
 
 
 def test_version_from_a_new_interpreter():
@@ -338,7 +390,56 @@ def test_plan_with_handling_keep_out_and_obstacle(tmp_path):
                  "--out", str(out)])
     assert code in (0, 1)
     plan = go.Plan.from_json(out)
-    assert all("handling up to 1 g" in name for name in plan.load_cases)
+    assert all("handling up to 1 g" in name for name in plan.load_cases.names)
     assert np.all(plan.grasp.points[:, 0] > 0.3)  # the keep-out
     assert main(["plan", "sheet", "--handling", "fast", "--no-stress", "--quiet"]) == 2
     assert main(["plan", "sheet", "--keep-out", "box:1,2", "--no-stress", "--quiet"]) == 2
+
+
+def test_report_never_overwrites_the_plan_or_the_source_it_records(tmp_path):
+    """``graspopt report plan.json -o part.stl`` wrote HTML over the mesh the plan came from (issue 32)."""
+    mesh = tmp_path / "part.stl"
+    go.shapes.sheet(width=0.4, n_faces=120).export(mesh)
+    problem = tmp_path / "problem.toml"
+    problem.write_text('description = "a sheet"\n[part]\nfile = "part.stl"\nthickness = 0.002\n')
+    other = tmp_path / "other.stl"
+    go.shapes.sheet(width=0.4, n_faces=120).export(other)
+    link = tmp_path / "link.stl"
+    link.symlink_to(mesh)
+    for target, plan in ((mesh, tmp_path / "from_mesh.json"), (problem, tmp_path / "from_toml.json")):
+        result = run("plan", str(target), "--clamps", "3", "--method", "sample", "--m", "10", "--no-stress", "--quiet",
+                     "--out", str(plan))
+        assert result.returncode in (0, 1), result.stderr
+        before = {path: path.read_bytes() for path in (mesh, problem, plan, other)}
+        outputs = [mesh, link, plan] + ([problem] if target == problem else [])
+        for output in outputs:
+            result = run("report", str(plan), "-o", str(output))
+            assert result.returncode == 2, (output, result.stderr)
+            assert "is the input" in result.stderr and str(output.name) in result.stderr, result.stderr
+        # --part names the part read instead: its files are protected, and so is the plan
+        result = run("report", str(plan), "-o", str(other), "--part", str(other))
+        assert result.returncode == 2 and "other.stl" in result.stderr
+        assert {path: path.read_bytes() for path in before} == before  # nothing written
+    assert run("report", str(tmp_path / "from_toml.json"), "-o", str(tmp_path / "ok.html"), "--quiet").returncode == 0
+
+
+def test_report_refuses_to_write_over_a_bundled_problem_or_its_mesh(tmp_path):
+    from graspopt.problems import PROBLEMS_DIR
+
+    plan = tmp_path / "plan.json"
+    data = {"name": "l_bracket", "grasp": {}, "source": {"target": "l_bracket"}}
+    plan.write_text(json.dumps(data))
+    for output in (PROBLEMS_DIR / "l_bracket.toml", PROBLEMS_DIR / "l_bracket.stl"):
+        before = output.read_bytes()
+        result = run("report", str(plan), "-o", str(output))
+        assert result.returncode == 2 and str(output) in result.stderr, result.stderr
+        assert output.read_bytes() == before
+
+
+def test_figure_coloured_by_stress(tmp_path):
+    figure = tmp_path / "plan.png"
+    done = run("plan", "sheet", "--clamps", "3", "--figure", str(figure), "--figure-field", "stress", "--quiet")
+    assert done.returncode == 0, done.stderr
+    assert figure.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    done = run("plan", "sheet", "--clamps", "3", "--figure", str(figure), "--figure-field", "sag", "--no-stress")
+    assert done.returncode == 2 and "--figure-field" in done.stderr

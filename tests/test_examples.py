@@ -211,6 +211,8 @@ def test_correlation_gaps_outputs(tmp_path):
 @pytest.mark.parametrize("script", ["best_of_m.py", "runtime_table.py", "compare_measures.py", "fig4_planar_runtime.py",
                                     "fig9_runtime_vs_clamps.py", "fig11_stress_fields.py", "correlation_gaps.py",
                                     "stress_study.py"])
+
+
 def test_scripts_explain_themselves(script):
     assert "--quick" in run(script, "--help")
 
@@ -220,7 +222,9 @@ def test_a_script_runs_from_a_new_interpreter():
 
 
 @pytest.mark.parametrize("script", ["benchmark_measures.py", "benchmark_search.py", "benchmark_forces.py",
-                                    "benchmark_constraints.py"])
+                                    "benchmark_constraints.py", "benchmark_step.py"])
+
+
 def test_benchmarks_run_quick(script):
     output = run(script, "--quick")
     ratios = [float(a or b) for a, b in re.findall(r"\bx(\d+(?:\.\d+)?)|(\d+(?:\.\d+)?)x\b", output)]
@@ -372,3 +376,34 @@ def test_realparts_benchmark_plans_a_file_and_resumes(tmp_path):
     assert totals[-1][:2] == ["all", "1"] and sum(int(row[1]) for row in totals[1:-1]) == 1
     second = run_process("benchmark_realparts.py", "--only", "husky_top_plate.stl", "--out", tmp_path)
     assert "0 of 1 files to plan (1 recorded already)" in second
+def run_refused(script, *args):
+    """A script as a user starts it, expected to refuse: (exit code, standard error)."""
+    completed = subprocess.run([sys.executable, str(EXAMPLES / script), *map(str, args)],
+                               capture_output=True, text=True, timeout=300)
+    return completed.returncode, completed.stderr
+
+
+@pytest.mark.parametrize("script, option", [("runtime_table.py", "--fresh"), ("correlation_gaps.py", "--fresh"),
+                                            ("stress_study.py", "--fresh"), ("stress_study.py", "--jobs=3")])
+
+
+def test_report_only_with_settings_that_would_do_nothing_is_refused(tmp_path, script, option):
+    """--report-only --fresh deleted the finished results and reported nothing; --jobs did nothing (issue 32)."""
+    (tmp_path / "keep.json").write_text("{}")
+    code, stderr = run_refused(script, "--quick", "--report-only", option, "--out", tmp_path)
+    assert code == 2 and "--report-only computes nothing" in stderr and option.split("=")[0] in stderr, stderr
+    assert "Traceback" not in stderr
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["keep.json"]
+
+
+def test_a_study_whose_file_is_locked_is_refused_in_one_line(tmp_path):
+    """A second study on the same JSON lines printed a traceback (issue 32)."""
+    import fcntl
+
+    path = tmp_path / "quick" / "stress_study.jsonl"
+    path.parent.mkdir()
+    with open(path, "a") as holder:
+        fcntl.flock(holder.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
+        code, stderr = run_refused("stress_study.py", "--quick", "--no-layouts", "--out", tmp_path)
+    assert code == 2 and "Traceback" not in stderr, stderr
+    assert "stress_study.jsonl" in stderr and "another study is running" in stderr, stderr

@@ -18,6 +18,8 @@ import graspopt
 #: The flow of DESIGN.md, lowest first. A module may import only modules of lower layers.
 LAYERS = [
     "_version",
+    "_compile",
+    "_progress",
     "_sdqm_core",
     "_kernels",
     "_search_kernels",
@@ -45,6 +47,7 @@ LAYERS = [
     "_force_programs",
     "forces",
     "fem",
+    "layouts",
     "figures",
     "problems",
     "plans",
@@ -53,11 +56,14 @@ LAYERS = [
     "executor",
     "batch",
     "cli",
+    "_warmup",
 ]
 
 #: Upward imports allowed on purpose, each with its reason (a lazy import inside a function).
 ALLOWED_UPWARD = {
     ("graspopt.plans", "graspopt.report"): "Plan.to_html, the contract's shortcut to the report layer above",
+    ("graspopt.fem", "graspopt.layouts"): "graspopt.fem.choose_layout, the old name of the layout search (lazy)",
+    ("graspopt.fem.layout", "graspopt.layouts"): "graspopt.fem.layout.choose_layout, the old name (lazy)",
 }
 
 PACKAGE = Path(graspopt.__file__).parent

@@ -22,7 +22,9 @@ def test_plan_reports_a_feasible_held_grasp(sheet_plan):
     assert sheet_plan.margin == pytest.approx(1.0, rel=1e-4)
     weaker = go.load_margin(sheet_plan.grasp, 0.9 * sheet_plan.closing, sheet_plan.loads)
     assert weaker == pytest.approx(0.9, rel=1e-3)
-    assert np.all(go.Constraints(clamp=problem.clamp_model()).feasible(problem.part, sheet_plan.grasp))
+    # feasible for the clamp the plan chose (clamp="auto": the largest preset that fits the sheet)
+    clamp = sheet_plan.clamp_model
+    assert np.all(go.Constraints(clamp=clamp).feasible(problem.part, sheet_plan.grasp))
 
 
 def test_plan_json_round_trip(sheet_plan, tmp_path):
@@ -86,8 +88,9 @@ def test_plan_with_stress_summary():
     result = go.plan("sheet", 3, method="sample", m=50, seed=1, stress=True, constraints=None)
     assert result.stress is not None and len(result.stress.max_von_mises) == 3  # the governing cases
     assert result.stress.worst > 0 and result.feasibility is None
-    assert "every orientation" in result.stress.loads and result.stress.cases[0].startswith("worst von Mises: 1 g along")
-    assert any(c.name == "worst case" and c.passed for c in result.verdict.criteria)
+    assert "every orientation" in result.stress.loads and "worst von Mises: 1 g along" in result.stress.loads
+    assert any(c.name == "worst case" and c.passed and "worst sag: 1 g along" in c.message
+               for c in result.verdict.criteria)
     paper = go.plan("sheet", 3, method="sample", m=50, seed=1, orientations="axes", constraints=None)
     assert "world axes" in paper.stress.loads and paper.stress.cases[:2] == ("weight +x", "weight -x")
     assert paper.stress.worst <= result.stress.worst * (1 + 1e-9)  # the six axis cases never exceed the worst
@@ -371,11 +374,10 @@ def test_auto_clamp_count_from_the_layout_tradeoff_when_a_sag_limit_is_given():
 
 
 def test_layout_search_options_are_parameters_of_choose_layout():
-    import inspect
 
     from graspopt.planner import LAYOUT_SEARCH_OPTIONS
 
-    assert set(LAYOUT_SEARCH_OPTIONS) <= set(inspect.signature(go.fem.choose_layout).parameters)
+    assert set(LAYOUT_SEARCH_OPTIONS) <= set(go.LayoutOptions.names())
 
 
 def test_layout_options_are_checked():
@@ -428,21 +430,35 @@ def test_advice_never_repeats_what_the_run_tried():
 
 
 def test_auto_clamp_and_count_walk_the_remedies_before_the_fail():
-    """Tiny squares where 3 small clamps collide: the planner itself tries 2 clamps before the FAIL,
-    lists what it tried, and suggests none of it again."""
+    """A 12 mm square: no pad of even the small clamp lies on it (pads on the sheet, issue 24);
+    the planner tries the small clamp itself, lists what it tried, and suggests none of it again."""
     def square(size):
         return go.Part(go.shapes.flat_pattern([[0, 0], [size, 0], [size, size], [0, size]], n_faces=80),
                        thickness=0.001)
 
     crowded = go.plan(square(0.012), "auto", method="sample", m=60, stress=False, max_clamps=4)
-    assert crowded.verdict.tried == ("3 clamps, small clamp: no feasible grasp (collision_clamp)",
-                                     "2 clamps, small clamp: no feasible grasp (collision_clamp)")
+    assert crowded.verdict.tried == ("3 clamps, small clamp: no feasible grasp (pad_overhang)",)
     advice = crowded.diagnosis.advice
-    assert "--clamps 2" not in advice and "--clamp small" not in advice and "narrower jaws" in advice
+    assert "--clamp small" not in advice and "smaller pads" in advice
     assert "tried: 3 clamps, small clamp" in crowded.summary()
-    weak = go.plan(square(0.02), "auto", method="sample", m=60, stress=False, max_clamps=4)
-    assert weak.verdict.tried[-1] == "2 clamps, small clamp: cannot hold the loads" and weak.grasp.n_contacts == 2
-    assert weak.verdict.failed[0].name == "forces" and "more clamps" not in weak.verdict.line()
     # a fixed count does not walk: it says what to try
     fixed = go.plan(square(0.012), 3, method="sample", m=60, stress=False)
-    assert len(fixed.verdict.tried) == 1 and "2 clamps (--clamps 2)" in fixed.diagnosis.advice
+    assert len(fixed.verdict.tried) == 1 and "smaller pads" in fixed.diagnosis.advice
+
+
+def test_the_command_lines_start_loads_no_heavy_library():
+    """``import graspopt`` and the CLI module (``graspopt --version``, ``graspopt problems``) cost
+    little more than numpy: scipy.optimize, trimesh (which imports scipy.optimize and networkx),
+    fcl and numba load when a plan runs. (``import graspopt.planner`` itself still loads the
+    planning stack: the staged planner imports its stages at the top.)"""
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    heavy = ["scipy.optimize", "trimesh", "networkx", "fcl", "numba", "plotly", "gmsh", "skfem"]
+    code = ("import sys, graspopt, graspopt.cli; before = [m for m in HEAVY if m in sys.modules]; "
+            "import scipy.optimize; print(before, 'scipy.optimize' in sys.modules)").replace("HEAVY", repr(heavy))
+    root = str(Path(go.__file__).parent.parent)
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True,
+                          env={**__import__("os").environ, "PYTHONPATH": root})
+    assert done.stdout.split() == ["[]", "True"], done.stdout + done.stderr
