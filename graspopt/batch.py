@@ -56,7 +56,7 @@ PART_SUFFIXES = (".step", ".stp", ".stl", ".obj", ".ply", ".glb")
 BATCH_FORMAT = 1
 
 #: The options of :func:`Part.from_file` a batch takes; the rest go to :func:`graspopt.plan`.
-_PART_OPTIONS = ("units", "thickness", "body", "material", "max_faces")
+_PART_OPTIONS = ("units", "thickness", "body", "material", "max_faces", "trust_units")
 
 _STATUSES = ("PASS", "FAIL", "error")
 
@@ -182,8 +182,8 @@ def _plan_part(task: dict) -> dict:
     for warning in caught:
         if "implausible" in str(warning.message):
             raise GraspoptError(f"{path.name}: {warning.message} (check the units)")
-    source = {"target": str(path), "units": part_options.get("units", "m"), "thickness": part_options.get("thickness"),
-              "body": part_options.get("body", "single"), "material": part_options.get("material", "steel")}
+    source = {"target": str(path), "units": part_options.get("units"), "thickness": part_options.get("thickness"),
+              "body": part_options.get("body", "auto"), "material": part_options.get("material", "steel")}
     with np.errstate(all="ignore"):
         result = plan(part, n_clamps, progress=False, source=source, **plan_options)
     folder = Path(task["out"]) / "parts"
@@ -389,9 +389,9 @@ def plan_many(paths, out, scheduler=None, jobs=None, timeout=None, max_memory=No
         A progress bar on stderr (done, failed, remaining, rate).
     units : str or dict, optional
         The length unit of the mesh files, one for all, or ``{file name or path: unit}``
-        (STEP files declare their own; files not in the dict get the default, metres).
+        (STEP files declare their own; files not in the dict get :meth:`graspopt.Part.from_file`'s default).
     **plan_options
-        ``thickness``, ``body``, ``material``, ``max_faces`` (:meth:`graspopt.Part.from_file`),
+        ``thickness``, ``body``, ``material``, ``max_faces``, ``trust_units`` (:meth:`graspopt.Part.from_file`),
         ``n_clamps`` and any JSON-serialisable option of :func:`graspopt.plan`.
 
     Returns
@@ -440,7 +440,9 @@ def _tasks(files, out, timeout, max_memory, units, plan_options):
     tasks = []
     for path in files:
         options = dict(plan_options)
-        options["units"] = _units_for(path, units) or options.get("units", "m")
+        unit = _units_for(path, units)
+        if unit is not None:
+            options["units"] = unit
         sha, opts = _sha256(path), options_hash(options)
         tasks.append({"path": str(path), "id": f"{path.stem}-{sha[:8]}-{opts[:6]}", "out": str(out), "options": options,
                       "sha256": sha, "options_hash": opts, "key": f"{sha}:{opts}", "timeout": timeout,

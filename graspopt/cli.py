@@ -452,7 +452,9 @@ def _cmd_batch(args):
                "max_deflection": None if args.max_deflection is None else args.max_deflection * 1e-3,
                "max_stress": None if args.max_stress is None else args.max_stress * 1e6,
                "stress": False if args.no_stress else None}
-    defaults = {"body": "single", "material": "steel", "clamp": "auto", "safety_factor": 2.0, "orientations": "any"}
+    if args.trust_units:
+        options["trust_units"] = True
+    defaults = {"body": "auto", "material": "steel", "clamp": "auto", "safety_factor": 2.0, "orientations": "any"}
     options = {k: v for k, v in options.items() if v is not None and defaults.get(k, None) != v}
     for name, value in (("--jobs", args.jobs), ("--timeout", args.timeout), ("--max-memory", args.max_memory)):
         if value is not None and value <= 0:

@@ -210,4 +210,5 @@ def test_index_page_escapes_every_string():
     page = index_html([{"file": f"/tmp/{hostile}.stl", "status": "error", "reason": hostile, "clamps": None,
                         "files": {"png": f"parts/{hostile}.png", "json": f"parts/{hostile}.json"}}], Path("."))
     assert "<script>alert" not in page and page.count("<script>") == 1
-    assert '"><' not in page.replace('"><img', "").replace('"><a', "")
+    assert "<b x=" not in page and "&lt;script&gt;alert(1)&lt;/script&gt;" in page
+    assert page.count("<img ") == 1 and page.count("<a ") == 2  # no tag of the file name's
