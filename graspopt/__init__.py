@@ -67,6 +67,7 @@ _API = {
     "PlanarPart": "planar",
     "plan": "planner",
     "PlanOptions": "planner",
+    "plan_many": "batch",
     "Plan": "plans",
     "Verdict": "plans",
     "Problem": "problems",
@@ -91,7 +92,7 @@ _API = {
 }
 
 #: The modules reachable as attributes (``go.shapes``, ``go.constraints``, ...).
-_MODULES = ("closure", "constraints", "executor", "fem", "figures", "forces", "grasp", "layouts", "loads", "meshfile", "optimizer", "part", "planar", "planner", "plans", "problems", "quality", "report", "search", "shapes", "units")
+_MODULES = ("batch", "closure", "constraints", "executor", "fem", "figures", "forces", "grasp", "layouts", "loads", "meshfile", "optimizer", "part", "planar", "planner", "plans", "problems", "quality", "report", "search", "shapes", "units")
 
 
 
@@ -128,7 +129,7 @@ __all__ = [
     # layouts that keep the sheet flat
     "choose_layout", "LayoutOptions",
     # plans and pictures
-    "plan", "Plan", "PlanOptions", "Verdict", "clamp_scene", "plot_scene", "save_scene", "plot_clamp_model",
+    "plan", "Plan", "PlanOptions", "Verdict", "plan_many", "clamp_scene", "plot_scene", "save_scene", "plot_clamp_model",
     # units and errors
     "GRAVITY", "DEFAULT_THICKNESS", "unit_scale", "GraspoptError", "BadInputError", "InfeasibleDemandError",
     "ResourceLimitError",

@@ -55,6 +55,7 @@ LAYERS = [
     "planner",
     "report",
     "executor",
+    "batch",
     "cli",
     "_warmup",
 ]
