@@ -209,7 +209,7 @@ def test_correlation_gaps_outputs(tmp_path):
 
 
 @pytest.mark.parametrize("script", ["best_of_m.py", "runtime_table.py", "compare_measures.py", "fig4_planar_runtime.py",
-                                    "fig9_runtime_vs_clamps.py", "fig11_stress_fields.py", "correlation_gaps.py",
+                                    "fig9_runtime_vs_clamps.py", "fig11_stress_fields.py", "correlation_gaps.py", "torque_forms.py",
                                     "stress_study.py"])
 
 
@@ -407,3 +407,43 @@ def test_a_study_whose_file_is_locked_is_refused_in_one_line(tmp_path):
         code, stderr = run_refused("stress_study.py", "--quick", "--no-layouts", "--out", tmp_path)
     assert code == 2 and "Traceback" not in stderr, stderr
     assert "stress_study.jsonl" in stderr and "another study is running" in stderr, stderr
+
+
+def test_torque_forms_outputs(tmp_path):
+    run("torque_forms.py", "--quick", "--out", tmp_path)
+    state = json.loads((tmp_path / "torque_forms.json").read_text())
+    cells = state["cells"]
+    # planar: 3 + 4 corners centres; 3D: 3 + 8 corners; x 3 units x 3 scales
+    assert len(cells) == 9 * (7 + 3 * 11)
+    from compare_measures import PAPER_CORRELATIONS
+    for cell in cells.values():
+        r = np.asarray(cell["r"])
+        assert np.allclose(r, r.T) and np.allclose(np.diag(r), 1) and np.all(np.abs(r) <= 1 + 1e-9)
+        upper = PAPER_CORRELATIONS[cell["object"]][1]
+        gaps = [r[i, j] - upper[i][j] for i in range(5) for j in range(i + 1, 5)]
+        assert cell["distance"] == pytest.approx(np.sqrt(np.mean(np.square(gaps))), abs=1e-12)
+    # a scale in the part's own unit cancels the unit: the same correlations in m, cm, mm
+    for centre in ("centre of mass", "corner 111"):
+        found = [cells[f"sheet/{unit}/{centre}/radius"]["r"] for unit in ("m", "cm", "mm")]
+        assert found[0] == found[1] == found[2]
+    # Table 3's AGP scales with the unit squared
+    agp = [cells[f"sheet/{unit}/origin/1"]["best"][0]["ours"]["agp"] for unit in ("m", "cm")]
+    assert agp[1] == pytest.approx(1e4 * agp[0])
+    text = (tmp_path / "torque_forms.md").read_text()
+    assert "## The best single form" in text and "(ours)" in text
+
+
+def test_a_length_unit_is_the_torque_scale_divided_by_its_factor():
+    """The grid's shortcut: a part drawn in cm with L = 1 scores as the part in m with L = 0.01."""
+    import graspopt as go
+    from compare_measures import draw_grasps
+
+    problem = go.load_problem("sheet")
+    grasps = draw_grasps(problem, 8, [0, 1]).grasps
+    corner = problem.part.mesh.vertices.max(axis=0)
+    in_cm = grasps.replace(points=100 * grasps.points, center=100 * grasps.center,
+                           reference_points=100 * grasps.reference_points)
+    for measure in ("msv", "lbw", "vgw"):
+        metres = go.evaluate(measure, grasps, torque_scale=0.01, center=corner)
+        centimetres = go.evaluate(measure, in_cm, torque_scale=1.0, center=100 * corner)
+        assert np.allclose(metres, centimetres, rtol=1e-9, atol=1e-12), measure
