@@ -179,7 +179,19 @@ def main(argv=None):
     print("\n" + table + "\n" + plateau_table)
 
     plt = pyplot()
-    figure, axes = plt.subplots(figsize=(6.4, 4.0))
+    figure, (values_axes, axes) = plt.subplots(1, 2, figsize=(11.5, 4.2))
+    for n, marker in zip(CLAMPS, "os"):
+        best = [np.asarray(cells[f"{n}/{m}"]["best"]) for m in m_values]
+        values_axes.errorbar(m_values, [b.mean() for b in best], yerr=[b.std() for b in best], marker=marker,
+                             capsize=3, label=f"{n} clamps: best SDQM of a trial")
+        values_axes.axhline(reference[n], color=f"C{CLAMPS.index(n)}", linestyle="--", linewidth=1,
+                            label=f"{n} clamps: {'exhaustive optimum' if n == 3 else 'best seen'} {reference[n]:.3f}")
+    values_axes.set_xscale("log")
+    values_axes.set_xlabel("m, random grasps per trial")
+    values_axes.set_ylabel("SDQM (the paper's axis)")
+    values_axes.set_title("SDQM value (mean ± std over the trials)")
+    values_axes.grid(True, which="both", alpha=0.3)
+    values_axes.legend(loc="lower right", fontsize=7)
     for n, marker in zip(CLAMPS, "os"):
         mean = np.array([100 * fractions[n, m].mean() for m in m_values])
         std = np.array([100 * fractions[n, m].std() for m in m_values])
@@ -191,9 +203,10 @@ def main(argv=None):
     axes.set_xscale("log")
     axes.set_xlabel("m, random grasps per trial")
     axes.set_ylabel("best SDQM of a trial [%]")
-    axes.set_title(f"Best of m on the folded ellipse ({trials} trials per m)")
+    axes.set_title("Percentage of the reference")
     axes.grid(True, which="both", alpha=0.3)
-    axes.legend(loc="lower right", fontsize=8)
+    axes.legend(loc="lower right", fontsize=7)
+    figure.suptitle(f"Best of m on the folded ellipse ({trials} trials per m)")
     save_figure(figure, out / "best_of_m.png")
     print(f"wrote {out / 'best_of_m.md'}, {out / 'best_of_m.png'}")
 
