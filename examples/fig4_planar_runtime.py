@@ -81,18 +81,20 @@ def main(argv=None):
     atomic_write(args.out / "fig4_planar_runtime.md", text)
     print(text)
     plt = pyplot()
-    figure, axes = plt.subplots(1, 2, figsize=(10, 3.6), sharey=True)
+    figure, axes = plt.subplots(1, 2, figsize=(11.5, 3.6), sharey=True)
     width = 0.15
     for ax, mode, title in zip(axes, ("single_us", "batched_us"), ("one call per grasp", "batched")):
         for k, name in enumerate(MEASURE_ORDER):
             medians = [np.median(cells[str(n)][name][mode]) for n in FINGERS]
-            ax.bar(np.arange(len(FINGERS)) + (k - 2) * width, medians, width, label=LABELS[name])
+            spread = [np.std(cells[str(n)][name][mode], ddof=1) for n in FINGERS]
+            ax.bar(np.arange(len(FINGERS)) + (k - 2) * width, medians, width, yerr=spread, capsize=2,
+                   error_kw={"linewidth": 0.8}, label=LABELS[name])
         ax.axhline(1e3 * PAPER_SDQM_MS, color="0.4", linestyle="--", linewidth=1, label="paper SDQM ~200 µs")
         ax.set_xticks(np.arange(len(FINGERS)), [f"{n} fingers" for n in FINGERS])
         ax.set_yscale("log")
         ax.set_title(f"Fig. 4, ours: {title}", fontsize=10)
-    axes[0].set_ylabel("µs per grasp (median of repeats)")
-    axes[1].legend(fontsize=8)
+    axes[0].set_ylabel("µs per grasp (median of repeats, bar: SD)")
+    axes[1].legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.02, 1.0))
     figure.tight_layout()
     save_figure(figure, args.out / "fig4_planar_runtime.png")
     print(f"wrote {args.out / 'fig4_planar_runtime.md'}")

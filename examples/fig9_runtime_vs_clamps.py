@@ -86,14 +86,16 @@ def main(argv=None):
     atomic_write(args.out / "fig9_runtime_vs_clamps.md", text)
     print(text)
     plt = pyplot()
-    figure, axes = plt.subplots(1, 2, figsize=(10, 3.8), sharey=True)
+    figure, axes = plt.subplots(1, 2, figsize=(11.5, 3.8), sharey=True)
     for ax, mode, title in zip(axes, ("single_us", "batched_us"), ("one call per grasp", "batched")):
         for name in MEASURE_ORDER:
-            ax.plot(clamps, [np.median(cells[str(n)][name][mode]) for n in clamps], marker="o", label=LABELS[name])
+            ax.errorbar(clamps, [np.median(cells[str(n)][name][mode]) for n in clamps],
+                        yerr=[np.std(cells[str(n)][name][mode], ddof=1) for n in clamps], marker="o", capsize=2,
+                        label=LABELS[name])
         ax.axhline(PAPER_SDQM_US, color="0.4", linestyle="--", linewidth=1, label="paper SDQM ~121 µs")
         ax.set(xlabel="clamps", yscale="log", title=f"Fig. 9, ours: {title}")
-    axes[0].set_ylabel("µs per grasp (median of repeats)")
-    axes[1].legend(fontsize=8)
+    axes[0].set_ylabel("µs per grasp (median of repeats, bar: SD)")
+    axes[1].legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.02, 1.0))
     figure.tight_layout()
     save_figure(figure, args.out / "fig9_runtime_vs_clamps.png")
     print(f"wrote {args.out / 'fig9_runtime_vs_clamps.md'}")

@@ -27,7 +27,7 @@ every measure at the best grasp of each criterion beside Tables 1 and 3 (distanc
 SINGLE form across all tables (the mean of the four correlation distances): a form chosen
 per table would fit noise.
 
-Run: ``python examples/torque_forms.py [--quick] [--grasps N] [--planar-grasps N] [--out DIR]``.
+Run: ``python examples/torque_forms.py [--quick] [--grasps N] [--planar-grasps N] [--objects ...] [--out DIR]``.
 Writes ``torque_forms.json`` after every computation (finished ones are reused) and
 ``torque_forms.md``.
 """
@@ -110,6 +110,8 @@ def main(argv=None):
     arguments = parser(__doc__.split("\n\n")[0])
     arguments.add_argument("--grasps", type=int, help="grasps per 3D object (default 150; --quick 12)")
     arguments.add_argument("--planar-grasps", type=int, help="grasps of the planar object (default 1000; --quick 30)")
+    arguments.add_argument("--objects", nargs="+", choices=PROBLEMS, default=list(PROBLEMS),
+                           help="objects to compute (default all; the report covers every finished cell)")
     args = arguments.parse_args(argv)
     count_3d = args.grasps or (12 if args.quick else 150)
     count_planar = args.planar_grasps or (30 if args.quick else 1000)
@@ -117,7 +119,7 @@ def main(argv=None):
     state = load_json(json_path, args.fresh, {"grasps_3d": count_3d, "grasps_planar": count_planar, "seed": args.seed})
     cells = state.setdefault("cells", {})
     computed = state.setdefault("computed", {})
-    for name in PROBLEMS:
+    for name in args.objects:
         problem = go.load_problem(name)
         count = count_planar if problem.planar else count_3d
         grasps = draw_grasps(problem, count_planar if problem.planar else 15_000,

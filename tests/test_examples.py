@@ -210,6 +210,7 @@ def test_correlation_gaps_outputs(tmp_path):
 
 @pytest.mark.parametrize("script", ["best_of_m.py", "runtime_table.py", "compare_measures.py", "fig4_planar_runtime.py",
                                     "fig9_runtime_vs_clamps.py", "fig11_stress_fields.py", "correlation_gaps.py", "torque_forms.py",
+                                    "sheet_scale.py",
                                     "stress_study.py"])
 
 
@@ -447,3 +448,20 @@ def test_a_length_unit_is_the_torque_scale_divided_by_its_factor():
         metres = go.evaluate(measure, grasps, torque_scale=0.01, center=corner)
         centimetres = go.evaluate(measure, in_cm, torque_scale=1.0, center=100 * corner)
         assert np.allclose(metres, centimetres, rtol=1e-9, atol=1e-12), measure
+
+
+def test_sheet_scale_fits_agp_and_leaves_the_unit_free_form_unchanged(tmp_path):
+    run("sheet_scale.py", "--quick", "--out", tmp_path)
+    state = json.loads((tmp_path / "sheet_scale.json").read_text())
+    ours = state["forms"]["ours: L = radius, c = centre of mass"]["at_best_by_agp"]
+    assert ours["agp"] == pytest.approx(0.025, rel=1e-9)  # the paper's Fig. 8b value, the one fit
+    # our torque form is size invariant: the scaled sheet's best grasp keeps the committed 15,000-grasp values
+    committed = json.loads((EXAMPLES.parent / "docs" / "results" / "compare_measures.json").read_text())
+    best = committed["sheet"]["best"]["agp"]
+    assert best["index"] == state["best_by_agp_index"]
+    for x in ("msv", "lbw", "vgw"):
+        assert ours[x] == pytest.approx(best["values"][x], rel=1e-6), x
+    assert ours["sdqm"] == pytest.approx(2 * best["values"]["sdqm"], rel=1e-9)
+    # the raw form's torques shrink with the size: every wrench measure is below ours
+    raw = state["forms"]["raw: L = 1 m, c = centre of mass"]["at_best_by_agp"]
+    assert all(raw[x] < ours[x] for x in ("msv", "lbw", "vgw"))
