@@ -112,6 +112,8 @@ def main(argv=None):
     arguments.add_argument("--planar-grasps", type=int, help="grasps of the planar object (default 1000; --quick 30)")
     arguments.add_argument("--objects", nargs="+", choices=PROBLEMS, default=list(PROBLEMS),
                            help="objects to compute (default all; the report covers every finished cell)")
+    arguments.add_argument("--centres", nargs="+", help="torque centres to compute (labels, e.g. 'corner 111'; "
+                           "default all): to share a grid between processes")
     args = arguments.parse_args(argv)
     count_3d = args.grasps or (12 if args.quick else 150)
     count_planar = args.planar_grasps or (30 if args.quick else 1000)
@@ -128,7 +130,7 @@ def main(argv=None):
         for (centre_label, rule), scale, (unit, factor) in itertools.product(
                 centres(problem).items(), SCALES, UNITS.items()):
             key = f"{name}/{unit}/{centre_label}/{scale}"
-            if key in cells:
+            if key in cells or (args.centres and centre_label not in args.centres):
                 continue
             length = torque_scale(problem, scale, factor)
             shared = f"{name}/{centre_label}/L={length}"
@@ -189,12 +191,33 @@ def report(state, args):
                         + [f"{np.mean([by[n]['distance'] for n in PROBLEMS]):.3f}"]
                         + [f"{by[n]['values_distance']:.2f}" for n in PAPER_BEST])
         rows[-1][0] += " (ours)"
+        by_values = min(complete.items(), key=lambda item: np.mean([item[1][n]["values_distance"] for n in PAPER_BEST]))
+        values_form, values_by = by_values
+        rows.append([f"{values_form[0]} (best by the values)", *values_form[1:]]
+                    + [f"{values_by[n]['distance']:.3f}" for n in PROBLEMS]
+                    + [f"{np.mean([values_by[n]['distance'] for n in PROBLEMS]):.3f}"]
+                    + [f"{values_by[n]['values_distance']:.2f}" for n in PAPER_BEST])
         summary = ("The best single forms across Tables 2, 4, 5, 6 (ranked by the mean correlation distance; "
-                   "corner bits are min/max per axis of the part's coordinates), and ours in the last row. "
+                   "corner bits are min/max per axis of the part's coordinates), ours, and last the form "
+                   "closest to the best-grasp values of Tables 1 and 3 (mean of the two values distances). "
                    f"{len(complete)} forms were computed on all four objects.\n\n"
                    + markdown_table(["unit", "torque centre", "torque scale"]
                                     + [f"r distance {n}" for n in PROBLEMS] + ["mean"]
                                     + [f"values distance {n}" for n in PAPER_BEST], rows))
+    solids = [n for n in PROBLEMS if n != "planar"]
+    complete_3d = {form: by for form, by in forms.items() if all(n in by for n in solids)}
+    if complete_3d:
+        ranked = sorted(complete_3d.items(), key=lambda item: np.mean([item[1][n]["distance"] for n in solids]))
+        rows = [list(form) + [f"{by[n]['distance']:.3f}" for n in solids]
+                + [f"{np.mean([by[n]['distance'] for n in solids]):.3f}"] for form, by in ranked[:5]]
+        base = complete_3d.get(("m", "centre of mass", "radius"))
+        if base:
+            rows.append(["m (ours)", "centre of mass", "radius"] + [f"{base[n]['distance']:.3f}" for n in solids]
+                        + [f"{np.mean([base[n]['distance'] for n in solids]):.3f}"])
+        summary += ("\nA bounding-box corner has 2 bits on the planar object and 3 on the others, so corner forms "
+                    "are ranked over Tables 4-6 only (the three 3D objects):\n\n"
+                    + markdown_table(["unit", "torque centre", "torque scale"] + [f"r distance {n}" for n in solids]
+                                     + ["mean"], rows))
     text = ("# Torque forms against the paper's Tables 1-6\n\n"
             f"Wrench `(f, (p - c) x f / L)` on the first grasps of `compare_measures.py`'s samples "
             f"(seed {args.seed}; {state['settings']['grasps_planar']:,} planar, {state['settings']['grasps_3d']:,} per 3D object"
