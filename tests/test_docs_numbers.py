@@ -64,3 +64,39 @@ def test_synthesis_speedup_range_is_the_committed_tables():
     low, high = re.search(r"syntheses are ([0-9.]+) to ([0-9,]+) times faster", _page()).groups()
     assert float(low) == float(f"{min(ratios):.2g}")
     assert float(high.replace(",", "")) == round(max(ratios))
+
+
+def _grid_mean(cells, unit, centre, scale, objects):
+    return np.mean([cells[f"{name}/{unit}/{centre}/{scale}"]["distance"] for name in objects])
+
+
+def test_torque_grid_headline_is_the_committed_grid():
+    cells = _results("torque_forms.json")["cells"]
+    page = _page().replace("\n", " ")
+    everything = ("planar", "sheet", "ellipse", "tube")
+    forms = {(c["unit"], c["centre"], c["scale"]) for c in cells.values() if c["object"] == "planar"}
+    complete = [f for f in forms if all(f"{n}/{f[0]}/{f[1]}/{f[2]}" in cells for n in everything)]
+    best = min(_grid_mean(cells, *f, everything) for f in complete)
+    ours = _grid_mean(cells, "m", "centre of mass", "radius", everything)
+    assert f"(mean distance {best:.3f} against {ours:.3f})" in page
+    solids = ("sheet", "ellipse", "tube")
+    forms_3d = {(c["unit"], c["centre"], c["scale"]) for c in cells.values() if c["object"] == "tube"}
+    best_3d = min(_grid_mean(cells, *f, solids) for f in forms_3d)
+    assert f"gives {best_3d:.3f} against our {_grid_mean(cells, 'm', 'centre of mass', 'radius', solids):.3f}" in page
+
+
+def test_the_planar_torque_cell_quoted_is_the_committed_one():
+    cell = _results("torque_forms.json")["cells"]["planar/cm/corner 11/1"]
+    r = np.asarray(cell["r"])
+    quoted = f"gives SDQM-MSV {r[0, 2]:.2f}, AGP-MSV {r[1, 2]:.2f}, MSV-VGW {r[2, 4]:.2f}"
+    assert quoted in _page().replace("\n", " ")
+    best_sdqm = next(c for c in cell["best"] if c["criterion"] == "sdqm")["ours"]
+    assert f"AGP {best_sdqm['agp']:.0f} vs 609.3" in _page().replace("\n", " ")
+
+
+def test_sheet_scale_numbers_are_the_committed_run():
+    state = _results("sheet_scale.json")
+    raw = state["forms"]["raw: L = 1 m, c = centre of mass"]["at_best_by_agp"]
+    page = _page().replace("\n", " ")
+    assert f"scaled by k = {state['k']:.3f}" in page
+    assert f"LBW {raw['lbw']:.3f} (paper, Fig. 8b: 0.059), VGW {raw['vgw']:.4f} (0.0015) and MSV {raw['msv']:.3f}" in page
