@@ -175,7 +175,7 @@ def report(state, args):
         sections.append(f"## {name} ({mine[0]['grasps']:,} grasps; {PAPER_CORRELATIONS[name][0]})\n\n"
                         "The five cells closest to the paper's correlations, and ours.\n\n"
                         + markdown_table(["unit", "torque centre", "torque scale", "r distance (RMS of 10 pairs)",
-                                          "Table 1/3 values distance (mean |log10|)"], rows))
+                                          "Table 1/3 values distance (mean abs log10 ratio)"], rows))
     forms = {}
     for c in cells.values():
         forms.setdefault((c["unit"], c["centre"], c["scale"]), {})[c["object"]] = c
