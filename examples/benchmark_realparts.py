@@ -155,7 +155,7 @@ def run_one(part, timeout, commit):
         "stderr_tail": stderr.strip().splitlines()[-3:] if result in ("crash", "refused", "timeout") else [],
     }
     if plan is not None:
-        planned_part = plan.get("part", {})
+        planned_part = plan.get("part_summary") or plan.get("part") or {}
         record["thickness_mm"] = _mm(planned_part.get("thickness"), plan)
         record["planned_faces"] = planned_part.get("faces")
         timings = plan.get("timings")

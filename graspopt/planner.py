@@ -723,9 +723,12 @@ def _stress_stage(settings: Settings, cases: LoadCases, attempt: Attempt) -> tup
     settings.say(f"stress and sag of the held sheet: {len(part.mesh.faces)} faces, "
                  f"{1 if top_k is None else min(top_k, len(attempt.held))} grasp(s)...")
 
+    accelerations = stress_cases.accelerations
+    assert accelerations is not None  # built from accelerations
+
     def solve(grasp: Grasp) -> Any:
-        return _plan_stress(part, grasp, settings.orientations, settings.envelope, stress_cases.accelerations,
-                            stress_cases.factor, options)
+        return _plan_stress(part, grasp, settings.orientations, settings.envelope, accelerations, stress_cases.factor,
+                            options)
 
     if top_k is None or len(attempt.held) <= 1 or attempt.candidates is None:
         return attempt, solve(attempt.grasp), None

@@ -209,7 +209,8 @@ def test_correlation_gaps_outputs(tmp_path):
 
 
 @pytest.mark.parametrize("script", ["best_of_m.py", "runtime_table.py", "compare_measures.py", "fig4_planar_runtime.py",
-                                    "fig9_runtime_vs_clamps.py", "fig11_stress_fields.py", "correlation_gaps.py",
+                                    "fig9_runtime_vs_clamps.py", "fig11_stress_fields.py", "correlation_gaps.py", "torque_forms.py",
+                                    "sheet_scale.py",
                                     "stress_study.py"])
 
 
@@ -407,3 +408,60 @@ def test_a_study_whose_file_is_locked_is_refused_in_one_line(tmp_path):
         code, stderr = run_refused("stress_study.py", "--quick", "--no-layouts", "--out", tmp_path)
     assert code == 2 and "Traceback" not in stderr, stderr
     assert "stress_study.jsonl" in stderr and "another study is running" in stderr, stderr
+
+
+def test_torque_forms_outputs(tmp_path):
+    run("torque_forms.py", "--quick", "--out", tmp_path)
+    state = json.loads((tmp_path / "torque_forms.json").read_text())
+    cells = state["cells"]
+    # planar: 3 + 4 corners centres; 3D: 3 + 8 corners; x 3 units x 3 scales
+    assert len(cells) == 9 * (7 + 3 * 11)
+    from compare_measures import PAPER_CORRELATIONS
+    for cell in cells.values():
+        r = np.asarray(cell["r"])
+        assert np.allclose(r, r.T) and np.allclose(np.diag(r), 1) and np.all(np.abs(r) <= 1 + 1e-9)
+        upper = PAPER_CORRELATIONS[cell["object"]][1]
+        gaps = [r[i, j] - upper[i][j] for i in range(5) for j in range(i + 1, 5)]
+        assert cell["distance"] == pytest.approx(np.sqrt(np.mean(np.square(gaps))), abs=1e-12)
+    # a scale in the part's own unit cancels the unit: the same correlations in m, cm, mm
+    for centre in ("centre of mass", "corner 111"):
+        found = [cells[f"sheet/{unit}/{centre}/radius"]["r"] for unit in ("m", "cm", "mm")]
+        assert found[0] == found[1] == found[2]
+    # Table 3's AGP scales with the unit squared
+    agp = [cells[f"sheet/{unit}/origin/1"]["best"][0]["ours"]["agp"] for unit in ("m", "cm")]
+    assert agp[1] == pytest.approx(1e4 * agp[0])
+    text = (tmp_path / "torque_forms.md").read_text()
+    assert "## The best single form" in text and "(ours)" in text
+
+
+def test_a_length_unit_is_the_torque_scale_divided_by_its_factor():
+    """The grid's shortcut: a part drawn in cm with L = 1 scores as the part in m with L = 0.01."""
+    import graspopt as go
+    from compare_measures import draw_grasps
+
+    problem = go.load_problem("sheet")
+    grasps = draw_grasps(problem, 8, [0, 1]).grasps
+    corner = problem.part.mesh.vertices.max(axis=0)
+    in_cm = grasps.replace(points=100 * grasps.points, center=100 * grasps.center,
+                           reference_points=100 * grasps.reference_points)
+    for measure in ("msv", "lbw", "vgw"):
+        metres = go.evaluate(measure, grasps, torque_scale=0.01, center=corner)
+        centimetres = go.evaluate(measure, in_cm, torque_scale=1.0, center=100 * corner)
+        assert np.allclose(metres, centimetres, rtol=1e-9, atol=1e-12), measure
+
+
+def test_sheet_scale_fits_agp_and_leaves_the_unit_free_form_unchanged(tmp_path):
+    run("sheet_scale.py", "--quick", "--out", tmp_path)
+    state = json.loads((tmp_path / "sheet_scale.json").read_text())
+    ours = state["forms"]["ours: L = radius, c = centre of mass"]["at_best_by_agp"]
+    assert ours["agp"] == pytest.approx(0.025, rel=1e-9)  # the paper's Fig. 8b value, the one fit
+    # our torque form is size invariant: the scaled sheet's best grasp keeps the committed 15,000-grasp values
+    committed = json.loads((EXAMPLES.parent / "docs" / "results" / "compare_measures.json").read_text())
+    best = committed["sheet"]["best"]["agp"]
+    assert best["index"] == state["best_by_agp_index"]
+    for x in ("msv", "lbw", "vgw"):
+        assert ours[x] == pytest.approx(best["values"][x], rel=1e-6), x
+    assert ours["sdqm"] == pytest.approx(2 * best["values"]["sdqm"], rel=1e-9)
+    # the raw form's torques shrink with the size: every wrench measure is below ours
+    raw = state["forms"]["raw: L = 1 m, c = centre of mass"]["at_best_by_agp"]
+    assert all(raw[x] < ours[x] for x in ("msv", "lbw", "vgw"))
