@@ -148,7 +148,7 @@ def cell_constraints(keep_out=(), obstacles=(), part=None, units="m", base=None,
     Examples
     --------
     >>> cell_constraints(["box:0,0,0,1,1,1", "sphere:2,0,0,0.5"])
-    <Constraints clamp throat=0.1 m, 0 obstacles, 2 keep-out regions, 0 keep-out faces, workspace=NoneType, min_clearance=0 m>
+    <Constraints clamp throat=0.1 m, 0 obstacles, 2 keep-out regions, 0 keep-out faces, workspace=NoneType, min_clearance=0 m, max_pad_overhang=0.002 m>
     """
     from .constraints import Constraints
 

@@ -318,8 +318,9 @@ def stress_fields(part: Any, result: Any) -> StressFields:
 
     The FEM solves on its own mesh of the mid-surface; each face of the part gets the largest
     von Mises stress of the FEM triangles nearest to it (every FEM triangle counts for one
-    face, so the field's maximum is kept), each vertex the displacement magnitude of the
-    nearest FEM vertex.
+    face, so the field's maximum is kept; a face no FEM triangle is nearest to, as on a finer
+    export than the analysis mesh, the stress of the FEM triangle nearest to it), each vertex
+    the displacement magnitude of the nearest FEM vertex.
 
     Parameters
     ----------
@@ -340,6 +341,11 @@ def stress_fields(part: Any, result: Any) -> StressFields:
     von_mises = np.full((values.shape[0], len(part.mesh.faces)), np.nan)
     for k in range(values.shape[0]):
         np.fmax.at(von_mises[k], triangle, values[k])
+    # a face of a fine export that no (coarser) FEM triangle is nearest to: the FEM triangle nearest to it
+    empty = np.isnan(von_mises).all(axis=0)
+    if empty.any():
+        _, nearest_triangle = cKDTree(fem.triangles_center).query(part.face_centroids[empty])
+        von_mises[:, empty] = values[:, nearest_triangle]
     _, nearest = cKDTree(fem.vertices).query(part.mesh.vertices)
     sag = np.linalg.norm(np.asarray(result.displacement, dtype=float), axis=-1)[:, nearest]
     return StressFields(tuple(acceleration_names(result.loads)), von_mises.astype(np.float32), sag.astype(np.float32))
