@@ -38,6 +38,16 @@ PAPER_CLAIMS = {
 BATCH = 200_000
 
 
+
+def _against_m(axes, ylabel, title):
+    """A panel of Fig. 14: m on a log axis, the grid and the legend."""
+    axes.set_xscale("log")
+    axes.set_xlabel("m, random grasps per trial")
+    axes.set_ylabel(ylabel)
+    axes.set_title(title)
+    axes.grid(True, which="both", alpha=0.3)
+    axes.legend(loc="lower right", fontsize=7)
+
 def distinct_rows(rng, n_candidates, n, count) -> np.ndarray:
     """``count`` rows of ``n`` distinct indices in ``range(n_candidates)``, uniform over ordered draws."""
     rows = np.empty((0, n), dtype=np.int64)
@@ -186,12 +196,7 @@ def main(argv=None):
                              capsize=3, label=f"{n} clamps: best SDQM of a trial")
         values_axes.axhline(reference[n], color=f"C{CLAMPS.index(n)}", linestyle="--", linewidth=1,
                             label=f"{n} clamps: {'exhaustive optimum' if n == 3 else 'best seen'} {reference[n]:.3f}")
-    values_axes.set_xscale("log")
-    values_axes.set_xlabel("m, random grasps per trial")
-    values_axes.set_ylabel("SDQM (the paper's axis)")
-    values_axes.set_title("SDQM value (mean ± std over the trials)")
-    values_axes.grid(True, which="both", alpha=0.3)
-    values_axes.legend(loc="lower right", fontsize=7)
+    _against_m(values_axes, "SDQM (the paper's axis)", "SDQM value (mean ± std over the trials)")
     for n, marker in zip(CLAMPS, "os"):
         mean = np.array([100 * fractions[n, m].mean() for m in m_values])
         std = np.array([100 * fractions[n, m].std() for m in m_values])
@@ -200,12 +205,7 @@ def main(argv=None):
     axes.axvline(70, color="grey", linestyle=":", linewidth=1)
     axes.axvline(300, color="grey", linestyle="--", linewidth=1)
     axes.axhspan(77, 84, color="tab:green", alpha=0.12, label="paper: m = 70 gives 77-84 %")
-    axes.set_xscale("log")
-    axes.set_xlabel("m, random grasps per trial")
-    axes.set_ylabel("best SDQM of a trial [%]")
-    axes.set_title("Percentage of the reference")
-    axes.grid(True, which="both", alpha=0.3)
-    axes.legend(loc="lower right", fontsize=7)
+    _against_m(axes, "best SDQM of a trial [%]", "Percentage of the reference")
     figure.suptitle(f"Best of m on the folded ellipse ({trials} trials per m)")
     save_figure(figure, out / "best_of_m.png")
     print(f"wrote {out / 'best_of_m.md'}, {out / 'best_of_m.png'}")
